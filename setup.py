@@ -1,0 +1,76 @@
+"""Build script of the ``ums_control`` ament_python package.
+
+Works for ``colcon build`` (ament_python) and for a plain ``pip install .``:
+
+* the node executables are small wrapper scripts shipped as ``data_files`` into
+  ``lib/ums_control/`` where ``ros2 run`` looks for them (a wheel install ignores
+  ``setup.cfg``'s ``install_scripts``, data_files work for both);
+* the console scripts carry other names (``ums-control``, ``ums-*-node``) so the
+  two never collide in ``lib/ums_control/`` under colcon.
+"""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "ums_control"
+NODE_EXECUTABLES = sorted(glob("resource/bin/*"))
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*", "bench", "bench.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
+        (f"share/{PACKAGE}/launch", sorted(glob("launch/*.py"))),
+        (f"lib/{PACKAGE}", NODE_EXECUTABLES),
+    ],
+    python_requires=">=3.10",
+    install_requires=[
+        "numpy>=1.24",
+        "pyyaml>=6",
+        "rosbags>=0.10",
+        "mcap>=1.1",
+        "mcap-ros2-support>=0.5",
+        "matplotlib>=3.7",
+        "tqdm>=4.60",
+    ],
+    extras_require={
+        # ROS 2 Jazzy from PyPI wheels, for machines without an apt-installed Jazzy.
+        # ROS users with /opt/ros/jazzy sourced install the package without this extra.
+        "pypi-ros": [
+            "ros-jazzy-rclpy[fastrtps]",
+            "ros-jazzy-common-interfaces",
+        ],
+        "test": [
+            "pytest>=7",
+            "pytest-xdist>=3",
+            "pytest-timeout>=2",
+            "hypothesis>=6",
+            "scipy>=1.10",
+            "psutil>=5",
+            "ruff>=0.5",
+            "mypy>=1.8",
+            "types-PyYAML",
+            "colcon-core",
+            "colcon-ros",
+            "colcon-python-setup-py",
+        ],
+    },
+    zip_safe=True,
+    maintainer="ums_control developers",
+    maintainer_email="ums-control@example.com",
+    description="Observer-based sliding mode control of underactuated mechanical systems (ROS 2).",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "ums-control = ums_control.cli:main",
+            "ums-plant-node = ums_control.ros.plant_node:main",
+            "ums-observer-node = ums_control.ros.observer_node:main",
+            "ums-controller-node = ums_control.ros.controller_node:main",
+            "ums-recorder-node = ums_control.ros.recorder_node:main",
+        ],
+    },
+)

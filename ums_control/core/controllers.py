@@ -1,0 +1,152 @@
+"""FJM controllers: conventional HSMC (Eqs. 29-36) and PBHSMC (Theory 3, Eq. 43).
+
+Both act on the estimate: e_i = x̂_i − x_id, f̂ = f(x̂) (SPEC §1.3). The discontinuous
+sgn(S) is replaced by sat(S/φ) with boundary-layer width φ, as Sec. 5.1 says.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from ._ops import Real, clip, sat
+from .fjm import FJMParams, ReferenceKind, f1, f2, reference
+from .potentials import SigmaKind, sigma, sigma_slope
+
+ControllerKind = Literal["hsmc", "pbhsmc"]
+CONTROLLER_KINDS: tuple[str, ...] = ("hsmc", "pbhsmc")
+
+
+@dataclass(frozen=True)
+class FJMControllerGains:
+    """Gains of the FJM controllers (Sec. 5.1; SPEC §1.3).
+
+    Attributes
+    ----------
+    kind : {"hsmc", "pbhsmc"}
+    sigma : {"linear", "saturation", "tanh"}
+        Potential of the PBHSMC surfaces; HSMC always uses ``linear`` (Eqs. 30-31).
+    c : tuple of 2
+        c1, c2 of σ1(e1), σ2(e3).
+    lam : tuple of 2
+        λ1, λ2 (YAML key ``lambda``).
+    alpha, beta : float
+        Second-layer weights, S = α s1 + β s2 (Eqs. 32, 41).
+    k1 : float
+        Switching gain [rad/s²].
+    k2 : float
+        Reaching gain (HSMC: [1/s] on S; PBHSMC: adds to k1) — not given by the paper.
+    phi : float
+        Boundary-layer width φ of sat(S/φ) [rad/s] — not given by the paper.
+    effort_limit : float
+        Clamp |u| ≤ limit [N·m]; 0 disables (optional, SPEC §1.3).
+    reference : {"feedforward", "naive"}
+        Motor reference x1d (SPEC §1.1).
+    """
+
+    kind: ControllerKind = "pbhsmc"
+    sigma: SigmaKind = "tanh"
+    c: tuple[Real, Real] = (4.5, 5.0)
+    lam: tuple[Real, Real] = (0.47, 0.15)
+    alpha: Real = 7.2
+    beta: Real = 3.8
+    k1: Real = 1.15
+    k2: Real = 1.0
+    phi: Real = 0.1
+    effort_limit: Real = 0.0
+    reference: ReferenceKind = "feedforward"
+
+    @property
+    def effective_sigma(self) -> SigmaKind:
+        """The potential actually used: ``linear`` for HSMC."""
+        return "linear" if self.kind == "hsmc" else self.sigma
+
+
+@dataclass(frozen=True)
+class FJMControlOutput:
+    """Everything the controller computed at one sample.
+
+    Attributes
+    ----------
+    u : float or ndarray
+        Commanded torque after the optional limit [N·m].
+    u_raw : float or ndarray
+        Torque before the limit [N·m].
+    S, s1, s2 : float or ndarray
+        Second- and first-layer sliding variables (Eqs. 39-41).
+    e : tuple of 4
+        Errors e_i = x̂_i − x_id.
+    ref : tuple of 4
+        (x1d, x2d, x3d, x4d).
+    """
+
+    u: Real
+    u_raw: Real
+    S: Real
+    s1: Real
+    s2: Real
+    e: tuple[Real, Real, Real, Real]
+    ref: tuple[Real, Real, Real, Real]
+
+
+def fjm_control(
+    xh: tuple[Real, Real, Real, Real], t: Real, gains: FJMControllerGains, p: FJMParams
+) -> FJMControlOutput:
+    """Control torque from the estimate ``xh`` at time ``t`` [s].
+
+    PBHSMC (Eq. 43, sgn → sat):
+    u = −(1/g)[(f̂1 − ẋ2d) + (β/α)(f̂2 − ẋ4d) + ζ1 e2 + (β/α) ζ2 e4 + (k1 + k2) sat(S/φ)],
+    giving Ṡ = −α(k1 + k2) sat(S/φ) on the undisturbed plant with true states.
+
+    HSMC (Eqs. 29-36; Eq. 35 is undefined for g2 ≡ 0, so it is derived from
+    Ṡ = −k1 sat(S/φ) − k2 S with linear σ, SPEC §1.3):
+    u = −[α(f̂1 − ẋ2d + c1 e2) + β(f̂2 − ẋ4d + c2 e4) + k1 sat(S/φ) + k2 S] / (α g).
+    """
+    r = reference(t, p, gains.reference)
+    x1, x2, x3, x4 = xh
+    e1 = x1 - r.x1d
+    e2 = x2 - r.x2d
+    e3 = x3 - r.x3d
+    e4 = x4 - r.x4d
+    kind = gains.effective_sigma
+    c1, c2 = gains.c
+    l1, l2 = gains.lam
+    s1 = e2 + sigma(e1, c1, l1, kind)
+    s2 = e4 + sigma(e3, c2, l2, kind)
+    S = gains.alpha * s1 + gains.beta * s2
+    f1h = f1(x1, x2, x3, p)
+    f2h = f2(x1, x3, p)
+    g = p.input_gain
+    sw = sat(S / gains.phi)
+    if gains.kind == "pbhsmc":
+        z1 = sigma_slope(e1, c1, l1, kind)
+        z2 = sigma_slope(e3, c2, l2, kind)
+        ba = gains.beta / gains.alpha
+        u_raw = -(
+            (f1h - r.x2d_dot)
+            + ba * (f2h - r.x4d_dot)
+            + z1 * e2
+            + ba * z2 * e4
+            + (gains.k1 + gains.k2) * sw
+        ) / g
+    elif gains.kind == "hsmc":
+        u_raw = -(
+            gains.alpha * (f1h - r.x2d_dot + c1 * e2)
+            + gains.beta * (f2h - r.x4d_dot + c2 * e4)
+            + gains.k1 * sw
+            + gains.k2 * S
+        ) / (gains.alpha * g)
+    else:
+        raise ValueError(f"unknown controller kind {gains.kind!r}")
+    lim = gains.effort_limit
+    u = clip(u_raw, -lim, lim) if _positive(lim) else u_raw
+    return FJMControlOutput(
+        u, u_raw, S, s1, s2, (e1, e2, e3, e4), (r.x1d, r.x2d, r.x3d, r.x4d)
+    )
+
+
+def _positive(v: Real) -> bool:
+    """True when a (possibly batched) limit is enabled everywhere it is set."""
+    if isinstance(v, float | int):
+        return v > 0.0
+    return bool((v > 0.0).all())

@@ -1,0 +1,75 @@
+"""Scenario dataclasses: everything one closed-loop run needs (SPEC §6).
+
+Built and validated from the ROS 2 parameter files by :mod:`ums_control.config`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from .controllers import FJMControllerGains
+from .fjm import FJMParams
+from .observers import ObserverGains
+from .usv import LinePath, USVControllerGains, USVParams
+
+Model = Literal["fjm", "usv"]
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """Discretisation and disturbance of a run (SPEC §3).
+
+    Attributes
+    ----------
+    dt : float
+        Sample period [s] (1 ms by default).
+    duration : float
+        Simulated time T [s].
+    disturbance : {"none", "nominal", "uniform", "replay"}
+    disturbance_scale : float
+        Multiplies every channel.
+    seed : int
+        Seed of the ``uniform`` generator.
+    """
+
+    dt: float = 0.001
+    duration: float = 30.0
+    disturbance: str = "none"
+    disturbance_scale: float = 1.0
+    seed: int = 0
+
+    @property
+    def steps(self) -> int:
+        """Number of plant steps N = round(T/dt); samples are k = 0..N."""
+        return int(round(self.duration / self.dt))
+
+
+@dataclass(frozen=True)
+class FJMScenario:
+    """FJM plant, observer, controller and initial conditions."""
+
+    name: str = "fjm"
+    params: FJMParams = field(default_factory=FJMParams)
+    observer: ObserverGains = field(default_factory=ObserverGains)
+    controller: FJMControllerGains = field(default_factory=FJMControllerGains)
+    initial_state: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    initial_estimate: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    run: RunSettings = field(default_factory=RunSettings)
+    model: Model = "fjm"
+
+
+@dataclass(frozen=True)
+class USVScenario:
+    """USV plant, controller (full state, no observer) and initial conditions."""
+
+    name: str = "usv"
+    params: USVParams = field(default_factory=USVParams)
+    controller: USVControllerGains = field(default_factory=USVControllerGains)
+    initial_state: tuple[float, float, float, float, float, float] = (2.0, 0, 0, 0, 0, 0)
+    path: LinePath = field(default_factory=LinePath)
+    run: RunSettings = field(default_factory=lambda: RunSettings(duration=100.0))
+    model: Model = "usv"
+
+
+Scenario = FJMScenario | USVScenario

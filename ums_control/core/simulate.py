@@ -1,0 +1,494 @@
+"""Offline closed-loop simulation, exactly the discrete-time scheme of SPEC §3.
+
+At sample k (t_k = k·dt):
+
+1. the plant's measurement y_k of x_k is taken;
+2. the controller computes u_k from the estimate x̂_k and the reference at t_k;
+3. the observer advances by explicit Euler, x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k);
+4. the plant advances by classical RK4 over [t_k, t_{k+1}] with u_k held.
+
+Samples k = 0..N are recorded (N = T/dt), so every signal has N + 1 rows. The same
+plant and observer classes run inside the ROS nodes, which is why a lock-step ROS
+run equals the offline run.
+
+A *batch* runs B closed loops at once: every component is an array of shape (B,)
+and every recorded signal has shape (N + 1, B). Batch over seeds (disturbance) or
+over gain sets (stacked dataclasses).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+import numpy.typing as npt
+
+from ._ops import Real
+from .controllers import FJMControllerGains, fjm_control
+from .disturbances import Disturbance, make_disturbance
+from .fjm import FJMParams
+from .fjm import rhs as fjm_rhs
+from .integrators import State, rk4_step
+from .observers import Estimate, ObserverGains, observer_step
+from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
+from .usv import LinePath, USVControllerGains, USVParams, usv_control
+from .usv import rhs as usv_rhs
+
+FJM_STATE_NAMES = ("q_m", "dq_m", "q_l", "dq_l")
+FJM_ESTIMATE_NAMES = tuple(f"{n}_hat" for n in FJM_STATE_NAMES)
+FJM_REFERENCE_NAMES = tuple(f"{n}_ref" for n in FJM_STATE_NAMES)
+USV_STATE_NAMES = ("x", "y", "psi", "surge", "sway", "yaw_rate")
+
+T = TypeVar("T")
+
+
+class FJMPlant:
+    """FJM simulator state: RK4 of Eq. 48 with zero-order-hold torque (SPEC §3).
+
+    Parameters
+    ----------
+    params : FJMParams
+    disturbance : Disturbance
+        Torques (d_m, d_l) [N·m], evaluated inside the integrator.
+    x0 : sequence of 4 floats or arrays
+    dt : float
+        Step [s].
+    """
+
+    def __init__(
+        self, params: FJMParams, disturbance: Disturbance, x0: Sequence[Real], dt: float
+    ) -> None:
+        self.params = params
+        self.disturbance = disturbance
+        self.state: State = tuple(x0)
+        self.dt = dt
+
+    def measure(self) -> tuple[Real, Real]:
+        """y = (x1, x3) = (q_m, q_l) [rad] (Eq. 3)."""
+        return self.state[0], self.state[2]
+
+    def advance(self, u: Real, k: int) -> None:
+        """Advance from t_k = k·dt to t_{k+1} holding torque ``u`` [N·m]."""
+        p = self.params
+        dist = self.disturbance
+
+        def f(t: float, x: State) -> State:
+            d = dist.value(t, k)
+            return fjm_rhs(x[0], x[1], x[2], x[3], u, d[0] / p.J, d[1] / p.I, p)
+
+        self.state = rk4_step(f, k * self.dt, self.state, self.dt)
+
+
+class USVPlant:
+    """USV simulator state: RK4 of Eq. 50 with zero-order-hold (τu, τr)."""
+
+    def __init__(
+        self, params: USVParams, disturbance: Disturbance, s0: Sequence[Real], dt: float
+    ) -> None:
+        self.params = params
+        self.disturbance = disturbance
+        self.state: State = tuple(s0)
+        self.dt = dt
+
+    def advance(self, tau_u: Real, tau_r: Real, k: int) -> None:
+        """Advance from t_k to t_{k+1} holding the wrench."""
+        p = self.params
+        dist = self.disturbance
+
+        def f(t: float, s: State) -> State:
+            return usv_rhs(s, tau_u, tau_r, dist.value(t, k), p)  # type: ignore[arg-type]
+
+        self.state = rk4_step(f, k * self.dt, self.state, self.dt)
+
+
+class FJMObserver:
+    """Observer state x̂ advanced by explicit Euler (SPEC §3, step 3)."""
+
+    def __init__(
+        self, gains: ObserverGains, params: FJMParams, xh0: Sequence[Real], dt: float
+    ) -> None:
+        self.gains = gains
+        self.params = params
+        self.estimate: Estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+        self.dt = dt
+
+    def advance(self, y1: Real, y3: Real, u: Real, t: float) -> None:
+        """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k)."""
+        self.estimate = observer_step(
+            self.estimate, y1, y3, u, t, self.dt, self.gains, self.params
+        )
+
+
+@dataclass
+class SimResult:
+    """Time series of one run (or a batch) with self-describing names.
+
+    Attributes
+    ----------
+    model : {"fjm", "usv"}
+    signals : dict of str to ndarray
+        ``t`` has shape (N+1,); every other signal (N+1,) or (N+1, B).
+    meta : dict
+        Scenario name, dt, duration, disturbance, seed(s), gains, scheme.
+    """
+
+    model: str
+    signals: dict[str, npt.NDArray[np.float64]]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> npt.NDArray[np.float64]:
+        return self.signals[name]
+
+    def save_npz(self, path: str | Path) -> None:
+        """Write every signal and a JSON ``meta`` entry to an .npz file."""
+        meta = json.dumps({"model": self.model, **self.meta}, default=_json_default)
+        np.savez_compressed(Path(path), meta=np.array(meta), **self.signals)
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> SimResult:
+        """Read a file written by :meth:`save_npz`."""
+        with np.load(Path(path), allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            signals = {k: np.asarray(data[k]) for k in data.files if k != "meta"}
+        return cls(model=str(meta.pop("model")), signals=signals, meta=meta)
+
+    def select(self, index: int) -> SimResult:
+        """Run ``index`` of a batch as a single-run result."""
+        sig = {k: (v[:, index] if v.ndim == 2 else v) for k, v in self.signals.items()}
+        meta = dict(self.meta)
+        if isinstance(meta.get("seed"), list):
+            meta["seed"] = meta["seed"][index]
+        return SimResult(self.model, sig, meta)
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    if dataclasses.is_dataclass(o) and not isinstance(o, type):
+        return dataclasses.asdict(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def stack_dataclasses(items: Sequence[T]) -> T:
+    """Stack equal-typed frozen dataclasses into one whose numeric fields are arrays.
+
+    Numeric fields become arrays of shape (B,); tuples of numbers become tuples of
+    arrays; strings must agree across the batch.
+
+    Raises
+    ------
+    ValueError
+        When a non-numeric field differs between items.
+    """
+    first = items[0]
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(first):  # type: ignore[arg-type]
+        vals = [getattr(it, f.name) for it in items]
+        v0 = vals[0]
+        if isinstance(v0, bool) or isinstance(v0, str):
+            if any(v != v0 for v in vals):
+                raise ValueError(f"field {f.name!r} must be equal across a batch")
+            values[f.name] = v0
+        elif isinstance(v0, (int, float, np.ndarray)):
+            values[f.name] = np.asarray(vals, dtype=float)
+        elif isinstance(v0, tuple):
+            values[f.name] = tuple(np.asarray(col, dtype=float) for col in zip(*vals))
+        else:
+            if any(v != v0 for v in vals):
+                raise ValueError(f"field {f.name!r} must be equal across a batch")
+            values[f.name] = v0
+    return dataclasses.replace(first, **values)  # type: ignore[type-var]
+
+
+def _progress(total: int, enabled: bool, desc: str) -> Any:
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="sample", unit_scale=True, leave=False)
+
+
+def _run_settings(
+    base: RunSettings,
+    duration: float | None,
+    dt: float | None,
+    disturbance: str | None,
+    disturbance_scale: float | None,
+    seed: int | None,
+) -> RunSettings:
+    return dataclasses.replace(
+        base,
+        duration=base.duration if duration is None else float(duration),
+        dt=base.dt if dt is None else float(dt),
+        disturbance=base.disturbance if disturbance is None else disturbance,
+        disturbance_scale=(
+            base.disturbance_scale if disturbance_scale is None else float(disturbance_scale)
+        ),
+        seed=base.seed if seed is None else int(seed),
+    )
+
+
+def _initial(values: Sequence[float], batch: int | None) -> list[Real]:
+    if batch is None:
+        return [float(v) for v in values]
+    return [np.full(batch, float(v)) for v in values]
+
+
+def _columns(rows: list[Any], batch: int | None) -> npt.NDArray[np.float64]:
+    """Rows of component tuples -> array (N+1, ncols) or (N+1, ncols, B)."""
+    if batch is None:
+        return np.asarray(rows, dtype=float)
+    return np.asarray([[np.broadcast_to(c, (batch,)) for c in row] for row in rows], dtype=float)
+
+
+def _series(rows: list[Any], batch: int | None) -> npt.NDArray[np.float64]:
+    """Rows of scalars -> array (N+1,) or (N+1, B)."""
+    if batch is None:
+        return np.asarray(rows, dtype=float)
+    return np.asarray([np.broadcast_to(v, (batch,)) for v in rows], dtype=float)
+
+
+def run_fjm(
+    scenario: FJMScenario,
+    run: RunSettings,
+    *,
+    observer: ObserverGains | None = None,
+    controller: FJMControllerGains | None = None,
+    seeds: Sequence[int] | None = None,
+    batch: int | None = None,
+    disturbance_sequence: npt.ArrayLike | None = None,
+    progress: bool = False,
+) -> SimResult:
+    """The FJM closed loop of SPEC §3 (single or batched; see :func:`simulate`)."""
+    p = scenario.params
+    obs_g = observer or scenario.observer
+    ctl_g = controller or scenario.controller
+    seed_arg: int | Sequence[int] = run.seed if seeds is None else list(seeds)
+    dist = make_disturbance(
+        run.disturbance,
+        "fjm",
+        scale=run.disturbance_scale,
+        seed=seed_arg,
+        sequence=disturbance_sequence,
+    )
+    dt, n = run.dt, run.steps
+    plant = FJMPlant(p, dist, _initial(scenario.initial_state, batch), dt)
+    obs = FJMObserver(obs_g, p, _initial(scenario.initial_estimate, batch), dt)
+    rec: dict[str, list[Any]] = {
+        k: []
+        for k in ("x", "xh", "ref", "u", "u_raw", "S", "s1", "s2", "d")
+    }
+    bar = _progress(n + 1, progress, scenario.name)
+    for k in range(n + 1):
+        t = k * dt
+        x = plant.state
+        y1, y3 = plant.measure()
+        out = fjm_control(obs.estimate, t, ctl_g, p)
+        rec["x"].append(x)
+        rec["xh"].append(obs.estimate)
+        rec["ref"].append(out.ref)
+        rec["u"].append(out.u)
+        rec["u_raw"].append(out.u_raw)
+        rec["S"].append(out.S)
+        rec["s1"].append(out.s1)
+        rec["s2"].append(out.s2)
+        rec["d"].append(dist.value(t, k))
+        if bar is not None and k % 1000 == 0:
+            bar.update(min(1000, n + 1 - bar.n))
+        if k == n:
+            break
+        obs.advance(y1, y3, out.u, t)
+        plant.advance(out.u, k)
+    if bar is not None:
+        bar.close()
+    sig: dict[str, npt.NDArray[np.float64]] = {"t": np.arange(n + 1) * dt}
+    groups = {
+        "x": FJM_STATE_NAMES,
+        "xh": FJM_ESTIMATE_NAMES,
+        "ref": FJM_REFERENCE_NAMES,
+        "d": ("d_m", "d_l"),
+    }
+    for key, cols in groups.items():
+        arr = _columns(rec[key], batch)
+        for i, name in enumerate(cols):
+            sig[name] = arr[:, i]
+    for key in ("u", "u_raw", "S", "s1", "s2"):
+        sig[key] = _series(rec[key], batch)
+    meta = _meta(scenario, run, seeds)
+    meta["observer"] = dataclasses.asdict(obs_g) if batch is None else obs_g
+    meta["controller"] = dataclasses.asdict(ctl_g) if batch is None else ctl_g
+    return SimResult("fjm", sig, json.loads(json.dumps(meta, default=_json_default)))
+
+
+def run_usv(
+    scenario: USVScenario,
+    run: RunSettings,
+    *,
+    controller: USVControllerGains | None = None,
+    seeds: Sequence[int] | None = None,
+    batch: int | None = None,
+    disturbance_sequence: npt.ArrayLike | None = None,
+    record: Sequence[str] | None = None,
+    progress: bool = False,
+) -> SimResult:
+    """The USV closed loop of SPEC §3 with full-state feedback (see :func:`simulate`)."""
+    p = scenario.params
+    ctl_g = controller or scenario.controller
+    path: LinePath = scenario.path
+    seed_arg: int | Sequence[int] = run.seed if seeds is None else list(seeds)
+    dist = make_disturbance(
+        run.disturbance,
+        "usv",
+        scale=run.disturbance_scale,
+        seed=seed_arg,
+        sequence=disturbance_sequence,
+    )
+    dt, n = run.dt, run.steps
+    plant = USVPlant(p, dist, _initial(scenario.initial_state, batch), dt)
+    names = list(record) if record is not None else None
+    rec: dict[str, list[Any]] = {k: [] for k in ("s", "tau", "S", "ze", "z", "d")}
+    bar = _progress(n + 1, progress, scenario.name)
+    for k in range(n + 1):
+        t = k * dt
+        s = plant.state
+        out = usv_control(s, t, ctl_g, p, path)  # type: ignore[arg-type]
+        rec["s"].append(s)
+        rec["tau"].append((out.tau_u, out.tau_r))
+        rec["S"].append((out.S1, out.S2))
+        rec["ze"].append(out.ze)
+        rec["z"].append(out.z)
+        rec["d"].append(dist.value(t, k))
+        if bar is not None and k % 1000 == 0:
+            bar.update(min(1000, n + 1 - bar.n))
+        if k == n:
+            break
+        plant.advance(out.tau_u, out.tau_r, k)
+    if bar is not None:
+        bar.close()
+    t_arr = np.arange(n + 1) * dt
+    sig: dict[str, npt.NDArray[np.float64]] = {"t": t_arr}
+    groups = {
+        "s": USV_STATE_NAMES,
+        "tau": ("tau_u", "tau_r"),
+        "S": ("S1", "S2"),
+        "ze": ("z1e", "z2e", "z3e"),
+        "z": ("z1", "z2", "z3"),
+        "d": ("d_u", "d_v", "d_r"),
+    }
+    for key, cols in groups.items():
+        if names is not None and not any(c in names for c in cols):
+            continue
+        arr = _columns(rec[key], batch)
+        for i, name in enumerate(cols):
+            if names is None or name in names:
+                sig[name] = arr[:, i]
+    sig["x_d"] = path.vx * t_arr
+    sig["y_d"] = path.vy * t_arr
+    meta = _meta(scenario, run, seeds)
+    meta["controller"] = dataclasses.asdict(ctl_g) if batch is None else ctl_g
+    meta["psi_d"] = path.psi_d
+    return SimResult("usv", sig, json.loads(json.dumps(meta, default=_json_default)))
+
+
+def _meta(scenario: Scenario, run: RunSettings, seeds: Sequence[int] | None) -> dict[str, Any]:
+    return {
+        "scenario": scenario.name,
+        "dt": run.dt,
+        "duration": run.duration,
+        "disturbance": run.disturbance,
+        "disturbance_scale": run.disturbance_scale,
+        "seed": run.seed if seeds is None else [int(s) for s in seeds],
+        "scheme": "SPEC §3: controller on x̂_k, Euler observer, RK4 plant, ZOH",
+    }
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    duration: float | None = None,
+    dt: float | None = None,
+    disturbance: str | None = None,
+    disturbance_scale: float | None = None,
+    seed: int | None = None,
+    disturbance_sequence: npt.ArrayLike | None = None,
+    progress: bool = False,
+) -> SimResult:
+    """One closed-loop run of ``scenario`` (SPEC §3).
+
+    Keyword arguments override the scenario's run settings. Returns signals of
+    shape (N+1,).
+    """
+    run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, seed)
+    if isinstance(scenario, FJMScenario):
+        return run_fjm(
+            scenario, run, disturbance_sequence=disturbance_sequence, progress=progress
+        )
+    return run_usv(scenario, run, disturbance_sequence=disturbance_sequence, progress=progress)
+
+
+def simulate_batch(
+    scenario: Scenario,
+    *,
+    seeds: Sequence[int] | None = None,
+    controllers: Sequence[FJMControllerGains] | Sequence[USVControllerGains] | None = None,
+    observers: Sequence[ObserverGains] | None = None,
+    duration: float | None = None,
+    dt: float | None = None,
+    disturbance: str | None = None,
+    disturbance_scale: float | None = None,
+    record: Sequence[str] | None = None,
+    progress: bool = False,
+) -> SimResult:
+    """B closed loops at once, vectorised over the batch (SPEC §3).
+
+    Give ``seeds`` (one run per seed of the ``uniform`` disturbance), and/or
+    ``controllers`` / ``observers`` (one gain set per run); all given sequences must
+    have the same length B. Signals have shape (N+1, B); run i equals
+    ``simulate`` of the same settings (tested).
+    """
+    sizes = {len(s) for s in (seeds, controllers, observers) if s is not None}
+    if len(sizes) != 1:
+        raise ValueError("give seeds, controllers or observers, all of one length B >= 1")
+    b = sizes.pop()
+    if b < 1:
+        raise ValueError("a batch needs at least one run")
+    run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, None)
+    seed_list = list(seeds) if seeds is not None else [run.seed] * b
+    if isinstance(scenario, FJMScenario):
+        ctl = stack_dataclasses(list(controllers)) if controllers else None  # type: ignore[arg-type]
+        obs = stack_dataclasses(list(observers)) if observers else None
+        return run_fjm(
+            scenario,
+            run,
+            observer=obs,
+            controller=ctl,  # type: ignore[arg-type]
+            seeds=seed_list,
+            batch=b,
+            progress=progress,
+        )
+    uctl = stack_dataclasses(list(controllers)) if controllers else None  # type: ignore[arg-type]
+    return run_usv(
+        scenario,
+        run,
+        controller=uctl,  # type: ignore[arg-type]
+        seeds=seed_list,
+        batch=b,
+        record=record,
+        progress=progress,
+    )
+
+
+def map_runs(fn: Callable[[SimResult], T], result: SimResult) -> list[T]:
+    """Apply ``fn`` to each run of a batch result."""
+    first = next((v for k, v in result.signals.items() if k != "t" and v.ndim == 2), None)
+    if first is None:
+        return [fn(result)]
+    return [fn(result.select(i)) for i in range(first.shape[1])]
+
