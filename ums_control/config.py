@@ -1,0 +1,582 @@
+"""Scenario parameter files (SPEC §6): load, validate, build frozen dataclasses.
+
+A scenario file is a ROS 2 parameter file (``ros__parameters`` format) with a
+common section ``/**`` (model and physical parameters, rate) and one section per
+node: ``plant``, ``observer``, ``controller`` (``/**/plant`` etc. are accepted
+too). The same file feeds ``--params-file`` of the nodes and the offline
+simulator. Validation is schema driven: :data:`SCHEMA` lists every parameter
+with its type, bounds and description; the ROS nodes declare their parameters
+from the same table and validate ``ros2 param set`` with the same builders.
+
+Errors are :class:`ConfigError` with a one-line message naming the file and the
+key; a violation of the observer's SPR condition (Lemma 3) is a warning.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from .core.controllers import CONTROLLER_KINDS, FJMControllerGains
+from .core.disturbances import DISTURBANCE_KINDS
+from .core.fjm import FJMParams
+from .core.observers import OBSERVER_KINDS, ObserverGains
+from .core.potentials import SIGMA_KINDS
+from .core.scenario import FJMScenario, RunSettings, Scenario, USVScenario
+from .core.usv import LinePath, USVControllerGains, USVParams
+
+Section = Literal["common", "plant", "observer", "controller"]
+NODE_SECTIONS: tuple[str, ...] = ("plant", "observer", "controller")
+ParamKind = Literal["float", "int", "str", "float_array", "bool"]
+
+
+class ConfigError(ValueError):
+    """A scenario file or parameter value is invalid (message names file and key)."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter of the schema.
+
+    Attributes
+    ----------
+    name : str
+        Parameter name (the paper's symbol where there is one).
+    kind : {"float", "int", "str", "float_array", "bool"}
+    default : Any
+    description : str
+        Shown by ``ros2 param describe``; includes the unit.
+    models : tuple of str
+        Models the parameter applies to.
+    sections : tuple of str
+        Where it may appear (``common`` parameters may appear in any section).
+    minimum : float or None
+        Inclusive lower bound.
+    positive : bool
+        Strictly positive (every element for arrays).
+    length : int or None
+        Required array length.
+    choices : tuple of str or None
+    read_only : bool
+        Structural: cannot be changed at run time.
+    """
+
+    name: str
+    kind: ParamKind
+    default: Any
+    description: str
+    models: tuple[str, ...] = ("fjm", "usv")
+    sections: tuple[str, ...] = ("common",)
+    minimum: float | None = None
+    positive: bool = False
+    length: int | None = None
+    choices: tuple[str, ...] | None = None
+    read_only: bool = False
+
+
+_FJM = ("fjm",)
+_USV = ("usv",)
+_P = ("plant",)
+_O = ("observer",)
+_C = ("controller",)
+
+
+def _model_params() -> list[ParamSpec]:
+    out = []
+    docs = {
+        "L": "joint-to-centroid distance L [m] (Table 1, link length 2L)",
+        "I": "link inertia I [kg m^2] (Table 1)",
+        "m": "link mass m [kg] (Table 1)",
+        "K": "joint stiffness K [N m/rad] (Table 1)",
+        "B_m": "motor damping B_m [N m s/rad] (Table 1)",
+        "J": "motor inertia J [kg m^2] (Table 1)",
+        "g": "gravitational acceleration g [m/s^2] (Table 1)",
+    }
+    for f in dataclasses.fields(FJMParams):
+        out.append(ParamSpec(f.name, "float", f.default, docs[f.name], _FJM, positive=True))
+    for f in dataclasses.fields(USVParams):
+        unit = "kg" if f.name.startswith("m") else "kg/s"
+        out.append(
+            ParamSpec(f.name, "float", f.default, f"vessel {f.name} [{unit}] (Sec. 5.2)", _USV,
+                      positive=True)
+        )
+    return out
+
+
+SCHEMA: tuple[ParamSpec, ...] = (
+    ParamSpec("model", "str", "fjm", "plant model: fjm | usv", choices=("fjm", "usv"),
+              read_only=True),
+    ParamSpec("rate", "float", 1000.0, "sample rate [Hz]; dt = 1/rate (SPEC §3)", positive=True,
+              read_only=True),
+    *_model_params(),
+    ParamSpec("path_velocity", "float_array", [1.0, 1.0],
+              "desired straight line (x_d, y_d) = (vx t, vy t) [m/s] (Sec. 5.2)", _USV,
+              length=2, read_only=True),
+    # plant
+    ParamSpec("mode", "str", "lockstep", "lockstep | realtime (SPEC §7)", sections=_P,
+              choices=("lockstep", "realtime"), read_only=True),
+    ParamSpec("duration", "float", 30.0, "simulated duration T [s]", sections=_P, positive=True),
+    ParamSpec("disturbance", "str", "none", "none | nominal | uniform | replay", sections=_P,
+              choices=DISTURBANCE_KINDS, read_only=True),
+    ParamSpec("disturbance_scale", "float", 1.0, "multiplies every disturbance channel",
+              sections=_P, minimum=0.0),
+    ParamSpec("seed", "int", 0, "seed of the uniform disturbance", sections=_P, minimum=0,
+              read_only=True),
+    ParamSpec("initial_state", "float_array", [0.0, 0.0, 0.0, 0.0],
+              "x(0) = (q_m, dq_m, q_l, dq_l) [rad, rad/s]", _FJM, _P, length=4, read_only=True),
+    ParamSpec("initial_state", "float_array", [2.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+              "s(0) = (x, y, psi, u, v, r) [m, m, rad, m/s, m/s, rad/s]", _USV, _P, length=6,
+              read_only=True),
+    ParamSpec("command_timeout", "float", 0.05,
+              "realtime: apply zero effort when no command for this long [s]", sections=_P,
+              positive=True),
+    # observer
+    ParamSpec("type", "str", "pbsmo", "observer: smo (Eq. 4) | pbsmo (Eqs. 22-24)", _FJM, _O,
+              choices=OBSERVER_KINDS, read_only=True),
+    ParamSpec("eta", "float_array", [0.55, 0.21, 0.44, 0.65], "Luenberger gains eta1..eta4",
+              _FJM, _O, positive=True, length=4),
+    ParamSpec("mu", "float_array", [0.2, 0.88, 0.12, 0.28], "sliding gains mu1..mu4", _FJM, _O,
+              positive=True, length=4),
+    ParamSpec("w_bar", "float_array", [0.3, 0.5], "bounds w_bar1, w_bar2 (Eqs. 14-15)", _FJM, _O,
+              positive=True, length=2),
+    ParamSpec("gamma", "float_array", [0.1, 0.1], "gamma1, gamma2 > 0 (Eqs. 23-24)", _FJM, _O,
+              positive=True, length=2),
+    ParamSpec("r_amplitude", "float_array", [0.1, 0.05],
+              "amplitudes of r1 = a1 sin t, r2 = a2 sin t (Eqs. 23-24)", _FJM, _O, minimum=0.0,
+              length=2),
+    ParamSpec("initial_estimate", "float_array", [0.0, 0.0, 0.0, 0.0],
+              "x_hat(0) [rad, rad/s]", _FJM, _O, length=4),
+    # controller
+    ParamSpec("type", "str", "pbhsmc", "controller: hsmc (Eqs. 29-36) | pbhsmc (Eq. 43)",
+              sections=_C, choices=CONTROLLER_KINDS, read_only=True),
+    ParamSpec("sigma", "str", "tanh", "potential: linear | saturation | tanh (Eqs. 44-47)",
+              sections=_C, choices=SIGMA_KINDS),
+    ParamSpec("reference", "str", "feedforward", "motor reference: feedforward | naive",
+              _FJM, _C, choices=("feedforward", "naive"), read_only=True),
+    ParamSpec("c", "float_array", [4.5, 5.0], "c1, c2 of sigma1(e1), sigma2(e3)", _FJM, _C,
+              positive=True, length=2),
+    ParamSpec("lambda", "float_array", [0.47, 0.15], "lambda1, lambda2", _FJM, _C,
+              positive=True, length=2),
+    ParamSpec("c", "float_array", [1.0, 1.25, 13.0], "c1, c2, c3 (Eqs. 54, 58)", _USV, _C,
+              positive=True, length=3),
+    ParamSpec("lambda", "float_array", [2.0, 1.05, 1.4], "lambda1..lambda3", _USV, _C,
+              positive=True, length=3),
+    ParamSpec("alpha", "float", 7.2, "weight alpha of s1 in S (Eq. 41 / 54)", sections=_C,
+              positive=True),
+    ParamSpec("beta", "float", 3.8, "weight beta of s2 in S (Eq. 41 / 54)", sections=_C,
+              positive=True),
+    ParamSpec("k1", "float", 1.15, "switching gain k1", sections=_C, positive=True),
+    ParamSpec("k2", "float", 1.0, "reaching gain k2", sections=_C, positive=True),
+    ParamSpec("k3", "float", 0.001, "switching gain k3 of tau_u (Eq. 60)", _USV, _C,
+              positive=True),
+    ParamSpec("k4", "float", 100.0, "reaching gain k4 of tau_u (Eq. 60)", _USV, _C,
+              positive=True),
+    ParamSpec("phi", "float", 0.1, "boundary-layer width phi of sat(S/phi)", sections=_C,
+              positive=True),
+    ParamSpec("effort_limit", "float", 0.0, "clamp |u| <= limit [N m]; 0 disables", _FJM, _C,
+              minimum=0.0),
+    ParamSpec("effort_limit", "float_array", [0.0, 0.0],
+              "clamp |tau_u| <= limit[0] [N], |tau_r| <= limit[1] [N m]; 0 disables", _USV, _C,
+              minimum=0.0, length=2),
+    ParamSpec("watchdog_timeout", "float", 0.1,
+              "zero effort when no fresh estimate/measurement for this long [s]", sections=_C,
+              positive=True),
+)
+
+
+def specs_for(model: str, section: str) -> dict[str, ParamSpec]:
+    """Parameters a node of ``section`` declares for ``model`` (common ones included)."""
+    out: dict[str, ParamSpec] = {}
+    for s in SCHEMA:
+        if model in s.models and ("common" in s.sections or section in s.sections):
+            out[s.name] = s
+    return out
+
+
+def _check_value(spec: ParamSpec, value: Any, where: str) -> Any:
+    """Type- and range-check one value; returns it normalised (floats, lists)."""
+    k = spec.kind
+    if k == "str":
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {type(value).__name__}")
+        if spec.choices is not None and value not in spec.choices:
+            raise ConfigError(f"{where}: {value!r} is not one of {', '.join(spec.choices)}")
+        return value
+    if k == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true/false, got {value!r}")
+        return value
+    if k == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer, got {value!r}")
+        if spec.minimum is not None and value < spec.minimum:
+            raise ConfigError(f"{where}: must be >= {spec.minimum:g}, got {value}")
+        return value
+    if k == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where}: expected a number, got {value!r}")
+        v = float(value)
+        _check_number(spec, v, where)
+        return v
+    # float_array
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+        raise ConfigError(f"{where}: expected a list of numbers, got {value!r}")
+    vals = []
+    for i, item in enumerate(value):
+        if isinstance(item, bool) or not isinstance(item, (int, float)):
+            raise ConfigError(f"{where}[{i}]: expected a number, got {item!r}")
+        v = float(item)
+        _check_number(spec, v, f"{where}[{i}]")
+        vals.append(v)
+    if spec.length is not None and len(vals) != spec.length:
+        raise ConfigError(f"{where}: expected {spec.length} values, got {len(vals)}")
+    return vals
+
+
+def _check_number(spec: ParamSpec, v: float, where: str) -> None:
+    if not math.isfinite(v):
+        raise ConfigError(f"{where}: must be finite, got {v}")
+    if spec.positive and v <= 0.0:
+        raise ConfigError(f"{where}: must be > 0, got {v:g}")
+    if spec.minimum is not None and v < spec.minimum:
+        raise ConfigError(f"{where}: must be >= {spec.minimum:g}, got {v:g}")
+
+
+def validate_section(
+    model: str, section: str, values: Mapping[str, Any], source: str = "<parameters>"
+) -> dict[str, Any]:
+    """Check a node section's values; returns them merged over the defaults.
+
+    Raises
+    ------
+    ConfigError
+        Unknown key, wrong type, out-of-range value or wrong array length.
+    """
+    specs = specs_for(model, section)
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        where = f"{source}: {section}.{key}"
+        if key not in specs:
+            raise ConfigError(f"{where}: unknown parameter for model {model!r}")
+        out[key] = _check_value(specs[key], value, where)
+    for key, spec in specs.items():
+        if key not in out:
+            out[key] = spec.default if not isinstance(spec.default, list) else list(spec.default)
+    return out
+
+
+# --------------------------------------------------------------------------- builders
+
+
+def _fjm_params(v: Mapping[str, Any]) -> FJMParams:
+    return FJMParams(**{f.name: float(v[f.name]) for f in dataclasses.fields(FJMParams)})
+
+
+def _usv_params(v: Mapping[str, Any]) -> USVParams:
+    return USVParams(**{f.name: float(v[f.name]) for f in dataclasses.fields(USVParams)})
+
+
+def observer_gains(v: Mapping[str, Any]) -> ObserverGains:
+    """ObserverGains from a validated observer section."""
+    return ObserverGains(
+        kind=v["type"],
+        eta=tuple(v["eta"]),  # type: ignore[arg-type]
+        mu=tuple(v["mu"]),  # type: ignore[arg-type]
+        w_bar=tuple(v["w_bar"]),  # type: ignore[arg-type]
+        gamma=tuple(v["gamma"]),  # type: ignore[arg-type]
+        r_amplitude=tuple(v["r_amplitude"]),  # type: ignore[arg-type]
+    )
+
+
+def fjm_controller_gains(v: Mapping[str, Any], where: str = "controller") -> FJMControllerGains:
+    """FJMControllerGains from a validated controller section."""
+    return FJMControllerGains(
+        kind=v["type"],
+        sigma=v["sigma"],
+        c=tuple(v["c"]),  # type: ignore[arg-type]
+        lam=tuple(v["lambda"]),  # type: ignore[arg-type]
+        alpha=v["alpha"],
+        beta=v["beta"],
+        k1=v["k1"],
+        k2=v["k2"],
+        phi=v["phi"],
+        effort_limit=v["effort_limit"],
+        reference=v["reference"],
+    )
+
+
+def usv_controller_gains(v: Mapping[str, Any], where: str = "controller") -> USVControllerGains:
+    """USVControllerGains from a validated controller section."""
+    if v["type"] != "pbhsmc":
+        raise ConfigError(f"{where}.type: the USV has only the 'pbhsmc' controller")
+    lim = v["effort_limit"]
+    return USVControllerGains(
+        sigma=v["sigma"],
+        c=tuple(v["c"]),  # type: ignore[arg-type]
+        lam=tuple(v["lambda"]),  # type: ignore[arg-type]
+        alpha=v["alpha"],
+        beta=v["beta"],
+        k1=v["k1"],
+        k2=v["k2"],
+        k3=v["k3"],
+        k4=v["k4"],
+        phi=v["phi"],
+        effort_limit=(lim[0], lim[1]),
+    )
+
+
+def controller_gains(
+    model: str, v: Mapping[str, Any], where: str = "controller"
+) -> FJMControllerGains | USVControllerGains:
+    """Controller gains of either model from a validated section."""
+    return fjm_controller_gains(v, where) if model == "fjm" else usv_controller_gains(v, where)
+
+
+def spr_warnings(g: ObserverGains) -> list[str]:
+    """Lemma 3: H(s) is SPR iff 0 < μ2 < μ1 η1 and 0 < μ4 < μ3 η3 (warnings, not errors)."""
+    out = []
+    m1, m2, m3, m4 = (float(x) for x in g.mu)
+    e1, _, e3, _ = (float(x) for x in g.eta)
+    if not m2 < m1 * e1:
+        out.append(
+            f"observer gains violate Lemma 3 (SPR): mu2 = {m2:g} >= mu1*eta1 = {m1 * e1:.4g}"
+        )
+    if not m4 < m3 * e3:
+        out.append(
+            f"observer gains violate Lemma 3 (SPR): mu4 = {m4:g} >= mu3*eta3 = {m3 * e3:.4g}"
+        )
+    return out
+
+
+# --------------------------------------------------------------------------- files
+
+
+@dataclass(frozen=True)
+class ScenarioFile:
+    """A loaded scenario file.
+
+    Attributes
+    ----------
+    path : Path
+    model : {"fjm", "usv"}
+    sections : dict
+        Validated, default-completed values per node section (what each node sees).
+    raw : dict
+        The file's YAML content.
+    scenario : FJMScenario or USVScenario
+    warnings : list of str
+    """
+
+    path: Path
+    model: str
+    sections: dict[str, dict[str, Any]]
+    raw: dict[str, Any]
+    scenario: Scenario
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        """Scenario name (file stem)."""
+        return self.path.stem
+
+
+def config_dirs() -> list[Path]:
+    """Where scenario names are looked up, in order.
+
+    ``$UMS_CONTROL_CONFIG_DIR``; the ament index share directory of every prefix
+    in ``$AMENT_PREFIX_PATH``; ``<sys.prefix>/share/ums_control/config`` (a pip
+    install); the source tree's ``config/``.
+    """
+    dirs: list[Path] = []
+    env = os.environ.get("UMS_CONTROL_CONFIG_DIR")
+    if env:
+        dirs.append(Path(env))
+    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        dirs.append(Path(prefix) / "share" / "ums_control" / "config")
+    dirs.append(Path(sys.prefix) / "share" / "ums_control" / "config")
+    dirs.append(Path(__file__).resolve().parent.parent / "config")
+    return dirs
+
+
+def resolve_scenario(name_or_path: str | Path) -> Path:
+    """A scenario file from a path or a name such as ``fjm_pbsmo_pbhsmc``.
+
+    Raises
+    ------
+    ConfigError
+        Not found (the message lists where it looked).
+    """
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") and p.exists():
+        return p
+    if p.exists() and p.is_file():
+        return p
+    stem = p.name if p.suffix not in (".yaml", ".yml") else p.stem
+    for d in config_dirs():
+        cand = d / f"{stem}.yaml"
+        if cand.is_file():
+            return cand
+    looked = ", ".join(str(d) for d in config_dirs())
+    raise ConfigError(f"{name_or_path}: no such scenario file or name (looked in {looked})")
+
+
+def available_scenarios() -> list[str]:
+    """Names of the scenarios found in :func:`config_dirs`."""
+    names: set[str] = set()
+    for d in config_dirs():
+        if d.is_dir():
+            names.update(p.stem for p in d.glob("*.yaml"))
+    return sorted(names)
+
+
+def _sections_of(raw: Mapping[str, Any], source: str) -> dict[str, dict[str, Any]]:
+    out: dict[str, dict[str, Any]] = {}
+    for key, body in raw.items():
+        name = str(key)
+        norm = {"/**": "common"}.get(name, name.removeprefix("/**/").lstrip("/"))
+        if norm not in ("common", *NODE_SECTIONS):
+            raise ConfigError(
+                f"{source}: {name}: unknown section (expected /**, plant, observer, controller)"
+            )
+        if not isinstance(body, Mapping) or set(body) != {"ros__parameters"}:
+            raise ConfigError(f"{source}: {name}: a section must hold exactly 'ros__parameters'")
+        params = body["ros__parameters"]
+        if params is None:
+            params = {}
+        if not isinstance(params, Mapping):
+            raise ConfigError(f"{source}: {name}.ros__parameters: expected a mapping")
+        out.setdefault(norm, {}).update({str(k): v for k, v in params.items()})
+    return out
+
+
+def load_scenario(name_or_path: str | Path) -> ScenarioFile:
+    """Load, validate and build a scenario file.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file and the key: not found, not YAML, empty, unknown
+        section or key, wrong type, non-positive gain, wrong array length.
+    """
+    path = resolve_scenario(name_or_path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{source}: cannot read: {exc.strerror}") from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"{source}: not valid YAML{at}") from None
+    if raw is None:
+        raise ConfigError(f"{source}: the file is empty")
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{source}: expected a mapping of sections, got {type(raw).__name__}")
+    return build_scenario(raw, source, path)
+
+
+def build_scenario(raw: Mapping[str, Any], source: str, path: Path | None = None) -> ScenarioFile:
+    """Validate the content of a scenario file (already parsed) and build it."""
+    secs = _sections_of(raw, source)
+    common = secs.get("common", {})
+    model = common.get("model")
+    for s in NODE_SECTIONS:
+        model = secs.get(s, {}).get("model", model)
+    if model is None:
+        raise ConfigError(f"{source}: /**.model: missing (expected fjm or usv)")
+    if model not in ("fjm", "usv"):
+        raise ConfigError(f"{source}: /**.model: {model!r} is not one of fjm, usv")
+    nodes = ("plant", "controller") if model == "usv" else NODE_SECTIONS
+    for s in secs:
+        if s not in ("common", *nodes):
+            raise ConfigError(f"{source}: {s}: model {model!r} has no {s} node")
+    common_specs = specs_for(model, "common")
+    for key in common:
+        if key not in common_specs:
+            raise ConfigError(f"{source}: /**.{key}: unknown common parameter for {model!r}")
+    merged: dict[str, dict[str, Any]] = {}
+    for s in nodes:
+        values = {**common, **secs.get(s, {})}
+        merged[s] = validate_section(model, s, values, source)
+        if merged[s]["model"] != model:
+            raise ConfigError(f"{source}: {s}.model: {merged[s]['model']!r} != {model!r}")
+    scenario, warnings = scenario_from_sections(model, merged, source, path)
+    return ScenarioFile(
+        path=path if path is not None else Path(source),
+        model=model,
+        sections=merged,
+        raw=dict(raw),
+        scenario=scenario,
+        warnings=warnings,
+    )
+
+
+def _state(values: Sequence[float]) -> tuple[float, ...]:
+    return tuple(float(x) for x in values)
+
+
+def scenario_from_sections(
+    model: str,
+    sections: Mapping[str, Mapping[str, Any]],
+    source: str = "<parameters>",
+    path: Path | None = None,
+) -> tuple[Scenario, list[str]]:
+    """Build the scenario dataclass from validated node sections.
+
+    Returns the scenario and its warnings.
+    """
+    plant = sections["plant"]
+    ctl = sections["controller"]
+    name = path.stem if path is not None else model
+    run = RunSettings(
+        dt=1.0 / float(plant["rate"]),
+        duration=float(plant["duration"]),
+        disturbance=str(plant["disturbance"]),
+        disturbance_scale=float(plant["disturbance_scale"]),
+        seed=int(plant["seed"]),
+    )
+    if model == "fjm":
+        if run.disturbance == "replay":
+            raise ConfigError(f"{source}: plant.disturbance: 'replay' needs a recorded sequence")
+        obs_sec = sections["observer"]
+        og = observer_gains(obs_sec)
+        x0 = _state(plant["initial_state"])
+        xh0 = _state(obs_sec["initial_estimate"])
+        scn: Scenario = FJMScenario(
+            name=name,
+            params=_fjm_params(plant),
+            observer=og,
+            controller=fjm_controller_gains(ctl, f"{source}: controller"),
+            initial_state=x0,  # type: ignore[arg-type]
+            initial_estimate=xh0,  # type: ignore[arg-type]
+            run=run,
+        )
+        return scn, spr_warnings(og)
+    if run.disturbance == "nominal":
+        raise ConfigError(f"{source}: plant.disturbance: 'nominal' is defined for the FJM only")
+    s0 = _state(plant["initial_state"])
+    vx, vy = plant["path_velocity"]
+    scn = USVScenario(
+        name=name,
+        params=_usv_params(plant),
+        controller=usv_controller_gains(ctl, f"{source}: controller"),
+        initial_state=s0,  # type: ignore[arg-type]
+        path=LinePath(vx, vy),
+        run=run,
+    )
+    return scn, []
+
+
+def scenario_parameters(sf: ScenarioFile) -> dict[str, Any]:
+    """The full parameter set of a run (for bags and JSON): sections + model."""
+    return {"model": sf.model, "scenario": sf.name, **{k: dict(v) for k, v in sf.sections.items()}}
