@@ -7,7 +7,7 @@ sgn(S) is replaced by sat(S/φ) with boundary-layer width φ, as Sec. 5.1 says.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from ._ops import Real, clip, sat
 from .fjm import FJMParams, ReferenceKind, f1, f2, reference
@@ -62,8 +62,7 @@ class FJMControllerGains:
         return "linear" if self.kind == "hsmc" else self.sigma
 
 
-@dataclass(frozen=True)
-class FJMControlOutput:
+class FJMControlOutput(NamedTuple):
     """Everything the controller computed at one sample.
 
     Attributes

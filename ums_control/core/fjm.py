@@ -13,7 +13,8 @@ Model (Eq. 48, with the state-space typos of Eq. 49 corrected as SPEC §1 says):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from functools import cached_property
+from typing import Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -53,20 +54,27 @@ class FJMParams:
     J: float = 0.5
     g: float = 9.81
 
-    @property
+    @cached_property
     def input_gain(self) -> float:
         """g(x) = 1/J [1/(kg·m²)] of Eq. 1."""
         return 1.0 / self.J
 
+    @cached_property
+    def coefficients(self) -> tuple[float, float, float, float]:
+        """(K/J, B_m/J, K/I, m g L/I), the coefficients of f1 and f2 (cached)."""
+        return (self.K / self.J, self.B_m / self.J, self.K / self.I, self.m * self.g * self.L / self.I)
+
 
 def f1(x1: Real, x2: Real, x3: Real, p: FJMParams) -> Real:
     """Motor drift f1(x) = (K/J)(x3 - x1) - (B_m/J)·x2 [rad/s²] (Eq. 49)."""
-    return (p.K / p.J) * (x3 - x1) - (p.B_m / p.J) * x2
+    kj, bj, _, _ = p.coefficients
+    return kj * (x3 - x1) - bj * x2
 
 
 def f2(x1: Real, x3: Real, p: FJMParams) -> Real:
     """Link drift f2(x) = (K/I)(x1 - x3) - (m g L/I)·sin x3 [rad/s²] (Eq. 48; SPEC §1)."""
-    return (p.K / p.I) * (x1 - x3) - (p.m * p.g * p.L / p.I) * sin(x3)
+    _, _, ki, mgli = p.coefficients
+    return ki * (x1 - x3) - mgli * sin(x3)
 
 
 def rhs(
@@ -122,8 +130,7 @@ def dynamics(
     return np.stack(np.broadcast_arrays(*out), axis=-1)
 
 
-@dataclass(frozen=True)
-class FJMReference:
+class FJMReference(NamedTuple):
     """Desired trajectory at one time (SPEC §1.1).
 
     ``x1d, x2d, x2d_dot`` for the motor, ``x3d, x4d, x4d_dot`` for the link

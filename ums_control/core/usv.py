@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -150,8 +151,7 @@ class USVControllerGains:
         return self.beta / self.alpha
 
 
-@dataclass(frozen=True)
-class USVControlOutput:
+class USVControlOutput(NamedTuple):
     """Everything the USV controller computed at one sample.
 
     ``tau_u`` [N], ``tau_r`` [N·m] after the limit, ``S1``, ``S2`` (Eqs. 54, 58),

@@ -1,0 +1,246 @@
+"""The ``ums-control`` command line.
+
+Sub-commands: ``simulate``, ``check-gains``, ``tune``, ``report``, ``reproduce``,
+``scenarios`` (pure numpy, no ROS needed) and the ROS 2 ones ``run``, ``replay``,
+``demo``, ``benchmark``, ``reobserve``. Configuration errors print one line naming
+the file and the key and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from .config import ConfigError, available_scenarios, load_scenario
+
+EXIT_USAGE = 2
+
+
+def _write_json(path: str, data: Any) -> None:
+    text = json.dumps(data, indent=2, allow_nan=False)
+    if path == "-":
+        print(text)
+    else:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(text + "\n", encoding="utf-8")
+
+
+def _warn(msgs: Sequence[str]) -> None:
+    for m in msgs:
+        print(f"warning: {m}", file=sys.stderr)
+
+
+# --------------------------------------------------------------------------- simulate
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """``ums-control simulate``: one offline closed-loop run (SPEC §3)."""
+    from .core.simulate import simulate
+    from .report import metrics_json
+
+    sf = load_scenario(args.scenario)
+    _warn(sf.warnings)
+    t0 = time.perf_counter()
+    result = simulate(
+        sf.scenario,
+        duration=args.duration,
+        dt=args.dt,
+        disturbance=args.disturbance,
+        disturbance_scale=args.disturbance_scale,
+        seed=args.seed,
+        progress=not args.quiet and sys.stderr.isatty(),
+    )
+    elapsed = time.perf_counter() - t0
+    metrics = metrics_json(result)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        result.save_npz(args.out)
+    if args.json:
+        _write_json(args.json, metrics)
+    if not args.quiet:
+        n = len(result.signals["t"])
+        print(f"{sf.name}: {n} samples, dt = {result.meta['dt']:g} s, "
+              f"{result.meta['duration']:g} s simulated in {elapsed:.2f} s wall")
+        for key, value in metrics.items():
+            print(f"  {key:28s} {_fmt(value)}")
+        if args.out:
+            print(f"time series: {args.out}")
+    return 0
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return "null" if v is None else str(v)
+
+
+# --------------------------------------------------------------------------- check-gains
+
+
+def cmd_check_gains(args: argparse.Namespace) -> int:
+    """``ums-control check-gains``: SPEC §5 gain analysis."""
+    from .core.analysis import check_gains, render_check_gains
+
+    sf = load_scenario(args.scenario)
+    report = check_gains(sf.scenario)
+    if args.json:
+        _write_json(args.json, report)
+    if args.json != "-":
+        print(f"scenario {sf.name} ({sf.path})")
+        print(render_check_gains(report))
+    return 0
+
+
+# --------------------------------------------------------------------------- tune
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """``ums-control tune``: random gain search over the batch simulator."""
+    from .core.tuning import render_search, search_fjm_gains
+
+    sf = load_scenario(args.scenario)
+    result = search_fjm_gains(
+        sf.scenario,  # type: ignore[arg-type]
+        n_candidates=args.candidates,
+        seed=args.seed,
+        duration=args.duration,
+        progress=not args.quiet,
+    )
+    print(render_search(result))
+    return 0
+
+
+# --------------------------------------------------------------------------- report
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """``ums-control report``: metrics JSON, Table 2-style markdown and the paper's figures."""
+    from .report import report
+
+    labels = args.labels.split(",") if args.labels else None
+    res = report([Path(r) for r in args.runs], Path(args.out), labels=labels)
+    print(f"report written to {Path(args.out).resolve()}")
+    for p in getattr(res, "files", []):
+        print(f"  {p}")
+    return 0
+
+
+# --------------------------------------------------------------------------- reproduce
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """``ums-control reproduce``: the README's reproduction tables, measured."""
+    from .reproduce import reproduction_markdown, update_readme
+
+    text = reproduction_markdown(progress=not args.quiet)
+    if args.readme:
+        update_readme(Path(args.readme), text)
+        print(f"updated {args.readme}")
+    else:
+        print(text)
+    return 0
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    """``ums-control scenarios``: list the scenario names found."""
+    for name in available_scenarios():
+        try:
+            sf = load_scenario(name)
+            print(f"{name:28s} {sf.model}  {sf.path}")
+        except ConfigError as exc:
+            print(f"{name:28s} INVALID: {exc}")
+    return 0
+
+
+# --------------------------------------------------------------------------- parser
+
+
+def _add_run_overrides(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--duration", type=float, help="simulated time T [s]")
+    p.add_argument(
+        "--disturbance", choices=("none", "nominal", "uniform"), help="disturbance (SPEC §1, §2)"
+    )
+    p.add_argument("--disturbance-scale", type=float, help="multiplies every channel")
+    p.add_argument("--seed", type=int, help="seed of the uniform disturbance")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of ``ums-control``."""
+    ap = argparse.ArgumentParser(
+        prog="ums-control",
+        description="Observer-based sliding mode control of underactuated mechanical systems.",
+    )
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("simulate", help="offline closed-loop run of a scenario")
+    p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
+    _add_run_overrides(p)
+    p.add_argument("--dt", type=float, help="sample period [s] (default from the rate)")
+    p.add_argument("--out", help="write the full time series to FILE.npz")
+    p.add_argument("--json", help="write the metrics to FILE (- for stdout)")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("check-gains", help="SPR, sliding-dynamics and boundary-layer checks")
+    p.add_argument("scenario")
+    p.add_argument("--json", help="write the analysis to FILE (- for stdout)")
+    p.set_defaults(func=cmd_check_gains)
+
+    p = sub.add_parser("tune", help="FJM controller gain search (search_fjm_gains)")
+    p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc")
+    p.add_argument("--candidates", type=int, default=256)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--duration", type=float, default=30.0)
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_tune)
+
+    p = sub.add_parser("report", help="metrics, Table 2 and figures from bags or .npz runs")
+    p.add_argument("runs", nargs="+", help="rosbag2 directories or .npz files")
+    p.add_argument("--out", default="out/report", help="output directory")
+    p.add_argument("--labels", help="comma-separated labels, one per run")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("reproduce", help="measure the paper's claims (README tables)")
+    p.add_argument("--readme", help="rewrite the generated section of this README")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("scenarios", help="list the scenario files found")
+    p.set_defaults(func=cmd_scenarios)
+
+    for name, register in _ros_commands():
+        register(sub, name)
+    return ap
+
+
+def _ros_commands() -> list[tuple[str, Callable[[Any, str], None]]]:
+    """ROS sub-commands, registered by their modules (imported lazily at run time)."""
+    try:
+        from .ros_cli import ROS_COMMANDS
+    except ImportError:
+        return []
+    return list(ROS_COMMANDS)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``ums-control`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
