@@ -105,90 +105,273 @@ def _model_params() -> list[ParamSpec]:
     for f in dataclasses.fields(USVParams):
         unit = "kg" if f.name.startswith("m") else "kg/s"
         out.append(
-            ParamSpec(f.name, "float", f.default, f"vessel {f.name} [{unit}] (Sec. 5.2)", _USV,
-                      positive=True)
+            ParamSpec(
+                f.name,
+                "float",
+                f.default,
+                f"vessel {f.name} [{unit}] (Sec. 5.2)",
+                _USV,
+                positive=True,
+            )
         )
     return out
 
 
 SCHEMA: tuple[ParamSpec, ...] = (
-    ParamSpec("model", "str", "fjm", "plant model: fjm | usv", choices=("fjm", "usv"),
-              read_only=True),
-    ParamSpec("rate", "float", 1000.0, "sample rate [Hz]; dt = 1/rate (SPEC §3)", positive=True,
-              read_only=True),
+    ParamSpec(
+        "model", "str", "fjm", "plant model: fjm | usv", choices=("fjm", "usv"), read_only=True
+    ),
+    ParamSpec(
+        "rate",
+        "float",
+        1000.0,
+        "sample rate [Hz]; dt = 1/rate (SPEC §3)",
+        positive=True,
+        read_only=True,
+    ),
     *_model_params(),
-    ParamSpec("path_velocity", "float_array", [1.0, 1.0],
-              "desired straight line (x_d, y_d) = (vx t, vy t) [m/s] (Sec. 5.2)", _USV,
-              length=2, read_only=True),
+    ParamSpec(
+        "path_velocity",
+        "float_array",
+        [1.0, 1.0],
+        "desired straight line (x_d, y_d) = (vx t, vy t) [m/s] (Sec. 5.2)",
+        _USV,
+        length=2,
+        read_only=True,
+    ),
     # plant
-    ParamSpec("mode", "str", "lockstep", "lockstep | realtime (SPEC §7)", sections=_P,
-              choices=("lockstep", "realtime"), read_only=True),
+    ParamSpec(
+        "mode",
+        "str",
+        "lockstep",
+        "lockstep | realtime (SPEC §7)",
+        sections=_P,
+        choices=("lockstep", "realtime"),
+        read_only=True,
+    ),
     ParamSpec("duration", "float", 30.0, "simulated duration T [s]", sections=_P, positive=True),
-    ParamSpec("disturbance", "str", "none", "none | nominal | uniform | replay", sections=_P,
-              choices=DISTURBANCE_KINDS, read_only=True),
-    ParamSpec("disturbance_scale", "float", 1.0, "multiplies every disturbance channel",
-              sections=_P, minimum=0.0),
-    ParamSpec("seed", "int", 0, "seed of the uniform disturbance", sections=_P, minimum=0,
-              read_only=True),
-    ParamSpec("initial_state", "float_array", [0.0, 0.0, 0.0, 0.0],
-              "x(0) = (q_m, dq_m, q_l, dq_l) [rad, rad/s]", _FJM, _P, length=4, read_only=True),
-    ParamSpec("initial_state", "float_array", [2.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-              "s(0) = (x, y, psi, u, v, r) [m, m, rad, m/s, m/s, rad/s]", _USV, _P, length=6,
-              read_only=True),
-    ParamSpec("command_timeout", "float", 0.05,
-              "realtime: apply zero effort when no command for this long [s]", sections=_P,
-              positive=True),
+    ParamSpec(
+        "disturbance",
+        "str",
+        "none",
+        "none | nominal | uniform | replay",
+        sections=_P,
+        choices=DISTURBANCE_KINDS,
+        read_only=True,
+    ),
+    ParamSpec(
+        "disturbance_scale",
+        "float",
+        1.0,
+        "multiplies every disturbance channel",
+        sections=_P,
+        minimum=0.0,
+    ),
+    ParamSpec(
+        "seed", "int", 0, "seed of the uniform disturbance", sections=_P, minimum=0, read_only=True
+    ),
+    ParamSpec(
+        "initial_state",
+        "float_array",
+        [0.0, 0.0, 0.0, 0.0],
+        "x(0) = (q_m, dq_m, q_l, dq_l) [rad, rad/s]",
+        _FJM,
+        _P,
+        length=4,
+        read_only=True,
+    ),
+    ParamSpec(
+        "initial_state",
+        "float_array",
+        [2.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        "s(0) = (x, y, psi, u, v, r) [m, m, rad, m/s, m/s, rad/s]",
+        _USV,
+        _P,
+        length=6,
+        read_only=True,
+    ),
+    ParamSpec(
+        "command_timeout",
+        "float",
+        0.05,
+        "realtime: apply zero effort when no command for this long [s]",
+        sections=_P,
+        positive=True,
+    ),
     # observer
-    ParamSpec("type", "str", "pbsmo", "observer: smo (Eq. 4) | pbsmo (Eqs. 22-24)", _FJM, _O,
-              choices=OBSERVER_KINDS, read_only=True),
-    ParamSpec("eta", "float_array", [0.55, 0.21, 0.44, 0.65], "Luenberger gains eta1..eta4",
-              _FJM, _O, positive=True, length=4),
-    ParamSpec("mu", "float_array", [0.2, 0.88, 0.12, 0.28], "sliding gains mu1..mu4", _FJM, _O,
-              positive=True, length=4),
-    ParamSpec("w_bar", "float_array", [0.3, 0.5], "bounds w_bar1, w_bar2 (Eqs. 14-15)", _FJM, _O,
-              positive=True, length=2),
-    ParamSpec("gamma", "float_array", [0.1, 0.1], "gamma1, gamma2 > 0 (Eqs. 23-24)", _FJM, _O,
-              positive=True, length=2),
-    ParamSpec("r_amplitude", "float_array", [0.1, 0.05],
-              "amplitudes of r1 = a1 sin t, r2 = a2 sin t (Eqs. 23-24)", _FJM, _O, minimum=0.0,
-              length=2),
-    ParamSpec("initial_estimate", "float_array", [0.0, 0.0, 0.0, 0.0],
-              "x_hat(0) [rad, rad/s]", _FJM, _O, length=4),
+    ParamSpec(
+        "type",
+        "str",
+        "pbsmo",
+        "observer: smo (Eq. 4) | pbsmo (Eqs. 22-24)",
+        _FJM,
+        _O,
+        choices=OBSERVER_KINDS,
+        read_only=True,
+    ),
+    ParamSpec(
+        "eta",
+        "float_array",
+        [0.55, 0.21, 0.44, 0.65],
+        "Luenberger gains eta1..eta4",
+        _FJM,
+        _O,
+        positive=True,
+        length=4,
+    ),
+    ParamSpec(
+        "mu",
+        "float_array",
+        [0.2, 0.88, 0.12, 0.28],
+        "sliding gains mu1..mu4",
+        _FJM,
+        _O,
+        positive=True,
+        length=4,
+    ),
+    ParamSpec(
+        "w_bar",
+        "float_array",
+        [0.3, 0.5],
+        "bounds w_bar1, w_bar2 (Eqs. 14-15)",
+        _FJM,
+        _O,
+        positive=True,
+        length=2,
+    ),
+    ParamSpec(
+        "gamma",
+        "float_array",
+        [0.1, 0.1],
+        "gamma1, gamma2 > 0 (Eqs. 23-24)",
+        _FJM,
+        _O,
+        positive=True,
+        length=2,
+    ),
+    ParamSpec(
+        "r_amplitude",
+        "float_array",
+        [0.1, 0.05],
+        "amplitudes of r1 = a1 sin t, r2 = a2 sin t (Eqs. 23-24)",
+        _FJM,
+        _O,
+        minimum=0.0,
+        length=2,
+    ),
+    ParamSpec(
+        "initial_estimate",
+        "float_array",
+        [0.0, 0.0, 0.0, 0.0],
+        "x_hat(0) [rad, rad/s]",
+        _FJM,
+        _O,
+        length=4,
+    ),
     # controller
-    ParamSpec("type", "str", "pbhsmc", "controller: hsmc (Eqs. 29-36) | pbhsmc (Eq. 43)",
-              sections=_C, choices=CONTROLLER_KINDS, read_only=True),
-    ParamSpec("sigma", "str", "tanh", "potential: linear | saturation | tanh (Eqs. 44-47)",
-              sections=_C, choices=SIGMA_KINDS),
-    ParamSpec("reference", "str", "feedforward", "motor reference: feedforward | naive",
-              _FJM, _C, choices=("feedforward", "naive"), read_only=True),
-    ParamSpec("c", "float_array", [4.5, 5.0], "c1, c2 of sigma1(e1), sigma2(e3)", _FJM, _C,
-              positive=True, length=2),
-    ParamSpec("lambda", "float_array", [0.47, 0.15], "lambda1, lambda2", _FJM, _C,
-              positive=True, length=2),
-    ParamSpec("c", "float_array", [1.0, 1.25, 13.0], "c1, c2, c3 (Eqs. 54, 58)", _USV, _C,
-              positive=True, length=3),
-    ParamSpec("lambda", "float_array", [2.0, 1.05, 1.4], "lambda1..lambda3", _USV, _C,
-              positive=True, length=3),
-    ParamSpec("alpha", "float", 7.2, "weight alpha of s1 in S (Eq. 41 / 54)", sections=_C,
-              positive=True),
-    ParamSpec("beta", "float", 3.8, "weight beta of s2 in S (Eq. 41 / 54)", sections=_C,
-              positive=True),
+    ParamSpec(
+        "type",
+        "str",
+        "pbhsmc",
+        "controller: hsmc (Eqs. 29-36) | pbhsmc (Eq. 43)",
+        sections=_C,
+        choices=CONTROLLER_KINDS,
+        read_only=True,
+    ),
+    ParamSpec(
+        "sigma",
+        "str",
+        "tanh",
+        "potential: linear | saturation | tanh (Eqs. 44-47)",
+        sections=_C,
+        choices=SIGMA_KINDS,
+    ),
+    ParamSpec(
+        "reference",
+        "str",
+        "feedforward",
+        "motor reference: feedforward | naive",
+        _FJM,
+        _C,
+        choices=("feedforward", "naive"),
+        read_only=True,
+    ),
+    ParamSpec(
+        "c",
+        "float_array",
+        [4.5, 5.0],
+        "c1, c2 of sigma1(e1), sigma2(e3)",
+        _FJM,
+        _C,
+        positive=True,
+        length=2,
+    ),
+    ParamSpec(
+        "lambda",
+        "float_array",
+        [0.47, 0.15],
+        "lambda1, lambda2",
+        _FJM,
+        _C,
+        positive=True,
+        length=2,
+    ),
+    ParamSpec(
+        "c",
+        "float_array",
+        [1.0, 1.25, 13.0],
+        "c1, c2, c3 (Eqs. 54, 58)",
+        _USV,
+        _C,
+        positive=True,
+        length=3,
+    ),
+    ParamSpec(
+        "lambda",
+        "float_array",
+        [2.0, 1.05, 1.4],
+        "lambda1..lambda3",
+        _USV,
+        _C,
+        positive=True,
+        length=3,
+    ),
+    ParamSpec(
+        "alpha", "float", 7.2, "weight alpha of s1 in S (Eq. 41 / 54)", sections=_C, positive=True
+    ),
+    ParamSpec(
+        "beta", "float", 3.8, "weight beta of s2 in S (Eq. 41 / 54)", sections=_C, positive=True
+    ),
     ParamSpec("k1", "float", 1.15, "switching gain k1", sections=_C, positive=True),
     ParamSpec("k2", "float", 1.0, "reaching gain k2", sections=_C, positive=True),
-    ParamSpec("k3", "float", 0.001, "switching gain k3 of tau_u (Eq. 60)", _USV, _C,
-              positive=True),
-    ParamSpec("k4", "float", 100.0, "reaching gain k4 of tau_u (Eq. 60)", _USV, _C,
-              positive=True),
-    ParamSpec("phi", "float", 0.1, "boundary-layer width phi of sat(S/phi)", sections=_C,
-              positive=True),
-    ParamSpec("effort_limit", "float", 0.0, "clamp |u| <= limit [N m]; 0 disables", _FJM, _C,
-              minimum=0.0),
-    ParamSpec("effort_limit", "float_array", [0.0, 0.0],
-              "clamp |tau_u| <= limit[0] [N], |tau_r| <= limit[1] [N m]; 0 disables", _USV, _C,
-              minimum=0.0, length=2),
-    ParamSpec("watchdog_timeout", "float", 0.1,
-              "zero effort when no fresh estimate/measurement for this long [s]", sections=_C,
-              positive=True),
+    ParamSpec(
+        "k3", "float", 0.001, "switching gain k3 of tau_u (Eq. 60)", _USV, _C, positive=True
+    ),
+    ParamSpec("k4", "float", 100.0, "reaching gain k4 of tau_u (Eq. 60)", _USV, _C, positive=True),
+    ParamSpec(
+        "phi", "float", 0.1, "boundary-layer width phi of sat(S/phi)", sections=_C, positive=True
+    ),
+    ParamSpec(
+        "effort_limit", "float", 0.0, "clamp |u| <= limit [N m]; 0 disables", _FJM, _C, minimum=0.0
+    ),
+    ParamSpec(
+        "effort_limit",
+        "float_array",
+        [0.0, 0.0],
+        "clamp |tau_u| <= limit[0] [N], |tau_r| <= limit[1] [N m]; 0 disables",
+        _USV,
+        _C,
+        minimum=0.0,
+        length=2,
+    ),
+    ParamSpec(
+        "watchdog_timeout",
+        "float",
+        0.1,
+        "zero effort when no fresh estimate/measurement for this long [s]",
+        sections=_C,
+        positive=True,
+    ),
 )
 
 
@@ -288,11 +471,11 @@ def observer_gains(v: Mapping[str, Any]) -> ObserverGains:
     """ObserverGains from a validated observer section."""
     return ObserverGains(
         kind=v["type"],
-        eta=tuple(v["eta"]),  # type: ignore[arg-type]
-        mu=tuple(v["mu"]),  # type: ignore[arg-type]
-        w_bar=tuple(v["w_bar"]),  # type: ignore[arg-type]
-        gamma=tuple(v["gamma"]),  # type: ignore[arg-type]
-        r_amplitude=tuple(v["r_amplitude"]),  # type: ignore[arg-type]
+        eta=tuple(v["eta"]),
+        mu=tuple(v["mu"]),
+        w_bar=tuple(v["w_bar"]),
+        gamma=tuple(v["gamma"]),
+        r_amplitude=tuple(v["r_amplitude"]),
     )
 
 
@@ -301,8 +484,8 @@ def fjm_controller_gains(v: Mapping[str, Any], where: str = "controller") -> FJM
     return FJMControllerGains(
         kind=v["type"],
         sigma=v["sigma"],
-        c=tuple(v["c"]),  # type: ignore[arg-type]
-        lam=tuple(v["lambda"]),  # type: ignore[arg-type]
+        c=tuple(v["c"]),
+        lam=tuple(v["lambda"]),
         alpha=v["alpha"],
         beta=v["beta"],
         k1=v["k1"],
@@ -320,8 +503,8 @@ def usv_controller_gains(v: Mapping[str, Any], where: str = "controller") -> USV
     lim = v["effort_limit"]
     return USVControllerGains(
         sigma=v["sigma"],
-        c=tuple(v["c"]),  # type: ignore[arg-type]
-        lam=tuple(v["lambda"]),  # type: ignore[arg-type]
+        c=tuple(v["c"]),
+        lam=tuple(v["lambda"]),
         alpha=v["alpha"],
         beta=v["beta"],
         k1=v["k1"],
@@ -557,8 +740,8 @@ def scenario_from_sections(
             params=_fjm_params(plant),
             observer=og,
             controller=fjm_controller_gains(ctl, f"{source}: controller"),
-            initial_state=x0,  # type: ignore[arg-type]
-            initial_estimate=xh0,  # type: ignore[arg-type]
+            initial_state=x0,
+            initial_estimate=xh0,
             run=run,
         )
         return scn, spr_warnings(og)
@@ -570,7 +753,7 @@ def scenario_from_sections(
         name=name,
         params=_usv_params(plant),
         controller=usv_controller_gains(ctl, f"{source}: controller"),
-        initial_state=s0,  # type: ignore[arg-type]
+        initial_state=s0,
         path=LinePath(vx, vy),
         run=run,
     )

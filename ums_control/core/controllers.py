@@ -121,13 +121,16 @@ def fjm_control(
         z1 = sigma_slope(e1, c1, l1, kind)
         z2 = sigma_slope(e3, c2, l2, kind)
         ba = gains.beta / gains.alpha
-        u_raw = -(
-            (f1h - r.x2d_dot)
-            + ba * (f2h - r.x4d_dot)
-            + z1 * e2
-            + ba * z2 * e4
-            + (gains.k1 + gains.k2) * sw
-        ) / g
+        u_raw = (
+            -(
+                (f1h - r.x2d_dot)
+                + ba * (f2h - r.x4d_dot)
+                + z1 * e2
+                + ba * z2 * e4
+                + (gains.k1 + gains.k2) * sw
+            )
+            / g
+        )
     elif gains.kind == "hsmc":
         u_raw = -(
             gains.alpha * (f1h - r.x2d_dot + c1 * e2)
@@ -139,9 +142,7 @@ def fjm_control(
         raise ValueError(f"unknown controller kind {gains.kind!r}")
     lim = gains.effort_limit
     u = clip(u_raw, -lim, lim) if _positive(lim) else u_raw
-    return FJMControlOutput(
-        u, u_raw, S, s1, s2, (e1, e2, e3, e4), (r.x1d, r.x2d, r.x3d, r.x4d)
-    )
+    return FJMControlOutput(u, u_raw, S, s1, s2, (e1, e2, e3, e4), (r.x1d, r.x2d, r.x3d, r.x4d))
 
 
 def _positive(v: Real) -> bool:

@@ -84,7 +84,8 @@ class UniformHeld:
         self.channels = channels
         self.scale = float(scale)
         self._batched = not isinstance(seed, (int, np.integer))
-        self._seeds = [int(s) for s in (seed if self._batched else [seed])]  # type: ignore[union-attr]
+        seeds: Sequence[int] = [int(seed)] if isinstance(seed, (int, np.integer)) else seed
+        self._seeds = [int(s) for s in seeds]
         self._block = int(block)
         self._reset()
 
@@ -105,7 +106,7 @@ class UniformHeld:
         while k >= self._start + self._block:
             self._start += self._block
             self._buf = self._draw()
-        row = self._buf[k - self._start]
+        row: npt.NDArray[np.float64] = self._buf[k - self._start]
         return row if self._batched else row[0]
 
     def value(self, t: float, k: int) -> tuple[Real, ...]:

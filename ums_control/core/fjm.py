@@ -62,7 +62,12 @@ class FJMParams:
     @cached_property
     def coefficients(self) -> tuple[float, float, float, float]:
         """(K/J, B_m/J, K/I, m g L/I), the coefficients of f1 and f2 (cached)."""
-        return (self.K / self.J, self.B_m / self.J, self.K / self.I, self.m * self.g * self.L / self.I)
+        return (
+            self.K / self.J,
+            self.B_m / self.J,
+            self.K / self.I,
+            self.m * self.g * self.L / self.I,
+        )
 
 
 def f1(x1: Real, x2: Real, x3: Real, p: FJMParams) -> Real:

@@ -170,7 +170,9 @@ def usv_metrics(
     }
 
 
-def metrics_for(model: str, signals: Mapping[str, Array], meta: Mapping[str, Any]) -> dict[str, Any]:
+def metrics_for(
+    model: str, signals: Mapping[str, Array], meta: Mapping[str, Any]
+) -> dict[str, Any]:
     """Metrics of a run given its model and meta (``controller.phi`` / ``psi_d``)."""
     if model == "fjm":
         ctl = meta.get("controller", {})

@@ -10,7 +10,7 @@ Three kinds (SPEC §1.3):
 
 from __future__ import annotations
 
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 from ._ops import Real, clip, tanh, where
 
@@ -45,7 +45,8 @@ def sigma_slope(e: Real, c: Real, lam: Real, kind: SigmaKind) -> Real:
         return c + 0.0 * e
     if kind == "saturation":
         ce = c * e
-        return where(abs(ce) < lam, c + 0.0 * e, 0.0 * e)
+        inside: Any = abs(ce) < lam  # type: ignore[operator]
+        return where(inside, c + 0.0 * e, 0.0 * e)
     if kind == "tanh":
         th = tanh(lam * e)
         return c * lam * (1.0 - th * th)

@@ -53,8 +53,8 @@ class FJMScenario:
     params: FJMParams = field(default_factory=FJMParams)
     observer: ObserverGains = field(default_factory=ObserverGains)
     controller: FJMControllerGains = field(default_factory=FJMControllerGains)
-    initial_state: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    initial_estimate: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    initial_state: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+    initial_estimate: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
     run: RunSettings = field(default_factory=RunSettings)
     model: Model = "fjm"
 
@@ -66,7 +66,7 @@ class USVScenario:
     name: str = "usv"
     params: USVParams = field(default_factory=USVParams)
     controller: USVControllerGains = field(default_factory=USVControllerGains)
-    initial_state: tuple[float, float, float, float, float, float] = (2.0, 0, 0, 0, 0, 0)
+    initial_state: tuple[float, ...] = (2.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     path: LinePath = field(default_factory=LinePath)
     run: RunSettings = field(default_factory=lambda: RunSettings(duration=100.0))
     model: Model = "usv"

@@ -45,6 +45,8 @@ FJM_REFERENCE_NAMES = tuple(f"{n}_ref" for n in FJM_STATE_NAMES)
 USV_STATE_NAMES = ("x", "y", "psi", "surge", "sway", "yaw_rate")
 
 T = TypeVar("T")
+Signal = npt.NDArray[Any]
+"""A recorded signal: shape (N+1,) or (N+1, B)."""
 
 
 class FJMPlant:
@@ -138,16 +140,17 @@ class SimResult:
     """
 
     model: str
-    signals: dict[str, npt.NDArray[np.float64]]
+    signals: dict[str, Signal]
     meta: dict[str, Any] = field(default_factory=dict)
 
-    def __getitem__(self, name: str) -> npt.NDArray[np.float64]:
+    def __getitem__(self, name: str) -> Signal:
         return self.signals[name]
 
     def save_npz(self, path: str | Path) -> None:
         """Write every signal and a JSON ``meta`` entry to an .npz file."""
         meta = json.dumps({"model": self.model, **self.meta}, default=_json_default)
-        np.savez_compressed(Path(path), meta=np.array(meta), **self.signals)
+        arrays: dict[str, Any] = {"meta": np.array(meta), **self.signals}
+        np.savez_compressed(Path(path), **arrays)
 
     @classmethod
     def load_npz(cls, path: str | Path) -> SimResult:
@@ -241,14 +244,14 @@ def _initial(values: Sequence[float], batch: int | None) -> list[Real]:
     return [np.full(batch, float(v)) for v in values]
 
 
-def _columns(rows: list[Any], batch: int | None) -> npt.NDArray[np.float64]:
+def _columns(rows: list[Any], batch: int | None) -> Signal:
     """Rows of component tuples -> array (N+1, ncols) or (N+1, ncols, B)."""
     if batch is None:
         return np.asarray(rows, dtype=float)
     return np.asarray([[np.broadcast_to(c, (batch,)) for c in row] for row in rows], dtype=float)
 
 
-def _series(rows: list[Any], batch: int | None) -> npt.NDArray[np.float64]:
+def _series(rows: list[Any], batch: int | None) -> Signal:
     """Rows of scalars -> array (N+1,) or (N+1, B)."""
     if batch is None:
         return np.asarray(rows, dtype=float)
@@ -282,8 +285,7 @@ def run_fjm(
     plant = FJMPlant(p, dist, _initial(scenario.initial_state, batch), dt)
     obs = FJMObserver(obs_g, p, _initial(scenario.initial_estimate, batch), dt)
     rec: dict[str, list[Any]] = {
-        k: []
-        for k in ("x", "xh", "ref", "u", "u_raw", "S", "s1", "s2", "d")
+        k: [] for k in ("x", "xh", "ref", "u", "u_raw", "S", "s1", "s2", "d")
     }
     bar = _progress(n + 1, progress, scenario.name)
     for k in range(n + 1):
@@ -308,7 +310,7 @@ def run_fjm(
         plant.advance(out.u, k)
     if bar is not None:
         bar.close()
-    sig: dict[str, npt.NDArray[np.float64]] = {"t": np.arange(n + 1) * dt}
+    sig: dict[str, Signal] = {"t": np.arange(n + 1) * dt}
     groups = {
         "x": FJM_STATE_NAMES,
         "xh": FJM_ESTIMATE_NAMES,
@@ -373,7 +375,7 @@ def run_usv(
     if bar is not None:
         bar.close()
     t_arr = np.arange(n + 1) * dt
-    sig: dict[str, npt.NDArray[np.float64]] = {"t": t_arr}
+    sig: dict[str, Signal] = {"t": t_arr}
     groups = {
         "s": USV_STATE_NAMES,
         "tau": ("tau_u", "tau_r"),
@@ -427,9 +429,7 @@ def simulate(
     """
     run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, seed)
     if isinstance(scenario, FJMScenario):
-        return run_fjm(
-            scenario, run, disturbance_sequence=disturbance_sequence, progress=progress
-        )
+        return run_fjm(scenario, run, disturbance_sequence=disturbance_sequence, progress=progress)
     return run_usv(scenario, run, disturbance_sequence=disturbance_sequence, progress=progress)
 
 
@@ -462,7 +462,7 @@ def simulate_batch(
     run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, None)
     seed_list = list(seeds) if seeds is not None else [run.seed] * b
     if isinstance(scenario, FJMScenario):
-        ctl = stack_dataclasses(list(controllers)) if controllers else None  # type: ignore[arg-type]
+        ctl = stack_dataclasses(list(controllers)) if controllers else None
         obs = stack_dataclasses(list(observers)) if observers else None
         return run_fjm(
             scenario,
@@ -473,7 +473,7 @@ def simulate_batch(
             batch=b,
             progress=progress,
         )
-    uctl = stack_dataclasses(list(controllers)) if controllers else None  # type: ignore[arg-type]
+    uctl = stack_dataclasses(list(controllers)) if controllers else None
     return run_usv(
         scenario,
         run,
@@ -491,4 +491,3 @@ def map_runs(fn: Callable[[SimResult], T], result: SimResult) -> list[T]:
     if first is None:
         return [fn(result)]
     return [fn(result.select(i)) for i in range(first.shape[1])]
-

@@ -204,10 +204,16 @@ def usv_control(
     zeta2 = sigma_slope(z3e, c2, l2, kind)
     zeta3 = sigma_slope(z1e, c3, l3, kind)
     Fr = ((p.m11 - p.m22) / p.m33) * u * v - (p.d33 / p.m33) * r
-    A = a * (
-        (-(p.m11 / p.m22) * u * r - (p.d22 / p.m22) * v) - (u + z2 * r) * r - z2d_ddot
-        + zeta1 * z2e_dot
-    ) + b * zeta2 * z3e_dot  # − β ψ̈_d, and ψ̈_d = 0 on a straight line
+    A = (
+        a
+        * (
+            (-(p.m11 / p.m22) * u * r - (p.d22 / p.m22) * v)
+            - (u + z2 * r) * r
+            - z2d_ddot
+            + zeta1 * z2e_dot
+        )
+        + b * zeta2 * z3e_dot
+    )  # − β ψ̈_d, and ψ̈_d = 0 on a straight line
     tau_r_raw = p.m33 / (a * z1 - b) * (A + gains.k2 * S1 + gains.k1 * sat(S1 / gains.phi)) - (
         p.m33 * Fr
     )
