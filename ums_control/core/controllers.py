@@ -11,7 +11,7 @@ from typing import Literal, NamedTuple
 
 from ._ops import Real, clip, sat
 from .fjm import FJMParams, ReferenceKind, f1, f2, reference
-from .potentials import SigmaKind, sigma, sigma_slope
+from .potentials import SigmaKind, sigma_with_slope
 
 ControllerKind = Literal["hsmc", "pbhsmc"]
 CONTROLLER_KINDS: tuple[str, ...] = ("hsmc", "pbhsmc")
@@ -110,16 +110,16 @@ def fjm_control(
     kind = gains.effective_sigma
     c1, c2 = gains.c
     l1, l2 = gains.lam
-    s1 = e2 + sigma(e1, c1, l1, kind)
-    s2 = e4 + sigma(e3, c2, l2, kind)
+    sig1, z1 = sigma_with_slope(e1, c1, l1, kind)
+    sig2, z2 = sigma_with_slope(e3, c2, l2, kind)
+    s1 = e2 + sig1
+    s2 = e4 + sig2
     S = gains.alpha * s1 + gains.beta * s2
     f1h = f1(x1, x2, x3, p)
     f2h = f2(x1, x3, p)
     g = p.input_gain
     sw = sat(S / gains.phi)
     if gains.kind == "pbhsmc":
-        z1 = sigma_slope(e1, c1, l1, kind)
-        z2 = sigma_slope(e3, c2, l2, kind)
         ba = gains.beta / gains.alpha
         u_raw = (
             -(

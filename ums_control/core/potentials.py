@@ -51,3 +51,11 @@ def sigma_slope(e: Real, c: Real, lam: Real, kind: SigmaKind) -> Real:
         th = tanh(lam * e)
         return c * lam * (1.0 - th * th)
     raise ValueError(f"unknown sigma kind {kind!r}; expected one of {SIGMA_KINDS}")
+
+
+def sigma_with_slope(e: Real, c: Real, lam: Real, kind: SigmaKind) -> tuple[Real, Real]:
+    """(σ(e), ζ(e)) at once, one tanh for both (equals :func:`sigma`, :func:`sigma_slope`)."""
+    if kind == "tanh":
+        th = tanh(lam * e)
+        return c * th, c * lam * (1.0 - th * th)
+    return sigma(e, c, lam, kind), sigma_slope(e, c, lam, kind)

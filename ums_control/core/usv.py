@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._ops import Real, cos, sat, sin
-from .potentials import SigmaKind, sigma, sigma_slope
+from .potentials import SigmaKind, sigma_with_slope
 
 
 @dataclass(frozen=True)
@@ -198,11 +198,11 @@ def usv_control(
     kind = gains.sigma
     (c1, c2, c3), (l1, l2, l3) = gains.c, gains.lam
     a, b = gains.alpha, gains.beta
-    S1 = a * (z2e_dot + sigma(z2e, c1, l1, kind)) + b * (z3e_dot + sigma(z3e, c2, l2, kind))
-    S2 = z1e_dot + sigma(z1e, c3, l3, kind)
-    zeta1 = sigma_slope(z2e, c1, l1, kind)
-    zeta2 = sigma_slope(z3e, c2, l2, kind)
-    zeta3 = sigma_slope(z1e, c3, l3, kind)
+    sig1, zeta1 = sigma_with_slope(z2e, c1, l1, kind)
+    sig2, zeta2 = sigma_with_slope(z3e, c2, l2, kind)
+    sig3, zeta3 = sigma_with_slope(z1e, c3, l3, kind)
+    S1 = a * (z2e_dot + sig1) + b * (z3e_dot + sig2)
+    S2 = z1e_dot + sig3
     Fr = ((p.m11 - p.m22) / p.m33) * u * v - (p.d33 / p.m33) * r
     A = (
         a

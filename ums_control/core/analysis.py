@@ -1,0 +1,562 @@
+"""Gain analysis beyond the paper (SPEC §5): SPR, sliding dynamics, boundary layer, USV.
+
+Every function returns a plain, JSON-ready ``dict`` (floats, ints, bools, strings,
+lists, ``None``); :func:`render_check_gains` turns the combined report of
+:func:`check_gains` into a person-readable explanation.
+
+* :func:`spr_analysis` — Lemma 3 (0 < μ2 < μ1 η1, 0 < μ4 < μ3 η3) and the minimum of
+  Re H_i(jω) for H1 = (μ1 s + μ2)/(s² + η1 s + η2), H2 = (μ3 s + μ4)/(s² + η3 s + η4),
+  computed exactly (stationary points of a rational function of ω²).
+* :func:`sliding_dynamics` — the FJM's linearised (frozen-time) dynamics on S = 0
+  about the feed-forward reference, (s + a)(s² + K/I + G) + (K/I)(β/α)(s + b) = 0,
+  G = (m g L/I) cos x3d, a = σ1′(0), b = σ2′(0), over the range of G the reference visits.
+* :func:`boundary_layer` — the sampled reaching law inside |S| < φ.
+* :func:`usv_analysis` — the singular horizon z1 = β/α of Eq. 55 and when the
+  reference reaches it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .controllers import FJMControllerGains
+from .fjm import FJMParams, link_reference
+from .observers import ObserverGains
+from .potentials import sigma_slope
+from .scenario import FJMScenario, Scenario, USVScenario
+from .usv import USVControllerGains
+
+DEFAULT_DT = 1e-3
+"""Sample period used when none is given [s] (SPEC §3)."""
+
+REFERENCE_PERIOD = 4.0 * math.pi
+"""Period of x3d = 0.5 sin t + sin 0.5t [s]."""
+
+__all__ = [
+    "boundary_layer",
+    "check_gains",
+    "re_h",
+    "render_check_gains",
+    "sliding_dynamics",
+    "sliding_polynomial",
+    "spr_analysis",
+    "usv_analysis",
+    "usv_boundary_layer",
+]
+
+
+# --------------------------------------------------------------------------- SPR (Lemma 3)
+
+
+def re_h(mu_a: float, mu_b: float, eta_a: float, eta_b: float, omega: Any) -> Any:
+    """Re H(jω) of H(s) = (μa s + μb)/(s² + ηa s + ηb).
+
+    Re H(jω) = (μb ηb + (μa ηa − μb) ω²) / ((ηb − ω²)² + (ηa ω)²).
+    """
+    w2 = np.asarray(omega, dtype=float) ** 2
+    num = mu_b * eta_b + (mu_a * eta_a - mu_b) * w2
+    den = (eta_b - w2) ** 2 + (eta_a * eta_a) * w2
+    return num / den
+
+
+def _min_re_h(
+    mu_a: float, mu_b: float, eta_a: float, eta_b: float, omega_max: float
+) -> tuple[float, float]:
+    """Exact minimum of Re H(jω) over ω ∈ [0, omega_max] and the ω where it occurs.
+
+    With x = ω², Re H = (p + q x)/D(x), p = μb ηb, q = μa ηa − μb,
+    D = x² + (ηa² − 2ηb) x + ηb². Its stationary points solve
+    q x² + 2 p x − (q ηb² − p (ηa² − 2 ηb)) = 0, so the minimum is at x = 0, at
+    x = omega_max² or at a root of that quadratic.
+    """
+    p = mu_b * eta_b
+    q = mu_a * eta_a - mu_b
+    r = q * eta_b * eta_b - p * (eta_a * eta_a - 2.0 * eta_b)
+    xmax = omega_max * omega_max
+    cands = [0.0, xmax]
+    if q != 0.0:
+        disc = p * p + q * r
+        if disc >= 0.0:
+            sq = math.sqrt(disc)
+            cands += [(-p + sq) / q, (-p - sq) / q]
+    elif p != 0.0:
+        cands.append(r / (2.0 * p))
+    xs = [x for x in cands if 0.0 <= x <= xmax and math.isfinite(x)]
+    vals = [float(re_h(mu_a, mu_b, eta_a, eta_b, math.sqrt(x))) for x in xs]
+    i = int(np.argmin(vals))
+    return vals[i], math.sqrt(xs[i])
+
+
+def spr_analysis(gains: ObserverGains, *, dt: float = DEFAULT_DT) -> dict[str, Any]:
+    """Lemma 3 (SPR) check of the observer gains and min over ω of Re H_i(jω).
+
+    Parameters
+    ----------
+    gains : ObserverGains
+    dt : float
+        Sample period [s]; the minimum of Re H is taken over ω ∈ [0, π/dt] (up to the
+        Nyquist frequency: faster components do not exist in the sampled observer).
+        For an SPR H the infimum over *all* ω is 0, approached as ω → ∞ where
+        Re H ≈ (μ1 η1 − μ2)/ω², so the finite band is what makes the minimum a useful
+        positive number; its sign is that of the exact condition for any gain set
+        whose zero crossing ω0 = sqrt(μ2 η2/(μ2 − μ1 η1)) lies below π/dt.
+
+    Returns
+    -------
+    dict
+        ``satisfied`` (Lemma 3 holds for both channels), ``margins``
+        [μ1 η1 − μ2, μ3 η3 − μ4] (> 0 required; also lim ω² Re H_i(jω)), ``channels``
+        (per-channel satisfied), ``min_re_h`` and ``omega_at_min`` [rad/s],
+        ``hurwitz`` (denominators s² + η1 s + η2, s² + η3 s + η4 Hurwitz: η > 0),
+        ``omega_max``, ``conditions`` (text), ``applies_to`` (Lemma 3 is the PBSMO's
+        condition; for the SMO it is shown for comparison).
+    """
+    m1, m2, m3, m4 = (float(v) for v in gains.mu)
+    e1, e2, e3, e4 = (float(v) for v in gains.eta)
+    omega_max = math.pi / dt
+    chans = [(m1, m2, e1, e2), (m3, m4, e3, e4)]
+    margins = [ma * ea - mb for ma, mb, ea, _ in chans]
+    per = [mb > 0.0 and mb < ma * ea for ma, mb, ea, _ in chans]
+    mins = [_min_re_h(ma, mb, ea, eb, omega_max) for ma, mb, ea, eb in chans]
+    hurwitz = [ea > 0.0 and eb > 0.0 for _, _, ea, eb in chans]
+    zero_cross: list[float | None] = []
+    for ma, mb, ea, eb in chans:
+        q = ma * ea - mb
+        zero_cross.append(math.sqrt(mb * eb / -q) if q < 0.0 and mb * eb > 0.0 else None)
+    return {
+        "satisfied": bool(all(per)),
+        "channels": [bool(v) for v in per],
+        "margins": margins,
+        "conditions": [
+            f"0 < mu2 < mu1*eta1: 0 < {m2:g} < {m1 * e1:.6g}",
+            f"0 < mu4 < mu3*eta3: 0 < {m4:g} < {m3 * e3:.6g}",
+        ],
+        "min_re_h": [v for v, _ in mins],
+        "omega_at_min": [w for _, w in mins],
+        "re_h_zero_crossing": zero_cross,
+        "omega_max": omega_max,
+        "hurwitz": [bool(v) for v in hurwitz],
+        "observer": str(gains.kind),
+        "applies_to": (
+            "Lemma 3 is the PBSMO's condition"
+            if gains.kind == "pbsmo"
+            else "Lemma 3 is the PBSMO's condition; shown for the SMO for comparison"
+        ),
+    }
+
+
+# --------------------------------------------------------------------------- sliding dynamics
+
+
+def sliding_polynomial(a: float, b: float, k_over_i: float, ratio: float, G: float) -> list[float]:
+    """Coefficients (highest power first) of (s + a)(s² + K/I + G) + (K/I)(β/α)(s + b).
+
+    = s³ + a s² + (w + κ) s + (a w + κ b) with w = K/I + G, κ = (K/I)(β/α).
+    """
+    w = k_over_i + G
+    kap = k_over_i * ratio
+    return [1.0, a, w + kap, a * w + kap * b]
+
+
+def _max_real_parts(
+    a: float, b: float, k_over_i: float, ratio: float, G: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """Largest real part of the roots of the sliding polynomial for each G (vectorised).
+
+    Eigenvalues of the companion matrices of s³ + a s² + (w + κ) s + (a w + κ b).
+    """
+    w = k_over_i + G
+    kap = k_over_i * ratio
+    comp = np.zeros((G.shape[0], 3, 3))
+    comp[:, 0, 0] = -a
+    comp[:, 0, 1] = -(w + kap)
+    comp[:, 0, 2] = -(a * w + kap * b)
+    comp[:, 1, 0] = 1.0
+    comp[:, 2, 1] = 1.0
+    out: npt.NDArray[np.float64] = np.linalg.eigvals(comp).real.max(axis=1)
+    return out
+
+
+def _routh_vector(
+    a: float, b: float, k_over_i: float, ratio: float, G: npt.NDArray[np.float64]
+) -> npt.NDArray[np.bool_]:
+    """Routh–Hurwitz of the sliding polynomial for each G."""
+    w = k_over_i + G
+    kap = k_over_i * ratio
+    p1 = w + kap
+    p0 = a * w + kap * b
+    out: npt.NDArray[np.bool_] = (a > 0.0) & (p0 > 0.0) & (a * p1 > p0)
+    return out
+
+
+def sliding_dynamics(scenario: FJMScenario, *, samples: int = 4001) -> dict[str, Any]:
+    """Linearised FJM dynamics on S = 0 about the feed-forward reference (SPEC §5).
+
+    On S = α s1 + β s2 = 0 with true states, s1 = ė1 + σ1(e1), s2 = ė3 + σ2(e3), and
+    the link linearised about x3d, ë3 = (K/I)(e1 − e3) − G e3, G = (m g L/I) cos x3d:
+
+        (s + a)(s² + K/I + G) + (K/I)(β/α)(s + b) = 0,  a = σ1′(0), b = σ2′(0).
+
+    G is frozen at each x3d sampled over one period (0..4π) of the reference; the
+    roots are reported over that range. Frozen-time stability is the usual
+    engineering check; it does not by itself prove stability of the time-varying
+    system (G varies slowly compared with the decay rates of interest).
+
+    Routh: s³ + a s² + (w + κ) s + (a w + κ b), w = K/I + G, κ = (K/I)(β/α), is
+    Hurwitz iff a > 0, a w + κ b > 0 and a(w + κ) > a w + κ b ⇔ κ(a − b) > 0.
+    So "stable iff a > b" is exact when a > 0, β/α > 0 and a w + κ b > 0 (true
+    whenever b ≥ 0 and w = K/I + G > 0, i.e. for any positive gains as long as
+    K/I + (m g L/I) cos x3d > 0); otherwise the extra condition is reported.
+
+    Returns
+    -------
+    dict
+        ``a``, ``b`` (σ′(0) for the scenario's effective σ), ``beta_over_alpha``,
+        ``k_over_i``, ``G_range`` [min, max] [1/s²], ``x3d_range`` [rad],
+        ``roots`` {"G_min": [[re, im], ...], "G_max": [...]}, ``stable`` (all roots
+        Re < 0 over the range), ``max_real_part`` [1/s], ``slowest_decay_rate``
+        (= −max_real_part), ``G_at_max_real_part``, ``routh_condition`` "a > b",
+        ``routh_a_gt_b``, ``routh_exact`` (the extra conditions hold, so a > b ⇔
+        stable), ``routh_extra_conditions`` (text), ``routh_stable`` (full
+        Routh–Hurwitz over the range, equal to ``stable`` up to round-off),
+        ``sigma``, ``characteristic_polynomial``.
+    """
+    p: FJMParams = scenario.params
+    g: FJMControllerGains = scenario.controller
+    kind = g.effective_sigma
+    c1, c2 = (float(v) for v in g.c)
+    l1, l2 = (float(v) for v in g.lam)
+    a = float(sigma_slope(0.0, c1, l1, kind))
+    b = float(sigma_slope(0.0, c2, l2, kind))
+    alpha, beta = float(g.alpha), float(g.beta)
+    ratio = beta / alpha
+    k_over_i = p.K / p.I
+    mgl_i = p.m * p.g * p.L / p.I
+    t = np.linspace(0.0, REFERENCE_PERIOD, samples)
+    x3d = np.asarray(link_reference(t)[0], dtype=float)
+    G_all = mgl_i * np.cos(x3d)
+    G_sorted = np.sort(G_all)
+    max_re_all = _max_real_parts(a, b, k_over_i, ratio, G_sorted)
+    i_max = int(np.argmax(max_re_all))
+    max_re = float(max_re_all[i_max])
+    g_at_max = float(G_sorted[i_max])
+    routh_all = bool(np.all(_routh_vector(a, b, k_over_i, ratio, G_sorted)))
+    g_min, g_max = float(G_sorted[0]), float(G_sorted[-1])
+
+    def pairs(G: float) -> list[list[float]]:
+        r = np.roots(sliding_polynomial(a, b, k_over_i, ratio, G))
+        r = r[np.lexsort((r.imag, r.real))]
+        return [[float(z.real), float(z.imag)] for z in r]
+
+    kap = k_over_i * ratio
+    w_min = k_over_i + g_min
+    extra_ok = a > 0.0 and kap > 0.0 and a * w_min + kap * b > 0.0
+    return {
+        "sigma": str(kind),
+        "a": a,
+        "b": b,
+        "beta_over_alpha": ratio,
+        "k_over_i": k_over_i,
+        "characteristic_polynomial": "(s + a)(s^2 + K/I + G) + (K/I)(beta/alpha)(s + b)",
+        "G_range": [g_min, g_max],
+        "x3d_range": [float(x3d.min()), float(x3d.max())],
+        "roots": {"G_min": pairs(g_min), "G_max": pairs(g_max)},
+        "stable": bool(max_re < 0.0),
+        "max_real_part": max_re,
+        "slowest_decay_rate": -max_re,
+        "G_at_max_real_part": g_at_max,
+        "routh_condition": f"a > b: {a:.6g} > {b:.6g}",
+        "routh_a_gt_b": bool(a > b),
+        "routh_exact": bool(extra_ok),
+        "routh_extra_conditions": (
+            "a > b is exact here: a > 0, beta/alpha > 0 and a(K/I + G) + (K/I)(beta/alpha) b > 0"
+            " over the range"
+            if extra_ok
+            else "a > b is NOT sufficient here: needs a > 0, beta/alpha > 0 and "
+            "a(K/I + G) + (K/I)(beta/alpha) b > 0, which fails over the range"
+        ),
+        "routh_stable": bool(routh_all),
+    }
+
+
+# --------------------------------------------------------------------------- boundary layer
+
+
+def boundary_layer(gains: FJMControllerGains, dt: float = DEFAULT_DT) -> dict[str, Any]:
+    """Stability of the sampled reaching law inside the boundary layer |S| < φ.
+
+    Inside the layer sat(S/φ) = S/φ, so with the effort held over a sample:
+
+    * PBHSMC: Ṡ = −α(k1 + k2) S/φ ⇒ S_{k+1} ≈ (1 − ρ) S_k, ρ = α(k1 + k2)·dt/φ;
+    * HSMC:   Ṡ = −(k1/φ + k2) S   ⇒ ρ = (k1/φ + k2)·dt.
+
+    Stable iff 0 < ρ < 2; for 1 ≤ ρ < 2 S alternates sign every sample (chattering).
+    The estimate's one-sample delay (SPEC §3) makes ρ < 2 necessary, not sufficient.
+
+    Returns
+    -------
+    dict
+        ``ratio``, ``stable`` (ratio < 2), ``monotone`` (ratio < 1), ``formula``,
+        ``controller``, ``dt``, ``phi``, ``rate`` (ρ/dt [1/s]).
+    """
+    k1, k2, phi, alpha = float(gains.k1), float(gains.k2), float(gains.phi), float(gains.alpha)
+    if gains.kind == "pbhsmc":
+        rate = alpha * (k1 + k2) / phi
+        formula = "alpha*(k1 + k2)*dt/phi"
+    else:
+        rate = k1 / phi + k2
+        formula = "(k1/phi + k2)*dt"
+    ratio = rate * dt
+    return {
+        "controller": str(gains.kind),
+        "formula": formula,
+        "ratio": ratio,
+        "rate": rate,
+        "stable": bool(0.0 < ratio < 2.0),
+        "monotone": bool(0.0 < ratio < 1.0),
+        "dt": dt,
+        "phi": phi,
+    }
+
+
+def usv_boundary_layer(gains: USVControllerGains, dt: float = DEFAULT_DT) -> dict[str, Any]:
+    """Sampled reaching laws of the USV: Ṡ1 = −k2 S1 − k1 sat(S1/φ), Ṡ2 likewise (k4, k3).
+
+    Inside the layer Ṡ1 = −(k1/φ + k2) S1, so ρ1 = (k1/φ + k2)·dt and
+    ρ2 = (k3/φ + k4)·dt; stable iff ρ < 2 (the HSMC derivation).
+    """
+    phi = float(gains.phi)
+    r1 = (float(gains.k1) / phi + float(gains.k2)) * dt
+    r2 = (float(gains.k3) / phi + float(gains.k4)) * dt
+    return {
+        "formula": {"S1 (tau_r)": "(k1/phi + k2)*dt", "S2 (tau_u)": "(k3/phi + k4)*dt"},
+        "ratios": {"S1": r1, "S2": r2},
+        "ratio": max(r1, r2),
+        "stable": bool(0.0 < r1 < 2.0 and 0.0 < r2 < 2.0),
+        "monotone": bool(0.0 < r1 < 1.0 and 0.0 < r2 < 1.0),
+        "dt": dt,
+        "phi": phi,
+    }
+
+
+# --------------------------------------------------------------------------- USV
+
+
+def usv_analysis(scenario: USVScenario) -> dict[str, Any]:
+    """Singular horizon of the USV's τr (Eq. 55): 1/(α z1 − β) blows up at z1 = β/α [m].
+
+    The reference z1d = ż1d·t (ż1d = √2 m/s for x_d = y_d = t) reaches it at
+    t = (β/α)/|ż1d| (z1d(0) = 0).
+
+    Returns
+    -------
+    dict
+        ``z1_singular`` [m], ``z1d_rate`` [m/s], ``time_to_singular`` [s] (None if the
+        reference never gets there), ``duration`` [s], ``within_duration``,
+        ``z1_initial`` [m] (the vessel's own z1(0)), ``initial_side`` ("below" when
+        α z1(0) − β < 0).
+    """
+    g = scenario.controller
+    alpha, beta = float(g.alpha), float(g.beta)
+    z1s = beta / alpha
+    rate = float(scenario.path.z_reference(0.0)[1])
+    t_sing: float | None = None
+    if rate != 0.0 and z1s / rate > 0.0:
+        t_sing = z1s / abs(rate)
+    x0, y0, psi0 = (float(v) for v in scenario.initial_state[:3])
+    z1_0 = x0 * math.cos(psi0) + y0 * math.sin(psi0)
+    return {
+        "z1_singular": z1s,
+        "formula": "z1 = beta/alpha",
+        "z1d_rate": rate,
+        "time_to_singular": t_sing,
+        "duration": float(scenario.run.duration),
+        "within_duration": bool(t_sing is not None and t_sing <= scenario.run.duration),
+        "z1_initial": z1_0,
+        "initial_side": "below" if alpha * z1_0 - beta < 0.0 else "above",
+    }
+
+
+# --------------------------------------------------------------------------- combined
+
+
+def check_gains(scenario: Scenario) -> dict[str, Any]:
+    """All the SPEC §5 checks of a scenario.
+
+    FJM: ``{"model", "scenario", "spr", "sliding_dynamics", "boundary_layer", "ok"}``.
+    USV: ``{"model", "scenario", "singular_horizon", "boundary_layer", "ok"}``.
+    ``ok`` is true when every hard check passes; the SPR violation counts for the
+    PBSMO (whose proof needs Lemma 3; the paper's observer gains fail it) and is shown
+    for information only for the conventional SMO.
+    """
+    dt = float(scenario.run.dt)
+    if isinstance(scenario, FJMScenario):
+        spr = spr_analysis(scenario.observer, dt=dt)
+        sd = sliding_dynamics(scenario)
+        bl = boundary_layer(scenario.controller, dt)
+        return {
+            "model": "fjm",
+            "scenario": scenario.name,
+            "dt": dt,
+            "spr": spr,
+            "sliding_dynamics": sd,
+            "boundary_layer": bl,
+            "ok": bool(
+                (spr["satisfied"] or scenario.observer.kind != "pbsmo")
+                and sd["stable"]
+                and bl["stable"]
+            ),
+        }
+    usv = usv_analysis(scenario)
+    ubl = usv_boundary_layer(scenario.controller, dt)
+    return {
+        "model": "usv",
+        "scenario": scenario.name,
+        "dt": dt,
+        "singular_horizon": usv,
+        "boundary_layer": ubl,
+        "ok": bool(ubl["stable"] and not usv["within_duration"]),
+    }
+
+
+def _verdict(ok: bool, warn: bool = False) -> str:
+    if not ok:
+        return "FAIL"
+    return "WARNING" if warn else "PASS"
+
+
+def _roots_text(roots: list[list[float]]) -> str:
+    out = []
+    for re, im in roots:
+        if abs(im) < 1e-12:
+            out.append(f"{re:.4g}")
+        else:
+            out.append(f"{re:.4g}{'+' if im >= 0 else '-'}{abs(im):.4g}j")
+    return ", ".join(out)
+
+
+def render_check_gains(report: dict[str, Any]) -> str:
+    """A person-readable, multi-line explanation of a :func:`check_gains` report."""
+    lines: list[str] = []
+    if report.get("model") == "usv":
+        sh = report["singular_horizon"]
+        bl = report["boundary_layer"]
+        within = bool(sh["within_duration"])
+        t_s = sh["time_to_singular"]
+        lines.append(f"USV gain analysis (SPEC §5), scenario {report.get('scenario', '?')}")
+        lines.append("")
+        lines.append(f"[{_verdict(not within)}] singular horizon of tau_r (Eq. 55)")
+        lines.append(
+            f"  1/(alpha*z1 - beta) is singular at z1 = beta/alpha = {sh['z1_singular']:.6g} m."
+        )
+        t_txt = "never" if t_s is None else f"at t = {t_s:.6g} s"
+        lines.append(
+            f"  The reference z1d = {sh['z1d_rate']:.4g}*t reaches it {t_txt}; run duration "
+            f"{sh['duration']:g} s: {'INSIDE the run' if within else 'outside the run'}."
+        )
+        lines.append(
+            "  Near it tau_r grows without bound; keep beta/alpha far beyond the distance "
+            "travelled (raise beta or lower alpha) or stop before it."
+        )
+        lines.append("")
+        rs = bl["ratios"]
+        lines.append(f"[{_verdict(bl['stable'], not bl['monotone'])}] discrete boundary layer")
+        lines.append(
+            f"  Inside |S| < phi the sampled reaching law contracts S by (1 - rho) per sample; "
+            f"stable iff rho < 2 (dt = {bl['dt']:g} s, phi = {bl['phi']:g})."
+        )
+        lines.append(
+            f"  S1 (tau_r): rho = (k1/phi + k2)*dt = {rs['S1']:.4g};  "
+            f"S2 (tau_u): rho = (k3/phi + k4)*dt = {rs['S2']:.4g}."
+        )
+        if not bl["stable"]:
+            lines.append("  -> lower k2/k4, widen phi or sample faster.")
+        lines.append("")
+        lines.append(f"overall: {'PASS' if report['ok'] else 'FAIL'}")
+        return "\n".join(lines) + "\n"
+
+    spr = report["spr"]
+    sd = report["sliding_dynamics"]
+    bl = report["boundary_layer"]
+    lines.append(f"FJM gain analysis (SPEC §5), scenario {report.get('scenario', '?')}")
+    lines.append("")
+    lines.append(f"[{_verdict(spr['satisfied'])}] observer SPR condition (Lemma 3)")
+    lines.append(
+        "  H1 = (mu1 s + mu2)/(s^2 + eta1 s + eta2), H2 = (mu3 s + mu4)/(s^2 + eta3 s + eta4)"
+        " must be strictly positive real: 0 < mu2 < mu1*eta1 and 0 < mu4 < mu3*eta3."
+    )
+    lines.append(f"  ({spr['applies_to']}.)")
+    for i, (cond, marg) in enumerate(zip(spr["conditions"], spr["margins"])):
+        ok = spr["channels"][i]
+        lines.append(f"  H{i + 1}: {cond}  margin {marg:+.4g}  {'ok' if ok else 'VIOLATED'}")
+    for i in range(2):
+        lines.append(
+            f"  H{i + 1}: min Re H(jw) over 0 <= w <= {spr['omega_max']:.4g} rad/s = "
+            f"{spr['min_re_h'][i]:+.4g} at w = {spr['omega_at_min'][i]:.4g} rad/s"
+            + (
+                f" (Re H < 0 above w = {spr['re_h_zero_crossing'][i]:.4g} rad/s)"
+                if spr["re_h_zero_crossing"][i] is not None
+                else ""
+            )
+        )
+    if not all(spr["hurwitz"]):
+        lines.append("  denominators not Hurwitz: every eta must be > 0.")
+    if not spr["satisfied"]:
+        lines.append(
+            "  -> the Lyapunov/passivity proof of the observer does not apply; lower mu2 (mu4)"
+            " below mu1*eta1 (mu3*eta3) or raise mu1, eta1 (mu3, eta3)"
+            " (config/fjm_pbsmo_pbhsmc_spr.yaml halves the bound)."
+        )
+    lines.append("")
+    lines.append(f"[{_verdict(sd['stable'])}] linearised sliding dynamics on S = 0")
+    lines.append(
+        f"  {sd['characteristic_polynomial']} = 0, a = sigma1'(0) = {sd['a']:.4g}, "
+        f"b = sigma2'(0) = {sd['b']:.4g} ({sd['sigma']}), beta/alpha = "
+        f"{sd['beta_over_alpha']:.4g}, K/I = {sd['k_over_i']:.4g},"
+    )
+    lines.append(
+        f"  G = (m g L/I) cos x3d in [{sd['G_range'][0]:.4g}, {sd['G_range'][1]:.4g}] 1/s^2 "
+        f"along the reference (x3d in [{sd['x3d_range'][0]:.3g}, {sd['x3d_range'][1]:.3g}] rad)."
+    )
+    lines.append(f"  roots at G min: {_roots_text(sd['roots']['G_min'])}")
+    lines.append(f"  roots at G max: {_roots_text(sd['roots']['G_max'])}")
+    lines.append(
+        f"  max real part {sd['max_real_part']:+.4g} 1/s: slowest decay rate "
+        f"{sd['slowest_decay_rate']:.4g} 1/s (time constant "
+        + (
+            f"{1.0 / sd['slowest_decay_rate']:.3g} s)."
+            if sd["slowest_decay_rate"] > 0
+            else "none: a mode grows)."
+        )
+    )
+    lines.append(
+        f"  Routh: {sd['routh_condition']} ({'holds' if sd['routh_a_gt_b'] else 'fails'}); "
+        + sd["routh_extra_conditions"]
+        + "."
+    )
+    if not sd["stable"]:
+        lines.append("  -> make a = sigma1'(0) larger than b = sigma2'(0) (raise c1*lambda1).")
+    elif sd["slowest_decay_rate"] < 1.0:
+        lines.append(
+            "  -> slow: errors on S = 0 decay as exp(-rate*t); raise a and beta/alpha"
+            " for faster settling."
+        )
+    lines.append("")
+    lines.append(f"[{_verdict(bl['stable'], not bl['monotone'])}] discrete boundary layer")
+    lines.append(
+        f"  Inside |S| < phi the sampled reaching law contracts S by (1 - rho) per sample; "
+        f"{bl['controller']}: rho = {bl['formula']} = {bl['ratio']:.4g} "
+        f"(dt = {bl['dt']:g} s, phi = {bl['phi']:g}); stable iff rho < 2, "
+        "no sign alternation iff rho < 1."
+    )
+    if not bl["stable"]:
+        lines.append("  -> lower k1 + k2 (or alpha), widen phi or sample faster.")
+    elif not bl["monotone"]:
+        lines.append("  -> S alternates sign each sample (chattering); aim for rho < 1.")
+    lines.append("")
+    lines.append(f"overall: {'PASS' if report['ok'] else 'FAIL'}")
+    return "\n".join(lines) + "\n"
