@@ -64,8 +64,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         _write_json(args.json, metrics)
     if not args.quiet:
         n = len(result.signals["t"])
-        print(f"{sf.name}: {n} samples, dt = {result.meta['dt']:g} s, "
-              f"{result.meta['duration']:g} s simulated in {elapsed:.2f} s wall")
+        print(
+            f"{sf.name}: {n} samples, dt = {result.meta['dt']:g} s, "
+            f"{result.meta['duration']:g} s simulated in {elapsed:.2f} s wall"
+        )
         for key, value in metrics.items():
             print(f"  {key:28s} {_fmt(value)}")
         if args.out:

@@ -140,63 +140,80 @@ def claims_table(runs: Sequence[MeasuredRun]) -> str:
 
     rows: list[tuple[str, str, str]] = []
     ok = tanh["e3_rms"] < base["e3_rms"] and sat["e3_rms"] < base["e3_rms"]
-    rows.append((
-        "Tracking: proposed 'very good', baseline 'good'",
-        f"e3 RMS: baseline {fmt(base['e3_rms'])}, tanh {fmt(tanh['e3_rms'])}, "
-        f"sat {fmt(sat['e3_rms'])} rad",
-        yes(ok) + " (proposed tracks better)" if ok else yes(ok),
-    ))
+    rows.append(
+        (
+            "Tracking: proposed 'very good', baseline 'good'",
+            f"e3 RMS: baseline {fmt(base['e3_rms'])}, tanh {fmt(tanh['e3_rms'])}, "
+            f"sat {fmt(sat['e3_rms'])} rad",
+            yes(ok) + " (proposed tracks better)" if ok else yes(ok),
+        )
+    )
     ok = tanh["effort_tv_ss"] < base["effort_tv_ss"] and sat["effort_tv_ss"] < base["effort_tv_ss"]
-    rows.append((
-        "Chattering: proposed 'approximately none', baseline 'yes'",
-        f"torque TV (t ≥ 5 s): baseline {fmt(base['effort_tv_ss'])}, tanh "
-        f"{fmt(tanh['effort_tv_ss'])}, sat {fmt(sat['effort_tv_ss'])} N·m",
-        yes(ok),
-    ))
+    rows.append(
+        (
+            "Chattering: proposed 'approximately none', baseline 'yes'",
+            f"torque TV (t ≥ 5 s): baseline {fmt(base['effort_tv_ss'])}, tanh "
+            f"{fmt(tanh['effort_tv_ss'])}, sat {fmt(sat['effort_tv_ss'])} N·m",
+            yes(ok),
+        )
+    )
     growth_b = based["e3_rms"] / base["e3_rms"]
     growth_t = tanhd["e3_rms"] / tanh["e3_rms"]
     growth_s = satd["e3_rms"] / sat["e3_rms"]
     ok = tanhd["e3_rms"] < based["e3_rms"] and satd["e3_rms"] < based["e3_rms"]
-    rows.append((
-        "Unmatched disturbance: proposed 'compensates completely', baseline 'cannot reject'",
-        f"e3 RMS with nominal disturbance: baseline {fmt(based['e3_rms'])} "
-        f"(×{growth_b:.2f} of undisturbed), tanh {fmt(tanhd['e3_rms'])} (×{growth_t:.2f}), "
-        f"sat {fmt(satd['e3_rms'])} (×{growth_s:.2f})",
-        (yes(ok) + " that the proposed scheme rejects it better; 'completely' "
-         + ("holds" if max(growth_t, growth_s) < 1.05 else "does not hold")),
-    ))
+    rows.append(
+        (
+            "Unmatched disturbance: proposed 'compensates completely', baseline 'cannot reject'",
+            f"e3 RMS with nominal disturbance: baseline {fmt(based['e3_rms'])} "
+            f"(×{growth_b:.2f} of undisturbed), tanh {fmt(tanhd['e3_rms'])} (×{growth_t:.2f}), "
+            f"sat {fmt(satd['e3_rms'])} (×{growth_s:.2f})",
+            (
+                yes(ok)
+                + " that the proposed scheme rejects it better; 'completely' "
+                + ("holds" if max(growth_t, growth_s) < 1.05 else "does not hold")
+            ),
+        )
+    )
     ok_t = tanh["settling_time"] is not None and tanh["settling_time"] <= 2.5
     ok_t = ok_t and tanh["overshoot_pct"] < 0.5
     ok_s = sat["settling_time"] is not None and sat["settling_time"] <= 2.5
     ok_s = ok_s and sat["overshoot_pct"] < 0.5
-    rows.append((
-        "Proposed: link settles in 2.5 s without overshoot",
-        f"tanh: {_settle(tanh)}, overshoot {fmt(tanh['overshoot_pct'])} %; "
-        f"sat: {_settle(sat)}, overshoot {fmt(sat['overshoot_pct'])} %",
-        yes(ok_t and ok_s),
-    ))
+    rows.append(
+        (
+            "Proposed: link settles in 2.5 s without overshoot",
+            f"tanh: {_settle(tanh)}, overshoot {fmt(tanh['overshoot_pct'])} %; "
+            f"sat: {_settle(sat)}, overshoot {fmt(sat['overshoot_pct'])} %",
+            yes(ok_t and ok_s),
+        )
+    )
     ok = base["settling_time"] is not None and abs(base["settling_time"] - 12.0) <= 3.0
     ok = ok and 0.5 < base["overshoot_pct"] <= 20.0
-    rows.append((
-        "Baseline: settles in 12 s with overshoot ≤ 20 %",
-        f"{_settle(base)}, overshoot {fmt(base['overshoot_pct'])} %",
-        yes(ok),
-    ))
+    rows.append(
+        (
+            "Baseline: settles in 12 s with overshoot ≤ 20 %",
+            f"{_settle(base)}, overshoot {fmt(base['overshoot_pct'])} %",
+            yes(ok),
+        )
+    )
     ok = base["peak_effort"] > tanh["peak_effort"] and base["peak_effort"] > sat["peak_effort"]
-    rows.append((
-        "Baseline needs a larger initial peak torque (Figs. 7-8)",
-        f"peak abs(u): baseline {fmt(base['peak_effort'])}, tanh {fmt(tanh['peak_effort'])}, "
-        f"sat {fmt(sat['peak_effort'])} N·m",
-        yes(ok),
-    ))
+    rows.append(
+        (
+            "Baseline needs a larger initial peak torque (Figs. 7-8)",
+            f"peak abs(u): baseline {fmt(base['peak_effort'])}, tanh {fmt(tanh['peak_effort'])}, "
+            f"sat {fmt(sat['peak_effort'])} N·m",
+            yes(ok),
+        )
+    )
     ob, ot = base["observer_rms"], tanh["observer_rms"]
     ok = ot[1] < ob[1] and ot[3] < ob[3]
-    rows.append((
-        "PBSMO estimates velocities better than the SMO (Figs. 5-6)",
-        f"velocity estimation RMS (x̃2, x̃4): SMO {fmt(ob[1])}, {fmt(ob[3])}; PBSMO "
-        f"{fmt(ot[1])}, {fmt(ot[3])} rad/s",
-        yes(ok),
-    ))
+    rows.append(
+        (
+            "PBSMO estimates velocities better than the SMO (Figs. 5-6)",
+            f"velocity estimation RMS (x̃2, x̃4): SMO {fmt(ob[1])}, {fmt(ob[3])}; PBSMO "
+            f"{fmt(ot[1])}, {fmt(ot[3])} rad/s",
+            yes(ok),
+        )
+    )
     lines = ["| paper's claim (Table 2, Sec. 5.1) | measured | verdict |", "|---|---|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     return "\n".join(lines)
@@ -208,8 +225,10 @@ def _check_gains_section() -> str:
     parts = []
     for name in ("fjm_pbsmo_pbhsmc", "fjm_smo_hsmc", "usv_pbhsmc"):
         sf = load_scenario(name)
-        parts.append(f"`ums-control check-gains {name}`:\n\n```text\n"
-                     f"{render_check_gains(check_gains(sf.scenario)).rstrip()}\n```")
+        parts.append(
+            f"`ums-control check-gains {name}`:\n\n```text\n"
+            f"{render_check_gains(check_gains(sf.scenario)).rstrip()}\n```"
+        )
     return "\n\n".join(parts)
 
 
@@ -224,7 +243,9 @@ def _tuned_section() -> str:
     )
 
 
-def reproduction_markdown(progress: bool = False, sections: Callable[[], str] | None = None) -> str:
+def reproduction_markdown(
+    progress: bool = False, sections: Callable[[], str] | None = None
+) -> str:
     """The generated part of the README's reproduction section."""
     fjm = measure(FJM_RUNS, progress)
     usv = measure(USV_RUNS, progress)
@@ -264,7 +285,7 @@ def update_readme(path: Path, generated: str) -> None:
     end = text.find(END)
     if start < 0 or end < 0:
         raise ValueError(f"{path}: reproduction markers not found")
-    path.write_text(text[:start] + generated + text[end + len(END):], encoding="utf-8")
+    path.write_text(text[:start] + generated + text[end + len(END) :], encoding="utf-8")
 
 
 def measured_json(runs: Sequence[MeasuredRun]) -> str:
