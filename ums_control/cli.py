@@ -9,7 +9,6 @@ the file and the key and exit with status 2.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -22,7 +21,9 @@ EXIT_USAGE = 2
 
 
 def _write_json(path: str, data: Any) -> None:
-    text = json.dumps(data, indent=2, allow_nan=False)
+    from .report import dumps
+
+    text = dumps(data)
     if path == "-":
         print(text)
     else:
@@ -128,9 +129,9 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     labels = args.labels.split(",") if args.labels else None
     res = report([Path(r) for r in args.runs], Path(args.out), labels=labels)
-    print(f"report written to {Path(args.out).resolve()}")
-    for p in getattr(res, "files", []):
+    for p in res.paths:
         print(f"  {p}")
+    print(f"report written to {Path(args.out).resolve()}")
     return 0
 
 
@@ -236,7 +237,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ConfigError as exc:
+    except (ConfigError, FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -49,9 +49,18 @@ USV_METRIC_KEYS = (
 
 
 def rms(a: Array, mask: npt.NDArray[np.bool_] | None = None) -> Any:
-    """Root mean square along axis 0 (over the rows where ``mask`` is true)."""
+    """Root mean square along axis 0 (over the rows where ``mask`` is true; NaN if none)."""
     sel = a if mask is None else a[mask]
+    if sel.shape[0] == 0:
+        return np.full(sel.shape[1:], np.nan)
     return np.sqrt(np.mean(sel * sel, axis=0))
+
+
+def _max_or_nan(a: Array) -> Any:
+    """Max along axis 0, NaN for an empty window (a run shorter than the window start)."""
+    if a.shape[0] == 0:
+        return np.full(a.shape[1:], np.nan)
+    return np.max(a, axis=0)
 
 
 def total_variation(u: Array, mask: npt.NDArray[np.bool_] | None = None) -> Any:
@@ -126,7 +135,7 @@ def fjm_metrics(
     ]
     return {
         "e3_rms": _out(rms(e3, win)),
-        "e3_max": _out(np.max(np.abs(e3[win]), axis=0)),
+        "e3_max": _out(_max_or_nan(np.abs(e3[win]))),
         "iae": _out(np.sum(np.abs(e3), axis=0) * dt),
         "settling_time": settling_time(t, e3, 0.02 * amp),
         "overshoot_pct": _out(100.0 * over / amp),

@@ -1,0 +1,397 @@
+"""Reports of recorded runs: metrics.json, table.md, report.md and the paper's figures."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import types
+from pathlib import Path
+from typing import Any
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from ums_control import figures, report
+from ums_control.config import load_scenario
+from ums_control.core.metrics import metrics_for
+from ums_control.core.simulate import SimResult, simulate, simulate_batch
+
+FJM_KEYS = {
+    "e3_rms",
+    "e3_max",
+    "iae",
+    "settling_time",
+    "overshoot_pct",
+    "peak_effort",
+    "effort_tv",
+    "effort_tv_ss",
+    "observer_rms",
+    "reaching_time",
+}
+USV_KEYS = {
+    "position_error_final",
+    "z1e_rms",
+    "z2e_rms",
+    "z3e_rms",
+    "heading_settling_time",
+    "along_track_settling_time",
+    "tau_u_initial",
+    "tau_r_initial",
+    "peak_tau_u",
+    "peak_tau_r",
+    "tau_u_tv",
+    "tau_r_tv",
+}
+META = {"scenario", "dt", "duration", "disturbance", "seed"}
+FJM_LABELS = ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc")
+PROPOSED_ROW = "settles in ≤ 2.5 s without overshoot"
+BASELINE_ROW = "settles in 12 s with overshoot ≤ 20 %"
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def to_json_values(obj: Any) -> Any:
+    """Independent NaN → None / numpy → Python conversion for the comparison."""
+    if isinstance(obj, dict):
+        return {k: to_json_values(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [to_json_values(v) for v in obj]
+    if obj is None:
+        return None
+    f = float(obj)
+    return None if math.isnan(f) else f
+
+
+def check_png(path: Path) -> np.ndarray:
+    assert path.is_file(), f"{path.name} missing"
+    data = path.read_bytes()
+    assert len(data) > 1000, f"{path.name} is (nearly) empty"
+    assert data[:8] == PNG_MAGIC, f"{path.name} is not a PNG"
+    img = mpimg.imread(path)
+    assert img.ndim == 3 and img.shape[0] >= 300 and img.shape[1] >= 500, img.shape
+    assert img.shape[0] <= 2000 and img.shape[1] <= 2000, img.shape
+    assert float(np.std(img[..., :3])) > 0.0, f"{path.name} is blank"
+    # Something besides the white background and black text: the data lines.
+    rgb = img[..., :3]
+    coloured = (rgb.max(axis=2) - rgb.min(axis=2)) > 0.2
+    assert coloured.mean() > 1e-3, f"{path.name} has no coloured lines"
+    return img
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("runs")
+    out: dict[str, Path] = {}
+    for name in FJM_LABELS:
+        r = simulate(load_scenario(name).scenario, duration=6.0)
+        out[name] = d / f"{name}.npz"
+        r.save_npz(out[name])
+    u = simulate(load_scenario("usv_pbhsmc").scenario, duration=25.0, dt=0.005)
+    out["usv_pbhsmc"] = d / "usv_pbhsmc.npz"
+    u.save_npz(out["usv_pbhsmc"])
+    return out
+
+
+@pytest.fixture(scope="module")
+def fjm_report(
+    runs: dict[str, Path], tmp_path_factory: pytest.TempPathFactory
+) -> report.ReportResult:
+    out = tmp_path_factory.mktemp("fjm_report")
+    return report.report([runs[n] for n in FJM_LABELS], out)
+
+
+# --------------------------------------------------------------------------- FJM
+
+
+def test_fjm_metrics_json_equals_core_metrics(
+    fjm_report: report.ReportResult, runs: dict[str, Path]
+) -> None:
+    data = json.loads(fjm_report.metrics_json.read_text(encoding="utf-8"))
+    assert list(data) == list(FJM_LABELS)
+    for name in FJM_LABELS:
+        r = SimResult.load_npz(runs[name])
+        expected = to_json_values(metrics_for("fjm", r.signals, r.meta))
+        got = data[name]
+        assert set(got) == FJM_KEYS | META
+        for k in FJM_KEYS:
+            assert got[k] == expected[k], k
+        assert len(got["observer_rms"]) == 4
+        assert got["scenario"] == name
+        assert got["dt"] == pytest.approx(0.001)
+        assert got["duration"] == pytest.approx(6.0)
+        assert got["disturbance"] == r.meta["disturbance"]
+        assert got["seed"] == r.meta["seed"]
+        # A 6 s run cannot settle (T − 5 s = 1 s): JSON null, not NaN.
+        assert got["settling_time"] is None
+    assert "NaN" not in fjm_report.metrics_json.read_text(encoding="utf-8")
+    assert fjm_report.metrics == data
+
+
+def test_metrics_json_is_the_simulate_json(runs: dict[str, Path]) -> None:
+    r = SimResult.load_npz(runs["fjm_smo_hsmc"])
+    m = report.metrics_json(r)
+    assert list(m)[: len(FJM_KEYS)] == list(report.METRIC_KEYS["fjm"])
+    assert set(m) == FJM_KEYS | META
+    json.dumps(m, allow_nan=False)
+    assert all(type(v) in (float, int, str, list, type(None)) for v in m.values())
+
+
+def test_fjm_table_has_labels_metrics_and_claims(fjm_report: report.ReportResult) -> None:
+    table = fjm_report.table_md.read_text(encoding="utf-8")
+    for name in FJM_LABELS:
+        assert name in table
+    rows = [ln for ln in table.splitlines() if ln.startswith("| ")]
+    # metric, unit, then one column per run in every row
+    for ln in rows:
+        cells = [c for c in ln.replace("\\|", "").split("|")[1:-1]]
+        assert len(cells) == 2 + len(FJM_LABELS), ln
+    proposed = [ln for ln in rows if PROPOSED_ROW in ln]
+    baseline = [ln for ln in rows if BASELINE_ROW in ln]
+    assert len(proposed) == 1 and len(baseline) == 1
+    # 6 s runs are too short to decide the settling claims.
+    assert proposed[0].count("n/a") == 2
+    for unit in ("| rad |", "| N·m |", "| s |", "| % |", "| rad/s |"):
+        assert unit in table
+    assert "e3 RMS" in table and "reaching time" in table
+
+
+def test_fjm_figures_exist_and_are_drawn(fjm_report: report.ReportResult) -> None:
+    expected = [
+        "fig03_link_angle.png",
+        "fig04_tracking_error.png",
+        *(f"fig05_06_estimation_errors_{n}.png" for n in FJM_LABELS),
+        *(f"fig07_08_torque_{n}.png" for n in FJM_LABELS),
+    ]
+    assert sorted(p.name for p in fjm_report.figures) == sorted(expected)
+    for name in expected:
+        check_png(fjm_report.out_dir / name)
+    assert not (fjm_report.out_dir / "fig10_path.png").exists()
+
+
+def test_report_md_embeds_table_and_every_figure(fjm_report: report.ReportResult) -> None:
+    md = fjm_report.report_md.read_text(encoding="utf-8")
+    for p in fjm_report.figures:
+        assert f"]({p.name})" in md
+    assert PROPOSED_ROW in md and BASELINE_ROW in md
+    assert set(fjm_report.paths) == {
+        fjm_report.metrics_json,
+        fjm_report.table_md,
+        fjm_report.report_md,
+        *fjm_report.figures,
+    }
+    assert all(p.is_file() for p in fjm_report.paths)
+
+
+def test_claims_are_evaluated_from_the_numbers(runs: dict[str, Path]) -> None:
+    r = SimResult.load_npz(runs["fjm_smo_hsmc"])
+    base = report.metrics_json(r)
+    cases = {
+        "good": {**base, "settling_time": 2.0, "overshoot_pct": 0.0},
+        "slow": {**base, "settling_time": 3.0, "overshoot_pct": 0.0},
+        "over": {**base, "settling_time": 2.0, "overshoot_pct": 15.0},
+        "bad": {**base, "settling_time": 11.0, "overshoot_pct": 25.0},
+        "never": {**base, "settling_time": None, "overshoot_pct": 5.0},
+    }
+    long_run = SimResult(r.model, {**r.signals, "t": r["t"] * 5.0}, r.meta)  # T = 30 s
+    table = report.table_markdown([(k, long_run) for k in cases], cases)
+    rows = {
+        key: [c.strip() for c in ln.split("|")[3:-1]]
+        for key in (PROPOSED_ROW, BASELINE_ROW)
+        for ln in table.splitlines()
+        if key in ln
+    }
+    verdict = {key: [c.split(" ")[0] for c in cells] for key, cells in rows.items()}
+    assert verdict[PROPOSED_ROW] == ["yes", "no", "no", "no", "no"]
+    assert verdict[BASELINE_ROW] == ["yes", "yes", "yes", "no", "no"]
+    assert "settles at 2.000 s, overshoot 0.00 %" in rows[PROPOSED_ROW][0]
+    assert "not settled" in rows[BASELINE_ROW][4]
+
+
+def test_report_prints_nothing_and_labels(
+    runs: dict[str, Path], tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    res = report.report(
+        [runs["fjm_smo_hsmc"], runs["fjm_smo_hsmc"]], tmp_path, labels=["a b", "a b"]
+    )
+    cap = capfd.readouterr()
+    assert cap.out == "" and cap.err == ""
+    assert res.labels == ("a b", "a b-2")
+    assert (tmp_path / "fig05_06_estimation_errors_a_b.png").is_file()
+    assert (tmp_path / "fig05_06_estimation_errors_a_b-2.png").is_file()
+    with pytest.raises(ValueError, match="labels"):
+        report.report([runs["fjm_smo_hsmc"]], tmp_path, labels=["x", "y"])
+    with pytest.raises(ValueError, match="no runs"):
+        report.report([], tmp_path)
+
+
+# --------------------------------------------------------------------------- USV
+
+
+def test_usv_report(runs: dict[str, Path], tmp_path: Path) -> None:
+    res = report.report([runs["usv_pbhsmc"]], tmp_path)
+    names = sorted(p.name for p in res.figures)
+    assert names == ["fig10_path.png", "fig11_velocities.png", "fig12_wrench.png"]
+    for n in names:
+        check_png(tmp_path / n)
+    data = json.loads(res.metrics_json.read_text(encoding="utf-8"))
+    got = data["usv_pbhsmc"]
+    assert set(got) == USV_KEYS | META
+    r = SimResult.load_npz(runs["usv_pbhsmc"])
+    expected = to_json_values(metrics_for("usv", r.signals, r.meta))
+    for k in USV_KEYS:
+        assert got[k] == expected[k], k
+    assert got["dt"] == pytest.approx(0.005)
+    table = res.table_md.read_text(encoding="utf-8")
+    assert "usv_pbhsmc" in table and "τu(0)" in table and "| N |" in table
+    assert PROPOSED_ROW not in table
+    assert not list(tmp_path.glob("fig0*"))
+
+
+def test_mixed_models_are_grouped(runs: dict[str, Path], tmp_path: Path) -> None:
+    res = report.report([runs["usv_pbhsmc"], runs["fjm_pbsmo_pbhsmc"]], tmp_path)
+    data = res.metrics
+    assert set(data["usv_pbhsmc"]) == USV_KEYS | META
+    assert set(data["fjm_pbsmo_pbhsmc"]) == FJM_KEYS | META
+    table = res.table_md.read_text(encoding="utf-8")
+    fjm_at, usv_at = table.index("(FJM)"), table.index("(USV)")
+    assert fjm_at < usv_at
+    assert "usv_pbhsmc" not in table[fjm_at:usv_at]
+    assert "fjm_pbsmo_pbhsmc" not in table[usv_at:]
+    names = {p.name for p in res.figures}
+    assert {"fig03_link_angle.png", "fig10_path.png", "fig12_wrench.png"} <= names
+    assert "fig07_08_torque_fjm_pbsmo_pbhsmc.png" in names
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_batch_result_becomes_one_column_per_member(tmp_path: Path) -> None:
+    scn = load_scenario("usv_pbhsmc").scenario
+    batch = simulate_batch(scn, seeds=[3, 4], duration=3.0, dt=0.01)
+    res = report.report([batch], tmp_path, labels=["usv"])
+    assert res.labels == ("usv[0]", "usv[1]")
+    assert res.metrics["usv[0]"]["seed"] == 3 and res.metrics["usv[1]"]["seed"] == 4
+    single = report.metrics_json(simulate(scn, duration=3.0, dt=0.01, seed=4))
+    member = res.metrics["usv[1]"]
+    assert set(member) == set(single) == USV_KEYS | META
+    for k, v in single.items():
+        if isinstance(v, float):
+            assert member[k] == pytest.approx(v, rel=1e-12), k
+        else:
+            assert member[k] == v, k
+    # T = 3 s < 20 s: the steady-window RMS values are null, quietly.
+    assert member["z1e_rms"] is None
+
+
+def test_short_fjm_run_fails_clearly(tmp_path: Path) -> None:
+    r = simulate(load_scenario("fjm_smo_hsmc").scenario, duration=1.0)
+    with pytest.raises(ValueError, match="shorter than the steady window"):
+        report.metrics_json(r)
+
+
+# --------------------------------------------------------------------------- load_run
+
+
+def test_load_run_npz_round_trip(runs: dict[str, Path]) -> None:
+    r = report.load_run(runs["fjm_smo_hsmc"])
+    ref = SimResult.load_npz(runs["fjm_smo_hsmc"])
+    assert r.model == "fjm"
+    assert set(r.signals) == set(ref.signals)
+    np.testing.assert_array_equal(r["u"], ref["u"])
+
+
+def test_load_run_missing_path(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="nope.npz"):
+        report.load_run(tmp_path / "nope.npz")
+
+
+def test_load_run_rejects_non_npz(tmp_path: Path) -> None:
+    p = tmp_path / "run.npz"
+    p.write_text("hello\n", encoding="utf-8")
+    with pytest.raises(ValueError, match="not an .npz"):
+        report.load_run(p)
+    q = tmp_path / "plain.npz"
+    np.savez(q, t=np.arange(3.0))
+    with pytest.raises(ValueError, match="meta"):
+        report.load_run(q)
+    with pytest.raises(ValueError, match="not a rosbag2 directory"):
+        report.load_run(tmp_path)
+
+
+def test_load_run_rejects_missing_signals(runs: dict[str, Path], tmp_path: Path) -> None:
+    r = SimResult.load_npz(runs["fjm_smo_hsmc"])
+    del r.signals["q_l_ref"]
+    p = tmp_path / "broken.npz"
+    r.save_npz(p)
+    with pytest.raises(ValueError, match="q_l_ref"):
+        report.load_run(p)
+
+
+def test_load_run_bag_without_bag_support(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n", encoding="utf-8")
+    monkeypatch.setitem(sys.modules, "ums_control.bag_signals", None)  # import fails
+    with pytest.raises(ValueError, match="bag_signals"):
+        report.load_run(bag)
+
+
+def test_load_run_bag_delegates_to_bag_signals(
+    runs: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n", encoding="utf-8")
+    seen: list[Path] = []
+    ref = SimResult.load_npz(runs["fjm_pbsmo_pbhsmc"])
+
+    def signals_from_bag(path: Path) -> SimResult:
+        seen.append(Path(path))
+        return ref
+
+    mod = types.ModuleType("ums_control.bag_signals")
+    mod.signals_from_bag = signals_from_bag  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "ums_control.bag_signals", mod)
+    assert report.load_run(bag) is ref
+    assert seen == [bag]
+    res = report.report([bag], tmp_path / "out")
+    assert res.labels == ("bag",)
+    assert res.metrics["bag"] == report.metrics_json(ref)
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def test_jsonable_nan_and_numpy() -> None:
+    out = report.jsonable(
+        {"a": np.float64("nan"), "b": np.array([1.0, np.inf]), "c": np.int64(3), "d": None}
+    )
+    assert out == {"a": None, "b": [1.0, None], "c": 3, "d": None}
+    assert type(out["c"]) is int
+    json.dumps(out, allow_nan=False)
+
+
+def test_decimate_keeps_extremes_and_limits_points() -> None:
+    t = np.linspace(0.0, 10.0, 100_001)
+    y = np.sin(7 * t) + np.where(np.arange(t.size) == 43_210, 5.0, 0.0)
+    td, yd = figures.decimate(t, y, max_points=2000)
+    assert td.size <= 2000
+    assert yd.max() == y.max() and yd.min() == y.min()
+    assert td[0] == t[0] and td[-1] == t[-1]
+    assert np.all(np.diff(td) > 0)
+    short = np.arange(10.0)
+    assert figures.decimate(short, short)[0] is not None
+    assert figures.decimate(short, short)[0].size == 10
+
+
+def test_no_rclpy_and_no_pyplot_imported(runs: dict[str, Path], tmp_path: Path) -> None:
+    code = (
+        "import sys\n"
+        "from ums_control import report\n"
+        f"report.report([{str(runs['fjm_smo_hsmc'])!r}], {str(tmp_path)!r})\n"
+        "bad = [m for m in ('rclpy', 'matplotlib.pyplot') if m in sys.modules]\n"
+        "assert not bad, bad\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == ""

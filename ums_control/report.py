@@ -1,0 +1,652 @@
+"""Reports of recorded runs: metrics (SPEC §4), a Table-2-style table, the paper's figures.
+
+A *run* is an ``.npz`` written by :meth:`SimResult.save_npz` (the offline simulator)
+or a rosbag2 directory (SPEC §8; read by :func:`ums_control.bag_signals.signals_from_bag`).
+:func:`report` writes into one output directory:
+
+- ``metrics.json`` — ``{label: metrics_json(run)}`` (see :func:`metrics_json`);
+- ``table.md`` — one column per run, one row per metric with its unit, plus for
+  FJM runs the two claims of the paper's Table 2 evaluated yes/no with the numbers;
+- the figures of :mod:`ums_control.figures` for the model(s) present;
+- ``report.md`` — the table and the figures, embedded with relative links.
+
+:func:`metrics_json` is the single place that shapes the JSON of one run; the
+CLI's ``ums-control simulate --json`` uses it too. Nothing here imports rclpy.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+import zipfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import figures
+from .core.metrics import (
+    FJM_METRIC_KEYS,
+    FJM_WINDOW_START,
+    SETTLING_MARGIN,
+    USV_METRIC_KEYS,
+    USV_WINDOW_START,
+    metrics_for,
+)
+from .core.simulate import SimResult
+
+META_KEYS = ("scenario", "dt", "duration", "disturbance", "seed")
+"""Run settings copied from a run's meta into its JSON (``None`` when absent)."""
+
+METRIC_KEYS = {"fjm": FJM_METRIC_KEYS, "usv": USV_METRIC_KEYS}
+
+REQUIRED_SIGNALS = {
+    "fjm": (
+        "t",
+        "q_m",
+        "dq_m",
+        "q_l",
+        "dq_l",
+        "q_m_hat",
+        "dq_m_hat",
+        "q_l_hat",
+        "dq_l_hat",
+        "q_l_ref",
+        "u",
+        "S",
+    ),
+    "usv": (
+        "t",
+        "x",
+        "y",
+        "psi",
+        "surge",
+        "sway",
+        "yaw_rate",
+        "tau_u",
+        "tau_r",
+        "z1e",
+        "z2e",
+        "z3e",
+        "x_d",
+        "y_d",
+    ),
+}
+"""Signals a run needs for its metrics and figures."""
+
+# Table 2 of the paper, link position q_l.
+PROPOSED_CLAIM = "settles in ≤ 2.5 s without overshoot"
+PROPOSED_SETTLING = 2.5
+BASELINE_CLAIM = "settles in 12 s with overshoot ≤ 20 %"
+BASELINE_SETTLING = 12.0
+BASELINE_OVERSHOOT_PCT = 20.0
+NO_OVERSHOOT_TOL_PCT = 0.5
+"""Overshoot (SPEC §4, % of max|x3d|) up to which a run counts as "without overshoot"."""
+
+
+class RunLoadError(ValueError):
+    """A run file or directory cannot be read (one line naming the path)."""
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def load_run(path: str | Path) -> SimResult:
+    """Read one run: an ``.npz`` from :meth:`SimResult.save_npz` or a rosbag2 directory.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``path`` does not exist.
+    RunLoadError (a ValueError)
+        Not an ``.npz`` written by ``save_npz``, not a rosbag2 directory, bag
+        support (:mod:`ums_control.bag_signals`) unavailable, or signals missing.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{p}: no such file or directory")
+    if p.is_dir() or p.suffix == ".mcap":
+        result = _load_bag(p)
+    else:
+        result = _load_npz(p)
+    check_run(result, str(p))
+    return result
+
+
+def _load_npz(p: Path) -> SimResult:
+    try:
+        with p.open("rb") as fh:
+            magic = fh.read(4)
+    except OSError as exc:
+        raise RunLoadError(f"{p}: cannot read: {exc.strerror}") from None
+    if magic != b"PK\x03\x04":
+        raise RunLoadError(
+            f"{p}: not an .npz archive (expected a file written by SimResult.save_npz "
+            "or a rosbag2 directory)"
+        )
+    try:
+        return SimResult.load_npz(p)
+    except KeyError as exc:
+        raise RunLoadError(
+            f"{p}: .npz without the {exc.args[0]!r} entry: not written by SimResult.save_npz"
+        ) from None
+    except (ValueError, OSError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+        raise RunLoadError(f"{p}: cannot read as a SimResult .npz: {exc}") from None
+
+
+def _load_bag(p: Path) -> SimResult:
+    bag = p
+    if p.is_file():  # an .mcap file inside a rosbag2 directory
+        bag = p.parent
+    if not (bag / "metadata.yaml").is_file() and not any(bag.glob("*.mcap")):
+        raise RunLoadError(f"{bag}: not a rosbag2 directory (no metadata.yaml or .mcap file)")
+    try:
+        from .bag_signals import signals_from_bag
+    except ImportError as exc:
+        raise RunLoadError(
+            f"{bag}: reading rosbag2 directories needs ums_control.bag_signals "
+            f"(signals_from_bag), which is not available: {exc}"
+        ) from exc
+    result = signals_from_bag(bag)
+    if not isinstance(result, SimResult):
+        raise RunLoadError(
+            f"{bag}: signals_from_bag returned {type(result).__name__}, not a SimResult"
+        )
+    return result
+
+
+def check_run(result: SimResult, source: str = "<run>") -> None:
+    """Raise :class:`RunLoadError` unless ``result`` has a known model and its signals."""
+    if result.model not in REQUIRED_SIGNALS:
+        raise RunLoadError(f"{source}: unknown model {result.model!r} (expected fjm or usv)")
+    missing = [k for k in REQUIRED_SIGNALS[result.model] if k not in result.signals]
+    if missing:
+        raise RunLoadError(
+            f"{source}: {result.model.upper()} run lacks the signals {', '.join(missing)}"
+        )
+    n = np.asarray(result.signals["t"]).shape[0]
+    if n < 2:
+        raise RunLoadError(f"{source}: a run needs at least two samples")
+    short = [
+        k for k in REQUIRED_SIGNALS[result.model] if np.asarray(result.signals[k]).shape[0] != n
+    ]
+    if short:
+        raise RunLoadError(f"{source}: signals {', '.join(short)} do not match t ({n} samples)")
+
+
+# --------------------------------------------------------------------------- JSON
+
+
+def jsonable(obj: Any) -> Any:
+    """``obj`` with numpy types as Python types and NaN/±inf as ``None`` (JSON null)."""
+    if isinstance(obj, Mapping):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    if isinstance(obj, np.generic):
+        return jsonable(obj.item())
+    return obj
+
+
+def metrics_json(result: SimResult) -> dict[str, Any]:
+    """The JSON object of one run: the SPEC §4 metrics of its model plus its settings.
+
+    Keys: FJM ``e3_rms, e3_max, iae, settling_time, overshoot_pct, peak_effort,
+    effort_tv, effort_tv_ss, observer_rms`` (list of 4), ``reaching_time``; USV
+    ``position_error_final, z1e_rms, z2e_rms, z3e_rms, heading_settling_time,
+    along_track_settling_time, tau_u_initial, tau_r_initial, peak_tau_u, peak_tau_r,
+    tau_u_tv, tau_r_tv``; then ``scenario, dt, duration, disturbance, seed`` from
+    the run's meta. NaN and "not settled"/"never" are ``None``; values are plain
+    Python numbers (lists for a batch), ready for :func:`json.dumps`.
+    """
+    if result.model not in METRIC_KEYS:
+        raise ValueError(f"unknown model {result.model!r}")
+    t = np.asarray(result.signals["t"], dtype=float)
+    start = FJM_WINDOW_START if result.model == "fjm" else USV_WINDOW_START
+    with warnings.catch_warnings():
+        # A run shorter than the steady window has empty-window RMS values: NaN → null.
+        warnings.filterwarnings("ignore", "Mean of empty slice", RuntimeWarning)
+        warnings.filterwarnings("ignore", "invalid value encountered", RuntimeWarning)
+        try:
+            m = metrics_for(result.model, result.signals, result.meta)
+        except ValueError as exc:
+            if t.size and float(t[-1]) < start:
+                raise ValueError(
+                    f"{result.model.upper()} run of T = {float(t[-1]):g} s is shorter than "
+                    f"the steady window start {start:g} s (SPEC §4): its metrics are undefined"
+                ) from exc
+            raise
+    out: dict[str, Any] = {k: m[k] for k in METRIC_KEYS[result.model]}
+    for k in META_KEYS:
+        out[k] = result.meta.get(k)
+    shaped: dict[str, Any] = jsonable(out)
+    return shaped
+
+
+def dumps(obj: Any) -> str:
+    """Strict JSON text (no NaN) of ``obj`` as written to ``metrics.json``."""
+    return json.dumps(jsonable(obj), indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+
+
+# --------------------------------------------------------------------------- table
+
+
+def _num(v: Any) -> str:
+    if v is None:
+        return "—"
+    f = float(v)
+    if not math.isfinite(f):
+        return "—"
+    if f == 0.0:
+        return "0"
+    a = abs(f)
+    if a >= 1e4:
+        return f"{f:,.0f}"
+    if a < 1e-3:
+        return f"{f:.3e}"
+    return f"{f:.4g}"
+
+
+def _time(v: Any, none: str) -> str:
+    return none if v is None else f"{float(v):.3f}"
+
+
+def _pct(v: Any) -> str:
+    return "—" if v is None else f"{float(v):.2f}"
+
+
+def _md(text: Any) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+_FJM_ROWS: tuple[tuple[str, str, str, str], ...] = (
+    ("e3_rms", "e3 RMS over [5 s, T]", "rad", "num"),
+    ("e3_max", "max \\|e3\\| over [5 s, T]", "rad", "num"),
+    ("iae", "IAE = Σ\\|e3\\|·dt over [0, T]", "rad·s", "num"),
+    ("settling_time", "settling time (band 2 % of max\\|x3d\\|)", "s", "settle"),
+    ("overshoot_pct", "overshoot of q_l", "%", "pct"),
+    ("peak_effort", "peak \\|u\\|", "N·m", "num"),
+    ("effort_tv", "TV(u) over [0, T] (chattering)", "N·m", "num"),
+    ("effort_tv_ss", "TV(u) over [5 s, T]", "N·m", "num"),
+    ("observer_rms.0", "observer RMS x̃1 (q_m) over [5 s, T]", "rad", "num"),
+    ("observer_rms.1", "observer RMS x̃2 (dq_m) over [5 s, T]", "rad/s", "num"),
+    ("observer_rms.2", "observer RMS x̃3 (q_l) over [5 s, T]", "rad", "num"),
+    ("observer_rms.3", "observer RMS x̃4 (dq_l) over [5 s, T]", "rad/s", "num"),
+    ("reaching_time", "reaching time (first \\|S\\| ≤ φ)", "s", "reach"),
+)
+
+_USV_ROWS: tuple[tuple[str, str, str, str], ...] = (
+    ("position_error_final", "final \\|p − p_d\\|", "m", "num"),
+    ("z1e_rms", "z1e RMS over [20 s, T]", "m", "num"),
+    ("z2e_rms", "z2e RMS over [20 s, T]", "m", "num"),
+    ("z3e_rms", "z3e RMS over [20 s, T]", "rad", "num"),
+    ("heading_settling_time", "heading settling (band 2 % of \\|ψ_d − ψ(0)\\|)", "s", "settle"),
+    (
+        "along_track_settling_time",
+        "along-track settling (band 2 % of \\|z1e(0)\\|)",
+        "s",
+        "settle",
+    ),
+    ("tau_u_initial", "τu(0)", "N", "num"),
+    ("tau_r_initial", "τr(0)", "N·m", "num"),
+    ("peak_tau_u", "peak \\|τu\\|", "N", "num"),
+    ("peak_tau_r", "peak \\|τr\\|", "N·m", "num"),
+    ("tau_u_tv", "TV(τu)", "N", "num"),
+    ("tau_r_tv", "TV(τr)", "N·m", "num"),
+)
+
+
+def _value(m: Mapping[str, Any], key: str) -> Any:
+    if "." in key:
+        name, idx = key.split(".")
+        seq = m.get(name)
+        return None if seq is None else seq[int(idx)]
+    return m.get(key)
+
+
+def _cell(v: Any, kind: str) -> str:
+    if isinstance(v, list):  # a batch run that was not expanded
+        return ", ".join(_cell(x, kind) for x in v)
+    if kind == "settle":
+        return _time(v, "not settled")
+    if kind == "reach":
+        return _time(v, "never")
+    if kind == "pct":
+        return _pct(v)
+    return _num(v)
+
+
+def _kind_of(result: SimResult, section: str) -> str:
+    sec = result.meta.get(section)
+    if not isinstance(sec, Mapping):
+        return "—"
+    default = "pbhsmc" if section == "controller" and "k4" in sec else "—"  # USV: one law
+    kind = str(sec.get("kind", default))
+    sigma = sec.get("sigma")
+    return f"{kind} ({sigma} σ)" if section == "controller" and sigma else kind
+
+
+def _settings_rows(runs: Sequence[tuple[str, SimResult]]) -> list[list[str]]:
+    def meta(r: SimResult, k: str) -> str:
+        v = r.meta.get(k)
+        return "—" if v is None else _md(v)
+
+    def dist(r: SimResult) -> str:
+        d = r.meta.get("disturbance")
+        if d is None:
+            return "—"
+        scale = r.meta.get("disturbance_scale")
+        return _md(d if scale in (None, 1, 1.0) or d == "none" else f"{d} × {scale}")
+
+    def ms(r: SimResult) -> str:
+        dt = r.meta.get("dt")
+        return "—" if dt is None else f"{1e3 * float(dt):g}"
+
+    rows = [
+        ["scenario", "", *(meta(r, "scenario") for _, r in runs)],
+        ["disturbance", "", *(dist(r) for _, r in runs)],
+        ["sample period dt", "ms", *(ms(r) for _, r in runs)],
+        ["duration T", "s", *(f"{float(r['t'][-1]):g}" for _, r in runs)],
+        ["seed", "", *(meta(r, "seed") for _, r in runs)],
+    ]
+    if runs and runs[0][1].model == "fjm":
+        rows.insert(1, ["observer", "", *(_kind_of(r, "observer") for _, r in runs)])
+        rows.insert(2, ["controller", "", *(_kind_of(r, "controller") for _, r in runs)])
+    else:
+        rows.insert(1, ["controller", "", *(_kind_of(r, "controller") for _, r in runs)])
+    return rows
+
+
+def _claim_numbers(ts: Any, ov: Any) -> str:
+    settle = "not settled" if ts is None else f"settles at {float(ts):.3f} s"
+    return f"{settle}, overshoot {_pct(ov)} %"
+
+
+def _claim(m: Mapping[str, Any], T: float, settling: float, overshoot_max: float) -> str:
+    """Verdict on "settles within ``settling`` s with an overshoot ≤ ``overshoot_max`` %"."""
+    ts, ov = m.get("settling_time"), m.get("overshoot_pct")
+    nums = _claim_numbers(ts, ov)
+    if ts is None and T - SETTLING_MARGIN < settling:
+        return f"n/a: run too short (T − 5 s = {T - SETTLING_MARGIN:g} s); {nums}"
+    ok = ts is not None and ov is not None
+    ok = ok and float(ts) <= settling and float(ov) <= overshoot_max  # type: ignore[arg-type]
+    return f"{'yes' if ok else 'no'} ({nums})"
+
+
+def _claim_proposed(m: Mapping[str, Any], T: float) -> str:
+    return _claim(m, T, PROPOSED_SETTLING, NO_OVERSHOOT_TOL_PCT)
+
+
+def _claim_baseline(m: Mapping[str, Any], T: float) -> str:
+    return _claim(m, T, BASELINE_SETTLING, BASELINE_OVERSHOOT_PCT)
+
+
+def _table(
+    model: str, runs: Sequence[tuple[str, SimResult]], metrics: Mapping[str, Mapping[str, Any]]
+) -> list[str]:
+    header = ["metric", "unit", *(_md(lb) for lb, _ in runs)]
+    lines = [
+        "| " + " | ".join(header) + " |",
+        "|" + "|".join(["---", "---", *(["---:"] * len(runs))]) + "|",
+    ]
+    rows = _settings_rows(runs)
+    for key, name, unit, kind in _FJM_ROWS if model == "fjm" else _USV_ROWS:
+        rows.append([name, unit, *(_cell(_value(metrics[lb], key), kind) for lb, _ in runs)])
+    if model == "fjm":
+        ends = [float(r["t"][-1]) for _, r in runs]
+        rows.append(
+            [
+                f"Table 2 claim, proposed (PBSMO + PBHSMC): {PROPOSED_CLAIM}",
+                "yes/no",
+                *(_claim_proposed(metrics[lb], T) for (lb, _), T in zip(runs, ends)),
+            ]
+        )
+        rows.append(
+            [
+                f"Table 2 claim, baseline (SMO + HSMC): {BASELINE_CLAIM}",
+                "yes/no",
+                *(_claim_baseline(metrics[lb], T) for (lb, _), T in zip(runs, ends)),
+            ]
+        )
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return lines
+
+
+def _notes(model: str) -> list[str]:
+    if model == "fjm":
+        return [
+            f"Metrics of SPEC §4: e3 = q_l − x3d with the true link angle; steady window "
+            f"[{FJM_WINDOW_START:g} s, T]; a settling time later than T − "
+            f"{SETTLING_MARGIN:g} s counts as not settled. Observer errors are true − "
+            "estimate. "
+            f'"Without overshoot" means an overshoot ≤ {NO_OVERSHOOT_TOL_PCT:g} % of '
+            "max|x3d|; both Table 2 claims are evaluated for every run (the first is the "
+            "paper's claim for its proposed scheme, the second for the baseline).",
+        ]
+    return [
+        f"Metrics of SPEC §4: steady window [{USV_WINDOW_START:g} s, T]; p = (x, y), "
+        "p_d = (x_d, y_d); a settling time later than T − "
+        f"{SETTLING_MARGIN:g} s counts as not settled.",
+    ]
+
+
+def table_markdown(
+    runs: Sequence[tuple[str, SimResult]],
+    metrics: Mapping[str, Mapping[str, Any]],
+    heading_level: int = 1,
+) -> str:
+    """The Markdown of ``table.md``: one table per model present, one column per run."""
+    h = "#" * heading_level
+    out = [f"{h} Performance comparison (cf. paper Table 2)", ""]
+    for model, title in (("fjm", "Flexible-joint manipulator"), ("usv", "Surface vessel")):
+        group = [(lb, r) for lb, r in runs if r.model == model]
+        if not group:
+            continue
+        out += [f"{h}# {title} ({model.upper()})", ""]
+        out += _table(model, group, metrics)
+        out += ["", *_notes(model), ""]
+    return "\n".join(out)
+
+
+# --------------------------------------------------------------------------- report
+
+
+@dataclass(frozen=True)
+class ReportResult:
+    """What :func:`report` wrote.
+
+    Attributes
+    ----------
+    out_dir : Path
+    metrics_json, table_md, report_md : Path
+    figures : tuple of Path
+        Every PNG written, in report order.
+    labels : tuple of str
+        The run labels (column names, JSON keys), in input order.
+    metrics : dict
+        The content of ``metrics.json``.
+    """
+
+    out_dir: Path
+    metrics_json: Path
+    table_md: Path
+    report_md: Path
+    figures: tuple[Path, ...]
+    labels: tuple[str, ...]
+    metrics: dict[str, dict[str, Any]]
+
+    @property
+    def paths(self) -> list[Path]:
+        """Every file written."""
+        return [self.metrics_json, self.table_md, self.report_md, *self.figures]
+
+
+def _default_label(run: str | Path | SimResult, i: int) -> str:
+    if isinstance(run, SimResult):
+        return str(run.meta.get("scenario") or f"run{i + 1}")
+    p = Path(run)
+    return p.stem if p.suffix in (".npz", ".mcap") else p.name or f"run{i + 1}"
+
+
+def _unique(labels: Sequence[str]) -> list[str]:
+    """Labels made unique, also once reduced to file-name characters."""
+    out: list[str] = []
+    seen: set[str] = set()
+    for lb in labels:
+        cand, n = lb, 1
+        while cand in out or figures.safe_label(cand) in seen:
+            n += 1
+            cand = f"{lb}-{n}"
+        out.append(cand)
+        seen.add(figures.safe_label(cand))
+    return out
+
+
+def _expand(label: str, result: SimResult) -> list[tuple[str, SimResult]]:
+    """A batch result (signals of shape (N+1, B)) as B single runs ``label[i]``."""
+    width = next((v.shape[1] for k, v in result.signals.items() if np.ndim(v) == 2), None)
+    if width is None:
+        return [(label, result)]
+    return [(f"{label}[{i}]", result.select(i)) for i in range(width)]
+
+
+def _source(run: str | Path | SimResult) -> str:
+    return "(in memory)" if isinstance(run, SimResult) else str(run)
+
+
+_FIG_CAPTIONS = {
+    "fig03": "Fig. 3 — link angle q_l of each run against the reference x3d.",
+    "fig04": "Fig. 4 — tracking error e3 = q_l − x3d.",
+    "fig05": "Figs. 5–6 — observer estimation errors x̃1..x̃4 (true − estimate)",
+    "fig07": "Figs. 7–8 — applied torque u (whole run and the first 2 s)",
+    "fig10": "Fig. 10 — path in the (x, y) plane against the desired line y = x.",
+    "fig11": "Fig. 11 — surge, sway and yaw velocities.",
+    "fig12": "Fig. 12 — surge force τu and yaw moment τr (symlog, and after the transient).",
+}
+
+
+def _caption(path: Path, label_of: Mapping[str, str]) -> str:
+    key = path.name[:5]
+    cap = _FIG_CAPTIONS.get(key, path.stem)
+    if key in ("fig05", "fig07"):
+        cap += f", {label_of.get(path.name, '')}."
+    return cap
+
+
+def _report_markdown(
+    runs: Sequence[tuple[str, SimResult]],
+    sources: Mapping[str, str],
+    table: str,
+    figs: Sequence[Path],
+    label_of: Mapping[str, str],
+) -> str:
+    out = ["# ums_control run report", "", "Runs:", ""]
+    for lb, r in runs:
+        scen = r.meta.get("scenario", "—")
+        out.append(
+            f"- **{_md(lb)}** — {r.model.upper()}, scenario `{scen}`, "
+            f"T = {float(r['t'][-1]):g} s; source `{sources[lb]}`"
+        )
+    out += ["", "Metrics as JSON: [metrics.json](metrics.json); table: [table.md](table.md).", ""]
+    out += [table, "", "# Figures", ""]
+    for p in figs:
+        cap = _caption(p, label_of)
+        out += [f"![{_md(cap)}]({p.name})", "", f"*{cap}*", ""]
+    return "\n".join(out)
+
+
+def report(
+    runs: Sequence[str | Path | SimResult],
+    out_dir: str | Path,
+    labels: Sequence[str] | None = None,
+) -> ReportResult:
+    """Metrics, table, figures and ``report.md`` of ``runs`` into ``out_dir``.
+
+    Parameters
+    ----------
+    runs : sequence of paths (``.npz`` or rosbag2 directory) or SimResult
+        FJM and USV runs may be mixed: tables and figures are grouped by model.
+        A batch result becomes one run per batch member (``label[i]``).
+    out_dir : path
+        Created if needed; existing files of the same names are overwritten.
+    labels : sequence of str, optional
+        One per entry of ``runs``; default: the file stem (or the scenario name
+        of an in-memory result). Duplicates get a ``-2``, ``-3`` suffix.
+
+    Returns
+    -------
+    ReportResult
+        The paths written and the metrics. Prints nothing.
+
+    Raises
+    ------
+    FileNotFoundError, RunLoadError (a ValueError)
+        From :func:`load_run`.
+    ValueError
+        No runs, or ``labels`` of the wrong length.
+    """
+    if not runs:
+        raise ValueError("report: no runs given")
+    if labels is not None and len(labels) != len(runs):
+        raise ValueError(f"report: {len(labels)} labels for {len(runs)} runs")
+    raw_labels = (
+        [str(lb) for lb in labels]
+        if labels is not None
+        else [_default_label(r, i) for i, r in enumerate(runs)]
+    )
+    loaded: list[tuple[str, SimResult, str]] = []
+    for lb, run in zip(raw_labels, runs):
+        if isinstance(run, SimResult):
+            check_run(run, f"run {lb!r}")
+            result = run
+        else:
+            result = load_run(run)
+        loaded += [(sub, r, _source(run)) for sub, r in _expand(lb, result)]
+    names = _unique([lb for lb, _, _ in loaded])
+    items = [(name, r) for name, (_, r, _) in zip(names, loaded)]
+    sources = {name: src for name, (_, _, src) in zip(names, loaded)}
+    # Table and figures grouped by model (FJM first), keeping the input order inside.
+    ordered = [it for m in ("fjm", "usv") for it in items if it[1].model == m]
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = {name: metrics_json(r) for name, r in items}
+    metrics_path = out / "metrics.json"
+    metrics_path.write_text(dumps(metrics), encoding="utf-8")
+
+    table = table_markdown(ordered, metrics)
+    table_path = out / "table.md"
+    table_path.write_text(table, encoding="utf-8")
+
+    figs = figures.figures_for(ordered, out)
+    label_of = {}
+    for name, r in ordered:
+        if r.model == "fjm":
+            for fname in figures.fjm_figure_names([name])[len(figures.FJM_FIGURES) :]:
+                label_of[fname] = name
+    report_path = out / "report.md"
+    report_path.write_text(
+        _report_markdown(ordered, sources, table_markdown(ordered, metrics, 2), figs, label_of),
+        encoding="utf-8",
+    )
+    return ReportResult(
+        out_dir=out,
+        metrics_json=metrics_path,
+        table_md=table_path,
+        report_md=report_path,
+        figures=tuple(figs),
+        labels=tuple(names),
+        metrics=metrics,
+    )
