@@ -283,10 +283,14 @@ def test_batch_result_becomes_one_column_per_member(tmp_path: Path) -> None:
     assert member["z1e_rms"] is None
 
 
-def test_short_fjm_run_fails_clearly(tmp_path: Path) -> None:
+def test_short_fjm_run_has_null_window_metrics(tmp_path: Path) -> None:
     r = simulate(load_scenario("fjm_smo_hsmc").scenario, duration=1.0)
-    with pytest.raises(ValueError, match="shorter than the steady window"):
-        report.metrics_json(r)
+    m = report.metrics_json(r)
+    # Nothing lies in the steady window [5 s, T]: those metrics are undefined (null) ...
+    assert m["e3_rms"] is None and m["e3_max"] is None
+    assert m["observer_rms"] == [None, None, None, None]
+    # ... while whole-run metrics are still measured.
+    assert m["peak_effort"] == pytest.approx(float(np.max(np.abs(r["u"]))))
 
 
 # --------------------------------------------------------------------------- load_run

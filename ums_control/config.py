@@ -598,11 +598,11 @@ def resolve_scenario(name_or_path: str | Path) -> Path:
         Not found (the message lists where it looked).
     """
     p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") and p.exists():
+    if p.is_file():
         return p
-    if p.exists() and p.is_file():
-        return p
-    stem = p.name if p.suffix not in (".yaml", ".yml") else p.stem
+    if p.suffix in (".yaml", ".yml") or len(p.parts) > 1:
+        raise ConfigError(f"{name_or_path}: no such scenario file")
+    stem = p.name
     for d in config_dirs():
         cand = d / f"{stem}.yaml"
         if cand.is_file():
@@ -684,9 +684,10 @@ def build_scenario(raw: Mapping[str, Any], source: str, path: Path | None = None
         if s not in ("common", *nodes):
             raise ConfigError(f"{source}: {s}: model {model!r} has no {s} node")
     common_specs = specs_for(model, "common")
-    for key in common:
+    for key, value in common.items():
         if key not in common_specs:
             raise ConfigError(f"{source}: /**.{key}: unknown common parameter for {model!r}")
+        _check_value(common_specs[key], value, f"{source}: /**.{key}")
     merged: dict[str, dict[str, Any]] = {}
     for s in nodes:
         values = {**common, **secs.get(s, {})}

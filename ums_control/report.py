@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import warnings
 import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -213,21 +212,8 @@ def metrics_json(result: SimResult) -> dict[str, Any]:
     """
     if result.model not in METRIC_KEYS:
         raise ValueError(f"unknown model {result.model!r}")
-    t = np.asarray(result.signals["t"], dtype=float)
-    start = FJM_WINDOW_START if result.model == "fjm" else USV_WINDOW_START
-    with warnings.catch_warnings():
-        # A run shorter than the steady window has empty-window RMS values: NaN → null.
-        warnings.filterwarnings("ignore", "Mean of empty slice", RuntimeWarning)
-        warnings.filterwarnings("ignore", "invalid value encountered", RuntimeWarning)
-        try:
-            m = metrics_for(result.model, result.signals, result.meta)
-        except ValueError as exc:
-            if t.size and float(t[-1]) < start:
-                raise ValueError(
-                    f"{result.model.upper()} run of T = {float(t[-1]):g} s is shorter than "
-                    f"the steady window start {start:g} s (SPEC §4): its metrics are undefined"
-                ) from exc
-            raise
+    # A run shorter than the steady window (SPEC §4) has NaN → null window metrics.
+    m = metrics_for(result.model, result.signals, result.meta)
     out: dict[str, Any] = {k: m[k] for k in METRIC_KEYS[result.model]}
     for k in META_KEYS:
         out[k] = result.meta.get(k)

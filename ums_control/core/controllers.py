@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
+import numpy as np
+
 from ._ops import Real, clip, sat
 from .fjm import FJMParams, ReferenceKind, f1, f2, reference
 from .potentials import SigmaKind, sigma_with_slope
@@ -140,13 +142,12 @@ def fjm_control(
         ) / (gains.alpha * g)
     else:
         raise ValueError(f"unknown controller kind {gains.kind!r}")
-    lim = gains.effort_limit
-    u = clip(u_raw, -lim, lim) if _positive(lim) else u_raw
+    u = _limit(u_raw, gains.effort_limit)
     return FJMControlOutput(u, u_raw, S, s1, s2, (e1, e2, e3, e4), (r.x1d, r.x2d, r.x3d, r.x4d))
 
 
-def _positive(v: Real) -> bool:
-    """True when a (possibly batched) limit is enabled everywhere it is set."""
-    if isinstance(v, float | int):
-        return v > 0.0
-    return bool((v > 0.0).all())
+def _limit(u: Real, lim: Real) -> Real:
+    """Clamp |u| ≤ lim where lim > 0 (per run in a batch); lim = 0 leaves u as is."""
+    if isinstance(lim, float | int):
+        return clip(u, -lim, lim) if lim > 0.0 else u
+    return np.where(lim > 0.0, np.clip(u, -np.abs(lim), np.abs(lim)), u)

@@ -1,0 +1,217 @@
+"""The velocity observers of SPEC §1.2: formulas term by term, and convergence.
+
+The expected right-hand sides are written out here from the SPEC (Eq. 4 for the SMO,
+Eqs. 22-24 for the PBSMO) and compared with the core at random points, including
+points where x̃1 or x̃3 is exactly zero (sgn(0) = 0).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ums_control.core import fjm
+from ums_control.core._ops import sgn
+from ums_control.core.disturbances import NoDisturbance
+from ums_control.core.observers import ObserverGains, observer_rhs, observer_step
+from ums_control.core.scenario import FJMScenario, RunSettings
+from ums_control.core.simulate import FJMObserver, FJMPlant, simulate
+
+P = fjm.FJMParams()
+PAPER = ObserverGains()
+
+
+def sign0(v: float) -> float:
+    """sgn with sgn(0) = 0 (SPEC notation)."""
+    return 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
+
+
+def spec_rhs(xh, y1, y3, u, t, g: ObserverGains):
+    """SPEC §1.2 written out independently of the core."""
+    x1, x2, x3, x4 = xh
+    e1, e3 = y1 - x1, y3 - x3
+    f1h = (P.K / P.J) * (x3 - x1) - (P.B_m / P.J) * x2
+    f2h = (P.K / P.I) * (x1 - x3) - (P.m * P.g * P.L / P.I) * math.sin(x3)
+    gu = u / P.J
+    (h1, h2, h3, h4), (m1, m2, m3, m4) = g.eta, g.mu
+    if g.kind == "smo":  # Eq. 4
+        return (
+            x2 + h1 * e1 + m1 * sign0(e1),
+            f1h + gu + h2 * e1 + m2 * sign0(e1),
+            x4 + h3 * e3 + m3 * sign0(e3),
+            f2h + h4 * e3 + m4 * sign0(e3),
+        )
+    (w1, w2), (g1, g2), (a1, a2) = g.w_bar, g.gamma, g.r_amplitude
+    v1 = -(w1 + g1) * sign0(e1) + a1 * math.sin(t)  # Eq. 23
+    v2 = -(w2 + g2) * sign0(e3) + a2 * math.sin(t)  # Eq. 24
+    return (  # Eq. 22
+        x2 + h1 * e1 - m1 * v1,
+        f1h + gu + h2 * e1 - m2 * v1,
+        x4 + h3 * e3 - m3 * v2,
+        f2h + h4 * e3 - m4 * v2,
+    )
+
+
+finite = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False)
+pos = st.floats(0.01, 5.0, allow_nan=False, allow_infinity=False)
+gains_st = st.builds(
+    ObserverGains,
+    kind=st.sampled_from(["smo", "pbsmo"]),
+    eta=st.tuples(pos, pos, pos, pos),
+    mu=st.tuples(pos, pos, pos, pos),
+    w_bar=st.tuples(pos, pos),
+    gamma=st.tuples(pos, pos),
+    r_amplitude=st.tuples(pos, pos),
+)
+
+
+def _close(a, b) -> None:
+    for i, (x, y) in enumerate(zip(a, b)):
+        assert math.isclose(x, y, rel_tol=1e-12, abs_tol=1e-12), (i, x, y)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    xh=st.tuples(finite, finite, finite, finite),
+    y1=finite,
+    y3=finite,
+    u=st.floats(-50, 50),
+    t=st.floats(0, 100),
+    g=gains_st,
+    zero1=st.booleans(),
+    zero3=st.booleans(),
+)
+def test_observer_rhs_matches_spec(xh, y1, y3, u, t, g, zero1, zero3) -> None:
+    """Each component of x̂̇ equals SPEC §1.2 (both kinds, random gains and points)."""
+    if zero1:
+        y1 = xh[0]  # x̃1 = 0 exactly: the sgn term vanishes
+    if zero3:
+        y3 = xh[2]
+    _close(observer_rhs(xh, y1, y3, u, t, g, P), spec_rhs(xh, y1, y3, u, t, g))
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    xh=st.tuples(finite, finite, finite, finite),
+    y1=finite,
+    y3=finite,
+    u=st.floats(-50, 50),
+    t=st.floats(0, 100),
+    g=gains_st,
+    dt=st.floats(1e-4, 1e-2),
+)
+def test_observer_step_is_explicit_euler(xh, y1, y3, u, t, g, dt) -> None:
+    """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (SPEC §3, step 3)."""
+    f = spec_rhs(xh, y1, y3, u, t, g)
+    want = tuple(xi + dt * fi for xi, fi in zip(xh, f))
+    _close(observer_step(xh, y1, y3, u, t, dt, g, P), want)
+
+
+@pytest.mark.parametrize("kind", ["smo", "pbsmo"])
+def test_sgn_zero_when_estimate_equals_measurement(kind: str) -> None:
+    """With x̃1 = x̃3 = 0 only the model terms (and r(t) for the PBSMO) remain."""
+    g = dataclasses.replace(PAPER, kind=kind)
+    xh, u, t = (0.3, -0.2, 0.1, 0.4), 0.5, 1.2
+    got = observer_rhs(xh, xh[0], xh[2], u, t, g, P)
+    f1h = fjm.f1(xh[0], xh[1], xh[2], P) + u / P.J
+    f2h = fjm.f2(xh[0], xh[2], P)
+    if kind == "smo":
+        want = (xh[1], f1h, xh[3], f2h)
+    else:
+        r1, r2 = g.r_amplitude[0] * math.sin(t), g.r_amplitude[1] * math.sin(t)
+        m1, m2, m3, m4 = g.mu
+        want = (xh[1] - m1 * r1, f1h - m2 * r1, xh[3] - m3 * r2, f2h - m4 * r2)
+    _close(got, want)
+
+
+def test_ops_sgn_of_zero() -> None:
+    assert sgn(0.0) == 0.0 and sgn(-0.0) == 0.0
+    assert sgn(2.5) == 1.0 and sgn(-1e-300) == -1.0
+    np.testing.assert_array_equal(sgn(np.array([-2.0, 0.0, 3.0])), [-1.0, 0.0, 1.0])
+
+
+@pytest.mark.parametrize("kind", ["smo", "pbsmo"])
+def test_observer_rhs_batched_equals_single(kind: str) -> None:
+    rng = np.random.default_rng(3)
+    g = dataclasses.replace(PAPER, kind=kind)
+    xh = rng.normal(size=(4, 6))
+    y1, y3 = rng.normal(size=6), rng.normal(size=6)
+    y1[2] = xh[0, 2]  # one exact zero of x̃1 in the batch
+    u = rng.normal(size=6)
+    batch = observer_rhs(tuple(xh), y1, y3, u, 0.7, g, P)
+    for i in range(6):
+        single = observer_rhs(
+            tuple(float(v) for v in xh[:, i]), float(y1[i]), float(y3[i]), float(u[i]), 0.7, g, P
+        )
+        _close([float(b[i]) for b in batch], single)
+
+
+def test_unknown_observer_kind_raises() -> None:
+    g = dataclasses.replace(PAPER, kind="bogus")  # type: ignore[arg-type]
+    with pytest.raises(ValueError):
+        observer_rhs((0.0, 0.0, 0.0, 0.0), 0.0, 0.0, 0.0, 0.0, g, P)
+
+
+# --------------------------------------------------------------------- convergence
+
+OFFSET = (0.3, -0.5, -0.2, 0.4)  # x̃(0) = x(0) − x̂(0)
+DT = 1e-3
+
+
+def _open_loop_errors(g: ObserverGains, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """Open loop with u = sin t from x(0) = 0, x̂(0) = −OFFSET; returns t, x − x̂."""
+    plant = FJMPlant(P, NoDisturbance(2), (0.0, 0.0, 0.0, 0.0), DT)
+    obs = FJMObserver(g, P, tuple(-o for o in OFFSET), DT)
+    n = int(round(T / DT))
+    err = np.empty((n + 1, 4))
+    for k in range(n + 1):
+        t = k * DT
+        u = math.sin(t)
+        y1, y3 = plant.measure()
+        err[k] = np.subtract(plant.state, obs.estimate)
+        if k < n:
+            obs.advance(y1, y3, u, t)
+            plant.advance(u, k)
+    return np.arange(n + 1) * DT, err
+
+
+def _assert_converged(t: np.ndarray, err: np.ndarray, after: float) -> None:
+    np.testing.assert_allclose(err[0], OFFSET, rtol=0, atol=1e-15)
+    late = np.abs(err[t >= after]).max(axis=0)
+    # positions: within a small band (the observer chatters at the dt·μ level)
+    assert late[0] < 2e-3 and late[2] < 2e-3, late
+    # velocities: reduced by a large factor from their initial values
+    assert late[1] < abs(OFFSET[1]) / 50 and late[3] < abs(OFFSET[3]) / 50, late
+
+
+@pytest.mark.parametrize("kind", ["smo", "pbsmo"])
+def test_observer_converges_open_loop(kind: str) -> None:
+    t, err = _open_loop_errors(dataclasses.replace(PAPER, kind=kind), 7.0)
+    _assert_converged(t, err, after=5.0)
+
+
+@pytest.mark.parametrize("kind", ["smo", "pbsmo"])
+def test_observer_converges_closed_loop(kind: str) -> None:
+    """The same inside the closed loop of SPEC §3 (simulate), observer-based control."""
+    scn = FJMScenario(
+        observer=dataclasses.replace(PAPER, kind=kind),
+        initial_estimate=tuple(-o for o in OFFSET),  # type: ignore[arg-type]
+        run=RunSettings(duration=7.0),
+    )
+    res = simulate(scn)
+    names = ("q_m", "dq_m", "q_l", "dq_l")
+    err = np.stack([res[n] - res[f"{n}_hat"] for n in names], axis=1)
+    _assert_converged(res["t"], err, after=5.0)
+
+
+def test_observer_without_correction_does_not_converge() -> None:
+    """Discrimination: with negligible gains the initial error does not die out."""
+    tiny = ObserverGains(kind="smo", eta=(1e-9,) * 4, mu=(1e-9,) * 4)
+    t, err = _open_loop_errors(tiny, 7.0)
+    late = np.abs(err[t >= 5.0]).max(axis=0)
+    assert late[0] > 2e-3 or late[2] > 2e-3
