@@ -18,6 +18,7 @@ lists, ``None``); :func:`render_check_gains` turns the combined report of
 from __future__ import annotations
 
 import math
+import textwrap
 from typing import Any
 
 import numpy as np
@@ -35,6 +36,12 @@ DEFAULT_DT = 1e-3
 
 REFERENCE_PERIOD = 4.0 * math.pi
 """Period of x3d = 0.5 sin t + sin 0.5t [s]."""
+
+SLOW_DECAY_RATE = 0.2
+"""Sliding dynamics slower than this [1/s] (time constant > 5 s) get a WARNING."""
+
+RENDER_WIDTH = 99
+"""Lines of :func:`render_check_gains` are wrapped to this width."""
 
 __all__ = [
     "boundary_layer",
@@ -423,6 +430,24 @@ def check_gains(scenario: Scenario) -> dict[str, Any]:
     }
 
 
+def _wrap(lines: list[str]) -> str:
+    """Join lines, wrapping those wider than RENDER_WIDTH under their own indent."""
+    out: list[str] = []
+    for line in lines:
+        if len(line) <= RENDER_WIDTH:
+            out.append(line)
+            continue
+        indent = " " * (len(line) - len(line.lstrip()))
+        out += textwrap.wrap(
+            line.strip(),
+            RENDER_WIDTH,
+            initial_indent=indent,
+            subsequent_indent=indent + "   ",
+            break_on_hyphens=False,
+        )
+    return "\n".join(out) + "\n"
+
+
 def _verdict(ok: bool, warn: bool = False) -> str:
     if not ok:
         return "FAIL"
@@ -466,9 +491,9 @@ def render_check_gains(report: dict[str, Any]) -> str:
         rs = bl["ratios"]
         lines.append(f"[{_verdict(bl['stable'], not bl['monotone'])}] discrete boundary layer")
         lines.append(
-            f"  Inside |S| < phi the sampled reaching law contracts S by (1 - rho) per sample; "
-            f"stable iff rho < 2 (dt = {bl['dt']:g} s, phi = {bl['phi']:g})."
+            "  Inside |S| < phi the sampled reaching law contracts S by (1 - rho) per sample;"
         )
+        lines.append(f"  stable iff rho < 2 (dt = {bl['dt']:g} s, phi = {bl['phi']:g}).")
         lines.append(
             f"  S1 (tau_r): rho = (k1/phi + k2)*dt = {rs['S1']:.4g};  "
             f"S2 (tau_u): rho = (k3/phi + k4)*dt = {rs['S2']:.4g}."
@@ -477,7 +502,7 @@ def render_check_gains(report: dict[str, Any]) -> str:
             lines.append("  -> lower k2/k4, widen phi or sample faster.")
         lines.append("")
         lines.append(f"overall: {'PASS' if report['ok'] else 'FAIL'}")
-        return "\n".join(lines) + "\n"
+        return _wrap(lines)
 
     spr = report["spr"]
     sd = report["sliding_dynamics"]
@@ -487,8 +512,8 @@ def render_check_gains(report: dict[str, Any]) -> str:
     lines.append(f"[{_verdict(spr['satisfied'])}] observer SPR condition (Lemma 3)")
     lines.append(
         "  H1 = (mu1 s + mu2)/(s^2 + eta1 s + eta2), H2 = (mu3 s + mu4)/(s^2 + eta3 s + eta4)"
-        " must be strictly positive real: 0 < mu2 < mu1*eta1 and 0 < mu4 < mu3*eta3."
     )
+    lines.append("  must be strictly positive real: 0 < mu2 < mu1*eta1 and 0 < mu4 < mu3*eta3.")
     lines.append(f"  ({spr['applies_to']}.)")
     for i, (cond, marg) in enumerate(zip(spr["conditions"], spr["margins"])):
         ok = spr["channels"][i]
@@ -512,11 +537,12 @@ def render_check_gains(report: dict[str, Any]) -> str:
             " (config/fjm_pbsmo_pbhsmc_spr.yaml halves the bound)."
         )
     lines.append("")
-    lines.append(f"[{_verdict(sd['stable'])}] linearised sliding dynamics on S = 0")
+    slow = bool(sd["stable"] and sd["slowest_decay_rate"] < SLOW_DECAY_RATE)
+    lines.append(f"[{_verdict(sd['stable'], slow)}] linearised sliding dynamics on S = 0")
+    lines.append(f"  {sd['characteristic_polynomial']} = 0,")
     lines.append(
-        f"  {sd['characteristic_polynomial']} = 0, a = sigma1'(0) = {sd['a']:.4g}, "
-        f"b = sigma2'(0) = {sd['b']:.4g} ({sd['sigma']}), beta/alpha = "
-        f"{sd['beta_over_alpha']:.4g}, K/I = {sd['k_over_i']:.4g},"
+        f"  a = sigma1'(0) = {sd['a']:.4g}, b = sigma2'(0) = {sd['b']:.4g} ({sd['sigma']}), "
+        f"beta/alpha = {sd['beta_over_alpha']:.4g}, K/I = {sd['k_over_i']:.4g},"
     )
     lines.append(
         f"  G = (m g L/I) cos x3d in [{sd['G_range'][0]:.4g}, {sd['G_range'][1]:.4g}] 1/s^2 "
@@ -534,22 +560,23 @@ def render_check_gains(report: dict[str, Any]) -> str:
         )
     )
     lines.append(
-        f"  Routh: {sd['routh_condition']} ({'holds' if sd['routh_a_gt_b'] else 'fails'}); "
-        + sd["routh_extra_conditions"]
-        + "."
+        f"  Routh: {sd['routh_condition']} ({'holds' if sd['routh_a_gt_b'] else 'fails'});"
     )
+    lines.append(f"  {sd['routh_extra_conditions']}.")
     if not sd["stable"]:
         lines.append("  -> make a = sigma1'(0) larger than b = sigma2'(0) (raise c1*lambda1).")
-    elif sd["slowest_decay_rate"] < 1.0:
+    elif slow:
         lines.append(
-            "  -> slow: errors on S = 0 decay as exp(-rate*t); raise a and beta/alpha"
-            " for faster settling."
+            "  -> slow: errors on S = 0 decay as exp(-rate*t) (time constant > 5 s);"
+            " raise a and beta/alpha for faster settling."
         )
     lines.append("")
     lines.append(f"[{_verdict(bl['stable'], not bl['monotone'])}] discrete boundary layer")
     lines.append(
-        f"  Inside |S| < phi the sampled reaching law contracts S by (1 - rho) per sample; "
-        f"{bl['controller']}: rho = {bl['formula']} = {bl['ratio']:.4g} "
+        "  Inside |S| < phi the sampled reaching law contracts S by (1 - rho) per sample;"
+    )
+    lines.append(
+        f"  {bl['controller']}: rho = {bl['formula']} = {bl['ratio']:.4g} "
         f"(dt = {bl['dt']:g} s, phi = {bl['phi']:g}); stable iff rho < 2, "
         "no sign alternation iff rho < 1."
     )
@@ -559,4 +586,4 @@ def render_check_gains(report: dict[str, Any]) -> str:
         lines.append("  -> S alternates sign each sample (chattering); aim for rho < 1.")
     lines.append("")
     lines.append(f"overall: {'PASS' if report['ok'] else 'FAIL'}")
-    return "\n".join(lines) + "\n"
+    return _wrap(lines)

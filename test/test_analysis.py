@@ -1,0 +1,293 @@
+"""Gain analysis of SPEC §5 (ums_control.core.analysis)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from ums_control.config import load_scenario
+from ums_control.core.analysis import (
+    boundary_layer,
+    check_gains,
+    re_h,
+    render_check_gains,
+    sliding_dynamics,
+    sliding_polynomial,
+    spr_analysis,
+    usv_analysis,
+    usv_boundary_layer,
+)
+from ums_control.core.controllers import FJMControllerGains
+from ums_control.core.observers import ObserverGains
+from ums_control.core.scenario import FJMScenario, USVScenario
+
+
+@pytest.fixture(scope="module")
+def paper() -> FJMScenario:
+    sc = load_scenario("fjm_pbsmo_pbhsmc").scenario
+    assert isinstance(sc, FJMScenario)
+    return sc
+
+
+def _obs(mu: tuple[float, ...], eta: tuple[float, ...]) -> ObserverGains:
+    return ObserverGains(mu=mu, eta=eta)  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------------------- SPR
+
+
+def test_paper_observer_gains_violate_lemma3(paper: FJMScenario) -> None:
+    m1, m2, m3, m4 = paper.observer.mu
+    e1, _, e3, _ = paper.observer.eta
+    spr = spr_analysis(paper.observer)
+    assert spr["margins"] == pytest.approx([m1 * e1 - m2, m3 * e3 - m4], rel=1e-12)
+    assert spr["margins"][0] < 0 and spr["margins"][1] < 0
+    assert spr["satisfied"] is False
+    assert spr["channels"] == [False, False]
+    assert all(v < 0 for v in spr["min_re_h"])
+    # the reported minimum is a value of Re H at the reported frequency
+    for i, (ma, mb, ea, eb) in enumerate(
+        [(m1, m2, e1, paper.observer.eta[1]), (m3, m4, e3, paper.observer.eta[3])]
+    ):
+        w = spr["omega_at_min"][i]
+        assert float(re_h(ma, mb, ea, eb, w)) == pytest.approx(spr["min_re_h"][i], rel=1e-12)
+        assert float(re_h(ma, mb, ea, eb, w)) < 0
+    assert spr["hurwitz"] == [True, True]
+
+
+def test_spr_compliant_set_satisfies_lemma3() -> None:
+    sc = load_scenario("fjm_pbsmo_pbhsmc_spr").scenario
+    assert isinstance(sc, FJMScenario)
+    spr = spr_analysis(sc.observer)
+    assert spr["satisfied"] is True
+    assert all(m > 0 for m in spr["margins"])
+    assert all(v > 0 for v in spr["min_re_h"])
+    assert spr["re_h_zero_crossing"] == [None, None]
+
+
+def test_re_h_formula_against_complex_evaluation() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        ma, mb, ea, eb = np.exp(rng.uniform(-3, 2, 4))
+        w = np.exp(rng.uniform(-3, 3, 20))
+        s = 1j * w
+        h = (ma * s + mb) / (s * s + ea * s + eb)
+        np.testing.assert_allclose(re_h(ma, mb, ea, eb, w), h.real, rtol=1e-10, atol=1e-14)
+
+
+def test_min_re_h_is_the_minimum_on_a_dense_grid() -> None:
+    rng = np.random.default_rng(1)
+    grid = np.concatenate([[0.0], np.logspace(-4, math.log10(math.pi / 1e-3), 200001)])
+    for _ in range(40):
+        mu = tuple(float(v) for v in np.exp(rng.uniform(-3, 1.5, 4)))
+        eta = tuple(float(v) for v in np.exp(rng.uniform(-3, 1.5, 4)))
+        spr = spr_analysis(_obs(mu, eta))
+        for i, (ma, mb, ea, eb) in enumerate(
+            [(mu[0], mu[1], eta[0], eta[1]), (mu[2], mu[3], eta[2], eta[3])]
+        ):
+            vals = re_h(ma, mb, ea, eb, grid)
+            exact = spr["min_re_h"][i]
+            assert exact <= vals.min() + 1e-12 * max(1.0, abs(vals.min()))
+            assert exact == pytest.approx(vals.min(), rel=1e-4, abs=1e-12)
+
+
+def test_lemma3_iff_min_re_h_positive_on_random_gains() -> None:
+    rng = np.random.default_rng(2)
+    seen = {True: 0, False: 0}
+    skipped = 0
+    for _ in range(2000):
+        mu = tuple(float(v) for v in np.exp(rng.uniform(-3, 1.5, 4)))
+        eta = tuple(float(v) for v in np.exp(rng.uniform(-3, 1.5, 4)))
+        spr = spr_analysis(_obs(mu, eta))
+        for i in range(2):
+            zc = spr["re_h_zero_crossing"][i]
+            if zc is not None and zc > spr["omega_max"]:
+                skipped += 1  # violation only above the Nyquist band (within ~1e-7 of the bound)
+                continue
+            ok = spr["channels"][i]
+            assert ok == (spr["min_re_h"][i] > 0), (mu, eta, i)
+            seen[ok] += 1
+    assert seen[True] > 100 and seen[False] > 100
+    assert skipped < 5
+
+
+# --------------------------------------------------------------------------- sliding dynamics
+
+
+def test_sliding_roots_are_roots_of_the_polynomial(paper: FJMScenario) -> None:
+    sd = sliding_dynamics(paper)
+    g = paper.controller
+    p = paper.params
+    a = g.c[0] * g.lam[0]  # tanh: sigma'(0) = c*lambda
+    b = g.c[1] * g.lam[1]
+    assert sd["a"] == pytest.approx(a) and sd["b"] == pytest.approx(b)
+    assert sd["beta_over_alpha"] == pytest.approx(g.beta / g.alpha)
+    mgl_i = p.m * p.g * p.L / p.I
+    t = np.linspace(0, 4 * np.pi, 100001)
+    x3d = 0.5 * np.sin(t) + np.sin(0.5 * t)
+    assert sd["G_range"][0] == pytest.approx(mgl_i * np.cos(x3d).min(), rel=1e-5)
+    assert sd["G_range"][1] == pytest.approx(mgl_i, rel=1e-9)
+    for key, G in (("G_min", sd["G_range"][0]), ("G_max", sd["G_range"][1])):
+        roots = [complex(re, im) for re, im in sd["roots"][key]]
+        assert len(roots) == 3
+        # (s + a)(s^2 + K/I + G) + (K/I)(beta/alpha)(s + b), written out independently
+        ki, ba = p.K / p.I, g.beta / g.alpha
+        for s in roots:
+            val = (s + a) * (s * s + ki + G) + ki * ba * (s + b)
+            assert abs(val) < 1e-9 * (1 + abs(s) ** 3)
+        assert np.polyval(sliding_polynomial(a, b, ki, ba, G), roots) == pytest.approx(
+            np.zeros(3), abs=1e-9
+        )
+    assert sd["max_real_part"] == pytest.approx(
+        max(r[0] for k in ("G_min", "G_max") for r in sd["roots"][k]), abs=1e-3
+    )
+    assert sd["slowest_decay_rate"] == -sd["max_real_part"]
+    assert sd["stable"] is True  # a = 2.115 > b = 0.75
+    json.dumps(sd)
+
+
+def test_routh_a_gt_b_iff_stable_on_random_values() -> None:
+    rng = np.random.default_rng(3)
+    n_stable = 0
+    for _ in range(3000):
+        a, b, ki, ratio, G = np.exp(rng.uniform(-3, 3, 5))
+        if abs(a - b) < 1e-6 * (a + b):
+            continue
+        re = np.roots(sliding_polynomial(a, b, ki, ratio, G)).real.max()
+        assert (re < 0) == (a > b), (a, b, ki, ratio, G)
+        n_stable += re < 0
+    assert 500 < n_stable < 2500
+
+
+def test_routh_a_gt_b_is_not_sufficient_with_a_soft_spring() -> None:
+    # the claim needs a(K/I + G) + (K/I)(beta/alpha) b > 0: with K/I + G < 0 it fails
+    a, b, ki, ratio, G = 1.0, 0.1, 1.0, 1.0, -3.0
+    assert a > b and a * (ki + G) + ki * ratio * b < 0
+    assert np.roots(sliding_polynomial(a, b, ki, ratio, G)).real.max() > 0
+
+
+def test_sliding_dynamics_routh_on_random_controllers(paper: FJMScenario) -> None:
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        c1, c2, l1, l2, al, be = np.exp(rng.uniform(-2, 2.5, 6))
+        kind = ["tanh", "saturation", "linear"][int(rng.integers(3))]
+        g = dataclasses.replace(
+            paper.controller, sigma=kind, c=(c1, c2), lam=(l1, l2), alpha=al, beta=be
+        )
+        sd = sliding_dynamics(dataclasses.replace(paper, controller=g), samples=401)
+        a = c1 * l1 if kind == "tanh" else c1
+        b = c2 * l2 if kind == "tanh" else c2
+        assert sd["a"] == pytest.approx(a) and sd["b"] == pytest.approx(b)
+        assert sd["routh_exact"] is True
+        if abs(a - b) > 1e-6:
+            assert sd["stable"] == (a > b) == sd["routh_a_gt_b"] == sd["routh_stable"]
+
+
+def test_hsmc_uses_linear_sigma_and_the_paper_baseline_is_not_stable() -> None:
+    sc = load_scenario("fjm_smo_hsmc").scenario
+    assert isinstance(sc, FJMScenario)
+    sd = sliding_dynamics(sc)
+    assert sd["sigma"] == "linear"
+    assert sd["a"] == sc.controller.c[0] and sd["b"] == sc.controller.c[1]
+    assert sd["stable"] == (sc.controller.c[0] > sc.controller.c[1])
+
+
+# --------------------------------------------------------------------------- boundary layer
+
+
+def test_boundary_layer_ratio_formulas() -> None:
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        k1, k2, phi, alpha = np.exp(rng.uniform(-3, 4, 4))
+        dt = float(np.exp(rng.uniform(-9, -3)))
+        pb = FJMControllerGains(kind="pbhsmc", k1=k1, k2=k2, phi=phi, alpha=alpha)
+        hs = FJMControllerGains(kind="hsmc", k1=k1, k2=k2, phi=phi, alpha=alpha)
+        r_pb = boundary_layer(pb, dt)
+        r_hs = boundary_layer(hs, dt)
+        assert r_pb["ratio"] == pytest.approx(alpha * (k1 + k2) * dt / phi)
+        assert r_hs["ratio"] == pytest.approx((k1 / phi + k2) * dt)
+        for r in (r_pb, r_hs):
+            assert r["stable"] == (r["ratio"] < 2)
+            assert r["monotone"] == (r["ratio"] < 1)
+
+
+def test_boundary_layer_paper_values(paper: FJMScenario) -> None:
+    r = boundary_layer(paper.controller, paper.run.dt)
+    assert r["ratio"] == pytest.approx(7.2 * (1.15 + 1.0) * 1e-3 / 0.1)
+    assert r["stable"] is True
+    big = dataclasses.replace(paper.controller, k1=30.0)
+    assert boundary_layer(big, 1e-3)["stable"] is False  # 7.2*31*1e-3/0.1 = 2.23
+
+
+def test_usv_boundary_layer() -> None:
+    sc = load_scenario("usv_pbhsmc").scenario
+    assert isinstance(sc, USVScenario)
+    g = sc.controller
+    r = usv_boundary_layer(g, sc.run.dt)
+    assert r["ratios"]["S1"] == pytest.approx((g.k1 / g.phi + g.k2) * sc.run.dt)
+    assert r["ratios"]["S2"] == pytest.approx((g.k3 / g.phi + g.k4) * sc.run.dt)
+    assert r["stable"] is True
+
+
+# --------------------------------------------------------------------------- USV
+
+
+def test_usv_singular_horizon() -> None:
+    sc = load_scenario("usv_pbhsmc").scenario
+    assert isinstance(sc, USVScenario)
+    u = usv_analysis(sc)
+    g = sc.controller
+    assert u["z1_singular"] == pytest.approx(g.beta / g.alpha)
+    assert u["z1d_rate"] == pytest.approx(math.sqrt(2))
+    assert u["time_to_singular"] == pytest.approx(g.beta / g.alpha / math.sqrt(2))
+    assert u["within_duration"] is False
+    near = dataclasses.replace(sc, controller=dataclasses.replace(g, alpha=1.0, beta=100.0))
+    u2 = usv_analysis(near)
+    assert u2["z1_singular"] == pytest.approx(100.0)
+    assert u2["time_to_singular"] == pytest.approx(100.0 / math.sqrt(2))
+    assert u2["within_duration"] is True
+    rep = check_gains(near)
+    assert rep["ok"] is False
+    assert "INSIDE the run" in render_check_gains(rep)
+
+
+# --------------------------------------------------------------------------- combined
+
+
+@pytest.mark.parametrize(
+    "name", ["fjm_pbsmo_pbhsmc", "fjm_pbsmo_pbhsmc_spr", "fjm_smo_hsmc", "usv_pbhsmc"]
+)
+def test_check_gains_is_json_ready_and_rendered(name: str) -> None:
+    sc = load_scenario(name).scenario
+    rep = check_gains(sc)
+    assert json.loads(json.dumps(rep)) == rep
+    text = render_check_gains(rep)
+    assert "overall:" in text and ("PASS" in text or "FAIL" in text)
+    if isinstance(sc, FJMScenario):
+        for k in ("satisfied", "margins", "min_re_h"):
+            assert k in rep["spr"]
+        for k in ("stable", "max_real_part", "roots"):
+            assert k in rep["sliding_dynamics"]
+        for k in ("ratio", "stable"):
+            assert k in rep["boundary_layer"]
+    else:
+        assert rep["singular_horizon"]["z1_singular"] == pytest.approx(90000.0)
+        assert "ratio" in rep["boundary_layer"]
+
+
+def test_check_gains_verdicts(paper: FJMScenario) -> None:
+    rep = check_gains(paper)
+    assert rep["ok"] is False  # SPR violated by the paper's observer gains
+    text = render_check_gains(rep)
+    assert "[FAIL] observer SPR condition" in text
+    # stable, but its slowest mode has a 12 s time constant: WARNING
+    assert "[WARNING] linearised sliding dynamics" in text
+    assert rep["sliding_dynamics"]["slowest_decay_rate"] < 0.2
+    tuned = render_check_gains(check_gains(load_scenario("fjm_tuned").scenario))
+    assert "[PASS] linearised sliding dynamics" in tuned
+    spr = check_gains(load_scenario("fjm_pbsmo_pbhsmc_spr").scenario)
+    assert spr["ok"] is True
