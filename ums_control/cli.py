@@ -151,6 +151,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    """``ums-control benchmark``: speed and memory figures of the README."""
+    from .benchmark import run
+
+    return run(quick=args.quick, json_path=args.json, ros=not args.offline_only)
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     """``ums-control scenarios``: list the scenario names found."""
     for name in available_scenarios():
@@ -214,6 +221,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--readme", help="rewrite the generated section of this README")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("benchmark", help="speed and memory figures (offline and ROS)")
+    p.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke test")
+    p.add_argument("--offline-only", action="store_true", help="skip the ROS benchmarks")
+    p.add_argument("--json", help="also write the figures to FILE")
+    p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("scenarios", help="list the scenario files found")
     p.set_defaults(func=cmd_scenarios)

@@ -77,11 +77,12 @@ class FJMPlant:
     def advance(self, u: Real, k: int) -> None:
         """Advance from t_k = k·dt to t_{k+1} holding torque ``u`` [N·m]."""
         p = self.params
-        dist = self.disturbance
+        value = self.disturbance.value
+        inv_j, inv_i = 1.0 / p.J, 1.0 / p.I
 
         def f(t: float, x: State) -> State:
-            d = dist.value(t, k)
-            return fjm_rhs(x[0], x[1], x[2], x[3], u, d[0] / p.J, d[1] / p.I, p)
+            d_m, d_l = value(t, k)
+            return fjm_rhs(x[0], x[1], x[2], x[3], u, d_m * inv_j, d_l * inv_i, p)
 
         self.state = rk4_step(f, k * self.dt, self.state, self.dt)
 
@@ -284,45 +285,38 @@ def run_fjm(
     dt, n = run.dt, run.steps
     plant = FJMPlant(p, dist, _initial(scenario.initial_state, batch), dt)
     obs = FJMObserver(obs_g, p, _initial(scenario.initial_estimate, batch), dt)
-    rec: dict[str, list[Any]] = {
-        k: [] for k in ("x", "xh", "ref", "u", "u_raw", "S", "s1", "s2", "d")
-    }
+    rows: list[tuple[State, Estimate, Any, tuple[Real, ...]]] = []
+    append = rows.append
+    value = dist.value
     bar = _progress(n + 1, progress, scenario.name)
     for k in range(n + 1):
         t = k * dt
         x = plant.state
-        y1, y3 = plant.measure()
-        out = fjm_control(obs.estimate, t, ctl_g, p)
-        rec["x"].append(x)
-        rec["xh"].append(obs.estimate)
-        rec["ref"].append(out.ref)
-        rec["u"].append(out.u)
-        rec["u_raw"].append(out.u_raw)
-        rec["S"].append(out.S)
-        rec["s1"].append(out.s1)
-        rec["s2"].append(out.s2)
-        rec["d"].append(dist.value(t, k))
+        xh = obs.estimate
+        out = fjm_control(xh, t, ctl_g, p)
+        append((x, xh, out, value(t, k)))
         if bar is not None and k % 1000 == 0:
             bar.update(min(1000, n + 1 - bar.n))
         if k == n:
             break
-        obs.advance(y1, y3, out.u, t)
+        obs.advance(x[0], x[2], out.u, t)  # y_k = (x1, x3), FJMPlant.measure()
         plant.advance(out.u, k)
     if bar is not None:
         bar.close()
+    xs, xhs, outs, ds = zip(*rows)
     sig: dict[str, Signal] = {"t": np.arange(n + 1) * dt}
     groups = {
-        "x": FJM_STATE_NAMES,
-        "xh": FJM_ESTIMATE_NAMES,
-        "ref": FJM_REFERENCE_NAMES,
-        "d": ("d_m", "d_l"),
+        FJM_STATE_NAMES: xs,
+        FJM_ESTIMATE_NAMES: xhs,
+        FJM_REFERENCE_NAMES: [o.ref for o in outs],
+        ("d_m", "d_l"): ds,
     }
-    for key, cols in groups.items():
-        arr = _columns(rec[key], batch)
+    for cols, data in groups.items():
+        arr = _columns(list(data), batch)
         for i, name in enumerate(cols):
             sig[name] = arr[:, i]
     for key in ("u", "u_raw", "S", "s1", "s2"):
-        sig[key] = _series(rec[key], batch)
+        sig[key] = _series([getattr(o, key) for o in outs], batch)
     meta = _meta(scenario, run, seeds)
     meta["observer"] = dataclasses.asdict(obs_g) if batch is None else obs_g
     meta["controller"] = dataclasses.asdict(ctl_g) if batch is None else ctl_g
