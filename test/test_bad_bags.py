@@ -1,0 +1,504 @@
+"""Damaged bags: clear one-line errors, never a traceback (SPEC §8).
+
+A valid FJM bag is written with :class:`ums_control.bagio.BagWriter` (the offline
+closed loop of ``fjm_pbsmo_pbhsmc`` as the nodes would publish it) and then
+damaged: garbage MCAP, MCAP cut in half, no ``metadata.yaml``, an empty directory,
+a broken record length, a broken message, ... For each:
+
+* :func:`ums_control.report.load_run` and :func:`ums_control.report.report` raise
+  BagError or ValueError with a one-line message naming the bag;
+* ``python -m ums_control.cli report BAG`` exits 2 with one ``error: ...`` line and
+  no traceback;
+* ``python -m ums_control.cli replay BAG`` (when the replay command exists) exits
+  non-zero with a one-line error and no traceback.
+
+Hypothesis damages the valid bag at random (bytes flipped, zeroed, replaced,
+inserted, file cut): ``load_run`` then either returns a run or raises BagError /
+ValueError naming the bag — never another exception.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import random
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ums_control import interface as itf
+from ums_control import report
+from ums_control.bagio import BagError, BagWriter
+from ums_control.config import load_scenario, scenario_parameters
+from ums_control.core.simulate import SimResult, simulate
+
+REPO = Path(__file__).resolve().parents[1]
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="ums_bad_bags_roslog_")
+MAGIC = b"\x89MCAP0\r\n"
+_DOMAINS = itertools.count()
+
+
+def _domain_id() -> int:
+    """A fresh ROS_DOMAIN_ID for each process this test process starts."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:]
+    n = int(worker) if worker.isdigit() else 0
+    return 100 + (os.getpid() * 19 + n * 47 + next(_DOMAINS) * 3) % 132
+
+
+def child_env(tmp: Path) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update(
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        ROS_DOMAIN_ID=str(_domain_id()),
+        ROS_LOG_DIR=str(tmp / "ros_log"),
+        PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")])),
+        MPLBACKEND="Agg",
+        PYTHONUNBUFFERED="1",
+    )
+    return env
+
+
+# --------------------------------------------------------------------------- a valid bag
+
+
+def _typestore_types() -> Any:
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_JAZZY).types
+
+
+def write_fjm_bag(path: Path, samples: int = 50) -> Path:
+    """The offline closed loop written as the recorder writes a lock-step FJM run."""
+    types = _typestore_types()
+    sf = load_scenario("fjm_pbsmo_pbhsmc")
+    res = simulate(sf.scenario, duration=samples * sf.scenario.run.dt)
+    s = res.signals
+    dt = sf.scenario.run.dt
+    dt_ns = itf.period_ns(float(sf.sections["plant"]["rate"]))
+
+    def joint_state() -> Any:
+        return types["sensor_msgs/msg/JointState"](
+            header=types["std_msgs/msg/Header"](
+                stamp=types["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=""
+            ),
+            name=[],
+            position=np.zeros(0),
+            velocity=np.zeros(0),
+            effort=np.zeros(0),
+        )
+
+    def multi_array() -> Any:
+        return types["std_msgs/msg/Float64MultiArray"](
+            layout=types["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0),
+            data=np.zeros(0),
+        )
+
+    def dim() -> Any:
+        return types["std_msgs/msg/MultiArrayDimension"](label="", size=0, stride=0)
+
+    state_names = ("q_m", "dq_m", "q_l", "dq_l")
+    with BagWriter(path, parameters=scenario_parameters(sf), description="test bag") as w:
+        gt = w.add_topic("/" + itf.TOPIC_GROUND_TRUTH, itf.MSG_JOINT_STATE)
+        est = w.add_topic("/" + itf.TOPIC_ESTIMATE, itf.MSG_JOINT_STATE)
+        status = w.add_topic("/" + itf.TOPIC_STATUS, itf.MSG_FLOAT64_MULTI_ARRAY)
+        cmd = w.add_topic("/" + itf.TOPIC_EFFORT_COMMANDS, itf.MSG_FLOAT64_MULTI_ARRAY)
+        u_prev = 0.0
+        for k in range(len(s["t"])):
+            ns = k * dt_ns
+            m = joint_state()
+            itf.fill_ground_truth(m, k, dt_ns, [float(s[n][k]) for n in state_names], u_prev)
+            w.write_message(gt, ns, m)
+            m = joint_state()
+            itf.fill_estimate(m, k, dt_ns, [float(s[n + "_hat"][k]) for n in state_names])
+            w.write_message(est, ns, m)
+            m = multi_array()
+            row = [k * dt] + [0.0] * (len(itf.FJM_STATUS_FIELDS) - 1)
+            itf.fill_status(m, itf.FJM_STATUS_FIELDS, row, dim)
+            w.write_message(status, ns, m)
+            m = multi_array()
+            u_prev = float(s["u"][k])
+            itf.fill_effort_command(m, u_prev)
+            w.write_message(cmd, ns, m)
+    return path
+
+
+@pytest.fixture(scope="module")
+def bag_root() -> Iterator[Path]:
+    with tempfile.TemporaryDirectory(prefix="ums_bad_bags_") as d:
+        yield Path(d)
+
+
+@pytest.fixture(scope="module")
+def good_bag(bag_root: Path) -> Path:
+    bag = write_fjm_bag(bag_root / "good")
+    run = report.load_run(bag)  # the undamaged bag is a valid run
+    assert run.model == "fjm" and len(run.signals["t"]) == 51
+    return bag
+
+
+def _mcap(bag: Path) -> Path:
+    (f,) = bag.glob("*.mcap")
+    return f
+
+
+# --------------------------------------------------------------------------- damage
+
+
+def _records(b: bytes | bytearray, start: int, end: int) -> list[tuple[int, int, int]]:
+    """(offset, opcode, length) of the MCAP records in b[start:end]."""
+    out = []
+    off = start
+    while off + 9 <= end:
+        op = b[off]
+        ln = struct.unpack_from("<Q", b, off + 1)[0]
+        out.append((off, op, ln))
+        off += 9 + ln
+        if op == 0x0F:  # DataEnd
+            break
+    return out
+
+
+def _message_records(b: bytes | bytearray) -> list[int]:
+    """Offsets of the Message records (top level or inside uncompressed chunks)."""
+    out = []
+    for off, op, _ in _records(b, len(MAGIC), len(b) - len(MAGIC)):
+        if op == 0x05:
+            out.append(off)
+        elif op == 0x06:  # Chunk: start, end, size, crc, compression, records
+            body = off + 9
+            clen = struct.unpack_from("<I", b, body + 28)[0]
+            comp = bytes(b[body + 32 : body + 32 + clen])
+            if comp:
+                continue
+            rl_off = body + 32 + clen
+            rl = struct.unpack_from("<Q", b, rl_off)[0]
+            out += [o for o, op2, _ in _records(b, rl_off + 8, rl_off + 8 + rl) if op2 == 0x05]
+    return out
+
+
+def _garbage(d: Path) -> None:
+    _mcap(d).write_bytes(random.Random(0).randbytes(5000))
+
+
+def _garbage_with_magic(d: Path) -> None:
+    _mcap(d).write_bytes(MAGIC + random.Random(1).randbytes(5000) + MAGIC)
+
+
+def _truncate_half(d: Path) -> None:
+    f = _mcap(d)
+    b = f.read_bytes()
+    f.write_bytes(b[: len(b) // 2])
+
+
+def _truncate_to_magic(d: Path) -> None:
+    _mcap(d).write_bytes(MAGIC)
+
+
+def _empty_mcap(d: Path) -> None:
+    _mcap(d).write_bytes(b"")
+
+
+def _no_metadata(d: Path) -> None:
+    (d / "metadata.yaml").unlink()
+
+
+def _empty_dir(d: Path) -> None:
+    for p in d.iterdir():
+        p.unlink()
+
+
+def _garbage_metadata(d: Path) -> None:
+    (d / "metadata.yaml").write_text("{[", encoding="utf-8")
+
+
+def _metadata_not_a_bag(d: Path) -> None:
+    (d / "metadata.yaml").write_text("a: 1\n", encoding="utf-8")
+
+
+def _no_mcap(d: Path) -> None:
+    _mcap(d).unlink()
+
+
+def _patch_message(d: Path, patch: Callable[[bytearray, int], None]) -> None:
+    f = _mcap(d)
+    b = bytearray(f.read_bytes())
+    msgs = _message_records(b)
+    assert msgs, "no message records found"
+    patch(b, msgs[len(msgs) // 2])
+    f.write_bytes(bytes(b))
+
+
+def _record_length(d: Path) -> None:
+    """A message record claims 2**63 bytes (magic and footer intact)."""
+    _patch_message(d, lambda b, off: struct.pack_into("<Q", b, off + 1, 2**63))
+
+
+def _cdr_header(d: Path) -> None:
+    """A message's CDR encapsulation header garbled (record structure intact)."""
+
+    def patch(b: bytearray, off: int) -> None:
+        data = off + 9 + 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
+        b[data : data + 4] = b"\x07\x07\x07\x07"
+
+    _patch_message(d, patch)
+
+
+DAMAGES: dict[str, Callable[[Path], None]] = {
+    "garbage-mcap": _garbage,
+    "garbage-with-magic": _garbage_with_magic,
+    "truncated-half": _truncate_half,
+    "truncated-to-magic": _truncate_to_magic,
+    "empty-mcap": _empty_mcap,
+    "no-metadata": _no_metadata,
+    "empty-dir": _empty_dir,
+    "garbage-metadata": _garbage_metadata,
+    "metadata-not-a-bag": _metadata_not_a_bag,
+    "mcap-missing": _no_mcap,
+    "record-length": _record_length,
+    "cdr-header": _cdr_header,
+}
+
+
+@pytest.fixture(scope="module")
+def damaged(good_bag: Path, bag_root: Path) -> dict[str, Path]:
+    out = {}
+    for name, fn in DAMAGES.items():
+        d = bag_root / name
+        shutil.copytree(good_bag, d)
+        fn(d)
+        out[name] = d
+    return out
+
+
+def check_error(exc: BaseException, bag: Path) -> None:
+    msg = str(exc)
+    assert isinstance(exc, (BagError, ValueError)), f"{type(exc).__name__}: {msg}"
+    assert msg.strip() and "\n" not in msg.strip(), f"not one line: {msg!r}"
+    assert str(bag) in msg, f"the bag {bag} is not named: {msg!r}"
+
+
+@pytest.mark.parametrize("case", sorted(DAMAGES))
+def test_load_run_raises_one_line_error(damaged: dict[str, Path], case: str) -> None:
+    """load_run(damaged bag): BagError or ValueError, one line, naming the bag."""
+    bag = damaged[case]
+    with pytest.raises(Exception) as info:  # noqa: PT011 - the type is checked below
+        report.load_run(bag)
+    check_error(info.value, bag)
+
+
+@pytest.mark.parametrize("case", ["garbage-mcap", "truncated-half", "record-length"])
+def test_load_run_of_the_mcap_file_itself(damaged: dict[str, Path], case: str) -> None:
+    """The .mcap file inside a damaged bag given instead of the directory."""
+    f = _mcap(damaged[case])
+    with pytest.raises(Exception) as info:  # noqa: PT011
+        report.load_run(f)
+    check_error(info.value, damaged[case])
+
+
+@pytest.mark.parametrize("case", sorted(DAMAGES))
+def test_report_raises_one_line_error(
+    damaged: dict[str, Path], good_bag: Path, bag_root: Path, case: str
+) -> None:
+    """report([good, damaged]): the damaged run's error, before anything is drawn."""
+    bag = damaged[case]
+    out = bag_root / "reports" / case
+    with pytest.raises(Exception) as info:  # noqa: PT011
+        report.report([good_bag, bag], out)
+    check_error(info.value, bag)
+
+
+def _run_many(
+    cmds: Mapping[str, list[str]], tmp: Path, timeout: float = 60.0
+) -> dict[str, subprocess.CompletedProcess[str]]:
+    procs = {}
+    for name, cmd in cmds.items():
+        (tmp / name).mkdir(parents=True, exist_ok=True)
+        procs[name] = subprocess.Popen(
+            cmd,
+            cwd=REPO,
+            env=child_env(tmp / name),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+    out = {}
+    deadline = time.monotonic() + timeout
+    for name, p in procs.items():
+        try:
+            so, se = p.communicate(timeout=max(1.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            so, se = p.communicate()
+            se += "\n<killed: timeout>"
+        out[name] = subprocess.CompletedProcess(p.args, p.returncode, so, se)
+    return out
+
+
+def _message_lines(stderr: str) -> list[str]:
+    """stderr without ROS log lines (``[INFO] [...]``) and blank lines."""
+    return [ln for ln in stderr.splitlines() if ln.strip() and not ln.startswith("[")]
+
+
+def _problems(res: subprocess.CompletedProcess[str], bag: Path, code: int | None) -> list[str]:
+    problems = []
+    if "Traceback" in res.stderr:
+        problems.append("traceback: " + res.stderr.strip().splitlines()[-1])
+    if code is not None and res.returncode != code:
+        problems.append(f"exit {res.returncode} (expected {code})")
+    if code is None and res.returncode in (0, None):
+        problems.append(f"exit {res.returncode} (expected non-zero)")
+    lines = _message_lines(res.stderr)
+    if len(lines) != 1 or "error" not in lines[0]:
+        problems.append(f"not one error line: {lines[-3:]!r}")
+    elif str(bag) not in lines[0]:
+        problems.append(f"bag not named: {lines[0]!r}")
+    return problems
+
+
+CLI_REPORT_CASES = [
+    "garbage-mcap",
+    "truncated-half",
+    "no-metadata",
+    "empty-dir",
+    "garbage-metadata",
+    "record-length",
+    "cdr-header",
+]
+
+
+def test_cli_report_exits_2_with_one_line(damaged: dict[str, Path], bag_root: Path) -> None:
+    """``ums-control report DAMAGED`` → exit 2, one ``error: ...`` line naming the bag."""
+    cmds = {
+        case: [
+            sys.executable,
+            "-m",
+            "ums_control.cli",
+            "report",
+            str(damaged[case]),
+            "--out",
+            str(bag_root / "cli-report" / case),
+        ]
+        for case in CLI_REPORT_CASES
+    }
+    results = _run_many(cmds, bag_root / "procs-report")
+    failures = []
+    for case, res in results.items():
+        problems = _problems(res, damaged[case], 2)
+        if not problems and not _message_lines(res.stderr)[0].startswith("error: "):
+            problems.append("the line does not start with 'error: '")
+        if problems:
+            failures.append(f"{case}: {'; '.join(problems)}")
+    assert not failures, "\n".join(failures)
+
+
+def _replay_missing() -> str | None:
+    """Why ``ums-control replay`` cannot be tested, or None."""
+    try:
+        import ums_control.replay as replay
+    except ImportError as exc:
+        return f"ums_control.replay is not importable ({exc})"
+    if not hasattr(replay, "cmd_replay"):
+        return "ums_control.replay has no cmd_replay"
+    from ums_control.cli import build_parser
+
+    parser = build_parser()
+    for action in parser._subparsers._group_actions:  # noqa: SLF001
+        if "replay" in getattr(action, "choices", {}):
+            return None
+    return "the ums-control CLI has no replay sub-command"
+
+
+REPLAY_CASES = ["garbage-mcap", "truncated-half", "no-metadata", "empty-dir", "record-length"]
+
+
+def test_cli_replay_of_a_damaged_bag_fails_cleanly(
+    damaged: dict[str, Path], bag_root: Path
+) -> None:
+    """``ums-control replay DAMAGED`` → non-zero exit, one error line, no traceback."""
+    reason = _replay_missing()
+    if reason is not None:
+        pytest.skip(reason)
+    pytest.importorskip("rclpy")
+    cmds = {
+        case: [
+            sys.executable,
+            "-m",
+            "ums_control.cli",
+            "replay",
+            str(damaged[case]),
+            "--delay",
+            "0",
+        ]
+        for case in REPLAY_CASES
+    }
+    results = _run_many(cmds, bag_root / "procs-replay")
+    failures = []
+    for case, res in results.items():
+        problems = _problems(res, damaged[case], None)
+        if problems:
+            failures.append(f"{case}: {'; '.join(problems)}")
+    assert not failures, "\n".join(failures)
+
+
+# --------------------------------------------------------------------------- hypothesis
+
+damage_st = st.tuples(
+    st.sampled_from(["xor", "zero", "random", "insert", "cut", "ones"]),
+    st.floats(0.0, 1.0),  # where (fraction of the file)
+    st.integers(1, 400),  # how many bytes
+    st.integers(0, 2**32 - 1),  # seed of the bytes
+)
+_FUZZ = itertools.count()
+
+
+@settings(
+    max_examples=30,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(damages=st.lists(damage_st, min_size=1, max_size=3))
+def test_randomly_damaged_bag(good_bag: Path, bag_root: Path, damages) -> None:
+    """Random damage: a run, or BagError / ValueError naming the bag; nothing else."""
+    src = bytearray(_mcap(good_bag).read_bytes())
+    for mode, where, n, seed in damages:
+        rng = random.Random(seed)
+        size = len(src)
+        off = len(MAGIC) + int(where * max(0, size - 2 * len(MAGIC) - 1))
+        end = min(off + n, size - len(MAGIC))
+        if mode == "xor":
+            for i in range(off, end):
+                src[i] ^= rng.randrange(1, 256)
+        elif mode == "zero":
+            src[off:end] = bytes(end - off)
+        elif mode == "ones":
+            src[off:end] = b"\xff" * (end - off)
+        elif mode == "random":
+            src[off:end] = rng.randbytes(end - off)
+        elif mode == "insert":
+            src[off:off] = rng.randbytes(n)
+        else:
+            del src[off:]
+    bag = bag_root / f"fuzz{next(_FUZZ)}"
+    shutil.copytree(good_bag, bag)
+    _mcap(bag).write_bytes(bytes(src))
+    try:
+        run = report.load_run(bag)
+    except Exception as exc:  # noqa: BLE001
+        check_error(exc, bag)
+    else:
+        assert isinstance(run, SimResult)
+    finally:
+        shutil.rmtree(bag, ignore_errors=True)

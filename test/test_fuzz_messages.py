@@ -1,0 +1,1033 @@
+"""Property-based robustness of the ROS message interface and the nodes (SPEC §7).
+
+* Decoders (:mod:`ums_control.interface`): rclpy messages *and* rosbags typestore
+  messages (the classes a bag decodes to) with NaN, ±Inf, 1e308, empty or
+  wrong-length arrays, unknown / duplicated / missing / reordered joint names and
+  invalid stamps either decode to finite floats (reordered names mapped by name) or
+  raise :class:`MessageRejected` — never any other exception. The same CDR bytes
+  decode alike through rclpy and through rosbags.
+* Nodes, in-process on a private rclpy context and domain: a stream of valid
+  samples interleaved with hypothesis-generated junk is fed to the subscription
+  callbacks of the observer, the controller (FJM and USV) and the plant. Every junk
+  message is counted as rejected, nothing published is non-finite, and the output
+  and the state after the stream equal those of the same stream without junk.
+* A few explicit robustness cases (far-future stamps, huge but finite inputs)
+  that a fuzzer finds quickly are spelled out as their own tests.
+
+Publishers are wrapped (``publisher.publish`` replaced by a recorder) so no DDS
+traffic is needed; the nodes are never spun.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import tempfile
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="ums_fuzz_messages_roslog_")
+
+rclpy = pytest.importorskip("rclpy")
+
+from geometry_msgs.msg import WrenchStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+from rclpy.signals import SignalHandlerOptions  # noqa: E402
+from rosbags.typesys import Stores, get_typestore  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+from ums_control import interface as itf  # noqa: E402
+from ums_control.bagio import BagMessage  # noqa: E402
+from ums_control.config import ScenarioFile, load_scenario  # noqa: E402
+from ums_control.core.simulate import simulate  # noqa: E402
+from ums_control.interface import JOINT_NAMES, MessageRejected  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+TS = get_typestore(Stores.ROS2_JAZZY)
+T = TS.types
+NS = itf.NS_PER_S
+INT32 = (-(2**31), 2**31 - 1)
+UINT32 = (0, 2**32 - 1)
+
+FAST = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+NODE = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def _domain_id(slot: int) -> int:
+    """A ROS_DOMAIN_ID private to this test process (xdist worker and pid)."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:]
+    n = int(worker) if worker.isdigit() else 0
+    return 100 + (os.getpid() * 13 + n * 37 + slot * 7) % 132
+
+
+# --------------------------------------------------------------------------- values
+
+NASTY = (math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0, -0.0, 5e-324, 1.0)
+nasty_float = st.one_of(
+    st.sampled_from(NASTY),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(min_value=-10.0, max_value=10.0),
+)
+finite_float = st.floats(allow_nan=False, allow_infinity=False)
+name_pool = st.sampled_from(["motor", "link", "extra", "", "Motor", "link "])
+names_st = st.one_of(
+    st.permutations(list(JOINT_NAMES)),
+    st.lists(name_pool, max_size=4),
+)
+pair_st = st.lists(st.floats(-10.0, 10.0), min_size=2, max_size=2)
+# about half the arrays are a valid pair, so that accepted messages are common too
+array_st = st.one_of(pair_st, pair_st, st.lists(nasty_float, max_size=4))
+stamp_st = st.one_of(
+    st.tuples(st.integers(*INT32), st.integers(*UINT32)),
+    st.tuples(st.integers(0, 10**6), st.integers(0, NS - 1)),
+    st.tuples(st.integers(0, 5), st.sampled_from([0, 999_999_999, 1_000_000_000, 2**32 - 1])),
+)
+# rosbags messages are plain dataclasses: stamps outside the message types' ranges too
+wide_stamp_st = st.one_of(
+    stamp_st,
+    st.tuples(st.integers(-(2**40), 2**40), st.integers(-(2**33), 2**33)),
+)
+
+
+def _all_finite(values: Sequence[float]) -> bool:
+    return all(math.isfinite(float(v)) for v in values)
+
+
+def _stamp_ok(sec: int, nsec: int) -> bool:
+    return sec >= 0 and 0 <= nsec < NS
+
+
+def _assert_finite_result(out: Any) -> None:
+    """Every float in a decoded NamedTuple (nested tuples too) is a finite Python float."""
+    for v in out:
+        if isinstance(v, tuple):
+            _assert_finite_result(v)
+        elif v is None:
+            continue
+        elif isinstance(v, int) and not isinstance(v, bool):
+            assert v >= 0
+        else:
+            assert type(v) is float, type(v)
+            assert math.isfinite(v), out
+
+
+# --------------------------------------------------------------------------- messages
+
+
+def rclpy_joint_state(
+    sec: int,
+    nsec: int,
+    names: Sequence[str],
+    position: Sequence[float],
+    velocity: Sequence[float],
+    effort: Sequence[float],
+) -> JointState:
+    m = JointState()
+    m.header.stamp.sec = sec
+    m.header.stamp.nanosec = nsec
+    m.name = list(names)
+    m.position = [float(v) for v in position]
+    m.velocity = [float(v) for v in velocity]
+    m.effort = [float(v) for v in effort]
+    return m
+
+
+def _rb_time(sec: int, nsec: int) -> Any:
+    return T["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec)
+
+
+def _rb_header(sec: int, nsec: int, frame: str = "") -> Any:
+    return T["std_msgs/msg/Header"](stamp=_rb_time(sec, nsec), frame_id=frame)
+
+
+def rosbags_joint_state(
+    sec: int,
+    nsec: int,
+    names: Sequence[str],
+    position: Sequence[float],
+    velocity: Sequence[float],
+    effort: Sequence[float],
+) -> Any:
+    return T["sensor_msgs/msg/JointState"](
+        header=_rb_header(sec, nsec),
+        name=list(names),
+        position=np.asarray(position, dtype=np.float64),
+        velocity=np.asarray(velocity, dtype=np.float64),
+        effort=np.asarray(effort, dtype=np.float64),
+    )
+
+
+def rosbags_from_rclpy(msg: Any, msgtype: str) -> Any:
+    """The rclpy message serialized by rclpy, read back as a bag reads it (rosbags)."""
+    return BagMessage("/fuzz", msgtype, 0, serialize_message(msg)).decode()
+
+
+def _expected_per_joint(names: Sequence[str], *arrays: Sequence[float]) -> tuple | None:
+    """(motor, link) values of each array when the message must be accepted, else None."""
+    if sorted(names) != sorted(JOINT_NAMES) or len(set(names)) != 2:
+        return None
+    out = []
+    for arr in arrays:
+        if len(arr) != 2 or not _all_finite(arr):
+            return None
+        out.append((float(arr[names.index("motor")]), float(arr[names.index("link")])))
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------- decoders
+
+
+def _check_measurement(msg: Any, sec: int, nsec: int, names, position, effort) -> None:
+    expected = _expected_per_joint(list(names), position, effort)
+    accept = expected is not None and _stamp_ok(sec, nsec)
+    try:
+        out = itf.decode_measurement(msg)
+    except MessageRejected as exc:
+        assert not accept, f"valid measurement rejected: {exc.reason}"
+        assert exc.reason and "\n" not in exc.reason
+        event("rejected")
+        return
+    assert accept, f"invalid measurement accepted: {out}"
+    event("accepted")
+    _assert_finite_result(out)
+    (y1, y3), (u, _) = expected
+    assert out == itf.Measurement(sec * NS + nsec, y1, y3, u)
+
+
+@FAST
+@given(stamp_st, names_st, array_st, array_st, array_st)
+def test_decode_measurement_rclpy(stamp, names, position, velocity, effort) -> None:
+    """decode_measurement: finite floats mapped by name, or MessageRejected (velocity ignored)."""
+    sec, nsec = stamp
+    msg = rclpy_joint_state(sec, nsec, names, position, velocity, effort)
+    _check_measurement(msg, sec, nsec, names, position, effort)
+    # the same bytes decoded by rosbags (what a bag holds) decode alike
+    _check_measurement(
+        rosbags_from_rclpy(msg, itf.MSG_JOINT_STATE), sec, nsec, names, position, effort
+    )
+
+
+@FAST
+@given(wide_stamp_st, names_st, array_st, array_st, array_st)
+def test_decode_measurement_rosbags(stamp, names, position, velocity, effort) -> None:
+    """The same on rosbags typestore messages, including negative sec / nanosec."""
+    sec, nsec = stamp
+    msg = rosbags_joint_state(sec, nsec, names, position, velocity, effort)
+    _check_measurement(msg, sec, nsec, names, position, effort)
+
+
+@FAST
+@given(stamp_st, names_st, array_st, array_st, array_st, st.booleans())
+def test_decode_full_state(stamp, names, position, velocity, effort, rosbags) -> None:
+    """decode_estimate / decode_ground_truth: x = (q_m, dq_m, q_l, dq_l) or MessageRejected."""
+    sec, nsec = stamp
+    make = rosbags_joint_state if rosbags else rclpy_joint_state
+    msg = make(sec, nsec, names, position, velocity, effort)
+    for decode, need_effort in ((itf.decode_estimate, False), (itf.decode_ground_truth, True)):
+        pv = _expected_per_joint(list(names), position, velocity)
+        eff = _expected_per_joint(list(names), effort)
+        accept = pv is not None and _stamp_ok(sec, nsec)
+        if need_effort or len(effort):
+            accept = accept and eff is not None
+        try:
+            out = decode(msg)
+        except MessageRejected as exc:
+            assert not accept, f"{decode.__name__}: valid message rejected: {exc.reason}"
+            continue
+        assert accept, f"{decode.__name__}: invalid message accepted: {out}"
+        _assert_finite_result(out)
+        (q1, q3), (v1, v3) = pv
+        assert out.stamp_ns == sec * NS + nsec
+        assert out.state == (q1, v1, q3, v3)
+        assert out.effort == (eff[0][0] if (need_effort or len(effort)) else None)
+
+
+@FAST
+@given(
+    st.lists(finite_float, min_size=2, max_size=2),
+    st.lists(finite_float, min_size=2, max_size=2),
+    st.lists(finite_float, min_size=2, max_size=2),
+    st.integers(0, 10**9),
+)
+def test_reordered_joint_names_map_by_name(pos, vel, eff, k) -> None:
+    """(link, motor) with permuted arrays decodes exactly as (motor, link)."""
+    sec, nsec = itf.sample_stamp(k, 1_000_000)
+    ordered = rclpy_joint_state(sec, nsec, JOINT_NAMES, pos, vel, eff)
+    swapped = rclpy_joint_state(sec, nsec, JOINT_NAMES[::-1], pos[::-1], vel[::-1], eff[::-1])
+    assert itf.decode_measurement(swapped) == itf.decode_measurement(ordered)
+    assert itf.decode_estimate(swapped) == itf.decode_estimate(ordered)
+    assert itf.decode_ground_truth(swapped) == itf.decode_ground_truth(ordered)
+    rb = rosbags_from_rclpy(swapped, itf.MSG_JOINT_STATE)
+    assert itf.decode_ground_truth(rb) == itf.decode_ground_truth(ordered)
+
+
+quat_st = st.one_of(
+    st.floats(-4.0, 4.0).map(itf.yaw_quaternion),
+    st.tuples(nasty_float, nasty_float, nasty_float, nasty_float),
+    st.sampled_from([(0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.1), (0.0, 0.0, 0.0, -1.0)]),
+)
+vec3_st = st.tuples(nasty_float, nasty_float, nasty_float)
+
+
+def _odometry(sec, nsec, pos, quat, lin, ang) -> Odometry:
+    m = Odometry()
+    m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
+    p = m.pose.pose
+    p.position.x, p.position.y, p.position.z = pos
+    p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = quat
+    t = m.twist.twist
+    t.linear.x, t.linear.y, t.linear.z = lin
+    t.angular.x, t.angular.y, t.angular.z = ang
+    return m
+
+
+@FAST
+@given(stamp_st, vec3_st, quat_st, vec3_st, vec3_st)
+def test_decode_odometry(stamp, pos, quat, lin, ang) -> None:
+    """decode_odometry: finite (x, y, ψ ∈ (−π, π], u, v, r) or MessageRejected."""
+    sec, nsec = stamp
+    msg = _odometry(sec, nsec, pos, quat, lin, ang)
+    qx, qy, qz, qw = quat
+    finite = _all_finite((*pos, *quat, *lin, *ang))
+    accept = finite and _stamp_ok(sec, nsec)
+    if finite:
+        accept = accept and abs(qx * qx + qy * qy + qz * qz + qw * qw - 1.0) <= 2e-6
+    for m in (msg, rosbags_from_rclpy(msg, itf.MSG_ODOMETRY)):
+        try:
+            out = itf.decode_odometry(m)
+        except MessageRejected:
+            assert not accept, "valid odometry rejected"
+            continue
+        assert accept, f"invalid odometry accepted: {out}"
+        _assert_finite_result(out)
+        x, y, psi, u, v, r = out.state
+        assert (x, y, u, v, r) == (pos[0], pos[1], lin[0], lin[1], ang[2])
+        assert -math.pi < psi <= math.pi
+        if qx == 0.0 and qy == 0.0:
+            back = itf.yaw_quaternion(psi)
+            assert math.isclose(abs(back[2] * qz + back[3] * qw), 1.0, abs_tol=1e-5)
+
+
+@FAST
+@given(stamp_st, vec3_st, vec3_st, st.booleans())
+def test_decode_wrench(stamp, force, torque, rosbags) -> None:
+    """decode_wrench: finite (τu, τr) — every component must be finite — or MessageRejected."""
+    sec, nsec = stamp
+    m = WrenchStamped()
+    m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
+    m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = force
+    m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z = torque
+    msg = rosbags_from_rclpy(m, itf.MSG_WRENCH_STAMPED) if rosbags else m
+    accept = _all_finite((*force, *torque)) and _stamp_ok(sec, nsec)
+    try:
+        out = itf.decode_wrench(msg)
+    except MessageRejected:
+        assert not accept
+        return
+    assert accept, f"invalid wrench accepted: {out}"
+    _assert_finite_result(out)
+    assert out == itf.Wrench(sec * NS + nsec, force[0], torque[2])
+
+
+@FAST
+@given(st.lists(nasty_float, max_size=4), st.booleans())
+def test_decode_effort_command(data, rosbags) -> None:
+    """decode_effort_command: exactly one finite value, else MessageRejected."""
+    m = Float64MultiArray(data=[float(v) for v in data])
+    msg = rosbags_from_rclpy(m, itf.MSG_FLOAT64_MULTI_ARRAY) if rosbags else m
+    try:
+        u = itf.decode_effort_command(msg)
+    except MessageRejected:
+        assert not (len(data) == 1 and math.isfinite(data[0]))
+        return
+    assert len(data) == 1 and type(u) is float and u == data[0] and math.isfinite(u)
+
+
+@pytest.mark.parametrize(
+    ("sec", "nsec"),
+    [(-1, 0), (0, -1), (0, NS), (-(2**31), 0), (3, 2**32 - 1), (0, -(2**40))],
+)
+def test_invalid_stamps_are_rejected(sec: int, nsec: int) -> None:
+    """Negative time, negative or ≥1e9 nanosec: MessageRejected from every stamped decoder."""
+    js = rosbags_joint_state(sec, nsec, JOINT_NAMES, [0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+    for decode in (itf.decode_measurement, itf.decode_estimate, itf.decode_ground_truth):
+        with pytest.raises(MessageRejected):
+            decode(js)
+    with pytest.raises(MessageRejected):
+        itf.sample_index(js.header.stamp, 1_000_000)
+
+
+# --------------------------------------------------------------------------- nodes
+
+K = 30
+"""Valid samples per node stream."""
+_COUNTER = itertools.count()
+
+
+@pytest.fixture(scope="module")
+def ros_context() -> Iterator[Context]:
+    ctx = Context()
+    rclpy.init(
+        context=ctx, domain_id=_domain_id(1), signal_handler_options=SignalHandlerOptions.NO
+    )
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+@pytest.fixture(scope="module")
+def fjm() -> ScenarioFile:
+    return load_scenario("fjm_pbsmo_pbhsmc")
+
+
+@pytest.fixture(scope="module")
+def usv() -> ScenarioFile:
+    return load_scenario("usv_pbhsmc")
+
+
+def make_node(cls: type, ctx: Context, sf: ScenarioFile, section: str) -> Any:
+    """A node on ``ctx`` with the scenario's section as parameter overrides (unique name)."""
+    params = [Parameter(k, value=v) for k, v in sf.sections[section].items()]
+    return cls(
+        node_name=f"{section}_fz{os.getpid()}_{next(_COUNTER)}",
+        context=ctx,
+        parameter_overrides=params,
+        start_parameter_services=False,
+        enable_rosout=False,
+    )
+
+
+class Recorder:
+    """Replaces ``publisher.publish`` by a recorder of a converted copy of each message."""
+
+    def __init__(self) -> None:
+        self.msgs: dict[str, list[tuple[Any, ...]]] = {}
+
+    def wrap(self, key: str, pub: Any, convert: Callable[[Any], tuple[Any, ...]]) -> None:
+        out = self.msgs.setdefault(key, [])
+        pub.publish = lambda msg: out.append(convert(msg))
+
+
+def _js_tuple(m: Any) -> tuple[Any, ...]:
+    return (
+        m.header.stamp.sec,
+        m.header.stamp.nanosec,
+        tuple(m.name),
+        tuple(m.position),
+        tuple(m.velocity),
+        tuple(m.effort),
+    )
+
+
+def _data_tuple(m: Any) -> tuple[Any, ...]:
+    return tuple(m.data)
+
+
+def _wrench_tuple(m: Any) -> tuple[Any, ...]:
+    f, t = m.wrench.force, m.wrench.torque
+    return (m.header.stamp.sec, m.header.stamp.nanosec, f.x, f.y, f.z, t.x, t.y, t.z)
+
+
+def _odom_tuple(m: Any) -> tuple[Any, ...]:
+    p, t = m.pose.pose, m.twist.twist
+    return (
+        m.header.stamp.sec,
+        m.header.stamp.nanosec,
+        p.position.x,
+        p.position.y,
+        p.position.z,
+        p.orientation.x,
+        p.orientation.y,
+        p.orientation.z,
+        p.orientation.w,
+        t.linear.x,
+        t.linear.y,
+        t.linear.z,
+        t.angular.x,
+        t.angular.y,
+        t.angular.z,
+    )
+
+
+def _clock_tuple(m: Any) -> tuple[Any, ...]:
+    return (m.clock.sec, m.clock.nanosec)
+
+
+def assert_all_finite(rec: Recorder) -> None:
+    for key, msgs in rec.msgs.items():
+        for m in msgs:
+            for v in m:
+                if isinstance(v, float):
+                    assert math.isfinite(v), f"non-finite value published on {key}: {m}"
+                elif isinstance(v, tuple):
+                    assert all(math.isfinite(x) for x in v if isinstance(x, float)), (
+                        f"non-finite value published on {key}: {m}"
+                    )
+
+
+@pytest.fixture(scope="module")
+def fjm_run(fjm: ScenarioFile) -> dict[str, Any]:
+    """K samples of the offline closed loop: measurements, efforts, estimates."""
+    res = simulate(fjm.scenario, duration=K * fjm.scenario.run.dt)
+    s = res.signals
+    u = [float(v) for v in s["u"][:K]]
+    return {
+        "y": [(float(s["q_m"][k]), float(s["q_l"][k])) for k in range(K)],
+        "u_prev": [0.0, *u[:-1]],
+        "u": u,
+        "xh": [
+            tuple(float(s[n][k]) for n in ("q_m_hat", "dq_m_hat", "q_l_hat", "dq_l_hat"))
+            for k in range(K)
+        ],
+    }
+
+
+@pytest.fixture(scope="module")
+def usv_run(usv: ScenarioFile) -> list[tuple[float, ...]]:
+    res = simulate(usv.scenario, duration=K * usv.scenario.run.dt)
+    s = res.signals
+    names = ("x", "y", "psi", "surge", "sway", "yaw_rate")
+    return [tuple(float(s[n][k]) for n in names) for k in range(K)]
+
+
+def measurement_msg(k: int, dt_ns: int, y: tuple[float, float], u: float, swap: bool) -> Any:
+    sec, nsec = itf.sample_stamp(k, dt_ns)
+    pos, eff = [y[0], y[1]], [u, 0.0]
+    names = list(JOINT_NAMES)
+    if swap:
+        names, pos, eff = names[::-1], pos[::-1], eff[::-1]
+    return rclpy_joint_state(sec, nsec, names, pos, [], eff)
+
+
+def estimate_msg(k: int, dt_ns: int, xh: Sequence[float], swap: bool) -> Any:
+    sec, nsec = itf.sample_stamp(k, dt_ns)
+    pos, vel, names = [xh[0], xh[2]], [xh[1], xh[3]], list(JOINT_NAMES)
+    if swap:
+        names, pos, vel = names[::-1], pos[::-1], vel[::-1]
+    return rclpy_joint_state(sec, nsec, names, pos, vel, [])
+
+
+# Junk: (kind, payload) drawn by hypothesis, made into a message that must be rejected.
+bad_value = st.sampled_from([math.nan, math.inf, -math.inf])
+bad_names = st.sampled_from(
+    [
+        [],
+        ["motor"],
+        ["link"],
+        ["motor", "motor"],
+        ["link", "link"],
+        ["motor", "elbow"],
+        ["", "link"],
+        ["Motor", "link"],
+        ["motor", "link", "extra"],
+    ]
+)
+joint_junk = st.one_of(
+    st.tuples(st.just("nonfinite"), st.tuples(st.integers(0, 1), st.integers(0, 1), bad_value)),
+    st.tuples(st.just("length"), st.tuples(st.integers(0, 1), st.sampled_from([0, 1, 3, 4]))),
+    st.tuples(st.just("names"), bad_names),
+    st.tuples(st.just("offgrid"), st.integers(1, 999_999)),
+    st.tuples(st.just("older"), st.integers(1, 5)),
+)
+
+
+def _junk_stamp(kind: str, payload: Any, k: int, dt_ns: int) -> tuple[int, int]:
+    """Stamp of a junk message inserted before valid sample k (samples < k accepted)."""
+    if kind == "older" and k >= 2:
+        return itf.sample_stamp(max(0, k - 1 - payload), dt_ns)
+    if kind in ("offgrid", "older"):
+        delta = payload if kind == "offgrid" else 1 + payload
+        return divmod(k * dt_ns + delta % dt_ns, NS)
+    return itf.sample_stamp(k, dt_ns)
+
+
+def junk_joint_state(
+    kind: str, payload: Any, k: int, dt_ns: int, arrays: list[list[float]], empty: int
+) -> Any:
+    """A JointState that must be rejected, built from the valid arrays of sample k.
+
+    ``arrays`` = [position, velocity, effort]; ``empty`` = index of the array that
+    is legitimately empty (velocity of a measurement, effort of an estimate).
+    """
+    arrays = [list(a) for a in arrays]
+    names = list(JOINT_NAMES)
+    used = [i for i in range(3) if i != empty]
+    sec, nsec = _junk_stamp(kind, payload, k, dt_ns)
+    if kind == "nonfinite":
+        which, idx, value = payload
+        arrays[used[which]][idx] = value
+    elif kind == "length":
+        which, n = payload
+        arrays[used[which]] = [0.25 * (i + 1) for i in range(n)]
+    elif kind == "names":
+        names = list(payload)
+        for i in used:
+            arrays[i] = [0.1 * (j + 1) for j in range(len(names))]
+    elif kind == "extra":
+        # the optional array present, but not one value per joint
+        arrays[empty] = [0.5] * payload
+    return rclpy_joint_state(sec, nsec, names, *arrays)
+
+
+def _stream(n: int, junk: Sequence[tuple[int, Any]]) -> Iterator[tuple[str, int, Any]]:
+    """("valid", k, None) for k < n with junk ("junk", k, j) inserted before sample k."""
+    by_k: dict[int, list[Any]] = {}
+    for k, j in junk:
+        by_k.setdefault(k, []).append(j)
+    for k in range(n):
+        for j in by_k.get(k, []):
+            yield "junk", k, j
+        yield "valid", k, None
+
+
+def _run_observer(ctx, sf, run, junk=(), swaps=None) -> tuple[Any, Recorder]:
+    from ums_control.ros.observer_node import ObserverNode
+
+    node = make_node(ObserverNode, ctx, sf, "observer")
+    rec = Recorder()
+    rec.wrap("estimate", node._pub, _js_tuple)
+    try:
+        for what, k, j in _stream(K, junk):
+            if what == "valid":
+                swap = bool(swaps[k]) if swaps is not None else False
+                msg = measurement_msg(k, node.dt_ns, run["y"][k], run["u_prev"][k], swap)
+            else:
+                kind, payload = j
+                y1, y3 = run["y"][k]
+                arrays = [[y1, y3], [], [run["u_prev"][k], 0.0]]
+                msg = junk_joint_state(kind, payload, k, node.dt_ns, arrays, empty=1)
+            node._on_sample(msg)
+        state = {
+            "estimate": node.observer.estimate,
+            "rejected": node.health.rejected,
+            "samples": node.health.samples,
+            "last_index": node.last_index,
+            "duplicates": node.health.extra.get("duplicates"),
+        }
+    finally:
+        node.destroy_node()
+    return state, rec
+
+
+@pytest.fixture(scope="module")
+def observer_reference(ros_context, fjm, fjm_run) -> tuple[Any, Recorder]:
+    return _run_observer(ros_context, fjm, fjm_run)
+
+
+junk_list = st.lists(st.tuples(st.integers(0, K - 1), joint_junk), min_size=1, max_size=12)
+estimate_junk = st.one_of(joint_junk, st.tuples(st.just("extra"), st.sampled_from([1, 3])))
+estimate_junk_list = st.lists(
+    st.tuples(st.integers(0, K - 1), estimate_junk), min_size=1, max_size=12
+)
+swaps_st = st.lists(st.booleans(), min_size=K, max_size=K)
+
+
+@NODE
+@given(junk=junk_list, swaps=swaps_st)
+def test_observer_ignores_and_counts_junk(
+    ros_context, fjm, fjm_run, observer_reference, junk, swaps
+) -> None:
+    """Observer: junk rejected and counted, estimates identical to the run without junk."""
+    ref_state, ref = observer_reference
+    assert ref_state["rejected"] == 0 and ref_state["samples"] == K
+    # the node's estimates are the offline simulator's (SPEC §3, §7)
+    for m, xh in zip(ref.msgs["estimate"], fjm_run["xh"]):
+        got = (m[3][0], m[4][0], m[3][1], m[4][1])
+        assert np.allclose(got, xh, rtol=1e-12, atol=1e-15), (got, xh)
+    state, rec = _run_observer(ros_context, fjm, fjm_run, junk, swaps)
+    assert_all_finite(rec)
+    assert rec.msgs["estimate"] == ref.msgs["estimate"]
+    assert state["estimate"] == ref_state["estimate"]
+    assert state["rejected"] == len(junk)
+    assert state["samples"] == K and state["last_index"] == K - 1
+    assert state["duplicates"] == 0
+
+
+def _run_fjm_controller(ctx, sf, run, junk=(), swaps=None) -> tuple[Any, Recorder]:
+    from ums_control.ros.controller_node import ControllerNode
+
+    node = make_node(ControllerNode, ctx, sf, "controller")
+    rec = Recorder()
+    rec.wrap("cmd", node._cmd_pub, _data_tuple)
+    rec.wrap("status", node._status_pub, _data_tuple)
+    try:
+        for what, k, j in _stream(K, junk):
+            xh = run["xh"][k]
+            if what == "valid":
+                swap = bool(swaps[k]) if swaps is not None else False
+                msg = estimate_msg(k, node.dt_ns, xh, swap)
+            else:
+                kind, payload = j
+                arrays = [[xh[0], xh[2]], [xh[1], xh[3]], []]
+                msg = junk_joint_state(kind, payload, k, node.dt_ns, arrays, empty=2)
+            node._on_estimate(msg)
+        state = {
+            "rejected": node.health.rejected,
+            "samples": node.health.samples,
+            "last_index": node.last_index,
+            "controller": node._scenario.controller,
+        }
+    finally:
+        node.destroy_node()
+    return state, rec
+
+
+@pytest.fixture(scope="module")
+def fjm_controller_reference(ros_context, fjm, fjm_run) -> tuple[Any, Recorder]:
+    return _run_fjm_controller(ros_context, fjm, fjm_run)
+
+
+@NODE
+@given(junk=estimate_junk_list, swaps=swaps_st)
+def test_fjm_controller_ignores_and_counts_junk(
+    ros_context, fjm, fjm_run, fjm_controller_reference, junk, swaps
+) -> None:
+    """FJM controller: junk estimates rejected and counted, commands unchanged."""
+    ref_state, ref = fjm_controller_reference
+    assert ref_state["rejected"] == 0 and len(ref.msgs["cmd"]) == K
+    # the node's commands are the offline simulator's (SPEC §3)
+    assert np.allclose([c[0] for c in ref.msgs["cmd"]], fjm_run["u"], rtol=1e-12, atol=1e-15)
+    state, rec = _run_fjm_controller(ros_context, fjm, fjm_run, junk, swaps)
+    assert_all_finite(rec)
+    assert rec.msgs["cmd"] == ref.msgs["cmd"]
+    assert rec.msgs["status"] == ref.msgs["status"]
+    assert state["rejected"] == len(junk)
+    assert state["samples"] == K and state["last_index"] == K - 1
+
+
+odom_junk = st.one_of(
+    st.tuples(st.just("nonfinite"), st.tuples(st.integers(2, 14), bad_value)),
+    st.tuples(
+        st.just("quaternion"),
+        st.sampled_from([(0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.01), (0.5, 0.5, 0.5, 0.6)]),
+    ),
+    st.tuples(st.just("offgrid"), st.integers(1, 999_999)),
+    st.tuples(st.just("older"), st.integers(1, 5)),
+)
+
+
+def _odom_from_state(k: int, dt_ns: int, s: Sequence[float]) -> Odometry:
+    m = Odometry()
+    itf.fill_odometry(m, k, dt_ns, s)
+    return m
+
+
+def _junk_odom(kind: str, payload: Any, k: int, dt_ns: int, s: Sequence[float]) -> Odometry:
+    m = _odom_from_state(k, dt_ns, s)
+    m.header.stamp.sec, m.header.stamp.nanosec = _junk_stamp(kind, payload, k, dt_ns)
+    if kind == "nonfinite":
+        idx, value = payload
+        p, t = m.pose.pose, m.twist.twist
+        slots = [
+            (p.position, "x"), (p.position, "y"), (p.position, "z"),
+            (p.orientation, "x"), (p.orientation, "y"), (p.orientation, "z"),
+            (p.orientation, "w"), (t.linear, "x"), (t.linear, "y"), (t.linear, "z"),
+            (t.angular, "x"), (t.angular, "y"), (t.angular, "z"),
+        ]  # fmt: skip
+        obj, attr = slots[idx - 2]
+        setattr(obj, attr, value)
+    elif kind == "quaternion":
+        o = m.pose.pose.orientation
+        o.x, o.y, o.z, o.w = payload
+    return m
+
+
+def _run_usv_controller(ctx, sf, states, junk=()) -> tuple[Any, Recorder]:
+    from ums_control.ros.controller_node import ControllerNode
+
+    node = make_node(ControllerNode, ctx, sf, "controller")
+    rec = Recorder()
+    rec.wrap("cmd", node._cmd_pub, _wrench_tuple)
+    rec.wrap("status", node._status_pub, _data_tuple)
+    try:
+        for what, k, j in _stream(K, junk):
+            if what == "valid":
+                msg = _odom_from_state(k, node.dt_ns, states[k])
+            else:
+                msg = _junk_odom(j[0], j[1], k, node.dt_ns, states[k])
+            node._on_odom(msg)
+        state = {
+            "rejected": node.health.rejected,
+            "samples": node.health.samples,
+            "psi": node._psi,
+        }
+    finally:
+        node.destroy_node()
+    return state, rec
+
+
+@pytest.fixture(scope="module")
+def usv_controller_reference(ros_context, usv, usv_run) -> tuple[Any, Recorder]:
+    return _run_usv_controller(ros_context, usv, usv_run)
+
+
+@NODE
+@given(junk=st.lists(st.tuples(st.integers(0, K - 1), odom_junk), min_size=1, max_size=12))
+def test_usv_controller_ignores_and_counts_junk(
+    ros_context, usv, usv_run, usv_controller_reference, junk
+) -> None:
+    """USV controller: junk odometry rejected and counted, wrenches unchanged."""
+    ref_state, ref = usv_controller_reference
+    assert ref_state["rejected"] == 0 and len(ref.msgs["cmd"]) == K
+    state, rec = _run_usv_controller(ros_context, usv, usv_run, junk)
+    assert_all_finite(rec)
+    assert rec.msgs["cmd"] == ref.msgs["cmd"]
+    assert rec.msgs["status"] == ref.msgs["status"]
+    assert state["rejected"] == len(junk)
+    assert state["samples"] == K and state["psi"] == ref_state["psi"]
+
+
+# --------------------------------------------------------------------------- plant
+
+effort_junk = st.one_of(
+    st.lists(st.floats(-5, 5), min_size=0, max_size=0),
+    st.lists(st.floats(-5, 5), min_size=2, max_size=4),
+    st.lists(bad_value, min_size=1, max_size=1),
+    st.tuples(st.floats(-5, 5), bad_value).map(list),
+)
+wrench_junk = st.tuples(st.integers(0, 5), bad_value)
+
+
+def _commands(k: int) -> tuple[float, float]:
+    return 0.3 * math.sin(0.7 * k), 0.2 * math.cos(0.3 * k)
+
+
+def _run_plant(ctx, sf, junk=()) -> tuple[Any, Recorder]:
+    from ums_control.ros.plant_node import PlantNode
+
+    node = make_node(PlantNode, ctx, sf, "plant")
+    assert node.mode == "lockstep"
+    rec = Recorder()
+    rec.wrap("clock", node._clock_pub, _clock_tuple)
+    if node._fjm:
+        rec.wrap("joint_states", node._meas_pub, _js_tuple)
+        rec.wrap("ground_truth", node._gt_pub, _js_tuple)
+    else:
+        rec.wrap("odom", node._meas_pub, _odom_tuple)
+    try:
+        node._start()  # lock-step: publishes sample 0 and waits for its command
+        for what, k, j in _stream(K, junk):
+            u = _commands(k)
+            if node._fjm:
+                data = [u[0]] if what == "valid" else list(j)
+                node._on_effort(Float64MultiArray(data=[float(v) for v in data]))
+            else:
+                m = WrenchStamped()
+                itf.fill_wrench(m, node.k, node.dt_ns, u[0], u[1])
+                if what == "junk":
+                    idx, value = j
+                    w = m.wrench
+                    obj = (w.force, w.torque)[idx // 3]
+                    setattr(obj, "xyz"[idx % 3], value)
+                node._on_wrench(m)
+        state = {
+            "state": tuple(node.plant.state),
+            "k": node.k,
+            "rejected": node.health.rejected,
+            "u_prev": node.u_prev,
+            "late": node.health.extra.get("late_commands"),
+        }
+    finally:
+        node.destroy_node()
+    return state, rec
+
+
+@pytest.fixture(scope="module")
+def plant_references(ros_context, fjm, usv) -> dict[str, tuple[Any, Recorder]]:
+    return {"fjm": _run_plant(ros_context, fjm), "usv": _run_plant(ros_context, usv)}
+
+
+@NODE
+@given(
+    model=st.sampled_from(["fjm", "usv"]),
+    data=st.data(),
+)
+def test_plant_rejects_and_counts_bad_commands(
+    ros_context, fjm, usv, plant_references, model, data
+) -> None:
+    """Plant (lock-step): non-finite / wrong-size commands rejected, counted, never applied."""
+    sf = fjm if model == "fjm" else usv
+    bad = effort_junk if model == "fjm" else wrench_junk
+    junk = data.draw(st.lists(st.tuples(st.integers(0, K - 1), bad), min_size=1, max_size=10))
+    ref_state, ref = plant_references[model]
+    assert ref_state["k"] == K and ref_state["rejected"] == 0
+    state, rec = _run_plant(ros_context, sf, junk)
+    assert_all_finite(rec)
+    assert rec.msgs == ref.msgs
+    assert state["state"] == ref_state["state"]
+    assert all(math.isfinite(v) for v in state["state"])
+    assert state["k"] == K and state["u_prev"] == ref_state["u_prev"]
+    assert state["rejected"] == len(junk)
+
+
+# --------------------------------------------------------------------------- explicit cases
+
+
+class _RunawayError(Exception):
+    pass
+
+
+def test_observer_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> None:
+    """A measurement stamped ~68 years ahead is junk: rejected, and the loop goes on.
+
+    Today the observer takes it as a gap of ~2e12 samples and runs that many Euler
+    steps inside the callback (the node hangs), and every later valid sample would be
+    rejected as "older".
+    """
+    from ums_control.ros.observer_node import ObserverNode
+
+    ref_state, ref = _run_observer(ros_context, fjm, fjm_run)
+    node = make_node(ObserverNode, ros_context, fjm, "observer")
+    rec = Recorder()
+    rec.wrap("estimate", node._pub, _js_tuple)
+    calls = [0]
+    advance = node.observer.advance
+
+    def guarded(*args: Any) -> None:
+        calls[0] += 1
+        if calls[0] > 10 * K:
+            raise _RunawayError
+        advance(*args)
+
+    node.observer.advance = guarded
+    try:
+        for k in range(K):
+            if k == K // 2:
+                far = measurement_msg(k, node.dt_ns, fjm_run["y"][k], 0.0, False)
+                far.header.stamp.sec = 2**31 - 1
+                try:
+                    node._on_sample(far)
+                except _RunawayError:
+                    pytest.fail(
+                        "observer_node._on_sample: a measurement stamped sec=2**31-1 is taken "
+                        "as a gap and integrated sample by sample (> 300 Euler steps seen, "
+                        "~2.1e12 would run): the callback never returns"
+                    )
+            node._on_sample(
+                measurement_msg(k, node.dt_ns, fjm_run["y"][k], fjm_run["u_prev"][k], False)
+            )
+        assert node.health.rejected == 1
+        assert rec.msgs["estimate"] == ref.msgs["estimate"]
+        assert node.observer.estimate == ref_state["estimate"]
+    finally:
+        node.destroy_node()
+
+
+def test_controller_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> None:
+    """An estimate stamped ~68 years ahead must not take over the controller.
+
+    Today it is accepted (a command computed at t = 2.1e9 s is published) and every
+    later valid estimate is rejected as "older": the loop is dead.
+    """
+    from ums_control.ros.controller_node import ControllerNode
+
+    _, ref = _run_fjm_controller(ros_context, fjm, fjm_run)
+    node = make_node(ControllerNode, ros_context, fjm, "controller")
+    rec = Recorder()
+    rec.wrap("cmd", node._cmd_pub, _data_tuple)
+    rec.wrap("status", node._status_pub, _data_tuple)
+    try:
+        for k in range(K):
+            if k == K // 2:
+                far = estimate_msg(k, node.dt_ns, fjm_run["xh"][k], False)
+                far.header.stamp.sec = 2**31 - 1
+                node._on_estimate(far)
+            node._on_estimate(estimate_msg(k, node.dt_ns, fjm_run["xh"][k], False))
+        assert node.health.rejected == 1, (
+            f"{node.health.rejected} rejected; last: {node.health.last_reason}"
+        )
+        assert rec.msgs["cmd"] == ref.msgs["cmd"]
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize("field", ["position", "effort", "both"])
+@pytest.mark.parametrize("value", [1e308, -1e308])
+def test_observer_survives_huge_finite_measurements(
+    ros_context, fjm, fjm_run, field, value
+) -> None:
+    """A huge but finite measurement must not crash the observer nor yield NaN estimates.
+
+    Either it is rejected (counted) or the node keeps publishing finite estimates.
+    Today a finite effort of ±1e308 is accepted, the Euler step overflows
+    (u/J = ±2e308 = ±inf), the estimate becomes NaN/Inf and is published, and the
+    next sample raises ``ValueError: math domain error`` (``math.sin(inf)`` in
+    ``core.fjm.f2``) out of the subscription callback, which kills a spinning node.
+    """
+    from ums_control.ros.observer_node import ObserverNode
+
+    node = make_node(ObserverNode, ros_context, fjm, "observer")
+    rec = Recorder()
+    rec.wrap("estimate", node._pub, _js_tuple)
+    try:
+        for k in range(K):
+            y, u = fjm_run["y"][k], fjm_run["u_prev"][k]
+            if k == 5:
+                if field in ("position", "both"):
+                    y = (value, value)
+                if field in ("effort", "both"):
+                    u = value
+            msg = measurement_msg(k, node.dt_ns, y, u, False)
+            try:
+                node._on_sample(msg)
+            except Exception as exc:  # noqa: BLE001
+                pytest.fail(
+                    f"ObserverNode._on_sample raised {type(exc).__name__}: {exc} at sample {k} "
+                    f"after a finite {field} of {value:g} at sample 5"
+                )
+        assert_all_finite(rec)
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize("model", ["fjm", "usv"])
+def test_plant_survives_huge_finite_commands(ros_context, fjm, usv, model) -> None:
+    """A huge but finite command (1e308) must not crash the plant nor publish NaN/Inf.
+
+    Today it is accepted, the RK4 state overflows to NaN/Inf, a non-finite
+    measurement is published and the next command raises ``ValueError: math domain
+    error`` out of the subscription callback.
+    """
+    from ums_control.ros.plant_node import PlantNode
+
+    sf = fjm if model == "fjm" else usv
+    node = make_node(PlantNode, ros_context, sf, "plant")
+    rec = Recorder()
+    if node._fjm:
+        rec.wrap("joint_states", node._meas_pub, _js_tuple)
+        rec.wrap("ground_truth", node._gt_pub, _js_tuple)
+    else:
+        rec.wrap("odom", node._meas_pub, _odom_tuple)
+    rec.wrap("clock", node._clock_pub, _clock_tuple)
+    try:
+        node._start()
+        for k in range(5):
+            try:
+                if node._fjm:
+                    node._on_effort(Float64MultiArray(data=[1e308]))
+                else:
+                    m = WrenchStamped()
+                    itf.fill_wrench(m, node.k, node.dt_ns, 1e308, 1e308)
+                    node._on_wrench(m)
+            except Exception as exc:  # noqa: BLE001
+                pytest.fail(
+                    f"PlantNode command callback raised {type(exc).__name__}: {exc} "
+                    f"at command {k} (all commands 1e308)"
+                )
+        assert_all_finite(rec)
+        assert all(math.isfinite(v) for v in node.plant.state), node.plant.state
+    finally:
+        node.destroy_node()

@@ -1,0 +1,311 @@
+"""``ums-control run`` / :func:`run_system`: start, stop, node death, Ctrl-C, node table.
+
+Every run is a real system of separate ROS 2 processes on a private domain with
+localhost-only discovery (the launcher sets both), short lock-step runs.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from ums_control import system
+from ums_control.bagio import read_messages, read_parameters, topic_counts
+from ums_control.config import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+LAUNCH_FILE = ROOT / "launch" / "ums_control.launch.py"
+LOOP_TOPICS = (
+    "joint_states",
+    "joint_states/ground_truth",
+    "joint_states/estimate",
+    "effort_controller/commands",
+    "controller/status",
+)
+
+
+def _rclpy_available() -> bool:
+    return importlib.util.find_spec("rclpy") is not None
+
+
+ros = pytest.mark.skipif(not _rclpy_available(), reason="rclpy not installed")
+
+
+@pytest.fixture
+def ros_env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> int:
+    """A private, unused domain id and a temporary ROS_LOG_DIR for this test."""
+    from ums_control.launcher import free_domain_id
+
+    monkeypatch.setenv("ROS_LOG_DIR", str(tmp_path / "ros_log"))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    dom = free_domain_id()
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(dom))
+    return dom
+
+
+def _load_launch_module() -> Any:
+    spec = importlib.util.spec_from_file_location("ums_control_launch", LAUNCH_FILE)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _stamps(bag: Path, topic: str) -> list[int]:
+    out = []
+    for m in read_messages(bag, [topic]):
+        st = m.decode().header.stamp
+        out.append(st.sec * 1_000_000_000 + st.nanosec)
+    return out
+
+
+# --------------------------------------------------------------------------- node table
+
+
+def test_launch_file_is_valid_python_and_lazy() -> None:
+    src = LAUNCH_FILE.read_text(encoding="utf-8")
+    compile(src, str(LAUNCH_FILE), "exec")
+    mod = _load_launch_module()  # importing it must not need launch / launch_ros
+    assert callable(mod.generate_launch_description)
+    assert "launch_ros" not in sys.modules or importlib.util.find_spec("launch_ros")
+
+
+@pytest.mark.parametrize(
+    ("scenario", "names"),
+    [
+        ("fjm_pbsmo_pbhsmc", ["recorder", "controller", "observer", "plant"]),
+        ("usv_pbhsmc", ["recorder", "controller", "plant"]),
+    ],
+)
+def test_launch_file_node_table_equals_launcher(
+    scenario: str, names: list[str], tmp_path: Path
+) -> None:
+    mod = _load_launch_module()
+    args = {"scenario": scenario, "mode": "lockstep", "duration": "4", "namespace": "robot1"}
+    table = mod.node_table(args, work_dir=str(tmp_path))
+    plan = system.prepare_run(
+        scenario,
+        tmp_path,
+        mode="lockstep",
+        duration=4.0,
+        namespace="robot1",
+        run_info={"launcher": "launch/ums_control.launch.py"},
+        executor="events",
+    )
+    assert table == plan.node_table()
+    assert [n["name"] for n in table] == names
+    assert {n["namespace"] for n in table} == {"/robot1"}
+    assert all(n["module"] == f"ums_control.ros.{n['executable']}" for n in table)
+    for n in table:  # every executable is shipped for `ros2 run`
+        assert (ROOT / "resource" / "bin" / n["executable"]).is_file()
+    # one parameter file for all, node sections that also match under a namespace
+    doc = plan.parameters
+    assert set(doc) == {"/**", *(f"/**/{n}" for n in names)}
+    plant = doc["/**/plant"]["ros__parameters"]
+    assert plant["duration"] == 4.0 and plant["mode"] == "lockstep"
+    assert plant["use_sim_time"] is True and plant["exit_on_done"] is True
+    assert "recorder/ready:0:1" in plant["wait_for"]
+    rec = doc["/**/recorder"]["ros__parameters"]
+    assert "parameters_yaml" in rec and "run_info" in rec
+    assert rec["executor"] == "single" and doc["/**"]["ros__parameters"]["executor"] == "events"
+
+
+def test_node_table_of_the_models() -> None:
+    assert system.node_names("fjm") == ("plant", "observer", "controller", "recorder")
+    assert system.node_names("usv") == ("plant", "controller", "recorder")
+    assert system.expected_publishers("fjm")["/diagnostics"] == 3
+    assert system.expected_publishers("usv")["odom"] == 1
+    wait = system.plant_wait_for("fjm", "lockstep")
+    assert wait[0] == "auto" and wait[-1] == "recorder/ready:0:1"
+    # the plant's topics need the recorder too (observer + recorder on joint_states)
+    assert "joint_states:2:1" in wait and "joint_states/ground_truth:1:1" in wait
+    assert "effort_controller/commands:2:1" in wait
+    # a recorded realtime run waits for the same ("auto" alone is empty in realtime)
+    assert system.plant_wait_for("fjm", "realtime") == wait
+    assert system.plant_wait_for("usv", "lockstep", recorder=False) == ["auto"]
+    assert "odom:2:1" in system.plant_wait_for("usv", "realtime")
+
+
+def test_bad_overrides_are_config_errors(tmp_path: Path) -> None:
+    from ums_control.config import ConfigError
+    from ums_control.launcher import run_system
+
+    with pytest.raises(ConfigError, match="nominal"):
+        run_system("usv_pbhsmc", disturbance="nominal", bag=tmp_path / "b", verbose=False)
+    existing = tmp_path / "exists"
+    existing.mkdir()
+    with pytest.raises(ConfigError, match="already exists"):
+        run_system("fjm_pbsmo_pbhsmc", bag=existing, verbose=False)
+
+
+def test_domain_probe_sees_a_bound_port() -> None:
+    import socket
+
+    from ums_control.launcher import domain_in_use
+
+    d = 231
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind(("0.0.0.0", 7410 + 250 * d))
+        except OSError:
+            pytest.skip("port already in use")
+        assert domain_in_use(d)
+
+
+# --------------------------------------------------------------------------- runs
+
+
+@ros
+@pytest.mark.ros
+def test_run_starts_and_stops_cleanly(tmp_path: Path, ros_env: int) -> None:
+    from ums_control.launcher import run_system
+
+    bag = tmp_path / "run"
+    res = run_system(
+        "fjm_pbsmo_pbhsmc",
+        duration=3.0,
+        bag=bag,
+        namespace="ums_test",
+        progress=False,
+        keep_logs=True,
+    )
+    assert res.exit_code == 0, res.message
+    assert res.bag == bag.resolve() and (bag / "metadata.yaml").is_file()
+    assert res.exit_codes == {"recorder": 0, "controller": 0, "observer": 0, "plant": 0}
+    assert res.domain_id == ros_env
+    counts = topic_counts(bag)
+    for t in LOOP_TOPICS:
+        assert counts[f"/ums_test/{t}"] == 3001, (t, counts)
+    assert counts["/clock"] == 3001
+    assert res.counts == counts
+    assert res.sim_time == pytest.approx(3.0)
+    run = read_parameters(bag)["run"]
+    assert run["namespace"] == "/ums_test" and run["mode"] == "lockstep"
+    assert run["domain_id"] == ros_env
+    # the nodes ran with the run's parameters (node sections under a namespace)
+    log = (res.log_dir / "plant.log").read_text()  # type: ignore[operator]
+    assert "N = 3000 samples" in log
+
+
+@ros
+@pytest.mark.ros
+def test_node_death_stops_the_run_and_keeps_the_bag(tmp_path: Path, ros_env: int) -> None:
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+
+    from ums_control.launcher import run_system
+
+    killed: dict[str, Any] = {}
+
+    def on_poll(state: dict[str, Any]) -> None:
+        pid = state["pids"].get("controller")
+        if not killed and pid and state["sim_time"] > 0.5:
+            os.kill(pid, signal.SIGKILL)
+            killed["pid"] = pid
+            killed["t"] = state["sim_time"]
+
+    bag = tmp_path / "death"
+    res = run_system("fjm_pbsmo_pbhsmc", duration=30.0, bag=bag, progress=False, on_poll=on_poll)
+    assert killed, "the controller was never killed"
+    assert res.exit_code == 1
+    assert res.failed_node == "controller"
+    assert "controller" in res.message and "SIGKILL" in res.message
+    assert res.exit_codes["controller"] == -signal.SIGKILL
+    assert all(res.exit_codes[n] is not None for n in res.exit_codes)  # all stopped
+    assert res.sim_time < 29.0
+    # the bag was closed properly: both readers open it, counts agree
+    with AnyReader([bag]) as reader:
+        counts = {t: i.msgcount for t, i in reader.topics.items()}
+        n = sum(1 for _ in reader.messages())
+    assert n == sum(counts.values()) > 0
+    with (next(bag.glob("*.mcap"))).open("rb") as fh:
+        r = make_reader(fh)
+        summary = r.get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.statistics.message_count == n
+        assert sum(1 for _ in r.iter_messages()) == n
+    assert counts["/joint_states"] > 500
+
+
+@ros
+@pytest.mark.ros
+def test_ctrl_c_stops_cleanly_and_loses_nothing(tmp_path: Path, ros_env: int) -> None:
+    bag = tmp_path / "ctrlc"
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
+    cmd = [sys.executable, "-m", "ums_control.cli", "run", "fjm_pbsmo_pbhsmc"]
+    cmd += ["--duration", "60", "--bag", str(bag), "-q"]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=tmp_path
+    )
+    try:
+        deadline = time.monotonic() + 60
+        mcap = None
+        while time.monotonic() < deadline and proc.poll() is None:
+            files = list(bag.glob("*.mcap")) if bag.exists() else []
+            if files and files[0].stat().st_size > 200_000:  # flushed data: running
+                mcap = files[0]
+                break
+            time.sleep(0.1)
+        assert mcap is not None, "the run did not start"
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    text = out.decode() + err.decode()
+    assert proc.returncode == 130, text
+    assert "interrupted" in text and f"bag: {bag.resolve()}" in text
+    counts = topic_counts(bag)
+    n = counts["/joint_states"]
+    assert 200 < n < 60001
+    # everything the plant published up to the stop is in the bag: on each of its
+    # topics the sample stamps are exactly 0..count-1 (no gap, nothing lost at the
+    # end); the plant publishes /clock, ground truth, measurement in that order, so
+    # the stop may fall between them (counts differ by at most one, in that order)
+    dt_ns = 1_000_000
+    gt = counts["/joint_states/ground_truth"]
+    assert _stamps(bag, "/joint_states") == [k * dt_ns for k in range(n)]
+    assert _stamps(bag, "/joint_states/ground_truth") == [k * dt_ns for k in range(gt)]
+    assert n <= gt <= counts["/clock"] <= n + 1
+    # the observer answered every measurement, the controller every estimate
+    assert counts["/joint_states/estimate"] == n
+    assert counts["/effort_controller/commands"] == counts["/controller/status"]
+    assert counts["/controller/status"] in (n - 1, n)
+    # the plant's own count (its last /diagnostics) never exceeds the bag's
+    plant_samples = 0
+    for m in read_messages(bag, ["/diagnostics"]):
+        for st in m.decode().status:
+            if st.name.endswith("/plant"):
+                kv = {v.key: v.value for v in st.values}
+                plant_samples = max(plant_samples, int(kv["samples"]))
+    assert plant_samples <= n
+    # same parameters as the scenario, with the duration override
+    params = read_parameters(bag)
+    assert params["plant"]["duration"] == 60.0
+    assert params["controller"] == load_scenario("fjm_pbsmo_pbhsmc").sections["controller"]
+
+
+@ros
+@pytest.mark.ros
+def test_realtime_run_is_recorded_completely(tmp_path: Path, ros_env: int) -> None:
+    """At 1 kHz in realtime the recorder keeps up: every plant sample is in the bag."""
+    from ums_control.launcher import run_system
+
+    bag = tmp_path / "rt"
+    res = run_system("fjm_pbsmo_pbhsmc", mode="realtime", duration=2.0, bag=bag, progress=False)
+    assert res.exit_code == 0, res.message
+    counts = topic_counts(bag)
+    assert counts["/joint_states"] == counts["/joint_states/ground_truth"] == 2001
+    assert counts["/clock"] == 2001
+    assert _stamps(bag, "/joint_states") == [k * 1_000_000 for k in range(2001)]
+    assert read_parameters(bag)["plant"]["mode"] == "realtime"

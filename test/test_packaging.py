@@ -1,0 +1,221 @@
+"""The package installs where ``ros2 run`` looks (ament_python layout, SPEC §7).
+
+* ``colcon build`` of a snapshot of the repository into a temporary install base:
+  the node wrappers land in ``lib/ums_control/`` (executable), the ament index
+  marker and the scenario files in ``share/``; the wrappers run from the install
+  (``--help``, and a short lock-step run of the three executables found the way
+  ``ros2 run`` finds them: ``get_package_prefix('ums_control')`` on
+  ``AMENT_PREFIX_PATH``).
+* a non-editable ``pip install`` into a temporary ``--prefix`` yields the same
+  layout (``lib/ums_control/plant_node``, ``share/ums_control/config/*.yaml``).
+
+The builds run on a copy of the tree, so they never write ``build/`` or
+``*.egg-info`` into the working tree.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+NODES = ("plant_node", "observer_node", "controller_node", "recorder_node")
+PYVER = f"python{sys.version_info.major}.{sys.version_info.minor}"
+VENV_BIN = Path(sys.executable).parent
+
+pytestmark = pytest.mark.slow
+
+
+def _has_module(name: str) -> bool:
+    return (REPO / "ums_control" / "ros" / f"{name}.py").is_file()
+
+
+def _nodes() -> list[str]:
+    """Wrappers whose module exists (recorder_node is written separately)."""
+    return [n for n in NODES if _has_module(n)]
+
+
+def _snapshot(dst: Path) -> Path:
+    shutil.copytree(
+        REPO,
+        dst,
+        ignore=shutil.ignore_patterns(
+            ".venv", ".git", "build", "install", "log", "out", "__pycache__", ".*_cache",
+            ".hypothesis", "*.egg-info", "bags",
+        ),
+    )  # fmt: skip
+    return dst
+
+
+def _clean_env(**extra: str) -> dict[str, str]:
+    """This environment without the repository on PYTHONPATH; the venv first on PATH."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["PATH"] = os.pathsep.join([str(VENV_BIN), env.get("PATH", "")])
+    env.update(extra)
+    return env
+
+
+def _run(cmd: list[str], timeout: float, **kw: object) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(  # type: ignore[call-overload, no-any-return]
+        [str(c) for c in cmd], capture_output=True, text=True, timeout=timeout, **kw
+    )
+
+
+@pytest.fixture(scope="module")
+def colcon_install(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``colcon build`` of a repository snapshot; returns the install base."""
+    colcon = VENV_BIN / "colcon"
+    if not colcon.exists():
+        pytest.skip("colcon is not installed in this environment")
+    root = tmp_path_factory.mktemp("colcon")
+    src = _snapshot(root / "src")
+    p = _run(
+        [
+            colcon, "--log-base", root / "log", "build", "--paths", src,
+            "--build-base", root / "build", "--install-base", root / "install",
+        ],
+        timeout=600,
+        cwd=root,
+        env=_clean_env(),
+    )  # fmt: skip
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    return root / "install"
+
+
+def test_colcon_layout(colcon_install: Path) -> None:
+    """Executables in lib/ums_control, ament index marker, shared scenario files."""
+    prefix = colcon_install / "ums_control"
+    for name in NODES:
+        exe = prefix / "lib" / "ums_control" / name
+        assert exe.is_file(), exe
+        assert os.access(exe, os.X_OK), f"{exe} is not executable"
+    marker = prefix / "share" / "ament_index" / "resource_index" / "packages" / "ums_control"
+    assert marker.is_file()
+    assert (prefix / "share" / "ums_control" / "package.xml").is_file()
+    shipped = {p.name for p in (prefix / "share" / "ums_control" / "config").glob("*.yaml")}
+    assert shipped == {p.name for p in (REPO / "config").glob("*.yaml")}
+    assert (prefix / "lib" / PYVER / "site-packages" / "ums_control" / "interface.py").is_file()
+
+
+def _install_env(prefix: Path, **extra: str) -> dict[str, str]:
+    return _clean_env(
+        PYTHONPATH=str(prefix / "lib" / PYVER / "site-packages"),
+        AMENT_PREFIX_PATH=os.pathsep.join([str(prefix), sys.prefix]),
+        **extra,
+    )
+
+
+@pytest.mark.ros
+def test_colcon_executables_run_like_ros2_run(colcon_install: Path, tmp_path: Path) -> None:
+    """``ros2 run``'s lookup finds the installed wrappers, which run from the install."""
+    prefix = colcon_install / "ums_control"
+    env = _install_env(prefix)
+    probe = _run(
+        [
+            sys.executable,
+            "-c",
+            "import ums_control, ament_index_python as a; from ums_control.config import "
+            "resolve_scenario as r; print(a.get_package_prefix('ums_control')); "
+            "print(ums_control.__file__); print(r('fjm_smo_hsmc'))",
+        ],
+        timeout=60,
+        cwd=tmp_path,
+        env=env,
+    )
+    assert probe.returncode == 0, probe.stderr
+    found, module, scenario = probe.stdout.split()
+    assert Path(found) == prefix
+    assert Path(module).is_relative_to(prefix), "imported the source tree, not the install"
+    assert Path(scenario).is_relative_to(prefix / "share" / "ums_control" / "config")
+    libexec = Path(found) / "lib" / "ums_control"
+    for name in _nodes():
+        p = _run([libexec / name, "--help"], timeout=60, cwd=tmp_path, env=env)
+        assert p.returncode == 0, p.stderr
+        assert p.stdout.startswith("usage:"), p.stdout
+    # A short lock-step run of the installed executables with an installed scenario.
+    params = tmp_path / "short.yaml"
+    params.write_text("plant:\n  ros__parameters:\n    duration: 0.05\n    exit_on_done: true\n")
+    args = ["--ros-args", "--params-file", scenario, "--params-file", params]
+    procs = {
+        n: subprocess.Popen(
+            [str(a) for a in (libexec / n, *args)],
+            cwd=tmp_path,
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
+        for n in ("observer_node", "controller_node", "plant_node")
+    }
+    try:
+        plant = procs["plant_node"]
+        rc = plant.wait(timeout=90)
+        assert rc == 0, plant.stderr.read().decode() if plant.stderr else ""
+        for n in ("observer_node", "controller_node"):
+            assert procs[n].poll() is None, f"{n} exited early"
+            procs[n].send_signal(signal.SIGINT)
+            assert procs[n].wait(timeout=20) == 0
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+
+
+def _can_build_without_isolation() -> bool:
+    """A wheel can be built offline: ``wheel`` installed or setuptools >= 70.1."""
+    if importlib.util.find_spec("wheel") is not None:
+        return True
+    try:
+        import setuptools
+
+        major, minor = (int(x) for x in setuptools.__version__.split(".")[:2])
+    except (ImportError, ValueError):
+        return False
+    return (major, minor) >= (70, 1)
+
+
+@pytest.fixture(scope="module")
+def pip_prefix(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``pip install --no-deps`` (non-editable) of a snapshot into a temporary prefix.
+
+    ``--no-build-isolation`` when this environment can build a wheel by itself;
+    otherwise pip fetches setuptools/wheel for an isolated build from its index.
+    """
+    root = tmp_path_factory.mktemp("pip")
+    src = _snapshot(root / "src")
+    cmd = [sys.executable, "-m", "pip", "install", "--no-deps", "--prefix", root / "prefix"]
+    if _can_build_without_isolation():
+        cmd.append("--no-build-isolation")
+    p = _run([*cmd, src], timeout=600, cwd=root, env=_clean_env(PIP_NO_INPUT="1"))
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    return root / "prefix"
+
+
+def test_pip_install_layout(pip_prefix: Path, tmp_path: Path) -> None:
+    """A wheel install puts the wrappers and scenario files where ament looks."""
+    for name in NODES:
+        exe = pip_prefix / "lib" / "ums_control" / name
+        assert exe.is_file() and os.access(exe, os.X_OK), exe
+    configs = {p.name for p in (pip_prefix / "share" / "ums_control" / "config").glob("*.yaml")}
+    assert configs == {p.name for p in (REPO / "config").glob("*.yaml")}
+    marker = pip_prefix / "share" / "ament_index" / "resource_index" / "packages" / "ums_control"
+    assert marker.is_file()
+    probe = _run(
+        [
+            sys.executable,
+            "-c",
+            "import ament_index_python as a; print(a.get_package_prefix('ums_control'))",
+        ],
+        timeout=60,
+        cwd=tmp_path,
+        env=_install_env(pip_prefix),
+    )
+    assert probe.returncode == 0, probe.stderr
+    assert Path(probe.stdout.strip()) == pip_prefix

@@ -1,0 +1,162 @@
+"""The FJM state observer (SMO, Eq. 4, or PBSMO, Eqs. 22-24) as a ROS 2 node (SPEC §7).
+
+A thin adapter around the core :class:`~ums_control.core.simulate.FJMObserver`
+(explicit Euler, SPEC §3 step 3), the object the offline simulator runs.
+
+Data flow (SPEC §7): on sample k of ``joint_states`` (measurement y_k, effort
+field u_{k-1}) the node advances x̂_{k-1} → x̂_k with the *stored* y_{k-1},
+t_{k-1} and that u_{k-1}, stores y_k, and publishes x̂_k stamped t_k on
+``joint_states/estimate`` (positions x̂1, x̂3; velocities x̂2, x̂4). On the first
+sample it publishes the initial estimate. So the estimate used at t_k is built
+from measurements and efforts up to t_{k-1}, exactly as offline.
+
+Robustness: a message with NaN/Inf, wrong array lengths, unknown/missing joint
+names or an off-grid or older stamp is rejected (counted, throttled warning) and
+never touches the observer state; joints in another order are mapped by name. A
+repeated stamp (the plant's start-up re-send) is answered with the stored
+estimate. A gap of m samples advances m Euler steps with the stored y and the new
+effort (counted as ``missed_samples``).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from sensor_msgs.msg import JointState
+
+from ..core.scenario import FJMScenario
+from ..core.simulate import FJMObserver
+from ..interface import (
+    TOPIC_ESTIMATE,
+    TOPIC_JOINT_STATES,
+    MessageRejected,
+    decode_measurement,
+    fill_estimate,
+    index_from_ns,
+)
+from .params import NodeConfig
+from .runner import UmsNode, diagnostic_level, print_help, run_node, wants_help
+
+
+class ObserverNode(UmsNode):
+    """SMO / PBSMO on ``joint_states`` → ``joint_states/estimate`` (SPEC §7).
+
+    Parameters
+    ----------
+    node_name : str
+        Default ``observer`` (its parameter-file section).
+    **kwargs
+        :class:`rclpy.node.Node` keyword arguments.
+
+    Attributes
+    ----------
+    observer : FJMObserver
+        The core observer; ``observer.estimate`` is x̂ of the last published sample.
+    last_index : int or None
+        Sample index of the last accepted measurement.
+    """
+
+    def __init__(self, node_name: str = "observer", **kwargs: Any) -> None:
+        super().__init__(node_name, "observer", (), **kwargs)
+        try:
+            scn = self.config.scenario
+            assert isinstance(scn, FJMScenario)
+            self.observer = FJMObserver(
+                scn.observer, scn.params, [float(v) for v in scn.initial_estimate], self.dt
+            )
+            self.last_index: int | None = None
+            self._y: tuple[float, float] = (0.0, 0.0)
+            self._msg = JointState()
+            self._pub = self.create_publisher(JointState, TOPIC_ESTIMATE, self.qos)
+            self._sub = self.create_subscription(
+                JointState, TOPIC_JOINT_STATES, self._on_sample, self.qos
+            )
+            for key in ("duplicates", "missed_samples"):
+                self.health.extra[key] = 0
+            self.get_logger().info(f"{scn.observer.kind} observer, dt = {self.dt:g} s")
+        except BaseException:
+            self.destroy_node()
+            raise
+
+    def _on_sample(self, msg: JointState) -> None:
+        t0 = time.perf_counter()
+        try:
+            m = decode_measurement(msg)
+            k = index_from_ns(m.stamp_ns, self.dt_ns)
+        except MessageRejected as exc:
+            self.reject(TOPIC_JOINT_STATES, exc.reason)
+            return
+        last = self.last_index
+        if last is not None:
+            if k == last:
+                self.health.count("duplicates")
+                self._pub.publish(self._msg)
+                return
+            if k < last:
+                self.reject(TOPIC_JOINT_STATES, f"sample {k} is older than sample {last}")
+                return
+            y1, y3 = self._y
+            dt = self.dt
+            for j in range(last, k):
+                self.observer.advance(y1, y3, m.effort, j * dt)
+            if k - last > 1:
+                self.health.count("missed_samples", k - last - 1)
+                self.get_logger().warning(
+                    f"samples {last + 1}..{k - 1} missing: observer advanced with the held "
+                    "measurement",
+                    throttle_duration_sec=1.0,
+                )
+        self.last_index = k
+        self._y = (m.y1, m.y3)
+        fill_estimate(self._msg, k, self.dt_ns, self.observer.estimate)  # type: ignore[arg-type]
+        self._pub.publish(self._msg)
+        h = self.health
+        h.samples += 1
+        h.last_input = time.monotonic()
+        if h.last_input - t0 > self.dt:
+            h.deadline_misses += 1
+
+    def on_config(self, cfg: NodeConfig) -> None:
+        """New gains / model parameters from the next sample; x̂(0) before the first."""
+        scn = cfg.scenario
+        assert isinstance(scn, FJMScenario)
+        self.observer.gains = scn.observer
+        self.observer.params = scn.params
+        if self.last_index is None:
+            xh0 = [float(v) for v in scn.initial_estimate]
+            self.observer.estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+
+    def diagnostic_values(self) -> dict[str, Any]:
+        """Last sample index and observer kind."""
+        return {
+            "observer": self.observer.gains.kind,
+            "sample_index": -1 if self.last_index is None else self.last_index,
+        }
+
+    def diagnostic_level(self) -> tuple[int, str]:
+        """WARN before the first sample."""
+        if self.last_index is None:
+            return diagnostic_level("WARN"), "no measurement yet"
+        return diagnostic_level("OK"), "running"
+
+
+SUMMARY = (
+    "FJM observer of ums_control (SPEC §7): SMO (Eq. 4) or PBSMO (Eqs. 22-24) on\n"
+    "joint_states, publishing joint_states/estimate stamped with the sample time."
+)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """``ros2 run ums_control observer_node --ros-args --params-file SCENARIO.yaml``."""
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print_help("observer_node", "observer", SUMMARY, ())
+        return 0
+    return run_node(ObserverNode, argv, prog="observer_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

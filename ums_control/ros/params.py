@@ -1,0 +1,440 @@
+"""Schema-driven ROS 2 parameters of the ums_control nodes (SPEC §6, §7).
+
+A node declares its parameters from :func:`ums_control.config.specs_for` (the same
+table the offline loader validates scenario files with), each with a
+``ParameterDescriptor`` (description, ``FloatingPointRange`` / ``IntegerRange``
+where bounded, ``read_only`` for the structural ones such as ``model``, ``type``,
+``mode``, ``rate``). ``model`` is declared first: it decides which other parameters
+exist.
+
+Values come from rcl's parameter overrides, so a ``--params-file`` scenario file
+applies both its ``/**`` section and the node's own section, exactly as the
+offline loader merges them. The node then builds the core dataclasses with the
+config builders (:func:`ums_control.config.validate_section`,
+:func:`ums_control.config.scenario_from_sections`), so a node and the offline
+simulator read one file into identical numbers.
+
+A ``ros2 param set`` is validated by the same validator and builders (reason in
+``SetParametersResult.reason`` on rejection); accepted values are handed to the
+node's ``on_change`` callback after rclpy stored them, so new gains take effect
+from the next sample.
+
+Besides the schema, every node has a few ROS-only parameters (QoS depth,
+executor, diagnostics period; the plant's lock-step handshake): :data:`COMMON_ROS`,
+:data:`PLANT_ROS`, :data:`CONTROLLER_ROS`.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ..config import (
+    NODE_SECTIONS,
+    ConfigError,
+    ParamSpec,
+    scenario_from_sections,
+    specs_for,
+    validate_section,
+)
+from ..core.scenario import Scenario
+
+_FLOAT_MAX = sys.float_info.max
+_INT_MAX = 2**63 - 1
+
+
+@dataclass(frozen=True)
+class RosParam:
+    """A ROS-only parameter (not part of the scenario schema).
+
+    Attributes
+    ----------
+    name : str
+    default : bool, int, float, str or list of str
+        Its type is the parameter's type.
+    description : str
+    read_only : bool
+    minimum : float or None
+    choices : tuple of str or None
+    """
+
+    name: str
+    default: Any
+    description: str
+    read_only: bool = True
+    minimum: float | None = None
+    choices: tuple[str, ...] | None = None
+
+
+def _default_executor() -> str:
+    return os.environ.get("UMS_EXECUTOR", "events")
+
+
+COMMON_ROS: tuple[RosParam, ...] = (
+    RosParam("qos_depth", 10, "depth of the reliable keep-last QoS of the loop topics",
+             minimum=1),
+    RosParam("executor", "events",
+             "executor of the standalone process: events (rclpy.experimental.EventsExecutor, "
+             "~3-5x the lock-step throughput) | single (SingleThreadedExecutor); default "
+             "$UMS_EXECUTOR or events",
+             choices=("single", "events")),
+    RosParam("diagnostics_period", 1.0, "period of the /diagnostics status [s]",
+             minimum=0.0),
+)  # fmt: skip
+"""ROS-only parameters of every node."""
+
+PLANT_ROS: tuple[RosParam, ...] = (
+    RosParam("exit_on_done", False,
+             "exit the process once the last sample N = duration/dt is published and its "
+             "command received (otherwise idle)", read_only=False),
+    RosParam("wait_for", ["auto"],
+             "start conditions before sample 0: 'auto' (the loop is connected) and/or "
+             "'topic:min_subscribers[:min_publishers]'"),
+    RosParam("wait_timeout", 30.0,
+             "start anyway (with a warning) after this long waiting for wait_for [s]; "
+             "0 waits forever", minimum=0.0),
+    RosParam("wait_settle", 0.25,
+             "delay between the start conditions being met and sample 0 [s]", minimum=0.0),
+    RosParam("lockstep_resend", 1.0,
+             "lockstep: re-publish sample 0 when its command has not come for this long [s] "
+             "(startup handshake); 0 disables", minimum=0.0),
+)  # fmt: skip
+"""ROS-only parameters of the plant."""
+
+CONTROLLER_ROS: tuple[RosParam, ...] = ()
+"""ROS-only parameters of the controller (``watchdog_timeout`` is in the schema)."""
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """Everything a node reads from its parameters.
+
+    Attributes
+    ----------
+    model : {"fjm", "usv"}
+    section : {"plant", "observer", "controller"}
+    values : dict
+        The node's validated, default-completed schema section.
+    ros : dict
+        ROS-only parameter values.
+    scenario : FJMScenario or USVScenario
+        Built by the config builders; the other nodes' sections hold defaults
+        plus this node's common values.
+    warnings : tuple of str
+    """
+
+    model: str
+    section: str
+    values: dict[str, Any]
+    ros: dict[str, Any]
+    scenario: Scenario
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+
+def nodes_of(model: str) -> tuple[str, ...]:
+    """Node sections a system of ``model`` has (the USV has no observer)."""
+    return ("plant", "controller") if model == "usv" else NODE_SECTIONS
+
+
+def build_node_config(
+    model: str,
+    section: str,
+    values: Mapping[str, Any],
+    ros: Mapping[str, Any] | None = None,
+    source: str = "<parameters>",
+) -> NodeConfig:
+    """Validate one node's values and build the scenario (SPEC §6).
+
+    Raises
+    ------
+    ConfigError
+        Unknown model or section, invalid value (message names source and key).
+    """
+    if model not in ("fjm", "usv"):
+        raise ConfigError(f"{source}: model: {model!r} is not one of fjm, usv")
+    if section not in nodes_of(model):
+        raise ConfigError(f"{source}: model {model!r} has no {section} node")
+    own = validate_section(model, section, values, source)
+    common = specs_for(model, "common")
+    sections: dict[str, dict[str, Any]] = {}
+    for s in nodes_of(model):
+        if s == section:
+            sections[s] = own
+        else:
+            sections[s] = validate_section(
+                model, s, {k: v for k, v in own.items() if k in common}, source
+            )
+    scenario, warnings = scenario_from_sections(model, sections, source)
+    if section != "observer":
+        warnings = []  # the builders' warnings are about the observer's gains (Lemma 3)
+    return NodeConfig(model, section, own, dict(ros or {}), scenario, tuple(warnings))
+
+
+def _schema_descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    d = ParameterDescriptor(name=spec.name, description=spec.description, read_only=spec.read_only)
+    extra = []
+    if spec.choices:
+        extra.append("one of: " + ", ".join(spec.choices))
+    if spec.positive:
+        extra.append("> 0")
+    if spec.length is not None:
+        extra.append(f"{spec.length} values")
+    if extra:
+        d.additional_constraints = "; ".join(extra)
+    if spec.kind == "float" and (spec.positive or spec.minimum is not None):
+        low = spec.minimum if spec.minimum is not None else 0.0
+        d.floating_point_range = [FloatingPointRange(from_value=low, to_value=_FLOAT_MAX)]
+    elif spec.kind == "int" and spec.minimum is not None:
+        d.integer_range = [IntegerRange(from_value=int(spec.minimum), to_value=_INT_MAX, step=1)]
+    return d
+
+
+_SCHEMA_TYPES = {
+    "float": Parameter.Type.DOUBLE,
+    "int": Parameter.Type.INTEGER,
+    "str": Parameter.Type.STRING,
+    "bool": Parameter.Type.BOOL,
+    "float_array": Parameter.Type.DOUBLE_ARRAY,
+}
+
+
+def _ros_type(value: Any) -> Parameter.Type:
+    if isinstance(value, bool):
+        return Parameter.Type.BOOL
+    if isinstance(value, int):
+        return Parameter.Type.INTEGER
+    if isinstance(value, float):
+        return Parameter.Type.DOUBLE
+    if isinstance(value, str):
+        return Parameter.Type.STRING
+    if isinstance(value, list) and all(isinstance(v, str) for v in value):
+        return Parameter.Type.STRING_ARRAY
+    raise TypeError(f"unsupported ROS-only parameter default {value!r}")
+
+
+def _ros_descriptor(p: RosParam) -> ParameterDescriptor:
+    d = ParameterDescriptor(name=p.name, description=p.description, read_only=p.read_only)
+    if p.choices:
+        d.additional_constraints = "one of: " + ", ".join(p.choices)
+    if p.minimum is not None:
+        if isinstance(p.default, float):
+            d.floating_point_range = [
+                FloatingPointRange(from_value=p.minimum, to_value=_FLOAT_MAX)
+            ]
+        elif isinstance(p.default, int) and not isinstance(p.default, bool):
+            d.integer_range = [IntegerRange(from_value=int(p.minimum), to_value=_INT_MAX, step=1)]
+    return d
+
+
+def check_ros_value(p: RosParam, value: Any, where: str) -> Any:
+    """Type- and range-check a ROS-only value; returns it normalised.
+
+    Raises
+    ------
+    ConfigError
+    """
+    t = _ros_type(p.default)
+    if t == Parameter.Type.DOUBLE and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if t == Parameter.Type.STRING_ARRAY:
+        if isinstance(value, str) or not isinstance(value, Sequence):
+            raise ConfigError(f"{where}: expected a list of strings, got {value!r}")
+        value = [str(v) for v in value]
+    elif _ros_type(value) != t:
+        raise ConfigError(f"{where}: expected {t.name.lower()}, got {value!r}")
+    if p.choices is not None and value not in p.choices:
+        raise ConfigError(f"{where}: {value!r} is not one of {', '.join(p.choices)}")
+    if p.minimum is not None and isinstance(value, (int, float)) and value < p.minimum:
+        raise ConfigError(f"{where}: must be >= {p.minimum:g}, got {value}")
+    return value
+
+
+def _plain(value: Any) -> Any:
+    """rclpy parameter value → plain Python (arrays as lists)."""
+    if isinstance(value, (str, bytes, bool, int, float)) or value is None:
+        return value
+    return list(value)
+
+
+class NodeParameters:
+    """Declare, read and watch a node's parameters.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    section : {"plant", "observer", "controller"}
+        Schema section of the node (its *role*; the node's name may differ).
+    ros_params : sequence of RosParam
+        ROS-only parameters besides :data:`COMMON_ROS`.
+    on_change : callable, optional
+        Called with the new :class:`NodeConfig` after an accepted ``param set``.
+
+    Attributes
+    ----------
+    config : NodeConfig
+        The current configuration.
+
+    Raises
+    ------
+    ConfigError
+        At construction: invalid overrides (wrong type, out of range, unknown model).
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        section: str,
+        ros_params: Sequence[RosParam] = (),
+        on_change: Callable[[NodeConfig], None] | None = None,
+    ) -> None:
+        self._node = node
+        self.section = section
+        self.source = node.get_fully_qualified_name()
+        self._on_change = on_change
+        self._ros_params = {p.name: p for p in (*COMMON_ROS, *ros_params)}
+        overrides: dict[str, Parameter] = getattr(node, "_parameter_overrides", {})
+        model_spec = specs_for("fjm", "common")["model"]
+        self._declare_schema(model_spec, overrides)
+        model = node.get_parameter("model").value
+        if model not in ("fjm", "usv"):
+            raise ConfigError(f"{self.source}: model: {model!r} is not one of fjm, usv")
+        self.model: str = model
+        if section not in nodes_of(model):
+            raise ConfigError(f"{self.source}: model {model!r} has no {section} node")
+        self._specs = specs_for(model, section)
+        for spec in self._specs.values():
+            if spec.name != "model":
+                self._declare_schema(spec, overrides)
+        for p in self._ros_params.values():
+            default = _default_executor() if p.name == "executor" else p.default
+            self._declare(p.name, default, _ros_descriptor(p))
+        # Overrides no node of this model knows are typos: warn (parameters of the
+        # other nodes, e.g. from a global ``-p``, are silently ignored).
+        known = {"use_sim_time"} | {p.name for p in (*COMMON_ROS, *PLANT_ROS, *CONTROLLER_ROS)}
+        for s in nodes_of(model):
+            known |= set(specs_for(model, s))
+        log: Any = node.get_logger()  # type: ignore[no-untyped-call]
+        for k in sorted(k for k in overrides if k not in known and "." not in k):
+            log.warning(f"parameter {k!r} is not a parameter of any {model} node (ignored)")
+        own_keys = set(self._specs) - set(specs_for(model, "common"))
+        if node.get_namespace() != "/" and not own_keys & set(overrides):
+            log.warning(
+                f"no {section} parameters given for {self.source} (defaults used): a parameter "
+                f"file section '{section}:' only matches the node in the root namespace; "
+                f"use '/**/{section}:' for namespaced nodes"
+            )
+        values = {k: _plain(node.get_parameter(k).value) for k in self._specs}
+        ros = {
+            k: check_ros_value(p, _plain(node.get_parameter(k).value), f"{self.source}: {k}")
+            for k, p in self._ros_params.items()
+        }
+        self.config = build_node_config(model, section, values, ros, self.source)
+        self._pending: NodeConfig | None = None
+        node.add_on_set_parameters_callback(self._validate)
+        node.add_post_set_parameters_callback(self._apply)
+
+    # ------------------------------------------------------------------ declare
+
+    def _declare(self, name: str, default: Any, descriptor: ParameterDescriptor) -> None:
+        try:
+            self._node.declare_parameter(name, default, descriptor)
+        except ParameterException as exc:
+            raise ConfigError(f"{self.source}: {name}: {exc}") from None
+
+    def _declare_schema(self, spec: ParamSpec, overrides: dict[str, Parameter]) -> None:
+        want = _SCHEMA_TYPES[spec.kind]
+        ov = overrides.get(spec.name)
+        # YAML integers where the schema wants floats (``duration: 30``, ``[0, 0]``):
+        # the offline loader accepts them, so the nodes do too.
+        if ov is not None and want == Parameter.Type.DOUBLE and ov.type_ == Parameter.Type.INTEGER:
+            overrides[spec.name] = Parameter(  # type: ignore[no-untyped-call]
+                spec.name, Parameter.Type.DOUBLE, float(ov.value)
+            )
+        elif (
+            ov is not None
+            and want == Parameter.Type.DOUBLE_ARRAY
+            and ov.type_ == Parameter.Type.INTEGER_ARRAY
+        ):
+            overrides[spec.name] = Parameter(  # type: ignore[no-untyped-call]
+                spec.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in ov.value]
+            )
+        default = spec.default
+        if spec.kind == "float":
+            default = float(default)
+        elif spec.kind == "float_array":
+            default = [float(v) for v in default]
+        self._declare(spec.name, default, _schema_descriptor(spec))
+
+    # ------------------------------------------------------------------ set
+
+    def current_values(self) -> dict[str, Any]:
+        """The node's schema parameter values as stored by rclpy."""
+        return {k: _plain(self._node.get_parameter(k).value) for k in self._specs}
+
+    def _validate(self, params: list[Parameter]) -> SetParametersResult:
+        mine = [p for p in params if p.name in self._specs or p.name in self._ros_params]
+        if not mine:
+            return SetParametersResult(successful=True)
+        values = self.current_values()
+        ros = dict(self.config.ros)
+        try:
+            for p in mine:
+                if p.type_ == Parameter.Type.NOT_SET:
+                    raise ConfigError(f"{self.source}: {p.name}: cannot be undeclared")
+                if p.name in self._specs:
+                    values[p.name] = _plain(p.value)
+                else:
+                    ros[p.name] = check_ros_value(
+                        self._ros_params[p.name], _plain(p.value), f"{self.source}: {p.name}"
+                    )
+            cfg = build_node_config(self.model, self.section, values, ros, self.source)
+        except ConfigError as exc:
+            self._pending = None
+            return SetParametersResult(successful=False, reason=str(exc))
+        self._pending = cfg
+        return SetParametersResult(successful=True)
+
+    def _apply(self, params: list[Parameter]) -> None:
+        cfg, self._pending = self._pending, None
+        if cfg is None:
+            return
+        self.config = cfg
+        if self._on_change is not None:
+            self._on_change(cfg)
+
+
+def parameter_type_name(t: int) -> str:
+    """Readable name of a ``rcl_interfaces/ParameterType`` constant (for help texts)."""
+    for name in dir(ParameterType):
+        if name.startswith("PARAMETER_") and getattr(ParameterType, name) == t:
+            return name.removeprefix("PARAMETER_").lower()
+    return str(t)
+
+
+def describe_parameters(model: str, section: str, ros_params: Sequence[RosParam] = ()) -> str:
+    """A help text listing a node's parameters (``--help`` of the node executables)."""
+    lines = []
+    for spec in specs_for(model, section).values():
+        ro = " (read-only)" if spec.read_only else ""
+        lines.append(f"  {spec.name:<20} {spec.kind:<12} default {spec.default!r}{ro}")
+        lines.append(f"      {spec.description}")
+    for p in (*COMMON_ROS, *ros_params):
+        ro = " (read-only)" if p.read_only else ""
+        kind = _ros_type(p.default).name.lower()
+        lines.append(f"  {p.name:<20} {kind:<12} default {p.default!r}{ro}")
+        lines.append(f"      {p.description}")
+    return "\n".join(lines)

@@ -1,0 +1,543 @@
+"""The simulated plant as a ROS 2 node (SPEC §3, §7): FJM or USV, lock-step or realtime.
+
+A thin adapter: messages ↔ numbers through :mod:`ums_control.interface`, the
+integration by the core's :class:`~ums_control.core.simulate.FJMPlant` /
+:class:`~ums_control.core.simulate.USVPlant` (classical RK4 with zero-order hold)
+and the disturbance by :func:`~ums_control.core.disturbances.make_disturbance` —
+the very objects the offline simulator runs.
+
+Topics (relative, so ``-r __ns:=/robot1`` moves the system):
+
+* FJM: publishes ``joint_states`` (position = measured (q_m, q_l); effort =
+  (u_{k-1}, 0), the torque applied over [t_{k-1}, t_k) per joint; velocity empty)
+  and ``joint_states/ground_truth`` (full state, same effort); subscribes
+  ``effort_controller/commands`` (Float64MultiArray, one value).
+* USV: publishes ``odom`` (pose in ``odom`` with a yaw quaternion, twist u, v, r in
+  ``base_link``; it is also the ground truth); subscribes ``cmd_wrench``
+  (WrenchStamped: force.x = τu, torque.z = τr).
+* ``/clock`` (rosgraph_msgs/Clock) with the sample time t_k, in both modes.
+
+Lock-step protocol (``mode: lockstep``; deterministic, equals the offline run):
+
+1. Wait until ``wait_for`` holds (default ``auto``: the measurement topic has a
+   matched subscriber, the FJM estimate topic has a publisher and a subscriber, the
+   command topic has a matched publisher), then ``wait_settle`` more seconds, or
+   until ``wait_timeout`` (then start anyway, with a warning).
+2. Publish sample k: ``/clock`` = t_k, then the ground truth (FJM), then the
+   measurement; its effort field is u_{k-1} (u_{-1} = 0).
+3. Wait for the command of sample k. A WrenchStamped matches when its
+   ``header.stamp`` equals t_k (others are counted as ``late_commands`` and
+   dropped). A Float64MultiArray has no stamp: the first *valid* command received
+   after publishing sample k is taken as u_k (commands arriving while nothing is
+   awaited are counted as ``unexpected_commands``). Invalid commands (NaN, Inf,
+   wrong length) are rejected and counted; the plant keeps waiting.
+4. Advance x_k → x_{k+1} by RK4 holding u_k (``FJMPlant.advance(u, k)``), k += 1,
+   go to 2. After sample N = duration/dt and its command, the run is done: the
+   node idles (late subscribers still see its diagnostics) or, with
+   ``exit_on_done``, the process exits with code 0.
+5. Start-up handshake: if the command of sample 0 has not come within
+   ``lockstep_resend`` seconds, sample 0's measurement is published again (the
+   observer and controller answer a repeated stamp with their stored output). A
+   WrenchStamped answer carries its stamp; for the unstamped Float64MultiArray the
+   first answer is u_0 and further answers (one per publication of sample 0) are
+   absorbed as ``duplicate_commands`` until they all came or two resend periods
+   passed, so that none is taken for u_1.
+
+Realtime (``mode: realtime``): a steady-clock timer at ``rate``; at tick k the node
+publishes sample k, then advances holding the latest valid command (zero-order
+hold). No command for ``command_timeout`` seconds → zero effort (counted as
+``command_timeouts``); a tick without a command newer than the previous tick
+(Float64MultiArray) or whose newest command is older than t_{k-1}
+(WrenchStamped) counts as ``late_commands``; a non-finite command is rejected and
+zero is held; a tick later than 1.5 periods counts as a deadline miss.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from ..config import ConfigError
+from ..core.disturbances import Disturbance, make_disturbance
+from ..core.scenario import FJMScenario, RunSettings
+from ..core.simulate import FJMPlant, USVPlant
+from ..interface import (
+    TOPIC_CLOCK,
+    TOPIC_CMD_WRENCH,
+    TOPIC_EFFORT_COMMANDS,
+    TOPIC_ESTIMATE,
+    TOPIC_GROUND_TRUTH,
+    TOPIC_JOINT_STATES,
+    TOPIC_ODOM,
+    MessageRejected,
+    decode_effort_command,
+    decode_wrench,
+    fill_clock,
+    fill_ground_truth,
+    fill_measurement,
+    fill_odometry,
+)
+from .params import PLANT_ROS, NodeConfig
+from .runner import UmsNode, diagnostic_level, print_help, run_node, wants_help
+
+WaitCondition = tuple[str, int, int]
+"""(topic, minimum subscribers, minimum publishers)."""
+
+
+def parse_wait_for(entries: Sequence[str], model: str, mode: str) -> list[WaitCondition]:
+    """The start conditions of ``wait_for`` (see the module docstring).
+
+    ``auto`` expands, in lock-step, to the loop being connected: FJM
+    ``joint_states:1``, ``joint_states/estimate:1:1``,
+    ``effort_controller/commands:0:1``; USV ``odom:1``, ``cmd_wrench:0:1``. In
+    realtime ``auto`` is empty.
+
+    Raises
+    ------
+    ConfigError
+        An entry that is not ``auto`` or ``topic:subs[:pubs]``.
+    """
+    out: list[WaitCondition] = []
+    for entry in entries:
+        e = entry.strip()
+        if not e:
+            continue
+        if e == "auto":
+            if mode != "lockstep":
+                continue
+            if model == "fjm":
+                out += [
+                    (TOPIC_JOINT_STATES, 1, 0),
+                    (TOPIC_ESTIMATE, 1, 1),
+                    (TOPIC_EFFORT_COMMANDS, 0, 1),
+                ]
+            else:
+                out += [(TOPIC_ODOM, 1, 0), (TOPIC_CMD_WRENCH, 0, 1)]
+            continue
+        parts = e.split(":")
+        try:
+            if len(parts) not in (2, 3) or not parts[0]:
+                raise ValueError
+            subs = int(parts[1])
+            pubs = int(parts[2]) if len(parts) == 3 else 0
+            if subs < 0 or pubs < 0:
+                raise ValueError
+        except ValueError:
+            raise ConfigError(
+                f"wait_for: {entry!r} is not 'auto' or 'topic:min_subscribers[:min_publishers]'"
+            ) from None
+        out.append((parts[0], subs, pubs))
+    return out
+
+
+class PlantNode(UmsNode):
+    """The FJM or USV simulator node (SPEC §7).
+
+    Parameters
+    ----------
+    node_name : str
+        Default ``plant`` (its parameter-file section).
+    **kwargs
+        :class:`rclpy.node.Node` keyword arguments (``context``, ``cli_args``,
+        ``parameter_overrides``, ``namespace``, ...).
+
+    Attributes
+    ----------
+    k : int
+        Index of the last published sample.
+    plant : FJMPlant or USVPlant
+    done : bool
+        The last sample N has been published and answered.
+    """
+
+    def __init__(self, node_name: str = "plant", **kwargs: Any) -> None:
+        super().__init__(node_name, "plant", PLANT_ROS, **kwargs)
+        try:
+            self._setup()
+        except BaseException:
+            self.destroy_node()
+            raise
+
+    def _setup(self) -> None:
+        cfg = self.config
+        scn = cfg.scenario
+        run = scn.run
+        self.mode: str = str(cfg.values["mode"])
+        self.steps: int = run.steps
+        self._command_timeout = float(cfg.values["command_timeout"])
+        self._exit_on_done = bool(cfg.ros["exit_on_done"])
+        self._settle = float(cfg.ros["wait_settle"])
+        self._wait_timeout = float(cfg.ros["wait_timeout"])
+        self._resend = float(cfg.ros["lockstep_resend"])
+        self._conditions = parse_wait_for(cfg.ros["wait_for"], self.model, self.mode)
+        dist = self._disturbance(run)
+        self._fjm = isinstance(scn, FJMScenario)
+        qos = self.qos
+        self._clock_pub = self.create_publisher(ClockMsg, TOPIC_CLOCK, qos)
+        self._clock_msg = ClockMsg()
+        self.plant: FJMPlant | USVPlant
+        if isinstance(scn, FJMScenario):
+            self.plant = FJMPlant(scn.params, dist, [float(v) for v in scn.initial_state], self.dt)
+            self._zero: tuple[float, ...] = (0.0,)
+            self._meas_pub = self.create_publisher(JointState, TOPIC_JOINT_STATES, qos)
+            self._gt_pub = self.create_publisher(JointState, TOPIC_GROUND_TRUTH, qos)
+            self._meas_msg: Any = JointState()
+            self._gt_msg = JointState()
+            self._cmd_sub = self.create_subscription(
+                Float64MultiArray, TOPIC_EFFORT_COMMANDS, self._on_effort, qos
+            )
+            self._own_pubs = {
+                TOPIC_JOINT_STATES: self._meas_pub,
+                TOPIC_GROUND_TRUTH: self._gt_pub,
+                TOPIC_CLOCK: self._clock_pub,
+            }
+            self._cmd_topic = TOPIC_EFFORT_COMMANDS
+        else:
+            self.plant = USVPlant(scn.params, dist, [float(v) for v in scn.initial_state], self.dt)
+            self._zero = (0.0, 0.0)
+            self._meas_pub = self.create_publisher(Odometry, TOPIC_ODOM, qos)
+            self._meas_msg = Odometry()
+            self._cmd_sub = self.create_subscription(
+                WrenchStamped, TOPIC_CMD_WRENCH, self._on_wrench, qos
+            )
+            self._own_pubs = {TOPIC_ODOM: self._meas_pub, TOPIC_CLOCK: self._clock_pub}
+            self._cmd_topic = TOPIC_CMD_WRENCH
+        self.k = 0
+        self.u_prev: tuple[float, ...] = self._zero
+        self.started = False
+        self.done = False
+        self.waiting = False
+        self._final: tuple[float, ...] | None = None
+        self._answers0 = 0
+        self._u0: tuple[float, ...] = self._zero
+        self._absorb_until = 0.0
+        self._wait_since = 0.0
+        self._created = time.monotonic()
+        self._ok_since: float | None = None
+        self._missing = ""
+        # realtime: the latest valid command, when it came, which sample it refers to
+        self._latest: tuple[float, ...] | None = None
+        self._latest_wall = 0.0
+        self._latest_stamp: int | None = None
+        self._fresh = False
+        self._timed_out = False
+        self._last_tick = 0.0
+        for key in (
+            "late_commands",
+            "command_timeouts",
+            "unexpected_commands",
+            "duplicate_commands",
+            "resends",
+        ):
+            self.health.extra[key] = 0
+        self._start_timer = self.wall_timer(0.02, self._try_start)
+        self._rt_timer: Any = None
+        self._resend_timer: Any = None
+        self.get_logger().info(
+            f"{self.model} plant, {self.mode}, dt = {self.dt:g} s, N = {self.steps} samples, "
+            f"disturbance {run.disturbance}"
+        )
+
+    def _disturbance(self, run: RunSettings) -> Disturbance:
+        try:
+            return make_disturbance(
+                run.disturbance, self.model, scale=run.disturbance_scale, seed=run.seed
+            )
+        except ValueError as exc:
+            raise ConfigError(f"{self.get_fully_qualified_name()}: disturbance: {exc}") from None
+
+    # ------------------------------------------------------------------ start
+
+    def _count(self, topic: str, subs: bool) -> int:
+        pub = self._own_pubs.get(topic)
+        if subs and pub is not None:
+            return int(pub.get_subscription_count())
+        if not subs and topic == self._cmd_topic:
+            return int(self._cmd_sub.get_publisher_count())
+        return int(self.count_subscribers(topic) if subs else self.count_publishers(topic))
+
+    def start_conditions(self) -> tuple[bool, str]:
+        """Whether ``wait_for`` holds, and what is missing."""
+        missing = []
+        for topic, subs, pubs in self._conditions:
+            ns, np_ = self._count(topic, True), self._count(topic, False)
+            if ns < subs or np_ < pubs:
+                missing.append(f"{topic} ({ns}/{subs} subscribers, {np_}/{pubs} publishers)")
+        return not missing, ", ".join(missing)
+
+    def _try_start(self) -> None:
+        if self.started:
+            return
+        now = time.monotonic()
+        ok, self._missing = self.start_conditions()
+        if ok:
+            if self._ok_since is None:
+                self._ok_since = now
+            if now - self._ok_since < self._settle:
+                return
+        else:
+            self._ok_since = None
+            if not (self._wait_timeout > 0.0 and now - self._created > self._wait_timeout):
+                return
+            self.get_logger().warning(
+                f"starting after {self._wait_timeout:g} s without: {self._missing}"
+            )
+        self._start()
+
+    def _start(self) -> None:
+        self.started = True
+        self._start_timer.cancel()
+        self.destroy_timer(self._start_timer)
+        self.get_logger().info("starting at sample 0")
+        if self.mode == "lockstep":
+            self._publish_sample(0)
+            self.waiting = True
+            self._wait_since = time.monotonic()
+            if self._resend > 0.0:
+                self._resend_timer = self.wall_timer(min(0.05, self._resend), self._check_resend)
+        else:
+            self._last_tick = time.monotonic()
+            self._rt_timer = self.wall_timer(self.dt, self._tick)
+
+    # ------------------------------------------------------------------ samples
+
+    def _publish_sample(self, k: int, measurement_only: bool = False) -> None:
+        dt_ns = self.dt_ns
+        state = self.plant.state
+        if not measurement_only:
+            fill_clock(self._clock_msg, k, dt_ns)
+            self._clock_pub.publish(self._clock_msg)
+        if isinstance(self.plant, FJMPlant):
+            u = self.u_prev[0]
+            if not measurement_only:
+                fill_ground_truth(self._gt_msg, k, dt_ns, state, u)  # type: ignore[arg-type]
+                self._gt_pub.publish(self._gt_msg)
+            y1, y3 = self.plant.measure()
+            fill_measurement(self._meas_msg, k, dt_ns, y1, y3, u)  # type: ignore[arg-type]
+        else:
+            fill_odometry(self._meas_msg, k, dt_ns, state)  # type: ignore[arg-type]
+        self._meas_pub.publish(self._meas_msg)
+        self.health.samples += 1
+
+    def _advance(self, u: tuple[float, ...]) -> None:
+        k = self.k
+        if isinstance(self.plant, FJMPlant):
+            self.plant.advance(u[0], k)
+        else:
+            self.plant.advance(u[0], u[1], k)
+        self.u_prev = u
+        self.k = k + 1
+
+    def _finish(self) -> None:
+        self.done = True
+        self.waiting = False
+        if self._rt_timer is not None:
+            self._rt_timer.cancel()
+        self.get_logger().info(f"run done: samples 0..{self.k} published")
+        if self._exit_on_done:
+            self.exit_requested = True
+
+    # ------------------------------------------------------------------ lock-step
+
+    def _check_resend(self) -> None:
+        if not (self.waiting and self.k == 0):
+            if self._resend_timer is not None and self.k > 0:
+                self._resend_timer.cancel()
+            return
+        now = time.monotonic()
+        if self._answers0:
+            if now >= self._absorb_until:
+                self._step(self._u0)
+            return
+        if now - self._wait_since >= self._resend:
+            self.health.count("resends")
+            self.get_logger().warning(
+                "no command for sample 0 yet: publishing sample 0 again", throttle_duration_sec=1.0
+            )
+            self._publish_sample(0, measurement_only=True)
+            self._wait_since = now
+
+    def _lockstep_command(self, u: tuple[float, ...]) -> None:
+        if not self.waiting:
+            self.health.count("unexpected_commands")
+            return
+        now = time.monotonic()
+        self.health.last_input = now
+        resends = self.health.extra["resends"]
+        if self.k == 0 and resends and isinstance(self.plant, FJMPlant):
+            # Sample 0 went out 1 + resends times and a Float64MultiArray command has no
+            # stamp: take the first answer, absorb the repeats (same value) until all
+            # came or 2 resend periods passed, so none is mistaken for u_1.
+            self._answers0 += 1
+            if self._answers0 == 1:
+                self._u0 = u
+                self._absorb_until = now + 2.0 * self._resend
+            else:
+                self.health.count("duplicate_commands")
+            if self._answers0 <= resends and now < self._absorb_until:
+                return
+            u = self._u0
+        self._step(u)
+
+    def _step(self, u: tuple[float, ...]) -> None:
+        """Accept u_k: advance and publish sample k+1, or finish after sample N."""
+        if self.k >= self.steps:
+            self._final = u
+            self._finish()
+            return
+        self._advance(u)
+        self._publish_sample(self.k)
+        self._wait_since = time.monotonic()
+
+    # ------------------------------------------------------------------ commands
+
+    def _on_effort(self, msg: Float64MultiArray) -> None:
+        try:
+            u = decode_effort_command(msg)
+        except MessageRejected as exc:
+            self._rejected_command(exc.reason)
+            return
+        if self.mode == "lockstep":
+            self._lockstep_command((u,))
+        else:
+            self._realtime_command((u,), None)
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        try:
+            w = decode_wrench(msg)
+        except MessageRejected as exc:
+            self._rejected_command(exc.reason)
+            return
+        if self.mode == "lockstep":
+            if not self.waiting:
+                self.health.count("unexpected_commands")
+                return
+            if w.stamp_ns != self.k * self.dt_ns:
+                self.health.count("late_commands")
+                return
+            self._lockstep_command((w.tau_u, w.tau_r))
+        else:
+            self._realtime_command((w.tau_u, w.tau_r), w.stamp_ns)
+
+    def _rejected_command(self, reason: str) -> None:
+        self.reject(self._cmd_topic, reason)
+        if self.mode == "realtime":
+            self._realtime_command(self._zero, None)
+
+    # ------------------------------------------------------------------ realtime
+
+    def _realtime_command(self, u: tuple[float, ...], stamp_ns: int | None) -> None:
+        self._latest = u
+        self._latest_wall = time.monotonic()
+        self._latest_stamp = stamp_ns
+        self._fresh = True
+        self.health.last_input = self._latest_wall
+
+    def _held_command(self, now: float) -> tuple[float, ...]:
+        latest = self._latest
+        if latest is None or now - self._latest_wall > self._command_timeout:
+            self.health.count("command_timeouts")
+            if not self._timed_out and latest is not None:
+                self.get_logger().warning(
+                    f"no command for {self._command_timeout:g} s: applying zero effort",
+                    throttle_duration_sec=1.0,
+                )
+            self._timed_out = latest is not None
+            self._fresh = False
+            return self._zero
+        if self._timed_out:
+            self.get_logger().info("commands resumed")
+            self._timed_out = False
+        if self._latest_stamp is None:
+            if not self._fresh and self.k > 0:
+                self.health.count("late_commands")
+        elif self._latest_stamp < (self.k - 1) * self.dt_ns:
+            self.health.count("late_commands")
+        self._fresh = False
+        return latest
+
+    def _tick(self) -> None:
+        if self.done:
+            return
+        now = time.monotonic()
+        if self.k > 0 and now - self._last_tick > 1.5 * self.dt:
+            self.health.deadline_misses += 1
+        self._last_tick = now
+        self._publish_sample(self.k)
+        if self.k >= self.steps:
+            self._finish()
+            return
+        self._advance(self._held_command(now))
+
+    # ------------------------------------------------------------------ parameters
+
+    def on_config(self, cfg: NodeConfig) -> None:
+        """Apply accepted changes: model parameters, duration, disturbance scale, timeouts."""
+        scn = cfg.scenario
+        self.plant.params = scn.params
+        self.plant.disturbance = self._disturbance(scn.run)
+        self._command_timeout = float(cfg.values["command_timeout"])
+        self._exit_on_done = bool(cfg.ros["exit_on_done"])
+        self.steps = scn.run.steps
+        if self.done and self.k < self.steps:
+            self.done = False
+            self.get_logger().info(f"duration extended: continuing to sample {self.steps}")
+            if self.mode == "lockstep" and self._final is not None:
+                self.waiting = True
+                final, self._final = self._final, None
+                self._step(final)
+            elif self._rt_timer is not None:
+                self._rt_timer.reset()
+
+    # ------------------------------------------------------------------ diagnostics
+
+    def diagnostic_values(self) -> dict[str, Any]:
+        """Mode, sample index, run state."""
+        state = "done" if self.done else ("running" if self.started else "waiting")
+        values: dict[str, Any] = {
+            "mode": self.mode,
+            "sample_index": self.k,
+            "sample_time_s": f"{self.k * self.dt:.6f}",
+            "state": state,
+        }
+        if not self.started:
+            values["waiting_for"] = self._missing
+        return values
+
+    def diagnostic_level(self) -> tuple[int, str]:
+        """WARN while waiting to start or while commands time out."""
+        if not self.started:
+            return diagnostic_level("WARN"), f"waiting for: {self._missing or 'settle'}"
+        if self._timed_out:
+            return diagnostic_level("WARN"), "command timeout: zero effort"
+        if self.done:
+            return diagnostic_level("OK"), "run done"
+        return diagnostic_level("OK"), "running"
+
+
+SUMMARY = (
+    "Simulated FJM / USV plant of ums_control (SPEC §7): publishes the measurement\n"
+    "(joint_states or odom), the FJM ground truth and /clock; applies the commands\n"
+    "(effort_controller/commands or cmd_wrench); mode lockstep or realtime."
+)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """``ros2 run ums_control plant_node --ros-args --params-file SCENARIO.yaml``."""
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print_help("plant_node", "plant", SUMMARY, PLANT_ROS)
+        return 0
+    return run_node(PlantNode, argv, prog="plant_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

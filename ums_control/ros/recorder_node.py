@@ -1,0 +1,667 @@
+"""The recorder node: every topic of a ums_control system into a rosbag2/MCAP bag (SPEC §8).
+
+It subscribes *raw* (``raw=True``: serialized CDR bytes, never deserialized on the
+hot path) to every topic of the system — :func:`ums_control.interface.topics_for`,
+relative names so a namespace moves it, plus the absolute ``/clock`` and
+``/diagnostics`` — with a reliable QoS of deep history (``qos_depth``, default
+10000 samples per topic) so nothing is dropped, and writes the bytes unchanged
+through :class:`ums_control.bagio.BagWriter`. Topics are recorded under their
+fully-qualified names (``/joint_states``, ``/robot1/joint_states``).
+
+Log time
+    Every message's bag timestamp is a **sample time** (t_k = k·dt in integer
+    nanoseconds), so the bag has one time base and maps back to sample indices:
+
+    * messages with a sample stamp — ``JointState`` (measurement, ground truth,
+      estimate), ``Odometry``, ``WrenchStamped`` (``header.stamp``) and
+      ``/clock`` (``clock``) — are logged at that stamp, read straight from the
+      CDR bytes (offsets 4..12);
+    * ``controller/status`` at its ``t`` field (the first value of the row), read
+      from the CDR bytes;
+    * the FJM ``effort_controller/commands`` (Float64MultiArray, no stamp) at the
+      ``t`` of the status row the controller published with it: commands and rows
+      are paired in order and checked by value (:class:`CommandStamper`), since the
+      two writers' deliveries may be reordered and the loop may run ahead of a
+      delayed one;
+    * anything else (``/diagnostics``, whose stamps may be wall time in realtime
+      mode) at the latest sample time received on any topic.
+
+    So a lock-step bag replays at sample time (1 s of simulated time per second at
+    rate 1), and a realtime bag at the rate the plant ran.
+
+Parameters (besides ``executor``): ``parameters_file`` (scenario YAML) and
+``overrides`` (YAML mapping ``{section: {key: value}}`` applied on top, e.g. the
+plant's duration), or ``parameters_yaml`` (the full parameter set as YAML; wins);
+``run_info`` (YAML mapping, stored under ``run``); ``bag`` (output directory,
+default ``ums_<scenario>_<date-time>``); ``status_file`` (a JSON file with the
+per-topic counts, rewritten every ``status_period`` s — the launcher's progress);
+``qos_depth``; ``flush_period`` (the bag's pending chunk is flushed to disk that
+often, so a SIGKILL loses at most that much; :func:`ums_control.bagio.recover_mcap`
+salvages the rest); ``drain_quiet`` / ``drain_timeout`` (see below);
+``ready_when`` (``topic:min_publishers`` entries; default: every publisher of the
+node table :func:`ums_control.system.expected_publishers`).
+
+Readiness: once every subscription is matched with its expected publishers, the
+node advertises ``recorder/ready`` (std_msgs/Empty, no message sent); the plant's
+``wait_for`` (set by the launcher) holds sample 0 until it appears.
+
+Shutdown: on SIGINT / SIGTERM the node keeps spinning until no message has
+arrived for ``drain_quiet`` seconds (at most ``drain_timeout``), then closes the
+bag (MCAP summary, ``metadata.yaml``) and exits 0; a second signal closes at
+once. A stop by the runner (context shut down) also closes the bag.
+"""
+
+# mypy: disable-error-code="no-untyped-call"
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import importlib
+import json
+import math
+import os
+import signal
+import struct
+import sys
+import time
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import try_shutdown
+
+from .. import interface as itf
+from ..bagio import BagError, BagWriter
+from ..config import ConfigError, build_scenario, load_scenario, scenario_parameters
+from ..system import READY_TOPIC, apply_overrides, expected_publishers
+from .runner import run_node, wants_help
+
+STATE_WAITING = "waiting"
+STATE_RECORDING = "recording"
+STATE_DRAINING = "draining"
+STATE_CLOSED = "closed"
+
+_STAMPED = 0  # header.stamp / clock at bytes 4..12
+_STATUS = 1  # Float64MultiArray whose first value is t
+_COMMAND = 2  # stamp-less command: paired with its status row (CommandStamper)
+_OTHER = 3  # the latest sample time seen
+
+_STAMPED_TYPES = frozenset(
+    {
+        itf.MSG_JOINT_STATE,
+        itf.MSG_ODOMETRY,
+        itf.MSG_WRENCH_STAMPED,
+        itf.MSG_CLOCK,
+    }
+)
+LOG_TIME_POLICY = (
+    "sample time: header.stamp (JointState, Odometry, WrenchStamped), clock (/clock), "
+    "t (controller/status), t of the status row paired with it (effort commands), latest "
+    "sample time (others)"
+)
+
+
+def message_class(msgtype: str) -> Any:
+    """The rclpy message class of ``pkg/msg/Name``."""
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def cdr_stamp_ns(data: bytes) -> int | None:
+    """Nanoseconds of the ``builtin_interfaces/Time`` at the start of a CDR message.
+
+    That is ``header.stamp`` of a message beginning with a ``std_msgs/Header`` and
+    ``clock`` of ``rosgraph_msgs/Clock``. ``None`` for an unknown encapsulation.
+    """
+    if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
+        return None
+    sec, nsec = struct.unpack_from("<iI" if data[1] else ">iI", data, 4)
+    if sec < 0 or nsec >= itf.NS_PER_S:
+        return None
+    return int(sec) * itf.NS_PER_S + int(nsec)
+
+
+def cdr_float64_data(data: bytes) -> tuple[float, ...] | None:
+    """``data`` of a CDR ``std_msgs/Float64MultiArray`` (``None`` for an unknown encoding)."""
+    if len(data) < 16 or data[0] != 0 or data[1] not in (0, 1):
+        return None
+    e = "<" if data[1] else ">"
+    try:
+        pos = 4
+        (ndim,) = struct.unpack_from(e + "I", data, pos)
+        pos += 4
+        for _ in range(ndim):
+            pos = 4 + (((pos - 4) + 3) & ~3)
+            (slen,) = struct.unpack_from(e + "I", data, pos)
+            pos += 4 + slen
+            pos = 4 + (((pos - 4) + 3) & ~3)
+            pos += 8  # size, stride
+        pos = 4 + (((pos - 4) + 3) & ~3)
+        pos += 4  # data_offset
+        (n,) = struct.unpack_from(e + "I", data, pos)
+        pos += 4
+        if n == 0:
+            return ()
+        pos = 4 + (((pos - 4) + 7) & ~7)
+        return tuple(float(v) for v in struct.unpack_from(f"{e}{n}d", data, pos))
+    except struct.error:
+        return None
+
+
+def cdr_first_float64(data: bytes) -> float | None:
+    """``data[0]`` of a CDR ``std_msgs/Float64MultiArray`` (``None`` if empty or unknown)."""
+    values = cdr_float64_data(data)
+    return values[0] if values else None
+
+
+def _same_effort(command: float | None, status_u: float) -> bool:
+    if command is None:
+        return True
+    if command == status_u:
+        return True
+    return not math.isfinite(status_u) and command == 0.0  # the node's non-finite fallback
+
+
+class CommandStamper:
+    """Sample times of the stamp-less FJM effort commands (``Float64MultiArray``).
+
+    The controller publishes, for every sample k it computes, the command u_k and
+    then its ``controller/status`` row (stamped by ``t``, with ``u`` = u_k last).
+    Commands and rows come from two writers, so the recorder may receive them in
+    either order, and the loop may even run ahead of a delayed delivery; pairing
+    them *in order*, checked by value (the command's u equals the row's ``u``), gives
+    every command the exact k of its row. A command with no matching row (the
+    watchdog's zero effort) is logged at the sample of the last paired command; one
+    whose row does not come within ``timeout`` s likewise.
+
+    Methods return the ``(log_time_ns, data)`` pairs ready to be written.
+    """
+
+    def __init__(self, timeout: float = 0.5) -> None:
+        self.timeout = timeout
+        self._cmds: deque[tuple[float | None, bytes, float]] = deque()
+        self._rows: deque[tuple[int, float, float]] = deque()
+        self.last_ns = 0
+        self.strays = 0
+
+    def command(self, value: float | None, data: bytes, now: float) -> list[tuple[int, bytes]]:
+        """A command arrived."""
+        self._cmds.append((value, data, now))
+        return self._pair()
+
+    def status(self, ns: int, u: float, now: float) -> list[tuple[int, bytes]]:
+        """A status row of sample time ``ns`` with effort ``u`` arrived."""
+        self._rows.append((ns, u, now))
+        return self._pair()
+
+    def _pair(self) -> list[tuple[int, bytes]]:
+        out: list[tuple[int, bytes]] = []
+        while self._cmds and self._rows:
+            value, data, _ = self._cmds[0]
+            j = next((i for i, r in enumerate(self._rows) if _same_effort(value, r[1])), None)
+            self._cmds.popleft()
+            if j is None:  # no row for it: a stray command
+                self.strays += 1
+                out.append((self.last_ns, data))
+                continue
+            for _ in range(j):  # rows whose command never came
+                self._rows.popleft()
+            ns, _, _ = self._rows.popleft()
+            self.last_ns = ns
+            out.append((ns, data))
+        return out
+
+    def expire(self, now: float, force: bool = False) -> list[tuple[int, bytes]]:
+        """Commands waiting longer than ``timeout`` (all with ``force``); drop stale rows."""
+        out: list[tuple[int, bytes]] = []
+        while self._cmds and (force or now - self._cmds[0][2] > self.timeout):
+            _, data, _ = self._cmds.popleft()
+            self.strays += 1
+            out.append((self.last_ns, data))
+        while self._rows and (force or now - self._rows[0][2] > self.timeout):
+            self._rows.popleft()
+        return out
+
+    @property
+    def pending(self) -> int:
+        """Commands not yet written."""
+        return len(self._cmds)
+
+
+def _yaml_mapping(text: str, what: str) -> dict[str, Any]:
+    if not text.strip():
+        return {}
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"recorder: {what}: not valid YAML ({exc})") from None
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ConfigError(f"recorder: {what}: expected a mapping, got {type(value).__name__}")
+    return value
+
+
+def run_parameters(
+    parameters_file: str = "",
+    overrides: Mapping[str, Any] | None = None,
+    parameters_yaml: str = "",
+) -> dict[str, Any]:
+    """The run's full parameter set: ``scenario_parameters`` of the (overridden) file.
+
+    Parameters
+    ----------
+    parameters_file : str
+        Scenario YAML (name or path).
+    overrides : mapping, optional
+        ``{section: {key: value}}`` applied to the file's node sections before
+        validation (e.g. ``{"plant": {"duration": 3.0}}``).
+    parameters_yaml : str
+        A full parameter set as YAML (``{model, scenario, plant, ...}``); used
+        instead of the file when given.
+
+    Raises
+    ------
+    ConfigError
+        Neither given, unreadable or invalid.
+    """
+    if parameters_yaml.strip():
+        params = _yaml_mapping(parameters_yaml, "parameters_yaml")
+        if "model" not in params:
+            raise ConfigError("recorder: parameters_yaml: no 'model' key")
+        return params
+    if not parameters_file:
+        raise ConfigError("recorder: set parameters_file (scenario YAML) or parameters_yaml")
+    sf = load_scenario(parameters_file)
+    if overrides:
+        for section, values in overrides.items():
+            if not isinstance(values, Mapping):
+                raise ConfigError(f"recorder: overrides.{section}: expected a mapping")
+        sf = build_scenario(apply_overrides(sf.raw, overrides), str(sf.path), sf.path)
+    return scenario_parameters(sf)
+
+
+class RecorderNode(Node):
+    """Records every topic of a system into a bag (see the module docstring).
+
+    Parameters
+    ----------
+    node_name : str
+        Default ``recorder``.
+    **kwargs
+        :class:`rclpy.node.Node` keyword arguments (``context``, ``namespace``,
+        ``cli_args``, ``parameter_overrides``).
+
+    Attributes
+    ----------
+    bag_path : Path
+    counts : dict
+        Messages recorded per (fully-qualified) topic.
+    state : str
+        ``waiting`` (not yet matched), ``recording``, ``draining``, ``closed``.
+    exit_requested : bool
+        Set once the bag is closed after a stop request (the runner then exits).
+    """
+
+    def __init__(self, node_name: str = "recorder", **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        self.exit_requested = False
+        self.state = STATE_WAITING
+        self._bag: BagWriter | None = None
+        self._status_file = ""
+        self.bag_path = Path()
+        self.model = ""
+        self.dt_ns = 1
+        self.counts: dict[str, int] = {}
+        self._now_ns = 0
+        self._clock_ns = -1
+        self._last_msg = time.monotonic()
+        self._stamper: CommandStamper | None = None
+        self._cmd_conn: int | None = None
+        self._cmd_name = ""
+        try:
+            self._setup()
+        except BaseException:
+            self._close_bag()
+            self.destroy_node()
+            raise
+
+    # ------------------------------------------------------------------ set-up
+
+    def _param(self, name: str, default: Any) -> Any:
+        if not self.has_parameter(name):
+            self.declare_parameter(name, default)
+        return self.get_parameter(name).value
+
+    def _setup(self) -> None:
+        env_exec = os.environ.get("UMS_EXECUTOR", "single")
+        self._param("executor", env_exec if env_exec in ("single", "events") else "single")
+        parameters_file = str(self._param("parameters_file", ""))
+        overrides = _yaml_mapping(str(self._param("overrides", "")), "overrides")
+        parameters_yaml = str(self._param("parameters_yaml", ""))
+        run_info = _yaml_mapping(str(self._param("run_info", "")), "run_info")
+        bag = str(self._param("bag", ""))
+        self._status_file = str(self._param("status_file", ""))
+        depth = int(self._param("qos_depth", 10000))
+        flush_period = float(self._param("flush_period", 1.0))
+        status_period = float(self._param("status_period", 0.2))
+        self._drain_quiet = float(self._param("drain_quiet", 0.3))
+        self._drain_timeout = float(self._param("drain_timeout", 5.0))
+        ready_when = [str(x) for x in self._param("ready_when", [""]) if str(x).strip()]
+        if depth < 1:
+            raise ConfigError("recorder: qos_depth must be >= 1")
+
+        params = run_parameters(parameters_file, overrides, parameters_yaml)
+        model = str(params["model"])
+        topics = itf.topics_for(model)
+        plant = params.get("plant", {})
+        rate = float(plant.get("rate", 1000.0)) if isinstance(plant, Mapping) else 1000.0
+        self.model = model
+        self.dt_ns = itf.period_ns(rate)
+        scenario = str(params.get("scenario", model))
+
+        if not bag:
+            stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+            bag = f"ums_{scenario}_{stamp}"
+        self.bag_path = Path(bag).resolve()
+
+        qos = QoSProfile(
+            reliability=ReliabilityPolicy.RELIABLE,
+            history=HistoryPolicy.KEEP_LAST,
+            depth=depth,
+            durability=DurabilityPolicy.VOLATILE,
+        )
+        run = dict(params.get("run") or {}) if isinstance(params.get("run"), Mapping) else {}
+        run.update(run_info)
+        run.setdefault("namespace", self.get_namespace())
+        run["recorder"] = {
+            "node": self.get_fully_qualified_name(),
+            "log_time": LOG_TIME_POLICY,
+            "qos": f"reliable, keep-last {depth}, volatile",
+            "ros_domain_id": os.environ.get("ROS_DOMAIN_ID", "0"),
+            "started": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        }
+        params["run"] = run
+        self.parameters_recorded = params
+
+        try:
+            self._bag = BagWriter(
+                self.bag_path,
+                parameters=params,
+                description=f"ums_control {model} run of scenario {scenario}",
+            )
+            self._bag.open()
+        except BagError as exc:
+            raise ConfigError(f"recorder: {exc}") from None
+
+        self._subs: list[Any] = []
+        self._stamper = CommandStamper() if itf.TOPIC_EFFORT_COMMANDS in topics else None
+        fields = itf.status_fields(model)
+        self._status_u = fields.index("u") if "u" in fields else len(fields)
+        expected = expected_publishers(model)
+        self._expect: list[tuple[Any, int]] = []
+        want = dict(expected)
+        for entry in ready_when:
+            topic, _, num = entry.rpartition(":")
+            try:
+                want[topic] = int(num)
+            except ValueError:
+                raise ConfigError(
+                    f"recorder: ready_when: {entry!r} is not 'topic:min_publishers'"
+                ) from None
+        for topic, msgtype in topics.items():
+            if msgtype in _STAMPED_TYPES:
+                kind = _STAMPED
+            elif topic == itf.TOPIC_STATUS:
+                kind = _STATUS
+            elif topic == itf.TOPIC_EFFORT_COMMANDS:
+                kind = _COMMAND
+            else:
+                kind = _OTHER
+            sub = self.create_subscription(
+                message_class(msgtype),
+                topic,
+                self._callback(topic, msgtype, kind),
+                qos,
+                raw=True,
+            )
+            self._subs.append(sub)
+            self._expect.append((sub, int(want.get(topic, 0))))
+        self._ready_pub: Any = None
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._ready_timer = self.create_timer(0.02, self._check_ready, clock=self._steady)
+        self._flush_timer = (
+            self.create_timer(flush_period, self._flush, clock=self._steady)
+            if flush_period > 0
+            else None
+        )
+        self._status_timer = (
+            self.create_timer(status_period, self.write_status, clock=self._steady)
+            if self._status_file and status_period > 0
+            else None
+        )
+        self._stop_requested = 0
+        self._stop_since = 0.0
+        self._stop_timer = self.create_timer(0.02, self._check_stop, clock=self._steady)
+        self.write_status()
+        self.get_logger().info(
+            f"recording {len(topics)} topics of a {model} system into {self.bag_path}"
+        )
+
+    def _callback(self, topic: str, msgtype: str, kind: int) -> Callable[[bytes], None]:
+        bag = self._bag
+        assert bag is not None
+        name = self._resolved(topic)
+        conn = bag.add_topic(name, msgtype)
+        self.counts[name] = 0
+        counts = self.counts
+        dt_ns = self.dt_ns
+        is_clock = topic == itf.TOPIC_CLOCK
+        stamper = self._stamper
+        if kind == _COMMAND:
+            self._cmd_conn, self._cmd_name = conn, name
+        u_index = self._status_u
+
+        def on_message(data: bytes) -> None:
+            if self.state == STATE_CLOSED:
+                return
+            now = time.monotonic()
+            self._last_msg = now
+            if kind == _STAMPED:
+                ns = cdr_stamp_ns(data)
+                if ns is None:
+                    ns = self._now_ns
+                elif ns > self._now_ns:
+                    self._now_ns = ns
+                if is_clock:
+                    self._clock_ns = ns
+            elif kind == _STATUS:
+                values = cdr_float64_data(data)
+                t = values[0] if values else math.nan
+                if not (0.0 <= t < 9.2e9):
+                    ns = self._now_ns
+                else:
+                    ns = round(t * itf.NS_PER_S / dt_ns) * dt_ns
+                bag.write(conn, ns, data)
+                counts[name] += 1
+                if stamper is not None and values and u_index < len(values):
+                    self._write_commands(stamper.status(ns, values[u_index], now))
+                return
+            elif kind == _COMMAND:
+                if stamper is not None:
+                    self._write_commands(stamper.command(cdr_first_float64(data), data, now))
+                    return
+                ns = self._now_ns
+            else:
+                ns = self._now_ns
+            bag.write(conn, ns, data)
+            counts[name] += 1
+
+        return on_message
+
+    def _write_commands(self, items: list[tuple[int, bytes]]) -> None:
+        bag = self._bag
+        if bag is None or not items or self._cmd_conn is None:
+            return
+        for ns, data in items:
+            bag.write(self._cmd_conn, ns, data)
+        self.counts[self._cmd_name] += len(items)
+
+    def _resolved(self, topic: str) -> str:
+        if topic.startswith("/"):
+            return topic
+        ns = self.get_namespace().rstrip("/")
+        return f"{ns}/{topic}"
+
+    # ------------------------------------------------------------------ timers
+
+    def _check_ready(self) -> None:
+        if self.state != STATE_WAITING:
+            return
+        if all(sub.get_publisher_count() >= n for sub, n in self._expect):
+            from std_msgs.msg import Empty
+
+            self._ready_pub = self.create_publisher(Empty, READY_TOPIC, 1)
+            self.state = STATE_RECORDING
+            self._ready_timer.cancel()
+            self.get_logger().info("all publishers matched: recording")
+            self.write_status()
+
+    def _flush(self) -> None:
+        if self._bag is not None and self._bag.is_open:
+            try:
+                self._bag.flush()
+            except BagError as exc:  # pragma: no cover - disk errors
+                self.get_logger().error(f"flush failed: {exc}")
+
+    def matched(self) -> dict[str, int]:
+        """Matched publishers per recorded topic."""
+        return {sub.topic_name: int(sub.get_publisher_count()) for sub, _ in self._expect}
+
+    def write_status(self) -> None:
+        """Rewrite the JSON status file (atomically), if one is configured."""
+        if not self._status_file:
+            return
+        status = {
+            "pid": os.getpid(),
+            "bag": str(self.bag_path),
+            "state": self.state,
+            "counts": dict(self.counts),
+            "total": sum(self.counts.values()),
+            "last_stamp_ns": self._now_ns,
+            "clock_ns": self._clock_ns,
+            "dt_ns": self.dt_ns,
+            "model": self.model,
+            "wall_time": time.time(),
+        }
+        with contextlib.suppress(Exception):
+            status["matched"] = self.matched()
+        path = Path(self._status_file)
+        tmp = path.with_name(path.name + ".tmp")
+        try:
+            tmp.write_text(json.dumps(status), encoding="utf-8")
+            os.replace(tmp, path)
+        except OSError as exc:  # pragma: no cover
+            self.get_logger().warning(f"cannot write {path}: {exc}", throttle_duration_sec=5.0)
+
+    # ------------------------------------------------------------------ stop
+
+    def request_stop(self, immediate: bool = False) -> None:
+        """Drain pending messages, close the bag, then set ``exit_requested``."""
+        self._stop_requested = 2 if immediate else max(self._stop_requested, 1)
+
+    def install_signal_handlers(self) -> None:
+        """SIGINT / SIGTERM drain and close instead of rclpy's immediate shutdown."""
+        from rclpy.signals import uninstall_signal_handlers
+
+        uninstall_signal_handlers()
+
+        def handler(signum: int, frame: Any) -> None:
+            self.request_stop(immediate=self._stop_requested > 0)
+
+        signal.signal(signal.SIGINT, handler)
+        signal.signal(signal.SIGTERM, handler)
+
+    def _check_stop(self) -> None:
+        if self._stamper is not None and self._stamper.pending and self.state != STATE_CLOSED:
+            self._write_commands(self._stamper.expire(time.monotonic()))
+        if not self._stop_requested or self.state == STATE_CLOSED:
+            return
+        now = time.monotonic()
+        if self.state != STATE_DRAINING:
+            self.state = STATE_DRAINING
+            self._stop_since = now
+            self.get_logger().info("stop requested: draining")
+            self.write_status()
+        quiet = now - self._last_msg >= self._drain_quiet
+        if self._stop_requested > 1 or quiet or now - self._stop_since >= self._drain_timeout:
+            self.close()
+            self.exit_requested = True
+
+    def _close_bag(self) -> None:
+        bag, self._bag = self._bag, None
+        if bag is not None:
+            bag.close()
+
+    def close(self) -> None:
+        """Close the bag (idempotent) and report the counts."""
+        if self.state == STATE_CLOSED:
+            return
+        if self._stamper is not None and self._bag is not None:
+            with contextlib.suppress(BagError):
+                self._write_commands(self._stamper.expire(time.monotonic(), force=True))
+        self.state = STATE_CLOSED
+        total = sum(self.counts.values())
+        try:
+            self._close_bag()
+        except BagError as exc:
+            self.get_logger().error(f"closing the bag failed: {exc}")
+        else:
+            self.get_logger().info(f"bag closed: {self.bag_path} ({total} messages)")
+        self.write_status()
+
+    def destroy_node(self) -> None:
+        """Close the bag, then destroy the node."""
+        with contextlib.suppress(Exception):
+            self.close()
+        super().destroy_node()
+
+
+SUMMARY = """\
+usage: recorder_node [--ros-args --params-file SCENARIO.yaml -p parameters_file:=SCENARIO.yaml
+                      -p bag:=DIR ...]
+
+Records every topic of a ums_control system (raw CDR) into a rosbag2/MCAP bag with
+the run's parameters embedded (SPEC §8). SIGINT/SIGTERM drain and close the bag.
+
+parameters: parameters_file, overrides, parameters_yaml, run_info, bag, status_file,
+qos_depth (10000), flush_period (1.0 s), status_period (0.2 s), drain_quiet (0.3 s),
+drain_timeout (5 s), ready_when, executor."""
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """``ros2 run ums_control recorder_node --ros-args -p parameters_file:=SCENARIO.yaml``."""
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print(SUMMARY)
+        return 0
+
+    def factory() -> RecorderNode:
+        node = RecorderNode()
+        node.install_signal_handlers()
+        return node
+
+    code = run_node(factory, argv, prog="recorder_node")
+    with contextlib.suppress(Exception):
+        try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

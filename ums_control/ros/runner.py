@@ -1,0 +1,389 @@
+"""The shared Jazzy ``main()`` idiom and node plumbing of ums_control (SPEC §7).
+
+* :func:`run_node` — ``rclpy.init(args)``, construct the node(s), spin with the
+  executor chosen by the ``executor`` parameter (``single`` = SingleThreadedExecutor,
+  ``events`` = ``rclpy.experimental.EventsExecutor``; default ``$UMS_EXECUTOR`` or
+  ``events``), always with a finite timeout (``EventsExecutor.spin()`` without one
+  never fires timers and ignores SIGTERM in this rclpy), and stop cleanly on SIGINT /
+  SIGTERM / a node's ``exit_requested``: nodes destroyed, ``try_shutdown()``.
+  Exit code 0 on a clean stop, 2 with a one-line message (no traceback) on a
+  configuration error (:class:`ums_control.config.ConfigError`, an unreadable
+  ``--params-file``).
+* :class:`UmsNode` — the base of the plant, observer and controller nodes:
+  schema parameters (:mod:`.params`), the loop QoS (reliable, keep-last
+  ``qos_depth``), wall-clock timers, counted and throttled rejection of bad
+  messages, and ``/diagnostics`` at ``diagnostics_period``.
+* ``python -m ums_control.ros.runner --ros-args --params-file F`` runs a whole
+  system (plant, observer for the FJM, controller) composed in one process on one
+  executor (:func:`compose_main`).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, cast
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import get_default_context, try_shutdown
+
+from ..config import ConfigError
+from ..interface import TOPIC_DIAGNOSTICS, period_ns
+from .params import NodeConfig, NodeParameters, RosParam, describe_parameters
+
+SPIN_TIMEOUT = 0.1
+"""Timeout of every ``spin_once`` [s] (finite: see the module docstring)."""
+EXECUTORS = ("single", "events")
+
+
+# --------------------------------------------------------------------------- health
+
+
+@dataclass
+class Health:
+    """Counters a node reports on ``/diagnostics``.
+
+    Attributes
+    ----------
+    samples : int
+        Valid inputs processed (or samples published, for the plant).
+    rejected : int
+        Messages rejected by validation (never entered any state).
+    saturations : int
+        Samples whose effort hit the controller's limit.
+    deadline_misses : int
+        Samples whose processing (or, for the realtime plant, whose tick) came
+        later than one sample period.
+    last_input : float or None
+        ``time.monotonic()`` of the last valid input.
+    last_reason : str
+        Reason of the last rejection.
+    extra : dict
+        Node-specific counters.
+    """
+
+    samples: int = 0
+    rejected: int = 0
+    saturations: int = 0
+    deadline_misses: int = 0
+    last_input: float | None = None
+    last_reason: str = ""
+    extra: dict[str, int] = field(default_factory=dict)
+    _rate_mark: tuple[float, int] = (0.0, 0)
+
+    def count(self, key: str, n: int = 1) -> None:
+        """Add ``n`` to the node-specific counter ``key``."""
+        self.extra[key] = self.extra.get(key, 0) + n
+
+    def rate(self, now: float) -> float:
+        """Samples per second since the previous call."""
+        t0, n0 = self._rate_mark
+        self._rate_mark = (now, self.samples)
+        if t0 == 0.0 or now <= t0:
+            return 0.0
+        return (self.samples - n0) / (now - t0)
+
+
+def loop_qos(depth: int) -> QoSProfile:
+    """QoS of the control-loop topics: reliable, keep-last ``depth``, volatile (SPEC §7)."""
+    return QoSProfile(  # type: ignore[no-untyped-call]
+        reliability=ReliabilityPolicy.RELIABLE,
+        history=HistoryPolicy.KEEP_LAST,
+        depth=int(depth),
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+class UmsNode(Node):
+    """Base class of the ums_control nodes.
+
+    Parameters
+    ----------
+    node_name : str
+        Default node name (``plant``, ``observer``, ``controller``); the parameter
+        file section of that name applies (and ``/**``).
+    section : str
+        Schema section (the node's role).
+    ros_params : sequence of RosParam
+        Extra ROS-only parameters.
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (``context``, ``namespace``,
+        ``cli_args``, ``parameter_overrides``, ...), so the nodes compose in one
+        process.
+
+    Raises
+    ------
+    ConfigError
+        Invalid parameters (the half-built node is destroyed first).
+    """
+
+    def __init__(
+        self, node_name: str, section: str, ros_params: Sequence[RosParam] = (), **kwargs: Any
+    ) -> None:
+        super().__init__(node_name, **kwargs)
+        try:
+            self.parameters = NodeParameters(self, section, ros_params, self._config_changed)
+        except BaseException:
+            self.destroy_node()
+            raise
+        cfg = self.parameters.config
+        self.model: str = cfg.model
+        self.dt: float = cfg.scenario.run.dt
+        self.dt_ns: int = period_ns(float(cfg.values["rate"]))
+        self.qos = loop_qos(cfg.ros["qos_depth"])
+        self.health = Health()
+        self.exit_requested = False
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        for w in cfg.warnings:
+            self.get_logger().warning(w)
+        self._diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, 10)
+        period = float(cfg.ros["diagnostics_period"])
+        if period > 0.0:
+            self.wall_timer(period, self.publish_diagnostics)
+
+    def get_logger(self) -> Any:
+        """The node's logger (typed wrapper of :meth:`rclpy.node.Node.get_logger`)."""
+        return super().get_logger()  # type: ignore[no-untyped-call]
+
+    def destroy_node(self) -> None:
+        """Destroy the node (typed wrapper of :meth:`rclpy.node.Node.destroy_node`)."""
+        super().destroy_node()  # type: ignore[no-untyped-call]
+
+    @property
+    def config(self) -> NodeConfig:
+        """The current configuration (updated by accepted ``param set``)."""
+        return self.parameters.config
+
+    def _config_changed(self, cfg: NodeConfig) -> None:
+        self.get_logger().info("parameters updated; effective from the next sample")
+        self.on_config(cfg)
+
+    def on_config(self, cfg: NodeConfig) -> None:
+        """Apply a new configuration (override; called after an accepted ``param set``)."""
+
+    def wall_timer(self, period: float, callback: Callable[[], None]) -> Any:
+        """A timer on the steady clock: fires even while sim time is paused."""
+        return self.create_timer(period, callback, clock=self._steady)
+
+    def reject(self, what: str, reason: str) -> None:
+        """Count a rejected message and warn (throttled to one line per second)."""
+        self.health.rejected += 1
+        self.health.last_reason = f"{what}: {reason}"
+        self.get_logger().warning(
+            f"rejected {what}: {reason} ({self.health.rejected} rejected so far)",
+            throttle_duration_sec=1.0,
+        )
+
+    # ------------------------------------------------------------------ diagnostics
+
+    def diagnostic_values(self) -> dict[str, Any]:
+        """Node-specific key/values for ``/diagnostics`` (override to extend)."""
+        return {}
+
+    def diagnostic_level(self) -> tuple[int, str]:
+        """(level, message) of the node's diagnostic status (override to refine)."""
+        return int.from_bytes(DiagnosticStatus.OK, "little"), "ok"
+
+    def publish_diagnostics(self) -> None:
+        """Publish one ``diagnostic_msgs/DiagnosticArray`` with this node's status."""
+        now = time.monotonic()
+        h = self.health
+        age = -1.0 if h.last_input is None else now - h.last_input
+        values: dict[str, Any] = {
+            "model": self.model,
+            "rate_hz": f"{h.rate(now):.1f}",
+            "samples": h.samples,
+            "last_sample_age_s": f"{age:.3f}",
+            "rejected": h.rejected,
+            "saturations": h.saturations,
+            "deadline_misses": h.deadline_misses,
+        }
+        values.update(h.extra)
+        values.update(self.diagnostic_values())
+        if h.last_reason:
+            values["last_rejection"] = h.last_reason
+        level, message = self.diagnostic_level()
+        st = DiagnosticStatus()
+        st.level = level.to_bytes(1, "little")
+        st.name = self.get_fully_qualified_name()
+        st.message = message
+        st.hardware_id = "ums_control"
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [st]
+        self._diag_pub.publish(msg)
+
+
+def diagnostic_level(name: str) -> int:
+    """``DiagnosticStatus`` level constant (``OK``, ``WARN``, ``ERROR``, ``STALE``) as int."""
+    return int.from_bytes(getattr(DiagnosticStatus, name), "little")
+
+
+# --------------------------------------------------------------------------- main
+
+
+def make_executor(kind: str, context: rclpy.context.Context | None = None) -> Any:
+    """``single`` → SingleThreadedExecutor, ``events`` → rclpy.experimental.EventsExecutor."""
+    if kind == "single":
+        return SingleThreadedExecutor(context=context)
+    if kind == "events":
+        from rclpy.experimental.events_executor import EventsExecutor
+
+        return EventsExecutor(context=context)
+    raise ConfigError(f"executor: {kind!r} is not one of {', '.join(EXECUTORS)}")
+
+
+def _executor_kind(nodes: Sequence[Node]) -> str:
+    for n in nodes:
+        if n.has_parameter("executor"):
+            return str(n.get_parameter("executor").value)
+    return os.environ.get("UMS_EXECUTOR", "events")
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    return text.splitlines()[0]
+
+
+def spin_until_done(executor: Any, nodes: Iterable[Node], context: Any) -> None:
+    """Spin with a finite timeout until shutdown or a node sets ``exit_requested``."""
+    nodes = list(nodes)
+    while context.ok() and not any(getattr(n, "exit_requested", False) for n in nodes):
+        executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+
+
+def run_node(
+    node_factory: Callable[[], Node | Sequence[Node]],
+    args: Sequence[str] | None = None,
+    *,
+    prog: str | None = None,
+) -> int:
+    """Run node(s) as a process; returns the exit code.
+
+    Parameters
+    ----------
+    node_factory : callable
+        Builds the node (or a list of nodes composed on one executor) once rclpy is
+        initialised.
+    args : sequence of str, optional
+        Full command line (``sys.argv`` by default), ROS arguments included.
+    prog : str, optional
+        Program name in error messages.
+
+    Returns
+    -------
+    int
+        0 on a clean stop (SIGINT, SIGTERM, ``exit_requested``), 2 on a
+        configuration error (one line on stderr, no traceback).
+    """
+    argv = list(sys.argv if args is None else args)
+    prog = prog or (os.path.basename(argv[0]) if argv else "ums_control")
+    try:
+        rclpy.init(args=argv)
+    except Exception as exc:  # rcl rejects an unreadable --params-file or bad --ros-args
+        print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
+        try_shutdown()
+        return 2
+    context = get_default_context()
+    nodes: list[Node] = []
+    executor: Any = None
+    code = 0
+    try:
+        built = node_factory()
+        nodes = [built] if isinstance(built, Node) else list(built)
+        executor = make_executor(_executor_kind(nodes), context)
+        for n in nodes:
+            executor.add_node(n)
+        spin_until_done(executor, nodes, context)
+    except ConfigError as exc:
+        print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    finally:
+        if executor is not None:
+            try:
+                executor.shutdown(timeout_sec=1.0)
+            except Exception:  # pragma: no cover - best effort at exit
+                pass
+        for n in nodes:
+            try:
+                cast(Any, n).destroy_node()
+            except Exception:  # pragma: no cover
+                pass
+        try_shutdown()
+    return code
+
+
+def wants_help(argv: Sequence[str]) -> bool:
+    """True when the non-ROS arguments ask for ``-h``/``--help``."""
+    in_ros = False
+    for a in list(argv)[1:]:
+        if a == "--ros-args":
+            in_ros = True
+        elif a == "--" and in_ros:
+            in_ros = False
+        elif not in_ros and a in ("-h", "--help"):
+            return True
+    return False
+
+
+def print_help(prog: str, section: str, summary: str, ros_params: Sequence[RosParam]) -> None:
+    """Usage and parameter list of a node executable (``--help``)."""
+    print(f"usage: {prog} [--ros-args --params-file SCENARIO.yaml [-p NAME:=VALUE] ...]")
+    print()
+    print(summary)
+    for model in ("fjm", "usv"):
+        if model == "usv" and section == "observer":
+            continue
+        print(f"\nparameters ({model}):")
+        print(describe_parameters(model, section, ros_params))
+
+
+def compose(**kwargs: Any) -> list[Node]:
+    """Plant, observer (FJM) and controller nodes in one process (SPEC §7).
+
+    The plant is built first; its ``model`` decides whether an observer exists.
+    ``kwargs`` go to every node (``context``, ``cli_args``, ...).
+    """
+    from .controller_node import ControllerNode
+    from .observer_node import ObserverNode
+    from .plant_node import PlantNode
+
+    nodes: list[Node] = []
+    try:
+        plant = PlantNode(**kwargs)
+        nodes.append(plant)
+        if plant.model == "fjm":
+            nodes.append(ObserverNode(**kwargs))
+        nodes.append(ControllerNode(**kwargs))
+    except BaseException:
+        for n in nodes:
+            cast(Any, n).destroy_node()
+        raise
+    return nodes
+
+
+def compose_main(args: Sequence[str] | None = None) -> int:
+    """``python -m ums_control.ros.runner``: a whole system composed in one process."""
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print("usage: python -m ums_control.ros.runner --ros-args --params-file SCENARIO.yaml")
+        print("\nRuns plant, observer (FJM) and controller in one process on one executor;")
+        print("each node reads its own section of the parameter file.")
+        return 0
+    return run_node(compose, argv, prog="ums_control.ros.runner")
+
+
+if __name__ == "__main__":
+    sys.exit(compose_main())

@@ -1,0 +1,495 @@
+"""The node table of a ums_control system, shared by the launcher and the launch file.
+
+One place says which nodes a model has, which executable runs each, which topics
+each publishes and subscribes, and which parameters each gets on top of the
+scenario file. :mod:`ums_control.launcher` turns the table into processes
+(``python -m <module> --ros-args ...``) and ``launch/ums_control.launch.py`` into
+``launch_ros`` ``Node`` actions, so the two start the same nodes with the same
+parameters. No rclpy import here.
+
+Parameters of a node come from, in order (later wins):
+
+1. the scenario file (``--params-file``: its ``/**`` section and the node's own);
+2. the run's overrides (mode, duration, ...), the lock-step handshake of the plant
+   and the recorder's settings.
+
+Both go into one generated parameter file per run (:func:`run_parameter_file`),
+given to every node.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import yaml
+
+from . import interface as itf
+
+if TYPE_CHECKING:
+    from .config import ScenarioFile
+
+PACKAGE = "ums_control"
+MODES = ("lockstep", "realtime")
+READY_TOPIC = "recorder/ready"
+"""Relative topic the recorder advertises (std_msgs/Empty) once it is matched with every
+publisher of the system; the plant waits for it before sample 0 (``wait_for``)."""
+READY_TYPE = "std_msgs/msg/Empty"
+RECORDER_EXECUTOR = "single"
+"""Executor of the recorder. Measured here: with rclpy's EventsExecutor the recorder
+lost two thirds of the plant's 1 kHz samples in a realtime run (the writers' keep-last
+history moved on), with the SingleThreadedExecutor none; in lock-step it costs ~20 %
+of the loop's throughput."""
+
+
+@dataclass(frozen=True)
+class NodeRole:
+    """A node of the system.
+
+    Attributes
+    ----------
+    name : str
+        Default node name, also its section of the scenario file.
+    module : str
+        Python module whose ``main()`` runs it (``python -m module``).
+    executable : str
+        ``ros2 run ums_control <executable>`` name (``resource/bin``).
+    publishes, subscribes : tuple of str
+        Topic names (relative, or absolute ``/clock`` / ``/diagnostics``).
+    """
+
+    name: str
+    module: str
+    executable: str
+    publishes: tuple[str, ...]
+    subscribes: tuple[str, ...]
+
+
+def _roles(model: str) -> tuple[NodeRole, ...]:
+    loop: tuple[NodeRole, ...]
+    diag = itf.TOPIC_DIAGNOSTICS
+    if model == "fjm":
+        plant = NodeRole(
+            "plant",
+            "ums_control.ros.plant_node",
+            "plant_node",
+            (itf.TOPIC_CLOCK, itf.TOPIC_GROUND_TRUTH, itf.TOPIC_JOINT_STATES, diag),
+            (itf.TOPIC_EFFORT_COMMANDS,),
+        )
+        observer = NodeRole(
+            "observer",
+            "ums_control.ros.observer_node",
+            "observer_node",
+            (itf.TOPIC_ESTIMATE, diag),
+            (itf.TOPIC_JOINT_STATES,),
+        )
+        controller = NodeRole(
+            "controller",
+            "ums_control.ros.controller_node",
+            "controller_node",
+            (itf.TOPIC_EFFORT_COMMANDS, itf.TOPIC_STATUS, diag),
+            (itf.TOPIC_ESTIMATE,),
+        )
+        loop = (plant, observer, controller)
+    elif model == "usv":
+        plant = NodeRole(
+            "plant",
+            "ums_control.ros.plant_node",
+            "plant_node",
+            (itf.TOPIC_CLOCK, itf.TOPIC_ODOM, diag),
+            (itf.TOPIC_CMD_WRENCH,),
+        )
+        controller = NodeRole(
+            "controller",
+            "ums_control.ros.controller_node",
+            "controller_node",
+            (itf.TOPIC_CMD_WRENCH, itf.TOPIC_STATUS, diag),
+            (itf.TOPIC_ODOM,),
+        )
+        loop = (plant, controller)
+    else:
+        raise ValueError(f"unknown model {model!r}; expected fjm or usv")
+    recorder = NodeRole(
+        "recorder",
+        "ums_control.ros.recorder_node",
+        "recorder_node",
+        (READY_TOPIC,),
+        tuple(itf.topics_for(model)),
+    )
+    return (*loop, recorder)
+
+
+def node_roles(model: str) -> tuple[NodeRole, ...]:
+    """The nodes of a ``model`` system: plant, observer (FJM only), controller, recorder."""
+    return _roles(model)
+
+
+def node_names(model: str) -> tuple[str, ...]:
+    """Names of the nodes of a ``model`` system, in start-up order."""
+    return tuple(r.name for r in _roles(model))
+
+
+def expected_publishers(model: str) -> dict[str, int]:
+    """Topic → number of system nodes publishing it (what the recorder waits to match)."""
+    out: dict[str, int] = {t: 0 for t in itf.topics_for(model)}
+    for role in _roles(model):
+        if role.name == "recorder":
+            continue
+        for t in role.publishes:
+            if t in out:
+                out[t] += 1
+    return out
+
+
+def plant_wait_for(model: str, mode: str, recorder: bool = True) -> list[str]:
+    """The plant's ``wait_for``: the loop (``auto``) and, with a recorder, the recorder.
+
+    With a recorder, in both modes: every topic the plant publishes (but ``/clock``,
+    which every sim-time node subscribes, and ``/diagnostics``) must have as many
+    matched subscribers as the table has subscribing nodes, the controller's topics
+    their publisher and subscriber, and the recorder must have advertised
+    :data:`READY_TOPIC` (it does once it has matched every publisher of the system),
+    so that sample 0 is recorded (``auto`` alone is empty in realtime).
+    """
+    out = ["auto"]
+    if not recorder:
+        return out
+    if mode not in MODES:
+        raise ValueError(f"mode {mode!r} is not one of {', '.join(MODES)}")
+    roles = _roles(model)
+    for role in roles:
+        if role.name == "recorder":
+            continue
+        for topic in role.publishes:
+            if topic in (itf.TOPIC_CLOCK, itf.TOPIC_DIAGNOSTICS):
+                continue
+            subs = sum(1 for r in roles if topic in r.subscribes)
+            out.append(f"{topic}:{subs}:1")
+    out.append(f"{READY_TOPIC}:0:1")
+    return out
+
+
+@dataclass(frozen=True)
+class NodeLaunch:
+    """One node to start.
+
+    Attributes
+    ----------
+    name : str
+        Node name (``-r __node:=``).
+    module, executable : str
+        See :class:`NodeRole`.
+    namespace : str
+        ``-r __ns:=`` ("" for the root namespace).
+    params_files : tuple of str
+        ``--params-file`` arguments, in order (the run's parameter file).
+    """
+
+    name: str
+    module: str
+    executable: str
+    namespace: str
+    params_files: tuple[str, ...]
+
+    def ros_args(self) -> list[str]:
+        """``--ros-args`` of a process running this node."""
+        out = ["--ros-args", "-r", f"__node:={self.name}"]
+        if self.namespace:
+            out += ["-r", f"__ns:={self.namespace}"]
+        for f in self.params_files:
+            out += ["--params-file", f]
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain-data view (what the launch file and the tests compare)."""
+        return {
+            "name": self.name,
+            "module": self.module,
+            "executable": self.executable,
+            "namespace": self.namespace,
+            "params_files": list(self.params_files),
+        }
+
+
+def normalize_namespace(namespace: str | None) -> str:
+    """``""`` for the root namespace, else ``/a/b`` (leading slash, no trailing one)."""
+    ns = (namespace or "").strip().strip("/")
+    return f"/{ns}" if ns else ""
+
+
+def run_overrides(
+    *,
+    mode: str | None = None,
+    duration: float | None = None,
+    disturbance: str | None = None,
+    seed: int | None = None,
+) -> dict[str, Any]:
+    """The plant-section overrides of a run (only the ones given)."""
+    out: dict[str, Any] = {}
+    if mode is not None:
+        if mode not in MODES:
+            raise ValueError(f"mode {mode!r} is not one of {', '.join(MODES)}")
+        out["mode"] = mode
+    if duration is not None:
+        out["duration"] = float(duration)
+    if disturbance is not None:
+        out["disturbance"] = str(disturbance)
+    if seed is not None:
+        out["seed"] = int(seed)
+    return out
+
+
+def _section_name(key: Any) -> str:
+    name = str(key)
+    return "common" if name == "/**" else name.removeprefix("/**/").lstrip("/")
+
+
+def apply_overrides(
+    raw: Mapping[str, Any], overrides: Mapping[str, Mapping[str, Any]]
+) -> dict[str, Any]:
+    """A scenario file's content with ``{section: {key: value}}`` merged into its sections.
+
+    Section keys are normalised (``/**/plant``, ``/plant`` → ``plant``; ``/**`` stays).
+    """
+    out: dict[str, Any] = {}
+    for key, body in raw.items():
+        name = _section_name(key)
+        params = (
+            dict((body or {}).get("ros__parameters") or {}) if isinstance(body, Mapping) else {}
+        )
+        k = "/**" if name == "common" else name
+        out.setdefault(k, {"ros__parameters": {}})["ros__parameters"].update(params)
+    for section, values in overrides.items():
+        k = "/**" if section == "common" else section
+        out.setdefault(k, {"ros__parameters": {}})["ros__parameters"].update(dict(values))
+    return out
+
+
+def run_parameter_file(
+    raw: Mapping[str, Any],
+    *,
+    mode: str,
+    plant_overrides: Mapping[str, Any] | None = None,
+    recorder_parameters: Mapping[str, Any] | None = None,
+    exit_on_done: bool = True,
+    recorder: bool = True,
+) -> dict[str, Any]:
+    """The parameter file of one run, given to every node (``--params-file``).
+
+    The scenario file's sections with the run's plant overrides merged in, the
+    node sections keyed ``/**/<node>`` so they also apply under a namespace (a
+    plain ``plant:`` key only matches the node ``/plant``), plus the ROS-only
+    parameters of the run: ``use_sim_time`` in lock-step, the plant's
+    ``exit_on_done`` and ``wait_for`` (:func:`plant_wait_for`), and a
+    ``/**/recorder`` section. Values live in the file, not in ``-p`` arguments:
+    rcl gives a node's own section precedence over ``-p`` (which is ``/**``).
+
+    Parameters
+    ----------
+    raw : mapping
+        The scenario file's YAML content (``ScenarioFile.raw``).
+    mode : {"lockstep", "realtime"}
+    plant_overrides : mapping, optional
+        :func:`run_overrides` (``mode`` is added).
+    recorder_parameters : mapping, optional
+        The recorder's section (``parameters_yaml``, ``bag``, ``status_file``, ...).
+    exit_on_done, recorder : bool
+        See :func:`system_nodes`.
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode {mode!r} is not one of {', '.join(MODES)}")
+    merged = apply_overrides(raw, {"plant": {**dict(plant_overrides or {}), "mode": mode}})
+    common = merged.get("/**", {"ros__parameters": {}})["ros__parameters"]
+    model = str(common.get("model", ""))
+    for sec in ("plant", "observer", "controller"):
+        model = str(merged.get(sec, {}).get("ros__parameters", {}).get("model", model))
+    doc: dict[str, Any] = {"/**": {"ros__parameters": dict(common)}}
+    for role in _roles(model):
+        params = dict(merged.get(role.name, {}).get("ros__parameters", {}))
+        if role.name == "recorder":
+            if not recorder:
+                continue
+            params.update(dict(recorder_parameters or {}))
+        else:
+            params["use_sim_time"] = mode == "lockstep"
+            if role.name == "plant":
+                params["exit_on_done"] = bool(exit_on_done)
+                params["wait_for"] = plant_wait_for(model, mode, recorder)
+        doc[f"/**/{role.name}"] = {"ros__parameters": params}
+    return doc
+
+
+def parameter_file_text(doc: Mapping[str, Any]) -> str:
+    """YAML text of a :func:`run_parameter_file` document."""
+    return yaml.safe_dump(dict(doc), sort_keys=False, allow_unicode=True)
+
+
+def system_nodes(
+    model: str,
+    params_file: str | Path,
+    *,
+    namespace: str = "",
+    recorder: bool = True,
+) -> list[NodeLaunch]:
+    """The nodes of one run, in start-up order: recorder, controller, observer, plant.
+
+    Every subscriber exists before the plant publishes; every node reads the same
+    ``params_file`` (:func:`run_parameter_file`).
+    """
+    ns = normalize_namespace(namespace)
+    files = (str(params_file),)
+    out = [
+        NodeLaunch(r.name, r.module, r.executable, ns, files)
+        for r in _roles(model)
+        if recorder or r.name != "recorder"
+    ]
+    rec = [n for n in out if n.name == "recorder"]
+    loop = [n for n in out if n.name != "recorder"]
+    return rec + loop[::-1]
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """Everything needed to start one run: the nodes and their parameter file.
+
+    Attributes
+    ----------
+    scenario : ScenarioFile
+        The scenario with the run's overrides applied (what the nodes see).
+    mode : str
+    overrides : dict
+        Plant overrides of the run (``mode`` included).
+    namespace : str
+    bag : str
+        The recorder's bag directory ("" = its default name).
+    parameters : dict
+        The run's parameter file (:func:`run_parameter_file`).
+    params_file : Path
+        Where it was written.
+    nodes : list of NodeLaunch
+        In start-up order (:func:`system_nodes`).
+    """
+
+    scenario: ScenarioFile
+    mode: str
+    overrides: dict[str, Any]
+    namespace: str
+    bag: str
+    parameters: dict[str, Any]
+    params_file: Path
+    nodes: list[NodeLaunch]
+
+    def node_table(self) -> list[dict[str, Any]]:
+        """The nodes as plain data (launcher and launch file compare equal on it)."""
+        return [n.as_dict() for n in self.nodes]
+
+
+def prepare_run(
+    scenario: str | Path,
+    work_dir: str | Path,
+    *,
+    mode: str | None = None,
+    duration: float | None = None,
+    disturbance: str | None = None,
+    seed: int | None = None,
+    namespace: str = "",
+    bag: str | Path = "",
+    run_info: Mapping[str, Any] | None = None,
+    recorder_parameters: Mapping[str, Any] | None = None,
+    executor: str | None = None,
+    recorder: bool = True,
+) -> RunPlan:
+    """Validate a run and write its parameter file into ``work_dir`` (launcher, launch file).
+
+    The recorder gets the full, validated parameter set of the run
+    (``parameters_yaml`` = :func:`ums_control.config.scenario_parameters` of the
+    overridden scenario) and ``run_info`` (mode, namespace, overrides, expected
+    sample count, plus ``run_info``).
+
+    Parameters
+    ----------
+    scenario : str or Path
+        Scenario name or file.
+    work_dir : path
+        Existing directory for ``<scenario>.run.yaml``.
+    mode : {"lockstep", "realtime"}, optional
+        Default: the scenario's ``plant.mode``.
+    duration, disturbance, seed : optional
+        Plant overrides.
+    executor : {"single", "events"}, optional
+        Executor of the loop nodes (``executor`` parameter; default: theirs). The
+        recorder gets :data:`RECORDER_EXECUTOR` unless ``recorder_parameters`` set one.
+
+    Raises
+    ------
+    ConfigError
+        Invalid scenario or overrides (one line naming the file and the key).
+    """
+    from .config import ConfigError, build_scenario, load_scenario, scenario_parameters
+
+    sf = load_scenario(scenario)
+    mode = mode or str(sf.sections["plant"]["mode"])
+    try:
+        overrides = run_overrides(mode=mode, duration=duration, disturbance=disturbance, seed=seed)
+    except ValueError as exc:
+        raise ConfigError(f"{sf.path}: {exc}") from None
+    run_sf = build_scenario(apply_overrides(sf.raw, {"plant": overrides}), str(sf.path), sf.path)
+    ns = normalize_namespace(namespace)
+    info: dict[str, Any] = {
+        "mode": mode,
+        "namespace": ns or "/",
+        "scenario_file": str(sf.path),
+        "overrides": dict(overrides),
+        "samples_expected": run_sf.scenario.run.steps + 1,
+    }
+    info.update(dict(run_info or {}))
+    rec: dict[str, Any] = {
+        "parameters_yaml": yaml.safe_dump(scenario_parameters(run_sf), sort_keys=False),
+        "run_info": yaml.safe_dump(info, sort_keys=False),
+    }
+    if bag:
+        rec["bag"] = str(bag)
+    rec.update(dict(recorder_parameters or {}))
+    doc = run_parameter_file(
+        sf.raw,
+        mode=mode,
+        plant_overrides={k: v for k, v in overrides.items() if k != "mode"},
+        recorder_parameters=rec,
+        exit_on_done=True,
+        recorder=recorder,
+    )
+    if executor is not None:
+        if executor not in ("single", "events"):
+            raise ConfigError(f"executor: {executor!r} is not one of single, events")
+        doc["/**"]["ros__parameters"]["executor"] = executor
+    if recorder and "/**/recorder" in doc:
+        rec_params = doc["/**/recorder"]["ros__parameters"]
+        rec_params.setdefault("executor", RECORDER_EXECUTOR)
+    path = Path(work_dir) / f"{sf.name}.run.yaml"
+    path.write_text(parameter_file_text(doc), encoding="utf-8")
+    nodes = system_nodes(sf.model, path, namespace=ns, recorder=recorder)
+    return RunPlan(run_sf, mode, dict(overrides), ns, str(bag), doc, path, nodes)
+
+
+__all__ = [
+    "MODES",
+    "NodeLaunch",
+    "NodeRole",
+    "PACKAGE",
+    "READY_TOPIC",
+    "RunPlan",
+    "READY_TYPE",
+    "apply_overrides",
+    "expected_publishers",
+    "node_names",
+    "node_roles",
+    "normalize_namespace",
+    "parameter_file_text",
+    "plant_wait_for",
+    "prepare_run",
+    "run_overrides",
+    "run_parameter_file",
+    "system_nodes",
+]
