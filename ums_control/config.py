@@ -60,6 +60,8 @@ class ParamSpec:
         Where it may appear (``common`` parameters may appear in any section).
     minimum : float or None
         Inclusive lower bound.
+    maximum : float or None
+        Inclusive upper bound (keeps derived quantities such as dt or N representable).
     positive : bool
         Strictly positive (every element for arrays).
     length : int or None
@@ -76,6 +78,7 @@ class ParamSpec:
     models: tuple[str, ...] = ("fjm", "usv")
     sections: tuple[str, ...] = ("common",)
     minimum: float | None = None
+    maximum: float | None = None
     positive: bool = False
     length: int | None = None
     choices: tuple[str, ...] | None = None
@@ -126,7 +129,8 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float",
         1000.0,
         "sample rate [Hz]; dt = 1/rate (SPEC §3)",
-        positive=True,
+        minimum=1e-3,
+        maximum=1e6,
         read_only=True,
     ),
     *_model_params(),
@@ -149,7 +153,15 @@ SCHEMA: tuple[ParamSpec, ...] = (
         choices=("lockstep", "realtime"),
         read_only=True,
     ),
-    ParamSpec("duration", "float", 30.0, "simulated duration T [s]", sections=_P, positive=True),
+    ParamSpec(
+        "duration",
+        "float",
+        30.0,
+        "simulated duration T [s]",
+        sections=_P,
+        positive=True,
+        maximum=1e6,
+    ),
     ParamSpec(
         "disturbance",
         "str",
@@ -406,7 +418,7 @@ def _check_value(spec: ParamSpec, value: Any, where: str) -> Any:
     if k == "float":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{where}: expected a number, got {value!r}")
-        v = float(value)
+        v = _to_float(value, where)
         _check_number(spec, v, where)
         return v
     # float_array
@@ -416,7 +428,7 @@ def _check_value(spec: ParamSpec, value: Any, where: str) -> Any:
     for i, item in enumerate(value):
         if isinstance(item, bool) or not isinstance(item, (int, float)):
             raise ConfigError(f"{where}[{i}]: expected a number, got {item!r}")
-        v = float(item)
+        v = _to_float(item, f"{where}[{i}]")
         _check_number(spec, v, f"{where}[{i}]")
         vals.append(v)
     if spec.length is not None and len(vals) != spec.length:
@@ -431,6 +443,15 @@ def _check_number(spec: ParamSpec, v: float, where: str) -> None:
         raise ConfigError(f"{where}: must be > 0, got {v:g}")
     if spec.minimum is not None and v < spec.minimum:
         raise ConfigError(f"{where}: must be >= {spec.minimum:g}, got {v:g}")
+    if spec.maximum is not None and v > spec.maximum:
+        raise ConfigError(f"{where}: must be <= {spec.maximum:g}, got {v:g}")
+
+
+def _to_float(value: int | float, where: str) -> float:
+    try:
+        return float(value)
+    except OverflowError:
+        raise ConfigError(f"{where}: number too large for a float") from None
 
 
 def validate_section(
@@ -655,6 +676,8 @@ def load_scenario(name_or_path: str | Path) -> ScenarioFile:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{source}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{source}: not a text (UTF-8) file") from None
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -673,8 +696,16 @@ def build_scenario(raw: Mapping[str, Any], source: str, path: Path | None = None
     secs = _sections_of(raw, source)
     common = secs.get("common", {})
     model = common.get("model")
+    where_model = "/**.model"
     for s in NODE_SECTIONS:
-        model = secs.get(s, {}).get("model", model)
+        m = secs.get(s, {}).get("model")
+        if m is None:
+            continue
+        if model is not None and m != model:
+            raise ConfigError(
+                f"{source}: {s}.model: {m!r} conflicts with {where_model} = {model!r}"
+            )
+        model, where_model = m, f"{s}.model"
     if model is None:
         raise ConfigError(f"{source}: /**.model: missing (expected fjm or usv)")
     if model not in ("fjm", "usv"):
