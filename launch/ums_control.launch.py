@@ -83,6 +83,7 @@ def generate_launch_description() -> Any:
                 name=n.name,
                 namespace=n.namespace or "",
                 parameters=list(n.params_files),
+                remappings=[tuple(r) for r in n.remappings],
                 output="screen",
                 emulate_tty=True,
             )

@@ -31,15 +31,14 @@ USV_T = 3.0
 
 
 def _run(tmp: Path, scenario: str, duration: float, **kw: Any) -> Path:
-    from ums_control.launcher import free_domain_id, run_system
+    from ums_control.launcher import run_system
 
     bag = tmp / scenario
-    res = run_system(
+    res = run_system(  # on this test process's domain (test/conftest.py)
         scenario,
         mode="lockstep",
         duration=duration,
         bag=bag,
-        domain_id=free_domain_id(),
         progress=False,
         **kw,
     )
@@ -279,20 +278,14 @@ def test_command_stamper_pairs_commands_with_their_status_rows() -> None:
     assert st.pending == 0
 
 
-def test_recorder_standalone_with_a_parameters_file(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_recorder_standalone_with_a_parameters_file(tmp_path: Path) -> None:
     """``ros2 run ums_control recorder_node -p parameters_file:=... -p overrides:=...``."""
     import rclpy
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    from ums_control.launcher import free_domain_id
     from ums_control.ros.recorder_node import RecorderNode
 
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(free_domain_id()))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    monkeypatch.setenv("ROS_LOG_DIR", str(tmp_path / "log"))
     ctx = Context()
     rclpy.init(context=ctx)
     bag = tmp_path / "standalone"

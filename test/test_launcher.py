@@ -40,15 +40,9 @@ ros = pytest.mark.skipif(not _rclpy_available(), reason="rclpy not installed")
 
 
 @pytest.fixture
-def ros_env(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> int:
-    """A private, unused domain id and a temporary ROS_LOG_DIR for this test."""
-    from ums_control.launcher import free_domain_id
-
-    monkeypatch.setenv("ROS_LOG_DIR", str(tmp_path / "ros_log"))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    dom = free_domain_id()
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(dom))
-    return dom
+def private_domain() -> int:
+    """This test process's own ROS domain (test/conftest.py: distinct per xdist worker)."""
+    return int(os.environ["ROS_DOMAIN_ID"])
 
 
 def _load_launch_module() -> Any:
@@ -103,6 +97,7 @@ def test_launch_file_node_table_equals_launcher(
     assert table == plan.node_table()
     assert [n["name"] for n in table] == names
     assert {n["namespace"] for n in table} == {"/robot1"}
+    assert all(n["remappings"] == [["/clock", "clock"]] for n in table)
     assert all(n["module"] == f"ums_control.ros.{n['executable']}" for n in table)
     for n in table:  # every executable is shipped for `ros2 run`
         assert (ROOT / "resource" / "bin" / n["executable"]).is_file()
@@ -165,7 +160,7 @@ def test_domain_probe_sees_a_bound_port() -> None:
 
 @ros
 @pytest.mark.ros
-def test_run_starts_and_stops_cleanly(tmp_path: Path, ros_env: int) -> None:
+def test_run_starts_and_stops_cleanly(tmp_path: Path, private_domain: int) -> None:
     from ums_control.launcher import run_system
 
     bag = tmp_path / "run"
@@ -180,16 +175,17 @@ def test_run_starts_and_stops_cleanly(tmp_path: Path, ros_env: int) -> None:
     assert res.exit_code == 0, res.message
     assert res.bag == bag.resolve() and (bag / "metadata.yaml").is_file()
     assert res.exit_codes == {"recorder": 0, "controller": 0, "observer": 0, "plant": 0}
-    assert res.domain_id == ros_env
+    assert res.domain_id == private_domain
     counts = topic_counts(bag)
     for t in LOOP_TOPICS:
         assert counts[f"/ums_test/{t}"] == 3001, (t, counts)
-    assert counts["/clock"] == 3001
+    assert counts["/ums_test/clock"] == 3001  # a namespaced system has its own sim clock
+    assert "/clock" not in counts
     assert res.counts == counts
     assert res.sim_time == pytest.approx(3.0)
     run = read_parameters(bag)["run"]
     assert run["namespace"] == "/ums_test" and run["mode"] == "lockstep"
-    assert run["domain_id"] == ros_env
+    assert run["domain_id"] == private_domain
     # the nodes ran with the run's parameters (node sections under a namespace)
     log = (res.log_dir / "plant.log").read_text()  # type: ignore[operator]
     assert "N = 3000 samples" in log
@@ -197,7 +193,7 @@ def test_run_starts_and_stops_cleanly(tmp_path: Path, ros_env: int) -> None:
 
 @ros
 @pytest.mark.ros
-def test_node_death_stops_the_run_and_keeps_the_bag(tmp_path: Path, ros_env: int) -> None:
+def test_node_death_stops_the_run_and_keeps_the_bag(tmp_path: Path, private_domain: int) -> None:
     from mcap.reader import make_reader
     from rosbags.highlevel import AnyReader
 
@@ -237,7 +233,7 @@ def test_node_death_stops_the_run_and_keeps_the_bag(tmp_path: Path, ros_env: int
 
 @ros
 @pytest.mark.ros
-def test_ctrl_c_stops_cleanly_and_loses_nothing(tmp_path: Path, ros_env: int) -> None:
+def test_ctrl_c_stops_cleanly_and_loses_nothing(tmp_path: Path, private_domain: int) -> None:
     bag = tmp_path / "ctrlc"
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
@@ -297,7 +293,7 @@ def test_ctrl_c_stops_cleanly_and_loses_nothing(tmp_path: Path, ros_env: int) ->
 
 @ros
 @pytest.mark.ros
-def test_realtime_run_is_recorded_completely(tmp_path: Path, ros_env: int) -> None:
+def test_realtime_run_is_recorded_completely(tmp_path: Path, private_domain: int) -> None:
     """At 1 kHz in realtime the recorder keeps up: every plant sample is in the bag."""
     from ums_control.launcher import run_system
 

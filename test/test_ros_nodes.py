@@ -368,7 +368,7 @@ class SystemProcesses:
         codes = {}
         for name, p in self.procs.items():
             try:
-                codes[name] = p.wait(timeout=10)
+                codes[name] = p.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 p.kill()
                 codes[name] = p.wait()
@@ -804,12 +804,16 @@ def test_realtime_plant_command_timeout(harness: Harness) -> None:
     assert effort[-1][2] == 1.5
     n_stop = len(effort)
     t_stop = time.monotonic()
-    h.spin_for(0.4)
-    after = effort[n_stop:]
-    held = [u for t, _, u in after if t - t_stop < 0.05]
-    late = [u for t, _, u in after if t - t_stop > 0.2]
-    assert held and all(u == 1.5 for u in held)  # zero-order hold within the timeout
-    assert late and all(u == 0.0 for u in late)  # zero after command_timeout
+    h.spin_for(0.5)
+    after = [(t, u) for t, _, u in effort[n_stop:]]
+    # zero-order hold of 1.5 until command_timeout, then zero for good
+    values = [u for _, u in after]
+    first_zero = values.index(0.0)
+    assert first_zero > 0 and set(values[:first_zero]) == {1.5}, values
+    assert set(values[first_zero:]) == {0.0} and len(values) - first_zero >= 10, values
+    # the zero tick came at least command_timeout after the last command (sent just
+    # before t_stop); its reception cannot precede it
+    assert after[first_zero][0] - t_stop >= 0.1 - 0.01
     assert plant.health.extra["command_timeouts"] > 0
     # Consecutive samples, stamps on the grid.
     ks = [k for _, k, _ in effort]
@@ -1028,6 +1032,7 @@ def test_parameters_declared_from_schema(harness: Harness, tmp_path: Path) -> No
     assert isinstance(plant, PlantNode)
     assert plant.steps == 2000 and plant.plant.state == (0.0, 0.0, 1.0, 0.0)
     assert plant.get_parameter("duration").type_ == Parameter.Type.DOUBLE
+    assert plant.qos.depth == 1000 and plant.qos.reliability == ReliabilityPolicy.RELIABLE
     assert set(specs_for("fjm", "plant")) <= set(plant._parameters)
     for name in ("model", "mode", "rate", "disturbance"):
         assert plant.describe_parameter(name).read_only, name

@@ -199,7 +199,7 @@ _FAST = {
 }
 
 
-def _decode(m: Any) -> Any:
+def _decode(m: Any, bag: Path) -> Any:
     """A bag message as an object with the message's fields (fast path, else rosbags)."""
     fast = _FAST.get(m.msgtype)
     if fast is not None:
@@ -210,7 +210,7 @@ def _decode(m: Any) -> Any:
     try:
         return m.decode()
     except BagError as exc:
-        raise BagSignalsError(str(exc)) from None
+        raise BagSignalsError(f"{bag}: {exc}") from None
 
 
 def _bag_dir(path: str | Path) -> Path:
@@ -423,12 +423,14 @@ def signals_from_bag(path: str | Path) -> SimResult:
     Raises
     ------
     BagSignalsError (a ValueError)
-        No embedded parameters, required topics empty, stamps off the sample grid.
+        No embedded parameters, required topics empty, stamps off the sample grid,
+        corrupt data (one line naming the bag).
     """
     ctx = _context(path)
-    if ctx.sf.model == "fjm":
-        return _fjm(ctx)
-    return _usv(ctx)
+    try:
+        return _fjm(ctx) if ctx.sf.model == "fjm" else _usv(ctx)
+    except BagError as exc:  # corrupt data met while reading: one line, a ValueError
+        raise BagSignalsError(str(exc)) from None
 
 
 def _fjm(ctx: _Context) -> SimResult:
@@ -442,7 +444,7 @@ def _fjm(ctx: _Context) -> SimResult:
     for m in read_messages(bag, list(by_topic)):
         rel = by_topic[m.topic]
         try:
-            msg = _decode(m)
+            msg = _decode(m, bag)
             if rel == itf.TOPIC_GROUND_TRUTH:
                 s = itf.decode_ground_truth(msg)
                 gt.put(_index(s.stamp_ns, dt_ns, rel, bag), s.state)
@@ -516,7 +518,7 @@ def _usv(ctx: _Context) -> SimResult:
     for m in read_messages(bag, list(by_topic)):
         rel = by_topic[m.topic]
         try:
-            msg = _decode(m)
+            msg = _decode(m, bag)
             if rel == itf.TOPIC_ODOM:
                 s = itf.decode_odometry(msg)
                 od.put(_index(s.stamp_ns, dt_ns, rel, bag), s.state)
@@ -623,10 +625,14 @@ def measurements_from_bag(path: str | Path) -> Measurements:
     by_topic = {T[r]: r for r in rels if r in T and ctx.counts.get(T[r])}
     meas, est, gt, cmd = _Series(3), _Series(4), _Series(4), _Series(1)
     dt_ns, bag = ctx.dt_ns, ctx.bag
-    for m in read_messages(bag, list(by_topic)):
+    try:
+        messages = list(read_messages(bag, list(by_topic)))
+    except BagError as exc:
+        raise BagSignalsError(str(exc)) from None
+    for m in messages:
         rel = by_topic[m.topic]
         try:
-            msg = _decode(m)
+            msg = _decode(m, bag)
             if rel == itf.TOPIC_JOINT_STATES:
                 ym = itf.decode_measurement(msg)
                 meas.put(_index(ym.stamp_ns, dt_ns, rel, bag), (ym.y1, ym.y3, ym.effort))

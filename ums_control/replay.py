@@ -83,6 +83,8 @@ def map_topic(topic: str, recorded_ns: str, namespace: str | None, model: str | 
         return topic
     rels = [t for t in itf.topics_for(model) if not t.startswith("/")] if model else []
     prefix = recorded_ns.rstrip("/")
+    if prefix:  # a namespaced system records its own clock, /<ns>/clock
+        rels.append(itf.TOPIC_CLOCK.lstrip("/"))
     for rel in rels:
         if topic == f"{prefix}/{rel}":
             ns = namespace.strip().strip("/")
@@ -146,9 +148,10 @@ def replay_bag(
         namespace).
     clock : bool
         Publish ``/clock`` with the bag time at ``clock_rate`` Hz (a recorded
-        ``/clock`` is then not replayed).
+        ``/clock`` is then not replayed); for a namespaced system ``/<ns>/clock``.
     namespace : str, optional
-        Replace the recorded namespace of the system's relative topics.
+        Replace the recorded namespace of the system's relative topics (and of its
+        ``/<ns>/clock``).
     delay : float
         Seconds between creating the publishers and the first message (discovery).
     wait_for : sequence of str
@@ -187,8 +190,12 @@ def replay_bag(
             for c in reader.connections:
                 types[c.topic] = c.msgtype
     chosen = [t for t in counts if _wanted(t, topics, rec_ns) and counts[t] > 0]
+    recorded_clocks = {itf.TOPIC_CLOCK, f"{rec_ns}{itf.TOPIC_CLOCK}"}
     if clock:
-        chosen = [t for t in chosen if t != itf.TOPIC_CLOCK]
+        chosen = [t for t in chosen if t not in recorded_clocks]
+    # /clock of the replayed system: under a namespace its own (as the launcher remaps it)
+    eff_ns = namespace.strip().strip("/") if namespace is not None else rec_ns.strip("/")
+    clock_topic = f"/{eff_ns}{itf.TOPIC_CLOCK}" if eff_ns else itf.TOPIC_CLOCK
     if topics and not chosen:
         raise ValueError(f"{path}: none of the topics {list(topics)} is in the bag")
 
@@ -223,12 +230,12 @@ def replay_bag(
         if clock:
             from rosgraph_msgs.msg import Clock as ClockMsg
 
-            clock_pub = node.create_publisher(ClockMsg, itf.TOPIC_CLOCK, qos)
+            clock_pub = node.create_publisher(ClockMsg, clock_topic, qos)
             clock_msg = ClockMsg()
         names = {t: map_topic(t, rec_ns, namespace, model) for t in chosen}
         by_name = {names[t]: pubs[t] for t in chosen}
         if clock_pub is not None:
-            by_name[itf.TOPIC_CLOCK] = clock_pub
+            by_name[clock_topic] = clock_pub
         deadline = time.monotonic() + wait_timeout
         for w in wait_for:
             pub = by_name.get(w) or by_name.get(f"{rec_ns}/{w}")

@@ -185,6 +185,10 @@ class NodeLaunch:
         ``-r __ns:=`` ("" for the root namespace).
     params_files : tuple of str
         ``--params-file`` arguments, in order (the run's parameter file).
+    remappings : tuple of (str, str)
+        ``-r from:=to`` rules: under a namespace ``/clock`` → ``clock``, so each
+        namespaced system runs on its own sim clock (``/<ns>/clock``; two plants on
+        one ``/clock`` would make every node's sim time jump between the runs).
     """
 
     name: str
@@ -192,12 +196,15 @@ class NodeLaunch:
     executable: str
     namespace: str
     params_files: tuple[str, ...]
+    remappings: tuple[tuple[str, str], ...] = ()
 
     def ros_args(self) -> list[str]:
         """``--ros-args`` of a process running this node."""
         out = ["--ros-args", "-r", f"__node:={self.name}"]
         if self.namespace:
             out += ["-r", f"__ns:={self.namespace}"]
+        for src, dst in self.remappings:
+            out += ["-r", f"{src}:={dst}"]
         for f in self.params_files:
             out += ["--params-file", f]
         return out
@@ -210,6 +217,7 @@ class NodeLaunch:
             "executable": self.executable,
             "namespace": self.namespace,
             "params_files": list(self.params_files),
+            "remappings": [list(r) for r in self.remappings],
         }
 
 
@@ -336,12 +344,14 @@ def system_nodes(
     """The nodes of one run, in start-up order: recorder, controller, observer, plant.
 
     Every subscriber exists before the plant publishes; every node reads the same
-    ``params_file`` (:func:`run_parameter_file`).
+    ``params_file`` (:func:`run_parameter_file`); under a namespace ``/clock`` is
+    remapped into it (:attr:`NodeLaunch.remappings`).
     """
     ns = normalize_namespace(namespace)
     files = (str(params_file),)
+    remaps = ((itf.TOPIC_CLOCK, itf.TOPIC_CLOCK.lstrip("/")),) if ns else ()
     out = [
-        NodeLaunch(r.name, r.module, r.executable, ns, files)
+        NodeLaunch(r.name, r.module, r.executable, ns, files, remaps)
         for r in _roles(model)
         if recorder or r.name != "recorder"
     ]

@@ -85,8 +85,9 @@ def _default_executor() -> str:
 
 
 COMMON_ROS: tuple[RosParam, ...] = (
-    RosParam("qos_depth", 10, "depth of the reliable keep-last QoS of the loop topics",
-             minimum=1),
+    RosParam("qos_depth", 1000,
+             "depth of the reliable keep-last QoS of the loop topics (publisher history: a "
+             "recorder may lag this many samples without losing one)", minimum=1),
     RosParam("executor", "events",
              "executor of the standalone process: events (rclpy.experimental.EventsExecutor, "
              "~3-5x the lock-step throughput) | single (SingleThreadedExecutor); default "

@@ -179,7 +179,6 @@ class PlantNode(UmsNode):
         self._resend = float(cfg.ros["lockstep_resend"])
         self._conditions = parse_wait_for(cfg.ros["wait_for"], self.model, self.mode)
         dist = self._disturbance(run)
-        self._fjm = isinstance(scn, FJMScenario)
         qos = self.qos
         self._clock_pub = self.create_publisher(ClockMsg, TOPIC_CLOCK, qos)
         self._clock_msg = ClockMsg()

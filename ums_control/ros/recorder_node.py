@@ -514,10 +514,8 @@ class RecorderNode(Node):
         self.counts[self._cmd_name] += len(items)
 
     def _resolved(self, topic: str) -> str:
-        if topic.startswith("/"):
-            return topic
-        ns = self.get_namespace().rstrip("/")
-        return f"{ns}/{topic}"
+        """The fully-qualified name of a topic (namespace and remappings applied)."""
+        return str(self.resolve_topic_name(topic))
 
     # ------------------------------------------------------------------ timers
 

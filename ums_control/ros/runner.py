@@ -310,6 +310,10 @@ def run_node(
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
+    except Exception:
+        if context.ok():
+            raise
+        code = 0  # SIGINT/SIGTERM shut the context down while the node was being built
     finally:
         if executor is not None:
             try:
