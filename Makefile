@@ -24,8 +24,8 @@ $(STAMP): setup.py setup.cfg package.xml
 	touch $(STAMP)
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check ums_control test bench launch
-	$(VENV)/bin/ruff format --check ums_control test bench launch
+	$(VENV)/bin/ruff check ums_control test launch
+	$(VENV)/bin/ruff format --check ums_control test launch
 
 typecheck: $(STAMP)
 	$(VENV)/bin/mypy ums_control

@@ -58,7 +58,11 @@ def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name in ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc"):
         scn = load_scenario(name).scenario
-        t = _best_of(lambda scn=scn: simulate(scn, duration=30.0), 2 if quick else 5)
+
+        def one_run(scn: Any = scn) -> None:
+            simulate(scn, duration=30.0)
+
+        t = _best_of(one_run, 2 if quick else 5)
         out[f"fjm_30s_1kHz_{name}_s"] = round(t, 3)
         out[f"fjm_30s_1kHz_{name}_us_per_sample"] = round(t / 30001 * 1e6, 1)
     seeds = 100 if quick else 1000
