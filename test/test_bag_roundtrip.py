@@ -40,6 +40,7 @@ def _run(tmp: Path, scenario: str, duration: float, **kw: Any) -> Path:
         duration=duration,
         bag=bag,
         progress=False,
+        work_parent=tmp,
         **kw,
     )
     assert res.exit_code == 0, res.message

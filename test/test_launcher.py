@@ -107,6 +107,7 @@ def test_launch_file_node_table_equals_launcher(
     plant = doc["/**/plant"]["ros__parameters"]
     assert plant["duration"] == 4.0 and plant["mode"] == "lockstep"
     assert plant["use_sim_time"] is True and plant["exit_on_done"] is True
+    assert plant["qos_depth"] == system.LOOP_QOS_DEPTH == 1000
     assert "recorder/ready:0:1" in plant["wait_for"]
     rec = doc["/**/recorder"]["ros__parameters"]
     assert "parameters_yaml" in rec and "run_info" in rec
@@ -171,9 +172,11 @@ def test_run_starts_and_stops_cleanly(tmp_path: Path, private_domain: int) -> No
         namespace="ums_test",
         progress=False,
         keep_logs=True,
+        work_parent=tmp_path,
     )
     assert res.exit_code == 0, res.message
     assert res.bag == bag.resolve() and (bag / "metadata.yaml").is_file()
+    assert res.log_dir is not None and res.log_dir.parent == tmp_path
     assert res.exit_codes == {"recorder": 0, "controller": 0, "observer": 0, "plant": 0}
     assert res.domain_id == private_domain
     counts = topic_counts(bag)
@@ -209,7 +212,14 @@ def test_node_death_stops_the_run_and_keeps_the_bag(tmp_path: Path, private_doma
             killed["t"] = state["sim_time"]
 
     bag = tmp_path / "death"
-    res = run_system("fjm_pbsmo_pbhsmc", duration=30.0, bag=bag, progress=False, on_poll=on_poll)
+    res = run_system(
+        "fjm_pbsmo_pbhsmc",
+        duration=30.0,
+        bag=bag,
+        progress=False,
+        on_poll=on_poll,
+        work_parent=tmp_path,
+    )
     assert killed, "the controller was never killed"
     assert res.exit_code == 1
     assert res.failed_node == "controller"
@@ -298,10 +308,51 @@ def test_realtime_run_is_recorded_completely(tmp_path: Path, private_domain: int
     from ums_control.launcher import run_system
 
     bag = tmp_path / "rt"
-    res = run_system("fjm_pbsmo_pbhsmc", mode="realtime", duration=2.0, bag=bag, progress=False)
+    res = run_system(
+        "fjm_pbsmo_pbhsmc",
+        mode="realtime",
+        duration=2.0,
+        bag=bag,
+        progress=False,
+        work_parent=tmp_path,
+    )
     assert res.exit_code == 0, res.message
     counts = topic_counts(bag)
     assert counts["/joint_states"] == counts["/joint_states/ground_truth"] == 2001
     assert counts["/clock"] == 2001
     assert _stamps(bag, "/joint_states") == [k * 1_000_000 for k in range(2001)]
     assert read_parameters(bag)["plant"]["mode"] == "realtime"
+
+
+@ros
+@pytest.mark.ros
+def test_a_stalled_recorder_loses_nothing(tmp_path: Path, private_domain: int) -> None:
+    """The lock-step loop does not wait for the recorder: stopped (SIGSTOP) for 0.3 s
+    mid-run it falls ~200 samples behind and must still get every one of them back
+    from the writers' history (``system.LOOP_QOS_DEPTH``; with the nodes' default
+    depth of 10 this run lost ~200 samples per topic)."""
+    from ums_control.launcher import run_system
+
+    stalled: dict[str, float] = {}
+
+    def on_poll(state: dict[str, Any]) -> None:
+        pid = state["pids"].get("recorder")
+        if pid and not stalled and state["sim_time"] > 1.0:
+            os.kill(pid, signal.SIGSTOP)
+            time.sleep(0.3)
+            os.kill(pid, signal.SIGCONT)
+            stalled["t"] = state["sim_time"]
+
+    bag = tmp_path / "stall"
+    res = run_system(
+        "fjm_pbsmo_pbhsmc",
+        duration=4.0,
+        bag=bag,
+        progress=False,
+        on_poll=on_poll,
+        work_parent=tmp_path,
+    )
+    assert stalled and res.exit_code == 0, res.message
+    counts = topic_counts(bag)
+    for t in (*LOOP_TOPICS, "clock"):
+        assert counts[f"/{t}"] == 4001, (t, counts)

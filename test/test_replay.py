@@ -70,7 +70,9 @@ def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
     tmp = tmp_path_factory.mktemp("replay_bag")
     # on this test process's domain (test/conftest.py: distinct per xdist worker)
-    res = run_system(SCENARIO, mode="lockstep", duration=T, bag=tmp / "bag", progress=False)
+    res = run_system(
+        SCENARIO, mode="lockstep", duration=T, bag=tmp / "bag", progress=False, work_parent=tmp
+    )
     assert res.exit_code == 0, res.message
     return res.bag
 

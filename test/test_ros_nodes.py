@@ -361,12 +361,16 @@ class SystemProcesses:
         return "\n".join(parts)
 
     def stop(self) -> dict[str, int]:
-        """SIGTERM what still runs; return codes (all must be 0: clean shutdown)."""
-        for p in self.procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
+        """SIGTERM what still runs, one process at a time; return codes (0: clean).
+
+        One at a time: a participant torn down while another one leaves can hit a
+        Fast DDS 2.14 teardown race (see ``ums_control.ros.runner.run_node``).
+        """
         codes = {}
         for name, p in self.procs.items():
+            if p.poll() is None:
+                time.sleep(0.2)  # let the graph settle after the previous exit
+                p.send_signal(signal.SIGTERM)
             try:
                 codes[name] = p.wait(timeout=30)
             except subprocess.TimeoutExpired:
@@ -635,7 +639,10 @@ def _junk_estimates(k: int, dt_ns: int, ref: SimResult) -> list[JointState]:
 def test_controller_rejects_bad_messages(harness: Harness, tmp_path: Path) -> None:
     """Junk on joint_states/estimate is rejected and counted; commands are unchanged."""
     h = harness
-    params = namespaced_copy(tmp_path / "p.yaml", "fjm_smo_hsmc", {})
+    # a long watchdog: a CPU-starved test process must not see zero commands
+    params = namespaced_copy(
+        tmp_path / "p.yaml", "fjm_smo_hsmc", {"controller": {"watchdog_timeout": 30.0}}
+    )
     sf = load_scenario(CONFIG / "fjm_smo_hsmc.yaml")
     ref = simulate(sf.scenario, duration=0.05)
     dt_ns = itf.period_ns(1.0 / sf.scenario.run.dt)
@@ -695,7 +702,7 @@ def test_watchdog_zero_effort_and_resume(harness: Harness) -> None:
         ControllerNode(
             context=h.ctx,
             cli_args=node_args("fjm_pbsmo_pbhsmc"),
-            parameter_overrides=[Parameter("watchdog_timeout", value=0.2)],
+            parameter_overrides=[Parameter("watchdog_timeout", value=0.5)],
         )
     )
     assert isinstance(ctl, ControllerNode)
@@ -717,11 +724,12 @@ def test_watchdog_zero_effort_and_resume(harness: Harness) -> None:
     h.spin_until(lambda: len(got) >= 20, 5.0, "20 commands")
     assert _max_diff([u for _, u in got[:20]], ref["u"][:20]) <= TOL
     assert all(u != 0.0 for _, u in got[:20])
-    t_stop = time.monotonic()
+    last_input = ctl.health.last_input
+    assert last_input is not None
     h.spin_until(lambda: ctl.tripped and len(got) > 21, 5.0, "the watchdog")
     zeros = got[20:]
     assert all(u == 0.0 for _, u in zeros)
-    assert zeros[0][0] - t_stop >= 0.2 - 0.02
+    assert zeros[0][0] - last_input >= 0.5 - 1e-3  # not before watchdog_timeout
     assert ctl.health.extra["watchdog_trips"] == 1
     # Data returns: commands resume (computed, not zero) and the watchdog releases.
     n_before = len(got)
@@ -797,23 +805,30 @@ def test_realtime_plant_command_timeout(harness: Harness) -> None:
     assert all(u == 0.0 for _, _, u in effort)  # no command yet: zero
     cmd = Float64MultiArray()
     itf.fill_effort_command(cmd, 1.5)
-    end = time.monotonic() + 0.4
-    while time.monotonic() < end:
+    # command every ~5 ms for 0.4 s (and until the effort field shows it)
+    t0 = time.monotonic()
+    t_last = t0
+    while time.monotonic() < t0 + 0.4 or effort[-1][2] != 1.5:
+        assert time.monotonic() < t0 + 10.0, "the command never showed in the effort field"
+        t_last = time.monotonic()
         pub.publish(cmd)
         h.spin_for(0.005)
-    assert effort[-1][2] == 1.5
     n_stop = len(effort)
-    t_stop = time.monotonic()
-    h.spin_for(0.5)
-    after = [(t, u) for t, _, u in effort[n_stop:]]
-    # zero-order hold of 1.5 until command_timeout, then zero for good
-    values = [u for _, u in after]
-    first_zero = values.index(0.0)
-    assert first_zero > 0 and set(values[:first_zero]) == {1.5}, values
-    assert set(values[first_zero:]) == {0.0} and len(values) - first_zero >= 10, values
-    # the zero tick came at least command_timeout after the last command (sent just
-    # before t_stop); its reception cannot precede it
-    assert after[first_zero][0] - t_stop >= 0.1 - 0.01
+    h.spin_until(lambda: len(effort) >= n_stop + 80, 10.0, "0.4 s of samples after the stop")
+    after = effort[n_stop:]
+    values = [u for _, _, u in after]
+    assert set(values) <= {0.0, 1.5}, values
+    held = [i for i, u in enumerate(values) if u != 0.0]
+    first_final_zero = held[-1] + 1 if held else 0
+    # zero effort for good once the command is older than command_timeout ...
+    assert len(values) - first_final_zero >= 10, values
+    # ... and not before: that sample was published at least command_timeout after the
+    # last command was sent (its reception cannot precede either)
+    assert after[first_final_zero][0] - t_last >= 0.1 - 0.002
+    # zero-order hold in between (unless this process was starved of CPU meanwhile)
+    gaps = [b[0] - a[0] for a, b in zip(effort[n_stop - 1 :], after)]
+    if max(gaps) < 0.04:
+        assert values[0] == 1.5 and first_final_zero > 0, values
     assert plant.health.extra["command_timeouts"] > 0
     # Consecutive samples, stamps on the grid.
     ks = [k for _, k, _ in effort]
@@ -833,15 +848,22 @@ def test_realtime_plant_command_timeout(harness: Harness) -> None:
 # --------------------------------------------------------------------------- (5) param set
 
 
-def test_param_set_accepted_and_rejected(ros_domain_id: int) -> None:
+@pytest.mark.parametrize("executor", ["single", "events"])
+def test_param_set_accepted_and_rejected(ros_domain_id: int, executor: str) -> None:
     """``ros2 param set`` via the service: accepted gains act on the next sample."""
-    h = Harness(ros_domain_id, "single")
+    h = Harness(ros_domain_id, executor)
     try:
         sf = load_scenario(CONFIG / "fjm_pbsmo_pbhsmc.yaml")
         scn = sf.scenario
         ref = simulate(scn, duration=0.01)
         dt_ns = itf.period_ns(1000.0)
-        ctl = h.add(ControllerNode(context=h.ctx, cli_args=node_args("fjm_pbsmo_pbhsmc")))
+        ctl = h.add(
+            ControllerNode(
+                context=h.ctx,
+                cli_args=node_args("fjm_pbsmo_pbhsmc"),
+                parameter_overrides=[Parameter("watchdog_timeout", value=30.0)],
+            )
+        )
         got: list[float] = []
         h.node.create_subscription(
             Float64MultiArray,

@@ -317,6 +317,7 @@ def run_system(
     on_poll: Callable[[dict[str, Any]], None] | None = None,
     env: Mapping[str, str] | None = None,
     executor: str | None = "events",
+    work_parent: str | Path | None = None,
 ) -> RunResult:
     """Run a scenario through the ROS nodes as separate processes, recording a bag.
 
@@ -346,8 +347,8 @@ def run_system(
         Stop (as a failure) after this many wall-clock seconds; default
         ``max(120, 20·T)`` in lock-step, ``T + 60`` in realtime.
     keep_logs : bool
-        Keep the work directory (node logs, status file) also after a clean run
-        (it is always kept after a failure).
+        Keep the work directory (node logs, run parameter file, status file) also
+        after a clean or interrupted run (it is always kept after a failure).
     on_poll : callable, optional
         Called about every 50 ms with ``{"pids", "sim_time", "counts", "state"}``
         (tests use it to disturb a running system).
@@ -359,6 +360,8 @@ def run_system(
         SingleThreadedExecutor here); ``None`` leaves it to the nodes
         (``$UMS_EXECUTOR``, else ``single``). The recorder always runs the
         SingleThreadedExecutor (see :func:`ums_control.system.prepare_run`).
+    work_parent : path, optional
+        Where the work directory is created (default: the system's temp dir).
 
     Returns
     -------
@@ -381,7 +384,13 @@ def run_system(
     bag_path = bag_path.resolve()
     if bag_path.exists():
         raise ConfigError(f"{bag_path}: already exists (choose another --bag)")
-    work = Path(tempfile.mkdtemp(prefix=f"ums_run_{name}_"))
+    if work_parent is not None:
+        Path(work_parent).mkdir(parents=True, exist_ok=True)
+    work = Path(
+        tempfile.mkdtemp(
+            prefix=f"ums_run_{name}_", dir=None if work_parent is None else str(work_parent)
+        )
+    )
     status_path = work / "recorder_status.json"
     try:
         plan = system.prepare_run(
@@ -614,7 +623,7 @@ def run_system(
                 jp.write_text(text + "\n", encoding="utf-8")
                 result.json_path = jp
 
-    if result.exit_code == EXIT_OK and not keep_logs:
+    if result.exit_code in (EXIT_OK, EXIT_INTERRUPTED) and not keep_logs:
         shutil.rmtree(work, ignore_errors=True)
         result.log_dir = None
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(result.counts.items()))

@@ -37,6 +37,14 @@ READY_TOPIC = "recorder/ready"
 """Relative topic the recorder advertises (std_msgs/Empty) once it is matched with every
 publisher of the system; the plant waits for it before sample 0 (``wait_for``)."""
 READY_TYPE = "std_msgs/msg/Empty"
+LOOP_QOS_DEPTH = 1000
+"""``qos_depth`` of the plant, observer and controller in a run (their default is 10).
+
+The writers' reliable keep-last history is what a late reader can still get back:
+the lock-step loop waits for its own nodes, not for the recorder, so with 10 a
+recorder stalled for ~10 samples (a loaded 2-core machine) lost commands for good
+(measured: 7 of 30001 in a demo run). With 1000 it may fall ~1 s behind and still
+receive everything. The loop's numbers do not change (one message in flight)."""
 RECORDER_EXECUTOR = "single"
 """Executor of the recorder. Measured here: with rclpy's EventsExecutor the recorder
 lost two thirds of the plant's 1 kHz samples in a realtime run (the writers' keep-last
@@ -291,7 +299,8 @@ def run_parameter_file(
     plain ``plant:`` key only matches the node ``/plant``), plus the ROS-only
     parameters of the run: ``use_sim_time`` in lock-step, the plant's
     ``exit_on_done`` and ``wait_for`` (:func:`plant_wait_for`), and a
-    ``/**/recorder`` section. Values live in the file, not in ``-p`` arguments:
+    ``/**/recorder`` section; the loop nodes get ``qos_depth`` :data:`LOOP_QOS_DEPTH`
+    unless the scenario sets one. Values live in the file, not in ``-p`` arguments:
     rcl gives a node's own section precedence over ``-p`` (which is ``/**``).
 
     Parameters
@@ -322,6 +331,7 @@ def run_parameter_file(
             params.update(dict(recorder_parameters or {}))
         else:
             params["use_sim_time"] = mode == "lockstep"
+            params.setdefault("qos_depth", LOOP_QOS_DEPTH)
             if role.name == "plant":
                 params["exit_on_done"] = bool(exit_on_done)
                 params["wait_for"] = plant_wait_for(model, mode, recorder)

@@ -14,9 +14,12 @@ calls.
   the comma-joined field names of :mod:`ums_control.interface`).
 
 A repeated stamp (the plant's start-up re-send) is answered with the stored
-command; an older or off-grid stamp, NaN/Inf, wrong lengths or wrong joint names
-are rejected (counted, throttled warning) and never reach the controller. A
-non-finite computed effort is replaced by zero (counted as ``nonfinite_outputs``).
+command; an older or off-grid stamp, a jump of more than ``max_sample_gap``
+samples (a far-future stamp), NaN/Inf, wrong lengths or wrong joint names are
+rejected (counted, throttled warning) and never reach the controller. A
+non-finite computed effort (or a math error on absurd inputs) is replaced by zero
+(counted as ``nonfinite_outputs``); the status row then reports the zero that was
+commanded. Watchdog zero commands are published without a status row.
 
 Watchdog (steady clock, armed by the first valid input): when the last valid input
 is older than ``watchdog_timeout`` in wall time — and, when the node runs on sim
@@ -63,7 +66,7 @@ from ..interface import (
     usv_status_values,
 )
 from .params import CONTROLLER_ROS, NodeConfig
-from .runner import UmsNode, diagnostic_level, print_help, run_node, wants_help
+from .runner import SampleOrder, UmsNode, diagnostic_level, print_help, run_node, wants_help
 
 
 class ControllerNode(UmsNode):
@@ -95,7 +98,7 @@ class ControllerNode(UmsNode):
     def _setup(self) -> None:
         scn = self.config.scenario
         self._scenario = scn
-        self.last_index: int | None = None
+        self._order = SampleOrder(int(self.config.ros["max_sample_gap"]))
         self._last_stamp_ns = 0
         self._psi: float | None = None
         self.tripped = False
@@ -119,7 +122,13 @@ class ControllerNode(UmsNode):
         self._fields = fields
         fill_status_layout(self._status, fields, MultiArrayDimension)
         self._status_pub = self.create_publisher(Float64MultiArray, TOPIC_STATUS, qos)
-        for key in ("duplicates", "nonfinite_outputs", "watchdog_trips", "watchdog_zero_commands"):
+        for key in (
+            "duplicates",
+            "restarts",
+            "nonfinite_outputs",
+            "watchdog_trips",
+            "watchdog_zero_commands",
+        ):
             self.health.extra[key] = 0
         self._watchdog_timeout = float(self.config.values["watchdog_timeout"])
         self._watchdog = self.wall_timer(self._watchdog_period(), self._check_watchdog)
@@ -133,26 +142,37 @@ class ControllerNode(UmsNode):
 
     # ------------------------------------------------------------------ inputs
 
-    def _sample_index(self, stamp_ns: int, topic: str) -> int | None:
-        """Index of a new sample, or None when handled (duplicate) or rejected."""
+    @property
+    def last_index(self) -> int | None:
+        """Sample index of the last input used."""
+        return self._order.last
+
+    def _sample_index(self, stamp_ns: int) -> int | None:
+        """Index of a new sample, or None when it was a duplicate (answered again).
+
+        Raises
+        ------
+        MessageRejected
+            Off-grid, older, or too far ahead (see :class:`~.runner.SampleOrder`).
+        """
         k = index_from_ns(stamp_ns, self.dt_ns)
-        last = self.last_index
-        if last is not None:
-            if k == last:
-                self.health.count("duplicates")
-                self._cmd_pub.publish(self._cmd)
-                self._status_pub.publish(self._status)
-                return None
-            if k < last:
-                self.reject(topic, f"sample {k} is older than sample {last}")
-                return None
+        order = self._order.check(k)
+        if order == "duplicate":
+            self.health.count("duplicates")
+            self._cmd_pub.publish(self._cmd)
+            self._status_pub.publish(self._status)
+            return None
+        if order == "restart":
+            self.get_logger().warning(f"the input stream restarted at sample {k}")
+            self.health.count("restarts")
+            self._psi = None
         return k
 
     def _on_estimate(self, msg: JointState) -> None:
         t0 = time.perf_counter()
         try:
             est = decode_estimate(msg)
-            k = self._sample_index(est.stamp_ns, TOPIC_ESTIMATE)
+            k = self._sample_index(est.stamp_ns)
         except MessageRejected as exc:
             self.reject(TOPIC_ESTIMATE, exc.reason)
             return
@@ -161,22 +181,27 @@ class ControllerNode(UmsNode):
         scn = self._scenario
         assert isinstance(scn, FJMScenario)
         t = k * self.dt
-        out = fjm_control(est.state, t, scn.controller, scn.params)
-        u = float(out.u)
+        try:
+            out = fjm_control(est.state, t, scn.controller, scn.params)
+            row = [float(v) for v in fjm_status_values(t, out)]
+        except (ArithmeticError, ValueError):  # e.g. math.sin(inf) on absurd estimates
+            row = [t] + [math.nan] * (len(self._fields) - 1)
+        u, u_raw = row[-1], row[-2]
         if not math.isfinite(u):
             self._nonfinite(f"u = {u}")
             u = 0.0
-        elif u != out.u_raw:
+        elif u != u_raw:
             self.health.saturations += 1
+        row[-1] = u  # the status reports the torque actually commanded
         fill_effort_command(self._cmd, u)
-        fill_status(self._status, self._fields, fjm_status_values(t, out))
+        fill_status(self._status, self._fields, row)
         self._publish(k, est.stamp_ns, t0)
 
     def _on_odom(self, msg: Odometry) -> None:
         t0 = time.perf_counter()
         try:
             od = decode_odometry(msg)
-            k = self._sample_index(od.stamp_ns, TOPIC_ODOM)
+            k = self._sample_index(od.stamp_ns)
         except MessageRejected as exc:
             self.reject(TOPIC_ODOM, exc.reason)
             return
@@ -188,15 +213,20 @@ class ControllerNode(UmsNode):
         psi = unwrap_angle(psi, self._psi)
         self._psi = psi
         t = k * self.dt
-        out = usv_control((x, y, psi, u, v, r), t, scn.controller, scn.params, scn.path)
-        tau_u, tau_r = float(out.tau_u), float(out.tau_r)
+        try:
+            out = usv_control((x, y, psi, u, v, r), t, scn.controller, scn.params, scn.path)
+            row = [float(v) for v in usv_status_values(t, out)]
+        except (ArithmeticError, ValueError):
+            row = [t] + [math.nan] * (len(self._fields) - 1)
+        tau_u, tau_r = row[-2], row[-1]
         if not (math.isfinite(tau_u) and math.isfinite(tau_r)):
             self._nonfinite(f"tau = ({tau_u}, {tau_r})")
             tau_u = tau_r = 0.0
-        elif (tau_u, tau_r) != tuple(out.tau_raw):
+        elif (tau_u, tau_r) != (row[-4], row[-3]):
             self.health.saturations += 1
+        row[-2], row[-1] = tau_u, tau_r
         fill_wrench(self._cmd, k, self.dt_ns, tau_u, tau_r)
-        fill_status(self._status, self._fields, usv_status_values(t, out))
+        fill_status(self._status, self._fields, row)
         self._publish(k, od.stamp_ns, t0)
 
     def _nonfinite(self, what: str) -> None:
@@ -209,7 +239,7 @@ class ControllerNode(UmsNode):
     def _publish(self, k: int, stamp_ns: int, t0: float) -> None:
         self._cmd_pub.publish(self._cmd)
         self._status_pub.publish(self._status)
-        self.last_index = k
+        self._order.accept(k)
         self._last_stamp_ns = stamp_ns
         h = self.health
         h.samples += 1
@@ -262,6 +292,7 @@ class ControllerNode(UmsNode):
     def on_config(self, cfg: NodeConfig) -> None:
         """New gains, model parameters and watchdog timeout from the next sample."""
         self._scenario = cfg.scenario
+        self._order.max_gap = int(cfg.ros["max_sample_gap"])
         timeout = float(cfg.values["watchdog_timeout"])
         if timeout != self._watchdog_timeout:
             self._watchdog_timeout = timeout

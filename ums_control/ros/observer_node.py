@@ -11,11 +11,14 @@ sample it publishes the initial estimate. So the estimate used at t_k is built
 from measurements and efforts up to t_{k-1}, exactly as offline.
 
 Robustness: a message with NaN/Inf, wrong array lengths, unknown/missing joint
-names or an off-grid or older stamp is rejected (counted, throttled warning) and
-never touches the observer state; joints in another order are mapped by name. A
-repeated stamp (the plant's start-up re-send) is answered with the stored
-estimate. A gap of m samples advances m Euler steps with the stored y and the new
-effort (counted as ``missed_samples``).
+names, an off-grid or older stamp, a jump of more than ``max_sample_gap`` samples,
+or values so large that the Euler step is not finite, is rejected (counted,
+throttled warning) and never touches the observer state; joints in another order
+are mapped by name. A repeated stamp (the plant's start-up re-send) is answered
+with the stored estimate. A gap of m ≤ ``max_sample_gap`` samples advances m Euler
+steps with the stored y and the new effort (counted as ``missed_samples``).
+Ten consecutive out-of-order samples in order among themselves mean the plant
+started a new run: the observer re-initialises (``restarts``).
 """
 
 from __future__ import annotations
@@ -37,8 +40,16 @@ from ..interface import (
     fill_estimate,
     index_from_ns,
 )
-from .params import NodeConfig
-from .runner import UmsNode, diagnostic_level, print_help, run_node, wants_help
+from .params import OBSERVER_ROS, NodeConfig
+from .runner import (
+    SampleOrder,
+    UmsNode,
+    all_finite,
+    diagnostic_level,
+    print_help,
+    run_node,
+    wants_help,
+)
 
 
 class ObserverNode(UmsNode):
@@ -60,48 +71,59 @@ class ObserverNode(UmsNode):
     """
 
     def __init__(self, node_name: str = "observer", **kwargs: Any) -> None:
-        super().__init__(node_name, "observer", (), **kwargs)
+        super().__init__(node_name, "observer", OBSERVER_ROS, **kwargs)
         try:
             scn = self.config.scenario
             assert isinstance(scn, FJMScenario)
             self.observer = FJMObserver(
                 scn.observer, scn.params, [float(v) for v in scn.initial_estimate], self.dt
             )
-            self.last_index: int | None = None
+            self._order = SampleOrder(int(self.config.ros["max_sample_gap"]))
             self._y: tuple[float, float] = (0.0, 0.0)
             self._msg = JointState()
             self._pub = self.create_publisher(JointState, TOPIC_ESTIMATE, self.qos)
             self._sub = self.create_subscription(
                 JointState, TOPIC_JOINT_STATES, self._on_sample, self.qos
             )
-            for key in ("duplicates", "missed_samples"):
+            for key in ("duplicates", "missed_samples", "restarts"):
                 self.health.extra[key] = 0
             self.get_logger().info(f"{scn.observer.kind} observer, dt = {self.dt:g} s")
         except BaseException:
             self.destroy_node()
             raise
 
+    @property
+    def last_index(self) -> int | None:
+        """Sample index of the last accepted measurement."""
+        return self._order.last
+
     def _on_sample(self, msg: JointState) -> None:
         t0 = time.perf_counter()
         try:
             m = decode_measurement(msg)
             k = index_from_ns(m.stamp_ns, self.dt_ns)
+            order = self._order.check(k)
         except MessageRejected as exc:
             self.reject(TOPIC_JOINT_STATES, exc.reason)
             return
-        last = self.last_index
-        if last is not None:
-            if k == last:
-                self.health.count("duplicates")
-                self._pub.publish(self._msg)
+        if order == "duplicate":
+            self.health.count("duplicates")
+            self._pub.publish(self._msg)
+            return
+        if order == "restart":
+            self.get_logger().warning(
+                f"the measurement stream restarted at sample {k}: observer re-initialised"
+            )
+            self.health.count("restarts")
+            self._reset()
+        last = self._order.last
+        if order == "next" and last is not None:
+            if not self._advance(last, k, m.effort):
+                self.reject(
+                    TOPIC_JOINT_STATES,
+                    f"sample {k}: the observer step is not finite (inputs out of range)",
+                )
                 return
-            if k < last:
-                self.reject(TOPIC_JOINT_STATES, f"sample {k} is older than sample {last}")
-                return
-            y1, y3 = self._y
-            dt = self.dt
-            for j in range(last, k):
-                self.observer.advance(y1, y3, m.effort, j * dt)
             if k - last > 1:
                 self.health.count("missed_samples", k - last - 1)
                 self.get_logger().warning(
@@ -109,7 +131,7 @@ class ObserverNode(UmsNode):
                     "measurement",
                     throttle_duration_sec=1.0,
                 )
-        self.last_index = k
+        self._order.accept(k)
         self._y = (m.y1, m.y3)
         fill_estimate(self._msg, k, self.dt_ns, self.observer.estimate)  # type: ignore[arg-type]
         self._pub.publish(self._msg)
@@ -119,12 +141,33 @@ class ObserverNode(UmsNode):
         if h.last_input - t0 > self.dt:
             h.deadline_misses += 1
 
+    def _advance(self, last: int, k: int, effort: float) -> bool:
+        """x̂_last → x̂_k with the stored y; on a non-finite result keep x̂ and say False."""
+        saved = self.observer.estimate
+        y1, y3 = self._y
+        dt = self.dt
+        try:
+            for j in range(last, k):
+                self.observer.advance(y1, y3, effort, j * dt)
+            ok = all_finite(self.observer.estimate)
+        except (ArithmeticError, ValueError):
+            ok = False
+        if not ok:
+            self.observer.estimate = saved
+        return ok
+
+    def _reset(self) -> None:
+        xh0 = [float(v) for v in self.config.scenario.initial_estimate]  # type: ignore[union-attr]
+        self.observer.estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+        self._order = SampleOrder(self._order.max_gap)
+
     def on_config(self, cfg: NodeConfig) -> None:
         """New gains / model parameters from the next sample; x̂(0) before the first."""
         scn = cfg.scenario
         assert isinstance(scn, FJMScenario)
         self.observer.gains = scn.observer
         self.observer.params = scn.params
+        self._order.max_gap = int(cfg.ros["max_sample_gap"])
         if self.last_index is None:
             xh0 = [float(v) for v in scn.initial_estimate]
             self.observer.estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
@@ -153,7 +196,7 @@ def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run ums_control observer_node --ros-args --params-file SCENARIO.yaml``."""
     argv = list(sys.argv if args is None else args)
     if wants_help(argv):
-        print_help("observer_node", "observer", SUMMARY, ())
+        print_help("observer_node", "observer", SUMMARY, OBSERVER_ROS)
         return 0
     return run_node(ObserverNode, argv, prog="observer_node")
 

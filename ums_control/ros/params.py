@@ -116,7 +116,14 @@ PLANT_ROS: tuple[RosParam, ...] = (
 )  # fmt: skip
 """ROS-only parameters of the plant."""
 
-CONTROLLER_ROS: tuple[RosParam, ...] = ()
+_MAX_GAP = RosParam(
+    "max_sample_gap", 1000,
+    "largest accepted jump of the input's sample index [samples]; farther (e.g. a "
+    "far-future stamp) is rejected", minimum=1,
+)  # fmt: skip
+OBSERVER_ROS: tuple[RosParam, ...] = (_MAX_GAP,)
+"""ROS-only parameters of the observer."""
+CONTROLLER_ROS: tuple[RosParam, ...] = (_MAX_GAP,)
 """ROS-only parameters of the controller (``watchdog_timeout`` is in the schema)."""
 
 
@@ -325,7 +332,9 @@ class NodeParameters:
             self._declare(p.name, default, _ros_descriptor(p))
         # Overrides no node of this model knows are typos: warn (parameters of the
         # other nodes, e.g. from a global ``-p``, are silently ignored).
-        known = {"use_sim_time"} | {p.name for p in (*COMMON_ROS, *PLANT_ROS, *CONTROLLER_ROS)}
+        known = {"use_sim_time"} | {
+            p.name for p in (*COMMON_ROS, *PLANT_ROS, *OBSERVER_ROS, *CONTROLLER_ROS)
+        }
         for s in nodes_of(model):
             known |= set(specs_for(model, s))
         log: Any = node.get_logger()  # type: ignore[no-untyped-call]

@@ -30,7 +30,8 @@ Lock-step protocol (``mode: lockstep``; deterministic, equals the offline run):
    dropped). A Float64MultiArray has no stamp: the first *valid* command received
    after publishing sample k is taken as u_k (commands arriving while nothing is
    awaited are counted as ``unexpected_commands``). Invalid commands (NaN, Inf,
-   wrong length) are rejected and counted; the plant keeps waiting.
+   wrong length, or so large that the RK4 state would not be finite) are rejected
+   and counted; the plant keeps waiting.
 4. Advance x_k → x_{k+1} by RK4 holding u_k (``FJMPlant.advance(u, k)``), k += 1,
    go to 2. After sample N = duration/dt and its command, the run is done: the
    node idles (late subscribers still see its diagnostics) or, with
@@ -86,7 +87,7 @@ from ..interface import (
     fill_odometry,
 )
 from .params import PLANT_ROS, NodeConfig
-from .runner import UmsNode, diagnostic_level, print_help, run_node, wants_help
+from .runner import UmsNode, all_finite, diagnostic_level, print_help, run_node, wants_help
 
 WaitCondition = tuple[str, int, int]
 """(topic, minimum subscribers, minimum publishers)."""
@@ -179,6 +180,7 @@ class PlantNode(UmsNode):
         self._resend = float(cfg.ros["lockstep_resend"])
         self._conditions = parse_wait_for(cfg.ros["wait_for"], self.model, self.mode)
         dist = self._disturbance(run)
+        self._fjm = isinstance(scn, FJMScenario)
         qos = self.qos
         self._clock_pub = self.create_publisher(ClockMsg, TOPIC_CLOCK, qos)
         self._clock_msg = ClockMsg()
@@ -327,11 +329,27 @@ class PlantNode(UmsNode):
         self.health.samples += 1
 
     def _advance(self, u: tuple[float, ...]) -> None:
+        """RK4 x_k → x_{k+1} holding ``u``; k += 1.
+
+        Raises
+        ------
+        MessageRejected
+            ``u`` drives the state to non-finite values (e.g. a finite 1e308): the
+            state is left at x_k.
+        """
         k = self.k
-        if isinstance(self.plant, FJMPlant):
-            self.plant.advance(u[0], k)
-        else:
-            self.plant.advance(u[0], u[1], k)
+        saved = self.plant.state
+        try:
+            if isinstance(self.plant, FJMPlant):
+                self.plant.advance(u[0], k)
+            else:
+                self.plant.advance(u[0], u[1], k)
+            ok = all_finite(self.plant.state)
+        except (ArithmeticError, ValueError):
+            ok = False
+        if not ok:
+            self.plant.state = saved
+            raise MessageRejected(f"command {list(u)} drives the simulated state to non-finite")
         self.u_prev = u
         self.k = k + 1
 
@@ -354,6 +372,7 @@ class PlantNode(UmsNode):
         now = time.monotonic()
         if self._answers0:
             if now >= self._absorb_until:
+                self._answers0 = 0
                 self._step(self._u0)
             return
         if now - self._wait_since >= self._resend:
@@ -384,17 +403,27 @@ class PlantNode(UmsNode):
             if self._answers0 <= resends and now < self._absorb_until:
                 return
             u = self._u0
+            self._answers0 = 0
         self._step(u)
 
-    def _step(self, u: tuple[float, ...]) -> None:
-        """Accept u_k: advance and publish sample k+1, or finish after sample N."""
+    def _step(self, u: tuple[float, ...]) -> bool:
+        """Accept u_k: advance and publish sample k+1, or finish after sample N.
+
+        Returns False (command rejected and counted, still waiting) when ``u`` would
+        make the state non-finite.
+        """
         if self.k >= self.steps:
             self._final = u
             self._finish()
-            return
-        self._advance(u)
+            return True
+        try:
+            self._advance(u)
+        except MessageRejected as exc:
+            self.reject(self._cmd_topic, exc.reason)
+            return False
         self._publish_sample(self.k)
         self._wait_since = time.monotonic()
+        return True
 
     # ------------------------------------------------------------------ commands
 
@@ -474,7 +503,12 @@ class PlantNode(UmsNode):
         if self.k >= self.steps:
             self._finish()
             return
-        self._advance(self._held_command(now))
+        try:
+            self._advance(self._held_command(now))
+        except MessageRejected as exc:
+            self.reject(self._cmd_topic, exc.reason)
+            self._realtime_command(self._zero, None)
+            self._advance(self._zero)
 
     # ------------------------------------------------------------------ parameters
 

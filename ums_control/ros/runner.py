@@ -8,7 +8,8 @@
   SIGTERM / a node's ``exit_requested``: nodes destroyed, ``try_shutdown()``.
   Exit code 0 on a clean stop, 2 with a one-line message (no traceback) on a
   configuration error (:class:`ums_control.config.ConfigError`, an unreadable
-  ``--params-file``).
+  ``--params-file``); 1 with a stack dump if the DDS teardown hangs for more than
+  :data:`TEARDOWN_TIMEOUT` (a Fast DDS 2.14 race, see :func:`run_node`).
 * :class:`UmsNode` — the base of the plant, observer and controller nodes:
   schema parameters (:mod:`.params`), the loop QoS (reliable, keep-last
   ``qos_depth``), wall-clock timers, counted and throttled rejection of bad
@@ -20,6 +21,8 @@
 
 from __future__ import annotations
 
+import faulthandler
+import math
 import os
 import sys
 import time
@@ -37,11 +40,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.utilities import get_default_context, try_shutdown
 
 from ..config import ConfigError
-from ..interface import TOPIC_DIAGNOSTICS, period_ns
+from ..interface import TOPIC_DIAGNOSTICS, MessageRejected, period_ns
 from .params import NodeConfig, NodeParameters, RosParam, describe_parameters
 
 SPIN_TIMEOUT = 0.1
 """Timeout of every ``spin_once`` [s] (finite: see the module docstring)."""
+TEARDOWN_TIMEOUT = 15.0
+"""Longest clean-up after the spin loop [s] before the process is ended (exit code 1)."""
 EXECUTORS = ("single", "events")
 
 
@@ -224,6 +229,76 @@ class UmsNode(Node):
         self._diag_pub.publish(msg)
 
 
+RESYNC_AFTER = 10
+"""Consecutive out-of-order samples (in order among themselves) that mean a new run."""
+
+
+class SampleOrder:
+    """Order of the sample indices a node accepts (SPEC §7: stamps are sample times).
+
+    A sample is the ``first``, the ``next`` (1..``max_gap`` ahead of the last
+    accepted), a ``duplicate`` (the last one again: the plant's start-up re-send),
+    or out of order — older, or implausibly far ahead (a far-future stamp would
+    otherwise take the stream over) — and rejected. :data:`RESYNC_AFTER`
+    consecutive out-of-order samples that are consecutive among themselves are a
+    ``restart`` (the plant started a new run): the node re-synchronises.
+
+    Parameters
+    ----------
+    max_gap : int
+        Largest accepted jump ahead [samples].
+    """
+
+    def __init__(self, max_gap: int) -> None:
+        self.max_gap = int(max_gap)
+        self.last: int | None = None
+        self._streak_k: int | None = None
+        self._streak = 0
+
+    def check(self, k: int) -> str:
+        """Classify sample ``k``: ``first``, ``next``, ``duplicate`` or ``restart``.
+
+        Raises
+        ------
+        MessageRejected
+            ``k`` is older than the last accepted sample or too far ahead.
+        """
+        last = self.last
+        if last is None:
+            return "first"
+        if k == last:
+            return "duplicate"
+        if last < k <= last + self.max_gap:
+            self._streak = 0
+            return "next"
+        if self._streak_k is not None and k == self._streak_k + 1:
+            self._streak += 1
+        else:
+            self._streak = 1
+        self._streak_k = k
+        if self._streak >= RESYNC_AFTER:
+            self._streak, self._streak_k = 0, None
+            return "restart"
+        if k < last:
+            raise MessageRejected(f"sample {k} is older than sample {last}")
+        raise MessageRejected(
+            f"sample {k} is {k - last} samples ahead of sample {last} "
+            f"(more than max_sample_gap = {self.max_gap})"
+        )
+
+    def accept(self, k: int) -> None:
+        """Record ``k`` as the last accepted sample."""
+        self.last = k
+
+
+def all_finite(values: Iterable[Any]) -> bool:
+    """Every value is a finite number (scalars of a core state tuple)."""
+    try:
+        return all(math.isfinite(v) for v in values)
+    except TypeError:
+        return False
+
+
 def diagnostic_level(name: str) -> int:
     """``DiagnosticStatus`` level constant (``OK``, ``WARN``, ``ERROR``, ``STALE``) as int."""
     return int.from_bytes(getattr(DiagnosticStatus, name), "little")
@@ -315,6 +390,12 @@ def run_node(
             raise
         code = 0  # SIGINT/SIGTERM shut the context down while the node was being built
     finally:
+        # Fast DDS 2.14 can deadlock, spinning a core, in DomainParticipant::set_listener
+        # while destroying the participant when a remote participant leaves at the same
+        # moment (seen when a whole system is stopped at once). The GIL may be held
+        # there, so only faulthandler's C watchdog can end it: after TEARDOWN_TIMEOUT it
+        # dumps the stacks to stderr and exits with code 1.
+        faulthandler.dump_traceback_later(TEARDOWN_TIMEOUT, exit=True)
         if executor is not None:
             try:
                 executor.shutdown(timeout_sec=1.0)
@@ -326,6 +407,7 @@ def run_node(
             except Exception:  # pragma: no cover
                 pass
         try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
     return code
 
 
