@@ -127,7 +127,8 @@ def test_replay_reproduces_bytes_and_timing(bag: Path, domain: int, tmp_path: Pa
 
     recorded = list(read_messages(bag, ["/joint_states"]))
     n = len(recorded)
-    assert n == int(T * 1000) + 1
+    # every sample 0..N once; a start-up re-send of sample 0 (plant lockstep_resend) may add one
+    assert len({m.timestamp_ns for m in recorded}) == int(T * 1000) + 1
     proc, out = _probe(tmp_path, "/joint_states", n)
     res = replay_bag(bag, rate=1.0, topics=["joint_states"], wait_for=["/joint_states"], delay=0.3)
     data = _finish(proc, out)
@@ -152,7 +153,7 @@ def test_replay_reproduces_bytes_and_timing(bag: Path, domain: int, tmp_path: Pa
 def test_replay_rate_namespace_and_clock(bag: Path, domain: int, tmp_path: Path) -> None:
     from ums_control.replay import replay_bag
 
-    n = int(T * 1000) + 1
+    n = len(list(read_messages(bag, ["/joint_states"])))  # N + 1 (+ a start-up re-send)
     proc, out = _probe(tmp_path, "/other/joint_states", n, clock="/other/clock")
     t0 = time.monotonic()
     res = replay_bag(

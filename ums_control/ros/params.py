@@ -110,7 +110,7 @@ PLANT_ROS: tuple[RosParam, ...] = (
              "0 waits forever", minimum=0.0),
     RosParam("wait_settle", 0.25,
              "delay between the start conditions being met and sample 0 [s]", minimum=0.0),
-    RosParam("lockstep_resend", 1.0,
+    RosParam("lockstep_resend", 3.0,
              "lockstep: re-publish sample 0 when its command has not come for this long [s] "
              "(startup handshake); 0 disables", minimum=0.0),
 )  # fmt: skip
