@@ -36,13 +36,13 @@ pytest: $(STAMP)
 test: lint typecheck pytest
 
 demo: $(STAMP)
-	$(VENV)/bin/ums-control demo fjm --out $(OUT)
+	$(PY) -m ums_control.cli demo fjm --out $(OUT)
 
 demo-usv: $(STAMP)
-	$(VENV)/bin/ums-control demo usv --out out/demo-usv
+	$(PY) -m ums_control.cli demo usv --out out/demo-usv
 
 bench: $(STAMP)
-	$(VENV)/bin/ums-control benchmark
+	$(PY) -m ums_control.cli benchmark
 
 clean:
 	rm -rf build install log out .mypy_cache .ruff_cache .pytest_cache

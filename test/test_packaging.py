@@ -190,7 +190,12 @@ def pip_prefix(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """
     root = tmp_path_factory.mktemp("pip")
     src = _snapshot(root / "src")
-    cmd = [sys.executable, "-m", "pip", "install", "--no-deps", "--prefix", root / "prefix"]
+    # --ignore-installed: without it pip uninstalls the venv's own (editable) ums_control
+    # before installing into the prefix, which would break the console scripts of `make`.
+    cmd = [
+        sys.executable, "-m", "pip", "install", "--no-deps", "--ignore-installed",
+        "--prefix", root / "prefix",
+    ]  # fmt: skip
     if _can_build_without_isolation():
         cmd.append("--no-build-isolation")
     p = _run([*cmd, src], timeout=600, cwd=root, env=_clean_env(PIP_NO_INPUT="1"))
