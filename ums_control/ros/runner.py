@@ -176,8 +176,17 @@ class UmsNode(Node):
         """Apply a new configuration (override; called after an accepted ``param set``)."""
 
     def wall_timer(self, period: float, callback: Callable[[], None]) -> Any:
-        """A timer on the steady clock: fires even while sim time is paused."""
-        return self.create_timer(period, callback, clock=self._steady)
+        """A timer on the steady clock: fires even while sim time is paused.
+
+        The callback is skipped once the context is shutting down (SIGINT/SIGTERM), so a
+        timer that fires during shutdown does not publish on an invalid context.
+        """
+
+        def guarded() -> None:
+            if self.context.ok():
+                callback()
+
+        return self.create_timer(period, guarded, clock=self._steady)
 
     def reject(self, what: str, reason: str) -> None:
         """Count a rejected message and warn (throttled to one line per second)."""
