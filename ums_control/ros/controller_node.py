@@ -66,7 +66,7 @@ from ..interface import (
     usv_status_values,
 )
 from .params import CONTROLLER_ROS, NodeConfig
-from .runner import SampleOrder, UmsNode, diagnostic_level, print_help, run_node, wants_help
+from .runner import SampleOrder, UmsNode, diagnostic_level, node_main
 
 
 class ControllerNode(UmsNode):
@@ -325,11 +325,9 @@ SUMMARY = (
 
 def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run ums_control controller_node --ros-args --params-file SCENARIO.yaml``."""
-    argv = list(sys.argv if args is None else args)
-    if wants_help(argv):
-        print_help("controller_node", "controller", SUMMARY, CONTROLLER_ROS)
-        return 0
-    return run_node(ControllerNode, argv, prog="controller_node")
+    return node_main(
+        ControllerNode, "controller_node", "controller", SUMMARY, CONTROLLER_ROS, args
+    )
 
 
 if __name__ == "__main__":

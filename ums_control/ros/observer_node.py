@@ -46,9 +46,7 @@ from .runner import (
     UmsNode,
     all_finite,
     diagnostic_level,
-    print_help,
-    run_node,
-    wants_help,
+    node_main,
 )
 
 
@@ -194,11 +192,7 @@ SUMMARY = (
 
 def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run ums_control observer_node --ros-args --params-file SCENARIO.yaml``."""
-    argv = list(sys.argv if args is None else args)
-    if wants_help(argv):
-        print_help("observer_node", "observer", SUMMARY, OBSERVER_ROS)
-        return 0
-    return run_node(ObserverNode, argv, prog="observer_node")
+    return node_main(ObserverNode, "observer_node", "observer", SUMMARY, OBSERVER_ROS, args)
 
 
 if __name__ == "__main__":

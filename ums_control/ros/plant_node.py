@@ -87,7 +87,7 @@ from ..interface import (
     fill_odometry,
 )
 from .params import PLANT_ROS, NodeConfig
-from .runner import UmsNode, all_finite, diagnostic_level, print_help, run_node, wants_help
+from .runner import UmsNode, all_finite, diagnostic_level, node_main
 
 WaitCondition = tuple[str, int, int]
 """(topic, minimum subscribers, minimum publishers)."""
@@ -565,11 +565,7 @@ SUMMARY = (
 
 def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run ums_control plant_node --ros-args --params-file SCENARIO.yaml``."""
-    argv = list(sys.argv if args is None else args)
-    if wants_help(argv):
-        print_help("plant_node", "plant", SUMMARY, PLANT_ROS)
-        return 0
-    return run_node(PlantNode, argv, prog="plant_node")
+    return node_main(PlantNode, "plant_node", "plant", SUMMARY, PLANT_ROS, args)
 
 
 if __name__ == "__main__":

@@ -482,3 +482,19 @@ def compose_main(args: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(compose_main())
+
+
+def node_main(
+    factory: Callable[[], Node],
+    prog: str,
+    section: str,
+    summary: str,
+    ros_params: Sequence[RosParam],
+    args: Sequence[str] | None = None,
+) -> int:
+    """The ``main()`` of a node executable: ``--help``, else :func:`run_node`."""
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print_help(prog, section, summary, ros_params)
+        return 0
+    return run_node(factory, argv, prog=prog)

@@ -1,0 +1,542 @@
+"""ROS 2 figures of ``ums-control benchmark`` (printed by the caller, never asserted).
+
+:func:`ros_benchmarks` measures, in one run, each in its own ``ROS_DOMAIN_ID``
+(150–199, localhost discovery) and with every child process killed afterwards:
+
+1. **Lock-step pipeline against a bare rclpy ring.** The three-process
+   ``fjm_pbsmo_pbhsmc`` system through :func:`ums_control.launcher.run_system`
+   (lock-step, EventsExecutor); its rate is the growth of the recorder's
+   ``/joint_states`` count between the first and the last status-file observation
+   that changed (so start-up and shutdown are excluded). The floor is a ring of
+   three bare rclpy processes with the same message types and sizes
+   (JointState → JointState → Float64MultiArray → back, one message in flight, no
+   control mathematics), round trips per second over a fixed wall window, with the
+   EventsExecutor and with the SingleThreadedExecutor.
+2. **Real time at 1 kHz** (``mode="realtime"``): achieved rate (status-file count
+   growth over wall time, the plant's own ``samples`` over its ``/diagnostics``
+   stamps, and bag samples over the simulated duration), the measurement-to-command
+   latency seen by a separate probe process (for each ``joint_states``, the receive
+   time of the first ``effort_controller/commands`` after it minus its own receive
+   time, both ``time.perf_counter_ns`` in the probe; commands with no new
+   measurement before them — the controller's watchdog zeros, duplicates — are
+   counted as unpaired), the plant's, observer's and controller's last
+   ``/diagnostics`` counters from the bag, CPU per node (psutil, over the running
+   part) and peak RSS (``VmHWM``) per node. The probe is one more subscriber of the
+   two topics, so it adds a little load to the system it measures.
+3. **Composed mode**: plant, observer and controller in one process
+   (:func:`ums_control.ros.runner.compose`, EventsExecutor, lock-step), samples per
+   second of the loop from the plant's start to its end, and simulated seconds per
+   wall second.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+SCENARIO = "fjm_pbsmo_pbhsmc"
+DOMAIN_RANGE = (150, 199)
+
+# --------------------------------------------------------------------------- scripts
+
+_RING = r"""
+import json, sys, time
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, DurabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+role, kind, window, life = sys.argv[1], sys.argv[2], float(sys.argv[3]), float(sys.argv[4])
+rclpy.init()
+node = rclpy.create_node("ring_" + role)
+qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                 depth=10, durability=DurabilityPolicy.VOLATILE)
+if kind == "events":
+    from rclpy.experimental import EventsExecutor
+    ex = EventsExecutor()
+else:
+    from rclpy.executors import SingleThreadedExecutor
+    ex = SingleThreadedExecutor()
+names = ["motor", "link"]
+state = {"seq": 0, "n": 0, "t0": None, "sent": 0.0, "done": False}
+
+if role == "a":
+    pub = node.create_publisher(JointState, "ring/joint_states", qos)
+    msg = JointState()
+    msg.name = names
+
+    def send():
+        s = state["seq"]
+        msg.header.stamp.sec = s // 1000
+        msg.header.stamp.nanosec = (s % 1000) * 1000000
+        msg.position = [0.1 * s, 0.2]
+        msg.effort = [0.3, 0.0]
+        state["sent"] = time.monotonic()
+        pub.publish(msg)
+
+    def on_cmd(m):
+        if int(m.data[0]) != state["seq"] or state["done"]:
+            return
+        now = time.monotonic()
+        if state["t0"] is None:
+            state["t0"] = now
+        else:
+            state["n"] += 1
+        if now - state["t0"] >= window:
+            state["done"] = True
+            state["t1"] = now
+            return
+        state["seq"] += 1
+        send()
+
+    sub = node.create_subscription(Float64MultiArray, "ring/commands", on_cmd, qos)
+elif role == "b":
+    pub = node.create_publisher(JointState, "ring/estimate", qos)
+    out = JointState()
+    out.name = names
+
+    def on_js(m):
+        out.header.stamp = m.header.stamp
+        out.position = [m.position[0], m.position[1]]
+        out.velocity = [0.0, 0.0]
+        pub.publish(out)
+
+    sub = node.create_subscription(JointState, "ring/joint_states", on_js, qos)
+else:
+    pub = node.create_publisher(Float64MultiArray, "ring/commands", qos)
+    out = Float64MultiArray()
+
+    def on_est(m):
+        out.data = [float(m.header.stamp.sec * 1000 + m.header.stamp.nanosec // 1000000)]
+        pub.publish(out)
+
+    sub = node.create_subscription(JointState, "ring/estimate", on_est, qos)
+
+ex.add_node(node)
+start = time.monotonic()
+ready = None
+while time.monotonic() - start < life:
+    ex.spin_once(timeout_sec=0.05)
+    if role != "a":
+        continue
+    if state["done"]:
+        break
+    now = time.monotonic()
+    if ready is None:
+        if pub.get_subscription_count() >= 1 and sub.get_publisher_count() >= 1:
+            ready = now
+        continue
+    if state["t0"] is None and now - ready > 1.0 and now - state["sent"] > 1.0:
+        state["seq"] += 1  # first message (or a lost one during discovery): a new seq
+        send()
+if role == "a":
+    t1 = state.get("t1")
+    secs = (t1 - state["t0"]) if (t1 is not None and state["t0"] is not None) else 0.0
+    print(json.dumps({"round_trips": state["n"], "seconds": secs}), flush=True)
+"""
+
+_PROBE = r"""
+import json, os, sys, time
+import numpy as np
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, DurabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+stop_file, out_file, life = sys.argv[1], sys.argv[2], float(sys.argv[3])
+rclpy.init()
+node = rclpy.create_node("bench_probe")
+qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                 depth=100, durability=DurabilityPolicy.VOLATILE)
+from rclpy.experimental import EventsExecutor
+ex = EventsExecutor()
+clock = time.perf_counter_ns
+last = {"meas": None}
+lat = []
+counts = {"meas": 0, "cmd": 0, "cmd_unpaired": 0}
+
+def on_meas(m):
+    last["meas"] = clock()
+    counts["meas"] += 1
+
+def on_cmd(m):
+    t = clock()
+    counts["cmd"] += 1
+    if last["meas"] is None:  # no measurement since the last paired command
+        counts["cmd_unpaired"] += 1
+        return
+    lat.append(t - last["meas"])
+    last["meas"] = None
+
+node.create_subscription(JointState, "joint_states", on_meas, qos)
+node.create_subscription(Float64MultiArray, "effort_controller/commands", on_cmd, qos)
+ex.add_node(node)
+start = time.monotonic()
+with open(out_file + ".ready", "w") as f:
+    f.write("1")
+while time.monotonic() - start < life and not os.path.exists(stop_file):
+    ex.spin_once(timeout_sec=0.05)
+a = np.asarray(lat, dtype=float) / 1e3
+res = dict(counts)
+if a.size:
+    res.update(p50_us=float(np.percentile(a, 50)), p99_us=float(np.percentile(a, 99)),
+               max_us=float(a.max()), n=int(a.size))
+with open(out_file, "w") as f:
+    json.dump(res, f)
+"""
+
+_COMPOSED = r"""
+import json, sys, time
+import rclpy
+from ums_control.ros.runner import compose, make_executor
+
+params, kind, life = sys.argv[1], sys.argv[2], float(sys.argv[3])
+rclpy.init(args=["--ros-args", "--params-file", params])
+nodes = compose()
+ex = make_executor(kind)
+for n in nodes:
+    ex.add_node(n)
+plant = nodes[0]
+t0 = None
+t_end = None
+start = time.monotonic()
+while time.monotonic() - start < life:
+    ex.spin_once(timeout_sec=0.05)
+    if t0 is None and plant.started:
+        t0 = time.perf_counter()
+    if plant.done or plant.exit_requested:
+        t_end = time.perf_counter()
+        break
+res = {"samples": int(plant.health.samples), "k": int(plant.k), "dt": float(plant.dt),
+       "done": bool(plant.done)}
+if t0 is not None and t_end is not None:
+    res["loop_wall_s"] = t_end - t0
+print(json.dumps(res), flush=True)
+for n in nodes:
+    n.destroy_node()
+"""
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _domains(n: int) -> list[int]:
+    """``n`` distinct ROS_DOMAIN_IDs in :data:`DOMAIN_RANGE` that look unused."""
+    from ..launcher import domain_in_use
+
+    ids = list(range(DOMAIN_RANGE[0], DOMAIN_RANGE[1] + 1))
+    random.shuffle(ids)
+    free = [d for d in ids if not domain_in_use(d)]
+    out = (free + [d for d in ids if d not in free])[:n]
+    return out
+
+
+def _env(domain_id: int) -> dict[str, str]:
+    from ..launcher import child_env
+
+    return child_env(domain_id)
+
+
+def _kill(procs: list[subprocess.Popen[Any]]) -> None:
+    for p in procs:
+        if p.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                p.kill()
+    for p in procs:
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            p.wait(timeout=5.0)
+
+
+def _last_json(text: str) -> dict[str, Any]:
+    for line in reversed(text.strip().splitlines()):
+        line = line.strip()
+        if line.startswith("{"):
+            return dict(json.loads(line))
+    raise RuntimeError(f"no result from the child process: {text[-300:]!r}")
+
+
+def _ring(kind: str, window: float, domain_id: int) -> float:
+    """Round trips per second of the bare three-process ring."""
+    env = _env(domain_id)
+    life = window + 40.0
+    procs: list[subprocess.Popen[Any]] = []
+    try:
+        for role in ("c", "b"):
+            procs.append(
+                subprocess.Popen(
+                    [sys.executable, "-c", _RING, role, kind, str(window), str(life)],
+                    env=env,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
+            )
+        a = subprocess.Popen(
+            [sys.executable, "-c", _RING, "a", kind, str(window), str(life)],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        procs.append(a)
+        out, err = a.communicate(timeout=life + 10.0)
+        res = _last_json(out + "\n" + err)
+        if res["seconds"] <= 0.0:
+            raise RuntimeError("the ring never closed (no round trip)")
+        return float(res["round_trips"]) / float(res["seconds"])
+    finally:
+        _kill(procs)
+
+
+class _Poll:
+    """``on_poll`` of :func:`run_system`: count growth over wall time, CPU and RSS."""
+
+    def __init__(self, watch_procs: bool) -> None:
+        self.first: tuple[float, int] | None = None
+        self.last: tuple[float, int] | None = None
+        self.watch = watch_procs
+        self.cpu: dict[str, list[tuple[float, float]]] = {}
+        self.hwm: dict[str, int] = {}
+        self._ps: dict[int, Any] = {}
+
+    def __call__(self, st: dict[str, Any]) -> None:
+        now = time.monotonic()
+        counts = st.get("counts", {})
+        n = int(counts.get("/joint_states", counts.get("joint_states", 0)))
+        if n > 0:
+            if self.first is None:
+                self.first = (now, n)
+            if self.last is None or n != self.last[1]:
+                self.last = (now, n)
+        if self.watch and n > 0:
+            self._sample(dict(st.get("pids", {})), now)
+
+    def _sample(self, pids: dict[str, int], now: float) -> None:
+        import psutil
+
+        for name, pid in pids.items():
+            try:
+                p = self._ps.get(pid)
+                if p is None:
+                    p = self._ps[pid] = psutil.Process(pid)
+                t = p.cpu_times()
+                self.cpu.setdefault(name, [])
+                series = self.cpu[name]
+                if len(series) < 2:
+                    series.append((now, t.user + t.system))
+                else:
+                    series[1] = (now, t.user + t.system)
+                for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+                    if line.startswith("VmHWM:"):
+                        kb = int(line.split()[1])
+                        self.hwm[name] = max(self.hwm.get(name, 0), kb)
+                        break
+            except (psutil.Error, OSError, ValueError):
+                continue
+
+    def rate(self) -> float | None:
+        if self.first is None or self.last is None or self.last[0] <= self.first[0]:
+            return None
+        return (self.last[1] - self.first[1]) / (self.last[0] - self.first[0])
+
+
+def _run(mode: str, duration: float, domain_id: int, work: Path, poll: _Poll) -> Any:
+    from ..launcher import run_system
+
+    res = run_system(
+        SCENARIO,
+        mode=mode,
+        duration=duration,
+        bag=work / f"bag_{mode}",
+        domain_id=domain_id,
+        progress=False,
+        verbose=False,
+        wall_timeout=duration * 20.0 + 90.0 if mode == "lockstep" else duration + 60.0,
+        on_poll=poll,
+    )
+    if res.exit_code != 0:
+        raise RuntimeError(f"run_system({mode}) failed: {res.message}")
+    return res
+
+
+def _bag_samples(res: Any) -> int:
+    c = res.counts
+    return int(c.get("/joint_states", c.get("joint_states", 0)))
+
+
+def _plant_diagnostics(bag: Path) -> tuple[dict[str, dict[str, str]], float | None]:
+    """The last ``/diagnostics`` key/values of every node in the bag, and the plant's rate.
+
+    The rate is the growth of the plant's ``samples`` over its diagnostics' header
+    stamps (wall time in realtime), first to last message in state ``running``.
+    """
+    from ..bagio import read_messages
+
+    last: dict[str, dict[str, str]] = {}
+    running: list[tuple[float, int]] = []
+    for m in read_messages(bag, topics=["/diagnostics"]):
+        d = m.decode()
+        stamp = float(d.header.stamp.sec) + 1e-9 * float(d.header.stamp.nanosec)
+        for s in d.status:
+            name = str(s.name).rsplit("/", 1)[-1]
+            vals = {str(kv.key): str(kv.value) for kv in s.values}
+            last[name] = vals
+            if name == "plant" and vals.get("state") == "running" and "samples" in vals:
+                running.append((stamp, int(vals["samples"])))
+    rate = None
+    if len(running) >= 2 and running[-1][0] > running[0][0]:
+        rate = (running[-1][1] - running[0][1]) / (running[-1][0] - running[0][0])
+    return last, rate
+
+
+# --------------------------------------------------------------------------- sections
+
+
+def _lockstep(out: dict[str, Any], quick: bool, doms: list[int], work: Path) -> None:
+    window = 3.0 if quick else 5.0
+    floors: dict[str, float] = {}
+    for kind, dom in (("events", doms[0]), ("single", doms[1])):
+        try:
+            floors[kind] = _ring(kind, window, dom)
+            out[f"ring_floor_{kind}_round_trips_per_s"] = round(floors[kind], 1)
+        except Exception as exc:  # noqa: BLE001
+            out[f"ring_floor_{kind}_error"] = str(exc)[:200]
+    duration = 3.0 if quick else 10.0
+    try:
+        poll = _Poll(False)
+        t0 = time.monotonic()
+        res = _run("lockstep", duration, doms[2], work, poll)
+        rate = poll.rate()
+        out["lockstep_pipeline_bag_samples"] = _bag_samples(res)
+        out["lockstep_pipeline_total_wall_s"] = round(time.monotonic() - t0, 2)
+        if rate is not None:
+            out["lockstep_pipeline_samples_per_s_recorder_count_over_wall"] = round(rate, 1)
+            if "events" in floors:
+                out["lockstep_pipeline_over_ring_floor_events"] = round(rate / floors["events"], 3)
+    except Exception as exc:  # noqa: BLE001
+        out["lockstep_pipeline_error"] = str(exc)[:300]
+
+
+def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
+    duration = 10.0 if quick else 60.0
+    stop = work / "probe.stop"
+    res_file = work / "probe.json"
+    probe = subprocess.Popen(
+        [sys.executable, "-c", _PROBE, str(stop), str(res_file), str(duration + 120.0)],
+        env=_env(dom),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + 30.0
+        while not Path(str(res_file) + ".ready").exists() and time.monotonic() < deadline:
+            if probe.poll() is not None:
+                break
+            time.sleep(0.05)
+        poll = _Poll(True)
+        res = _run("realtime", duration, dom, work, poll)
+        n = _bag_samples(res)
+        out["realtime_1kHz_duration_s"] = duration
+        out["realtime_bag_samples"] = n
+        out["realtime_bag_samples_expected"] = int(round(duration * 1000.0)) + 1
+        out["realtime_bag_samples_over_duration_per_s"] = round(n / duration, 1)
+        rate = poll.rate()
+        if rate is not None:
+            out["realtime_samples_per_s_recorder_count_over_wall"] = round(rate, 1)
+        for name, series in sorted(poll.cpu.items()):
+            if len(series) == 2 and series[1][0] > series[0][0]:
+                pct = (series[1][1] - series[0][1]) / (series[1][0] - series[0][0]) * 100.0
+                out[f"realtime_cpu_percent_{name}"] = round(pct, 1)
+        for name, kb in sorted(poll.hwm.items()):
+            out[f"realtime_peak_rss_MiB_{name}"] = round(kb / 1024.0, 1)
+        try:
+            diag, plant_rate = _plant_diagnostics(res.bag)
+            if plant_rate is not None:
+                out["realtime_plant_samples_per_s_diag_samples_over_stamps"] = round(plant_rate, 1)
+            for node in ("plant", "observer", "controller"):
+                vals = diag.get(node, {})
+                for key in ("deadline_misses", "late_commands", "command_timeouts", "rejected"):
+                    if key in vals:
+                        out[f"realtime_diag_{node}_{key}"] = int(float(vals[key]))
+        except Exception as exc:  # noqa: BLE001
+            out["realtime_diagnostics_error"] = str(exc)[:200]
+    except Exception as exc:  # noqa: BLE001
+        out["realtime_error"] = str(exc)[:300]
+    finally:
+        stop.write_text("1")
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            probe.wait(timeout=10.0)
+        _kill([probe])
+    try:
+        lat = json.loads(res_file.read_text())
+        for key in ("p50_us", "p99_us", "max_us"):
+            if key in lat:
+                out[f"realtime_meas_to_cmd_latency_{key}"] = round(float(lat[key]), 1)
+        out["realtime_probe_commands_seen"] = int(lat.get("cmd", 0))
+        out["realtime_probe_commands_unpaired"] = int(lat.get("cmd_unpaired", 0))
+        out["realtime_probe_measurements_seen"] = int(lat.get("meas", 0))
+    except (OSError, ValueError) as exc:
+        out["realtime_probe_error"] = str(exc)[:200]
+
+
+def _composed(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
+    from ..system import prepare_run
+
+    duration = 3.0 if quick else 10.0
+    cdir = work / "composed"
+    cdir.mkdir()
+    proc: subprocess.Popen[str] | None = None
+    try:
+        plan = prepare_run(
+            SCENARIO, cdir, mode="lockstep", duration=duration, recorder=False, executor="events"
+        )
+        life = duration * 20.0 + 60.0
+        proc = subprocess.Popen(
+            [sys.executable, "-c", _COMPOSED, str(plan.params_file), "events", str(life)],
+            env=_env(dom),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        o, e = proc.communicate(timeout=life + 20.0)
+        res = _last_json(o + "\n" + e)
+        if "loop_wall_s" not in res or res["loop_wall_s"] <= 0:
+            raise RuntimeError(f"composed run did not finish: {res}")
+        wall = float(res["loop_wall_s"])
+        sim = int(res["k"]) * float(res["dt"])
+        out["composed_samples"] = int(res["samples"])
+        out["composed_samples_per_s_plant_start_to_done"] = round(int(res["samples"]) / wall, 1)
+        out["composed_sim_s_per_wall_s"] = round(sim / wall, 2)
+    except Exception as exc:  # noqa: BLE001
+        out["composed_error"] = str(exc)[:300]
+    finally:
+        if proc is not None:
+            _kill([proc])
+
+
+def ros_benchmarks(quick: bool = False) -> dict[str, float | int | str]:
+    """ROS 2 figures (module docstring); failures become ``*_error`` entries."""
+    out: dict[str, Any] = {
+        "ros_scenario": SCENARIO,
+        "ros_loadavg_1min_at_start": round(os.getloadavg()[0], 2),
+    }
+    work = Path(tempfile.mkdtemp(prefix="ums_ros_bench_"))
+    try:
+        doms = _domains(5)
+        _lockstep(out, quick, doms[:3], work)
+        _realtime(out, quick, doms[3], work)
+        _composed(out, quick, doms[4], work)
+        out["ros_loadavg_1min_at_end"] = round(os.getloadavg()[0], 2)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in out.items()}
