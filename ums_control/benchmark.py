@@ -68,13 +68,15 @@ def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
     seeds = 100 if quick else 1000
     duration = 20.0 if quick else 100.0
     usv = load_scenario("usv_pbhsmc").scenario
-    for workers in (1, 2):
-        t0 = time.perf_counter()
-        mc = monte_carlo(
-            usv, range(seeds), duration=duration, workers=workers, chunk=500, progress=progress
-        )
-        dt = time.perf_counter() - t0
-        out[f"usv_mc_{seeds}seeds_{duration:g}s_workers{workers}_s"] = round(dt, 1)
+    # chunk 250: ~4 GB per worker process for 100 s at 1 kHz (chunk 500 with 2 workers was
+    # killed by the OOM killer on a 24 GB machine shared with a test run).
+    workers = 2
+    t0 = time.perf_counter()
+    mc = monte_carlo(
+        usv, range(seeds), duration=duration, workers=workers, chunk=250, progress=progress
+    )
+    dt = time.perf_counter() - t0
+    out[f"usv_mc_{seeds}seeds_{duration:g}s_workers{workers}_s"] = round(dt, 1)
     pe = mc.summary()["position_error_final"]
     out["usv_mc_position_error_final_mean_m"] = round(pe["mean"], 4)
     out["usv_mc_position_error_final_max_m"] = round(pe["max"], 4)
