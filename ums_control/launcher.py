@@ -64,6 +64,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+from . import interface as itf
 from . import system
 from .config import ConfigError, load_scenario
 
@@ -602,6 +603,12 @@ def run_system(
     if not bag_ok:
         result.exit_code = EXIT_FAILED
         result.message += "; no readable bag was written"
+    elif result.exit_code == EXIT_OK:
+        gap = _missing_samples(result.bag, sf.model, sf.scenario.run.dt, result.counts)
+        if gap is not None:
+            result.exit_code = EXIT_FAILED
+            result.failed_node = "recorder"
+            result.message += f"; {gap}"
 
     if result.exit_code == EXIT_OK and json_path is not None:
         from .bag_signals import signals_from_bag
@@ -634,6 +641,36 @@ def run_system(
     if result.log_dir is not None:
         say(f"node logs: {result.log_dir}")
     return result
+
+
+def _missing_samples(bag: Path, model: str, dt: float, counts: Mapping[str, int]) -> str | None:
+    """Compare the bag's measurement samples with what the plant published.
+
+    The plant publishes every sample index 0..n−1 (log time = sample time), so a
+    sample index missing below the last recorded one was published but not recorded
+    (a recorder that fell behind, e.g. in real time). Returns a message, or None.
+    """
+    from .bagio import BagError, read_messages
+
+    topic = itf.TOPIC_JOINT_STATES if model == "fjm" else itf.TOPIC_ODOM
+    names = [k for k in counts if k == "/" + topic or k.endswith("/" + topic)]
+    if len(names) != 1:
+        return None
+    try:
+        stamps = {m.timestamp_ns for m in read_messages(bag, names)}
+    except BagError:
+        return None
+    if not stamps:
+        return None
+    dt_ns = round(dt * 1e9)
+    expected = round(max(stamps) / dt_ns) + 1
+    missing = expected - len(stamps)
+    if missing <= 0:
+        return None
+    return (
+        f"the bag misses {missing} of the {expected} {topic} samples the plant published "
+        "(the recorder fell behind)"
+    )
 
 
 def _signal(p: NodeProcess, sig: int) -> None:
