@@ -27,13 +27,13 @@ import struct
 import subprocess
 import sys
 import tempfile
-import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from _procs import message_lines, run_many
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -43,31 +43,9 @@ from ums_control.bagio import BagError, BagWriter
 from ums_control.config import load_scenario, scenario_parameters
 from ums_control.core.simulate import SimResult, simulate
 
-REPO = Path(__file__).resolve().parents[1]
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="ums_bad_bags_roslog_")
 MAGIC = b"\x89MCAP0\r\n"
-_DOMAINS = itertools.count()
-
-
-def _domain_id() -> int:
-    """A fresh ROS_DOMAIN_ID for each process this test process starts."""
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:]
-    n = int(worker) if worker.isdigit() else 0
-    return 100 + (os.getpid() * 19 + n * 47 + next(_DOMAINS) * 3) % 132
-
-
-def child_env(tmp: Path) -> dict[str, str]:
-    env = dict(os.environ)
-    env.update(
-        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-        ROS_DOMAIN_ID=str(_domain_id()),
-        ROS_LOG_DIR=str(tmp / "ros_log"),
-        PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")])),
-        MPLBACKEND="Agg",
-        PYTHONUNBUFFERED="1",
-    )
-    return env
 
 
 # --------------------------------------------------------------------------- a valid bag
@@ -319,38 +297,6 @@ def test_report_raises_one_line_error(
     check_error(info.value, bag)
 
 
-def _run_many(
-    cmds: Mapping[str, list[str]], tmp: Path, timeout: float = 60.0
-) -> dict[str, subprocess.CompletedProcess[str]]:
-    procs = {}
-    for name, cmd in cmds.items():
-        (tmp / name).mkdir(parents=True, exist_ok=True)
-        procs[name] = subprocess.Popen(
-            cmd,
-            cwd=REPO,
-            env=child_env(tmp / name),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-    out = {}
-    deadline = time.monotonic() + timeout
-    for name, p in procs.items():
-        try:
-            so, se = p.communicate(timeout=max(1.0, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            p.kill()
-            so, se = p.communicate()
-            se += "\n<killed: timeout>"
-        out[name] = subprocess.CompletedProcess(p.args, p.returncode, so, se)
-    return out
-
-
-def _message_lines(stderr: str) -> list[str]:
-    """stderr without ROS log lines (``[INFO] [...]``) and blank lines."""
-    return [ln for ln in stderr.splitlines() if ln.strip() and not ln.startswith("[")]
-
-
 def _problems(res: subprocess.CompletedProcess[str], bag: Path, code: int | None) -> list[str]:
     problems = []
     if "Traceback" in res.stderr:
@@ -359,7 +305,7 @@ def _problems(res: subprocess.CompletedProcess[str], bag: Path, code: int | None
         problems.append(f"exit {res.returncode} (expected {code})")
     if code is None and res.returncode in (0, None):
         problems.append(f"exit {res.returncode} (expected non-zero)")
-    lines = _message_lines(res.stderr)
+    lines = message_lines(res.stderr)
     if len(lines) != 1 or "error" not in lines[0]:
         problems.append(f"not one error line: {lines[-3:]!r}")
     elif str(bag) not in lines[0]:
@@ -392,11 +338,11 @@ def test_cli_report_exits_2_with_one_line(damaged: dict[str, Path], bag_root: Pa
         ]
         for case in CLI_REPORT_CASES
     }
-    results = _run_many(cmds, bag_root / "procs-report")
+    results = run_many(cmds, bag_root / "procs-report")
     failures = []
     for case, res in results.items():
         problems = _problems(res, damaged[case], 2)
-        if not problems and not _message_lines(res.stderr)[0].startswith("error: "):
+        if not problems and not message_lines(res.stderr)[0].startswith("error: "):
             problems.append("the line does not start with 'error: '")
         if problems:
             failures.append(f"{case}: {'; '.join(problems)}")
@@ -443,7 +389,7 @@ def test_cli_replay_of_a_damaged_bag_fails_cleanly(
         ]
         for case in REPLAY_CASES
     }
-    results = _run_many(cmds, bag_root / "procs-replay")
+    results = run_many(cmds, bag_root / "procs-replay")
     failures = []
     for case, res in results.items():
         problems = _problems(res, damaged[case], None)

@@ -23,23 +23,22 @@ import itertools
 import math
 import os
 import re
-import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 import yaml
+from _procs import REPO, message_lines, run_many
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 from ums_control import interface as itf
 from ums_control.config import ConfigError, load_scenario
 
-REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config"
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="ums_fuzz_config_roslog_")
@@ -48,27 +47,6 @@ BASE = {
     "fjm": yaml.safe_load((CONFIG / "fjm_pbsmo_pbhsmc.yaml").read_text(encoding="utf-8")),
     "usv": yaml.safe_load((CONFIG / "usv_pbhsmc.yaml").read_text(encoding="utf-8")),
 }
-_DOMAINS = itertools.count()
-
-
-def _domain_id() -> int:
-    """A fresh ROS_DOMAIN_ID for each process this test process starts."""
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:]
-    n = int(worker) if worker.isdigit() else 0
-    return 100 + (os.getpid() * 11 + n * 41 + next(_DOMAINS) * 5) % 132
-
-
-def child_env(tmp: Path) -> dict[str, str]:
-    env = dict(os.environ)
-    env.update(
-        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-        ROS_DOMAIN_ID=str(_domain_id()),
-        ROS_LOG_DIR=str(tmp / "ros_log"),
-        PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")])),
-        MPLBACKEND="Agg",
-        PYTHONUNBUFFERED="1",
-    )
-    return env
 
 
 def _sec(doc: dict[str, Any], name: str) -> dict[str, Any]:
@@ -317,39 +295,6 @@ def test_accepted_scenarios_are_runnable(tmp_path: Path, case: str, fn: Any, key
 # --------------------------------------------------------------------------- processes
 
 
-def _run_many(
-    cmds: Mapping[str, list[str]], tmp: Path, timeout: float = 60.0
-) -> dict[str, subprocess.CompletedProcess[str]]:
-    """Run the commands concurrently (each with its own domain id and log dir)."""
-    procs = {}
-    for name, cmd in cmds.items():
-        (tmp / name).mkdir(parents=True, exist_ok=True)
-        procs[name] = subprocess.Popen(
-            cmd,
-            cwd=REPO,
-            env=child_env(tmp / name),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-    out = {}
-    deadline = time.monotonic() + timeout
-    for name, p in procs.items():
-        try:
-            so, se = p.communicate(timeout=max(1.0, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            p.kill()
-            so, se = p.communicate()
-            se += "\n<killed: timeout>"
-        out[name] = subprocess.CompletedProcess(p.args, p.returncode, so, se)
-    return out
-
-
-def _message_lines(stderr: str) -> list[str]:
-    """stderr without ROS log lines (``[INFO] [...]`` etc.) and blank lines."""
-    return [ln for ln in stderr.splitlines() if ln.strip() and not ln.startswith("[")]
-
-
 CLI_CASES = [
     "missing-model",
     "string-gain",
@@ -372,12 +317,12 @@ def test_cli_simulate_bad_files_exit_2_with_one_line(tmp_path: Path) -> None:
         for name, f in files.items()
     }
     cmds["huge-duration"] = [sys.executable, "-m", "ums_control.cli", "simulate", str(dur), "-q"]
-    results = _run_many(cmds, tmp_path / "procs")
+    results = run_many(cmds, tmp_path / "procs")
     failures = []
     for name, res in results.items():
         key = cases[name][2] if name in cases else "duration"
         path = files.get(name, dur)
-        lines = _message_lines(res.stderr)
+        lines = message_lines(res.stderr)
         problems = []
         if res.returncode != 2:
             problems.append(f"exit {res.returncode}")
@@ -447,7 +392,7 @@ def test_nodes_refuse_bad_params_files(tmp_path: Path) -> None:
             "--params-file",
             str(f),
         ]
-    results = _run_many(cmds, tmp_path / "procs", timeout=45.0)
+    results = run_many(cmds, tmp_path / "procs", timeout=45.0)
     failures = []
     for name, _, _, key, rcl_refuses in NODE_CASES:
         res = results[name]
@@ -458,7 +403,7 @@ def test_nodes_refuse_bad_params_files(tmp_path: Path) -> None:
             if res.returncode in (0, None) or res.returncode < 0:
                 problems.append(f"exit {res.returncode}")
         else:
-            lines = _message_lines(res.stderr)
+            lines = message_lines(res.stderr)
             errors = [ln for ln in lines if "error:" in ln]
             if res.returncode != 2:
                 problems.append(f"exit {res.returncode}")
