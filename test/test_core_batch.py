@@ -257,3 +257,17 @@ def test_replay_of_recorded_uniform_disturbance_reproduces_the_run() -> None:
     rep = simulate(scn, disturbance="replay", disturbance_sequence=seq)
     for name in ("x", "y", "psi", "surge", "sway", "yaw_rate", "tau_u", "tau_r"):
         np.testing.assert_array_equal(rep[name], rec[name])
+
+
+def test_run_observer_on_recorded_data_reproduces_the_closed_loop_estimates() -> None:
+    """Offline re-observation (reobserve) steps the same observer as the closed loop."""
+    from ums_control.config import load_scenario
+    from ums_control.core.simulate import run_observer
+
+    sf = load_scenario("fjm_pbsmo_pbhsmc")
+    r = simulate(sf.scenario, duration=1.0)
+    est = run_observer(
+        r["q_m"], r["q_l"], r["u"], r.meta["dt"], sf.scenario.observer, sf.scenario.params
+    )
+    expected = np.stack([r["q_m_hat"], r["dq_m_hat"], r["q_l_hat"], r["dq_l_hat"]], axis=1)
+    np.testing.assert_array_equal(est, expected)

@@ -612,7 +612,7 @@ def run_system(
 
     if result.exit_code == EXIT_OK and json_path is not None:
         from .bag_signals import signals_from_bag
-        from .report import metrics_json
+        from .report import dumps, metrics_json
 
         try:
             metrics = metrics_json(signals_from_bag(result.bag))
@@ -621,7 +621,7 @@ def run_system(
             result.message += f"; no metrics for --json: {exc}"
         else:
             result.metrics = metrics
-            text = json.dumps(metrics, indent=2, allow_nan=False)
+            text = dumps(metrics)
             if str(json_path) == "-":
                 print(text)
             else:

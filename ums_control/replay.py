@@ -9,7 +9,6 @@ scaled by ``rate``. ``--clock`` publishes ``/clock`` from the bag time (at
 system's relative topics (``/diagnostics`` and ``/clock`` stay absolute).
 
 :func:`reobserve` re-runs an FJM observer offline (the core's
-:class:`~ums_control.core.simulate.FJMObserver` stepped as in
 :func:`~ums_control.core.simulate.run_observer`, the discrete scheme of SPEC §3) on
 a bag's recorded measurements (``joint_states`` position) and efforts (the effort
 field of sample k+1 is u_k), with the observer of another scenario, and compares
@@ -414,7 +413,7 @@ def reobserve(bag: str | Path, scenario: str | Path) -> ReobserveResult:
 
     from .bag_signals import BagSignalsError, measurements_from_bag
     from .core.scenario import FJMScenario
-    from .core.simulate import FJMObserver
+    from .core.simulate import run_observer
 
     meas = measurements_from_bag(bag)
     sf = load_scenario(scenario)
@@ -432,15 +431,9 @@ def reobserve(bag: str | Path, scenario: str | Path) -> ReobserveResult:
     u = np.nan_to_num(meas.u[:n]).tolist()
     y1, y3 = meas.y1[:n].tolist(), meas.y3[:n].tolist()
     dt = float(meas.scenario.scenario.run.dt)  # the bag's sampling
-    # The observer object of the node and of the offline simulator (SPEC §3 step 3),
-    # stepped with the constant dt and t_k = k·dt exactly as the node steps it (so the
-    # bag's own observer reproduces its estimates bit for bit).
-    obs = FJMObserver(scn.observer, scn.params, [float(v) for v in scn.initial_estimate], dt)
-    est = np.empty((n, 4))
-    for k in range(n):
-        est[k] = obs.estimate
-        if k + 1 < n:
-            obs.advance(y1[k], y3[k], u[k], k * dt)
+    est = run_observer(
+        y1, y3, u, dt, scn.observer, scn.params, [float(v) for v in scn.initial_estimate]
+    )
     rec = meas.estimate[:n] if meas.estimate is not None else None
     truth = meas.truth[:n] if meas.truth is not None else None
     return ReobserveResult(

@@ -7,7 +7,6 @@ and rewrites the README between the markers ``<!-- BEGIN reproduction -->`` and
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -286,8 +285,3 @@ def update_readme(path: Path, generated: str) -> None:
     if start < 0 or end < 0:
         raise ValueError(f"{path}: reproduction markers not found")
     path.write_text(text[:start] + generated + text[end + len(END) :], encoding="utf-8")
-
-
-def measured_json(runs: Sequence[MeasuredRun]) -> str:
-    """Measured metrics as JSON (for tests and scripts)."""
-    return json.dumps({r.label: r.metrics for r in runs}, indent=2)

@@ -488,24 +488,28 @@ def map_runs(fn: Callable[[SimResult], T], result: SimResult) -> list[T]:
 
 
 def run_observer(
-    t: npt.ArrayLike,
     y1: npt.ArrayLike,
     y3: npt.ArrayLike,
     u: npt.ArrayLike,
+    dt: float,
     gains: ObserverGains,
     params: FJMParams,
     initial_estimate: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
 ) -> Signal:
     """Re-run an observer open loop on recorded measurements and efforts.
 
+    The same :class:`FJMObserver` the observer node and the offline simulator step,
+    with t_k = k·dt, so a bag's own observer reproduces its recorded estimates
+    bit for bit.
+
     Parameters
     ----------
-    t : array_like, shape (N+1,)
-        Sample times t_k [s] (uniform or not: each step uses t_{k+1} − t_k).
     y1, y3 : array_like, shape (N+1,)
         Measured motor and link angles y_k [rad].
     u : array_like, shape (N+1,)
         Effort u_k applied over [t_k, t_{k+1}) [N·m] (the last one is unused).
+    dt : float
+        Sample period [s].
     gains, params, initial_estimate
         Observer to run.
 
@@ -513,25 +517,19 @@ def run_observer(
     -------
     ndarray, shape (N+1, 4)
         x̂_k for every sample, with x̂_0 = ``initial_estimate`` and
-        x̂_{k+1} = x̂_k + (t_{k+1} − t_k)·F(x̂_k, y_k, u_k, t_k) (SPEC §3, step 3).
+        x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (SPEC §3, step 3).
     """
-    ta = np.asarray(t, dtype=float)
     ya = np.asarray(y1, dtype=float)
     yb = np.asarray(y3, dtype=float)
     ua = np.asarray(u, dtype=float)
-    n = ta.shape[0]
+    n = ya.shape[0]
     if not (ya.shape == yb.shape == ua.shape == (n,)):
-        raise ValueError("t, y1, y3 and u must all have shape (N+1,)")
+        raise ValueError("y1, y3 and u must all have shape (N+1,)")
+    obs = FJMObserver(gains, params, [float(v) for v in initial_estimate], dt)
     out = np.empty((n, 4))
-    xh: Estimate = (
-        float(initial_estimate[0]),
-        float(initial_estimate[1]),
-        float(initial_estimate[2]),
-        float(initial_estimate[3]),
-    )
-    tl, y1l, y3l, ul = ta.tolist(), ya.tolist(), yb.tolist(), ua.tolist()
+    y1l, y3l, ul = ya.tolist(), yb.tolist(), ua.tolist()
     for k in range(n):
-        out[k] = xh
+        out[k] = obs.estimate
         if k + 1 < n:
-            xh = observer_step(xh, y1l[k], y3l[k], ul[k], tl[k], tl[k + 1] - tl[k], gains, params)
+            obs.advance(y1l[k], y3l[k], ul[k], k * dt)
     return out
