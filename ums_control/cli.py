@@ -153,9 +153,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ums-control benchmark``: speed and memory figures of the README."""
-    from .benchmark import run
+    from .benchmark import render_readme, run
 
-    return run(quick=args.quick, json_path=args.json, ros=not args.offline_only)
+    if args.from_json:
+        return render_readme(args.from_json, args.readme or "README.md")
+    return run(
+        quick=args.quick, json_path=args.json, ros=not args.offline_only, readme=args.readme
+    )
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
@@ -226,6 +230,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke test")
     p.add_argument("--offline-only", action="store_true", help="skip the ROS benchmarks")
     p.add_argument("--json", help="also write the figures to FILE")
+    p.add_argument("--readme", help="rewrite the generated benchmark section of this README")
+    p.add_argument("--from-json", help="only re-render --readme from an earlier --json file")
     p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("scenarios", help="list the scenario files found")
