@@ -385,9 +385,15 @@ def test_launcher_plant_sigkill_keeps_a_complete_bag(tmp_path: Path) -> None:
     assert _stamps(bag, "/joint_states") == [k * dt_ns for k in range(n)]
     gt = counts["/joint_states/ground_truth"]
     assert _stamps(bag, "/joint_states/ground_truth") == [k * dt_ns for k in range(gt)]
-    assert n <= gt <= counts["/clock"] <= n + 1
-    assert counts["/joint_states/estimate"] == n
-    assert counts["/controller/status"] in (n - 1, n)
+    assert all(n - 1 <= c <= n + 1 for c in (gt, counts["/clock"])), counts
+    # The sample in flight at the SIGKILL may be missing on either side: the dying
+    # plant's last measurement can reach the recorder and not the observer, or the
+    # observer and not the recorder (a writer killed while its last sample waits in
+    # the reader's history). Every topic is still a gap-free prefix.
+    est = _stamps(bag, "/joint_states/estimate")
+    assert est == [k * dt_ns for k in range(len(est))]
+    assert n - 1 <= len(est) <= n + 1, (n, len(est), counts)
+    assert len(est) - 1 <= counts["/controller/status"] <= len(est), counts
 
 
 # --------------------------------------------------------------------------- 5

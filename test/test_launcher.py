@@ -111,7 +111,10 @@ def test_launch_file_node_table_equals_launcher(
     assert "recorder/ready:0:1" in plant["wait_for"]
     rec = doc["/**/recorder"]["ros__parameters"]
     assert "parameters_yaml" in rec and "run_info" in rec
-    assert rec["executor"] == "single" and doc["/**"]["ros__parameters"]["executor"] == "events"
+    assert (
+        rec["executor"] == system.RECORDER_EXECUTOR == "events"
+        and doc["/**"]["ros__parameters"]["executor"] == "events"
+    )
 
 
 def test_node_table_of_the_models() -> None:
@@ -319,7 +322,7 @@ def test_realtime_run_is_recorded_completely(tmp_path: Path, private_domain: int
     assert res.exit_code == 0, res.message
     counts = topic_counts(bag)
     assert counts["/joint_states"] == counts["/joint_states/ground_truth"] == 2001
-    assert counts["/clock"] == 2001
+    assert counts.get("/clock", 0) == 0  # realtime: no /clock unless realtime_clock
     assert _stamps(bag, "/joint_states") == [k * 1_000_000 for k in range(2001)]
     assert read_parameters(bag)["plant"]["mode"] == "realtime"
 

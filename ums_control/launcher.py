@@ -480,6 +480,8 @@ def run_system(
             status.clear()
             status.update(st)
             clock_ns = int(st.get("clock_ns", -1))
+            if clock_ns < 0:  # realtime: no /clock unless realtime_clock; the sample stamps
+                clock_ns = int(st.get("last_stamp_ns", -1)) if st.get("total") else -1
             if clock_ns >= 0:
                 result.sim_time = clock_ns / 1e9
                 bar.update(min(result.sim_time, duration_s))

@@ -45,11 +45,13 @@ the lock-step loop waits for its own nodes, not for the recorder, so with 10 a
 recorder stalled for ~10 samples (a loaded 2-core machine) lost commands for good
 (measured: 7 of 30001 in a demo run). With 1000 it may fall ~1 s behind and still
 receive everything. The loop's numbers do not change (one message in flight)."""
-RECORDER_EXECUTOR = "single"
-"""Executor of the recorder. Measured here: with rclpy's EventsExecutor the recorder
-lost two thirds of the plant's 1 kHz samples in a realtime run (the writers' keep-last
-history moved on), with the SingleThreadedExecutor none; in lock-step it costs ~20 %
-of the loop's throughput."""
+RECORDER_EXECUTOR = "events"
+"""Executor of the recorder. Its subscriptions are not spun by the executor but
+drained by a 5 ms timer (``take: drain``, :mod:`ums_control.ros.recorder_node`), so
+the executor only runs timers; rclpy's SingleThreadedExecutor spent ~80 % of a core
+rebuilding its wait set for them at 1 kHz real time, the EventsExecutor ~14 % for
+the whole recorder (measured with ``ums-control benchmark``). Before the drain, the
+EventsExecutor dispatching one callback per message fell behind and lost samples."""
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -154,17 +155,19 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, DurabilityPo
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-stop_file, out_file, life = sys.argv[1], sys.argv[2], float(sys.argv[3])
+stop_file, out_file, life, ns = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
 rclpy.init()
-node = rclpy.create_node("bench_probe")
+node = rclpy.create_node("bench_probe", namespace=ns or None)
 qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                  depth=100, durability=DurabilityPolicy.VOLATILE)
 from rclpy.experimental import EventsExecutor
 ex = EventsExecutor()
 clock = time.perf_counter_ns
 last = {"meas": None}
-lat = []
+lat = []   # measurement-to-command latency [ns]
+when = []  # receive time of the command [ns since the probe started]
 counts = {"meas": 0, "cmd": 0, "cmd_unpaired": 0}
+t_start = clock()
 
 def on_meas(m):
     last["meas"] = clock()
@@ -177,6 +180,7 @@ def on_cmd(m):
         counts["cmd_unpaired"] += 1
         return
     lat.append(t - last["meas"])
+    when.append(t - t_start)
     last["meas"] = None
 
 node.create_subscription(JointState, "joint_states", on_meas, qos)
@@ -187,6 +191,8 @@ with open(out_file + ".ready", "w") as f:
     f.write("1")
 while time.monotonic() - start < life and not os.path.exists(stop_file):
     ex.spin_once(timeout_sec=0.05)
+np.savez(out_file + ".npz", latency_ns=np.asarray(lat, dtype=np.int64),
+         t_ns=np.asarray(when, dtype=np.int64))
 a = np.asarray(lat, dtype=float) / 1e3
 res = dict(counts)
 if a.size:
@@ -307,7 +313,10 @@ class _Poll:
         self.watch = watch_procs
         self.cpu: dict[str, list[tuple[float, float]]] = {}
         self.hwm: dict[str, int] = {}
+        self.rss: dict[str, list[tuple[float, float]]] = {}
         self._ps: dict[int, Any] = {}
+        self._t0: float | None = None
+        self._next_rss = 0.0
 
     def __call__(self, st: dict[str, Any]) -> None:
         now = time.monotonic()
@@ -323,6 +332,12 @@ class _Poll:
 
     def _sample(self, pids: dict[str, int], now: float) -> None:
         import psutil
+
+        if self._t0 is None:
+            self._t0 = now
+        take_rss = now >= self._next_rss
+        if take_rss:
+            self._next_rss = now + 1.0
 
         for name, pid in pids.items():
             try:
@@ -340,7 +355,9 @@ class _Poll:
                     if line.startswith("VmHWM:"):
                         kb = int(line.split()[1])
                         self.hwm[name] = max(self.hwm.get(name, 0), kb)
-                        break
+                    elif take_rss and line.startswith("VmRSS:"):
+                        mib = int(line.split()[1]) / 1024.0
+                        self.rss.setdefault(name, []).append((now - self._t0, mib))
             except (psutil.Error, OSError, ValueError):
                 continue
 
@@ -350,15 +367,25 @@ class _Poll:
         return (self.last[1] - self.first[1]) / (self.last[0] - self.first[0])
 
 
-def _run(mode: str, duration: float, domain_id: int, work: Path, poll: _Poll) -> Any:
+def _run(
+    mode: str,
+    duration: float,
+    domain_id: int,
+    work: Path,
+    poll: _Poll,
+    scenario: str | Path = SCENARIO,
+    namespace: str = "",
+    tag: str = "",
+) -> Any:
     from ..launcher import run_system
 
     res = run_system(
-        SCENARIO,
+        scenario,
         mode=mode,
         duration=duration,
-        bag=work / f"bag_{mode}",
+        bag=work / f"bag_{mode}{'_' + tag if tag else ''}",
         domain_id=domain_id,
+        namespace=namespace,
         progress=False,
         verbose=False,
         wall_timeout=duration * 20.0 + 90.0 if mode == "lockstep" else duration + 60.0,
@@ -369,34 +396,44 @@ def _run(mode: str, duration: float, domain_id: int, work: Path, poll: _Poll) ->
     return res
 
 
+def _scenario_rate(scenario: str | Path) -> float:
+    from ..config import load_scenario
+
+    return 1.0 / float(load_scenario(scenario).scenario.run.dt)
+
+
 def _bag_samples(res: Any) -> int:
     c = res.counts
     return int(c.get("/joint_states", c.get("joint_states", 0)))
 
 
-def _plant_diagnostics(bag: Path) -> tuple[dict[str, dict[str, str]], float | None]:
-    """The last ``/diagnostics`` key/values of every node in the bag, and the plant's rate.
+def _diagnostics_series(bag: Path) -> dict[str, list[tuple[float, dict[str, str]]]]:
+    """Every ``/diagnostics`` status in the bag: per node, ``(header stamp s, key/values)``.
 
-    The rate is the growth of the plant's ``samples`` over its diagnostics' header
-    stamps (wall time in realtime), first to last message in state ``running``.
+    The stamps are wall time in realtime (the nodes' clocks).
     """
     from ..bagio import read_messages
 
-    last: dict[str, dict[str, str]] = {}
-    running: list[tuple[float, int]] = []
+    out: dict[str, list[tuple[float, dict[str, str]]]] = {}
     for m in read_messages(bag, topics=["/diagnostics"]):
         d = m.decode()
         stamp = float(d.header.stamp.sec) + 1e-9 * float(d.header.stamp.nanosec)
-        for s in d.status:
-            name = str(s.name).rsplit("/", 1)[-1]
-            vals = {str(kv.key): str(kv.value) for kv in s.values}
-            last[name] = vals
-            if name == "plant" and vals.get("state") == "running" and "samples" in vals:
-                running.append((stamp, int(vals["samples"])))
-    rate = None
+        for st in d.status:
+            name = str(st.name).rsplit("/", 1)[-1]
+            out.setdefault(name, []).append(
+                (stamp, {str(kv.key): str(kv.value) for kv in st.values})
+            )
+    return out
+
+
+def _plant_rate(series: list[tuple[float, dict[str, str]]]) -> float | None:
+    """Growth of the plant's ``samples`` over its diagnostics stamps while ``running``."""
+    running = [
+        (t, int(v["samples"])) for t, v in series if v.get("state") == "running" and "samples" in v
+    ]
     if len(running) >= 2 and running[-1][0] > running[0][0]:
-        rate = (running[-1][1] - running[0][1]) / (running[-1][0] - running[0][0])
-    return last, rate
+        return (running[-1][1] - running[0][1]) / (running[-1][0] - running[0][0])
+    return None
 
 
 # --------------------------------------------------------------------------- sections
@@ -427,16 +464,56 @@ def _lockstep(out: dict[str, Any], quick: bool, doms: list[int], work: Path) -> 
         out["lockstep_pipeline_error"] = str(exc)[:300]
 
 
-def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
-    duration = 10.0 if quick else 60.0
-    stop = work / "probe.stop"
-    res_file = work / "probe.json"
+@dataclass
+class RealtimeRun:
+    """What :func:`measure_realtime` measured.
+
+    Attributes
+    ----------
+    figures : dict
+        Flat figures (``plant_rate_hz``, ``bag_samples``, ``latency_p99_us``, ...).
+    rss : dict
+        Per node, ``(wall seconds since the first sample, RSS MiB)`` every ~1 s.
+    latency : tuple of arrays
+        The probe's command receive times [s since it started] and the
+        measurement-to-command latencies [µs].
+    diagnostics : dict
+        Per node, ``(stamp s, counters)`` of every ``/diagnostics`` status in the bag.
+    """
+
+    figures: dict[str, Any] = field(default_factory=dict)
+    rss: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
+    latency: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
+    diagnostics: dict[str, list[tuple[float, dict[str, str]]]] = field(default_factory=dict)
+
+
+def measure_realtime(
+    scenario: str | Path,
+    duration: float,
+    dom: int,
+    work: Path,
+    namespace: str = "",
+    tag: str = "rt",
+) -> RealtimeRun:
+    """One real-time run of ``scenario`` through :func:`run_system`, measured.
+
+    A probe process (one more subscriber of ``joint_states`` and
+    ``effort_controller/commands`` in ``namespace``) measures the
+    measurement-to-command latency; ``on_poll`` samples CPU and RSS of every node;
+    the bag gives the recorded samples and every node's ``/diagnostics``. Failures
+    become ``error`` / ``probe_error`` entries of ``figures``.
+    """
+    run = RealtimeRun()
+    out = run.figures
+    stop = work / f"{tag}_probe.stop"
+    res_file = work / f"{tag}_probe.json"
     probe = subprocess.Popen(
-        [sys.executable, "-c", _PROBE, str(stop), str(res_file), str(duration + 120.0)],
+        [sys.executable, "-c", _PROBE, str(stop), str(res_file), str(duration + 120.0), namespace],
         env=_env(dom),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
+    rate_hz = _scenario_rate(scenario)
     try:
         deadline = time.monotonic() + 30.0
         while not Path(str(res_file) + ".ready").exists() and time.monotonic() < deadline:
@@ -444,49 +521,71 @@ def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
                 break
             time.sleep(0.05)
         poll = _Poll(True)
-        res = _run("realtime", duration, dom, work, poll)
+        res = _run("realtime", duration, dom, work, poll, scenario, namespace, tag)
         n = _bag_samples(res)
-        out["realtime_1kHz_duration_s"] = duration
-        out["realtime_bag_samples"] = n
-        out["realtime_bag_samples_expected"] = int(round(duration * 1000.0)) + 1
-        out["realtime_bag_samples_over_duration_per_s"] = round(n / duration, 1)
+        out["duration_s"] = duration
+        out["rate_hz"] = rate_hz
+        out["bag_samples"] = n
+        out["bag_samples_expected"] = int(round(duration * rate_hz)) + 1
+        out["bag_samples_over_duration_per_s"] = round(n / duration, 1)
         rate = poll.rate()
         if rate is not None:
-            out["realtime_samples_per_s_recorder_count_over_wall"] = round(rate, 1)
+            out["samples_per_s_recorder_count_over_wall"] = round(rate, 1)
         for name, series in sorted(poll.cpu.items()):
             if len(series) == 2 and series[1][0] > series[0][0]:
                 pct = (series[1][1] - series[0][1]) / (series[1][0] - series[0][0]) * 100.0
-                out[f"realtime_cpu_percent_{name}"] = round(pct, 1)
+                out[f"cpu_percent_{name}"] = round(pct, 1)
         for name, kb in sorted(poll.hwm.items()):
-            out[f"realtime_peak_rss_MiB_{name}"] = round(kb / 1024.0, 1)
+            out[f"peak_rss_MiB_{name}"] = round(kb / 1024.0, 1)
+        run.rss = poll.rss
         try:
-            diag, plant_rate = _plant_diagnostics(res.bag)
+            run.diagnostics = _diagnostics_series(res.bag)
+            diag = {k: v[-1][1] for k, v in run.diagnostics.items() if v}
+            plant_rate = _plant_rate(run.diagnostics.get("plant", []))
             if plant_rate is not None:
-                out["realtime_plant_samples_per_s_diag_samples_over_stamps"] = round(plant_rate, 1)
+                out["plant_samples_per_s_diag_samples_over_stamps"] = round(plant_rate, 1)
             for node in ("plant", "observer", "controller"):
                 vals = diag.get(node, {})
-                for key in ("deadline_misses", "late_commands", "command_timeouts", "rejected"):
+                for key in (
+                    "samples",
+                    "deadline_misses",
+                    "late_commands",
+                    "command_timeouts",
+                    "rejected",
+                    "watchdog_trips",
+                ):
                     if key in vals:
-                        out[f"realtime_diag_{node}_{key}"] = int(float(vals[key]))
+                        out[f"diag_{node}_{key}"] = int(float(vals[key]))
         except Exception as exc:  # noqa: BLE001
-            out["realtime_diagnostics_error"] = str(exc)[:200]
+            out["diagnostics_error"] = str(exc)[:200]
     except Exception as exc:  # noqa: BLE001
-        out["realtime_error"] = str(exc)[:300]
+        out["error"] = str(exc)[:300]
     finally:
         stop.write_text("1")
         with contextlib.suppress(subprocess.TimeoutExpired):
-            probe.wait(timeout=10.0)
+            probe.wait(timeout=20.0)
         _kill([probe])
     try:
         lat = json.loads(res_file.read_text())
         for key in ("p50_us", "p99_us", "max_us"):
             if key in lat:
-                out[f"realtime_meas_to_cmd_latency_{key}"] = round(float(lat[key]), 1)
-        out["realtime_probe_commands_seen"] = int(lat.get("cmd", 0))
-        out["realtime_probe_commands_unpaired"] = int(lat.get("cmd_unpaired", 0))
-        out["realtime_probe_measurements_seen"] = int(lat.get("meas", 0))
-    except (OSError, ValueError) as exc:
-        out["realtime_probe_error"] = str(exc)[:200]
+                out[f"meas_to_cmd_latency_{key}"] = round(float(lat[key]), 1)
+        out["probe_commands_seen"] = int(lat.get("cmd", 0))
+        out["probe_commands_unpaired"] = int(lat.get("cmd_unpaired", 0))
+        out["probe_measurements_seen"] = int(lat.get("meas", 0))
+        with np.load(str(res_file) + ".npz") as z:
+            run.latency = (z["t_ns"] / 1e9, z["latency_ns"] / 1e3)
+    except (OSError, ValueError, KeyError) as exc:
+        out["probe_error"] = str(exc)[:200]
+    return run
+
+
+def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
+    run = measure_realtime(SCENARIO, 10.0 if quick else 60.0, dom, work)
+    for key, value in run.figures.items():
+        if key == "duration_s":
+            key = "1kHz_duration_s"
+        out[f"realtime_{key}"] = value
 
 
 def _composed(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:

@@ -113,6 +113,9 @@ PLANT_ROS: tuple[RosParam, ...] = (
     RosParam("lockstep_resend", 3.0,
              "lockstep: re-publish sample 0 when its command has not come for this long [s] "
              "(startup handshake); 0 disables", minimum=0.0),
+    RosParam("realtime_clock", False,
+             "realtime: also publish /clock with the sample time t_k (the nodes run on wall "
+             "time there; off saves one publication per sample)", read_only=False),
 )  # fmt: skip
 """ROS-only parameters of the plant."""
 

@@ -15,7 +15,9 @@ Topics (relative, so ``-r __ns:=/robot1`` moves the system):
 * USV: publishes ``odom`` (pose in ``odom`` with a yaw quaternion, twist u, v, r in
   ``base_link``; it is also the ground truth); subscribes ``cmd_wrench``
   (WrenchStamped: force.x = τu, torque.z = τr).
-* ``/clock`` (rosgraph_msgs/Clock) with the sample time t_k, in both modes.
+* ``/clock`` (rosgraph_msgs/Clock) with the sample time t_k: in lock-step always; in
+  realtime only with ``realtime_clock: true`` (the nodes run on wall time there, and
+  each publication costs the plant ~10 % of its CPU at 1 kHz).
 
 Lock-step protocol (``mode: lockstep``; deterministic, equals the offline run):
 
@@ -178,6 +180,7 @@ class PlantNode(UmsNode):
         self._settle = float(cfg.ros["wait_settle"])
         self._wait_timeout = float(cfg.ros["wait_timeout"])
         self._resend = float(cfg.ros["lockstep_resend"])
+        self._clock_on = self.mode == "lockstep" or bool(cfg.ros["realtime_clock"])
         self._conditions = parse_wait_for(cfg.ros["wait_for"], self.model, self.mode)
         dist = self._disturbance(run)
         self._fjm = isinstance(scn, FJMScenario)
@@ -313,7 +316,7 @@ class PlantNode(UmsNode):
     def _publish_sample(self, k: int, measurement_only: bool = False) -> None:
         dt_ns = self.dt_ns
         state = self.plant.state
-        if not measurement_only:
+        if not measurement_only and self._clock_on:
             fill_clock(self._clock_msg, k, dt_ns)
             self._clock_pub.publish(self._clock_msg)
         if isinstance(self.plant, FJMPlant):
@@ -519,6 +522,7 @@ class PlantNode(UmsNode):
         self.plant.disturbance = self._disturbance(scn.run)
         self._command_timeout = float(cfg.values["command_timeout"])
         self._exit_on_done = bool(cfg.ros["exit_on_done"])
+        self._clock_on = self.mode == "lockstep" or bool(cfg.ros["realtime_clock"])
         self.steps = scn.run.steps
         if self.done and self.k < self.steps:
             self.done = False

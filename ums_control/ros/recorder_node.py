@@ -35,7 +35,12 @@ plant's duration), or ``parameters_yaml`` (the full parameter set as YAML; wins)
 ``run_info`` (YAML mapping, stored under ``run``); ``bag`` (output directory,
 default ``ums_<scenario>_<date-time>``); ``status_file`` (a JSON file with the
 per-topic counts, rewritten every ``status_period`` s — the launcher's progress);
-``qos_depth``; ``flush_period`` (the bag's pending chunk is flushed to disk that
+``qos_depth``; ``take`` (``drain``, the default: the subscriptions are not
+handed to the executor; a steady timer every ``take_period`` s, default 0.005,
+takes every waiting message of every subscription and writes the batch sorted by
+log time — about a tenth of the executor's per-message cost, which let the
+recorder keep up at 1 kHz in real time; ``executor``: one executor callback per
+message); ``flush_period`` (the bag's pending chunk is flushed to disk that
 often, so a SIGKILL loses at most that much; :func:`ums_control.bagio.recover_mcap`
 salvages the rest); ``drain_quiet`` / ``drain_timeout`` (see below);
 ``ready_when`` (``topic:min_publishers`` entries; default: every publisher of the
@@ -354,8 +359,14 @@ class RecorderNode(Node):
         self._drain_quiet = float(self._param("drain_quiet", 0.3))
         self._drain_timeout = float(self._param("drain_timeout", 5.0))
         ready_when = [str(x) for x in self._param("ready_when", [""]) if str(x).strip()]
+        take = str(self._param("take", "drain"))
+        take_period = float(self._param("take_period", 0.005))
         if depth < 1:
             raise ConfigError("recorder: qos_depth must be >= 1")
+        if take not in ("drain", "executor"):
+            raise ConfigError(f"recorder: take: {take!r} is not 'drain' or 'executor'")
+        if not (take_period > 0.0 and math.isfinite(take_period)):
+            raise ConfigError("recorder: take_period must be a positive number of seconds")
 
         params = run_parameters(parameters_file, overrides, parameters_yaml)
         model = str(params["model"])
@@ -401,6 +412,9 @@ class RecorderNode(Node):
             raise ConfigError(f"recorder: {exc}") from None
 
         self._subs: list[Any] = []
+        # drain mode: (subscription handle, message type, handler) taken by _drain
+        self._drained: list[tuple[Any, Any, Callable[[bytes], None]]] = []
+        self._batch: list[tuple[int, int, bytes]] | None = None
         self._stamper = CommandStamper() if itf.TOPIC_EFFORT_COMMANDS in topics else None
         fields = itf.status_fields(model)
         self._status_u = fields.index("u") if "u" in fields else len(fields)
@@ -424,13 +438,13 @@ class RecorderNode(Node):
                 kind = _COMMAND
             else:
                 kind = _OTHER
-            sub = self.create_subscription(
-                message_class(msgtype),
-                topic,
-                self._callback(topic, msgtype, kind),
-                qos,
-                raw=True,
-            )
+            handler = self._callback(topic, msgtype, kind)
+            sub = self.create_subscription(message_class(msgtype), topic, handler, qos, raw=True)
+            if take == "drain" and sub in self._subscriptions:
+                # Hidden from the executor (it spins only Node.subscriptions); _drain
+                # takes from the DDS history directly. destroy_node() destroys it.
+                self._subscriptions.remove(sub)
+                self._drained.append((sub.handle, sub.msg_type, handler))
             self._subs.append(sub)
             self._expect.append((sub, int(want.get(topic, 0))))
         self._ready_pub: Any = None
@@ -444,6 +458,11 @@ class RecorderNode(Node):
         self._status_timer = (
             self.create_timer(status_period, self.write_status, clock=self._steady)
             if self._status_file and status_period > 0
+            else None
+        )
+        self._take_timer = (
+            self.create_timer(take_period, self._drain, clock=self._steady)
+            if self._drained
             else None
         )
         self._stop_requested = 0
@@ -488,7 +507,7 @@ class RecorderNode(Node):
                     ns = self._now_ns
                 else:
                     ns = round(t * itf.NS_PER_S / dt_ns) * dt_ns
-                bag.write(conn, ns, data)
+                self._emit(conn, ns, data)
                 counts[name] += 1
                 if stamper is not None and values and u_index < len(values):
                     self._write_commands(stamper.status(ns, values[u_index], now))
@@ -500,17 +519,51 @@ class RecorderNode(Node):
                 ns = self._now_ns
             else:
                 ns = self._now_ns
-            bag.write(conn, ns, data)
+            self._emit(conn, ns, data)
             counts[name] += 1
 
         return on_message
+
+    def _emit(self, conn: int, ns: int, data: bytes) -> None:
+        """Write one message now, or into the batch of the running :meth:`_drain`."""
+        if self._batch is not None:
+            self._batch.append((ns, conn, data))
+        elif self._bag is not None:
+            self._bag.write(conn, ns, data)
+
+    def _drain(self, limit: int = 100_000) -> int:
+        """Take every waiting message of the drained subscriptions; write them by log time.
+
+        Returns the number of messages taken (at most about ``limit`` per call, so
+        the timers keep running under any load).
+        """
+        if self.state == STATE_CLOSED or self._bag is None:
+            return 0
+        taken = 0
+        batch: list[tuple[int, int, bytes]] = []
+        self._batch = batch
+        try:
+            for handle, msg_type, handler in self._drained:
+                while taken < limit:
+                    got = handle.take_message(msg_type, True)
+                    if got is None:
+                        break
+                    handler(got[0])
+                    taken += 1
+        finally:
+            self._batch = None
+            batch.sort(key=lambda item: item[0])
+            bag = self._bag
+            for ns, conn, data in batch:
+                bag.write(conn, ns, data)
+        return taken
 
     def _write_commands(self, items: list[tuple[int, bytes]]) -> None:
         bag = self._bag
         if bag is None or not items or self._cmd_conn is None:
             return
         for ns, data in items:
-            bag.write(self._cmd_conn, ns, data)
+            self._emit(self._cmd_conn, ns, data)
         self.counts[self._cmd_name] += len(items)
 
     def _resolved(self, topic: str) -> str:
@@ -611,6 +664,8 @@ class RecorderNode(Node):
         """Close the bag (idempotent) and report the counts."""
         if self.state == STATE_CLOSED:
             return
+        with contextlib.suppress(Exception):
+            self._drain()
         if self._stamper is not None and self._bag is not None:
             with contextlib.suppress(BagError):
                 self._write_commands(self._stamper.expire(time.monotonic(), force=True))
@@ -628,6 +683,9 @@ class RecorderNode(Node):
         """Close the bag, then destroy the node."""
         with contextlib.suppress(Exception):
             self.close()
+        for sub in getattr(self, "_subs", ()):
+            if sub not in self._subscriptions:  # drained: give it back to be destroyed
+                self._subscriptions.append(sub)
         super().destroy_node()
 
 
@@ -639,8 +697,9 @@ Records every topic of a ums_control system (raw CDR) into a rosbag2/MCAP bag wi
 the run's parameters embedded (SPEC §8). SIGINT/SIGTERM drain and close the bag.
 
 parameters: parameters_file, overrides, parameters_yaml, run_info, bag, status_file,
-qos_depth (10000), flush_period (1.0 s), status_period (0.2 s), drain_quiet (0.3 s),
-drain_timeout (5 s), ready_when, executor."""
+qos_depth (10000), take (drain | executor), take_period (0.005 s), flush_period
+(1.0 s), status_period (0.2 s), drain_quiet (0.3 s), drain_timeout (5 s), ready_when,
+executor."""
 
 
 def main(args: Sequence[str] | None = None) -> int:
