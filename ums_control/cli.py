@@ -153,10 +153,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ums-control benchmark``: speed and memory figures of the README."""
-    from .benchmark import render_readme, run
+    from .benchmark import render_readme, run, run_load
 
     if args.from_json:
         return render_readme(args.from_json, args.readme or "README.md")
+    if args.load:
+        return run_load(
+            quick=args.quick,
+            json_path=args.json,
+            readme=args.readme,
+            soak_s=args.soak_duration,
+            figure=args.figure,
+        )
     return run(
         quick=args.quick, json_path=args.json, ros=not args.offline_only, readme=args.readme
     )
@@ -232,6 +240,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", help="also write the figures to FILE")
     p.add_argument("--readme", help="rewrite the generated benchmark section of this README")
     p.add_argument("--from-json", help="only re-render --readme from an earlier --json file")
+    p.add_argument(
+        "--load",
+        action="store_true",
+        help="only the load benchmarks: 2 kHz, two namespaced systems, 1 kHz soak (~15 min)",
+    )
+    p.add_argument(
+        "--soak-duration", type=float, default=600.0, help="soak length [s] (default 600)"
+    )
+    p.add_argument("--figure", help="--load: write the soak figure (PNG) here")
     p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("scenarios", help="list the scenario files found")

@@ -321,7 +321,7 @@ class _Poll:
     def __call__(self, st: dict[str, Any]) -> None:
         now = time.monotonic()
         counts = st.get("counts", {})
-        n = int(counts.get("/joint_states", counts.get("joint_states", 0)))
+        n = _joint_states(counts)
         if n > 0:
             if self.first is None:
                 self.first = (now, n)
@@ -404,14 +404,26 @@ def _scenario_rate(scenario: str | Path) -> float:
 
 def _bag_samples(res: Any) -> int:
     c = res.counts
-    return int(c.get("/joint_states", c.get("joint_states", 0)))
+    return _joint_states(c)
 
 
-def _diagnostics_series(bag: Path) -> dict[str, list[tuple[float, dict[str, str]]]]:
+def _joint_states(counts: dict[str, Any]) -> int:
+    """The ``joint_states`` count of a recorder's per-topic counts (any namespace)."""
+    for topic, n in counts.items():
+        if topic == "joint_states" or topic.endswith("/joint_states"):
+            return int(n)
+    return 0
+
+
+def _diagnostics_series(
+    bag: Path, namespace: str = ""
+) -> dict[str, list[tuple[float, dict[str, str]]]]:
     """Every ``/diagnostics`` status in the bag: per node, ``(header stamp s, key/values)``.
 
-    The stamps are wall time in realtime (the nodes' clocks).
+    The stamps are wall time in realtime (the nodes' clocks). ``/diagnostics`` is
+    absolute, so with ``namespace`` only the statuses of nodes in it are kept.
     """
+    prefix = f"/{namespace.strip('/')}/" if namespace.strip("/") else "/"
     from ..bagio import read_messages
 
     out: dict[str, list[tuple[float, dict[str, str]]]] = {}
@@ -419,7 +431,10 @@ def _diagnostics_series(bag: Path) -> dict[str, list[tuple[float, dict[str, str]
         d = m.decode()
         stamp = float(d.header.stamp.sec) + 1e-9 * float(d.header.stamp.nanosec)
         for st in d.status:
-            name = str(st.name).rsplit("/", 1)[-1]
+            full = str(st.name)
+            if not full.startswith(prefix) or full[len(prefix) :].count("/"):
+                continue
+            name = full.rsplit("/", 1)[-1]
             out.setdefault(name, []).append(
                 (stamp, {str(kv.key): str(kv.value) for kv in st.values})
             )
@@ -475,7 +490,7 @@ class RealtimeRun:
     rss : dict
         Per node, ``(wall seconds since the first sample, RSS MiB)`` every ~1 s.
     latency : tuple of arrays
-        The probe's command receive times [s since it started] and the
+        The probe's command receive times [s since the first command] and the
         measurement-to-command latencies [µs].
     diagnostics : dict
         Per node, ``(stamp s, counters)`` of every ``/diagnostics`` status in the bag.
@@ -539,7 +554,7 @@ def measure_realtime(
             out[f"peak_rss_MiB_{name}"] = round(kb / 1024.0, 1)
         run.rss = poll.rss
         try:
-            run.diagnostics = _diagnostics_series(res.bag)
+            run.diagnostics = _diagnostics_series(res.bag, namespace)
             diag = {k: v[-1][1] for k, v in run.diagnostics.items() if v}
             plant_rate = _plant_rate(run.diagnostics.get("plant", []))
             if plant_rate is not None:
@@ -574,7 +589,9 @@ def measure_realtime(
         out["probe_commands_unpaired"] = int(lat.get("cmd_unpaired", 0))
         out["probe_measurements_seen"] = int(lat.get("meas", 0))
         with np.load(str(res_file) + ".npz") as z:
-            run.latency = (z["t_ns"] / 1e9, z["latency_ns"] / 1e3)
+            t_ns = z["t_ns"]
+            t0 = t_ns[0] if t_ns.size else 0  # from the first command, ~the first sample
+            run.latency = ((t_ns - t0) / 1e9, z["latency_ns"] / 1e3)
     except (OSError, ValueError, KeyError) as exc:
         out["probe_error"] = str(exc)[:200]
     return run

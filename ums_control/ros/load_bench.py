@@ -1,0 +1,230 @@
+"""Load figures of ``ums-control benchmark --load`` (printed and plotted, never asserted).
+
+Three real-time runs of the ``fjm_pbsmo_pbhsmc`` system through
+:func:`ums_control.launcher.run_system` (plant, observer, controller and recorder
+as separate processes, EventsExecutor, localhost discovery, private domain), each
+measured by :func:`ums_control.ros.bench.measure_realtime`:
+
+1. **2 kHz**: the scenario with ``rate: 2000`` (dt = 0.5 ms), 60 s.
+2. **Two systems at once**: two complete systems in the namespaces ``robot1`` and
+   ``robot2`` on one domain, 1 kHz, 60 s, started together (each with its own
+   recorder, bag and latency probe).
+3. **Soak**: 1 kHz for ``soak_s`` seconds (default 600). Drift is reported as the
+   slope of a least-squares line over the run after its first minute: RSS per node
+   [MiB/min] from ``/proc/<pid>/status`` every second, and the measurement-to-command
+   latency's per-window median and 99th percentile [µs/min] (30 s windows). The
+   figure (:func:`soak_figure`) shows RSS, the latency windows, and the plant's
+   deadline misses and late commands per window (from its ``/diagnostics`` counters
+   in the bag).
+
+"Lost" counts the plant samples that are not in the bag: a realtime run ends at
+sample N = duration/dt, so the plant publishes N + 1 measurements, and the
+recorder's ``joint_states`` count is compared with that.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .bench import SCENARIO, RealtimeRun, _domains, measure_realtime
+
+WINDOW_S = 30.0
+"""Window of the soak's latency and counter series [s]."""
+SETTLE_S = 60.0
+"""The first minute of the soak is excluded from the drift fits [s]."""
+
+
+def _scenario_at_rate(rate: float, work: Path) -> Path:
+    """A copy of :data:`SCENARIO` with ``/**: rate`` changed."""
+    from ..config import load_scenario
+
+    raw = load_scenario(SCENARIO).raw
+    doc = yaml.safe_load(yaml.safe_dump(raw))
+    doc["/**"]["ros__parameters"]["rate"] = float(rate)
+    path = work / f"{SCENARIO}_{int(rate)}Hz.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def _lost(fig: dict[str, Any]) -> int | None:
+    """Samples 0..N the plant published (all of them: the run ends at N) not in the bag."""
+    if "bag_samples" not in fig or "bag_samples_expected" not in fig:
+        return None
+    return max(0, int(fig["bag_samples_expected"]) - int(fig["bag_samples"]))
+
+
+def _summary(prefix: str, fig: dict[str, Any], out: dict[str, Any]) -> None:
+    lost = _lost(fig)
+    if lost is not None:
+        fig["samples_lost"] = lost
+    for key, value in fig.items():
+        out[f"{prefix}{key}"] = value
+
+
+def _slope_per_min(t: np.ndarray, y: np.ndarray) -> float:
+    if t.size < 3 or float(np.ptp(t)) <= 0.0:
+        return float("nan")
+    return float(np.polyfit(t / 60.0, y, 1)[0])
+
+
+def _windows(
+    t: np.ndarray, lat: np.ndarray, window: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Window centres [s] and per-window p50 / p99 of the latency [µs]."""
+    if t.size == 0:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    edges = np.arange(0.0, float(t.max()) + window, window)
+    idx = np.digitize(t, edges) - 1
+    centres, p50, p99 = [], [], []
+    for i in range(len(edges) - 1):
+        sel = lat[idx == i]
+        if sel.size >= 100:
+            centres.append(edges[i] + window / 2)
+            p50.append(np.percentile(sel, 50))
+            p99.append(np.percentile(sel, 99))
+    return np.asarray(centres), np.asarray(p50), np.asarray(p99)
+
+
+def _counter_windows(
+    series: list[tuple[float, dict[str, str]]], key: str, window: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-window increments of a cumulative ``/diagnostics`` counter, per window [s]."""
+    pts = [(t, float(v[key])) for t, v in series if key in v and v.get("state") == "running"]
+    if len(pts) < 2:
+        return np.zeros(0), np.zeros(0)
+    t = np.asarray([p[0] for p in pts])
+    c = np.asarray([p[1] for p in pts])
+    t = t - t[0]
+    edges = np.arange(0.0, float(t[-1]) + window, window)
+    at = np.interp(edges, t, c)
+    return edges[1:] - window / 2, np.diff(at)
+
+
+def drift(run: RealtimeRun, settle: float = SETTLE_S) -> dict[str, float]:
+    """RSS and latency drift of a long run (module docstring)."""
+    out: dict[str, float] = {}
+    for name, pts in sorted(run.rss.items()):
+        if not pts:
+            continue
+        t = np.asarray([p[0] for p in pts])
+        mib = np.asarray([p[1] for p in pts])
+        sel = t >= settle
+        if sel.sum() >= 3:
+            out[f"rss_MiB_{name}_after_1min"] = round(float(mib[sel][0]), 1)
+            out[f"rss_MiB_{name}_at_end"] = round(float(mib[-1]), 1)
+            out[f"rss_slope_MiB_per_min_{name}"] = round(_slope_per_min(t[sel], mib[sel]), 3)
+    tc, p50, p99 = _windows(*run.latency, WINDOW_S)
+    sel = tc >= settle
+    if sel.sum() >= 3:
+        out["latency_window_p50_first_us"] = round(float(p50[sel][0]), 1)
+        out["latency_window_p50_last_us"] = round(float(p50[-1]), 1)
+        out["latency_window_p99_first_us"] = round(float(p99[sel][0]), 1)
+        out["latency_window_p99_last_us"] = round(float(p99[-1]), 1)
+        out["latency_p50_slope_us_per_min"] = round(_slope_per_min(tc[sel], p50[sel]), 2)
+        out["latency_p99_slope_us_per_min"] = round(_slope_per_min(tc[sel], p99[sel]), 2)
+    return out
+
+
+def soak_figure(run: RealtimeRun, path: Path, title: str) -> Path:
+    """RSS, latency windows and plant counters of the soak, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(8.0, 8.0), sharex=True)
+    ax = axes[0]
+    for name, pts in sorted(run.rss.items()):
+        if pts:
+            ax.plot([p[0] / 60 for p in pts], [p[1] for p in pts], label=name)
+    ax.set_ylabel("RSS [MiB]")
+    ax.legend(loc="center right", fontsize=8)
+    ax.set_title(title, fontsize=10)
+    ax = axes[1]
+    tc, p50, p99 = _windows(*run.latency, WINDOW_S)
+    ax.plot(tc / 60, p50, "o-", ms=3, label="p50")
+    ax.plot(tc / 60, p99, "s-", ms=3, label="p99")
+    ax.set_ylabel("meas. → command\nlatency [µs]")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    plant = run.diagnostics.get("plant", [])
+    for key in ("deadline_misses", "late_commands"):
+        tw, inc = _counter_windows(plant, key, WINDOW_S)
+        if tw.size:
+            ax.plot(
+                tw / 60,
+                inc / (WINDOW_S * float(run.figures.get("rate_hz", 1000.0))) * 100,
+                label=key.replace("_", " "),
+            )
+    ax.set_ylabel(f"% of samples\nper {WINDOW_S:g} s window")
+    ax.set_xlabel("wall time [min]")
+    ax.legend(fontsize=8)
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def load_benchmarks(
+    soak_s: float = 600.0,
+    quick: bool = False,
+    figure: Path | None = None,
+    say: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Run the three load benchmarks (module docstring); failures become ``*error`` entries."""
+    say = say or (lambda text: print(text, file=sys.stderr, flush=True))
+    duration = 10.0 if quick else 60.0
+    if quick:
+        soak_s = min(soak_s, 30.0)
+    out: dict[str, Any] = {"load_scenario": SCENARIO}
+    work = Path(tempfile.mkdtemp(prefix="ums_load_bench_"))
+    try:
+        doms = _domains(3)
+
+        say(f"load: 2 kHz real time for {duration:g} s")
+        t0 = time.monotonic()
+        run = measure_realtime(_scenario_at_rate(2000.0, work), duration, doms[0], work, tag="2k")
+        _summary("rt2kHz_", run.figures, out)
+        say(f"  done in {time.monotonic() - t0:.0f} s")
+
+        say(f"load: two systems (robot1, robot2) at 1 kHz for {duration:g} s")
+        runs: dict[str, RealtimeRun] = {}
+
+        def one(ns: str) -> None:
+            runs[ns] = measure_realtime(SCENARIO, duration, doms[1], work, namespace=ns, tag=ns)
+
+        threads = [threading.Thread(target=one, args=(ns,)) for ns in ("robot1", "robot2")]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        for ns, r in sorted(runs.items()):
+            _summary(f"two_{ns}_", r.figures, out)
+
+        say(f"load: soak at 1 kHz for {soak_s:g} s")
+        run = measure_realtime(SCENARIO, soak_s, doms[2], work, tag="soak")
+        _summary("soak_", run.figures, out)
+        for key, value in drift(run).items():
+            out[f"soak_{key}"] = value
+        if figure is not None:
+            try:
+                soak_figure(run, figure, f"{SCENARIO}, 1 kHz real time for {soak_s / 60:g} min")
+                out["soak_figure"] = str(figure)
+            except Exception as exc:  # noqa: BLE001
+                out["soak_figure_error"] = str(exc)[:200]
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in out.items()}
