@@ -183,7 +183,12 @@ def _rows(results: dict[str, Any], rows: Any) -> list[str]:
         value = results.get(section, {}).get(key)
         if value is None:
             continue
-        shown = f"{value:,.3g}" if isinstance(value, float) and abs(value) < 10 else f"{value:,}"
+        if isinstance(value, str):
+            shown = value
+        elif isinstance(value, float) and abs(value) < 10:
+            shown = f"{value:,.3g}"
+        else:
+            shown = f"{value:,}"
         lines.append(f"| {what} | {shown} | {unit} | {target} |")
     return lines
 
@@ -195,7 +200,9 @@ def load_table(results: dict[str, Any]) -> str:
         LOAD_BEGIN,
         "",
         f"Machine: {m['cores']} cores of an {m['cpu']}, Python {m['python']}, "
-        f"{m['platform']}; measured {results.get('date', '')}.",
+        f"{m['platform']}; measured {results.get('date', '')}; plant, observer, controller "
+        f"and probe at SCHED_FIFO {results.get('load', {}).get('load_realtime_priority', 0)} "
+        "(0 = default scheduler), recorder on the default scheduler.",
         "",
         *_rows(results, LOAD_ROWS),
     ]
@@ -247,6 +254,7 @@ def run_load(
     readme: str | None = None,
     soak_s: float = 600.0,
     figure: str | None = None,
+    priority: int | None = None,
 ) -> int:
     """The load benchmarks of :mod:`ums_control.ros.load_bench`; print, JSON, README."""
     import datetime as dt
@@ -255,8 +263,13 @@ def run_load(
 
     results: dict[str, Any] = {"machine": machine(), "date": dt.date.today().isoformat()}
     print(f"machine: {json.dumps(results['machine'])}", flush=True)
+    from .ros.load_bench import PRIORITY
+
     results["load"] = load_benchmarks(
-        soak_s=soak_s, quick=quick, figure=Path(figure) if figure else None
+        soak_s=soak_s,
+        quick=quick,
+        figure=Path(figure) if figure else None,
+        priority=PRIORITY if priority is None else priority,
     )
     for k, v in results["load"].items():
         print(f"  load     {k:48s} {v}", flush=True)

@@ -164,6 +164,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             readme=args.readme,
             soak_s=args.soak_duration,
             figure=args.figure,
+            priority=args.realtime_priority,
         )
     return run(
         quick=args.quick, json_path=args.json, ros=not args.offline_only, readme=args.readme
@@ -249,6 +250,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--soak-duration", type=float, default=600.0, help="soak length [s] (default 600)"
     )
     p.add_argument("--figure", help="--load: write the soak figure (PNG) here")
+    p.add_argument(
+        "--realtime-priority",
+        type=int,
+        metavar="N",
+        help="--load: SCHED_FIFO priority of the loop nodes and the probe (default 50; 0 off)",
+    )
     p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("scenarios", help="list the scenario files found")

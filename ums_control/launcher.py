@@ -319,6 +319,7 @@ def run_system(
     env: Mapping[str, str] | None = None,
     executor: str | None = "events",
     work_parent: str | Path | None = None,
+    realtime_priority: int | None = None,
 ) -> RunResult:
     """Run a scenario through the ROS nodes as separate processes, recording a bag.
 
@@ -363,6 +364,9 @@ def run_system(
         SingleThreadedExecutor (see :func:`ums_control.system.prepare_run`).
     work_parent : path, optional
         Where the work directory is created (default: the system's temp dir).
+    realtime_priority : int, optional
+        SCHED_FIFO priority of the plant, observer and controller processes
+        (``realtime_priority`` parameter; 0 or None: the default scheduler).
 
     Returns
     -------
@@ -410,6 +414,7 @@ def run_system(
             },
             recorder_parameters={"status_file": str(status_path)},
             executor=executor,
+            realtime_priority=realtime_priority,
         )
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)
@@ -790,6 +795,13 @@ def add_run_arguments(p: Any) -> None:
         default="events",
         help="executor of every node (default events)",
     )
+    p.add_argument(
+        "--realtime-priority",
+        type=int,
+        metavar="N",
+        help="SCHED_FIFO priority 1-99 of plant, observer and controller (realtime mode; "
+        "needs CAP_SYS_NICE or an rtprio limit)",
+    )
     p.add_argument("--keep-logs", action="store_true", help="keep the node logs of a clean run")
     p.add_argument("--timeout", type=float, help="wall-time limit [s]")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -811,6 +823,7 @@ def cmd_run(args: Any) -> int:
         keep_logs=args.keep_logs,
         wall_timeout=args.timeout,
         executor=args.executor,
+        realtime_priority=args.realtime_priority,
     )
     out = sys.stderr if args.json == "-" else sys.stdout  # keep stdout pure JSON then
     print(f"bag: {res.bag}", file=out)

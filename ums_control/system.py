@@ -422,6 +422,7 @@ def prepare_run(
     recorder_parameters: Mapping[str, Any] | None = None,
     executor: str | None = None,
     recorder: bool = True,
+    realtime_priority: int | None = None,
 ) -> RunPlan:
     """Validate a run and write its parameter file into ``work_dir`` (launcher, launch file).
 
@@ -443,6 +444,9 @@ def prepare_run(
     executor : {"single", "events"}, optional
         Executor of the loop nodes (``executor`` parameter; default: theirs). The
         recorder gets :data:`RECORDER_EXECUTOR` unless ``recorder_parameters`` set one.
+    realtime_priority : int, optional
+        ``realtime_priority`` (SCHED_FIFO 1-99, 0 off) of the plant, observer and
+        controller; the recorder keeps the default scheduler.
 
     Raises
     ------
@@ -486,6 +490,13 @@ def prepare_run(
         if executor not in ("single", "events"):
             raise ConfigError(f"executor: {executor!r} is not one of single, events")
         doc["/**"]["ros__parameters"]["executor"] = executor
+    if realtime_priority is not None:
+        prio = int(realtime_priority)
+        if not 0 <= prio <= 99:
+            raise ConfigError(f"realtime_priority: {prio} is not in 0..99")
+        for key, section in doc.items():
+            if key.startswith("/**/") and key != "/**/recorder":
+                section["ros__parameters"]["realtime_priority"] = prio
     if recorder and "/**/recorder" in doc:
         rec_params = doc["/**/recorder"]["ros__parameters"]
         rec_params.setdefault("executor", RECORDER_EXECUTOR)

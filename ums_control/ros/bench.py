@@ -156,6 +156,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 stop_file, out_file, life, ns = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
+prio = int(sys.argv[5])
 rclpy.init()
 node = rclpy.create_node("bench_probe", namespace=ns or None)
 qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
@@ -186,6 +187,9 @@ def on_cmd(m):
 node.create_subscription(JointState, "joint_states", on_meas, qos)
 node.create_subscription(Float64MultiArray, "effort_controller/commands", on_cmd, qos)
 ex.add_node(node)
+if prio > 0:  # the instrument runs at the priority of what it measures
+    from ums_control.ros.runner import set_fifo_priority
+    set_fifo_priority(prio)
 start = time.monotonic()
 with open(out_file + ".ready", "w") as f:
     f.write("1")
@@ -376,6 +380,8 @@ def _run(
     scenario: str | Path = SCENARIO,
     namespace: str = "",
     tag: str = "",
+    priority: int = 0,
+    allow_failure: bool = False,
 ) -> Any:
     from ..launcher import run_system
 
@@ -390,8 +396,9 @@ def _run(
         verbose=False,
         wall_timeout=duration * 20.0 + 90.0 if mode == "lockstep" else duration + 60.0,
         on_poll=poll,
+        realtime_priority=priority or None,
     )
-    if res.exit_code != 0:
+    if res.exit_code != 0 and not (allow_failure and res.bag is not None and res.bag.exists()):
         raise RuntimeError(f"run_system({mode}) failed: {res.message}")
     return res
 
@@ -509,21 +516,33 @@ def measure_realtime(
     work: Path,
     namespace: str = "",
     tag: str = "rt",
+    priority: int = 0,
 ) -> RealtimeRun:
     """One real-time run of ``scenario`` through :func:`run_system`, measured.
 
     A probe process (one more subscriber of ``joint_states`` and
     ``effort_controller/commands`` in ``namespace``) measures the
     measurement-to-command latency; ``on_poll`` samples CPU and RSS of every node;
-    the bag gives the recorded samples and every node's ``/diagnostics``. Failures
-    become ``error`` / ``probe_error`` entries of ``figures``.
+    the bag gives the recorded samples and every node's ``/diagnostics``. With
+    ``priority`` > 0 the plant, observer, controller and the probe run SCHED_FIFO at
+    that priority (``realtime_priority``). Failures become ``error`` /
+    ``probe_error`` entries of ``figures``.
     """
     run = RealtimeRun()
     out = run.figures
     stop = work / f"{tag}_probe.stop"
     res_file = work / f"{tag}_probe.json"
     probe = subprocess.Popen(
-        [sys.executable, "-c", _PROBE, str(stop), str(res_file), str(duration + 120.0), namespace],
+        [
+            sys.executable,
+            "-c",
+            _PROBE,
+            str(stop),
+            str(res_file),
+            str(duration + 120.0),
+            namespace,
+            str(int(priority)),
+        ],
         env=_env(dom),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -536,7 +555,10 @@ def measure_realtime(
                 break
             time.sleep(0.05)
         poll = _Poll(True)
-        res = _run("realtime", duration, dom, work, poll, scenario, namespace, tag)
+        res = _run("realtime", duration, dom, work, poll, scenario, namespace, tag, priority, True)
+        out["realtime_priority"] = int(priority)
+        if res.exit_code != 0:  # e.g. the recorder fell behind: still measure the bag
+            out["run_failure"] = str(res.message)[:300]
         n = _bag_samples(res)
         out["duration_s"] = duration
         out["rate_hz"] = rate_hz

@@ -3,7 +3,9 @@
 Three real-time runs of the ``fjm_pbsmo_pbhsmc`` system through
 :func:`ums_control.launcher.run_system` (plant, observer, controller and recorder
 as separate processes, EventsExecutor, localhost discovery, private domain), each
-measured by :func:`ums_control.ros.bench.measure_realtime`:
+measured by :func:`ums_control.ros.bench.measure_realtime`, with plant, observer,
+controller and the latency probe at SCHED_FIFO priority :data:`PRIORITY` (the
+recorder on the default scheduler), as a real-time deployment would run them:
 
 1. **2 kHz**: the scenario with ``rate: 2000`` (dt = 0.5 ms), 60 s.
 2. **Two systems at once**: two complete systems in the namespaces ``robot1`` and
@@ -42,6 +44,9 @@ WINDOW_S = 30.0
 """Window of the soak's latency and counter series [s]."""
 SETTLE_S = 60.0
 """The first minute of the soak is excluded from the drift fits [s]."""
+PRIORITY = 50
+"""SCHED_FIFO priority of plant, observer, controller and probe in the load runs (as a
+real-time deployment runs its control loop; ``realtime_priority``)."""
 
 
 def _scenario_at_rate(rate: float, work: Path) -> Path:
@@ -183,20 +188,26 @@ def load_benchmarks(
     quick: bool = False,
     figure: Path | None = None,
     say: Callable[[str], None] | None = None,
+    priority: int = PRIORITY,
 ) -> dict[str, Any]:
-    """Run the three load benchmarks (module docstring); failures become ``*error`` entries."""
+    """Run the three load benchmarks (module docstring); failures become ``*error`` entries.
+
+    ``priority``: SCHED_FIFO priority of the loop nodes and the probe (0: default
+    scheduler); the recorder always runs on the default scheduler.
+    """
     say = say or (lambda text: print(text, file=sys.stderr, flush=True))
     duration = 10.0 if quick else 60.0
     if quick:
         soak_s = min(soak_s, 30.0)
-    out: dict[str, Any] = {"load_scenario": SCENARIO}
+    out: dict[str, Any] = {"load_scenario": SCENARIO, "load_realtime_priority": priority}
     work = Path(tempfile.mkdtemp(prefix="ums_load_bench_"))
     try:
         doms = _domains(3)
 
         say(f"load: 2 kHz real time for {duration:g} s")
         t0 = time.monotonic()
-        run = measure_realtime(_scenario_at_rate(2000.0, work), duration, doms[0], work, tag="2k")
+        path = _scenario_at_rate(2000.0, work)
+        run = measure_realtime(path, duration, doms[0], work, tag="2k", priority=priority)
         _summary("rt2kHz_", run.figures, out)
         say(f"  done in {time.monotonic() - t0:.0f} s")
 
@@ -204,7 +215,9 @@ def load_benchmarks(
         runs: dict[str, RealtimeRun] = {}
 
         def one(ns: str) -> None:
-            runs[ns] = measure_realtime(SCENARIO, duration, doms[1], work, namespace=ns, tag=ns)
+            runs[ns] = measure_realtime(
+                SCENARIO, duration, doms[1], work, namespace=ns, tag=ns, priority=priority
+            )
 
         threads = [threading.Thread(target=one, args=(ns,)) for ns in ("robot1", "robot2")]
         for th in threads:
@@ -215,7 +228,7 @@ def load_benchmarks(
             _summary(f"two_{ns}_", r.figures, out)
 
         say(f"load: soak at 1 kHz for {soak_s:g} s")
-        run = measure_realtime(SCENARIO, soak_s, doms[2], work, tag="soak")
+        run = measure_realtime(SCENARIO, soak_s, doms[2], work, tag="soak", priority=priority)
         _summary("soak_", run.figures, out)
         for key, value in drift(run).items():
             out[f"soak_{key}"] = value

@@ -68,7 +68,7 @@ class RosParam:
         Its type is the parameter's type.
     description : str
     read_only : bool
-    minimum : float or None
+    minimum, maximum : float or None
     choices : tuple of str or None
     """
 
@@ -78,6 +78,7 @@ class RosParam:
     read_only: bool = True
     minimum: float | None = None
     choices: tuple[str, ...] | None = None
+    maximum: float | None = None
 
 
 def _default_executor() -> str:
@@ -95,6 +96,11 @@ COMMON_ROS: tuple[RosParam, ...] = (
              choices=("single", "events")),
     RosParam("diagnostics_period", 1.0, "period of the /diagnostics status [s]",
              minimum=0.0),
+    RosParam("realtime_priority", 0,
+             "SCHED_FIFO priority (1-99) of every thread of the node's process, as "
+             "ros2_control_node's thread_priority; 0 keeps the default scheduler. Needs "
+             "CAP_SYS_NICE or an rtprio limit: a refused request warns and runs on",
+             minimum=0, maximum=99),
 )  # fmt: skip
 """ROS-only parameters of every node."""
 
@@ -247,7 +253,8 @@ def _ros_descriptor(p: RosParam) -> ParameterDescriptor:
                 FloatingPointRange(from_value=p.minimum, to_value=_FLOAT_MAX)
             ]
         elif isinstance(p.default, int) and not isinstance(p.default, bool):
-            d.integer_range = [IntegerRange(from_value=int(p.minimum), to_value=_INT_MAX, step=1)]
+            top = _INT_MAX if p.maximum is None else int(p.maximum)
+            d.integer_range = [IntegerRange(from_value=int(p.minimum), to_value=top, step=1)]
     return d
 
 
@@ -271,6 +278,8 @@ def check_ros_value(p: RosParam, value: Any, where: str) -> Any:
         raise ConfigError(f"{where}: {value!r} is not one of {', '.join(p.choices)}")
     if p.minimum is not None and isinstance(value, (int, float)) and value < p.minimum:
         raise ConfigError(f"{where}: must be >= {p.minimum:g}, got {value}")
+    if p.maximum is not None and isinstance(value, (int, float)) and value > p.maximum:
+        raise ConfigError(f"{where}: must be <= {p.maximum:g}, got {value}")
     return value
 
 

@@ -334,6 +334,55 @@ def _executor_kind(nodes: Sequence[Node]) -> str:
     return os.environ.get("UMS_EXECUTOR", "events")
 
 
+def set_fifo_priority(priority: int) -> int:
+    """SCHED_FIFO ``priority`` for every thread of this process (Linux).
+
+    Threads created later inherit it from their creator. Returns the number of
+    threads changed.
+
+    Raises
+    ------
+    OSError
+        Not permitted (no CAP_SYS_NICE / rtprio limit) or not supported.
+    """
+    param = os.sched_param(int(priority))
+    try:
+        tids = [int(t) for t in os.listdir("/proc/self/task")]
+    except OSError:
+        tids = [0]
+    changed = 0
+    for tid in tids:
+        try:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, param)
+            changed += 1
+        except ProcessLookupError:  # the thread ended meanwhile
+            continue
+    return changed
+
+
+def apply_realtime_priority(nodes: Sequence[Node]) -> None:
+    """Apply the highest ``realtime_priority`` of ``nodes`` to the process (0: nothing).
+
+    A refused request is logged as a warning (the node runs on, default scheduler).
+    """
+    prio = 0
+    for n in nodes:
+        if n.has_parameter("realtime_priority"):
+            prio = max(prio, int(n.get_parameter("realtime_priority").value))
+    if prio <= 0 or not nodes:
+        return
+    logger = cast(Any, nodes[0]).get_logger()
+    try:
+        changed = set_fifo_priority(prio)
+    except (OSError, AttributeError) as exc:
+        logger.warning(
+            f"realtime_priority {prio}: SCHED_FIFO refused ({exc}); running with the default "
+            "scheduler (grant CAP_SYS_NICE or an rtprio limit in /etc/security/limits.conf)"
+        )
+        return
+    logger.info(f"realtime_priority: SCHED_FIFO {prio} for {changed} threads")
+
+
 def _one_line(exc: BaseException) -> str:
     text = str(exc).strip() or type(exc).__name__
     return text.splitlines()[0]
@@ -388,6 +437,7 @@ def run_node(
         executor = make_executor(_executor_kind(nodes), context)
         for n in nodes:
             executor.add_node(n)
+        apply_realtime_priority(nodes)
         spin_until_done(executor, nodes, context)
     except ConfigError as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
