@@ -40,8 +40,8 @@ def test_load_section_is_rendered_from_the_load_figures(tmp_path: Path) -> None:
     update_readme(readme, load_table(results), LOAD_BEGIN, LOAD_END)
     text = readme.read_text(encoding="utf-8")
     assert "\nkeep\n" in text and "77.7" not in text  # only the load section changed
-    assert "| real time at 2 kHz for 60 s: achieved plant rate | 1,234.5 | Hz |" in text
-    assert "|   plant samples missing from the bag | 0 |  | 0 |" in text
+    assert "| 2 kHz for 60 s, FIFO: achieved plant rate | 1,234.5 | Hz | 2000 |" in text
+    assert "|   of them not in the bag | 0 |  | 0 |" in text
     assert "![soak at 1 kHz](resource/figures/soak.png)" in text
 
 

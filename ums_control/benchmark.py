@@ -115,12 +115,22 @@ README_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
     ("ros", "realtime_meas_to_cmd_latency_p99_us", "  latency p99", "µs", "< 1000"),
     ("ros", "realtime_meas_to_cmd_latency_max_us", "  latency max", "µs", ""),
     ("ros", "realtime_bag_samples", "  samples in the bag (of 60,001)", "", "60001"),
+    ("ros", "realtime_diag_plant_late_commands", "  ticks without a fresh command", "", ""),
     ("ros", "realtime_cpu_percent_plant", "  CPU plant", "%", ""),
     ("ros", "realtime_cpu_percent_observer", "  CPU observer", "%", ""),
     ("ros", "realtime_cpu_percent_controller", "  CPU controller", "%", ""),
     ("ros", "realtime_cpu_percent_recorder", "  CPU recorder", "%", ""),
     ("ros", "realtime_peak_rss_MiB_plant", "  peak RSS plant", "MiB", ""),
     ("ros", "realtime_peak_rss_MiB_recorder", "  peak RSS recorder", "MiB", ""),
+    ("ros", "realtime_fifo_plant_samples_per_s_diag_samples_over_stamps",
+     "same with SCHED_FIFO 50 (`--realtime-priority 50`): achieved plant rate", "Hz", "1000"),
+    ("ros", "realtime_fifo_diag_plant_deadline_misses", "  plant deadline misses", "",
+     "< 0.1 % of 60,001"),
+    ("ros", "realtime_fifo_diag_plant_late_commands", "  ticks without a fresh command", "", ""),
+    ("ros", "realtime_fifo_meas_to_cmd_latency_p50_us", "  latency p50", "µs", ""),
+    ("ros", "realtime_fifo_meas_to_cmd_latency_p99_us", "  latency p99", "µs", "< 1000"),
+    ("ros", "realtime_fifo_meas_to_cmd_latency_max_us", "  latency max", "µs", ""),
+    ("ros", "realtime_fifo_bag_samples", "  samples in the bag (of 60,001)", "", "60001"),
     ("ros", "composed_samples_per_s_plant_start_to_done",
      "composed mode (3 nodes, one process, lock-step)", "samples/s", ""),
     ("ros", "composed_sim_s_per_wall_s", "  speed relative to real time", "×", "≥ 5"),
@@ -136,12 +146,13 @@ LOAD_BEGIN = (
 LOAD_END = "<!-- END load benchmark -->"
 
 
-def _rt_rows(prefix: str, title: str, samples: str) -> list[tuple[str, str, str, str, str]]:
+def _rt_rows(prefix: str, title: str, rate: str) -> list[tuple[str, str, str, str, str]]:
     return [
-        ("load", f"{prefix}plant_samples_per_s_diag_samples_over_stamps", title, "Hz", ""),
-        ("load", f"{prefix}diag_plant_samples", "  plant samples", "", samples),
+        ("load", f"{prefix}plant_samples_per_s_diag_samples_over_stamps", title, "Hz", rate),
+        ("load", f"{prefix}bag_samples_expected", "  samples due, N + 1", "", ""),
+
         ("load", f"{prefix}bag_samples", "  samples in the bag", "", ""),
-        ("load", f"{prefix}samples_lost", "  plant samples missing from the bag", "", "0"),
+        ("load", f"{prefix}samples_lost", "  of them not in the bag", "", "0"),
         ("load", f"{prefix}diag_plant_deadline_misses", "  plant deadline misses (tick > 1.5 dt)",
          "", "< 0.1 %"),
         ("load", f"{prefix}diag_plant_late_commands", "  ticks without a fresh command", "", ""),
@@ -153,18 +164,31 @@ def _rt_rows(prefix: str, title: str, samples: str) -> list[tuple[str, str, str,
 
 
 LOAD_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
-    *_rt_rows("rt2kHz_", "real time at 2 kHz for 60 s: achieved plant rate", "120,001"),
+    *_rt_rows("rt2kHz_", "2 kHz for 60 s, FIFO: achieved plant rate", "2000"),
     ("load", "rt2kHz_cpu_percent_plant", "  CPU plant", "%", ""),
-    *_rt_rows("two_robot1_", "two systems at 1 kHz for 60 s, robot1: plant rate", "60,001"),
-    *_rt_rows("two_robot2_", "two systems at 1 kHz for 60 s, robot2: plant rate", "60,001"),
-    *_rt_rows("soak_", "soak, 1 kHz real time: achieved plant rate", ""),
+    ("load", "rt2kHz_run_failure", "  run result", "", ""),
+    *_rt_rows("rt2kHz_default_", "2 kHz for 60 s, default scheduler: plant rate", "2000"),
+    ("load", "rt2kHz_default_cpu_percent_plant", "  CPU plant", "%", ""),
+    ("load", "rt2kHz_default_run_failure", "  run result", "", ""),
+    *_rt_rows("two_robot1_", "two systems at 1 kHz for 60 s, FIFO, robot1: plant rate", "1000"),
+    ("load", "two_robot1_run_failure", "  run result", "", ""),
+    *_rt_rows("two_robot2_", "  robot2: plant rate", "1000"),
+    ("load", "two_robot2_run_failure", "  run result", "", ""),
+    *_rt_rows("two_default_robot1_", "two systems, default scheduler, robot1: plant rate",
+              "1000"),
+    ("load", "two_default_robot1_run_failure", "  run result", "", ""),
+    *_rt_rows("two_default_robot2_", "  robot2: plant rate", "1000"),
+    ("load", "two_default_robot2_run_failure", "  run result", "", ""),
+    *_rt_rows("soak_", "soak at 1 kHz, FIFO: achieved plant rate", "1000"),
     ("load", "soak_duration_s", "  soak duration", "s", "600"),
     *[
-        ("load", f"soak_rss_{kind}_{node}", f"  {node} RSS {what}", unit, target)
+        row
         for node in ("plant", "observer", "controller", "recorder")
-        for kind, what, unit, target in (
-            ("MiB_" + node + "_after_1min", "after 1 min", "MiB", ""),
-            ("slope_MiB_per_min_" + node, "slope after 1 min", "MiB/min", "≈ 0"),
+        for row in (
+            ("load", f"soak_rss_MiB_{node}_after_1min", f"  RSS {node} after 1 min", "MiB", ""),
+            ("load", f"soak_rss_MiB_{node}_at_end", "    at the end", "MiB", ""),
+            ("load", f"soak_rss_slope_MiB_per_min_{node}", "    slope after 1 min", "MiB/min",
+             "≈ 0"),
         )
     ],
     ("load", "soak_latency_window_p99_first_us", "  latency p99, first 30 s window after 1 min",
@@ -200,9 +224,9 @@ def load_table(results: dict[str, Any]) -> str:
         LOAD_BEGIN,
         "",
         f"Machine: {m['cores']} cores of an {m['cpu']}, Python {m['python']}, "
-        f"{m['platform']}; measured {results.get('date', '')}; plant, observer, controller "
-        f"and probe at SCHED_FIFO {results.get('load', {}).get('load_realtime_priority', 0)} "
-        "(0 = default scheduler), recorder on the default scheduler.",
+        f'{m["platform"]}; measured {results.get("date", "")}. "FIFO": plant, observer, '
+        'controller and probe at SCHED_FIFO 50 (`--realtime-priority 50`); "default": all on '
+        "the default scheduler. The recorder always runs on the default scheduler.",
         "",
         *_rows(results, LOAD_ROWS),
     ]
@@ -255,23 +279,27 @@ def run_load(
     soak_s: float = 600.0,
     figure: str | None = None,
     priority: int | None = None,
+    parts: tuple[str, ...] | None = None,
 ) -> int:
     """The load benchmarks of :mod:`ums_control.ros.load_bench`; print, JSON, README."""
     import datetime as dt
 
-    from .ros.load_bench import load_benchmarks
+    from .ros.load_bench import PARTS, PRIORITY, load_benchmarks
 
     results: dict[str, Any] = {"machine": machine(), "date": dt.date.today().isoformat()}
+    if json_path and Path(json_path).is_file():  # re-running some parts: keep the others
+        earlier = json.loads(Path(json_path).read_text(encoding="utf-8"))
+        results["load"] = dict(earlier.get("load", {}))
     print(f"machine: {json.dumps(results['machine'])}", flush=True)
-    from .ros.load_bench import PRIORITY
-
-    results["load"] = load_benchmarks(
+    new = load_benchmarks(
         soak_s=soak_s,
         quick=quick,
         figure=Path(figure) if figure else None,
         priority=PRIORITY if priority is None else priority,
+        parts=tuple(parts) if parts else PARTS,
     )
-    for k, v in results["load"].items():
+    results.setdefault("load", {}).update(new)
+    for k, v in new.items():
         print(f"  load     {k:48s} {v}", flush=True)
     if json_path:
         Path(json_path).write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")

@@ -165,6 +165,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             soak_s=args.soak_duration,
             figure=args.figure,
             priority=args.realtime_priority,
+            parts=tuple(args.parts.split(",")) if args.parts else None,
         )
     return run(
         quick=args.quick, json_path=args.json, ros=not args.offline_only, readme=args.readme
@@ -250,6 +251,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--soak-duration", type=float, default=600.0, help="soak length [s] (default 600)"
     )
     p.add_argument("--figure", help="--load: write the soak figure (PNG) here")
+    p.add_argument(
+        "--parts",
+        help="--load: comma-separated subset of 2k,two,soak (default all; with an existing "
+        "--json FILE the other parts' figures are kept)",
+    )
     p.add_argument(
         "--realtime-priority",
         type=int,

@@ -12,7 +12,9 @@
    (JointState → JointState → Float64MultiArray → back, one message in flight, no
    control mathematics), round trips per second over a fixed wall window, with the
    EventsExecutor and with the SingleThreadedExecutor.
-2. **Real time at 1 kHz** (``mode="realtime"``): achieved rate (status-file count
+2. **Real time at 1 kHz** (``mode="realtime"``), once on the default scheduler and
+   once with plant, observer, controller and probe at SCHED_FIFO
+   :data:`FIFO_PRIORITY` (``realtime_fifo_*``): achieved rate (status-file count
    growth over wall time, the plant's own ``samples`` over its ``/diagnostics``
    stamps, and bag samples over the simulated duration), the measurement-to-command
    latency seen by a separate probe process (for each ``joint_states``, the receive
@@ -48,6 +50,8 @@ import numpy as np
 
 SCENARIO = "fjm_pbsmo_pbhsmc"
 DOMAIN_RANGE = (150, 199)
+FIFO_PRIORITY = 50
+"""SCHED_FIFO priority of the second real-time run (loop nodes and probe)."""
 
 # --------------------------------------------------------------------------- scripts
 
@@ -619,12 +623,15 @@ def measure_realtime(
     return run
 
 
-def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
-    run = measure_realtime(SCENARIO, 10.0 if quick else 60.0, dom, work)
+def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path, priority: int = 0) -> None:
+    run = measure_realtime(
+        SCENARIO, 10.0 if quick else 60.0, dom, work, tag=f"rt{priority}", priority=priority
+    )
+    prefix = "realtime_fifo_" if priority else "realtime_"
     for key, value in run.figures.items():
         if key == "duration_s":
             key = "1kHz_duration_s"
-        out[f"realtime_{key}"] = value
+        out[f"{prefix}{key}"] = value
 
 
 def _composed(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
@@ -670,9 +677,10 @@ def ros_benchmarks(quick: bool = False) -> dict[str, float | int | str]:
     }
     work = Path(tempfile.mkdtemp(prefix="ums_ros_bench_"))
     try:
-        doms = _domains(5)
+        doms = _domains(6)
         _lockstep(out, quick, doms[:3], work)
         _realtime(out, quick, doms[3], work)
+        _realtime(out, quick, doms[5], work, priority=FIFO_PRIORITY)
         _composed(out, quick, doms[4], work)
         out["ros_loadavg_1min_at_end"] = round(os.getloadavg()[0], 2)
     finally:

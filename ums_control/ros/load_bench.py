@@ -44,6 +44,7 @@ WINDOW_S = 30.0
 """Window of the soak's latency and counter series [s]."""
 SETTLE_S = 60.0
 """The first minute of the soak is excluded from the drift fits [s]."""
+PARTS = ("2k", "two", "soak")
 PRIORITY = 50
 """SCHED_FIFO priority of plant, observer, controller and probe in the load runs (as a
 real-time deployment runs its control loop; ``realtime_priority``)."""
@@ -189,55 +190,67 @@ def load_benchmarks(
     figure: Path | None = None,
     say: Callable[[str], None] | None = None,
     priority: int = PRIORITY,
+    parts: tuple[str, ...] = PARTS,
 ) -> dict[str, Any]:
-    """Run the three load benchmarks (module docstring); failures become ``*error`` entries.
+    """Run the load benchmarks (module docstring); failures become ``*error`` entries.
 
     ``priority``: SCHED_FIFO priority of the loop nodes and the probe (0: default
-    scheduler); the recorder always runs on the default scheduler.
+    scheduler, keys ``rt2kHz_default_...``, ``two_default_robot1_...``,
+    ``soak_default_...``); the recorder always runs on the default scheduler.
+    ``parts``: any of ``2k``, ``two``, ``soak``.
     """
+    unknown = set(parts) - set(PARTS)
+    if unknown:
+        raise ValueError(f"unknown load benchmark parts {sorted(unknown)} (of {PARTS})")
+    tag = "" if priority else "default_"
     say = say or (lambda text: print(text, file=sys.stderr, flush=True))
     duration = 10.0 if quick else 60.0
     if quick:
         soak_s = min(soak_s, 30.0)
-    out: dict[str, Any] = {"load_scenario": SCENARIO, "load_realtime_priority": priority}
+    out: dict[str, Any] = {"load_scenario": SCENARIO}
     work = Path(tempfile.mkdtemp(prefix="ums_load_bench_"))
     try:
         doms = _domains(3)
 
-        say(f"load: 2 kHz real time for {duration:g} s")
-        t0 = time.monotonic()
-        path = _scenario_at_rate(2000.0, work)
-        run = measure_realtime(path, duration, doms[0], work, tag="2k", priority=priority)
-        _summary("rt2kHz_", run.figures, out)
-        say(f"  done in {time.monotonic() - t0:.0f} s")
+        sched = f"SCHED_FIFO {priority}" if priority else "default scheduler"
+        if "2k" in parts:
+            say(f"load: 2 kHz real time for {duration:g} s, {sched}")
+            t0 = time.monotonic()
+            path = _scenario_at_rate(2000.0, work)
+            run = measure_realtime(path, duration, doms[0], work, tag="2k", priority=priority)
+            _summary(f"rt2kHz_{tag}", run.figures, out)
+            say(f"  done in {time.monotonic() - t0:.0f} s")
 
-        say(f"load: two systems (robot1, robot2) at 1 kHz for {duration:g} s")
-        runs: dict[str, RealtimeRun] = {}
+        if "two" in parts:
+            say(f"load: two systems (robot1, robot2) at 1 kHz for {duration:g} s, {sched}")
+            runs: dict[str, RealtimeRun] = {}
 
-        def one(ns: str) -> None:
-            runs[ns] = measure_realtime(
-                SCENARIO, duration, doms[1], work, namespace=ns, tag=ns, priority=priority
-            )
+            def one(ns: str) -> None:
+                runs[ns] = measure_realtime(
+                    SCENARIO, duration, doms[1], work, namespace=ns, tag=ns, priority=priority
+                )
 
-        threads = [threading.Thread(target=one, args=(ns,)) for ns in ("robot1", "robot2")]
-        for th in threads:
-            th.start()
-        for th in threads:
-            th.join()
-        for ns, r in sorted(runs.items()):
-            _summary(f"two_{ns}_", r.figures, out)
+            threads = [threading.Thread(target=one, args=(ns,)) for ns in ("robot1", "robot2")]
+            for th in threads:
+                th.start()
+            for th in threads:
+                th.join()
+            for ns, r in sorted(runs.items()):
+                _summary(f"two_{tag}{ns}_", r.figures, out)
 
-        say(f"load: soak at 1 kHz for {soak_s:g} s")
-        run = measure_realtime(SCENARIO, soak_s, doms[2], work, tag="soak", priority=priority)
-        _summary("soak_", run.figures, out)
-        for key, value in drift(run).items():
-            out[f"soak_{key}"] = value
-        if figure is not None:
-            try:
-                soak_figure(run, figure, f"{SCENARIO}, 1 kHz real time for {soak_s / 60:g} min")
-                out["soak_figure"] = str(figure)
-            except Exception as exc:  # noqa: BLE001
-                out["soak_figure_error"] = str(exc)[:200]
+        if "soak" in parts and soak_s > 0:
+            say(f"load: soak at 1 kHz for {soak_s:g} s, {sched}")
+            run = measure_realtime(SCENARIO, soak_s, doms[2], work, tag="soak", priority=priority)
+            _summary(f"soak_{tag}", run.figures, out)
+            for key, value in drift(run).items():
+                out[f"soak_{tag}{key}"] = value
+            if figure is not None:
+                try:
+                    title = f"{SCENARIO}, 1 kHz real time for {soak_s / 60:g} min, {sched}"
+                    soak_figure(run, figure, title)
+                    out[f"soak_{tag}figure"] = str(figure)
+                except Exception as exc:  # noqa: BLE001
+                    out[f"soak_{tag}figure_error"] = str(exc)[:200]
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in out.items()}
