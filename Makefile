@@ -13,7 +13,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export AMENT_PREFIX_PATH := $(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 export MPLBACKEND := Agg
 
-.PHONY: setup test lint typecheck pytest demo demo-usv bench clean
+.PHONY: setup test lint typecheck pytest demo demo-usv bench bench-load clean
 
 setup: $(STAMP)
 
@@ -43,6 +43,9 @@ demo-usv: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m ums_control.cli benchmark
+
+bench-load: $(STAMP)
+	$(PY) -m ums_control.cli benchmark --load --figure resource/figures/soak_1khz.png
 
 clean:
 	rm -rf build install log out .mypy_cache .ruff_cache .pytest_cache
