@@ -360,8 +360,9 @@ def run_system(
         Executor of the plant, observer and controller. Default ``events`` (rclpy's
         EventsExecutor: about four times the lock-step throughput of the
         SingleThreadedExecutor here); ``None`` leaves it to the nodes
-        (``$UMS_EXECUTOR``, else ``single``). The recorder always runs the
-        SingleThreadedExecutor (see :func:`ums_control.system.prepare_run`).
+        (``$UMS_EXECUTOR``, else ``events``). The recorder runs
+        :data:`ums_control.system.RECORDER_EXECUTOR` (it drains its subscriptions on a
+        timer, see :mod:`ums_control.ros.recorder_node`).
     work_parent : path, optional
         Where the work directory is created (default: the system's temp dir).
     realtime_priority : int, optional

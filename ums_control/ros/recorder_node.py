@@ -84,7 +84,7 @@ from rclpy.utilities import try_shutdown
 from .. import interface as itf
 from ..bagio import BagError, BagWriter
 from ..config import ConfigError, build_scenario, load_scenario, scenario_parameters
-from ..system import READY_TOPIC, apply_overrides, expected_publishers
+from ..system import READY_TOPIC, RECORDER_EXECUTOR, apply_overrides, expected_publishers
 from .runner import run_node, wants_help
 
 STATE_WAITING = "waiting"
@@ -345,8 +345,8 @@ class RecorderNode(Node):
         return self.get_parameter(name).value
 
     def _setup(self) -> None:
-        env_exec = os.environ.get("UMS_EXECUTOR", "single")
-        self._param("executor", env_exec if env_exec in ("single", "events") else "single")
+        env_exec = os.environ.get("UMS_EXECUTOR", RECORDER_EXECUTOR)
+        self._param("executor", env_exec if env_exec in ("single", "events") else "events")
         parameters_file = str(self._param("parameters_file", ""))
         overrides = _yaml_mapping(str(self._param("overrides", "")), "overrides")
         parameters_yaml = str(self._param("parameters_yaml", ""))
