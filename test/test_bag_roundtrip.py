@@ -319,6 +319,60 @@ def test_recorder_standalone_with_a_parameters_file(tmp_path: Path) -> None:
     }
 
 
+@pytest.mark.parametrize("take", ["drain", "executor"])
+def test_recorder_takes_every_message_in_order(tmp_path: Path, take: str) -> None:
+    """Both ways of taking messages (timer drain, one executor callback each) record a
+    burst of 2,000 measurements, every one, in sample order."""
+    import time
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import JointState
+
+    from ums_control.interface import fill_measurement
+    from ums_control.ros.recorder_node import RecorderNode
+    from ums_control.ros.runner import loop_qos
+
+    n = 2000
+    ctx = Context()
+    rclpy.init(context=ctx)
+    bag = tmp_path / take
+    try:
+        node = RecorderNode(
+            context=ctx,
+            parameter_overrides=[
+                Parameter("parameters_file", value="fjm_pbsmo_pbhsmc"),
+                Parameter("bag", value=str(bag)),
+                Parameter("take", value=take),
+            ],
+        )
+        feeder = rclpy.create_node("feeder", context=ctx)
+        pub = feeder.create_publisher(JointState, "joint_states", loop_qos(n))
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        ex.add_node(feeder)
+        deadline = time.monotonic() + 20.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        msg = JointState()
+        for k in range(n):
+            fill_measurement(msg, k, 1_000_000, 0.001 * k, -0.001 * k, 0.5)
+            pub.publish(msg)
+        while node.counts["/joint_states"] < n and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        assert node.counts["/joint_states"] == n
+        node.close()
+        ex.shutdown()
+        feeder.destroy_node()
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
+    stamps = [m.timestamp_ns for m in read_messages(bag, topics=["/joint_states"])]
+    assert stamps == [k * 1_000_000 for k in range(n)]
+
+
 def test_cdr_helpers_read_stamps_and_rows() -> None:
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
