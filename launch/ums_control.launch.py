@@ -19,6 +19,7 @@ private domain on top.) Arguments: ``scenario`` (name or YAML path), ``mode``
 
 from __future__ import annotations
 
+import os
 import tempfile
 from typing import Any
 
@@ -84,6 +85,7 @@ def generate_launch_description() -> Any:
                 namespace=n.namespace or "",
                 parameters=list(n.params_files),
                 remappings=[tuple(r) for r in n.remappings],
+                additional_env={k: v for k, v in n.env if k not in os.environ},
                 output="screen",
                 emulate_tty=True,
             )

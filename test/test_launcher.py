@@ -107,7 +107,7 @@ def test_launch_file_node_table_equals_launcher(
     plant = doc["/**/plant"]["ros__parameters"]
     assert plant["duration"] == 4.0 and plant["mode"] == "lockstep"
     assert plant["use_sim_time"] is True and plant["exit_on_done"] is True
-    assert plant["qos_depth"] == system.LOOP_QOS_DEPTH == 1000
+    assert plant["qos_depth"] == system.LOOP_QOS_DEPTH == 5000
     assert "recorder/ready:0:1" in plant["wait_for"]
     rec = doc["/**/recorder"]["ros__parameters"]
     assert "parameters_yaml" in rec and "run_info" in rec
@@ -330,10 +330,11 @@ def test_realtime_run_is_recorded_completely(tmp_path: Path, private_domain: int
 @ros
 @pytest.mark.ros
 def test_a_stalled_recorder_loses_nothing(tmp_path: Path, private_domain: int) -> None:
-    """The lock-step loop does not wait for the recorder: stopped (SIGSTOP) for 0.3 s
-    mid-run it falls ~200 samples behind and must still get every one of them back
-    from the writers' history (``system.LOOP_QOS_DEPTH``; with the nodes' default
-    depth of 10 this run lost ~200 samples per topic)."""
+    """The lock-step loop does not wait for the recorder: stopped (SIGSTOP) for 2 s
+    mid-run it falls ~1,800 samples behind and must still get every one of them back
+    from the writers' history (``system.LOOP_QOS_DEPTH``) over UDP
+    (``system.RECORDER_ENV``). Measured: with depth 1000 this lost ~940 samples per
+    topic; over shared memory even a 0.8 s stall lost samples."""
     from ums_control.launcher import run_system
 
     stalled: dict[str, float] = {}
@@ -342,14 +343,14 @@ def test_a_stalled_recorder_loses_nothing(tmp_path: Path, private_domain: int) -
         pid = state["pids"].get("recorder")
         if pid and not stalled and state["sim_time"] > 1.0:
             os.kill(pid, signal.SIGSTOP)
-            time.sleep(0.3)
+            time.sleep(2.0)
             os.kill(pid, signal.SIGCONT)
             stalled["t"] = state["sim_time"]
 
     bag = tmp_path / "stall"
     res = run_system(
         "fjm_pbsmo_pbhsmc",
-        duration=4.0,
+        duration=6.0,
         bag=bag,
         progress=False,
         on_poll=on_poll,
@@ -358,4 +359,4 @@ def test_a_stalled_recorder_loses_nothing(tmp_path: Path, private_domain: int) -
     assert stalled and res.exit_code == 0, res.message
     counts = topic_counts(bag)
     for t in (*LOOP_TOPICS, "clock"):
-        assert counts[f"/{t}"] == 4001, (t, counts)
+        assert counts[f"/{t}"] == 6001, (t, counts)

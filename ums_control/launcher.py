@@ -474,7 +474,7 @@ def run_system(
             stdin=subprocess.DEVNULL,
             stdout=log,
             stderr=subprocess.STDOUT,
-            env=child,
+            env=spec.environment(child),
             cwd=os.getcwd(),
             preexec_fn=_preexec,  # noqa: PLW1509 - setpgid + PDEATHSIG only
         )

@@ -37,14 +37,23 @@ READY_TOPIC = "recorder/ready"
 """Relative topic the recorder advertises (std_msgs/Empty) once it is matched with every
 publisher of the system; the plant waits for it before sample 0 (``wait_for``)."""
 READY_TYPE = "std_msgs/msg/Empty"
-LOOP_QOS_DEPTH = 1000
-"""``qos_depth`` of the plant, observer and controller in a run (their default is 10).
+LOOP_QOS_DEPTH = 5000
+"""``qos_depth`` of the plant, observer and controller in a run (the node default is 1000).
 
 The writers' reliable keep-last history is what a late reader can still get back:
-the lock-step loop waits for its own nodes, not for the recorder, so with 10 a
-recorder stalled for ~10 samples (a loaded 2-core machine) lost commands for good
-(measured: 7 of 30001 in a demo run). With 1000 it may fall ~1 s behind and still
-receive everything. The loop's numbers do not change (one message in flight)."""
+the lock-step loop waits for its own nodes, not for the recorder, so a recorder that
+falls behind by more than this many samples loses them for good. Measured (lock-step
+at ~900 samples/s, recorder stopped with SIGSTOP for 2 s): depth 1000 lost ~940
+samples per topic, 5000 nothing. The history only grows while a reader lags, so the
+loop's RSS and numbers do not change (one message in flight)."""
+RECORDER_ENV: tuple[tuple[str, str], ...] = (("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4"),)
+"""Environment of the recorder process: Fast DDS over UDP loopback only, so the loop's
+writers reach it by UDP while the loop nodes keep shared memory among themselves.
+Measured here (lock-step, recorder stopped with SIGSTOP mid-run): over shared memory a
+0.8 s stall lost 8 ground-truth samples and a 2 s stall lost ~940 samples per plant
+topic and every controller message after it (the SHM port overflows and is given up);
+over UDP the same 2 s stall lost nothing. The CPU per message is the same for both
+transports. A ``FASTDDS_BUILTIN_TRANSPORTS`` already in the environment wins."""
 RECORDER_EXECUTOR = "events"
 """Executor of the recorder. Its subscriptions are not spun by the executor but
 drained by a 5 ms timer (``take: drain``, :mod:`ums_control.ros.recorder_node`), so
@@ -199,6 +208,9 @@ class NodeLaunch:
         ``-r from:=to`` rules: under a namespace ``/clock`` → ``clock``, so each
         namespaced system runs on its own sim clock (``/<ns>/clock``; two plants on
         one ``/clock`` would make every node's sim time jump between the runs).
+    env : tuple of (str, str)
+        Extra environment of the process (defaults: variables already set win);
+        :data:`RECORDER_ENV` for the recorder.
     """
 
     name: str
@@ -207,6 +219,14 @@ class NodeLaunch:
     namespace: str
     params_files: tuple[str, ...]
     remappings: tuple[tuple[str, str], ...] = ()
+    env: tuple[tuple[str, str], ...] = ()
+
+    def environment(self, base: Mapping[str, str]) -> dict[str, str]:
+        """``base`` with :attr:`env` added where ``base`` does not set the variable."""
+        out = dict(base)
+        for key, value in self.env:
+            out.setdefault(key, value)
+        return out
 
     def ros_args(self) -> list[str]:
         """``--ros-args`` of a process running this node."""
@@ -228,6 +248,7 @@ class NodeLaunch:
             "namespace": self.namespace,
             "params_files": list(self.params_files),
             "remappings": [list(r) for r in self.remappings],
+            "env": [list(e) for e in self.env],
         }
 
 
@@ -363,7 +384,15 @@ def system_nodes(
     files = (str(params_file),)
     remaps = ((itf.TOPIC_CLOCK, itf.TOPIC_CLOCK.lstrip("/")),) if ns else ()
     out = [
-        NodeLaunch(r.name, r.module, r.executable, ns, files, remaps)
+        NodeLaunch(
+            r.name,
+            r.module,
+            r.executable,
+            ns,
+            files,
+            remaps,
+            RECORDER_ENV if r.name == "recorder" else (),
+        )
         for r in _roles(model)
         if recorder or r.name != "recorder"
     ]
