@@ -198,6 +198,13 @@ LOAD_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
      "≈ 0"),
     ("load", "soak_latency_p50_slope_us_per_min", "  latency p50 slope after 1 min", "µs/min",
      "≈ 0"),
+    *[
+        ("load", f"stall_{t}s_{tr}_messages_lost",
+         f"recorder stopped {t} s in a 10 s lock-step run, recorder over {name}: messages lost",
+         "", "0")
+        for t in ("0.8", "2")
+        for tr, name in (("udp", "UDP (default)"), ("shm", "shared memory"))
+    ],
 )  # fmt: skip
 
 

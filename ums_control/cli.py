@@ -253,7 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--figure", help="--load: write the soak figure (PNG) here")
     p.add_argument(
         "--parts",
-        help="--load: comma-separated subset of 2k,two,soak (default all; with an existing "
+        help="--load: comma-separated subset of 2k,two,soak,stall (default all; with an existing "
         "--json FILE the other parts' figures are kept)",
     )
     p.add_argument(

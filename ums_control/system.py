@@ -49,18 +49,22 @@ loop's RSS and numbers do not change (one message in flight)."""
 RECORDER_ENV: tuple[tuple[str, str], ...] = (("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4"),)
 """Environment of the recorder process: Fast DDS over UDP loopback only, so the loop's
 writers reach it by UDP while the loop nodes keep shared memory among themselves.
-Measured here (lock-step, recorder stopped with SIGSTOP mid-run): over shared memory a
-0.8 s stall lost 8 ground-truth samples and a 2 s stall lost ~940 samples per plant
-topic and every controller message after it (the SHM port overflows and is given up);
-over UDP the same 2 s stall lost nothing. The CPU per message is the same for both
+Why: with the loop history at 1000 and the recorder stopped (SIGSTOP) in a lock-step
+run, one hand-run trial each on shared memory lost 8 ground-truth samples in a 0.8 s
+stall, and in a 2 s stall ~940 samples per plant topic plus every controller message
+after it (the writers gave the reader's shared-memory port up); over UDP the 2 s
+stall lost only what the history could not hold. With :data:`LOOP_QOS_DEPTH` 5000
+neither transport has lost a message in the ``stall`` part of ``ums-control
+benchmark --load`` (README load table). The CPU per message is the same for both
 transports. A ``FASTDDS_BUILTIN_TRANSPORTS`` already in the environment wins."""
 RECORDER_EXECUTOR = "events"
 """Executor of the recorder. Its subscriptions are not spun by the executor but
 drained by a 5 ms timer (``take: drain``, :mod:`ums_control.ros.recorder_node`), so
-the executor only runs timers; rclpy's SingleThreadedExecutor spent ~80 % of a core
-rebuilding its wait set for them at 1 kHz real time, the EventsExecutor ~14 % for
-the whole recorder (measured with ``ums-control benchmark``). Before the drain, the
-EventsExecutor dispatching one callback per message fell behind and lost samples."""
+the executor only runs timers. With the SingleThreadedExecutor the recorder still
+used ~76 % of a core at 1 kHz real time, most of it (py-spy, one hand-run trial)
+rebuilding the wait set; with the EventsExecutor ~13-23 % (the ``CPU recorder`` rows
+of ``ums-control benchmark``). Before the drain, the EventsExecutor dispatching one
+callback per message fell behind and lost samples."""
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,12 @@ recorder on the default scheduler), as a real-time deployment would run them:
    deadline misses and late commands per window (from its ``/diagnostics`` counters
    in the bag).
 
+4. **Recorder stall** (``stall``): a 10 s lock-step run whose recorder is stopped
+   (SIGSTOP) for :data:`STALL_S` seconds at t = 1 s, once with the recorder on UDP
+   loopback (:data:`ums_control.system.RECORDER_ENV`, the launcher's default) and
+   once with every process on Fast DDS's default transports (shared memory
+   first); messages missing from the bag per topic.
+
 "Lost" counts the plant samples that are not in the bag: a realtime run ends at
 sample N = duration/dt, so the plant publishes N + 1 measurements, and the
 recorder's ``joint_states`` count is compared with that.
@@ -44,7 +50,9 @@ WINDOW_S = 30.0
 """Window of the soak's latency and counter series [s]."""
 SETTLE_S = 60.0
 """The first minute of the soak is excluded from the drift fits [s]."""
-PARTS = ("2k", "two", "soak")
+PARTS = ("2k", "two", "soak", "stall")
+STALL_S = (0.8, 2.0)
+"""Recorder stalls of the ``stall`` part [s]."""
 PRIORITY = 50
 """SCHED_FIFO priority of plant, observer, controller and probe in the load runs (as a
 real-time deployment runs its control loop; ``realtime_priority``)."""
@@ -114,6 +122,53 @@ def _counter_windows(
     edges = np.arange(0.0, float(t[-1]) + window, window)
     at = np.interp(edges, t, c)
     return edges[1:] - window / 2, np.diff(at)
+
+
+def stall_run(stall_s: float, transports: str | None, dom: int, work: Path, tag: str) -> int:
+    """Messages missing from the bag of a 10 s lock-step run whose recorder is stopped
+    for ``stall_s`` s at t = 1 s (``transports``: ``FASTDDS_BUILTIN_TRANSPORTS`` of every
+    process, None = the launcher's defaults)."""
+    import os
+    import signal
+
+    from ..bagio import topic_counts
+    from ..launcher import run_system
+
+    stalled: dict[str, bool] = {}
+
+    def on_poll(state: dict[str, Any]) -> None:
+        pid = state["pids"].get("recorder")
+        if pid and not stalled and state["sim_time"] > 1.0:
+            os.kill(pid, signal.SIGSTOP)
+            time.sleep(stall_s)
+            os.kill(pid, signal.SIGCONT)
+            stalled["done"] = True
+
+    env = dict(os.environ)
+    if transports is not None:
+        env["FASTDDS_BUILTIN_TRANSPORTS"] = transports
+    bag = work / f"stall_{tag}"
+    duration = 10.0
+    res = run_system(
+        SCENARIO,
+        mode="lockstep",
+        duration=duration,
+        bag=bag,
+        domain_id=dom,
+        progress=False,
+        verbose=False,
+        on_poll=on_poll,
+        env=env,
+    )
+    expected = round(duration * _scenario_rate_hz()) + 1  # samples 0..N on every loop topic
+    counts = topic_counts(res.bag)
+    return sum(max(0, expected - n) for t, n in counts.items() if t != "/diagnostics")
+
+
+def _scenario_rate_hz() -> float:
+    from .bench import _scenario_rate
+
+    return _scenario_rate(SCENARIO)
 
 
 def drift(run: RealtimeRun, settle: float = SETTLE_S) -> dict[str, float]:
@@ -251,6 +306,16 @@ def load_benchmarks(
                     out[f"soak_{tag}figure"] = str(figure)
                 except Exception as exc:  # noqa: BLE001
                     out[f"soak_{tag}figure_error"] = str(exc)[:200]
+        if "stall" in parts:
+            for stall_s in STALL_S:
+                for label, transports in (("udp", None), ("shm", "DEFAULT")):
+                    say(f"load: recorder stalled {stall_s:g} s, recorder transport {label}")
+                    try:
+                        out[f"stall_{stall_s:g}s_{label}_messages_lost"] = stall_run(
+                            stall_s, transports, doms[0], work, f"{stall_s:g}_{label}"
+                        )
+                    except Exception as exc:  # noqa: BLE001
+                        out[f"stall_{stall_s:g}s_{label}_error"] = str(exc)[:200]
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in out.items()}

@@ -16,8 +16,8 @@ Topics (relative, so ``-r __ns:=/robot1`` moves the system):
   ``base_link``; it is also the ground truth); subscribes ``cmd_wrench``
   (WrenchStamped: force.x = τu, torque.z = τr).
 * ``/clock`` (rosgraph_msgs/Clock) with the sample time t_k: in lock-step always; in
-  realtime only with ``realtime_clock: true`` (the nodes run on wall time there, and
-  each publication costs the plant ~10 % of its CPU at 1 kHz).
+  realtime only with ``realtime_clock: true`` (the nodes run on wall time there;
+  off, the plant publishes one message less per sample).
 
 Lock-step protocol (``mode: lockstep``; deterministic, equals the offline run):
 

@@ -38,11 +38,11 @@ per-topic counts, rewritten every ``status_period`` s — the launcher's progres
 ``qos_depth``; ``take`` (``drain``, the default: the subscriptions are not
 handed to the executor; a steady timer every ``take_period`` s, default 0.005,
 takes every waiting message of every subscription and writes the batch sorted by
-log time — about a tenth of the executor's per-message cost, which let the
-recorder keep up at 1 kHz in real time; ``executor``: one executor callback per
-message); ``flush_period`` (the bag's pending chunk is flushed to disk that
-often, so a SIGKILL loses at most that much; :func:`ums_control.bagio.recover_mcap`
-salvages the rest); ``drain_quiet`` / ``drain_timeout`` (see below);
+log time, which lets the recorder keep up at 1 kHz in real time; ``executor``:
+one executor callback per message, which fell behind there); ``flush_period``
+(the bag's pending chunk is flushed to disk that often, so a SIGKILL loses at
+most that much; :func:`ums_control.bagio.recover_mcap` salvages the rest);
+``drain_quiet`` / ``drain_timeout`` (see below);
 ``ready_when`` (``topic:min_publishers`` entries; default: every publisher of the
 node table :func:`ums_control.system.expected_publishers`).
 
