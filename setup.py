@@ -2,11 +2,14 @@
 
 Works for ``colcon build`` (ament_python) and for a plain ``pip install .``:
 
-* the node executables are small wrapper scripts shipped as ``data_files`` into
-  ``lib/ums_control/`` where ``ros2 run`` looks for them (a wheel install ignores
-  ``setup.cfg``'s ``install_scripts``, data_files work for both);
-* the console scripts carry other names (``ums-control``, ``ums-*-node``) so the
-  two never collide in ``lib/ums_control/`` under colcon.
+* the console scripts (``ums-control``, ``ums-*-node``) go to ``<prefix>/bin``, both
+  under pip and colcon (no ``install_scripts`` in ``setup.cfg``), with a first line
+  naming the interpreter the package was installed into;
+* ``ros2 run`` looks in ``lib/ums_control/``: there go four small ``/bin/sh`` wrappers
+  (``plant_node`` ...) as ``data_files`` (a wheel cannot put scripts anywhere but
+  ``bin``), each ``exec``-ing its console script at ``../../bin/`` relative to itself,
+  so a node never runs with whatever ``python3`` comes first on ``PATH``, and
+  ``ros2 pkg executables ums_control`` lists each node once.
 """
 
 from glob import glob

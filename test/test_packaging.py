@@ -8,6 +8,10 @@
   ``AMENT_PREFIX_PATH``).
 * a non-editable ``pip install`` into a temporary ``--prefix`` yields the same
   layout (``lib/ums_control/plant_node``, ``share/ums_control/config/*.yaml``).
+* in both, ``lib/ums_control/`` holds the four node executables and nothing else
+  (``ros2 pkg executables`` lists each node once; the console scripts are in
+  ``bin/``), and the executables run with the interpreter the package was
+  installed into even when the first ``python3`` on ``PATH`` is another one.
 
 The builds run on a copy of the tree, so they never write ``build/`` or
 ``*.egg-info`` into the working tree.
@@ -89,13 +93,51 @@ def colcon_install(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root / "install"
 
 
+CONSOLE_SCRIPTS = (
+    "ums-control",
+    "ums-plant-node",
+    "ums-observer-node",
+    "ums-controller-node",
+    "ums-recorder-node",
+)
+
+
+def _check_executables(prefix: Path) -> None:
+    """lib/ums_control holds exactly the node executables; the console scripts are in bin."""
+    libexec = prefix / "lib" / "ums_control"
+    assert {p.name for p in libexec.iterdir()} == set(NODES)
+    for name in NODES:
+        exe = libexec / name
+        assert exe.is_file(), exe
+        assert os.access(exe, os.X_OK), f"{exe} is not executable"
+    for name in CONSOLE_SCRIPTS:
+        assert os.access(prefix / "bin" / name, os.X_OK), prefix / "bin" / name
+
+
+def _foreign_python_first(tmp_path: Path) -> str:
+    """A PATH whose first ``python3``/``python`` is a stub that exits with 97."""
+    stubs = tmp_path / "stubs"
+    stubs.mkdir()
+    for name in ("python3", "python", PYVER):
+        stub = stubs / name
+        stub.write_text("#!/bin/sh\necho 'stub python on PATH' >&2\nexit 97\n")
+        stub.chmod(0o755)
+    return os.pathsep.join([str(stubs), os.environ.get("PATH", "")])
+
+
+def _check_foreign_python(prefix: Path, tmp_path: Path) -> None:
+    env = _install_env(prefix)
+    env["PATH"] = _foreign_python_first(tmp_path)
+    for name in NODES:
+        p = _run([prefix / "lib" / "ums_control" / name, "--help"], 60, cwd=tmp_path, env=env)
+        assert p.returncode == 0, f"{name}: exit {p.returncode}: {p.stderr[-2000:]}"
+        assert p.stdout.startswith("usage:"), p.stdout
+
+
 def test_colcon_layout(colcon_install: Path) -> None:
     """Executables in lib/ums_control, ament index marker, shared scenario files."""
     prefix = colcon_install / "ums_control"
-    for name in NODES:
-        exe = prefix / "lib" / "ums_control" / name
-        assert exe.is_file(), exe
-        assert os.access(exe, os.X_OK), f"{exe} is not executable"
+    _check_executables(prefix)
     marker = prefix / "share" / "ament_index" / "resource_index" / "packages" / "ums_control"
     assert marker.is_file()
     assert (prefix / "share" / "ums_control" / "package.xml").is_file()
@@ -110,6 +152,12 @@ def _install_env(prefix: Path, **extra: str) -> dict[str, str]:
         AMENT_PREFIX_PATH=os.pathsep.join([str(prefix), sys.prefix]),
         **extra,
     )
+
+
+@pytest.mark.ros
+def test_colcon_executables_ignore_python_on_path(colcon_install: Path, tmp_path: Path) -> None:
+    """The colcon-installed executables run although ``python3`` on PATH is another one."""
+    _check_foreign_python(colcon_install / "ums_control", tmp_path)
 
 
 @pytest.mark.ros
@@ -205,9 +253,7 @@ def pip_prefix(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_pip_install_layout(pip_prefix: Path, tmp_path: Path) -> None:
     """A wheel install puts the wrappers and scenario files where ament looks."""
-    for name in NODES:
-        exe = pip_prefix / "lib" / "ums_control" / name
-        assert exe.is_file() and os.access(exe, os.X_OK), exe
+    _check_executables(pip_prefix)
     configs = {p.name for p in (pip_prefix / "share" / "ums_control" / "config").glob("*.yaml")}
     assert configs == {p.name for p in (REPO / "config").glob("*.yaml")}
     marker = pip_prefix / "share" / "ament_index" / "resource_index" / "packages" / "ums_control"
@@ -224,3 +270,9 @@ def test_pip_install_layout(pip_prefix: Path, tmp_path: Path) -> None:
     )
     assert probe.returncode == 0, probe.stderr
     assert Path(probe.stdout.strip()) == pip_prefix
+
+
+@pytest.mark.ros
+def test_pip_executables_ignore_python_on_path(pip_prefix: Path, tmp_path: Path) -> None:
+    """The pip-installed executables run although ``python3`` on PATH is another one."""
+    _check_foreign_python(pip_prefix, tmp_path)
