@@ -25,7 +25,7 @@
     B_m: 0.5              # [N m s/rad]
     J: 0.5                # [kg m^2]
     g: 9.81               # [m/s^2]
-plant:
+/**/plant:
   ros__parameters:
     mode: lockstep
     duration: 30.0
@@ -34,7 +34,7 @@ plant:
     seed: 0
     initial_state: [0.0, 0.0, 0.0, 0.0]
     command_timeout: 0.05
-observer:
+/**/observer:
   ros__parameters:
     type: pbsmo
     eta: [0.55, 0.21, 0.44, 0.65]
@@ -43,7 +43,7 @@ observer:
     gamma: [0.1, 0.1]     # not given by the paper (ours)
     r_amplitude: [0.1, 0.05]
     initial_estimate: [0.0, 0.0, 0.0, 0.0]
-controller:
+/**/controller:
   ros__parameters:
     type: pbhsmc
     sigma: tanh

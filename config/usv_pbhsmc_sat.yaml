@@ -13,7 +13,7 @@
     d22: 100.0            # [kg/s]
     d33: 50.0             # [kg m^2/s]
     path_velocity: [1.0, 1.0]
-plant:
+/**/plant:
   ros__parameters:
     mode: lockstep
     duration: 100.0
@@ -22,7 +22,7 @@ plant:
     seed: 0
     initial_state: [2.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     command_timeout: 0.05
-controller:
+/**/controller:
   ros__parameters:
     type: pbhsmc
     sigma: saturation

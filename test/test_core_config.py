@@ -145,7 +145,7 @@ def write(tmp_path: Path, raw: dict | None = None, text: str | None = None, name
 
 def broken(section: str, key: str, value, base: Path = BASE) -> dict:
     raw = copy.deepcopy(raw_of(base))
-    raw[section]["ros__parameters"][key] = value
+    raw[section if section == "/**" else f"/**/{section}"]["ros__parameters"][key] = value
     return raw
 
 
@@ -212,7 +212,7 @@ def test_usv_wrong_length_and_unknown_key(tmp_path: Path) -> None:
 
 def test_usv_has_no_observer_section(tmp_path: Path) -> None:
     raw = copy.deepcopy(raw_of(USV_BASE))
-    raw["observer"] = copy.deepcopy(raw_of(BASE)["observer"])
+    raw["/**/observer"] = copy.deepcopy(raw_of(BASE)["/**/observer"])
     expect_error(write(tmp_path, raw), "observer")
 
 
@@ -244,13 +244,13 @@ def test_not_a_mapping(tmp_path: Path) -> None:
 
 def test_unknown_section(tmp_path: Path) -> None:
     raw = copy.deepcopy(raw_of(BASE))
-    raw["estimator"] = raw.pop("observer")
+    raw["/**/estimator"] = raw.pop("/**/observer")
     expect_error(write(tmp_path, raw), "estimator")
 
 
 def test_section_without_ros_parameters(tmp_path: Path) -> None:
     raw = copy.deepcopy(raw_of(BASE))
-    raw["controller"] = {"params": raw["controller"]["ros__parameters"]}
+    raw["/**/controller"] = {"params": raw["/**/controller"]["ros__parameters"]}
     expect_error(write(tmp_path, raw), "controller")
 
 
@@ -265,7 +265,7 @@ def test_replay_needs_a_sequence_and_nominal_is_fjm_only(tmp_path: Path) -> None
 def test_defaults_fill_missing_keys(tmp_path: Path) -> None:
     """A file may omit a gain: the schema default (the paper's value) is used."""
     raw = copy.deepcopy(raw_of(BASE))
-    del raw["controller"]["ros__parameters"]["k1"]
+    del raw["/**/controller"]["ros__parameters"]["k1"]
     sf = load_scenario(write(tmp_path, raw))
     assert sf.scenario.controller.k1 == 1.15
 

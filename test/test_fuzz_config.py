@@ -50,7 +50,8 @@ BASE = {
 
 
 def _sec(doc: dict[str, Any], name: str) -> dict[str, Any]:
-    return doc[name]["ros__parameters"]
+    """Section ``name`` (``/**``, ``plant``, ...) of a shipped file (keyed ``/**/plant``)."""
+    return doc[name if name.startswith("/**") else f"/**/{name}"]["ros__parameters"]
 
 
 def edit(model: str, fn: Callable[[dict[str, Any]], None]) -> dict[str, Any]:

@@ -49,7 +49,7 @@ def test_prepare_run_sets_the_priority_of_the_loop_nodes_only(tmp_path: Path) ->
 def _start_plant(tmp_path: Path, priority: int) -> subprocess.Popen[str]:
     doc = yaml.safe_load((REPO / "config" / "fjm_pbsmo_pbhsmc.yaml").read_text(encoding="utf-8"))
     doc["/**"]["ros__parameters"]["rate"] = 100.0
-    doc["plant"]["ros__parameters"].update(mode="realtime", realtime_priority=priority)
+    doc["/**/plant"]["ros__parameters"].update(mode="realtime", realtime_priority=priority)
     params = tmp_path / f"plant_{priority}.yaml"
     params.write_text(yaml.safe_dump(doc), encoding="utf-8")
     cmd = [sys.executable, "-m", "ums_control.ros.plant_node", "--ros-args", "--params-file"]

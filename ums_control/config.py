@@ -2,9 +2,11 @@
 
 A scenario file is a ROS 2 parameter file (``ros__parameters`` format) with a
 common section ``/**`` (model and physical parameters, rate) and one section per
-node: ``plant``, ``observer``, ``controller`` (``/**/plant`` etc. are accepted
-too). The same file feeds ``--params-file`` of the nodes and the offline
-simulator. Validation is schema driven: :data:`SCHEMA` lists every parameter
+node keyed ``/**/plant``, ``/**/observer``, ``/**/controller``, so rcl applies it
+to the nodes in any namespace (a plain ``plant:`` key, which rcl matches only in
+the root namespace, is accepted too; both name the section ``plant`` here). The
+same file feeds ``--params-file`` of the nodes and the offline simulator.
+Validation is schema driven: :data:`SCHEMA` lists every parameter
 with its type, bounds and description; the ROS nodes declare their parameters
 from the same table and validate ``ros2 param set`` with the same builders.
 

@@ -8,9 +8,18 @@ where bounded, ``read_only`` for the structural ones such as ``model``, ``type``
 exist.
 
 Values come from rcl's parameter overrides, so a ``--params-file`` scenario file
-applies both its ``/**`` section and the node's own section, exactly as the
-offline loader merges them. The node then builds the core dataclasses with the
-config builders (:func:`ums_control.config.validate_section`,
+applies both its ``/**`` section and the node's own section (``/**/controller``),
+exactly as the offline loader merges them. Two rules on top of rcl's
+(:func:`node_command_line`, read from the arguments ``rclpy.init`` and the node
+got): a command-line ``-p [node:]name:=value`` wins over every file section (rcl
+files a plain ``-p`` under ``/**``, which a node section beats); and a node none of
+whose ``--params-file`` sections names it refuses to start with a one-line
+:class:`~ums_control.config.ConfigError` naming the files and the section it needs
+(:func:`own_section_error`), unless ``allow_defaults`` is set or its code passed
+parameters of its own section as ``parameter_overrides``.
+
+The node then builds the core dataclasses with the config builders
+(:func:`ums_control.config.validate_section`,
 :func:`ums_control.config.scenario_from_sections`), so a node and the offline
 simulator read one file into identical numbers.
 
@@ -27,11 +36,15 @@ executor, diagnostics period; the plant's lock-step handshake): :data:`COMMON_RO
 from __future__ import annotations
 
 import os
+import re
 import sys
+import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+import yaml
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -39,9 +52,11 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rcl_interfaces.msg import Parameter as ParameterMsg
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
+from rclpy.parameter import Parameter, get_parameter_value
+from rclpy.utilities import get_default_context
 
 from ..config import (
     NODE_SECTIONS,
@@ -86,6 +101,9 @@ def _default_executor() -> str:
 
 
 COMMON_ROS: tuple[RosParam, ...] = (
+    RosParam("allow_defaults", False,
+             "start although no section of a --params-file applies to this node (the "
+             "schema defaults, on purpose); otherwise such a node refuses to start"),
     RosParam("qos_depth", 1000,
              "depth of the reliable keep-last QoS of the loop topics (publisher history: a "
              "recorder may lag this many samples without losing one)", minimum=1),
@@ -134,6 +152,135 @@ OBSERVER_ROS: tuple[RosParam, ...] = (_MAX_GAP,)
 """ROS-only parameters of the observer."""
 CONTROLLER_ROS: tuple[RosParam, ...] = (_MAX_GAP,)
 """ROS-only parameters of the controller (``watchdog_timeout`` is in the schema)."""
+
+
+# --------------------------------------------------------------------------- command line
+
+_ROS_FLAGS_WITH_VALUE = frozenset(
+    ("-r", "--remap", "-e", "--enclave", "--log-level", "--log-config-file", "--log-file-name")
+)
+_PROCESS_ARGS: weakref.WeakKeyDictionary[Any, tuple[str, ...]] = weakref.WeakKeyDictionary()
+
+
+@dataclass(frozen=True)
+class CommandLine:
+    """What a node's ROS arguments say about its parameters.
+
+    Attributes
+    ----------
+    params_files : tuple of str
+        ``--params-file`` arguments, in order.
+    assignments : tuple of (str, str, str)
+        ``-p [node:]name:=value`` rules, in order: (node prefix or "", name, value text).
+    """
+
+    params_files: tuple[str, ...] = ()
+    assignments: tuple[tuple[str, str, str], ...] = ()
+
+
+def parse_ros_arguments(argv: Sequence[str]) -> CommandLine:
+    """The ``--params-file`` and ``-p`` rules of ``--ros-args ... [--]`` blocks in ``argv``."""
+    files: list[str] = []
+    rules: list[tuple[str, str, str]] = []
+    in_ros = False
+    it = iter(argv)
+    for a in it:
+        if a == "--ros-args":
+            in_ros = True
+        elif not in_ros:
+            continue
+        elif a == "--":
+            in_ros = False
+        elif a == "--params-file":
+            files.append(next(it, ""))
+        elif a in ("-p", "--param"):
+            lhs, sep, value = next(it, "").partition(":=")
+            if sep:
+                prefix, _, name = lhs.rpartition(":")
+                rules.append((prefix, name, value))
+        elif a in _ROS_FLAGS_WITH_VALUE:
+            next(it, None)
+    return CommandLine(tuple(f for f in files if f), tuple(rules))
+
+
+def remember_arguments(context: Any, argv: Sequence[str]) -> None:
+    """Record the arguments ``rclpy.init`` got for ``context`` (rclpy does not keep them)."""
+    _PROCESS_ARGS[context] = tuple(argv)
+
+
+def node_command_line(
+    context: Any = None, cli_args: Sequence[str] | None = None, use_global_arguments: bool = True
+) -> CommandLine:
+    """The ROS arguments a node built with these keyword arguments is given.
+
+    The process-wide ones (recorded by :func:`remember_arguments`, else ``sys.argv``,
+    which is what ``rclpy.init()`` without ``args`` reads), then the node's own
+    ``cli_args``.
+    """
+    args: list[str] = []
+    if use_global_arguments:
+        ctx = context if context is not None else get_default_context()
+        args += _PROCESS_ARGS.get(ctx, tuple(sys.argv))
+    if cli_args:
+        args += ["--", *cli_args]
+    return parse_ros_arguments(args)
+
+
+def section_matches(key: str, fqn: str) -> bool:
+    """rcl's rule: does parameter-file section ``key`` apply to the node ``fqn``?
+
+    As rclpy: a leading ``/`` is implied, ``/*`` is one namespace token and ``/**``
+    any number (``/**/plant`` matches ``/plant`` and ``/robot1/plant``).
+    """
+    name = key if key.startswith("/") else "/" + key
+    try:
+        return re.fullmatch(name.replace("/*", r"(/\w+)"), fqn) is not None
+    except re.error:
+        return False
+
+
+def _section_keys(path: str) -> list[str]:
+    try:
+        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return []
+    return [str(k) for k in doc] if isinstance(doc, dict) else []
+
+
+def own_section_error(fqn: str, node_name: str, params_files: Sequence[str]) -> str | None:
+    """Why no parameter-file section applies to node ``fqn`` (None: one does).
+
+    A node's own section is a key of one of ``params_files`` that names the node
+    (its last token is not a wildcard) and matches ``fqn`` by :func:`section_matches`;
+    ``/**`` alone holds no gains of any one node (SPEC §6).
+    """
+    hint = "-p allow_defaults:=true runs the node on the defaults on purpose"
+    wanted = f"'/**/{node_name}:'"
+    if not params_files:
+        return f"{fqn}: no --params-file given, so no section {wanted} sets its gains ({hint})"
+    keys = [k for f in params_files for k in _section_keys(f)]
+    if any(not k.rstrip("/").endswith("*") and section_matches(k, fqn) for k in keys):
+        return None
+    files = ", ".join(params_files)
+    near = [k for k in keys if k.rstrip("/").rsplit("/", 1)[-1] == node_name]
+    why = f" ('{near[0]}:' does not match {fqn})" if near else ""
+    return f"{files}: no section for {fqn}: expected {wanted}{why} ({hint})"
+
+
+def command_line_overrides(cmd: CommandLine, fqn: str, node_name: str) -> list[Parameter]:
+    """The ``-p`` rules that apply to this node, as parameters (later rules win).
+
+    A plain ``-p name:=value`` and ``-p node:name:=value`` where ``node`` is this
+    node's name or matches its full name (:func:`section_matches`). Values are
+    typed as ``ros2 param set`` types them (YAML).
+    """
+    out: dict[str, Parameter] = {}
+    for prefix, name, text in cmd.assignments:
+        if prefix and prefix != node_name and not section_matches(prefix, fqn):
+            continue
+        msg = ParameterMsg(name=name, value=get_parameter_value(text))
+        out[name] = Parameter.from_parameter_msg(msg)  # type: ignore[no-untyped-call]
+    return list(out.values())
 
 
 @dataclass(frozen=True)
@@ -302,6 +449,15 @@ class NodeParameters:
         ROS-only parameters besides :data:`COMMON_ROS`.
     on_change : callable, optional
         Called with the new :class:`NodeConfig` after an accepted ``param set``.
+    command_line : CommandLine, optional
+        The node's ROS arguments (:func:`node_command_line`): their ``-p`` rules win
+        over every parameter-file section, and one of their ``--params-file`` must
+        hold a section for the node (:func:`own_section_error`) unless
+        ``allow_defaults`` is set.
+    code_overrides : sequence of Parameter
+        The ``parameter_overrides`` the node was built with in code: they win over
+        ``-p``; when they set a parameter of the node's own section, no file section
+        is needed.
 
     Attributes
     ----------
@@ -311,7 +467,8 @@ class NodeParameters:
     Raises
     ------
     ConfigError
-        At construction: invalid overrides (wrong type, out of range, unknown model).
+        At construction: invalid overrides (wrong type, out of range, unknown model),
+        or no parameter-file section for the node (without ``allow_defaults``).
     """
 
     def __init__(
@@ -320,6 +477,9 @@ class NodeParameters:
         section: str,
         ros_params: Sequence[RosParam] = (),
         on_change: Callable[[NodeConfig], None] | None = None,
+        *,
+        command_line: CommandLine | None = None,
+        code_overrides: Sequence[Parameter] = (),
     ) -> None:
         self._node = node
         self.section = section
@@ -327,6 +487,11 @@ class NodeParameters:
         self._on_change = on_change
         self._ros_params = {p.name: p for p in (*COMMON_ROS, *ros_params)}
         overrides: dict[str, Parameter] = getattr(node, "_parameter_overrides", {})
+        # rcl lets a node's own file section beat a plain ``-p``: put the ``-p`` rules
+        # back on top, then the code's overrides (rclpy's precedence for those).
+        cmd = command_line if command_line is not None else CommandLine()
+        for ov in (*command_line_overrides(cmd, self.source, node.get_name()), *code_overrides):
+            overrides[ov.name] = ov
         model_spec = specs_for("fjm", "common")["model"]
         self._declare_schema(model_spec, overrides)
         model = node.get_parameter("model").value
@@ -353,12 +518,12 @@ class NodeParameters:
         for k in sorted(k for k in overrides if k not in known and "." not in k):
             log.warning(f"parameter {k!r} is not a parameter of any {model} node (ignored)")
         own_keys = set(self._specs) - set(specs_for(model, "common"))
-        if node.get_namespace() != "/" and not own_keys & set(overrides):
-            log.warning(
-                f"no {section} parameters given for {self.source} (defaults used): a parameter "
-                f"file section '{section}:' only matches the node in the root namespace; "
-                f"use '/**/{section}:' for namespaced nodes"
-            )
+        if not node.get_parameter("allow_defaults").value and not any(
+            p.name in own_keys for p in code_overrides
+        ):
+            error = own_section_error(self.source, node.get_name(), cmd.params_files)
+            if error is not None:
+                raise ConfigError(error)
         values = {k: _plain(node.get_parameter(k).value) for k in self._specs}
         ros = {
             k: check_ros_value(p, _plain(node.get_parameter(k).value), f"{self.source}: {k}")

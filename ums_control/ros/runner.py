@@ -41,7 +41,14 @@ from rclpy.utilities import get_default_context, try_shutdown
 
 from ..config import ConfigError
 from ..interface import TOPIC_DIAGNOSTICS, MessageRejected, period_ns
-from .params import NodeConfig, NodeParameters, RosParam, describe_parameters
+from .params import (
+    NodeConfig,
+    NodeParameters,
+    RosParam,
+    describe_parameters,
+    node_command_line,
+    remember_arguments,
+)
 
 SPIN_TIMEOUT = 0.1
 """Timeout of every ``spin_once`` [s] (finite: see the module docstring)."""
@@ -134,9 +141,20 @@ class UmsNode(Node):
     def __init__(
         self, node_name: str, section: str, ros_params: Sequence[RosParam] = (), **kwargs: Any
     ) -> None:
+        command_line = node_command_line(
+            kwargs.get("context"), kwargs.get("cli_args"), kwargs.get("use_global_arguments", True)
+        )
+        code_overrides = list(kwargs.get("parameter_overrides") or ())
         super().__init__(node_name, **kwargs)
         try:
-            self.parameters = NodeParameters(self, section, ros_params, self._config_changed)
+            self.parameters = NodeParameters(
+                self,
+                section,
+                ros_params,
+                self._config_changed,
+                command_line=command_line,
+                code_overrides=code_overrides,
+            )
         except BaseException:
             self.destroy_node()
             raise
@@ -428,6 +446,7 @@ def run_node(
         try_shutdown()
         return 2
     context = get_default_context()
+    remember_arguments(context, argv)
     nodes: list[Node] = []
     executor: Any = None
     code = 0

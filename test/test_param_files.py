@@ -1,0 +1,218 @@
+"""Parameter files and command-line parameters of the node processes (SPEC §6).
+
+* Every shipped scenario file applies to nodes in any namespace: each node of its
+  model, started as a process under a two-level namespace with the file, declares
+  exactly the values ``load_scenario`` reads from its section (``type``, gains,
+  model parameters, ...), read back through the node's ``get_parameters`` service.
+* A node none of whose ``--params-file`` sections applies (a plain ``observer:`` key
+  under a namespace, or no file at all) refuses to start: exit 2, one line naming
+  the file and the section it needs, no traceback; ``-p allow_defaults:=true``
+  starts it on the defaults on purpose.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+rclpy = pytest.importorskip("rclpy")
+
+from _procs import REPO, child_env, message_lines, run_many  # noqa: E402
+from rcl_interfaces.srv import GetParameters  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import parameter_value_to_python  # noqa: E402
+
+from ums_control.config import load_scenario  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+CONFIG = REPO / "config"
+FILES = sorted(CONFIG.glob("*.yaml"))
+START_TIMEOUT = 120.0
+
+
+def roles(model: str) -> tuple[str, ...]:
+    return ("plant", "controller") if model == "usv" else ("plant", "observer", "controller")
+
+
+def node_cmd(role: str, *ros_args: str) -> list[str]:
+    return [sys.executable, "-m", f"ums_control.ros.{role}_node", "--ros-args", *ros_args]
+
+
+class Probe:
+    """A test node on the children's domain that reads their parameters."""
+
+    def __init__(self, domain_id: int) -> None:
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id)
+        self.node = rclpy.create_node("param_probe", context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+
+    def get(self, fqn: str, names: Sequence[str], procs: Sequence[subprocess.Popen[str]]) -> dict:
+        """``names`` of node ``fqn`` (waits for its service while the processes live)."""
+        client = self.node.create_client(GetParameters, f"{fqn}/get_parameters")
+        end = time.monotonic() + START_TIMEOUT
+        while not client.service_is_ready():
+            dead = [p for p in procs if p.poll() is not None]
+            assert not dead, f"{fqn}: a node exited: {[p.args for p in dead]}"
+            assert time.monotonic() < end, f"{fqn}: no parameter service"
+            self.executor.spin_once(timeout_sec=0.05)
+        fut = client.call_async(GetParameters.Request(names=list(names)))
+        while not fut.done():
+            assert time.monotonic() < end, f"{fqn}: get_parameters unanswered"
+            self.executor.spin_once(timeout_sec=0.05)
+        values = [parameter_value_to_python(v) for v in fut.result().values]
+        self.node.destroy_client(client)
+        return dict(zip(names, values, strict=True))
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        self.ctx.try_shutdown()
+
+
+@pytest.fixture()
+def children(tmp_path: Path) -> Iterator[tuple[dict[str, str], Probe, list[Any]]]:
+    """(environment of the children, a probe on their domain, list to append them to)."""
+    env = child_env(tmp_path)
+    probe = Probe(int(env["ROS_DOMAIN_ID"]))
+    procs: list[subprocess.Popen[str]] = []
+    try:
+        yield env, probe, procs
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        probe.close()
+
+
+def _plain(value: Any) -> Any:
+    return list(value) if isinstance(value, (list, tuple)) else value
+
+
+def test_namespaced_nodes_run_the_scheme_their_file_names(
+    children: tuple[dict[str, str], Probe, list[Any]],
+) -> None:
+    """Each node of each shipped file, namespaced, declares the file's values."""
+    env, probe, procs = children
+    wanted: dict[str, dict[str, Any]] = {}
+    for i, path in enumerate(FILES):
+        sf = load_scenario(path)
+        for role in roles(sf.model):
+            ns = f"/f{i}/{role[0]}"
+            cmd = node_cmd(role, "-r", f"__ns:={ns}", "--params-file", str(path))
+            procs.append(
+                subprocess.Popen(
+                    cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+                )
+            )
+            wanted[f"{ns}/{role}"] = dict(sf.sections[role])
+    assert any(v.get("type") == "smo" for v in wanted.values())  # not only the defaults
+    for fqn, values in wanted.items():
+        got = probe.get(fqn, list(values), procs)
+        assert {k: _plain(v) for k, v in got.items()} == values, fqn
+
+
+def _with_plain_key(tmp_path: Path, role: str) -> Path:
+    """fjm_smo_hsmc with the ``role`` section keyed ``role:`` (root namespace only)."""
+    doc = yaml.safe_load((CONFIG / "fjm_smo_hsmc.yaml").read_text(encoding="utf-8"))
+    doc[role] = doc.pop(f"/**/{role}")
+    path = tmp_path / f"plain_{role}.yaml"
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    return path
+
+
+def test_node_without_its_section_refuses_to_start(tmp_path: Path) -> None:
+    """No section for the node: exit 2, one line naming the file and the section."""
+    cmds: dict[str, list[str]] = {}
+    files: dict[str, Path] = {}
+    for role in ("plant", "observer", "controller"):
+        files[role] = _with_plain_key(tmp_path, role)
+        cmds[role] = node_cmd(role, "-r", "__ns:=/robot1", "--params-file", str(files[role]))
+        cmds[f"{role}-nofile"] = node_cmd(role, "-r", "__ns:=/robot1")
+    done = run_many(cmds, tmp_path, timeout=START_TIMEOUT)
+    for name, p in done.items():
+        role = name.split("-")[0]
+        assert p.returncode == 2, f"{name}: exit {p.returncode}\n{p.stderr}"
+        assert "Traceback" not in p.stderr, p.stderr
+        lines = message_lines(p.stderr)
+        assert len(lines) == 1, p.stderr
+        line = lines[0]
+        assert line.startswith(f"{role}_node: error: "), line
+        assert f"'/**/{role}:'" in line and f"/robot1/{role}" in line, line
+        assert "allow_defaults" in line, line
+        if name == role:
+            assert str(files[role]) in line, line
+            assert f"'{role}:' does not match" in line, line
+        else:
+            assert "no --params-file" in line, line
+
+
+def test_allow_defaults_starts_on_the_defaults(
+    children: tuple[dict[str, str], Probe, list[Any]], tmp_path: Path
+) -> None:
+    """``-p allow_defaults:=true``: the node starts although its section did not apply."""
+    env, probe, procs = children
+    path = _with_plain_key(tmp_path, "observer")
+    for ns, extra in (("/a", ["--params-file", str(path)]), ("/b", [])):
+        cmd = node_cmd("observer", "-r", f"__ns:={ns}", *extra, "-p", "allow_defaults:=true")
+        procs.append(
+            subprocess.Popen(
+                cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+            )
+        )
+    for ns in ("/a", "/b"):
+        got = probe.get(f"{ns}/observer", ["type", "allow_defaults", "model"], procs)
+        # the defaults (the paper's proposed PBSMO), not the file's SMO section
+        assert got == {"type": "pbsmo", "allow_defaults": True, "model": "fjm"}, ns
+
+
+def test_command_line_parameters_win_over_the_file(
+    children: tuple[dict[str, str], Probe, list[Any]],
+) -> None:
+    """``-p name:=v`` (and ``-p node:name:=v``) after ``--params-file`` beat the node section.
+
+    rcl alone lets the file's node section win over a plain ``-p`` (which it files
+    under ``/**``); the nodes put the command line back on top.
+    """
+    env, probe, procs = children
+    scenario = str(CONFIG / "fjm_smo_hsmc.yaml")
+    runs = {
+        "/p/plant": node_cmd(
+            "plant", "-r", "__ns:=/p", "--params-file", scenario, "-p", "duration:=5.0"
+        ),
+        "/c/controller": node_cmd(
+            "controller", "-r", "__ns:=/c", "--params-file", scenario,
+            "-p", "k1:=3.0", "-p", "controller:k2:=2.5", "-p", "plant:k2:=7.0",
+            "-p", "alpha:=1.0", "-p", "alpha:=2.0",
+        ),
+    }  # fmt: skip
+    for cmd in runs.values():
+        procs.append(
+            subprocess.Popen(
+                cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+            )
+        )
+    sf = load_scenario(scenario)
+    assert sf.sections["plant"]["duration"] == 30.0 and sf.sections["controller"]["k1"] == 1.15
+    assert probe.get("/p/plant", ["duration", "mode"], procs) == {
+        "duration": 5.0,
+        "mode": "lockstep",
+    }
+    got = probe.get("/c/controller", ["k1", "k2", "alpha", "type", "beta"], procs)
+    assert got == {"k1": 3.0, "k2": 2.5, "alpha": 2.0, "type": "hsmc", "beta": 3.8}
