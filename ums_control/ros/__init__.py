@@ -10,5 +10,9 @@
   class and the composed single-process system.
 
 Topic names, message layouts and conversions are in :mod:`ums_control.interface`
-(no rclpy). Importing this package does not import rclpy; its modules do.
+(no rclpy). Importing this package does not import rclpy; its modules do. It
+imports :mod:`.stop` (standard library only), which, in a node process only, makes
+SIGINT / SIGTERM request a quiet stop before the node module's imports begin.
 """
+
+from . import stop as stop  # first: a node process's stop handlers (see .stop)

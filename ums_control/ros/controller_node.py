@@ -39,6 +39,7 @@ from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -67,6 +68,9 @@ from ..interface import (
 )
 from .params import CONTROLLER_ROS, NodeConfig
 from .runner import SampleOrder, UmsNode, diagnostic_level, node_main
+
+STOP_ACK_TIMEOUT = 0.5
+"""Longest wait for the readers to acknowledge the zero command of a stop [s]."""
 
 
 class ControllerNode(UmsNode):
@@ -286,6 +290,35 @@ class ControllerNode(UmsNode):
             fill_effort_command(zero, 0.0)
         self.health.count("watchdog_zero_commands")
         self._cmd_pub.publish(zero)
+
+    def _zero_command(self) -> Any:
+        """A zero-effort command (the USV's stamped with the last sample)."""
+        if isinstance(self._cmd, WrenchStamped):
+            zero: Any = WrenchStamped()
+            fill_wrench(zero, self.last_index or 0, self.dt_ns, 0.0, 0.0)
+        else:
+            zero = Float64MultiArray()
+            fill_effort_command(zero, 0.0)
+        return zero
+
+    def is_commanding(self, now: float | None = None) -> bool:
+        """Its last command answers an input less than ``watchdog_timeout`` old (wall time)."""
+        last = self.health.last_input
+        now = time.monotonic() if now is None else now
+        return last is not None and now - last <= self._watchdog_timeout
+
+    def on_stop(self) -> None:
+        """Stopped while commanding: one zero command, so the robot does not hold u.
+
+        Not after the input went stale: then the watchdog has zeroed the effort
+        already (wall time), or the loop is paused or over (sim time; e.g. a
+        finished lock-step run, whose bag thus holds one command per sample). Waits
+        (at most :data:`STOP_ACK_TIMEOUT`) for the readers to acknowledge it: the
+        publisher is destroyed right after, which would drop an unsent sample.
+        """
+        if self.is_commanding():
+            self._cmd_pub.publish(self._zero_command())
+            self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
 
     # ------------------------------------------------------------------ parameters
 

@@ -65,7 +65,6 @@ import importlib
 import json
 import math
 import os
-import signal
 import struct
 import sys
 import time
@@ -624,20 +623,11 @@ class RecorderNode(Node):
     # ------------------------------------------------------------------ stop
 
     def request_stop(self, immediate: bool = False) -> None:
-        """Drain pending messages, close the bag, then set ``exit_requested``."""
+        """Drain pending messages, close the bag, then set ``exit_requested``.
+
+        The runner calls it on SIGINT / SIGTERM, ``immediate`` from the second one.
+        """
         self._stop_requested = 2 if immediate else max(self._stop_requested, 1)
-
-    def install_signal_handlers(self) -> None:
-        """SIGINT / SIGTERM drain and close instead of rclpy's immediate shutdown."""
-        from rclpy.signals import uninstall_signal_handlers
-
-        uninstall_signal_handlers()
-
-        def handler(signum: int, frame: Any) -> None:
-            self.request_stop(immediate=self._stop_requested > 0)
-
-        signal.signal(signal.SIGINT, handler)
-        signal.signal(signal.SIGTERM, handler)
 
     def _check_stop(self) -> None:
         if self._stamper is not None and self._stamper.pending and self.state != STATE_CLOSED:
@@ -709,12 +699,8 @@ def main(args: Sequence[str] | None = None) -> int:
         print(SUMMARY)
         return 0
 
-    def factory() -> RecorderNode:
-        node = RecorderNode()
-        node.install_signal_handlers()
-        return node
-
-    code = run_node(factory, argv, prog="recorder_node")
+    # SIGINT / SIGTERM reach the node as request_stop (the runner's quiet stop)
+    code = run_node(RecorderNode, argv, prog="recorder_node")
     with contextlib.suppress(Exception):
         try_shutdown()
     return code

@@ -37,10 +37,12 @@ from rclpy.clock_type import ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import get_default_context, try_shutdown
 
 from ..config import ConfigError
 from ..interface import TOPIC_DIAGNOSTICS, MessageRejected, period_ns
+from . import stop
 from .params import (
     NodeConfig,
     NodeParameters,
@@ -192,6 +194,9 @@ class UmsNode(Node):
 
     def on_config(self, cfg: NodeConfig) -> None:
         """Apply a new configuration (override; called after an accepted ``param set``)."""
+
+    def on_stop(self) -> None:
+        """Last words before the process ends, the context still valid (override)."""
 
     def wall_timer(self, period: float, callback: Callable[[], None]) -> Any:
         """A timer on the steady clock: fires even while sim time is paused.
@@ -407,10 +412,36 @@ def _one_line(exc: BaseException) -> str:
 
 
 def spin_until_done(executor: Any, nodes: Iterable[Node], context: Any) -> None:
-    """Spin with a finite timeout until shutdown or a node sets ``exit_requested``."""
+    """Spin with a finite timeout until shutdown, a stop or a node's ``exit_requested``.
+
+    A stop signal (:func:`.stop.stop_count`) ends the loop, unless a node has a
+    ``request_stop(immediate)`` (the recorder: drain, close the bag, then
+    ``exit_requested``): it gets the request, ``immediate`` from the second signal
+    on, and the loop spins on until it is done.
+    """
     nodes = list(nodes)
+    seen = 0
     while context.ok() and not any(getattr(n, "exit_requested", False) for n in nodes):
+        signals = stop.stop_count()
+        if signals > seen:
+            seen = signals
+            stoppable = [n for n in nodes if callable(getattr(n, "request_stop", None))]
+            if not stoppable:
+                return
+            for n in stoppable:
+                cast(Any, n).request_stop(immediate=signals > 1)
         executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+
+
+def _finish_nodes(nodes: Sequence[Node], context: Any) -> None:
+    """Each node's last words (:meth:`UmsNode.on_stop`) while the context is valid."""
+    for n in nodes:
+        on_stop = getattr(n, "on_stop", None)
+        if callable(on_stop) and context.ok():
+            try:
+                on_stop()
+            except Exception:  # pragma: no cover - best effort at exit
+                pass
 
 
 def run_node(
@@ -436,11 +467,33 @@ def run_node(
     int
         0 on a clean stop (SIGINT, SIGTERM, ``exit_requested``), 2 on a
         configuration error (one line on stderr, no traceback).
+
+    Notes
+    -----
+    rclpy is initialised without its signal handlers: SIGINT and SIGTERM only
+    request a stop (:mod:`.stop`), at any moment and any number of times. The
+    loop ends, every node's :meth:`UmsNode.on_stop` runs while the context is still
+    valid (the controller's zero command), then the nodes are destroyed and the
+    context shut down; nothing raises ``KeyboardInterrupt`` into a callback or
+    into the teardown. Handlers installed here (not by a node process's import of
+    :mod:`.stop`) are restored on return; in a node process both signals are
+    ignored from then on (:func:`.stop.ignore_from_now_on`).
     """
     argv = list(sys.argv if args is None else args)
     prog = prog or (os.path.basename(argv[0]) if argv else "ums_control")
+    old_handlers = {} if stop.handlers_installed() else stop.install_stop_handlers()
     try:
-        rclpy.init(args=argv)
+        return _run(node_factory, argv, prog)
+    finally:
+        if old_handlers:
+            stop.restore_handlers(old_handlers)
+        else:  # a node process: the interpreter's exit follows
+            stop.ignore_from_now_on()
+
+
+def _run(node_factory: Callable[[], Node | Sequence[Node]], argv: list[str], prog: str) -> int:
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rcl rejects an unreadable --params-file or bad --ros-args
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         try_shutdown()
@@ -451,13 +504,15 @@ def run_node(
     executor: Any = None
     code = 0
     try:
-        built = node_factory()
-        nodes = [built] if isinstance(built, Node) else list(built)
-        executor = make_executor(_executor_kind(nodes), context)
-        for n in nodes:
-            executor.add_node(n)
-        apply_realtime_priority(nodes)
-        spin_until_done(executor, nodes, context)
+        if stop.stop_count() == 0:  # not stopped during the start-up already
+            built = node_factory()
+            nodes = [built] if isinstance(built, Node) else list(built)
+            executor = make_executor(_executor_kind(nodes), context)
+            for n in nodes:
+                executor.add_node(n)
+            apply_realtime_priority(nodes)
+            spin_until_done(executor, nodes, context)
+        _finish_nodes(nodes, context)
     except ConfigError as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         code = 2
