@@ -216,3 +216,33 @@ def test_command_line_parameters_win_over_the_file(
     }
     got = probe.get("/c/controller", ["k1", "k2", "alpha", "type", "beta"], procs)
     assert got == {"k1": 3.0, "k2": 2.5, "alpha": 2.0, "type": "hsmc", "beta": 3.8}
+
+
+def test_help_and_descriptors_speak_ros() -> None:
+    """``--help`` names ROS parameter types only; schema bounds are text, not rclpy ranges."""
+    from ums_control.config import specs_for
+    from ums_control.ros import params as rp
+
+    ros_types = {"bool", "integer", "double", "string", "double_array", "string_array"}
+    for model, section, extra in (
+        ("fjm", "plant", rp.PLANT_ROS),
+        ("fjm", "observer", rp.OBSERVER_ROS),
+        ("usv", "controller", rp.CONTROLLER_ROS),
+    ):
+        text = rp.describe_parameters(model, section, extra)
+        kinds = {ln.split()[1] for ln in text.splitlines() if ln.startswith("  ") and ln[2] != " "}
+        assert kinds and kinds <= ros_types, kinds - ros_types
+        for spec in specs_for(model, section).values():
+            d = rp._schema_descriptor(spec)
+            assert not d.floating_point_range and not d.integer_range, spec.name
+            if spec.positive:
+                assert "> 0" in d.additional_constraints, spec.name
+
+
+def test_readme_lists_the_status_fields() -> None:
+    """The README names the status fields exactly as ``layout.dim[0].label`` carries them."""
+    from ums_control import interface as itf
+
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    for fields in (itf.FJM_STATUS_FIELDS, itf.USV_STATUS_FIELDS):
+        assert f"`{itf.status_label(fields)}`" in readme

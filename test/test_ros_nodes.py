@@ -898,12 +898,12 @@ def test_param_set_accepted_and_rejected(ros_domain_id: int, executor: str) -> N
         u1 = command(1)
         assert u1 == fjm_control(xh(1), 1 * 0.001, g3, scn.params).u
         assert u1 != ref["u"][1]  # the old gains would give another torque
-        # Rejected: negative gain (descriptor range), zero gain (schema: > 0), read-only.
+        # Rejected: negative gain, zero gain (schema: > 0), read-only, wrong length.
         for bad in ({"k1": -1.0}, {"k2": 0.0}, {"type": "hsmc"}, {"c": [1.0]}):
             (res,) = set_params(**bad)
             assert not res.successful and res.reason, bad
         (res,) = set_params(k1=-1.0)
-        assert "k1" in res.reason
+        assert res.reason == "/controller: controller.k1: must be > 0, got -1"  # as the README
         (res,) = set_params(k2=0.0)
         assert "must be > 0" in res.reason
         assert ctl.get_parameter("k1").value == 3.0
@@ -1060,10 +1060,11 @@ def test_parameters_declared_from_schema(harness: Harness, tmp_path: Path) -> No
         assert plant.describe_parameter(name).read_only, name
     d = plant.describe_parameter("duration")
     assert not d.read_only and "duration" in d.description
-    assert d.floating_point_range and d.floating_point_range[0].from_value == 0.0
+    # bounds as text: an rclpy range would answer `param set` before the schema's reason
+    assert not d.floating_point_range and "> 0" in d.additional_constraints
     ctl = h.add(ControllerNode(context=h.ctx, cli_args=node_args("fjm_smo_hsmc")))
     assert ctl.describe_parameter("type").read_only
-    assert ctl.describe_parameter("k1").floating_point_range[0].from_value == 0.0
+    assert ctl.describe_parameter("k1").additional_constraints == "> 0"
     assert ctl.get_parameter("type").value == "hsmc"
     assert not ctl.has_parameter("eta")  # observer gains belong to the observer
 

@@ -2,10 +2,10 @@
 
 A node declares its parameters from :func:`ums_control.config.specs_for` (the same
 table the offline loader validates scenario files with), each with a
-``ParameterDescriptor`` (description, ``FloatingPointRange`` / ``IntegerRange``
-where bounded, ``read_only`` for the structural ones such as ``model``, ``type``,
-``mode``, ``rate``). ``model`` is declared first: it decides which other parameters
-exist.
+``ParameterDescriptor`` (description, bounds and choices as
+``additional_constraints``, ``read_only`` for the structural ones such as ``model``,
+``type``, ``mode``, ``rate``; the ROS-only parameters have ranges). ``model`` is
+declared first: it decides which other parameters exist.
 
 Values come from rcl's parameter overrides, so a ``--params-file`` scenario file
 applies both its ``/**`` section and the node's own section (``/**/controller``),
@@ -349,21 +349,27 @@ def build_node_config(
 
 
 def _schema_descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """The descriptor of a schema parameter: bounds as text, not as rclpy ranges.
+
+    rclpy checks a descriptor's ``floating_point_range`` before any callback, so a
+    range would answer ``ros2 param set /controller k1 -1.0`` with rclpy's own
+    message; the bounds go to ``additional_constraints`` instead and the schema's
+    validator answers ("controller.k1: must be > 0, got -1").
+    """
     d = ParameterDescriptor(name=spec.name, description=spec.description, read_only=spec.read_only)
     extra = []
     if spec.choices:
         extra.append("one of: " + ", ".join(spec.choices))
     if spec.positive:
         extra.append("> 0")
+    if spec.minimum is not None:
+        extra.append(f">= {spec.minimum:g}")
+    if spec.maximum is not None:
+        extra.append(f"<= {spec.maximum:g}")
     if spec.length is not None:
         extra.append(f"{spec.length} values")
     if extra:
         d.additional_constraints = "; ".join(extra)
-    if spec.kind == "float" and (spec.positive or spec.minimum is not None):
-        low = spec.minimum if spec.minimum is not None else 0.0
-        d.floating_point_range = [FloatingPointRange(from_value=low, to_value=_FLOAT_MAX)]
-    elif spec.kind == "int" and spec.minimum is not None:
-        d.integer_range = [IntegerRange(from_value=int(spec.minimum), to_value=_INT_MAX, step=1)]
     return d
 
 
@@ -617,7 +623,8 @@ def describe_parameters(model: str, section: str, ros_params: Sequence[RosParam]
     lines = []
     for spec in specs_for(model, section).values():
         ro = " (read-only)" if spec.read_only else ""
-        lines.append(f"  {spec.name:<20} {spec.kind:<12} default {spec.default!r}{ro}")
+        kind = _SCHEMA_TYPES[spec.kind].name.lower()  # the ROS type names, as below
+        lines.append(f"  {spec.name:<20} {kind:<12} default {spec.default!r}{ro}")
         lines.append(f"      {spec.description}")
     for p in (*COMMON_ROS, *ros_params):
         ro = " (read-only)" if p.read_only else ""
