@@ -25,6 +25,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
         (f"share/{PACKAGE}/launch", sorted(glob("launch/*.py"))),
+        (f"share/{PACKAGE}/mjcf", sorted(glob("resource/mjcf/*.xml"))),
         (f"lib/{PACKAGE}", NODE_EXECUTABLES),
     ],
     python_requires=">=3.10",
@@ -44,6 +45,8 @@ setup(
             "ros-jazzy-rclpy[fastrtps]",
             "ros-jazzy-common-interfaces",
         ],
+        # The MuJoCo plant engine (engine: mujoco, ums_control.core.mujoco_fjm).
+        "mujoco": ["mujoco>=4.0"],
         "test": [
             "pytest>=7",
             "pytest-xdist>=3",

@@ -30,7 +30,7 @@ from .core.disturbances import DISTURBANCE_KINDS
 from .core.fjm import FJMParams
 from .core.observers import OBSERVER_KINDS, ObserverGains
 from .core.potentials import SIGMA_KINDS
-from .core.scenario import FJMScenario, RunSettings, Scenario, USVScenario
+from .core.scenario import PLANT_ENGINES, FJMScenario, RunSettings, Scenario, USVScenario
 from .core.usv import LinePath, USVControllerGains, USVParams
 
 Section = Literal["common", "plant", "observer", "controller"]
@@ -151,6 +151,17 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "lockstep | realtime (SPEC §7)",
         sections=_P,
         choices=("lockstep", "realtime"),
+        read_only=True,
+    ),
+    ParamSpec(
+        "engine",
+        "str",
+        "builtin",
+        "FJM plant engine: builtin (our RK4 of Eq. 48) | mujoco (MuJoCo's RK4 of the shipped "
+        "MJCF model share/ums_control/mjcf/fjm.xml; pip install 'ums_control[mujoco]')",
+        _FJM,
+        _P,
+        choices=PLANT_ENGINES,
         read_only=True,
     ),
     ParamSpec(
@@ -767,14 +778,23 @@ def scenario_from_sections(
         og = observer_gains(obs_sec)
         x0 = _state(plant["initial_state"])
         xh0 = _state(obs_sec["initial_estimate"])
+        params = _fjm_params(plant)
+        engine = str(plant["engine"])
+        if engine == "mujoco" and params.I < params.m * params.L**2 * (1.0 - 1e-12):
+            raise ConfigError(
+                f"{source}: plant.I: engine 'mujoco' needs I >= m L^2 = "
+                f"{params.m * params.L**2:g} kg m^2 (a link of mass m with its centre of "
+                f"mass at L), got {params.I:g}"
+            )
         scn: Scenario = FJMScenario(
             name=name,
-            params=_fjm_params(plant),
+            params=params,
             observer=og,
             controller=fjm_controller_gains(ctl, f"{source}: controller"),
             initial_state=x0,
             initial_estimate=xh0,
             run=run,
+            engine="mujoco" if engine == "mujoco" else "builtin",
         )
         return scn, spr_warnings(og)
     if run.disturbance == "nominal":

@@ -45,9 +45,18 @@ class RunSettings:
         return int(round(self.duration / self.dt))
 
 
+PlantEngine = Literal["builtin", "mujoco"]
+PLANT_ENGINES: tuple[str, ...] = ("builtin", "mujoco")
+
+
 @dataclass(frozen=True)
 class FJMScenario:
-    """FJM plant, observer, controller and initial conditions."""
+    """FJM plant, observer, controller and initial conditions.
+
+    ``engine`` integrates the plant: ``builtin`` (our RK4 of Eq. 48,
+    :class:`~ums_control.core.simulate.FJMPlant`) or ``mujoco`` (MuJoCo's RK4 of the
+    shipped MJCF model, :mod:`ums_control.core.mujoco_fjm`).
+    """
 
     name: str = "fjm"
     params: FJMParams = field(default_factory=FJMParams)
@@ -57,6 +66,7 @@ class FJMScenario:
     initial_estimate: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
     run: RunSettings = field(default_factory=RunSettings)
     model: Model = "fjm"
+    engine: PlantEngine = "builtin"
 
 
 @dataclass(frozen=True)

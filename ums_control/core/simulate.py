@@ -87,6 +87,39 @@ class FJMPlant:
         self.state = rk4_step(f, k * self.dt, self.state, self.dt)
 
 
+def make_fjm_plant(
+    engine: str,
+    params: FJMParams,
+    disturbance: Disturbance,
+    x0: Sequence[Real],
+    dt: float,
+) -> FJMPlant:
+    """The FJM plant of ``engine``: ``builtin`` (:class:`FJMPlant`) or ``mujoco``.
+
+    ``mujoco`` builds a :class:`~ums_control.core.mujoco_fjm.MuJoCoFJMPlant` (single
+    runs only; imports ``mujoco`` now).
+
+    Raises
+    ------
+    ValueError
+        Unknown engine; ``mujoco`` with a batch (array) initial state; the MuJoCo
+        plant's own errors (:class:`~ums_control.core.mujoco_fjm.MuJoCoUnavailableError`
+        when ``mujoco`` is not installed).
+    """
+    if engine == "builtin":
+        return FJMPlant(params, disturbance, x0, dt)
+    if engine == "mujoco":
+        if not all(isinstance(v, float) for v in x0):
+            raise ValueError(
+                "plant engine 'mujoco' runs single closed loops only; batched runs "
+                "(Monte Carlo, tuning, gain batches) need engine 'builtin'"
+            )
+        from .mujoco_fjm import MuJoCoFJMPlant
+
+        return MuJoCoFJMPlant(params, disturbance, [float(v) for v in x0], dt)
+    raise ValueError(f"unknown plant engine {engine!r}; expected 'builtin' or 'mujoco'")
+
+
 class USVPlant:
     """USV simulator state: RK4 of Eq. 50 with zero-order-hold (τu, τr)."""
 
@@ -283,7 +316,7 @@ def run_fjm(
         sequence=disturbance_sequence,
     )
     dt, n = run.dt, run.steps
-    plant = FJMPlant(p, dist, _initial(scenario.initial_state, batch), dt)
+    plant = make_fjm_plant(scenario.engine, p, dist, _initial(scenario.initial_state, batch), dt)
     obs = FJMObserver(obs_g, p, _initial(scenario.initial_estimate, batch), dt)
     rows: list[tuple[State, Estimate, Any, tuple[Real, ...]]] = []
     append = rows.append
@@ -318,6 +351,7 @@ def run_fjm(
     for key in ("u", "u_raw", "S", "s1", "s2"):
         sig[key] = _series([getattr(o, key) for o in outs], batch)
     meta = _meta(scenario, run, seeds)
+    meta["engine"] = scenario.engine
     meta["observer"] = dataclasses.asdict(obs_g) if batch is None else obs_g
     meta["controller"] = dataclasses.asdict(ctl_g) if batch is None else ctl_g
     return SimResult("fjm", sig, json.loads(json.dumps(meta, default=_json_default)))

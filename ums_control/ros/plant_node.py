@@ -4,7 +4,8 @@ A thin adapter: messages ↔ numbers through :mod:`ums_control.interface`, the
 integration by the core's :class:`~ums_control.core.simulate.FJMPlant` /
 :class:`~ums_control.core.simulate.USVPlant` (classical RK4 with zero-order hold)
 and the disturbance by :func:`~ums_control.core.disturbances.make_disturbance` —
-the very objects the offline simulator runs.
+the very objects the offline simulator runs. With ``engine: mujoco`` the FJM is
+integrated by MuJoCo instead (:mod:`ums_control.core.mujoco_fjm`, same interface).
 
 Topics (relative, so ``-r __ns:=/robot1`` moves the system):
 
@@ -71,7 +72,7 @@ from std_msgs.msg import Float64MultiArray
 from ..config import ConfigError
 from ..core.disturbances import Disturbance, make_disturbance
 from ..core.scenario import FJMScenario, RunSettings
-from ..core.simulate import FJMPlant, USVPlant
+from ..core.simulate import FJMPlant, USVPlant, make_fjm_plant
 from ..interface import (
     TOPIC_CLOCK,
     TOPIC_CMD_WRENCH,
@@ -189,7 +190,7 @@ class PlantNode(UmsNode):
         self._clock_msg = ClockMsg()
         self.plant: FJMPlant | USVPlant
         if isinstance(scn, FJMScenario):
-            self.plant = FJMPlant(scn.params, dist, [float(v) for v in scn.initial_state], self.dt)
+            self.plant = self._fjm_plant(scn, dist)
             self._zero: tuple[float, ...] = (0.0,)
             self._meas_pub = self.create_publisher(JointState, TOPIC_JOINT_STATES, qos)
             self._gt_pub = self.create_publisher(JointState, TOPIC_GROUND_TRUTH, qos)
@@ -249,6 +250,24 @@ class PlantNode(UmsNode):
             f"{self.model} plant, {self.mode}, dt = {self.dt:g} s, N = {self.steps} samples, "
             f"disturbance {run.disturbance}"
         )
+
+    def _fjm_plant(self, scn: FJMScenario, dist: Disturbance) -> FJMPlant:
+        """The FJM plant of the read-only ``engine`` parameter (``builtin`` | ``mujoco``).
+
+        Raises
+        ------
+        ConfigError
+            The engine cannot be built (``mujoco`` not installed: says what to install).
+        """
+        x0 = [float(v) for v in scn.initial_state]
+        try:
+            plant = make_fjm_plant(scn.engine, scn.params, dist, x0, self.dt)
+        except (ValueError, FileNotFoundError) as exc:
+            raise ConfigError(f"{self.get_fully_qualified_name()}: engine: {exc}") from None
+        if scn.engine != "builtin":
+            where = getattr(plant, "model_path", "")
+            self.get_logger().info(f"plant engine {scn.engine}: {where}")
+        return plant
 
     def _disturbance(self, run: RunSettings) -> Disturbance:
         try:

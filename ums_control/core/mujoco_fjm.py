@@ -1,0 +1,430 @@
+"""The FJM integrated by MuJoCo, a physics engine we did not write (SPEC §1, §3).
+
+A second plant engine, an independent check of our own :class:`FJMPlant`: the
+shipped MJCF model ``resource/mjcf/fjm.xml`` (installed as
+``share/ums_control/mjcf/fjm.xml``) is two hinges about the world y axis coupled by
+a spring, which is Eq. 48:
+
+    J q̈_m + B_m q̇_m + K (q_m − q_l) = u + d_m
+    I q̈_l + K (q_l − q_m) + m g L sin q_l = d_l
+
+How the scenario's parameters reach the model: the file gives the structure (joints,
+tendon, actuator, viewing geoms); the numbers are set on the loaded ``MjModel`` fields
+(not by generating MJCF), so ``ros2 param set`` of a model parameter applies at once:
+
+===========  ================================================================
+J            ``dof_armature`` of hinge ``motor`` (rotor body inertia set to 0)
+B_m          ``dof_damping`` of hinge ``motor``
+K            ``tendon_stiffness`` of the fixed tendon ``spring`` (q_m − q_l),
+             rest length 0
+m, L         ``body_mass`` of body ``link``, its centre of mass at
+             ``body_ipos`` = (0, 0, −L) (q_l = 0 hangs down)
+I            the link's inertia about the hinge m L² + I_c: ``body_inertia`` of
+             ``link`` about the axis is I_c = I − m L² (parallel-axis theorem),
+             so I ≥ m L² is required (Table 1: I = m L² = 2 kg m², I_c = 0)
+g            ``opt.gravity`` = (0, 0, −g)
+===========  ================================================================
+
+Integration: MuJoCo's own classical RK4 (``mjINT_RK4``) with ``opt.timestep`` = dt;
+the torque u is the actuator ``u``'s control, held over the step (zero-order hold);
+the disturbance torques (d_m, d_l) enter ``qfrc_applied`` from MuJoCo's control
+callback, which MuJoCo calls at every RK4 stage with that stage's time, so they are
+functions of t inside the integrator as SPEC §1 requires. The callback is global to
+the ``mujoco`` module: it is installed for the duration of one ``mj_step`` only, so
+run one MuJoCo plant per thread.
+
+``mujoco`` (the optional extra ``ums_control[mujoco]``) is imported only when a
+plant is built; this module imports neither it nor rclpy at import time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import math
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from .disturbances import Disturbance, NoDisturbance
+from .fjm import FJMParams
+from .integrators import State
+from .scenario import FJMScenario
+from .simulate import FJMPlant
+
+MJCF_FILE = "fjm.xml"
+INSTALL_HINT = "pip install 'ums_control[mujoco]'"
+
+
+class MuJoCoUnavailableError(ValueError):
+    """The MuJoCo engine was selected but the ``mujoco`` package cannot be imported.
+
+    A configuration error (a :class:`ValueError`): the message says what to install.
+    """
+
+
+def import_mujoco() -> ModuleType:
+    """The ``mujoco`` module.
+
+    Raises
+    ------
+    MuJoCoUnavailableError
+        ``mujoco`` is not installed (or fails to import).
+    """
+    try:
+        mujoco = importlib.import_module("mujoco")
+    except ImportError as exc:
+        raise MuJoCoUnavailableError(
+            f"plant engine 'mujoco' needs the mujoco package ({_one_line(exc)}): {INSTALL_HINT}"
+        ) from None
+    return mujoco
+
+
+def mjcf_dirs() -> list[Path]:
+    """Where the shipped MJCF model is looked up, in order.
+
+    The share directory of every prefix in ``$AMENT_PREFIX_PATH`` (colcon),
+    ``<sys.prefix>/share/ums_control/mjcf`` (pip), the source tree's ``resource/mjcf``.
+    """
+    dirs = [
+        Path(prefix) / "share" / "ums_control" / "mjcf"
+        for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep))
+    ]
+    dirs.append(Path(sys.prefix) / "share" / "ums_control" / "mjcf")
+    dirs.append(Path(__file__).resolve().parents[2] / "resource" / "mjcf")
+    return dirs
+
+
+def mjcf_path(name: str = MJCF_FILE) -> Path:
+    """The shipped MJCF model ``name`` (first match of :func:`mjcf_dirs`).
+
+    Raises
+    ------
+    FileNotFoundError
+        Not found (the message lists where it looked).
+    """
+    for d in mjcf_dirs():
+        if (d / name).is_file():
+            return d / name
+    looked = ", ".join(str(d) for d in mjcf_dirs())
+    raise FileNotFoundError(f"MJCF model {name} not found (looked in {looked})")
+
+
+def link_inertia_makeup(p: FJMParams) -> float:
+    """I_c = I − m L² [kg·m²], the link's inertia about its centre of mass.
+
+    Raises
+    ------
+    ValueError
+        I < m L²: no link of mass m with its centre of mass at L has that inertia.
+    """
+    point = p.m * p.L * p.L
+    makeup = p.I - point
+    if makeup < -1e-12 * max(p.I, point):
+        raise ValueError(
+            f"the MuJoCo engine needs I >= m L^2 = {point:g} kg m^2 (a link of mass m with its "
+            f"centre of mass at L), got I = {p.I:g}"
+        )
+    return max(makeup, 0.0)
+
+
+class MuJoCoFJMPlant(FJMPlant):
+    """FJM plant whose step is MuJoCo's RK4 of the shipped MJCF model (Eq. 48).
+
+    The interface of :class:`FJMPlant` (``state``, ``measure()``, ``advance(u, k)``,
+    assignable ``params`` and ``disturbance``), so the offline simulator and
+    plant_node step it unchanged. Single runs only (floats, no batch).
+
+    Parameters
+    ----------
+    params : FJMParams
+        Set on the loaded model (see the module docstring); I ≥ m L².
+    disturbance : Disturbance
+        Torques (d_m, d_l) [N·m] into ``qfrc_applied`` at every RK4 stage.
+    x0 : sequence of 4 floats
+        (q_m, q̇_m, q_l, q̇_l) [rad, rad/s].
+    dt : float
+        Step [s] (``opt.timestep``).
+    model_path : path, optional
+        An MJCF file with the same names (default :func:`mjcf_path`).
+
+    Raises
+    ------
+    MuJoCoUnavailableError
+        ``mujoco`` is not installed.
+    FileNotFoundError
+        No MJCF model.
+    ValueError
+        The model cannot be loaded or lacks the joints ``motor``, ``link``, the body
+        ``rotor``, ``link``, the tendon ``spring`` or the actuator ``u``; I < m L²;
+        ``x0`` not four finite floats.
+    """
+
+    def __init__(
+        self,
+        params: FJMParams,
+        disturbance: Disturbance,
+        x0: Sequence[float],
+        dt: float,
+        model_path: str | Path | None = None,
+    ) -> None:
+        mj = import_mujoco()
+        self._mj = mj
+        path = Path(model_path) if model_path is not None else mjcf_path()
+        try:
+            self.model: Any = mj.MjModel.from_xml_path(str(path))
+        except ValueError as exc:
+            raise ValueError(f"{path}: MuJoCo cannot load it: {_one_line(exc)}") from None
+        self.data: Any = mj.MjData(self.model)
+        self.model_path = path
+        try:
+            motor, link = self.model.joint("motor"), self.model.joint("link")
+            self._rotor, self._link = self.model.body("rotor").id, self.model.body("link").id
+            self._tendon = self.model.tendon("spring").id
+            self._act = self.model.actuator("u").id
+        except KeyError as exc:
+            raise ValueError(f"{path}: not an FJM model: missing {_one_line(exc)}") from None
+        self._qm, self._ql = int(motor.qposadr[0]), int(link.qposadr[0])
+        self._vm, self._vl = int(motor.dofadr[0]), int(link.dofadr[0])
+        self._k = 0
+        self._bad = (
+            mj.mjtWarning.mjWARN_BADQPOS,
+            mj.mjtWarning.mjWARN_BADQVEL,
+            mj.mjtWarning.mjWARN_BADQACC,
+        )
+        self.dt = float(dt)
+        self.model.opt.timestep = self.dt
+        self.model.opt.integrator = mj.mjtIntegrator.mjINT_RK4
+        if len(x0) != 4 or not all(isinstance(v, float) and math.isfinite(v) for v in x0):
+            raise ValueError(f"the MuJoCo plant needs x0 = 4 finite floats, got {list(x0)!r}")
+        super().__init__(params, disturbance, x0, dt)
+
+    # ------------------------------------------------------------------ parameters
+
+    @property
+    def params(self) -> FJMParams:
+        """Eq. 48's parameters; assigning them sets the MjModel fields."""
+        return self._params
+
+    @params.setter
+    def params(self, p: FJMParams) -> None:
+        makeup = link_inertia_makeup(p)
+        m, mj = self.model, self._mj
+        m.dof_armature[self._vm] = p.J
+        m.dof_damping[self._vm] = p.B_m
+        m.dof_armature[self._vl] = 0.0
+        m.dof_damping[self._vl] = 0.0
+        for v in (self._vm, self._vl):
+            m.dof_frictionloss[v] = 0.0
+        m.jnt_stiffness[:] = 0.0
+        m.tendon_stiffness[self._tendon] = p.K
+        m.tendon_damping[self._tendon] = 0.0
+        m.tendon_lengthspring[self._tendon] = (0.0, 0.0)
+        m.body_mass[self._rotor] = 0.0
+        m.body_inertia[self._rotor] = (0.0, 0.0, 0.0)
+        m.body_mass[self._link] = p.m
+        m.body_ipos[self._link] = (0.0, 0.0, -p.L)
+        m.body_inertia[self._link] = (makeup, makeup, makeup)
+        m.opt.gravity = (0.0, 0.0, -p.g)
+        # derived constants (subtree masses, ...) for the new numbers; keeps the state
+        d = self.data
+        qpos, qvel, time = d.qpos.copy(), d.qvel.copy(), d.time
+        mj.mj_setConst(m, d)
+        d.qpos[:], d.qvel[:], d.time = qpos, qvel, time
+        self._params = p
+
+    @property
+    def disturbance(self) -> Disturbance:
+        """Torques (d_m, d_l) [N·m], evaluated at every RK4 stage."""
+        return self._disturbance
+
+    @disturbance.setter
+    def disturbance(self, dist: Disturbance) -> None:
+        self._disturbance = dist
+        self._value = dist.value
+        self._constant_zero = isinstance(dist, NoDisturbance)
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def state(self) -> State:
+        """(q_m, q̇_m, q_l, q̇_l) [rad, rad/s] from ``MjData.qpos``, ``qvel``."""
+        q, v = self.data.qpos, self.data.qvel
+        return (float(q[self._qm]), float(v[self._vm]), float(q[self._ql]), float(v[self._vl]))
+
+    @state.setter
+    def state(self, x: State) -> None:
+        d = self.data
+        d.qpos[self._qm], d.qvel[self._vm] = x[0], x[1]
+        d.qpos[self._ql], d.qvel[self._vl] = x[2], x[3]
+
+    # ------------------------------------------------------------------ step
+
+    def _apply_disturbance(self, model: Any, data: Any) -> None:
+        d_m, d_l = self._value(data.time, self._k)
+        data.qfrc_applied[self._vm] = d_m
+        data.qfrc_applied[self._vl] = d_l
+
+    def advance(self, u: Any, k: int) -> None:
+        """``mj_step`` from t_k = k·dt to t_{k+1} holding the torque ``u`` [N·m].
+
+        Raises
+        ------
+        FloatingPointError
+            MuJoCo found a non-finite or huge (> 1e10) state or acceleration (it then
+            resets its data) or the new state is not finite.
+        """
+        mj, d = self._mj, self.data
+        d.time = k * self.dt
+        d.ctrl[self._act] = u
+        self._k = k
+        before = [int(d.warning[w].number) for w in self._bad]
+        if self._constant_zero:
+            d.qfrc_applied[:] = 0.0
+            mj.mj_step(self.model, d)
+        else:
+            mj.set_mjcb_control(self._apply_disturbance)
+            try:
+                mj.mj_step(self.model, d)
+            finally:
+                mj.set_mjcb_control(None)
+        after = [int(d.warning[w].number) for w in self._bad]
+        if after != before or not all(math.isfinite(v) for v in self.state):
+            raise FloatingPointError(
+                f"MuJoCo: the FJM state diverged at t = {k * self.dt:g} s (torque {u!r})"
+            )
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+def open_loop_difference(
+    params: FJMParams,
+    disturbance: Disturbance,
+    *,
+    duration: float = 5.0,
+    dt: float = 0.001,
+    x0: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+) -> float:
+    """max over k and states of |x_k(MuJoCo) − x_k(our RK4)| under u = 2 + 5 sin 1.3t.
+
+    Both plants start at ``x0`` and are stepped with the same zero-order-hold torque
+    u_k = 2 + 5 sin(1.3 t_k) N·m and the same ``disturbance`` for N = duration/dt
+    steps [rad, rad/s].
+    """
+    x = [float(v) for v in x0]
+    ours = FJMPlant(params, disturbance, x, dt)
+    theirs = MuJoCoFJMPlant(params, disturbance, x, dt)
+    worst = 0.0
+    for k in range(int(round(duration / dt))):
+        u = 2.0 + 5.0 * math.sin(1.3 * k * dt)
+        ours.advance(u, k)
+        theirs.advance(u, k)
+        worst = max(worst, *(abs(float(a) - float(b)) for a, b in zip(ours.state, theirs.state)))
+    return worst
+
+
+OTHER_PARAMS = FJMParams(L=0.7, I=1.3, m=1.5, K=25.0, B_m=0.2, J=0.3, g=9.6)
+"""Non-default parameters with I > m L² (I_c = 0.565 kg·m²), for the agreement checks."""
+OTHER_X0 = (0.3, -0.5, -0.2, 0.4)
+
+
+def engine_agreement(
+    scenario: FJMScenario, *, open_loop_s: float = 5.0, closed_loop_s: float | None = None
+) -> dict[str, Any]:
+    """How closely MuJoCo's FJM follows ours: open loop and the scenario's closed loop.
+
+    Open loop (:func:`open_loop_difference`, u = 2 + 5 sin 1.3t, ``open_loop_s``):
+    the scenario's parameters from rest and :data:`OTHER_PARAMS` from
+    :data:`OTHER_X0`, each without disturbance and with the nominal one (SPEC §1).
+    Closed loop: the scenario (its gains, ``closed_loop_s`` or its duration) on each
+    engine, without and with the nominal disturbance: e3 RMS (SPEC §4) and the
+    largest state difference.
+
+    Returns
+    -------
+    dict
+        ``open_loop``: rows (parameters, disturbance, max_abs_dx); ``closed_loop``:
+        rows (disturbance, e3_rms_builtin, e3_rms_mujoco, max_abs_dx); plus ``dt``,
+        ``open_loop_s``, ``closed_loop_s``, ``scenario``, ``mujoco`` (its version).
+    """
+    from .disturbances import make_disturbance
+    from .metrics import metrics_for
+    from .simulate import FJM_STATE_NAMES, simulate
+
+    dt = scenario.run.dt
+    rows = []
+    for label, p, x0 in (
+        ("scenario", scenario.params, (0.0, 0.0, 0.0, 0.0)),
+        ("other", OTHER_PARAMS, OTHER_X0),
+    ):
+        for kind in ("none", "nominal"):
+            dx = open_loop_difference(
+                p, make_disturbance(kind, "fjm"), duration=open_loop_s, dt=dt, x0=x0
+            )
+            rows.append({"parameters": label, "disturbance": kind, "max_abs_dx": dx})
+    closed = []
+    t_end = scenario.run.duration if closed_loop_s is None else closed_loop_s
+    for kind in ("none", "nominal"):
+        runs = [
+            simulate(dataclasses.replace(scenario, engine=e), duration=t_end, disturbance=kind)
+            for e in ("builtin", "mujoco")
+        ]
+        e3 = [float(metrics_for("fjm", r.signals, r.meta)["e3_rms"]) for r in runs]
+        dx = max(float(np.max(np.abs(runs[0][n] - runs[1][n]))) for n in FJM_STATE_NAMES)
+        closed.append(
+            {
+                "disturbance": kind,
+                "e3_rms_builtin": e3[0],
+                "e3_rms_mujoco": e3[1],
+                "max_abs_dx": dx,
+            }
+        )
+    return {
+        "scenario": scenario.name,
+        "dt": dt,
+        "open_loop_s": open_loop_s,
+        "closed_loop_s": t_end,
+        "mujoco": str(import_mujoco().__version__),
+        "open_loop": rows,
+        "closed_loop": closed,
+    }
+
+
+def render_engine_agreement(report: dict[str, Any]) -> str:
+    """Markdown tables of :func:`engine_agreement`."""
+    p = OTHER_PARAMS
+    other = (
+        f"L = {p.L:g}, I = {p.I:g}, m = {p.m:g}, K = {p.K:g}, B_m = {p.B_m:g}, "
+        f"J = {p.J:g}, g = {p.g:g}; x(0) = {OTHER_X0}"
+    )
+    lines = [
+        f"MuJoCo {report['mujoco']}, dt = {report['dt']:g} s. Open loop, "
+        f"u = 2 + 5 sin 1.3t for {report['open_loop_s']:g} s, largest |x(MuJoCo) − x(ours)| "
+        "over every state and sample:",
+        "",
+        "| parameters | disturbance | max abs difference |",
+        "|---|---|---|",
+    ]
+    names = {"scenario": f"`{report['scenario']}` (Table 1), x(0) = 0", "other": other}
+    for r in report["open_loop"]:
+        lines.append(f"| {names[r['parameters']]} | {r['disturbance']} | {r['max_abs_dx']:.2g} |")
+    lines += [
+        "",
+        f"Closed loop, `{report['scenario']}`'s gains, {report['closed_loop_s']:g} s:",
+        "",
+        "| disturbance | e3 RMS, builtin | e3 RMS, MuJoCo | max abs state difference |",
+        "|---|---|---|---|",
+    ]
+    for r in report["closed_loop"]:
+        lines.append(
+            f"| {r['disturbance']} | {r['e3_rms_builtin']:.10g} | {r['e3_rms_mujoco']:.10g} "
+            f"| {r['max_abs_dx']:.2g} |"
+        )
+    return "\n".join(lines)
