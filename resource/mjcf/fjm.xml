@@ -24,7 +24,7 @@
 <mujoco model="ums_control_fjm">
   <compiler angle="radian" inertiafromgeom="false" balanceinertia="false"/>
   <option timestep="0.001" integrator="RK4" gravity="0 0 -9.81">
-    <flag contact="disable"/>
+    <flag contact="disable" autoreset="disable"/>
   </option>
 
   <default>

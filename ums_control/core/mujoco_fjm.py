@@ -58,6 +58,8 @@ from .scenario import FJMScenario
 from .simulate import FJMPlant
 
 MJCF_FILE = "fjm.xml"
+MAX_VALUE = 1e10
+"""MuJoCo's ``mjMAXVAL``: larger controls, positions, velocities count as diverged."""
 INSTALL_HINT = "pip install 'ums_control[mujoco]'"
 
 
@@ -192,14 +194,14 @@ class MuJoCoFJMPlant(FJMPlant):
         self._qm, self._ql = int(motor.qposadr[0]), int(link.qposadr[0])
         self._vm, self._vl = int(motor.dofadr[0]), int(link.dofadr[0])
         self._k = 0
-        self._bad = (
-            mj.mjtWarning.mjWARN_BADQPOS,
-            mj.mjtWarning.mjWARN_BADQVEL,
-            mj.mjtWarning.mjWARN_BADQACC,
-        )
+        self._warnings = self.data.warning.number  # live view of MuJoCo's warning counters
         self.dt = float(dt)
         self.model.opt.timestep = self.dt
         self.model.opt.integrator = mj.mjtIntegrator.mjINT_RK4
+        # no contacts; no automatic reset on divergence (it would hide it, and it clears
+        # the warning counters): advance() raises instead
+        off = mj.mjtDisableBit
+        self.model.opt.disableflags = int(off.mjDSBL_CONTACT) | int(off.mjDSBL_AUTORESET)
         if len(x0) != 4 or not all(isinstance(v, float) and math.isfinite(v) for v in x0):
             raise ValueError(f"the MuJoCo plant needs x0 = 4 finite floats, got {list(x0)!r}")
         super().__init__(params, disturbance, x0, dt)
@@ -276,27 +278,41 @@ class MuJoCoFJMPlant(FJMPlant):
         Raises
         ------
         FloatingPointError
-            MuJoCo found a non-finite or huge (> 1e10) state or acceleration (it then
-            resets its data) or the new state is not finite.
+            ``u`` is not finite or beyond MuJoCo's limit ``mjMAXVAL`` = 1e10 (MuJoCo
+            would apply zero instead); MuJoCo warned of a non-finite or huge (> 1e10)
+            state or acceleration; the new state is not finite. The state is then
+            undefined: assign ``state`` to go on.
         """
         mj, d = self._mj, self.data
+        if not abs(float(u)) <= MAX_VALUE:
+            raise FloatingPointError(
+                f"MuJoCo: torque {u!r} is not finite or beyond its limit {MAX_VALUE:g} N m"
+            )
         d.time = k * self.dt
         d.ctrl[self._act] = u
         self._k = k
-        before = [int(d.warning[w].number) for w in self._bad]
-        if self._constant_zero:
+        before = self._warnings.tolist()
+        warnings: list[str] = []
+        control = None if self._constant_zero else self._apply_disturbance
+        if control is None:
             d.qfrc_applied[:] = 0.0
+        # both callbacks are process-global: installed for this step only, then restored
+        old_control, old_warning = mj.get_mjcb_control(), mj.get_mju_user_warning()
+        mj.set_mjcb_control(control)
+        mj.set_mju_user_warning(warnings.append)  # not to stdout and MUJOCO_LOG.TXT
+        try:
             mj.mj_step(self.model, d)
-        else:
-            mj.set_mjcb_control(self._apply_disturbance)
-            try:
-                mj.mj_step(self.model, d)
-            finally:
-                mj.set_mjcb_control(None)
-        after = [int(d.warning[w].number) for w in self._bad]
-        if after != before or not all(math.isfinite(v) for v in self.state):
+        finally:
+            mj.set_mjcb_control(old_control)
+            mj.set_mju_user_warning(old_warning)
+        if (
+            self._warnings.tolist() != before
+            or warnings
+            or not all(math.isfinite(v) for v in self.state)
+        ):
+            said = f": {' '.join(' '.join(warnings).split())}" if warnings else ""
             raise FloatingPointError(
-                f"MuJoCo: the FJM state diverged at t = {k * self.dt:g} s (torque {u!r})"
+                f"MuJoCo: the FJM state diverged at t = {k * self.dt:g} s (torque {u!r}){said}"
             )
 
 
