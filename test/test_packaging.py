@@ -101,6 +101,7 @@ def test_colcon_layout(colcon_install: Path) -> None:
     assert (prefix / "share" / "ums_control" / "package.xml").is_file()
     shipped = {p.name for p in (prefix / "share" / "ums_control" / "config").glob("*.yaml")}
     assert shipped == {p.name for p in (REPO / "config").glob("*.yaml")}
+    assert (prefix / "share" / "ums_control" / "mjcf" / "fjm.xml").is_file()  # MuJoCo model
     assert (prefix / "lib" / PYVER / "site-packages" / "ums_control" / "interface.py").is_file()
 
 
@@ -224,3 +225,10 @@ def test_pip_install_layout(pip_prefix: Path, tmp_path: Path) -> None:
     )
     assert probe.returncode == 0, probe.stderr
     assert Path(probe.stdout.strip()) == pip_prefix
+    mjcf = pip_prefix / "share" / "ums_control" / "mjcf" / "fjm.xml"
+    code = "from ums_control.core import mujoco_fjm; print(mujoco_fjm.mjcf_path())"
+    found = _run(
+        [sys.executable, "-c", code], timeout=60, cwd=tmp_path, env=_install_env(pip_prefix)
+    )
+    assert found.returncode == 0, found.stderr
+    assert Path(found.stdout.strip()) == mjcf  # the MuJoCo model is found in the install
