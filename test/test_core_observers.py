@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from ums_control.core import fjm
 from ums_control.core._ops import sgn
 from ums_control.core.disturbances import NoDisturbance
+from ums_control.core.integrators import rk4_step
 from ums_control.core.observers import ObserverGains, observer_rhs, observer_step
 from ums_control.core.scenario import FJMScenario, RunSettings
 from ums_control.core.simulate import FJMObserver, FJMPlant, simulate
@@ -215,3 +216,90 @@ def test_observer_without_correction_does_not_converge() -> None:
     t, err = _open_loop_errors(tiny, 7.0)
     late = np.abs(err[t >= 5.0]).max(axis=0)
     assert late[0] > 2e-3 or late[2] > 2e-3
+
+
+# --------------------------------------------------------------- any interval (SPEC §7.1)
+
+
+@pytest.mark.parametrize("kind", ["smo", "pbsmo"])
+def test_interval_of_one_period_is_one_euler_step(kind: str) -> None:
+    """Δ = dt: advance_interval is the offline step of SPEC §3, bit for bit."""
+    g = dataclasses.replace(PAPER, kind=kind)
+    a = FJMObserver(g, P, (0.1, -0.2, 0.3, 0.05), DT)
+    b = FJMObserver(g, P, (0.1, -0.2, 0.3, 0.05), DT)
+    for k in range(50):
+        t = k * DT
+        y1, y3, u = 0.2 * math.sin(t), 0.1 * math.cos(t), math.sin(3 * t)
+        a.advance(y1, y3, u, t)
+        assert b.advance_interval(y1, y3, u, t, DT) == 1
+        assert a.estimate == b.estimate
+
+
+def test_interval_substeps_are_equal_and_no_longer_than_dt() -> None:
+    """Δ = 3.5 dt: four explicit-Euler substeps of 0.875 dt at t, t + h, ... (SPEC §7.1)."""
+    xh0 = (0.1, -0.2, 0.3, 0.05)
+    y1, y3, u, t, interval = 0.25, -0.1, 1.5, 2.0, 3.5 * DT
+    obs = FJMObserver(PAPER, P, xh0, DT)
+    assert obs.advance_interval(y1, y3, u, t, interval) == 4
+    xh, h = xh0, interval / 4
+    for i in range(4):  # written out from the SPEC, not through the core's step
+        d = spec_rhs(xh, y1, y3, u, t + i * h, PAPER)
+        xh = tuple(x + h * dx for x, dx in zip(xh, d))
+    _close(obs.estimate, xh)
+    # a hair above dt still needs two substeps; exactly k·dt needs k
+    assert FJMObserver(PAPER, P, xh0, DT).advance_interval(y1, y3, u, t, DT * 1.001) == 2
+    assert FJMObserver(PAPER, P, xh0, DT).advance_interval(y1, y3, u, t, 7 * DT) == 7
+
+
+def _irregular_open_loop(
+    g: ObserverGains, T: float, seed: int, gap_prob: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, list[float]]:
+    """Open loop, u = sin t, sampled at jittered intervals (0.3..2.5 dt), 50 ms gaps.
+
+    The plant is integrated exactly over each interval (RK4 with steps ≤ dt/4, the
+    effort held); the observer sees only the samples, as from a robot (SPEC §7.1).
+    Returns the sample times, x − x̂ at them, and the end times of the gaps.
+    """
+    rng = np.random.default_rng(seed)
+    x: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+    obs = FJMObserver(g, P, tuple(-o for o in OFFSET), DT)
+    t, ts, errs, gaps = 0.0, [], [], []
+    while t < T:
+        gap = rng.random() < gap_prob
+        interval = 0.05 if gap else DT * rng.uniform(0.3, 2.5)
+        u = math.sin(t)
+        y1, y3 = x[0], x[2]
+        ts.append(t)
+        errs.append(np.subtract(x, obs.estimate))
+        obs.advance_interval(y1, y3, u, t, interval)
+        n = math.ceil(interval / (DT / 4))
+        for i in range(n):
+            x = rk4_step(
+                lambda s, z: fjm.rhs(*z, u, 0.0, 0.0, P), t + i * interval / n, x, interval / n
+            )
+        t += interval
+        if gap:
+            gaps.append(t)
+    return np.array(ts), np.array(errs), gaps
+
+
+@pytest.mark.parametrize("kind", ["smo", "pbsmo"])
+def test_observer_converges_with_irregular_samples(kind: str) -> None:
+    """x̂ → x with samples at jittered intervals, as from a robot's clock."""
+    t, err, _ = _irregular_open_loop(dataclasses.replace(PAPER, kind=kind), 7.0, seed=4)
+    _assert_converged(t, err, after=5.0)
+
+
+@pytest.mark.parametrize("kind", ["smo", "pbsmo"])
+def test_observer_recovers_after_short_gaps(kind: str) -> None:
+    """Across 50 ms without samples (held y) the error grows, then comes back within 0.3 s."""
+    g = dataclasses.replace(PAPER, kind=kind)
+    t, err, gaps = _irregular_open_loop(g, 7.0, seed=4, gap_prob=0.002)
+    assert len([g for g in gaps if g >= 5.0]) >= 1, gaps
+    clear = np.ones(len(t), dtype=bool)
+    for end in gaps:
+        clear &= ~((t >= end) & (t < end + 0.3))
+    _assert_converged(t[clear], err[clear], after=5.0)
+    # the gaps themselves are visible (so the exclusion above is not vacuous)
+    late = t >= 5.0
+    assert np.abs(err[~clear & late][:, 0]).max() > np.abs(err[clear & late][:, 0]).max()

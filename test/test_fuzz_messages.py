@@ -185,15 +185,31 @@ def rosbags_from_rclpy(msg: Any, msgtype: str) -> Any:
     return BagMessage("/fuzz", msgtype, 0, serialize_message(msg)).decode()
 
 
+def _joint_indices(names: Sequence[str]) -> tuple[int, int] | None:
+    """(motor, link) indices when each appears exactly once; other joints are ignored."""
+    names = list(names)
+    if names.count("motor") != 1 or names.count("link") != 1:
+        return None
+    return names.index("motor"), names.index("link")
+
+
 def _expected_per_joint(names: Sequence[str], *arrays: Sequence[float]) -> tuple | None:
-    """(motor, link) values of each array when the message must be accepted, else None."""
-    if sorted(names) != sorted(JOINT_NAMES) or len(set(names)) != 2:
+    """(motor, link) values of each array when the message must be accepted, else None.
+
+    One value per joint of the message; the motor's and link's must be finite (SPEC
+    §7.1: joints besides motor and link are ignored, their values too).
+    """
+    idx = _joint_indices(names)
+    if idx is None:
         return None
     out = []
     for arr in arrays:
-        if len(arr) != 2 or not _all_finite(arr):
+        if len(arr) != len(names):
             return None
-        out.append((float(arr[names.index("motor")]), float(arr[names.index("link")])))
+        pair = (float(arr[idx[0]]), float(arr[idx[1]]))
+        if not _all_finite(pair):
+            return None
+        out.append(pair)
     return tuple(out)
 
 
@@ -201,8 +217,10 @@ def _expected_per_joint(names: Sequence[str], *arrays: Sequence[float]) -> tuple
 
 
 def _check_measurement(msg: Any, sec: int, nsec: int, names, position, effort) -> None:
-    expected = _expected_per_joint(list(names), position, effort)
+    """Positions mapped by name; the motor's effort as given (NaN too), None when empty."""
+    expected = _expected_per_joint(list(names), position)
     accept = expected is not None and _stamp_ok(sec, nsec)
+    accept = accept and (len(effort) == 0 or len(effort) == len(names))
     try:
         out = itf.decode_measurement(msg)
     except MessageRejected as exc:
@@ -212,15 +230,21 @@ def _check_measurement(msg: Any, sec: int, nsec: int, names, position, effort) -
         return
     assert accept, f"invalid measurement accepted: {out}"
     event("accepted")
-    _assert_finite_result(out)
-    (y1, y3), (u, _) = expected
-    assert out == itf.Measurement(sec * NS + nsec, y1, y3, u)
+    ((y1, y3),) = expected
+    assert (out.stamp_ns, out.y1, out.y3) == (sec * NS + nsec, y1, y3)
+    assert type(out.y1) is float and type(out.y3) is float
+    if len(effort) == 0:
+        assert out.effort is None
+    else:
+        want = float(effort[list(names).index("motor")])
+        assert type(out.effort) is float
+        assert out.effort == want or (math.isnan(want) and math.isnan(out.effort))
 
 
 @FAST
 @given(stamp_st, names_st, array_st, array_st, array_st)
 def test_decode_measurement_rclpy(stamp, names, position, velocity, effort) -> None:
-    """decode_measurement: finite floats mapped by name, or MessageRejected (velocity ignored)."""
+    """decode_measurement: positions mapped by name, or MessageRejected (velocity ignored)."""
     sec, nsec = stamp
     msg = rclpy_joint_state(sec, nsec, names, position, velocity, effort)
     _check_measurement(msg, sec, nsec, names, position, effort)
@@ -543,25 +567,29 @@ bad_names = st.sampled_from(
         ["motor", "elbow"],
         ["", "link"],
         ["Motor", "link"],
-        ["motor", "link", "extra"],
     ]
-)
+)  # (extra joints beside motor and link are valid input, SPEC §7.1: test_foreign_plant.py)
 joint_junk = st.one_of(
     st.tuples(st.just("nonfinite"), st.tuples(st.integers(0, 1), st.integers(0, 1), bad_value)),
     st.tuples(st.just("length"), st.tuples(st.integers(0, 1), st.sampled_from([0, 1, 3, 4]))),
     st.tuples(st.just("names"), bad_names),
-    st.tuples(st.just("offgrid"), st.integers(1, 999_999)),
+    st.tuples(st.just("badstamp"), st.integers(0, 999_999)),
     st.tuples(st.just("older"), st.integers(1, 5)),
 )
+# (stamps off the sample grid are valid input since SPEC §7.1, so they are not junk)
 
 
 def _junk_stamp(kind: str, payload: Any, k: int, dt_ns: int) -> tuple[int, int]:
-    """Stamp of a junk message inserted before valid sample k (samples < k accepted)."""
+    """Stamp of a junk message inserted before valid sample k (samples < k accepted).
+
+    ``older``: a sample before the last accepted one (for k < 2 there is none: an
+    invalid stamp instead); ``badstamp``: ``nanosec`` out of [0, 1e9).
+    """
     if kind == "older" and k >= 2:
         return itf.sample_stamp(max(0, k - 1 - payload), dt_ns)
-    if kind in ("offgrid", "older"):
-        delta = payload if kind == "offgrid" else 1 + payload
-        return divmod(k * dt_ns + delta % dt_ns, NS)
+    if kind in ("badstamp", "older"):
+        sec, _ = itf.sample_stamp(k, dt_ns)
+        return sec, NS + payload
     return itf.sample_stamp(k, dt_ns)
 
 
@@ -617,6 +645,10 @@ def _run_observer(ctx, sf, run, junk=(), swaps=None) -> tuple[Any, Recorder]:
                 msg = measurement_msg(k, node.dt_ns, run["y"][k], run["u_prev"][k], swap)
             else:
                 kind, payload = j
+                if kind == "nonfinite" and payload[:2] == (1, 1):
+                    # the link's effort is not used (SPEC §7.1: a robot's joint_states
+                    # may carry NaN there), so make the motor's effort non-finite
+                    payload = (1, 0, payload[2])
                 y1, y3 = run["y"][k]
                 arrays = [[y1, y3], [], [run["u_prev"][k], 0.0]]
                 msg = junk_joint_state(kind, payload, k, node.dt_ns, arrays, empty=1)
@@ -725,7 +757,7 @@ odom_junk = st.one_of(
         st.just("quaternion"),
         st.sampled_from([(0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.01), (0.5, 0.5, 0.5, 0.6)]),
     ),
-    st.tuples(st.just("offgrid"), st.integers(1, 999_999)),
+    st.tuples(st.just("badstamp"), st.integers(0, 999_999)),
     st.tuples(st.just("older"), st.integers(1, 5)),
 )
 

@@ -4,7 +4,8 @@
   ``simulate(load_scenario(...).scenario)`` on every state, estimate and effort;
 * the same composed in one process on one executor;
 * bad messages (NaN, Inf, wrong lengths, unknown/missing/duplicated joint names,
-  off-grid and stale stamps) are rejected, counted and leave the state untouched;
+  stale stamps) are rejected, counted and leave the state untouched (off-grid
+  stamps are valid input since SPEC §7.1: test_foreign_plant.py);
 * the controller watchdog, the realtime plant's command timeout, ``param set``
   acceptance/rejection, and two systems side by side in two namespaces.
 
@@ -534,9 +535,6 @@ def _junk_measurements(k: int, dt_ns: int, ref: SimResult) -> list[JointState]:
     m = _measurement(k, dt_ns, ref)
     m.name = ["motor", "motor"]
     out.append(m)
-    m = _measurement(k, dt_ns, ref)
-    m.header.stamp.nanosec += 1  # off the sample grid
-    out.append(m)
     if k >= 2:
         out.append(_measurement(k - 2, dt_ns, ref))  # older than the last sample
     return out
@@ -627,9 +625,6 @@ def _junk_estimates(k: int, dt_ns: int, ref: SimResult) -> list[JointState]:
     out.append(m)
     m = _estimate_msg(k, dt_ns, ref)
     m.name = ["shoulder", "link"]
-    out.append(m)
-    m = _estimate_msg(k, dt_ns, ref)
-    m.header.stamp.nanosec += 500
     out.append(m)
     if k >= 2:
         out.append(_estimate_msg(k - 2, dt_ns, ref))  # older than the last sample used

@@ -635,7 +635,8 @@ def measurements_from_bag(path: str | Path) -> Measurements:
             msg = _decode(m, bag)
             if rel == itf.TOPIC_JOINT_STATES:
                 ym = itf.decode_measurement(msg)
-                meas.put(_index(ym.stamp_ns, dt_ns, rel, bag), (ym.y1, ym.y3, ym.effort))
+                u_prev = math.nan if ym.effort is None else ym.effort
+                meas.put(_index(ym.stamp_ns, dt_ns, rel, bag), (ym.y1, ym.y3, u_prev))
             elif rel == itf.TOPIC_ESTIMATE:
                 s = itf.decode_estimate(msg)
                 est.put(_index(s.stamp_ns, dt_ns, rel, bag), s.state)

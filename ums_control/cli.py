@@ -9,6 +9,7 @@ the file and the key and exit with status 2.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -87,12 +88,23 @@ def _fmt(v: Any) -> str:
 # --------------------------------------------------------------------------- check-gains
 
 
+def _positive_rate(text: str) -> float:
+    """argparse type of ``--rate``: a positive, finite number [Hz]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a positive rate in Hz, got {text!r}")
+    return value
+
+
 def cmd_check_gains(args: argparse.Namespace) -> int:
     """``ums-control check-gains``: SPEC §5 gain analysis."""
     from .core.analysis import check_gains, render_check_gains
 
     sf = load_scenario(args.scenario)
-    report = check_gains(sf.scenario)
+    report = check_gains(sf.scenario, rate=args.rate)
     if args.json:
         _write_json(args.json, report)
     if args.json != "-":
@@ -215,6 +227,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check-gains", help="SPR, sliding-dynamics and boundary-layer checks")
     p.add_argument("scenario")
     p.add_argument("--json", help="write the analysis to FILE (- for stdout)")
+    p.add_argument(
+        "--rate",
+        type=_positive_rate,
+        help="sample rate the controller receives [Hz] (a robot's joint_states, a vessel's "
+        "odometry); default the scenario's rate",
+    )
     p.set_defaults(func=cmd_check_gains)
 
     p = sub.add_parser("tune", help="FJM controller gain search (search_fjm_gains)")

@@ -17,11 +17,16 @@ messages (``sensor_msgs.msg.JointState()``) and on rosbags-decoded messages
 * ``fill_*`` write values into a message instance the caller owns (so the caller
   chooses the class: rclpy or rosbags).
 
-Stamps are *sample times* (SPEC §7): sample k is stamped t_k = k·dt with the
-stamp computed from integer nanoseconds, ``k * dt_ns``, never by accumulating
-floats, so a bag maps back to sample indices exactly (:func:`sample_index`).
-The float time the numerics use is ``k * dt`` with ``dt = 1 / rate``, exactly
-what the offline simulator uses (:func:`sample_time`).
+Stamps: our plant stamps *sample times* (SPEC §7): sample k is stamped t_k = k·dt
+with the stamp computed from integer nanoseconds, ``k * dt_ns``, never by
+accumulating floats, so a bag maps back to sample indices exactly
+(:func:`sample_index`). The float time the numerics use is ``k * dt`` with
+``dt = 1 / rate``, exactly what the offline simulator uses (:func:`sample_time`).
+A plant we did not write stamps with its own clock (SPEC §7.1): jittered, off the
+grid, at another rate. :class:`StampTracker` classifies any stamp stream and maps a
+stamp to the time the numerics use (:meth:`StampTracker.time_of`), which is
+``k * dt`` again whenever the stamp lies on the grid of the time origin, so our
+plant's runs stay bit-identical to the offline simulator.
 """
 
 from __future__ import annotations
@@ -237,6 +242,172 @@ def fill_clock(msg: Any, k: int, dt_ns: int) -> None:
     fill_stamp(msg.clock, k, dt_ns)
 
 
+def fill_stamp_ns(stamp: Any, ns: int) -> None:
+    """Write ``ns`` nanoseconds into a ``builtin_interfaces/Time``-like object."""
+    stamp.sec, stamp.nanosec = divmod(int(ns), NS_PER_S)
+
+
+RESYNC_AFTER: Final = 10
+"""Consecutive older stamps (increasing among themselves) that mean the source restarted."""
+
+
+class StampVerdict(NamedTuple):
+    """What :meth:`StampTracker.check` says of a stamp (SPEC §7, §7.1).
+
+    Attributes
+    ----------
+    kind : {"first", "next", "duplicate", "gap", "restart"}
+        ``first``: the first accepted stamp (or the first after :meth:`StampTracker.reset`);
+        ``next``: 0 < Δ ≤ ``max_gap``; ``duplicate``: Δ = 0 (answer with the stored
+        output); ``gap``: Δ > ``max_gap`` (the observer re-initialises); ``restart``:
+        :data:`RESYNC_AFTER` consecutive older stamps in order among themselves (the
+        source started a new run; the time origin follows it).
+    stamp_ns : int
+        The stamp [ns].
+    interval_ns : int
+        Δ = stamp − previous accepted stamp [ns] (0 for ``first`` and ``restart``).
+    """
+
+    kind: str
+    stamp_ns: int
+    interval_ns: int
+
+
+class StampTracker:
+    """Order and timing of an input's stamps, for any clock (SPEC §7.1).
+
+    Stamps may come from our plant (t_k = k·dt exactly), from a robot's wall clock
+    (jittered, off the grid, at another rate, with samples lost) or from a
+    simulator's ``/clock``. The tracker keeps the last accepted stamp and the time
+    origin t0 (the first accepted stamp unless fixed), classifies each new stamp
+    (:class:`StampVerdict`) and maps stamps to the float time of the numerics
+    (:meth:`time_of`).
+
+    Parameters
+    ----------
+    dt_ns : int
+        Nominal sample period [ns] (``1/rate``).
+    dt : float
+        The same period as the float the offline simulator uses [s].
+    max_gap_ns : int
+        Longest interval between accepted stamps that is integrated through [ns];
+        a longer one is a ``gap``.
+    time_origin_ns : int or None
+        Fixed t0 [ns]; None: the first accepted stamp.
+    max_lead_ns : int
+        A ``first`` or ``gap`` stamp more than this ahead of the node's clock is
+        rejected (a far-future stamp must not take the stream over) [ns]; 0 disables.
+    """
+
+    def __init__(
+        self,
+        dt_ns: int,
+        dt: float,
+        max_gap_ns: int,
+        time_origin_ns: int | None = None,
+        max_lead_ns: int = 0,
+    ) -> None:
+        self.dt_ns = int(dt_ns)
+        self.dt = float(dt)
+        self.max_gap_ns = int(max_gap_ns)
+        self.fixed_origin_ns = time_origin_ns
+        self.max_lead_ns = int(max_lead_ns)
+        self.origin_ns: int | None = time_origin_ns
+        self.last_ns: int | None = None
+        self._streak_start: int | None = None
+        self._streak_last: int | None = None
+        self._streak = 0
+
+    def reset(self) -> None:
+        """Forget the stream: the next stamp is ``first`` (t0 re-taken unless fixed)."""
+        self.origin_ns = self.fixed_origin_ns
+        self.last_ns = None
+        self._streak_start = self._streak_last = None
+        self._streak = 0
+
+    def _check_lead(self, stamp_ns: int, clock: Callable[[], int] | None) -> None:
+        if self.max_lead_ns <= 0 or clock is None:
+            return
+        now_ns = clock()
+        if now_ns > 0 and stamp_ns - now_ns > self.max_lead_ns:
+            raise MessageRejected(
+                f"stamp {stamp_ns / NS_PER_S:.9f} s is {(stamp_ns - now_ns) / NS_PER_S:.3f} s "
+                f"ahead of this node's clock (more than max_stamp_lead = "
+                f"{self.max_lead_ns / NS_PER_S:g} s)"
+            )
+
+    def check(self, stamp_ns: int, clock: Callable[[], int] | None = None) -> StampVerdict:
+        """Classify ``stamp_ns``; call :meth:`accept` once the sample was used.
+
+        Parameters
+        ----------
+        stamp_ns : int
+            The message's stamp [ns].
+        clock : callable, optional
+            The node's clock [ns], read only for a ``first`` or ``gap`` stamp (a
+            reading of 0, sim time before any ``/clock``, skips the lead check).
+
+        Raises
+        ------
+        MessageRejected
+            Older than the last accepted stamp (and not a restart), or a ``first`` /
+            ``gap`` stamp too far ahead of the node's clock.
+        """
+        last = self.last_ns
+        if last is None:
+            self._check_lead(stamp_ns, clock)
+            return StampVerdict("first", stamp_ns, 0)
+        delta = stamp_ns - last
+        if delta == 0:
+            return StampVerdict("duplicate", stamp_ns, 0)
+        if delta > 0:
+            self._streak = 0
+            if delta <= self.max_gap_ns:
+                return StampVerdict("next", stamp_ns, delta)
+            self._check_lead(stamp_ns, clock)
+            return StampVerdict("gap", stamp_ns, delta)
+        prev = self._streak_last
+        if prev is not None and 0 < stamp_ns - prev <= self.max_gap_ns:
+            self._streak += 1
+        else:
+            self._streak, self._streak_start = 1, stamp_ns
+        self._streak_last = stamp_ns
+        if self._streak >= RESYNC_AFTER:
+            start = self._streak_start
+            self._streak, self._streak_start, self._streak_last = 0, None, None
+            if self.fixed_origin_ns is None:
+                self.origin_ns = start
+            return StampVerdict("restart", stamp_ns, 0)
+        raise MessageRejected(
+            f"stamp {stamp_ns / NS_PER_S:.9f} s is older than the last accepted "
+            f"{last / NS_PER_S:.9f} s"
+        )
+
+    def accept(self, stamp_ns: int) -> None:
+        """Record ``stamp_ns`` as the last accepted stamp (the first one sets t0)."""
+        if self.origin_ns is None:
+            self.origin_ns = stamp_ns
+        self.last_ns = stamp_ns
+
+    def time_of(self, stamp_ns: int) -> float:
+        """Time of a stamp relative to t0 [s], as the numerics use it.
+
+        On the grid of t0 (``(stamp − t0) = k·dt_ns``) this is ``k * dt``, the float
+        the offline simulator computes (SPEC §3); off the grid ``(stamp − t0)/1e9``.
+        """
+        origin = stamp_ns if self.origin_ns is None else self.origin_ns
+        k, rem = divmod(stamp_ns - origin, self.dt_ns)
+        if rem == 0:
+            return k * self.dt
+        return (stamp_ns - origin) / NS_PER_S
+
+    def grid_index(self, stamp_ns: int) -> int | None:
+        """Sample index k of a stamp on the grid of t0, or None when off the grid."""
+        origin = stamp_ns if self.origin_ns is None else self.origin_ns
+        k, rem = divmod(stamp_ns - origin, self.dt_ns)
+        return None if rem else k
+
+
 # --------------------------------------------------------------------------- helpers
 
 
@@ -268,63 +439,76 @@ def _float_array(current: Any, values: Sequence[float]) -> Any:
     return array.array("d", values)
 
 
-_NAME_ORDER_CACHE: dict[tuple[str, ...], tuple[int, ...]] = {}
+_NAME_ORDER_CACHE: dict[tuple[tuple[str, ...], tuple[str, ...]], tuple[int, ...]] = {}
 
 
 def joint_order(names: Sequence[str], expected: Sequence[str] = JOINT_NAMES) -> tuple[int, ...]:
-    """Index in ``names`` of each of ``expected`` (names in another order are mapped).
+    """Index in ``names`` of each of ``expected`` (any order; other joints are ignored).
+
+    A robot's ``joint_states`` may carry more joints than the FJM's two (a gripper,
+    a passive wheel): they are ignored (SPEC §7.1).
 
     Raises
     ------
     MessageRejected
-        A name is missing, unknown or duplicated.
+        An expected name is missing or appears more than once.
     """
     key = tuple(str(n) for n in names)
-    if key == tuple(expected):
+    want = tuple(expected)
+    if key == want:
         return tuple(range(len(key)))
-    if len(set(key)) != len(key):
-        raise MessageRejected(f"duplicated joint names {list(key)}")
-    unknown = [n for n in key if n not in expected]
-    if unknown:
-        raise MessageRejected(f"unknown joint names {unknown} (expected {list(expected)})")
-    missing = [n for n in expected if n not in key]
+    cache_key = (key, want)
+    cached = _NAME_ORDER_CACHE.get(cache_key)
+    if cached is not None:
+        return cached
+    missing = [n for n in want if n not in key]
     if missing:
-        raise MessageRejected(f"missing joint names {missing} (expected {list(expected)})")
-    cached = _NAME_ORDER_CACHE.get(key)
-    if cached is None:
-        cached = tuple(key.index(n) for n in expected)
-        if len(_NAME_ORDER_CACHE) < 64:
-            _NAME_ORDER_CACHE[key] = cached
-    return cached
+        raise MessageRejected(f"missing joint names {missing} (got {list(key)})")
+    duplicated = [n for n in want if key.count(n) > 1]
+    if duplicated:
+        raise MessageRejected(f"duplicated joint names {duplicated} in {list(key)}")
+    order = tuple(key.index(n) for n in want)
+    if len(_NAME_ORDER_CACHE) < 64:
+        _NAME_ORDER_CACHE[cache_key] = order
+    return order
 
 
-def _per_joint(values: Sequence[float], order: tuple[int, ...], what: str) -> tuple[float, ...]:
-    if len(values) != len(order):
-        raise MessageRejected(f"{what} has {len(values)} values for {len(order)} joints")
-    out = _finite(values, what)
-    return tuple(out[i] for i in order)
+def _per_joint(
+    values: Sequence[float], order: tuple[int, ...], n_names: int, what: str
+) -> tuple[float, ...]:
+    """The values of the joints in ``order`` (one value per name required, finite)."""
+    if len(values) != n_names:
+        raise MessageRejected(f"{what} has {len(values)} values for {n_names} joints")
+    out = tuple(float(values[i]) for i in order)
+    for i, v in zip(order, out, strict=True):
+        if not math.isfinite(v):
+            raise MessageRejected(f"{what}[{i}] is not finite ({v})")
+    return out
 
 
 # --------------------------------------------------------------------------- FJM
 
 
 class Measurement(NamedTuple):
-    """A decoded ``joint_states`` sample (SPEC §7).
+    """A decoded ``joint_states`` sample (SPEC §7, §7.1).
 
     Attributes
     ----------
     stamp_ns : int
-        Sample time [ns].
+        Stamp [ns]: the sample time t_k from our plant, the source's clock otherwise.
     y1, y3 : float
         Measured motor and link angles q_m, q_l [rad].
-    effort : float
-        Motor torque applied over the last interval, u_{k-1} [N·m].
+    effort : float or None
+        The motor joint's effort field: the torque applied over the last interval,
+        u_{k-1} [N·m], from our plant; a measured torque from a robot; NaN where the
+        robot has no effort interface (ros2_control's joint_state_broadcaster fills
+        missing interfaces with NaN); None when the message has no effort field.
     """
 
     stamp_ns: int
     y1: float
     y3: float
-    effort: float
+    effort: float | None
 
 
 class JointSample(NamedTuple):
@@ -344,42 +528,53 @@ class JointSample(NamedTuple):
     effort: float | None
 
 
-def decode_measurement(msg: Any) -> Measurement:
-    """``joint_states`` → (stamp, y1, y3, u_{k-1}).
+def decode_measurement(msg: Any, names: Sequence[str] = JOINT_NAMES) -> Measurement:
+    """``joint_states`` → (stamp, y1, y3, motor effort).
 
-    ``position`` holds one value per joint; ``effort`` one value per joint (the
-    motor's is u_{k-1}, the unactuated link's is ignored); ``velocity`` is ignored
-    (the FJM has no velocity sensor, SPEC §1).
+    ``names`` = (motor joint, link joint). ``position`` holds one finite value per
+    joint of the message (joints not in ``names`` are ignored, any order);
+    ``velocity`` is ignored (the FJM has no velocity sensor, SPEC §1) and may be
+    empty; ``effort`` is empty or one value per joint: the motor's is returned as
+    is (NaN included: the caller decides, SPEC §7.1), the link's is ignored.
 
     Raises
     ------
     MessageRejected
     """
-    order = joint_order(msg.name)
-    y1, y3 = _per_joint(msg.position, order, "position")
-    effort = _per_joint(msg.effort, order, "effort")
-    return Measurement(stamp_to_ns(msg.header.stamp), y1, y3, effort[0])
+    n = len(msg.name)
+    order = joint_order(msg.name, names)
+    y1, y3 = _per_joint(msg.position, order, n, "position")
+    efforts = msg.effort
+    effort: float | None = None
+    if len(efforts):
+        if len(efforts) != n:
+            raise MessageRejected(f"effort has {len(efforts)} values for {n} joints")
+        effort = float(efforts[order[0]])
+    return Measurement(stamp_to_ns(msg.header.stamp), y1, y3, effort)
 
 
-def decode_joint_sample(msg: Any, *, need_effort: bool = False) -> JointSample:
+def decode_joint_sample(
+    msg: Any, *, need_effort: bool = False, names: Sequence[str] = JOINT_NAMES
+) -> JointSample:
     """A full-state JointState (``ground_truth`` / ``estimate``) → (stamp, x, effort).
 
     Raises
     ------
     MessageRejected
     """
-    order = joint_order(msg.name)
-    q1, q3 = _per_joint(msg.position, order, "position")
-    v1, v3 = _per_joint(msg.velocity, order, "velocity")
+    n = len(msg.name)
+    order = joint_order(msg.name, names)
+    q1, q3 = _per_joint(msg.position, order, n, "position")
+    v1, v3 = _per_joint(msg.velocity, order, n, "velocity")
     effort: float | None = None
     if need_effort or len(msg.effort):
-        effort = _per_joint(msg.effort, order, "effort")[0]
+        effort = _per_joint(msg.effort, order, n, "effort")[0]
     return JointSample(stamp_to_ns(msg.header.stamp), (q1, v1, q3, v3), effort)
 
 
-def decode_estimate(msg: Any) -> JointSample:
+def decode_estimate(msg: Any, names: Sequence[str] = JOINT_NAMES) -> JointSample:
     """``joint_states/estimate`` → (stamp, x̂ = (x̂1, x̂2, x̂3, x̂4), None)."""
-    return decode_joint_sample(msg)
+    return decode_joint_sample(msg, names=names)
 
 
 def decode_ground_truth(msg: Any) -> JointSample:
@@ -389,15 +584,15 @@ def decode_ground_truth(msg: Any) -> JointSample:
 
 def _fill_joint_state(
     msg: Any,
-    k: int,
-    dt_ns: int,
+    stamp_ns: int,
     position: Sequence[float],
     velocity: Sequence[float],
     effort: Sequence[float],
+    names: Sequence[str] = JOINT_NAMES,
 ) -> None:
-    fill_stamp(msg.header.stamp, k, dt_ns)
-    if list(msg.name) != list(JOINT_NAMES):
-        msg.name = list(JOINT_NAMES)
+    fill_stamp_ns(msg.header.stamp, stamp_ns)
+    if list(msg.name) != list(names):
+        msg.name = list(names)
     msg.position = _float_array(msg.position, position)
     msg.velocity = _float_array(msg.velocity, velocity)
     msg.effort = _float_array(msg.effort, effort)
@@ -409,19 +604,26 @@ def fill_measurement(msg: Any, k: int, dt_ns: int, y1: float, y3: float, effort:
     ``effort`` holds one value per joint as JointState requires: the motor's torque
     applied over [t_{k-1}, t_k) and 0 for the unactuated link (SPEC §7).
     """
-    _fill_joint_state(msg, k, dt_ns, (y1, y3), (), (effort, 0.0))
+    _fill_joint_state(msg, k * dt_ns, (y1, y3), (), (effort, 0.0))
 
 
 def fill_ground_truth(msg: Any, k: int, dt_ns: int, state: Sequence[float], effort: float) -> None:
     """``joint_states/ground_truth`` of sample ``k``: the full state and u_{k-1}."""
     x1, x2, x3, x4 = state
-    _fill_joint_state(msg, k, dt_ns, (x1, x3), (x2, x4), (effort, 0.0))
+    _fill_joint_state(msg, k * dt_ns, (x1, x3), (x2, x4), (effort, 0.0))
 
 
 def fill_estimate(msg: Any, k: int, dt_ns: int, xh: Sequence[float]) -> None:
     """``joint_states/estimate`` of sample ``k``: positions (x̂1, x̂3), velocities (x̂2, x̂4)."""
+    fill_estimate_ns(msg, k * dt_ns, xh)
+
+
+def fill_estimate_ns(
+    msg: Any, stamp_ns: int, xh: Sequence[float], names: Sequence[str] = JOINT_NAMES
+) -> None:
+    """``joint_states/estimate`` stamped ``stamp_ns`` (the measurement's stamp, SPEC §7.1)."""
     x1, x2, x3, x4 = xh
-    _fill_joint_state(msg, k, dt_ns, (x1, x3), (x2, x4), ())
+    _fill_joint_state(msg, stamp_ns, (x1, x3), (x2, x4), (), names)
 
 
 def decode_effort_command(msg: Any) -> float:
@@ -587,7 +789,12 @@ def decode_wrench(msg: Any) -> Wrench:
 
 def fill_wrench(msg: Any, k: int, dt_ns: int, tau_u: float, tau_r: float) -> None:
     """``cmd_wrench`` for sample ``k`` (frame ``base_link``)."""
-    fill_stamp(msg.header.stamp, k, dt_ns)
+    fill_wrench_ns(msg, k * dt_ns, tau_u, tau_r)
+
+
+def fill_wrench_ns(msg: Any, stamp_ns: int, tau_u: float, tau_r: float) -> None:
+    """``cmd_wrench`` stamped ``stamp_ns`` (the odometry's stamp; frame ``base_link``)."""
+    fill_stamp_ns(msg.header.stamp, stamp_ns)
     msg.header.frame_id = BASE_FRAME
     f = msg.wrench.force
     f.x, f.y, f.z = float(tau_u), 0.0, 0.0
@@ -682,6 +889,9 @@ __all__ = [
     "MessageRejected",
     "NS_PER_S",
     "ODOM_FRAME",
+    "RESYNC_AFTER",
+    "StampTracker",
+    "StampVerdict",
     "TOPIC_CLOCK",
     "TOPIC_CMD_WRENCH",
     "TOPIC_DIAGNOSTICS",
@@ -706,13 +916,16 @@ __all__ = [
     "fill_clock",
     "fill_effort_command",
     "fill_estimate",
+    "fill_estimate_ns",
     "fill_ground_truth",
     "fill_measurement",
     "fill_odometry",
     "fill_stamp",
+    "fill_stamp_ns",
     "fill_status",
     "fill_status_layout",
     "fill_wrench",
+    "fill_wrench_ns",
     "fjm_status_values",
     "index_from_ns",
     "joint_order",

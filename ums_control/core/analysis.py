@@ -45,6 +45,7 @@ RENDER_WIDTH = 99
 
 __all__ = [
     "boundary_layer",
+    "sampled_boundary_layer",
     "check_gains",
     "re_h",
     "render_check_gains",
@@ -350,6 +351,19 @@ def usv_boundary_layer(gains: USVControllerGains, dt: float = DEFAULT_DT) -> dic
     }
 
 
+def sampled_boundary_layer(
+    gains: FJMControllerGains | USVControllerGains, dt: float
+) -> dict[str, Any]:
+    """:func:`boundary_layer` (FJM) or :func:`usv_boundary_layer` (USV) at period ``dt``.
+
+    Used by the controller node with the sample period it actually receives
+    (SPEC §7.1): a localisation node's 50 Hz odometry gives ``dt`` = 20 ms.
+    """
+    if isinstance(gains, USVControllerGains):
+        return usv_boundary_layer(gains, dt)
+    return boundary_layer(gains, dt)
+
+
 # --------------------------------------------------------------------------- USV
 
 
@@ -391,7 +405,7 @@ def usv_analysis(scenario: USVScenario) -> dict[str, Any]:
 # --------------------------------------------------------------------------- combined
 
 
-def check_gains(scenario: Scenario) -> dict[str, Any]:
+def check_gains(scenario: Scenario, rate: float | None = None) -> dict[str, Any]:
     """All the SPEC §5 checks of a scenario.
 
     FJM: ``{"model", "scenario", "spr", "sliding_dynamics", "boundary_layer", "ok"}``.
@@ -399,8 +413,15 @@ def check_gains(scenario: Scenario) -> dict[str, Any]:
     ``ok`` is true when every hard check passes; the SPR violation counts for the
     PBSMO (whose proof needs Lemma 3; the paper's observer gains fail it) and is shown
     for information only for the conventional SMO.
+
+    Parameters
+    ----------
+    scenario : FJMScenario or USVScenario
+    rate : float, optional
+        Sample rate the controller will receive [Hz] (a robot's ``joint_states`` or a
+        vessel's odometry, SPEC §7.1); default the scenario's own rate.
     """
-    dt = float(scenario.run.dt)
+    dt = float(scenario.run.dt) if rate is None else 1.0 / float(rate)
     if isinstance(scenario, FJMScenario):
         spr = spr_analysis(scenario.observer, dt=dt)
         sd = sliding_dynamics(scenario)

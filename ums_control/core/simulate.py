@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -125,6 +126,39 @@ class FJMObserver:
         self.estimate = observer_step(
             self.estimate, y1, y3, u, t, self.dt, self.gains, self.params
         )
+
+    def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
+        """x̂(t) → x̂(t + Δ) over an interval of any length Δ (SPEC §7.1).
+
+        A plant we did not write samples at its own, varying intervals: the estimate
+        advances by n = ceil(Δ/dt − 1e-9) explicit-Euler substeps of h = Δ/n (so no
+        substep is longer than ``dt``), holding the measurement y and the effort u of
+        the interval; substep i is evaluated at t + i·h. For Δ = dt this is one step
+        of :meth:`advance`.
+
+        Parameters
+        ----------
+        y1, y3 : float
+            Measurement at the start of the interval [rad].
+        u : float
+            Effort applied over the interval [N·m].
+        t : float
+            Start of the interval [s].
+        interval : float
+            Δ > 0 [s].
+
+        Returns
+        -------
+        int
+            The number of substeps n.
+        """
+        n = max(1, math.ceil(interval / self.dt - 1e-9))
+        h = interval / n
+        xh = self.estimate
+        for i in range(n):
+            xh = observer_step(xh, y1, y3, u, t + i * h, h, self.gains, self.params)
+        self.estimate = xh
+        return n
 
 
 @dataclass

@@ -5,21 +5,31 @@ A thin adapter around the core control laws
 :func:`~ums_control.core.usv.usv_control`), the functions the offline simulator
 calls.
 
-* FJM: on ``joint_states/estimate`` sample k (x̂_k stamped t_k) computes u_k at
-  t_k = k·dt and publishes it on ``effort_controller/commands``
-  (Float64MultiArray, one value).
-* USV: on ``odom`` sample k (full state; heading unwrapped for continuity) computes
-  (τu, τr) and publishes ``cmd_wrench`` stamped t_k (force.x = τu, torque.z = τr).
+* FJM: on each ``joint_states/estimate`` sample (x̂ stamped t) computes u at
+  t − t0 and publishes it on ``effort_controller/commands`` (Float64MultiArray,
+  one value).
+* USV: on each ``odom`` sample (full state; heading unwrapped for continuity)
+  computes (τu, τr) at t − t0 and publishes ``cmd_wrench`` with the odometry's
+  stamp (force.x = τu, torque.z = τr).
 * Both publish ``controller/status`` (Float64MultiArray; ``layout.dim[0].label`` =
   the comma-joined field names of :mod:`ums_control.interface`).
 
+Time (SPEC §7.1): the reference is evaluated at t − t0, t0 = the stamp of the first
+accepted sample unless ``time_origin`` fixes it. Our plant stamps t_k = k·dt from
+0, so t − t0 = k·dt, the offline simulator's time, bit for bit. Stamps from another
+clock (a robot's wall clock, a simulator's ``/clock``) may be jittered, off the
+grid, at another rate: any increasing stamp is used. The node measures the rate it
+actually receives and warns when the discrete boundary-layer check of SPEC §5
+fails at that rate (ρ ≥ 1: S alternates sign every sample; ρ ≥ 2: unstable).
+
 A repeated stamp (the plant's start-up re-send) is answered with the stored
-command; an older or off-grid stamp, a jump of more than ``max_sample_gap``
-samples (a far-future stamp), NaN/Inf, wrong lengths or wrong joint names are
-rejected (counted, throttled warning) and never reach the controller. A
-non-finite computed effort (or a math error on absurd inputs) is replaced by zero
-(counted as ``nonfinite_outputs``); the status row then reports the zero that was
-commanded. Watchdog zero commands are published without a status row.
+command; an older stamp, a first stamp (or one after a pause longer than
+``max_gap``) more than ``max_stamp_lead`` ahead of the node's clock, NaN/Inf, wrong
+lengths or missing joints (``joint_names``) are rejected (counted, throttled
+warning) and never reach the controller. A non-finite computed effort (or a math
+error on absurd inputs) is replaced by zero (counted as ``nonfinite_outputs``);
+the status row then reports the zero that was commanded. Watchdog zero commands
+are published without a status row.
 
 Watchdog (steady clock, armed by the first valid input): when the last valid input
 is older than ``watchdog_timeout`` in wall time — and, when the node runs on sim
@@ -32,8 +42,10 @@ run) from tripping merely because the loop is paused.
 from __future__ import annotations
 
 import math
+import statistics
 import sys
 import time
+from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
@@ -42,11 +54,13 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from ..core.analysis import sampled_boundary_layer
 from ..core.controllers import fjm_control
 from ..core.scenario import FJMScenario, USVScenario
 from ..core.usv import usv_control
 from ..interface import (
     FJM_STATUS_FIELDS,
+    NS_PER_S,
     TOPIC_CMD_WRENCH,
     TOPIC_EFFORT_COMMANDS,
     TOPIC_ESTIMATE,
@@ -54,19 +68,28 @@ from ..interface import (
     TOPIC_STATUS,
     USV_STATUS_FIELDS,
     MessageRejected,
+    StampTracker,
     decode_estimate,
     decode_odometry,
     fill_effort_command,
     fill_status,
     fill_status_layout,
-    fill_wrench,
+    fill_wrench_ns,
     fjm_status_values,
-    index_from_ns,
     unwrap_angle,
     usv_status_values,
 )
 from .params import CONTROLLER_ROS, NodeConfig
-from .runner import SampleOrder, UmsNode, diagnostic_level, node_main
+from .runner import UmsNode, diagnostic_level, input_tracker, node_main
+
+RATE_WINDOW = 200
+"""Accepted inputs whose median interval gives the received rate."""
+RATE_MIN_SAMPLES = 20
+"""Inputs needed before the received rate is judged."""
+RATE_CHECK_PERIOD = 1.0
+"""Period of the received-rate check [s] (wall clock)."""
+RATE_WARN_PERIOD = 10.0
+"""A failing boundary-layer check at the received rate warns at most this often [s]."""
 
 
 class ControllerNode(UmsNode):
@@ -82,9 +105,11 @@ class ControllerNode(UmsNode):
     Attributes
     ----------
     last_index : int or None
-        Sample index of the last input used.
+        Sample index (on the grid of t0) of the last input used, if on it.
     tripped : bool
         The watchdog is publishing zero effort.
+    stamps : StampTracker
+        Order, time origin and timing of the input stamps.
     """
 
     def __init__(self, node_name: str = "controller", **kwargs: Any) -> None:
@@ -98,7 +123,12 @@ class ControllerNode(UmsNode):
     def _setup(self) -> None:
         scn = self.config.scenario
         self._scenario = scn
-        self._order = SampleOrder(int(self.config.ros["max_sample_gap"]))
+        self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, self.config.ros)
+        self.joint_names: tuple[str, str] = tuple(self.config.ros["joint_names"])
+        self._intervals: deque[int] = deque(maxlen=RATE_WINDOW)
+        self.input_rate: float | None = None
+        self.boundary_layer_ratio: float | None = None
+        self._rate_warned_at = -math.inf
         self._last_stamp_ns = 0
         self._psi: float | None = None
         self.tripped = False
@@ -125,6 +155,7 @@ class ControllerNode(UmsNode):
         for key in (
             "duplicates",
             "restarts",
+            "gaps",
             "nonfinite_outputs",
             "watchdog_trips",
             "watchdog_zero_commands",
@@ -132,6 +163,7 @@ class ControllerNode(UmsNode):
             self.health.extra[key] = 0
         self._watchdog_timeout = float(self.config.values["watchdog_timeout"])
         self._watchdog = self.wall_timer(self._watchdog_period(), self._check_watchdog)
+        self.wall_timer(RATE_CHECK_PERIOD, self.check_input_rate)
         self.get_logger().info(
             f"{self.model} {kind} controller, dt = {self.dt:g} s, "
             f"watchdog {self._watchdog_timeout:g} s"
@@ -144,43 +176,55 @@ class ControllerNode(UmsNode):
 
     @property
     def last_index(self) -> int | None:
-        """Sample index of the last input used."""
-        return self._order.last
+        """Sample index (on the grid of t0) of the last input used, if on it."""
+        last = self.stamps.last_ns
+        return None if last is None else self.stamps.grid_index(last)
 
-    def _sample_index(self, stamp_ns: int) -> int | None:
-        """Index of a new sample, or None when it was a duplicate (answered again).
+    def _now_ns(self) -> int:
+        return int(self.get_clock().now().nanoseconds)
+
+    def _sample_time(self, stamp_ns: int) -> float | None:
+        """Time t − t0 of a new sample, or None when it was a duplicate (answered again).
 
         Raises
         ------
         MessageRejected
-            Off-grid, older, or too far ahead (see :class:`~.runner.SampleOrder`).
+            Older, or too far ahead of the node's clock (see
+            :class:`~ums_control.interface.StampTracker`).
         """
-        k = index_from_ns(stamp_ns, self.dt_ns)
-        order = self._order.check(k)
-        if order == "duplicate":
+        verdict = self.stamps.check(stamp_ns, self._now_ns)
+        if verdict.kind == "duplicate":
             self.health.count("duplicates")
             self._cmd_pub.publish(self._cmd)
             self._status_pub.publish(self._status)
             return None
-        if order == "restart":
-            self.get_logger().warning(f"the input stream restarted at sample {k}")
+        if verdict.kind == "restart":
+            self.get_logger().warning("the input stream restarted (stamps went back)")
             self.health.count("restarts")
             self._psi = None
-        return k
+            self._intervals.clear()
+        elif verdict.kind == "gap":
+            self.health.count("gaps")
+            self.get_logger().warning(
+                f"no input for {verdict.interval_ns / NS_PER_S:.3f} s (more than max_gap)",
+                throttle_duration_sec=1.0,
+            )
+        elif verdict.kind == "next":
+            self._intervals.append(verdict.interval_ns)
+        return self.stamps.time_of(stamp_ns)  # before the first accept: t0 = this stamp
 
     def _on_estimate(self, msg: JointState) -> None:
         t0 = time.perf_counter()
         try:
-            est = decode_estimate(msg)
-            k = self._sample_index(est.stamp_ns)
+            est = decode_estimate(msg, self.joint_names)
+            t = self._sample_time(est.stamp_ns)
         except MessageRejected as exc:
             self.reject(TOPIC_ESTIMATE, exc.reason)
             return
-        if k is None:
+        if t is None:
             return
         scn = self._scenario
         assert isinstance(scn, FJMScenario)
-        t = k * self.dt
         try:
             out = fjm_control(est.state, t, scn.controller, scn.params)
             row = [float(v) for v in fjm_status_values(t, out)]
@@ -195,24 +239,23 @@ class ControllerNode(UmsNode):
         row[-1] = u  # the status reports the torque actually commanded
         fill_effort_command(self._cmd, u)
         fill_status(self._status, self._fields, row)
-        self._publish(k, est.stamp_ns, t0)
+        self._publish(est.stamp_ns, t0)
 
     def _on_odom(self, msg: Odometry) -> None:
         t0 = time.perf_counter()
         try:
             od = decode_odometry(msg)
-            k = self._sample_index(od.stamp_ns)
+            t = self._sample_time(od.stamp_ns)
         except MessageRejected as exc:
             self.reject(TOPIC_ODOM, exc.reason)
             return
-        if k is None:
+        if t is None:
             return
         scn = self._scenario
         assert isinstance(scn, USVScenario)
         x, y, psi, u, v, r = od.state
         psi = unwrap_angle(psi, self._psi)
         self._psi = psi
-        t = k * self.dt
         try:
             out = usv_control((x, y, psi, u, v, r), t, scn.controller, scn.params, scn.path)
             row = [float(v) for v in usv_status_values(t, out)]
@@ -225,9 +268,9 @@ class ControllerNode(UmsNode):
         elif (tau_u, tau_r) != (row[-4], row[-3]):
             self.health.saturations += 1
         row[-2], row[-1] = tau_u, tau_r
-        fill_wrench(self._cmd, k, self.dt_ns, tau_u, tau_r)
+        fill_wrench_ns(self._cmd, od.stamp_ns, tau_u, tau_r)
         fill_status(self._status, self._fields, row)
-        self._publish(k, od.stamp_ns, t0)
+        self._publish(od.stamp_ns, t0)
 
     def _nonfinite(self, what: str) -> None:
         self.health.count("nonfinite_outputs")
@@ -236,10 +279,10 @@ class ControllerNode(UmsNode):
             throttle_duration_sec=1.0,
         )
 
-    def _publish(self, k: int, stamp_ns: int, t0: float) -> None:
+    def _publish(self, stamp_ns: int, t0: float) -> None:
         self._cmd_pub.publish(self._cmd)
         self._status_pub.publish(self._status)
-        self._order.accept(k)
+        self.stamps.accept(stamp_ns)
         self._last_stamp_ns = stamp_ns
         h = self.health
         h.samples += 1
@@ -278,9 +321,8 @@ class ControllerNode(UmsNode):
             throttle_duration_sec=1.0,
         )
         if isinstance(self._cmd, WrenchStamped):
-            k = self.last_index or 0
             zero: Any = WrenchStamped()
-            fill_wrench(zero, k, self.dt_ns, 0.0, 0.0)
+            fill_wrench_ns(zero, self.stamps.last_ns or 0, 0.0, 0.0)
         else:
             zero = Float64MultiArray()
             fill_effort_command(zero, 0.0)
@@ -292,7 +334,9 @@ class ControllerNode(UmsNode):
     def on_config(self, cfg: NodeConfig) -> None:
         """New gains, model parameters and watchdog timeout from the next sample."""
         self._scenario = cfg.scenario
-        self._order.max_gap = int(cfg.ros["max_sample_gap"])
+        self.stamps.max_gap_ns = round(float(cfg.ros["max_gap"]) * NS_PER_S)
+        self.stamps.max_lead_ns = round(float(cfg.ros["max_stamp_lead"]) * NS_PER_S)
+        self._rate_warned_at = -math.inf  # re-check the received rate with the new gains
         timeout = float(cfg.values["watchdog_timeout"])
         if timeout != self._watchdog_timeout:
             self._watchdog_timeout = timeout
@@ -300,11 +344,49 @@ class ControllerNode(UmsNode):
             self.destroy_timer(self._watchdog)
             self._watchdog = self.wall_timer(self._watchdog_period(), self._check_watchdog)
 
+    # ------------------------------------------------------------------ received rate
+
+    def check_input_rate(self) -> None:
+        """Measure the received input rate; warn when the boundary layer fails at it.
+
+        The rate is 1 / median interval of the last :data:`RATE_WINDOW` accepted
+        inputs; the check is SPEC §5's discrete boundary layer
+        (:func:`~ums_control.core.analysis.sampled_boundary_layer`) at that period:
+        ρ ≥ 1 makes S alternate sign every sample, ρ ≥ 2 is unstable. A failing
+        check warns at once and then every :data:`RATE_WARN_PERIOD` seconds.
+        """
+        if len(self._intervals) < RATE_MIN_SAMPLES:
+            return
+        period = statistics.median(self._intervals) / NS_PER_S
+        if period <= 0.0:
+            return
+        self.input_rate = 1.0 / period
+        bl = sampled_boundary_layer(self._scenario.controller, period)
+        self.boundary_layer_ratio = float(bl["ratio"])
+        if bl["monotone"]:
+            return
+        now = time.monotonic()
+        if now - self._rate_warned_at < RATE_WARN_PERIOD:
+            return
+        self._rate_warned_at = now
+        what = "unstable (rho >= 2)" if not bl["stable"] else "S alternates sign (rho >= 1)"
+        self.get_logger().warning(
+            f"input rate {self.input_rate:.1f} Hz: the discrete boundary layer fails at this "
+            f"rate, rho = {self.boundary_layer_ratio:.3g}: {what}; lower the reaching gains or "
+            f"raise the rate (ums-control check-gains SCENARIO --rate {self.input_rate:.0f})"
+        )
+
     def diagnostic_values(self) -> dict[str, Any]:
-        """Watchdog state and last sample index."""
+        """Watchdog state, last sample index, time origin, received rate and ρ."""
+        origin = self.stamps.origin_ns
         return {
             "sample_index": -1 if self.last_index is None else self.last_index,
             "watchdog": "tripped" if self.tripped else "ok",
+            "time_origin_s": "none" if origin is None else f"{origin / NS_PER_S:.9f}",
+            "input_rate_hz": "none" if self.input_rate is None else f"{self.input_rate:.1f}",
+            "boundary_layer_rho": "none"
+            if self.boundary_layer_ratio is None
+            else f"{self.boundary_layer_ratio:.4g}",
         }
 
     def diagnostic_level(self) -> tuple[int, str]:

@@ -1,53 +1,65 @@
 """The FJM state observer (SMO, Eq. 4, or PBSMO, Eqs. 22-24) as a ROS 2 node (SPEC §7).
 
 A thin adapter around the core :class:`~ums_control.core.simulate.FJMObserver`
-(explicit Euler, SPEC §3 step 3), the object the offline simulator runs.
+(explicit Euler, SPEC §3 step 3; intervals of any length, SPEC §7.1), the object
+the offline simulator runs.
 
-Data flow (SPEC §7): on sample k of ``joint_states`` (measurement y_k, effort
-field u_{k-1}) the node advances x̂_{k-1} → x̂_k with the *stored* y_{k-1},
-t_{k-1} and that u_{k-1}, stores y_k, and publishes x̂_k stamped t_k on
-``joint_states/estimate`` (positions x̂1, x̂3; velocities x̂2, x̂4). On the first
-sample it publishes the initial estimate. So the estimate used at t_k is built
-from measurements and efforts up to t_{k-1}, exactly as offline.
+Data flow (SPEC §7): on a ``joint_states`` sample j (measurement y_j stamped t_j)
+the node advances x̂_{j-1} → x̂_j over Δ = t_j − t_{j-1} with the *stored* y_{j-1}
+and the effort u applied over that interval, stores y_j, and publishes x̂_j
+stamped t_j on ``joint_states/estimate`` (positions x̂1, x̂3; velocities x̂2, x̂4).
+On the first sample it publishes the initial estimate. With our plant
+(t_k = k·dt, effort field u_{k-1}) this is the offline scheme exactly: Δ = dt, one
+Euler step at t_{k-1} = (k−1)·dt.
 
-Robustness: a message with NaN/Inf, wrong array lengths, unknown/missing joint
-names, an off-grid or older stamp, a jump of more than ``max_sample_gap`` samples,
-or values so large that the Euler step is not finite, is rejected (counted,
-throttled warning) and never touches the observer state; joints in another order
-are mapped by name. A repeated stamp (the plant's start-up re-send) is answered
-with the stored estimate. A gap of m ≤ ``max_sample_gap`` samples advances m Euler
-steps with the stored y and the new effort (counted as ``missed_samples``).
-Ten consecutive out-of-order samples in order among themselves mean the plant
+Plants we did not write (SPEC §7.1): stamps from any clock, jittered, off the
+grid, at another rate, samples lost. Δ is integrated in n = ceil(Δ/dt) equal
+substeps; a pause longer than ``max_gap`` re-initialises x̂ from the measurement
+(measured positions, zero velocities; counted as ``reinitialisations``). Time
+t in r(t) is taken from the time origin (``time_origin``; default the first stamp).
+The effort u (``effort_source``): the motor joint's effort field (our plant's
+convention; a torque sensor), or the last command on ``effort_controller/commands``
+(robots whose ``joint_states`` have no effort); ``auto`` decides on the first
+sample (a finite effort field → the field, else the command) and reports the
+choice on ``/diagnostics``. Joint names are parameters (``joint_names``); other
+joints are ignored, velocity fields may be present or empty.
+
+Robustness: a message with NaN/Inf positions, wrong array lengths, missing or
+duplicated joints, an older stamp, a first stamp (or one after a pause) more than
+``max_stamp_lead`` ahead of the node's clock, a missing or non-finite effort where
+the effort field is the source, or values so large that the Euler step is not
+finite, is rejected (counted, throttled warning) and never touches the observer
+state. A repeated stamp (the plant's start-up re-send) is answered with the stored
+estimate. Ten consecutive older samples in order among themselves mean the source
 started a new run: the observer re-initialises (``restarts``).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Sequence
 from typing import Any
 
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 from ..core.scenario import FJMScenario
 from ..core.simulate import FJMObserver
 from ..interface import (
+    NS_PER_S,
+    TOPIC_EFFORT_COMMANDS,
     TOPIC_ESTIMATE,
     TOPIC_JOINT_STATES,
     MessageRejected,
+    StampTracker,
+    decode_effort_command,
     decode_measurement,
-    fill_estimate,
-    index_from_ns,
+    fill_estimate_ns,
 )
 from .params import OBSERVER_ROS, NodeConfig
-from .runner import (
-    SampleOrder,
-    UmsNode,
-    all_finite,
-    diagnostic_level,
-    node_main,
-)
+from .runner import UmsNode, all_finite, diagnostic_level, input_tracker, node_main
 
 
 class ObserverNode(UmsNode):
@@ -73,65 +85,133 @@ class ObserverNode(UmsNode):
         try:
             scn = self.config.scenario
             assert isinstance(scn, FJMScenario)
+            ros = self.config.ros
             self.observer = FJMObserver(
                 scn.observer, scn.params, [float(v) for v in scn.initial_estimate], self.dt
             )
-            self._order = SampleOrder(int(self.config.ros["max_sample_gap"]))
+            self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, ros)
+            self.joint_names: tuple[str, str] = tuple(ros["joint_names"])
+            self.effort_source: str = str(ros["effort_source"])
+            self.effort_in_use: str | None = (
+                None if self.effort_source == "auto" else self.effort_source
+            )
+            self._command: float = 0.0
             self._y: tuple[float, float] = (0.0, 0.0)
+            self._t_prev = 0.0
             self._msg = JointState()
             self._pub = self.create_publisher(JointState, TOPIC_ESTIMATE, self.qos)
             self._sub = self.create_subscription(
                 JointState, TOPIC_JOINT_STATES, self._on_sample, self.qos
             )
-            for key in ("duplicates", "missed_samples", "restarts"):
+            self._cmd_sub: Any = None
+            if self.effort_in_use != "joint_states":
+                self._cmd_sub = self.create_subscription(
+                    Float64MultiArray, TOPIC_EFFORT_COMMANDS, self._on_command, self.qos
+                )
+            for key in (
+                "duplicates",
+                "missed_samples",
+                "restarts",
+                "reinitialisations",
+                "commands",
+            ):
                 self.health.extra[key] = 0
-            self.get_logger().info(f"{scn.observer.kind} observer, dt = {self.dt:g} s")
+            self.get_logger().info(
+                f"{scn.observer.kind} observer, dt = {self.dt:g} s, joints "
+                f"{list(self.joint_names)}, effort from {self.effort_source}"
+            )
         except BaseException:
             self.destroy_node()
             raise
 
     @property
     def last_index(self) -> int | None:
-        """Sample index of the last accepted measurement."""
-        return self._order.last
+        """Sample index (on the grid of t0) of the last accepted measurement, if on it."""
+        last = self.stamps.last_ns
+        return None if last is None else self.stamps.grid_index(last)
+
+    def _now_ns(self) -> int:
+        return int(self.get_clock().now().nanoseconds)
+
+    # ------------------------------------------------------------------ inputs
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        """The controller's last command: the effort when ``effort_source`` is command."""
+        try:
+            self._command = decode_effort_command(msg)
+        except MessageRejected as exc:
+            self.reject(TOPIC_EFFORT_COMMANDS, exc.reason)
+            return
+        self.health.count("commands")
+
+    def _effort(self, effort_field: float | None) -> float:
+        """The effort u applied over the interval ending at this sample (SPEC §7.1).
+
+        Raises
+        ------
+        MessageRejected
+            The effort field is the source and this sample has none, or not a finite one.
+        """
+        source = self.effort_in_use
+        if source is None:  # auto: decided by the first sample, then kept
+            finite = effort_field is not None and math.isfinite(effort_field)
+            source = "joint_states" if finite else "command"
+            self.effort_in_use = source
+            what = "effort field of joint_states" if finite else f"last {TOPIC_EFFORT_COMMANDS}"
+            self.get_logger().info(f"effort_source auto: using the {what}")
+            if finite and self._cmd_sub is not None:
+                self.destroy_subscription(self._cmd_sub)
+                self._cmd_sub = None
+        if source == "command":
+            return self._command
+        if effort_field is None:
+            raise MessageRejected(
+                f"no effort field for joint {self.joint_names[0]!r} (effort_source "
+                f"{self.effort_source}: the field is the source)"
+            )
+        if not math.isfinite(effort_field):
+            raise MessageRejected(f"effort of joint {self.joint_names[0]!r} is not finite")
+        return effort_field
 
     def _on_sample(self, msg: JointState) -> None:
         t0 = time.perf_counter()
         try:
-            m = decode_measurement(msg)
-            k = index_from_ns(m.stamp_ns, self.dt_ns)
-            order = self._order.check(k)
+            m = decode_measurement(msg, self.joint_names)
+            verdict = self.stamps.check(m.stamp_ns, self._now_ns)
+            if verdict.kind == "duplicate":
+                self.health.count("duplicates")
+                self._pub.publish(self._msg)
+                return
+            u = self._effort(m.effort)
         except MessageRejected as exc:
             self.reject(TOPIC_JOINT_STATES, exc.reason)
             return
-        if order == "duplicate":
-            self.health.count("duplicates")
-            self._pub.publish(self._msg)
-            return
-        if order == "restart":
+        kind = verdict.kind
+        if kind == "restart":
             self.get_logger().warning(
-                f"the measurement stream restarted at sample {k}: observer re-initialised"
+                "the measurement stream restarted (stamps went back): observer re-initialised"
             )
             self.health.count("restarts")
             self._reset()
-        last = self._order.last
-        if order == "next" and last is not None:
-            if not self._advance(last, k, m.effort):
-                self.reject(
-                    TOPIC_JOINT_STATES,
-                    f"sample {k}: the observer step is not finite (inputs out of range)",
-                )
-                return
-            if k - last > 1:
-                self.health.count("missed_samples", k - last - 1)
-                self.get_logger().warning(
-                    f"samples {last + 1}..{k - 1} missing: observer advanced with the held "
-                    "measurement",
-                    throttle_duration_sec=1.0,
-                )
-        self._order.accept(k)
+        elif kind == "gap":
+            self.health.count("reinitialisations")
+            self.get_logger().warning(
+                f"no measurement for {verdict.interval_ns / NS_PER_S:.3f} s (more than "
+                f"max_gap): observer re-initialised from the measurement",
+                throttle_duration_sec=1.0,
+            )
+            self.observer.estimate = (m.y1, 0.0, m.y3, 0.0)
+        elif kind == "next" and not self._advance(verdict.stamp_ns, verdict.interval_ns, u):
+            self.reject(
+                TOPIC_JOINT_STATES,
+                f"stamp {m.stamp_ns / NS_PER_S:.9f} s: the observer step is not finite "
+                "(inputs out of range)",
+            )
+            return
+        self.stamps.accept(m.stamp_ns)
         self._y = (m.y1, m.y3)
-        fill_estimate(self._msg, k, self.dt_ns, self.observer.estimate)  # type: ignore[arg-type]
+        self._t_prev = self.stamps.time_of(m.stamp_ns)
+        fill_estimate_ns(self._msg, m.stamp_ns, self.observer.estimate, self.joint_names)  # type: ignore[arg-type]
         self._pub.publish(self._msg)
         h = self.health
         h.samples += 1
@@ -139,14 +219,29 @@ class ObserverNode(UmsNode):
         if h.last_input - t0 > self.dt:
             h.deadline_misses += 1
 
-    def _advance(self, last: int, k: int, effort: float) -> bool:
-        """x̂_last → x̂_k with the stored y; on a non-finite result keep x̂ and say False."""
+    def _advance(self, stamp_ns: int, interval_ns: int, effort: float) -> bool:
+        """x̂_{j-1} → x̂_j with the stored y; on a non-finite result keep x̂ and say False.
+
+        On the grid of t0 (our plant) one Euler step per sample period at t = k·dt,
+        exactly the offline scheme (a lost sample: one more step with the held y);
+        otherwise :meth:`FJMObserver.advance_interval` over the real interval.
+        """
         saved = self.observer.estimate
         y1, y3 = self._y
-        dt = self.dt
+        st = self.stamps
+        k = st.grid_index(stamp_ns)
+        k_prev = None if st.last_ns is None else st.grid_index(st.last_ns)
         try:
-            for j in range(last, k):
-                self.observer.advance(y1, y3, effort, j * dt)
+            if k is not None and k_prev is not None:
+                dt = self.dt
+                for j in range(k_prev, k):
+                    self.observer.advance(y1, y3, effort, j * dt)
+                if k - k_prev > 1:
+                    self.health.count("missed_samples", k - k_prev - 1)
+            else:
+                self.observer.advance_interval(
+                    y1, y3, effort, self._t_prev, interval_ns / NS_PER_S
+                )
             ok = all_finite(self.observer.estimate)
         except (ArithmeticError, ValueError):
             ok = False
@@ -157,7 +252,6 @@ class ObserverNode(UmsNode):
     def _reset(self) -> None:
         xh0 = [float(v) for v in self.config.scenario.initial_estimate]  # type: ignore[union-attr]
         self.observer.estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
-        self._order = SampleOrder(self._order.max_gap)
 
     def on_config(self, cfg: NodeConfig) -> None:
         """New gains / model parameters from the next sample; x̂(0) before the first."""
@@ -165,21 +259,27 @@ class ObserverNode(UmsNode):
         assert isinstance(scn, FJMScenario)
         self.observer.gains = scn.observer
         self.observer.params = scn.params
-        self._order.max_gap = int(cfg.ros["max_sample_gap"])
-        if self.last_index is None:
+        self.stamps.max_gap_ns = round(float(cfg.ros["max_gap"]) * NS_PER_S)
+        self.stamps.max_lead_ns = round(float(cfg.ros["max_stamp_lead"]) * NS_PER_S)
+        if self.stamps.last_ns is None:
             xh0 = [float(v) for v in scn.initial_estimate]
             self.observer.estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
 
     def diagnostic_values(self) -> dict[str, Any]:
-        """Last sample index and observer kind."""
+        """Last sample index, observer kind, effort source and time origin."""
+        origin = self.stamps.origin_ns
+        used = self.effort_in_use or "undecided"
         return {
             "observer": self.observer.gains.kind,
             "sample_index": -1 if self.last_index is None else self.last_index,
+            "effort_source": used
+            + (" (auto)" if self.effort_source == "auto" and used != "undecided" else ""),
+            "time_origin_s": "none" if origin is None else f"{origin / NS_PER_S:.9f}",
         }
 
     def diagnostic_level(self) -> tuple[int, str]:
         """WARN before the first sample."""
-        if self.last_index is None:
+        if self.stamps.last_ns is None:
             return diagnostic_level("WARN"), "no measurement yet"
         return diagnostic_level("OK"), "running"
 

@@ -70,6 +70,8 @@ class RosParam:
     read_only : bool
     minimum, maximum : float or None
     choices : tuple of str or None
+    length : int or None
+        A list of strings must hold exactly this many distinct, non-empty names.
     """
 
     name: str
@@ -79,6 +81,7 @@ class RosParam:
     minimum: float | None = None
     choices: tuple[str, ...] | None = None
     maximum: float | None = None
+    length: int | None = None
 
 
 def _default_executor() -> str:
@@ -125,14 +128,36 @@ PLANT_ROS: tuple[RosParam, ...] = (
 )  # fmt: skip
 """ROS-only parameters of the plant."""
 
-_MAX_GAP = RosParam(
-    "max_sample_gap", 1000,
-    "largest accepted jump of the input's sample index [samples]; farther (e.g. a "
-    "far-future stamp) is rejected", minimum=1,
+INPUT_ROS: tuple[RosParam, ...] = (
+    RosParam("joint_names", ["motor", "link"],
+             "FJM: names of the (motor, link) joints in joint_states and the estimate; other "
+             "joints in joint_states are ignored", length=2),
+    RosParam("time_origin", -1.0,
+             "time origin t0 of the input stamps [s]: the reference (and the PBSMO's r(t)) "
+             "is evaluated at t - t0; < 0 takes the stamp of the first accepted sample "
+             "(0 with our plant)"),
+    RosParam("max_gap", 1.0,
+             "longest interval between accepted input stamps that is integrated through "
+             "[s]; a longer pause re-initialises the observer from the measurement",
+             read_only=False, minimum=1e-6),
+    RosParam("max_stamp_lead", 10.0,
+             "a first stamp, or one after a pause longer than max_gap, more than this ahead "
+             "of the node's clock is rejected (a far-future stamp must not take the stream "
+             "over) [s]; 0 disables", read_only=False, minimum=0.0),
 )  # fmt: skip
-OBSERVER_ROS: tuple[RosParam, ...] = (_MAX_GAP,)
+"""ROS-only parameters of every node that takes a measured input (SPEC §7.1)."""
+EFFORT_SOURCES: tuple[str, ...] = ("auto", "joint_states", "command")
+OBSERVER_ROS: tuple[RosParam, ...] = (
+    *INPUT_ROS,
+    RosParam("effort_source", "auto",
+             "effort u the observer integrates: joint_states (the motor's effort field: our "
+             "plant's applied torque, or a torque sensor), command (the last command on "
+             "effort_controller/commands, for robots without an effort field), auto (the "
+             "effort field if the first sample has a finite one, else the command)",
+             choices=EFFORT_SOURCES),
+)  # fmt: skip
 """ROS-only parameters of the observer."""
-CONTROLLER_ROS: tuple[RosParam, ...] = (_MAX_GAP,)
+CONTROLLER_ROS: tuple[RosParam, ...] = INPUT_ROS
 """ROS-only parameters of the controller (``watchdog_timeout`` is in the schema)."""
 
 
@@ -272,6 +297,12 @@ def check_ros_value(p: RosParam, value: Any, where: str) -> Any:
         if isinstance(value, str) or not isinstance(value, Sequence):
             raise ConfigError(f"{where}: expected a list of strings, got {value!r}")
         value = [str(v) for v in value]
+        if p.length is not None and (
+            len(value) != p.length or len(set(value)) != p.length or "" in value
+        ):
+            raise ConfigError(
+                f"{where}: expected {p.length} distinct, non-empty names, got {value!r}"
+            )
     elif _ros_type(value) != t:
         raise ConfigError(f"{where}: expected {t.name.lower()}, got {value!r}")
     if p.choices is not None and value not in p.choices:

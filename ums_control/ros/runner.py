@@ -26,7 +26,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, cast
 
@@ -40,7 +40,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.utilities import get_default_context, try_shutdown
 
 from ..config import ConfigError
-from ..interface import TOPIC_DIAGNOSTICS, MessageRejected, period_ns
+from ..interface import NS_PER_S, TOPIC_DIAGNOSTICS, StampTracker, period_ns
 from .params import NodeConfig, NodeParameters, RosParam, describe_parameters
 
 SPIN_TIMEOUT = 0.1
@@ -238,66 +238,20 @@ class UmsNode(Node):
         self._diag_pub.publish(msg)
 
 
-RESYNC_AFTER = 10
-"""Consecutive out-of-order samples (in order among themselves) that mean a new run."""
+def input_tracker(dt_ns: int, dt: float, ros: Mapping[str, Any]) -> StampTracker:
+    """The :class:`~ums_control.interface.StampTracker` of a node's input (SPEC §7.1).
 
-
-class SampleOrder:
-    """Order of the sample indices a node accepts (SPEC §7: stamps are sample times).
-
-    A sample is the ``first``, the ``next`` (1..``max_gap`` ahead of the last
-    accepted), a ``duplicate`` (the last one again: the plant's start-up re-send),
-    or out of order — older, or implausibly far ahead (a far-future stamp would
-    otherwise take the stream over) — and rejected. :data:`RESYNC_AFTER`
-    consecutive out-of-order samples that are consecutive among themselves are a
-    ``restart`` (the plant started a new run): the node re-synchronises.
-
-    Parameters
-    ----------
-    max_gap : int
-        Largest accepted jump ahead [samples].
+    From the node's ROS-only parameters ``max_gap``, ``time_origin`` (< 0: the first
+    accepted stamp) and ``max_stamp_lead`` [s].
     """
-
-    def __init__(self, max_gap: int) -> None:
-        self.max_gap = int(max_gap)
-        self.last: int | None = None
-        self._streak_k: int | None = None
-        self._streak = 0
-
-    def check(self, k: int) -> str:
-        """Classify sample ``k``: ``first``, ``next``, ``duplicate`` or ``restart``.
-
-        Raises
-        ------
-        MessageRejected
-            ``k`` is older than the last accepted sample or too far ahead.
-        """
-        last = self.last
-        if last is None:
-            return "first"
-        if k == last:
-            return "duplicate"
-        if last < k <= last + self.max_gap:
-            self._streak = 0
-            return "next"
-        if self._streak_k is not None and k == self._streak_k + 1:
-            self._streak += 1
-        else:
-            self._streak = 1
-        self._streak_k = k
-        if self._streak >= RESYNC_AFTER:
-            self._streak, self._streak_k = 0, None
-            return "restart"
-        if k < last:
-            raise MessageRejected(f"sample {k} is older than sample {last}")
-        raise MessageRejected(
-            f"sample {k} is {k - last} samples ahead of sample {last} "
-            f"(more than max_sample_gap = {self.max_gap})"
-        )
-
-    def accept(self, k: int) -> None:
-        """Record ``k`` as the last accepted sample."""
-        self.last = k
+    origin = float(ros["time_origin"])
+    return StampTracker(
+        dt_ns,
+        dt,
+        max_gap_ns=round(float(ros["max_gap"]) * NS_PER_S),
+        time_origin_ns=None if origin < 0.0 else round(origin * NS_PER_S),
+        max_lead_ns=round(float(ros["max_stamp_lead"]) * NS_PER_S),
+    )
 
 
 def all_finite(values: Iterable[Any]) -> bool:
