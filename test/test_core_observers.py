@@ -273,10 +273,12 @@ def _irregular_open_loop(
         errs.append(np.subtract(x, obs.estimate))
         obs.advance_interval(y1, y3, u, t, interval)
         n = math.ceil(interval / (DT / 4))
+
+        def plant_rhs(s: float, z: tuple[float, ...], u: float = u) -> tuple[float, ...]:
+            return fjm.rhs(*z, u, 0.0, 0.0, P)
+
         for i in range(n):
-            x = rk4_step(
-                lambda s, z: fjm.rhs(*z, u, 0.0, 0.0, P), t + i * interval / n, x, interval / n
-            )
+            x = rk4_step(plant_rhs, t + i * interval / n, x, interval / n)
         t += interval
         if gap:
             gaps.append(t)
