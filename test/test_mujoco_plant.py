@@ -67,11 +67,14 @@ def test_mjcf_is_found_in_the_source_tree_and_in_an_installed_prefix(
         mjcf_path("no_such_model.xml")
 
 
-def test_setup_installs_the_mjcf_into_share() -> None:
-    text = (REPO / "setup.py").read_text()
-    assert '(f"share/{PACKAGE}/mjcf", sorted(glob("resource/mjcf/*.xml")))' in text
-    assert '"mujoco": [' in text
-    assert "mujoco]" in (REPO / "Makefile").read_text()  # make test's set-up installs it
+def test_make_setup_installs_the_mujoco_extra() -> None:
+    """So that CI (``make test`` on a fresh clone) runs these tests (the share/ layout of
+    the model file is checked by test_packaging)."""
+    make = (REPO / "Makefile").read_text()
+    line = next(ln for ln in make.splitlines() if "pip install" in ln and " -e " in ln)
+    found = re.search(r"\.\[([^\]]*)\]", line)
+    assert found is not None, line
+    assert "mujoco" in found.group(1).split(","), line
 
 
 def test_the_engine_module_imports_mujoco_lazily() -> None:
