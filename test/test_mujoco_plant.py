@@ -257,7 +257,7 @@ def _blocked_env(tmp_path: Path) -> dict[str, str]:
     return env
 
 
-def test_without_mujoco_simulate_and_the_plant_node_exit_2_with_one_line(
+def test_without_mujoco_simulate_run_and_the_plant_node_exit_2_with_one_line(
     tmp_path: Path,
 ) -> None:
     env = _blocked_env(tmp_path)
@@ -271,6 +271,11 @@ def test_without_mujoco_simulate_and_the_plant_node_exit_2_with_one_line(
         "builtin": [sys.executable, "-m", "ums_control.cli", "simulate", BUILTIN, "-q",
                     "--duration", "0.1"],
     }  # fmt: skip
+    checked = ["cli", "node"]
+    if importlib.util.find_spec("rclpy") is not None:  # `run` is a ROS sub-command
+        cmds["run"] = [sys.executable, "-m", "ums_control.cli", "run", SCENARIO,
+                       "--duration", "1", "--bag", str(tmp_path / "bag")]  # fmt: skip
+        checked.append("run")
     procs = {
         name: subprocess.Popen(
             cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
@@ -280,7 +285,8 @@ def test_without_mujoco_simulate_and_the_plant_node_exit_2_with_one_line(
     out = {name: p.communicate(timeout=120) for name, p in procs.items()}
     codes = {name: p.returncode for name, p in procs.items()}
     assert codes["builtin"] == 0, out["builtin"][1]  # the builtin engine needs no mujoco
-    for name in ("cli", "node"):
+    assert not (tmp_path / "bag").exists()  # run fails before it starts a node
+    for name in checked:
         stderr = out[name][1]
         errors = [ln for ln in message_lines(stderr) if "error: " in ln]
         assert codes[name] == 2, (name, codes[name], stderr[-2000:])

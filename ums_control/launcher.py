@@ -376,7 +376,8 @@ def run_system(
     Raises
     ------
     ConfigError
-        Invalid scenario or overrides, bag directory already exists.
+        Invalid scenario or overrides, bag directory already exists, the MuJoCo
+        engine selected without ``mujoco`` installed.
     """
     t_start = time.monotonic()
 
@@ -385,7 +386,15 @@ def run_system(
             print(text, file=sys.stderr, flush=True)
 
     dom = choose_domain_id(domain_id, env)
-    name = load_scenario(scenario).name
+    sf = load_scenario(scenario)
+    name = sf.name
+    if getattr(sf.scenario, "engine", "builtin") == "mujoco":  # fail before starting nodes
+        from .core.mujoco_fjm import import_mujoco
+
+        try:
+            import_mujoco()
+        except ValueError as exc:
+            raise ConfigError(f"{sf.path}: plant.engine: {exc}") from None
     bag_path = Path(bag) if bag is not None else _default_bag(name)
     bag_path = bag_path.resolve()
     if bag_path.exists():
