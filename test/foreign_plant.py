@@ -111,6 +111,7 @@ class ForeignPlant:
         self.last_ns: int | None = None
         self.log: list[tuple[float, list[float]]] = []
         self.done = False
+        self.diverged = False
 
     # --- commands
     def _on_effort(self, msg: Float64MultiArray) -> None:
@@ -140,8 +141,14 @@ class ForeignPlant:
             return
         n = max(1, math.ceil(span / MAX_STEP))
         f = fjm_rhs if self.fjm else usv_rhs
-        for _ in range(n):
-            self.state = rk4(f, self.state, self.command, span / n)
+        try:
+            for _ in range(n):
+                state = rk4(f, self.state, self.command, span / n)
+                if not all(math.isfinite(v) and abs(v) < 1e12 for v in state):
+                    raise OverflowError
+                self.state = state
+        except (OverflowError, ValueError):  # the loop went unstable: freeze, report
+            self.diverged = True
 
     def _publish(self, now_ns: int) -> None:
         sec, nsec = divmod(now_ns, 1_000_000_000)
@@ -211,6 +218,7 @@ class ForeignPlant:
             "error_rms": rms,
             "window": [lo, hi],
             "final_state": self.state,
+            "diverged": self.diverged,
         }
 
 
@@ -227,6 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--connect-timeout", type=float, default=30.0)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--log", help="also write t and the state at every tick to this CSV file")
     args = ap.parse_args(argv)
     rclpy.init()
     plant = ForeignPlant(args)
@@ -244,6 +253,10 @@ def main(argv: list[str] | None = None) -> int:
         ex.spin_once(timeout_sec=0.1)
     with open(args.out, "w") as fh:
         json.dump(plant.summary(), fh)
+    if args.log:
+        with open(args.log, "w") as fh:
+            for t, state in plant.log:
+                fh.write(",".join(f"{v:.9g}" for v in (t, *state)) + "\n")
     plant.node.destroy_node()
     rclpy.try_shutdown()
     return 0
