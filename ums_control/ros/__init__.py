@@ -7,7 +7,9 @@
   (FJM) or the USV PBHSMC;
 * :mod:`.params` — parameters declared from the scenario schema;
 * :mod:`.runner` — the shared ``main()`` (:func:`~.runner.run_node`), the node base
-  class and the composed single-process system.
+  class and the composed single-process system;
+* :mod:`.managed` — the lifecycle base of the observer and controller;
+* :mod:`.stop` — the quiet stop on SIGINT / SIGTERM.
 
 Topic names, message layouts and conversions are in :mod:`ums_control.interface`
 (no rclpy). Importing this package does not import rclpy; its modules do. It

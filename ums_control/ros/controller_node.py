@@ -31,7 +31,13 @@ error on absurd inputs) is replaced by zero (counted as ``nonfinite_outputs``);
 the status row then reports the zero that was commanded. Watchdog zero commands
 are published without a status row.
 
-Watchdog (steady clock, armed by the first valid input): when the last valid input
+A lifecycle node (:class:`~.managed.UmsLifecycleNode`; ``autostart`` configures and
+activates it at start-up): configure builds the publishers, the subscription and
+the watchdog from validated parameters; inputs are answered only while active;
+deactivate publishes one zero command, then nothing; a stop while commanding
+(SIGINT / SIGTERM) publishes one zero command too.
+
+Watchdog (steady clock, armed by the first valid input after activation): when the last valid input
 is older than ``watchdog_timeout`` in wall time — and, when the node runs on sim
 time, also in sim time — the node publishes zero effort every half timeout with a
 throttled warning, until data returns. The sim-time condition keeps a lock-step
@@ -80,8 +86,9 @@ from ..interface import (
     unwrap_angle,
     usv_status_values,
 )
+from .managed import UmsLifecycleNode
 from .params import CONTROLLER_ROS, NodeConfig
-from .runner import UmsNode, diagnostic_level, input_tracker, node_main
+from .runner import diagnostic_level, input_tracker, node_main
 
 RATE_WINDOW = 200
 """Accepted inputs whose median interval gives the received rate."""
@@ -96,7 +103,7 @@ STOP_ACK_TIMEOUT = 0.5
 """Longest wait for the readers to acknowledge the zero command of a stop [s]."""
 
 
-class ControllerNode(UmsNode):
+class ControllerNode(UmsLifecycleNode):
     """HSMC / PBHSMC (FJM) or the USV PBHSMC as a node (SPEC §7).
 
     Parameters
@@ -118,13 +125,9 @@ class ControllerNode(UmsNode):
 
     def __init__(self, node_name: str = "controller", **kwargs: Any) -> None:
         super().__init__(node_name, "controller", CONTROLLER_ROS, **kwargs)
-        try:
-            self._setup()
-        except BaseException:
-            self.destroy_node()
-            raise
 
-    def _setup(self) -> None:
+    def on_configured(self, cfg: NodeConfig) -> None:
+        """Configure: publishers, the input subscription, watchdog and state."""
         scn = self.config.scenario
         self._scenario = scn
         self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, self.config.ros)
@@ -144,14 +147,16 @@ class ControllerNode(UmsNode):
             self._cmd: Any = Float64MultiArray()
             self._cmd_pub = self.create_publisher(Float64MultiArray, TOPIC_EFFORT_COMMANDS, qos)
             self._sub = self.create_subscription(
-                JointState, TOPIC_ESTIMATE, self._on_estimate, qos
+                JointState, TOPIC_ESTIMATE, self.when_active(self._on_estimate), qos
             )
             kind = scn.controller.kind
         else:
             fields = USV_STATUS_FIELDS
             self._cmd = WrenchStamped()
             self._cmd_pub = self.create_publisher(WrenchStamped, TOPIC_CMD_WRENCH, qos)
-            self._sub = self.create_subscription(Odometry, TOPIC_ODOM, self._on_odom, qos)
+            self._sub = self.create_subscription(
+                Odometry, TOPIC_ODOM, self.when_active(self._on_odom), qos
+            )
             kind = "pbhsmc"
         self._fields = fields
         fill_status_layout(self._status, fields, MultiArrayDimension)
@@ -349,6 +354,15 @@ class ControllerNode(UmsNode):
         now = time.monotonic() if now is None else now
         return last is not None and now - last <= self._watchdog_timeout
 
+    def on_activated(self) -> None:
+        """Active: the watchdog re-arms with the first input from now on."""
+        self.health.last_input = None
+        self.tripped = False
+
+    def on_deactivating(self) -> None:
+        """Deactivated: one zero command, then nothing (no commands, no watchdog)."""
+        self._cmd_pub.publish(self._zero_command())
+
     def on_stop(self) -> None:
         """Stopped while commanding: one zero command, so the robot does not hold u.
 
@@ -358,7 +372,7 @@ class ControllerNode(UmsNode):
         (at most :data:`STOP_ACK_TIMEOUT`) for the readers to acknowledge it: the
         publisher is destroyed right after, which would drop an unsent sample.
         """
-        if self.is_commanding():
+        if self.is_active and self.is_commanding():
             self._cmd_pub.publish(self._zero_command())
             self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
 

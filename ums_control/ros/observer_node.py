@@ -24,6 +24,10 @@ sample (a finite effort field → the field, else the command) and reports the
 choice on ``/diagnostics``. Joint names are parameters (``joint_names``); other
 joints are ignored, velocity fields may be present or empty.
 
+A lifecycle node (:class:`~.managed.UmsLifecycleNode`; ``autostart`` configures and
+activates it at start-up): configure builds the core observer and the topics from
+validated parameters; measurements are processed only while active.
+
 Robustness: a message with NaN/Inf positions, wrong array lengths, missing or
 duplicated joints, an older stamp, a first stamp (or one after a pause) more than
 ``max_stamp_lead`` ahead of the node's clock, a missing or non-finite effort where
@@ -58,11 +62,12 @@ from ..interface import (
     decode_measurement,
     fill_estimate_ns,
 )
+from .managed import UmsLifecycleNode
 from .params import OBSERVER_ROS, NodeConfig
-from .runner import UmsNode, all_finite, diagnostic_level, input_tracker, node_main
+from .runner import all_finite, diagnostic_level, input_tracker, node_main
 
 
-class ObserverNode(UmsNode):
+class ObserverNode(UmsLifecycleNode):
     """SMO / PBSMO on ``joint_states`` → ``joint_states/estimate`` (SPEC §7).
 
     Parameters
@@ -82,47 +87,46 @@ class ObserverNode(UmsNode):
 
     def __init__(self, node_name: str = "observer", **kwargs: Any) -> None:
         super().__init__(node_name, "observer", OBSERVER_ROS, **kwargs)
-        try:
-            scn = self.config.scenario
-            assert isinstance(scn, FJMScenario)
-            ros = self.config.ros
-            self.observer = FJMObserver(
-                scn.observer, scn.params, [float(v) for v in scn.initial_estimate], self.dt
+
+    def on_configured(self, cfg: NodeConfig) -> None:
+        """Configure: the core observer, publisher, subscriptions and state."""
+        scn = self.config.scenario
+        assert isinstance(scn, FJMScenario)
+        ros = self.config.ros
+        self.observer = FJMObserver(
+            scn.observer, scn.params, [float(v) for v in scn.initial_estimate], self.dt
+        )
+        self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, ros)
+        self.joint_names: tuple[str, str] = tuple(ros["joint_names"])
+        self.effort_source: str = str(ros["effort_source"])
+        self.effort_in_use: str | None = (
+            None if self.effort_source == "auto" else self.effort_source
+        )
+        self._command: float = 0.0
+        self._y: tuple[float, float] = (0.0, 0.0)
+        self._t_prev = 0.0
+        self._msg = JointState()
+        self._pub = self.create_publisher(JointState, TOPIC_ESTIMATE, self.qos)
+        self._sub = self.create_subscription(
+            JointState, TOPIC_JOINT_STATES, self.when_active(self._on_sample), self.qos
+        )
+        self._cmd_sub: Any = None
+        if self.effort_in_use != "joint_states":
+            self._cmd_sub = self.create_subscription(
+                Float64MultiArray, TOPIC_EFFORT_COMMANDS, self._on_command, self.qos
             )
-            self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, ros)
-            self.joint_names: tuple[str, str] = tuple(ros["joint_names"])
-            self.effort_source: str = str(ros["effort_source"])
-            self.effort_in_use: str | None = (
-                None if self.effort_source == "auto" else self.effort_source
-            )
-            self._command: float = 0.0
-            self._y: tuple[float, float] = (0.0, 0.0)
-            self._t_prev = 0.0
-            self._msg = JointState()
-            self._pub = self.create_publisher(JointState, TOPIC_ESTIMATE, self.qos)
-            self._sub = self.create_subscription(
-                JointState, TOPIC_JOINT_STATES, self._on_sample, self.qos
-            )
-            self._cmd_sub: Any = None
-            if self.effort_in_use != "joint_states":
-                self._cmd_sub = self.create_subscription(
-                    Float64MultiArray, TOPIC_EFFORT_COMMANDS, self._on_command, self.qos
-                )
-            for key in (
-                "duplicates",
-                "missed_samples",
-                "restarts",
-                "reinitialisations",
-                "commands",
-            ):
-                self.health.extra[key] = 0
-            self.get_logger().info(
-                f"{scn.observer.kind} observer, dt = {self.dt:g} s, joints "
-                f"{list(self.joint_names)}, effort from {self.effort_source}"
-            )
-        except BaseException:
-            self.destroy_node()
-            raise
+        for key in (
+            "duplicates",
+            "missed_samples",
+            "restarts",
+            "reinitialisations",
+            "commands",
+        ):
+            self.health.extra[key] = 0
+        self.get_logger().info(
+            f"{scn.observer.kind} observer, dt = {self.dt:g} s, joints "
+            f"{list(self.joint_names)}, effort from {self.effort_source}"
+        )
 
     @property
     def last_index(self) -> int | None:

@@ -174,8 +174,15 @@ OBSERVER_ROS: tuple[RosParam, ...] = (
              "effort field if the first sample has a finite one, else the command)",
              choices=EFFORT_SOURCES),
 )  # fmt: skip
+LIFECYCLE_ROS: tuple[RosParam, ...] = (
+    RosParam("autostart", True,
+             "lifecycle: configure and activate at start-up; false leaves the node "
+             "unconfigured for `ros2 lifecycle set <node> configure`, then `activate`"),
+)  # fmt: skip
+"""ROS-only parameters of the lifecycle (managed) nodes."""
+OBSERVER_ROS = (*OBSERVER_ROS, *LIFECYCLE_ROS)
 """ROS-only parameters of the observer."""
-CONTROLLER_ROS: tuple[RosParam, ...] = INPUT_ROS
+CONTROLLER_ROS: tuple[RosParam, ...] = (*INPUT_ROS, *LIFECYCLE_ROS)
 """ROS-only parameters of the controller (``watchdog_timeout`` is in the schema)."""
 
 
@@ -486,6 +493,10 @@ class NodeParameters:
         ROS-only parameters besides :data:`COMMON_ROS`.
     on_change : callable, optional
         Called with the new :class:`NodeConfig` after an accepted ``param set``.
+    validate : bool
+        Build :attr:`config` at construction (raising :class:`ConfigError`). False (a
+        lifecycle node): declare only; :meth:`load` builds it when the node is
+        configured, and until then each ``param set`` is checked value by value.
     command_line : CommandLine, optional
         The node's ROS arguments (:func:`node_command_line`): their ``-p`` rules win
         over every parameter-file section, and one of their ``--params-file`` must
@@ -498,14 +509,15 @@ class NodeParameters:
 
     Attributes
     ----------
-    config : NodeConfig
-        The current configuration.
+    config : NodeConfig or None
+        The current configuration (None while a lifecycle node is unconfigured).
 
     Raises
     ------
     ConfigError
-        At construction: invalid overrides (wrong type, out of range, unknown model),
-        or no parameter-file section for the node (without ``allow_defaults``).
+        At construction: invalid overrides (wrong type, out of range, unknown model;
+        with ``validate`` only the first), or no parameter-file section for the node
+        (without ``allow_defaults``).
     """
 
     def __init__(
@@ -517,6 +529,7 @@ class NodeParameters:
         *,
         command_line: CommandLine | None = None,
         code_overrides: Sequence[Parameter] = (),
+        validate: bool = True,
     ) -> None:
         self._node = node
         self.section = section
@@ -561,15 +574,43 @@ class NodeParameters:
             error = own_section_error(self.source, node.get_name(), cmd.params_files)
             if error is not None:
                 raise ConfigError(error)
-        values = {k: _plain(node.get_parameter(k).value) for k in self._specs}
-        ros = {
-            k: check_ros_value(p, _plain(node.get_parameter(k).value), f"{self.source}: {k}")
-            for k, p in self._ros_params.items()
-        }
-        self.config = build_node_config(model, section, values, ros, self.source)
+        self.config: NodeConfig | None = None
+        if validate:
+            self.load()
         self._pending: NodeConfig | None = None
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
+
+    def ros_value(self, name: str) -> Any:
+        """A ROS-only parameter's current value, checked.
+
+        Raises
+        ------
+        ConfigError
+        """
+        p = self._ros_params[name]
+        value = _plain(self._node.get_parameter(name).value)
+        return check_ros_value(p, value, f"{self.source}: {name}")
+
+    def load(self) -> NodeConfig:
+        """Validate the current values and build :attr:`config` (a lifecycle configure).
+
+        Raises
+        ------
+        ConfigError
+            One line naming the node and the parameter.
+        """
+        ros = {
+            k: check_ros_value(p, _plain(self._node.get_parameter(k).value), f"{self.source}: {k}")
+            for k, p in self._ros_params.items()
+        }
+        cfg = build_node_config(self.model, self.section, self.current_values(), ros, self.source)
+        self.config = cfg
+        return cfg
+
+    def unload(self) -> None:
+        """Forget :attr:`config` (a lifecycle cleanup); values are checked one by one again."""
+        self.config = None
 
     # ------------------------------------------------------------------ declare
 
@@ -614,17 +655,22 @@ class NodeParameters:
         if not mine:
             return SetParametersResult(successful=True)
         values = self.current_values()
-        ros = dict(self.config.ros)
+        ros = {} if self.config is None else dict(self.config.ros)
+        changed: dict[str, Any] = {}
         try:
             for p in mine:
                 if p.type_ == Parameter.Type.NOT_SET:
                     raise ConfigError(f"{self.source}: {p.name}: cannot be undeclared")
                 if p.name in self._specs:
-                    values[p.name] = _plain(p.value)
+                    values[p.name] = changed[p.name] = _plain(p.value)
                 else:
                     ros[p.name] = check_ros_value(
                         self._ros_params[p.name], _plain(p.value), f"{self.source}: {p.name}"
                     )
+            if self.config is None:  # unconfigured: each value alone; configure builds
+                validate_section(self.model, self.section, changed, self.source)
+                self._pending = None
+                return SetParametersResult(successful=True)
             cfg = build_node_config(self.model, self.section, values, ros, self.source)
         except ConfigError as exc:
             self._pending = None

@@ -138,7 +138,17 @@ class UmsNode(Node):
     ------
     ConfigError
         Invalid parameters (the half-built node is destroyed first).
+
+    Notes
+    -----
+    The lifecycle nodes (:class:`~ums_control.ros.managed.UmsLifecycleNode`) share
+    all of this; they validate at *configure* instead of at construction
+    (:attr:`validate_at_start`), and their timers and gated callbacks run only while
+    *active* (:meth:`wall_timer`, :meth:`when_active`).
     """
+
+    validate_at_start: bool = True
+    """Build the configuration at construction (a lifecycle node: at configure)."""
 
     def __init__(
         self, node_name: str, section: str, ros_params: Sequence[RosParam] = (), **kwargs: Any
@@ -148,6 +158,9 @@ class UmsNode(Node):
         )
         code_overrides = list(kwargs.get("parameter_overrides") or ())
         super().__init__(node_name, **kwargs)
+        self.health = Health()
+        self.exit_requested = False
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         try:
             self.parameters = NodeParameters(
                 self,
@@ -156,24 +169,26 @@ class UmsNode(Node):
                 self._config_changed,
                 command_line=command_line,
                 code_overrides=code_overrides,
+                validate=self.validate_at_start,
             )
+            self.model: str = self.parameters.model
+            if self.parameters.config is not None:
+                self.take_config(self.parameters.config)
+            period = float(self.parameters.ros_value("diagnostics_period"))
         except BaseException:
             self.destroy_node()
             raise
-        cfg = self.parameters.config
-        self.model: str = cfg.model
+        self._diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, 10)
+        if period > 0.0:
+            self.wall_timer(period, self.publish_diagnostics, always=True)
+
+    def take_config(self, cfg: NodeConfig) -> None:
+        """Sample period, QoS and the builders' warnings of a (new) configuration."""
         self.dt: float = cfg.scenario.run.dt
         self.dt_ns: int = period_ns(float(cfg.values["rate"]))
         self.qos = loop_qos(cfg.ros["qos_depth"])
-        self.health = Health()
-        self.exit_requested = False
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         for w in cfg.warnings:
             self.get_logger().warning(w)
-        self._diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, 10)
-        period = float(cfg.ros["diagnostics_period"])
-        if period > 0.0:
-            self.wall_timer(period, self.publish_diagnostics)
 
     def get_logger(self) -> Any:
         """The node's logger (typed wrapper of :meth:`rclpy.node.Node.get_logger`)."""
@@ -185,8 +200,26 @@ class UmsNode(Node):
 
     @property
     def config(self) -> NodeConfig:
-        """The current configuration (updated by accepted ``param set``)."""
-        return self.parameters.config
+        """The current configuration (updated by accepted ``param set``).
+
+        Raises
+        ------
+        RuntimeError
+            A lifecycle node that is not configured.
+        """
+        cfg = self.parameters.config
+        if cfg is None:
+            raise RuntimeError(f"{self.get_fully_qualified_name()} is not configured")
+        return cfg
+
+    @property
+    def is_active(self) -> bool:
+        """Processing inputs and publishing (a plain node: always; see the lifecycle nodes)."""
+        return True
+
+    def lifecycle_state(self) -> str | None:
+        """Label of the lifecycle state (None: not a lifecycle node)."""
+        return None
 
     def _config_changed(self, cfg: NodeConfig) -> None:
         self.get_logger().info("parameters updated; effective from the next sample")
@@ -198,15 +231,23 @@ class UmsNode(Node):
     def on_stop(self) -> None:
         """Last words before the process ends, the context still valid (override)."""
 
-    def wall_timer(self, period: float, callback: Callable[[], None]) -> Any:
+    def when_active(self, callback: Callable[..., None]) -> Callable[..., None]:
+        """``callback`` for a subscription, called only while :attr:`is_active`."""
+        return callback
+
+    def wall_timer(
+        self, period: float, callback: Callable[[], None], *, always: bool = False
+    ) -> Any:
         """A timer on the steady clock: fires even while sim time is paused.
 
         The callback is skipped once the context is shutting down (SIGINT/SIGTERM), so a
-        timer that fires during shutdown does not publish on an invalid context.
+        timer that fires during shutdown does not publish on an invalid context, and,
+        unless ``always``, while the node is not :attr:`is_active` (a lifecycle node
+        that is not active).
         """
 
         def guarded() -> None:
-            if self.context.ok():
+            if self.context.ok() and (always or self.is_active):
                 callback()
 
         return self.create_timer(period, guarded, clock=self._steady)
@@ -245,10 +286,17 @@ class UmsNode(Node):
             "deadline_misses": h.deadline_misses,
         }
         values.update(h.extra)
-        values.update(self.diagnostic_values())
+        state = self.lifecycle_state()
+        if state is not None:
+            values["lifecycle_state"] = state
+        if self.parameters.config is not None:
+            values.update(self.diagnostic_values())
         if h.last_reason:
             values["last_rejection"] = h.last_reason
-        level, message = self.diagnostic_level()
+        if state is None or state == "active":
+            level, message = self.diagnostic_level()
+        else:  # unconfigured or inactive on purpose: not a fault
+            level, message = diagnostic_level("OK"), state
         st = DiagnosticStatus()
         st.level = level.to_bytes(1, "little")
         st.name = self.get_fully_qualified_name()
