@@ -314,6 +314,7 @@ def test_recorder_standalone_with_a_parameters_file(tmp_path: Path) -> None:
         "/robot3/odom",
         "/robot3/cmd_wrench",
         "/robot3/controller/status",
+        "/robot3/visualization/markers",
         "/diagnostics",
         "/clock",
     }

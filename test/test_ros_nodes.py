@@ -773,6 +773,69 @@ def test_watchdog_not_tripped_by_paused_sim_time(harness: Harness) -> None:
     h.spin_until(lambda: ctl.tripped, 5.0, "the watchdog on advancing sim time")
 
 
+def test_watchdog_quiet_after_the_announced_end_of_run(harness: Harness) -> None:
+    """On wall time: inputs that stop at the sample ``plant/done`` announces are a finished
+    run (no trip, no zero command); inputs that stop anywhere else still trip it."""
+    from builtin_interfaces.msg import Time as TimeMsg
+    from rclpy.qos import DurabilityPolicy
+
+    h = harness
+    sf = load_scenario(CONFIG / "fjm_pbsmo_pbhsmc.yaml")
+    ref = simulate(sf.scenario, duration=0.05)
+    dt_ns = itf.period_ns(1000.0)
+    ctl = h.add(
+        ControllerNode(
+            context=h.ctx,
+            cli_args=node_args("fjm_pbsmo_pbhsmc"),
+            parameter_overrides=[Parameter("watchdog_timeout", value=0.1)],
+        )
+    )
+    assert isinstance(ctl, ControllerNode)
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    done_pub = h.node.create_publisher(TimeMsg, itf.TOPIC_RUN_DONE, latched)
+    pub = h.node.create_publisher(JointState, itf.TOPIC_ESTIMATE, 100)
+    h.spin_until(lambda: pub.get_subscription_count() >= 1, 20.0, "the controller")
+    h.spin_until(lambda: done_pub.get_subscription_count() >= 1, 20.0, "the done subscription")
+    for k in range(10):
+        pub.publish(_estimate_msg(k, dt_ns, ref))
+        h.spin_for(0.01)
+    h.spin_until(lambda: ctl.last_index == 9, 5.0, "sample 9")
+    done = TimeMsg()
+    done.sec, done.nanosec = itf.sample_stamp(9, dt_ns)  # the run's last sample was t_9
+    done_pub.publish(done)
+    h.spin_for(0.6)  # > watchdog_timeout of wall time after the end of the run
+    assert not ctl.tripped
+    assert ctl.health.extra["watchdog_trips"] == ctl.health.extra["watchdog_zero_commands"] == 0
+    for k in range(10, 20):  # the run goes on (duration extended), then its inputs stop
+        pub.publish(_estimate_msg(k, dt_ns, ref))
+        h.spin_for(0.01)
+    h.spin_until(lambda: ctl.tripped, 5.0, "the watchdog after a stop at t_19, not t_9")
+
+
+def test_finished_lockstep_run_on_wall_time_does_not_trip(
+    harness: Harness, tmp_path: Path
+) -> None:
+    """Issue 10.3: plant, observer, controller as by ``ros2 run`` with a shipped file (no
+    use_sim_time) in lock-step: after the run the controller stays quiet."""
+    h = harness
+    ov = overrides_file(
+        tmp_path / "ov.yaml",
+        {"plant": {"duration": 0.05, "wait_settle": 0.0}, "controller": {"watchdog_timeout": 0.1}},
+    )
+    args = node_args("fjm_pbsmo_pbhsmc", ov)
+    plant = h.add(PlantNode(context=h.ctx, cli_args=args))
+    h.add(ObserverNode(context=h.ctx, cli_args=args))
+    ctl = h.add(ControllerNode(context=h.ctx, cli_args=args))
+    assert isinstance(plant, PlantNode) and isinstance(ctl, ControllerNode)
+    assert not ctl.get_parameter("use_sim_time").value
+    h.spin_until(lambda: plant.done, 30.0, "the run")
+    trips = ctl.health.extra["watchdog_trips"]  # a CPU-starved loop may trip it mid-run
+    h.spin_until(lambda: ctl.last_index == plant.k, 5.0, "the last sample")
+    h.spin_for(0.6)  # > watchdog_timeout of wall time after the end of the run
+    assert not ctl.tripped
+    assert ctl.health.extra["watchdog_trips"] == trips
+
+
 # --------------------------------------------------------------------------- (4) realtime
 
 

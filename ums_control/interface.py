@@ -51,6 +51,13 @@ TOPIC_DIAGNOSTICS: Final = "/diagnostics"
 """Node health (absolute: shared by every system, as REP-107 tools expect)."""
 TOPIC_CLOCK: Final = "/clock"
 """Simulated time published by the plant (absolute, as rclpy's time source expects)."""
+TOPIC_MARKERS: Final = "visualization/markers"
+"""What the plant looks like (visualization_msgs/MarkerArray) at a display rate, for
+RViz and Foxglove (:mod:`ums_control.markers`)."""
+TOPIC_RUN_DONE: Final = "plant/done"
+"""Our plant's end of run: the stamp t_N of its last sample (builtin_interfaces/Time,
+reliable, transient local); the controller's watchdog then knows that the inputs
+stopped because the run ended, not because the plant failed."""
 
 JOINT_MOTOR: Final = "motor"
 JOINT_LINK: Final = "link"
@@ -59,6 +66,10 @@ JOINT_NAMES: Final = (JOINT_MOTOR, JOINT_LINK)
 
 ODOM_FRAME: Final = "odom"
 BASE_FRAME: Final = "base_link"
+FJM_MARKER_FRAME: Final = BASE_FRAME
+"""Frame of the FJM markers: the manipulator's fixed base (REP-105 ``base_link``)."""
+USV_MARKER_FRAME: Final = ODOM_FRAME
+"""Frame of the USV markers: the world-fixed ``odom`` frame the odometry pose is in."""
 
 MSG_JOINT_STATE: Final = "sensor_msgs/msg/JointState"
 MSG_FLOAT64_MULTI_ARRAY: Final = "std_msgs/msg/Float64MultiArray"
@@ -66,6 +77,8 @@ MSG_ODOMETRY: Final = "nav_msgs/msg/Odometry"
 MSG_WRENCH_STAMPED: Final = "geometry_msgs/msg/WrenchStamped"
 MSG_DIAGNOSTIC_ARRAY: Final = "diagnostic_msgs/msg/DiagnosticArray"
 MSG_CLOCK: Final = "rosgraph_msgs/msg/Clock"
+MSG_MARKER_ARRAY: Final = "visualization_msgs/msg/MarkerArray"
+MSG_TIME: Final = "builtin_interfaces/msg/Time"
 
 FJM_TOPICS: Final[Mapping[str, str]] = {
     TOPIC_JOINT_STATES: MSG_JOINT_STATE,
@@ -75,16 +88,18 @@ FJM_TOPICS: Final[Mapping[str, str]] = {
     TOPIC_STATUS: MSG_FLOAT64_MULTI_ARRAY,
     TOPIC_DIAGNOSTICS: MSG_DIAGNOSTIC_ARRAY,
     TOPIC_CLOCK: MSG_CLOCK,
+    TOPIC_MARKERS: MSG_MARKER_ARRAY,
 }
-"""Every topic of an FJM system and its message type."""
+"""Every recorded topic of an FJM system and its message type (not :data:`TOPIC_RUN_DONE`)."""
 USV_TOPICS: Final[Mapping[str, str]] = {
     TOPIC_ODOM: MSG_ODOMETRY,
     TOPIC_CMD_WRENCH: MSG_WRENCH_STAMPED,
     TOPIC_STATUS: MSG_FLOAT64_MULTI_ARRAY,
     TOPIC_DIAGNOSTICS: MSG_DIAGNOSTIC_ARRAY,
     TOPIC_CLOCK: MSG_CLOCK,
+    TOPIC_MARKERS: MSG_MARKER_ARRAY,
 }
-"""Every topic of a USV system and its message type."""
+"""Every recorded topic of a USV system and its message type (not :data:`TOPIC_RUN_DONE`)."""
 
 
 def topics_for(model: str) -> Mapping[str, str]:
@@ -667,6 +682,7 @@ def decode_status(msg: Any, fields: Sequence[str] | None = None) -> dict[str, fl
 __all__ = [
     "BASE_FRAME",
     "FJM_STATUS_FIELDS",
+    "FJM_MARKER_FRAME",
     "FJM_TOPICS",
     "JOINT_LINK",
     "JOINT_MOTOR",
@@ -676,7 +692,9 @@ __all__ = [
     "MSG_DIAGNOSTIC_ARRAY",
     "MSG_FLOAT64_MULTI_ARRAY",
     "MSG_JOINT_STATE",
+    "MSG_MARKER_ARRAY",
     "MSG_ODOMETRY",
+    "MSG_TIME",
     "MSG_WRENCH_STAMPED",
     "Measurement",
     "MessageRejected",
@@ -689,9 +707,12 @@ __all__ = [
     "TOPIC_ESTIMATE",
     "TOPIC_GROUND_TRUTH",
     "TOPIC_JOINT_STATES",
+    "TOPIC_MARKERS",
     "TOPIC_ODOM",
+    "TOPIC_RUN_DONE",
     "TOPIC_STATUS",
     "USVSample",
+    "USV_MARKER_FRAME",
     "USV_STATUS_FIELDS",
     "USV_TOPICS",
     "Wrench",

@@ -98,7 +98,14 @@ def _roles(model: str) -> tuple[NodeRole, ...]:
             "plant",
             "ums_control.ros.plant_node",
             "plant_node",
-            (itf.TOPIC_CLOCK, itf.TOPIC_GROUND_TRUTH, itf.TOPIC_JOINT_STATES, diag),
+            (
+                itf.TOPIC_CLOCK,
+                itf.TOPIC_GROUND_TRUTH,
+                itf.TOPIC_JOINT_STATES,
+                itf.TOPIC_MARKERS,
+                itf.TOPIC_RUN_DONE,
+                diag,
+            ),
             (itf.TOPIC_EFFORT_COMMANDS,),
         )
         observer = NodeRole(
@@ -113,7 +120,7 @@ def _roles(model: str) -> tuple[NodeRole, ...]:
             "ums_control.ros.controller_node",
             "controller_node",
             (itf.TOPIC_EFFORT_COMMANDS, itf.TOPIC_STATUS, diag),
-            (itf.TOPIC_ESTIMATE,),
+            (itf.TOPIC_ESTIMATE, itf.TOPIC_RUN_DONE),
         )
         loop = (plant, observer, controller)
     elif model == "usv":
@@ -121,7 +128,7 @@ def _roles(model: str) -> tuple[NodeRole, ...]:
             "plant",
             "ums_control.ros.plant_node",
             "plant_node",
-            (itf.TOPIC_CLOCK, itf.TOPIC_ODOM, diag),
+            (itf.TOPIC_CLOCK, itf.TOPIC_ODOM, itf.TOPIC_MARKERS, itf.TOPIC_RUN_DONE, diag),
             (itf.TOPIC_CMD_WRENCH,),
         )
         controller = NodeRole(
@@ -129,7 +136,7 @@ def _roles(model: str) -> tuple[NodeRole, ...]:
             "ums_control.ros.controller_node",
             "controller_node",
             (itf.TOPIC_CMD_WRENCH, itf.TOPIC_STATUS, diag),
-            (itf.TOPIC_ODOM,),
+            (itf.TOPIC_ODOM, itf.TOPIC_RUN_DONE),
         )
         loop = (plant, controller)
     else:
@@ -170,7 +177,8 @@ def plant_wait_for(model: str, mode: str, recorder: bool = True) -> list[str]:
     """The plant's ``wait_for``: the loop (``auto``) and, with a recorder, the recorder.
 
     With a recorder, in both modes: every topic the plant publishes (but ``/clock``,
-    which every sim-time node subscribes, and ``/diagnostics``) must have as many
+    which every sim-time node subscribes, ``/diagnostics`` and the transient-local
+    ``plant/done``, which reaches late subscribers anyway) must have as many
     matched subscribers as the table has subscribing nodes, the controller's topics
     their publisher and subscriber, and the recorder must have advertised
     :data:`READY_TOPIC` (it does once it has matched every publisher of the system),
@@ -186,7 +194,7 @@ def plant_wait_for(model: str, mode: str, recorder: bool = True) -> list[str]:
         if role.name == "recorder":
             continue
         for topic in role.publishes:
-            if topic in (itf.TOPIC_CLOCK, itf.TOPIC_DIAGNOSTICS):
+            if topic in (itf.TOPIC_CLOCK, itf.TOPIC_DIAGNOSTICS, itf.TOPIC_RUN_DONE):
                 continue
             subs = sum(1 for r in roles if topic in r.subscribes)
             out.append(f"{topic}:{subs}:1")

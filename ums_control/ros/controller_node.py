@@ -26,7 +26,11 @@ is older than ``watchdog_timeout`` in wall time — and, when the node runs on s
 time, also in sim time — the node publishes zero effort every half timeout with a
 throttled warning, until data returns. The sim-time condition keeps a lock-step
 run (where sim time only advances with the loop, and stops at the end of the
-run) from tripping merely because the loop is paused.
+run) from tripping merely because the loop is paused. Nor does it trip when the
+inputs stopped because the run ended: our plant announces the stamp of its last
+sample on ``plant/done`` (transient local), and an input stream whose last sample
+is that one is finished, not stale (also on wall time, e.g. ``ros2 run`` without
+``use_sim_time``). A plant that stops anywhere else still trips it.
 """
 
 from __future__ import annotations
@@ -37,8 +41,10 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -51,6 +57,7 @@ from ..interface import (
     TOPIC_EFFORT_COMMANDS,
     TOPIC_ESTIMATE,
     TOPIC_ODOM,
+    TOPIC_RUN_DONE,
     TOPIC_STATUS,
     USV_STATUS_FIELDS,
     MessageRejected,
@@ -62,6 +69,7 @@ from ..interface import (
     fill_wrench,
     fjm_status_values,
     index_from_ns,
+    stamp_to_ns,
     unwrap_angle,
     usv_status_values,
 )
@@ -132,6 +140,15 @@ class ControllerNode(UmsNode):
             self.health.extra[key] = 0
         self._watchdog_timeout = float(self.config.values["watchdog_timeout"])
         self._watchdog = self.wall_timer(self._watchdog_period(), self._check_watchdog)
+        self._run_done_ns: int | None = None
+        latched = QoSProfile(  # type: ignore[no-untyped-call]
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        self._done_sub = self.create_subscription(
+            TimeMsg, TOPIC_RUN_DONE, self._on_run_done, latched
+        )
         self.get_logger().info(
             f"{self.model} {kind} controller, dt = {self.dt:g} s, "
             f"watchdog {self._watchdog_timeout:g} s"
@@ -252,11 +269,21 @@ class ControllerNode(UmsNode):
 
     # ------------------------------------------------------------------ watchdog
 
+    def _on_run_done(self, msg: TimeMsg) -> None:
+        """The plant's run ended with the sample stamped ``msg`` (t_N)."""
+        try:
+            self._run_done_ns = stamp_to_ns(msg)
+        except MessageRejected:
+            return
+        self.get_logger().info(f"the plant's run ended at t = {self._run_done_ns * 1e-9:g} s")
+
     def input_is_stale(self, now: float | None = None) -> bool:
         """Watchdog condition (see the module docstring); False before the first input."""
         last = self.health.last_input
         if last is None:
             return False
+        if self._run_done_ns is not None and self._last_stamp_ns == self._run_done_ns:
+            return False  # the last input was the run's last sample: finished, not stale
         now = time.monotonic() if now is None else now
         if now - last <= self._watchdog_timeout:
             return False

@@ -18,6 +18,13 @@ Topics (relative, so ``-r __ns:=/robot1`` moves the system):
 * ``/clock`` (rosgraph_msgs/Clock) with the sample time t_k: in lock-step always; in
   realtime only with ``realtime_clock: true`` (the nodes run on wall time there;
   off, the plant publishes one message less per sample).
+* ``visualization/markers`` (visualization_msgs/MarkerArray): what the plant looks
+  like (:mod:`ums_control.markers`), stamped with the sample time, every
+  round(rate / ``markers.rate``) samples (default 30 Hz; 0 turns it off), counted in
+  samples so lock-step bags hold the same frames every run.
+* ``plant/done`` (builtin_interfaces/Time, reliable, transient local): the stamp of
+  the last sample t_N, published when the run is done, so the controller's watchdog
+  knows the inputs stopped because the run ended.
 
 Lock-step protocol (``mode: lockstep``; deterministic, equals the offline run):
 
@@ -62,24 +69,33 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from geometry_msgs.msg import WrenchStamped
+from builtin_interfaces.msg import Time as TimeMsg
+from geometry_msgs.msg import Point, WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from visualization_msgs.msg import Marker, MarkerArray
 
+from .. import markers
 from ..config import ConfigError
 from ..core.disturbances import Disturbance, make_disturbance
 from ..core.scenario import FJMScenario, RunSettings
 from ..core.simulate import FJMPlant, USVPlant
+from ..core.usv import LinePath
 from ..interface import (
+    FJM_MARKER_FRAME,
     TOPIC_CLOCK,
     TOPIC_CMD_WRENCH,
     TOPIC_EFFORT_COMMANDS,
     TOPIC_ESTIMATE,
     TOPIC_GROUND_TRUTH,
     TOPIC_JOINT_STATES,
+    TOPIC_MARKERS,
     TOPIC_ODOM,
+    TOPIC_RUN_DONE,
+    USV_MARKER_FRAME,
     MessageRejected,
     decode_effort_command,
     decode_wrench,
@@ -87,9 +103,19 @@ from ..interface import (
     fill_ground_truth,
     fill_measurement,
     fill_odometry,
+    sample_stamp,
 )
-from .params import PLANT_ROS, NodeConfig
+from .params import PLANT_ROS, NodeConfig, RosParam
 from .runner import UmsNode, all_finite, diagnostic_level, node_main
+
+MARKERS_RATE = RosParam(
+    "markers.rate", markers.DEFAULT_RATE,
+    "display rate of visualization/markers [Hz], counted in samples (a frame every "
+    "round(rate / markers.rate) samples); at most rate/2; 0 turns the markers off",
+    minimum=0.0,
+)  # fmt: skip
+PLANT_NODE_ROS: tuple[RosParam, ...] = (*PLANT_ROS, MARKERS_RATE)
+"""ROS-only parameters of the plant node (the dotted ``markers.*`` are its own)."""
 
 WaitCondition = tuple[str, int, int]
 """(topic, minimum subscribers, minimum publishers)."""
@@ -162,7 +188,7 @@ class PlantNode(UmsNode):
     """
 
     def __init__(self, node_name: str = "plant", **kwargs: Any) -> None:
-        super().__init__(node_name, "plant", PLANT_ROS, **kwargs)
+        super().__init__(node_name, "plant", PLANT_NODE_ROS, **kwargs)
         try:
             self._setup()
         except BaseException:
@@ -245,6 +271,7 @@ class PlantNode(UmsNode):
         self._start_timer = self.wall_timer(0.02, self._try_start)
         self._rt_timer: Any = None
         self._resend_timer: Any = None
+        self._setup_markers()
         self.get_logger().info(
             f"{self.model} plant, {self.mode}, dt = {self.dt:g} s, N = {self.steps} samples, "
             f"disturbance {run.disturbance}"
@@ -330,6 +357,8 @@ class PlantNode(UmsNode):
             fill_odometry(self._meas_msg, k, dt_ns, state)  # type: ignore[arg-type]
         self._meas_pub.publish(self._meas_msg)
         self.health.samples += 1
+        if not measurement_only and self._marker_stride and k % self._marker_stride == 0:
+            self._publish_markers(k)
 
     def _advance(self, u: tuple[float, ...]) -> None:
         """RK4 x_k → x_{k+1} holding ``u``; k += 1.
@@ -362,8 +391,47 @@ class PlantNode(UmsNode):
         if self._rt_timer is not None:
             self._rt_timer.cancel()
         self.get_logger().info(f"run done: samples 0..{self.k} published")
+        self._done_msg.sec, self._done_msg.nanosec = sample_stamp(self.k, self.dt_ns)
+        self._done_pub.publish(self._done_msg)
         if self._exit_on_done:
             self.exit_requested = True
+
+    # ------------------------------------------------------------------ markers, done
+
+    def _setup_markers(self) -> None:
+        """The ``visualization/markers`` and ``plant/done`` publishers (module docstring)."""
+        try:
+            self._marker_stride = markers.marker_stride(
+                1.0 / self.dt, float(self.config.ros[MARKERS_RATE.name])
+            )
+        except ValueError as exc:
+            raise ConfigError(f"{self.get_fully_qualified_name()}: markers.rate: {exc}") from None
+        self._marker_pub = self.create_publisher(MarkerArray, TOPIC_MARKERS, self.qos)
+        self._marker_msg = MarkerArray()
+        self._own_pubs[TOPIC_MARKERS] = self._marker_pub
+        self._trace = markers.PathTrace()
+        latched = QoSProfile(  # type: ignore[no-untyped-call]
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        self._done_pub = self.create_publisher(TimeMsg, TOPIC_RUN_DONE, latched)
+        self._done_msg = TimeMsg()
+
+    def _publish_markers(self, k: int) -> None:
+        t = k * self.dt
+        state = [float(v) for v in self.plant.state]
+        if isinstance(self.plant, FJMPlant):
+            shapes = markers.fjm_shapes(t, state, self.plant.params)
+            frame = FJM_MARKER_FRAME
+        else:
+            changed = self._trace.add(state[0], state[1])
+            path = getattr(self.config.scenario, "path", LinePath())
+            duration = self.steps * self.dt
+            shapes = markers.usv_shapes(t, state, path, duration, self._trace, changed)
+            frame = USV_MARKER_FRAME
+        markers.fill_marker_array(self._marker_msg, shapes, k, self.dt_ns, frame, Marker, Point)
+        self._marker_pub.publish(self._marker_msg)
 
     # ------------------------------------------------------------------ lock-step
 
@@ -569,7 +637,7 @@ SUMMARY = (
 
 def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run ums_control plant_node --ros-args --params-file SCENARIO.yaml``."""
-    return node_main(PlantNode, "plant_node", "plant", SUMMARY, PLANT_ROS, args)
+    return node_main(PlantNode, "plant_node", "plant", SUMMARY, PLANT_NODE_ROS, args)
 
 
 if __name__ == "__main__":

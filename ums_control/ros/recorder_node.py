@@ -18,6 +18,8 @@ Log time
       CDR bytes (offsets 4..12);
     * ``controller/status`` at its ``t`` field (the first value of the row), read
       from the CDR bytes;
+    * ``visualization/markers`` (MarkerArray) at its first marker's ``header.stamp``
+      (the plant stamps every marker of a frame with the sample time);
     * the FJM ``effort_controller/commands`` (Float64MultiArray, no stamp) at the
       ``t`` of the status row the controller published with it: commands and rows
       are paired in order and checked by value (:class:`CommandStamper`), since the
@@ -96,6 +98,7 @@ _STAMPED = 0  # header.stamp / clock at bytes 4..12
 _STATUS = 1  # Float64MultiArray whose first value is t
 _COMMAND = 2  # stamp-less command: paired with its status row (CommandStamper)
 _OTHER = 3  # the latest sample time seen
+_MARKERS = 4  # MarkerArray: the first marker's header.stamp (bytes 8..16)
 
 _STAMPED_TYPES = frozenset(
     {
@@ -107,8 +110,8 @@ _STAMPED_TYPES = frozenset(
 )
 LOG_TIME_POLICY = (
     "sample time: header.stamp (JointState, Odometry, WrenchStamped), clock (/clock), "
-    "t (controller/status), t of the status row paired with it (effort commands), latest "
-    "sample time (others)"
+    "t (controller/status), t of the status row paired with it (effort commands), first "
+    "marker's header.stamp (MarkerArray), latest sample time (others)"
 )
 
 
@@ -130,6 +133,21 @@ def cdr_stamp_ns(data: bytes) -> int | None:
     if sec < 0 or nsec >= itf.NS_PER_S:
         return None
     return int(sec) * itf.NS_PER_S + int(nsec)
+
+
+def cdr_marker_array_stamp_ns(data: bytes) -> int | None:
+    """Nanoseconds of the first marker's ``header.stamp`` in a CDR MarkerArray.
+
+    The sequence length follows the encapsulation header (bytes 4..8), the first
+    marker's header the length (bytes 8..16). ``None`` for an empty array or an
+    unknown encapsulation.
+    """
+    if len(data) < 16 or data[0] != 0 or data[1] not in (0, 1):
+        return None
+    (count,) = struct.unpack_from("<I" if data[1] else ">I", data, 4)
+    if count == 0:
+        return None
+    return cdr_stamp_ns(data[:4] + data[8:16])
 
 
 def cdr_float64_data(data: bytes) -> tuple[float, ...] | None:
@@ -436,6 +454,8 @@ class RecorderNode(Node):
                 kind = _STATUS
             elif topic == itf.TOPIC_EFFORT_COMMANDS:
                 kind = _COMMAND
+            elif msgtype == itf.MSG_MARKER_ARRAY:
+                kind = _MARKERS
             else:
                 kind = _OTHER
             handler = self._callback(topic, msgtype, kind)
@@ -512,6 +532,10 @@ class RecorderNode(Node):
                 if stamper is not None and values and u_index < len(values):
                     self._write_commands(stamper.status(ns, values[u_index], now))
                 return
+            elif kind == _MARKERS:
+                ns = cdr_marker_array_stamp_ns(data)
+                if ns is None:
+                    ns = self._now_ns
             elif kind == _COMMAND:
                 if stamper is not None:
                     self._write_commands(stamper.command(cdr_first_float64(data), data, now))
