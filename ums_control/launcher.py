@@ -37,7 +37,9 @@ Shutdown order (done, a node died, Ctrl-C / SIGTERM, or the wall-time limit)
 
     Children run in their own process groups (a terminal's Ctrl-C reaches only
     the launcher, which then stops them in this order) and get SIGTERM should the
-    launcher die (``PR_SET_PDEATHSIG``).
+    launcher die (``PR_SET_PDEATHSIG``). :class:`StopSequence` is the same order for
+    event-driven launchers (``launch/ums_control.launch.py``), :class:`DrainWatch`
+    the drain condition of step 2.
 
 Exit status: 0 done, 1 a node died or the run failed (the message names the
 node), 2 configuration error, 130 interrupted (the bag is closed all the same).
@@ -255,9 +257,10 @@ def _tail(path: Path, lines: int = 8) -> str:
     return "\n".join(text.strip().splitlines()[-lines:])
 
 
-def _read_status(path: Path) -> dict[str, Any] | None:
+def read_status(path: str | Path) -> dict[str, Any] | None:
+    """The recorder's JSON status file (``status_file``), or None while unreadable."""
     try:
-        return json.loads(path.read_text(encoding="utf-8"))  # type: ignore[no-any-return]
+        return json.loads(Path(path).read_text(encoding="utf-8"))  # type: ignore[no-any-return]
     except (OSError, ValueError):
         return None
 
@@ -295,7 +298,8 @@ class _Progress:
 # --------------------------------------------------------------------------- the run
 
 
-def _default_bag(scenario: str) -> Path:
+def default_bag(scenario: str) -> Path:
+    """``bags/<scenario>_<date-time>`` (relative to the working directory)."""
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
     return Path("bags") / f"{scenario}_{stamp}"
 
@@ -386,7 +390,7 @@ def run_system(
 
     dom = choose_domain_id(domain_id, env)
     name = load_scenario(scenario).name
-    bag_path = Path(bag) if bag is not None else _default_bag(name)
+    bag_path = Path(bag) if bag is not None else default_bag(name)
     bag_path = bag_path.resolve()
     if bag_path.exists():
         raise ConfigError(f"{bag_path}: already exists (choose another --bag)")
@@ -481,7 +485,7 @@ def run_system(
         return NodeProcess(spec.name, cmd, proc, log_path, log)
 
     def poll_status() -> None:
-        st = _read_status(status_path)
+        st = read_status(status_path)
         if st is not None:
             status.clear()
             status.update(st)
@@ -576,7 +580,7 @@ def run_system(
         for signum, handler in restore:
             signal.signal(signum, handler)
 
-    poll_status_final = _read_status(status_path) or status
+    poll_status_final = read_status(status_path) or status
     result.counts = {k: int(v) for k, v in dict(poll_status_final.get("counts", {})).items()}
     clock_ns = int(poll_status_final.get("clock_ns", -1))
     if clock_ns >= 0:
@@ -710,6 +714,139 @@ def _loop_count(status: Mapping[str, Any]) -> int:
     return sum(int(v) for k, v in counts.items() if not str(k).endswith("/diagnostics"))
 
 
+class DrainWatch:
+    """Step 2 of the shutdown order: has the recorder drained?
+
+    Drained once the recorder's counts of the loop topics (``/diagnostics`` aside)
+    have not changed for ``quiet`` seconds, or ``timeout`` seconds after ``start``.
+
+    Parameters
+    ----------
+    start : float
+        Monotonic time [s] the watch starts (the plant has exited).
+    quiet, timeout : float
+        [s]; default :data:`DRAIN_QUIET`, :data:`DRAIN_TIMEOUT`.
+    """
+
+    def __init__(
+        self, start: float, quiet: float = DRAIN_QUIET, timeout: float = DRAIN_TIMEOUT
+    ) -> None:
+        self.quiet = quiet
+        self.deadline = start + timeout
+        self._last = -1
+        self._since = start
+
+    def update(self, status: Mapping[str, Any] | None, now: float) -> bool:
+        """Feed the latest status file content (None: unreadable); True once drained."""
+        n = _loop_count(status or {})
+        if now >= self.deadline:
+            return True
+        if n != self._last:
+            self._last, self._since = n, now
+            return False
+        return now - self._since >= self.quiet
+
+
+@dataclass(frozen=True)
+class StopStep:
+    """What a :class:`StopSequence` asks for next.
+
+    Attributes
+    ----------
+    action : {"signal", "drain", "shutdown"}
+        ``signal``: send SIGINT to :attr:`nodes`; ``drain``: wait until the recorder
+        has drained (:class:`DrainWatch`), then call :meth:`StopSequence.drained`;
+        ``shutdown``: everything has exited, the run is over (:attr:`reason`).
+    nodes : tuple of str
+    reason : str
+        One line: ``run done`` or which node failed.
+    """
+
+    action: str
+    nodes: tuple[str, ...] = ()
+    reason: str = ""
+
+
+class StopSequence:
+    """The shutdown order of :func:`run_system` as a state machine fed by process exits.
+
+    For launchers that react to events (the launch file's ``OnProcessExit``
+    handlers) instead of polling: the first exit starts the order (the plant exiting
+    with 0 is the end of the run; any other exit a failure), and every further exit,
+    and the end of the drain, yields the next steps: SIGINT the plant if it still
+    runs; drain the recorder; SIGINT observer and controller; SIGINT the recorder
+    (it closes the bag); ``shutdown`` once all have exited. Each node is signalled
+    once.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The nodes started (:func:`ums_control.system.system_nodes` names).
+    """
+
+    PLANT = "plant"
+    RECORDER = "recorder"
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self.alive = set(names)
+        self.reason = ""
+        self.failed_node: str | None = None
+        self.stopping = False
+        self._signalled: set[str] = set()
+        self._drain = "pending"
+        self._finished = False
+
+    @property
+    def finished(self) -> bool:
+        """The ``shutdown`` step was given."""
+        return self._finished
+
+    def exited(self, name: str, returncode: int | None) -> list[StopStep]:
+        """Node ``name`` exited with ``returncode``: the next steps."""
+        self.alive.discard(name)
+        if not self.stopping:
+            self.stopping = True
+            if name == self.PLANT and returncode == 0:
+                self.reason = "run done"
+            else:
+                self.failed_node = name
+                self.reason = f"node '{name}' {_describe_exit(returncode)}"
+        return self._next()
+
+    def drained(self) -> list[StopStep]:
+        """The recorder has drained (after a ``drain`` step)."""
+        self._drain = "done"
+        return self._next()
+
+    def _signal(self, names: Sequence[str]) -> list[StopStep]:
+        todo = tuple(n for n in names if n not in self._signalled)
+        self._signalled.update(todo)
+        return [StopStep("signal", todo)] if todo else []
+
+    def _next(self) -> list[StopStep]:
+        if not self.stopping or self._finished:
+            return []
+        if self.PLANT in self.alive:
+            return self._signal([self.PLANT])
+        if self._drain == "pending":
+            if self.RECORDER in self.alive:
+                self._drain = "running"
+                return [StopStep("drain")]
+            self._drain = "done"
+        if self._drain == "running":
+            return []
+        loop = sorted(
+            (n for n in self.alive if n not in (self.PLANT, self.RECORDER)),
+            key=lambda n: (n != "observer", n),
+        )
+        if loop:
+            return self._signal(loop)
+        if self.RECORDER in self.alive:
+            return self._signal([self.RECORDER])
+        self._finished = True
+        return [StopStep("shutdown", reason=self.reason)]
+
+
 def _shutdown(
     procs: Mapping[str, NodeProcess],
     status_path: Path,
@@ -725,17 +862,10 @@ def _shutdown(
             _kill_stragglers([plant], say)
         rec = procs.get("recorder")
         if rec is not None and rec.alive():
-            # drained: the recorder's counts of the loop topics stop changing
-            last, since = -1, time.monotonic()
-            deadline = since + DRAIN_TIMEOUT
-            while time.monotonic() < deadline and rec.alive():
+            watch = DrainWatch(time.monotonic())
+            while rec.alive():
                 poll()
-                st = _read_status(status_path) or {}
-                n = _loop_count(st)
-                now = time.monotonic()
-                if n != last:
-                    last, since = n, now
-                elif now - since >= DRAIN_QUIET:
+                if watch.update(read_status(status_path), time.monotonic()):
                     break
                 time.sleep(POLL)
         others = [p for n, p in procs.items() if n not in ("plant", "recorder")]
@@ -834,16 +964,21 @@ def cmd_run(args: Any) -> int:
 
 
 __all__ = [
+    "DrainWatch",
     "EXIT_FAILED",
     "EXIT_INTERRUPTED",
     "EXIT_OK",
     "EXIT_USAGE",
     "RunResult",
+    "StopSequence",
+    "StopStep",
     "add_run_arguments",
     "child_env",
     "choose_domain_id",
     "cmd_run",
+    "default_bag",
     "domain_in_use",
     "free_domain_id",
+    "read_status",
     "run_system",
 ]
