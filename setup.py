@@ -25,6 +25,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
         (f"share/{PACKAGE}/launch", sorted(glob("launch/*.py"))),
+        (f"share/{PACKAGE}/foxglove", sorted(glob("resource/foxglove/*.json"))),
         (f"lib/{PACKAGE}", NODE_EXECUTABLES),
     ],
     python_requires=">=3.10",
