@@ -360,3 +360,38 @@ def test_a_stalled_recorder_loses_nothing(tmp_path: Path, private_domain: int) -
     counts = topic_counts(bag)
     for t in (*LOOP_TOPICS, "clock"):
         assert counts[f"/{t}"] == 6001, (t, counts)
+
+
+@ros
+@pytest.mark.ros
+def test_a_recorder_stalled_at_the_end_loses_nothing(tmp_path: Path, private_domain: int) -> None:
+    """The plant, done, exits only once its readers acknowledged everything: a recorder
+    stopped (SIGSTOP) for 2 s across the end of the run still records every sample of
+    the plant's topics (before, the plant's exit took the unsent tail with it: hand-run
+    trials on a loaded machine lost the last ~0.4 s of /clock and markers)."""
+    from ums_control.launcher import run_system
+
+    stalled: dict[str, float] = {}
+
+    def on_poll(state: dict[str, Any]) -> None:
+        pid = state["pids"].get("recorder")
+        if pid and not stalled and state["sim_time"] > 1.5:
+            os.kill(pid, signal.SIGSTOP)
+            time.sleep(2.0)  # the loop finishes its last 0.5 s meanwhile
+            os.kill(pid, signal.SIGCONT)
+            stalled["t"] = state["sim_time"]
+
+    bag = tmp_path / "stall_end"
+    res = run_system(
+        "fjm_pbsmo_pbhsmc",
+        duration=2.0,
+        bag=bag,
+        progress=False,
+        on_poll=on_poll,
+        work_parent=tmp_path,
+    )
+    assert stalled and res.exit_code == 0, res.message
+    counts = topic_counts(bag)
+    for t in (*LOOP_TOPICS, "clock"):
+        assert counts[f"/{t}"] == 2001, (t, counts)
+    assert counts["/visualization/markers"] == 2000 // 33 + 1, counts

@@ -45,7 +45,8 @@ Lock-step protocol (``mode: lockstep``; deterministic, equals the offline run):
 4. Advance x_k → x_{k+1} by RK4 holding u_k (``FJMPlant.advance(u, k)``), k += 1,
    go to 2. After sample N = duration/dt and its command, the run is done: the
    node idles (late subscribers still see its diagnostics) or, with
-   ``exit_on_done``, the process exits with code 0.
+   ``exit_on_done``, the process exits with code 0 once every reliable reader (the
+   recorder too) has acknowledged what it published (at most ``ACK_TIMEOUT`` s).
 5. Start-up handshake: if the command of sample 0 has not come within
    ``lockstep_resend`` seconds, sample 0's measurement is published again (the
    observer and controller answer a repeated stamp with their stored output). A
@@ -73,6 +74,7 @@ from typing import Any
 from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import Point, WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -115,6 +117,8 @@ MARKERS_RATE = RosParam(
     "round(rate / markers.rate) samples); at most rate/2; 0 turns the markers off",
     minimum=0.0,
 )  # fmt: skip
+ACK_TIMEOUT = 10.0
+"""Longest wait [s], before an ``exit_on_done`` exit, for the readers' acknowledgements."""
 PLANT_NODE_ROS: tuple[RosParam, ...] = (*PLANT_ROS, MARKERS_RATE)
 """ROS-only parameters of the plant node (the dotted ``markers.*`` are its own)."""
 
@@ -413,7 +417,25 @@ class PlantNode(UmsNode):
         self._done_msg.sec, self._done_msg.nanosec = sample_stamp(self.k, self.dt_ns)
         self._done_pub.publish(self._done_msg)
         if self._exit_on_done:
+            self._await_acks()
             self.exit_requested = True
+
+    def _await_acks(self) -> None:
+        """Block until every reliable reader acknowledged all we published (≤ ACK_TIMEOUT).
+
+        A reader that lags (the recorder, over UDP, under load) would lose what it has
+        not yet received when the process exits and its writers go: in hand-run trials on
+        a loaded machine a bag lost the last ~0.4 s of ``/clock`` and markers that way.
+        """
+        deadline = time.monotonic() + ACK_TIMEOUT
+        for topic, pub in (*self._own_pubs.items(), (TOPIC_RUN_DONE, self._done_pub)):
+            left = deadline - time.monotonic()
+            if left <= 0.0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                self.get_logger().warning(
+                    f"exiting with {topic} data not acknowledged by every reader "
+                    f"within {ACK_TIMEOUT:g} s"
+                )
+                return
 
     # ------------------------------------------------------------------ markers, done
 
