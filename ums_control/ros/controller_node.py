@@ -37,12 +37,16 @@ the watchdog from validated parameters; inputs are answered only while active;
 deactivate publishes one zero command, then nothing; a stop while commanding
 (SIGINT / SIGTERM) publishes one zero command too.
 
-Watchdog (steady clock, armed by the first valid input after activation): when the last valid input
-is older than ``watchdog_timeout`` in wall time — and, when the node runs on sim
+Watchdog (steady clock, armed by the first valid input after activation): when the
+last valid input is older than ``watchdog_timeout`` in wall time — and, when the node runs on sim
 time, also in sim time — the node publishes zero effort every half timeout with a
 throttled warning, until data returns. The sim-time condition keeps a lock-step
 run (where sim time only advances with the loop, and stops at the end of the
-run) from tripping merely because the loop is paused.
+run) from tripping merely because the loop is paused. Nor does it trip when the
+inputs stopped because the run ended: our plant announces the stamp of its last
+sample on ``plant/done`` (transient local), and an input stream whose last sample
+is that one is finished, not stale (also on wall time, e.g. ``ros2 run`` without
+``use_sim_time``). A plant that stops anywhere else still trips it.
 """
 
 from __future__ import annotations
@@ -55,9 +59,11 @@ from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
+from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -72,6 +78,7 @@ from ..interface import (
     TOPIC_EFFORT_COMMANDS,
     TOPIC_ESTIMATE,
     TOPIC_ODOM,
+    TOPIC_RUN_DONE,
     TOPIC_STATUS,
     USV_STATUS_FIELDS,
     MessageRejected,
@@ -83,6 +90,7 @@ from ..interface import (
     fill_status_layout,
     fill_wrench_ns,
     fjm_status_values,
+    stamp_to_ns,
     unwrap_angle,
     usv_status_values,
 )
@@ -173,6 +181,15 @@ class ControllerNode(UmsLifecycleNode):
         self._watchdog_timeout = float(self.config.values["watchdog_timeout"])
         self._watchdog = self.wall_timer(self._watchdog_period(), self._check_watchdog)
         self.wall_timer(RATE_CHECK_PERIOD, self.check_input_rate)
+        self._run_done_ns: int | None = None
+        latched = QoSProfile(  # type: ignore[no-untyped-call]
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        self._done_sub = self.create_subscription(
+            TimeMsg, TOPIC_RUN_DONE, self._on_run_done, latched
+        )
         self.get_logger().info(
             f"{self.model} {kind} controller, dt = {self.dt:g} s, "
             f"watchdog {self._watchdog_timeout:g} s"
@@ -304,11 +321,21 @@ class ControllerNode(UmsLifecycleNode):
 
     # ------------------------------------------------------------------ watchdog
 
+    def _on_run_done(self, msg: TimeMsg) -> None:
+        """The plant's run ended with the sample stamped ``msg`` (t_N)."""
+        try:
+            self._run_done_ns = stamp_to_ns(msg)
+        except MessageRejected:
+            return
+        self.get_logger().info(f"the plant's run ended at t = {self._run_done_ns * 1e-9:g} s")
+
     def input_is_stale(self, now: float | None = None) -> bool:
         """Watchdog condition (see the module docstring); False before the first input."""
         last = self.health.last_input
         if last is None:
             return False
+        if self._run_done_ns is not None and self._last_stamp_ns == self._run_done_ns:
+            return False  # the last input was the run's last sample: finished, not stale
         now = time.monotonic() if now is None else now
         if now - last <= self._watchdog_timeout:
             return False
@@ -349,8 +376,13 @@ class ControllerNode(UmsLifecycleNode):
         return zero
 
     def is_commanding(self, now: float | None = None) -> bool:
-        """Its last command answers an input less than ``watchdog_timeout`` old (wall time)."""
+        """Its last command answers an input less than ``watchdog_timeout`` old (wall time).
+
+        Not when that input was the run's last sample (``plant/done``): the run is over.
+        """
         last = self.health.last_input
+        if self._run_done_ns is not None and self._last_stamp_ns == self._run_done_ns:
+            return False
         now = time.monotonic() if now is None else now
         return last is not None and now - last <= self._watchdog_timeout
 
