@@ -108,24 +108,36 @@ def _plain(value: Any) -> Any:
 def test_namespaced_nodes_run_the_scheme_their_file_names(
     children: tuple[dict[str, str], Probe, list[Any]],
 ) -> None:
-    """Each node of each shipped file, namespaced, declares the file's values."""
+    """Each node of each shipped file, namespaced, declares the file's values.
+
+    One file at a time (its two or three node processes together), so a loaded
+    machine starts a few processes at once, not twenty.
+    """
     env, probe, procs = children
-    wanted: dict[str, dict[str, Any]] = {}
+    kinds = set()
     for i, path in enumerate(FILES):
         sf = load_scenario(path)
+        wanted: dict[str, dict[str, Any]] = {}
+        batch = []
         for role in roles(sf.model):
             ns = f"/f{i}/{role[0]}"
             cmd = node_cmd(role, "-r", f"__ns:={ns}", "--params-file", str(path))
-            procs.append(
+            batch.append(
                 subprocess.Popen(
                     cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
                 )
             )
             wanted[f"{ns}/{role}"] = dict(sf.sections[role])
-    assert any(v.get("type") == "smo" for v in wanted.values())  # not only the defaults
-    for fqn, values in wanted.items():
-        got = probe.get(fqn, list(values), procs)
-        assert {k: _plain(v) for k, v in got.items()} == values, fqn
+        procs.extend(batch)
+        for fqn, values in wanted.items():
+            got = probe.get(fqn, list(values), batch)
+            assert {k: _plain(v) for k, v in got.items()} == values, fqn
+            kinds.add(values.get("type"))
+        for p in batch:
+            p.send_signal(signal.SIGINT)
+        for p in batch:
+            assert p.wait(timeout=START_TIMEOUT) == 0, p.args
+    assert {"smo", "pbsmo", "hsmc", "pbhsmc"} <= kinds  # not only the defaults
 
 
 def _with_plain_key(tmp_path: Path, role: str) -> Path:
