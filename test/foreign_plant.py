@@ -16,6 +16,10 @@ robot's drivers do (SPEC §7.1), not the way our plant_node does:
   Hz; commands from ``cmd_wrench``.
 * ``--drop P`` of the samples are not published (seeded), and one ``--pause`` of
   that many seconds without publishing starts at ``--pause-at`` (the physics goes on).
+* ``--clock wall`` (default): stamps and physics follow the wall clock, as on a robot;
+  ``--clock sim``: like a simulator, the plant's own time advances by a jittered
+  period (±20 %) per timer tick, stamps come from it (from 0), and a stalled plant
+  process stalls its physics too.
 
 At the end it writes a JSON summary (``--out``): samples published, commands
 received, non-finite commands, and the tracking error against the paper's reference
@@ -112,6 +116,7 @@ class ForeignPlant:
         self.log: list[tuple[float, list[float]]] = []
         self.done = False
         self.diverged = False
+        self.sim_ns: int | None = None
 
     # --- commands
     def _on_effort(self, msg: Float64MultiArray) -> None:
@@ -174,8 +179,17 @@ class ForeignPlant:
         self.pub.publish(m)
         self.published += 1
 
+    def _now_ns(self) -> int:
+        if self.args.clock == "wall":
+            return int(self.node.get_clock().now().nanoseconds)
+        if self.sim_ns is None:
+            self.sim_ns = 0
+        else:
+            self.sim_ns += int(1e9 / self.args.rate * self.rng.uniform(0.8, 1.2))
+        return self.sim_ns
+
     def tick(self) -> None:
-        now_ns = self.node.get_clock().now().nanoseconds
+        now_ns = self._now_ns()
         self._integrate(now_ns)
         if self.t0_ns is None:
             self.t0_ns = now_ns
@@ -233,6 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pause-at", type=float, default=8.0)
     ap.add_argument("--window", type=float, nargs=2, default=(5.0, 15.0))
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--clock", choices=("wall", "sim"), default="wall")
     ap.add_argument("--connect-timeout", type=float, default=30.0)
     ap.add_argument("--out", required=True)
     ap.add_argument("--log", help="also write t and the state at every tick to this CSV file")

@@ -482,14 +482,21 @@ def _offline_usv_position_rms(window: tuple[float, float]) -> float:
 
 @pytest.mark.slow
 def test_vessel_odometry_at_200_hz_closes_the_loop(tmp_path: Path) -> None:
-    """Jittered wall-clock odometry at 200 Hz, 10 % lost, a 200 ms pause: tracks the line."""
+    """Jittered odometry at 200 Hz, 10 % lost, a 200 ms pause: tracks the line.
+
+    The vessel runs on its own simulated clock (``--clock sim``: a simulator's time,
+    intervals 5 ms ± 20 %): the paper's USV gains (k2 = k4 = 100 1/s) put the
+    discrete boundary layer at ρ ≈ 100·Δt, so on a loaded test machine a wall-clock
+    plant stalled for 20 ms would itself be an unstable sample (ρ ≥ 2) — a property
+    of the gains (the controller warns about it), not of the interface under test.
+    """
     window = (10.0, 30.0)
     summary, logs = run_foreign(
         tmp_path,
         "usv_pbhsmc",
         ("controller",),
         ["--model", "usv", "--rate", "200", "--duration", "30", "--window", "10", "30",
-         "--pause-at", "15"],
+         "--pause-at", "15", "--clock", "sim"],
     )  # fmt: skip
     offline = _offline_usv_position_rms(window)
     report = f"{summary} offline position RMS {offline:.4g}"
