@@ -1,4 +1,4 @@
-"""Damaged bags: clear one-line errors, never a traceback (SPEC §8).
+"""Damaged bags: a clear one-line error or an explicit "incomplete", never wrong numbers.
 
 A valid FJM bag is written with :class:`ums_control.bagio.BagWriter` (the offline
 closed loop of ``fjm_pbsmo_pbhsmc`` as the nodes would publish it) and then
@@ -9,17 +9,27 @@ a broken record length, a broken message, ... For each:
   BagError or ValueError with a one-line message naming the bag;
 * ``python -m ums_control.cli report BAG`` exits 2 with one ``error: ...`` line and
   no traceback;
-* ``python -m ums_control.cli replay BAG`` (when the replay command exists) exits
-  non-zero with a one-line error and no traceback.
+* ``python -m ums_control.cli replay BAG`` exits non-zero with a one-line error and
+  no traceback.
 
 Hypothesis damages the valid bag at random (bytes flipped, zeroed, replaced,
-inserted, file cut): ``load_run`` then either returns a run or raises BagError /
-ValueError naming the bag — never another exception.
+inserted, file cut) and asserts the README's promise: ``load_run`` of the damaged
+bag, and of what :func:`~ums_control.bagio.recover_mcap` salvages from it, either
+raises a one-line BagError / ValueError naming the bag, or returns a run flagged
+``meta["incomplete"]`` whose every recorded value equals the undamaged bag's, or
+returns exactly the undamaged bag's numbers. Before the MCAP CRCs were written and
+checked, about 6 % of such damaged bags loaded silently with wrong numbers (shorter
+signals, changed ``u``, reference, ``u_raw``).
+
+A run flagged incomplete carries the reasons into every report (``metrics.json``,
+``table.md``, ``report.md``, an ``incomplete: ...`` line of ``ums-control report``)
+and into ``reobserve``.
 """
 
 from __future__ import annotations
 
 import itertools
+import json
 import os
 import random
 import shutil
@@ -39,7 +49,7 @@ from hypothesis import strategies as st
 
 from ums_control import interface as itf
 from ums_control import report
-from ums_control.bagio import BagError, BagWriter
+from ums_control.bagio import BagError, BagWriter, recover_mcap
 from ums_control.config import load_scenario, scenario_parameters
 from ums_control.core.simulate import SimResult, simulate
 
@@ -57,8 +67,12 @@ def _typestore_types() -> Any:
     return get_typestore(Stores.ROS2_JAZZY).types
 
 
-def write_fjm_bag(path: Path, samples: int = 50) -> Path:
-    """The offline closed loop written as the recorder writes a lock-step FJM run."""
+def write_fjm_bag(path: Path, samples: int = 50, flush_every: int = 0) -> Path:
+    """The offline closed loop written as the recorder writes a lock-step FJM run.
+
+    ``flush_every`` > 0 closes an MCAP chunk every that many samples (the recorder's
+    periodic flush), so a torn file can be partly salvaged.
+    """
     types = _typestore_types()
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     res = simulate(sf.scenario, duration=samples * sf.scenario.run.dt)
@@ -86,8 +100,18 @@ def write_fjm_bag(path: Path, samples: int = 50) -> Path:
     def dim() -> Any:
         return types["std_msgs/msg/MultiArrayDimension"](label="", size=0, stride=0)
 
+    def status_value(field: str, k: int) -> float:
+        if field == "t":
+            return k * dt
+        name = status_of.get(field, field)  # e1..e4 are not simulator signals
+        return float(s[name][k]) if name in s else 0.0
+
     state_names = ("q_m", "dq_m", "q_l", "dq_l")
-    with BagWriter(path, parameters=scenario_parameters(sf), description="test bag") as w:
+    status_of = {"x1d": "q_m_ref", "x2d": "dq_m_ref", "x3d": "q_l_ref", "x4d": "dq_l_ref"}
+    params = scenario_parameters(sf)
+    params["run"] = {"mode": "lockstep", "namespace": "/", "samples_expected": samples + 1}
+    with BagWriter(path, parameters=params, description="test bag") as w:
+        js = w.add_topic("/" + itf.TOPIC_JOINT_STATES, itf.MSG_JOINT_STATE)
         gt = w.add_topic("/" + itf.TOPIC_GROUND_TRUTH, itf.MSG_JOINT_STATE)
         est = w.add_topic("/" + itf.TOPIC_ESTIMATE, itf.MSG_JOINT_STATE)
         status = w.add_topic("/" + itf.TOPIC_STATUS, itf.MSG_FLOAT64_MULTI_ARRAY)
@@ -96,19 +120,24 @@ def write_fjm_bag(path: Path, samples: int = 50) -> Path:
         for k in range(len(s["t"])):
             ns = k * dt_ns
             m = joint_state()
+            itf.fill_measurement(m, k, dt_ns, float(s["q_m"][k]), float(s["q_l"][k]), u_prev)
+            w.write_message(js, ns, m)
+            m = joint_state()
             itf.fill_ground_truth(m, k, dt_ns, [float(s[n][k]) for n in state_names], u_prev)
             w.write_message(gt, ns, m)
             m = joint_state()
             itf.fill_estimate(m, k, dt_ns, [float(s[n + "_hat"][k]) for n in state_names])
             w.write_message(est, ns, m)
             m = multi_array()
-            row = [k * dt] + [0.0] * (len(itf.FJM_STATUS_FIELDS) - 1)
+            row = [status_value(f, k) for f in itf.FJM_STATUS_FIELDS]
             itf.fill_status(m, itf.FJM_STATUS_FIELDS, row, dim)
             w.write_message(status, ns, m)
             m = multi_array()
             u_prev = float(s["u"][k])
             itf.fill_effort_command(m, u_prev)
             w.write_message(cmd, ns, m)
+            if flush_every and (k + 1) % flush_every == 0:
+                w.flush()
     return path
 
 
@@ -398,6 +427,137 @@ def test_cli_replay_of_a_damaged_bag_fails_cleanly(
     assert not failures, "\n".join(failures)
 
 
+# --------------------------------------------------------------------------- salvage
+
+
+def _same_values(run: SimResult, good: SimResult) -> list[str]:
+    """Signals of ``run`` that differ from ``good`` on the samples ``run`` has.
+
+    ``run`` may be shorter (a salvaged prefix) and NaN where a sample is missing; every
+    value it does hold must equal ``good``'s exactly (no tolerance).
+    """
+    bad = sorted(set(good.signals) ^ set(run.signals))
+    n = len(run.signals["t"])
+    if n > len(good.signals["t"]):
+        return [f"{n} samples, the undamaged bag has {len(good.signals['t'])}"]
+    for name in sorted(set(good.signals) & set(run.signals)):
+        have = np.asarray(run.signals[name], dtype=float)
+        want = np.asarray(good.signals[name], dtype=float)[:n]
+        present = ~np.isnan(have)
+        if have.shape != want.shape or not np.array_equal(have[present], want[present]):
+            bad.append(name)
+    return bad
+
+
+def _verdict(bag: Path, good: SimResult) -> str:
+    """``error``, ``incomplete`` or ``equal``; fails the test on anything else."""
+    try:
+        run = report.load_run(bag)
+    except Exception as exc:  # noqa: BLE001 - the type is checked
+        check_error(exc, bag)
+        return "error"
+    wrong = _same_values(run, good)
+    reasons = report.incomplete(run)
+    assert not wrong, f"{bag}: loaded with wrong values in {wrong}; incomplete: {reasons}"
+    if reasons:
+        return "incomplete"
+    n, want = len(run.signals["t"]), len(good.signals["t"])
+    assert n == want, f"{bag}: {n} of {want} samples, not flagged incomplete"
+    assert np.array_equal(np.isnan(run.signals["u"]), np.isnan(good.signals["u"])), (
+        f"{bag}: samples missing, not flagged incomplete"
+    )
+    return "equal"
+
+
+@pytest.fixture(scope="module")
+def chunked_bag(bag_root: Path) -> Path:
+    """The valid bag with a chunk flushed every 10 samples (as the recorder flushes)."""
+    return write_fjm_bag(bag_root / "chunked", flush_every=10)
+
+
+@pytest.fixture(scope="module")
+def chunked_run(chunked_bag: Path) -> SimResult:
+    run = report.load_run(chunked_bag)
+    assert report.incomplete(run) == [] and run.meta["crcs"] == [
+        "data section",
+        "chunks",
+        "summary",
+    ]
+    return run
+
+
+@pytest.mark.parametrize("fraction", [0.2, 0.5, 0.8])
+def test_salvaged_bag_is_flagged_incomplete_with_exact_values(
+    chunked_bag: Path, chunked_run: SimResult, bag_root: Path, fraction: float
+) -> None:
+    """A torn file salvaged by recover_mcap: a prefix, exact, and flagged incomplete."""
+    torn = bag_root / f"torn-{fraction}"
+    shutil.copytree(chunked_bag, torn)
+    data = _mcap(torn).read_bytes()
+    _mcap(torn).write_bytes(data[: int(len(data) * fraction)])
+    salvaged = bag_root / f"salvaged-{fraction}"
+    assert recover_mcap(torn, salvaged) > 0
+    run = report.load_run(salvaged)
+    reasons = report.incomplete(run)
+    assert any("salvaged by recover_mcap" in r for r in reasons), reasons
+    n = len(run.signals["t"])
+    assert 0 < n < len(chunked_run.signals["t"])
+    assert any(f"{n} of 51 planned samples" in r for r in reasons), reasons
+    assert _same_values(run, chunked_run) == []
+
+
+def test_incomplete_reaches_every_report_and_reobserve(chunked_bag: Path, bag_root: Path) -> None:
+    """metrics.json, table.md, report.md, the CLI's stderr and reobserve carry it."""
+    torn = bag_root / "torn-report"
+    shutil.copytree(chunked_bag, torn)
+    data = _mcap(torn).read_bytes()
+    _mcap(torn).write_bytes(data[: len(data) // 2])
+    salvaged = bag_root / "salvaged-report"
+    recover_mcap(torn, salvaged)
+    out = bag_root / "report-incomplete"
+    res = report.report([chunked_bag, salvaged], out, labels=["whole", "salvaged"])
+    assert list(res.incomplete) == ["salvaged"]
+    metrics = json.loads(res.metrics_json.read_text(encoding="utf-8"))
+    assert "incomplete" not in metrics["whole"]
+    assert metrics["salvaged"]["incomplete"] == res.incomplete["salvaged"]
+    for path in (res.table_md, res.report_md):
+        text = path.read_text(encoding="utf-8")
+        assert "Incomplete: salvaged" in text or "**incomplete**" in text, path
+        assert "salvaged by recover_mcap" in text, path
+        assert "planned samples recorded" in text, path
+    from ums_control.replay import reobserve
+
+    reob = reobserve(salvaged, "fjm_smo_hsmc")
+    assert reob.incomplete[: len(res.incomplete["salvaged"])] == res.incomplete["salvaged"]
+    assert reob.as_json()["incomplete"] == reob.incomplete
+    cmds = {
+        "report": [
+            sys.executable,
+            "-m",
+            "ums_control.cli",
+            "report",
+            str(salvaged),
+            "--out",
+            str(bag_root / "cli-incomplete"),
+        ],
+        "reobserve": [
+            sys.executable,
+            "-m",
+            "ums_control.cli",
+            "reobserve",
+            str(salvaged),
+            "--scenario",
+            "fjm_smo_hsmc",
+        ],
+    }
+    results = run_many(cmds, bag_root / "procs-incomplete")
+    for name, proc in results.items():
+        assert proc.returncode == 0, f"{name}: {proc.stderr}"
+        lines = [ln for ln in message_lines(proc.stderr) if ln.startswith("incomplete: ")]
+        assert lines, f"{name}: no incomplete line in {proc.stderr!r}"
+        assert any("salvaged by recover_mcap" in ln for ln in lines), lines
+
+
 # --------------------------------------------------------------------------- hypothesis
 
 damage_st = st.tuples(
@@ -409,42 +569,57 @@ damage_st = st.tuples(
 _FUZZ = itertools.count()
 
 
+def damage_bytes(src: bytes, damages: list[tuple[str, float, int, int]]) -> bytes:
+    """``src`` (an MCAP file) with each damage applied between the two magics."""
+    out = bytearray(src)
+    for mode, where, n, seed in damages:
+        rng = random.Random(seed)
+        size = len(out)
+        off = len(MAGIC) + int(where * max(0, size - 2 * len(MAGIC) - 1))
+        end = max(off, min(off + n, size - len(MAGIC)))
+        if mode == "xor":
+            for i in range(off, end):
+                out[i] ^= rng.randrange(1, 256)
+        elif mode == "zero":
+            out[off:end] = bytes(end - off)
+        elif mode == "ones":
+            out[off:end] = b"\xff" * (end - off)
+        elif mode == "random":
+            out[off:end] = rng.randbytes(end - off)
+        elif mode == "insert":
+            out[off:off] = rng.randbytes(n)
+        else:
+            del out[off:]
+    return bytes(out)
+
+
 @settings(
-    max_examples=30,
+    max_examples=100,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
 )
 @given(damages=st.lists(damage_st, min_size=1, max_size=3))
-def test_randomly_damaged_bag(good_bag: Path, bag_root: Path, damages) -> None:
-    """Random damage: a run, or BagError / ValueError naming the bag; nothing else."""
-    src = bytearray(_mcap(good_bag).read_bytes())
-    for mode, where, n, seed in damages:
-        rng = random.Random(seed)
-        size = len(src)
-        off = len(MAGIC) + int(where * max(0, size - 2 * len(MAGIC) - 1))
-        end = min(off + n, size - len(MAGIC))
-        if mode == "xor":
-            for i in range(off, end):
-                src[i] ^= rng.randrange(1, 256)
-        elif mode == "zero":
-            src[off:end] = bytes(end - off)
-        elif mode == "ones":
-            src[off:end] = b"\xff" * (end - off)
-        elif mode == "random":
-            src[off:end] = rng.randbytes(end - off)
-        elif mode == "insert":
-            src[off:off] = rng.randbytes(n)
-        else:
-            del src[off:]
+def test_randomly_damaged_bag(
+    chunked_bag: Path, chunked_run: SimResult, bag_root: Path, damages
+) -> None:
+    """Random damage: an error, a run flagged incomplete with exact values, or exact.
+
+    The same for what recover_mcap salvages from the damaged file (when it can).
+    """
     bag = bag_root / f"fuzz{next(_FUZZ)}"
-    shutil.copytree(good_bag, bag)
-    _mcap(bag).write_bytes(bytes(src))
+    shutil.copytree(chunked_bag, bag)
+    _mcap(bag).write_bytes(damage_bytes(_mcap(chunked_bag).read_bytes(), damages))
+    salvaged = bag.with_name(bag.name + "-salvaged")
     try:
-        run = report.load_run(bag)
-    except Exception as exc:  # noqa: BLE001
-        check_error(exc, bag)
-    else:
-        assert isinstance(run, SimResult)
+        _verdict(bag, chunked_run)
+        try:
+            recovered = recover_mcap(bag, salvaged)
+        except BagError as exc:
+            check_error(exc, bag)
+        else:
+            if recovered:
+                assert _verdict(salvaged, chunked_run) in ("error", "incomplete")
     finally:
         shutil.rmtree(bag, ignore_errors=True)
+        shutil.rmtree(salvaged, ignore_errors=True)

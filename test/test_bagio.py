@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import io
 import math
 import os
 import random
@@ -627,6 +628,110 @@ def test_corrupt_chunk_detected_while_reading(bag_copy: Path) -> None:
     with pytest.raises(BagError) as info:
         list(read_messages(bag_copy))
     assert str(bag_copy) in str(info.value) and "\n" not in str(info.value)
+
+
+def _chunks(data: bytes) -> list[tuple[int, int, bytes]]:
+    """(offset, stored CRC, records) of every uncompressed chunk, by parsing the bytes."""
+    summary = make_reader(io.BytesIO(data)).get_summary()
+    assert summary is not None
+    out = []
+    for index in summary.chunk_indexes:
+        off = index.chunk_start_offset
+        opcode, _, _, _, size, crc, name_len = struct.unpack_from("<BQQQQII", data, off)
+        assert (opcode, name_len) == (0x06, 0)
+        (length,) = struct.unpack_from("<Q", data, off + 41)
+        assert length == size
+        out.append((off, crc, data[off + 49 : off + 49 + size]))
+    return out
+
+
+def test_writer_stores_every_crc(ref_bag: WrittenBag) -> None:
+    """Chunk, data-section and summary CRCs are written (rosbags leaves them 0) and right.
+
+    Computed here independently with zlib over the byte ranges of the MCAP spec.
+    """
+    data = mcap_file(ref_bag.path).read_bytes()
+    chunks = _chunks(data)
+    assert chunks
+    for _off, crc, records in chunks:
+        assert crc != 0 and crc == zlib.crc32(records)
+    summary_start = struct.unpack_from("<Q", data, len(data) - 8 - 29 + 9)[0]
+    opcode, length, data_crc = struct.unpack_from("<BQI", data, summary_start - 13)
+    assert (opcode, length) == (0x0F, 4)
+    assert data_crc != 0 and data_crc == zlib.crc32(data[: summary_start - 13])
+    check = bagio.check_bag(ref_bag.path)
+    assert check.crcs == ("data section", "chunks", "summary")
+    assert check.counts == ref_bag.counts()
+    assert check.incomplete == ()
+
+
+def _flip(file: Path, offset: int) -> None:
+    data = bytearray(file.read_bytes())
+    data[offset] ^= 0x10
+    file.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize("where", ["chunk", "data section", "summary"])
+def test_a_flipped_bit_is_a_crc_error(bag_copy: Path, where: str) -> None:
+    """One bit changed in a message, in the parameter record, in the summary statistics.
+
+    Each leaves the file structurally valid (the old reader loaded the first with a
+    changed value); check_bag and every reader refuse it, naming the region.
+    """
+    file = mcap_file(bag_copy)
+    data = file.read_bytes()
+    if where == "chunk":
+        off, _, records = _chunks(data)[0]
+        offset = off + 49 + len(records) - 3  # inside the last message's payload
+    elif where == "data section":
+        offset = data.index(b"parameters_sha256") + 2  # a key of the ums_control record
+    else:
+        offset = data.rindex(b"ums_control") + 3  # the summary's metadata index
+    _flip(file, offset)
+    for func in (*READERS, bagio.check_bag):
+        assert_bag_error(func, bag_copy, expect=f"CRC mismatch in the {where}")
+
+
+def test_counts_of_metadata_yaml_and_mcap_must_agree(bag_copy: Path) -> None:
+    """metadata.yaml counting other messages than the MCAP file: a one-line error."""
+    meta = bag_copy / "metadata.yaml"
+    text = meta.read_text(encoding="utf-8")
+    doc = yaml.safe_load(text)
+    info = doc["rosbag2_bagfile_information"]
+    info["topics_with_message_count"][0]["message_count"] += 1
+    info["message_count"] += 1
+    meta.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    topic = info["topics_with_message_count"][0]["topic_metadata"]["name"]
+    for func in (*READERS, bagio.check_bag):
+        assert_bag_error(func, bag_copy, expect=f"{topic}: metadata.yaml counts")
+    info["message_count"] += 1  # and a total that is not the sum
+    meta.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    assert_bag_error(bagio.check_bag, bag_copy, expect="is not the sum")
+
+
+def test_what_is_read_is_checked_against_the_counts(ref_bag: WrittenBag) -> None:
+    """read_messages compares the messages read per topic with the verified counts."""
+    check = bagio.check_bag(ref_bag.path)
+    assert len(list(read_messages(ref_bag.path, checked=check))) == len(ref_bag.messages)
+    wrong = dataclasses.replace(check, counts={**check.counts, "odom": check.counts["odom"] + 1})
+    with pytest.raises(BagError, match=r"read 15 messages on odom, the bag counts 16"):
+        list(read_messages(ref_bag.path, ["odom"], checked=wrong))
+    # a topic not selected is not compared
+    assert len(list(read_messages(ref_bag.path, ["cmd_wrench"], checked=wrong))) == 15
+
+
+def test_bag_without_crcs_still_reads(tmp_path: Path) -> None:
+    """A plain rosbags bag stores no CRC (all 0, "not computed"): read, crcs empty."""
+    path = tmp_path / "plain"
+    writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.set_custom_data("ums_control.parameters_yaml", yaml.safe_dump(PARAMS))
+    with writer:
+        conn = writer.add_connection("odom", ODOM, typestore=STORE)
+        writer.write(conn, 5, bytes(STORE.serialize_cdr(odometry(5, 1), ODOM)))
+    check = bagio.check_bag(path)
+    assert check.crcs == ()
+    assert check.counts == {"odom": 1}
+    assert len(list(read_messages(path))) == 1
 
 
 # --------------------------------------------------------------------------- recovery

@@ -14,6 +14,14 @@ repeated sample (the plant's start-up re-send) keeps its first message. The run
 has n = min over the required topics of (last index + 1) samples; a sample
 missing inside that range is NaN and counted in ``meta["missing"]``.
 
+Integrity: the bag is verified once (:func:`ums_control.bagio.check_bag`: every MCAP
+CRC, the message counts of ``metadata.yaml``, summary and message indexes, then what
+was read against them), so a damaged bag raises :class:`BagSignalsError` rather than
+giving other numbers. A bag that checks out but holds less than its run loads with
+``meta["incomplete"]``, one phrase per reason: salvaged by ``recover_mcap``,
+samples missing inside the range, fewer samples than the recorder's
+``samples_expected``. Reports and ``reobserve`` carry and print these reasons.
+
 FJM signals: ``t``; ``q_m, dq_m, q_l, dq_l`` (``joint_states/ground_truth``);
 ``*_hat`` (``joint_states/estimate``); ``u`` (``effort_controller/commands``);
 ``u_raw, S, s1, s2`` and the reference ``q_m_ref .. dq_l_ref`` (x1d..x4d of
@@ -25,9 +33,9 @@ z1e, z2e, z3e, z1, z2, z3`` (status); ``x_d, y_d``; ``d_u, d_v, d_r``.
 ``meta`` is built from the parameters embedded in the bag exactly as the offline
 simulator builds it (scenario, dt, duration, disturbance, scale, seed, scheme,
 observer and controller gains — ``phi`` included —, ``psi_d`` for the USV), plus
-``source``, ``bag``, ``mode``, ``samples``, ``missing`` and the recorder's ``run``
-info. A lock-step bag therefore gives the same metrics as the offline run of its
-scenario (tested to 1e-9).
+``source``, ``bag``, ``mode``, ``samples``, ``missing``, ``crcs`` (the CRCs
+verified), ``incomplete`` and the recorder's ``run`` info. A lock-step bag therefore
+gives the same metrics as the offline run of its scenario (tested to 1e-9).
 """
 
 from __future__ import annotations
@@ -45,7 +53,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import interface as itf
-from .bagio import BagError, read_messages, read_parameters, topic_counts
+from .bagio import BagCheck, BagError, check_bag, read_messages, read_parameters
 from .config import ConfigError, ScenarioFile, build_scenario
 from .core.disturbances import make_disturbance
 from .core.scenario import FJMScenario, USVScenario
@@ -120,6 +128,8 @@ class _Cdr:
         raw = self.buf[self.pos : self.pos + n]
         if len(raw) != n:
             raise ValueError("truncated string")
+        if n and raw[-1] != 0:
+            raise ValueError("string without its NUL terminator")
         self.pos += n
         return raw[:-1].decode() if n else ""
 
@@ -341,21 +351,46 @@ class _Context:
     dt_ns: int
     topics: dict[str, str]
     counts: dict[str, int]
+    check: BagCheck
 
 
 def _context(path: str | Path) -> _Context:
     bag = _bag_dir(path)
     try:
-        params = read_parameters(bag)
-        counts = topic_counts(bag)
+        check = check_bag(bag)  # CRCs and counts verified once; read_messages reuses it
+        params = check.parameters()
     except BagError as exc:
         raise BagSignalsError(str(exc)) from None
     sf = bag_scenario(bag, params)
     rate = float(sf.sections["plant"]["rate"])
     run = params.get("run") if isinstance(params.get("run"), Mapping) else {}
     ns = str(run.get("namespace", "/")) if isinstance(run, Mapping) else "/"
+    counts = check.counts
     topics = resolve_topics(bag, sf.model, ns, counts)
-    return _Context(bag, params, sf, sf.scenario.run.dt, itf.period_ns(rate), topics, counts)
+    return _Context(
+        bag, params, sf, sf.scenario.run.dt, itf.period_ns(rate), topics, counts, check
+    )
+
+
+def _incomplete(ctx: _Context, n: int, missing: Mapping[str, int]) -> list[str]:
+    """Why a bag's run is incomplete, one phrase each (empty: complete).
+
+    The bag's own reasons (:attr:`~ums_control.bagio.BagCheck.incomplete`), samples
+    missing inside the recorded range, and fewer samples than the run planned
+    (``samples_expected`` of the recorder's run info, when recorded).
+    """
+    out = list(ctx.check.incomplete)
+    for topic, k in missing.items():
+        if k:
+            out.append(f"{k} of {n} samples missing on {topic}")
+    run = ctx.params.get("run")
+    expected = run.get("samples_expected") if isinstance(run, Mapping) else None
+    if type(expected) is int and n < expected:
+        out.append(
+            f"{n} of {expected} planned samples recorded (the run ends at "
+            f"t = {(n - 1) * ctx.dt:.6g} s)"
+        )
+    return out
 
 
 def _require(ctx: _Context, rels: Iterable[str]) -> None:
@@ -394,6 +429,8 @@ def _meta(ctx: _Context, n: int, missing: Mapping[str, int]) -> dict[str, Any]:
             "recorded_duration": (n - 1) * run.dt if n else 0.0,
             "missing": {k: int(v) for k, v in missing.items() if v},
             "run": rinfo if isinstance(rinfo, Mapping) else {},
+            "crcs": list(ctx.check.crcs),
+            "incomplete": _incomplete(ctx, n, missing),
         }
     )
     return _json_meta(meta)
@@ -441,7 +478,7 @@ def _fjm(ctx: _Context) -> SimResult:
     gt, est, st, cmd = _Series(4), _Series(4), _Series(len(fields)), _Series(1)
     by_topic = {T[r]: r for r in (*need, itf.TOPIC_EFFORT_COMMANDS) if r in T}
     dt, dt_ns, bag = ctx.dt, ctx.dt_ns, ctx.bag
-    for m in read_messages(bag, list(by_topic)):
+    for m in read_messages(bag, list(by_topic), checked=ctx.check):
         rel = by_topic[m.topic]
         try:
             msg = _decode(m, bag)
@@ -515,7 +552,7 @@ def _usv(ctx: _Context) -> SimResult:
     od, wr, st = _Series(6), _Series(2), _Series(len(fields))
     by_topic = {T[r]: r for r in need}
     dt, dt_ns, bag = ctx.dt, ctx.dt_ns, ctx.bag
-    for m in read_messages(bag, list(by_topic)):
+    for m in read_messages(bag, list(by_topic), checked=ctx.check):
         rel = by_topic[m.topic]
         try:
             msg = _decode(m, bag)
@@ -592,6 +629,9 @@ class Measurements:
         The simulated x_k (``joint_states/ground_truth``), when recorded.
     scenario : ScenarioFile
         The scenario the bag was recorded with.
+    incomplete : list of str
+        Why the bag's run is incomplete, one phrase each (as ``meta["incomplete"]``
+        of :func:`signals_from_bag`); empty for a complete run.
     """
 
     t: npt.NDArray[np.float64]
@@ -601,6 +641,7 @@ class Measurements:
     estimate: npt.NDArray[np.float64] | None
     truth: npt.NDArray[np.float64] | None
     scenario: ScenarioFile
+    incomplete: list[str] = dataclasses.field(default_factory=list)
 
 
 def measurements_from_bag(path: str | Path) -> Measurements:
@@ -626,7 +667,7 @@ def measurements_from_bag(path: str | Path) -> Measurements:
     meas, est, gt, cmd = _Series(3), _Series(4), _Series(4), _Series(1)
     dt_ns, bag = ctx.dt_ns, ctx.bag
     try:
-        messages = list(read_messages(bag, list(by_topic)))
+        messages = list(read_messages(bag, list(by_topic), checked=ctx.check))
     except BagError as exc:
         raise BagSignalsError(str(exc)) from None
     for m in messages:
@@ -649,14 +690,19 @@ def measurements_from_bag(path: str | Path) -> Measurements:
                 f"{bag}: {m.topic} at {m.timestamp_ns} ns: {exc.reason}"
             ) from None
     n = meas.end
-    y, _ = meas.array(n)
+    y, miss_y = meas.array(n)
     u = np.full(n, np.nan)
     u[:-1] = y[1:, 2]  # the effort field of sample k+1 is u_k
     c, _ = cmd.array(n)
     fill = np.isnan(u)
     u[fill] = c[fill, 0]
-    estimate = est.array(n)[0] if est.rows else None
-    truth = gt.array(n)[0] if gt.rows else None
+    estimate, miss_est = est.array(n) if est.rows else (None, 0)
+    truth, miss_gt = gt.array(n) if gt.rows else (None, 0)
+    missing = {
+        itf.TOPIC_JOINT_STATES: miss_y,
+        itf.TOPIC_ESTIMATE: miss_est,
+        itf.TOPIC_GROUND_TRUTH: miss_gt,
+    }
     return Measurements(
         t=np.arange(n, dtype=np.float64) * ctx.dt,
         y1=y[:, 0],
@@ -665,4 +711,5 @@ def measurements_from_bag(path: str | Path) -> Measurements:
         estimate=estimate,
         truth=truth,
         scenario=ctx.sf,
+        incomplete=_incomplete(ctx, n, missing),
     )

@@ -23,6 +23,17 @@ without the file object), the finished file is instead rewritten record by recor
 with the ``mcap`` writer. Either way schemas, channels, messages (byte for byte), the
 ``rosbag2`` record and ``metadata.yaml`` are kept.
 
+Integrity: rosbags stores every MCAP CRC as 0 ("not computed"), so closing also fills
+in the CRC of each chunk and of the data section (one read of the file); the summary
+CRC comes with the new summary. Every reader here first calls :func:`check_bag`: it
+verifies each CRC the file carries (mcap's stream reader, ``validate_crcs=True``, plus
+the summary CRC, which that reader skips) and that ``metadata.yaml``, the MCAP summary
+statistics and the message indexes state the same message count per topic;
+:func:`read_messages` then checks what it read against those counts. A damaged bag
+thus raises a one-line :class:`BagError` instead of loading with wrong numbers; a
+bag salvaged by :func:`recover_mcap` loads, marked ``incomplete``
+(:attr:`BagCheck.incomplete`).
+
 This module never imports rclpy: raw CDR bytes from ``raw=True`` subscriptions are
 written as they are, and everything is read back with rosbags and mcap only.
 """
@@ -50,16 +61,19 @@ from mcap.reader import make_reader
 from mcap.records import (
     Attachment,
     Channel,
+    Chunk,
     DataEnd,
     Footer,
     Header,
     Message,
+    MessageIndex,
     Metadata,
     MetadataIndex,
     Schema,
+    Statistics,
     SummaryOffset,
 )
-from mcap.stream_reader import StreamReader
+from mcap.stream_reader import CRCValidationError, StreamReader, get_chunk_data_stream
 from mcap.summary import Summary
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapFileWriter
@@ -76,10 +90,12 @@ if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
 __all__ = [
+    "BagCheck",
     "BagError",
     "BagMessage",
     "BagWriter",
     "METADATA_NAME",
+    "check_bag",
     "read_messages",
     "read_parameters",
     "recover_mcap",
@@ -607,6 +623,8 @@ def _reindex_with_record(mcap_path: Path, offset: int, encoded: bytes) -> bool:
                 return False
             if any(x.name == METADATA_NAME for x in summary.metadata_indexes):
                 return False
+            if data_crc == 0:
+                data_crc = _fill_data_crcs(fh, summary, data_end)
             tail = _summary_tail(summary, data_end, data_crc, offset, len(encoded))
             try:
                 fh.seek(data_end)
@@ -619,6 +637,7 @@ def _reindex_with_record(mcap_path: Path, offset: int, encoded: bytes) -> bool:
                 if names.count(METADATA_NAME) != 1:
                     msg = "re-indexed file does not read back"
                     raise BagError(msg)
+                _verify_mcap(mcap_path, fh)  # every CRC just written reads back
             except Exception:
                 fh.seek(data_end)
                 fh.write(old_tail)
@@ -629,6 +648,53 @@ def _reindex_with_record(mcap_path: Path, offset: int, encoded: bytes) -> bool:
     except Exception:  # noqa: BLE001 - the full rewrite is the fallback
         return False
     return True
+
+
+_CHUNK_HEAD: Final = struct.Struct("<BQQQQII")
+"""Chunk record up to its compression string: opcode, length, message start and end
+time, uncompressed size, uncompressed CRC, length of the compression name."""
+
+
+def _fill_data_crcs(fh: IO[bytes], summary: Summary, data_end: int) -> int:
+    """Write the CRCs rosbags leaves at 0 (MCAP: "not computed") into a finished file.
+
+    Every uncompressed chunk without a CRC gets the CRC-32 of its records (patched in
+    place, 4 bytes); returns the CRC-32 of the data section (magic included, up to the
+    DataEnd record), for DataEnd. With these, every byte of the file before the summary
+    is covered by a CRC the reader checks (:func:`check_bag`); the summary has its own.
+    """
+    for index in sorted(summary.chunk_indexes, key=lambda x: x.chunk_start_offset):
+        start = index.chunk_start_offset
+        fh.seek(start)
+        head = fh.read(_CHUNK_HEAD.size)
+        if len(head) != _CHUNK_HEAD.size:
+            msg = f"chunk at offset {start} is cut short"
+            raise BagError(msg)
+        opcode, _, _, _, size, crc, name_len = _CHUNK_HEAD.unpack(head)
+        if opcode != Opcode.CHUNK:
+            msg = f"no chunk at offset {start}"
+            raise BagError(msg)
+        if crc or name_len:  # already has a CRC, or compressed (DataEnd's CRC covers it)
+            continue
+        (length,) = struct.unpack("<Q", fh.read(8))
+        records = fh.read(length)
+        if length != size or len(records) != size:
+            msg = f"chunk at offset {start}: {len(records)} bytes of records, expected {size}"
+            raise BagError(msg)
+        fh.seek(start + _CHUNK_HEAD.size - 8)  # the uncompressed_crc field
+        fh.write(struct.pack("<I", zlib.crc32(records)))
+    fh.flush()
+    fh.seek(0)
+    crc = 0
+    left = data_end
+    while left > 0:
+        block = fh.read(min(left, _CHUNK_SIZE))
+        if not block:
+            msg = f"data section ends at {data_end - left}, expected {data_end}"
+            raise BagError(msg)
+        crc = zlib.crc32(block, crc)
+        left -= len(block)
+    return crc
 
 
 def _summary_tail(
@@ -700,7 +766,13 @@ def _copy_mcap(src: IO[bytes], dst: IO[bytes], record: Mapping[str, str]) -> Non
     channels: dict[int, int] = {}
     for rec in StreamReader(src, validate_crcs=True).records:
         if isinstance(rec, Header):
-            out = McapFileWriter(dst, chunk_size=_CHUNK_SIZE, compression=CompressionType.NONE)
+            out = McapFileWriter(
+                dst,
+                chunk_size=_CHUNK_SIZE,
+                compression=CompressionType.NONE,
+                enable_crcs=True,
+                enable_data_crcs=True,
+            )
             library = f"{rec.library}; ums_control.bagio" if rec.library else "ums_control.bagio"
             out.start(profile=rec.profile, library=library)
             out.add_metadata(METADATA_NAME, dict(record))
@@ -880,10 +952,272 @@ def _check_magic(file: Path) -> None:
         raise BagError(msg)
 
 
-def _check_bag(path: Path | str) -> tuple[Path, dict[str, Any], list[Path]]:
+@dataclass(frozen=True)
+class BagCheck:
+    """A bag whose MCAP CRCs and message counts were verified by :func:`check_bag`.
+
+    Attributes
+    ----------
+    path : Path
+        Bag directory.
+    counts : dict[str, int]
+        Messages per topic (topics without messages included, with 0). Every count
+        the bag states agrees: ``metadata.yaml``, the MCAP summary statistics and the
+        MCAP message indexes; :func:`read_messages` checks what it reads against it.
+    crcs : tuple[str, ...]
+        The CRCs the MCAP file carries, every one verified: ``"data section"``,
+        ``"chunks"``, ``"summary"`` (bags of :class:`BagWriter` carry all three). Empty
+        for a file written without CRCs: damage inside a message then goes unnoticed
+        unless it changes a count.
+    record : dict[str, str]
+        The ``ums_control`` MCAP metadata record (flat keys); empty if there is none.
+    incomplete : tuple[str, ...]
+        Why the bag holds less than its run, one phrase each (a bag salvaged by
+        :func:`recover_mcap` lost the tail of its run); empty for a complete bag.
+    """
+
+    path: Path
+    counts: dict[str, int]
+    crcs: tuple[str, ...]
+    record: dict[str, str] = field(repr=False)
+    info: dict[str, Any] = field(repr=False)
+    """``metadata.yaml``'s ``rosbag2_bagfile_information``."""
+    incomplete: tuple[str, ...] = ()
+
+    def parameters(self) -> dict[str, Any]:
+        """The run's parameter dict (:func:`read_parameters`).
+
+        Raises
+        ------
+        BagError
+            No parameters stored, or stored parameters that do not check out.
+        """
+        if self.record:
+            return _parameters_from_record(self.record, str(self.path))
+        custom = self.info.get("custom_data")
+        if isinstance(custom, dict) and CUSTOM_DATA_PREFIX + PARAMETERS_KEY in custom:
+            record = {
+                key[len(CUSTOM_DATA_PREFIX) :]: str(value)
+                for key, value in custom.items()
+                if isinstance(key, str) and key.startswith(CUSTOM_DATA_PREFIX)
+            }
+            return _parameters_from_record(record, str(self.path / "metadata.yaml"))
+        msg = f"{self.path}: no ums_control parameters stored in this bag"
+        raise BagError(msg)
+
+
+@dataclass
+class _McapFacts:
+    """What one pass over an MCAP file found (:func:`_verify_mcap`)."""
+
+    topics: dict[int, str] = field(default_factory=dict)
+    """Channel id to topic (summary channels first, then the data section's)."""
+    statistics: dict[int, int] | None = None
+    """Messages per channel id from the summary's Statistics record."""
+    indexed: dict[int, int] = field(default_factory=dict)
+    """Messages per channel id summed over the MessageIndex records."""
+    has_indexes: bool = False
+    crcs: set[str] = field(default_factory=set)
+    record: dict[str, str] | None = None
+
+
+def _verify_mcap(file: Path, fh: IO[bytes] | None = None) -> _McapFacts:
+    """Read an MCAP file once, verifying every CRC it carries; raise BagError on damage.
+
+    mcap's :class:`~mcap.stream_reader.StreamReader` with ``validate_crcs=True``
+    checks the data-section CRC (in DataEnd: magic, header and every record up to
+    DataEnd); each chunk's CRC is checked with mcap's ``get_chunk_data_stream``; the
+    summary CRC (in the footer: summary section and footer fields), which the mcap
+    reader does not check, is computed here with zlib. A CRC of 0 means "not stored"
+    (MCAP spec) and is skipped. Chunks are not broken up (fast: about 0.2 s for an
+    18 MB bag), so messages are counted from the message indexes.
+    """
+    if fh is None:
+        try:
+            with file.open("rb") as own:
+                return _verify_mcap(file, own)
+        except OSError as err:
+            msg = f"{file}: cannot open MCAP file ({_oneline(err)})"
+            raise BagError(msg) from None
+    facts = _McapFacts()
+    data_topics: dict[int, str] = {}
+    summary_start = -1
+    footer: Footer | None = None
+    where = "data section"
+    try:
+        size = fh.seek(0, os.SEEK_END)
+        fh.seek(0)
+        reader = StreamReader(fh, validate_crcs=True, emit_chunks=True, record_size_limit=size)
+        for rec in reader.records:
+            if isinstance(rec, Chunk):
+                where = "chunk"
+                get_chunk_data_stream(rec, validate_crc=True)
+                where = "data section"
+                if rec.uncompressed_crc:
+                    facts.crcs.add("chunks")
+            elif isinstance(rec, MessageIndex):
+                facts.has_indexes = True
+                facts.indexed[rec.channel_id] = facts.indexed.get(rec.channel_id, 0) + len(
+                    rec.records
+                )
+            elif isinstance(rec, Channel):
+                if summary_start < 0:
+                    data_topics.setdefault(rec.id, rec.topic)
+                else:
+                    facts.topics.setdefault(rec.id, rec.topic)
+            elif isinstance(rec, Statistics):
+                facts.statistics = dict(rec.channel_message_counts)
+            elif isinstance(rec, Metadata) and rec.name == METADATA_NAME and summary_start < 0:
+                facts.record = dict(rec.metadata)
+            elif isinstance(rec, DataEnd):
+                if summary_start >= 0:
+                    msg = "a second DataEnd record"
+                    raise BagError(msg)
+                if rec.data_section_crc:
+                    facts.crcs.add("data section")
+                summary_start = fh.tell()
+                where = "summary"
+            elif isinstance(rec, Footer):
+                footer = rec
+        if footer is None or summary_start < 0:
+            msg = "no DataEnd or Footer record"
+            raise BagError(msg)
+        footer_at = size - len(_MCAP_MAGIC) - _FOOTER_LEN
+        if footer.summary_start not in (0, summary_start):
+            msg = (
+                f"the footer puts the summary at {footer.summary_start}, "
+                f"the data section ends at {summary_start}"
+            )
+            raise BagError(msg)
+        if footer.summary_crc:
+            start = footer.summary_start or footer_at
+            fh.seek(start)
+            covered = fh.read(footer_at + _FOOTER_LEN - 4 - start)  # up to the CRC field
+            if zlib.crc32(covered) != footer.summary_crc:
+                where = "summary"
+                raise CRCValidationError(footer.summary_crc, zlib.crc32(covered), footer)
+            facts.crcs.add("summary")
+    except CRCValidationError:
+        msg = f"{file}: CRC mismatch in the {where} (the file is damaged)"
+        raise BagError(msg) from None
+    except Exception as err:  # noqa: BLE001 - any parse failure of a damaged file
+        msg = f"{file}: damaged MCAP file ({_oneline(err)})"
+        raise BagError(msg) from None
+    for cid, topic in data_topics.items():
+        facts.topics.setdefault(cid, topic)
+    return facts
+
+
+def _metadata_counts(bag: Path, info: Mapping[str, Any]) -> dict[str, int]:
+    """Messages per topic as ``metadata.yaml`` states them."""
+    items = info.get("topics_with_message_count")
+    if not isinstance(items, list):
+        msg = f"{bag / 'metadata.yaml'}: invalid topics_with_message_count {items!r}"
+        raise BagError(msg)
+    counts: dict[str, int] = {}
+    for item in items:
+        meta = item.get("topic_metadata") if isinstance(item, dict) else None
+        name = meta.get("name") if isinstance(meta, dict) else None
+        count = item.get("message_count") if isinstance(item, dict) else None
+        if not isinstance(name, str) or type(count) is not int or count < 0:
+            msg = f"{bag / 'metadata.yaml'}: invalid topics_with_message_count entry {item!r}"
+            raise BagError(msg)
+        counts[name] = counts.get(name, 0) + count
+    total = info.get("message_count")
+    if total is not None and total != sum(counts.values()):
+        msg = (
+            f"{bag / 'metadata.yaml'}: message_count {total!r} is not the sum of the "
+            f"topics' counts ({sum(counts.values())}): damaged metadata"
+        )
+        raise BagError(msg)
+    return counts
+
+
+def _by_topic(per_channel: Mapping[int, int], topics: Mapping[int, str]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for cid, count in per_channel.items():
+        name = topics.get(cid, f"<unknown channel {cid}>")
+        out[name] = out.get(name, 0) + count
+    return out
+
+
+def _compare_counts(bag: Path, sources: Mapping[str, Mapping[str, int]]) -> dict[str, int]:
+    """Per-topic counts on which every source agrees (absent topic = 0), else BagError."""
+    names = sorted({t for counts in sources.values() for t in counts})
+    first, *others = sources
+    for topic in names:
+        want = sources[first].get(topic, 0)
+        for other in others:
+            have = sources[other].get(topic, 0)
+            if have != want:
+                msg = (
+                    f"{bag}: {topic}: {first} counts {want} messages, {other} {have} "
+                    "(damaged or mismatched bag)"
+                )
+                raise BagError(msg)
+    return {t: sources[first].get(t, 0) for t in names}
+
+
+def _incomplete_reasons(record: Mapping[str, str]) -> tuple[str, ...]:
+    src = record.get("recovered_from")
+    if not src:
+        return ()
+    tear = record.get("recovery_tear", "none")
+    if tear and tear != "none":
+        return (f"salvaged by recover_mcap from {src}, torn at: {tear}",)
+    return (f"salvaged by recover_mcap from {src}; what was not flushed is lost",)
+
+
+def check_bag(path: Path | str) -> BagCheck:
+    """Verify a bag: MCAP structure and CRCs, and every message count it states.
+
+    One pass over each MCAP file (:func:`_verify_mcap`): every CRC the file carries
+    must match (data section, chunks, summary); the message counts of ``metadata.yaml``,
+    the MCAP summary statistics and the message indexes must agree per topic. What is
+    then read is checked against these counts by :func:`read_messages`.
+
+    Parameters
+    ----------
+    path : Path or str
+        Bag directory.
+
+    Returns
+    -------
+    BagCheck
+        The verified counts, the CRCs found, the ``ums_control`` record and whether the
+        bag is incomplete (:attr:`BagCheck.incomplete`).
+
+    Raises
+    ------
+    BagError
+        Missing, invalid or damaged bag (one line naming the file and the fault).
+    """
     bag = Path(path)
     info = _load_metadata(bag)
-    return bag, info, _mcap_files(bag, info)
+    files = _mcap_files(bag, info)
+    facts = [_verify_mcap(file) for file in files]
+    sources: dict[str, dict[str, int]] = {"metadata.yaml": _metadata_counts(bag, info)}
+    if all(f.statistics is not None for f in facts):
+        stats: dict[str, int] = {}
+        for f in facts:
+            for topic, n in _by_topic(f.statistics or {}, f.topics).items():
+                stats[topic] = stats.get(topic, 0) + n
+        sources["the MCAP summary"] = stats
+    if all(f.has_indexes for f in facts):
+        indexed: dict[str, int] = {}
+        for f in facts:
+            for topic, n in _by_topic(f.indexed, f.topics).items():
+                indexed[topic] = indexed.get(topic, 0) + n
+        sources["the MCAP message indexes"] = indexed
+    counts = _compare_counts(bag, sources)
+    with _any_reader(bag) as reader:  # rosbags must be able to open it too
+        for topic in reader.topics:
+            counts.setdefault(topic, 0)
+    record = next((f.record for f in facts if f.record is not None), None) or {}
+    crcs = tuple(
+        x for x in ("data section", "chunks", "summary") if all(x in f.crcs for f in facts)
+    )
+    return BagCheck(bag, counts, crcs, record, info, _incomplete_reasons(record))
 
 
 @contextlib.contextmanager
@@ -902,11 +1236,14 @@ def _any_reader(bag: Path) -> Iterator[AnyReader]:
             reader.close()
 
 
-def read_messages(path: Path | str, topics: Sequence[str] | None = None) -> Iterator[BagMessage]:
+def read_messages(
+    path: Path | str, topics: Sequence[str] | None = None, *, checked: BagCheck | None = None
+) -> Iterator[BagMessage]:
     """Iterate over a bag's messages in log-time order.
 
-    The bag is checked (and opened once) eagerly, so a broken bag raises here, not at
-    the first ``next()``.
+    The bag is verified (:func:`check_bag`) eagerly, so a broken bag raises here, not
+    at the first ``next()``; at the end of the iteration the number of messages read
+    per topic is compared with the verified counts.
 
     Parameters
     ----------
@@ -914,6 +1251,8 @@ def read_messages(path: Path | str, topics: Sequence[str] | None = None) -> Iter
         Bag directory.
     topics : Sequence[str], optional
         Only these topics (names absent from the bag yield nothing); ``None`` for all.
+    checked : BagCheck, optional
+        The result of :func:`check_bag` for this bag, to skip verifying it again.
 
     Returns
     -------
@@ -923,17 +1262,18 @@ def read_messages(path: Path | str, topics: Sequence[str] | None = None) -> Iter
     Raises
     ------
     BagError
-        Missing or invalid bag; corrupt data met while iterating.
+        Missing, invalid or damaged bag; corrupt data or a count that does not match
+        met while iterating.
     """
     if isinstance(topics, str):
         topics = [topics]
-    bag, _, _ = _check_bag(path)
-    with _any_reader(bag):
-        pass
-    return _iter_messages(bag, None if topics is None else frozenset(topics))
+    check = checked if checked is not None else check_bag(path)
+    return _iter_messages(check, None if topics is None else frozenset(topics))
 
 
-def _iter_messages(bag: Path, topics: frozenset[str] | None) -> Iterator[BagMessage]:
+def _iter_messages(check: BagCheck, topics: frozenset[str] | None) -> Iterator[BagMessage]:
+    bag = check.path
+    read: dict[str, int] = {}
     with _any_reader(bag) as reader:
         conns = reader.connections
         if topics is not None:
@@ -943,12 +1283,18 @@ def _iter_messages(bag: Path, topics: frozenset[str] | None) -> Iterator[BagMess
         store = reader.typestore
         try:
             for conn, stamp, raw in reader.messages(connections=conns):
+                read[conn.topic] = read.get(conn.topic, 0) + 1
                 yield BagMessage(conn.topic, conn.msgtype, stamp, bytes(raw), store)
         except BagError:
             raise
         except Exception as err:  # noqa: BLE001
             msg = f"{bag}: corrupt bag data ({_oneline(err)})"
             raise BagError(msg) from None
+    for topic in sorted({c.topic for c in conns}):
+        want, have = check.counts.get(topic, 0), read.get(topic, 0)
+        if have != want:
+            msg = f"{bag}: read {have} messages on {topic}, the bag counts {want} (damaged bag)"
+            raise BagError(msg)
 
 
 def topic_counts(path: Path | str) -> dict[str, int]:
@@ -962,36 +1308,21 @@ def topic_counts(path: Path | str) -> dict[str, int]:
     Returns
     -------
     dict[str, int]
-        Topic name to number of messages, from the MCAP summary.
+        Topic name to number of messages, verified by :func:`check_bag`.
 
     Raises
     ------
     BagError
-        Missing or invalid bag.
+        Missing, invalid or damaged bag.
     """
-    bag, _, _ = _check_bag(path)
-    with _any_reader(bag) as reader:
-        return {name: info.msgcount for name, info in reader.topics.items()}
-
-
-def _read_record(file: Path) -> dict[str, str] | None:
-    """The ``ums_control`` metadata record of a finished MCAP file, if any."""
-    try:
-        with file.open("rb") as fh:
-            for rec in make_reader(fh).iter_metadata():
-                if rec.name == METADATA_NAME:
-                    return dict(rec.metadata)
-    except Exception as err:  # noqa: BLE001
-        msg = f"{file}: cannot read MCAP metadata ({_oneline(err)})"
-        raise BagError(msg) from None
-    return None
+    return check_bag(path).counts
 
 
 def read_parameters(path: Path | str) -> dict[str, Any]:
     """Return the run's parameter dict embedded in a bag.
 
     Read from the ``ums_control`` MCAP metadata record, else from ``metadata.yaml``
-    ``custom_data``.
+    ``custom_data``; the bag is verified first (:func:`check_bag`).
 
     Parameters
     ----------
@@ -1006,25 +1337,9 @@ def read_parameters(path: Path | str) -> dict[str, Any]:
     Raises
     ------
     BagError
-        Missing or invalid bag, or no parameters stored.
+        Missing, invalid or damaged bag, or no parameters stored.
     """
-    bag, info, files = _check_bag(path)
-    with _any_reader(bag):  # the same validity check as for reading messages
-        pass
-    for file in files:
-        record = _read_record(file)
-        if record is not None:
-            return _parameters_from_record(record, str(file))
-    custom = info.get("custom_data")
-    if isinstance(custom, dict) and CUSTOM_DATA_PREFIX + PARAMETERS_KEY in custom:
-        record = {
-            key[len(CUSTOM_DATA_PREFIX) :]: str(value)
-            for key, value in custom.items()
-            if isinstance(key, str) and key.startswith(CUSTOM_DATA_PREFIX)
-        }
-        return _parameters_from_record(record, str(bag / "metadata.yaml"))
-    msg = f"{bag}: no ums_control parameters stored in this bag"
-    raise BagError(msg)
+    return check_bag(path).parameters()
 
 
 # --------------------------------------------------------------------------- recovery

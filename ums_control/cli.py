@@ -129,6 +129,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     labels = args.labels.split(",") if args.labels else None
     res = report([Path(r) for r in args.runs], Path(args.out), labels=labels)
+    for label, reasons in res.incomplete.items():
+        print(f"incomplete: {label}: {'; '.join(reasons)}", file=sys.stderr)
     for p in res.paths:
         print(f"  {p}")
     print(f"report written to {Path(args.out).resolve()}")

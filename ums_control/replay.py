@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from . import interface as itf
-from .bagio import BagError, read_messages, read_parameters, topic_counts
+from .bagio import BagCheck, BagError, check_bag, read_messages
 from .config import load_scenario
 
 __all__ = [
@@ -64,6 +64,8 @@ class ReplayResult:
     max_lag: float = 0.0
     """Largest delay of a publication behind its scheduled time [s]."""
     interrupted: bool = False
+    incomplete: tuple[str, ...] = ()
+    """Why the bag holds less than its run (:attr:`~ums_control.bagio.BagCheck.incomplete`)."""
 
 
 def _namespace_of_bag(params: Mapping[str, Any]) -> str:
@@ -107,12 +109,13 @@ PRELOAD_MAX = 2_000_000
 
 
 def _messages(
-    path: Path, topics: Sequence[str], preload: list[tuple[str, int, bytes]] | None
+    check: BagCheck, topics: Sequence[str], preload: list[tuple[str, int, bytes]] | None
 ) -> Any:
     """(topic, log time, raw bytes) in log-time order, from memory or streamed."""
     if preload is not None:
         return iter(preload)
-    return ((m.topic, m.timestamp_ns, m.rawdata) for m in read_messages(path, topics))
+    messages = read_messages(check.path, topics, checked=check)
+    return ((m.topic, m.timestamp_ns, m.rawdata) for m in messages)
 
 
 def replay_bag(
@@ -174,9 +177,10 @@ def replay_bag(
         raise ValueError(f"rate must be positive, got {rate}")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     path = Path(bag)
-    counts = topic_counts(path)
+    check = check_bag(path)  # CRCs and counts verified once, for every pass
+    counts = check.counts
     try:
-        params = read_parameters(path)
+        params = check.parameters()
     except BagError:
         params = {}
     model = params.get("model") if params.get("model") in ("fjm", "usv") else None
@@ -210,7 +214,7 @@ def replay_bag(
         context = Context()
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("ums_replay", context=context, start_parameter_services=False)
-    result = ReplayResult()
+    result = ReplayResult(incomplete=check.incomplete)
     t_begin = time.monotonic()
     try:
         qos = QoSProfile(
@@ -250,12 +254,12 @@ def replay_bag(
         total = sum(counts[t] for t in chosen)
         preload: list[tuple[str, int, bytes]] | None = None
         if total <= PRELOAD_MAX:  # read before playing: no file I/O between messages
-            preload = sorted(_messages(path, chosen, None), key=lambda x: x[1])
+            preload = sorted(_messages(check, chosen, None), key=lambda x: x[1])
         while True:
             t0_wall = time.monotonic()
             t0_bag: int | None = None
             next_clock = t0_wall
-            for topic, stamp, raw in _messages(path, chosen, preload):
+            for topic, stamp, raw in _messages(check, chosen, preload):
                 if t0_bag is None:  # the clock starts at the first message, not at the open
                     t0_bag = stamp
                     t0_wall = next_clock = time.monotonic()
@@ -334,6 +338,8 @@ def cmd_replay(args: Any) -> int:
     except (BagError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    for reason in res.incomplete:
+        print(f"incomplete: {args.bag}: {reason}", file=sys.stderr)
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(res.counts.items()))
     print(
         f"replayed {res.messages} messages ({counts}) in {res.wall_time:.2f} s, "
@@ -362,6 +368,8 @@ class ReobserveResult:
     observer_scenario: str
     observer: dict[str, Any]
     samples: int
+    incomplete: list[str] = field(default_factory=list)
+    """Why the bag's run, or the part of it the observer ran on, is incomplete."""
 
     def table(self) -> str:
         """A small text table of the RMS values."""
@@ -388,6 +396,7 @@ class ReobserveResult:
                 "observer_scenario": self.observer_scenario,
                 "observer": self.observer,
                 "samples": self.samples,
+                "incomplete": self.incomplete,
                 "states": list(STATE_LABELS),
                 "rms_new_minus_recorded": self.rms_vs_recorded,
                 "rms_truth_minus_new": self.rms_new_error,
@@ -421,11 +430,16 @@ def reobserve(bag: str | Path, scenario: str | Path) -> ReobserveResult:
     if not isinstance(scn, FJMScenario):
         raise BagSignalsError(f"{sf.path}: reobserve needs an FJM scenario (this one is USV)")
     n = len(meas.t)
+    incomplete = list(meas.incomplete)
     # usable prefix: y finite for k < n and u finite for k < n - 1
     bad = ~(np.isfinite(meas.y1) & np.isfinite(meas.y3))
     bad[:-1] |= ~np.isfinite(meas.u[:-1])
     if bad.any():
         n = int(np.argmax(bad))
+        incomplete.append(
+            f"observer run on the first {n} of {len(meas.t)} samples (sample {n} lacks "
+            "a measurement or an effort)"
+        )
     if n < 2:
         raise BagSignalsError(f"{bag}: fewer than two usable samples")
     u = np.nan_to_num(meas.u[:n]).tolist()
@@ -448,6 +462,7 @@ def reobserve(bag: str | Path, scenario: str | Path) -> ReobserveResult:
         observer_scenario=sf.name,
         observer=dataclasses.asdict(scn.observer),
         samples=n,
+        incomplete=incomplete,
     )
 
 
@@ -468,6 +483,8 @@ def cmd_reobserve(args: Any) -> int:
     except (BagSignalsError, BagError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    for reason in res.incomplete:
+        print(f"incomplete: {args.bag}: {reason}", file=sys.stderr)
     print(
         f"observer of {res.observer_scenario} ({res.observer['kind']}) on {res.samples} samples "
         f"of {args.bag} (recorded with {res.bag_scenario}); RMS per state:"

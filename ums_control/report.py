@@ -20,7 +20,7 @@ import json
 import math
 import zipfile
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -176,6 +176,22 @@ def check_run(result: SimResult, source: str = "<run>") -> None:
         raise RunLoadError(f"{source}: signals {', '.join(short)} do not match t ({n} samples)")
 
 
+def incomplete(result: SimResult) -> list[str]:
+    """Why a run is incomplete (``meta["incomplete"]`` of a bag's run), else ``[]``.
+
+    A bag that loads but holds less than its run (salvaged, samples missing, ended
+    before its planned duration) says so here; :func:`report` writes the reasons into
+    ``metrics.json``, ``table.md`` and ``report.md``, and ``ums-control report``
+    prints them as ``incomplete: ...`` lines.
+    """
+    reasons = result.meta.get("incomplete")
+    if not reasons:
+        return []
+    if isinstance(reasons, str):
+        return [reasons]
+    return [str(r) for r in reasons]
+
+
 # --------------------------------------------------------------------------- JSON
 
 
@@ -207,8 +223,9 @@ def metrics_json(result: SimResult) -> dict[str, Any]:
     ``position_error_final, z1e_rms, z2e_rms, z3e_rms, heading_settling_time,
     along_track_settling_time, tau_u_initial, tau_r_initial, peak_tau_u, peak_tau_r,
     tau_u_tv, tau_r_tv``; then ``scenario, dt, duration, disturbance, seed`` from
-    the run's meta. NaN and "not settled"/"never" are ``None``; values are plain
-    Python numbers (lists for a batch), ready for :func:`json.dumps`.
+    the run's meta; for an incomplete run (a bag, see :func:`incomplete`) also
+    ``incomplete``, the list of reasons. NaN and "not settled"/"never" are ``None``;
+    values are plain Python numbers (lists for a batch), ready for :func:`json.dumps`.
     """
     if result.model not in METRIC_KEYS:
         raise ValueError(f"unknown model {result.model!r}")
@@ -217,6 +234,8 @@ def metrics_json(result: SimResult) -> dict[str, Any]:
     out: dict[str, Any] = {k: m[k] for k in METRIC_KEYS[result.model]}
     for k in META_KEYS:
         out[k] = result.meta.get(k)
+    if incomplete(result):
+        out["incomplete"] = incomplete(result)
     shaped: dict[str, Any] = jsonable(out)
     return shaped
 
@@ -443,6 +462,9 @@ def table_markdown(
         out += [f"{h}# {title} ({model.upper()})", ""]
         out += _table(model, group, metrics)
         out += ["", *_notes(model), ""]
+        for lb, r in group:
+            if incomplete(r):
+                out += [f"**Incomplete: {_md(lb)}**: {_md('; '.join(incomplete(r)))}.", ""]
     return "\n".join(out)
 
 
@@ -463,6 +485,9 @@ class ReportResult:
         The run labels (column names, JSON keys), in input order.
     metrics : dict
         The content of ``metrics.json``.
+    incomplete : dict
+        Label to the reasons why that run is incomplete (:func:`incomplete`), for the
+        incomplete runs only.
     """
 
     out_dir: Path
@@ -472,6 +497,7 @@ class ReportResult:
     figures: tuple[Path, ...]
     labels: tuple[str, ...]
     metrics: dict[str, dict[str, Any]]
+    incomplete: dict[str, list[str]] = field(default_factory=dict)
 
     @property
     def paths(self) -> list[Path]:
@@ -544,6 +570,7 @@ def _report_markdown(
         out.append(
             f"- **{_md(lb)}** — {r.model.upper()}, scenario `{scen}`, "
             f"T = {float(r['t'][-1]):g} s; source `{sources[lb]}`"
+            + (f"; **incomplete**: {_md('; '.join(incomplete(r)))}" if incomplete(r) else "")
         )
     out += ["", "Metrics as JSON: [metrics.json](metrics.json); table: [table.md](table.md).", ""]
     out += [table, "", "# Figures", ""]
@@ -635,4 +662,5 @@ def report(
         figures=tuple(figs),
         labels=tuple(names),
         metrics=metrics,
+        incomplete={name: incomplete(r) for name, r in items if incomplete(r)},
     )
