@@ -11,9 +11,14 @@ test starts (they inherit ``os.environ``):
   leave it unset, and ament-index lookups (``ros2 run``-style, config lookup) need it;
 * ``MPLBACKEND=Agg`` — no display.
 
-Tests marked ``ros`` are skipped when rclpy cannot be imported. Fixtures:
-``ros_domain_id`` (int) and ``ros_env`` (a copy of the environment for subprocesses,
-with the repository on ``PYTHONPATH``).
+Tests marked ``ros`` are skipped when rclpy cannot be imported, and **a skip fails
+the run** unless its reason is on :data:`ALLOWED_SKIPS` (so a CI without rclpy cannot
+go green with the ROS half of the suite skipped): every other skip, also a module's
+``importorskip``, is reported as an error saying so. ``UMS_ALLOW_SKIPS=1`` turns the
+check off, for a developer without ROS. ``make test`` runs pytest with ``-rs``, which
+lists the reasons of the skips that remain. Fixtures: ``ros_domain_id`` (int) and
+``ros_env`` (a copy of the environment for subprocesses, with the repository on
+``PYTHONPATH``).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import shutil
 import sys
 import tempfile
 from pathlib import Path
+from typing import Final
 
 import pytest
 
@@ -80,6 +86,64 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     for item in items:
         if "ros" in item.keywords:
             item.add_marker(skip)
+
+
+# --------------------------------------------------------------------------- skips
+
+ALLOWED_SKIPS: Final = (
+    # launch_ros is not on PyPI: the launch-file test runs only on a full Jazzy install
+    # (CI checks the launch file's node table against the launcher's without it).
+    "launch_ros is not importable",
+    # test_launcher's domain probe needs a UDP port that another process on this shared
+    # machine may hold; the probe is still tested on a port it could bind.
+    "port already in use",
+)
+"""Substrings of the only skip reasons that do not fail the run, each with its why."""
+ALLOW_SKIPS_ENV: Final = "UMS_ALLOW_SKIPS"
+"""Set to 1 to let every skip pass (a developer machine without ROS)."""
+
+
+def _skip_reason(report: pytest.CollectReport | pytest.TestReport) -> str:
+    longrepr = report.longrepr
+    if isinstance(longrepr, tuple) and len(longrepr) == 3:  # (path, line, "Skipped: ...")
+        return str(longrepr[2])
+    return str(longrepr)
+
+
+def _refuse_unlisted_skip(report: pytest.CollectReport | pytest.TestReport) -> None:
+    """Turn a skip whose reason is not on ALLOWED_SKIPS into a failure (in place)."""
+    if not report.skipped or hasattr(report, "wasxfail"):
+        return
+    if os.environ.get(ALLOW_SKIPS_ENV) == "1":
+        return
+    reason = _skip_reason(report)
+    if any(allowed in reason for allowed in ALLOWED_SKIPS):
+        return
+    report.outcome = "failed"
+    report.longrepr = (
+        f"skipped for a reason not on ALLOWED_SKIPS in test/conftest.py: {reason!r}. "
+        f"Fix the environment, list the reason there with a comment, or set "
+        f"{ALLOW_SKIPS_ENV}=1 to allow every skip (a machine without ROS)."
+    )
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> object:
+    """Skips of a test (markers, ``pytest.skip``, ``importorskip`` in a test)."""
+    outcome = yield
+    _refuse_unlisted_skip(outcome.get_result())  # type: ignore[attr-defined]
+    return None
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector: pytest.Collector) -> object:
+    """Skips of a whole module (``pytest.importorskip`` at import)."""
+    outcome = yield
+    _refuse_unlisted_skip(outcome.get_result())  # type: ignore[attr-defined]
+    return None
+
+
+# --------------------------------------------------------------------------- fixtures
 
 
 @pytest.fixture(scope="session")

@@ -378,23 +378,6 @@ def test_cli_report_exits_2_with_one_line(damaged: dict[str, Path], bag_root: Pa
     assert not failures, "\n".join(failures)
 
 
-def _replay_missing() -> str | None:
-    """Why ``ums-control replay`` cannot be tested, or None."""
-    try:
-        import ums_control.replay as replay
-    except ImportError as exc:
-        return f"ums_control.replay is not importable ({exc})"
-    if not hasattr(replay, "cmd_replay"):
-        return "ums_control.replay has no cmd_replay"
-    from ums_control.cli import build_parser
-
-    parser = build_parser()
-    for action in parser._subparsers._group_actions:  # noqa: SLF001
-        if "replay" in getattr(action, "choices", {}):
-            return None
-    return "the ums-control CLI has no replay sub-command"
-
-
 REPLAY_CASES = ["garbage-mcap", "truncated-half", "no-metadata", "empty-dir", "record-length"]
 
 
@@ -402,10 +385,7 @@ def test_cli_replay_of_a_damaged_bag_fails_cleanly(
     damaged: dict[str, Path], bag_root: Path
 ) -> None:
     """``ums-control replay DAMAGED`` → non-zero exit, one error line, no traceback."""
-    reason = _replay_missing()
-    if reason is not None:
-        pytest.skip(reason)
-    pytest.importorskip("rclpy")
+    pytest.importorskip("rclpy")  # a skip that test/conftest.py turns into a failure
     cmds = {
         case: [
             sys.executable,

@@ -33,13 +33,10 @@ VENV_BIN = Path(sys.executable).parent
 pytestmark = pytest.mark.slow
 
 
-def _has_module(name: str) -> bool:
-    return (REPO / "ums_control" / "ros" / f"{name}.py").is_file()
-
-
-def _nodes() -> list[str]:
-    """Wrappers whose module exists (recorder_node is written separately)."""
-    return [n for n in NODES if _has_module(n)]
+def test_every_node_has_its_module() -> None:
+    """Each wrapper of NODES has its module: a missing one fails, it is never dropped."""
+    missing = [n for n in NODES if not (REPO / "ums_control" / "ros" / f"{n}.py").is_file()]
+    assert not missing, f"node modules missing from ums_control/ros: {missing}"
 
 
 def _snapshot(dst: Path) -> Path:
@@ -135,7 +132,7 @@ def test_colcon_executables_run_like_ros2_run(colcon_install: Path, tmp_path: Pa
     assert Path(module).is_relative_to(prefix), "imported the source tree, not the install"
     assert Path(scenario).is_relative_to(prefix / "share" / "ums_control" / "config")
     libexec = Path(found) / "lib" / "ums_control"
-    for name in _nodes():
+    for name in NODES:
         p = _run([libexec / name, "--help"], timeout=60, cwd=tmp_path, env=env)
         assert p.returncode == 0, p.stderr
         assert p.stdout.startswith("usage:"), p.stdout
