@@ -1,5 +1,10 @@
 """Bags of lock-step runs: both readers, exact counts, embedded parameters, and the same
-signals, metrics and report as the offline simulator (SPEC §3, §8)."""
+signals, metrics and report as the offline simulator, bit for bit (SPEC §3, §8).
+
+The runs (``ums-control run`` through the launcher) use scenario files whose every
+section differs from the nodes' defaults (``test/_scenarios.py``: ``fjm_changed`` at
+500 Hz, ``usv_changed``), so a value of the file that did not reach a node, or the
+recorder's embedded parameters, would show."""
 
 from __future__ import annotations
 
@@ -11,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from _scenarios import assert_every_section_changed, write_changed
 
 from ums_control.bagio import read_messages, read_parameters, topic_counts
 from ums_control.config import load_scenario, scenario_parameters
@@ -24,16 +30,30 @@ pytestmark = [
     pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
 ]
 
-FJM = "fjm_pbsmo_pbhsmc"
+FJM = "fjm_changed"
 FJM_T = 6.0  # > the 5 s steady window of the FJM metrics (SPEC §4)
-USV = "usv_pbhsmc"
+FJM_RATE = 500  # fjm_changed's rate [Hz]
+USV = "usv_changed"
 USV_T = 3.0
+USV_RATE = 500
 
 
-def _run(tmp: Path, scenario: str, duration: float, **kw: Any) -> Path:
+@pytest.fixture(scope="module")
+def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The two scenario files, every section changed from the defaults."""
+    tmp = tmp_path_factory.mktemp("scenarios")
+    out = {name: write_changed(tmp, name) for name in (FJM, USV)}
+    for name, path in out.items():
+        assert_every_section_changed(load_scenario(path), name)
+    assert int(load_scenario(out[FJM]).sections["plant"]["rate"]) == FJM_RATE
+    assert int(load_scenario(out[USV]).sections["plant"]["rate"]) == USV_RATE
+    return out
+
+
+def _run(tmp: Path, scenario: Path, duration: float, **kw: Any) -> Path:
     from ums_control.launcher import run_system
 
-    bag = tmp / scenario
+    bag = tmp / scenario.stem
     res = run_system(  # on this test process's domain (test/conftest.py)
         scenario,
         mode="lockstep",
@@ -48,34 +68,29 @@ def _run(tmp: Path, scenario: str, duration: float, **kw: Any) -> Path:
 
 
 @pytest.fixture(scope="module")
-def fjm_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def fjm_bag(tmp_path_factory: pytest.TempPathFactory, files: dict[str, Path]) -> Path:
     tmp = tmp_path_factory.mktemp("fjm_bag")
-    return _run(tmp, FJM, FJM_T, disturbance="nominal")
+    return _run(tmp, files[FJM], FJM_T, disturbance="nominal")
 
 
 @pytest.fixture(scope="module")
-def usv_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def usv_bag(tmp_path_factory: pytest.TempPathFactory, files: dict[str, Path]) -> Path:
     tmp = tmp_path_factory.mktemp("usv_bag")
-    return _run(tmp, USV, USV_T, disturbance="uniform", seed=7)
+    return _run(tmp, files[USV], USV_T, disturbance="uniform", seed=7)
 
 
-def _offline(scenario: str, duration: float, **kw: Any) -> Any:
-    return simulate(load_scenario(scenario).scenario, duration=duration, **kw)
+@pytest.fixture(scope="module")
+def fjm_offline(files: dict[str, Path]) -> Any:
+    return simulate(load_scenario(files[FJM]).scenario, duration=FJM_T, disturbance="nominal")
 
 
-def _rel_close(a: Any, b: Any, tol: float = 1e-9) -> bool:
+def _same(a: Any, b: Any) -> bool:
+    """Equal metrics: exactly (NaN equal to NaN), lists element by element."""
     if isinstance(a, list):
-        return (
-            isinstance(b, list)
-            and len(a) == len(b)
-            and all(_rel_close(x, y) for x, y in zip(a, b))
-        )
-    if a is None or b is None or isinstance(a, (str, bool)):
-        return a == b
-    fa, fb = float(a), float(b)
-    if not (math.isfinite(fa) and math.isfinite(fb)):
-        return fa == fb
-    return abs(fa - fb) <= tol * max(abs(fa), abs(fb), 1e-300)
+        return isinstance(b, list) and len(a) == len(b) and all(map(_same, a, b))
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return bool(a == b)
 
 
 # --------------------------------------------------------------------------- readers
@@ -86,7 +101,7 @@ def test_counts_are_exact_in_both_readers(fjm_bag: Path) -> None:
     from mcap_ros2.decoder import DecoderFactory
     from rosbags.highlevel import AnyReader
 
-    n = int(round(FJM_T * 1000)) + 1  # N + 1 samples at 1 kHz
+    n = int(round(FJM_T * FJM_RATE)) + 1  # N + 1 samples
     loop = [
         "/joint_states",
         "/joint_states/ground_truth",
@@ -131,20 +146,23 @@ def test_counts_are_exact_in_both_readers(fjm_bag: Path) -> None:
 
 
 def test_log_times_are_sample_times(fjm_bag: Path) -> None:
+    dt_ns = 1_000_000_000 // FJM_RATE
     for topic in ("/joint_states", "/joint_states/estimate", "/controller/status", "/clock"):
         times = [m.timestamp_ns for m in read_messages(fjm_bag, [topic])]
-        assert times == [k * 1_000_000 for k in range(len(times))], topic
+        assert times == [k * dt_ns for k in range(len(times))], topic
     # commands are logged at the stamp of the estimate they answer: u_k at t_k
     times = [m.timestamp_ns for m in read_messages(fjm_bag, ["/effort_controller/commands"])]
-    assert times == [k * 1_000_000 for k in range(len(times))]
+    assert times == [k * dt_ns for k in range(len(times))]
 
 
-def test_embedded_parameters_equal_the_scenario(fjm_bag: Path, usv_bag: Path) -> None:
-    for bag, name, over in (
-        (fjm_bag, FJM, {"duration": FJM_T, "disturbance": "nominal"}),
-        (usv_bag, USV, {"duration": USV_T, "disturbance": "uniform", "seed": 7}),
+def test_embedded_parameters_equal_the_scenario(
+    fjm_bag: Path, usv_bag: Path, files: dict[str, Path]
+) -> None:
+    for bag, name, over, rate in (
+        (fjm_bag, FJM, {"duration": FJM_T, "disturbance": "nominal"}, FJM_RATE),
+        (usv_bag, USV, {"duration": USV_T, "disturbance": "uniform", "seed": 7}, USV_RATE),
     ):
-        sf = load_scenario(name)
+        sf = load_scenario(files[name])
         from ums_control.config import build_scenario
 
         expected = scenario_parameters(
@@ -159,7 +177,7 @@ def test_embedded_parameters_equal_the_scenario(fjm_bag: Path, usv_bag: Path) ->
         assert params == json.loads(json.dumps(expected))
         assert (
             run["mode"] == "lockstep"
-            and run["samples_expected"] == round(over["duration"] * 1000) + 1
+            and run["samples_expected"] == round(over["duration"] * rate) + 1
         )
         assert "sample time" in run["recorder"]["log_time"]
 
@@ -167,11 +185,11 @@ def test_embedded_parameters_equal_the_scenario(fjm_bag: Path, usv_bag: Path) ->
 # --------------------------------------------------------------------------- signals
 
 
-def test_fjm_bag_equals_offline_simulation(fjm_bag: Path) -> None:
+def test_fjm_bag_equals_offline_simulation(fjm_bag: Path, fjm_offline: Any) -> None:
     from ums_control.bag_signals import signals_from_bag
 
     res = signals_from_bag(fjm_bag)
-    off = _offline(FJM, FJM_T, disturbance="nominal")
+    off = fjm_offline
     assert res.model == "fjm"
     assert set(off.signals) <= set(res.signals)
     for k, v in off.signals.items():
@@ -179,45 +197,49 @@ def test_fjm_bag_equals_offline_simulation(fjm_bag: Path) -> None:
     for k in ("scenario", "dt", "duration", "disturbance", "seed", "observer", "controller"):
         assert res.meta[k] == off.meta[k], k
     assert res.meta["missing"] == {} and res.meta["command_status_mismatch"] == 0
+    assert res.meta["incomplete"] == []
     m_bag, m_off = metrics_json(res), metrics_json(off)
     assert m_bag.keys() == m_off.keys()
     for k in m_off:
-        assert _rel_close(m_bag[k], m_off[k]), (k, m_bag[k], m_off[k])
+        assert _same(m_bag[k], m_off[k]), (k, m_bag[k], m_off[k])
     # and the metrics are the ones of SPEC §4 (sanity: a real tracking run)
     assert m_bag["e3_rms"] is not None and m_bag["e3_rms"] < 1.0
 
 
-def test_usv_bag_equals_offline_simulation(usv_bag: Path) -> None:
+def test_usv_bag_equals_offline_simulation(usv_bag: Path, files: dict[str, Path]) -> None:
     from ums_control.bag_signals import signals_from_bag
 
     res = signals_from_bag(usv_bag)
-    off = _offline(USV, USV_T, disturbance="uniform", seed=7)
+    off = simulate(
+        load_scenario(files[USV]).scenario, duration=USV_T, disturbance="uniform", seed=7
+    )
     assert res.model == "usv"
     for k, v in off.signals.items():
-        # odom carries ψ as a quaternion: the heading round trip costs ~1e-16 rad
-        np.testing.assert_allclose(res.signals[k], v, rtol=1e-9, atol=1e-9, err_msg=k)
+        # odom's quaternion decodes to ψ bit for bit (interface.yaw_quaternion)
+        np.testing.assert_array_equal(res.signals[k], v, err_msg=k)
     assert res.meta["psi_d"] == off.meta["psi_d"]
     assert res.meta["controller"] == off.meta["controller"]
     psi_d = float(off.meta["psi_d"])
     m_bag = usv_metrics(res.signals, psi_d, window_start=1.0)
     m_off = usv_metrics(off.signals, psi_d, window_start=1.0)
     for k in m_off:
-        assert _rel_close(m_bag[k], m_off[k]), (k, m_bag[k], m_off[k])
+        assert _same(m_bag[k], m_off[k]), (k, m_bag[k], m_off[k])
 
 
-def test_fjm_metrics_helper_windowed_equal(fjm_bag: Path) -> None:
+def test_fjm_metrics_helper_windowed_equal(fjm_bag: Path, fjm_offline: Any) -> None:
     from ums_control.bag_signals import signals_from_bag
 
     res = signals_from_bag(fjm_bag)
-    off = _offline(FJM, FJM_T, disturbance="nominal")
     a = fjm_metrics(res.signals, 0.1, window_start=1.0)
-    b = fjm_metrics(off.signals, 0.1, window_start=1.0)
+    b = fjm_metrics(fjm_offline.signals, 0.1, window_start=1.0)
     for k in b:
-        assert _rel_close(a[k], b[k]), k
+        assert _same(a[k], b[k]), k
 
 
-def test_report_on_bag_equals_report_on_offline(fjm_bag: Path, tmp_path: Path) -> None:
-    off = _offline(FJM, FJM_T, disturbance="nominal")
+def test_report_on_bag_equals_report_on_offline(
+    fjm_bag: Path, fjm_offline: Any, tmp_path: Path
+) -> None:
+    off = fjm_offline
     npz = tmp_path / "offline.npz"
     off.save_npz(npz)
     r_bag = report([fjm_bag], tmp_path / "bag", labels=["run"])
@@ -226,13 +248,15 @@ def test_report_on_bag_equals_report_on_offline(fjm_bag: Path, tmp_path: Path) -
     mo = json.loads(r_off.metrics_json.read_text())["run"]
     assert mb.keys() == mo.keys()
     for k in mo:
-        assert _rel_close(mb[k], mo[k]), k
+        assert _same(mb[k], mo[k]), k
     assert [p.name for p in r_bag.figures] == [p.name for p in r_off.figures]
     assert r_bag.report_md.is_file()
 
 
-def test_truncated_run_is_nan_free_up_to_its_end(fjm_bag: Path, tmp_path: Path) -> None:
-    """A bag salvaged from a killed recorder still decodes (the last samples only)."""
+def test_truncated_run_is_nan_free_up_to_its_end(
+    fjm_bag: Path, fjm_offline: Any, tmp_path: Path
+) -> None:
+    """A bag salvaged from a killed recorder still decodes (the first samples only)."""
     from ums_control.bag_signals import signals_from_bag
     from ums_control.bagio import recover_mcap
 
@@ -246,11 +270,12 @@ def test_truncated_run_is_nan_free_up_to_its_end(fjm_bag: Path, tmp_path: Path) 
     assert n > 0
     res = signals_from_bag(dst)
     k = len(res["t"])
-    assert 0 < k < int(FJM_T * 1000) + 1
+    assert 0 < k < int(FJM_T * FJM_RATE) + 1
     for name in ("q_l", "q_l_hat", "u", "S"):
         assert np.isfinite(res[name]).all(), name
-    off = _offline(FJM, FJM_T, disturbance="nominal")
-    np.testing.assert_array_equal(res["q_l"], off["q_l"][:k])
+    np.testing.assert_array_equal(res["q_l"], fjm_offline["q_l"][:k])
+    assert any("salvaged by recover_mcap" in r for r in res.meta["incomplete"])
+    assert any(f"{k} of {int(FJM_T * FJM_RATE) + 1} planned" in r for r in res.meta["incomplete"])
 
 
 def test_command_stamper_pairs_commands_with_their_status_rows() -> None:

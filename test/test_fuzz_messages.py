@@ -10,7 +10,10 @@
   samples interleaved with hypothesis-generated junk is fed to the subscription
   callbacks of the observer, the controller (FJM and USV) and the plant. Every junk
   message is counted as rejected, nothing published is non-finite, and the output
-  and the state after the stream equal those of the same stream without junk.
+  and the state after the stream equal those of the same stream without junk. The
+  nodes run scenarios whose every section differs from their defaults
+  (``test/_scenarios.py``), and without junk their estimates and commands equal the
+  offline simulator's bit for bit.
 * A few explicit robustness cases (far-future stamps, huge but finite inputs)
   that a fuzzer finds quickly are spelled out as their own tests.
 
@@ -29,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from _scenarios import assert_every_section_changed, write_changed
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -399,14 +403,20 @@ def ros_context() -> Iterator[Context]:
         rclpy.try_shutdown(context=ctx)
 
 
-@pytest.fixture(scope="module")
-def fjm() -> ScenarioFile:
-    return load_scenario("fjm_pbsmo_pbhsmc")
+def _changed(tmp: pytest.TempPathFactory, name: str) -> ScenarioFile:
+    sf = load_scenario(write_changed(tmp.mktemp(name), name))
+    assert_every_section_changed(sf, name)
+    return sf
 
 
 @pytest.fixture(scope="module")
-def usv() -> ScenarioFile:
-    return load_scenario("usv_pbhsmc")
+def fjm(tmp_path_factory: pytest.TempPathFactory) -> ScenarioFile:
+    return _changed(tmp_path_factory, "fjm_changed")
+
+
+@pytest.fixture(scope="module")
+def usv(tmp_path_factory: pytest.TempPathFactory) -> ScenarioFile:
+    return _changed(tmp_path_factory, "usv_changed")
 
 
 def make_node(cls: type, ctx: Context, sf: ScenarioFile, section: str) -> Any:
@@ -507,9 +517,14 @@ def fjm_run(fjm: ScenarioFile) -> dict[str, Any]:
 
 
 @pytest.fixture(scope="module")
-def usv_run(usv: ScenarioFile) -> list[tuple[float, ...]]:
-    res = simulate(usv.scenario, duration=K * usv.scenario.run.dt)
-    s = res.signals
+def usv_offline(usv: ScenarioFile) -> Any:
+    """K samples of the offline USV closed loop."""
+    return simulate(usv.scenario, duration=K * usv.scenario.run.dt)
+
+
+@pytest.fixture(scope="module")
+def usv_run(usv_offline: Any) -> list[tuple[float, ...]]:
+    s = usv_offline.signals
     names = ("x", "y", "psi", "surge", "sway", "yaw_rate")
     return [tuple(float(s[n][k]) for n in names) for k in range(K)]
 
@@ -654,10 +669,9 @@ def test_observer_ignores_and_counts_junk(
     """Observer: junk rejected and counted, estimates identical to the run without junk."""
     ref_state, ref = observer_reference
     assert ref_state["rejected"] == 0 and ref_state["samples"] == K
-    # the node's estimates are the offline simulator's (SPEC §3, §7)
-    for m, xh in zip(ref.msgs["estimate"], fjm_run["xh"]):
-        got = (m[3][0], m[4][0], m[3][1], m[4][1])
-        assert np.allclose(got, xh, rtol=1e-12, atol=1e-15), (got, xh)
+    # the node's estimates are the offline simulator's, bit for bit (SPEC §3, §7)
+    got = [(m[3][0], m[4][0], m[3][1], m[4][1]) for m in ref.msgs["estimate"]]
+    assert got == fjm_run["xh"]
     state, rec = _run_observer(ros_context, fjm, fjm_run, junk, swaps)
     assert_all_finite(rec)
     assert rec.msgs["estimate"] == ref.msgs["estimate"]
@@ -709,8 +723,8 @@ def test_fjm_controller_ignores_and_counts_junk(
     """FJM controller: junk estimates rejected and counted, commands unchanged."""
     ref_state, ref = fjm_controller_reference
     assert ref_state["rejected"] == 0 and len(ref.msgs["cmd"]) == K
-    # the node's commands are the offline simulator's (SPEC §3)
-    assert np.allclose([c[0] for c in ref.msgs["cmd"]], fjm_run["u"], rtol=1e-12, atol=1e-15)
+    # the node's commands are the offline simulator's, bit for bit (SPEC §3)
+    assert [c[0] for c in ref.msgs["cmd"]] == fjm_run["u"]
     state, rec = _run_fjm_controller(ros_context, fjm, fjm_run, junk, swaps)
     assert_all_finite(rec)
     assert rec.msgs["cmd"] == ref.msgs["cmd"]
@@ -788,11 +802,15 @@ def usv_controller_reference(ros_context, usv, usv_run) -> tuple[Any, Recorder]:
 @NODE
 @given(junk=st.lists(st.tuples(st.integers(0, K - 1), odom_junk), min_size=1, max_size=12))
 def test_usv_controller_ignores_and_counts_junk(
-    ros_context, usv, usv_run, usv_controller_reference, junk
+    ros_context, usv, usv_run, usv_offline, usv_controller_reference, junk
 ) -> None:
     """USV controller: junk odometry rejected and counted, wrenches unchanged."""
     ref_state, ref = usv_controller_reference
     assert ref_state["rejected"] == 0 and len(ref.msgs["cmd"]) == K
+    # the node's wrenches (τu = force.x, τr = torque.z) are the offline simulator's
+    assert [(c[2], c[7]) for c in ref.msgs["cmd"]] == [
+        (float(usv_offline["tau_u"][k]), float(usv_offline["tau_r"][k])) for k in range(K)
+    ]
     state, rec = _run_usv_controller(ros_context, usv, usv_run, junk)
     assert_all_finite(rec)
     assert rec.msgs["cmd"] == ref.msgs["cmd"]

@@ -1,7 +1,11 @@
 """The ROS 2 nodes against the offline simulator and under abuse (SPEC §3, §7).
 
 * lock-step runs through the three node *processes* reproduce
-  ``simulate(load_scenario(...).scenario)`` on every state, estimate and effort;
+  ``simulate(load_scenario(...).scenario)`` bit for bit (max difference exactly 0)
+  on every state, estimate and effort, on shipped scenarios and on files whose every
+  section differs from the nodes' defaults (``test/_scenarios.py``: model
+  parameters, rate, initial state and estimate, disturbance, every gain), in the
+  root namespace and namespaced: a node that ignored a value of its file fails;
 * the same composed in one process on one executor;
 * bad messages (NaN, Inf, wrong lengths, unknown/missing/duplicated joint names,
   off-grid and stale stamps) are rejected, counted and leave the state untouched;
@@ -27,6 +31,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from _scenarios import assert_every_section_changed, write_changed
 
 rclpy = pytest.importorskip("rclpy")
 
@@ -54,7 +59,6 @@ pytestmark = pytest.mark.ros
 
 REPO = Path(__file__).resolve().parent.parent
 CONFIG = REPO / "config"
-TOL = 1e-9
 FJM_STATE = ("q_m", "dq_m", "q_l", "dq_l")
 FJM_EST = tuple(f"{n}_hat" for n in FJM_STATE)
 USV_STATE = ("x", "y", "psi", "surge", "sway", "yaw_rate")
@@ -117,8 +121,20 @@ def harness(ros_domain_id: int) -> Iterator[Harness]:
         h.close()
 
 
-def node_args(scenario: str, *extra_files: Path) -> list[str]:
-    args = ["--ros-args", "--params-file", str(CONFIG / f"{scenario}.yaml")]
+def scenario_file(scenario: str | Path) -> Path:
+    """A shipped scenario by name, or a file written by the test."""
+    return scenario if isinstance(scenario, Path) else CONFIG / f"{scenario}.yaml"
+
+
+def changed_scenario(tmp: Path, name: str) -> Path:
+    """``_scenarios.write_changed``, checked to differ from the defaults everywhere."""
+    path = write_changed(tmp, name)
+    assert_every_section_changed(load_scenario(path), name)
+    return path
+
+
+def node_args(scenario: str | Path, *extra_files: Path) -> list[str]:
+    args = ["--ros-args", "--params-file", str(scenario_file(scenario))]
     for f in extra_files:
         args += ["--params-file", str(f)]
     return args
@@ -130,13 +146,15 @@ def overrides_file(path: Path, sections: dict[str, dict[str, Any]]) -> Path:
     return path
 
 
-def namespaced_copy(path: Path, scenario: str, overrides: dict[str, dict[str, Any]]) -> Path:
+def namespaced_copy(
+    path: Path, scenario: str | Path, overrides: dict[str, dict[str, Any]]
+) -> Path:
     """The scenario file with node sections keyed ``/**/<node>`` (any namespace) + overrides.
 
     A key ``plant`` in a parameter file only matches the node ``/plant``; under
     ``-r __ns:=/a`` the node is ``/a/plant``, which ``/**/plant`` matches.
     """
-    raw = yaml.safe_load((CONFIG / f"{scenario}.yaml").read_text())
+    raw = yaml.safe_load(scenario_file(scenario).read_text())
     out: dict[str, Any] = {}
     for key, body in raw.items():
         name = key if key == "/**" else "/**/" + str(key).removeprefix("/**/").lstrip("/")
@@ -310,7 +328,7 @@ class SystemProcesses:
 
     def __init__(
         self,
-        scenario: str,
+        scenario: str | Path,
         env: dict[str, str],
         logdir: Path,
         files: Sequence[Path],
@@ -318,7 +336,7 @@ class SystemProcesses:
         executor: str | None = None,
         use_config: bool = True,
     ) -> None:
-        self.model = load_scenario(CONFIG / f"{scenario}.yaml").model
+        self.model = load_scenario(scenario_file(scenario)).model
         nodes = (
             ("observer", "controller", "plant") if self.model == "fjm" else ("controller", "plant")
         )
@@ -326,7 +344,7 @@ class SystemProcesses:
         self.logs: dict[str, Path] = {}
         args = ["--ros-args"]
         if use_config:
-            args += ["--params-file", str(CONFIG / f"{scenario}.yaml")]
+            args += ["--params-file", str(scenario_file(scenario))]
         for f in files:
             args += ["--params-file", str(f)]
         args += ["-p", "use_sim_time:=true"]
@@ -381,7 +399,7 @@ class SystemProcesses:
 
 def run_lockstep_processes(
     h: Harness,
-    systems: Sequence[tuple[str, str]],
+    systems: Sequence[tuple[str | Path, str]],
     duration: float,
     env: dict[str, str],
     tmp: Path,
@@ -394,14 +412,14 @@ def run_lockstep_processes(
     recs, groups = [], []
     try:
         for i, (scenario, ns) in enumerate(systems):
-            sf = load_scenario(CONFIG / f"{scenario}.yaml")
+            sf = load_scenario(scenario_file(scenario))
             meas = itf.TOPIC_JOINT_STATES if sf.model == "fjm" else itf.TOPIC_ODOM
             plant = {
                 "duration": duration,
                 "exit_on_done": True,
                 "wait_for": ["auto", f"{meas}:2"],
             }
-            tag = f"{i}_{scenario}"
+            tag = f"{i}_{sf.name}"
             if ns:
                 files = [namespaced_copy(tmp / f"{tag}.yaml", scenario, {"plant": plant})]
                 use_config = False
@@ -421,23 +439,27 @@ def run_lockstep_processes(
         assert all(g.alive() for g in groups), "\n".join(g.output() for g in groups)
         for r in recs:
             r.subscribe_measurement()
-        n = int(round(duration / recs[0].dt))
+        steps = [int(round(duration / r.dt)) for r in recs]  # the systems' rates differ
         h.spin_until(
             lambda: all(r.meas for r in recs) or not all(g.alive() for g in groups),
             60.0,
             "sample 0",
         )
         t0 = time.monotonic()
+
+        def done() -> bool:
+            return all(r.complete(n) for r, n in zip(recs, steps))
+
         try:
             h.spin_until(
-                lambda: all(r.complete(n) for r in recs) or not all(g.alive() for g in groups),
+                lambda: done() or not all(g.alive() for g in groups),
                 120.0,
                 "the lock-step run",
             )
         except AssertionError as exc:
             raise AssertionError(f"{exc}\n" + "\n".join(g.output() for g in groups)) from None
-        rate = (n + 1) / (time.monotonic() - t0)
-        assert all(r.complete(n) for r in recs), "\n".join(g.output() for g in groups)
+        rate = (min(steps) + 1) / (time.monotonic() - t0)
+        assert done(), "\n".join(g.output() for g in groups)
         for g in groups:
             assert g.procs["plant"].wait(timeout=20) == 0, g.output()
     finally:
@@ -451,18 +473,28 @@ def run_lockstep_processes(
 
 
 @pytest.mark.parametrize(
-    ("scenario", "duration"),
-    [("fjm_smo_hsmc", 5.0), ("fjm_pbsmo_pbhsmc", 5.0), ("usv_pbhsmc", 1.0)],
+    "scenario", ["fjm_pbsmo_pbhsmc", "usv_pbhsmc", "fjm_changed", "usv_changed"]
 )
 def test_lockstep_processes_equal_offline(
-    harness: Harness, ros_env: dict[str, str], tmp_path: Path, scenario: str, duration: float
+    harness: Harness, ros_env: dict[str, str], tmp_path: Path, scenario: str
 ) -> None:
-    """Three node processes in lock-step reproduce the offline simulator (SPEC §3)."""
-    (rec,), rate = run_lockstep_processes(harness, [(scenario, "")], duration, ros_env, tmp_path)
-    ref = simulate(load_scenario(CONFIG / f"{scenario}.yaml").scenario, duration=duration)
+    """Three node processes in lock-step reproduce the offline simulator bit for bit.
+
+    5 s (SPEC §3); ``*_changed``: every section of the file differs from the nodes'
+    defaults and from the shipped file (``test/_scenarios.py``), so each value must
+    reach the nodes; ``fjm_changed`` is the SPR variant with new model, rate, initial
+    state and estimate, disturbance, observer and controller gains (saturation σ, an
+    effort clamp that acts).
+    """
+    duration = 5.0
+    path = changed_scenario(tmp_path, scenario) if scenario.endswith("_changed") else None
+    (rec,), rate = run_lockstep_processes(
+        harness, [(path or scenario, "")], duration, ros_env, tmp_path
+    )
+    ref = simulate(load_scenario(path or scenario_file(scenario)).scenario, duration=duration)
     diffs = compare_with_offline(rec, ref)
     print(f"{scenario}: {rate:.0f} samples/s, max diff {diffs}")
-    assert max(diffs.values()) <= TOL, diffs
+    assert max(diffs.values()) == 0.0, diffs
 
 
 # --------------------------------------------------------------------------- (7) composed
@@ -472,7 +504,10 @@ def test_lockstep_processes_equal_offline(
 def test_composed_lockstep_equals_offline(
     ros_domain_id: int, tmp_path: Path, executor: str
 ) -> None:
-    """Plant, observer and controller in this process on one executor equal offline."""
+    """Plant, observer and controller in this process on one executor equal offline.
+
+    On ``fjm_changed`` (every section differs from the defaults), bit for bit.
+    """
     h = Harness(ros_domain_id, executor)
     try:
         duration = 1.0 if executor == "events" else 0.3
@@ -480,11 +515,12 @@ def test_composed_lockstep_equals_offline(
             tmp_path / "ov.yaml",
             {"plant": {"duration": duration, "wait_for": ["auto", "joint_states:2"]}},
         )
-        sf = load_scenario(CONFIG / "fjm_pbsmo_pbhsmc.yaml")
+        path = changed_scenario(tmp_path, "fjm_changed")
+        sf = load_scenario(path)
         rec = SystemRecording(h, "fjm", sf.scenario.run.dt)
         rec.subscribe_loop()
         rec.subscribe_measurement()
-        args = [*node_args("fjm_pbsmo_pbhsmc", ov), "-p", "use_sim_time:=true"]
+        args = [*node_args(path, ov), "-p", "use_sim_time:=true"]
         nodes = compose(context=h.ctx, cli_args=args)
         for n in nodes:
             h.add(n)
@@ -494,7 +530,7 @@ def test_composed_lockstep_equals_offline(
         h.spin_until(lambda: rec.complete(steps) and plant.done, 60.0, "the composed run")
         ref = simulate(sf.scenario, duration=duration)
         diffs = compare_with_offline(rec, ref)
-        assert max(diffs.values()) <= TOL, diffs
+        assert max(diffs.values()) == 0.0, diffs
         assert plant.health.rejected == 0
         assert [n.health.rejected for n in nodes] == [0, 0, 0]
     finally:
@@ -589,7 +625,7 @@ def test_observer_rejects_bad_messages(harness: Harness, tmp_path: Path) -> None
     assert obs_junk.health.rejected == n_junk
     assert est["junk"] == est["clean"]
     offline = np.stack([ref[c] for c in FJM_EST], axis=1)
-    assert _max_diff([est["junk"][k] for k in range(n + 1)], offline) <= TOL
+    assert _max_diff([est["junk"][k] for k in range(n + 1)], offline) == 0.0
     # The rejection count is on /diagnostics.
     diags: list[DiagnosticArray] = []
     h.node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 100)
@@ -686,7 +722,7 @@ def test_controller_rejects_bad_messages(harness: Harness, tmp_path: Path) -> No
     assert ctl_clean.health.rejected == 0
     assert ctl_junk.health.rejected == n_junk
     assert cmds["junk"] == cmds["clean"]
-    assert _max_diff(cmds["junk"], ref["u"]) <= TOL
+    assert _max_diff(cmds["junk"], ref["u"]) == 0.0
 
 
 # --------------------------------------------------------------------------- (3) watchdog
@@ -722,7 +758,7 @@ def test_watchdog_zero_effort_and_resume(harness: Harness) -> None:
         pub.publish(_estimate_msg(k, dt_ns, ref))
         h.spin_for(0.01)
     h.spin_until(lambda: len(got) >= 20, 5.0, "20 commands")
-    assert _max_diff([u for _, u in got[:20]], ref["u"][:20]) <= TOL
+    assert _max_diff([u for _, u in got[:20]], ref["u"][:20]) == 0.0
     assert all(u != 0.0 for _, u in got[:20])
     last_input = ctl.health.last_input
     assert last_input is not None
@@ -735,7 +771,7 @@ def test_watchdog_zero_effort_and_resume(harness: Harness) -> None:
     n_before = len(got)
     pub.publish(_estimate_msg(20, dt_ns, ref))
     h.spin_until(lambda: len(got) > n_before and got[-1][1] != 0.0, 5.0, "resumed command")
-    assert abs(got[-1][1] - ref["u"][20]) <= TOL
+    assert abs(got[-1][1] - ref["u"][20]) == 0.0
     assert not ctl.tripped
 
 
@@ -918,27 +954,37 @@ def test_param_set_accepted_and_rejected(ros_domain_id: int, executor: str) -> N
 def test_two_namespaced_systems_side_by_side(
     harness: Harness, ros_env: dict[str, str], tmp_path: Path
 ) -> None:
-    """/a and /b run different scenarios at once; each equals its own offline run."""
+    """/a, /b, /c run different scenarios at once; each equals its own offline run.
+
+    All three files differ from the defaults in every section (``/**/<node>`` keys),
+    at three sample rates (800, 500, 500 Hz): bit for bit, no cross-talk.
+    """
     h = harness
     stray: list[Any] = []
-    h.node.create_subscription(JointState, "/joint_states", stray.append, 10)
-    h.node.create_subscription(Float64MultiArray, "/effort_controller/commands", stray.append, 10)
+    for cls, topic in (
+        (JointState, "/joint_states"),
+        (Float64MultiArray, "/effort_controller/commands"),
+        (Odometry, "/odom"),
+    ):
+        h.node.create_subscription(cls, topic, stray.append, 10)
     duration = 1.0
-    (ra, rb), _ = run_lockstep_processes(
+    names = ("fjm_hsmc_changed", "fjm_changed", "usv_changed")
+    files = [changed_scenario(tmp_path, name) for name in names]
+    recs, _ = run_lockstep_processes(
         h,
-        [("fjm_smo_hsmc", "/a"), ("fjm_pbsmo_pbhsmc", "/b")],
+        list(zip(files, ("/a", "/b", "/c"))),
         duration,
         ros_env,
         tmp_path,
-        executors=["single", "events"],
+        executors=["single", "events", "events"],
     )
-    for rec, scenario in ((ra, "fjm_smo_hsmc"), (rb, "fjm_pbsmo_pbhsmc")):
-        ref = simulate(load_scenario(CONFIG / f"{scenario}.yaml").scenario, duration=duration)
+    for rec, path in zip(recs, files):
+        ref = simulate(load_scenario(path).scenario, duration=duration)
         diffs = compare_with_offline(rec, ref)
-        assert max(diffs.values()) <= TOL, (scenario, diffs)
+        assert max(diffs.values()) == 0.0, (path.name, diffs)
     assert stray == []
-    # The two runs differ (so the comparison above cannot pass by cross-talk).
-    assert _max_diff(ra.est[500], rb.est[500]) > 1e-6
+    # The two FJM runs differ (so the comparison above cannot pass by cross-talk).
+    assert _max_diff(recs[0].est[400], recs[1].est[250]) > 1e-6
 
 
 # --------------------------------------------------------------------------- process CLI
@@ -1098,7 +1144,7 @@ def test_lockstep_resend_when_the_controller_starts_late(harness: Harness, tmp_p
     steps = int(round(duration / sf.scenario.run.dt))
     h.spin_until(lambda: rec.complete(steps) and plant.done, 30.0, "the run")
     diffs = compare_with_offline(rec, simulate(sf.scenario, duration=duration))
-    assert max(diffs.values()) <= TOL, diffs
+    assert max(diffs.values()) == 0.0, diffs
     assert plant.health.extra["unexpected_commands"] == 0
     assert h.nodes[2].health.extra["watchdog_trips"] == 0
 

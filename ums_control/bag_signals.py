@@ -35,7 +35,8 @@ simulator builds it (scenario, dt, duration, disturbance, scale, seed, scheme,
 observer and controller gains — ``phi`` included —, ``psi_d`` for the USV), plus
 ``source``, ``bag``, ``mode``, ``samples``, ``missing``, ``crcs`` (the CRCs
 verified), ``incomplete`` and the recorder's ``run`` info. A lock-step bag therefore
-gives the same metrics as the offline run of its scenario (tested to 1e-9).
+gives the same signals and metrics as the offline run of its scenario, bit for bit
+(``test/test_bag_roundtrip.py``).
 """
 
 from __future__ import annotations
