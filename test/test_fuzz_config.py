@@ -8,12 +8,16 @@
   traceback (when rcl itself refuses the file before our code runs: non-zero
   exit, no traceback).
 * Hypothesis mutates the shipped scenarios (a random key of a random section gets a
-  random bad value): the file either still validates — and then is usable, i.e.
-  the run length and the sample period the nodes derive from it exist — or
-  ConfigError names that key; never another exception.
+  random bad value): the file either still validates — and then the value kept is
+  the one written, every value satisfies the schema's bounds (type, finiteness,
+  minimum, maximum, positivity, length, choices; :func:`schema_violation`, written
+  from :class:`~ums_control.config.ParamSpec`'s fields, not from the loader) and the
+  run length and sample period the nodes derive exist — or ConfigError names that
+  key; never another exception.
 * ``ros2 param set`` equivalents (``Node.set_parameters`` and the
   ``set_parameters`` service) with bad values are refused with a reason and leave
-  the gains unchanged.
+  the gains unchanged; a fuzzed value that is accepted satisfies the schema's (or
+  the ROS-only parameter's) bounds and is the value the controller then uses.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 from ums_control import interface as itf
-from ums_control.config import ConfigError, load_scenario
+from ums_control.config import ConfigError, ParamSpec, load_scenario, specs_for
 
 CONFIG = REPO / "config"
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -461,6 +465,73 @@ def mutation_dir() -> Iterator[Path]:
         yield Path(d)
 
 
+def _bounds_violation(spec: Any, x: float) -> str | None:
+    if not math.isfinite(x):
+        return f"{x!r} is not finite"
+    if getattr(spec, "positive", False) and x <= 0.0:
+        return f"{x!r} is not > 0"
+    if spec.minimum is not None and x < spec.minimum:
+        return f"{x!r} < minimum {spec.minimum!r}"
+    if spec.maximum is not None and x > spec.maximum:
+        return f"{x!r} > maximum {spec.maximum!r}"
+    return None
+
+
+def schema_violation(spec: ParamSpec, value: Any) -> str | None:
+    """Why an *accepted* ``value`` breaks ``spec``'s declared bounds, or None.
+
+    From the documented fields of :class:`ParamSpec` (kind, minimum/maximum
+    inclusive, positive strict, length, choices): an independent check of what the
+    loader let through, in the normalised form it returns (floats, lists of floats).
+    """
+    if spec.kind == "str":
+        if not isinstance(value, str):
+            return f"{value!r} is not a string"
+        if spec.choices is not None and value not in spec.choices:
+            return f"{value!r} is not one of {spec.choices}"
+        return None
+    if spec.kind == "bool":
+        return None if type(value) is bool else f"{value!r} is not a bool"
+    if spec.kind == "int":
+        if type(value) is not int:
+            return f"{value!r} is not an int"
+        return _bounds_violation(spec, value)
+    if spec.kind == "float":
+        if type(value) is not float:
+            return f"{value!r} is not a float"
+        return _bounds_violation(spec, value)
+    if not isinstance(value, list) or not all(type(x) is float for x in value):
+        return f"{value!r} is not a list of floats"
+    if spec.length is not None and len(value) != spec.length:
+        return f"{len(value)} values, expected {spec.length}"
+    for x in value:
+        why = _bounds_violation(spec, x)
+        if why is not None:
+            return why
+    return None
+
+
+def _normalised(spec: ParamSpec, value: Any) -> Any:
+    """``value`` as the loader returns an accepted one (floats for float kinds)."""
+    if spec.kind == "float":
+        return float(value)
+    if spec.kind == "float_array":
+        return [float(x) for x in value]
+    return value
+
+
+def _assert_within_schema(sf: Any, where: str) -> None:
+    """Every value of every node section satisfies its ParamSpec."""
+    bad = []
+    for section, values in sf.sections.items():
+        specs = specs_for(sf.model, section)
+        for key, value in values.items():
+            why = schema_violation(specs[key], value)
+            if why is not None:
+                bad.append(f"{section}.{key}: {why}")
+    assert not bad, f"{where}: accepted, but outside the schema: {bad}"
+
+
 def _assert_runnable(sf: Any, where: str) -> None:
     try:
         steps = sf.scenario.run.steps
@@ -495,7 +566,14 @@ def test_mutated_scenario_validates_or_names_the_key(mutation_dir: Path, model, 
         if not (key == "model" and value in ("fjm", "usv")):
             assert key_named(msg, key), f"{section}.{key} = {value!r}: {msg}"
         return
-    _assert_runnable(sf, f"{section}.{key} = {value!r}")
+    where = f"{section}.{key} = {value!r}"
+    _assert_within_schema(sf, where)
+    # the value kept is the one written (not a default put in its place)
+    targets = sorted(sf.sections) if section == "/**" else [section]
+    for target in targets:
+        spec = specs_for(sf.model, target)[key]
+        assert sf.sections[target][key] == _normalised(spec, value), (where, target)
+    _assert_runnable(sf, where)
 
 
 @HYP
@@ -743,11 +821,46 @@ def test_set_parameters_fuzz(ros, data) -> None:
             assert result.reason.strip()
             assert snapshot(node) == before
             return
-        # accepted: a valid value of the schema, applied to the controller
-        for v in node.config.values.values():
-            for x in v if isinstance(v, list) else [v]:
-                if isinstance(x, float):
-                    assert math.isfinite(x), node.config.values
-        assert node._scenario == node.config.scenario
+        assert_accepted_value_applies(node, name, value)
     finally:
         node.destroy_node()
+
+
+_GAIN_FIELD = {"type": "kind", "lambda": "lam"}
+"""Controller parameter → FJMControllerGains field, where the names differ."""
+
+
+def assert_accepted_value_applies(node: Any, name: str, value: Any) -> None:
+    """An accepted ``set_parameters`` value: within its bounds, and in use.
+
+    Schema parameters satisfy :func:`schema_violation` and reach what the controller
+    computes with (its gains, model parameters or watchdog timeout); ROS-only ones
+    their :class:`~ums_control.ros.params.RosParam` minimum/maximum/choices.
+    """
+    from ums_control.ros.params import COMMON_ROS, CONTROLLER_ROS
+
+    schema = specs_for("fjm", "controller")
+    ros_only = {p.name: p for p in (*COMMON_ROS, *CONTROLLER_ROS)}
+    where = f"{name} = {value!r} accepted"
+    if name in schema:
+        spec = schema[name]
+        why = schema_violation(spec, node.config.values[name])
+        assert why is None, f"{where}, outside the schema: {why}"
+        want = _normalised(spec, value)
+        assert node.config.values[name] == want, where
+        scn = node._scenario
+        if name == "watchdog_timeout":
+            used = node._watchdog_timeout
+        elif hasattr(scn.params, name):
+            used = getattr(scn.params, name)
+        else:
+            used = getattr(scn.controller, _GAIN_FIELD.get(name, name))
+        assert (list(used) if isinstance(used, tuple) else used) == want, (where, used)
+    elif name in ros_only:
+        p = ros_only[name]
+        got = node.config.ros[name]
+        assert got == value, (where, got)
+        if isinstance(got, (int, float)) and not isinstance(got, bool):
+            assert _bounds_violation(p, float(got)) is None, (where, p)
+        if p.choices is not None:
+            assert got in p.choices, (where, p.choices)

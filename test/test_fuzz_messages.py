@@ -912,9 +912,9 @@ class _RunawayError(Exception):
 def test_observer_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> None:
     """A measurement stamped ~68 years ahead is junk: rejected, and the loop goes on.
 
-    Today the observer takes it as a gap of ~2e12 samples and runs that many Euler
-    steps inside the callback (the node hangs), and every later valid sample would be
-    rejected as "older".
+    Guards against taking it as a gap of ~2e12 samples to integrate inside the
+    callback (the node would hang) after which every valid sample would be "older";
+    ``advance`` is wrapped so such a runaway fails the test instead of hanging it.
     """
     from ums_control.ros.observer_node import ObserverNode
 
@@ -958,8 +958,9 @@ def test_observer_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> None:
 def test_controller_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> None:
     """An estimate stamped ~68 years ahead must not take over the controller.
 
-    Today it is accepted (a command computed at t = 2.1e9 s is published) and every
-    later valid estimate is rejected as "older": the loop is dead.
+    Accepting it would publish a command computed at t = 2.1e9 s and reject every
+    later valid estimate as "older" (a dead loop): it is rejected, the commands equal
+    those of the stream without it.
     """
     from ums_control.ros.controller_node import ControllerNode
 
@@ -983,6 +984,35 @@ def test_controller_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> Non
         node.destroy_node()
 
 
+def _observe(ctx, sf, run, replace: dict[int, Any]) -> tuple[Any, list[Any], Any]:
+    """Feed the K samples of ``run``, sample k replaced by ``replace[k]`` (None: dropped).
+
+    Returns (node health, published estimates, the observer's final estimate).
+    """
+    from ums_control.ros.observer_node import ObserverNode
+
+    node = make_node(ObserverNode, ctx, sf, "observer")
+    rec = Recorder()
+    rec.wrap("estimate", node._pub, _js_tuple)
+    try:
+        for k in range(K):
+            if k in replace and replace[k] is None:
+                continue
+            y, u = replace.get(k) or (run["y"][k], run["u_prev"][k])
+            msg = measurement_msg(k, node.dt_ns, y, u, False)
+            try:
+                node._on_sample(msg)
+            except Exception as exc:  # noqa: BLE001
+                pytest.fail(
+                    f"ObserverNode._on_sample raised {type(exc).__name__}: {exc} at sample {k}"
+                    f" after the measurement {replace}"
+                )
+        health = (node.health.rejected, node.health.last_reason)
+        return health, rec.msgs.get("estimate", []), node.observer.estimate
+    finally:
+        node.destroy_node()
+
+
 @pytest.mark.parametrize("field", ["position", "effort", "both"])
 @pytest.mark.parametrize("value", [1e308, -1e308])
 def test_observer_survives_huge_finite_measurements(
@@ -990,45 +1020,38 @@ def test_observer_survives_huge_finite_measurements(
 ) -> None:
     """A huge but finite measurement must not crash the observer nor yield NaN estimates.
 
-    Either it is rejected (counted) or the node keeps publishing finite estimates.
-    Today a finite effort of ±1e308 is accepted, the Euler step overflows
-    (u/J = ±2e308 = ±inf), the estimate becomes NaN/Inf and is published, and the
-    next sample raises ``ValueError: math domain error`` (``math.sin(inf)`` in
-    ``core.fjm.f2``) out of the subscription callback, which kills a spinning node.
+    If it is rejected (counted), the observer's state is untouched by it: every
+    estimate published afterwards and the final state equal those of the same
+    stream with that sample simply missing. If it is accepted, every estimate
+    published is finite (a ±1e308 effort overflows the Euler step to ±inf; then
+    ``math.sin(inf)`` in ``core.fjm.f2`` raised out of the callback, killing a
+    spinning node).
     """
-    from ums_control.ros.observer_node import ObserverNode
-
-    node = make_node(ObserverNode, ros_context, fjm, "observer")
-    rec = Recorder()
-    rec.wrap("estimate", node._pub, _js_tuple)
-    try:
-        for k in range(K):
-            y, u = fjm_run["y"][k], fjm_run["u_prev"][k]
-            if k == 5:
-                if field in ("position", "both"):
-                    y = (value, value)
-                if field in ("effort", "both"):
-                    u = value
-            msg = measurement_msg(k, node.dt_ns, y, u, False)
-            try:
-                node._on_sample(msg)
-            except Exception as exc:  # noqa: BLE001
-                pytest.fail(
-                    f"ObserverNode._on_sample raised {type(exc).__name__}: {exc} at sample {k} "
-                    f"after a finite {field} of {value:g} at sample 5"
-                )
-        assert_all_finite(rec)
-    finally:
-        node.destroy_node()
+    k5 = 5
+    y, u = fjm_run["y"][k5], fjm_run["u_prev"][k5]
+    if field in ("position", "both"):
+        y = (value, value)
+    if field in ("effort", "both"):
+        u = value
+    (rejected, reason), published, final = _observe(ros_context, fjm, fjm_run, {k5: (y, u)})
+    for m in published:
+        assert all(math.isfinite(x) for x in (*m[3], *m[4])), f"non-finite estimate {m}"
+    if rejected:
+        assert rejected == 1, reason
+        _, without, final_without = _observe(ros_context, fjm, fjm_run, {k5: None})
+        assert published == without, f"rejected ({reason}), but the estimates changed"
+        assert final == final_without, f"rejected ({reason}), but the state changed"
+    else:
+        assert len(published) == K
 
 
 @pytest.mark.parametrize("model", ["fjm", "usv"])
 def test_plant_survives_huge_finite_commands(ros_context, fjm, usv, model) -> None:
     """A huge but finite command (1e308) must not crash the plant nor publish NaN/Inf.
 
-    Today it is accepted, the RK4 state overflows to NaN/Inf, a non-finite
-    measurement is published and the next command raises ``ValueError: math domain
-    error`` out of the subscription callback.
+    Applied, it would overflow the RK4 state to NaN/Inf, publish a non-finite
+    measurement and make the next command raise ``ValueError: math domain error``
+    out of the subscription callback.
     """
     from ums_control.ros.plant_node import PlantNode
 
