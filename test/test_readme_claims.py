@@ -1,0 +1,150 @@
+"""What the README says about the offline command line is what the commands do.
+
+Each test reads the README's own words (the key lists, the scenario list, the
+generated reproduction section) and checks them against the command's output, so
+README and code cannot drift apart silently:
+
+* ``simulate --json`` writes exactly the keys the README lists, ``--out`` an .npz
+  with the signal names it names (and the simulator's full set);
+* ``check-gains --json -`` prints only the JSON of :func:`check_gains`, whose Lemma 3
+  verdicts are the README's (the paper's gains violate it, the SPR variant not);
+* ``scenarios`` lists every scenario file, the ones the README names, none invalid;
+* ``reproduce``'s generated section equals the README's, character for character
+  (``ums-control reproduce --readme`` would leave the file unchanged). Whoever changes
+  gains or metrics regenerates it with ``ums-control reproduce --readme README.md``.
+
+The Monte Carlo module has no command of its own and is being rewritten (onto
+Dask); its benchmark figure comes from ``ums-control benchmark``, not tested here.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from ums_control import cli
+from ums_control.config import available_scenarios, load_scenario
+from ums_control.core.analysis import check_gains
+from ums_control.core.simulate import (
+    FJM_ESTIMATE_NAMES,
+    FJM_REFERENCE_NAMES,
+    FJM_STATE_NAMES,
+    USV_STATE_NAMES,
+    SimResult,
+)
+from ums_control.report import META_KEYS, jsonable
+
+REPO = Path(__file__).resolve().parent.parent
+README = (REPO / "README.md").read_text(encoding="utf-8")
+
+
+def _paragraph(start: str) -> str:
+    """The README paragraph that begins with ``start`` (up to the next blank line)."""
+    i = README.index(start)
+    end = README.find("\n\n", i)
+    return README[i : end if end >= 0 else len(README)]
+
+
+def _ticked(text: str) -> list[str]:
+    return re.findall(r"`([^`]+)`", text)
+
+
+def _json_keys_in_readme() -> dict[str, list[str]]:
+    """The keys of ``simulate --json`` as the README lists them, per model."""
+    text = " ".join(_paragraph("`simulate` follows SPEC §3").split())
+    fjm = text[text.index("(FJM:") : text.index("; USV:")]
+    usv = text[text.index("; USV:") : text.index("; plus ")]
+    plus = text[text.index("; plus ") : text.index(")", text.index("; plus "))]
+    meta = [w.strip() for w in plus.removeprefix("; plus ").replace(" and ", ", ").split(",")]
+    return {"fjm": _ticked(fjm) + meta, "usv": _ticked(usv) + meta}
+
+
+def _simulate(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
+    assert cli.main(["simulate", *args, "-q", "--json", "-"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize(
+    ("scenario", "model"), [("fjm_pbsmo_pbhsmc", "fjm"), ("usv_pbhsmc", "usv")]
+)
+def test_simulate_json_has_the_readme_keys(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, scenario: str, model: str
+) -> None:
+    listed = _json_keys_in_readme()[model]
+    assert set(META_KEYS) <= set(listed), listed  # the README's "plus ..." list
+    out = tmp_path / "run.npz"
+    data = _simulate(capsys, scenario, "--duration", "0.2", "--out", str(out))
+    assert list(data) == listed
+    assert data["scenario"] == scenario and data["duration"] == 0.2 and data["dt"] == 0.001
+    run = SimResult.load_npz(out)
+    assert run.model == model and len(run["t"]) == 201
+    names = (
+        [*FJM_STATE_NAMES, *FJM_ESTIMATE_NAMES, *FJM_REFERENCE_NAMES, "u", "u_raw", "S"]
+        if model == "fjm"
+        else [*USV_STATE_NAMES, "tau_u", "tau_r", "x_d", "y_d"]
+    )
+    assert set(names) <= set(run.signals), sorted(run.signals)
+    if model == "fjm":  # the names the README gives as examples
+        example = _paragraph("`simulate` follows SPEC §3")
+        named = _ticked(example[example.index("self-describing names") :])
+        assert {"q_l", "q_l_hat", "u", "S"} <= set(named) <= set(run.signals), named
+
+
+def test_check_gains_json_is_the_analysis(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--json -`` prints the JSON of check_gains and nothing else; Lemma 3 verdicts."""
+    reports = {}
+    for name in ("fjm_pbsmo_pbhsmc", "fjm_pbsmo_pbhsmc_spr", "usv_pbhsmc"):
+        assert cli.main(["check-gains", name, "--json", "-"]) == 0
+        reports[name] = json.loads(capsys.readouterr().out)  # only JSON on stdout
+        assert reports[name] == jsonable(check_gains(load_scenario(name).scenario)), name
+        assert reports[name]["scenario"] == name
+    # README, deviation 6: the paper's observer gains violate Lemma 3, the SPR file not
+    paper = reports["fjm_pbsmo_pbhsmc"]["spr"]
+    assert paper["satisfied"] is False and paper["channels"] == [False, False]
+    assert "0.88" in paper["conditions"][0] and "0.28" in paper["conditions"][1]
+    assert reports["fjm_pbsmo_pbhsmc_spr"]["spr"]["satisfied"] is True
+    # without --json the same analysis is printed as text
+    assert cli.main(["check-gains", "fjm_pbsmo_pbhsmc"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("scenario fjm_pbsmo_pbhsmc (") and "Lemma 3" in text
+
+
+def test_scenarios_lists_every_file_the_readme_names(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["scenarios"]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()]
+    listed = {row[0]: row for row in rows}
+    assert sorted(listed) == available_scenarios()
+    assert {p.stem for p in (REPO / "config").glob("*.yaml")} <= set(listed)
+    for name, row in listed.items():
+        assert row[1] in ("fjm", "usv") and "INVALID" not in row, row
+        assert row[1] == load_scenario(name).model
+    paragraph = _paragraph("Scenario files (`config/`")
+    named = {t for t in _ticked(paragraph) if re.fullmatch(r"(fjm|usv)_\w+", t)}
+    assert named == set(listed), (sorted(named), sorted(listed))
+
+
+def test_reproduce_leaves_the_readme_unchanged(tmp_path: Path) -> None:
+    """The README's reproduction tables are what ``reproduce`` measures today.
+
+    A change of gains, scenarios or metrics that is not followed by
+    ``ums-control reproduce --readme README.md`` fails here.
+    """
+    from ums_control.reproduce import BEGIN, END, reproduction_markdown, update_readme
+
+    copy = tmp_path / "README.md"
+    copy.write_text(README, encoding="utf-8")
+    update_readme(copy, reproduction_markdown())
+    new = copy.read_text(encoding="utf-8")
+    if new != README:
+        start = README.index(BEGIN.split(" (")[0])
+        old_lines = README[start : README.index(END)].splitlines()
+        new_lines = new[start : new.index(END)].splitlines()
+        diff = [f"- {a}\n+ {b}" for a, b in zip(old_lines, new_lines) if a != b]
+        pytest.fail(
+            "README.md's reproduction section differs from `ums-control reproduce` "
+            "(run `ums-control reproduce --readme README.md`); first changes:\n"
+            + "\n".join(diff[:5] or ["(lines added or removed)"])
+        )
