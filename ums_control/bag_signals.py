@@ -85,9 +85,13 @@ class BagSignalsError(ValueError):
 # --------------------------------------------------------------------------- fast CDR
 
 # The nodes' messages are decoded with a small CDR (XCDR1) reader into light objects
-# with the message's field names (the interface decoders are duck-typed), about ten
-# times faster than a generic deserializer on the ~10^5 messages of a 30 s bag. Any
-# message it does not understand is decoded by rosbags instead.
+# with the message's field names (the interface decoders are duck-typed). Any message
+# it does not understand (bad encapsulation, out-of-bounds lengths, a string without
+# its NUL) is decoded by rosbags instead; the bytes themselves are CRC-checked by
+# bagio.check_bag before. Measured on this 2-core machine under load (30 000-sample
+# FJM bag of test_bad_bags.write_fjm_bag, min of 3): ~25 us per message, 0.7-1.6x
+# rosbags' deserializer, and signals_from_bag 8.2 s against 8.7 s with rosbags alone;
+# an earlier "ten times faster" did not reproduce.
 
 
 class _Obj:
