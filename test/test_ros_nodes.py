@@ -415,17 +415,24 @@ def run_lockstep_processes(
         for i, (scenario, ns) in enumerate(systems):
             sf = load_scenario(scenario_file(scenario))
             meas = itf.TOPIC_JOINT_STATES if sf.model == "fjm" else itf.TOPIC_ODOM
+            # History for the whole run: this test's recorder may fall far behind the loop
+            # on a loaded machine (a lock-step plant waits for the controller, not for it).
+            depth = {"qos_depth": int(round(duration / sf.scenario.run.dt)) + 100}
             plant = {
                 "duration": duration,
                 "exit_on_done": True,
                 "wait_for": ["auto", f"{meas}:2"],
+                **depth,
             }
+            sections = {"plant": plant, "controller": dict(depth)}  # copies: no YAML aliases
+            if sf.model == "fjm":
+                sections["observer"] = dict(depth)
             tag = f"{i}_{sf.name}"
             if ns:
-                files = [namespaced_copy(tmp / f"{tag}.yaml", scenario, {"plant": plant})]
+                files = [namespaced_copy(tmp / f"{tag}.yaml", scenario, sections)]
                 use_config = False
             else:
-                files = [overrides_file(tmp / f"{tag}.yaml", {"plant": plant})]
+                files = [overrides_file(tmp / f"{tag}.yaml", sections)]
                 use_config = True
             rec = SystemRecording(h, sf.model, sf.scenario.run.dt, ns)
             rec.subscribe_loop()
