@@ -37,7 +37,7 @@ setup(
         "numpy>=1.24",
         "pyyaml>=6",
         "rosbags>=0.10",
-        "mcap>=1.1",
+        "mcap>=1.6",  # Writer.flush(), enable_data_crcs
         "mcap-ros2-support>=0.5",
         "matplotlib>=3.7",
         "tqdm>=4.60",

@@ -392,7 +392,7 @@ def test_metadata_record(ref_bag: WrittenBag) -> None:
 
 
 def test_summary_crc_and_footer(ref_bag: WrittenBag) -> None:
-    """The rewritten summary carries a correct CRC (computed here independently)."""
+    """The summary carries a correct CRC (computed here independently)."""
     data = mcap_file(ref_bag.path).read_bytes()
     assert data[:8] == data[-8:] == b"\x89MCAP0\r\n"
     footer = data[-8 - 29 : -8]
@@ -451,26 +451,6 @@ def test_parameters_fall_back_to_custom_data(tmp_path: Path) -> None:
     with pytest.raises(BagError, match="no ums_control parameters") as err:
         read_parameters(bare)
     assert str(bare) in str(err.value)
-
-
-def test_full_rewrite_fallback(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Without the fast re-index, close() rewrites the file record by record; same result."""
-    monkeypatch.setattr(bagio, "_reindex_with_record", lambda *args: False)
-    bag = write_reference_bag(tmp_path / "rewritten")
-    assert read_parameters(bag.path) == PARAMS
-    assert topic_counts(bag.path) == bag.counts()
-    want = by_key(bag.messages)
-    got = list(read_messages(bag.path))
-    assert len(got) == len(want)
-    for msg in got:
-        assert msg.rawdata == want[(msg.topic, msg.timestamp_ns)].raw
-    with mcap_file(bag.path).open("rb") as fh:
-        names = [m.name for m in make_reader(fh).iter_metadata()]
-    assert sorted(names) == ["rosbag2", "ums_control"]
-    with mcap_file(bag.path).open("rb") as fh:
-        records = list(StreamReader(fh, validate_crcs=True).records)
-    assert isinstance(records[1], Metadata) and records[1].name == "ums_control"
-    assert not list(bag.path.glob("*.tmp"))
 
 
 def test_empty_bag(tmp_path: Path) -> None:
@@ -646,7 +626,7 @@ def _chunks(data: bytes) -> list[tuple[int, int, bytes]]:
 
 
 def test_writer_stores_every_crc(ref_bag: WrittenBag) -> None:
-    """Chunk, data-section and summary CRCs are written (rosbags leaves them 0) and right.
+    """Chunk, data-section and summary CRCs are written (the mcap writer) and right.
 
     Computed here independently with zlib over the byte ranges of the MCAP spec.
     """

@@ -12,27 +12,24 @@ The run's full parameter set travels inside the bag, twice:
   the record sits right after the MCAP header, so even a truncated file keeps it;
 * in ``metadata.yaml`` ``custom_data`` (rosbag2 v9) under ``ums_control.*`` keys.
 
-rosbags' MCAP writer can only write its own ``rosbag2`` metadata record, so
-:class:`BagWriter` writes the bag through :class:`rosbags.rosbag2.Writer`, puts the
-``ums_control`` record into the data section right after the MCAP header itself
-(through rosbags' storage file object), and on :meth:`BagWriter.close` replaces the
-summary rosbags wrote by one that also indexes that record (metadata index,
-statistics): the data section is untouched, only the few-kB summary is rewritten, so
-closing stays fast for large bags. Should that not be possible (a rosbags version
-without the file object), the finished file is instead rewritten record by record
-with the ``mcap`` writer. Either way schemas, channels, messages (byte for byte), the
-``rosbag2`` record and ``metadata.yaml`` are kept.
+:class:`BagWriter` writes the MCAP file with the ``mcap`` library's own
+:class:`mcap.writer.Writer`: raw CDR bytes in, one ``ros2msg`` schema per message
+type (the definition rosbags' Jazzy typestore generates, dependencies included),
+uncompressed 1 MiB chunks with their message indexes, and on close the summary
+(schemas, channels, statistics, chunk and metadata indexes), each with its CRC
+(chunks, data section, summary). Besides our record it writes the ``rosbag2``
+metadata record (``serialized_metadata``) as rosbag2's MCAP plugin does, and
+``metadata.yaml`` (rosbag2 format version 9) itself.
 
-Integrity: rosbags stores every MCAP CRC as 0 ("not computed"), so closing also fills
-in the CRC of each chunk and of the data section (one read of the file); the summary
-CRC comes with the new summary. Every reader here first calls :func:`check_bag`: it
-verifies each CRC the file carries (mcap's stream reader, ``validate_crcs=True``, plus
-the summary CRC, which that reader skips) and that ``metadata.yaml``, the MCAP summary
-statistics and the message indexes state the same message count per topic;
-:func:`read_messages` then checks what it read against those counts. A damaged bag
-thus raises a one-line :class:`BagError` instead of loading with wrong numbers; a
-bag salvaged by :func:`recover_mcap` loads, marked ``incomplete``
-(:attr:`BagCheck.incomplete`).
+Integrity: every reader here first calls :func:`check_bag`: it verifies each CRC the
+file carries (mcap's stream reader, ``validate_crcs=True``, plus the summary CRC,
+which that reader skips) and that ``metadata.yaml``, the MCAP summary statistics and
+the message indexes state the same message count per topic; :func:`read_messages`
+then checks what it read against those counts. A damaged bag thus raises a one-line
+:class:`BagError` instead of loading with wrong numbers. A recorder killed before
+:meth:`BagWriter.close` leaves flushed chunks without summary and no
+``metadata.yaml``; :func:`recover_mcap` salvages them into a bag that loads, marked
+``incomplete`` (:attr:`BagCheck.incomplete`).
 
 This module never imports rclpy: raw CDR bytes from ``raw=True`` subscriptions are
 written as they are, and everything is read back with rosbags and mcap only.
@@ -41,12 +38,10 @@ written as they are, and everything is read back with rosbags and mcap only.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import functools
 import hashlib
 import operator
 import os
-import struct
 import threading
 import zlib
 from collections.abc import Iterator, Mapping, Sequence
@@ -55,38 +50,29 @@ from pathlib import Path, PurePath
 from typing import IO, TYPE_CHECKING, Any, Final
 
 import yaml
-from mcap.data_stream import RecordBuilder
-from mcap.opcode import Opcode
-from mcap.reader import make_reader
 from mcap.records import (
-    Attachment,
     Channel,
     Chunk,
     DataEnd,
     Footer,
-    Header,
     Message,
     MessageIndex,
     Metadata,
-    MetadataIndex,
     Schema,
     Statistics,
-    SummaryOffset,
 )
 from mcap.stream_reader import CRCValidationError, StreamReader, get_chunk_data_stream
-from mcap.summary import Summary
+from mcap.writer import LIBRARY_IDENTIFIER as MCAP_LIBRARY
 from mcap.writer import CompressionType
-from mcap.writer import Writer as McapFileWriter
+from mcap.writer import Writer as McapWriter
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import Qos
-from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.rosbag2.metadata import parse_qos
+from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 if TYPE_CHECKING:
     from types import TracebackType
 
-    from rosbags.interfaces import Connection
     from rosbags.typesys.store import Typestore
 
 __all__ = [
@@ -110,10 +96,13 @@ PARAMETERS_KEY: Final = "parameters_yaml"
 CUSTOM_DATA_PREFIX: Final = "ums_control."
 """Prefix of the same keys in ``metadata.yaml`` ``custom_data``."""
 FORMAT_VERSION: Final = "1"
+ROSBAG2_VERSION: Final = 9
+"""rosbag2 ``metadata.yaml`` format version written (Jazzy)."""
 
 _MCAP_MAGIC: Final = b"\x89MCAP0\r\n"
 _CHUNK_SIZE: Final = 1024 * 1024
 _MAX_TIMESTAMP: Final = 2**63 - 1
+_IDL_MARK: Final = "=" * 80 + "\nIDL: "
 
 
 class BagError(Exception):
@@ -240,13 +229,6 @@ def _parameters_from_record(record: Mapping[str, str], where: str) -> dict[str, 
     return params
 
 
-def _encode_record(record: Metadata) -> bytes:
-    """Serialize one MCAP record with the mcap library."""
-    builder = RecordBuilder()
-    record.write(builder)
-    return bytes(builder.end())  # type: ignore[no-untyped-call]
-
-
 # --------------------------------------------------------------------------- writing
 
 
@@ -265,6 +247,22 @@ def _parse_qos(qos_profiles: str | Sequence[Qos], topic: str) -> list[Qos]:
     except Exception as err:  # noqa: BLE001 - any malformed profile is one error for the caller
         msg = f"topic {topic!r}: invalid offered QoS profiles ({_oneline(err)})"
         raise BagError(msg) from None
+
+
+def _dump(data: Any) -> str:
+    """Block-style YAML, as rosbag2 writes ``metadata.yaml``."""
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True, default_flow_style=False)
+
+
+@dataclass
+class _Topic:
+    """One rosbag2 connection (MCAP channel) of a :class:`BagWriter`."""
+
+    topic: str
+    msgtype: str
+    qos: list[Qos]
+    digest: str
+    count: int = 0
 
 
 class BagWriter:
@@ -290,10 +288,10 @@ class BagWriter:
     -----
     Use as a context manager or call :meth:`open` / :meth:`close`. The bag is finalized
     (MCAP summary, ``metadata.yaml``) by :meth:`close`, also when the ``with`` body raises,
-    so data recorded before an error is kept. Messages are buffered by rosbags in
-    in-memory chunks of about 1 MiB; call :meth:`flush` periodically when a crash must
-    not lose more than the last flush interval (see :func:`recover_mcap`). All methods
-    are thread-safe.
+    so data recorded before an error is kept. Messages are buffered by the mcap writer
+    in an in-memory chunk of about 1 MiB; call :meth:`flush` periodically when a crash
+    must not lose more than the last flush interval (see :func:`recover_mcap`). All
+    methods are thread-safe.
 
     Examples
     --------
@@ -314,11 +312,13 @@ class BagWriter:
         self._path = Path(path)
         self._record = _metadata_record(parameters or {}, description, extra_metadata or {})
         self._typestore = typestore if typestore is not None else _jazzy_typestore()
-        self._writer: Writer | None = None
-        self._mcap_path: Path | None = None
-        self._early: tuple[int, bytes] | None = None  # offset and bytes of the early record
-        self._connections: dict[int, Connection] = {}
+        self._file: IO[bytes] | None = None
+        self._writer: McapWriter | None = None
+        self._schemas: dict[str, int] = {}
+        self._topics: dict[int, _Topic] = {}
         self._count = 0
+        self._start = _MAX_TIMESTAMP
+        self._end = 0
         self._state = "new"
         self._lock = threading.RLock()
 
@@ -339,10 +339,17 @@ class BagWriter:
         """Whether the bag accepts topics and messages."""
         return self._state == "open"
 
+    @property
+    def _mcap_name(self) -> str:
+        return f"{self._path.name}.mcap"
+
     # -- lifecycle -------------------------------------------------------------------
 
     def open(self) -> None:
         """Create the bag directory and start the MCAP file.
+
+        The MCAP header and the ``ums_control`` metadata record are written to the file
+        at once, so even a file torn by a crash carries the parameters.
 
         Raises
         ------
@@ -356,33 +363,32 @@ class BagWriter:
             if self._path.exists():
                 msg = f"{self._path}: already exists, not overwriting"
                 raise BagError(msg)
-            writer = Writer(
-                self._path, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP
-            )
-            for key, value in self._record.items():
-                writer.set_custom_data(CUSTOM_DATA_PREFIX + key, value)
             try:
-                writer.open()
+                self._path.mkdir(mode=0o755, parents=True)
+                self._file = (self._path / self._mcap_name).open("xb")
+                writer = McapWriter(
+                    self._file,
+                    chunk_size=_CHUNK_SIZE,
+                    compression=CompressionType.NONE,
+                    enable_crcs=True,
+                    enable_data_crcs=True,
+                )
+                writer.start(profile="ros2", library=f"ums_control.bagio; {MCAP_LIBRARY}")
+                writer.add_metadata(METADATA_NAME, dict(self._record))
+                self._file.flush()
             except Exception as err:  # noqa: BLE001
                 msg = f"{self._path}: cannot create bag ({_oneline(err)})"
                 raise BagError(msg) from None
-            storage = writer.storage
-            self._mcap_path = getattr(storage, "path", None)
-            # Early copy of the parameters right after the MCAP header, so that a file
-            # torn by a crash still carries them (rosbags exposes its file object as
-            # ``storage.bio``; if a future version does not, close() still embeds them).
-            bio = getattr(storage, "bio", None)
-            if bio is not None and callable(getattr(bio, "write", None)):
-                encoded = _encode_record(Metadata(name=METADATA_NAME, metadata=self._record))
-                self._early = (bio.tell(), encoded)
-                bio.write(encoded)
             self._writer = writer
             self._state = "open"
 
     def close(self) -> None:
-        """Finalize the bag: MCAP summary and footer, ``metadata.yaml``, parameter record.
+        """Finalize the bag: MCAP summary and footer, ``metadata.yaml``.
 
-        Idempotent; a writer that was never opened just becomes closed.
+        The mcap writer writes the summary (schemas, channels, statistics, chunk and
+        metadata indexes, CRC); a ``rosbag2`` metadata record (``serialized_metadata``,
+        as rosbag2's MCAP plugin writes it) precedes it. ``metadata.yaml`` is written
+        last, atomically. Idempotent; a writer that was never opened just becomes closed.
 
         Raises
         ------
@@ -394,16 +400,63 @@ class BagWriter:
                 self._state = "closed"
                 return
             writer, self._writer = self._writer, None
+            fh, self._file = self._file, None
             self._state = "closed"
-            assert writer is not None
+            assert writer is not None and fh is not None
             try:
-                writer.close()
+                info = self._bagfile_information()
+                writer.add_metadata("rosbag2", {"serialized_metadata": _dump(info).strip()})
+                writer.finish()  # type: ignore[no-untyped-call]
+                fh.flush()
+                os.fsync(fh.fileno())
+                fh.close()
+                meta = self._path / "metadata.yaml"
+                tmp = meta.with_name("metadata.yaml.tmp")
+                tmp.write_text(_dump({"rosbag2_bagfile_information": info}), encoding="utf-8")
+                tmp.replace(meta)
             except Exception as err:  # noqa: BLE001
+                with contextlib.suppress(Exception):
+                    fh.close()
                 msg = f"{self._path}: cannot finalize bag ({_oneline(err)})"
                 raise BagError(msg) from None
-            mcap_path = self._mcap_path or _mcap_files(self._path, _load_metadata(self._path))[0]
-            if self._early is None or not _reindex_with_record(mcap_path, *self._early):
-                _rewrite_with_record(mcap_path, self._record)
+
+    def _bagfile_information(self) -> dict[str, Any]:
+        """``rosbag2_bagfile_information`` (rosbag2 format version 9) of the bag so far."""
+        start = self._start if self._count else 0
+        duration = max(0, self._end - start) if self._count else 0
+        return {
+            "version": ROSBAG2_VERSION,
+            "storage_identifier": "mcap",
+            "duration": {"nanoseconds": duration},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": self._count,
+            "topics_with_message_count": [
+                {
+                    "topic_metadata": {
+                        "name": item.topic,
+                        "type": item.msgtype,
+                        "serialization_format": "cdr",
+                        "offered_qos_profiles": dump_qos_v9(item.qos),
+                        "type_description_hash": item.digest,
+                    },
+                    "message_count": item.count,
+                }
+                for item in self._topics.values()
+            ],
+            "compression_format": "",
+            "compression_mode": "",
+            "relative_file_paths": [self._mcap_name],
+            "files": [
+                {
+                    "path": self._mcap_name,
+                    "starting_time": {"nanoseconds_since_epoch": start},
+                    "duration": {"nanoseconds": duration},
+                    "message_count": self._count,
+                }
+            ],
+            "custom_data": {CUSTOM_DATA_PREFIX + k: v for k, v in self._record.items()},
+            "ros_distro": "jazzy",
+        }
 
     def __enter__(self) -> BagWriter:
         self.open()
@@ -425,7 +478,7 @@ class BagWriter:
             if callable(add_note):
                 add_note(f"BagWriter.close() also failed: {_oneline(err)}")
 
-    def _require_open(self) -> Writer:
+    def _require_open(self) -> McapWriter:
         if self._state != "open" or self._writer is None:
             msg = f"{self._path}: BagWriter is {self._state}, not open"
             raise BagError(msg)
@@ -435,6 +488,9 @@ class BagWriter:
 
     def add_topic(self, topic: str, msgtype: str, qos_profiles: str | Sequence[Qos] = "") -> int:
         """Register a topic (one rosbag2 connection / MCAP channel).
+
+        The message type's definition (``ros2msg``, with its dependencies, from the
+        typestore) becomes the channel's schema, once per type.
 
         Parameters
         ----------
@@ -462,19 +518,26 @@ class BagWriter:
                 msg = f"{self._path}: unknown message type {msgtype!r} for topic {topic!r}"
                 raise BagError(msg)
             qos = _parse_qos(qos_profiles, topic)
+            if any(x.topic == topic and x.msgtype == msgtype for x in self._topics.values()):
+                msg = f"{self._path}: cannot add topic {topic!r} ({msgtype}) twice"
+                raise BagError(msg)
             try:
-                conn = writer.add_connection(
-                    topic,
-                    msgtype,
-                    typestore=self._typestore,
-                    serialization_format="cdr",
-                    offered_qos_profiles=qos,
+                digest = self._typestore.hash_rihs01(msgtype)
+                schema_id = self._schemas.get(msgtype)
+                if schema_id is None:
+                    msgdef, _ = self._typestore.generate_msgdef(msgtype, ros_version=2)
+                    encoding = "ros2idl" if msgdef.startswith(_IDL_MARK) else "ros2msg"
+                    schema_id = writer.register_schema(msgtype, encoding, msgdef.encode())
+                    self._schemas[msgtype] = schema_id
+                offered = yaml.safe_dump(dump_qos_v9(qos), default_flow_style=False).strip()
+                conn_id = writer.register_channel(
+                    topic, "cdr", schema_id, {"offered_qos_profiles": offered}
                 )
             except Exception as err:  # noqa: BLE001
                 msg = f"{self._path}: cannot add topic {topic!r} ({_oneline(err)})"
                 raise BagError(msg) from None
-            self._connections[conn.id] = conn
-            return conn.id
+            self._topics[conn_id] = _Topic(topic, msgtype, qos, digest)
+            return conn_id
 
     def write(self, conn_id: int, timestamp_ns: int, data: bytes | bytearray | memoryview) -> None:
         """Write one message given as raw serialized CDR bytes, unchanged.
@@ -484,7 +547,7 @@ class BagWriter:
         conn_id : int
             Id returned by :meth:`add_topic`.
         timestamp_ns : int
-            Log time in nanoseconds (``0 <= t < 2**63``).
+            Log time in nanoseconds (``0 <= t < 2**63``); also the publish time.
         data : bytes
             CDR bytes as delivered by an rclpy ``raw=True`` subscription.
 
@@ -495,8 +558,8 @@ class BagWriter:
         """
         with self._lock:
             writer = self._require_open()
-            conn = self._connections.get(conn_id)
-            if conn is None:
+            item = self._topics.get(conn_id)
+            if item is None:
                 msg = f"{self._path}: unknown connection id {conn_id!r}"
                 raise BagError(msg)
             try:
@@ -504,16 +567,19 @@ class BagWriter:
             except TypeError:
                 stamp = -1
             if not 0 <= stamp <= _MAX_TIMESTAMP:
-                msg = f"{self._path}: invalid timestamp {timestamp_ns!r} on {conn.topic!r}"
+                msg = f"{self._path}: invalid timestamp {timestamp_ns!r} on {item.topic!r}"
                 raise BagError(msg)
             if not isinstance(data, (bytes, bytearray, memoryview)):
                 msg = (
-                    f"{self._path}: message data on {conn.topic!r} must be bytes, "
+                    f"{self._path}: message data on {item.topic!r} must be bytes, "
                     f"got {type(data).__name__}"
                 )
                 raise BagError(msg)
-            writer.write(conn, stamp, bytes(data) if isinstance(data, bytearray) else data)
+            writer.add_message(conn_id, stamp, bytes(data), stamp)
+            item.count += 1
             self._count += 1
+            self._start = min(self._start, stamp)
+            self._end = max(self._end, stamp)
 
     def write_message(self, conn_id: int, timestamp_ns: int, msg: object) -> None:
         """Serialize a rosbags message object to CDR with the typestore and write it.
@@ -534,27 +600,27 @@ class BagWriter:
         """
         with self._lock:
             self._require_open()
-            conn = self._connections.get(conn_id)
-            if conn is None:
+            item = self._topics.get(conn_id)
+            if item is None:
                 text = f"{self._path}: unknown connection id {conn_id!r}"
                 raise BagError(text)
             have = getattr(msg, "__msgtype__", None)
-            if have != conn.msgtype:
-                text = f"{self._path}: topic {conn.topic!r} is {conn.msgtype}, got {have!r}"
+            if have != item.msgtype:
+                text = f"{self._path}: topic {item.topic!r} is {item.msgtype}, got {have!r}"
                 raise BagError(text)
             try:
-                data = self._typestore.serialize_cdr(msg, conn.msgtype)
+                data = self._typestore.serialize_cdr(msg, item.msgtype)
             except Exception as err:  # noqa: BLE001
-                text = f"{self._path}: cannot serialize {conn.msgtype} ({_oneline(err)})"
+                text = f"{self._path}: cannot serialize {item.msgtype} ({_oneline(err)})"
                 raise BagError(text) from None
             self.write(conn_id, timestamp_ns, data)
 
     def flush(self, fsync: bool = False) -> None:
         """Push buffered messages to the file so a crash cannot lose them.
 
-        Closes rosbags' pending in-memory MCAP chunk (if it holds messages) and flushes
-        the file. After ``flush()``, :func:`recover_mcap` can salvage every message
-        written so far even if the process is killed.
+        The mcap writer closes its pending chunk (if it holds messages, with its CRC and
+        message indexes) and flushes the file. After ``flush()``, :func:`recover_mcap`
+        can salvage every message written so far even if the process is killed.
 
         Parameters
         ----------
@@ -564,246 +630,20 @@ class BagWriter:
         Notes
         -----
         A no-op unless the writer is open (a late timer after :meth:`close` is harmless).
-        Relies on rosbags' MCAP storage internals (``close_chunk``, ``chunk``, ``bio``);
-        with a rosbags version lacking them it only flushes what it can.
         """
         with self._lock:
-            if self._state != "open" or self._writer is None:
+            if self._state != "open" or self._writer is None or self._file is None:
                 return
-            storage = self._writer.storage
-            chunk = getattr(storage, "chunk", None)
-            close_chunk = getattr(storage, "close_chunk", None)
-            start = getattr(chunk, "message_start_time", None)
-            end = getattr(chunk, "message_end_time", None)
-            if callable(close_chunk) and isinstance(start, int) and isinstance(end, int):
-                if start <= end:  # the pending chunk holds at least one message
-                    close_chunk()
-            bio = getattr(storage, "bio", None)
-            if bio is not None:
-                bio.flush()
+            try:
+                self._writer.flush()  # type: ignore[no-untyped-call]
                 if fsync:
-                    os.fsync(bio.fileno())
+                    os.fsync(self._file.fileno())
+            except Exception as err:  # noqa: BLE001
+                msg = f"{self._path}: cannot flush bag ({_oneline(err)})"
+                raise BagError(msg) from None
 
 
 _FOOTER_LEN: Final = 1 + 8 + 20  # opcode, length, summary_start, summary_offset_start, crc
-_DATA_END_LEN: Final = 1 + 8 + 4  # opcode, length, data_section_crc
-
-
-def _reindex_with_record(mcap_path: Path, offset: int, encoded: bytes) -> bool:
-    """Replace the summary of a finished MCAP file by one that indexes our early record.
-
-    The data section (which already holds the record at ``offset``) is left as it is;
-    DataEnd, summary, summary offsets and footer are written anew (layout as the mcap
-    writer's ``finish``), with the record in the metadata index and the statistics'
-    metadata count. Returns False, leaving the file as it was, if the file is not laid
-    out as expected or the result does not read back; the caller then rewrites it.
-    """
-    try:
-        with mcap_path.open("r+b") as fh:
-            size = fh.seek(0, os.SEEK_END)
-            fh.seek(size - _FOOTER_LEN - len(_MCAP_MAGIC))
-            footer = fh.read(_FOOTER_LEN + len(_MCAP_MAGIC))
-            opcode, length, summary_start, _, _ = struct.unpack_from("<BQQQI", footer)
-            if opcode != Opcode.FOOTER or length != 20 or footer[-8:] != _MCAP_MAGIC:
-                return False
-            data_end = summary_start - _DATA_END_LEN
-            if summary_start == 0 or data_end <= offset:
-                return False
-            fh.seek(data_end)
-            old_tail = fh.read()
-            opcode, length, data_crc = struct.unpack_from("<BQI", old_tail)
-            if opcode != Opcode.DATA_END or length != 4:
-                return False
-            fh.seek(offset)
-            if fh.read(len(encoded)) != encoded:
-                return False
-            fh.seek(0)
-            summary = make_reader(fh).get_summary()
-            if summary is None or summary.statistics is None:
-                return False
-            if any(x.name == METADATA_NAME for x in summary.metadata_indexes):
-                return False
-            if data_crc == 0:
-                data_crc = _fill_data_crcs(fh, summary, data_end)
-            tail = _summary_tail(summary, data_end, data_crc, offset, len(encoded))
-            try:
-                fh.seek(data_end)
-                fh.write(tail)
-                fh.truncate()
-                fh.flush()
-                fh.seek(0)
-                reader = make_reader(fh)
-                names = [x.name for x in reader.iter_metadata()]
-                if names.count(METADATA_NAME) != 1:
-                    msg = "re-indexed file does not read back"
-                    raise BagError(msg)
-                _verify_mcap(mcap_path, fh)  # every CRC just written reads back
-            except Exception:
-                fh.seek(data_end)
-                fh.write(old_tail)
-                fh.truncate()
-                fh.flush()
-                raise
-            os.fsync(fh.fileno())
-    except Exception:  # noqa: BLE001 - the full rewrite is the fallback
-        return False
-    return True
-
-
-_CHUNK_HEAD: Final = struct.Struct("<BQQQQII")
-"""Chunk record up to its compression string: opcode, length, message start and end
-time, uncompressed size, uncompressed CRC, length of the compression name."""
-
-
-def _fill_data_crcs(fh: IO[bytes], summary: Summary, data_end: int) -> int:
-    """Write the CRCs rosbags leaves at 0 (MCAP: "not computed") into a finished file.
-
-    Every uncompressed chunk without a CRC gets the CRC-32 of its records (patched in
-    place, 4 bytes); returns the CRC-32 of the data section (magic included, up to the
-    DataEnd record), for DataEnd. With these, every byte of the file before the summary
-    is covered by a CRC the reader checks (:func:`check_bag`); the summary has its own.
-    """
-    for index in sorted(summary.chunk_indexes, key=lambda x: x.chunk_start_offset):
-        start = index.chunk_start_offset
-        fh.seek(start)
-        head = fh.read(_CHUNK_HEAD.size)
-        if len(head) != _CHUNK_HEAD.size:
-            msg = f"chunk at offset {start} is cut short"
-            raise BagError(msg)
-        opcode, _, _, _, size, crc, name_len = _CHUNK_HEAD.unpack(head)
-        if opcode != Opcode.CHUNK:
-            msg = f"no chunk at offset {start}"
-            raise BagError(msg)
-        if crc or name_len:  # already has a CRC, or compressed (DataEnd's CRC covers it)
-            continue
-        (length,) = struct.unpack("<Q", fh.read(8))
-        records = fh.read(length)
-        if length != size or len(records) != size:
-            msg = f"chunk at offset {start}: {len(records)} bytes of records, expected {size}"
-            raise BagError(msg)
-        fh.seek(start + _CHUNK_HEAD.size - 8)  # the uncompressed_crc field
-        fh.write(struct.pack("<I", zlib.crc32(records)))
-    fh.flush()
-    fh.seek(0)
-    crc = 0
-    left = data_end
-    while left > 0:
-        block = fh.read(min(left, _CHUNK_SIZE))
-        if not block:
-            msg = f"data section ends at {data_end - left}, expected {data_end}"
-            raise BagError(msg)
-        crc = zlib.crc32(block, crc)
-        left -= len(block)
-    return crc
-
-
-def _summary_tail(
-    summary: Summary, data_end: int, data_crc: int, offset: int, length: int
-) -> bytes:
-    """DataEnd + summary + summary offsets + footer + magic, starting at ``data_end``."""
-    assert summary.statistics is not None
-    head = RecordBuilder()
-    DataEnd(data_section_crc=data_crc).write(head)
-    start = data_end + head.count
-    body = RecordBuilder()
-    offsets: list[SummaryOffset] = []
-
-    def group(opcode: Opcode, records: Sequence[Any]) -> None:
-        begin = body.count
-        for item in records:
-            item.write(body)
-        if body.count > begin:
-            offsets.append(SummaryOffset(opcode, start + begin, body.count - begin))
-
-    metadata_indexes = sorted(
-        [*summary.metadata_indexes, MetadataIndex(offset, length, METADATA_NAME)],
-        key=lambda x: x.offset,
-    )
-    stats = dataclasses.replace(
-        summary.statistics, metadata_count=summary.statistics.metadata_count + 1
-    )
-    group(Opcode.SCHEMA, list(summary.schemas.values()))
-    group(Opcode.CHANNEL, list(summary.channels.values()))
-    group(Opcode.STATISTICS, [stats])
-    group(Opcode.CHUNK_INDEX, summary.chunk_indexes)
-    group(Opcode.ATTACHMENT_INDEX, summary.attachment_indexes)
-    group(Opcode.METADATA_INDEX, metadata_indexes)
-    offset_start = start + body.count
-    for item in offsets:
-        item.write(body)
-    data = bytes(body.end())  # type: ignore[no-untyped-call]
-    crc = zlib.crc32(data)
-    crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, start, offset_start), crc)
-    Footer(summary_start=start, summary_offset_start=offset_start, summary_crc=crc).write(head)
-    footer = bytes(head.end())  # type: ignore[no-untyped-call]
-    return footer[:_DATA_END_LEN] + data + footer[_DATA_END_LEN:] + _MCAP_MAGIC
-
-
-def _rewrite_with_record(mcap_path: Path, record: Mapping[str, str]) -> None:
-    """Rewrite a finished MCAP file with ``record`` first and a complete summary.
-
-    Every schema, channel, message (same bytes, log/publish time, sequence), attachment
-    and metadata record of the data section is kept; an older ``ums_control`` record is
-    replaced. Written to a temporary file and atomically renamed over the original.
-    """
-    tmp = mcap_path.with_name(mcap_path.name + ".tmp")
-    try:
-        with mcap_path.open("rb") as src, tmp.open("wb") as dst:
-            _copy_mcap(src, dst, record)
-            dst.flush()
-            os.fsync(dst.fileno())
-        tmp.replace(mcap_path)
-    except Exception as err:  # noqa: BLE001
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        msg = f"{mcap_path}: cannot embed the parameter record ({_oneline(err)})"
-        raise BagError(msg) from None
-
-
-def _copy_mcap(src: IO[bytes], dst: IO[bytes], record: Mapping[str, str]) -> None:
-    out: McapFileWriter | None = None
-    schemas: dict[int, int] = {}
-    channels: dict[int, int] = {}
-    for rec in StreamReader(src, validate_crcs=True).records:
-        if isinstance(rec, Header):
-            out = McapFileWriter(
-                dst,
-                chunk_size=_CHUNK_SIZE,
-                compression=CompressionType.NONE,
-                enable_crcs=True,
-                enable_data_crcs=True,
-            )
-            library = f"{rec.library}; ums_control.bagio" if rec.library else "ums_control.bagio"
-            out.start(profile=rec.profile, library=library)
-            out.add_metadata(METADATA_NAME, dict(record))
-            continue
-        if out is None:
-            msg = "MCAP file does not start with a header record"
-            raise BagError(msg)
-        if isinstance(rec, Schema):
-            if rec.id not in schemas:
-                schemas[rec.id] = out.register_schema(rec.name, rec.encoding, rec.data)
-        elif isinstance(rec, Channel):
-            if rec.id not in channels:
-                schema_id = schemas[rec.schema_id] if rec.schema_id else 0
-                channels[rec.id] = out.register_channel(
-                    rec.topic, rec.message_encoding, schema_id, dict(rec.metadata)
-                )
-        elif isinstance(rec, Message):
-            out.add_message(
-                channels[rec.channel_id], rec.log_time, rec.data, rec.publish_time, rec.sequence
-            )
-        elif isinstance(rec, Metadata):
-            if rec.name != METADATA_NAME:
-                out.add_metadata(rec.name, dict(rec.metadata))
-        elif isinstance(rec, Attachment):
-            out.add_attachment(rec.create_time, rec.log_time, rec.name, rec.media_type, rec.data)
-        elif isinstance(rec, (DataEnd, Footer)):
-            break
-    if out is None:
-        msg = "MCAP file has no header record"
-        raise BagError(msg)
-    out.finish()  # type: ignore[no-untyped-call]
 
 
 # --------------------------------------------------------------------------- reading

@@ -19,6 +19,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from .bench.bag_writing import bag_writing
+
 
 def machine() -> dict[str, Any]:
     """What the figures were measured on."""
@@ -56,7 +58,7 @@ def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
     from .core.montecarlo import monte_carlo
     from .core.simulate import simulate
 
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = bag_writing(duration=5.0 if quick else 30.0, repeats=2 if quick else 5)
     for name in ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc"):
         scn = load_scenario(name).scenario
 

@@ -1,0 +1,1 @@
+"""The benchmark harness of ``ums-control benchmark`` (figures printed, never asserted)."""
