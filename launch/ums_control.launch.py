@@ -13,9 +13,9 @@ processes from, so both start the same nodes with the same parameters (``ums-con
 run`` adds a private domain and progress on top).
 
 The launch ends by itself in the order of ``ums-control run``
-(:class:`ums_control.launcher.StopSequence`, driven by one ``OnProcessExit`` handler
+(:class:`ums_control.system.launcher.StopSequence`, driven by one ``OnProcessExit`` handler
 per node): the plant exits when its run is done (``exit_on_done``), the recorder
-drains (its counts unchanged for 0.5 s, :class:`~ums_control.launcher.DrainWatch`
+drains (its counts unchanged for 0.5 s, :class:`~ums_control.system.launcher.DrainWatch`
 on its status file), observer and controller get SIGINT, then the recorder, which
 closes the bag; once all have exited the launch shuts down ("run done"). A node that
 dies first starts the same order (the reason names it); a node that does not stop
@@ -74,8 +74,8 @@ def plan_from_arguments(values: dict[str, str], work_dir: str) -> Any:
         Invalid arguments, or the bag directory exists.
     """
     from ums_control.config import ConfigError, load_scenario
-    from ums_control.launcher import default_bag
     from ums_control.system import prepare_run
+    from ums_control.system.launcher import default_bag
 
     def opt(key: str) -> str | None:
         v = str(values.get(key, ARGUMENTS[key][0])).strip()
@@ -118,7 +118,7 @@ def node_table(values: dict[str, str] | None = None, work_dir: str | None = None
 
 
 class StopOrder:
-    """The ``OnProcessExit`` side of :class:`ums_control.launcher.StopSequence`.
+    """The ``OnProcessExit`` side of :class:`ums_control.system.launcher.StopSequence`.
 
     Every node's exit handler feeds the sequence; the first exit starts one
     coroutine (:meth:`supervise`) that carries out the steps: SIGINT a node
@@ -127,7 +127,7 @@ class StopOrder:
     """
 
     def __init__(self, nodes: dict[str, Any], work_dir: str, status_file: str) -> None:
-        from ums_control.launcher import StopSequence
+        from ums_control.system.launcher import StopSequence
 
         self.nodes = nodes
         self.work_dir = work_dir
@@ -158,7 +158,7 @@ class StopOrder:
         """Carry out the steps of the sequence until it is finished (or launch shuts down)."""
         from launch.events import Shutdown
 
-        from ums_control.launcher import POLL, read_status
+        from ums_control.system.launcher import POLL, read_status
 
         seq = self.sequence
         while not context.is_shutdown:
@@ -188,11 +188,11 @@ class StopOrder:
         return launch.logging.get_logger("ums_control")
 
     async def _do(self, step: Any, context: Any) -> bool:
-        """Carry out one :class:`~ums_control.launcher.StopStep`; True after ``shutdown``."""
+        """Carry out one :class:`~ums_control.system.launcher.StopStep`; True at ``shutdown``."""
         from launch.events import Shutdown, matches_action
         from launch.events.process import SignalProcess
 
-        from ums_control.launcher import (
+        from ums_control.system.launcher import (
             NODE_STOP_TIMEOUT,
             RECORDER_STOP_TIMEOUT,
             DrainWatch,

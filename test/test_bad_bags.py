@@ -1,11 +1,11 @@
 """Damaged bags: a clear one-line error or an explicit "incomplete", never wrong numbers.
 
-A valid FJM bag is written with :class:`ums_control.bagio.BagWriter` (the offline
+A valid FJM bag is written with :class:`ums_control.bag.BagWriter` (the offline
 closed loop of ``fjm_pbsmo_pbhsmc`` as the nodes would publish it) and then
 damaged: garbage MCAP, MCAP cut in half, no ``metadata.yaml``, an empty directory,
 a broken record length, a broken message, ... For each:
 
-* :func:`ums_control.report.load_run` and :func:`ums_control.report.report` raise
+* :func:`ums_control.analysis.report.load_run` and :func:`ums_control.analysis.report.report` raise
   BagError or ValueError with a one-line message naming the bag;
 * ``python -m ums_control.cli report BAG`` exits 2 with one ``error: ...`` line and
   no traceback;
@@ -14,7 +14,7 @@ a broken record length, a broken message, ... For each:
 
 Hypothesis damages the valid bag at random (bytes flipped, zeroed, replaced,
 inserted, file cut) and asserts the README's promise: ``load_run`` of the damaged
-bag, and of what :func:`~ums_control.bagio.recover_mcap` salvages from it, either
+bag, and of what :func:`~ums_control.bag.recover_mcap` salvages from it, either
 raises a one-line BagError / ValueError naming the bag, or returns a run flagged
 ``meta["incomplete"]`` whose every recorded value equals the undamaged bag's, or
 returns exactly the undamaged bag's numbers. Before the MCAP CRCs were written and
@@ -48,8 +48,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ums_control import interface as itf
-from ums_control import report
-from ums_control.bagio import BagError, BagWriter, recover_mcap
+from ums_control.analysis import report
+from ums_control.bag import BagError, BagWriter, recover_mcap
 from ums_control.config import load_scenario, scenario_parameters
 from ums_control.core.simulate import SimResult, simulate
 
@@ -505,7 +505,7 @@ def test_incomplete_reaches_every_report_and_reobserve(chunked_bag: Path, bag_ro
         assert "Incomplete: salvaged" in text or "**incomplete**" in text, path
         assert "salvaged by recover_mcap" in text, path
         assert "planned samples recorded" in text, path
-    from ums_control.replay import reobserve
+    from ums_control.analysis.reobserve import reobserve
 
     reob = reobserve(salvaged, "fjm_smo_hsmc")
     assert reob.incomplete[: len(res.incomplete["salvaged"])] == res.incomplete["salvaged"]

@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 from _scenarios import assert_every_section_changed, write_changed
 
-from ums_control.bagio import read_messages, read_parameters, topic_counts
+from ums_control.analysis.report import metrics_json, report
+from ums_control.bag import read_messages, read_parameters, topic_counts
 from ums_control.config import load_scenario, scenario_parameters
 from ums_control.core.metrics import fjm_metrics, usv_metrics
 from ums_control.core.simulate import simulate
-from ums_control.report import metrics_json, report
-from ums_control.system import apply_overrides
+from ums_control.system.nodes import apply_overrides
 
 pytestmark = [
     pytest.mark.ros,
@@ -51,7 +51,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def _run(tmp: Path, scenario: Path, duration: float, **kw: Any) -> Path:
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     bag = tmp / scenario.stem
     res = run_system(  # on this test process's domain (test/conftest.py)
@@ -186,7 +186,7 @@ def test_embedded_parameters_equal_the_scenario(
 
 
 def test_fjm_bag_equals_offline_simulation(fjm_bag: Path, fjm_offline: Any) -> None:
-    from ums_control.bag_signals import signals_from_bag
+    from ums_control.bag.signals import signals_from_bag
 
     res = signals_from_bag(fjm_bag)
     off = fjm_offline
@@ -207,7 +207,7 @@ def test_fjm_bag_equals_offline_simulation(fjm_bag: Path, fjm_offline: Any) -> N
 
 
 def test_usv_bag_equals_offline_simulation(usv_bag: Path, files: dict[str, Path]) -> None:
-    from ums_control.bag_signals import signals_from_bag
+    from ums_control.bag.signals import signals_from_bag
 
     res = signals_from_bag(usv_bag)
     off = simulate(
@@ -227,7 +227,7 @@ def test_usv_bag_equals_offline_simulation(usv_bag: Path, files: dict[str, Path]
 
 
 def test_fjm_metrics_helper_windowed_equal(fjm_bag: Path, fjm_offline: Any) -> None:
-    from ums_control.bag_signals import signals_from_bag
+    from ums_control.bag.signals import signals_from_bag
 
     res = signals_from_bag(fjm_bag)
     a = fjm_metrics(res.signals, 0.1, window_start=1.0)
@@ -257,8 +257,8 @@ def test_truncated_run_is_nan_free_up_to_its_end(
     fjm_bag: Path, fjm_offline: Any, tmp_path: Path
 ) -> None:
     """A bag salvaged from a killed recorder still decodes (the first samples only)."""
-    from ums_control.bag_signals import signals_from_bag
-    from ums_control.bagio import recover_mcap
+    from ums_control.bag import recover_mcap
+    from ums_control.bag.signals import signals_from_bag
 
     mcap = next(fjm_bag.glob("*.mcap"))
     torn = tmp_path / "torn"

@@ -1,4 +1,4 @@
-"""Tests of ums_control.bagio: rosbag2/MCAP bags written and read without rclpy.
+"""Tests of ums_control.bag: rosbag2/MCAP bags written and read without rclpy.
 
 Every bag written here is read back by two independent stacks (rosbags AnyReader and
 mcap's reader with the mcap_ros2 decoder) and compared value by value and byte by byte.
@@ -37,11 +37,11 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from ums_control import bagio
-from ums_control.bagio import (
+from ums_control.bag import (
     BagError,
     BagMessage,
     BagWriter,
+    check_bag,
     read_messages,
     read_parameters,
     recover_mcap,
@@ -263,7 +263,7 @@ def by_key(items: list[Expected]) -> dict[tuple[str, int], Expected]:
 
 def test_module_does_not_import_rclpy() -> None:
     code = (
-        "import sys, ums_control.bagio\n"
+        "import sys, ums_control.bag, ums_control.bag.signals\n"
         "bad = sorted(m for m in sys.modules if m.split('.')[0] in {'rclpy', 'rpyutils'})\n"
         "print(bad)\n"
         "sys.exit(1 if bad else 0)\n"
@@ -639,7 +639,7 @@ def test_writer_stores_every_crc(ref_bag: WrittenBag) -> None:
     opcode, length, data_crc = struct.unpack_from("<BQI", data, summary_start - 13)
     assert (opcode, length) == (0x0F, 4)
     assert data_crc != 0 and data_crc == zlib.crc32(data[: summary_start - 13])
-    check = bagio.check_bag(ref_bag.path)
+    check = check_bag(ref_bag.path)
     assert check.crcs == ("data section", "chunks", "summary")
     assert check.counts == ref_bag.counts()
     assert check.incomplete == ()
@@ -668,7 +668,7 @@ def test_a_flipped_bit_is_a_crc_error(bag_copy: Path, where: str) -> None:
     else:
         offset = data.rindex(b"ums_control") + 3  # the summary's metadata index
     _flip(file, offset)
-    for func in (*READERS, bagio.check_bag):
+    for func in (*READERS, check_bag):
         assert_bag_error(func, bag_copy, expect=f"CRC mismatch in the {where}")
 
 
@@ -682,16 +682,16 @@ def test_counts_of_metadata_yaml_and_mcap_must_agree(bag_copy: Path) -> None:
     info["message_count"] += 1
     meta.write_text(yaml.safe_dump(doc), encoding="utf-8")
     topic = info["topics_with_message_count"][0]["topic_metadata"]["name"]
-    for func in (*READERS, bagio.check_bag):
+    for func in (*READERS, check_bag):
         assert_bag_error(func, bag_copy, expect=f"{topic}: metadata.yaml counts")
     info["message_count"] += 1  # and a total that is not the sum
     meta.write_text(yaml.safe_dump(doc), encoding="utf-8")
-    assert_bag_error(bagio.check_bag, bag_copy, expect="is not the sum")
+    assert_bag_error(check_bag, bag_copy, expect="is not the sum")
 
 
 def test_what_is_read_is_checked_against_the_counts(ref_bag: WrittenBag) -> None:
     """read_messages compares the messages read per topic with the verified counts."""
-    check = bagio.check_bag(ref_bag.path)
+    check = check_bag(ref_bag.path)
     assert len(list(read_messages(ref_bag.path, checked=check))) == len(ref_bag.messages)
     wrong = dataclasses.replace(check, counts={**check.counts, "odom": check.counts["odom"] + 1})
     with pytest.raises(BagError, match=r"read 15 messages on odom, the bag counts 16"):
@@ -708,7 +708,7 @@ def test_bag_without_crcs_still_reads(tmp_path: Path) -> None:
     with writer:
         conn = writer.add_connection("odom", ODOM, typestore=STORE)
         writer.write(conn, 5, bytes(STORE.serialize_cdr(odometry(5, 1), ODOM)))
-    check = bagio.check_bag(path)
+    check = check_bag(path)
     assert check.crcs == ()
     assert check.counts == {"odom": 1}
     assert len(list(read_messages(path))) == 1
@@ -780,7 +780,7 @@ KILLED_WRITER = """
 import os, signal, sys
 import numpy as np
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-from ums_control.bagio import BagWriter
+from ums_control.bag import BagWriter
 
 store = get_typestore(Stores.ROS2_JAZZY)
 T = store.types

@@ -48,8 +48,8 @@ def test_load_section_is_rendered_from_the_load_figures(tmp_path: Path) -> None:
 def test_soak_drift_is_the_slope_after_the_first_minute() -> None:
     import numpy as np
 
-    from ums_control.ros.bench import RealtimeRun
-    from ums_control.ros.load_bench import drift
+    from ums_control.bench.load import drift
+    from ums_control.bench.ros import RealtimeRun
 
     t = np.arange(0.0, 600.0, 1.0)
     run = RealtimeRun(

@@ -9,7 +9,7 @@ observed by this test process through a private rclpy Context on its own domain:
 2. controller killed -> the realtime plant applies zero effort (joint_states effort);
 3. observer killed -> the controller's watchdog again.
 
-Lock-step runs through the launcher (:func:`ums_control.launcher.run_system` and the
+Lock-step runs through the launcher (:func:`ums_control.system.launcher.run_system` and the
 ``ums_control.cli run`` process):
 
 4. plant killed mid-run -> exit 1 naming the plant, a closed, gap-free bag;
@@ -44,9 +44,9 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from ums_control import interface as itf  # noqa: E402
-from ums_control import system  # noqa: E402
-from ums_control.bagio import read_messages, recover_mcap, topic_counts  # noqa: E402
-from ums_control.launcher import child_env  # noqa: E402
+from ums_control.bag import read_messages, recover_mcap, topic_counts  # noqa: E402
+from ums_control.system import nodes as system  # noqa: E402
+from ums_control.system.launcher import child_env  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -349,7 +349,7 @@ def test_kill9_controller_realtime_plant_applies_zero(
 
 @pytest.mark.ros
 def test_launcher_plant_sigkill_keeps_a_complete_bag(tmp_path: Path) -> None:
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     killed: dict[str, Any] = {}
 
@@ -447,14 +447,14 @@ def test_recorder_sigkill_bag_is_recoverable(tmp_path: Path) -> None:
     """A recorder killed with SIGKILL leaves an unfinished .mcap (no summary, no
     metadata.yaml). A user recovers it with::
 
-        python -c "from ums_control.bagio import recover_mcap; \\
+        python -c "from ums_control.bag import recover_mcap; \\
                    print(recover_mcap('bags/run', 'bags/run_recovered'))"
 
     (``recover_mcap(src, dst)``: src the bag directory or its .mcap, dst a new
     directory; it returns the number of messages salvaged). The launcher does the
     same by itself into ``<bag>_recovered`` when its recorder died.
     """
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     bag = tmp_path / "rec_killed"
     killed: dict[str, Any] = {}

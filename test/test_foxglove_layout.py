@@ -96,7 +96,7 @@ def test_layouts_parse_and_are_installed() -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("model", sorted(SCENARIOS))
 def test_layout_names_only_what_a_demo_bag_has(model: str) -> None:
-    from ums_control.bagio import read_messages, topic_counts
+    from ums_control.bag import read_messages, topic_counts
 
     bag = demo_bag(SCENARIOS[model])
     topics = {t for t, n in topic_counts(bag).items() if n > 0}

@@ -52,7 +52,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from ums_control import interface as itf  # noqa: E402
-from ums_control.bagio import BagMessage  # noqa: E402
+from ums_control.bag import BagMessage  # noqa: E402
 from ums_control.config import ScenarioFile, load_scenario  # noqa: E402
 from ums_control.core.simulate import simulate  # noqa: E402
 from ums_control.interface import JOINT_NAMES, MessageRejected  # noqa: E402

@@ -1,6 +1,6 @@
 """``launch/ums_control.launch.py``: its stop order, its description and (with launch_ros) a run.
 
-* The stop order (:class:`ums_control.launcher.StopSequence`, :class:`DrainWatch`)
+* The stop order (:class:`ums_control.system.launcher.StopSequence`, :class:`DrainWatch`)
   and the plan of the launch arguments need neither launch nor ROS.
 * With ``launch`` and ``launch_ros`` importable, the launch description is built and
   inspected: the nodes (package, executable, name, namespace, parameter file,
@@ -27,9 +27,9 @@ from typing import Any
 import pytest
 import yaml
 
-from ums_control import system
 from ums_control.config import ConfigError
-from ums_control.launcher import DrainWatch, StopSequence, StopStep
+from ums_control.system import nodes as system
+from ums_control.system.launcher import DrainWatch, StopSequence, StopStep
 
 REPO = Path(__file__).resolve().parent.parent
 LAUNCH_FILE = REPO / "launch" / "ums_control.launch.py"
@@ -345,7 +345,7 @@ def test_a_real_launch_ends_by_itself(tmp_path: Path, ros_env: dict[str, str]) -
     assert "run done" in out, out
     assert "Traceback" not in out, out
     assert (bag / "metadata.yaml").is_file(), out
-    from ums_control.bagio import topic_counts
+    from ums_control.bag import topic_counts
 
     counts = topic_counts(bag)
     assert counts["/joint_states"] == counts["/controller/status"] == 1001, counts

@@ -17,9 +17,9 @@ from typing import Any
 
 import pytest
 
-from ums_control import system
-from ums_control.bagio import read_messages, read_parameters, topic_counts
+from ums_control.bag import read_messages, read_parameters, topic_counts
 from ums_control.config import load_scenario
+from ums_control.system import nodes as system
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILE = ROOT / "launch" / "ums_control.launch.py"
@@ -135,7 +135,7 @@ def test_node_table_of_the_models() -> None:
 
 def test_bad_overrides_are_config_errors(tmp_path: Path) -> None:
     from ums_control.config import ConfigError
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     with pytest.raises(ConfigError, match="nominal"):
         run_system("usv_pbhsmc", disturbance="nominal", bag=tmp_path / "b", verbose=False)
@@ -148,7 +148,7 @@ def test_bad_overrides_are_config_errors(tmp_path: Path) -> None:
 def test_domain_probe_sees_a_bound_port() -> None:
     import socket
 
-    from ums_control.launcher import domain_in_use
+    from ums_control.system.launcher import domain_in_use
 
     d = 231
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
@@ -165,7 +165,7 @@ def test_domain_probe_sees_a_bound_port() -> None:
 @ros
 @pytest.mark.ros
 def test_run_starts_and_stops_cleanly(tmp_path: Path, private_domain: int) -> None:
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     bag = tmp_path / "run"
     res = run_system(
@@ -203,7 +203,7 @@ def test_node_death_stops_the_run_and_keeps_the_bag(tmp_path: Path, private_doma
     from mcap.reader import make_reader
     from rosbags.highlevel import AnyReader
 
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     killed: dict[str, Any] = {}
 
@@ -308,7 +308,7 @@ def test_ctrl_c_stops_cleanly_and_loses_nothing(tmp_path: Path, private_domain: 
 @pytest.mark.ros
 def test_realtime_run_is_recorded_completely(tmp_path: Path, private_domain: int) -> None:
     """At 1 kHz in realtime the recorder keeps up: every plant sample is in the bag."""
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     bag = tmp_path / "rt"
     res = run_system(
@@ -335,7 +335,7 @@ def test_a_stalled_recorder_loses_nothing(tmp_path: Path, private_domain: int) -
     from the writers' history (``system.LOOP_QOS_DEPTH``) over UDP
     (``system.RECORDER_ENV``). Measured: with depth 1000 this lost ~940 samples per
     topic; over shared memory even a 0.8 s stall lost samples."""
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     stalled: dict[str, float] = {}
 
@@ -369,7 +369,7 @@ def test_a_recorder_stalled_at_the_end_loses_nothing(tmp_path: Path, private_dom
     stopped (SIGSTOP) for 2 s across the end of the run still records every sample of
     the plant's topics (before, the plant's exit took the unsent tail with it: hand-run
     trials on a loaded machine lost the last ~0.4 s of /clock and markers)."""
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     stalled: dict[str, float] = {}
 

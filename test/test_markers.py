@@ -196,7 +196,7 @@ def test_markers_rate_parameter(tmp_path: Path, ros_domain_id: int) -> None:
 
 
 def _by_stamp(bag: Path, topic: str) -> dict[int, object]:
-    from ums_control.bagio import read_messages
+    from ums_control.bag import read_messages
 
     out = {}
     for m in read_messages(bag, [topic]):
@@ -209,7 +209,7 @@ def _by_stamp(bag: Path, topic: str) -> dict[int, object]:
 @ros
 @pytest.mark.slow
 def test_fjm_bag_markers_follow_the_ground_truth() -> None:
-    from ums_control.bagio import read_messages
+    from ums_control.bag import read_messages
 
     bag = demo_bag("fjm_pbsmo_pbhsmc")
     dt_ns = itf.period_ns(1000.0)
@@ -237,7 +237,7 @@ def test_fjm_bag_markers_follow_the_ground_truth() -> None:
 @ros
 @pytest.mark.slow
 def test_usv_bag_markers_follow_the_odometry() -> None:
-    from ums_control.bagio import read_messages
+    from ums_control.bag import read_messages
 
     bag = demo_bag("usv_pbhsmc")
     odom = _by_stamp(bag, "/odom")

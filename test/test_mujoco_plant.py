@@ -306,9 +306,9 @@ def test_lockstep_ros_run_on_mujoco_equals_offline_and_tracks(tmp_path: Path) ->
     """``ums-control run fjm_pbsmo_pbhsmc_mujoco --mode lockstep`` through the node
     processes: the bag equals the offline MuJoCo run bit for bit, and its link tracking
     error equals the builtin plant's to 1e-6."""
-    from ums_control.bag_signals import signals_from_bag
+    from ums_control.bag.signals import signals_from_bag
     from ums_control.core.metrics import metrics_for
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     bag = tmp_path / "mujoco"
     res = run_system(
@@ -338,8 +338,8 @@ def test_lockstep_ros_run_on_mujoco_equals_offline_and_tracks(tmp_path: Path) ->
 @pytest.mark.ros
 @pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed")
 def test_realtime_ros_run_on_mujoco_publishes_every_sample(tmp_path: Path) -> None:
-    from ums_control.bagio import read_parameters, topic_counts
-    from ums_control.launcher import run_system
+    from ums_control.bag import read_parameters, topic_counts
+    from ums_control.system.launcher import run_system
 
     bag = tmp_path / "rt"
     res = run_system(

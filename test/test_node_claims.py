@@ -50,7 +50,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from ums_control import interface as itf  # noqa: E402
-from ums_control.bagio import BagWriter, check_bag  # noqa: E402
+from ums_control.bag import BagWriter, check_bag  # noqa: E402
 from ums_control.config import ScenarioFile, load_scenario  # noqa: E402
 from ums_control.core.simulate import FJMObserver, simulate  # noqa: E402
 
@@ -376,7 +376,7 @@ def test_demo_writes_bags_report_and_figures_equal_to_offline(tmp_path: Path) ->
         cwd=REPO, env=child_env(tmp_path), capture_output=True, text=True, timeout=240,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    from ums_control.report import incomplete, load_run
+    from ums_control.analysis.report import incomplete, load_run
 
     names = ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc")
     for name in names:

@@ -26,6 +26,7 @@ from pathlib import Path
 import pytest
 
 from ums_control import cli
+from ums_control.analysis.report import META_KEYS, jsonable
 from ums_control.config import available_scenarios, load_scenario
 from ums_control.core.analysis import check_gains
 from ums_control.core.simulate import (
@@ -35,7 +36,6 @@ from ums_control.core.simulate import (
     USV_STATE_NAMES,
     SimResult,
 )
-from ums_control.report import META_KEYS, jsonable
 
 REPO = Path(__file__).resolve().parent.parent
 README = (REPO / "README.md").read_text(encoding="utf-8")

@@ -17,8 +17,8 @@ import pytest
 import yaml
 from _procs import REPO, child_env, message_lines
 
-from ums_control import system
 from ums_control.config import ConfigError
+from ums_control.system import nodes as system
 
 
 def _fifo_permitted() -> bool:

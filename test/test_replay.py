@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ums_control.bagio import read_messages
+from ums_control.bag import read_messages
 
 pytestmark = [
     pytest.mark.ros,
@@ -66,7 +66,7 @@ rclpy.shutdown()
 
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from ums_control.launcher import run_system
+    from ums_control.system.launcher import run_system
 
     tmp = tmp_path_factory.mktemp("replay_bag")
     # on this test process's domain (test/conftest.py: distinct per xdist worker)
@@ -112,7 +112,7 @@ def _finish(proc: Any, out: Path) -> dict[str, Any]:
 
 
 def test_map_topic() -> None:
-    from ums_control.replay import map_topic
+    from ums_control.ros.replay import map_topic
 
     assert map_topic("/joint_states", "", "robot2", "fjm") == "/robot2/joint_states"
     assert map_topic("/a/joint_states/estimate", "/a", "b", "fjm") == "/b/joint_states/estimate"
@@ -123,7 +123,7 @@ def test_map_topic() -> None:
 
 
 def test_replay_reproduces_bytes_and_timing(bag: Path, domain: int, tmp_path: Path) -> None:
-    from ums_control.replay import replay_bag
+    from ums_control.ros.replay import replay_bag
 
     recorded = list(read_messages(bag, ["/joint_states"]))
     n = len(recorded)
@@ -151,7 +151,7 @@ def test_replay_reproduces_bytes_and_timing(bag: Path, domain: int, tmp_path: Pa
 
 
 def test_replay_rate_namespace_and_clock(bag: Path, domain: int, tmp_path: Path) -> None:
-    from ums_control.replay import replay_bag
+    from ums_control.ros.replay import replay_bag
 
     n = len(list(read_messages(bag, ["/joint_states"])))  # N + 1 (+ a start-up re-send)
     proc, out = _probe(tmp_path, "/other/joint_states", n, clock="/other/clock")
@@ -193,7 +193,7 @@ def test_replay_cli_rejects_unknown_topics(bag: Path, domain: int) -> None:
 
 
 def test_reobserve_with_the_bags_own_observer_reproduces_its_estimates(bag: Path) -> None:
-    from ums_control.replay import reobserve
+    from ums_control.analysis.reobserve import reobserve
 
     res = reobserve(bag, SCENARIO)
     assert res.samples == int(T * 1000) + 1

@@ -14,7 +14,7 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from ums_control import figures, report
+from ums_control.analysis import figures, report
 from ums_control.config import load_scenario
 from ums_control.core.metrics import metrics_for
 from ums_control.core.simulate import SimResult, simulate, simulate_batch
@@ -335,8 +335,8 @@ def test_load_run_bag_without_bag_support(tmp_path: Path, monkeypatch: pytest.Mo
     bag = tmp_path / "bag"
     bag.mkdir()
     (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n", encoding="utf-8")
-    monkeypatch.setitem(sys.modules, "ums_control.bag_signals", None)  # import fails
-    with pytest.raises(ValueError, match="bag_signals"):
+    monkeypatch.setitem(sys.modules, "ums_control.bag.signals", None)  # import fails
+    with pytest.raises(ValueError, match=r"bag\.signals"):
         report.load_run(bag)
 
 
@@ -353,9 +353,9 @@ def test_load_run_bag_delegates_to_bag_signals(
         seen.append(Path(path))
         return ref
 
-    mod = types.ModuleType("ums_control.bag_signals")
+    mod = types.ModuleType("ums_control.bag.signals")
     mod.signals_from_bag = signals_from_bag  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "ums_control.bag_signals", mod)
+    monkeypatch.setitem(sys.modules, "ums_control.bag.signals", mod)
     assert report.load_run(bag) is ref
     assert seen == [bag]
     res = report.report([bag], tmp_path / "out")
@@ -391,7 +391,7 @@ def test_decimate_keeps_extremes_and_limits_points() -> None:
 def test_no_rclpy_and_no_pyplot_imported(runs: dict[str, Path], tmp_path: Path) -> None:
     code = (
         "import sys\n"
-        "from ums_control import report\n"
+        "from ums_control.analysis import report\n"
         f"report.report([{str(runs['fjm_smo_hsmc'])!r}], {str(tmp_path)!r})\n"
         "bad = [m for m in ('rclpy', 'matplotlib.pyplot') if m in sys.modules]\n"
         "assert not bad, bad\n"

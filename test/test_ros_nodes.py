@@ -51,10 +51,11 @@ from ums_control import interface as itf  # noqa: E402
 from ums_control.config import load_scenario  # noqa: E402
 from ums_control.core.controllers import fjm_control  # noqa: E402
 from ums_control.core.simulate import SimResult, simulate  # noqa: E402
+from ums_control.ros.compose import compose  # noqa: E402
 from ums_control.ros.controller_node import ControllerNode  # noqa: E402
 from ums_control.ros.observer_node import ObserverNode  # noqa: E402
 from ums_control.ros.plant_node import PlantNode  # noqa: E402
-from ums_control.ros.runner import compose, make_executor  # noqa: E402
+from ums_control.ros.runner import make_executor  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

@@ -37,7 +37,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from ums_control import interface as itf  # noqa: E402
-from ums_control import system  # noqa: E402
+from ums_control.system import nodes as system  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -1,7 +1,24 @@
 """ums_control: observer-based sliding mode control of underactuated mechanical systems.
 
-The control mathematics lives in :mod:`ums_control.core` (pure numpy, never imports
-rclpy); :mod:`ums_control.ros` holds the thin rclpy node adapters.
+The tree is the architecture; each layer imports only the layers before it (its
+docstring's ``Imports:`` line, enforced by ``test/test_layers.py``):
+
+==============  ==========================================================================
+``core/``       the control mathematics, pure numpy (plants, observers, controllers,
+                the offline closed loop, metrics, gain analysis, Monte Carlo, tuning)
+``config``      scenario parameter files: schema, validation, frozen dataclasses
+``interface``   topic names, message layouts and conversions, without rclpy
+``markers``     the plant drawn as marker geometry, without rclpy
+``bag/``        rosbag2/MCAP bags: writing, reading, salvage, signals
+``analysis/``   metrics reports, the paper's figures, reproduction tables, comparisons
+``studies/``    Monte Carlo, sweeps and tuning over many runs
+``system/``     a whole system: node table, launcher (nodes as processes), demo
+``ros/``        the ROS 2 nodes, their base and their composition in one process
+``bench/``      the benchmark harness of ``ums-control benchmark``
+``cli/``        the ``ums-control`` command line
+==============  ==========================================================================
+
+See ``docs/index.md`` for the documentation of each.
 """
 
 __version__ = "0.1.0"

@@ -293,7 +293,7 @@ def run_load(
     """The load benchmarks of :mod:`ums_control.ros.load_bench`; print, JSON, README."""
     import datetime as dt
 
-    from .ros.load_bench import PARTS, PRIORITY, load_benchmarks
+    from .bench.load import PARTS, PRIORITY, load_benchmarks
 
     results: dict[str, Any] = {"machine": machine(), "date": dt.date.today().isoformat()}
     if json_path and Path(json_path).is_file():  # re-running some parts: keep the others
@@ -329,7 +329,7 @@ def run(
         print(f"  offline  {k:48s} {v}", flush=True)
     if ros:
         try:
-            from .ros.bench import ros_benchmarks
+            from .bench.ros import ros_benchmarks
         except ImportError as exc:
             print(f"  (ROS benchmarks skipped: {exc})")
         else:

@@ -22,7 +22,7 @@ EXIT_USAGE = 2
 
 
 def _write_json(path: str, data: Any) -> None:
-    from .report import dumps
+    from .analysis.report import dumps
 
     text = dumps(data)
     if path == "-":
@@ -42,8 +42,8 @@ def _warn(msgs: Sequence[str]) -> None:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``ums-control simulate``: one offline closed-loop run (SPEC §3)."""
+    from .analysis.report import metrics_json
     from .core.simulate import simulate
-    from .report import metrics_json
 
     sf = load_scenario(args.scenario)
     _warn(sf.warnings)
@@ -124,8 +124,8 @@ ENGINES_END = "<!-- END engine agreement -->"
 
 def cmd_compare_engines(args: argparse.Namespace) -> int:
     """``ums-control compare-engines``: MuJoCo's FJM against ours, open and closed loop."""
+    from .analysis.engines import engine_agreement, render_engine_agreement
     from .benchmark import update_readme
-    from .core.mujoco_fjm import engine_agreement, render_engine_agreement
     from .core.scenario import FJMScenario
 
     sf = load_scenario(args.scenario)
@@ -168,7 +168,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """``ums-control report``: metrics JSON, Table 2-style markdown and the paper's figures."""
-    from .report import report
+    from .analysis.report import report
 
     labels = args.labels.split(",") if args.labels else None
     res = report([Path(r) for r in args.runs], Path(args.out), labels=labels)

@@ -12,6 +12,8 @@ from the same table and validate ``ros2 param set`` with the same builders.
 
 Errors are :class:`ConfigError` with a one-line message naming the file and the
 key; a violation of the observer's SPR condition (Lemma 3) is a warning.
+
+Imports: ``core``; never ``rclpy``.
 """
 
 from __future__ import annotations

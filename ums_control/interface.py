@@ -27,6 +27,8 @@ grid, at another rate. :class:`StampTracker` classifies any stamp stream and map
 stamp to the time the numerics use (:meth:`StampTracker.time_of`), which is
 ``k * dt`` again whenever the stamp lies on the grid of the time origin, so our
 plant's runs stay bit-identical to the offline simulator.
+
+Imports: no other layer; never ``rclpy``, ``rosbags``.
 """
 
 from __future__ import annotations

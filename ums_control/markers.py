@@ -26,6 +26,8 @@ so the whole path stays, at a coarser spacing as it grows).
 Display rate: a frame every :func:`marker_stride` samples (``markers.rate`` of the
 plant, default :data:`DEFAULT_RATE` Hz), counted in samples, so a lock-step bag holds
 the same frames at the same sample times every run.
+
+Imports: ``core``, ``interface``; never ``rclpy``.
 """
 
 from __future__ import annotations

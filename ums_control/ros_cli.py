@@ -5,39 +5,27 @@
 report) are imported inside the handlers, so ``ums-control --help`` and the
 offline commands never load ROS.
 
-``demo fjm --out DIR``
-    The paper's FJM baseline (``fjm_smo_hsmc``) and proposed scheme
-    (``fjm_pbsmo_pbhsmc``) through the ROS nodes in lock-step, 30 s each; both bags
-    under ``DIR/bags/``, then :func:`ums_control.report.report` of the two bags
-    into ``DIR`` (``metrics.json``, ``table.md``, figures, ``report.md``), and a
-    check that each bag's metrics equal the offline simulation of its scenario.
-``demo usv --out DIR``
-    ``usv_pbhsmc`` and ``usv_pbhsmc_sat`` the same way, 100 s each.
+The commands' work is done below the command line: ``run`` by
+:func:`ums_control.system.launcher.run_system`, ``demo`` by
+:func:`ums_control.system.demo.run_demo`, ``replay`` by
+:func:`ums_control.ros.replay.replay_bag`, ``reobserve`` by
+:func:`ums_control.analysis.reobserve.reobserve`; here are their arguments and what
+they print.
 """
 
 from __future__ import annotations
 
 import argparse
-import shutil
+import os
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-
-DEMOS: dict[str, tuple[tuple[str, ...], float]] = {
-    "fjm": (("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc"), 30.0),
-    "usv": (("usv_pbhsmc", "usv_pbhsmc_sat"), 100.0),
-}
-"""Demo name → (scenarios, duration [s])."""
-
 
 # --------------------------------------------------------------------------- run
 
 
 def _register_run(sub: Any, name: str) -> None:
-    from .launcher import add_run_arguments
-
     p = sub.add_parser(
         name,
         help="run a scenario through the ROS 2 nodes (separate processes) into a bag",
@@ -46,21 +34,75 @@ def _register_run(sub: Any, name: str) -> None:
         "stop them in order and print the bag path.",
     )
     add_run_arguments(p)
-    p.set_defaults(func=_cmd_run)
+    p.set_defaults(func=cmd_run)
 
 
-def _cmd_run(args: argparse.Namespace) -> int:
-    from .launcher import cmd_run
+def add_run_arguments(p: Any) -> None:
+    """Arguments of ``ums-control run``."""
+    p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
+    from .system.nodes import MODES
 
-    return cmd_run(args)
+    p.add_argument("--mode", choices=MODES, help="default: the scenario's plant.mode")
+    p.add_argument("--duration", type=float, help="simulated time T [s]")
+    p.add_argument("--bag", help="bag directory to create (default bags/<scenario>_<time>)")
+    p.add_argument("--json", help="write the metrics of the recorded run to FILE (- = stdout)")
+    p.add_argument("--disturbance", choices=("none", "nominal", "uniform"))
+    p.add_argument("--seed", type=int, help="seed of the uniform disturbance")
+    p.add_argument("--namespace", default="", help="namespace of every node (e.g. robot1)")
+    p.add_argument(
+        "--domain-id",
+        type=int,
+        help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else random in 100..232)",
+    )
+    p.add_argument(
+        "--executor",
+        choices=("events", "single"),
+        default="events",
+        help="executor of every node (default events)",
+    )
+    p.add_argument(
+        "--realtime-priority",
+        type=int,
+        metavar="N",
+        help="SCHED_FIFO priority 1-99 of plant, observer and controller (realtime mode; "
+        "needs CAP_SYS_NICE or an rtprio limit)",
+    )
+    p.add_argument("--keep-logs", action="store_true", help="keep the node logs of a clean run")
+    p.add_argument("--timeout", type=float, help="wall-time limit [s]")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def cmd_run(args: Any) -> int:
+    """``ums-control run``."""
+    from .system.launcher import run_system
+
+    res = run_system(
+        args.scenario,
+        mode=args.mode,
+        duration=args.duration,
+        bag=args.bag,
+        json_path=args.json,
+        disturbance=args.disturbance,
+        seed=args.seed,
+        namespace=args.namespace,
+        domain_id=args.domain_id,
+        progress=False if args.quiet else None,
+        keep_logs=args.keep_logs,
+        wall_timeout=args.timeout,
+        executor=args.executor,
+        realtime_priority=args.realtime_priority,
+    )
+    out = sys.stderr if args.json == "-" else sys.stdout  # keep stdout pure JSON then
+    print(f"bag: {res.bag}", file=out)
+    if res.json_path is not None:
+        print(f"metrics: {res.json_path}", file=out)
+    return res.exit_code
 
 
 # --------------------------------------------------------------------------- replay
 
 
 def _register_replay(sub: Any, name: str) -> None:
-    from .replay import add_replay_arguments
-
     p = sub.add_parser(
         name,
         help="republish a bag with its recorded timing (like ros2 bag play)",
@@ -68,21 +110,13 @@ def _register_replay(sub: Any, name: str) -> None:
         "their relative timing scaled by --rate.",
     )
     add_replay_arguments(p)
-    p.set_defaults(func=_cmd_replay)
-
-
-def _cmd_replay(args: argparse.Namespace) -> int:
-    from .replay import cmd_replay
-
-    return cmd_replay(args)
+    p.set_defaults(func=cmd_replay)
 
 
 # --------------------------------------------------------------------------- reobserve
 
 
 def _register_reobserve(sub: Any, name: str) -> None:
-    from .replay import add_reobserve_arguments
-
     p = sub.add_parser(
         name,
         help="re-run another scenario's FJM observer on a bag's measurements",
@@ -90,19 +124,113 @@ def _register_reobserve(sub: Any, name: str) -> None:
         "and efforts; compare with the recorded estimates and the ground truth.",
     )
     add_reobserve_arguments(p)
-    p.set_defaults(func=_cmd_reobserve)
+    p.set_defaults(func=cmd_reobserve)
 
 
-def _cmd_reobserve(args: argparse.Namespace) -> int:
-    from .replay import cmd_reobserve
+def add_replay_arguments(p: Any) -> None:
+    """Arguments of ``ums-control replay``."""
+    p.add_argument("bag", help="bag directory")
+    p.add_argument("--rate", type=float, default=1.0, help="playback speed (default 1)")
+    p.add_argument("--loop", action="store_true", help="start over at the end")
+    p.add_argument("--topics", nargs="+", help="only these topics")
+    p.add_argument("--clock", action="store_true", help="publish /clock from the bag time")
+    p.add_argument("--clock-rate", type=float, default=100.0, help="/clock rate [Hz]")
+    p.add_argument("--namespace", help="replace the recorded namespace")
+    p.add_argument("--delay", type=float, default=0.5, help="seconds before the first message")
+    p.add_argument("--wait-for", nargs="*", default=[], help="topics that need a subscriber")
+    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
 
-    return cmd_reobserve(args)
+
+def cmd_replay(args: Any) -> int:
+    """``ums-control replay``."""
+    from .bag import BagError
+    from .ros.replay import replay_bag
+
+    if args.domain_id is not None:
+        os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
+    try:
+        res = replay_bag(
+            args.bag,
+            rate=args.rate,
+            loop=args.loop,
+            topics=args.topics,
+            clock=args.clock,
+            clock_rate=args.clock_rate,
+            namespace=args.namespace,
+            delay=args.delay,
+            wait_for=args.wait_for,
+        )
+    except (BagError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for reason in res.incomplete:
+        print(f"incomplete: {args.bag}: {reason}", file=sys.stderr)
+    counts = ", ".join(f"{k}: {v}" for k, v in sorted(res.counts.items()))
+    print(
+        f"replayed {res.messages} messages ({counts}) in {res.wall_time:.2f} s, "
+        f"{res.loops} pass(es), max lag {res.max_lag * 1e3:.1f} ms"
+    )
+    return 130 if res.interrupted else 0
+
+
+def add_reobserve_arguments(p: Any) -> None:
+    """Arguments of ``ums-control reobserve``."""
+    p.add_argument("bag", help="FJM bag directory")
+    p.add_argument("--scenario", required=True, help="scenario whose observer to run")
+    p.add_argument("--out", help="write t, the new and recorded estimates, the truth to FILE.npz")
+    p.add_argument("--json", help="write the RMS comparison to FILE (- for stdout)")
+
+
+def cmd_reobserve(args: Any) -> int:
+    """``ums-control reobserve``."""
+    import json
+
+    import numpy as np
+
+    from .analysis.reobserve import STATE_LABELS, reobserve
+    from .bag import BagError
+    from .bag.signals import BagSignalsError
+
+    try:
+        res = reobserve(args.bag, args.scenario)
+    except (BagSignalsError, BagError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for reason in res.incomplete:
+        print(f"incomplete: {args.bag}: {reason}", file=sys.stderr)
+    print(
+        f"observer of {res.observer_scenario} ({res.observer['kind']}) on {res.samples} samples "
+        f"of {args.bag} (recorded with {res.bag_scenario}); RMS per state:"
+    )
+    print(res.table())
+    if args.out:
+        arrays: dict[str, Any] = {"t": res.t}
+        for i, name in enumerate(STATE_LABELS):
+            arrays[f"{name}_hat"] = res.estimate[:, i]
+            if res.recorded is not None:
+                arrays[f"{name}_hat_recorded"] = res.recorded[:, i]
+            if res.truth is not None:
+                arrays[name] = res.truth[:, i]
+        arrays["meta"] = np.array(json.dumps(res.as_json()))
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(args.out, **arrays)
+        print(f"estimates: {args.out}")
+    if args.json:
+        text = json.dumps(res.as_json(), indent=2, allow_nan=False)
+        if args.json == "-":
+            print(text)
+        else:
+            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json).write_text(text + "\n", encoding="utf-8")
+    return 0
 
 
 # --------------------------------------------------------------------------- demo
 
 
 def _register_demo(sub: Any, name: str) -> None:
+    from .system.demo import DEMOS
+
     p = sub.add_parser(
         name,
         help="FJM or USV comparison through the ROS 2 nodes: bags, figures, table",
@@ -118,106 +246,12 @@ def _register_demo(sub: Any, name: str) -> None:
     p.set_defaults(func=_cmd_demo)
 
 
-def _is_bag(path: Path) -> bool:
-    return path.is_dir() and ((path / "metadata.yaml").is_file() or any(path.glob("*.mcap")))
-
-
-def _offline_check(bag: Path, metrics: dict[str, Any]) -> str:
-    """One line comparing a bag's metrics with the offline simulation of its scenario."""
-    import math
-
-    from .bag_signals import signals_from_bag
-    from .config import load_scenario
-    from .core.simulate import simulate
-    from .report import metrics_json
-
-    res = signals_from_bag(bag)
-    sf = load_scenario(res.meta["scenario"])
-    off = metrics_json(
-        simulate(
-            sf.scenario,
-            duration=res.meta["duration"],
-            disturbance=res.meta["disturbance"],
-            seed=res.meta["seed"],
-        )
-    )
-    worst = 0.0
-
-    def walk(a: Any, b: Any) -> None:
-        nonlocal worst
-        if isinstance(a, list) and isinstance(b, list):
-            for x, y in zip(a, b):
-                walk(x, y)
-        elif isinstance(a, (int, float)) and isinstance(b, (int, float)):
-            if not isinstance(a, bool):
-                d = abs(float(a) - float(b)) / max(abs(float(a)), abs(float(b)), 1e-300)
-                worst = max(worst, d if math.isfinite(d) else math.inf)
-        elif a != b:
-            worst = math.inf
-
-    for k in metrics:
-        walk(metrics[k], off.get(k))
-    verdict = "equal" if worst <= 1e-9 else "DIFFERENT"
-    return f"{verdict} to the offline simulation (max relative difference {worst:.3g})"
-
-
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from .launcher import EXIT_OK, run_system
-    from .report import report
+    from .system.demo import run_demo
 
-    scenarios, duration = DEMOS[args.system]
-    if args.duration is not None:
-        duration = float(args.duration)
-    out = Path(args.out or f"out/demo-{args.system}").resolve()
-    bags_dir = out / "bags"
-    bags_dir.mkdir(parents=True, exist_ok=True)
-    t0 = time.monotonic()
-    bags: list[Path] = []
-    for i, name in enumerate(scenarios):
-        bag = bags_dir / name
-        if bag.exists():
-            if not _is_bag(bag):
-                print(f"error: {bag} exists and is not a bag; not overwriting", file=sys.stderr)
-                return 2
-            print(f"replacing the previous demo bag {bag}", file=sys.stderr)
-            shutil.rmtree(bag)
-        print(
-            f"[{i + 1}/{len(scenarios)}] {name}: {duration:g} s in lock-step through the ROS "
-            "nodes",
-            file=sys.stderr,
-        )
-        res = run_system(
-            name,
-            mode="lockstep",
-            duration=duration,
-            bag=bag,
-            domain_id=args.domain_id,
-            progress=False if args.quiet else None,
-        )
-        if res.exit_code != EXIT_OK:
-            print(f"error: demo run {name} failed: {res.message}", file=sys.stderr)
-            print(f"bag: {res.bag}")
-            return res.exit_code
-        size = sum(f.stat().st_size for f in res.bag.rglob("*") if f.is_file())
-        print(
-            f"  bag {res.bag} ({size / 1e6:.1f} MB, {sum(res.counts.values())} messages, "
-            f"{res.wall_time:.1f} s wall)",
-            file=sys.stderr,
-        )
-        bags.append(res.bag)
-    rep = report(bags, out, labels=list(scenarios))
-    for name, bag in zip(scenarios, bags):
-        try:
-            line = _offline_check(bag, rep.metrics[name])
-        except Exception as exc:  # noqa: BLE001 - a check, never fatal
-            line = f"offline comparison failed: {exc}"
-        print(f"  {name}: bag metrics {line}", file=sys.stderr)
-    print(f"demo done in {time.monotonic() - t0:.1f} s wall")
-    for b in bags:
-        print(f"bag: {b}")
-    print(f"report: {rep.report_md}")
-    print(f"output: {out}")
-    return 0
+    return run_demo(
+        args.system, args.out, duration=args.duration, domain_id=args.domain_id, quiet=args.quiet
+    )
 
 
 ROS_COMMANDS: list[tuple[str, Callable[[Any, str], None]]] = [
@@ -228,4 +262,12 @@ ROS_COMMANDS: list[tuple[str, Callable[[Any, str], None]]] = [
 ]
 """``(name, register(subparsers, name))`` of every ROS sub-command."""
 
-__all__ = ["DEMOS", "ROS_COMMANDS"]
+__all__ = [
+    "ROS_COMMANDS",
+    "add_reobserve_arguments",
+    "add_replay_arguments",
+    "add_run_arguments",
+    "cmd_reobserve",
+    "cmd_replay",
+    "cmd_run",
+]

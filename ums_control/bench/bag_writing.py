@@ -1,11 +1,11 @@
 """Bag-writing figure of ``ums-control benchmark``: a 30 s FJM bag through BagWriter.
 
 What the recorder node writes for a 30 s FJM run at 1 kHz, written as fast as
-:class:`~ums_control.bagio.BagWriter` takes it: per sample ``joint_states``,
+:class:`~ums_control.bag.writer.BagWriter` takes it: per sample ``joint_states``,
 ``joint_states/ground_truth``, ``joint_states/estimate`` (JointState, 2 joints),
 ``effort_controller/commands`` (Float64MultiArray, 1 value), ``controller/status``
 (Float64MultiArray, one row) and ``/clock``; ``visualization/markers`` at 30 Hz and
-``/diagnostics`` at 1 Hz; a :meth:`~ums_control.bagio.BagWriter.flush` every simulated
+``/diagnostics`` at 1 Hz; a :meth:`~ums_control.bag.writer.BagWriter.flush` every simulated
 second (the recorder's ``flush_period``). The CDR bytes are made before the clock
 starts (one template per topic, its stamp patched per sample); the time is from
 ``open()`` to the end of ``close()`` (file, summary, ``metadata.yaml``, fsync), best
@@ -133,7 +133,7 @@ def _write(
     path: Path, topics: dict[str, str], messages: list[tuple[str, int, bytes]]
 ) -> tuple[float, float]:
     """Wall and CPU seconds of writing ``messages`` into a new bag at ``path``."""
-    from ..bagio import BagWriter
+    from ..bag import BagWriter
 
     flush_ns = 1_000_000_000
     t0, c0 = time.perf_counter(), time.process_time()

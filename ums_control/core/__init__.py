@@ -1,0 +1,11 @@
+"""``core/``: the control mathematics, pure numpy (the paper's equations, SPEC §1-§5).
+
+Plants (:mod:`.fjm`, :mod:`.usv`, stepped by :mod:`.plants` and, as an independent
+second engine, :mod:`.mujoco_fjm`), observers (:mod:`.observers`), controllers
+(:mod:`.controllers`), disturbances, the offline closed loop of SPEC §3
+(:mod:`.simulate`), metrics (SPEC §4), the gain analysis (SPEC §5), batches, Monte
+Carlo and tuning. Functions and frozen dataclasses with the paper's equation numbers
+in their docstrings; nothing here knows about ROS, bags or files.
+
+Imports: no other layer; never ``rclpy``, ``rosbags``, ``mcap``, ``matplotlib``, ``yaml``.
+"""

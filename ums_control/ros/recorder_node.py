@@ -5,7 +5,7 @@ hot path) to every topic of the system — :func:`ums_control.interface.topics_f
 relative names so a namespace moves it, plus the absolute ``/clock`` and
 ``/diagnostics`` — with a reliable QoS of deep history (``qos_depth``, default
 10000 samples per topic) so nothing is dropped, and writes the bytes unchanged
-through :class:`ums_control.bagio.BagWriter`. Topics are recorded under their
+through :class:`ums_control.bag.writer.BagWriter`. Topics are recorded under their
 fully-qualified names (``/joint_states``, ``/robot1/joint_states``).
 
 Log time
@@ -43,7 +43,7 @@ takes every waiting message of every subscription and writes the batch sorted by
 log time, which lets the recorder keep up at 1 kHz in real time; ``executor``:
 one executor callback per message, which fell behind there); ``flush_period``
 (the bag's pending chunk is flushed to disk that often, so a SIGKILL loses at
-most that much; :func:`ums_control.bagio.recover_mcap` salvages the rest);
+most that much; :func:`ums_control.bag.salvage.recover_mcap` salvages the rest);
 ``drain_quiet`` / ``drain_timeout`` (see below);
 ``ready_when`` (``topic:min_publishers`` entries; default: every publisher of the
 node table :func:`ums_control.system.expected_publishers`).
@@ -83,9 +83,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.utilities import try_shutdown
 
 from .. import interface as itf
-from ..bagio import BagError, BagWriter
+from ..bag import BagError, BagWriter
 from ..config import ConfigError, build_scenario, load_scenario, scenario_parameters
-from ..system import READY_TOPIC, RECORDER_EXECUTOR, apply_overrides, expected_publishers
+from ..system.nodes import READY_TOPIC, RECORDER_EXECUTOR, apply_overrides, expected_publishers
 from .runner import run_node, wants_help
 
 STATE_WAITING = "waiting"

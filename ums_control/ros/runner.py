@@ -14,9 +14,10 @@
   schema parameters (:mod:`.params`), the loop QoS (reliable, keep-last
   ``qos_depth``), wall-clock timers, counted and throttled rejection of bad
   messages, and ``/diagnostics`` at ``diagnostics_period``.
-* ``python -m ums_control.ros.runner --ros-args --params-file F`` runs a whole
-  system (plant, observer for the FJM, controller) composed in one process on one
-  executor (:func:`compose_main`).
+
+The nodes import this module; it imports none of them. Composing them in one process
+is :mod:`.compose` (``python -m ums_control.ros.compose``); ``python -m
+ums_control.ros.runner`` still starts it, through the ``__main__`` block below.
 """
 
 from __future__ import annotations
@@ -571,45 +572,6 @@ def print_help(prog: str, section: str, summary: str, ros_params: Sequence[RosPa
         print(describe_parameters(model, section, ros_params))
 
 
-def compose(**kwargs: Any) -> list[Node]:
-    """Plant, observer (FJM) and controller nodes in one process (SPEC §7).
-
-    The plant is built first; its ``model`` decides whether an observer exists.
-    ``kwargs`` go to every node (``context``, ``cli_args``, ...).
-    """
-    from .controller_node import ControllerNode
-    from .observer_node import ObserverNode
-    from .plant_node import PlantNode
-
-    nodes: list[Node] = []
-    try:
-        plant = PlantNode(**kwargs)
-        nodes.append(plant)
-        if plant.model == "fjm":
-            nodes.append(ObserverNode(**kwargs))
-        nodes.append(ControllerNode(**kwargs))
-    except BaseException:
-        for n in nodes:
-            cast(Any, n).destroy_node()
-        raise
-    return nodes
-
-
-def compose_main(args: Sequence[str] | None = None) -> int:
-    """``python -m ums_control.ros.runner``: a whole system composed in one process."""
-    argv = list(sys.argv if args is None else args)
-    if wants_help(argv):
-        print("usage: python -m ums_control.ros.runner --ros-args --params-file SCENARIO.yaml")
-        print("\nRuns plant, observer (FJM) and controller in one process on one executor;")
-        print("each node reads its own section of the parameter file.")
-        return 0
-    return run_node(compose, argv, prog="ums_control.ros.runner")
-
-
-if __name__ == "__main__":
-    sys.exit(compose_main())
-
-
 def node_main(
     factory: Callable[[], Node],
     prog: str,
@@ -624,3 +586,9 @@ def node_main(
         print_help(prog, section, summary, ros_params)
         return 0
     return run_node(factory, argv, prog=prog)
+
+
+if __name__ == "__main__":  # the documented ``python -m ums_control.ros.runner``
+    from ums_control.ros.compose import compose_main
+
+    sys.exit(compose_main())

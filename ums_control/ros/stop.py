@@ -33,9 +33,17 @@ from typing import Any
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 NODE_MODULES = frozenset(
     f"ums_control.ros.{m}"
-    for m in ("plant_node", "observer_node", "controller_node", "recorder_node", "runner")
+    for m in (
+        "plant_node",
+        "observer_node",
+        "controller_node",
+        "recorder_node",
+        "compose",
+        "runner",
+    )
 )
-"""Modules run as ``python -m`` node processes (``runner``: the composed system)."""
+"""Modules run as ``python -m`` node processes (``compose``, and ``runner`` that starts
+it: the composed system)."""
 NODE_SCRIPTS = frozenset(
     name
     for n in ("plant", "observer", "controller", "recorder")

@@ -35,7 +35,7 @@ import numpy.typing as npt
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .core.simulate import SimResult
+from ..core.simulate import SimResult
 
 Array = npt.NDArray[np.float64]
 Run = tuple[str, SimResult]

@@ -2,7 +2,7 @@
 
 One place says which nodes a model has, which executable runs each, which topics
 each publishes and subscribes, and which parameters each gets on top of the
-scenario file. :mod:`ums_control.launcher` turns the table into processes
+scenario file. :mod:`ums_control.system.launcher` turns the table into processes
 (``python -m <module> --ros-args ...``) and ``launch/ums_control.launch.py`` into
 ``launch_ros`` ``Node`` actions, so the two start the same nodes with the same
 parameters. No rclpy import here.
@@ -26,10 +26,10 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from . import interface as itf
+from .. import interface as itf
 
 if TYPE_CHECKING:
-    from .config import ScenarioFile
+    from ..config import ScenarioFile
 
 PACKAGE = "ums_control"
 MODES = ("lockstep", "realtime")
@@ -494,7 +494,7 @@ def prepare_run(
     ConfigError
         Invalid scenario or overrides (one line naming the file and the key).
     """
-    from .config import ConfigError, build_scenario, load_scenario, scenario_parameters
+    from ..config import ConfigError, build_scenario, load_scenario, scenario_parameters
 
     sf = load_scenario(scenario)
     mode = mode or str(sf.sections["plant"]["mode"])

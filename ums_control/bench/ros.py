@@ -4,7 +4,7 @@
 (150–199, localhost discovery) and with every child process killed afterwards:
 
 1. **Lock-step pipeline against a bare rclpy ring.** The three-process
-   ``fjm_pbsmo_pbhsmc`` system through :func:`ums_control.launcher.run_system`
+   ``fjm_pbsmo_pbhsmc`` system through :func:`ums_control.system.launcher.run_system`
    (lock-step, EventsExecutor); its rate is the growth of the recorder's
    ``/joint_states`` count between the first and the last status-file observation
    that changed (so start-up and shutdown are excluded). The floor is a ring of
@@ -26,7 +26,7 @@
    part) and peak RSS (``VmHWM``) per node. The probe is one more subscriber of the
    two topics, so it adds a little load to the system it measures.
 3. **Composed mode**: plant, observer and controller in one process
-   (:func:`ums_control.ros.runner.compose`, EventsExecutor, lock-step), samples per
+   (:func:`ums_control.ros.compose.compose`, EventsExecutor, lock-step), samples per
    second of the loop from the plant's start to its end, and simulated seconds per
    wall second.
 """
@@ -213,7 +213,8 @@ with open(out_file, "w") as f:
 _COMPOSED = r"""
 import json, sys, time
 import rclpy
-from ums_control.ros.runner import compose, make_executor
+from ums_control.ros.compose import compose
+from ums_control.ros.runner import make_executor
 
 params, kind, life = sys.argv[1], sys.argv[2], float(sys.argv[3])
 rclpy.init(args=["--ros-args", "--params-file", params])
@@ -247,7 +248,7 @@ for n in nodes:
 
 def _domains(n: int) -> list[int]:
     """``n`` distinct ROS_DOMAIN_IDs in :data:`DOMAIN_RANGE` that look unused."""
-    from ..launcher import domain_in_use
+    from ..system.launcher import domain_in_use
 
     ids = list(range(DOMAIN_RANGE[0], DOMAIN_RANGE[1] + 1))
     random.shuffle(ids)
@@ -257,7 +258,7 @@ def _domains(n: int) -> list[int]:
 
 
 def _env(domain_id: int) -> dict[str, str]:
-    from ..launcher import child_env
+    from ..system.launcher import child_env
 
     return child_env(domain_id)
 
@@ -387,7 +388,7 @@ def _run(
     priority: int = 0,
     allow_failure: bool = False,
 ) -> Any:
-    from ..launcher import run_system
+    from ..system.launcher import run_system
 
     res = run_system(
         scenario,
@@ -435,7 +436,7 @@ def _diagnostics_series(
     absolute, so with ``namespace`` only the statuses of nodes in it are kept.
     """
     prefix = f"/{namespace.strip('/')}/" if namespace.strip("/") else "/"
-    from ..bagio import read_messages
+    from ..bag import read_messages
 
     out: dict[str, list[tuple[float, dict[str, str]]]] = {}
     for m in read_messages(bag, topics=["/diagnostics"]):
@@ -635,7 +636,7 @@ def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path, priority: 
 
 
 def _composed(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
-    from ..system import prepare_run
+    from ..system.nodes import prepare_run
 
     duration = 3.0 if quick else 10.0
     cdir = work / "composed"

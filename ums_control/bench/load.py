@@ -1,9 +1,9 @@
 """Load figures of ``ums-control benchmark --load`` (printed and plotted, never asserted).
 
 Three real-time runs of the ``fjm_pbsmo_pbhsmc`` system through
-:func:`ums_control.launcher.run_system` (plant, observer, controller and recorder
+:func:`ums_control.system.launcher.run_system` (plant, observer, controller and recorder
 as separate processes, EventsExecutor, localhost discovery, private domain), each
-measured by :func:`ums_control.ros.bench.measure_realtime`, with plant, observer,
+measured by :func:`ums_control.bench.ros.measure_realtime`, with plant, observer,
 controller and the latency probe at SCHED_FIFO priority :data:`PRIORITY` (the
 recorder on the default scheduler), as a real-time deployment would run them:
 
@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .bench import SCENARIO, RealtimeRun, _domains, measure_realtime
+from .ros import SCENARIO, RealtimeRun, _domains, measure_realtime
 
 WINDOW_S = 30.0
 """Window of the soak's latency and counter series [s]."""
@@ -131,8 +131,8 @@ def stall_run(stall_s: float, transports: str | None, dom: int, work: Path, tag:
     import os
     import signal
 
-    from ..bagio import topic_counts
-    from ..launcher import run_system
+    from ..bag import topic_counts
+    from ..system.launcher import run_system
 
     stalled: dict[str, bool] = {}
 
@@ -166,7 +166,7 @@ def stall_run(stall_s: float, transports: str | None, dom: int, work: Path, tag:
 
 
 def _scenario_rate_hz() -> float:
-    from .bench import _scenario_rate
+    from .ros import _scenario_rate
 
     return _scenario_rate(SCENARIO)
 

@@ -1,56 +1,32 @@
-"""``ums-control replay`` and ``ums-control reobserve``: a recorded run, played or re-estimated.
+"""``ums-control replay``: a recorded run republished, like ``ros2 bag play``.
 
-:func:`replay_bag` republishes a bag's messages like ``ros2 bag play``: the raw CDR
-bytes as recorded (rclpy publishers accept serialized ``bytes``, so a subscriber
-receives them byte for byte), each on a publisher of its recorded type, with the
-bag's relative timing (log times, i.e. sample times for bags of our recorder)
-scaled by ``rate``. ``--clock`` publishes ``/clock`` from the bag time (at
-``clock_rate`` Hz, in place of a recorded ``/clock``); ``--namespace`` moves the
-system's relative topics (``/diagnostics`` and ``/clock`` stay absolute).
-
-:func:`reobserve` re-runs an FJM observer offline (the core's
-:func:`~ums_control.core.simulate.run_observer`, the discrete scheme of SPEC §3) on
-a bag's recorded measurements (``joint_states`` position) and efforts (the effort
-field of sample k+1 is u_k), with the observer of another scenario, and compares
-the new estimates with the bag's estimates and, when recorded, with the ground
-truth (RMS per state). With the bag's own scenario the new estimates equal the
-recorded ones exactly.
+:func:`replay_bag` republishes a bag's messages: the raw CDR bytes as recorded
+(rclpy publishers accept serialized ``bytes``, so a subscriber receives them byte for
+byte), each on a publisher of its recorded type, with the bag's relative timing (log
+times, i.e. sample times for bags of our recorder) scaled by ``rate``. ``--clock``
+publishes ``/clock`` from the bag time (at ``clock_rate`` Hz, in place of a recorded
+``/clock``); ``--namespace`` moves the system's relative topics (``/diagnostics`` and
+``/clock`` stay absolute). The bag is read and verified by :mod:`ums_control.bag`;
+rclpy is imported when the publishing starts.
 """
 
 # mypy: disable-error-code="no-untyped-call"
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
-import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from .. import interface as itf
+from ..bag.errors import BagError
+from ..bag.reader import BagCheck, check_bag, read_messages
 
-from . import interface as itf
-from .bagio import BagCheck, BagError, check_bag, read_messages
-from .config import load_scenario
-
-__all__ = [
-    "ReobserveResult",
-    "ReplayResult",
-    "add_reobserve_arguments",
-    "add_replay_arguments",
-    "cmd_reobserve",
-    "cmd_replay",
-    "map_topic",
-    "reobserve",
-    "replay_bag",
-]
-
-
-# --------------------------------------------------------------------------- replay
+__all__ = ["PRELOAD_MAX", "ReplayResult", "map_topic", "replay_bag"]
 
 
 @dataclass
@@ -65,7 +41,7 @@ class ReplayResult:
     """Largest delay of a publication behind its scheduled time [s]."""
     interrupted: bool = False
     incomplete: tuple[str, ...] = ()
-    """Why the bag holds less than its run (:attr:`~ums_control.bagio.BagCheck.incomplete`)."""
+    """Why the bag holds less than its run (:attr:`.BagCheck.incomplete`)."""
 
 
 def _namespace_of_bag(params: Mapping[str, Any]) -> str:
@@ -207,7 +183,7 @@ def replay_bag(
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
 
-    from .ros.recorder_node import message_class
+    from .recorder_node import message_class
 
     own = context is None
     if own:
@@ -303,210 +279,3 @@ def replay_bag(
             with contextlib.suppress(Exception):
                 rclpy.shutdown(context=context)
     return result
-
-
-def add_replay_arguments(p: Any) -> None:
-    """Arguments of ``ums-control replay``."""
-    p.add_argument("bag", help="bag directory")
-    p.add_argument("--rate", type=float, default=1.0, help="playback speed (default 1)")
-    p.add_argument("--loop", action="store_true", help="start over at the end")
-    p.add_argument("--topics", nargs="+", help="only these topics")
-    p.add_argument("--clock", action="store_true", help="publish /clock from the bag time")
-    p.add_argument("--clock-rate", type=float, default=100.0, help="/clock rate [Hz]")
-    p.add_argument("--namespace", help="replace the recorded namespace")
-    p.add_argument("--delay", type=float, default=0.5, help="seconds before the first message")
-    p.add_argument("--wait-for", nargs="*", default=[], help="topics that need a subscriber")
-    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
-
-
-def cmd_replay(args: Any) -> int:
-    """``ums-control replay``."""
-    if args.domain_id is not None:
-        os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
-    try:
-        res = replay_bag(
-            args.bag,
-            rate=args.rate,
-            loop=args.loop,
-            topics=args.topics,
-            clock=args.clock,
-            clock_rate=args.clock_rate,
-            namespace=args.namespace,
-            delay=args.delay,
-            wait_for=args.wait_for,
-        )
-    except (BagError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    for reason in res.incomplete:
-        print(f"incomplete: {args.bag}: {reason}", file=sys.stderr)
-    counts = ", ".join(f"{k}: {v}" for k, v in sorted(res.counts.items()))
-    print(
-        f"replayed {res.messages} messages ({counts}) in {res.wall_time:.2f} s, "
-        f"{res.loops} pass(es), max lag {res.max_lag * 1e3:.1f} ms"
-    )
-    return 130 if res.interrupted else 0
-
-
-# --------------------------------------------------------------------------- reobserve
-
-STATE_LABELS = ("q_m", "dq_m", "q_l", "dq_l")
-
-
-@dataclass
-class ReobserveResult:
-    """Estimates of a re-run observer and their comparisons (RMS per state)."""
-
-    t: np.ndarray[Any, Any]
-    estimate: np.ndarray[Any, Any]
-    recorded: np.ndarray[Any, Any] | None
-    truth: np.ndarray[Any, Any] | None
-    rms_vs_recorded: list[float] | None
-    rms_new_error: list[float] | None
-    rms_recorded_error: list[float] | None
-    bag_scenario: str
-    observer_scenario: str
-    observer: dict[str, Any]
-    samples: int
-    incomplete: list[str] = field(default_factory=list)
-    """Why the bag's run, or the part of it the observer ran on, is incomplete."""
-
-    def table(self) -> str:
-        """A small text table of the RMS values."""
-        head = f"{'state':<7} {'new - recorded':>15} {'truth - new':>13} {'truth - recorded':>17}"
-        lines = [head, "-" * len(head)]
-
-        def cell(v: list[float] | None, i: int, w: int) -> str:
-            return f"{v[i]:>{w}.4g}" if v is not None else f"{'—':>{w}}"
-
-        for i, name in enumerate(STATE_LABELS):
-            lines.append(
-                f"{name:<7} {cell(self.rms_vs_recorded, i, 15)} {cell(self.rms_new_error, i, 13)}"
-                f" {cell(self.rms_recorded_error, i, 17)}"
-            )
-        return "\n".join(lines)
-
-    def as_json(self) -> dict[str, Any]:
-        """JSON-ready summary."""
-        from .report import jsonable
-
-        out: dict[str, Any] = jsonable(
-            {
-                "bag_scenario": self.bag_scenario,
-                "observer_scenario": self.observer_scenario,
-                "observer": self.observer,
-                "samples": self.samples,
-                "incomplete": self.incomplete,
-                "states": list(STATE_LABELS),
-                "rms_new_minus_recorded": self.rms_vs_recorded,
-                "rms_truth_minus_new": self.rms_new_error,
-                "rms_truth_minus_recorded": self.rms_recorded_error,
-            }
-        )
-        return out
-
-
-def _rms(a: np.ndarray[Any, Any]) -> list[float]:
-    return [float(x) for x in np.sqrt(np.nanmean(a * a, axis=0))]
-
-
-def reobserve(bag: str | Path, scenario: str | Path) -> ReobserveResult:
-    """Re-run ``scenario``'s observer on a bag's measurements (module docstring).
-
-    Raises
-    ------
-    BagSignalsError, ConfigError
-        Not an FJM bag / scenario, or nothing usable recorded.
-    """
-    import dataclasses
-
-    from .bag_signals import BagSignalsError, measurements_from_bag
-    from .core.scenario import FJMScenario
-    from .core.simulate import run_observer
-
-    meas = measurements_from_bag(bag)
-    sf = load_scenario(scenario)
-    scn = sf.scenario
-    if not isinstance(scn, FJMScenario):
-        raise BagSignalsError(f"{sf.path}: reobserve needs an FJM scenario (this one is USV)")
-    n = len(meas.t)
-    incomplete = list(meas.incomplete)
-    # usable prefix: y finite for k < n and u finite for k < n - 1
-    bad = ~(np.isfinite(meas.y1) & np.isfinite(meas.y3))
-    bad[:-1] |= ~np.isfinite(meas.u[:-1])
-    if bad.any():
-        n = int(np.argmax(bad))
-        incomplete.append(
-            f"observer run on the first {n} of {len(meas.t)} samples (sample {n} lacks "
-            "a measurement or an effort)"
-        )
-    if n < 2:
-        raise BagSignalsError(f"{bag}: fewer than two usable samples")
-    u = np.nan_to_num(meas.u[:n]).tolist()
-    y1, y3 = meas.y1[:n].tolist(), meas.y3[:n].tolist()
-    dt = float(meas.scenario.scenario.run.dt)  # the bag's sampling
-    est = run_observer(
-        y1, y3, u, dt, scn.observer, scn.params, [float(v) for v in scn.initial_estimate]
-    )
-    rec = meas.estimate[:n] if meas.estimate is not None else None
-    truth = meas.truth[:n] if meas.truth is not None else None
-    return ReobserveResult(
-        t=meas.t[:n],
-        estimate=est,
-        recorded=rec,
-        truth=truth,
-        rms_vs_recorded=_rms(est - rec) if rec is not None else None,
-        rms_new_error=_rms(truth - est) if truth is not None else None,
-        rms_recorded_error=_rms(truth - rec) if truth is not None and rec is not None else None,
-        bag_scenario=meas.scenario.name,
-        observer_scenario=sf.name,
-        observer=dataclasses.asdict(scn.observer),
-        samples=n,
-        incomplete=incomplete,
-    )
-
-
-def add_reobserve_arguments(p: Any) -> None:
-    """Arguments of ``ums-control reobserve``."""
-    p.add_argument("bag", help="FJM bag directory")
-    p.add_argument("--scenario", required=True, help="scenario whose observer to run")
-    p.add_argument("--out", help="write t, the new and recorded estimates, the truth to FILE.npz")
-    p.add_argument("--json", help="write the RMS comparison to FILE (- for stdout)")
-
-
-def cmd_reobserve(args: Any) -> int:
-    """``ums-control reobserve``."""
-    from .bag_signals import BagSignalsError
-
-    try:
-        res = reobserve(args.bag, args.scenario)
-    except (BagSignalsError, BagError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    for reason in res.incomplete:
-        print(f"incomplete: {args.bag}: {reason}", file=sys.stderr)
-    print(
-        f"observer of {res.observer_scenario} ({res.observer['kind']}) on {res.samples} samples "
-        f"of {args.bag} (recorded with {res.bag_scenario}); RMS per state:"
-    )
-    print(res.table())
-    if args.out:
-        arrays: dict[str, Any] = {"t": res.t}
-        for i, name in enumerate(STATE_LABELS):
-            arrays[f"{name}_hat"] = res.estimate[:, i]
-            if res.recorded is not None:
-                arrays[f"{name}_hat_recorded"] = res.recorded[:, i]
-            if res.truth is not None:
-                arrays[name] = res.truth[:, i]
-        arrays["meta"] = np.array(json.dumps(res.as_json()))
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(args.out, **arrays)
-        print(f"estimates: {args.out}")
-    if args.json:
-        text = json.dumps(res.as_json(), indent=2, allow_nan=False)
-        if args.json == "-":
-            print(text)
-        else:
-            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-            Path(args.json).write_text(text + "\n", encoding="utf-8")
-    return 0

@@ -2,7 +2,7 @@
 
 :func:`signals_from_bag` gives a bag the very signal names of the offline simulator
 (:mod:`ums_control.core.simulate`), so every report, metric and figure reads a ROS
-run and an offline run alike. No rclpy: bags are read with rosbags (:mod:`.bagio`)
+run and an offline run alike. No rclpy: bags are read with rosbags (:mod:`.reader`)
 and messages decoded by :mod:`ums_control.interface`, as the nodes decoded them.
 
 Alignment: every sample is put at its sample index k = stamp / dt
@@ -14,7 +14,7 @@ repeated sample (the plant's start-up re-send) keeps its first message. The run
 has n = min over the required topics of (last index + 1) samples; a sample
 missing inside that range is NaN and counted in ``meta["missing"]``.
 
-Integrity: the bag is verified once (:func:`ums_control.bagio.check_bag`: every MCAP
+Integrity: the bag is verified once (:func:`ums_control.bag.reader.check_bag`: every MCAP
 CRC, the message counts of ``metadata.yaml``, summary and message indexes, then what
 was read against them), so a damaged bag raises :class:`BagSignalsError` rather than
 giving other numbers. A bag that checks out but holds less than its run loads with
@@ -53,18 +53,19 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from . import interface as itf
-from .bagio import BagCheck, BagError, check_bag, read_messages, read_parameters
-from .config import ConfigError, ScenarioFile, build_scenario
-from .core.disturbances import make_disturbance
-from .core.scenario import FJMScenario, USVScenario
-from .core.simulate import (
+from .. import interface as itf
+from ..config import ConfigError, ScenarioFile, build_scenario
+from ..core.disturbances import make_disturbance
+from ..core.scenario import FJMScenario, USVScenario
+from ..core.simulate import (
     FJM_ESTIMATE_NAMES,
     FJM_REFERENCE_NAMES,
     FJM_STATE_NAMES,
     USV_STATE_NAMES,
     SimResult,
 )
+from .errors import BagError
+from .reader import BagCheck, check_bag, read_messages, read_parameters
 
 __all__ = [
     "BagSignalsError",
@@ -88,7 +89,7 @@ class BagSignalsError(ValueError):
 # with the message's field names (the interface decoders are duck-typed). Any message
 # it does not understand (bad encapsulation, out-of-bounds lengths, a string without
 # its NUL) is decoded by rosbags instead; the bytes themselves are CRC-checked by
-# bagio.check_bag before. Measured on this 2-core machine under load (30 000-sample
+# reader.check_bag before. Measured on this 2-core machine under load (30 000-sample
 # FJM bag of test_bad_bags.write_fjm_bag, min of 3): ~25 us per message, 0.7-1.6x
 # rosbags' deserializer, and signals_from_bag 8.2 s against 8.7 s with rosbags alone;
 # an earlier "ten times faster" did not reproduce.
@@ -380,7 +381,7 @@ def _context(path: str | Path) -> _Context:
 def _incomplete(ctx: _Context, n: int, missing: Mapping[str, int]) -> list[str]:
     """Why a bag's run is incomplete, one phrase each (empty: complete).
 
-    The bag's own reasons (:attr:`~ums_control.bagio.BagCheck.incomplete`), samples
+    The bag's own reasons (:attr:`~ums_control.bag.reader.BagCheck.incomplete`), samples
     missing inside the recorded range, and fewer samples than the run planned
     (``samples_expected`` of the recorder's run info, when recorded).
     """

@@ -1,17 +1,19 @@
 """Reports of recorded runs: metrics (SPEC §4), a Table-2-style table, the paper's figures.
 
 A *run* is an ``.npz`` written by :meth:`SimResult.save_npz` (the offline simulator)
-or a rosbag2 directory (SPEC §8; read by :func:`ums_control.bag_signals.signals_from_bag`).
+or a rosbag2 directory (SPEC §8; read by :func:`ums_control.bag.signals.signals_from_bag`).
 :func:`report` writes into one output directory:
 
 - ``metrics.json`` — ``{label: metrics_json(run)}`` (see :func:`metrics_json`);
 - ``table.md`` — one column per run, one row per metric with its unit, plus for
   FJM runs the two claims of the paper's Table 2 evaluated yes/no with the numbers;
-- the figures of :mod:`ums_control.figures` for the model(s) present;
+- the figures of :mod:`ums_control.analysis.figures` for the model(s) present;
 - ``report.md`` — the table and the figures, embedded with relative links.
 
 :func:`metrics_json` is the single place that shapes the JSON of one run; the
-CLI's ``ums-control simulate --json`` uses it too. Nothing here imports rclpy.
+CLI's ``ums-control simulate --json`` uses it too. Nothing here imports rclpy, and
+matplotlib (:mod:`.figures`) and the bag readers are imported only by the functions that
+draw figures or read bags, so ``simulate --json`` loads neither.
 """
 
 from __future__ import annotations
@@ -26,8 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from . import figures
-from .core.metrics import (
+from ..core.metrics import (
     FJM_METRIC_KEYS,
     FJM_WINDOW_START,
     SETTLING_MARGIN,
@@ -35,7 +36,7 @@ from .core.metrics import (
     USV_WINDOW_START,
     metrics_for,
 )
-from .core.simulate import SimResult
+from ..core.simulate import SimResult
 
 META_KEYS = ("scenario", "dt", "duration", "disturbance", "seed")
 """Run settings copied from a run's meta into its JSON (``None`` when absent)."""
@@ -102,7 +103,7 @@ def load_run(path: str | Path) -> SimResult:
         ``path`` does not exist.
     RunLoadError (a ValueError)
         Not an ``.npz`` written by ``save_npz``, not a rosbag2 directory, bag
-        support (:mod:`ums_control.bag_signals`) unavailable, or signals missing.
+        support (:mod:`ums_control.bag.signals`) unavailable, or signals missing.
     """
     p = Path(path)
     if not p.exists():
@@ -143,10 +144,10 @@ def _load_bag(p: Path) -> SimResult:
     if not (bag / "metadata.yaml").is_file() and not any(bag.glob("*.mcap")):
         raise RunLoadError(f"{bag}: not a rosbag2 directory (no metadata.yaml or .mcap file)")
     try:
-        from .bag_signals import signals_from_bag
+        from ..bag.signals import signals_from_bag
     except ImportError as exc:
         raise RunLoadError(
-            f"{bag}: reading rosbag2 directories needs ums_control.bag_signals "
+            f"{bag}: reading rosbag2 directories needs ums_control.bag.signals "
             f"(signals_from_bag), which is not available: {exc}"
         ) from exc
     result = signals_from_bag(bag)
@@ -514,6 +515,8 @@ def _default_label(run: str | Path | SimResult, i: int) -> str:
 
 def _unique(labels: Sequence[str]) -> list[str]:
     """Labels made unique, also once reduced to file-name characters."""
+    from . import figures
+
     out: list[str] = []
     seen: set[str] = set()
     for lb in labels:
@@ -610,6 +613,8 @@ def report(
     ValueError
         No runs, or ``labels`` of the wrong length.
     """
+    from . import figures  # matplotlib: only when figures are drawn
+
     if not runs:
         raise ValueError("report: no runs given")
     if labels is not None and len(labels) != len(runs):

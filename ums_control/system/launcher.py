@@ -1,6 +1,6 @@
 """``ums-control run``: a whole system as separate ROS 2 processes, recorded into a bag.
 
-:func:`run_system` starts the nodes of :func:`ums_control.system.system_nodes` —
+:func:`run_system` starts the nodes of :func:`ums_control.system.nodes.system_nodes` —
 recorder, controller, observer (FJM), plant — each as its own process
 (``python -m ums_control.ros.<node> --ros-args --params-file SCENARIO.yaml -p ...``),
 runs them for the scenario's duration and stops them in order, so the bag is
@@ -33,7 +33,7 @@ Shutdown order (done, a node died, Ctrl-C / SIGTERM, or the wall-time limit)
     3. SIGINT observer and controller, wait (5 s), SIGKILL stragglers;
     4. SIGINT recorder: it drains once more and closes the bag (MCAP summary,
        ``metadata.yaml``); wait (30 s), SIGKILL if it hangs, and then salvage
-       the bag with :func:`ums_control.bagio.recover_mcap`.
+       the bag with :func:`ums_control.bag.salvage.recover_mcap`.
 
     Children run in their own process groups (a terminal's Ctrl-C reaches only
     the launcher, which then stops them in this order) and get SIGTERM should the
@@ -66,9 +66,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from . import interface as itf
-from . import system
-from .config import ConfigError, load_scenario
+from .. import interface as itf
+from ..config import ConfigError, load_scenario
+from . import nodes as node_table
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -85,7 +85,7 @@ DRAIN_QUIET = 0.5
 DRAIN_TIMEOUT = 10.0
 POLL = 0.05
 
-_PACKAGE_ROOT = Path(__file__).resolve().parent.parent
+_PACKAGE_ROOT = Path(__file__).resolve().parents[2]
 
 
 class RunError(RuntimeError):
@@ -365,8 +365,8 @@ def run_system(
         EventsExecutor: about four times the lock-step throughput of the
         SingleThreadedExecutor here); ``None`` leaves it to the nodes
         (``$UMS_EXECUTOR``, else ``events``). The recorder runs
-        :data:`ums_control.system.RECORDER_EXECUTOR` (it drains its subscriptions on a
-        timer, see :mod:`ums_control.ros.recorder_node`).
+        :data:`ums_control.system.nodes.RECORDER_EXECUTOR` (it drains its
+        subscriptions on a timer, see :mod:`ums_control.ros.recorder_node`).
     work_parent : path, optional
         Where the work directory is created (default: the system's temp dir).
     realtime_priority : int, optional
@@ -393,7 +393,7 @@ def run_system(
     sf = load_scenario(scenario)
     name = sf.name
     if getattr(sf.scenario, "engine", "builtin") == "mujoco":  # fail before starting nodes
-        from .core.mujoco_fjm import import_mujoco
+        from ..core.mujoco_fjm import import_mujoco
 
         try:
             import_mujoco()
@@ -412,7 +412,7 @@ def run_system(
     )
     status_path = work / "recorder_status.json"
     try:
-        plan = system.prepare_run(
+        plan = node_table.prepare_run(
             scenario,
             work,
             mode=mode,
@@ -423,7 +423,7 @@ def run_system(
             bag=bag_path,
             run_info={
                 "domain_id": dom,
-                "launcher": "ums_control.launcher.run_system",
+                "launcher": "ums_control.system.launcher.run_system",
                 "started": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
             },
             recorder_parameters={"status_file": str(status_path)},
@@ -478,7 +478,7 @@ def run_system(
     bar = _Progress(duration_s, False, "")
     status: dict[str, Any] = {}
 
-    def start(spec: system.NodeLaunch) -> NodeProcess:
+    def start(spec: node_table.NodeLaunch) -> NodeProcess:
         cmd = [sys.executable, "-m", spec.module, *spec.ros_args()]
         log_path = work / f"{spec.name}.log"
         log = log_path.open("wb")
@@ -632,8 +632,8 @@ def run_system(
             result.message += f"; {gap}"
 
     if result.exit_code == EXIT_OK and json_path is not None:
-        from .bag_signals import signals_from_bag
-        from .report import dumps, metrics_json
+        from ..analysis.report import dumps, metrics_json
+        from ..bag.signals import signals_from_bag
 
         try:
             metrics = metrics_json(signals_from_bag(result.bag))
@@ -671,7 +671,7 @@ def _missing_samples(bag: Path, model: str, dt: float, counts: Mapping[str, int]
     sample index missing below the last recorded one was published but not recorded
     (a recorder that fell behind, e.g. in real time). Returns a message, or None.
     """
-    from .bagio import BagError, read_messages
+    from ..bag import BagError, read_messages
 
     topic = itf.TOPIC_JOINT_STATES if model == "fjm" else itf.TOPIC_ODOM
     names = [k for k in counts if k == "/" + topic or k.endswith("/" + topic)]
@@ -790,7 +790,7 @@ class StopSequence:
     Parameters
     ----------
     names : sequence of str
-        The nodes started (:func:`ums_control.system.system_nodes` names).
+        The nodes started (:func:`ums_control.system.nodes.system_nodes` names).
     """
 
     PLANT = "plant"
@@ -899,7 +899,7 @@ def _shutdown(
 
 def _salvage(bag: Path, say: Callable[[str], None]) -> Path | None:
     """Recover an unfinished bag (recorder killed) into ``<bag>_recovered``."""
-    from .bagio import BagError, recover_mcap
+    from ..bag import BagError, recover_mcap
 
     dst = bag.with_name(bag.name + "_recovered")
     try:
@@ -911,67 +911,6 @@ def _salvage(bag: Path, say: Callable[[str], None]) -> Path | None:
     return dst
 
 
-# --------------------------------------------------------------------------- CLI
-
-
-def add_run_arguments(p: Any) -> None:
-    """Arguments of ``ums-control run``."""
-    p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
-    p.add_argument("--mode", choices=system.MODES, help="default: the scenario's plant.mode")
-    p.add_argument("--duration", type=float, help="simulated time T [s]")
-    p.add_argument("--bag", help="bag directory to create (default bags/<scenario>_<time>)")
-    p.add_argument("--json", help="write the metrics of the recorded run to FILE (- = stdout)")
-    p.add_argument("--disturbance", choices=("none", "nominal", "uniform"))
-    p.add_argument("--seed", type=int, help="seed of the uniform disturbance")
-    p.add_argument("--namespace", default="", help="namespace of every node (e.g. robot1)")
-    p.add_argument(
-        "--domain-id",
-        type=int,
-        help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else random in 100..232)",
-    )
-    p.add_argument(
-        "--executor",
-        choices=("events", "single"),
-        default="events",
-        help="executor of every node (default events)",
-    )
-    p.add_argument(
-        "--realtime-priority",
-        type=int,
-        metavar="N",
-        help="SCHED_FIFO priority 1-99 of plant, observer and controller (realtime mode; "
-        "needs CAP_SYS_NICE or an rtprio limit)",
-    )
-    p.add_argument("--keep-logs", action="store_true", help="keep the node logs of a clean run")
-    p.add_argument("--timeout", type=float, help="wall-time limit [s]")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
-
-
-def cmd_run(args: Any) -> int:
-    """``ums-control run``."""
-    res = run_system(
-        args.scenario,
-        mode=args.mode,
-        duration=args.duration,
-        bag=args.bag,
-        json_path=args.json,
-        disturbance=args.disturbance,
-        seed=args.seed,
-        namespace=args.namespace,
-        domain_id=args.domain_id,
-        progress=False if args.quiet else None,
-        keep_logs=args.keep_logs,
-        wall_timeout=args.timeout,
-        executor=args.executor,
-        realtime_priority=args.realtime_priority,
-    )
-    out = sys.stderr if args.json == "-" else sys.stdout  # keep stdout pure JSON then
-    print(f"bag: {res.bag}", file=out)
-    if res.json_path is not None:
-        print(f"metrics: {res.json_path}", file=out)
-    return res.exit_code
-
-
 __all__ = [
     "DrainWatch",
     "EXIT_FAILED",
@@ -981,10 +920,8 @@ __all__ = [
     "RunResult",
     "StopSequence",
     "StopStep",
-    "add_run_arguments",
     "child_env",
     "choose_domain_id",
-    "cmd_run",
     "default_bag",
     "domain_in_use",
     "free_domain_id",

@@ -1,0 +1,41 @@
+"""``bag/``: rosbag2/MCAP bags of a run — writing, reading, salvage, signal extraction.
+
+* :mod:`.writer` — :class:`BagWriter`, through the ``mcap`` library's own writer;
+* :mod:`.reader` — :func:`check_bag` (every CRC and message count verified),
+  :func:`read_messages`, :func:`topic_counts`, :func:`read_parameters`;
+* :mod:`.salvage` — :func:`recover_mcap` for a bag whose recorder was killed;
+* :mod:`.record` — the run's parameters inside the bag (the ``ums_control`` record);
+* :mod:`.signals` — a bag as the offline simulator's signals
+  (:func:`~.signals.signals_from_bag`; not imported here: it loads the core);
+* :mod:`.errors` — :class:`BagError`, raised by all of them.
+
+Imports: ``core``, ``config``, ``interface``; never ``rclpy``, ``matplotlib``.
+"""
+
+from .errors import BagError
+from .reader import (
+    BagCheck,
+    BagMessage,
+    check_bag,
+    read_messages,
+    read_parameters,
+    ros_timestamp_ns,
+    topic_counts,
+)
+from .record import METADATA_NAME
+from .salvage import recover_mcap
+from .writer import BagWriter
+
+__all__ = [
+    "METADATA_NAME",
+    "BagCheck",
+    "BagError",
+    "BagMessage",
+    "BagWriter",
+    "check_bag",
+    "read_messages",
+    "read_parameters",
+    "recover_mcap",
+    "ros_timestamp_ns",
+    "topic_counts",
+]

@@ -1,0 +1,19 @@
+"""``system/``: a whole system of nodes — the node table, the launcher, the demo.
+
+* :mod:`.nodes` — which nodes a model has, what each publishes and subscribes and
+  with which parameters it starts (:func:`prepare_run`), shared by the launcher and
+  ``launch/ums_control.launch.py``;
+* :mod:`.launcher` — :func:`run_system` (``ums-control run``): the nodes as separate
+  processes on a private domain, stopped in order, the bag closed (or salvaged);
+* :mod:`.demo` — ``ums-control demo``: both runs of a comparison and their report.
+
+The nodes run as processes (``python -m ums_control.ros.<node>``); nothing here
+imports them or rclpy.
+
+Imports: ``core``, ``config``, ``interface``, ``bag``, ``analysis``; never ``rclpy``.
+"""
+
+from .launcher import RunResult, run_system
+from .nodes import PACKAGE, NodeLaunch, RunPlan, prepare_run
+
+__all__ = ["PACKAGE", "NodeLaunch", "RunPlan", "RunResult", "prepare_run", "run_system"]
