@@ -570,7 +570,7 @@ def test_mutated_scenario_validates_or_names_the_key(mutation_dir: Path, model, 
     where = f"{section}.{key} = {value!r}"
     _assert_within_schema(sf, where)
     # the value kept is the one written (not a default put in its place)
-    targets = sorted(sf.sections) if section == "/**" else [section]
+    targets = sorted(sf.sections) if section == "/**" else [section.removeprefix("/**/")]
     for target in targets:
         spec = specs_for(sf.model, target)[key]
         assert sf.sections[target][key] == _normalised(spec, value), (where, target)
