@@ -30,8 +30,11 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(VENV)/bin/mypy ums_control
 
+# Wall-clock (realtime-marked) tests run alone after the rest: on 2 cores a parallel
+# test's load would otherwise become part of what they measure.
 pytest: $(STAMP)
-	$(PY) -m pytest -n 2 -q -rs
+	$(PY) -m pytest -n 2 -q -rs -m "not realtime"
+	$(PY) -m pytest -q -rs -m realtime
 
 test: lint typecheck pytest
 

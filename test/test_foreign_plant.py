@@ -422,6 +422,7 @@ def _offline_fjm_e3_rms(window: tuple[float, float]) -> float:
 
 
 @pytest.mark.slow
+@pytest.mark.realtime
 @pytest.mark.parametrize("effort", ["present", "absent"])
 def test_fjm_robot_closes_the_loop_with_our_nodes(tmp_path: Path, effort: str) -> None:
     """A robot-like FJM at ~1 kHz wall-clock stamps, 10 % lost, a 200 ms pause at 8 s.
@@ -451,6 +452,7 @@ def test_fjm_robot_closes_the_loop_with_our_nodes(tmp_path: Path, effort: str) -
 
 
 @pytest.mark.slow
+@pytest.mark.realtime
 def test_fjm_robot_pause_trips_the_shipped_watchdog(tmp_path: Path) -> None:
     """With the shipped 0.1 s watchdog a 200 ms pause commands zero effort, then resumes.
 
@@ -481,6 +483,7 @@ def _offline_usv_position_rms(window: tuple[float, float]) -> float:
 
 
 @pytest.mark.slow
+@pytest.mark.realtime
 def test_vessel_odometry_at_200_hz_closes_the_loop(tmp_path: Path) -> None:
     """Jittered odometry at 200 Hz, 10 % lost, a 200 ms pause: tracks the line.
 
@@ -507,6 +510,7 @@ def test_vessel_odometry_at_200_hz_closes_the_loop(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.realtime
 def test_controller_warns_about_50_hz_odometry(tmp_path: Path) -> None:
     """The paper's USV gains at 50 Hz: ρ = 2, the node says so (and check-gains agrees)."""
     _, logs = run_foreign(

@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -357,9 +358,23 @@ def test_a_stalled_recorder_loses_nothing(tmp_path: Path, private_domain: int) -
         work_parent=tmp_path,
     )
     assert stalled and res.exit_code == 0, res.message
-    counts = topic_counts(bag)
-    for t in (*LOOP_TOPICS, "clock"):
-        assert counts[f"/{t}"] == 6001, (t, counts)
+    assert_every_sample_once(bag, 6000)
+
+
+def assert_every_sample_once(bag: Path, n: int) -> None:
+    """Every loop topic holds samples 0..n, each once at its sample time — except that
+    sample 0's measurement may be there again: the plant's start-up re-send
+    (``lockstep_resend``, when a loaded machine answered sample 0 late) is a second
+    publication of the same sample, which the recorder rightly keeps."""
+    times: dict[str, list[int]] = {}
+    for m in read_messages(bag, [f"/{t}" for t in (*LOOP_TOPICS, "clock")]):
+        times.setdefault(m.topic, []).append(m.timestamp_ns)
+    assert len(times) == len(LOOP_TOPICS) + 1, sorted(times)
+    for topic, ts in times.items():
+        count = Counter(ts)
+        assert sorted(count) == [k * 1_000_000 for k in range(n + 1)], topic
+        again = {t for t, c in count.items() if c > 1}
+        assert not again or (topic == "/joint_states" and again == {0}), (topic, again)
 
 
 @ros

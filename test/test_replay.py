@@ -122,6 +122,7 @@ def test_map_topic() -> None:
     assert map_topic("/joint_states", "", None, "fjm") == "/joint_states"
 
 
+@pytest.mark.realtime
 def test_replay_reproduces_bytes_and_timing(bag: Path, domain: int, tmp_path: Path) -> None:
     from ums_control.replay import replay_bag
 
