@@ -442,6 +442,8 @@ def test_fjm_robot_closes_the_loop_with_our_nodes(tmp_path: Path, effort: str) -
     )
     offline = _offline_fjm_e3_rms((5.0, 15.0))
     report = f"{summary} offline e3 RMS {offline:.4g}"
+    ratio = summary["error_rms"] / offline
+    print(f"e3 RMS [5, 15] s: {summary['error_rms']:.4g} rad = {ratio:.2f}x offline; {report}")
     assert summary["nonfinite_commands"] == 0 and not summary["diverged"], report
     assert summary["commands"] >= 0.95 * summary["published"], report
     assert summary["error_rms"] <= 2.0 * offline, report
@@ -466,6 +468,7 @@ def test_fjm_robot_pause_trips_the_shipped_watchdog(tmp_path: Path) -> None:
         ("observer", "controller"),
         ["--model", "fjm", "--duration", "12", "--window", "5", "12"],
     )
+    print(f"shipped watchdog: e3 RMS [5, 12] s {summary['error_rms']:.4g} rad; {summary}")
     assert summary["nonfinite_commands"] == 0, summary
     assert "no fresh input for more than 0.1 s: zero effort" in logs["controller"]
     assert "input is back: watchdog released" in logs["controller"]
@@ -503,6 +506,10 @@ def test_vessel_odometry_at_200_hz_closes_the_loop(tmp_path: Path) -> None:
     )  # fmt: skip
     offline = _offline_usv_position_rms(window)
     report = f"{summary} offline position RMS {offline:.4g}"
+    ratio = summary["error_rms"] / offline
+    print(
+        f"position RMS [10, 30] s: {summary['error_rms']:.4g} m = {ratio:.2f}x offline; {report}"
+    )
     assert summary["nonfinite_commands"] == 0 and not summary["diverged"], report
     assert summary["commands"] >= 0.95 * summary["published"], report
     assert summary["error_rms"] <= 2.0 * offline, report
