@@ -20,7 +20,7 @@ setup: $(STAMP)
 $(STAMP): setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip "setuptools>=70.1,<80" wheel
-	$(PY) -m pip install --quiet -e '.[pypi-ros,test]'
+	$(PY) -m pip install --quiet -e '.[pypi-ros,test,studies]'
 	touch $(STAMP)
 
 lint: $(STAMP)

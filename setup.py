@@ -58,6 +58,10 @@ setup(
             "colcon-ros",
             "colcon-python-setup-py",
         ],
+        # Studies (ums-control montecarlo / sweep / tune): tasks on dask.distributed,
+        # CMA-ES for the robust gain search. `make setup` installs `studies`.
+        "dask": ["dask[distributed]>=2024.1"],
+        "studies": ["dask[distributed]>=2024.1", "cma>=3.3"],
     },
     zip_safe=True,
     maintainer="ums_control developers",

@@ -1,7 +1,8 @@
 """``ums-control benchmark``: speed and memory figures (printed, never asserted in tests).
 
-Offline part (pure numpy): a 30 s FJM run at 1 kHz (best of several) and a
-1,000-seed 100 s USV Monte Carlo. The ROS part (lock-step pipeline against a bare
+Offline part (pure numpy): a 30 s FJM run at 1 kHz (best of several) and the
+1,000-seed 100 s USV Monte Carlo, the pre-Dask process pool and the study engine side
+by side (``--montecarlo`` runs only that). The ROS part (lock-step pipeline against a bare
 rclpy ring, real time at 1 kHz, composed mode) lives in :mod:`ums_control.ros.bench`
 and runs when rclpy is importable. ``--load`` runs only the load benchmarks of
 :mod:`ums_control.ros.load_bench` (2 kHz, two namespaced systems, a 10-minute soak).
@@ -12,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import resource
 import sys
 import time
 from collections.abc import Callable
@@ -51,9 +51,8 @@ def _best_of(fn: Callable[[], Any], repeats: int) -> float:
 
 
 def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
-    """Offline simulator figures."""
+    """Offline simulator figures: the 30 s FJM run and the Monte Carlo comparison."""
     from .config import load_scenario
-    from .core.montecarlo import monte_carlo
     from .core.simulate import simulate
 
     out: dict[str, Any] = {}
@@ -66,26 +65,145 @@ def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
         t = _best_of(one_run, 2 if quick else 5)
         out[f"fjm_30s_1kHz_{name}_s"] = round(t, 3)
         out[f"fjm_30s_1kHz_{name}_us_per_sample"] = round(t / 30001 * 1e6, 1)
+    out.update(montecarlo_benchmark(quick=quick, progress=progress))
+    return out
+
+
+# --------------------------------------------------------------------------- Monte Carlo
+
+MC_WORKERS = 2
+"""Worker processes of both Monte Carlo runs (this machine has 2 cores)."""
+
+LEGACY_CHUNK = 250
+"""Seeds per ``simulate_batch`` call of the legacy pool (its memory ∝ chunk)."""
+
+LEGACY_SIGNALS = ("x", "y", "psi", "z1e", "z2e", "z3e", "tau_u", "tau_r")
+
+
+class TreeRSS:
+    """Peak of the summed RSS of this process and all its descendants, sampled (psutil).
+
+    A thread adds up the resident set of the process tree every ``interval`` seconds;
+    ``peak_mb`` is the largest sum seen (None without psutil).
+    """
+
+    def __init__(self, interval: float = 0.1) -> None:
+        import threading
+
+        self.interval = interval
+        self.peak_mb: float | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        try:
+            import psutil
+        except ImportError:
+            return
+        me = psutil.Process()
+        peak = 0
+        while not self._stop.is_set():
+            total = 0
+            for p in [me, *me.children(recursive=True)]:
+                try:
+                    total += p.memory_info().rss
+                except psutil.Error:
+                    pass
+            peak = max(peak, total)
+            self.peak_mb = peak / 2**20
+            self._stop.wait(self.interval)
+
+    def __enter__(self) -> TreeRSS:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
+def _legacy_chunk(args: tuple[Any, list[int], float]) -> dict[str, Any]:
+    """One chunk of the pre-Dask Monte Carlo: a recorded batch, then its metrics."""
+    import numpy as np
+
+    from .core.metrics import metrics_for
+    from .core.simulate import simulate_batch
+
+    scenario, seeds, duration = args
+    res = simulate_batch(
+        scenario, seeds=seeds, duration=duration, disturbance="uniform", record=LEGACY_SIGNALS
+    )
+    m = metrics_for(res.model, res.signals, res.meta)
+    return {k: np.asarray(v, dtype=float) for k, v in m.items()}
+
+
+def legacy_monte_carlo(scenario: Any, seeds: list[int], duration: float) -> dict[str, Any]:
+    """The Monte Carlo as it was before the study engine (for the side-by-side figure).
+
+    Chunks of :data:`LEGACY_CHUNK` seeds on a ``ProcessPoolExecutor`` of
+    :data:`MC_WORKERS` processes, each chunk ``simulate_batch`` with the eight signals
+    the metrics need recorded over the whole run, then ``metrics_for``.
+    """
+    from concurrent.futures import ProcessPoolExecutor
+
+    import numpy as np
+
+    parts = [seeds[i : i + LEGACY_CHUNK] for i in range(0, len(seeds), LEGACY_CHUNK)]
+    with ProcessPoolExecutor(max_workers=MC_WORKERS) as pool:
+        results = list(pool.map(_legacy_chunk, [(scenario, p, duration) for p in parts]))
+    return {k: np.concatenate([r[k] for r in results]) for k in results[0]}
+
+
+def montecarlo_benchmark(quick: bool = False, progress: bool = True) -> dict[str, Any]:
+    """The 1,000-seed 100 s USV Monte Carlo, legacy pool vs the Dask study engine.
+
+    Both in this run, one after the other, on :data:`MC_WORKERS` processes; the wall time
+    of each (the Dask one from starting the LocalCluster to the last result), the peak of
+    the summed RSS of all processes (:class:`TreeRSS`), seed-samples per second per worker
+    core, the 1-minute load average before each, and the largest difference between the
+    two runs' final position errors (they compute the same closed loops).
+    """
+    import numpy as np
+
+    from .config import load_scenario
+    from .studies import Backend, montecarlo
+
     seeds = 100 if quick else 1000
     duration = 20.0 if quick else 100.0
-    usv = load_scenario("usv_pbhsmc").scenario
-    # chunk 250: ~4 GB per worker process for 100 s at 1 kHz (chunk 500 with 2 workers was
-    # killed by the OOM killer on a 24 GB machine shared with a test run).
-    workers = 2
+    sf = load_scenario("usv_pbhsmc")
+    samples = seeds * (int(round(duration / sf.scenario.run.dt)) + 1)
+    tag = f"usv_mc_{seeds}seeds_{duration:g}s"
+    out: dict[str, Any] = {}
+
+    out[f"{tag}_legacy_loadavg_1min"] = round(os.getloadavg()[0], 2)
     t0 = time.perf_counter()
-    mc = monte_carlo(
-        usv, range(seeds), duration=duration, workers=workers, chunk=250, progress=progress
-    )
-    dt = time.perf_counter() - t0
-    out[f"usv_mc_{seeds}seeds_{duration:g}s_workers{workers}_s"] = round(dt, 1)
-    pe = mc.summary()["position_error_final"]
-    out["usv_mc_position_error_final_mean_m"] = round(pe["mean"], 4)
-    out["usv_mc_position_error_final_max_m"] = round(pe["max"], 4)
-    out["peak_rss_mb_self"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
-    out["peak_rss_mb_children"] = round(
-        resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, 1
-    )
+    with TreeRSS() as rss:
+        legacy = legacy_monte_carlo(sf.scenario, list(range(seeds)), duration)
+    t_legacy = time.perf_counter() - t0
+    out[f"{tag}_legacy_pool{MC_WORKERS}_s"] = round(t_legacy, 1)
+    out[f"{tag}_legacy_peak_rss_all_MB"] = _round(rss.peak_mb)
+    out[f"{tag}_legacy_seed_samples_per_s_per_core"] = round(samples / t_legacy / MC_WORKERS)
+
+    out[f"{tag}_dask_loadavg_1min"] = round(os.getloadavg()[0], 2)
+    t0 = time.perf_counter()
+    with TreeRSS() as rss, Backend(workers=MC_WORKERS) as backend:
+        study = montecarlo(sf, range(seeds), duration=duration, backend=backend, progress=progress)
+    t_dask = time.perf_counter() - t0
+    out[f"{tag}_dask{MC_WORKERS}_s"] = round(t_dask, 1)
+    out[f"{tag}_dask_tasks"] = int(study.meta["tasks"])
+    out[f"{tag}_dask_compute_s"] = round(float(study.meta["elapsed_s"]), 1)
+    out[f"{tag}_dask_peak_rss_all_MB"] = _round(rss.peak_mb)
+    out[f"{tag}_dask_seed_samples_per_s_per_core"] = round(samples / t_dask / MC_WORKERS)
+    diff = np.abs(study.columns["position_error_final"] - legacy["position_error_final"])
+    out[f"{tag}_max_abs_diff_position_error_m"] = float(np.max(diff))
+    pe = study.summary()["position_error_final"]
+    out["usv_mc_position_error_final_p50_m"] = _round(pe["p50"], 4)
+    out["usv_mc_position_error_final_worst_m"] = _round(pe["worst"], 4)
     return out
+
+
+def _round(v: Any, digits: int = 1) -> Any:
+    return None if v is None else round(float(v), digits)
 
 
 BEGIN = "<!-- BEGIN benchmark (generated by `ums-control benchmark --readme README.md`) -->"
@@ -96,9 +214,6 @@ README_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
     ("offline", "fjm_30s_1kHz_fjm_pbsmo_pbhsmc_s", "30 s FJM run at 1 kHz, one core, best of 5",
      "s", "well under 1 s"),
     ("offline", "fjm_30s_1kHz_fjm_pbsmo_pbhsmc_us_per_sample", "  per sample", "µs", ""),
-    ("offline", "usv_mc_1000seeds_100s_workers2_s",
-     "1,000-seed 100 s USV Monte Carlo, 2 worker processes", "s", "< 60 s"),
-    ("offline", "peak_rss_mb_children", "  peak RSS of the workers", "MB", ""),
     ("ros", "ring_floor_events_round_trips_per_s",
      "bare 3-process rclpy ring, EventsExecutor (transport floor)", "round trips/s", ""),
     ("ros", "ring_floor_single_round_trips_per_s", "  same, SingleThreadedExecutor",
@@ -137,6 +252,52 @@ README_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
     ("ros", "ros_loadavg_1min_at_start", "1-minute load average at the start of the ROS part",
      "", ""),
 )  # fmt: skip
+
+
+MC_BEGIN = (
+    "<!-- BEGIN benchmark montecarlo (generated by `ums-control benchmark --montecarlo --readme"
+    " README.md`) -->"
+)
+MC_END = "<!-- END benchmark montecarlo -->"
+
+_MC = "usv_mc_1000seeds_100s"
+MC_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
+    ("offline", f"{_MC}_legacy_pool2_s",
+     "1,000-seed 100 s USV Monte Carlo, before: process pool, recorded batches of 250", "s", ""),
+    ("offline", f"{_MC}_legacy_peak_rss_all_MB", "  peak RSS, all processes", "MB", ""),
+    ("offline", f"{_MC}_legacy_seed_samples_per_s_per_core", "  seed-samples per second per core",
+     "1/s", ""),
+    ("offline", f"{_MC}_legacy_loadavg_1min", "  1-minute load average before it", "", ""),
+    ("offline", f"{_MC}_dask2_s",
+     "same, now: `ums-control montecarlo` on a 2-worker Dask LocalCluster, streamed metrics "
+     "(cluster start-up included)", "s", "< 40 s"),
+    ("offline", f"{_MC}_dask_compute_s", "  of which the tasks", "s", ""),
+    ("offline", f"{_MC}_dask_peak_rss_all_MB", "  peak RSS, all processes (client, scheduler, "
+     "nannies, workers)", "MB", "< 1000"),
+    ("offline", f"{_MC}_dask_seed_samples_per_s_per_core", "  seed-samples per second per core",
+     "1/s", ""),
+    ("offline", f"{_MC}_dask_loadavg_1min", "  1-minute load average before it", "", ""),
+    ("offline", f"{_MC}_max_abs_diff_position_error_m",
+     "  largest difference of a final position error, before vs now", "m", "0"),
+)  # fmt: skip
+
+
+def montecarlo_table(results: dict[str, Any]) -> str:
+    """The README's Monte Carlo benchmark section from the figures of :func:`run`."""
+    m = results["machine"]
+    lines = [
+        MC_BEGIN,
+        "",
+        f"Machine: {m['cores']} cores of an {m['cpu']}, Python {m['python']}, numpy "
+        f"{m['numpy']}; measured {results.get('date', '')} under `nice -n 10`, both runs in "
+        "the same benchmark, one after the other, while other engineers' jobs loaded the "
+        "machine (the load averages say how much).",
+        "",
+        *_rows(results, MC_ROWS),
+        "",
+        MC_END,
+    ]
+    return "\n".join(lines)
 
 
 LOAD_BEGIN = (
@@ -273,8 +434,11 @@ def render_readme(json_file: str, readme: str) -> int:
     results = json.loads(Path(json_file).read_text(encoding="utf-8"))
     if "load" in results:
         update_readme(Path(readme), load_table(results), LOAD_BEGIN, LOAD_END)
-    if "offline" in results or "ros" in results:
+    main_keys = {key for _, key, *_ in README_ROWS}
+    if "ros" in results or main_keys & set(results.get("offline", {})):
         update_readme(Path(readme), readme_table(results))
+    if any(k.endswith("_dask2_s") for k in results.get("offline", {})):
+        update_readme(Path(readme), montecarlo_table(results), MC_BEGIN, MC_END)
     print(f"updated {readme} from {json_file}")
     return 0
 
@@ -320,7 +484,9 @@ def run(
     quick: bool = False, json_path: str | None = None, ros: bool = True, readme: str | None = None
 ) -> int:
     """Run every benchmark, print the figures, optionally write them as JSON."""
-    results: dict[str, Any] = {"machine": machine()}
+    import datetime as dt
+
+    results: dict[str, Any] = {"machine": machine(), "date": dt.date.today().isoformat()}
     print(f"machine: {json.dumps(results['machine'])}", flush=True)
     results["offline"] = offline(quick, progress=sys.stderr.isatty())
     for k, v in results["offline"].items():
@@ -338,5 +504,30 @@ def run(
         Path(json_path).write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
     if readme:
         update_readme(Path(readme), readme_table(results))
+        update_readme(Path(readme), montecarlo_table(results), MC_BEGIN, MC_END)
+        print(f"updated {readme}")
+    return 0
+
+
+def run_montecarlo(
+    quick: bool = False, json_path: str | None = None, readme: str | None = None
+) -> int:
+    """Only the Monte Carlo comparison; with an existing ``--json`` FILE, its other figures
+    are kept (only the Monte Carlo keys are replaced)."""
+    import datetime as dt
+
+    results: dict[str, Any] = {"machine": machine(), "date": dt.date.today().isoformat()}
+    if json_path and Path(json_path).is_file():
+        earlier = json.loads(Path(json_path).read_text(encoding="utf-8"))
+        results = {**earlier, **results}
+    print(f"machine: {json.dumps(results['machine'])}", flush=True)
+    new = montecarlo_benchmark(quick=quick, progress=sys.stderr.isatty())
+    results.setdefault("offline", {}).update(new)
+    for k, v in new.items():
+        print(f"  offline  {k:48s} {v}", flush=True)
+    if json_path:
+        Path(json_path).write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
+    if readme:
+        update_readme(Path(readme), montecarlo_table(results), MC_BEGIN, MC_END)
         print(f"updated {readme}")
     return 0

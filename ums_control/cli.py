@@ -1,7 +1,8 @@
 """The ``ums-control`` command line.
 
-Sub-commands: ``simulate``, ``check-gains``, ``tune``, ``report``, ``reproduce``,
-``scenarios`` (pure numpy, no ROS needed) and the ROS 2 ones ``run``, ``replay``,
+Sub-commands: ``simulate``, ``check-gains``, ``report``, ``reproduce``, ``scenarios``
+(pure numpy, no ROS needed); the studies ``montecarlo``, ``sweep``, ``tune``,
+``robustness`` (tasks on dask.distributed or in process); and the ROS 2 ones ``run``, ``replay``,
 ``demo``, ``benchmark``, ``reobserve``. Configuration errors print one line naming
 the file and the key and exit with status 2.
 """
@@ -120,6 +121,108 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- studies
+
+
+def _backend(args: argparse.Namespace) -> Any:
+    from .studies import Backend
+
+    return Backend(workers=args.workers, scheduler=args.scheduler)
+
+
+def _command_line() -> str:
+    import shlex
+
+    return "ums-control " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def _finish_study(args: argparse.Namespace, result: Any) -> int:
+    from .studies.outputs import write_study
+    from .studies.study import MAIN_METRIC
+
+    paths = write_study(
+        result,
+        args.out,
+        command=_command_line(),
+        figures=not args.no_figures,
+        metrics=tuple(args.metric or ()),
+    )
+    summary = result.summary()
+    if not args.quiet:
+        n, done = result.finished.size, int(result.finished.sum())
+        print(
+            f"{result.kind} {result.scenario}: {done}/{n} runs in {result.meta['elapsed_s']:.1f} s"
+            f" on {result.meta['backend']} ({result.meta['seed_samples_per_s']:,.0f} samples/s)"
+        )
+        keys = list(dict.fromkeys([MAIN_METRIC[result.model], *(args.metric or ())]))
+        for key in keys:
+            s = summary[key]
+            print(
+                f"  {key}: p50 {_fmt(s['p50'])}, p95 {_fmt(s['p95'])}, worst {_fmt(s['worst'])}"
+                f" ({s['not_finite']} not finite)"
+            )
+        print(
+            f"written: {', '.join(str(p) for p in paths[:4])}" + (" ..." if len(paths) > 4 else "")
+        )
+    if result.interrupted:
+        print(
+            f"interrupted: wrote the {int(result.finished.sum())} finished runs", file=sys.stderr
+        )
+        return 130
+    return 0
+
+
+def cmd_montecarlo(args: argparse.Namespace) -> int:
+    """``ums-control montecarlo``: one run per seed, drawn model errors, streamed metrics."""
+    from .studies import montecarlo, parse_variations
+
+    sf = load_scenario(args.scenario)
+    _warn(sf.warnings)
+    variations = parse_variations(sf, args.vary or [])
+    with _backend(args) as backend:
+        result = montecarlo(
+            sf,
+            range(args.seed_start, args.seed_start + args.seeds),
+            variations=variations,
+            design_seed=args.design_seed,
+            duration=args.duration,
+            disturbance=args.disturbance,
+            backend=backend,
+            chunk=args.chunk,
+            progress=not args.quiet,
+            keep_runs=args.keep_runs,
+            worst_by=args.worst_by,
+        )
+    return _finish_study(args, result)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``ums-control sweep``: a grid, random or Latin-hypercube design over --vary keys."""
+    from .studies import parse_variations, sweep
+
+    sf = load_scenario(args.scenario)
+    _warn(sf.warnings)
+    variations = parse_variations(sf, args.vary or [])
+    with _backend(args) as backend:
+        result = sweep(
+            sf,
+            variations,
+            kind=args.design,
+            points=args.points,
+            samples=args.samples,
+            seeds=range(args.seed_start, args.seed_start + args.seeds),
+            design_seed=args.design_seed,
+            duration=args.duration,
+            disturbance=args.disturbance,
+            backend=backend,
+            chunk=args.chunk,
+            progress=not args.quiet,
+            keep_runs=args.keep_runs,
+            worst_by=args.worst_by,
+        )
+    return _finish_study(args, result)
+
+
 # --------------------------------------------------------------------------- report
 
 
@@ -153,8 +256,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ums-control benchmark``: speed and memory figures of the README."""
-    from .benchmark import render_readme, run, run_load
+    from .benchmark import render_readme, run, run_load, run_montecarlo
 
+    if args.montecarlo:
+        return run_montecarlo(quick=args.quick, json_path=args.json, readme=args.readme)
     if args.from_json:
         return render_readme(args.from_json, args.readme or "README.md")
     if args.load:
@@ -195,6 +300,50 @@ def _add_run_overrides(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, help="seed of the uniform disturbance")
 
 
+def _add_study_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
+    p.add_argument("--duration", type=float, help="simulated time T [s] (default the file's)")
+    p.add_argument(
+        "--disturbance", choices=("none", "nominal", "uniform"), help="default the file's"
+    )
+    p.add_argument(
+        "--vary",
+        action="append",
+        metavar="KEY=SPEC",
+        help="vary a parameter per run: plant.K=±20%%, plant.m=uniform(1.6,2.4), "
+        "disturbance.scale=0:2, controller.k1=[1,2,4] (repeatable; plant.* is a model error: "
+        "observer and controller keep the nominal model)",
+    )
+    p.add_argument("--design-seed", type=int, default=0, help="seed of the drawn values")
+    p.add_argument("--seed-start", type=int, default=0, help="first disturbance seed")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument(
+        "--keep-runs", type=int, default=0, metavar="K", help="save the time series of the K worst"
+    )
+    p.add_argument("--worst-by", metavar="METRIC", help="metric that ranks the worst runs")
+    p.add_argument(
+        "--metric", action="append", help="metric of the heat map / printed summary (repeatable)"
+    )
+    p.add_argument("--no-figures", action="store_true")
+    _add_backend_options(p)
+    p.add_argument("-q", "--quiet", action="store_true")
+
+
+def _add_backend_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--workers",
+        type=int,
+        help="Dask LocalCluster of N worker processes (default: one per core); 0: in process",
+    )
+    g.add_argument(
+        "--scheduler", metavar="ADDRESS", help="a running Dask scheduler, tcp://host:port"
+    )
+    p.add_argument(
+        "--chunk", type=int, help="runs per task (default: spread over the workers, <= 500)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``ums-control``."""
     ap = argparse.ArgumentParser(
@@ -225,6 +374,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_tune)
 
+    p = sub.add_parser("montecarlo", help="Monte Carlo over seeds and model errors (Dask)")
+    _add_study_options(p)
+    p.add_argument("--seeds", type=int, required=True, metavar="N", help="number of runs")
+    p.set_defaults(func=cmd_montecarlo)
+
+    p = sub.add_parser("sweep", help="parameter sweep: grid, random or Latin hypercube (Dask)")
+    _add_study_options(p)
+    p.add_argument("--design", choices=("grid", "random", "lhs"), default="grid")
+    p.add_argument("--points", type=int, default=5, help="grid levels per key (default 5)")
+    p.add_argument("--samples", type=int, default=64, help="points of a random/lhs design")
+    p.add_argument("--seeds", type=int, default=1, metavar="S", help="runs per point (seeds)")
+    p.set_defaults(func=cmd_sweep)
+
     p = sub.add_parser("report", help="metrics, Table 2 and figures from bags or .npz runs")
     p.add_argument("runs", nargs="+", help="rosbag2 directories or .npz files")
     p.add_argument("--out", default="out/report", help="output directory")
@@ -246,6 +408,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--load",
         action="store_true",
         help="only the load benchmarks: 2 kHz, two namespaced systems, 1 kHz soak (~15 min)",
+    )
+    p.add_argument(
+        "--montecarlo",
+        action="store_true",
+        help="only the Monte Carlo comparison (legacy pool vs Dask engine, ~3 min)",
     )
     p.add_argument(
         "--soak-duration", type=float, default=600.0, help="soak length [s] (default 600)"

@@ -1,111 +1,434 @@
-"""Monte Carlo over disturbance seeds: many batched runs, metrics per seed.
+"""Batches of closed loops for studies: per-run seeds and parameters, streamed metrics.
 
-Runs ``simulate_batch`` in chunks of seeds (so memory stays bounded: only the
-signals the metrics need are recorded) and, optionally, in worker processes.
+:func:`run_batch` runs B closed loops of one scenario at once, the discrete-time
+scheme of SPEC §3 exactly as :mod:`ums_control.core.simulate` (the same
+``fjm_control``, ``observer_step``, ``usv_control`` and plant right-hand sides), with
+three differences that make a study cheap and able to ask about model error:
+
+* each run has its own :class:`RunSpec`: disturbance seed and scale, and, per node, the
+  parameters that node uses — so the *plant* can draw its K, m, J (or m11 … d33) while
+  the observer and the controller keep the nominal model (a model error);
+* the SPEC §4 metrics are accumulated while the batch runs
+  (:mod:`ums_control.core.streaming`); no time series is kept unless ``record=True``;
+* the plant state is one (n_states, B) array, so an RK4 stage costs a few numpy calls
+  instead of one per component (same operations per element, so bit-identical to
+  ``simulate_batch``: tested). A sample-held disturbance (uniform, replay, none) is
+  evaluated once per sample instead of once per stage (its value does not depend on t
+  within the sample).
+
+A run's numbers do not depend on which other runs share its batch (every operation is
+elementwise over the batch; tested), which is what lets a study split its runs into
+tasks of any size and get bit-identical results on every backend.
+
+The orchestration (tasks on ``dask.distributed``) lives in :mod:`ums_control.studies`;
+this module is pure numpy.
 """
 
 from __future__ import annotations
 
-import os
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+import dataclasses
+import json
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from .metrics import metrics_for
-from .scenario import Scenario
-from .simulate import simulate_batch
+from ._ops import Real
+from .controllers import FJMControllerGains, fjm_control
+from .disturbances import Disturbance, NoDisturbance, Replay, UniformHeld, make_disturbance
+from .fjm import FJMParams
+from .fjm import rhs as fjm_rhs
+from .observers import ObserverGains, observer_step
+from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
+from .simulate import (
+    FJM_ESTIMATE_NAMES,
+    FJM_REFERENCE_NAMES,
+    FJM_STATE_NAMES,
+    USV_STATE_NAMES,
+    SimResult,
+    _json_default,
+    stack_dataclasses,
+)
+from .streaming import FJM_STREAM_KEYS, USV_STREAM_KEYS, FJMMetricStream, USVMetricStream
+from .usv import USVControllerGains, USVParams, usv_control
+from .usv import rhs as usv_rhs
 
-USV_METRIC_SIGNALS = ("x", "y", "psi", "z1e", "z2e", "z3e", "tau_u", "tau_r")
+Array = npt.NDArray[np.float64]
+
+UNIFORM_BLOCK = 512
+"""Samples drawn at a time per seed (the stream does not depend on it; memory does)."""
 
 
 @dataclass(frozen=True)
-class MonteCarloResult:
-    """Per-seed metrics of a Monte Carlo run.
+class RunSpec:
+    """One closed loop of a study; ``None`` fields take the scenario's value.
 
     Attributes
     ----------
-    seeds : ndarray of int, shape (B,)
-    metrics : dict of str to ndarray
-        Each scalar metric as an array of shape (B,) (NaN = not settled).
+    seed : int
+        Seed of the ``uniform`` disturbance.
+    disturbance_scale : float or None
+        Multiplies every disturbance channel.
+    plant : FJMParams or USVParams or None
+        Parameters the plant simulates (a model error when they differ from the
+        controller's).
+    observer_model : FJMParams or None
+        Model the FJM observer uses (f1, f2, g of Eqs. 22-24).
+    controller_model : FJMParams or USVParams or None
+        Model the controller uses (f̂, g, the feed-forward reference; Eqs. 43, 55-61).
+    observer : ObserverGains or None
+    controller : FJMControllerGains or USVControllerGains or None
     """
 
-    seeds: npt.NDArray[np.int64]
-    metrics: dict[str, npt.NDArray[np.float64]]
-
-    def summary(self) -> dict[str, dict[str, float]]:
-        """Mean, standard deviation, min and max of every metric over the seeds."""
-        out = {}
-        for k, v in self.metrics.items():
-            finite = v[np.isfinite(v)]
-            out[k] = {
-                "mean": float(finite.mean()) if finite.size else float("nan"),
-                "std": float(finite.std()) if finite.size else float("nan"),
-                "min": float(finite.min()) if finite.size else float("nan"),
-                "max": float(finite.max()) if finite.size else float("nan"),
-                "not_finite": int(v.size - finite.size),
-            }
-        return out
+    seed: int = 0
+    disturbance_scale: float | None = None
+    plant: FJMParams | USVParams | None = None
+    observer_model: FJMParams | None = None
+    controller_model: FJMParams | USVParams | None = None
+    observer: ObserverGains | None = None
+    controller: FJMControllerGains | USVControllerGains | None = None
 
 
-def _chunk(args: tuple[Scenario, list[int], float | None, str]) -> dict[str, Any]:
-    scenario, seeds, duration, disturbance = args
-    record = USV_METRIC_SIGNALS if scenario.model == "usv" else None
-    res = simulate_batch(
-        scenario, seeds=seeds, duration=duration, disturbance=disturbance, record=record
-    )
-    m = metrics_for(res.model, res.signals, res.meta)
-    return {k: np.asarray(v, dtype=float) for k, v in m.items() if k != "observer_rms"}
+@dataclass
+class BatchOutcome:
+    """Metrics of a batch and, when recorded, its runs' time series.
+
+    Attributes
+    ----------
+    metrics : dict of str to ndarray of shape (B,)
+        :data:`~ums_control.core.streaming.FJM_STREAM_KEYS` or ``USV_STREAM_KEYS``.
+    runs : list of SimResult
+        One single-run result per run when ``record=True`` (else empty).
+    """
+
+    metrics: dict[str, Array]
+    runs: list[SimResult] = dataclasses.field(default_factory=list)
 
 
-def monte_carlo(
+def metric_keys(model: str) -> tuple[str, ...]:
+    """The scalar metrics a study reports for ``model``."""
+    return FJM_STREAM_KEYS if model == "fjm" else USV_STREAM_KEYS
+
+
+def _merge(values: Sequence[Any]) -> Any:
+    """One shared value when all runs agree, else the runs stacked along the batch."""
+    first = values[0]
+    if all(v == first for v in values[1:]):
+        return first
+    if dataclasses.is_dataclass(first):
+        return stack_dataclasses(list(values))
+    return np.asarray(values, dtype=float)
+
+
+class _PerRunScale:
+    """A disturbance multiplied per run by ``scale`` (shape (B,))."""
+
+    def __init__(self, base: Disturbance, scale: Array) -> None:
+        self.base, self.scale = base, scale
+        self.channels = base.channels
+
+    def value(self, t: float, k: int) -> tuple[Real, ...]:
+        return tuple(self.scale * v for v in self.base.value(t, k))
+
+
+def _disturbance(kind: str, model: str, seeds: list[int], scale: Any) -> Disturbance:
+    channels = 2 if model == "fjm" else 3
+    per_run = isinstance(scale, np.ndarray)
+    s = 1.0 if per_run else float(scale)
+    dist: Disturbance
+    if kind == "uniform":
+        dist = UniformHeld(channels, seeds, s, block=UNIFORM_BLOCK)
+    else:
+        dist = make_disturbance(kind, model, scale=s, seed=seeds)
+    return _PerRunScale(dist, scale) if per_run else dist
+
+
+def _held(dist: Disturbance) -> bool:
+    base = dist.base if isinstance(dist, _PerRunScale) else dist
+    return isinstance(base, (UniformHeld, Replay, NoDisturbance))
+
+
+def _rk4(f: Callable[[float, Array], Array], t: float, x: Array, dt: float) -> Array:
+    """Classical RK4 on a stacked state (n, B): elementwise as ``integrators.rk4_step``."""
+    h2 = 0.5 * dt
+    k1 = f(t, x)
+    k2 = f(t + h2, x + h2 * k1)
+    k3 = f(t + h2, x + h2 * k2)
+    k4 = f(t + dt, x + dt * k3)
+    out: Array = x + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    return out
+
+
+def _initial(values: Sequence[float], batch: int) -> Array:
+    return np.array([np.full(batch, float(v)) for v in values])
+
+
+def _column(values: Any, batch: int) -> Array:
+    return np.broadcast_to(np.asarray(values, dtype=float), (batch,))
+
+
+def run_batch(
     scenario: Scenario,
-    seeds: Sequence[int],
+    runs: Sequence[RunSpec],
     *,
     duration: float | None = None,
-    disturbance: str = "uniform",
-    chunk: int = 250,
-    workers: int = 1,
-    progress: bool = False,
-) -> MonteCarloResult:
-    """Run ``scenario`` once per seed and return the SPEC §4 metrics per seed.
+    disturbance: str | None = None,
+    record: bool = False,
+) -> BatchOutcome:
+    """Run every :class:`RunSpec` of ``runs`` as one batch (SPEC §3) and measure it.
 
     Parameters
     ----------
-    chunk : int
-        Seeds per batched simulation (memory ∝ chunk × samples × 8 signals × 8 B).
-    workers : int
-        Worker processes (0 = one per CPU).
-    """
-    seeds = [int(s) for s in seeds]
-    parts = [seeds[i : i + chunk] for i in range(0, len(seeds), chunk)]
-    jobs = [(scenario, p, duration, disturbance) for p in parts]
-    nproc = workers if workers > 0 else (os.cpu_count() or 1)
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    scenario : FJMScenario or USVScenario
+        Nominal parameters, gains, initial conditions, dt.
+    runs : sequence of RunSpec
+        B >= 1 runs.
+    duration : float, optional
+        T [s] (default the scenario's).
+    disturbance : {"none", "nominal", "uniform"}, optional
+        Kind (default the scenario's); each run uses its own seed and scale.
+    record : bool
+        Also return every run's time series (names as ``simulate``).
 
-        bar = tqdm(total=len(seeds), desc="monte carlo", unit="run")
-    results: list[dict[str, Any]] = []
-    if nproc == 1:
-        for job in jobs:
-            results.append(_chunk(job))
-            if bar is not None:
-                bar.update(len(job[1]))
-    else:
-        with ProcessPoolExecutor(max_workers=nproc) as pool:
-            for job, r in zip(jobs, pool.map(_chunk, jobs)):
-                results.append(r)
-                if bar is not None:
-                    bar.update(len(job[1]))
-    if bar is not None:
-        bar.close()
-    keys = results[0].keys()
-    metrics = {
-        k: np.concatenate([np.atleast_1d(np.asarray(r[k], dtype=float)) for r in results])
-        for k in keys
+    Returns
+    -------
+    BatchOutcome
+    """
+    if not runs:
+        raise ValueError("a batch needs at least one run")
+    run = dataclasses.replace(
+        scenario.run,
+        duration=scenario.run.duration if duration is None else float(duration),
+        disturbance=scenario.run.disturbance if disturbance is None else disturbance,
+    )
+    if isinstance(scenario, FJMScenario):
+        return _run_fjm(scenario, run, list(runs), record)
+    return _run_usv(scenario, run, list(runs), record)
+
+
+def _scale(run: RunSettings, runs: list[RunSpec]) -> Any:
+    return _merge(
+        [
+            run.disturbance_scale if r.disturbance_scale is None else r.disturbance_scale
+            for r in runs
+        ]
+    )
+
+
+def _run_fjm(
+    scn: FJMScenario, run: RunSettings, runs: list[RunSpec], record: bool
+) -> BatchOutcome:
+    b, dt, n = len(runs), run.dt, run.steps
+    p_plant = _merge([r.plant or scn.params for r in runs])
+    p_obs = _merge([r.observer_model or scn.params for r in runs])
+    p_ctl = _merge([r.controller_model or scn.params for r in runs])
+    obs_g = _merge([r.observer or scn.observer for r in runs])
+    ctl_g = _merge([r.controller or scn.controller for r in runs])
+    seeds = [int(r.seed) for r in runs]
+    dist = _disturbance(run.disturbance, "fjm", seeds, _scale(run, runs))
+    value = dist.value
+    inv_j, inv_i = 1.0 / p_plant.J, 1.0 / p_plant.I
+    stream = FJMMetricStream(n, dt, b, ctl_g.phi)
+    x = _initial(scn.initial_state, b)
+    xh: tuple[Any, ...] = tuple(_initial(scn.initial_estimate, b))
+    rows: list[tuple[Array, tuple[Any, ...], Any, tuple[Real, ...]]] = []
+    u: Any = 0.0
+    k = 0
+
+    def f(t: float, s: Array) -> Array:
+        d_m, d_l = value(t, k)
+        return np.array(fjm_rhs(s[0], s[1], s[2], s[3], u, d_m * inv_j, d_l * inv_i, p_plant))
+
+    for k in range(n + 1):
+        t = k * dt
+        out = fjm_control(xh, t, ctl_g, p_ctl)
+        stream.update(k, x, xh, out.u, out.S, float(out.ref[2]))
+        if record:
+            rows.append((x, xh, out, value(t, k)))
+        if k == n:
+            break
+        u = out.u
+        xh = observer_step(xh, x[0], x[2], u, t, dt, obs_g, p_obs)
+        x = _rk4(f, t, x, dt)
+    result = BatchOutcome(stream.result())
+    if record:
+        result.runs = _fjm_records(scn, run, runs, rows, b)
+    return result
+
+
+def _run_usv(
+    scn: USVScenario, run: RunSettings, runs: list[RunSpec], record: bool
+) -> BatchOutcome:
+    b, dt, n = len(runs), run.dt, run.steps
+    p_plant = _merge([r.plant or scn.params for r in runs])
+    p_ctl = _merge([r.controller_model or scn.params for r in runs])
+    ctl_g = _merge([r.controller or scn.controller for r in runs])
+    path = scn.path
+    seeds = [int(r.seed) for r in runs]
+    dist = _disturbance(run.disturbance, "usv", seeds, _scale(run, runs))
+    held = _held(dist)
+    stream = USVMetricStream(n, dt, b, path.psi_d, (path.vx, path.vy))
+    s = _initial(scn.initial_state, b)
+    rows: list[tuple[Array, Any, tuple[Real, ...]]] = []
+    tau_u: Any = 0.0
+    tau_r: Any = 0.0
+    d: tuple[Real, ...] = ()
+    k = 0
+
+    def f(t: float, x: Array) -> Array:
+        dk = d if held else dist.value(t, k)
+        state = (x[0], x[1], x[2], x[3], x[4], x[5])
+        return np.array(usv_rhs(state, tau_u, tau_r, dk, p_plant))
+
+    for k in range(n + 1):
+        t = k * dt
+        state = (s[0], s[1], s[2], s[3], s[4], s[5])
+        out = usv_control(state, t, ctl_g, p_ctl, path)
+        stream.update(k, s, out.tau_u, out.tau_r, out.ze)
+        if record:
+            rows.append((s, out, dist.value(t, k)))
+        if k == n:
+            break
+        tau_u, tau_r = out.tau_u, out.tau_r
+        if held:
+            d = dist.value(t, k)
+        s = _rk4(f, t, s, dt)
+    result = BatchOutcome(stream.result())
+    if record:
+        result.runs = _usv_records(scn, run, runs, rows, b)
+    return result
+
+
+# --------------------------------------------------------------------------- records
+
+
+def _meta(
+    scn: Scenario, run: RunSettings, spec: RunSpec, controller: Any, observer: Any = None
+) -> dict[str, Any]:
+    meta: dict[str, Any] = {
+        "scenario": scn.name,
+        "dt": run.dt,
+        "duration": run.duration,
+        "disturbance": run.disturbance,
+        "disturbance_scale": (
+            run.disturbance_scale if spec.disturbance_scale is None else spec.disturbance_scale
+        ),
+        "seed": int(spec.seed),
+        "scheme": "SPEC §3: controller on x̂_k, Euler observer, RK4 plant, ZOH",
+        "controller": dataclasses.asdict(controller),
+        "plant_params": dataclasses.asdict(spec.plant or scn.params),
     }
-    return MonteCarloResult(np.asarray(seeds, dtype=np.int64), metrics)
+    if observer is not None:
+        meta["observer"] = dataclasses.asdict(observer)
+    out: dict[str, Any] = json.loads(json.dumps(meta, default=_json_default))
+    return out
+
+
+def _fjm_records(
+    scn: FJMScenario,
+    run: RunSettings,
+    runs: list[RunSpec],
+    rows: list[tuple[Array, tuple[Any, ...], Any, tuple[Real, ...]]],
+    b: int,
+) -> list[SimResult]:
+    n = len(rows)
+    t = np.arange(n) * run.dt
+    cols: dict[str, Array] = {}
+    for i, name in enumerate(FJM_STATE_NAMES):
+        cols[name] = np.array([r[0][i] for r in rows])
+    for i, name in enumerate(FJM_ESTIMATE_NAMES):
+        cols[name] = np.array([_column(r[1][i], b) for r in rows])
+    for i, name in enumerate(FJM_REFERENCE_NAMES):
+        cols[name] = np.array([_column(r[2].ref[i], b) for r in rows])
+    for i, name in enumerate(("d_m", "d_l")):
+        cols[name] = np.array([_column(r[3][i], b) for r in rows])
+    for name in ("u", "u_raw", "S", "s1", "s2"):
+        cols[name] = np.array([_column(getattr(r[2], name), b) for r in rows])
+    out = []
+    for j, spec in enumerate(runs):
+        sig = {"t": t, **{k: v[:, j].copy() for k, v in cols.items()}}
+        meta = _meta(
+            scn, run, spec, spec.controller or scn.controller, spec.observer or scn.observer
+        )
+        out.append(SimResult("fjm", sig, meta))
+    return out
+
+
+def _usv_records(
+    scn: USVScenario,
+    run: RunSettings,
+    runs: list[RunSpec],
+    rows: list[tuple[Array, Any, tuple[Real, ...]]],
+    b: int,
+) -> list[SimResult]:
+    n = len(rows)
+    t = np.arange(n) * run.dt
+    cols: dict[str, Array] = {}
+    for i, name in enumerate(USV_STATE_NAMES):
+        cols[name] = np.array([r[0][i] for r in rows])
+    fields: dict[str, Callable[[Any], Any]] = {
+        "tau_u": lambda o: o.tau_u,
+        "tau_r": lambda o: o.tau_r,
+        "S1": lambda o: o.S1,
+        "S2": lambda o: o.S2,
+        "z1e": lambda o: o.ze[0],
+        "z2e": lambda o: o.ze[1],
+        "z3e": lambda o: o.ze[2],
+        "z1": lambda o: o.z[0],
+        "z2": lambda o: o.z[1],
+        "z3": lambda o: o.z[2],
+    }
+    for name, get in fields.items():
+        cols[name] = np.array([_column(get(r[1]), b) for r in rows])
+    for i, name in enumerate(("d_u", "d_v", "d_r")):
+        cols[name] = np.array([_column(r[2][i], b) for r in rows])
+    out = []
+    for j, spec in enumerate(runs):
+        sig = {"t": t, **{k: v[:, j].copy() for k, v in cols.items()}}
+        sig["x_d"] = scn.path.vx * t
+        sig["y_d"] = scn.path.vy * t
+        meta = _meta(scn, run, spec, spec.controller or scn.controller)
+        meta["psi_d"] = scn.path.psi_d
+        out.append(SimResult("usv", sig, meta))
+    return out
+
+
+# --------------------------------------------------------------------------- tasks
+
+
+@dataclass(frozen=True)
+class BatchTask:
+    """A chunk of a study: what one worker runs (picklable, pure data).
+
+    Attributes
+    ----------
+    index : int
+        Position of the chunk in the study (results are put back in this order).
+    scenario : Scenario
+    runs : tuple of RunSpec
+    duration : float or None
+    disturbance : str or None
+    record : bool
+    """
+
+    index: int
+    scenario: Scenario
+    runs: tuple[RunSpec, ...]
+    duration: float | None = None
+    disturbance: str | None = None
+    record: bool = False
+
+
+def run_task(task: BatchTask) -> tuple[int, BatchOutcome]:
+    """Run one :class:`BatchTask` (the function a study maps over its chunks)."""
+    with np.errstate(all="ignore"):  # a run that diverges gives NaN/inf metrics, not noise
+        out = run_batch(
+            task.scenario,
+            task.runs,
+            duration=task.duration,
+            disturbance=task.disturbance,
+            record=task.record,
+        )
+    return task.index, out

@@ -1,0 +1,28 @@
+"""``studies/``: Monte Carlo, parameter sweeps and robust gain tuning at scale.
+
+Imports ``core`` and ``config``; runs its tasks on ``dask.distributed`` (optional extra
+``studies``) or in this process; never imports rclpy.
+
+* :mod:`.vary` — ``--vary KEY=SPEC`` parsed and validated against the scenario schema,
+  and the designs (random, grid, Latin hypercube);
+* :mod:`.engine` — :class:`Backend`: in-process, a local Dask cluster or a scheduler;
+* :mod:`.study` — :func:`montecarlo`, :func:`sweep`: runs → tasks → one table;
+* :mod:`.outputs` — ``runs.csv``, ``summary.json``, histograms, heat maps;
+* :mod:`.tune` — CMA-ES over controller and observer gains, worst case over conditions;
+* :mod:`.robustness` — the README's robustness table (paper's vs tuned gains).
+"""
+
+from .engine import Backend, MapResult
+from .study import StudyResult, montecarlo, sweep
+from .vary import Variation, parse_variation, parse_variations
+
+__all__ = [
+    "Backend",
+    "MapResult",
+    "StudyResult",
+    "Variation",
+    "montecarlo",
+    "parse_variation",
+    "parse_variations",
+    "sweep",
+]

@@ -1,0 +1,236 @@
+"""A study's files: ``runs.csv``, ``summary.json``, figures, kept time series.
+
+* ``runs.csv`` — one row per run: ``run``, (``point``), ``seed``, the drawn value of every
+  ``--vary`` key, ``finished`` and every metric (``nan``: not settled, diverged, or not
+  run because the study was interrupted); floats with 17 significant digits, so the
+  file holds exactly the computed numbers.
+* ``summary.json`` — the command, the settings, and per metric over the finished runs:
+  ``mean, p5, p50, p95, worst, count, not_finite`` (``not_settled`` for settling
+  times); for a sweep also every point's mean and worst.
+* ``histograms.png`` (Monte Carlo) — one histogram per main metric;
+  ``heatmap_<metric>.png`` (sweep over two keys) — the metric's mean over the seeds at
+  each point of the two varied keys (a curve for one key).
+* ``runs/run<index>_seed<seed>.npz`` — the time series of the runs kept with
+  ``--keep-runs`` (readable by ``ums-control report``).
+
+Matplotlib through :class:`matplotlib.figure.Figure` only (Agg, no display).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..report import dumps
+from .study import StudyResult, summarize, worst_value
+
+FIGURE_METRICS: dict[str, tuple[str, ...]] = {
+    "fjm": ("e3_rms", "settling_time", "overshoot_pct", "peak_effort", "effort_tv_ss", "iae"),
+    "usv": (
+        "position_error_final",
+        "z2e_rms",
+        "heading_settling_time",
+        "along_track_settling_time",
+        "peak_tau_u",
+        "peak_tau_r",
+    ),
+}
+UNITS = {
+    "e3_rms": "rad", "e3_max": "rad", "iae": "rad s", "settling_time": "s",
+    "overshoot_pct": "%", "peak_effort": "N m", "effort_tv": "N m", "effort_tv_ss": "N m",
+    "reaching_time": "s", "position_error_final": "m", "z1e_rms": "m", "z2e_rms": "m",
+    "z3e_rms": "rad", "heading_settling_time": "s", "along_track_settling_time": "s",
+    "tau_u_initial": "N", "tau_r_initial": "N m", "peak_tau_u": "N", "peak_tau_r": "N m",
+    "tau_u_tv": "N", "tau_r_tv": "N m",
+}  # fmt: skip
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, (bool, np.bool_)):
+        return "1" if v else "0"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    return format(float(v), ".17g")
+
+
+def write_csv(result: StudyResult, path: Path) -> None:
+    """``runs.csv`` (module doc)."""
+    head = ["run"] + [c for c in ("point", "seed") if c in result.columns]
+    head += [v.key for v in result.variations] + ["finished", *result.metric_keys]
+    cols = {**result.columns, "finished": result.finished}
+    lines = [",".join(head)]
+    for i in range(result.finished.size):
+        lines.append(",".join(_cell(cols[h][i]) for h in head))
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def read_csv(path: Path) -> dict[str, npt.NDArray[np.float64]]:
+    """Columns of a ``runs.csv`` as float arrays (for tests and notebooks)."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    head = lines[0].split(",")
+    data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]], dtype=float)
+    data = data.reshape(len(lines) - 1, len(head))
+    return {h: data[:, j] for j, h in enumerate(head)}
+
+
+def _by_point(result: StudyResult) -> list[dict[str, Any]]:
+    point = result.columns["point"]
+    out = []
+    for p in np.unique(point):
+        sel = (point == p) & result.finished
+        first = int(np.argmax(point == p))
+        row: dict[str, Any] = {"point": int(p)}
+        row["values"] = {v.key: float(result.columns[v.key][first]) for v in result.variations}
+        row["runs"] = int(sel.sum())
+        for k in result.metric_keys:
+            s = summarize(result.columns[k][sel], k)
+            row[k] = {"mean": s["mean"], "worst": s["worst"], "not_finite": s["not_finite"]}
+        out.append(row)
+    return out
+
+
+def summary_json(result: StudyResult, command: str = "") -> dict[str, Any]:
+    """The content of ``summary.json`` (module doc)."""
+    out: dict[str, Any] = {
+        "study": result.kind,
+        "scenario": result.scenario,
+        "model": result.model,
+        "command": command,
+        "interrupted": result.interrupted,
+        **result.meta,
+        "summary": result.summary(),
+    }
+    if result.kind == "sweep":
+        out["by_point"] = _by_point(result)
+    if result.kept:
+        out["kept_runs"] = [int(i) for i, _ in result.kept]
+    return out
+
+
+def _label(key: str) -> str:
+    unit = UNITS.get(key)
+    return f"{key} [{unit}]" if unit else key
+
+
+def histograms(result: StudyResult, path: Path) -> Path:
+    """``histograms.png``: one histogram per main metric over the finished runs."""
+    from matplotlib.figure import Figure
+
+    keys = FIGURE_METRICS[result.model]
+    fig = Figure(figsize=(12, 6.5), layout="constrained")
+    axes = fig.subplots(2, 3).ravel()
+    n = int(result.finished.sum())
+    for ax, key in zip(axes, keys):
+        v = result.columns[key][result.finished]
+        finite = v[np.isfinite(v)]
+        if finite.size:
+            ax.hist(finite, bins=min(40, max(5, finite.size // 5)), color="#4477aa")
+            ax.axvline(float(np.median(finite)), color="k", lw=1, ls="--", label="median")
+            w = worst_value(v, key)
+            if w is not None:
+                ax.axvline(w, color="#cc3311", lw=1, label="worst")
+        missing = v.size - finite.size
+        title = key + (f" ({missing} not settled)" if missing and "settling" in key else "")
+        title += f" ({missing} diverged)" if missing and "settling" not in key else ""
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel(_label(key))
+        ax.set_ylabel("runs")
+    axes[0].legend(fontsize=8)
+    vary = ", ".join(f"{v.key}={v.spec}" for v in result.variations) or "disturbance seeds only"
+    fig.suptitle(f"Monte Carlo {result.scenario}: {n} runs; {vary}", fontsize=11)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def heatmap(result: StudyResult, key: str, path: Path) -> Path | None:
+    """``heatmap_<key>.png`` of a sweep: mean of ``key`` per point over the varied keys.
+
+    Two keys: a colour map over the grid (a scatter for random/lhs designs); one key:
+    the mean and the range over the seeds against the value; more keys: nothing (None).
+    """
+    from matplotlib.figure import Figure
+
+    var = result.variations
+    if len(var) not in (1, 2):
+        return None
+    rows = _by_point(result)
+    xs = np.array([r["values"][var[0].key] for r in rows])
+    mean = np.array([np.nan if r[key]["mean"] is None else r[key]["mean"] for r in rows])
+    fig = Figure(figsize=(7, 5.2), layout="constrained")
+    ax = fig.subplots()
+    mesh: Any
+    title = (
+        f"sweep {result.scenario}: mean {key} over {result.meta.get('seeds_per_point', 1)} seed(s)"
+    )
+    if len(var) == 1:
+        order = np.argsort(xs)
+        ax.plot(xs[order], mean[order], "o-", color="#4477aa")
+        ax.set_xlabel(var[0].key)
+        ax.set_ylabel(_label(key))
+    else:
+        ys = np.array([r["values"][var[1].key] for r in rows])
+        ux, uy = np.unique(xs), np.unique(ys)
+        if result.meta.get("design") == "grid" and ux.size * uy.size == len(rows):
+            grid = np.full((uy.size, ux.size), np.nan)
+            for x, y, m in zip(xs, ys, mean):
+                grid[np.searchsorted(uy, y), np.searchsorted(ux, x)] = m
+            mesh = ax.pcolormesh(
+                _edges(ux), _edges(uy), np.ma.masked_invalid(grid), cmap="viridis"
+            )
+            for x, y, m in zip(xs, ys, mean):
+                if ux.size * uy.size <= 64:
+                    ax.text(x, y, "—" if not np.isfinite(m) else f"{m:.3g}", ha="center",
+                            va="center", fontsize=7, color="w")  # fmt: skip
+        else:
+            mesh = ax.scatter(xs, ys, c=mean, cmap="viridis", s=40)
+        fig.colorbar(mesh, ax=ax, label=_label(key))
+        ax.set_xlabel(var[0].key)
+        ax.set_ylabel(var[1].key)
+    ax.set_title(title, fontsize=10)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _edges(levels: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    if levels.size == 1:
+        return np.array([levels[0] - 0.5, levels[0] + 0.5])
+    mid = 0.5 * (levels[1:] + levels[:-1])
+    return np.concatenate([[2 * levels[0] - mid[0]], mid, [2 * levels[-1] - mid[-1]]])
+
+
+def write_study(
+    result: StudyResult,
+    out_dir: str | Path,
+    *,
+    command: str = "",
+    figures: bool = True,
+    metrics: Sequence[str] = (),
+) -> list[Path]:
+    """Write every file of the module doc into ``out_dir``; returns the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "runs.csv", out / "summary.json"]
+    write_csv(result, paths[0])
+    paths[1].write_text(dumps(summary_json(result, command)), encoding="utf-8")
+    if figures and result.finished.any():
+        if result.kind == "montecarlo":
+            paths.append(histograms(result, out / "histograms.png"))
+        else:
+            from .study import MAIN_METRIC
+
+            for key in metrics or (MAIN_METRIC[result.model],):
+                p = heatmap(result, key, out / f"heatmap_{key}.png")
+                if p is not None:
+                    paths.append(p)
+    if result.kept:
+        runs = out / "runs"
+        runs.mkdir(exist_ok=True)
+        for i, sim in result.kept:
+            p = runs / f"run{i:05d}_seed{int(result.columns['seed'][i])}.npz"
+            sim.save_npz(p)
+            paths.append(p)
+    return paths
