@@ -364,3 +364,38 @@ def test_ctrl_c_cancels_and_writes_what_finished(tmp_path: Path) -> None:
     assert (
         table["finished"].sum() == done and np.isnan(table["e3_rms"][table["finished"] == 0]).all()
     )
+
+
+def _feasible_fjm(tmp_path: Path) -> Path:
+    """The SPR observer file with controller gains that pass every SPEC §5 check."""
+    import yaml
+
+    raw = yaml.safe_load(
+        (Path(__file__).parents[1] / "config/fjm_pbsmo_pbhsmc_spr.yaml").read_text()
+    )
+    key = "/**/controller" if "/**/controller" in raw else "controller"
+    raw[key]["ros__parameters"].update(
+        c=[2.786, 0.6461], **{"lambda": [2.002, 0.1085]}, alpha=0.6475, beta=1.108, k1=2.984
+    )
+    path = tmp_path / "start.yaml"
+    path.write_text(yaml.safe_dump(raw), encoding="utf-8")
+    return path
+
+
+def test_tune_in_process_equals_local_cluster(cluster: Backend, tmp_path: Path) -> None:
+    from ums_control.studies.tune import tune, write_outputs
+
+    sf = load_scenario(_feasible_fjm(tmp_path))
+    kw = dict(generations=2, popsize=4, seed=3, screen_duration=6.0, duration=6.5, confirm=2)
+    here = tune(sf, backend=Backend(workers=0), **kw)
+    there = tune(sf, backend=cluster, chunk=5, **kw)
+    assert here.history == there.history and here.gains == there.gains
+    assert here.confirmed == there.confirmed
+    assert here.evaluated + here.pruned == 8 and len(here.confirmed.per_condition) == 8
+    # the written file loads, carries the evaluated gains exactly and records the command
+    (path,) = write_outputs(sf, here, out=None, write=str(tmp_path / "t.yaml"), command="CMD")
+    text = path.read_text()
+    assert "#   CMD" in text and "worst settling time =" in text
+    tuned = load_scenario(path).scenario
+    assert tuned.controller == here.controller and tuned.observer == here.observer
+    assert tuned.params == sf.scenario.params and tuned.run == sf.scenario.run

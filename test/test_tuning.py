@@ -1,167 +1,172 @@
-"""FJM gain search (ums_control.core.tuning) and the claim of config/fjm_tuned.yaml."""
+"""Robust gain tuning (core.tuning, studies.tune) and the shipped tuned files' claims.
+
+The tuned files must meet the issue's targets in every condition, as their headers say:
+the headers' worst-case figures are recomputed here from the files.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
+import yaml
 
 from ums_control.config import load_scenario
-from ums_control.core.metrics import fjm_metrics
-from ums_control.core.scenario import FJMScenario
-from ums_control.core.simulate import simulate
-from ums_control.core.tuning import (
-    DEFAULT_SPACE,
-    GAIN_NAMES,
-    SearchResult,
-    feedforward_peak,
-    gains_from,
-    meets,
-    objective_key,
-    precheck,
-    render_search,
-    search_fjm_gains,
-    violation,
-)
+from ums_control.core import tuning as tn
+from ums_control.core.analysis import check_gains
+from ums_control.core.montecarlo import run_batch
+from ums_control.core.scenario import FJMScenario, USVScenario
 
 CONFIG = Path(__file__).resolve().parent.parent / "config"
 
 
 @pytest.fixture(scope="module")
-def scenario() -> FJMScenario:
+def paper() -> FJMScenario:
     sc = load_scenario("fjm_pbsmo_pbhsmc").scenario
     assert isinstance(sc, FJMScenario)
     return sc
 
 
-def _tiny(sc: FJMScenario, seed: int) -> SearchResult:
-    return search_fjm_gains(
-        sc, n_candidates=8, seed=seed, duration=2.0, batch_size=8, progress=False
-    )
+def test_encode_decode_round_trip_and_rounding(paper: FJMScenario) -> None:
+    x = tn.encode(paper, tn.FJM_SPACE)
+    ctl, obs = tn.decode(paper, tn.FJM_SPACE, x)
+    assert ctl == paper.controller and obs == paper.observer  # 4-digit gains survive
+    ctl, obs = tn.decode(paper, tn.FJM_SPACE, x + 0.123456)
+    assert ctl.alpha == tn.round_gain(7.2 * math.exp(0.123456)) and len(f"{ctl.alpha}") <= 6
+    assert obs.mu[3] == tn.round_gain(0.28 * math.exp(0.123456))
+    assert ctl.k2 == paper.controller.k2 and obs.gamma == paper.observer.gamma  # not searched
+    lo, hi = tn.bounds(tn.FJM_SPACE)
+    ctl, _ = tn.decode(paper, tn.FJM_SPACE, np.array(hi) + 5.0)  # clipped to the bounds
+    assert ctl.phi == 2.0 and ctl.c == (50.0, 50.0)
+    keys = tn.gains_dict(tn.FJM_SPACE, ctl, obs)
+    assert "controller.lambda[0]" in keys and "observer.w_bar[1]" in keys
 
 
-@pytest.fixture(scope="module")
-def tiny(scenario: FJMScenario) -> tuple[SearchResult, SearchResult, SearchResult]:
-    return _tiny(scenario, 11), _tiny(scenario, 11), _tiny(scenario, 12)
+def test_fjm_constraints_are_the_spec_5_checks(paper: FJMScenario) -> None:
+    c = tn.fjm_constraints(paper, paper.controller, paper.observer)
+    # the paper's gains: Lemma 3 violated, sliding dynamics slower than 0.2 1/s
+    assert not c["passed"] and c["violation"] > 0
+    assert min(c["spr_margins"]) < 0 and c["slowest_decay_rate"] < 0.2
+    spr_obs = load_scenario("fjm_pbsmo_pbhsmc_spr").scenario.observer
+    fast = dataclasses.replace(  # the random search's gains of an earlier fjm_tuned.yaml
+        paper.controller, c=(2.786, 0.6461), lam=(2.002, 0.1085), alpha=0.6475, beta=1.108,
+        k1=2.984, k2=0.3294,
+    )  # fmt: skip
+    ok = tn.fjm_constraints(paper, fast, spr_obs)
+    assert ok["passed"] and ok["violation"] == 0.0
+    rep = check_gains(dataclasses.replace(paper, controller=fast, observer=spr_obs))
+    assert rep["ok"] and rep["boundary_layer"]["monotone"]
+    # rho = alpha (k1 + k2) dt / phi >= 1 is pruned, and a > b is needed
+    hot = tn.fjm_constraints(paper, dataclasses.replace(fast, k1=200.0), spr_obs)
+    assert not hot["passed"] and hot["boundary_ratio"] >= 1.0
+    slow = tn.fjm_constraints(paper, dataclasses.replace(fast, c=(0.1, 6.0)), spr_obs)
+    assert not slow["passed"] and slow["a"] < slow["b"]
 
 
-def test_search_is_reproducible_with_a_seed(tiny: tuple[SearchResult, ...]) -> None:
-    a, b, c = tiny
-    assert a.best == b.best
-    assert [r["gains"] for r in a.table] == [r["gains"] for r in b.table]
-    assert [r["confirm"] for r in a.table] == [r["confirm"] for r in b.table]
-    assert a.best_metrics == b.best_metrics
-    assert [r["gains"] for r in a.table] != [r["gains"] for r in c.table]
-    assert a.best != c.best
+def test_usv_constraints() -> None:
+    usv = load_scenario("usv_pbhsmc").scenario
+    assert isinstance(usv, USVScenario)
+    c = tn.usv_constraints(usv, usv.controller)
+    # the paper's k2 = k4 = 100: rho = (k1/phi + k2) dt = 2.0002 at 50 Hz
+    assert not c["passed"] and c["boundary_ratios_at_odometry_rate"][0] == pytest.approx(2.0002)
+    g = dataclasses.replace(usv.controller, k2=20.0, k4=20.0)
+    assert tn.usv_constraints(usv, g)["passed"]
+    near = dataclasses.replace(g, alpha=0.5)  # singular horizon at 180 m < 2 x 143 m
+    assert not tn.usv_constraints(usv, near)["passed"]
 
 
-def test_search_candidates_pass_the_prechecks_and_lie_in_the_space(
-    scenario: FJMScenario, tiny: tuple[SearchResult, ...]
-) -> None:
-    for res in tiny:
-        assert len(res.table) == res.n_candidates == 8
-        assert res.n_drawn == res.n_candidates + res.n_rejected
-        for row in res.table:
-            g = gains_from(scenario.controller, row["gains"])
-            chk = precheck(scenario, g)
-            assert chk["passed"] and row["precheck"]["passed"]
-            assert chk["sliding_stable"] and chk["boundary_stable"]
-            for name in GAIN_NAMES:
-                lo, hi = DEFAULT_SPACE[name]
-                assert lo * (1 - 1e-3) <= row["gains"][name] <= hi * (1 + 1e-3)
-            # phi, kind, sigma and reference are kept
-            assert g.phi == scenario.controller.phi and g.sigma == scenario.controller.sigma
+def test_ratios_and_worst_case() -> None:
+    m = {
+        "settling_time": np.array([0.75, np.nan, 1.2]),
+        "e3_max": np.array([0.001, 0.276, 0.01]),
+        "overshoot_pct": np.array([0.1, 0.2, np.nan]),
+        "peak_effort": np.array([20.0, 10.0, 30.0]),
+    }
+    r = tn.fjm_ratios(m, 13.0, 1e-3)
+    np.testing.assert_allclose(r["settling"][[0, 2]], [0.5, 0.8])
+    assert r["settling"][1] == pytest.approx(13.0 * 0.276 / tn._band(13.0, 1e-3) / 1.5)
+    assert r["overshoot"][2] == tn.DIVERGED and r["peak_effort"][2] == pytest.approx(1.2)
+    score, target, run = tn.worst_case(r)
+    assert (score, target, run) == (tn.DIVERGED, "overshoot", 2)
+    score, target, run = tn.worst_case({k: v[:1] for k, v in r.items()})
+    assert (score, target) == (pytest.approx(0.8), "peak_effort")
 
 
-def test_search_best_is_the_best_of_the_table(tiny: tuple[SearchResult, ...]) -> None:
-    for res in tiny:
-        rows = [r for r in res.table if r["confirm"] is not None]
-        keys = [objective_key(r["confirm"], res.duration, res.peak_floor) for r in rows]
-        best = min(range(len(rows)), key=lambda i: keys[i])
-        assert rows[best]["index"] == res.best_index
-        assert gains_from(res.best, rows[best]["gains"]) == res.best
-        assert res.best_metrics == rows[best]["confirm"]
-        assert res.meets_claim == meets(res.best_metrics)
-        text = render_search(res)
-        assert f"#{res.best_index}" in text and "nominal disturbance" in text
+def test_conditions(paper: FJMScenario) -> None:
+    conds = tn.fjm_conditions()
+    assert [c.name for c in conds][:2] == ["no disturbance", "nominal disturbance"]
+    assert len(conds) == 8
+    runs = tn.condition_runs(paper, conds[4], controller=paper.controller)  # plant m x0.8
+    assert runs[0].plant is not None and runs[0].plant.m == pytest.approx(1.6)
+    assert runs[0].controller_model is None and runs[0].observer_model is None
+    assert len(tn.usv_conditions(range(100))[0].seeds) == 100
 
 
-def test_two_stage_search_confirms_only_the_best_screened(scenario: FJMScenario) -> None:
-    res = search_fjm_gains(
-        scenario,
-        n_candidates=6,
-        seed=5,
-        duration=3.0,
-        screen_duration=1.5,
-        n_confirm=2,
-        max_confirm_rounds=1,
-        batch_size=6,
-        progress=False,
-    )
-    confirmed = [r for r in res.table if r["confirm"] is not None]
-    assert len(confirmed) == 2
-    screen_keys = sorted(
-        objective_key(r["screen"], 1.5, (1.01) * feedforward_peak(scenario, 1.5))
-        for r in res.table
-    )
-    for r in confirmed:
-        k = objective_key(r["screen"], 1.5, (1.01) * feedforward_peak(scenario, 1.5))
-        assert k <= screen_keys[1]
-    assert res.table[res.best_index]["confirm"] is not None
+def test_feedforward_peak_is_below_the_torque_target(paper: FJMScenario) -> None:
+    peak = tn.feedforward_peak(paper, 30.0)
+    assert peak == pytest.approx(17.268, abs=1e-3) and peak < 25.0
 
 
-def test_objective_definitions() -> None:
-    ok = {"settling_time": 2.4, "overshoot_pct": 0.1, "peak_effort": 20.0}
-    assert meets(ok) and violation(ok, 30.0) == 0.0
-    assert not meets({**ok, "overshoot_pct": 0.5})
-    assert not meets({**ok, "settling_time": 2.51})
-    assert not meets({**ok, "settling_time": None})
-    assert violation({**ok, "settling_time": None}, 30.0) == pytest.approx((30 - 2.5) / 2.5)
-    assert violation({**ok, "overshoot_pct": float("nan")}, 30.0) == math.inf
-    # feasible beats infeasible whatever the torque; among feasible the smaller peak wins
-    k_ok = objective_key(ok, 30.0)
-    assert k_ok < objective_key({**ok, "settling_time": 2.6, "peak_effort": 1.0}, 30.0)
-    assert k_ok < objective_key({**ok, "peak_effort": 21.0}, 30.0)
-    # below the floor peaks tie and the chattering decides
-    a = {**ok, "peak_effort": 17.3, "effort_tv_ss": 500.0, "e3_rms": 1e-3}
-    b = {**ok, "peak_effort": 17.4, "effort_tv_ss": 400.0, "e3_rms": 1e-3}
-    assert objective_key(b, 30.0, 17.45) < objective_key(a, 30.0, 17.45)
-    assert objective_key(a, 30.0) < objective_key(b, 30.0)
+# --------------------------------------------------------------------------- shipped files
 
 
-def test_feedforward_peak(scenario: FJMScenario) -> None:
-    assert feedforward_peak(scenario, 30.0) == pytest.approx(17.268, abs=1e-3)
-
-
-# --------------------------------------------------------------------------- fjm_tuned.yaml
-
-
-def _header_number(text: str, label: str) -> float:
-    m = re.search(rf"^#.*{label}\s*=?\s*([0-9.]+)", text, re.MULTILINE)
+def _header(text: str, label: str) -> float:
+    m = re.search(rf"^#.*{label}\s*=\s*([-0-9.e]+)", text, re.MULTILINE)
     assert m is not None, f"header lacks {label}"
     return float(m.group(1))
 
 
-def test_fjm_tuned_meets_the_claim() -> None:
+def _raw_sections(path: Path) -> set[str]:
+    return set(yaml.safe_load(path.read_text(encoding="utf-8")))
+
+
+def test_fjm_tuned_meets_the_targets_in_every_condition() -> None:
     path = CONFIG / "fjm_tuned.yaml"
-    sf = load_scenario(path)
-    sc = sf.scenario
-    assert isinstance(sc, FJMScenario)
-    paper = load_scenario("fjm_pbsmo_pbhsmc").scenario
-    assert isinstance(paper, FJMScenario)
-    # only the searched controller gains differ from the proposed scheme
-    assert sc.observer == paper.observer and sc.params == paper.params
-    assert sc.controller.phi == paper.controller.phi
-    assert sc.controller.kind == paper.controller.kind == "pbhsmc"
-    assert sc.run.disturbance == "none"
-    res = simulate(sc, duration=30.0)
-    m = fjm_metrics(res.signals, float(sc.controller.phi))
-    assert m["settling_time"] is not None and m["settling_time"] <= 2.5
-    assert m["overshoot_pct"] < 0.5
-    # the header's numbers were copied from such a run
     text = path.read_text(encoding="utf-8")
-    assert _header_number(text, "settling time") == pytest.approx(m["settling_time"], abs=1e-3)
-    assert _header_number(text, "overshoot") == pytest.approx(m["overshoot_pct"], abs=1e-3)
-    assert _header_number(text, "peak torque") == pytest.approx(m["peak_effort"], abs=1e-3)
+    assert "ums-control tune" in text.split("/**:")[0]  # the command that found it
+    assert _raw_sections(path) == {"/**", "/**/plant", "/**/observer", "/**/controller"}
+    sc = load_scenario(path).scenario
+    paper = load_scenario("fjm_pbsmo_pbhsmc").scenario
+    assert isinstance(sc, FJMScenario) and isinstance(paper, FJMScenario)
+    assert sc.params == paper.params and sc.controller.kind == "pbhsmc"
+    assert tn.fjm_constraints(sc, sc.controller, sc.observer)["passed"]
+    assert check_gains(sc)["ok"]
+    worst = {"settling_time": 0.0, "overshoot_pct": 0.0, "peak_effort": 0.0, "e3_rms": 0.0}
+    for cond in tn.fjm_conditions():
+        out = run_batch(
+            sc, tn.condition_runs(sc, cond), duration=30.0, disturbance=cond.disturbance
+        )
+        m = {k: float(v[0]) for k, v in out.metrics.items()}
+        assert m["settling_time"] <= 1.5, cond.name  # NaN (not settled) fails too
+        assert m["overshoot_pct"] <= 0.5 and m["peak_effort"] <= 25.0, cond.name
+        worst = {k: max(v, m[k]) for k, v in worst.items()}
+    assert _header(text, "worst settling time") == pytest.approx(worst["settling_time"], abs=6e-4)
+    assert _header(text, "worst overshoot") == pytest.approx(worst["overshoot_pct"], abs=6e-5)
+    assert _header(text, "worst peak torque") == pytest.approx(worst["peak_effort"], abs=6e-4)
+
+
+def test_usv_tuned_gains_and_header() -> None:
+    path = CONFIG / "usv_tuned.yaml"
+    text = path.read_text(encoding="utf-8")
+    assert "ums-control tune" in text.split("/**:")[0]
+    assert _raw_sections(path) == {"/**", "/**/plant", "/**/controller"}
+    sc = load_scenario(path).scenario
+    paper = load_scenario("usv_pbhsmc").scenario
+    assert isinstance(sc, USVScenario) and isinstance(paper, USVScenario)
+    assert sc.params == paper.params and sc.run == paper.run
+    assert tn.usv_constraints(sc, sc.controller)["passed"]  # rho < 1 at 50 Hz, horizon
+    assert check_gains(sc)["ok"]
+    # the first seeds of the 100 the header covers (the README table runs all of them)
+    out = run_batch(sc, tn.condition_runs(sc, tn.usv_conditions(range(2))[0]), duration=100.0)
+    m = out.metrics
+    assert np.all(m["position_error_final"] <= _header(text, "worst final position error"))
+    assert np.all(m["peak_tau_u"] <= _header(text, "worst peak tau_u") + 0.05)
+    assert np.all(m["peak_tau_r"] <= _header(text, "worst peak tau_r") + 0.05)
+    assert _header(text, "worst final position error") <= 0.1
+    assert (
+        _header(text, "worst peak tau_u") <= 1000.0 and _header(text, "worst peak tau_r") <= 500.0
+    )

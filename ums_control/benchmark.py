@@ -173,7 +173,7 @@ def montecarlo_benchmark(quick: bool = False, progress: bool = True) -> dict[str
     sf = load_scenario("usv_pbhsmc")
     samples = seeds * (int(round(duration / sf.scenario.run.dt)) + 1)
     tag = f"usv_mc_{seeds}seeds_{duration:g}s"
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = {"montecarlo_niceness": os.nice(0)}
 
     out[f"{tag}_legacy_loadavg_1min"] = round(os.getloadavg()[0], 2)
     t0 = time.perf_counter()
@@ -285,13 +285,15 @@ MC_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
 def montecarlo_table(results: dict[str, Any]) -> str:
     """The README's Monte Carlo benchmark section from the figures of :func:`run`."""
     m = results["machine"]
+    nice = results.get("offline", {}).get("montecarlo_niceness")
+    under = f" at niceness {nice}" if nice is not None else ""
     lines = [
         MC_BEGIN,
         "",
         f"Machine: {m['cores']} cores of an {m['cpu']}, Python {m['python']}, numpy "
-        f"{m['numpy']}; measured {results.get('date', '')} under `nice -n 10`, both runs in "
-        "the same benchmark, one after the other, while other engineers' jobs loaded the "
-        "machine (the load averages say how much).",
+        f"{m['numpy']}; measured {results.get('date', '')}{under}, both runs in the same "
+        "benchmark, one after the other, while other engineers' jobs shared the machine "
+        "(the load averages say how much).",
         "",
         *_rows(results, MC_ROWS),
         "",

@@ -106,19 +106,32 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
-    """``ums-control tune``: random gain search over the batch simulator."""
-    from .core.tuning import render_search, search_fjm_gains
+    """``ums-control tune``: CMA-ES over controller and observer gains, worst case."""
+    from .studies.tune import render, tune, write_outputs
 
     sf = load_scenario(args.scenario)
-    result = search_fjm_gains(
-        sf.scenario,  # type: ignore[arg-type]
-        n_candidates=args.candidates,
-        seed=args.seed,
-        duration=args.duration,
-        progress=not args.quiet,
-    )
-    print(render_search(result))
-    return 0
+    _warn(sf.warnings)
+    with _backend(args) as backend:
+        result = tune(
+            sf,
+            backend=backend,
+            generations=args.generations,
+            popsize=args.popsize,
+            seed=args.seed,
+            sigma0=args.sigma0,
+            screen_duration=args.screen_duration,
+            duration=args.duration,
+            screen_seeds=args.screen_seeds,
+            seeds=args.seeds,
+            confirm=args.confirm,
+            chunk=args.chunk,
+            progress=not args.quiet,
+        )
+    paths = write_outputs(sf, result, out=args.out, write=args.write, command=_command_line())
+    print(render(result), end="")
+    for p in paths:
+        print(f"written: {p}")
+    return 130 if result.interrupted else 0
 
 
 # --------------------------------------------------------------------------- studies
@@ -221,6 +234,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             worst_by=args.worst_by,
         )
     return _finish_study(args, result)
+
+
+def cmd_robustness(args: argparse.Namespace) -> int:
+    """``ums-control robustness``: the README's robustness table, measured."""
+    from .studies.robustness import main
+
+    return main(args)
 
 
 # --------------------------------------------------------------------------- report
@@ -366,11 +386,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", help="write the analysis to FILE (- for stdout)")
     p.set_defaults(func=cmd_check_gains)
 
-    p = sub.add_parser("tune", help="FJM controller gain search (search_fjm_gains)")
-    p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc")
-    p.add_argument("--candidates", type=int, default=256)
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--duration", type=float, default=30.0)
+    p = sub.add_parser("tune", help="robust gains by CMA-ES, worst case over conditions (Dask)")
+    p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc", help="start point")
+    p.add_argument("--generations", type=int, default=60)
+    p.add_argument("--popsize", type=int, help="candidates per generation (CMA-ES default)")
+    p.add_argument("--seed", type=int, default=1, help="seed of CMA-ES (>= 1)")
+    p.add_argument("--sigma0", type=float, default=1.0, help="initial step, log coordinates")
+    p.add_argument("--screen-duration", type=float, help="[s] (FJM 11, USV 40)")
+    p.add_argument("--duration", type=float, help="confirmation [s] (FJM 30, USV 100)")
+    p.add_argument("--screen-seeds", type=int, default=8, help="USV: seeds while screening")
+    p.add_argument("--seeds", type=int, default=100, help="USV: seeds of the confirmation")
+    p.add_argument("--confirm", type=int, default=4, help="best candidates confirmed")
+    p.add_argument("--out", help="write tune.json (history, best, per-condition figures) here")
+    p.add_argument("--write", metavar="FILE", help="write the tuned parameter file")
+    _add_backend_options(p)
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_tune)
 
@@ -386,6 +415,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=64, help="points of a random/lhs design")
     p.add_argument("--seeds", type=int, default=1, metavar="S", help="runs per point (seeds)")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("robustness", help="paper's vs tuned gains under model error (README)")
+    p.add_argument("--runs", type=int, default=200, help="Monte Carlo runs per row")
+    p.add_argument("--readme", help="rewrite the generated robustness section of this README")
+    _add_backend_options(p)
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_robustness)
 
     p = sub.add_parser("report", help="metrics, Table 2 and figures from bags or .npz runs")
     p.add_argument("runs", nargs="+", help="rosbag2 directories or .npz files")

@@ -1,566 +1,391 @@
-"""Random gain search for the FJM controller over the batch simulator.
+"""Robust gain tuning: search space, conditions, SPEC §5 constraints, worst-case objective.
 
-:func:`search_fjm_gains` looks for PBHSMC (or HSMC) gains that meet the paper's
-Table 2 claim for the proposed scheme — the link settles within 2.5 s (SPEC §4:
-|e3| ≤ 2 % of max|x3d| from then on) with no overshoot — without a needlessly
-large peak torque.
+The numerics of ``ums-control tune`` (the CMA-ES loop and its tasks live in
+:mod:`ums_control.studies.tune`):
 
-* Sampling: log-uniform, independently per gain, over :data:`DEFAULT_SPACE`
-  (c1, c2, λ1, λ2, α, β, k1, k2; φ and everything else stay the scenario's), from
-  ``numpy.random.default_rng(seed)``: the same seed gives the same candidates.
-* Pre-checks (SPEC §5, :mod:`ums_control.core.analysis`): a draw is evaluated only
-  if its linearised sliding dynamics are stable over the reference and its
-  discrete boundary layer is stable (ρ < 2); rejected draws are counted.
-* Evaluation: batches of closed loops (``simulate_batch``) without disturbance,
-  keeping the scenario's observer (the paper's PBSMO gains); metrics of SPEC §4.
-  Two stages: every candidate is screened over ``screen_duration`` (12 s by
-  default, which covers both extremes of x3d, at 2.09 s and 10.47 s, so the
-  overshoot is seen), then the best ones are confirmed over the full ``duration``.
-* Objective (:func:`objective_key`, lexicographic): constraint violation
-  v = max(0, t_s − 2.5)/2.5 + max(0, OS − 0.5)/0.5 (t_s = T when not settled; OS in
-  %; v = 0 iff the claim is met: "no overshoot" is read as OS < 0.5 %, because a
-  link that tracks within the 2 % band still grazes its reference's extreme, and
-  most candidates that meet it have OS of a few thousandths of a percent), then
-  the peak |u|, then the steady-window TV of u (chattering), then e3 RMS.
-  The peak is counted only above a floor: any controller that tracks the reference
-  needs its feed-forward torque u_ff = (ẋ2d − f1(x_d))/g, whose maximum over the run
-  (:func:`feedforward_peak`, 17.27 N·m for this reference over 30 s) bounds every
-  peak from below. Peaks up to ``(1 + PEAK_TOLERANCE)``·max|u_ff| (1 %) are not
-  "needlessly large" and tie, so the chattering decides among them; above it the
-  smaller peak (to 0.01 N·m) wins.
-  The best is the minimum of that key among the candidates confirmed over the full
-  duration; if none meets the claim it is the closest.
+* a :class:`GainSpace` of controller and observer gains searched in log coordinates
+  between bounds (each gain rounded to 4 significant digits before it is evaluated, so a
+  gain set written to a parameter file reproduces the evaluated one exactly);
+* the :class:`Condition` s every candidate is evaluated on at once — FJM
+  (:func:`fjm_conditions`): no disturbance, the nominal disturbance, and the *plant's*
+  K, m, J at ×0.8 and ×1.2 while observer and controller keep the nominal model; USV
+  (:func:`usv_conditions`): the uniform disturbance over seeds;
+* constraints checked before a candidate is simulated (:func:`fjm_constraints`,
+  :func:`usv_constraints`, from :mod:`ums_control.core.analysis`): FJM — the linearised
+  sliding dynamics stable with decay rate ≥ 0.2 1/s (a > b is its Routh condition), the
+  discrete boundary layer monotone (ρ = α(k1 + k2)·dt/φ < 1) and the observer SPR
+  (Lemma 3); USV — ρ < 1 for both surfaces at the odometry rate (50 Hz) and the
+  singular horizon z1 = β/α at least twice as far as the reference goes. A candidate
+  that fails them is not simulated; its score is :data:`PRUNED` plus its violation, so the
+  search still moves towards the admissible region;
+* the score (:func:`fjm_ratios`, :func:`usv_ratios`, :func:`worst_case`): the worst case
+  over the conditions of the largest *target ratio* — e.g. max(t_s/1.5 s, OS/0.5 %,
+  peak|u|/25 N·m) for the FJM. Every target is met iff the score is ≤ 1; below 1 it is
+  the margin left on the constraint that binds in the worst condition.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
-from .analysis import boundary_layer, sliding_dynamics
+from .analysis import (
+    SLOW_DECAY_RATE,
+    boundary_layer,
+    sliding_dynamics,
+    spr_analysis,
+    usv_boundary_layer,
+)
 from .controllers import FJMControllerGains
 from .fjm import f1, reference
-from .metrics import fjm_metrics
-from .scenario import FJMScenario
-from .simulate import simulate, simulate_batch
+from .montecarlo import RunSpec
+from .observers import ObserverGains
+from .scenario import FJMScenario, Scenario, USVScenario
+from .streaming import link_extremes
+from .usv import USVControllerGains
 
-SETTLING_LIMIT = 2.5
-"""Table 2's claim for the proposed scheme: settling within 2.5 s."""
+Array = npt.NDArray[np.float64]
 
-OVERSHOOT_LIMIT = 0.5
-""""No overshoot", read as overshoot < 0.5 % of max|x3d|."""
+PRUNED = 1e12
+"""Score of a candidate the SPEC §5 constraints reject, before its violation is added
+(above any simulated score, even of a diverged run, so CMA-ES leaves that region)."""
 
-PEAK_RESOLUTION = 0.01
-"""Peak torques are compared to this resolution [N·m]."""
+DIVERGED = 1e6
+"""Target ratio of a run whose metrics are not finite (and the most any ratio counts)."""
 
-PEAK_TOLERANCE = 0.01
-"""Peaks within this fraction above the feed-forward peak tie (1 %)."""
-
-GAIN_NAMES: tuple[str, ...] = ("c1", "c2", "lambda1", "lambda2", "alpha", "beta", "k1", "k2")
-
-DEFAULT_SPACE: dict[str, tuple[float, float]] = {
-    "c1": (0.5, 50.0),
-    "c2": (0.5, 50.0),
-    "lambda1": (0.05, 5.0),
-    "lambda2": (0.05, 5.0),
-    "alpha": (0.5, 20.0),
-    "beta": (0.1, 20.0),
-    "k1": (0.1, 30.0),
-    "k2": (0.1, 30.0),
-}
-"""Log-uniform bounds (low, high) per gain; low == high fixes a gain."""
-
-SUMMARY_KEYS: tuple[str, ...] = (
-    "settling_time",
-    "overshoot_pct",
-    "peak_effort",
-    "effort_tv",
-    "effort_tv_ss",
-    "e3_rms",
-    "e3_max",
-    "iae",
-    "reaching_time",
-)
+DIGITS = 4
+"""Significant digits of an evaluated (and written) gain."""
 
 
 @dataclass(frozen=True)
-class SearchResult:
-    """Outcome of :func:`search_fjm_gains`.
+class FJMTargets:
+    """FJM targets in every condition: settling (2 % band) [s], overshoot [%], peak |u| [N·m]."""
+
+    settling: float = 1.5
+    overshoot: float = 0.5
+    peak_effort: float = 25.0
+
+
+@dataclass(frozen=True)
+class USVTargets:
+    """USV targets: final position error [m], peak |τu| [N], peak |τr| [N·m], ρ rate [Hz]."""
+
+    position: float = 0.1
+    tau_u: float = 1000.0
+    tau_r: float = 500.0
+    odometry_rate: float = 50.0
+    horizon_margin: float = 2.0
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One condition a candidate must meet its targets in.
 
     Attributes
     ----------
-    best : FJMControllerGains
-        The best candidate under :func:`objective_key` among the confirmed ones.
-    best_index : int
-        Its row in ``table``.
-    best_metrics : dict
-        Its SPEC §4 metrics over ``duration`` without disturbance.
-    nominal_metrics : dict
-        Its metrics over ``duration`` under the ``nominal`` disturbance.
-    meets_claim : bool
-        settling ≤ 2.5 s and overshoot < 0.5 % (without disturbance).
-    table : tuple of dict
-        One row per evaluated candidate: ``index``, ``gains`` (dict), ``precheck``
-        (slowest decay rate, boundary-layer ratio), ``screen`` (metrics over
-        ``screen_duration``), ``confirm`` (metrics over ``duration`` or None),
-        ``violation`` and ``key`` (of the final-stage metrics), ``feasible``.
-    seed, n_candidates, duration, screen_duration, batch_size : settings
-    n_drawn, n_rejected : int
-        Draws made and draws the pre-checks rejected.
-    space : dict
-        The bounds used.
-    elapsed_s : float
-        Wall-clock time of the search [s].
-    peak_floor : float
-        Peaks below it tie [N·m] ((1 + PEAK_TOLERANCE)·max|u_ff| over ``duration``);
-        ``key`` = :func:`objective_key` (confirm, duration, peak_floor).
-    timings : dict
-        Seconds spent in pre-checks, screening, confirmation, nominal run.
-    objective : str
-        The objective in words.
+    name : str
+    disturbance : {"none", "nominal", "uniform"}
+    plant : tuple of (str, float)
+        Plant parameters scaled by a factor (a model error; observer and controller keep
+        the nominal model).
+    seeds : tuple of int
+        Disturbance seeds (one run each).
     """
 
-    best: FJMControllerGains
-    best_index: int
-    best_metrics: dict[str, Any]
-    nominal_metrics: dict[str, Any]
-    meets_claim: bool
-    table: tuple[dict[str, Any], ...]
-    seed: int
-    n_candidates: int
-    duration: float
-    screen_duration: float
-    batch_size: int
-    n_drawn: int
-    n_rejected: int
-    space: dict[str, tuple[float, float]]
-    elapsed_s: float
-    peak_floor: float = 0.0
-    timings: dict[str, float] = field(default_factory=dict)
-    objective: str = ""
+    name: str
+    disturbance: str
+    plant: tuple[tuple[str, float], ...] = ()
+    seeds: tuple[int, ...] = (0,)
 
 
-OBJECTIVE_TEXT = (
-    f"meet settling_time <= {SETTLING_LIMIT} s and overshoot_pct < {OVERSHOOT_LIMIT} % "
-    "(no disturbance); among those minimise peak |u| counted from "
-    f"(1 + {PEAK_TOLERANCE:g})*max|u_ff| up (the reference's own feed-forward torque; "
-    "to 0.01 N m), then effort_tv_ss, then e3_rms; if none meets it, the smallest "
-    "violation max(0, t_s - 2.5)/2.5 + max(0, OS - 0.5)/0.5 (t_s = T if not settled) wins"
+def fjm_conditions(error: float = 0.2) -> tuple[Condition, ...]:
+    """No disturbance, nominal disturbance, plant K, m, J at ×(1 ∓ error)."""
+    out = [Condition("no disturbance", "none"), Condition("nominal disturbance", "nominal")]
+    for name in ("K", "m", "J"):
+        for f in (1.0 - error, 1.0 + error):
+            out.append(Condition(f"plant {name} x{f:g}", "none", ((name, f),)))
+    return tuple(out)
+
+
+def usv_conditions(seeds: Sequence[int] = range(100)) -> tuple[Condition, ...]:
+    """The uniform disturbance over ``seeds`` (one condition, one run per seed)."""
+    s = tuple(int(x) for x in seeds)
+    return (Condition(f"uniform disturbance, seeds {s[0]}-{s[-1]}", "uniform", (), s),)
+
+
+def condition_runs(scenario: Scenario, cond: Condition, **gains: Any) -> list[RunSpec]:
+    """The runs of ``cond`` for one candidate (``controller=``, ``observer=``)."""
+    p = scenario.params
+    plant = dataclasses.replace(p, **{k: getattr(p, k) * f for k, f in cond.plant})
+    return [RunSpec(seed=s, plant=plant if cond.plant else None, **gains) for s in cond.seeds]
+
+
+# --------------------------------------------------------------------------- space
+
+
+@dataclass(frozen=True)
+class Gain:
+    """One searched gain: ``node`` field (element ``index``) between ``low`` and ``high``."""
+
+    node: str
+    field: str
+    index: int | None
+    low: float
+    high: float
+
+    @property
+    def key(self) -> str:
+        """Its --vary style name, e.g. ``controller.lambda[0]``."""
+        name = "lambda" if self.field == "lam" else self.field
+        return f"{self.node}.{name}" + ("" if self.index is None else f"[{self.index}]")
+
+
+def _g(node: str, spec: str, low: float, high: float) -> Gain:
+    field, _, idx = spec.partition("[")
+    return Gain(node, field, int(idx.rstrip("]")) if idx else None, low, high)
+
+
+FJM_SPACE: tuple[Gain, ...] = (
+    _g("controller", "c[0]", 0.1, 50.0),
+    _g("controller", "c[1]", 0.1, 50.0),
+    _g("controller", "lam[0]", 0.01, 10.0),
+    _g("controller", "lam[1]", 0.01, 10.0),
+    _g("controller", "alpha", 0.1, 20.0),
+    _g("controller", "beta", 0.1, 20.0),
+    _g("controller", "k1", 0.01, 100.0),
+    _g("controller", "phi", 0.01, 2.0),
+    _g("observer", "eta[0]", 0.05, 500.0),
+    _g("observer", "eta[1]", 0.05, 5000.0),
+    _g("observer", "eta[2]", 0.05, 500.0),
+    _g("observer", "eta[3]", 0.05, 5000.0),
+    _g("observer", "mu[0]", 0.01, 100.0),
+    _g("observer", "mu[1]", 0.01, 1000.0),
+    _g("observer", "mu[2]", 0.01, 100.0),
+    _g("observer", "mu[3]", 0.01, 1000.0),
+    _g("observer", "w_bar[0]", 0.05, 20.0),
+    _g("observer", "w_bar[1]", 0.05, 20.0),
 )
+"""FJM search space: PBHSMC c, λ, α, β, k1, φ (k2 kept: only k1 + k2 enters Eq. 43) and
+PBSMO η, μ, w̄ (γ kept: only w̄ + γ enters Eqs. 23-24)."""
+
+USV_SPACE: tuple[Gain, ...] = (
+    _g("controller", "c[0]", 0.01, 50.0),
+    _g("controller", "c[1]", 0.01, 50.0),
+    _g("controller", "c[2]", 0.01, 50.0),
+    _g("controller", "lam[0]", 0.01, 20.0),
+    _g("controller", "lam[1]", 0.01, 20.0),
+    _g("controller", "lam[2]", 0.01, 20.0),
+    _g("controller", "alpha", 1e-5, 1.0),
+    _g("controller", "beta", 0.1, 1000.0),
+    _g("controller", "k1", 1e-4, 10.0),
+    _g("controller", "k2", 0.01, 50.0),
+    _g("controller", "k3", 1e-4, 10.0),
+    _g("controller", "k4", 0.01, 50.0),
+    _g("controller", "phi", 0.01, 2.0),
+)
+"""USV search space: every gain of Eqs. 54-61 and φ."""
 
 
-def _f(v: Any) -> float | None:
-    """A metric as a JSON-ready float (None for NaN/inf/None)."""
-    if v is None:
-        return None
-    x = float(v)
-    return x if math.isfinite(x) else None
+def round_gain(v: float, digits: int = DIGITS) -> float:
+    """``v`` to ``digits`` significant digits (what a parameter file holds)."""
+    return float(f"{v:.{digits}g}")
 
 
-def violation(metrics: Mapping[str, Any], duration: float) -> float:
-    """Constraint violation of the claim (0 iff met); inf for a diverged run."""
-    ts = metrics.get("settling_time")
-    os_ = metrics.get("overshoot_pct")
-    peak = metrics.get("peak_effort")
-    if os_ is None or peak is None or not math.isfinite(float(os_)):
-        return math.inf
-    if not math.isfinite(float(peak)):
-        return math.inf
-    t_s = float(duration) if ts is None or not math.isfinite(float(ts)) else float(ts)
-    v_ts = max(0.0, t_s - SETTLING_LIMIT) / SETTLING_LIMIT
-    # strict "< 0.5 %": exactly at the limit already counts (as a tiny violation)
-    v_os = 0.0
-    if float(os_) >= OVERSHOOT_LIMIT:
-        v_os = (float(os_) - OVERSHOOT_LIMIT) / OVERSHOOT_LIMIT + 1e-9
-    return v_ts + v_os
+def _set(obj: Any, gain: Gain, value: float) -> Any:
+    if gain.index is None:
+        return dataclasses.replace(obj, **{gain.field: value})
+    vals = list(getattr(obj, gain.field))
+    vals[gain.index] = value
+    return dataclasses.replace(obj, **{gain.field: tuple(vals)})
 
 
-def meets(metrics: Mapping[str, Any]) -> bool:
-    """The claim: settled within 2.5 s and overshoot < 0.5 % (violation 0)."""
-    return metrics.get("settling_time") is not None and violation(metrics, math.inf) == 0.0
+def _get(obj: Any, gain: Gain) -> float:
+    v = getattr(obj, gain.field)
+    return float(v if gain.index is None else v[gain.index])
 
 
-def objective_key(
-    metrics: Mapping[str, Any], duration: float, peak_floor: float = 0.0
-) -> tuple[float, float, float, float]:
-    """Lexicographic objective (smaller is better): violation, peak |u|, TV_ss, e3 RMS.
+def decode(
+    scenario: Scenario, space: Sequence[Gain], x: npt.ArrayLike
+) -> tuple[Any, ObserverGains | None]:
+    """(controller, observer) gains of the log-coordinate vector ``x`` (rounded)."""
+    xs = np.asarray(x, dtype=float)
+    ctl: Any = scenario.controller
+    obs = scenario.observer if isinstance(scenario, FJMScenario) else None
+    for g, xi in zip(space, xs):
+        v = round_gain(math.exp(min(max(float(xi), math.log(g.low)), math.log(g.high))))
+        if g.node == "controller":
+            ctl = _set(ctl, g, v)
+        else:
+            obs = _set(obs, g, v)
+    return ctl, obs
 
-    ``peak_floor`` [N·m]: peaks below it count as equal to it (module doc; the search
-    uses (1 + PEAK_TOLERANCE)·:func:`feedforward_peak`).
+
+def encode(scenario: Scenario, space: Sequence[Gain]) -> Array:
+    """The scenario's gains as a log-coordinate vector (clipped to the bounds)."""
+    out = []
+    for g in space:
+        node: Any = scenario.controller if g.node == "controller" else scenario.observer  # type: ignore[union-attr]
+        out.append(math.log(min(max(_get(node, g), g.low), g.high)))
+    return np.asarray(out)
+
+
+def bounds(space: Sequence[Gain]) -> tuple[list[float], list[float]]:
+    """Lower and upper bounds in log coordinates."""
+    return [math.log(g.low) for g in space], [math.log(g.high) for g in space]
+
+
+def gains_dict(space: Sequence[Gain], ctl: Any, obs: Any) -> dict[str, float]:
+    """{key: value} of the searched gains."""
+    return {g.key: _get(ctl if g.node == "controller" else obs, g) for g in space}
+
+
+# --------------------------------------------------------------------------- constraints
+
+
+def fjm_constraints(
+    scenario: FJMScenario, ctl: FJMControllerGains, obs: ObserverGains
+) -> dict[str, Any]:
+    """SPEC §5 checks of a candidate: SPR, sliding dynamics, boundary layer (module doc).
+
+    Returns ``passed``, ``violation`` (0 iff passed; the sum of the relative amounts by
+    which each check fails) and the checked numbers.
     """
+    dt = float(scenario.run.dt)
+    bl = boundary_layer(ctl, dt)
+    spr = spr_analysis(obs, dt=dt)
+    mu = [float(v) for v in obs.mu]
+    v_spr = sum(max(0.0, -m) / mu[i] for i, m in zip((1, 3), spr["margins"]))
+    v_bl = max(0.0, bl["ratio"] - 1.0 + 1e-9)
+    sd = sliding_dynamics(dataclasses.replace(scenario, controller=ctl), samples=401)
+    decay = float(sd["slowest_decay_rate"])
+    v_sd = max(0.0, SLOW_DECAY_RATE - decay) / SLOW_DECAY_RATE
+    violation = v_spr + v_bl + v_sd
+    return {
+        "passed": violation == 0.0,
+        "violation": violation,
+        "spr_margins": [float(m) for m in spr["margins"]],
+        "boundary_ratio": float(bl["ratio"]),
+        "slowest_decay_rate": decay,
+        "a": float(sd["a"]),
+        "b": float(sd["b"]),
+    }
 
-    def num(name: str) -> float:
-        v = metrics.get(name)
-        x = math.inf if v is None else float(v)
-        return x if math.isfinite(x) else math.inf
 
-    v = violation(metrics, duration)
-    peak = max(num("peak_effort"), float(peak_floor))
-    peak_r = round(peak / PEAK_RESOLUTION) * PEAK_RESOLUTION if math.isfinite(peak) else peak
-    return (v, peak_r, num("effort_tv_ss"), num("e3_rms"))
+def usv_constraints(
+    scenario: USVScenario, ctl: USVControllerGains, targets: USVTargets = USVTargets()
+) -> dict[str, Any]:
+    """ρ < 1 at the odometry rate for S1 and S2; β/α ≥ margin × the reference's reach."""
+    bl = usv_boundary_layer(ctl, 1.0 / targets.odometry_rate)
+    r1, r2 = bl["ratios"]["S1"], bl["ratios"]["S2"]
+    z1_reach = abs(scenario.initial_state[0]) + float(
+        scenario.path.z_reference(scenario.run.duration)[0]
+    )
+    horizon = float(ctl.beta) / float(ctl.alpha)
+    need = targets.horizon_margin * z1_reach
+    violation = max(0.0, r1 - 1.0 + 1e-9) + max(0.0, r2 - 1.0 + 1e-9)
+    violation += max(0.0, need - horizon) / need
+    return {
+        "passed": violation == 0.0,
+        "violation": violation,
+        "boundary_ratios_at_odometry_rate": [r1, r2],
+        "singular_z1": horizon,
+        "required_singular_z1": need,
+    }
+
+
+# --------------------------------------------------------------------------- scores
+
+
+def _ratio(v: Any, limit: float) -> Array:
+    a = np.asarray(v, dtype=float)
+    out: Array = np.where(np.isfinite(a), np.minimum(a / limit, DIVERGED), DIVERGED)
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _band(duration: float, dt: float) -> float:
+    return 0.02 * link_extremes(int(round(duration / dt)), dt)[2]
+
+
+def fjm_ratios(
+    metrics: Mapping[str, Array], duration: float, dt: float, targets: FJMTargets = FJMTargets()
+) -> dict[str, Array]:
+    """Target ratios per run: settling, overshoot, peak |u| (≤ 1: met).
+
+    A run that does not settle counts T·max(1, max|e3|/band)/t_target (band = 2 % of
+    max|x3d|, as the settling time's; the e3 part only grades unsettled runs among
+    themselves).
+    """
+    band = _band(float(duration), float(dt))
+    ts = np.asarray(metrics["settling_time"], dtype=float)
+    e3 = np.asarray(metrics["e3_max"], dtype=float)
+    grade = duration * np.maximum(1.0, np.where(np.isfinite(e3), e3 / band, DIVERGED))
+    ts_eff = np.where(np.isfinite(ts), ts, grade)
+    return {
+        "settling": np.minimum(ts_eff / targets.settling, DIVERGED),
+        "overshoot": _ratio(metrics["overshoot_pct"], targets.overshoot),
+        "peak_effort": _ratio(metrics["peak_effort"], targets.peak_effort),
+    }
+
+
+def usv_ratios(
+    metrics: Mapping[str, Array], targets: USVTargets = USVTargets()
+) -> dict[str, Array]:
+    """Target ratios per run: final position error, peak |τu|, peak |τr| (≤ 1: met)."""
+    return {
+        "position": _ratio(metrics["position_error_final"], targets.position),
+        "tau_u": _ratio(metrics["peak_tau_u"], targets.tau_u),
+        "tau_r": _ratio(metrics["peak_tau_r"], targets.tau_r),
+    }
+
+
+CHATTER_RATE = 40.0
+"""Soft bound on the FJM's torque chattering, TV(u) over t ≥ 5 s per second [N·m/s]
+(the paper's tanh PBHSMC: 1052 N·m over 25 s)."""
+
+CHATTER_WEIGHT = 0.1
+"""Score added per CHATTER_RATE of chattering above it (a preference, not a target)."""
+
+
+def chatter_penalty(metrics: Mapping[str, Array], duration: float) -> float:
+    """CHATTER_WEIGHT·max(0, rate/CHATTER_RATE − 1) for the worst run's TV rate (FJM).
+
+    High observer gains make the estimate, and through f(x̂) the torque, chatter; among
+    candidates that meet the targets this prefers the smoother one.
+    """
+    tv = np.asarray(metrics["effort_tv_ss"], dtype=float)
+    rate = float(np.max(np.where(np.isfinite(tv), tv, np.inf))) / max(duration - 5.0, 1e-9)
+    if not math.isfinite(rate):
+        return DIVERGED
+    return CHATTER_WEIGHT * max(0.0, rate / CHATTER_RATE - 1.0)
+
+
+def worst_case(ratios: Mapping[str, Array]) -> tuple[float, str, int]:
+    """(score, binding target, run index): the largest ratio over every target and run."""
+    best = (-math.inf, "", -1)
+    for name, r in ratios.items():
+        i = int(np.argmax(r))
+        if float(r[i]) > best[0]:
+            best = (float(r[i]), name, i)
+    return best
 
 
 def feedforward_peak(scenario: FJMScenario, duration: float) -> float:
     """max |u_ff| over [0, duration], u_ff = (ẋ2d − f1(x1d, x2d, x3d))/g [N·m].
 
     The torque the reference itself demands (SPEC §1.1): a lower bound, up to the
-    tracking error, on the peak torque of any controller that tracks it.
+    tracking error, on the peak torque of any controller that tracks it (17.27 N·m over
+    30 s, under the 25 N·m target).
     """
     p = scenario.params
     t = np.arange(int(round(duration / scenario.run.dt)) + 1) * scenario.run.dt
     r = reference(t, p, scenario.controller.reference)
     u_ff = (np.asarray(r.x2d_dot) - np.asarray(f1(r.x1d, r.x2d, r.x3d, p))) / p.input_gain
     return float(np.max(np.abs(u_ff)))
-
-
-def _gains_dict(g: FJMControllerGains) -> dict[str, float]:
-    return {
-        "c1": float(g.c[0]),
-        "c2": float(g.c[1]),
-        "lambda1": float(g.lam[0]),
-        "lambda2": float(g.lam[1]),
-        "alpha": float(g.alpha),
-        "beta": float(g.beta),
-        "k1": float(g.k1),
-        "k2": float(g.k2),
-    }
-
-
-def gains_from(base: FJMControllerGains, values: Mapping[str, float]) -> FJMControllerGains:
-    """``base`` with the searched gains replaced (names of :data:`GAIN_NAMES`)."""
-    return dataclasses.replace(
-        base,
-        c=(float(values["c1"]), float(values["c2"])),
-        lam=(float(values["lambda1"]), float(values["lambda2"])),
-        alpha=float(values["alpha"]),
-        beta=float(values["beta"]),
-        k1=float(values["k1"]),
-        k2=float(values["k2"]),
-    )
-
-
-def precheck(scenario: FJMScenario, gains: FJMControllerGains) -> dict[str, Any]:
-    """The SPEC §5 pre-checks of one candidate: boundary layer and sliding dynamics.
-
-    ``passed`` iff the discrete boundary layer is stable (ρ < 2) and the linearised
-    sliding dynamics are stable over the reference (401 samples of one period; the
-    sliding check is skipped, and reported as None, when the boundary layer fails).
-    """
-    bl = boundary_layer(gains, float(scenario.run.dt))
-    out: dict[str, Any] = {
-        "passed": False,
-        "sliding_stable": None,
-        "slowest_decay_rate": None,
-        "boundary_ratio": float(bl["ratio"]),
-        "boundary_stable": bool(bl["stable"]),
-    }
-    if not bl["stable"]:
-        return out
-    sd = sliding_dynamics(dataclasses.replace(scenario, controller=gains), samples=401)
-    out["sliding_stable"] = bool(sd["stable"])
-    out["slowest_decay_rate"] = float(sd["slowest_decay_rate"])
-    out["passed"] = bool(sd["stable"])
-    return out
-
-
-def _summary(m: Mapping[str, Any], i: int | None = None) -> dict[str, float | None]:
-    out: dict[str, float | None] = {}
-    for k in SUMMARY_KEYS:
-        v = m[k]
-        out[k] = _f(v if i is None else np.asarray(v, dtype=float)[i])
-    return out
-
-
-def _evaluate(
-    scenario: FJMScenario, gains: Sequence[FJMControllerGains], duration: float
-) -> list[dict[str, float | None]]:
-    """Metrics (SPEC §4, no disturbance) of a batch of controllers."""
-    with np.errstate(all="ignore"):
-        res = simulate_batch(
-            scenario, controllers=list(gains), duration=duration, disturbance="none"
-        )
-        m = fjm_metrics(res.signals, float(scenario.controller.phi))
-    return [_summary(m, i) for i in range(len(gains))]
-
-
-def _check_space(space: Mapping[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
-    out: dict[str, tuple[float, float]] = {}
-    for name in GAIN_NAMES:
-        if name not in space:
-            raise ValueError(f"search space lacks {name!r} (needs {', '.join(GAIN_NAMES)})")
-        lo, hi = (float(v) for v in space[name])
-        if not (0.0 < lo <= hi and math.isfinite(hi)):
-            raise ValueError(f"search space {name}: need 0 < low <= high, got ({lo}, {hi})")
-        out[name] = (lo, hi)
-    extra = set(space) - set(GAIN_NAMES)
-    if extra:
-        raise ValueError(f"search space: unknown gains {sorted(extra)}")
-    return out
-
-
-def _draw(
-    rng: np.random.Generator, space: Mapping[str, tuple[float, float]], n: int
-) -> list[dict[str, float]]:
-    lo = np.log(np.array([space[k][0] for k in GAIN_NAMES]))
-    hi = np.log(np.array([space[k][1] for k in GAIN_NAMES]))
-    u = rng.random((n, len(GAIN_NAMES)))
-    vals = np.exp(lo + u * (hi - lo))
-    # 4 significant digits: what a parameter file would hold, so a found gain set
-    # written to YAML reproduces the evaluated one exactly.
-    return [{k: float(f"{v:.4g}") for k, v in zip(GAIN_NAMES, row)} for row in vals]
-
-
-def search_fjm_gains(
-    scenario: FJMScenario,
-    *,
-    n_candidates: int,
-    seed: int,
-    duration: float = 30.0,
-    screen_duration: float | None = 12.0,
-    n_confirm: int = 16,
-    max_confirm_rounds: int = 4,
-    batch_size: int = 512,
-    space: Mapping[str, tuple[float, float]] | None = None,
-    max_draws_per_candidate: int = 200,
-    progress: bool = True,
-) -> SearchResult:
-    """Random search for FJM controller gains that meet Table 2's claim (module doc).
-
-    Parameters
-    ----------
-    scenario : FJMScenario
-        Plant, observer (kept), controller (φ, kind, σ, reference kept) and dt.
-    n_candidates : int
-        Candidates to evaluate (draws that pass the pre-checks).
-    seed : int
-        Seed of ``numpy.random.default_rng``.
-    duration : float
-        Full run length T [s] of the confirmation and of the reported metrics.
-    screen_duration : float or None
-        Screening run length [s]; ``None`` or ``>= duration`` evaluates every
-        candidate over ``duration`` directly (single stage).
-    n_confirm : int
-        Candidates confirmed over ``duration`` per round, best screened first;
-        rounds continue until a confirmed candidate meets the claim or
-        ``max_confirm_rounds`` is reached.
-    batch_size : int
-        Closed loops per ``simulate_batch`` call (memory ~3 MB per run and second).
-    space : mapping of name to (low, high), optional
-        Log-uniform bounds; default :data:`DEFAULT_SPACE`.
-    max_draws_per_candidate : int
-        Give up (ValueError) if the pre-checks reject this many draws per candidate.
-    progress : bool
-        tqdm bar over batches.
-
-    Returns
-    -------
-    SearchResult
-    """
-    if n_candidates < 1:
-        raise ValueError("n_candidates must be >= 1")
-    if batch_size < 1:
-        raise ValueError("batch_size must be >= 1")
-    sp = _check_space(DEFAULT_SPACE if space is None else space)
-    t_start = time.perf_counter()
-    timings: dict[str, float] = {}
-    rng = np.random.default_rng(seed)
-    base = scenario.controller
-
-    two_stage = screen_duration is not None and screen_duration < duration
-    d_screen = float(screen_duration) if two_stage and screen_duration else float(duration)
-    n_batches = math.ceil(n_candidates / batch_size)
-    bar: Any = None
-    if progress:
-        from tqdm import tqdm
-
-        # steps: pre-checks, screening batches, confirmation, nominal run
-        bar = tqdm(
-            total=1 + n_batches + (1 if two_stage else 0) + 1,
-            desc="fjm gain search",
-            unit="step",
-        )
-        bar.set_postfix_str(f"pre-checking draws for {n_candidates} candidates")
-
-    # 1. draws that pass the pre-checks (boundary layer first: it is cheap)
-    t0 = time.perf_counter()
-    cands: list[FJMControllerGains] = []
-    checks: list[dict[str, Any]] = []
-    n_drawn = 0
-    chunk = 64
-    while len(cands) < n_candidates:
-        if n_drawn >= max_draws_per_candidate * n_candidates:
-            raise ValueError(
-                f"the pre-checks rejected {n_drawn - len(cands)} of {n_drawn} draws: "
-                "widen the search space"
-            )
-        for values in _draw(rng, sp, chunk):
-            n_drawn += 1
-            g = gains_from(base, values)
-            chk = precheck(scenario, g)
-            if chk["passed"]:
-                cands.append(g)
-                checks.append(chk)
-                if len(cands) == n_candidates:
-                    break
-    timings["precheck_s"] = time.perf_counter() - t0
-    if bar is not None:
-        bar.set_postfix(drawn=n_drawn, rejected=n_drawn - n_candidates)
-        bar.update(1)
-
-    floor = (1.0 + PEAK_TOLERANCE) * feedforward_peak(scenario, duration)
-    floor_screen = (1.0 + PEAK_TOLERANCE) * feedforward_peak(scenario, d_screen)
-
-    # 2. screening
-    t0 = time.perf_counter()
-    screen: list[dict[str, float | None]] = []
-    for s in range(0, n_candidates, batch_size):
-        screen += _evaluate(scenario, cands[s : s + batch_size], d_screen)
-        if bar is not None:
-            n_ok = sum(meets(m) for m in screen)
-            bar.set_postfix(evaluated=len(screen), meeting_claim=n_ok)
-            bar.update(1)
-    timings["screen_s"] = time.perf_counter() - t0
-
-    # 3. confirmation over the full duration
-    t0 = time.perf_counter()
-    confirm: list[dict[str, float | None] | None] = [None] * n_candidates
-    if two_stage:
-        order = sorted(
-            range(n_candidates), key=lambda i: objective_key(screen[i], d_screen, floor_screen)
-        )
-        for r in range(max_confirm_rounds):
-            idx = order[r * n_confirm : (r + 1) * n_confirm]
-            if not idx:
-                break
-            for i, m in zip(idx, _evaluate(scenario, [cands[i] for i in idx], duration)):
-                confirm[i] = m
-            if any(meets(confirm[i] or {}) for i in idx):
-                break
-        if bar is not None:
-            bar.update(1)
-    else:
-        confirm = list(screen)
-    timings["confirm_s"] = time.perf_counter() - t0
-
-    # 4. the best among the confirmed, and its nominal-disturbance run
-    rows: list[dict[str, Any]] = []
-    for i, g in enumerate(cands):
-        final = confirm[i]
-        key = objective_key(final, duration, floor) if final is not None else None
-        rows.append(
-            {
-                "index": i,
-                "gains": _gains_dict(g),
-                "precheck": checks[i],
-                "screen": screen[i],
-                "screen_duration": d_screen,
-                "confirm": final,
-                "violation": None if key is None else _f(key[0]),
-                "key": None if key is None else [_f(k) for k in key],
-                "feasible": bool(final is not None and meets(final)),
-            }
-        )
-    confirmed = [i for i in range(n_candidates) if confirm[i] is not None]
-    best_i = min(confirmed, key=lambda i: objective_key(confirm[i] or {}, duration, floor))
-    best = cands[best_i]
-    t0 = time.perf_counter()
-    with np.errstate(all="ignore"):
-        nres = simulate(
-            dataclasses.replace(scenario, controller=best),
-            duration=duration,
-            disturbance="nominal",
-        )
-        nominal = _summary(fjm_metrics(nres.signals, float(best.phi)))
-    timings["nominal_s"] = time.perf_counter() - t0
-    if bar is not None:
-        bar.update(1)
-        bar.close()
-    best_metrics = dict(confirm[best_i] or {})
-    return SearchResult(
-        best=best,
-        best_index=best_i,
-        best_metrics=best_metrics,
-        nominal_metrics=dict(nominal),
-        meets_claim=meets(best_metrics),
-        table=tuple(rows),
-        seed=int(seed),
-        n_candidates=int(n_candidates),
-        duration=float(duration),
-        screen_duration=d_screen,
-        batch_size=int(batch_size),
-        n_drawn=n_drawn,
-        n_rejected=n_drawn - n_candidates,
-        space=dict(sp),
-        elapsed_s=time.perf_counter() - t_start,
-        peak_floor=floor,
-        timings=timings,
-        objective=OBJECTIVE_TEXT,
-    )
-
-
-def _m(v: float | None, fmt: str = ".4g", unit: str = "") -> str:
-    return "not settled" if v is None else f"{v:{fmt}}{unit}"
-
-
-def render_search(result: SearchResult) -> str:
-    """Person-readable summary of a :class:`SearchResult`."""
-    g = _gains_dict(result.best)
-    bm, nm = result.best_metrics, result.nominal_metrics
-    n_feasible = sum(1 for r in result.table if r["feasible"])
-    n_screen_ok = sum(1 for r in result.table if meets(r["screen"]))
-    n_conf = sum(1 for r in result.table if r["confirm"] is not None)
-    lines = [
-        "FJM controller gain search (ums_control.core.tuning.search_fjm_gains)",
-        f"  seed {result.seed}, {result.n_candidates} candidates evaluated "
-        f"({result.n_drawn} drawn, {result.n_rejected} rejected by the SPEC §5 pre-checks: "
-        "sliding dynamics stable, boundary-layer ratio < 2)",
-        f"  screening over {result.screen_duration:g} s, confirmation over "
-        f"{result.duration:g} s ({n_conf} confirmed), batches of {result.batch_size}; "
-        f"{result.elapsed_s:.1f} s wall clock",
-        f"  objective: {result.objective}",
-        f"  {n_screen_ok} candidates met the claim in screening, {n_feasible} confirmed",
-        "",
-        f"best candidate #{result.best_index}: "
-        + ("MEETS the claim" if result.meets_claim else "does NOT meet the claim (closest)"),
-        "  c = [{c1:.4g}, {c2:.4g}], lambda = [{lambda1:.4g}, {lambda2:.4g}], alpha = {alpha:.4g},"
-        " beta = {beta:.4g}, k1 = {k1:.4g}, k2 = {k2:.4g} (phi = {phi:g} kept)".format(
-            **g, phi=float(result.best.phi)
-        ),
-    ]
-    for label, m in (("no disturbance", bm), ("nominal disturbance", nm)):
-        lines.append(
-            f"  {label:>19} ({result.duration:g} s): "
-            f"settling {_m(m.get('settling_time'), '.3f', ' s')}, "
-            f"overshoot {_m(m.get('overshoot_pct'), '.3g', ' %')}, "
-            f"peak |u| {_m(m.get('peak_effort'), '.3f', ' N m')}, "
-            f"TV_ss {_m(m.get('effort_tv_ss'), '.4g')}, "
-            f"e3 RMS {_m(m.get('e3_rms'), '.3g', ' rad')}"
-        )
-    lines.append(
-        f"  (peaks up to {result.peak_floor:.3f} N m = (1 + {PEAK_TOLERANCE:g}) x the "
-        "reference's feed-forward peak tie; chattering TV_ss decides among them)"
-    )
-    lines.append("")
-    ranked = sorted(
-        (r for r in result.table if r["key"] is not None), key=lambda r: tuple(r["key"])
-    )[:5]
-    lines.append("top confirmed candidates (violation, peak |u|, TV_ss, e3 RMS):")
-    for r in ranked:
-        gd, cm = r["gains"], r["confirm"]
-        lines.append(
-            f"  #{r['index']:<5} v={r['key'][0]:.3g} peak={_m(cm['peak_effort'])} "
-            f"TV_ss={_m(cm['effort_tv_ss'])} ts={_m(cm['settling_time'], '.3f')} "
-            f"os={_m(cm['overshoot_pct'], '.3g')}%"
-        )
-        lines.append(
-            f"         c=[{gd['c1']:.4g}, {gd['c2']:.4g}] lambda=[{gd['lambda1']:.4g}, "
-            f"{gd['lambda2']:.4g}] alpha={gd['alpha']:.4g} beta={gd['beta']:.4g} "
-            f"k1={gd['k1']:.4g} k2={gd['k2']:.4g}"
-        )
-    return "\n".join(lines) + "\n"

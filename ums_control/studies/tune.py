@@ -1,0 +1,509 @@
+"""``ums-control tune``: CMA-ES over controller and observer gains, worst case over conditions.
+
+Each generation CMA-ES (the ``cma`` package, in log coordinates between the bounds of
+:data:`~ums_control.core.tuning.FJM_SPACE` / ``USV_SPACE``) proposes a population; every
+candidate is checked against the SPEC §5 constraints (rejected ones are not simulated)
+and the others are simulated on every condition at once — all candidates × conditions
+of a generation are one set of batch tasks on the :class:`~ums_control.studies.Backend`.
+A candidate's score is the worst case over its runs of the largest target ratio
+(:mod:`ums_control.core.tuning`); CMA-ES minimises it.
+
+Screening runs are short (``screen_duration``; USV: a few seeds); at the end the best
+distinct candidates are confirmed over the full duration on the full conditions (USV:
+every seed), and the best confirmed one is the result. The same seed gives the same
+search on every backend (the evaluations are bit-identical and CMA-ES is seeded).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import ScenarioFile
+from ..core import tuning as tn
+from ..core.montecarlo import BatchTask, RunSpec, run_task
+from ..core.scenario import FJMScenario
+from .engine import Backend
+from .study import default_chunk
+
+
+@dataclass
+class Evaluation:
+    """A candidate's runs on a set of conditions.
+
+    Attributes
+    ----------
+    score : float
+        What CMA-ES minimises: ``targets`` plus the FJM's chattering preference
+        (:func:`~ums_control.core.tuning.chatter_penalty`).
+    targets : float
+        Worst-case target ratio (≤ 1: every target met in every run).
+    binding : str
+        The target that sets the score; ``condition``: where.
+    per_condition : list of dict
+        Per condition: name, worst of each metric that has a target, the ratios.
+    """
+
+    score: float
+    targets: float
+    binding: str
+    condition: str
+    per_condition: list[dict[str, Any]]
+
+
+@dataclass
+class TuneResult:
+    """Outcome of :func:`tune` (see the module doc)."""
+
+    model: str
+    scenario: str
+    space: list[str]
+    controller: Any
+    observer: Any
+    gains: dict[str, float]
+    constraints: dict[str, Any]
+    screen: Evaluation
+    confirmed: Evaluation
+    confirmed_others: list[dict[str, Any]]
+    history: list[dict[str, Any]]
+    settings: dict[str, Any]
+    elapsed_s: float
+    evaluated: int
+    pruned: int
+    interrupted: bool = False
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def meets(self) -> bool:
+        """Every target met in every condition (full duration)."""
+        return self.confirmed.targets <= 1.0
+
+
+def _targets_of(model: str) -> Any:
+    return tn.FJMTargets() if model == "fjm" else tn.USVTargets()
+
+
+def _evaluate(
+    sf: ScenarioFile,
+    cands: Sequence[tuple[Any, Any]],
+    conditions: Sequence[tn.Condition],
+    duration: float,
+    backend: Backend,
+    chunk: int | None,
+) -> tuple[list[Evaluation], bool]:
+    """Simulate every candidate on every condition (as few batch tasks as fit)."""
+    scn = sf.scenario
+    groups: dict[str, list[tuple[int, int, RunSpec]]] = {}
+    for ci, (ctl, obs) in enumerate(cands):
+        kw: dict[str, Any] = {"controller": ctl}
+        if obs is not None:
+            kw["observer"] = obs
+        for ki, cond in enumerate(conditions):
+            for spec in tn.condition_runs(scn, cond, **kw):
+                groups.setdefault(cond.disturbance, []).append((ci, ki, spec))
+    total = sum(len(v) for v in groups.values())
+    size = chunk or default_chunk(total, backend.n_workers)
+    tasks: list[BatchTask] = []
+    owners: list[list[tuple[int, int]]] = []
+    for kind, runs in groups.items():
+        for s in range(0, len(runs), size):
+            part = runs[s : s + size]
+            tasks.append(BatchTask(len(tasks), scn, tuple(r[2] for r in part), duration, kind))
+            owners.append([(r[0], r[1]) for r in part])
+    res = backend.map(run_task, tasks)
+    metrics: list[list[list[dict[str, float]]]] = [[[] for _ in conditions] for _ in cands]
+    for own, r in zip(owners, res.results):
+        if r is None:
+            continue
+        m = r[1].metrics
+        for j, (ci, ki) in enumerate(own):
+            metrics[ci][ki].append({k: float(v[j]) for k, v in m.items()})
+    out = [_score(sf.model, conditions, per, duration, float(scn.run.dt)) for per in metrics]
+    return out, res.interrupted
+
+
+def _score(
+    model: str,
+    conditions: Sequence[tn.Condition],
+    per: list[list[dict[str, float]]],
+    duration: float,
+    dt: float,
+) -> Evaluation:
+    worst = (-math.inf, "", "")
+    chatter = 0.0
+    rows = []
+    for cond, runs in zip(conditions, per):
+        if not runs:  # interrupted
+            return Evaluation(math.inf, math.inf, "", "", [])
+        m = {k: np.array([r[k] for r in runs]) for k in runs[0]}
+        ratios = tn.fjm_ratios(m, duration, dt) if model == "fjm" else tn.usv_ratios(m)
+        score, target, i = tn.worst_case(ratios)
+        if model == "fjm":
+            chatter = max(chatter, tn.chatter_penalty(m, duration))
+        if score > worst[0]:
+            worst = (score, target, cond.name)
+        keys = (
+            ("settling_time", "overshoot_pct", "peak_effort", "e3_rms", "effort_tv_ss")
+            if model == "fjm"
+            else ("position_error_final", "peak_tau_u", "peak_tau_r", "z2e_rms")
+        )
+        row: dict[str, Any] = {"condition": cond.name, "runs": len(runs), "score": score,
+                               "binding": target}  # fmt: skip
+        for k in keys:
+            v = m[k]
+            row[k] = float(np.nan) if np.isnan(v).any() else float(v.max())
+        row["ratios"] = {k: float(r.max()) for k, r in ratios.items()}
+        rows.append(row)
+    return Evaluation(min(worst[0] + chatter, tn.DIVERGED), worst[0], worst[1], worst[2], rows)
+
+
+def _constraints(sf: ScenarioFile, ctl: Any, obs: Any) -> dict[str, Any]:
+    scn = sf.scenario
+    if isinstance(scn, FJMScenario):
+        return tn.fjm_constraints(scn, ctl, obs)
+    return tn.usv_constraints(scn, ctl)
+
+
+def tune(
+    sf: ScenarioFile,
+    *,
+    backend: Backend,
+    generations: int = 60,
+    popsize: int | None = None,
+    seed: int = 1,
+    sigma0: float = 1.0,
+    screen_duration: float | None = None,
+    duration: float | None = None,
+    screen_seeds: int = 8,
+    seeds: int = 100,
+    confirm: int = 4,
+    chunk: int | None = None,
+    progress: bool = False,
+) -> TuneResult:
+    """Robust gains for ``sf``'s scheme by CMA-ES (module doc).
+
+    Parameters
+    ----------
+    sf : ScenarioFile
+        Start point (its gains) and everything that is not searched.
+    generations : int
+        CMA-ES iterations.
+    popsize : int, optional
+        Candidates per generation (default CMA-ES's 4 + 3 ln n).
+    seed : int
+        Seed of CMA-ES (>= 1).
+    sigma0 : float
+        Initial step in log coordinates (1: a factor e).
+    screen_duration, duration : float, optional
+        Screening and confirmation run lengths [s] (FJM defaults 11 s, covering both
+        extremes of x3d at 2.09 s and 10.47 s, and 30 s; USV 40 s and 100 s).
+    screen_seeds, seeds : int
+        USV: disturbance seeds 0.. of screening and confirmation.
+    confirm : int
+        Distinct best screened candidates confirmed over the full conditions.
+    """
+    import cma
+
+    if seed < 1:
+        raise ValueError("--seed must be >= 1 (CMA-ES reads 0 as 'from the clock')")
+    model = sf.model
+    space = tn.FJM_SPACE if model == "fjm" else tn.USV_SPACE
+    t_screen = float(screen_duration or (11.0 if model == "fjm" else 40.0))
+    t_full = float(duration or (30.0 if model == "fjm" else 100.0))
+    cond_screen = tn.fjm_conditions() if model == "fjm" else tn.usv_conditions(range(screen_seeds))
+    cond_full = tn.fjm_conditions() if model == "fjm" else tn.usv_conditions(range(seeds))
+    lo, hi = tn.bounds(space)
+    x0 = np.clip(tn.encode(sf.scenario, space), np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+    opts: dict[str, Any] = {"seed": int(seed), "bounds": [lo, hi], "verbose": -9, "verb_log": 0}
+    if popsize:
+        opts["popsize"] = int(popsize)
+    es = cma.CMAEvolutionStrategy(x0.tolist(), sigma0, opts)
+    t0 = time.perf_counter()
+    history: list[dict[str, Any]] = []
+    seen: dict[tuple[float, ...], tuple[float, Any, Any, Evaluation]] = {}
+    evaluated = pruned = 0
+    interrupted = False
+    bar: Any = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=generations, desc=f"tune {sf.name}", unit="gen")
+    try:
+        for gen in range(generations):
+            xs = es.ask()
+            cands = [tn.decode(sf.scenario, space, x) for x in xs]
+            checks = [_constraints(sf, c, o) for c, o in cands]
+            ok = [i for i, c in enumerate(checks) if c["passed"]]
+            evals, interrupted = _evaluate(
+                sf, [cands[i] for i in ok], cond_screen, t_screen, backend, chunk
+            )
+            if interrupted:
+                break
+            scores = [tn.PRUNED + float(c["violation"]) for c in checks]
+            for i, ev in zip(ok, evals):
+                scores[i] = ev.score
+                key = tuple(tn.gains_dict(space, *cands[i]).values())
+                if key not in seen or ev.score < seen[key][0]:
+                    seen[key] = (ev.score, cands[i][0], cands[i][1], ev)
+            evaluated += len(ok)
+            pruned += len(xs) - len(ok)
+            es.tell(xs, scores)
+            finite = [s for s in scores if s < tn.PRUNED]
+            history.append(
+                {
+                    "generation": gen,
+                    "best": min(scores),
+                    "median_evaluated": float(np.median(finite)) if finite else None,
+                    "pruned": len(xs) - len(ok),
+                    "sigma": float(es.sigma),
+                }
+            )
+            if bar is not None:
+                best = min(v[0] for v in seen.values()) if seen else math.inf
+                bar.set_postfix(best=f"{best:.4g}", pruned=pruned)
+                bar.update(1)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if bar is not None:
+            bar.close()
+    if not seen:
+        raise ValueError("no candidate passed the SPEC §5 constraints: widen the space")
+    ranked = sorted(seen.values(), key=lambda v: v[0])[: max(1, confirm)]
+    full, _ = _evaluate(sf, [(c, o) for _, c, o, _ in ranked], cond_full, t_full, backend, chunk)
+    order = sorted(range(len(ranked)), key=lambda i: (full[i].targets > 1.0, full[i].score))
+    best = order[0]
+    _, ctl, obs, screen_ev = ranked[best]
+    others = [
+        {"gains": tn.gains_dict(space, ranked[i][1], ranked[i][2]), "screen": ranked[i][0],
+         "confirmed": full[i].score}
+        for i in order[1:]
+    ]  # fmt: skip
+    return TuneResult(
+        model=model,
+        scenario=sf.name,
+        space=[g.key for g in space],
+        controller=ctl,
+        observer=obs,
+        gains=tn.gains_dict(space, ctl, obs),
+        constraints=_constraints(sf, ctl, obs),
+        screen=screen_ev,
+        confirmed=full[best],
+        confirmed_others=others,
+        history=history,
+        settings={
+            "generations": generations,
+            "popsize": int(es.popsize),
+            "seed": int(seed),
+            "sigma0": sigma0,
+            "screen_duration": t_screen,
+            "duration": t_full,
+            "screen_conditions": [c.name for c in cond_screen],
+            "conditions": [c.name for c in cond_full],
+            "confirm": confirm,
+            "backend": backend.describe(),
+        },
+        elapsed_s=time.perf_counter() - t0,
+        evaluated=evaluated,
+        pruned=pruned,
+        interrupted=interrupted,
+    )
+
+
+# --------------------------------------------------------------------------- outputs
+
+
+def _num(v: float) -> str:
+    return "not settled" if not math.isfinite(v) else f"{v:.4g}"
+
+
+def render(result: TuneResult) -> str:
+    """Person-readable summary of a :class:`TuneResult`."""
+    s = result.settings
+    lines = [
+        f"CMA-ES gain tuning of {result.scenario} ({result.model}): {len(result.history)} "
+        f"generations x {s['popsize']}, seed {s['seed']}, {result.evaluated} candidates "
+        f"simulated, {result.pruned} pruned by the SPEC §5 constraints, "
+        f"{result.elapsed_s:.0f} s on {s['backend']}",
+        f"  screening {s['screen_duration']:g} s on {len(s['screen_conditions'])} condition(s), "
+        f"confirmation {s['duration']:g} s on {len(s['conditions'])}",
+        f"  worst-case target ratio {result.confirmed.targets:.4g} (<= 1 meets every target; "
+        f"score with the chattering preference {result.confirmed.score:.4g}; binding: "
+        f"{result.confirmed.binding} in '{result.confirmed.condition}'): "
+        + ("MEETS the targets" if result.meets else "does NOT meet the targets"),
+        "  gains: " + ", ".join(f"{k} = {v:.4g}" for k, v in result.gains.items()),
+    ]
+    for row in result.confirmed.per_condition:
+        vals = ", ".join(
+            f"{k} {_num(v)}" for k, v in row.items() if k not in ("condition", "runs", "score",
+                                                                   "binding", "ratios")
+        )  # fmt: skip
+        lines.append(f"  {row['condition']:>32}: score {row['score']:.3f}; {vals}")
+    return "\n".join(lines) + "\n"
+
+
+def _fmt_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(tn.round_gain(v, 6)) if v != 0 else "0.0"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt_value(x) for x in v) + "]"
+    return str(v)
+
+
+def scenario_yaml(sf: ScenarioFile, result: TuneResult, header: Sequence[str]) -> str:
+    """A parameter file (SPEC §6, ``/**/node`` sections): ``sf`` with the tuned gains."""
+    ctl = dataclasses.asdict(result.controller)
+    node_values: dict[str, dict[str, Any]] = {s: dict(v) for s, v in sf.sections.items()}
+    ctl_sec = node_values["controller"]
+    for name, field_name in (("c", "c"), ("lambda", "lam"), ("alpha", "alpha"),
+                             ("beta", "beta"), ("k1", "k1"), ("k2", "k2"), ("k3", "k3"),
+                             ("k4", "k4"), ("phi", "phi")):  # fmt: skip
+        if name in ctl_sec:
+            v = ctl[field_name]
+            ctl_sec[name] = [float(x) for x in v] if isinstance(v, tuple) else float(v)
+    if result.observer is not None:
+        obs = dataclasses.asdict(result.observer)
+        for name in ("eta", "mu", "w_bar", "gamma", "r_amplitude"):
+            node_values["observer"][name] = [float(x) for x in obs[name]]
+    from ..config import specs_for
+
+    common_keys = [k for k in specs_for(sf.model, "common") if k in node_values["plant"]]
+    lines = [f"# {h}" if h else "#" for h in header]
+    lines += ["/**:", "  ros__parameters:"]
+    lines += [f"    {k}: {_fmt_value(node_values['plant'][k])}" for k in common_keys]
+    for node in ("plant", "observer", "controller"):
+        if node not in node_values:
+            continue
+        lines += [f"/**/{node}:", "  ros__parameters:"]
+        for k, v in node_values[node].items():
+            if k in common_keys:
+                continue
+            lines.append(f"    {k}: {_fmt_value(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def header_lines(result: TuneResult, command: str) -> list[str]:
+    """The file header: how the gains were found and their worst-case figures."""
+    s = result.settings
+    ev = result.confirmed
+    lines = [
+        f"Robust gains for {result.scenario}'s scheme, found by CMA-ES (ums-control tune):",
+        f"  {command}",
+        f"  {len(result.history)} generations x {s['popsize']} candidates, seed {s['seed']}, "
+        f"{result.evaluated} simulated, {result.pruned} pruned by the SPEC §5 checks; "
+        f"screening {s['screen_duration']:g} s, confirmation {s['duration']:g} s; "
+        f"{result.elapsed_s / 60:.0f} min on {s['backend']}.",
+        "Objective: the worst case over every run of every condition of the largest target "
+        "ratio (<= 1 meets every target)"
+        + (
+            ", plus 0.1 per 40 N m/s of torque TV above 40 N m/s (a preference)."
+            if result.model == "fjm"
+            else "."
+        ),
+    ]
+    if result.model == "fjm":
+        lines.append(
+            "Targets in every condition: settling (2 % band) <= 1.5 s, overshoot <= 0.5 %, "
+            "peak |u| <= 25 N m."
+        )
+        lines.append(
+            "Conditions: " + "; ".join(s["conditions"]) + " (plant-only: observer and "
+            "controller keep the nominal model)."
+        )
+        worst = {k: max(r[k] for r in ev.per_condition) for k in
+                 ("settling_time", "overshoot_pct", "peak_effort", "e3_rms")}  # fmt: skip
+        lines.append(f"Worst case over the conditions ({s['duration']:g} s, dt = 1 ms):")
+        lines.append(f"  worst settling time = {worst['settling_time']:.3f} s")
+        lines.append(f"  worst overshoot = {worst['overshoot_pct']:.4f} %")
+        lines.append(f"  worst peak torque = {worst['peak_effort']:.3f} N m")
+        lines.append(f"  worst e3 RMS = {worst['e3_rms']:.3g} rad")
+        c = result.constraints
+        lines.append(
+            f"Gain analysis: SPR margins {c['spr_margins'][0]:.3g}, {c['spr_margins'][1]:.3g} "
+            f"(> 0); boundary layer rho = {c['boundary_ratio']:.3g} (< 1); sliding dynamics "
+            f"a = {c['a']:.4g} > b = {c['b']:.4g}, slowest decay "
+            f"{c['slowest_decay_rate']:.3g} 1/s."
+        )
+    else:
+        n_seeds = ev.per_condition[0]["runs"] if ev.per_condition else 0
+        lines.append(
+            "Targets: final position error <= 0.1 m under the uniform disturbance, seeds "
+            f"0-{n_seeds - 1}; peak |tau_u| <= 1000 N, peak |tau_r| <= 500 N m; rho < 1 at "
+            "50 Hz odometry."
+        )
+        row = ev.per_condition[0]
+        lines.append(f"Worst case over the seeds ({s['duration']:g} s, dt = 1 ms):")
+        lines.append(f"  worst final position error = {row['position_error_final']:.4f} m")
+        lines.append(f"  worst peak tau_u = {row['peak_tau_u']:.1f} N")
+        lines.append(f"  worst peak tau_r = {row['peak_tau_r']:.1f} N m")
+        c = result.constraints
+        r1, r2 = c["boundary_ratios_at_odometry_rate"]
+        lines.append(
+            f"Gain analysis: rho at 50 Hz = {r1:.3g} (S1), {r2:.3g} (S2) (< 1); singular "
+            f"horizon z1 = beta/alpha = {c['singular_z1']:.4g} m "
+            f"(>= {c['required_singular_z1']:.4g})."
+        )
+    lines.append(
+        f"Result: worst-case target ratio {ev.targets:.4g}, binding {ev.binding} in "
+        f"'{ev.condition}': " + ("every target met." if result.meets else "NOT every target met.")
+    )
+    return lines
+
+
+def result_json(result: TuneResult) -> dict[str, Any]:
+    """JSON-ready content of ``tune.json``."""
+    return {
+        "model": result.model,
+        "scenario": result.scenario,
+        "meets": result.meets,
+        "gains": result.gains,
+        "constraints": result.constraints,
+        "screen": dataclasses.asdict(result.screen),
+        "confirmed": dataclasses.asdict(result.confirmed),
+        "confirmed_others": result.confirmed_others,
+        "settings": result.settings,
+        "elapsed_s": result.elapsed_s,
+        "evaluated": result.evaluated,
+        "pruned": result.pruned,
+        "interrupted": result.interrupted,
+        "history": result.history,
+    }
+
+
+def write_outputs(
+    sf: ScenarioFile, result: TuneResult, *, out: str | None, write: str | None, command: str
+) -> list[Path]:
+    """``tune.json`` into ``out`` and, with ``write``, the tuned parameter file."""
+    from ..report import dumps
+
+    paths = []
+    if out:
+        d = Path(out)
+        d.mkdir(parents=True, exist_ok=True)
+        p = d / "tune.json"
+        p.write_text(dumps(result_json(result)), encoding="utf-8")
+        paths.append(p)
+    if write:
+        p = Path(write)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(scenario_yaml(sf, result, header_lines(result, command)), encoding="utf-8")
+        paths.append(p)
+    return paths
+
+
+def header_summary(path: str | Path) -> str:
+    """'found with `COMMAND`; RESULT' from a tuned file's header (for the README)."""
+    lines = [ln[1:].strip() for ln in Path(path).read_text(encoding="utf-8").splitlines()]
+    lines = [ln for ln in lines if ln]
+    command = next((ln for ln in lines if ln.startswith("ums-control tune")), "")
+    result = next((ln for ln in lines if ln.startswith("Result:")), "")
+    return f"found with `{command}`; {result[len('Result:') :].strip()}".rstrip("; ")
