@@ -399,3 +399,22 @@ def test_tune_in_process_equals_local_cluster(cluster: Backend, tmp_path: Path) 
     tuned = load_scenario(path).scenario
     assert tuned.controller == here.controller and tuned.observer == here.observer
     assert tuned.params == sf.scenario.params and tuned.run == sf.scenario.run
+
+
+def test_robustness_table_cells_and_markers(tmp_path: Path) -> None:
+    from ums_control.studies import robustness as rb
+
+    cell = rb._cell(np.array([3.0, 1.0, 2.0]), "e3_rms", "{:.3g}")
+    assert cell == "2 / 3"
+    assert rb._cell(np.array([1.0, np.nan, 2.0]), "settling_time", "{:.2f}") == (
+        "2.00 / not settled (1 not settled)"
+    )
+    assert rb._cell(np.array([np.nan, np.nan, 2.0]), "e3_rms", "{:.3g}").startswith("diverged")
+    sf = load_scenario("fjm_pbsmo_pbhsmc")
+    res = montecarlo(sf, range(3), duration=1.0, backend=Backend(workers=0))
+    text = rb.table("fjm", [(rb.FJM_ROWS[0], "paper's gains", res)])
+    assert text.splitlines()[2].startswith("| nominal disturbance | paper's gains | ")
+    readme = tmp_path / "README.md"
+    readme.write_text(f"a\n{rb.BEGIN}\nold\n{rb.END}\nb\n", encoding="utf-8")
+    rb.update_readme(readme, f"{rb.BEGIN}\nnew\n{rb.END}")
+    assert readme.read_text() == f"a\n{rb.BEGIN}\nnew\n{rb.END}\nb\n"

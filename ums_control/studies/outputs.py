@@ -135,7 +135,7 @@ def histograms(result: StudyResult, path: Path) -> Path:
                 ax.axvline(w, color="#cc3311", lw=1, label="worst")
         missing = v.size - finite.size
         title = key + (f" ({missing} not settled)" if missing and "settling" in key else "")
-        title += f" ({missing} diverged)" if missing and "settling" not in key else ""
+        title += f" ({missing} not finite)" if missing and "settling" not in key else ""
         ax.set_title(title, fontsize=10)
         ax.set_xlabel(_label(key))
         ax.set_ylabel("runs")
