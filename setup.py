@@ -25,6 +25,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
         (f"share/{PACKAGE}/launch", sorted(glob("launch/*.py"))),
+        (f"share/{PACKAGE}/mjcf", sorted(glob("resource/mjcf/*.xml"))),
         (f"lib/{PACKAGE}", NODE_EXECUTABLES),
     ],
     python_requires=">=3.10",
@@ -44,6 +45,8 @@ setup(
             "ros-jazzy-rclpy[fastrtps]",
             "ros-jazzy-common-interfaces",
         ],
+        # The MuJoCo plant engine (engine: mujoco, ums_control.core.mujoco_fjm).
+        "mujoco": ["mujoco>=4.0"],
         "test": [
             "pytest>=7",
             "pytest-xdist>=3",
@@ -59,9 +62,10 @@ setup(
             "colcon-python-setup-py",
         ],
         # Studies (ums-control montecarlo / sweep / tune): tasks on dask.distributed,
-        # CMA-ES for the robust gain search. `make setup` installs `studies`.
+        # CMA-ES for the robust gain search, scipy.stats.qmc for Latin hypercubes.
+        # `make setup` installs `studies`.
         "dask": ["dask[distributed]>=2024.1"],
-        "studies": ["dask[distributed]>=2024.1", "cma>=3.3"],
+        "studies": ["dask[distributed]>=2024.1", "cma>=3.3", "scipy>=1.10"],
     },
     zip_safe=True,
     maintainer="ums_control developers",
