@@ -257,6 +257,15 @@ def test_montecarlo_in_process_equals_local_cluster(cluster: Backend) -> None:
     assert np.unique(here.columns["position_error_final"]).size == 7
 
 
+def test_scheduler_address_backend(cluster: Backend) -> None:
+    """--scheduler ADDRESS: a second client on the running cluster sees its workers."""
+    address = cluster.client.scheduler.address
+    with Backend(scheduler=address) as remote:
+        assert remote.n_workers == 2 and address in remote.describe()
+        assert remote.map(abs, [-3, 4, -5]).results == [3, 4, 5]
+        assert len(set(remote.pids())) == 2
+
+
 def test_sweep_in_process_equals_local_cluster(cluster: Backend) -> None:
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     var = parse_variations(sf, ["plant.J=±20%", "controller.k1=[1,3]"])
@@ -386,12 +395,14 @@ def test_tune_in_process_equals_local_cluster(cluster: Backend, tmp_path: Path) 
     from ums_control.studies.tune import tune, write_outputs
 
     sf = load_scenario(_feasible_fjm(tmp_path))
-    kw = dict(generations=2, popsize=4, seed=3, screen_duration=6.0, duration=6.5, confirm=2)
+    kw = dict(
+        generations=2, popsize=3, seed=3, sigma0=0.05, screen_duration=5.2, duration=5.3, confirm=1
+    )
     here = tune(sf, backend=Backend(workers=0), **kw)
     there = tune(sf, backend=cluster, chunk=5, **kw)
     assert here.history == there.history and here.gains == there.gains
     assert here.confirmed == there.confirmed
-    assert here.evaluated + here.pruned == 8 and len(here.confirmed.per_condition) == 8
+    assert here.evaluated + here.pruned == 6 and len(here.confirmed.per_condition) == 8
     # the written file loads, carries the evaluated gains exactly and records the command
     (path,) = write_outputs(sf, here, out=None, write=str(tmp_path / "t.yaml"), command="CMD")
     text = path.read_text()
@@ -413,7 +424,7 @@ def test_robustness_table_cells_and_markers(tmp_path: Path) -> None:
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     res = montecarlo(sf, range(3), duration=1.0, backend=Backend(workers=0))
     text = rb.table("fjm", [(rb.FJM_ROWS[0], "paper's gains", res)])
-    assert text.splitlines()[2].startswith("| nominal disturbance | paper's gains | ")
+    assert text.splitlines()[2].startswith("| nominal disturbance × U(0, 2) | paper's gains | ")
     readme = tmp_path / "README.md"
     readme.write_text(f"a\n{rb.BEGIN}\nold\n{rb.END}\nb\n", encoding="utf-8")
     rb.update_readme(readme, f"{rb.BEGIN}\nnew\n{rb.END}")

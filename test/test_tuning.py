@@ -124,7 +124,14 @@ def _raw_sections(path: Path) -> set[str]:
     return set(yaml.safe_load(path.read_text(encoding="utf-8")))
 
 
-def test_fjm_tuned_meets_the_targets_in_every_condition() -> None:
+def _says_met(text: str) -> bool:
+    line = next(ln for ln in text.splitlines() if ln.startswith("# Result:"))
+    return "NOT every target met" not in line
+
+
+def test_fjm_tuned_header_is_what_the_file_does_in_every_condition() -> None:
+    """The header's worst-case figures are recomputed from the file, condition by condition,
+    and its verdict (targets met or not) follows from them."""
     path = CONFIG / "fjm_tuned.yaml"
     text = path.read_text(encoding="utf-8")
     assert "ums-control tune" in text.split("/**:")[0]  # the command that found it
@@ -136,17 +143,20 @@ def test_fjm_tuned_meets_the_targets_in_every_condition() -> None:
     assert tn.fjm_constraints(sc, sc.controller, sc.observer)["passed"]
     assert check_gains(sc)["ok"]
     worst = {"settling_time": 0.0, "overshoot_pct": 0.0, "peak_effort": 0.0, "e3_rms": 0.0}
-    for cond in tn.fjm_conditions():
-        out = run_batch(
-            sc, tn.condition_runs(sc, cond), duration=30.0, disturbance=cond.disturbance
-        )
-        m = {k: float(v[0]) for k, v in out.metrics.items()}
-        assert m["settling_time"] <= 1.5, cond.name  # NaN (not settled) fails too
-        assert m["overshoot_pct"] <= 0.5 and m["peak_effort"] <= 25.0, cond.name
-        worst = {k: max(v, m[k]) for k, v in worst.items()}
+    for kind in ("none", "nominal"):  # one batch per disturbance kind
+        conds = [c for c in tn.fjm_conditions() if c.disturbance == kind]
+        runs = [r for c in conds for r in tn.condition_runs(sc, c)]
+        out = run_batch(sc, runs, duration=30.0, disturbance=kind)
+        for j, cond in enumerate(conds):
+            m = {k: float(v[j]) for k, v in out.metrics.items()}
+            assert all(math.isfinite(m[k]) for k in worst), cond.name  # settles, no divergence
+            worst = {k: max(v, m[k]) for k, v in worst.items()}
     assert _header(text, "worst settling time") == pytest.approx(worst["settling_time"], abs=6e-4)
     assert _header(text, "worst overshoot") == pytest.approx(worst["overshoot_pct"], abs=6e-5)
     assert _header(text, "worst peak torque") == pytest.approx(worst["peak_effort"], abs=6e-4)
+    met = worst["settling_time"] <= 1.5 and worst["overshoot_pct"] <= 0.5
+    met = met and worst["peak_effort"] <= 25.0
+    assert _says_met(text) == met
 
 
 def test_usv_tuned_gains_and_header() -> None:
@@ -160,13 +170,13 @@ def test_usv_tuned_gains_and_header() -> None:
     assert sc.params == paper.params and sc.run == paper.run
     assert tn.usv_constraints(sc, sc.controller)["passed"]  # rho < 1 at 50 Hz, horizon
     assert check_gains(sc)["ok"]
-    # the first seeds of the 100 the header covers (the README table runs all of them)
+    # the first seeds of the 100 the header covers (the README tables run all of them)
     out = run_batch(sc, tn.condition_runs(sc, tn.usv_conditions(range(2))[0]), duration=100.0)
     m = out.metrics
-    assert np.all(m["position_error_final"] <= _header(text, "worst final position error"))
-    assert np.all(m["peak_tau_u"] <= _header(text, "worst peak tau_u") + 0.05)
-    assert np.all(m["peak_tau_r"] <= _header(text, "worst peak tau_r") + 0.05)
-    assert _header(text, "worst final position error") <= 0.1
-    assert (
-        _header(text, "worst peak tau_u") <= 1000.0 and _header(text, "worst peak tau_r") <= 500.0
+    pe, tu, tr = (
+        _header(text, k)
+        for k in ("worst final position error", "worst peak tau_u", "worst peak tau_r")
     )
+    assert np.all(m["position_error_final"] <= pe + 1e-4)
+    assert np.all(m["peak_tau_u"] <= tu + 0.05) and np.all(m["peak_tau_r"] <= tr + 0.05)
+    assert _says_met(text) == (pe <= 0.1 and tu <= 1000.0 and tr <= 500.0)

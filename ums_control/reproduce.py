@@ -35,6 +35,8 @@ USV_RUNS: tuple[tuple[str, str, str], ...] = (
     ("USV PBHSMC tanh", "usv_pbhsmc", "uniform"),
     ("USV PBHSMC sat", "usv_pbhsmc_sat", "uniform"),
     ("USV PBHSMC tanh, no dist.", "usv_pbhsmc", "none"),
+    ("USV tuned (ours)", "usv_tuned", "uniform"),
+    ("USV tuned (ours), no dist.", "usv_tuned", "none"),
 )
 
 FJM_ROWS: tuple[tuple[str, str, str], ...] = (
@@ -232,14 +234,30 @@ def _check_gains_section() -> str:
 
 
 def _tuned_section() -> str:
-    sf = load_scenario("fjm_tuned")
-    g = sf.scenario.controller
-    return (
-        "Gains of `config/fjm_tuned.yaml` (found with `ums-control tune`, see the file's header): "
-        f"c = {list(g.c)}, λ = {list(g.lam)}, α = {g.alpha}, β = {g.beta}, k1 = {g.k1}, "
-        f"k2 = {g.k2}, φ = {g.phi} (observer: the paper's PBSMO gains). Their metrics are the "
-        "'tuned (ours)' columns above."
-    )
+    from .studies.tune import header_summary
+
+    parts = []
+    for name in ("fjm_tuned", "usv_tuned"):
+        sf = load_scenario(name)
+        g = sf.scenario.controller
+        gains = ", ".join(
+            f"{k} = {list(v) if isinstance(v, tuple) else v}"
+            for k, v in (
+                ("c", g.c), ("λ", g.lam), ("α", g.alpha), ("β", g.beta), ("k1", g.k1),
+                ("k2", g.k2), ("k3", getattr(g, "k3", None)), ("k4", getattr(g, "k4", None)),
+                ("φ", g.phi),
+            )
+            if v is not None
+        )  # fmt: skip
+        obs = getattr(sf.scenario, "observer", None)
+        if obs is not None:
+            gains += f"; observer η = {list(obs.eta)}, μ = {list(obs.mu)}, w̄ = {list(obs.w_bar)}"
+        parts.append(
+            f"`config/{name}.yaml` ({header_summary(sf.path)}): {gains}. Its metrics are the "
+            "'tuned (ours)' columns above; under model error see the robustness table of the "
+            "Studies section."
+        )
+    return "\n\n".join(parts)
 
 
 def reproduction_markdown(

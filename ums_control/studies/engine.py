@@ -111,7 +111,7 @@ class Backend:
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
-                dashboard_address=None,
+                dashboard_address="127.0.0.1:0",  # loopback only, any free port
                 silence_logs=logging.ERROR,
             )
             self.client = dd.Client(self.cluster, set_as_default=False)

@@ -36,7 +36,7 @@ class Row:
 
 
 FJM_ROWS: tuple[Row, ...] = (
-    Row("nominal disturbance", "nominal", ()),
+    Row("nominal disturbance × U(0, 2)", "nominal", ("disturbance.scale=0:2",)),
     Row("plant K ±20 %", "none", ("plant.K=±20%",)),
     Row("plant m ±20 %", "none", ("plant.m=±20%",)),
     Row("plant J ±20 %", "none", ("plant.J=±20%",)),
