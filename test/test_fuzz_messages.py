@@ -10,7 +10,10 @@
   samples interleaved with hypothesis-generated junk is fed to the subscription
   callbacks of the observer, the controller (FJM and USV) and the plant. Every junk
   message is counted as rejected, nothing published is non-finite, and the output
-  and the state after the stream equal those of the same stream without junk.
+  and the state after the stream equal those of the same stream without junk. The
+  nodes run scenarios whose every section differs from their defaults
+  (``test/_scenarios.py``), and without junk their estimates and commands equal the
+  offline simulator's bit for bit.
 * A few explicit robustness cases (far-future stamps, huge but finite inputs)
   that a fuzzer finds quickly are spelled out as their own tests.
 
@@ -29,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from _scenarios import assert_every_section_changed, write_changed
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -423,14 +427,20 @@ def ros_context() -> Iterator[Context]:
         rclpy.try_shutdown(context=ctx)
 
 
-@pytest.fixture(scope="module")
-def fjm() -> ScenarioFile:
-    return load_scenario("fjm_pbsmo_pbhsmc")
+def _changed(tmp: pytest.TempPathFactory, name: str) -> ScenarioFile:
+    sf = load_scenario(write_changed(tmp.mktemp(name), name))
+    assert_every_section_changed(sf, name)
+    return sf
 
 
 @pytest.fixture(scope="module")
-def usv() -> ScenarioFile:
-    return load_scenario("usv_pbhsmc")
+def fjm(tmp_path_factory: pytest.TempPathFactory) -> ScenarioFile:
+    return _changed(tmp_path_factory, "fjm_changed")
+
+
+@pytest.fixture(scope="module")
+def usv(tmp_path_factory: pytest.TempPathFactory) -> ScenarioFile:
+    return _changed(tmp_path_factory, "usv_changed")
 
 
 def make_node(cls: type, ctx: Context, sf: ScenarioFile, section: str) -> Any:
@@ -531,9 +541,14 @@ def fjm_run(fjm: ScenarioFile) -> dict[str, Any]:
 
 
 @pytest.fixture(scope="module")
-def usv_run(usv: ScenarioFile) -> list[tuple[float, ...]]:
-    res = simulate(usv.scenario, duration=K * usv.scenario.run.dt)
-    s = res.signals
+def usv_offline(usv: ScenarioFile) -> Any:
+    """K samples of the offline USV closed loop."""
+    return simulate(usv.scenario, duration=K * usv.scenario.run.dt)
+
+
+@pytest.fixture(scope="module")
+def usv_run(usv_offline: Any) -> list[tuple[float, ...]]:
+    s = usv_offline.signals
     names = ("x", "y", "psi", "surge", "sway", "yaw_rate")
     return [tuple(float(s[n][k]) for n in names) for k in range(K)]
 
@@ -686,10 +701,9 @@ def test_observer_ignores_and_counts_junk(
     """Observer: junk rejected and counted, estimates identical to the run without junk."""
     ref_state, ref = observer_reference
     assert ref_state["rejected"] == 0 and ref_state["samples"] == K
-    # the node's estimates are the offline simulator's (SPEC §3, §7)
-    for m, xh in zip(ref.msgs["estimate"], fjm_run["xh"]):
-        got = (m[3][0], m[4][0], m[3][1], m[4][1])
-        assert np.allclose(got, xh, rtol=1e-12, atol=1e-15), (got, xh)
+    # the node's estimates are the offline simulator's, bit for bit (SPEC §3, §7)
+    got = [(m[3][0], m[4][0], m[3][1], m[4][1]) for m in ref.msgs["estimate"]]
+    assert got == fjm_run["xh"]
     state, rec = _run_observer(ros_context, fjm, fjm_run, junk, swaps)
     assert_all_finite(rec)
     assert rec.msgs["estimate"] == ref.msgs["estimate"]
@@ -741,8 +755,8 @@ def test_fjm_controller_ignores_and_counts_junk(
     """FJM controller: junk estimates rejected and counted, commands unchanged."""
     ref_state, ref = fjm_controller_reference
     assert ref_state["rejected"] == 0 and len(ref.msgs["cmd"]) == K
-    # the node's commands are the offline simulator's (SPEC §3)
-    assert np.allclose([c[0] for c in ref.msgs["cmd"]], fjm_run["u"], rtol=1e-12, atol=1e-15)
+    # the node's commands are the offline simulator's, bit for bit (SPEC §3)
+    assert [c[0] for c in ref.msgs["cmd"]] == fjm_run["u"]
     state, rec = _run_fjm_controller(ros_context, fjm, fjm_run, junk, swaps)
     assert_all_finite(rec)
     assert rec.msgs["cmd"] == ref.msgs["cmd"]
@@ -820,11 +834,15 @@ def usv_controller_reference(ros_context, usv, usv_run) -> tuple[Any, Recorder]:
 @NODE
 @given(junk=st.lists(st.tuples(st.integers(0, K - 1), odom_junk), min_size=1, max_size=12))
 def test_usv_controller_ignores_and_counts_junk(
-    ros_context, usv, usv_run, usv_controller_reference, junk
+    ros_context, usv, usv_run, usv_offline, usv_controller_reference, junk
 ) -> None:
     """USV controller: junk odometry rejected and counted, wrenches unchanged."""
     ref_state, ref = usv_controller_reference
     assert ref_state["rejected"] == 0 and len(ref.msgs["cmd"]) == K
+    # the node's wrenches (τu = force.x, τr = torque.z) are the offline simulator's
+    assert [(c[2], c[7]) for c in ref.msgs["cmd"]] == [
+        (float(usv_offline["tau_u"][k]), float(usv_offline["tau_r"][k])) for k in range(K)
+    ]
     state, rec = _run_usv_controller(ros_context, usv, usv_run, junk)
     assert_all_finite(rec)
     assert rec.msgs["cmd"] == ref.msgs["cmd"]
@@ -926,9 +944,9 @@ class _RunawayError(Exception):
 def test_observer_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> None:
     """A measurement stamped ~68 years ahead is junk: rejected, and the loop goes on.
 
-    Today the observer takes it as a gap of ~2e12 samples and runs that many Euler
-    steps inside the callback (the node hangs), and every later valid sample would be
-    rejected as "older".
+    Guards against taking it as a gap of ~2e12 samples to integrate inside the
+    callback (the node would hang) after which every valid sample would be "older";
+    ``advance`` is wrapped so such a runaway fails the test instead of hanging it.
     """
     from ums_control.ros.observer_node import ObserverNode
 
@@ -972,8 +990,9 @@ def test_observer_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> None:
 def test_controller_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> None:
     """An estimate stamped ~68 years ahead must not take over the controller.
 
-    Today it is accepted (a command computed at t = 2.1e9 s is published) and every
-    later valid estimate is rejected as "older": the loop is dead.
+    Accepting it would publish a command computed at t = 2.1e9 s and reject every
+    later valid estimate as "older" (a dead loop): it is rejected, the commands equal
+    those of the stream without it.
     """
     from ums_control.ros.controller_node import ControllerNode
 
@@ -997,6 +1016,35 @@ def test_controller_rejects_a_far_future_stamp(ros_context, fjm, fjm_run) -> Non
         node.destroy_node()
 
 
+def _observe(ctx, sf, run, replace: dict[int, Any]) -> tuple[Any, list[Any], Any]:
+    """Feed the K samples of ``run``, sample k replaced by ``replace[k]`` (None: dropped).
+
+    Returns (node health, published estimates, the observer's final estimate).
+    """
+    from ums_control.ros.observer_node import ObserverNode
+
+    node = make_node(ObserverNode, ctx, sf, "observer")
+    rec = Recorder()
+    rec.wrap("estimate", node._pub, _js_tuple)
+    try:
+        for k in range(K):
+            if k in replace and replace[k] is None:
+                continue
+            y, u = replace.get(k) or (run["y"][k], run["u_prev"][k])
+            msg = measurement_msg(k, node.dt_ns, y, u, False)
+            try:
+                node._on_sample(msg)
+            except Exception as exc:  # noqa: BLE001
+                pytest.fail(
+                    f"ObserverNode._on_sample raised {type(exc).__name__}: {exc} at sample {k}"
+                    f" after the measurement {replace}"
+                )
+        health = (node.health.rejected, node.health.last_reason)
+        return health, rec.msgs.get("estimate", []), node.observer.estimate
+    finally:
+        node.destroy_node()
+
+
 @pytest.mark.parametrize("field", ["position", "effort", "both"])
 @pytest.mark.parametrize("value", [1e308, -1e308])
 def test_observer_survives_huge_finite_measurements(
@@ -1004,45 +1052,38 @@ def test_observer_survives_huge_finite_measurements(
 ) -> None:
     """A huge but finite measurement must not crash the observer nor yield NaN estimates.
 
-    Either it is rejected (counted) or the node keeps publishing finite estimates.
-    Today a finite effort of ±1e308 is accepted, the Euler step overflows
-    (u/J = ±2e308 = ±inf), the estimate becomes NaN/Inf and is published, and the
-    next sample raises ``ValueError: math domain error`` (``math.sin(inf)`` in
-    ``core.fjm.f2``) out of the subscription callback, which kills a spinning node.
+    If it is rejected (counted), the observer's state is untouched by it: every
+    estimate published afterwards and the final state equal those of the same
+    stream with that sample simply missing. If it is accepted, every estimate
+    published is finite (a ±1e308 effort overflows the Euler step to ±inf; then
+    ``math.sin(inf)`` in ``core.fjm.f2`` raised out of the callback, killing a
+    spinning node).
     """
-    from ums_control.ros.observer_node import ObserverNode
-
-    node = make_node(ObserverNode, ros_context, fjm, "observer")
-    rec = Recorder()
-    rec.wrap("estimate", node._pub, _js_tuple)
-    try:
-        for k in range(K):
-            y, u = fjm_run["y"][k], fjm_run["u_prev"][k]
-            if k == 5:
-                if field in ("position", "both"):
-                    y = (value, value)
-                if field in ("effort", "both"):
-                    u = value
-            msg = measurement_msg(k, node.dt_ns, y, u, False)
-            try:
-                node._on_sample(msg)
-            except Exception as exc:  # noqa: BLE001
-                pytest.fail(
-                    f"ObserverNode._on_sample raised {type(exc).__name__}: {exc} at sample {k} "
-                    f"after a finite {field} of {value:g} at sample 5"
-                )
-        assert_all_finite(rec)
-    finally:
-        node.destroy_node()
+    k5 = 5
+    y, u = fjm_run["y"][k5], fjm_run["u_prev"][k5]
+    if field in ("position", "both"):
+        y = (value, value)
+    if field in ("effort", "both"):
+        u = value
+    (rejected, reason), published, final = _observe(ros_context, fjm, fjm_run, {k5: (y, u)})
+    for m in published:
+        assert all(math.isfinite(x) for x in (*m[3], *m[4])), f"non-finite estimate {m}"
+    if rejected:
+        assert rejected == 1, reason
+        _, without, final_without = _observe(ros_context, fjm, fjm_run, {k5: None})
+        assert published == without, f"rejected ({reason}), but the estimates changed"
+        assert final == final_without, f"rejected ({reason}), but the state changed"
+    else:
+        assert len(published) == K
 
 
 @pytest.mark.parametrize("model", ["fjm", "usv"])
 def test_plant_survives_huge_finite_commands(ros_context, fjm, usv, model) -> None:
     """A huge but finite command (1e308) must not crash the plant nor publish NaN/Inf.
 
-    Today it is accepted, the RK4 state overflows to NaN/Inf, a non-finite
-    measurement is published and the next command raises ``ValueError: math domain
-    error`` out of the subscription callback.
+    Applied, it would overflow the RK4 state to NaN/Inf, publish a non-finite
+    measurement and make the next command raise ``ValueError: math domain error``
+    out of the subscription callback.
     """
     from ums_control.ros.plant_node import PlantNode
 

@@ -31,12 +31,22 @@ error on absurd inputs) is replaced by zero (counted as ``nonfinite_outputs``);
 the status row then reports the zero that was commanded. Watchdog zero commands
 are published without a status row.
 
-Watchdog (steady clock, armed by the first valid input): when the last valid input
-is older than ``watchdog_timeout`` in wall time — and, when the node runs on sim
+A lifecycle node (:class:`~.managed.UmsLifecycleNode`; ``autostart`` configures and
+activates it at start-up): configure builds the publishers, the subscription and
+the watchdog from validated parameters; inputs are answered only while active;
+deactivate publishes one zero command, then nothing; a stop while commanding
+(SIGINT / SIGTERM) publishes one zero command too.
+
+Watchdog (steady clock, armed by the first valid input after activation): when the
+last valid input is older than ``watchdog_timeout`` in wall time — and, when the node runs on sim
 time, also in sim time — the node publishes zero effort every half timeout with a
 throttled warning, until data returns. The sim-time condition keeps a lock-step
 run (where sim time only advances with the loop, and stops at the end of the
-run) from tripping merely because the loop is paused.
+run) from tripping merely because the loop is paused. Nor does it trip when the
+inputs stopped because the run ended: our plant announces the stamp of its last
+sample on ``plant/done`` (transient local), and an input stream whose last sample
+is that one is finished, not stale (also on wall time, e.g. ``ros2 run`` without
+``use_sim_time``). A plant that stops anywhere else still trips it.
 """
 
 from __future__ import annotations
@@ -49,8 +59,11 @@ from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
+from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -65,6 +78,7 @@ from ..interface import (
     TOPIC_EFFORT_COMMANDS,
     TOPIC_ESTIMATE,
     TOPIC_ODOM,
+    TOPIC_RUN_DONE,
     TOPIC_STATUS,
     USV_STATUS_FIELDS,
     MessageRejected,
@@ -76,11 +90,13 @@ from ..interface import (
     fill_status_layout,
     fill_wrench_ns,
     fjm_status_values,
+    stamp_to_ns,
     unwrap_angle,
     usv_status_values,
 )
+from .managed import UmsLifecycleNode
 from .params import CONTROLLER_ROS, NodeConfig
-from .runner import UmsNode, diagnostic_level, input_tracker, node_main
+from .runner import diagnostic_level, input_tracker, node_main
 
 RATE_WINDOW = 200
 """Accepted inputs whose median interval gives the received rate."""
@@ -91,8 +107,11 @@ RATE_CHECK_PERIOD = 1.0
 RATE_WARN_PERIOD = 10.0
 """A failing boundary-layer check at the received rate warns at most this often [s]."""
 
+STOP_ACK_TIMEOUT = 0.5
+"""Longest wait for the readers to acknowledge the zero command of a stop [s]."""
 
-class ControllerNode(UmsNode):
+
+class ControllerNode(UmsLifecycleNode):
     """HSMC / PBHSMC (FJM) or the USV PBHSMC as a node (SPEC §7).
 
     Parameters
@@ -114,13 +133,9 @@ class ControllerNode(UmsNode):
 
     def __init__(self, node_name: str = "controller", **kwargs: Any) -> None:
         super().__init__(node_name, "controller", CONTROLLER_ROS, **kwargs)
-        try:
-            self._setup()
-        except BaseException:
-            self.destroy_node()
-            raise
 
-    def _setup(self) -> None:
+    def on_configured(self, cfg: NodeConfig) -> None:
+        """Configure: publishers, the input subscription, watchdog and state."""
         scn = self.config.scenario
         self._scenario = scn
         self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, self.config.ros)
@@ -140,14 +155,16 @@ class ControllerNode(UmsNode):
             self._cmd: Any = Float64MultiArray()
             self._cmd_pub = self.create_publisher(Float64MultiArray, TOPIC_EFFORT_COMMANDS, qos)
             self._sub = self.create_subscription(
-                JointState, TOPIC_ESTIMATE, self._on_estimate, qos
+                JointState, TOPIC_ESTIMATE, self.when_active(self._on_estimate), qos
             )
             kind = scn.controller.kind
         else:
             fields = USV_STATUS_FIELDS
             self._cmd = WrenchStamped()
             self._cmd_pub = self.create_publisher(WrenchStamped, TOPIC_CMD_WRENCH, qos)
-            self._sub = self.create_subscription(Odometry, TOPIC_ODOM, self._on_odom, qos)
+            self._sub = self.create_subscription(
+                Odometry, TOPIC_ODOM, self.when_active(self._on_odom), qos
+            )
             kind = "pbhsmc"
         self._fields = fields
         fill_status_layout(self._status, fields, MultiArrayDimension)
@@ -164,6 +181,15 @@ class ControllerNode(UmsNode):
         self._watchdog_timeout = float(self.config.values["watchdog_timeout"])
         self._watchdog = self.wall_timer(self._watchdog_period(), self._check_watchdog)
         self.wall_timer(RATE_CHECK_PERIOD, self.check_input_rate)
+        self._run_done_ns: int | None = None
+        latched = QoSProfile(  # type: ignore[no-untyped-call]
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        self._done_sub = self.create_subscription(
+            TimeMsg, TOPIC_RUN_DONE, self._on_run_done, latched
+        )
         self.get_logger().info(
             f"{self.model} {kind} controller, dt = {self.dt:g} s, "
             f"watchdog {self._watchdog_timeout:g} s"
@@ -295,11 +321,21 @@ class ControllerNode(UmsNode):
 
     # ------------------------------------------------------------------ watchdog
 
+    def _on_run_done(self, msg: TimeMsg) -> None:
+        """The plant's run ended with the sample stamped ``msg`` (t_N)."""
+        try:
+            self._run_done_ns = stamp_to_ns(msg)
+        except MessageRejected:
+            return
+        self.get_logger().info(f"the plant's run ended at t = {self._run_done_ns * 1e-9:g} s")
+
     def input_is_stale(self, now: float | None = None) -> bool:
         """Watchdog condition (see the module docstring); False before the first input."""
         last = self.health.last_input
         if last is None:
             return False
+        if self._run_done_ns is not None and self._last_stamp_ns == self._run_done_ns:
+            return False  # the last input was the run's last sample: finished, not stale
         now = time.monotonic() if now is None else now
         if now - last <= self._watchdog_timeout:
             return False
@@ -328,6 +364,49 @@ class ControllerNode(UmsNode):
             fill_effort_command(zero, 0.0)
         self.health.count("watchdog_zero_commands")
         self._cmd_pub.publish(zero)
+
+    def _zero_command(self) -> Any:
+        """A zero-effort command (the USV's stamped with the last sample)."""
+        if isinstance(self._cmd, WrenchStamped):
+            zero: Any = WrenchStamped()
+            fill_wrench_ns(zero, self.stamps.last_ns or 0, 0.0, 0.0)
+        else:
+            zero = Float64MultiArray()
+            fill_effort_command(zero, 0.0)
+        return zero
+
+    def is_commanding(self, now: float | None = None) -> bool:
+        """Its last command answers an input less than ``watchdog_timeout`` old (wall time).
+
+        Not when that input was the run's last sample (``plant/done``): the run is over.
+        """
+        last = self.health.last_input
+        if self._run_done_ns is not None and self._last_stamp_ns == self._run_done_ns:
+            return False
+        now = time.monotonic() if now is None else now
+        return last is not None and now - last <= self._watchdog_timeout
+
+    def on_activated(self) -> None:
+        """Active: the watchdog re-arms with the first input from now on."""
+        self.health.last_input = None
+        self.tripped = False
+
+    def on_deactivating(self) -> None:
+        """Deactivated: one zero command, then nothing (no commands, no watchdog)."""
+        self._cmd_pub.publish(self._zero_command())
+
+    def on_stop(self) -> None:
+        """Stopped while commanding: one zero command, so the robot does not hold u.
+
+        Not after the input went stale: then the watchdog has zeroed the effort
+        already (wall time), or the loop is paused or over (sim time; e.g. a
+        finished lock-step run, whose bag thus holds one command per sample). Waits
+        (at most :data:`STOP_ACK_TIMEOUT`) for the readers to acknowledge it: the
+        publisher is destroyed right after, which would drop an unsent sample.
+        """
+        if self.is_active and self.is_commanding():
+            self._cmd_pub.publish(self._zero_command())
+            self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
 
     # ------------------------------------------------------------------ parameters
 

@@ -37,11 +37,20 @@ from rclpy.clock_type import ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import get_default_context, try_shutdown
 
 from ..config import ConfigError
 from ..interface import NS_PER_S, TOPIC_DIAGNOSTICS, StampTracker, period_ns
-from .params import NodeConfig, NodeParameters, RosParam, describe_parameters
+from . import stop
+from .params import (
+    NodeConfig,
+    NodeParameters,
+    RosParam,
+    describe_parameters,
+    node_command_line,
+    remember_arguments,
+)
 
 SPIN_TIMEOUT = 0.1
 """Timeout of every ``spin_once`` [s] (finite: see the module docstring)."""
@@ -129,31 +138,57 @@ class UmsNode(Node):
     ------
     ConfigError
         Invalid parameters (the half-built node is destroyed first).
+
+    Notes
+    -----
+    The lifecycle nodes (:class:`~ums_control.ros.managed.UmsLifecycleNode`) share
+    all of this; they validate at *configure* instead of at construction
+    (:attr:`validate_at_start`), and their timers and gated callbacks run only while
+    *active* (:meth:`wall_timer`, :meth:`when_active`).
     """
+
+    validate_at_start: bool = True
+    """Build the configuration at construction (a lifecycle node: at configure)."""
 
     def __init__(
         self, node_name: str, section: str, ros_params: Sequence[RosParam] = (), **kwargs: Any
     ) -> None:
+        command_line = node_command_line(
+            kwargs.get("context"), kwargs.get("cli_args"), kwargs.get("use_global_arguments", True)
+        )
+        code_overrides = list(kwargs.get("parameter_overrides") or ())
         super().__init__(node_name, **kwargs)
-        try:
-            self.parameters = NodeParameters(self, section, ros_params, self._config_changed)
-        except BaseException:
-            self.destroy_node()
-            raise
-        cfg = self.parameters.config
-        self.model: str = cfg.model
-        self.dt: float = cfg.scenario.run.dt
-        self.dt_ns: int = period_ns(float(cfg.values["rate"]))
-        self.qos = loop_qos(cfg.ros["qos_depth"])
         self.health = Health()
         self.exit_requested = False
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        try:
+            self.parameters = NodeParameters(
+                self,
+                section,
+                ros_params,
+                self._config_changed,
+                command_line=command_line,
+                code_overrides=code_overrides,
+                validate=self.validate_at_start,
+            )
+            self.model: str = self.parameters.model
+            if self.parameters.config is not None:
+                self.take_config(self.parameters.config)
+            period = float(self.parameters.ros_value("diagnostics_period"))
+        except BaseException:
+            self.destroy_node()
+            raise
+        self._diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, 10)
+        if period > 0.0:
+            self.wall_timer(period, self.publish_diagnostics, always=True)
+
+    def take_config(self, cfg: NodeConfig) -> None:
+        """Sample period, QoS and the builders' warnings of a (new) configuration."""
+        self.dt: float = cfg.scenario.run.dt
+        self.dt_ns: int = period_ns(float(cfg.values["rate"]))
+        self.qos = loop_qos(cfg.ros["qos_depth"])
         for w in cfg.warnings:
             self.get_logger().warning(w)
-        self._diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, 10)
-        period = float(cfg.ros["diagnostics_period"])
-        if period > 0.0:
-            self.wall_timer(period, self.publish_diagnostics)
 
     def get_logger(self) -> Any:
         """The node's logger (typed wrapper of :meth:`rclpy.node.Node.get_logger`)."""
@@ -165,8 +200,26 @@ class UmsNode(Node):
 
     @property
     def config(self) -> NodeConfig:
-        """The current configuration (updated by accepted ``param set``)."""
-        return self.parameters.config
+        """The current configuration (updated by accepted ``param set``).
+
+        Raises
+        ------
+        RuntimeError
+            A lifecycle node that is not configured.
+        """
+        cfg = self.parameters.config
+        if cfg is None:
+            raise RuntimeError(f"{self.get_fully_qualified_name()} is not configured")
+        return cfg
+
+    @property
+    def is_active(self) -> bool:
+        """Processing inputs and publishing (a plain node: always; see the lifecycle nodes)."""
+        return True
+
+    def lifecycle_state(self) -> str | None:
+        """Label of the lifecycle state (None: not a lifecycle node)."""
+        return None
 
     def _config_changed(self, cfg: NodeConfig) -> None:
         self.get_logger().info("parameters updated; effective from the next sample")
@@ -175,15 +228,26 @@ class UmsNode(Node):
     def on_config(self, cfg: NodeConfig) -> None:
         """Apply a new configuration (override; called after an accepted ``param set``)."""
 
-    def wall_timer(self, period: float, callback: Callable[[], None]) -> Any:
+    def on_stop(self) -> None:
+        """Last words before the process ends, the context still valid (override)."""
+
+    def when_active(self, callback: Callable[..., None]) -> Callable[..., None]:
+        """``callback`` for a subscription, called only while :attr:`is_active`."""
+        return callback
+
+    def wall_timer(
+        self, period: float, callback: Callable[[], None], *, always: bool = False
+    ) -> Any:
         """A timer on the steady clock: fires even while sim time is paused.
 
         The callback is skipped once the context is shutting down (SIGINT/SIGTERM), so a
-        timer that fires during shutdown does not publish on an invalid context.
+        timer that fires during shutdown does not publish on an invalid context, and,
+        unless ``always``, while the node is not :attr:`is_active` (a lifecycle node
+        that is not active).
         """
 
         def guarded() -> None:
-            if self.context.ok():
+            if self.context.ok() and (always or self.is_active):
                 callback()
 
         return self.create_timer(period, guarded, clock=self._steady)
@@ -222,10 +286,17 @@ class UmsNode(Node):
             "deadline_misses": h.deadline_misses,
         }
         values.update(h.extra)
-        values.update(self.diagnostic_values())
+        state = self.lifecycle_state()
+        if state is not None:
+            values["lifecycle_state"] = state
+        if self.parameters.config is not None:
+            values.update(self.diagnostic_values())
         if h.last_reason:
             values["last_rejection"] = h.last_reason
-        level, message = self.diagnostic_level()
+        if state is None or state == "active":
+            level, message = self.diagnostic_level()
+        else:  # unconfigured or inactive on purpose: not a fault
+            level, message = diagnostic_level("OK"), state
         st = DiagnosticStatus()
         st.level = level.to_bytes(1, "little")
         st.name = self.get_fully_qualified_name()
@@ -343,10 +414,36 @@ def _one_line(exc: BaseException) -> str:
 
 
 def spin_until_done(executor: Any, nodes: Iterable[Node], context: Any) -> None:
-    """Spin with a finite timeout until shutdown or a node sets ``exit_requested``."""
+    """Spin with a finite timeout until shutdown, a stop or a node's ``exit_requested``.
+
+    A stop signal (:func:`.stop.stop_count`) ends the loop, unless a node has a
+    ``request_stop(immediate)`` (the recorder: drain, close the bag, then
+    ``exit_requested``): it gets the request, ``immediate`` from the second signal
+    on, and the loop spins on until it is done.
+    """
     nodes = list(nodes)
+    seen = 0
     while context.ok() and not any(getattr(n, "exit_requested", False) for n in nodes):
+        signals = stop.stop_count()
+        if signals > seen:
+            seen = signals
+            stoppable = [n for n in nodes if callable(getattr(n, "request_stop", None))]
+            if not stoppable:
+                return
+            for n in stoppable:
+                cast(Any, n).request_stop(immediate=signals > 1)
         executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+
+
+def _finish_nodes(nodes: Sequence[Node], context: Any) -> None:
+    """Each node's last words (:meth:`UmsNode.on_stop`) while the context is valid."""
+    for n in nodes:
+        on_stop = getattr(n, "on_stop", None)
+        if callable(on_stop) and context.ok():
+            try:
+                on_stop()
+            except Exception:  # pragma: no cover - best effort at exit
+                pass
 
 
 def run_node(
@@ -372,27 +469,52 @@ def run_node(
     int
         0 on a clean stop (SIGINT, SIGTERM, ``exit_requested``), 2 on a
         configuration error (one line on stderr, no traceback).
+
+    Notes
+    -----
+    rclpy is initialised without its signal handlers: SIGINT and SIGTERM only
+    request a stop (:mod:`.stop`), at any moment and any number of times. The
+    loop ends, every node's :meth:`UmsNode.on_stop` runs while the context is still
+    valid (the controller's zero command), then the nodes are destroyed and the
+    context shut down; nothing raises ``KeyboardInterrupt`` into a callback or
+    into the teardown. Handlers installed here (not by a node process's import of
+    :mod:`.stop`) are restored on return; in a node process both signals are
+    ignored from then on (:func:`.stop.ignore_from_now_on`).
     """
     argv = list(sys.argv if args is None else args)
     prog = prog or (os.path.basename(argv[0]) if argv else "ums_control")
+    old_handlers = {} if stop.handlers_installed() else stop.install_stop_handlers()
     try:
-        rclpy.init(args=argv)
+        return _run(node_factory, argv, prog)
+    finally:
+        if old_handlers:
+            stop.restore_handlers(old_handlers)
+        else:  # a node process: the interpreter's exit follows
+            stop.ignore_from_now_on()
+
+
+def _run(node_factory: Callable[[], Node | Sequence[Node]], argv: list[str], prog: str) -> int:
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rcl rejects an unreadable --params-file or bad --ros-args
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         try_shutdown()
         return 2
     context = get_default_context()
+    remember_arguments(context, argv)
     nodes: list[Node] = []
     executor: Any = None
     code = 0
     try:
-        built = node_factory()
-        nodes = [built] if isinstance(built, Node) else list(built)
-        executor = make_executor(_executor_kind(nodes), context)
-        for n in nodes:
-            executor.add_node(n)
-        apply_realtime_priority(nodes)
-        spin_until_done(executor, nodes, context)
+        if stop.stop_count() == 0:  # not stopped during the start-up already
+            built = node_factory()
+            nodes = [built] if isinstance(built, Node) else list(built)
+            executor = make_executor(_executor_kind(nodes), context)
+            for n in nodes:
+                executor.add_node(n)
+            apply_realtime_priority(nodes)
+            spin_until_done(executor, nodes, context)
+        _finish_nodes(nodes, context)
     except ConfigError as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         code = 2
