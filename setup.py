@@ -65,6 +65,11 @@ setup(
             "colcon-ros",
             "colcon-python-setup-py",
         ],
+        # Studies (ums-control montecarlo / sweep / tune): tasks on dask.distributed,
+        # CMA-ES for the robust gain search, scipy.stats.qmc for Latin hypercubes.
+        # `make setup` installs `studies`.
+        "dask": ["dask[distributed]>=2024.1"],
+        "studies": ["dask[distributed]>=2024.1", "cma>=3.3", "scipy>=1.10"],
     },
     zip_safe=True,
     maintainer="ums_control developers",

@@ -1,7 +1,8 @@
 """The ``ums-control`` command line.
 
-Sub-commands: ``simulate``, ``check-gains``, ``compare-engines``, ``tune``, ``report``,
-``reproduce``, ``scenarios`` (pure numpy, no ROS needed) and the ROS 2 ones ``run``,
+Sub-commands: ``simulate``, ``check-gains``, ``compare-engines``, ``report``, ``reproduce``,
+``scenarios`` (pure numpy, no ROS needed); the studies ``montecarlo``, ``sweep``, ``tune``,
+``robustness`` (tasks on dask.distributed or in process); and the ROS 2 ones ``run``,
 ``replay``, ``demo``, ``benchmark``, ``reobserve``. Configuration errors print one line naming
 the file and the key and exit with status 2.
 """
@@ -148,19 +149,141 @@ def cmd_compare_engines(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
-    """``ums-control tune``: random gain search over the batch simulator."""
-    from .core.tuning import render_search, search_fjm_gains
+    """``ums-control tune``: CMA-ES over controller and observer gains, worst case."""
+    from .studies.tune import render, tune, write_outputs
 
     sf = load_scenario(args.scenario)
-    result = search_fjm_gains(
-        sf.scenario,  # type: ignore[arg-type]
-        n_candidates=args.candidates,
-        seed=args.seed,
-        duration=args.duration,
-        progress=not args.quiet,
+    _warn(sf.warnings)
+    with _backend(args) as backend:
+        result = tune(
+            sf,
+            backend=backend,
+            generations=args.generations,
+            popsize=args.popsize,
+            seed=args.seed,
+            sigma0=args.sigma0,
+            screen_duration=args.screen_duration,
+            duration=args.duration,
+            screen_seeds=args.screen_seeds,
+            seeds=args.seeds,
+            confirm=args.confirm,
+            chunk=args.chunk,
+            progress=not args.quiet,
+        )
+    paths = write_outputs(sf, result, out=args.out, write=args.write, command=_command_line())
+    print(render(result), end="")
+    for p in paths:
+        print(f"written: {p}")
+    return 130 if result.interrupted else 0
+
+
+# --------------------------------------------------------------------------- studies
+
+
+def _backend(args: argparse.Namespace) -> Any:
+    from .studies import Backend
+
+    return Backend(workers=args.workers, scheduler=args.scheduler)
+
+
+def _command_line() -> str:
+    import shlex
+
+    return "ums-control " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def _finish_study(args: argparse.Namespace, result: Any) -> int:
+    from .studies.outputs import write_study
+    from .studies.study import MAIN_METRIC
+
+    paths = write_study(
+        result,
+        args.out,
+        command=_command_line(),
+        figures=not args.no_figures,
+        metrics=tuple(args.metric or ()),
     )
-    print(render_search(result))
+    summary = result.summary()
+    if not args.quiet:
+        n, done = result.finished.size, int(result.finished.sum())
+        print(
+            f"{result.kind} {result.scenario}: {done}/{n} runs in {result.meta['elapsed_s']:.1f} s"
+            f" on {result.meta['backend']} ({result.meta['seed_samples_per_s']:,.0f} samples/s)"
+        )
+        keys = list(dict.fromkeys([MAIN_METRIC[result.model], *(args.metric or ())]))
+        for key in keys:
+            s = summary[key]
+            print(
+                f"  {key}: p50 {_fmt(s['p50'])}, p95 {_fmt(s['p95'])}, worst {_fmt(s['worst'])}"
+                f" ({s['not_finite']} not finite)"
+            )
+        print(
+            f"written: {', '.join(str(p) for p in paths[:4])}" + (" ..." if len(paths) > 4 else "")
+        )
+    if result.interrupted:
+        print(
+            f"interrupted: wrote the {int(result.finished.sum())} finished runs", file=sys.stderr
+        )
+        return 130
     return 0
+
+
+def cmd_montecarlo(args: argparse.Namespace) -> int:
+    """``ums-control montecarlo``: one run per seed, drawn model errors, streamed metrics."""
+    from .studies import montecarlo, parse_variations
+
+    sf = load_scenario(args.scenario)
+    _warn(sf.warnings)
+    variations = parse_variations(sf, args.vary or [])
+    with _backend(args) as backend:
+        result = montecarlo(
+            sf,
+            range(args.seed_start, args.seed_start + args.seeds),
+            variations=variations,
+            design_seed=args.design_seed,
+            duration=args.duration,
+            disturbance=args.disturbance,
+            backend=backend,
+            chunk=args.chunk,
+            progress=not args.quiet,
+            keep_runs=args.keep_runs,
+            worst_by=args.worst_by,
+        )
+    return _finish_study(args, result)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``ums-control sweep``: a grid, random or Latin-hypercube design over --vary keys."""
+    from .studies import parse_variations, sweep
+
+    sf = load_scenario(args.scenario)
+    _warn(sf.warnings)
+    variations = parse_variations(sf, args.vary or [])
+    with _backend(args) as backend:
+        result = sweep(
+            sf,
+            variations,
+            kind=args.design,
+            points=args.points,
+            samples=args.samples,
+            seeds=range(args.seed_start, args.seed_start + args.seeds),
+            design_seed=args.design_seed,
+            duration=args.duration,
+            disturbance=args.disturbance,
+            backend=backend,
+            chunk=args.chunk,
+            progress=not args.quiet,
+            keep_runs=args.keep_runs,
+            worst_by=args.worst_by,
+        )
+    return _finish_study(args, result)
+
+
+def cmd_robustness(args: argparse.Namespace) -> int:
+    """``ums-control robustness``: the README's robustness table, measured."""
+    from .studies.robustness import main
+
+    return main(args)
 
 
 # --------------------------------------------------------------------------- report
@@ -198,8 +321,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ums-control benchmark``: speed and memory figures of the README."""
-    from .benchmark import render_readme, run, run_load
+    from .benchmark import render_readme, run, run_load, run_montecarlo
 
+    if args.montecarlo:
+        return run_montecarlo(quick=args.quick, json_path=args.json, readme=args.readme)
     if args.from_json:
         return render_readme(args.from_json, args.readme or "README.md")
     if args.load:
@@ -240,6 +365,50 @@ def _add_run_overrides(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, help="seed of the uniform disturbance")
 
 
+def _add_study_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
+    p.add_argument("--duration", type=float, help="simulated time T [s] (default the file's)")
+    p.add_argument(
+        "--disturbance", choices=("none", "nominal", "uniform"), help="default the file's"
+    )
+    p.add_argument(
+        "--vary",
+        action="append",
+        metavar="KEY=SPEC",
+        help="vary a parameter per run: plant.K=±20%%, plant.m=uniform(1.6,2.4), "
+        "disturbance.scale=0:2, controller.k1=[1,2,4] (repeatable; plant.* is a model error: "
+        "observer and controller keep the nominal model)",
+    )
+    p.add_argument("--design-seed", type=int, default=0, help="seed of the drawn values")
+    p.add_argument("--seed-start", type=int, default=0, help="first disturbance seed")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument(
+        "--keep-runs", type=int, default=0, metavar="K", help="save the time series of the K worst"
+    )
+    p.add_argument("--worst-by", metavar="METRIC", help="metric that ranks the worst runs")
+    p.add_argument(
+        "--metric", action="append", help="metric of the heat map / printed summary (repeatable)"
+    )
+    p.add_argument("--no-figures", action="store_true")
+    _add_backend_options(p)
+    p.add_argument("-q", "--quiet", action="store_true")
+
+
+def _add_backend_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--workers",
+        type=int,
+        help="Dask LocalCluster of N worker processes (default: one per core); 0: in process",
+    )
+    g.add_argument(
+        "--scheduler", metavar="ADDRESS", help="a running Dask scheduler, tcp://host:port"
+    )
+    p.add_argument(
+        "--chunk", type=int, help="runs per task (default: spread over the workers, <= 500)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``ums-control``."""
     ap = argparse.ArgumentParser(
@@ -275,13 +444,42 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--readme", help="rewrite the generated engine section of this README")
     p.set_defaults(func=cmd_compare_engines)
 
-    p = sub.add_parser("tune", help="FJM controller gain search (search_fjm_gains)")
-    p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc")
-    p.add_argument("--candidates", type=int, default=256)
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--duration", type=float, default=30.0)
+    p = sub.add_parser("tune", help="robust gains by CMA-ES, worst case over conditions (Dask)")
+    p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc", help="start point")
+    p.add_argument("--generations", type=int, default=60)
+    p.add_argument("--popsize", type=int, help="candidates per generation (CMA-ES default)")
+    p.add_argument("--seed", type=int, default=1, help="seed of CMA-ES (>= 1)")
+    p.add_argument("--sigma0", type=float, default=1.0, help="initial step, log coordinates")
+    p.add_argument("--screen-duration", type=float, help="[s] (FJM 11, USV 40)")
+    p.add_argument("--duration", type=float, help="confirmation [s] (FJM 30, USV 100)")
+    p.add_argument("--screen-seeds", type=int, default=8, help="USV: seeds while screening")
+    p.add_argument("--seeds", type=int, default=100, help="USV: seeds of the confirmation")
+    p.add_argument("--confirm", type=int, default=4, help="best candidates confirmed")
+    p.add_argument("--out", help="write tune.json (history, best, per-condition figures) here")
+    p.add_argument("--write", metavar="FILE", help="write the tuned parameter file")
+    _add_backend_options(p)
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_tune)
+
+    p = sub.add_parser("montecarlo", help="Monte Carlo over seeds and model errors (Dask)")
+    _add_study_options(p)
+    p.add_argument("--seeds", type=int, required=True, metavar="N", help="number of runs")
+    p.set_defaults(func=cmd_montecarlo)
+
+    p = sub.add_parser("sweep", help="parameter sweep: grid, random or Latin hypercube (Dask)")
+    _add_study_options(p)
+    p.add_argument("--design", choices=("grid", "random", "lhs"), default="grid")
+    p.add_argument("--points", type=int, default=5, help="grid levels per key (default 5)")
+    p.add_argument("--samples", type=int, default=64, help="points of a random/lhs design")
+    p.add_argument("--seeds", type=int, default=1, metavar="S", help="runs per point (seeds)")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("robustness", help="paper's vs tuned gains under model error (README)")
+    p.add_argument("--runs", type=int, default=200, help="Monte Carlo runs per row")
+    p.add_argument("--readme", help="rewrite the generated robustness section of this README")
+    _add_backend_options(p)
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_robustness)
 
     p = sub.add_parser("report", help="metrics, Table 2 and figures from bags or .npz runs")
     p.add_argument("runs", nargs="+", help="rosbag2 directories or .npz files")
@@ -304,6 +502,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--load",
         action="store_true",
         help="only the load benchmarks: 2 kHz, two namespaced systems, 1 kHz soak (~15 min)",
+    )
+    p.add_argument(
+        "--montecarlo",
+        action="store_true",
+        help="only the Monte Carlo comparison (legacy pool vs Dask engine, ~3 min)",
     )
     p.add_argument(
         "--soak-duration", type=float, default=600.0, help="soak length [s] (default 600)"
