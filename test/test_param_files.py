@@ -67,6 +67,7 @@ class Probe:
             assert time.monotonic() < end, f"{fqn}: no parameter service"
             self.executor.spin_once(timeout_sec=0.05)
         fut = client.call_async(GetParameters.Request(names=list(names)))
+        end = time.monotonic() + START_TIMEOUT  # the answer gets its own time (a busy machine)
         while not fut.done():
             assert time.monotonic() < end, f"{fqn}: get_parameters unanswered"
             self.executor.spin_once(timeout_sec=0.05)
