@@ -66,10 +66,17 @@ class Probe:
             assert not dead, f"{fqn}: a node exited: {[p.args for p in dead]}"
             assert time.monotonic() < end, f"{fqn}: no parameter service"
             self.executor.spin_once(timeout_sec=0.05)
-        fut = client.call_async(GetParameters.Request(names=list(names)))
-        end = time.monotonic() + START_TIMEOUT  # the answer gets its own time (a busy machine)
+        # A request sent the moment the service is ready can lose its answer (the
+        # server's reply writer may not have matched this client's reader yet):
+        # ask again every few seconds.
+        request = GetParameters.Request(names=list(names))
+        fut = client.call_async(request)
+        asked = time.monotonic()
+        end = asked + START_TIMEOUT
         while not fut.done():
             assert time.monotonic() < end, f"{fqn}: get_parameters unanswered"
+            if time.monotonic() - asked > 5.0:
+                fut, asked = client.call_async(request), time.monotonic()
             self.executor.spin_once(timeout_sec=0.05)
         values = [parameter_value_to_python(v) for v in fut.result().values]
         self.node.destroy_client(client)
