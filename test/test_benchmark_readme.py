@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ums_control.benchmark import BEGIN, END, readme_table, update_readme
+from ums_control.bench.harness import BEGIN, END, readme_table, update_readme
 
 
 def test_readme_section_is_replaced_with_the_measured_figures(tmp_path: Path) -> None:
@@ -25,7 +25,7 @@ def test_readme_section_is_replaced_with_the_measured_figures(tmp_path: Path) ->
 
 
 def test_load_section_is_rendered_from_the_load_figures(tmp_path: Path) -> None:
-    from ums_control.benchmark import LOAD_BEGIN, LOAD_END, load_table
+    from ums_control.bench.harness import LOAD_BEGIN, LOAD_END, load_table
 
     results = {
         "machine": {"cores": 2, "cpu": "CPU", "python": "3.11", "numpy": "2", "platform": "p"},

@@ -32,22 +32,8 @@ import ums_control
 ROOT = Path(ums_control.__file__).resolve().parent
 PACKAGE = "ums_control"
 
-PENDING: dict[str, str] = {
-    "ums_control.cli": "cli",
-    "ums_control.ros_cli": "cli",
-    "ums_control.benchmark": "bench",
-    "ums_control.reproduce": "analysis",
-}
-"""Top-level modules waiting for their move into a layer (issue 12 changes them first):
-module -> the layer whose rule they follow until then."""
-
 SHIMS: dict[str, str] = {"ums_control.bagio": "bag"}
 """Old module paths kept for what the README documented: module -> the layer it re-exports."""
-
-PENDING_RULES: dict[str, tuple[frozenset[str], frozenset[str]]] = {
-    "cli": (frozenset({"*"}), frozenset()),
-}
-"""Rules of layers that have no ``__init__`` yet (``cli/``: every layer)."""
 
 
 # --------------------------------------------------------------------------- the checks
@@ -109,8 +95,6 @@ def resolve(name: str, modules: Iterable[str]) -> str | None:
 def layer_of(module: str) -> str | None:
     """``ums_control.bag.reader`` -> ``bag``; ``ums_control.config`` -> ``config``."""
     parts = module.split(".")
-    if module in PENDING:
-        return PENDING[module]
     if module in SHIMS:
         return SHIMS[module]
     return parts[1] if len(parts) > 1 else None
@@ -131,11 +115,11 @@ def parse_rule(doc: str) -> tuple[frozenset[str], frozenset[str]] | None:
 
 
 def rules(sources: Mapping[str, str]) -> dict[str, tuple[frozenset[str], frozenset[str]]]:
-    """The rule of every layer, from its docstring (``PENDING_RULES`` for the missing)."""
-    out = dict(PENDING_RULES)
+    """The rule of every layer, from its docstring."""
+    out: dict[str, tuple[frozenset[str], frozenset[str]]] = {}
     for module, source in sources.items():
         parts = module.split(".")
-        if len(parts) != 2 or module in PENDING or module in SHIMS:
+        if len(parts) != 2 or module in SHIMS:
             continue
         doc = ast.get_docstring(ast.parse(source)) or ""
         rule = parse_rule(doc)
@@ -162,7 +146,7 @@ def violations(sources: Mapping[str, str], init_modules: Iterable[str] = ()) -> 
             if top == PACKAGE:
                 target = resolve(name, sources)
                 other = layer_of(target) if target else None
-                if other is None or other == layer or "*" in allowed:
+                if other is None or other == layer:
                     continue
                 if other not in allowed:
                     problems.append(f"{module} ({layer}) imports {target} ({other})")
@@ -231,10 +215,11 @@ def test_every_layer_states_its_rule() -> None:
     layers = {layer_of(m) for m in sources} - {None}
     have = rules(sources)
     assert sorted(layers - set(have)) == []
-    for name in ("core", "config", "interface", "bag", "analysis", "system", "ros", "bench"):
+    for name in ("core", "config", "interface", "bag", "analysis", "studies", "system", "ros"):
         assert name in have, name
     assert "rclpy" in have["core"][1] and "rclpy" in have["bag"][1]
     assert have["system"][0] == {"core", "config", "interface", "bag", "analysis"}
+    assert {"bench", "cli"} <= set(have)
 
 
 def test_imports_follow_the_layer_rules() -> None:
@@ -253,7 +238,7 @@ def test_root_docstring_lists_every_layer() -> None:
     doc = ums_control.__doc__ or ""
     for module in module_sources():
         layer = layer_of(module)
-        if layer is not None and module not in PENDING:
+        if layer is not None and module not in SHIMS:
             assert f"``{layer}" in doc, layer
 
 

@@ -132,7 +132,7 @@ def test_reproduce_leaves_the_readme_unchanged(tmp_path: Path) -> None:
     A change of gains, scenarios or metrics that is not followed by
     ``ums-control reproduce --readme README.md`` fails here.
     """
-    from ums_control.reproduce import BEGIN, END, reproduction_markdown, update_readme
+    from ums_control.analysis.reproduce import BEGIN, END, reproduction_markdown, update_readme
 
     copy = tmp_path / "README.md"
     copy.write_text(README, encoding="utf-8")

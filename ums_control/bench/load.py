@@ -21,7 +21,7 @@ recorder on the default scheduler), as a real-time deployment would run them:
 
 4. **Recorder stall** (``stall``): a 10 s lock-step run whose recorder is stopped
    (SIGSTOP) for :data:`STALL_S` seconds at t = 1 s, once with the recorder on UDP
-   loopback (:data:`ums_control.system.RECORDER_ENV`, the launcher's default) and
+   loopback (:data:`ums_control.system.nodes.RECORDER_ENV`, the launcher's default) and
    once with every process on Fast DDS's default transports (shared memory
    first); messages missing from the bag per topic.
 

@@ -46,7 +46,7 @@ one executor callback per message, which fell behind there); ``flush_period``
 most that much; :func:`ums_control.bag.salvage.recover_mcap` salvages the rest);
 ``drain_quiet`` / ``drain_timeout`` (see below);
 ``ready_when`` (``topic:min_publishers`` entries; default: every publisher of the
-node table :func:`ums_control.system.expected_publishers`).
+node table :func:`ums_control.system.nodes.expected_publishers`).
 
 Readiness: once every subscription is matched with its expected publishers, the
 node advertises ``recorder/ready`` (std_msgs/Empty, no message sent); the plant's

@@ -1,7 +1,6 @@
 """``studies/``: Monte Carlo, parameter sweeps and robust gain tuning at scale.
 
-Imports ``core`` and ``config``; runs its tasks on ``dask.distributed`` (optional extra
-``studies``) or in this process; never imports rclpy.
+Runs its tasks on ``dask.distributed`` (optional extra ``studies``) or in this process.
 
 * :mod:`.vary` — ``--vary KEY=SPEC`` parsed and validated against the scenario schema,
   and the designs (random, grid, Latin hypercube);
@@ -10,6 +9,8 @@ Imports ``core`` and ``config``; runs its tasks on ``dask.distributed`` (optiona
 * :mod:`.outputs` — ``runs.csv``, ``summary.json``, histograms, heat maps;
 * :mod:`.tune` — CMA-ES over controller and observer gains, worst case over conditions;
 * :mod:`.robustness` — the README's robustness table (paper's vs tuned gains).
+
+Imports: ``core``, ``config``, ``analysis`` (the metrics JSON); never ``rclpy``.
 """
 
 from .engine import Backend, MapResult

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..report import dumps
+from ..analysis.report import dumps
 from .study import StudyResult, summarize, worst_value
 
 FIGURE_METRICS: dict[str, tuple[str, ...]] = {

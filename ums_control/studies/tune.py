@@ -483,7 +483,7 @@ def write_outputs(
     sf: ScenarioFile, result: TuneResult, *, out: str | None, write: str | None, command: str
 ) -> list[Path]:
     """``tune.json`` into ``out`` and, with ``write``, the tuned parameter file."""
-    from ..report import dumps
+    from ..analysis.report import dumps
 
     paths = []
     if out:
@@ -498,12 +498,3 @@ def write_outputs(
         p.write_text(scenario_yaml(sf, result, header_lines(result, command)), encoding="utf-8")
         paths.append(p)
     return paths
-
-
-def header_summary(path: str | Path) -> str:
-    """'found with `COMMAND`; RESULT' from a tuned file's header (for the README)."""
-    lines = [ln[1:].strip() for ln in Path(path).read_text(encoding="utf-8").splitlines()]
-    lines = [ln for ln in lines if ln]
-    command = next((ln for ln in lines if ln.startswith("ums-control tune")), "")
-    result = next((ln for ln in lines if ln.startswith("Result:")), "")
-    return f"found with `{command}`; {result[len('Result:') :].strip()}".rstrip("; ")

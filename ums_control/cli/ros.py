@@ -1,6 +1,6 @@
 """The ROS 2 sub-commands of ``ums-control``: ``run``, ``replay``, ``reobserve``, ``demo``.
 
-:data:`ROS_COMMANDS` lists ``(name, register)`` pairs; :mod:`ums_control.cli` calls
+:data:`ROS_COMMANDS` lists ``(name, register)`` pairs; :mod:`.main` calls
 ``register(subparsers, name)`` for each. Heavy modules (rclpy, the launcher, the
 report) are imported inside the handlers, so ``ums-control --help`` and the
 offline commands never load ROS.
@@ -40,7 +40,7 @@ def _register_run(sub: Any, name: str) -> None:
 def add_run_arguments(p: Any) -> None:
     """Arguments of ``ums-control run``."""
     p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
-    from .system.nodes import MODES
+    from ..system.nodes import MODES
 
     p.add_argument("--mode", choices=MODES, help="default: the scenario's plant.mode")
     p.add_argument("--duration", type=float, help="simulated time T [s]")
@@ -74,7 +74,7 @@ def add_run_arguments(p: Any) -> None:
 
 def cmd_run(args: Any) -> int:
     """``ums-control run``."""
-    from .system.launcher import run_system
+    from ..system.launcher import run_system
 
     res = run_system(
         args.scenario,
@@ -143,8 +143,8 @@ def add_replay_arguments(p: Any) -> None:
 
 def cmd_replay(args: Any) -> int:
     """``ums-control replay``."""
-    from .bag import BagError
-    from .ros.replay import replay_bag
+    from ..bag import BagError
+    from ..ros.replay import replay_bag
 
     if args.domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
@@ -187,9 +187,9 @@ def cmd_reobserve(args: Any) -> int:
 
     import numpy as np
 
-    from .analysis.reobserve import STATE_LABELS, reobserve
-    from .bag import BagError
-    from .bag.signals import BagSignalsError
+    from ..analysis.reobserve import STATE_LABELS, reobserve
+    from ..bag import BagError
+    from ..bag.signals import BagSignalsError
 
     try:
         res = reobserve(args.bag, args.scenario)
@@ -229,7 +229,7 @@ def cmd_reobserve(args: Any) -> int:
 
 
 def _register_demo(sub: Any, name: str) -> None:
-    from .system.demo import DEMOS
+    from ..system.demo import DEMOS
 
     p = sub.add_parser(
         name,
@@ -247,7 +247,7 @@ def _register_demo(sub: Any, name: str) -> None:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from .system.demo import run_demo
+    from ..system.demo import run_demo
 
     return run_demo(
         args.system, args.out, duration=args.duration, domain_id=args.domain_id, quiet=args.quiet

@@ -1,11 +1,11 @@
 """``ums-control benchmark``: speed and memory figures (printed, never asserted in tests).
 
-Offline part (pure numpy): a 30 s FJM run at 1 kHz (best of several) and the
-1,000-seed 100 s USV Monte Carlo, the pre-Dask process pool and the study engine side
-by side (``--montecarlo`` runs only that). The ROS part (lock-step pipeline against a bare
-rclpy ring, real time at 1 kHz, composed mode) lives in :mod:`ums_control.ros.bench`
-and runs when rclpy is importable. ``--load`` runs only the load benchmarks of
-:mod:`ums_control.ros.load_bench` (2 kHz, two namespaced systems, a 10-minute soak).
+Offline part: writing a 30 s FJM bag (:mod:`.bag_writing`); pure numpy: a 30 s FJM run
+at 1 kHz (best of several) and the 1,000-seed 100 s USV Monte Carlo, the pre-Dask
+process pool and the study engine side by side (``--montecarlo`` runs only that). The
+ROS part (lock-step pipeline against a bare rclpy ring, real time at 1 kHz, composed
+mode) lives in :mod:`.ros` and runs when rclpy is importable. ``--load`` runs only the
+load benchmarks of :mod:`.load` (2 kHz, two namespaced systems, a 10-minute soak).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .bench.bag_writing import bag_writing
+from .bag_writing import bag_writing
 
 
 def machine() -> dict[str, Any]:
@@ -54,8 +54,8 @@ def _best_of(fn: Callable[[], Any], repeats: int) -> float:
 
 def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
     """Offline simulator figures: the 30 s FJM run and the Monte Carlo comparison."""
-    from .config import load_scenario
-    from .core.simulate import simulate
+    from ..config import load_scenario
+    from ..core.simulate import simulate
 
     out: dict[str, Any] = bag_writing(duration=5.0 if quick else 30.0, repeats=2 if quick else 5)
     for name in ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc"):
@@ -128,8 +128,8 @@ def _legacy_chunk(args: tuple[Any, list[int], float]) -> dict[str, Any]:
     """One chunk of the pre-Dask Monte Carlo: a recorded batch, then its metrics."""
     import numpy as np
 
-    from .core.metrics import metrics_for
-    from .core.simulate import simulate_batch
+    from ..core.metrics import metrics_for
+    from ..core.simulate import simulate_batch
 
     scenario, seeds, duration = args
     res = simulate_batch(
@@ -167,8 +167,8 @@ def montecarlo_benchmark(quick: bool = False, progress: bool = True) -> dict[str
     """
     import numpy as np
 
-    from .config import load_scenario
-    from .studies import Backend, montecarlo
+    from ..config import load_scenario
+    from ..studies import Backend, montecarlo
 
     seeds = 100 if quick else 1000
     duration = 20.0 if quick else 100.0
@@ -456,10 +456,10 @@ def run_load(
     priority: int | None = None,
     parts: tuple[str, ...] | None = None,
 ) -> int:
-    """The load benchmarks of :mod:`ums_control.ros.load_bench`; print, JSON, README."""
+    """The load benchmarks of :mod:`.load`; print, JSON, README."""
     import datetime as dt
 
-    from .bench.load import PARTS, PRIORITY, load_benchmarks
+    from .load import PARTS, PRIORITY, load_benchmarks
 
     results: dict[str, Any] = {"machine": machine(), "date": dt.date.today().isoformat()}
     if json_path and Path(json_path).is_file():  # re-running some parts: keep the others
@@ -497,7 +497,7 @@ def run(
         print(f"  offline  {k:48s} {v}", flush=True)
     if ros:
         try:
-            from .bench.ros import ros_benchmarks
+            from .ros import ros_benchmarks
         except ImportError as exc:
             print(f"  (ROS benchmarks skipped: {exc})")
         else:

@@ -1,4 +1,4 @@
-"""The ``ums-control`` command line.
+"""``ums-control``: the parser and the offline, study and benchmark commands.
 
 Sub-commands: ``simulate``, ``check-gains``, ``compare-engines``, ``report``, ``reproduce``,
 ``scenarios`` (pure numpy, no ROS needed); the studies ``montecarlo``, ``sweep``, ``tune``,
@@ -17,13 +17,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from .config import ConfigError, available_scenarios, load_scenario
+from ..config import ConfigError, available_scenarios, load_scenario
 
 EXIT_USAGE = 2
 
 
 def _write_json(path: str, data: Any) -> None:
-    from .analysis.report import dumps
+    from ..analysis.report import dumps
 
     text = dumps(data)
     if path == "-":
@@ -43,8 +43,8 @@ def _warn(msgs: Sequence[str]) -> None:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``ums-control simulate``: one offline closed-loop run (SPEC §3)."""
-    from .analysis.report import metrics_json
-    from .core.simulate import simulate
+    from ..analysis.report import metrics_json
+    from ..core.simulate import simulate
 
     sf = load_scenario(args.scenario)
     _warn(sf.warnings)
@@ -102,7 +102,7 @@ def _positive_rate(text: str) -> float:
 
 def cmd_check_gains(args: argparse.Namespace) -> int:
     """``ums-control check-gains``: SPEC §5 gain analysis."""
-    from .core.analysis import check_gains, render_check_gains
+    from ..core.analysis import check_gains, render_check_gains
 
     sf = load_scenario(args.scenario)
     report = check_gains(sf.scenario, rate=args.rate)
@@ -125,9 +125,9 @@ ENGINES_END = "<!-- END engine agreement -->"
 
 def cmd_compare_engines(args: argparse.Namespace) -> int:
     """``ums-control compare-engines``: MuJoCo's FJM against ours, open and closed loop."""
-    from .analysis.engines import engine_agreement, render_engine_agreement
-    from .benchmark import update_readme
-    from .core.scenario import FJMScenario
+    from ..analysis.engines import engine_agreement, render_engine_agreement
+    from ..bench.harness import update_readme
+    from ..core.scenario import FJMScenario
 
     sf = load_scenario(args.scenario)
     if not isinstance(sf.scenario, FJMScenario):
@@ -150,7 +150,7 @@ def cmd_compare_engines(args: argparse.Namespace) -> int:
 
 def cmd_tune(args: argparse.Namespace) -> int:
     """``ums-control tune``: CMA-ES over controller and observer gains, worst case."""
-    from .studies.tune import render, tune, write_outputs
+    from ..studies.tune import render, tune, write_outputs
 
     sf = load_scenario(args.scenario)
     _warn(sf.warnings)
@@ -181,7 +181,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _backend(args: argparse.Namespace) -> Any:
-    from .studies import Backend
+    from ..studies import Backend
 
     return Backend(workers=args.workers, scheduler=args.scheduler)
 
@@ -193,8 +193,8 @@ def _command_line() -> str:
 
 
 def _finish_study(args: argparse.Namespace, result: Any) -> int:
-    from .studies.outputs import write_study
-    from .studies.study import MAIN_METRIC
+    from ..studies.outputs import write_study
+    from ..studies.study import MAIN_METRIC
 
     paths = write_study(
         result,
@@ -230,7 +230,7 @@ def _finish_study(args: argparse.Namespace, result: Any) -> int:
 
 def cmd_montecarlo(args: argparse.Namespace) -> int:
     """``ums-control montecarlo``: one run per seed, drawn model errors, streamed metrics."""
-    from .studies import montecarlo, parse_variations
+    from ..studies import montecarlo, parse_variations
 
     sf = load_scenario(args.scenario)
     _warn(sf.warnings)
@@ -254,7 +254,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``ums-control sweep``: a grid, random or Latin-hypercube design over --vary keys."""
-    from .studies import parse_variations, sweep
+    from ..studies import parse_variations, sweep
 
     sf = load_scenario(args.scenario)
     _warn(sf.warnings)
@@ -281,7 +281,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_robustness(args: argparse.Namespace) -> int:
     """``ums-control robustness``: the README's robustness table, measured."""
-    from .studies.robustness import main
+    from ..studies.robustness import main
 
     return main(args)
 
@@ -291,7 +291,7 @@ def cmd_robustness(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """``ums-control report``: metrics JSON, Table 2-style markdown and the paper's figures."""
-    from .analysis.report import report
+    from ..analysis.report import report
 
     labels = args.labels.split(",") if args.labels else None
     res = report([Path(r) for r in args.runs], Path(args.out), labels=labels)
@@ -308,7 +308,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``ums-control reproduce``: the README's reproduction tables, measured."""
-    from .reproduce import reproduction_markdown, update_readme
+    from ..analysis.reproduce import reproduction_markdown, update_readme
 
     text = reproduction_markdown(progress=not args.quiet)
     if args.readme:
@@ -321,7 +321,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ums-control benchmark``: speed and memory figures of the README."""
-    from .benchmark import render_readme, run, run_load, run_montecarlo
+    from ..bench.harness import render_readme, run, run_load, run_montecarlo
 
     if args.montecarlo:
         return run_montecarlo(quick=args.quick, json_path=args.json, readme=args.readme)
@@ -536,7 +536,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _ros_commands() -> list[tuple[str, Callable[[Any, str], None]]]:
     """ROS sub-commands, registered by their modules (imported lazily at run time)."""
     try:
-        from .ros_cli import ROS_COMMANDS
+        from .ros import ROS_COMMANDS
     except ImportError:
         return []
     return list(ROS_COMMANDS)
