@@ -990,3 +990,13 @@ def test_roundtrip_property(items: list[tuple[int, list[float]]]) -> None:
             assert candidates
             assert np.array_equal(m.decode().data, np.array(candidates[0]), equal_nan=True)
         assert read_parameters(path) == {"run": {"n": len(items)}}
+
+
+def test_the_documented_bagio_path_still_works() -> None:
+    """``ums_control.bagio`` (the README's path before ``bag/``) re-exports ``bag``."""
+    import ums_control.bag
+    import ums_control.bagio
+
+    assert ums_control.bagio.__all__ == ums_control.bag.__all__
+    for name in ("read_parameters", "recover_mcap", "BagWriter", "check_bag", "BagError"):
+        assert getattr(ums_control.bagio, name) is getattr(ums_control.bag, name)
