@@ -1,4 +1,4 @@
-"""What the README says the ROS side does, tested (README "The ROS 2 nodes", "Running").
+"""What the documentation says the ROS side does, tested (docs/ros.md: nodes, running).
 
 * the controller counts its clamped samples (``effort_limit``) as ``saturations`` and
   a non-finite control output as ``nonfinite_outputs`` on ``/diagnostics``, and

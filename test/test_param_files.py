@@ -259,10 +259,10 @@ def test_help_and_descriptors_speak_ros() -> None:
                 assert "> 0" in d.additional_constraints, spec.name
 
 
-def test_readme_lists_the_status_fields() -> None:
-    """The README names the status fields exactly as ``layout.dim[0].label`` carries them."""
+def test_docs_list_the_status_fields() -> None:
+    """docs/ros.md names the status fields exactly as ``layout.dim[0].label`` carries them."""
     from ums_control import interface as itf
 
-    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    readme = (REPO / "docs" / "ros.md").read_text(encoding="utf-8")
     for fields in (itf.FJM_STATUS_FIELDS, itf.USV_STATUS_FIELDS):
         assert f"`{itf.status_label(fields)}`" in readme

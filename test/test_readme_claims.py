@@ -1,17 +1,19 @@
-"""What the README says about the offline command line is what the commands do.
+"""What the documentation says about the offline command line is what the commands do.
 
-Each test reads the README's own words (the key lists, the scenario list, the
-generated reproduction section) and checks them against the command's output, so
-README and code cannot drift apart silently:
+Each test reads the documents' own words (the key lists of ``docs/offline.md``, the
+scenario list of ``docs/parameters.md``, the generated section of
+``docs/reproduction.md``) and checks them against the command's output, so the
+documentation and the code cannot drift apart silently:
 
-* ``simulate --json`` writes exactly the keys the README lists, ``--out`` an .npz
+* ``simulate --json`` writes exactly the keys the documentation lists, ``--out`` an .npz
   with the signal names it names (and the simulator's full set);
 * ``check-gains --json -`` prints only the JSON of :func:`check_gains`, whose Lemma 3
-  verdicts are the README's (the paper's gains violate it, the SPR variant not);
-* ``scenarios`` lists every scenario file, the ones the README names, none invalid;
-* ``reproduce``'s generated section equals the README's, character for character
+  verdicts are the documented ones (the paper's gains violate it, the SPR variant not);
+* ``scenarios`` lists every scenario file, the ones the documentation names, none invalid;
+* ``reproduce``'s generated section equals docs/reproduction.md's, character for character
   (``ums-control reproduce --readme`` would leave the file unchanged). Whoever changes
-  gains or metrics regenerates it with ``ums-control reproduce --readme README.md``.
+  gains or metrics regenerates it with
+  ``ums-control reproduce --readme docs/reproduction.md``.
 
 The Monte Carlo module has no command of its own and is being rewritten (onto
 Dask); its benchmark figure comes from ``ums-control benchmark``, not tested here.
@@ -38,14 +40,15 @@ from ums_control.core.simulate import (
 )
 
 REPO = Path(__file__).resolve().parent.parent
-README = (REPO / "README.md").read_text(encoding="utf-8")
+OFFLINE = (REPO / "docs" / "offline.md").read_text(encoding="utf-8")
+PARAMETERS = (REPO / "docs" / "parameters.md").read_text(encoding="utf-8")
 
 
-def _paragraph(start: str) -> str:
-    """The README paragraph that begins with ``start`` (up to the next blank line)."""
-    i = README.index(start)
-    end = README.find("\n\n", i)
-    return README[i : end if end >= 0 else len(README)]
+def _paragraph(start: str, doc: str = OFFLINE) -> str:
+    """The paragraph of ``doc`` that begins with ``start`` (up to the next blank line)."""
+    i = doc.index(start)
+    end = doc.find("\n\n", i)
+    return doc[i : end if end >= 0 else len(doc)]
 
 
 def _ticked(text: str) -> list[str]:
@@ -53,7 +56,7 @@ def _ticked(text: str) -> list[str]:
 
 
 def _json_keys_in_readme() -> dict[str, list[str]]:
-    """The keys of ``simulate --json`` as the README lists them, per model."""
+    """The keys of ``simulate --json`` as docs/offline.md lists them, per model."""
     text = " ".join(_paragraph("`simulate` follows SPEC §3").split())
     fjm = text[text.index("(FJM:") : text.index("; USV:")]
     usv = text[text.index("; USV:") : text.index("; plus ")]
@@ -74,7 +77,7 @@ def test_simulate_json_has_the_readme_keys(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, scenario: str, model: str
 ) -> None:
     listed = _json_keys_in_readme()[model]
-    assert set(META_KEYS) <= set(listed), listed  # the README's "plus ..." list
+    assert set(META_KEYS) <= set(listed), listed  # the documented "plus ..." list
     out = tmp_path / "run.npz"
     data = _simulate(capsys, scenario, "--duration", "0.2", "--out", str(out))
     assert list(data) == listed
@@ -87,7 +90,7 @@ def test_simulate_json_has_the_readme_keys(
         else [*USV_STATE_NAMES, "tau_u", "tau_r", "x_d", "y_d"]
     )
     assert set(names) <= set(run.signals), sorted(run.signals)
-    if model == "fjm":  # the names the README gives as examples
+    if model == "fjm":  # the names the documentation gives as examples
         example = _paragraph("`simulate` follows SPEC §3")
         named = _ticked(example[example.index("self-describing names") :])
         assert {"q_l", "q_l_hat", "u", "S"} <= set(named) <= set(run.signals), named
@@ -101,7 +104,7 @@ def test_check_gains_json_is_the_analysis(capsys: pytest.CaptureFixture[str]) ->
         reports[name] = json.loads(capsys.readouterr().out)  # only JSON on stdout
         assert reports[name] == jsonable(check_gains(load_scenario(name).scenario)), name
         assert reports[name]["scenario"] == name
-    # README, deviation 6: the paper's observer gains violate Lemma 3, the SPR file not
+    # docs/reproduction.md, deviation 6: the paper's gains violate Lemma 3, the SPR file not
     paper = reports["fjm_pbsmo_pbhsmc"]["spr"]
     assert paper["satisfied"] is False and paper["channels"] == [False, False]
     assert "0.88" in paper["conditions"][0] and "0.28" in paper["conditions"][1]
@@ -112,7 +115,7 @@ def test_check_gains_json_is_the_analysis(capsys: pytest.CaptureFixture[str]) ->
     assert text.startswith("scenario fjm_pbsmo_pbhsmc (") and "Lemma 3" in text
 
 
-def test_scenarios_lists_every_file_the_readme_names(capsys: pytest.CaptureFixture[str]) -> None:
+def test_scenarios_lists_every_file_the_docs_name(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["scenarios"]) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines()]
     listed = {row[0]: row for row in rows}
@@ -121,30 +124,33 @@ def test_scenarios_lists_every_file_the_readme_names(capsys: pytest.CaptureFixtu
     for name, row in listed.items():
         assert row[1] in ("fjm", "usv") and "INVALID" not in row, row
         assert row[1] == load_scenario(name).model
-    paragraph = _paragraph("Scenario files (`config/`")
+    paragraph = _paragraph("Scenario files (`config/`", PARAMETERS)
     named = {t for t in _ticked(paragraph) if re.fullmatch(r"(fjm|usv)_\w+", t)}
     assert named == set(listed), (sorted(named), sorted(listed))
 
 
-def test_reproduce_leaves_the_readme_unchanged(tmp_path: Path) -> None:
-    """The README's reproduction tables are what ``reproduce`` measures today.
+def test_reproduce_leaves_its_document_unchanged(tmp_path: Path) -> None:
+    """docs/reproduction.md's tables are what ``reproduce`` measures today.
 
     A change of gains, scenarios or metrics that is not followed by
-    ``ums-control reproduce --readme README.md`` fails here.
+    ``ums-control reproduce --readme docs/reproduction.md`` fails here.
     """
-    from ums_control.analysis.reproduce import BEGIN, END, reproduction_markdown, update_readme
+    from ums_control.analysis.reproduce import BEGIN, END, reproduction_markdown
+    from ums_control.analysis.sections import update_section
 
-    copy = tmp_path / "README.md"
-    copy.write_text(README, encoding="utf-8")
-    update_readme(copy, reproduction_markdown())
+    doc = (REPO / "docs" / "reproduction.md").read_text(encoding="utf-8")
+    assert BEGIN in doc  # the marker names the command that regenerates it
+    copy = tmp_path / "reproduction.md"
+    copy.write_text(doc, encoding="utf-8")
+    update_section(copy, reproduction_markdown(), BEGIN, END)
     new = copy.read_text(encoding="utf-8")
-    if new != README:
-        start = README.index(BEGIN.split(" (")[0])
-        old_lines = README[start : README.index(END)].splitlines()
+    if new != doc:
+        start = doc.index(BEGIN.split(" (")[0])
+        old_lines = doc[start : doc.index(END)].splitlines()
         new_lines = new[start : new.index(END)].splitlines()
         diff = [f"- {a}\n+ {b}" for a, b in zip(old_lines, new_lines) if a != b]
         pytest.fail(
-            "README.md's reproduction section differs from `ums-control reproduce` "
-            "(run `ums-control reproduce --readme README.md`); first changes:\n"
+            "docs/reproduction.md's section differs from `ums-control reproduce` "
+            "(run `ums-control reproduce --readme docs/reproduction.md`); first changes:\n"
             + "\n".join(diff[:5] or ["(lines added or removed)"])
         )

@@ -425,7 +425,9 @@ def test_robustness_table_cells_and_markers(tmp_path: Path) -> None:
     res = montecarlo(sf, range(3), duration=1.0, backend=Backend(workers=0))
     text = rb.table("fjm", [(rb.FJM_ROWS[0], "paper's gains", res)])
     assert text.splitlines()[2].startswith("| nominal disturbance × U(0, 2) | paper's gains | ")
-    readme = tmp_path / "README.md"
-    readme.write_text(f"a\n{rb.BEGIN}\nold\n{rb.END}\nb\n", encoding="utf-8")
-    rb.update_readme(readme, f"{rb.BEGIN}\nnew\n{rb.END}")
-    assert readme.read_text() == f"a\n{rb.BEGIN}\nnew\n{rb.END}\nb\n"
+    from ums_control.analysis.sections import update_section
+
+    doc = tmp_path / "studies.md"
+    doc.write_text(f"a\n{rb.BEGIN}\nold\n{rb.END}\nb\n", encoding="utf-8")
+    update_section(doc, f"{rb.BEGIN}\nnew\n{rb.END}", rb.BEGIN, rb.END)
+    assert doc.read_text() == f"a\n{rb.BEGIN}\nnew\n{rb.END}\nb\n"
