@@ -41,6 +41,8 @@ setup(
         "mcap-ros2-support>=0.5",
         "matplotlib>=3.7",
         "tqdm>=4.60",
+        # CPU and memory of the node processes in `ums-control benchmark` (small, well kept)
+        "psutil>=5",
     ],
     extras_require={
         # ROS 2 Jazzy from PyPI wheels, for machines without an apt-installed Jazzy.
@@ -57,7 +59,6 @@ setup(
             "pytest-timeout>=2",
             "hypothesis>=6",
             "scipy>=1.10",
-            "psutil>=5",
             "ruff>=0.5",
             "mypy>=1.8",
             "types-PyYAML",

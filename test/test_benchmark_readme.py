@@ -143,3 +143,35 @@ def test_soak_drift_is_the_slope_after_the_first_minute() -> None:
     assert abs(d["rss_slope_MiB_per_min_recorder"] - 0.5) < 1e-6  # start-up step excluded
     assert abs(d["latency_p99_slope_us_per_min"]) < 1e-6
     assert d["latency_window_p50_first_us"] == d["latency_window_p50_last_us"] == 600.0
+
+
+def test_the_reference_loop_is_the_same_closed_loop_as_simulate() -> None:
+    """bench/reference.py writes SPEC §3 out in plain numpy: it must compute what
+    ``simulate`` computes (to rounding: numpy's and math's sin/tanh may differ in the
+    last bit), or the speed ratio compares different work."""
+    import numpy as np
+
+    from ums_control.bench.reference import reference_fjm
+    from ums_control.config import load_scenario
+    from ums_control.core.simulate import simulate
+
+    scn = load_scenario("fjm_pbsmo_pbhsmc").scenario
+    ref = reference_fjm(scn, 3.0)
+    run = simulate(scn, duration=3.0)
+    names = ["q_m", "dq_m", "q_l", "dq_l", "q_m_hat", "dq_m_hat", "q_l_hat", "dq_l_hat", "u"]
+    ours = np.column_stack([run.signals[n] for n in names])
+    assert ref.shape == ours.shape == (3001, 9)
+    assert np.max(np.abs(ref - ours)) < 1e-9
+    assert np.max(np.abs(ours[:, 8])) > 1.0  # a closed loop that does something
+    with pytest.raises(ValueError, match="PBSMO \\+ PBHSMC"):
+        reference_fjm(load_scenario("fjm_smo_hsmc").scenario, 0.1)
+
+
+def test_the_benchmark_runs_without_dask(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A plain ``pip install`` has no ``dask.distributed``: that half is skipped, said so."""
+    import sys
+
+    from ums_control.bench.harness import dask_missing
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import fails
+    assert "pip install 'ums_control[studies]'" in (dask_missing() or "")

@@ -21,6 +21,7 @@ from typing import Any
 
 from ..analysis.sections import DOCS, update_section
 from .bag_writing import bag_writing
+from .reference import simulate_vs_reference
 
 
 def machine() -> dict[str, Any]:
@@ -54,7 +55,8 @@ def _best_of(fn: Callable[[], Any], repeats: int) -> float:
 
 
 def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
-    """Offline simulator figures: the 30 s FJM run and the Monte Carlo comparison."""
+    """Offline figures: bag writing, the 30 s FJM run (in process, and as the whole
+    ``simulate`` process beside a plain-numpy loop), the Monte Carlo comparison."""
     from ..config import load_scenario
     from ..core.simulate import simulate
 
@@ -68,6 +70,7 @@ def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
         t = _best_of(one_run, 2 if quick else 5)
         out[f"fjm_30s_1kHz_{name}_s"] = round(t, 3)
         out[f"fjm_30s_1kHz_{name}_us_per_sample"] = round(t / 30001 * 1e6, 1)
+    out.update(simulate_vs_reference(duration=5.0 if quick else 30.0, repeats=1 if quick else 3))
     out.update(montecarlo_benchmark(quick=quick, progress=progress))
     return out
 
@@ -187,6 +190,10 @@ def montecarlo_benchmark(quick: bool = False, progress: bool = True) -> dict[str
     out[f"{tag}_legacy_peak_rss_all_MB"] = _round(rss.peak_mb)
     out[f"{tag}_legacy_seed_samples_per_s_per_core"] = round(samples / t_legacy / MC_WORKERS)
 
+    missing = dask_missing()
+    if missing is not None:  # a plain pip install: the study engine's extra is absent
+        out[f"{tag}_dask_skipped"] = missing
+        return out
     out[f"{tag}_dask_loadavg_1min"] = round(os.getloadavg()[0], 2)
     t0 = time.perf_counter()
     with TreeRSS() as rss, Backend(workers=MC_WORKERS) as backend:
@@ -203,6 +210,15 @@ def montecarlo_benchmark(quick: bool = False, progress: bool = True) -> dict[str
     out["usv_mc_position_error_final_p50_m"] = _round(pe["p50"], 4)
     out["usv_mc_position_error_final_worst_m"] = _round(pe["worst"], 4)
     return out
+
+
+def dask_missing() -> str | None:
+    """Why the Dask half of the Monte Carlo benchmark cannot run, or None if it can."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        return "skipped: dask.distributed is not installed (pip install 'ums_control[studies]')"
+    return None
 
 
 def _round(v: Any, digits: int = 1) -> Any:
@@ -222,6 +238,15 @@ README_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
     ("offline", "fjm_30s_1kHz_fjm_pbsmo_pbhsmc_s", "30 s FJM run at 1 kHz, one core, best of 5",
      "s", "well under 1 s"),
     ("offline", "fjm_30s_1kHz_fjm_pbsmo_pbhsmc_us_per_sample", "  per sample", "µs", ""),
+    ("offline", "simulate_process_fjm_30s_fjm_pbsmo_pbhsmc_s",
+     "`ums-control simulate` of that run, the whole process (start-up, imports)", "s", ""),
+    ("offline", "reference_numpy_loop_fjm_30s_fjm_pbsmo_pbhsmc_s",
+     "  the same closed loop as a plain-numpy loop (bench/reference.py)", "s", ""),
+    ("offline", "reference_over_simulate_process_fjm_30s_fjm_pbsmo_pbhsmc",
+     "  plain-numpy loop / simulate process, one benchmark run", "×", "≥ 5"),
+    ("offline", "bag_write_30s_fjm_best_s",
+     "writing a 30 s FJM bag (180,947 messages) with BagWriter, best of 5", "s", ""),
+    ("offline", "bag_write_30s_fjm_us_per_message", "  per message", "µs", ""),
     ("ros", "ring_floor_events_round_trips_per_s",
      "bare 3-process rclpy ring, EventsExecutor (transport floor)", "round trips/s", ""),
     ("ros", "ring_floor_single_round_trips_per_s", "  same, SingleThreadedExecutor",

@@ -19,8 +19,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .launcher import EXIT_OK, run_system
-
 __all__ = ["DEMOS", "run_demo"]
 
 DEMOS: dict[str, tuple[tuple[str, ...], float]] = {
@@ -87,6 +85,7 @@ def run_demo(
     the failed run's status, 2 when a non-bag is in the way).
     """
     from ..analysis.report import report
+    from .launcher import EXIT_OK, run_system
 
     scenarios, default_duration = DEMOS[system]
     duration = default_duration if duration is None else float(duration)
