@@ -8,30 +8,20 @@ the check can fail.
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from _procs import REPO, child_env
 
-REPO = Path(__file__).resolve().parent.parent
 HEAVY = ("matplotlib", "rosbags", "mcap", "mcap_ros2", "rclpy", "distributed", "dask", "scipy")
 
 
-def imported(*args: str, cwd: Path = REPO) -> set[str]:
+def imported(tmp: Path, *args: str) -> set[str]:
     """Top-level packages the command ``ums-control ARGS`` imports (it must succeed)."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
-    proc = subprocess.run(
-        [sys.executable, "-X", "importtime", "-m", "ums_control.cli", *args],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=cwd,
-        timeout=300,
-        check=False,
-    )
+    cmd = [sys.executable, "-X", "importtime", "-m", "ums_control.cli", *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=child_env(tmp), cwd=REPO)
     assert proc.returncode == 0, proc.stderr[-2000:]
     names = set()
     for line in proc.stderr.splitlines():
@@ -51,13 +41,13 @@ def imported(*args: str, cwd: Path = REPO) -> set[str]:
     ],
     ids=["simulate-fjm", "simulate-usv", "check-gains", "scenarios"],
 )
-def test_offline_commands_import_nothing_heavy(args: tuple[str, ...]) -> None:
-    assert sorted(imported(*args) & set(HEAVY)) == []
+def test_offline_commands_import_nothing_heavy(tmp_path: Path, args: tuple[str, ...]) -> None:
+    assert sorted(imported(tmp_path, *args) & set(HEAVY)) == []
 
 
 def test_a_command_that_draws_imports_matplotlib(tmp_path: Path) -> None:
     run = tmp_path / "run.npz"
-    imported("simulate", "fjm_pbsmo_pbhsmc", "--duration", "0.2", "--out", str(run), "-q")
-    names = imported("report", str(run), "--out", str(tmp_path / "report"))
+    imported(tmp_path, "simulate", "fjm_pbsmo_pbhsmc", "--duration", "0.2", "--out", str(run))
+    names = imported(tmp_path, "report", str(run), "--out", str(tmp_path / "report"))
     assert "matplotlib" in names
     assert not {"rosbags", "rclpy"} & names  # an .npz run needs no bag reader
