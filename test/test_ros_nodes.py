@@ -423,6 +423,10 @@ def run_lockstep_processes(
                 "duration": duration,
                 "exit_on_done": True,
                 "wait_for": ["auto", f"{meas}:2"],
+                # the start conditions count this test's readers as the graph sees them;
+                # give every writer time to match them too before sample 0 (volatile QoS:
+                # a writer not yet matched never resends)
+                "wait_settle": 1.0,
                 **depth,
             }
             sections = {"plant": plant, "controller": dict(depth)}  # copies: no YAML aliases
