@@ -325,8 +325,8 @@ def montecarlo_table(results: dict[str, Any]) -> str:
         "",
         f"Machine: {m['cores']} cores of an {m['cpu']}, Python {m['python']}, numpy "
         f"{m['numpy']}; measured {results.get('date', '')}{under}, both runs in the same "
-        "benchmark, one after the other, while other engineers' jobs shared the machine "
-        "(the load averages say how much).",
+        "benchmark, one after the other (the 1-minute load averages say how busy the "
+        "machine was).",
         "",
         *_rows(results, MC_ROWS),
         "",
