@@ -33,7 +33,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .fjm import link_reference
-from .metrics import FJM_WINDOW_START, SETTLING_MARGIN, USV_WINDOW_START
+from .metrics import FJM_WINDOW_START, SETTLING_MARGIN, USV_METRIC_KEYS, USV_WINDOW_START
 
 Array = npt.NDArray[np.float64]
 
@@ -54,21 +54,8 @@ FJM_STREAM_KEYS: tuple[str, ...] = (
 )
 """Scalar FJM metrics of a study: SPEC §4's, ``observer_rms`` split per state."""
 
-USV_STREAM_KEYS: tuple[str, ...] = (
-    "position_error_final",
-    "z1e_rms",
-    "z2e_rms",
-    "z3e_rms",
-    "heading_settling_time",
-    "along_track_settling_time",
-    "tau_u_initial",
-    "tau_r_initial",
-    "peak_tau_u",
-    "peak_tau_r",
-    "tau_u_tv",
-    "tau_r_tv",
-)
-"""Scalar USV metrics of a study (SPEC §4)."""
+USV_STREAM_KEYS: tuple[str, ...] = tuple(USV_METRIC_KEYS)
+"""Scalar USV metrics of a study: exactly SPEC §4's."""
 
 
 def link_extremes(steps: int, dt: float) -> tuple[float, float, float]:

@@ -356,14 +356,8 @@ class ControllerNode(UmsLifecycleNode):
             f"no fresh input for more than {self._watchdog_timeout:g} s: zero effort",
             throttle_duration_sec=1.0,
         )
-        if isinstance(self._cmd, WrenchStamped):
-            zero: Any = WrenchStamped()
-            fill_wrench_ns(zero, self.stamps.last_ns or 0, 0.0, 0.0)
-        else:
-            zero = Float64MultiArray()
-            fill_effort_command(zero, 0.0)
         self.health.count("watchdog_zero_commands")
-        self._cmd_pub.publish(zero)
+        self._cmd_pub.publish(self._zero_command())
 
     def _zero_command(self) -> Any:
         """A zero-effort command (the USV's stamped with the last sample)."""
