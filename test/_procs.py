@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import itertools
 import os
+import signal
 import subprocess
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
 _DOMAINS = itertools.count()
@@ -69,3 +71,16 @@ def run_many(
 def message_lines(stderr: str) -> list[str]:
     """stderr without ROS log lines (``[INFO] [...]`` etc.) and blank lines."""
     return [ln for ln in stderr.splitlines() if ln.strip() and not ln.startswith("[")]
+
+
+def stop_processes(procs: Sequence[subprocess.Popen[Any]], timeout: float = 20.0) -> None:
+    """SIGINT every live process, wait for each (``timeout`` s), then SIGKILL what is left."""
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()

@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import signal
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -29,7 +28,7 @@ import yaml
 
 rclpy = pytest.importorskip("rclpy")
 
-from _procs import REPO, child_env  # noqa: E402
+from _procs import REPO, child_env, stop_processes  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
@@ -354,18 +353,6 @@ def _start(args: list[str], env: dict[str, str], log: Path) -> subprocess.Popen[
     )
 
 
-def _stop(procs: list[subprocess.Popen[bytes]]) -> None:
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-    for p in procs:
-        try:
-            p.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
-
-
 def scenario_file(tmp_path: Path, scenario: str, **controller: Any) -> Path:
     """The shipped scenario file, with ``controller`` values changed (robot-side tuning)."""
     doc = yaml.safe_load((REPO / "config" / f"{scenario}.yaml").read_text())
@@ -407,7 +394,7 @@ def run_foreign(
             timeout=180,
         )
     finally:
-        _stop(procs)
+        stop_processes(procs)
     text = {k: v.read_text(errors="replace") for k, v in logs.items()}
     assert plant.returncode == 0, plant.stderr + "\n".join(text.values())
     return json.loads(out.read_text()), text

@@ -25,7 +25,7 @@ import yaml
 
 rclpy = pytest.importorskip("rclpy")
 
-from _procs import REPO, child_env, message_lines, run_many  # noqa: E402
+from _procs import REPO, child_env, message_lines, run_many, stop_processes  # noqa: E402
 from rcl_interfaces.srv import GetParameters  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import parameter_value_to_python  # noqa: E402
@@ -97,15 +97,7 @@ def children(tmp_path: Path) -> Iterator[tuple[dict[str, str], Probe, list[Any]]
     try:
         yield env, probe, procs
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_processes(procs)
         probe.close()
 
 
