@@ -44,14 +44,16 @@ def sat(a: Real) -> Real:
     """Unit saturation sat(z) = clip(z, -1, 1)."""
     if type(a) is float:
         return 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
-    return np.clip(a, -1.0, 1.0)
+    # minimum(maximum(.)) is np.clip's result bit for bit (NaN passes through), at
+    # about half of np.clip's per-call cost on a batch.
+    return np.minimum(np.maximum(a, -1.0), 1.0)
 
 
 def clip(a: Real, low: Real, high: Real) -> Real:
     """Elementwise clip of ``a`` to ``[low, high]``."""
     if type(a) is float and type(low) is float and type(high) is float:
         return high if a > high else (low if a < low else a)
-    return np.clip(a, low, high)
+    return np.minimum(np.maximum(a, low), high)
 
 
 def where(cond: Any, a: Real, b: Real) -> Real:

@@ -95,26 +95,31 @@ class UniformHeld:
         self._buf = self._draw()
 
     def _draw(self) -> npt.NDArray[np.float64]:
-        # shape (block, B, channels)
+        # shape (block, channels, B): a channel of one sample is contiguous over the batch
         blocks = [r.uniform(-1.0, 1.0, size=(self._block, self.channels)) for r in self._rngs]
-        return np.stack(blocks, axis=1) * self.scale
+        return np.stack(blocks, axis=2) * self.scale
 
-    def sample(self, k: int) -> npt.NDArray[np.float64]:
-        """Held values of sample ``k``: shape (channels,) or (B, channels)."""
+    def _rows(self, k: int) -> npt.NDArray[np.float64]:
+        """Held values of sample ``k``, shape (channels, B)."""
         if k < self._start:
             self._reset()
         while k >= self._start + self._block:
             self._start += self._block
             self._buf = self._draw()
-        row: npt.NDArray[np.float64] = self._buf[k - self._start]
-        return row if self._batched else row[0]
+        rows: npt.NDArray[np.float64] = self._buf[k - self._start]
+        return rows
+
+    def sample(self, k: int) -> npt.NDArray[np.float64]:
+        """Held values of sample ``k``: shape (channels,) or (B, channels)."""
+        rows = self._rows(k)
+        return rows.T if self._batched else rows[:, 0]
 
     def value(self, t: float, k: int) -> tuple[Real, ...]:
         """Values held over sample ``k`` (``t`` unused)."""
-        row = self.sample(k)
+        rows = self._rows(k)
         if self._batched:
-            return tuple(row[:, i] for i in range(self.channels))
-        return tuple(float(v) for v in row)
+            return tuple(rows[i] for i in range(self.channels))
+        return tuple(float(v) for v in rows[:, 0])
 
 
 class Replay:

@@ -52,8 +52,7 @@ from .simulate import (
     stack_dataclasses,
 )
 from .streaming import FJM_STREAM_KEYS, USV_STREAM_KEYS, FJMMetricStream, USVMetricStream
-from .usv import USVControllerGains, USVParams, usv_control
-from .usv import rhs as usv_rhs
+from .usv import USVControllerGains, USVParams, input_accelerations, rhs_accel, usv_control
 
 Array = npt.NDArray[np.float64]
 
@@ -274,18 +273,22 @@ def _run_usv(
     rows: list[tuple[Array, Any, tuple[Real, ...]]] = []
     tau_u: Any = 0.0
     tau_r: Any = 0.0
-    d: tuple[Real, ...] = ()
+    accel: tuple[Real, Real, Real] = (0.0, 0.0, 0.0)
+    heading: tuple[Real, Real] | None = None
     k = 0
 
     def f(t: float, x: Array) -> Array:
-        dk = d if held else dist.value(t, k)
+        # The held inputs enter through `accel`, computed once per sample; a
+        # disturbance that varies within the sample is evaluated at every stage.
+        acc = accel if held else input_accelerations(tau_u, tau_r, dist.value(t, k), p_plant)
         state = (x[0], x[1], x[2], x[3], x[4], x[5])
-        return np.array(usv_rhs(state, tau_u, tau_r, dk, p_plant))
+        return np.array(rhs_accel(state, acc, p_plant, heading if x is s else None))
 
     for k in range(n + 1):
         t = k * dt
         state = (s[0], s[1], s[2], s[3], s[4], s[5])
-        out = usv_control(state, t, ctl_g, p_ctl, path)
+        heading = (np.cos(s[2]), np.sin(s[2]))
+        out = usv_control(state, t, ctl_g, p_ctl, path, heading=heading)
         stream.update(k, s, out.tau_u, out.tau_r, out.ze)
         if record:
             rows.append((s, out, dist.value(t, k)))
@@ -293,7 +296,7 @@ def _run_usv(
             break
         tau_u, tau_r = out.tau_u, out.tau_r
         if held:
-            d = dist.value(t, k)
+            accel = input_accelerations(tau_u, tau_r, dist.value(t, k), p_plant)
         s = _rk4(f, t, s, dt)
     result = BatchOutcome(stream.result())
     if record:

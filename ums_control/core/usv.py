@@ -45,15 +45,40 @@ def rhs(
     p: USVParams,
 ) -> tuple[Real, Real, Real, Real, Real, Real]:
     """Componentwise Eq. 50 with disturbance accelerations ``d = (d_u, d_v, d_r)``."""
+    return rhs_accel(s, input_accelerations(tau_u, tau_r, d, p), p)
+
+
+def input_accelerations(
+    tau_u: Real, tau_r: Real, d: tuple[Real, ...], p: USVParams
+) -> tuple[Real, Real, Real]:
+    """What the wrench and the disturbance add to (u̇, v̇, ṙ) in Eq. 50 [m/s², m/s², rad/s²].
+
+    (τu/m11 + d_u, d_v, τr/m33 + d_r): constant over a sample when τ and d are held,
+    so a batched RK4 step computes it once instead of once per stage.
+    """
+    return (tau_u / p.m11 + d[0], d[1], tau_r / p.m33 + d[2])
+
+
+def rhs_accel(
+    s: tuple[Real, Real, Real, Real, Real, Real],
+    accel: tuple[Real, Real, Real],
+    p: USVParams,
+    heading: tuple[Real, Real] | None = None,
+) -> tuple[Real, Real, Real, Real, Real, Real]:
+    """Eq. 50 given :func:`input_accelerations` ``accel``; :func:`rhs` is this.
+
+    ``heading`` is (cos ψ, sin ψ) when the caller already has them (the first RK4
+    stage is at the state the controller just used).
+    """
     _, _, psi, u, v, r = s
-    c, sn = cos(psi), sin(psi)
+    c, sn = (cos(psi), sin(psi)) if heading is None else heading
     return (
         u * c - v * sn,
         u * sn + v * c,
         r,
-        (p.m22 / p.m11) * v * r - (p.d11 / p.m11) * u + tau_u / p.m11 + d[0],
-        -(p.m11 / p.m22) * u * r - (p.d22 / p.m22) * v + d[1],
-        ((p.m11 - p.m22) / p.m33) * u * v - (p.d33 / p.m33) * r + tau_r / p.m33 + d[2],
+        (p.m22 / p.m11) * v * r - (p.d11 / p.m11) * u + accel[0],
+        -(p.m11 / p.m22) * u * r - (p.d22 / p.m22) * v + accel[1],
+        ((p.m11 - p.m22) / p.m33) * u * v - (p.d33 / p.m33) * r + accel[2],
     )
 
 
@@ -174,6 +199,7 @@ def usv_control(
     gains: USVControllerGains,
     p: USVParams,
     path: LinePath = LinePath(),
+    heading: tuple[Real, Real] | None = None,
 ) -> USVControlOutput:
     """(τu, τr) from the state ``s`` at time ``t`` [s] (Eqs. 54-61, SPEC §2).
 
@@ -182,10 +208,10 @@ def usv_control(
     + ζ3 ż1e] − m11[k4 S2 + k3 sat(S2/φ)]  (Eqs. 59-61)
 
     so that Ṡ1 = −k2 S1 − k1 sat(S1/φ) and Ṡ2 = −k4 S2 − k3 sat(S2/φ) on the
-    undisturbed plant.
+    undisturbed plant. ``heading`` is (cos ψ, sin ψ) when the caller already has them.
     """
     x, y, psi, u, v, r = s
-    c, sn = cos(psi), sin(psi)
+    c, sn = (cos(psi), sin(psi)) if heading is None else heading
     z1 = x * c + y * sn
     z2 = -x * sn + y * c
     z3 = psi
