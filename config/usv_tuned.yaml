@@ -1,14 +1,15 @@
 # Robust gains for usv_pbhsmc's scheme, found by CMA-ES (ums-control tune):
-#   ums-control tune usv_pbhsmc --generations 80 --seed 1 --screen-seeds 6 --workers 1 --out /tmp/tus --write /tmp/tus/usv_tuned.yaml
-#   80 generations x 11 candidates, seed 1, 865 simulated, 15 pruned by the SPEC §5 checks; screening 40 s, confirmation 100 s; 34 min on dask LocalCluster (1 worker processes).
+#   ums-control tune START.yaml --generations 36 --seed 2 --sigma0 0.5 --screen-duration 100 --screen-seeds 6 --seeds 100 --confirm 4 --workers 2 --out OUT --write usv_tuned.yaml
+#   START.yaml: this file as of commit 5996d4f with alpha 0.0124, c[0] 64, lambda[0] 1, the best point of two sweeps of it over alpha, c[0] and lambda[0] (docs/studies.md); the search's c bounds widened to 1000.
+#   36 generations x 11 candidates, seed 2, 383 simulated, 13 pruned by the SPEC §5 checks; screening 100 s, confirmation 100 s; 17 min on dask LocalCluster (2 worker processes).
 # Objective: the worst case over every run of every condition of the largest target ratio (<= 1 meets every target).
 # Targets: final position error <= 0.1 m under the uniform disturbance, seeds 0-99; peak |tau_u| <= 1000 N, peak |tau_r| <= 500 N m; rho < 1 at 50 Hz odometry.
 # Worst case over the seeds (100 s, dt = 1 ms):
-#   worst final position error = 1.5098 m
-#   worst peak tau_u = 2777.2 N
-#   worst peak tau_r = 631.0 N m
-# Gain analysis: rho at 50 Hz = 0.0466 (S1), 0.0778 (S2) (< 1); singular horizon z1 = beta/alpha = 327.4 m (>= 286.8).
-# Result: worst-case target ratio 15.1, binding position in 'uniform disturbance, seeds 0-99': NOT every target met.
+#   worst final position error = 0.2921 m
+#   worst peak tau_u = 2559.5 N
+#   worst peak tau_r = 705.3 N m
+# Gain analysis: rho at 50 Hz = 0.059 (S1), 0.074 (S2) (< 1); singular horizon z1 = beta/alpha = 619.7 m (>= 286.8).
+# Result: worst-case target ratio 2.921, binding position in 'uniform disturbance, seeds 0-99': NOT every target met.
 /**:
   ros__parameters:
     model: usv
@@ -33,14 +34,14 @@
   ros__parameters:
     type: pbhsmc
     sigma: tanh
-    c: [0.2454, 3.411, 5.615]
-    lambda: [13.35, 4.673, 1.547]
-    alpha: 0.01096
-    beta: 3.588
-    k1: 0.0006495
-    k2: 2.301
-    k3: 0.01165
-    k4: 3.345
-    phi: 0.02131
+    c: [71.23, 3.136, 5.665]
+    lambda: [0.6887, 2.366, 2.03]
+    alpha: 0.01038
+    beta: 6.433
+    k1: 0.0005121
+    k2: 2.942
+    k3: 0.05308
+    k4: 2.846
+    phi: 0.06207
     effort_limit: [0.0, 0.0]
     watchdog_timeout: 0.1

@@ -242,8 +242,10 @@ def header_summary(path: str | Path) -> str:
     lines = [ln[1:].strip() for ln in Path(path).read_text(encoding="utf-8").splitlines()]
     lines = [ln for ln in lines if ln]
     command = next((ln for ln in lines if ln.startswith("ums-control tune")), "")
+    start = next((ln for ln in lines if ln.startswith("START.yaml:")), "")
     result = next((ln for ln in lines if ln.startswith("Result:")), "")
-    return f"found with `{command}`; {result[len('Result:') :].strip()}".rstrip("; ")
+    where = f" ({start.rstrip('.')})" if start else ""
+    return f"found with `{command}`{where}; {result[len('Result:') :].strip()}".rstrip("; ")
 
 
 def _tuned_section() -> str:

@@ -176,9 +176,9 @@ FJM_SPACE: tuple[Gain, ...] = (
 PBSMO η, μ, w̄ (γ kept: only w̄ + γ enters Eqs. 23-24)."""
 
 USV_SPACE: tuple[Gain, ...] = (
-    _g("controller", "c[0]", 0.01, 50.0),
-    _g("controller", "c[1]", 0.01, 50.0),
-    _g("controller", "c[2]", 0.01, 50.0),
+    _g("controller", "c[0]", 0.01, 1000.0),
+    _g("controller", "c[1]", 0.01, 1000.0),
+    _g("controller", "c[2]", 0.01, 1000.0),
     _g("controller", "lam[0]", 0.01, 20.0),
     _g("controller", "lam[1]", 0.01, 20.0),
     _g("controller", "lam[2]", 0.01, 20.0),

@@ -218,8 +218,10 @@ def usv_control(
     z1d, z1d_dot, z1d_ddot, z2d, z2d_dot, z2d_ddot = path.z_reference(t)
     psi_d = path.psi_d
     z1e, z2e, z3e = z1 - z1d, z2 - z2d, z3 - psi_d
-    z1e_dot = u + z2 * r - z1d_dot
-    z2e_dot = v - z1 * r - z2d_dot
+    z1_rate = u + z2 * r  # ż1 (Eq. 51 differentiated), also in Eq. 55's A
+    z2_rate = v - z1 * r  # ż2, also in Eq. 59
+    z1e_dot = z1_rate - z1d_dot
+    z2e_dot = z2_rate - z2d_dot
     z3e_dot = r  # ψ̇_d = 0 on a straight line
     kind = gains.sigma
     (c1, c2, c3), (l1, l2, l3) = gains.c, gains.lam
@@ -234,7 +236,7 @@ def usv_control(
         a
         * (
             (-(p.m11 / p.m22) * u * r - (p.d22 / p.m22) * v)
-            - (u + z2 * r) * r
+            - z1_rate * r
             - z2d_ddot
             + zeta1 * z2e_dot
         )
@@ -250,7 +252,7 @@ def usv_control(
         (p.m22 / p.m11) * v * r
         - (p.d11 / p.m11) * u
         + z2 * (Fr + tau_r / p.m33)
-        + (v - z1 * r) * r
+        + z2_rate * r
         - z1d_ddot
         + zeta3 * z1e_dot
     ) - p.m11 * (gains.k4 * S2 + gains.k3 * sat(S2 / gains.phi))
