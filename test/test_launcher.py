@@ -110,6 +110,14 @@ def test_launch_file_node_table_equals_launcher(
     assert plant["use_sim_time"] is True and plant["exit_on_done"] is True
     assert plant["qos_depth"] == system.LOOP_QOS_DEPTH == 5000
     assert "recorder/ready:0:1" in plant["wait_for"]
+    # the loop nodes wait for their writers to match the readers (the recorder's too)
+    ctl = doc["/**/controller"]["ros__parameters"]["wait_subscribers"]
+    if "observer" in names:
+        assert ctl == ["effort_controller/commands:2", "controller/status:1"]
+        obs = doc["/**/observer"]["ros__parameters"]
+        assert obs["wait_subscribers"] == ["joint_states/estimate:2"]
+    else:
+        assert ctl == ["cmd_wrench:2", "controller/status:1"]
     rec = doc["/**/recorder"]["ros__parameters"]
     assert "parameters_yaml" in rec and "run_info" in rec
     assert (
@@ -132,6 +140,10 @@ def test_node_table_of_the_models() -> None:
     assert system.plant_wait_for("fjm", "realtime") == wait
     assert system.plant_wait_for("usv", "lockstep", recorder=False) == ["auto"]
     assert "odom:2:1" in system.plant_wait_for("usv", "realtime")
+    assert system.node_wait_subscribers("usv", "controller") == [
+        "cmd_wrench:2",
+        "controller/status:1",
+    ]
 
 
 def test_bad_overrides_are_config_errors(tmp_path: Path) -> None:

@@ -331,3 +331,38 @@ def test_states_are_the_standard_ones(probe: Probe) -> None:
     labels = {State.PRIMARY_STATE_ACTIVE: "active", State.PRIMARY_STATE_INACTIVE: "inactive"}
     assert p.transition(f"{ns}/controller", Transition.TRANSITION_DEACTIVATE)
     assert p.state(f"{ns}/controller") == labels[State.PRIMARY_STATE_INACTIVE]
+
+
+def test_first_command_waits_for_the_subscribers_it_is_told(
+    probe: Probe, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``wait_subscribers`` (the launcher sets it so a recorder gets sample 0): the first
+    command waits until the command publisher has matched that many subscriptions — the
+    whole timeout when one of two never comes, only the matching when both exist — and
+    only the first one waits."""
+    from ums_control.ros import runner
+
+    p = probe
+    scn = load_scenario(SCENARIO).scenario
+    dt_ns = itf.period_ns(1.0 / scn.run.dt)
+    two = Parameter("wait_subscribers", value=[f"{itf.TOPIC_EFFORT_COMMANDS}:2"])
+
+    monkeypatch.setattr(runner, "WAIT_SUBSCRIBERS_TIMEOUT", 1.0)
+    p.add(ControllerNode(context=p.ctx, cli_args=ros_args("/ws1"), parameter_overrides=[two]))
+    loop = Loop(p, "/ws1")  # one reader of the two
+    t0 = time.monotonic()
+    loop.command_for(0, dt_ns)
+    assert time.monotonic() - t0 >= 1.0
+    t0 = time.monotonic()
+    loop.command_for(1, dt_ns)
+    assert time.monotonic() - t0 < 0.5
+
+    monkeypatch.setattr(runner, "WAIT_SUBSCRIBERS_TIMEOUT", 5.0)
+    p.add(ControllerNode(context=p.ctx, cli_args=ros_args("/ws2"), parameter_overrides=[two]))
+    loop = Loop(p, "/ws2")
+    p.node.create_subscription(
+        Float64MultiArray, f"/ws2/{itf.TOPIC_EFFORT_COMMANDS}", lambda m: None, 10
+    )
+    t0 = time.monotonic()
+    loop.command_for(0, dt_ns)
+    assert time.monotonic() - t0 < 4.0

@@ -306,6 +306,7 @@ class ControllerNode(UmsLifecycleNode):
         )
 
     def _publish(self, stamp_ns: int, t0: float) -> None:
+        self.await_subscribers()
         self._cmd_pub.publish(self._cmd)
         self._status_pub.publish(self._status)
         self.stamps.accept(stamp_ns)

@@ -216,6 +216,7 @@ class ObserverNode(UmsLifecycleNode):
         self._y = (m.y1, m.y3)
         self._t_prev = self.stamps.time_of(m.stamp_ns)
         fill_estimate_ns(self._msg, m.stamp_ns, self.observer.estimate, self.joint_names)  # type: ignore[arg-type]
+        self.await_subscribers()
         self._pub.publish(self._msg)
         h = self.health
         h.samples += 1

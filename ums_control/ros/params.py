@@ -158,6 +158,11 @@ INPUT_ROS: tuple[RosParam, ...] = (
              "longest interval between accepted input stamps that is integrated through "
              "[s]; a longer pause re-initialises the observer from the measurement",
              read_only=False, minimum=1e-6),
+    RosParam("wait_subscribers", [""],
+             "'topic:n' entries: before its first loop output the node waits (at most "
+             "5 s, then warns) until its publisher of each topic has matched n "
+             "subscriptions, so that a reader the graph already shows (a recorder) gets "
+             "sample 0; the launcher sets them from the node table; empty: no wait"),
     RosParam("max_stamp_lead", 10.0,
              "a first stamp, or one after a pause longer than max_gap, more than this ahead "
              "of the node's clock is rejected (a far-future stamp must not take the stream "

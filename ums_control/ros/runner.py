@@ -161,6 +161,8 @@ class UmsNode(Node):
         super().__init__(node_name, **kwargs)
         self.health = Health()
         self.exit_requested = False
+        self._subscribers_awaited = False
+        self._wait_subscribers: list[tuple[str, int]] = []
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         try:
             self.parameters = NodeParameters(
@@ -183,11 +185,53 @@ class UmsNode(Node):
         if period > 0.0:
             self.wall_timer(period, self.publish_diagnostics, always=True)
 
+    def await_subscribers(self) -> None:
+        """Before the node's first loop output: wait until its publishers have matched the
+        subscriptions ``wait_subscribers`` names (once; at most
+        :data:`WAIT_SUBSCRIBERS_TIMEOUT` s, then a warning).
+
+        The plant's ``wait_for`` sees a reader in the graph; this process's *writer* may
+        match it a little later (discovery runs per process), and a sample published
+        before that is lost to the reader (volatile durability). Waiting here, on the
+        writer's own match count, is what makes a bag complete from sample 0 on a
+        loaded machine.
+        """
+        if self._subscribers_awaited:
+            return
+        self._subscribers_awaited = True
+        wanted = self._wait_subscribers
+        if not wanted:
+            return
+        pubs = {p.topic_name: p for p in self.publishers}
+        pending = []
+        for topic, n in wanted:
+            pub = pubs.get(self.resolve_topic_name(topic))
+            if pub is None:
+                self.get_logger().warning(f"wait_subscribers: this node publishes no {topic}")
+                continue
+            pending.append((topic, pub, n))
+        deadline = time.monotonic() + WAIT_SUBSCRIBERS_TIMEOUT
+        while pending:
+            pending = [e for e in pending if e[1].get_subscription_count() < e[2]]
+            if pending and time.monotonic() > deadline:
+                missing = ", ".join(
+                    f"{t} ({p.get_subscription_count()}/{n})" for t, p, n in pending
+                )
+                self.get_logger().warning(
+                    f"publishing after {WAIT_SUBSCRIBERS_TIMEOUT:g} s without every "
+                    f"subscriber matched: {missing}"
+                )
+                return
+            if pending:
+                time.sleep(0.001)
+
     def take_config(self, cfg: NodeConfig) -> None:
         """Sample period, QoS and the builders' warnings of a (new) configuration."""
         self.dt: float = cfg.scenario.run.dt
         self.dt_ns: int = period_ns(float(cfg.values["rate"]))
         self.qos = loop_qos(cfg.ros["qos_depth"])
+        if "wait_subscribers" in cfg.ros:
+            self._wait_subscribers = parse_wait_subscribers(cfg.ros["wait_subscribers"])
         for w in cfg.warnings:
             self.get_logger().warning(w)
 
@@ -308,6 +352,30 @@ class UmsNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [st]
         self._diag_pub.publish(msg)
+
+
+WAIT_SUBSCRIBERS_TIMEOUT = 5.0
+"""Longest wait of :meth:`UmsNode.await_subscribers` [s]."""
+
+
+def parse_wait_subscribers(entries: Sequence[str]) -> list[tuple[str, int]]:
+    """``wait_subscribers`` entries ``topic:n`` as (topic, n); blanks are skipped.
+
+    Raises
+    ------
+    ConfigError
+        An entry that is not ``topic:n`` with n >= 0.
+    """
+    out = []
+    for entry in entries:
+        text = str(entry).strip()
+        if not text:
+            continue
+        topic, _, count = text.rpartition(":")
+        if not topic or not count.isdigit():
+            raise ConfigError(f"wait_subscribers: {text!r} is not 'topic:n' (n >= 0)")
+        out.append((topic, int(count)))
+    return out
 
 
 def input_tracker(dt_ns: int, dt: float, ros: Mapping[str, Any]) -> StampTracker:

@@ -202,6 +202,19 @@ def plant_wait_for(model: str, mode: str, recorder: bool = True) -> list[str]:
     return out
 
 
+def node_wait_subscribers(model: str, name: str) -> list[str]:
+    """``wait_subscribers`` of the observer or controller ``name``: each loop topic it
+    publishes (not ``/diagnostics``) with the number of nodes of the table, the recorder
+    included, that subscribe it (``topic:n``)."""
+    roles = _roles(model)
+    role = next(r for r in roles if r.name == name)
+    return [
+        f"{topic}:{sum(1 for r in roles if topic in r.subscribes)}"
+        for topic in role.publishes
+        if topic != itf.TOPIC_DIAGNOSTICS
+    ]
+
+
 @dataclass(frozen=True)
 class NodeLaunch:
     """One node to start.
@@ -370,6 +383,8 @@ def run_parameter_file(
             if role.name == "plant":
                 params["exit_on_done"] = bool(exit_on_done)
                 params["wait_for"] = plant_wait_for(model, mode, recorder)
+            elif recorder:
+                params["wait_subscribers"] = node_wait_subscribers(model, role.name)
         doc[f"/**/{role.name}"] = {"ros__parameters": params}
     return doc
 
@@ -561,6 +576,7 @@ __all__ = [
     "node_roles",
     "normalize_namespace",
     "parameter_file_text",
+    "node_wait_subscribers",
     "plant_wait_for",
     "prepare_run",
     "run_overrides",
