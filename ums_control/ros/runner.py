@@ -225,6 +225,30 @@ class UmsNode(Node):
             if pending:
                 time.sleep(0.001)
 
+    def await_acks(self, timeout: float | None = None) -> None:
+        """Block until every reliable reader acknowledged what this node published.
+
+        At most ``timeout`` s (default :data:`STOP_ACK_TIMEOUT`) over all its publishers,
+        then a warning. Called as the node stops (:func:`_finish_nodes`): a reader that
+        lagged (a recorder stalled near the end of a run) would otherwise lose what the
+        writer still had to repeat — Fast DDS repeats lost samples on its heartbeat, every
+        3 s by default, and the writer goes with the process.
+        """
+        from rclpy.duration import Duration
+
+        limit = STOP_ACK_TIMEOUT if timeout is None else float(timeout)
+        deadline = time.monotonic() + limit
+        for pub in self.publishers:
+            if pub.topic_name in ("/parameter_events", "/rosout"):
+                continue
+            left = deadline - time.monotonic()
+            if left <= 0.0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                self.get_logger().warning(
+                    f"stopping with {pub.topic_name} data not acknowledged by every reader "
+                    f"within {limit:g} s"
+                )
+                return
+
     def take_config(self, cfg: NodeConfig) -> None:
         """Sample period, QoS and the builders' warnings of a (new) configuration."""
         self.dt: float = cfg.scenario.run.dt
@@ -353,6 +377,10 @@ class UmsNode(Node):
         msg.status = [st]
         self._diag_pub.publish(msg)
 
+
+STOP_ACK_TIMEOUT = 3.5
+"""Longest wait of :meth:`UmsNode.await_acks` at a stop [s]: above Fast DDS' 3 s
+heartbeat period, below the launcher's 5 s before it kills a node that does not stop."""
 
 WAIT_SUBSCRIBERS_TIMEOUT = 5.0
 """Longest wait of :meth:`UmsNode.await_subscribers` [s]."""
@@ -505,12 +533,19 @@ def spin_until_done(executor: Any, nodes: Iterable[Node], context: Any) -> None:
 
 
 def _finish_nodes(nodes: Sequence[Node], context: Any) -> None:
-    """Each node's last words (:meth:`UmsNode.on_stop`) while the context is valid."""
+    """Each node's last words (:meth:`UmsNode.on_stop`), then what it published
+    acknowledged (:meth:`UmsNode.await_acks`), while the context is valid."""
     for n in nodes:
         on_stop = getattr(n, "on_stop", None)
         if callable(on_stop) and context.ok():
             try:
                 on_stop()
+            except Exception:  # pragma: no cover - best effort at exit
+                pass
+        await_acks = getattr(n, "await_acks", None)
+        if callable(await_acks) and context.ok():
+            try:
+                await_acks()
             except Exception:  # pragma: no cover - best effort at exit
                 pass
 
