@@ -304,6 +304,25 @@ def test_command_stamper_pairs_commands_with_their_status_rows() -> None:
     assert st.pending == 0
 
 
+def test_command_stamper_waits_for_rows_repaired_after_a_stall() -> None:
+    """After a stall the writers repair commands and rows independently (Fast DDS repeats
+    lost samples on its 3 s heartbeat): rows that come 3.2 s after their commands still
+    give every command its own sample time (a 0.5 s wait logged 412 commands of a 2 s
+    stall at one sample)."""
+    from ums_control.ros.recorder_node import PAIR_TIMEOUT, CommandStamper
+
+    assert PAIR_TIMEOUT > 3.0
+    st = CommandStamper()
+    out = []
+    for k in range(5):
+        out += st.command(float(k), b"c%d" % k, 10.0)
+    out += st.expire(13.2)
+    for k in range(5):
+        out += st.status(k * 1_000_000, float(k), 13.2)
+    assert out == [(k * 1_000_000, b"c%d" % k) for k in range(5)]
+    assert st.strays == 0 and st.pending == 0
+
+
 def test_recorder_standalone_with_a_parameters_file(tmp_path: Path) -> None:
     """``ros2 run ums_control recorder_node -p parameters_file:=... -p overrides:=...``."""
     import rclpy

@@ -190,6 +190,13 @@ def _same_effort(command: float | None, status_u: float) -> bool:
     return not math.isfinite(status_u) and command == 0.0  # the node's non-finite fallback
 
 
+PAIR_TIMEOUT = 5.0
+"""How long a stamp-less command waits for its status row [s]. Longer than Fast DDS'
+3 s heartbeat period: after a stall of the recorder, the commands and the rows are
+repaired by their writers independently, and a row can come seconds after its command
+(with 0.5 s, 412 commands of a 2 s stall were logged at the last paired sample)."""
+
+
 class CommandStamper:
     """Sample times of the stamp-less FJM effort commands (``Float64MultiArray``).
 
@@ -205,7 +212,7 @@ class CommandStamper:
     Methods return the ``(log_time_ns, data)`` pairs ready to be written.
     """
 
-    def __init__(self, timeout: float = 0.5) -> None:
+    def __init__(self, timeout: float = PAIR_TIMEOUT) -> None:
         self.timeout = timeout
         self._cmds: deque[tuple[float | None, bytes, float]] = deque()
         self._rows: deque[tuple[int, float, float]] = deque()
