@@ -63,6 +63,7 @@ from ..core.simulate import (
     FJM_STATE_NAMES,
     USV_STATE_NAMES,
     SimResult,
+    _json_default,
 )
 from .errors import BagError
 from .reader import BagCheck, check_bag, read_messages, read_parameters
@@ -337,13 +338,10 @@ def _index(stamp_ns: int, dt_ns: int, what: str, bag: Path) -> int:
 
 def _json_meta(meta: Mapping[str, Any]) -> dict[str, Any]:
     def default(o: Any) -> Any:
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        if isinstance(o, np.generic):
-            return o.item()
-        if dataclasses.is_dataclass(o) and not isinstance(o, type):
-            return dataclasses.asdict(o)
-        return str(o)
+        try:
+            return _json_default(o)
+        except TypeError:
+            return str(o)
 
     return json.loads(json.dumps(dict(meta), default=default))  # type: ignore[no-any-return]
 

@@ -74,7 +74,6 @@ from typing import Any
 from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import Point, WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -417,25 +416,11 @@ class PlantNode(UmsNode):
         self._done_msg.sec, self._done_msg.nanosec = sample_stamp(self.k, self.dt_ns)
         self._done_pub.publish(self._done_msg)
         if self._exit_on_done:
-            self._await_acks()
+            # a reader that lags (the recorder, over UDP, under load) would lose what it
+            # has not yet received when the process exits: in hand-run trials on a loaded
+            # machine a bag lost the last ~0.4 s of /clock and markers that way
+            self.await_acks(ACK_TIMEOUT)
             self.exit_requested = True
-
-    def _await_acks(self) -> None:
-        """Block until every reliable reader acknowledged all we published (≤ ACK_TIMEOUT).
-
-        A reader that lags (the recorder, over UDP, under load) would lose what it has
-        not yet received when the process exits and its writers go: in hand-run trials on
-        a loaded machine a bag lost the last ~0.4 s of ``/clock`` and markers that way.
-        """
-        deadline = time.monotonic() + ACK_TIMEOUT
-        for topic, pub in (*self._own_pubs.items(), (TOPIC_RUN_DONE, self._done_pub)):
-            left = deadline - time.monotonic()
-            if left <= 0.0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                self.get_logger().warning(
-                    f"exiting with {topic} data not acknowledged by every reader "
-                    f"within {ACK_TIMEOUT:g} s"
-                )
-                return
 
     # ------------------------------------------------------------------ markers, done
 

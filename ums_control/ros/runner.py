@@ -35,6 +35,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -193,8 +194,8 @@ class UmsNode(Node):
         The plant's ``wait_for`` sees a reader in the graph; this process's *writer* may
         match it a little later (discovery runs per process), and a sample published
         before that is lost to the reader (volatile durability). Waiting here, on the
-        writer's own match count, is what makes a bag complete from sample 0 on a
-        loaded machine.
+        writer's own match count, closes that window (inferred from one CI bag that
+        lacked its first commands; not reproduced on demand).
         """
         if self._subscribers_awaited:
             return
@@ -234,8 +235,6 @@ class UmsNode(Node):
         writer still had to repeat — Fast DDS repeats lost samples on its heartbeat, every
         3 s by default, and the writer goes with the process.
         """
-        from rclpy.duration import Duration
-
         limit = STOP_ACK_TIMEOUT if timeout is None else float(timeout)
         deadline = time.monotonic() + limit
         for pub in self.publishers:
@@ -536,18 +535,13 @@ def _finish_nodes(nodes: Sequence[Node], context: Any) -> None:
     """Each node's last words (:meth:`UmsNode.on_stop`), then what it published
     acknowledged (:meth:`UmsNode.await_acks`), while the context is valid."""
     for n in nodes:
-        on_stop = getattr(n, "on_stop", None)
-        if callable(on_stop) and context.ok():
-            try:
-                on_stop()
-            except Exception:  # pragma: no cover - best effort at exit
-                pass
-        await_acks = getattr(n, "await_acks", None)
-        if callable(await_acks) and context.ok():
-            try:
-                await_acks()
-            except Exception:  # pragma: no cover - best effort at exit
-                pass
+        for name in ("on_stop", "await_acks"):
+            step = getattr(n, name, None)
+            if callable(step) and context.ok():
+                try:
+                    step()
+                except Exception:  # pragma: no cover - best effort at exit
+                    pass
 
 
 def run_node(
