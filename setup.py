@@ -67,10 +67,11 @@ setup(
             "colcon-python-setup-py",
         ],
         # Studies (ums-control montecarlo / sweep / tune): tasks on dask.distributed,
-        # CMA-ES for the robust gain search, scipy.stats.qmc for Latin hypercubes.
-        # `make setup` installs `studies`.
+        # CMA-ES for the robust gain search, scipy.stats.qmc for Latin hypercubes, numba
+        # for the compiled vessel step (core/usv_kernel.py; without it the same numbers,
+        # slower). `make setup` installs `studies`.
         "dask": ["dask[distributed]>=2024.1"],
-        "studies": ["dask[distributed]>=2024.1", "cma>=3.3", "scipy>=1.10"],
+        "studies": ["dask[distributed]>=2024.1", "cma>=3.3", "scipy>=1.10", "numba>=0.60"],
     },
     zip_safe=True,
     maintainer="ums_control developers",

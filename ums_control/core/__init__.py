@@ -4,7 +4,8 @@ Plants (:mod:`.fjm`, :mod:`.usv`, stepped by :mod:`.plants` and, as an independe
 second engine, :mod:`.mujoco_fjm`), observers (:mod:`.observers`), controllers
 (:mod:`.controllers`), disturbances, the offline closed loop of SPEC §3
 (:mod:`.simulate`), metrics (SPEC §4), the gain analysis (SPEC §5), batches, Monte
-Carlo and tuning. Functions and frozen dataclasses with the paper's equation numbers
+Carlo (:mod:`.montecarlo`, its vessel step compiled by numba when present in
+:mod:`.usv_kernel`) and tuning. Functions and frozen dataclasses with the paper's equation numbers
 in their docstrings; nothing here knows about ROS, bags or files.
 
 Imports: no other layer; never ``rclpy``, ``rosbags``, ``mcap``, ``matplotlib``, ``yaml``.

@@ -10,6 +10,9 @@ three differences that make a study cheap and able to ask about model error:
   the observer and the controller keep the nominal model (a model error);
 * the SPEC §4 metrics are accumulated while the batch runs
   (:mod:`ums_control.core.streaming`); no time series is kept unless ``record=True``;
+* a vessel batch steps on :mod:`ums_control.core.usv_kernel` (the controller and the
+  RK4 stages as numba loops, numpy's cos/sin/tanh between them: the numpy loop's
+  numbers bit for bit, tested) when numba is importable;
 * the plant state is one (n_states, B) array, so an RK4 stage costs a few numpy calls
   instead of one per component (same operations per element, so bit-identical to
   ``simulate_batch``: tested). A sample-held disturbance (uniform, replay, none) is
@@ -35,6 +38,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from . import usv_kernel
 from ._ops import Real
 from .controllers import FJMControllerGains, fjm_control
 from .disturbances import Disturbance, NoDisturbance, Replay, UniformHeld, make_disturbance
@@ -175,6 +179,7 @@ def run_batch(
     duration: float | None = None,
     disturbance: str | None = None,
     record: bool = False,
+    compiled: bool | None = None,
 ) -> BatchOutcome:
     """Run every :class:`RunSpec` of ``runs`` as one batch (SPEC §3) and measure it.
 
@@ -190,6 +195,10 @@ def run_batch(
         Kind (default the scenario's); each run uses its own seed and scale.
     record : bool
         Also return every run's time series (names as ``simulate``).
+    compiled : bool, optional
+        A vessel batch with a held disturbance steps on :mod:`usv_kernel` (numba) when
+        numba is importable (``None``, the default) or ``True``; ``False`` forces the
+        numpy loop. Both give the same numbers bit for bit (tested).
 
     Returns
     -------
@@ -204,7 +213,7 @@ def run_batch(
     )
     if isinstance(scenario, FJMScenario):
         return _run_fjm(scenario, run, list(runs), record)
-    return _run_usv(scenario, run, list(runs), record)
+    return _run_usv(scenario, run, list(runs), record, compiled)
 
 
 def _scale(run: RunSettings, runs: list[RunSpec]) -> Any:
@@ -258,7 +267,7 @@ def _run_fjm(
 
 
 def _run_usv(
-    scn: USVScenario, run: RunSettings, runs: list[RunSpec], record: bool
+    scn: USVScenario, run: RunSettings, runs: list[RunSpec], record: bool, compiled: bool | None
 ) -> BatchOutcome:
     b, dt, n = len(runs), run.dt, run.steps
     p_plant = _merge([r.plant or scn.params for r in runs])
@@ -271,6 +280,11 @@ def _run_usv(
     stream = USVMetricStream(n, dt, b, path.psi_d, (path.vx, path.vy))
     s = _initial(scn.initial_state, b)
     rows: list[tuple[Array, Any, tuple[Real, ...]]] = []
+    if compiled and not usv_kernel.available():
+        raise ValueError("compiled=True needs numba: pip install 'ums_control[studies]'")
+    if held and usv_kernel.available() and compiled is not False:
+        _usv_compiled(scn, run, dist, stream, s, p_plant, p_ctl, ctl_g, rows if record else None)
+        return _usv_outcome(scn, run, runs, stream, rows, record, b)
     tau_u: Any = 0.0
     tau_r: Any = 0.0
     accel: tuple[Real, Real, Real] = (0.0, 0.0, 0.0)
@@ -298,10 +312,61 @@ def _run_usv(
         if held:
             accel = input_accelerations(tau_u, tau_r, dist.value(t, k), p_plant)
         s = _rk4(f, t, s, dt)
+    return _usv_outcome(scn, run, runs, stream, rows, record, b)
+
+
+def _usv_outcome(
+    scn: USVScenario,
+    run: RunSettings,
+    runs: list[RunSpec],
+    stream: USVMetricStream,
+    rows: list[tuple[Array, Any, tuple[Real, ...]]],
+    record: bool,
+    b: int,
+) -> BatchOutcome:
     result = BatchOutcome(stream.result())
     if record:
         result.runs = _usv_records(scn, run, runs, rows, b)
     return result
+
+
+def _usv_compiled(
+    scn: USVScenario,
+    run: RunSettings,
+    dist: Disturbance,
+    stream: USVMetricStream,
+    s: Array,
+    p_plant: Any,
+    p_ctl: Any,
+    ctl_g: Any,
+    rows: list[tuple[Array, Any, tuple[Real, ...]]] | None,
+) -> None:
+    """The loop of :func:`_run_usv` on :class:`usv_kernel.USVStepper` (same numbers).
+
+    A held disturbance only: the compiled stage takes the input accelerations computed
+    once a sample.
+    """
+    b, dt, n = s.shape[1], run.dt, run.steps
+    stepper = usv_kernel.USVStepper(p_plant, p_ctl, ctl_g, b, dt)
+    path = scn.path
+    # (z1d, ż1d, z̈1d, z2d, ż2d, z̈2d, ψ_d) of every sample at once: z_reference is
+    # elementwise in t, and k·dt equals arange(n + 1)·dt exactly
+    times = np.arange(n + 1) * dt
+    refs = np.ascontiguousarray(
+        np.array([*np.broadcast_arrays(*path.z_reference(times)), np.full(n + 1, path.psi_d)]).T
+    )
+    idle = (0.0, 0.0, 0.0)  # the last sample's wrench drives no step
+    for k in range(n + 1):
+        t = k * dt
+        ref = refs[k]
+        d = dist.value(t, k) if k < n or rows is not None else idle
+        s_next = stepper.step(s, (np.cos(s[2]), np.sin(s[2])), ref, d)
+        stream.update(
+            k, s, stepper.out[usv_kernel.TAU_U], stepper.out[usv_kernel.TAU_R], stepper.ze
+        )
+        if rows is not None:
+            rows.append((s, stepper.output(s), d))
+        s = s_next
 
 
 # --------------------------------------------------------------------------- records
