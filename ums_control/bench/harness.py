@@ -302,8 +302,8 @@ MC_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
      "1/s", ""),
     ("offline", f"{_MC}_legacy_loadavg_1min", "  1-minute load average before it", "", ""),
     ("offline", f"{_MC}_dask2_s",
-     "same, now: `ums-control montecarlo` on a 2-worker Dask LocalCluster, streamed metrics "
-     "(cluster start-up included)", "s", "< 40 s"),
+     "same, now: `ums-control montecarlo` on a 2-worker Dask LocalCluster, streamed metrics, "
+     "the vessel step compiled by numba (cluster start-up included)", "s", "< 40 s"),
     ("offline", f"{_MC}_dask_compute_s", "  of which the tasks", "s", ""),
     ("offline", f"{_MC}_dask_peak_rss_all_MB", "  peak RSS, all processes (client, scheduler, "
      "nannies, workers)", "MB", "< 1000"),

@@ -26,6 +26,7 @@ numba is imported when present; nothing here imports another layer.
 
 from __future__ import annotations
 
+import importlib.util
 from typing import Any
 
 import numpy as np
@@ -36,11 +37,6 @@ from .usv import USVControlOutput
 
 Array = npt.NDArray[np.float64]
 
-_numba: Any
-try:  # numba is optional: the numpy loop in montecarlo.py is the fallback
-    import numba as _numba
-except ImportError:  # pragma: no cover - depends on the install
-    _numba = None
 
 # Rows of the parameter matrix P (n_params, B) given to the loops.
 PLANT_ROWS = 0  # m11, m22, m33, d11, d22, d33 of the plant (Eq. 50)
@@ -60,7 +56,7 @@ N_OUT = 6
 
 def available() -> bool:
     """True when numba is importable (the compiled step can run)."""
-    return _numba is not None
+    return importlib.util.find_spec("numba") is not None
 
 
 def _clip(v: float, lo: float, hi: float) -> float:
@@ -246,17 +242,24 @@ def _final(
             s_next[i, j] = s[i, j] + dt6 * (k1[i, j] + 2.0 * (k2[i, j] + k3[i, j]) + k4[i, j])
 
 
-if _numba is not None:
-    _jit = _numba.njit(cache=True, error_model="numpy")
-    _clip = _jit(_clip)
-    _limit = _jit(_limit)
-    _rhs = _jit(_rhs)
-    _errors = _jit(_errors)
-    _tanh_arguments = _jit(_tanh_arguments)
-    _tanh_potentials = _jit(_tanh_potentials)
-    _control = _jit(_control)
-    _stage = _jit(_stage)
-    _final = _jit(_final)
+_COMPILED = False
+
+
+def _compile() -> None:
+    """Replace the loops above by their numba versions (once; numba imported only here,
+    so a process that runs no vessel batch, a Dask client say, does not pay its memory)."""
+    global _COMPILED, _clip, _limit, _rhs, _errors, _tanh_arguments, _tanh_potentials
+    global _control, _stage, _final
+    if _COMPILED:
+        return
+    import numba
+
+    jit = numba.njit(cache=True, error_model="numpy")
+    _clip, _limit, _rhs = jit(_clip), jit(_limit), jit(_rhs)
+    _errors, _tanh_arguments = jit(_errors), jit(_tanh_arguments)
+    _tanh_potentials, _control = jit(_tanh_potentials), jit(_control)
+    _stage, _final = jit(_stage), jit(_final)
+    _COMPILED = True
 
 
 def row(value: Any, batch: int) -> Array:
@@ -290,6 +293,7 @@ class USVStepper:
     """
 
     def __init__(self, plant: Any, model: Any, gains: Any, batch: int, dt: float) -> None:
+        _compile()
         self.p = parameter_matrix(plant, model, gains, batch)
         self.gains, self.batch = gains, batch
         self.dt, self.h2, self.dt6 = dt, 0.5 * dt, dt / 6.0
