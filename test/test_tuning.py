@@ -18,7 +18,7 @@ import yaml
 from ums_control.config import load_scenario
 from ums_control.core import tuning as tn
 from ums_control.core.analysis import check_gains
-from ums_control.core.montecarlo import run_batch
+from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.scenario import FJMScenario, USVScenario
 
 CONFIG = Path(__file__).resolve().parent.parent / "config"
@@ -77,6 +77,40 @@ def test_usv_constraints() -> None:
     assert tn.usv_constraints(usv, g)["passed"]
     near = dataclasses.replace(g, alpha=0.5)  # singular horizon at 180 m < 2 x 143 m
     assert not tn.usv_constraints(usv, near)["passed"]
+    # on request the first wrench counts too: these gains command tau_u(0) ~ -2e5 N
+    c = tn.usv_constraints(usv, g, first_command=True)
+    tau_u0, _ = c["first_wrench"]
+    assert abs(tau_u0) > 1000.0 and not c["passed"]
+    limited = dataclasses.replace(g, effort_limit=(1000.0, 500.0))
+    assert tn.usv_constraints(usv, limited, first_command=True)["passed"]
+
+
+def test_the_first_command_bounds_every_condition_peak() -> None:
+    """u_0 is what every condition's run commands first; above the target it is pruned."""
+    tuned = load_scenario("fjm_tuned").scenario
+    assert isinstance(tuned, FJMScenario)
+    u0 = tn.first_fjm_command(tuned, tuned.controller)
+    runs = [RunSpec()]
+    for cond in tn.fjm_conditions():
+        runs += tn.condition_runs(tuned, cond)
+    rec = run_batch(tuned, runs, duration=0.01, record=True).runs
+    assert all(r["u"][0] == u0 for r in rec)
+    g, p = tuned.controller, tuned.params
+    closed_form = p.J * (
+        2.837 * g.c[0] * g.lam[0] + g.beta / g.alpha * g.c[1] * g.lam[1] + g.k1 + g.k2
+    )
+    assert u0 == pytest.approx(closed_form, rel=1e-3)  # x2d(0) = 2.837 rad/s (module doc)
+    full = run_batch(tuned, [RunSpec()], duration=30.0, disturbance="none").metrics
+    assert full["peak_effort"][0] == pytest.approx(abs(u0), rel=1e-9)  # its peak is u_0
+    assert tn.fjm_constraints(tuned, g, tuned.observer)["passed"]
+    c = tn.fjm_constraints(tuned, g, tuned.observer, first_command=True)
+    assert not c["passed"] and c["violation"] == pytest.approx(abs(u0) / 25.0 - 1.0)
+    usv = load_scenario("usv_tuned").scenario
+    assert isinstance(usv, USVScenario)
+    w0 = tn.first_usv_wrench(usv, usv.controller)
+    first = run_batch(usv, [RunSpec(seed=s) for s in (0, 5)], duration=0.01, record=True).runs
+    for r in first:  # the batch's np.tanh and the scalar math.tanh may differ in the last bit
+        assert (r["tau_u"][0], r["tau_r"][0]) == pytest.approx(w0, rel=1e-12)
 
 
 def test_ratios_and_worst_case() -> None:

@@ -162,6 +162,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
             confirm=args.confirm,
             chunk=args.chunk,
             progress=not args.quiet,
+            prune_first_command=args.prune_first_command,
         )
     paths = write_outputs(sf, result, out=args.out, write=args.write, command=_command_line())
     print(render(result), end="")
@@ -453,6 +454,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--screen-seeds", type=int, default=8, help="USV: seeds while screening")
     p.add_argument("--seeds", type=int, default=100, help="USV: seeds of the confirmation")
     p.add_argument("--confirm", type=int, default=4, help="best candidates confirmed")
+    p.add_argument(
+        "--prune-first-command",
+        action="store_true",
+        help="also prune candidates whose first command exceeds a peak-effort target",
+    )
     p.add_argument("--out", help="write tune.json (history, best, per-condition figures) here")
     p.add_argument("--write", metavar="FILE", help="write the tuned parameter file")
     _add_backend_options(p)

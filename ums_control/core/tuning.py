@@ -15,8 +15,13 @@ The numerics of ``ums-control tune`` (the CMA-ES loop and its tasks live in
   sliding dynamics stable with decay rate ≥ 0.2 1/s (a > b is its Routh condition), the
   discrete boundary layer monotone (ρ = α(k1 + k2)·dt/φ < 1) and the observer SPR
   (Lemma 3); USV — ρ < 1 for both surfaces at the odometry rate (50 Hz) and the
-  singular horizon z1 = β/α at least twice as far as the reference goes. A candidate
-  that fails them is not simulated; its score is :data:`PRUNED` plus its violation, so the
+  singular horizon z1 = β/α at least twice as far as the reference goes; on request
+  (``tune --prune-first-command``), for both, the first command within the effort targets
+  (:func:`first_fjm_command`, :func:`first_usv_wrench`: it is the same in every
+  condition, so a candidate whose first command exceeds a peak target cannot meet it;
+  off by default, because the worst-ratio objective may prefer a candidate that misses
+  the effort target by less than another misses the rest). A candidate that fails them is
+  not simulated; its score is :data:`PRUNED` plus its violation, so the
   search still moves towards the admissible region;
 * the score (:func:`fjm_ratios`, :func:`usv_ratios`, :func:`worst_case`): the worst case
   over the conditions of the largest *target ratio* — e.g. max(t_s/1.5 s, OS/0.5 %,
@@ -43,13 +48,13 @@ from .analysis import (
     spr_analysis,
     usv_boundary_layer,
 )
-from .controllers import FJMControllerGains
+from .controllers import FJMControllerGains, fjm_control
 from .fjm import f1, reference
 from .montecarlo import RunSpec
 from .observers import ObserverGains
 from .scenario import FJMScenario, Scenario, USVScenario
 from .streaming import link_extremes
-from .usv import USVControllerGains
+from .usv import USVControllerGains, usv_control
 
 Array = npt.NDArray[np.float64]
 
@@ -250,9 +255,14 @@ def gains_dict(space: Sequence[Gain], ctl: Any, obs: Any) -> dict[str, float]:
 
 
 def fjm_constraints(
-    scenario: FJMScenario, ctl: FJMControllerGains, obs: ObserverGains
+    scenario: FJMScenario,
+    ctl: FJMControllerGains,
+    obs: ObserverGains,
+    targets: FJMTargets = FJMTargets(),
+    first_command: bool = False,
 ) -> dict[str, Any]:
-    """SPEC §5 checks of a candidate: SPR, sliding dynamics, boundary layer (module doc).
+    """SPEC §5 checks of a candidate: SPR, sliding dynamics, boundary layer, and, with
+    ``first_command``, its first command within the peak target (module doc).
 
     Returns ``passed``, ``violation`` (0 iff passed; the sum of the relative amounts by
     which each check fails) and the checked numbers.
@@ -266,10 +276,13 @@ def fjm_constraints(
     sd = sliding_dynamics(dataclasses.replace(scenario, controller=ctl), samples=401)
     decay = float(sd["slowest_decay_rate"])
     v_sd = max(0.0, SLOW_DECAY_RATE - decay) / SLOW_DECAY_RATE
-    violation = v_spr + v_bl + v_sd
+    u0 = first_fjm_command(scenario, ctl)
+    v_u0 = max(0.0, abs(u0) - targets.peak_effort) / targets.peak_effort if first_command else 0.0
+    violation = v_spr + v_bl + v_sd + v_u0
     return {
         "passed": violation == 0.0,
         "violation": violation,
+        "first_command": u0,
         "spr_margins": [float(m) for m in spr["margins"]],
         "boundary_ratio": float(bl["ratio"]),
         "slowest_decay_rate": decay,
@@ -279,9 +292,13 @@ def fjm_constraints(
 
 
 def usv_constraints(
-    scenario: USVScenario, ctl: USVControllerGains, targets: USVTargets = USVTargets()
+    scenario: USVScenario,
+    ctl: USVControllerGains,
+    targets: USVTargets = USVTargets(),
+    first_command: bool = False,
 ) -> dict[str, Any]:
-    """ρ < 1 at the odometry rate for S1 and S2; β/α ≥ margin × the reference's reach."""
+    """ρ < 1 at the odometry rate for S1 and S2; β/α ≥ margin × the reference's reach;
+    with ``first_command``, the first wrench within the peak targets."""
     bl = usv_boundary_layer(ctl, 1.0 / targets.odometry_rate)
     r1, r2 = bl["ratios"]["S1"], bl["ratios"]["S2"]
     z1_reach = abs(scenario.initial_state[0]) + float(
@@ -291,13 +308,42 @@ def usv_constraints(
     need = targets.horizon_margin * z1_reach
     violation = max(0.0, r1 - 1.0 + 1e-9) + max(0.0, r2 - 1.0 + 1e-9)
     violation += max(0.0, need - horizon) / need
+    tau_u0, tau_r0 = first_usv_wrench(scenario, ctl)
+    if first_command:
+        violation += max(0.0, abs(tau_u0) - targets.tau_u) / targets.tau_u
+        violation += max(0.0, abs(tau_r0) - targets.tau_r) / targets.tau_r
     return {
         "passed": violation == 0.0,
         "violation": violation,
+        "first_wrench": [tau_u0, tau_r0],
         "boundary_ratios_at_odometry_rate": [r1, r2],
         "singular_z1": horizon,
         "required_singular_z1": need,
     }
+
+
+def first_fjm_command(scenario: FJMScenario, ctl: FJMControllerGains) -> float:
+    """u_0 [N·m]: Eq. 43 at t = 0 on the initial estimate (the same in every condition).
+
+    The controller sees only x̂(0) and the reference at t = 0, neither of which a plant
+    condition changes, so |u_0| is a lower bound on the peak |u| of every run of the
+    candidate: a candidate with |u_0| above the target cannot meet it anywhere. (For
+    fjm_tuned as of 2026-12-16, u_0 = J·(2.837·c1λ1 + (β/α)·c2λ2 + k1 + k2) = 168 N·m, its
+    peak: with x̂(0) = 0, e2(0) = −x2d(0) = −2.837 rad/s and e4(0) = −1 rad/s.)
+    """
+    x1, x2, x3, x4 = (float(v) for v in scenario.initial_estimate)
+    return float(fjm_control((x1, x2, x3, x4), 0.0, ctl, scenario.params).u)
+
+
+def first_usv_wrench(scenario: USVScenario, ctl: USVControllerGains) -> tuple[float, float]:
+    """(τu(0) [N], τr(0) [N·m]): Eqs. 55-61 at t = 0 on the initial state.
+
+    The initial state is the same for every seed (the disturbance acts from t = 0 on), so
+    these bound the peaks of every run from below.
+    """
+    s0 = tuple(float(v) for v in scenario.initial_state)
+    out = usv_control(s0, 0.0, ctl, scenario.params, scenario.path)  # type: ignore[arg-type]
+    return float(out.tau_u), float(out.tau_r)
 
 
 # --------------------------------------------------------------------------- scores

@@ -164,11 +164,13 @@ def _score(
     return Evaluation(min(worst[0] + chatter, tn.DIVERGED), worst[0], worst[1], worst[2], rows)
 
 
-def _constraints(sf: ScenarioFile, ctl: Any, obs: Any) -> dict[str, Any]:
+def _constraints(
+    sf: ScenarioFile, ctl: Any, obs: Any, first_command: bool = False
+) -> dict[str, Any]:
     scn = sf.scenario
     if isinstance(scn, FJMScenario):
-        return tn.fjm_constraints(scn, ctl, obs)
-    return tn.usv_constraints(scn, ctl)
+        return tn.fjm_constraints(scn, ctl, obs, first_command=first_command)
+    return tn.usv_constraints(scn, ctl, first_command=first_command)
 
 
 def tune(
@@ -186,6 +188,7 @@ def tune(
     confirm: int = 4,
     chunk: int | None = None,
     progress: bool = False,
+    prune_first_command: bool = False,
 ) -> TuneResult:
     """Robust gains for ``sf``'s scheme by CMA-ES (module doc).
 
@@ -208,6 +211,9 @@ def tune(
         USV: disturbance seeds 0.. of screening and confirmation.
     confirm : int
         Distinct best screened candidates confirmed over the full conditions.
+    prune_first_command : bool
+        Also prune a candidate whose first command (the same in every condition) already
+        exceeds a peak-effort target: the search then stays where that target can hold.
     """
     import cma
 
@@ -239,7 +245,7 @@ def tune(
         for gen in range(generations):
             xs = es.ask()
             cands = [tn.decode(sf.scenario, space, x) for x in xs]
-            checks = [_constraints(sf, c, o) for c, o in cands]
+            checks = [_constraints(sf, c, o, prune_first_command) for c, o in cands]
             ok = [i for i, c in enumerate(checks) if c["passed"]]
             evals, interrupted = _evaluate(
                 sf, [cands[i] for i in ok], cond_screen, t_screen, backend, chunk
@@ -293,7 +299,7 @@ def tune(
         controller=ctl,
         observer=obs,
         gains=tn.gains_dict(space, ctl, obs),
-        constraints=_constraints(sf, ctl, obs),
+        constraints=_constraints(sf, ctl, obs, prune_first_command),
         screen=screen_ev,
         confirmed=full[best],
         confirmed_others=others,
