@@ -11,6 +11,7 @@
 #   worst e3 RMS = 0.017 rad
 # Gain analysis: SPR margins 4.16, 0.213 (> 0); boundary layer rho = 0.0303 (< 1); sliding dynamics a = 10.71 > b = 7.803, slowest decay 0.902 1/s.
 # Result: worst-case target ratio 6.724, binding peak_effort in 'no disturbance': NOT every target met.
+# The peak is the first command, u_0 = J (2.837 c1 lambda1 + (beta/alpha) c2 lambda2 + k1 + k2) = 168.1 N m, the same in every condition (docs/studies.md).
 /**:
   ros__parameters:
     model: fjm

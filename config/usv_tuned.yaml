@@ -10,6 +10,7 @@
 #   worst peak tau_r = 705.3 N m
 # Gain analysis: rho at 50 Hz = 0.059 (S1), 0.074 (S2) (< 1); singular horizon z1 = beta/alpha = 619.7 m (>= 286.8).
 # Result: worst-case target ratio 2.921, binding position in 'uniform disturbance, seeds 0-99': NOT every target met.
+# Caution (docs/studies.md): the final error is small at 100 s by a cancellation, not by convergence (the loop rests on a curve of equilibria); worst over seeds 0-99: 1.06 m at 150 s, 1.80 m at 200 s.
 /**:
   ros__parameters:
     model: usv
