@@ -130,3 +130,25 @@ def test_without_numba_the_numpy_loop_runs(usv: USVScenario, monkeypatch) -> Non
     fast = run_batch(usv, [RunSpec(seed=0)], duration=0.1)
     for key in fast.metrics:
         np.testing.assert_array_equal(fast.metrics[key], slow.metrics[key], err_msg=key)
+
+
+def test_without_a_cache_location_the_step_compiles_per_process(tmp_path) -> None:
+    """numba refuses cache=True where it finds no writable cache location (a read-only
+    install without a home): the step then compiles without a cache and runs."""
+    import subprocess
+    import sys
+
+    code = (
+        "import numba.core.caching as caching\n"
+        "caching.CacheImpl._locator_classes = []  # no location anywhere\n"
+        "from ums_control.config import load_scenario\n"
+        "from ums_control.core.montecarlo import RunSpec, run_batch\n"
+        "sc = load_scenario('usv_pbhsmc').scenario\n"
+        "out = run_batch(sc, [RunSpec(seed=0)], duration=0.05, compiled=True)\n"
+        "print(out.metrics['peak_tau_u'][0])\n"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert float(res.stdout.strip().splitlines()[-1]) > 0

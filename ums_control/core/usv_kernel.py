@@ -254,7 +254,14 @@ def _compile() -> None:
         return
     import numba
 
-    jit = numba.njit(cache=True, error_model="numpy")
+    def jit(fn: Any) -> Any:
+        # cached in __pycache__ or numba's user cache; where neither is writable (a
+        # read-only install, no home), compiled per process instead
+        try:
+            return numba.njit(cache=True, error_model="numpy")(fn)
+        except RuntimeError:
+            return numba.njit(cache=False, error_model="numpy")(fn)
+
     _clip, _limit, _rhs = jit(_clip), jit(_limit), jit(_rhs)
     _errors, _tanh_arguments = jit(_errors), jit(_tanh_arguments)
     _tanh_potentials, _control = jit(_tanh_potentials), jit(_control)
