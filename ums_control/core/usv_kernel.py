@@ -4,7 +4,7 @@ A step of :func:`ums_control.core.montecarlo.run_batch` on the vessel is the con
 (Eqs. 54-61) and an RK4 step of Eq. 50 on arrays of shape (B,). In numpy that is about
 two hundred ufunc calls a step, each paying a fixed cost of about a microsecond, so a
 500-run batch spent most of its time in call overhead (``ums-control benchmark
---montecarlo``). Here the arithmetic of a step runs in four compiled loops over the
+--montecarlo``). Here the arithmetic of a step runs in seven compiled loops over the
 batch, and every transcendental function (cos, sin, tanh) stays a numpy call between
 them. What makes the result bit for bit the numpy loop's (tested on every potential
 kind, per-run parameters, effort limits and disturbance scales):
