@@ -19,27 +19,6 @@ from ums_control.core import usv_kernel
 from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.scenario import USVScenario
 
-SIGNALS = (
-    "x",
-    "y",
-    "psi",
-    "surge",
-    "sway",
-    "yaw_rate",
-    "tau_u",
-    "tau_r",
-    "S1",
-    "S2",
-    "z1e",
-    "z2e",
-    "z3e",
-    "z1",
-    "z2",
-    "d_u",
-    "d_v",
-    "d_r",
-)
-
 
 @pytest.fixture(scope="module")
 def usv() -> USVScenario:
@@ -83,7 +62,7 @@ def _assert_equal(fast, slow) -> None:
         np.testing.assert_array_equal(fast.metrics[key], slow.metrics[key], err_msg=key)
     for j, (a, b) in enumerate(zip(fast.runs, slow.runs, strict=True)):
         assert set(a.signals) == set(b.signals)
-        for name in SIGNALS:
+        for name in b.signals:  # states, wrench, surfaces, errors, disturbance, reference
             np.testing.assert_array_equal(a[name], b[name], err_msg=f"run {j}: {name}")
 
 

@@ -360,7 +360,7 @@ def _usv_compiled(
         t = k * dt
         ref = refs[k]
         d = dist.value(t, k) if k < n or rows is not None else idle
-        s_next = stepper.step(s, (np.cos(s[2]), np.sin(s[2])), ref, d)
+        s_next = stepper.step(s, ref, d)
         stream.update(
             k, s, stepper.out[usv_kernel.TAU_U], stepper.out[usv_kernel.TAU_R], stepper.ze
         )

@@ -42,8 +42,7 @@ Array = npt.NDArray[np.float64]
 PLANT_ROWS = 0  # m11, m22, m33, d11, d22, d33 of the plant (Eq. 50)
 MODEL_ROWS = 6  # the same six of the controller's model (Eqs. 55-61)
 GAIN_ROWS = 12  # alpha, beta, k1, k2, k3, k4, phi, tau_u limit, tau_r limit
-SIGMA_ROWS = 21  # c1, c2, c3, lambda1, lambda2, lambda3 of the potentials
-N_PARAMS = 27
+SIGMA_ROWS = 21  # c1, c2, c3, lambda1, lambda2, lambda3 of the potentials (27 rows in all)
 
 # Rows of the work matrix W (N_WORK, B) that _errors fills.
 Z1, Z2, Z1E, Z2E, Z3E, Z1_RATE, Z2_RATE, Z1E_DOT, Z2E_DOT = range(9)
@@ -269,19 +268,15 @@ def _compile() -> None:
     _COMPILED = True
 
 
-def row(value: Any, batch: int) -> Array:
-    """``value`` (a float or an array of shape (B,)) as a contiguous float row."""
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=float), (batch,)))
-
-
 def parameter_matrix(plant: Any, model: Any, gains: Any, batch: int) -> Array:
-    """P (N_PARAMS, B) from the plant's and the controller's USVParams and the gains."""
+    """P (27, B) from the plant's and the controller's USVParams and the gains (each a
+    float or an array of shape (B,))."""
     names = ("m11", "m22", "m33", "d11", "d22", "d33")
     rows = [getattr(plant, n) for n in names] + [getattr(model, n) for n in names]
     lu, lr = gains.effort_limit
     rows += [gains.alpha, gains.beta, gains.k1, gains.k2, gains.k3, gains.k4, gains.phi, lu, lr]
     rows += [*gains.c, *gains.lam]
-    return np.ascontiguousarray(np.array([row(v, batch) for v in rows]))
+    return np.array([np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in rows])
 
 
 class USVStepper:
@@ -302,9 +297,8 @@ class USVStepper:
     def __init__(self, plant: Any, model: Any, gains: Any, batch: int, dt: float) -> None:
         _compile()
         self.p = parameter_matrix(plant, model, gains, batch)
-        self.gains, self.batch = gains, batch
+        self.gains = gains
         self.dt, self.h2, self.dt6 = dt, 0.5 * dt, dt / 6.0
-        self._sigma = sigma_with_slope
         b = batch
         self.w = np.empty((N_WORK, b))
         self.sig = np.empty((6, b))
@@ -316,15 +310,14 @@ class USVStepper:
         self.x = [np.empty((6, b)) for _ in range(3)]
         self.c, self.sn = np.empty(b), np.empty(b)
 
-    def step(
-        self, s: Array, heading: tuple[Array, Array], ref: Array, dist: tuple[Any, ...]
-    ) -> Array:
+    def step(self, s: Array, ref: Array, dist: tuple[Any, ...]) -> Array:
         """The wrench at ``s`` (6, B) into :attr:`out` and :attr:`w`, and s_{k+1}.
 
-        ``heading`` is (cos ψ, sin ψ) of ``s``; ``ref`` (z1d, ż1d, z̈1d, z2d, ż2d, z̈2d,
-        ψ_d) at t_k; ``dist`` the held (d_u, d_v, d_r), floats or rows of shape (B,).
+        ``ref`` (z1d, ż1d, z̈1d, z2d, ż2d, z̈2d, ψ_d) at t_k; ``dist`` the held (d_u, d_v,
+        d_r), floats or rows of shape (B,). cos ψ and sin ψ of ``s`` serve the controller
+        and the first RK4 stage (as in the numpy loop).
         """
-        c, sn = heading
+        c, sn = self._heading(s)
         w, g = self.w, self.gains
         _errors(s, c, sn, ref, w)
         if g.sigma == "tanh":  # numpy's tanh between two compiled loops (module doc)
@@ -335,7 +328,7 @@ class USVStepper:
             for i, (e, cc, ll) in enumerate(
                 ((w[Z2E], c1, l1), (w[Z3E], c2, l2), (w[Z1E], c3, l3))
             ):
-                self.sig[2 * i], self.sig[2 * i + 1] = self._sigma(e, cc, ll, g.sigma)
+                self.sig[2 * i], self.sig[2 * i + 1] = sigma_with_slope(e, cc, ll, g.sigma)
         for i in range(3):
             self.dist[i] = dist[i]
         k1, k2, k3, k4 = self.k
@@ -350,7 +343,7 @@ class USVStepper:
         return s_next
 
     def _heading(self, x: Array) -> tuple[Array, Array]:
-        # numpy's cos and sin (module doc), into buffers the next stage overwrites
+        # numpy's cos and sin (module doc), into buffers the next call overwrites
         return np.cos(x[2], out=self.c), np.sin(x[2], out=self.sn)
 
     @property

@@ -19,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -314,6 +314,7 @@ def tune(
             "screen_conditions": [c.name for c in cond_screen],
             "conditions": [c.name for c in cond_full],
             "confirm": confirm,
+            "prune_first_command": prune_first_command,
             "backend": backend.describe(),
         },
         elapsed_s=time.perf_counter() - t0,
@@ -330,13 +331,19 @@ def _num(v: float) -> str:
     return "not settled" if not math.isfinite(v) else f"{v:.4g}"
 
 
+def _pruned_by(settings: Mapping[str, Any]) -> str:
+    if settings.get("prune_first_command"):
+        return "the SPEC §5 checks and the first-command check"
+    return "the SPEC §5 checks"
+
+
 def render(result: TuneResult) -> str:
     """Person-readable summary of a :class:`TuneResult`."""
     s = result.settings
     lines = [
         f"CMA-ES gain tuning of {result.scenario} ({result.model}): {len(result.history)} "
         f"generations x {s['popsize']}, seed {s['seed']}, {result.evaluated} candidates "
-        f"simulated, {result.pruned} pruned by the SPEC §5 constraints, "
+        f"simulated, {result.pruned} pruned by {_pruned_by(s)}, "
         f"{result.elapsed_s:.0f} s on {s['backend']}",
         f"  screening {s['screen_duration']:g} s on {len(s['screen_conditions'])} condition(s), "
         f"confirmation {s['duration']:g} s on {len(s['conditions'])}",
@@ -405,7 +412,7 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
         f"Robust gains for {result.scenario}'s scheme, found by CMA-ES (ums-control tune):",
         f"  {command}",
         f"  {len(result.history)} generations x {s['popsize']} candidates, seed {s['seed']}, "
-        f"{result.evaluated} simulated, {result.pruned} pruned by the SPEC §5 checks; "
+        f"{result.evaluated} simulated, {result.pruned} pruned by {_pruned_by(s)}; "
         f"screening {s['screen_duration']:g} s, confirmation {s['duration']:g} s; "
         f"{result.elapsed_s / 60:.0f} min on {s['backend']}.",
         "Objective: the worst case over every run of every condition of the largest target "
