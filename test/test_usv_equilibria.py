@@ -60,7 +60,7 @@ def test_two_starts_settle_on_different_points_of_the_equilibrium_curve(
         z2e, z3e = float(r["z2e"][j]), float(r["z3e"][j])
         cross_track_term = g.alpha * sigma(z2e, g.c[0], g.lam[0], g.sigma)
         heading_term = g.beta * sigma(z3e, g.c[1], g.lam[1], g.sigma)
-        # the two terms of S1 cancel (to 1e-10 of their size, measured)
+        # the two terms of S1 cancel (residuals 1e-10 and 1.5e-13 measured, terms 0.034 and 0.70)
         assert abs(cross_track_term + heading_term) < 1e-6 * abs(cross_track_term), y0
         assert abs(z3e) > 1e-4  # a heading error the controller does not correct
         ends.append((z2e, z3e))
