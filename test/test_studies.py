@@ -396,8 +396,9 @@ def test_tune_in_process_equals_local_cluster(cluster: Backend, tmp_path: Path) 
 
     sf = load_scenario(_feasible_fjm(tmp_path))
     kw = dict(
-        generations=2, popsize=3, seed=3, sigma0=0.05, screen_duration=5.2, duration=5.3, confirm=1
-    )
+        generations=2, popsize=3, seed=3, sigma0=0.05, screen_duration=5.2, duration=5.3,
+        confirm=1, hard=("peak_effort",),
+    )  # fmt: skip
     here = tune(sf, backend=Backend(workers=0), **kw)
     there = tune(sf, backend=cluster, chunk=5, **kw)
     assert here.history == there.history and here.gains == there.gains
@@ -407,6 +408,9 @@ def test_tune_in_process_equals_local_cluster(cluster: Backend, tmp_path: Path) 
     (path,) = write_outputs(sf, here, out=None, write=str(tmp_path / "t.yaml"), command="CMD")
     text = path.read_text()
     assert "#   CMD" in text and "worst settling time =" in text
+    assert "# Hard targets (met first; " in text and here.settings["hard"] == ["peak_effort"]
+    met = here.confirmed.hard <= 1.0
+    assert ("Hard targets (peak_effort): met." in text) == met
     tuned = load_scenario(path).scenario
     assert tuned.controller == here.controller and tuned.observer == here.observer
     assert tuned.params == sf.scenario.params and tuned.run == sf.scenario.run

@@ -130,6 +130,29 @@ def test_ratios_and_worst_case() -> None:
     assert (score, target) == (pytest.approx(0.8), "peak_effort")
 
 
+def test_a_missed_hard_target_ranks_behind_every_candidate_that_meets_it() -> None:
+    """``tune --hard tau_u --hard tau_r``: the effort limits first, then the worst ratio."""
+    from ums_control.studies.tune import _score, tune
+
+    cond = tn.usv_conditions(range(2))
+
+    def runs(position: float, tau_u: float) -> list[list[dict[str, float]]]:
+        row = {"position_error_final": position, "peak_tau_u": tau_u, "peak_tau_r": 400.0,
+               "z2e_rms": 0.1}  # fmt: skip
+        return [[row, dict(row, position_error_final=position / 2)]]
+
+    within, beyond = runs(0.2, 900.0), runs(0.05, 1100.0)  # worst ratios 2.0 and 1.1
+    a, b = (_score("usv", cond, r, 100.0, 1e-3) for r in (within, beyond))
+    assert (a.score, b.score) == (pytest.approx(2.0), pytest.approx(1.1)) and b.score < a.score
+    a, b = (_score("usv", cond, r, 100.0, 1e-3, ("tau_u", "tau_r")) for r in (within, beyond))
+    assert a.score == pytest.approx(2.0) and a.hard == pytest.approx(0.9)
+    assert b.score == pytest.approx(tn.HARD_MISSED + 1.1) and b.hard == pytest.approx(1.1)
+    assert b.targets == pytest.approx(1.1) and b.binding == "tau_u"  # the report is unchanged
+    assert a.score < tn.DIVERGED < b.score < tn.PRUNED  # above a diverged run, below pruned
+    with pytest.raises(ValueError, match="not a target of the usv"):
+        tune(load_scenario("usv_tuned"), backend=None, hard=("settling",))  # type: ignore[arg-type]
+
+
 def test_conditions(paper: FJMScenario) -> None:
     conds = tn.fjm_conditions()
     assert [c.name for c in conds][:2] == ["no disturbance", "nominal disturbance"]

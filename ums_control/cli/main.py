@@ -163,6 +163,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
             chunk=args.chunk,
             progress=not args.quiet,
             prune_first_command=args.prune_first_command,
+            hard=args.hard,
         )
     paths = write_outputs(sf, result, out=args.out, write=args.write, command=_command_line())
     print(render(result), end="")
@@ -458,6 +459,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--prune-first-command",
         action="store_true",
         help="also prune candidates whose first command exceeds a peak-effort target",
+    )
+    p.add_argument(
+        "--hard",
+        action="append",
+        default=[],
+        metavar="TARGET",
+        help="a target met first (FJM: settling, overshoot, peak_effort; USV: position, "
+        "tau_u, tau_r); repeatable",
     )
     p.add_argument("--out", help="write tune.json (history, best, per-condition figures) here")
     p.add_argument("--write", metavar="FILE", help="write the tuned parameter file")

@@ -65,6 +65,16 @@ PRUNED = 1e12
 DIVERGED = 1e6
 """Target ratio of a run whose metrics are not finite (and the most any ratio counts)."""
 
+HARD_MISSED = 1e9
+"""Score of a simulated candidate that misses a hard target (``tune --hard``), before its
+worst hard ratio is added: above any score that meets them, below :data:`PRUNED`."""
+
+TARGET_NAMES: dict[str, tuple[str, ...]] = {
+    "fjm": ("settling", "overshoot", "peak_effort"),
+    "usv": ("position", "tau_u", "tau_r"),
+}
+"""The target ratios of each model (:func:`fjm_ratios`, :func:`usv_ratios`)."""
+
 DIGITS = 4
 """Significant digits of an evaluated (and written) gain."""
 

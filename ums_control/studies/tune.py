@@ -42,9 +42,12 @@ class Evaluation:
     ----------
     score : float
         What CMA-ES minimises: ``targets`` plus the FJM's chattering preference
-        (:func:`~ums_control.core.tuning.chatter_penalty`).
+        (:func:`~ums_control.core.tuning.chatter_penalty`); where a hard target is missed,
+        :data:`~ums_control.core.tuning.HARD_MISSED` plus the worst hard ratio instead.
     targets : float
         Worst-case target ratio (≤ 1: every target met in every run).
+    hard : float
+        Worst-case ratio of the hard targets (0 without any; ≤ 1: all met).
     binding : str
         The target that sets the score; ``condition``: where.
     per_condition : list of dict
@@ -56,6 +59,7 @@ class Evaluation:
     binding: str
     condition: str
     per_condition: list[dict[str, Any]]
+    hard: float = 0.0
 
 
 @dataclass
@@ -97,6 +101,7 @@ def _evaluate(
     duration: float,
     backend: Backend,
     chunk: int | None,
+    hard: Sequence[str] = (),
 ) -> tuple[list[Evaluation], bool]:
     """Simulate every candidate on every condition (as few batch tasks as fit)."""
     scn = sf.scenario
@@ -125,7 +130,8 @@ def _evaluate(
         m = r[1].metrics
         for j, (ci, ki) in enumerate(own):
             metrics[ci][ki].append({k: float(v[j]) for k, v in m.items()})
-    out = [_score(sf.model, conditions, per, duration, float(scn.run.dt)) for per in metrics]
+    dt = float(scn.run.dt)
+    out = [_score(sf.model, conditions, per, duration, dt, hard) for per in metrics]
     return out, res.interrupted
 
 
@@ -135,16 +141,20 @@ def _score(
     per: list[list[dict[str, float]]],
     duration: float,
     dt: float,
+    hard: Sequence[str] = (),
 ) -> Evaluation:
     worst = (-math.inf, "", "")
+    worst_hard = 0.0
     chatter = 0.0
     rows = []
     for cond, runs in zip(conditions, per):
         if not runs:  # interrupted
-            return Evaluation(math.inf, math.inf, "", "", [])
+            return Evaluation(math.inf, math.inf, "", "", [], math.inf)
         m = {k: np.array([r[k] for r in runs]) for k in runs[0]}
         ratios = tn.fjm_ratios(m, duration, dt) if model == "fjm" else tn.usv_ratios(m)
         score, target, i = tn.worst_case(ratios)
+        for name in hard:
+            worst_hard = max(worst_hard, float(np.max(ratios[name])))
         if model == "fjm":
             chatter = max(chatter, tn.chatter_penalty(m, duration))
         if score > worst[0]:
@@ -161,7 +171,10 @@ def _score(
             row[k] = float(np.nan) if np.isnan(v).any() else float(v.max())
         row["ratios"] = {k: float(r.max()) for k, r in ratios.items()}
         rows.append(row)
-    return Evaluation(min(worst[0] + chatter, tn.DIVERGED), worst[0], worst[1], worst[2], rows)
+    score = min(worst[0] + chatter, tn.DIVERGED)
+    if worst_hard > 1.0:
+        score = tn.HARD_MISSED + worst_hard
+    return Evaluation(score, worst[0], worst[1], worst[2], rows, worst_hard)
 
 
 def _constraints(
@@ -189,6 +202,7 @@ def tune(
     chunk: int | None = None,
     progress: bool = False,
     prune_first_command: bool = False,
+    hard: Sequence[str] = (),
 ) -> TuneResult:
     """Robust gains for ``sf``'s scheme by CMA-ES (module doc).
 
@@ -214,12 +228,25 @@ def tune(
     prune_first_command : bool
         Also prune a candidate whose first command (the same in every condition) already
         exceeds a peak-effort target: the search then stays where that target can hold.
+    hard : sequence of str
+        Targets met first (:data:`~ums_control.core.tuning.TARGET_NAMES`): a candidate
+        that misses one ranks behind every candidate that meets them all, whatever its
+        other ratios; among those, the worst ratio over every target decides. For a
+        target that no gain set can meet (docs/studies.md), this keeps the search from
+        trading the ones that can be met against it.
     """
     import cma
 
     if seed < 1:
         raise ValueError("--seed must be >= 1 (CMA-ES reads 0 as 'from the clock')")
     model = sf.model
+    unknown = sorted(set(hard) - set(tn.TARGET_NAMES[model]))
+    if unknown:
+        raise ValueError(
+            f"--hard {', '.join(unknown)}: not a target of the {model} "
+            f"(one of {', '.join(tn.TARGET_NAMES[model])})"
+        )
+    hard = tuple(dict.fromkeys(hard))
     space = tn.FJM_SPACE if model == "fjm" else tn.USV_SPACE
     t_screen = float(screen_duration or (11.0 if model == "fjm" else 40.0))
     t_full = float(duration or (30.0 if model == "fjm" else 100.0))
@@ -248,7 +275,7 @@ def tune(
             checks = [_constraints(sf, c, o, prune_first_command) for c, o in cands]
             ok = [i for i, c in enumerate(checks) if c["passed"]]
             evals, interrupted = _evaluate(
-                sf, [cands[i] for i in ok], cond_screen, t_screen, backend, chunk
+                sf, [cands[i] for i in ok], cond_screen, t_screen, backend, chunk, hard
             )
             if interrupted:
                 break
@@ -283,7 +310,9 @@ def tune(
     if not seen:
         raise ValueError("no candidate passed the SPEC §5 constraints: widen the space")
     ranked = sorted(seen.values(), key=lambda v: v[0])[: max(1, confirm)]
-    full, _ = _evaluate(sf, [(c, o) for _, c, o, _ in ranked], cond_full, t_full, backend, chunk)
+    full, _ = _evaluate(
+        sf, [(c, o) for _, c, o, _ in ranked], cond_full, t_full, backend, chunk, hard
+    )
     order = sorted(range(len(ranked)), key=lambda i: (full[i].targets > 1.0, full[i].score))
     best = order[0]
     _, ctl, obs, screen_ev = ranked[best]
@@ -315,6 +344,7 @@ def tune(
             "conditions": [c.name for c in cond_full],
             "confirm": confirm,
             "prune_first_command": prune_first_command,
+            "hard": list(hard),
             "backend": backend.describe(),
         },
         elapsed_s=time.perf_counter() - t0,
@@ -348,9 +378,15 @@ def render(result: TuneResult) -> str:
         f"  screening {s['screen_duration']:g} s on {len(s['screen_conditions'])} condition(s), "
         f"confirmation {s['duration']:g} s on {len(s['conditions'])}",
         f"  worst-case target ratio {result.confirmed.targets:.4g} (<= 1 meets every target; "
-        f"score with the chattering preference {result.confirmed.score:.4g}; binding: "
+        f"score {result.confirmed.score:.4g}; binding: "
         f"{result.confirmed.binding} in '{result.confirmed.condition}'): "
-        + ("MEETS the targets" if result.meets else "does NOT meet the targets"),
+        + ("MEETS the targets" if result.meets else "does NOT meet the targets")
+        + (
+            f"; hard targets ({', '.join(s['hard'])}) "
+            + ("met" if result.confirmed.hard <= 1.0 else "NOT met")
+            if s.get("hard")
+            else ""
+        ),
         "  gains: " + ", ".join(f"{k} = {v:.4g}" for k, v in result.gains.items()),
     ]
     for row in result.confirmed.per_condition:
@@ -423,6 +459,11 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
             else "."
         ),
     ]
+    if s.get("hard"):
+        lines.append(
+            "Hard targets (met first; a candidate missing one ranks behind every one that "
+            f"meets them): {', '.join(s['hard'])}."
+        )
     if result.model == "fjm":
         lines.append(
             "Targets in every condition: settling (2 % band) <= 1.5 s, overshoot <= 0.5 %, "
@@ -467,7 +508,14 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
         )
     lines.append(
         f"Result: worst-case target ratio {ev.targets:.4g}, binding {ev.binding} in "
-        f"'{ev.condition}': " + ("every target met." if result.meets else "NOT every target met.")
+        f"'{ev.condition}': "
+        + ("every target met." if result.meets else "NOT every target met.")
+        + (
+            f" Hard targets ({', '.join(s['hard'])}): "
+            + ("met." if ev.hard <= 1.0 else f"NOT met (worst ratio {ev.hard:.4g}).")
+            if s.get("hard")
+            else ""
+        )
     )
     return lines
 
