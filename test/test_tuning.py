@@ -113,6 +113,20 @@ def test_the_first_command_bounds_every_condition_peak() -> None:
         assert (r["tau_u"][0], r["tau_r"][0]) == pytest.approx(w0, rel=1e-12)
 
 
+def test_clipping_fjm_tuned_at_the_torque_target_loses_the_reference() -> None:
+    """docs/studies.md: effort_limit = 25 N·m does not make fjm_tuned meet its targets."""
+    tuned = load_scenario("fjm_tuned").scenario
+    assert isinstance(tuned, FJMScenario)
+    runs = [
+        RunSpec(controller=dataclasses.replace(tuned.controller, effort_limit=lim))
+        for lim in (0.0, 25.0, 100.0)
+    ]
+    m = run_batch(tuned, runs, duration=30.0, disturbance="none").metrics
+    assert m["peak_effort"][1] == pytest.approx(25.0)  # clipped
+    assert m["e3_rms"][0] < 0.01 and m["e3_rms"][2] < 0.01  # unclipped, and at 100 N m
+    assert m["e3_rms"][1] > 1.0 and not np.isfinite(m["settling_time"][1])
+
+
 def test_ratios_and_worst_case() -> None:
     m = {
         "settling_time": np.array([0.75, np.nan, 1.2]),
