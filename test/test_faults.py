@@ -264,6 +264,7 @@ def _wait_running(o: Observer, s: RealtimeSystem) -> None:
 
 
 @pytest.mark.ros
+@pytest.mark.realtime  # a latency in wall-clock time: run alone (setup.cfg)
 @pytest.mark.parametrize("victim", ["plant", "observer"])
 def test_kill9_upstream_trips_the_controller_watchdog(
     observer: Observer, rt_system: RealtimeSystem, victim: str
@@ -310,6 +311,7 @@ def test_kill9_upstream_trips_the_controller_watchdog(
 
 
 @pytest.mark.ros
+@pytest.mark.realtime  # a latency in wall-clock time: run alone (setup.cfg)
 def test_kill9_controller_realtime_plant_applies_zero(
     observer: Observer, rt_system: RealtimeSystem
 ) -> None:
