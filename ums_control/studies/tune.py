@@ -367,6 +367,12 @@ def _pruned_by(settings: Mapping[str, Any]) -> str:
     return "the SPEC §5 checks"
 
 
+def _hard_verdict(settings: Mapping[str, Any], ev: Evaluation) -> str:
+    """'(NAMES): met' or '(NAMES): NOT met (worst ratio R)', for the summary and the header."""
+    verdict = "met" if ev.hard <= 1.0 else f"NOT met (worst ratio {ev.hard:.4g})"
+    return f"({', '.join(settings['hard'])}): {verdict}"
+
+
 def render(result: TuneResult) -> str:
     """Person-readable summary of a :class:`TuneResult`."""
     s = result.settings
@@ -381,12 +387,7 @@ def render(result: TuneResult) -> str:
         f"score {result.confirmed.score:.4g}; binding: "
         f"{result.confirmed.binding} in '{result.confirmed.condition}'): "
         + ("MEETS the targets" if result.meets else "does NOT meet the targets")
-        + (
-            f"; hard targets ({', '.join(s['hard'])}) "
-            + ("met" if result.confirmed.hard <= 1.0 else "NOT met")
-            if s.get("hard")
-            else ""
-        ),
+        + (f"; hard targets {_hard_verdict(s, result.confirmed)}" if s.get("hard") else ""),
         "  gains: " + ", ".join(f"{k} = {v:.4g}" for k, v in result.gains.items()),
     ]
     for row in result.confirmed.per_condition:
@@ -510,12 +511,7 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
         f"Result: worst-case target ratio {ev.targets:.4g}, binding {ev.binding} in "
         f"'{ev.condition}': "
         + ("every target met." if result.meets else "NOT every target met.")
-        + (
-            f" Hard targets ({', '.join(s['hard'])}): "
-            + ("met." if ev.hard <= 1.0 else f"NOT met (worst ratio {ev.hard:.4g}).")
-            if s.get("hard")
-            else ""
-        )
+        + (f" Hard targets {_hard_verdict(s, ev)}." if s.get("hard") else "")
     )
     return lines
 
