@@ -16,14 +16,51 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
-_DOMAINS = itertools.count()
+DOMAIN_LANES = 8
+"""xdist workers get disjoint domain lanes: worker ``i`` uses the domains ≡ 1 + i (mod 8)."""
+DOMAIN_SLOTS = 29
+"""Domains per lane: 1 + 8·28 + 7 = 232, the highest domain Fast DDS' ports allow."""
+_CHILDREN = itertools.count()
+
+
+def worker_index() -> int:
+    """This process's xdist worker index (``gw3`` → 3; 0 outside xdist)."""
+    digits = "".join(c for c in os.environ.get("PYTEST_XDIST_WORKER", "gw0") if c.isdigit())
+    return int(digits) if digits else 0
+
+
+def lane_domain(worker: int, slot: int) -> int:
+    """Domain ``slot`` of ``worker``'s lane (both taken modulo the lane sizes)."""
+    return 1 + (slot % DOMAIN_SLOTS) * DOMAIN_LANES + worker % DOMAIN_LANES
+
+
+def own_slot(pid: int) -> int:
+    """The lane slot of a test process's own domain (the pid spreads concurrent runs)."""
+    return (pid // 7) % DOMAIN_SLOTS
+
+
+def own_domain(worker: int | None = None, pid: int | None = None) -> int:
+    """The ROS domain of a test process (conftest.py sets it as ``ROS_DOMAIN_ID``)."""
+    w = worker_index() if worker is None else worker
+    return lane_domain(w, own_slot(os.getpid() if pid is None else pid))
+
+
+def child_domain(worker: int, pid: int, n: int) -> int:
+    """The ``n``-th fresh domain a test process hands out: the other 28 slots of its lane,
+    in turn, never its own."""
+    return lane_domain(worker, own_slot(pid) + 1 + n % (DOMAIN_SLOTS - 1))
 
 
 def domain_id() -> int:
-    """A fresh ROS_DOMAIN_ID (100..231) for each process this test process starts."""
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:]
-    n = int(worker) if worker.isdigit() else 0
-    return 100 + (os.getpid() * 19 + n * 47 + next(_DOMAINS) * 3) % 132
+    """A fresh ROS_DOMAIN_ID for a process this test process starts (or a ROS context it
+    opens): in this worker's lane, so no other worker's process can share it.
+
+    Before, the children's domains were drawn from 100..231 whatever the worker, and a
+    child of one worker could land on another worker's own domain: a fresh-clone CI run
+    recorded the 301 samples of another worker's 0.3 s demo into three of test_launcher's
+    bags (2302 messages per topic against 2001).
+    """
+    return child_domain(worker_index(), os.getpid(), next(_CHILDREN))
 
 
 def child_env(tmp: Path) -> dict[str, str]:

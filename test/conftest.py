@@ -4,8 +4,11 @@ Set at import, before any test imports rclpy, for this process and every process
 test starts (they inherit ``os.environ``):
 
 * ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` — no DDS traffic leaves the machine;
-* ``ROS_DOMAIN_ID`` — unique per test process (xdist worker index and pid), so
-  ``pytest -n 2`` workers and concurrent test runs do not see each other;
+* ``ROS_DOMAIN_ID`` — unique per test process (``_procs.own_domain``): each xdist
+  worker has its own lane of domains, the pid picks one in it, and the fresh domains
+  the worker's tests hand out (``_procs.domain_id``) are the other ones of the same
+  lane, so ``pytest -n 2`` workers never see each other (concurrent test runs are
+  spread by the pid);
 * ``ROS_LOG_DIR`` — a temporary directory, removed at exit;
 * ``AMENT_PREFIX_PATH`` — includes the venv (``sys.prefix``): the PyPI ROS wheels
   leave it unset, and ament-index lookups (``ros2 run``-style, config lookup) need it;
@@ -32,31 +35,15 @@ from pathlib import Path
 from typing import Final
 
 import pytest
+from _procs import own_domain
 
 REPO = Path(__file__).resolve().parent.parent
-
-
-def _worker_index() -> int:
-    wid = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
-    digits = "".join(c for c in wid if c.isdigit())
-    return int(digits) if digits else 0
-
-
-def _domain_id() -> int:
-    """A ROS domain in 1..232, distinct for the xdist workers of one run.
-
-    Domains 1..232 (0 is the default others may use); the worker index selects the
-    residue modulo 8 and the pid spreads concurrent runs over the rest.
-    """
-    worker = _worker_index() % 8
-    slot = (os.getpid() // 7) % 29  # 29 * 8 = 232
-    return 1 + slot * 8 + worker
 
 
 def _setup_environment() -> None:
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     # Computed in every process (xdist workers inherit the controller's environment).
-    os.environ["ROS_DOMAIN_ID"] = str(_domain_id())
+    os.environ["ROS_DOMAIN_ID"] = str(own_domain())
     log_dir = tempfile.mkdtemp(prefix="ums_ros_log_")
     os.environ["ROS_LOG_DIR"] = log_dir
     atexit.register(shutil.rmtree, log_dir, True)

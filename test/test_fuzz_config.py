@@ -36,7 +36,7 @@ from typing import Any
 
 import pytest
 import yaml
-from _procs import REPO, message_lines, run_many
+from _procs import REPO, domain_id, message_lines, run_many
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
@@ -594,12 +594,6 @@ def test_mutated_section_names_the_section(mutation_dir: Path, model, data) -> N
 # --------------------------------------------------------------------------- param set
 
 
-def _ros_context_domain() -> int:
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:]
-    n = int(worker) if worker.isdigit() else 0
-    return 100 + (os.getpid() * 17 + n * 43 + 3) % 132
-
-
 @pytest.fixture(scope="module")
 def ros() -> Iterator[Any]:
     rclpy = pytest.importorskip("rclpy")
@@ -609,7 +603,7 @@ def ros() -> Iterator[Any]:
     ctx = Context()
     rclpy.init(
         context=ctx,
-        domain_id=_ros_context_domain(),
+        domain_id=domain_id(),
         signal_handler_options=SignalHandlerOptions.NO,
     )
     try:

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from _procs import domain_id
 from _scenarios import assert_every_section_changed, write_changed
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
@@ -78,13 +79,6 @@ NODE = settings(
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow],
 )
-
-
-def _domain_id(slot: int) -> int:
-    """A ROS_DOMAIN_ID private to this test process (xdist worker and pid)."""
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:]
-    n = int(worker) if worker.isdigit() else 0
-    return 100 + (os.getpid() * 13 + n * 37 + slot * 7) % 132
 
 
 # --------------------------------------------------------------------------- values
@@ -418,9 +412,7 @@ _COUNTER = itertools.count()
 @pytest.fixture(scope="module")
 def ros_context() -> Iterator[Context]:
     ctx = Context()
-    rclpy.init(
-        context=ctx, domain_id=_domain_id(1), signal_handler_options=SignalHandlerOptions.NO
-    )
+    rclpy.init(context=ctx, domain_id=domain_id(), signal_handler_options=SignalHandlerOptions.NO)
     try:
         yield ctx
     finally:

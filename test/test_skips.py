@@ -49,7 +49,8 @@ def test_never_collected():
 
 
 def _pytest(tmp_path: Path, *args: str, allow: bool = False) -> subprocess.CompletedProcess[str]:
-    shutil.copy(HERE / "conftest.py", tmp_path / "conftest.py")
+    for name in ("conftest.py", "_procs.py"):  # conftest takes its domain from _procs
+        shutil.copy(HERE / name, tmp_path / name)
     env = {k: v for k, v in os.environ.items() if k != "UMS_ALLOW_SKIPS"}
     if allow:
         env["UMS_ALLOW_SKIPS"] = "1"
