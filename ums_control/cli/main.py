@@ -281,6 +281,26 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     return main(args)
 
 
+def cmd_torque_bound(args: argparse.Namespace) -> int:
+    """``ums-control torque-bound``: least peak torque meeting the FJM targets, per condition."""
+    from ..core.scenario import FJMScenario
+    from ..studies.engine import Backend
+    from ..studies.torque_bound import heading, jsonable, render, torque_bounds
+
+    sf = load_scenario(args.scenario)
+    if not isinstance(sf.scenario, FJMScenario):
+        raise ConfigError(f"{sf.path}: torque-bound needs an FJM scenario")
+    with Backend(workers=args.workers, scheduler=args.scheduler) as be:
+        if not args.quiet:
+            print(f"least-peak inputs on {be.describe()}", file=sys.stderr)
+        names, res = torque_bounds(sf.scenario, args.horizon, args.hold, be, not args.quiet)
+    print(heading(args.scenario, args.horizon, args.hold) + "\n")
+    print(render(names, res.results))
+    if args.json:
+        _write_json(args.json, jsonable(names, res.results))
+    return 130 if res.interrupted else 0
+
+
 # --------------------------------------------------------------------------- report
 
 
@@ -390,7 +410,7 @@ def _add_study_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("-q", "--quiet", action="store_true")
 
 
-def _add_backend_options(p: argparse.ArgumentParser) -> None:
+def _add_backend_options(p: argparse.ArgumentParser, chunk: bool = True) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument(
         "--workers",
@@ -400,9 +420,10 @@ def _add_backend_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--scheduler", metavar="ADDRESS", help="a running Dask scheduler, tcp://host:port"
     )
-    p.add_argument(
-        "--chunk", type=int, help="runs per task (default: spread over the workers, <= 500)"
-    )
+    if chunk:
+        p.add_argument(
+            "--chunk", type=int, help="runs per task (default: spread over the workers, <= 500)"
+        )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -497,6 +518,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_backend_options(p)
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_robustness)
+
+    p = sub.add_parser(
+        "torque-bound", help="least peak torque of any input meeting the FJM targets (docs)"
+    )
+    p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc")
+    p.add_argument("--horizon", type=float, default=12.57, help="end of the run [s] (4π)")
+    p.add_argument("--hold", type=float, default=0.05, help="input hold interval [s]")
+    p.add_argument("--json", help="write the bounds and their inputs to FILE (- for stdout)")
+    _add_backend_options(p, chunk=False)
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_torque_bound)
 
     p = sub.add_parser("report", help="metrics, Table 2 and figures from bags or .npz runs")
     p.add_argument("runs", nargs="+", help="rosbag2 directories or .npz files")
