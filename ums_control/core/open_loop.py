@@ -42,6 +42,7 @@ from .disturbances import Disturbance
 from .fjm import FJMParams, f1, link_reference, reference
 from .plants import FJMPlant
 from .streaming import link_extremes
+from .tuning import FJMTargets
 
 Array = npt.NDArray[np.float64]
 
@@ -51,7 +52,8 @@ MERIT_WEIGHT = 1e4
 
 @dataclass(frozen=True)
 class TrackingTargets:
-    """What the input must achieve (SPEC §4 definitions).
+    """What the input must achieve (SPEC §4 definitions; the defaults are the tuner's
+    :class:`~ums_control.core.tuning.FJMTargets`).
 
     Attributes
     ----------
@@ -65,8 +67,8 @@ class TrackingTargets:
         The run over which max x3d, min x3d and max|x3d| are taken [s].
     """
 
-    settle: float = 1.5
-    overshoot_pct: float = 0.5
+    settle: float = FJMTargets.settling
+    overshoot_pct: float = FJMTargets.overshoot
     band_fraction: float = 0.02
     reference_duration: float = 30.0
 
