@@ -416,6 +416,18 @@ def test_tune_in_process_equals_local_cluster(cluster: Backend, tmp_path: Path) 
     assert tuned.params == sf.scenario.params and tuned.run == sf.scenario.run
 
 
+def test_tune_on_one_condition_evaluates_only_it(tmp_path: Path) -> None:
+    from ums_control.studies.tune import tune
+
+    sf = load_scenario(_feasible_fjm(tmp_path))
+    res = tune(
+        sf, backend=Backend(workers=0), generations=1, popsize=2, seed=3, sigma0=0.05,
+        screen_duration=5.2, duration=5.3, confirm=1, conditions=("no disturbance",),
+    )  # fmt: skip
+    assert res.settings["conditions"] == res.settings["screen_conditions"] == ["no disturbance"]
+    assert len(res.confirmed.per_condition) == 1
+
+
 def test_robustness_table_cells_and_markers(tmp_path: Path) -> None:
     from ums_control.studies import robustness as rb
 

@@ -167,6 +167,15 @@ def test_a_missed_hard_target_ranks_behind_every_candidate_that_meets_it() -> No
         tune(load_scenario("usv_tuned"), backend=None, hard=("settling",))  # type: ignore[arg-type]
 
 
+def test_a_condition_outside_the_tuners_is_refused_before_anything_runs() -> None:
+    from ums_control.studies.tune import tune
+
+    with pytest.raises(ValueError, match=r"plant K x1\.5: not a condition of the fjm tuner"):
+        tune(load_scenario("fjm_tuned"), backend=None, conditions=("plant K x1.5",))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"FJM only"):
+        tune(load_scenario("usv_tuned"), backend=None, conditions=("no disturbance",))  # type: ignore[arg-type]
+
+
 def test_conditions(paper: FJMScenario) -> None:
     conds = tn.fjm_conditions()
     assert [c.name for c in conds][:2] == ["no disturbance", "nominal disturbance"]

@@ -164,6 +164,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
             progress=not args.quiet,
             prune_first_command=args.prune_first_command,
             hard=args.hard,
+            conditions=args.condition,
         )
     paths = write_outputs(sf, result, out=args.out, write=args.write, command=_command_line())
     print(render(result), end="")
@@ -488,6 +489,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="TARGET",
         help="a target met first (FJM: settling, overshoot, peak_effort; USV: position, "
         "tau_u, tau_r); repeatable",
+    )
+    p.add_argument(
+        "--condition",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="FJM: only this condition (e.g. 'no disturbance', 'plant K x1.2'); repeatable",
     )
     p.add_argument("--out", help="write tune.json (history, best, per-condition figures) here")
     p.add_argument("--write", metavar="FILE", help="write the tuned parameter file")

@@ -203,6 +203,7 @@ def tune(
     progress: bool = False,
     prune_first_command: bool = False,
     hard: Sequence[str] = (),
+    conditions: Sequence[str] = (),
 ) -> TuneResult:
     """Robust gains for ``sf``'s scheme by CMA-ES (module doc).
 
@@ -234,6 +235,10 @@ def tune(
         other ratios; among those, the worst ratio over every target decides. For a
         target that no gain set can meet (docs/studies.md), this keeps the search from
         trading the ones that can be met against it.
+    conditions : sequence of str
+        FJM: evaluate only these of the conditions (their names, e.g. ``no
+        disturbance``; default all eight). A question, not a tuning: do the targets
+        hold on the nominal plant alone (docs/studies.md)?
     """
     import cma
 
@@ -252,6 +257,16 @@ def tune(
     t_full = float(duration or (30.0 if model == "fjm" else 100.0))
     cond_screen = tn.fjm_conditions() if model == "fjm" else tn.usv_conditions(range(screen_seeds))
     cond_full = tn.fjm_conditions() if model == "fjm" else tn.usv_conditions(range(seeds))
+    if conditions:
+        names = [c.name for c in cond_full]
+        wrong = [c for c in conditions if model != "fjm" or c not in names]
+        if wrong:
+            raise ValueError(
+                f"--condition {', '.join(wrong)}: not a condition of the {model} tuner"
+                + (f" (one of {', '.join(names)})" if model == "fjm" else " (FJM only)")
+            )
+        cond_screen = tuple(c for c in cond_screen if c.name in conditions)
+        cond_full = tuple(c for c in cond_full if c.name in conditions)
     lo, hi = tn.bounds(space)
     x0 = np.clip(tn.encode(sf.scenario, space), np.array(lo) + 1e-9, np.array(hi) - 1e-9)
     opts: dict[str, Any] = {"seed": int(seed), "bounds": [lo, hi], "verbose": -9, "verb_log": 0}
