@@ -342,6 +342,7 @@ def test_realtime_run_is_recorded_completely(tmp_path: Path, private_domain: int
 
 @ros
 @pytest.mark.ros
+@pytest.mark.realtime  # a 2 s wall-clock stall against the loop's speed: run alone (setup.cfg)
 def test_a_stalled_recorder_loses_nothing(tmp_path: Path, private_domain: int) -> None:
     """The lock-step loop does not wait for the recorder: stopped (SIGSTOP) for 2 s
     mid-run it falls ~1,800 samples behind and must still get every one of them back
@@ -391,6 +392,7 @@ def assert_every_sample_once(bag: Path, n: int) -> None:
 
 @ros
 @pytest.mark.ros
+@pytest.mark.realtime  # a 2 s wall-clock stall against the loop's speed: run alone (setup.cfg)
 def test_a_recorder_stalled_at_the_end_loses_nothing(tmp_path: Path, private_domain: int) -> None:
     """The plant, done, exits only once its readers acknowledged everything: a recorder
     stopped (SIGSTOP) for 2 s across the end of the run still records every sample of
