@@ -266,8 +266,9 @@ def main(argv: list[str] | None = None) -> int:
     plant.node.create_timer(1.0 / args.rate, plant.tick)
     while not plant.done:
         ex.spin_once(timeout_sec=0.1)
+    ended = time.time()  # wall clock, as the nodes' log stamps: after it, nothing is published
     with open(args.out, "w") as fh:
-        json.dump(plant.summary(), fh)
+        json.dump({**plant.summary(), "ended_wall": ended}, fh)
     if args.log:
         with open(args.log, "w") as fh:
             for t, state in plant.log:

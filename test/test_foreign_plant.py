@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -437,7 +438,11 @@ def test_fjm_robot_closes_the_loop_with_our_nodes(tmp_path: Path, effort: str) -
     used = "effort field of joint_states" if effort == "present" else "last effort_controller"
     assert f"effort_source auto: using the {used}" in logs["observer"]
     assert "rejected" not in logs["observer"], logs["observer"]
-    assert "zero effort" not in logs["controller"], logs["controller"]
+    # The pause is ridden through: no trip while the robot runs. Once it has stopped
+    # publishing, the watchdog rightly trips if the nodes are not yet stopped (a fresh-clone
+    # CI run logged one 0.3 s after the robot's end, before the SIGINT reached them).
+    trips = re.findall(r"\[(\d+\.\d+)\] \[controller\]: [^\n]*zero effort", logs["controller"])
+    assert all(float(t) > summary["ended_wall"] for t in trips), (trips, summary["ended_wall"])
 
 
 @pytest.mark.slow
