@@ -39,10 +39,10 @@ import numpy as np
 import numpy.typing as npt
 
 from .disturbances import Disturbance
-from .fjm import FJMParams, f1, link_reference, reference
+from .fjm import FJMParams, link_reference
 from .plants import FJMPlant
 from .streaming import link_extremes
-from .tuning import FJMTargets
+from .tuning import FJMTargets, feedforward_torque
 
 Array = npt.NDArray[np.float64]
 
@@ -232,9 +232,7 @@ def least_peak_input(
     after = t >= targets.settle - 0.5 * dt
 
     # start: the torque that tracks the reference exactly on this plant (SPEC §1.1)
-    r = reference(t[::hold_steps][:n], params)
-    u = (np.asarray(r.x2d_dot) - np.asarray(f1(r.x1d, r.x2d, r.x3d, params))) * params.J
-    u = np.asarray(u, dtype=float).reshape(n)
+    u = feedforward_torque(t[::hold_steps][:n], params).reshape(n)
 
     iterations = 0
     x3 = ref

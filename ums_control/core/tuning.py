@@ -49,7 +49,7 @@ from .analysis import (
     usv_boundary_layer,
 )
 from .controllers import FJMControllerGains, fjm_control
-from .fjm import f1, reference
+from .fjm import FJMParams, f1, reference
 from .montecarlo import RunSpec
 from .observers import ObserverGains
 from .scenario import FJMScenario, Scenario, USVScenario
@@ -137,9 +137,13 @@ def usv_conditions(seeds: Sequence[int] = range(100)) -> tuple[Condition, ...]:
 
 def condition_runs(scenario: Scenario, cond: Condition, **gains: Any) -> list[RunSpec]:
     """The runs of ``cond`` for one candidate (``controller=``, ``observer=``)."""
-    p = scenario.params
-    plant = dataclasses.replace(p, **{k: getattr(p, k) * f for k, f in cond.plant})
+    plant = condition_params(scenario.params, cond)
     return [RunSpec(seed=s, plant=plant if cond.plant else None, **gains) for s in cond.seeds]
+
+
+def condition_params(params: Any, cond: Condition) -> Any:
+    """The plant parameters of ``cond``: ``params`` with its scaled fields scaled."""
+    return dataclasses.replace(params, **{k: getattr(params, k) * f for k, f in cond.plant})
 
 
 # --------------------------------------------------------------------------- space
@@ -440,8 +444,16 @@ def feedforward_peak(scenario: FJMScenario, duration: float) -> float:
     tracking error, on the peak torque of any controller that tracks it (17.27 N·m over
     30 s, under the 25 N·m target).
     """
-    p = scenario.params
     t = np.arange(int(round(duration / scenario.run.dt)) + 1) * scenario.run.dt
-    r = reference(t, p, scenario.controller.reference)
-    u_ff = (np.asarray(r.x2d_dot) - np.asarray(f1(r.x1d, r.x2d, r.x3d, p))) / p.input_gain
+    u_ff = feedforward_torque(t, scenario.params, scenario.controller.reference)
     return float(np.max(np.abs(u_ff)))
+
+
+def feedforward_torque(t: npt.ArrayLike, params: FJMParams, kind: Any = "feedforward") -> Array:
+    """u_ff(t) = (ẋ2d − f1(x1d, x2d, x3d))/g [N·m]: the torque that makes the reference an
+    exact solution of Eq. 48 on a plant with ``params`` (SPEC §1.1)."""
+    r = reference(np.asarray(t, dtype=float), params, kind)
+    u_ff = (
+        np.asarray(r.x2d_dot) - np.asarray(f1(r.x1d, r.x2d, r.x3d, params))
+    ) / params.input_gain
+    return np.asarray(u_ff, dtype=float)

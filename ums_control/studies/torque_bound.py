@@ -19,7 +19,7 @@ from ..config import ConfigError
 from ..core.disturbances import make_disturbance
 from ..core.open_loop import LeastPeakInput, least_peak_input
 from ..core.scenario import FJMScenario
-from ..core.tuning import Condition, FJMTargets, fjm_conditions
+from ..core.tuning import Condition, FJMTargets, condition_params, fjm_conditions
 from .engine import Backend, MapResult
 
 
@@ -35,8 +35,7 @@ class BoundTask:
 
 def run_bound(task: BoundTask) -> LeastPeakInput:
     """:func:`least_peak_input` on the condition's true plant and disturbance."""
-    p = task.scenario.params
-    params = dataclasses.replace(p, **{k: getattr(p, k) * f for k, f in task.condition.plant})
+    params = condition_params(task.scenario.params, task.condition)
     disturbance = make_disturbance(task.condition.disturbance, "fjm")
     return least_peak_input(
         params, disturbance, dt=task.scenario.run.dt, horizon=task.horizon, hold=task.hold
@@ -86,8 +85,9 @@ def torque_bounds(
     ConfigError
         ``hold`` not positive or ``horizon`` not after the 1.5 s settling target.
     """
-    if not hold > 0 or not horizon > FJMTargets().settling:
-        raise ConfigError("torque-bound: --hold must be > 0 and --horizon > 1.5 s")
+    settle = FJMTargets().settling
+    if not hold > 0 or not horizon > settle:
+        raise ConfigError(f"torque-bound: --hold must be > 0 and --horizon > {settle:g} s")
     conditions = fjm_conditions()
     tasks = [BoundTask(c, scenario, horizon, hold) for c in conditions]
     res = backend.map(run_bound, tasks, progress=progress, desc="conditions")
@@ -96,8 +96,10 @@ def torque_bounds(
 
 def heading(scenario_name: str, horizon: float, hold: float) -> str:
     """The line above the table: what was searched, and the command."""
+    tg = FJMTargets()
     return (
-        f"Least peak |u| of an input that meets settling <= 1.5 s and overshoot <= 0.5 % on "
+        f"Least peak |u| of an input that meets settling <= {tg.settling:g} s and overshoot "
+        f"<= {tg.overshoot:g} % on "
         f"[0, {horizon:g} s], held {hold * 1000:g} ms (`ums-control torque-bound "
         f"{scenario_name} --horizon {horizon:g} --hold {hold:g}`):"
     )
