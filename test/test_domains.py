@@ -19,7 +19,6 @@ from _procs import (
     domain_id,
     lane_domain,
     own_domain,
-    own_slot,
 )
 
 PIDS = range(1, 40_000, 37)
@@ -54,4 +53,6 @@ def test_this_process_follows_the_allocator() -> None:
     assert int(os.environ["ROS_DOMAIN_ID"]) == own_domain()
     fresh = domain_id()
     assert fresh != own_domain() and (fresh - 1) % DOMAIN_LANES == (own_domain() - 1) % 8
-    assert own_slot(os.getpid()) == (own_domain() - 1) // DOMAIN_LANES
+    # The lane follows the xdist worker's name (gw0, gw1, ...), not only the formula.
+    name = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    assert (int(os.environ["ROS_DOMAIN_ID"]) - 1) % DOMAIN_LANES == int(name[2:]) % DOMAIN_LANES

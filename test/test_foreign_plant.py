@@ -439,8 +439,9 @@ def test_fjm_robot_closes_the_loop_with_our_nodes(tmp_path: Path, effort: str) -
     assert f"effort_source auto: using the {used}" in logs["observer"]
     assert "rejected" not in logs["observer"], logs["observer"]
     # The pause is ridden through: no trip while the robot runs. Once it has stopped
-    # publishing, the watchdog rightly trips if the nodes are not yet stopped (a fresh-clone
-    # CI run logged one 0.3 s after the robot's end, before the SIGINT reached them).
+    # publishing, the watchdog rightly trips if the nodes are not yet stopped. (A fresh-clone
+    # CI run logged one 15.87 s after the controller started; from the robot's 15 s run,
+    # discovery and settle we infer it came after the robot's end: that summary had no end.)
     trips = re.findall(r"\[(\d+\.\d+)\] \[controller\]: [^\n]*zero effort", logs["controller"])
     assert all(float(t) > summary["ended_wall"] for t in trips), (trips, summary["ended_wall"])
 
