@@ -40,6 +40,7 @@ import numpy.typing as npt
 
 from .disturbances import Disturbance
 from .fjm import FJMParams, link_reference
+from .metrics import settling_time
 from .plants import FJMPlant
 from .streaming import link_extremes
 from .tuning import FJMTargets, feedforward_torque
@@ -258,11 +259,10 @@ def least_peak_input(
         u[:m_inputs] = u_stage
         iterations += used
 
-    err = np.abs(x3 - ref)
-    outside = np.nonzero(err > band)[0]
-    settling = float(t[outside[-1] + 1]) if outside.size and outside[-1] < steps else 0.0
-    if outside.size and outside[-1] >= steps:
-        settling = math.inf
+    # SPEC §4's settling time, without its T − 5 s margin (the horizon is one period, 4π s);
+    # inf where the link is outside the band at the horizon.
+    settled = settling_time(t, x3 - ref, band, margin=0.0)
+    settling = math.inf if settled is None else float(settled)
     overshoot = 100.0 * max(0.0, float(x3.max()) - hi_ref, lo_ref - float(x3.min())) / amp
     return LeastPeakInput(
         peak=float(np.max(np.abs(u))),
