@@ -261,7 +261,7 @@ def least_peak_input(
 
     # SPEC §4's settling time, without its T − 5 s margin (the horizon is one period, 4π s);
     # inf where the link is outside the band at the horizon.
-    settled = settling_time(t, x3 - ref, band, margin=0.0)
+    settled = settling_time(np.asarray(t, dtype=np.float64), x3 - ref, band, margin=0.0)
     settling = math.inf if settled is None else float(settled)
     overshoot = 100.0 * max(0.0, float(x3.max()) - hi_ref, lo_ref - float(x3.min())) / amp
     return LeastPeakInput(
