@@ -86,3 +86,39 @@ def test_the_command_refuses_a_vessel_and_a_bad_horizon(
     assert "torque-bound needs an FJM scenario" in capsys.readouterr().err
     assert cli_main(["torque-bound", "--horizon", "1", "--workers", "0", "-q"]) == 2
     assert "--horizon > 1.5 s" in capsys.readouterr().err
+
+
+def test_readme_section_replaces_only_its_markers(
+    heavy_bound,  # type: ignore[no-untyped-def]
+    tmp_path,  # type: ignore[no-untyped-def]
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from ums_control.studies import torque_bound as tb
+    from ums_control.studies.engine import MapResult
+
+    names = ["plant m x1.2", "plant K x0.8"]
+
+    def bounds(scenario, horizon, hold, backend, progress=False):  # type: ignore[no-untyped-def]
+        assert (horizon, hold) == (3.0, 0.25)
+        return names, MapResult(results=[heavy_bound, None], interrupted=False)
+
+    monkeypatch.setattr(tb, "torque_bounds", bounds)
+    doc = tmp_path / "studies.md"
+    doc.write_text(f"before\n{tb.BEGIN}\nold table\n{tb.END}\nafter\n", encoding="utf-8")
+    args = ["torque-bound", "--horizon", "3", "--hold", "0.25", "--workers", "0", "-q"]
+    assert cli_main([*args, "--readme", str(doc)]) == 0
+    text = doc.read_text(encoding="utf-8")
+    assert text.startswith(f"before\n{tb.BEGIN}\n") and text.endswith(f"{tb.END}\nafter\n")
+    assert "old table" not in text
+    rows = [line for line in text.splitlines() if line.startswith("| plant")]
+    assert rows[0].startswith(f"| plant m x1.2 | {heavy_bound.peak:.2f} | ")
+    assert rows[0].endswith("| under |") and rows[1] == "| plant K x0.8 | (not finished) | | | | |"
+    assert "--horizon 3 --hold 0.25" in text  # the heading names the command
+    assert capsys.readouterr().out.strip() in text  # what it printed is what it wrote
+    bare = tmp_path / "bare.md"
+    bare.write_text("no markers\n", encoding="utf-8")
+    monkeypatch.setattr(tb, "torque_bounds", None)  # refused before anything runs
+    assert cli_main([*args, "--readme", str(bare)]) == 2
+    assert "markers '<!-- BEGIN torque-bound' ... " in capsys.readouterr().err
+    assert bare.read_text(encoding="utf-8") == "no markers\n"

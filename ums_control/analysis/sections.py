@@ -11,10 +11,29 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["DOCS", "update_section"]
+__all__ = ["DOCS", "check_section", "update_section"]
 
 DOCS = Path("docs")
 """Where the generated sections live, relative to the repository (the commands' cwd)."""
+
+
+def check_section(path: str | Path, begin: str, end: str) -> tuple[str, int, int]:
+    """The text of ``path`` and where its section starts and ends (before a long run).
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        The file lacks one of the markers.
+    """
+    file = Path(path)
+    doc = file.read_text(encoding="utf-8")
+    head = begin.split(" (")[0] + " ("
+    start, stop = doc.find(head), doc.find(end)
+    if start < 0 or stop < start:
+        raise ValueError(f"{file}: markers {begin.split(' (')[0]!r} ... {end!r} not found")
+    return doc, start, stop
 
 
 def update_section(path: str | Path, text: str, begin: str, end: str) -> None:
@@ -34,10 +53,5 @@ def update_section(path: str | Path, text: str, begin: str, end: str) -> None:
     ValueError
         The file lacks one of the markers.
     """
-    file = Path(path)
-    doc = file.read_text(encoding="utf-8")
-    head = begin.split(" (")[0] + " ("
-    start, stop = doc.find(head), doc.find(end)
-    if start < 0 or stop < start:
-        raise ValueError(f"{file}: markers {begin.split(' (')[0]!r} ... {end!r} not found")
-    file.write_text(doc[:start] + text + doc[stop + len(end) :], encoding="utf-8")
+    doc, start, stop = check_section(path, begin, end)
+    Path(path).write_text(doc[:start] + text + doc[stop + len(end) :], encoding="utf-8")

@@ -284,21 +284,28 @@ def cmd_robustness(args: argparse.Namespace) -> int:
 
 def cmd_torque_bound(args: argparse.Namespace) -> int:
     """``ums-control torque-bound``: least peak torque meeting the FJM targets, per condition."""
+    from ..analysis.sections import check_section, update_section
     from ..core.scenario import FJMScenario
+    from ..studies import torque_bound as tb
     from ..studies.engine import Backend
-    from ..studies.torque_bound import heading, jsonable, render, torque_bounds
 
     sf = load_scenario(args.scenario)
     if not isinstance(sf.scenario, FJMScenario):
         raise ConfigError(f"{sf.path}: torque-bound needs an FJM scenario")
+    if args.readme:
+        check_section(args.readme, tb.BEGIN, tb.END)  # before the run, which takes minutes
     with Backend(workers=args.workers, scheduler=args.scheduler) as be:
         if not args.quiet:
             print(f"least-peak inputs on {be.describe()}", file=sys.stderr)
-        names, res = torque_bounds(sf.scenario, args.horizon, args.hold, be, not args.quiet)
-    print(heading(args.scenario, args.horizon, args.hold) + "\n")
-    print(render(names, res.results))
+        names, res = tb.torque_bounds(sf.scenario, args.horizon, args.hold, be, not args.quiet)
+    print(tb.heading(args.scenario, args.horizon, args.hold) + "\n")
+    print(tb.render(names, res.results))
     if args.json:
-        _write_json(args.json, jsonable(names, res.results))
+        _write_json(args.json, tb.jsonable(names, res.results))
+    if args.readme and not res.interrupted:
+        text = tb.section(args.scenario, args.horizon, args.hold, names, res.results)
+        update_section(args.readme, text, tb.BEGIN, tb.END)
+        print(f"updated {args.readme}", file=sys.stderr)
     return 130 if res.interrupted else 0
 
 
@@ -534,6 +541,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--horizon", type=float, default=12.57, help="end of the run [s] (4π)")
     p.add_argument("--hold", type=float, default=0.05, help="input hold interval [s]")
     p.add_argument("--json", help="write the bounds and their inputs to FILE (- for stdout)")
+    p.add_argument(
+        "--readme",
+        metavar="FILE",
+        help="replace the torque-bound section of FILE (docs/studies.md) by the table",
+    )
     _add_backend_options(p, chunk=False)
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_torque_bound)
