@@ -284,7 +284,6 @@ def cmd_robustness(args: argparse.Namespace) -> int:
 
 def cmd_torque_bound(args: argparse.Namespace) -> int:
     """``ums-control torque-bound``: least peak torque meeting the FJM targets, per condition."""
-    from ..analysis.sections import check_section, update_section
     from ..core.scenario import FJMScenario
     from ..studies import torque_bound as tb
     from ..studies.engine import Backend
@@ -292,8 +291,10 @@ def cmd_torque_bound(args: argparse.Namespace) -> int:
     sf = load_scenario(args.scenario)
     if not isinstance(sf.scenario, FJMScenario):
         raise ConfigError(f"{sf.path}: torque-bound needs an FJM scenario")
-    if args.readme:
-        check_section(args.readme, tb.BEGIN, tb.END)  # before the run, which takes minutes
+    if args.readme:  # checked before the run, which takes minutes
+        from ..analysis.sections import check_section
+
+        check_section(args.readme, tb.BEGIN, tb.END)
     with Backend(workers=args.workers, scheduler=args.scheduler) as be:
         if not args.quiet:
             print(f"least-peak inputs on {be.describe()}", file=sys.stderr)
@@ -303,6 +304,8 @@ def cmd_torque_bound(args: argparse.Namespace) -> int:
     if args.json:
         _write_json(args.json, tb.jsonable(names, res.results))
     if args.readme and not res.interrupted:
+        from ..analysis.sections import update_section
+
         text = tb.section(args.scenario, args.horizon, args.hold, names, res.results)
         update_section(args.readme, text, tb.BEGIN, tb.END)
         print(f"updated {args.readme}", file=sys.stderr)
