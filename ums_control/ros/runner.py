@@ -680,7 +680,12 @@ def node_main(
     """The ``main()`` of a node executable: ``--help``, else :func:`run_node`."""
     argv = list(sys.argv if args is None else args)
     if wants_help(argv):
-        print_help(prog, section, summary, ros_params)
+        try:
+            print_help(prog, section, summary, ros_params)
+            sys.stdout.flush()
+        except BrokenPipeError:  # ``--help | head``: stop quietly, 128 + SIGPIPE
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 141
         return 0
     return run_node(factory, argv, prog=prog)
 
