@@ -394,3 +394,73 @@ def test_demo_writes_bags_report_and_figures_equal_to_offline(tmp_path: Path) ->
     figures = {p.name[:5] for p in out.glob("fig*.png")}
     assert figures == {"fig03", "fig04", "fig05", "fig07"}  # Figs. 3-8 (5-6, 7-8 paired)
     assert f"report: {out / 'report.md'}" in proc.stdout
+
+
+# --------------------------------------------------------------------------- input QoS
+
+
+@pytest.mark.parametrize("reliability, best_effort_matched", [("reliable", 0), ("best_effort", 1)])
+@pytest.mark.parametrize(
+    "scenario, section, topic, msgtype",
+    [
+        ("fjm_pbsmo_pbhsmc", "observer", itf.TOPIC_JOINT_STATES, JointState),
+        ("usv_pbhsmc", "controller", itf.TOPIC_ODOM, Odometry),
+    ],
+    ids=["observer-joint_states", "controller-odom"],
+)
+def test_input_reliability_decides_whether_a_best_effort_publisher_is_heard(
+    ctx: Context,
+    scenario: str,
+    section: str,
+    topic: str,
+    msgtype: type,
+    reliability: str,
+    best_effort_matched: int,
+) -> None:
+    """A robot publishing its measurements best effort (sensor-data QoS) reaches the node
+    only with ``input_reliability: best_effort``; a reliable publisher is heard either way."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from ums_control.ros.controller_node import ControllerNode
+    from ums_control.ros.observer_node import ObserverNode
+
+    cls = {"observer": ObserverNode, "controller": ControllerNode}[section]
+    sf = load_scenario(scenario)
+    ns = f"/qos{os.getpid()}_{next(_NAMES)}"
+    values = {**sf.sections[section], "input_reliability": reliability}
+    node = cls(
+        node_name=section,
+        namespace=ns,
+        context=ctx,
+        parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
+        start_parameter_services=False,
+        enable_rosout=False,
+    )
+    peer = rclpy.create_node("robot", namespace=ns, context=ctx, enable_rosout=False)
+    try:
+        best = peer.create_publisher(
+            msgtype, topic, QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        )
+        reliable = peer.create_publisher(
+            msgtype, topic, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        )
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and (
+            reliable.get_subscription_count() < 1
+            or best.get_subscription_count() < best_effort_matched
+        ):
+            time.sleep(0.02)
+        assert reliable.get_subscription_count() == 1  # the node's input is discovered
+        time.sleep(0.3)  # an incompatible pair never matches; give it the chance anyway
+        assert best.get_subscription_count() == best_effort_matched
+    finally:
+        peer.destroy_node()
+        node.destroy_node()
+
+
+def test_input_reliability_is_checked(ctx: Context) -> None:
+    from ums_control.ros.observer_node import ObserverNode
+
+    sf = load_scenario("fjm_pbsmo_pbhsmc")
+    with pytest.raises(Exception, match="input_reliability"):
+        make_node(ObserverNode, ctx, sf, "observer", input_reliability="sometimes")

@@ -155,7 +155,7 @@ class ControllerNode(UmsLifecycleNode):
             self._cmd: Any = Float64MultiArray()
             self._cmd_pub = self.create_publisher(Float64MultiArray, TOPIC_EFFORT_COMMANDS, qos)
             self._sub = self.create_subscription(
-                JointState, TOPIC_ESTIMATE, self.when_active(self._on_estimate), qos
+                JointState, TOPIC_ESTIMATE, self.when_active(self._on_estimate), self.input_qos
             )
             kind = scn.controller.kind
         else:
@@ -163,7 +163,7 @@ class ControllerNode(UmsLifecycleNode):
             self._cmd = WrenchStamped()
             self._cmd_pub = self.create_publisher(WrenchStamped, TOPIC_CMD_WRENCH, qos)
             self._sub = self.create_subscription(
-                Odometry, TOPIC_ODOM, self.when_active(self._on_odom), qos
+                Odometry, TOPIC_ODOM, self.when_active(self._on_odom), self.input_qos
             )
             kind = "pbhsmc"
         self._fields = fields

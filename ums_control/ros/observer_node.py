@@ -108,7 +108,7 @@ class ObserverNode(UmsLifecycleNode):
         self._msg = JointState()
         self._pub = self.create_publisher(JointState, TOPIC_ESTIMATE, self.qos)
         self._sub = self.create_subscription(
-            JointState, TOPIC_JOINT_STATES, self.when_active(self._on_sample), self.qos
+            JointState, TOPIC_JOINT_STATES, self.when_active(self._on_sample), self.input_qos
         )
         self._cmd_sub: Any = None
         if self.effort_in_use != "joint_states":

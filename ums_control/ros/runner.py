@@ -109,10 +109,19 @@ class Health:
         return (self.samples - n0) / (now - t0)
 
 
-def loop_qos(depth: int) -> QoSProfile:
-    """QoS of the control-loop topics: reliable, keep-last ``depth``, volatile (SPEC §7)."""
+def loop_qos(depth: int, reliability: str = "reliable") -> QoSProfile:
+    """QoS of the control-loop topics: reliable, keep-last ``depth``, volatile (SPEC §7).
+
+    ``reliability="best_effort"`` is for a measured input only (``input_reliability``): a
+    best-effort subscription also matches a best-effort publisher (a driver or simulator
+    bridge on the sensor-data QoS), which a reliable one never does.
+    """
+    policy = {
+        "reliable": ReliabilityPolicy.RELIABLE,
+        "best_effort": ReliabilityPolicy.BEST_EFFORT,
+    }[reliability]
     return QoSProfile(  # type: ignore[no-untyped-call]
-        reliability=ReliabilityPolicy.RELIABLE,
+        reliability=policy,
         history=HistoryPolicy.KEEP_LAST,
         depth=int(depth),
         durability=DurabilityPolicy.VOLATILE,
@@ -253,6 +262,9 @@ class UmsNode(Node):
         self.dt: float = cfg.scenario.run.dt
         self.dt_ns: int = period_ns(float(cfg.values["rate"]))
         self.qos = loop_qos(cfg.ros["qos_depth"])
+        self.input_qos = loop_qos(
+            cfg.ros["qos_depth"], cfg.ros.get("input_reliability", "reliable")
+        )
         if "wait_subscribers" in cfg.ros:
             self._wait_subscribers = parse_wait_subscribers(cfg.ros["wait_subscribers"])
         for w in cfg.warnings:
