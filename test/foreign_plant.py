@@ -14,6 +14,8 @@ robot's drivers do (SPEC §7.1), not the way our plant_node does:
   (``--effort absent``); commands from ``effort_controller/commands``.
 * USV, like a localisation node: ``odom`` stamped with the wall clock at ``--rate``
   Hz; commands from ``cmd_wrench``.
+* ``--qos best_effort``: the measurements go out best effort, as a driver or simulator
+  bridge on the sensor-data QoS publishes them (default ``reliable``).
 * ``--drop P`` of the samples are not published (seeded), and one ``--pause`` of
   that many seconds without publishing starts at ``--pause-at`` (the physics goes on).
 * ``--clock wall`` (default): stamps and physics follow the wall clock, as on a robot;
@@ -42,6 +44,7 @@ import rclpy
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -94,10 +97,16 @@ class ForeignPlant:
         self.node = rclpy.create_node("foreign_plant")
         self.rng = random.Random(args.seed)
         self.fjm = args.model == "fjm"
+        out_qos = QoSProfile(
+            depth=100,
+            reliability=ReliabilityPolicy.BEST_EFFORT
+            if args.qos == "best_effort"
+            else ReliabilityPolicy.RELIABLE,
+        )
         if self.fjm:
             self.state = [0.0, 0.0, 0.0, 0.0]
             self.command: object = 0.0
-            self.pub = self.node.create_publisher(JointState, "joint_states", 100)
+            self.pub = self.node.create_publisher(JointState, "joint_states", out_qos)
             self.node.create_subscription(
                 Float64MultiArray, "effort_controller/commands", self._on_effort, 100
             )
@@ -105,7 +114,7 @@ class ForeignPlant:
         else:
             self.state = [2.0, 0.0, 0.0, 0.0, 0.0, 0.0]
             self.command = (0.0, 0.0)
-            self.pub = self.node.create_publisher(Odometry, "odom", 100)
+            self.pub = self.node.create_publisher(Odometry, "odom", out_qos)
             self.node.create_subscription(WrenchStamped, "cmd_wrench", self._on_wrench, 100)
             self.watch = ("odom", "cmd_wrench")
         self.published = 0
@@ -242,6 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rate", type=float, default=1000.0)
     ap.add_argument("--duration", type=float, default=15.0)
     ap.add_argument("--effort", choices=("present", "absent"), default="present")
+    ap.add_argument("--qos", choices=("reliable", "best_effort"), default="reliable")
     ap.add_argument("--drop", type=float, default=0.1)
     ap.add_argument("--pause", type=float, default=0.2)
     ap.add_argument("--pause-at", type=float, default=8.0)

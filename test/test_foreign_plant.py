@@ -354,12 +354,17 @@ def _start(args: list[str], env: dict[str, str], log: Path) -> subprocess.Popen[
     )
 
 
-def scenario_file(tmp_path: Path, scenario: str, **controller: Any) -> Path:
-    """The shipped scenario file, with ``controller`` values changed (robot-side tuning)."""
+def scenario_file(
+    tmp_path: Path, scenario: str, observer: dict[str, Any] | None = None, **controller: Any
+) -> Path:
+    """The shipped scenario file, with ``controller`` (and ``observer``) values changed
+    (robot-side tuning)."""
     doc = yaml.safe_load((REPO / "config" / f"{scenario}.yaml").read_text())
     for key, section in doc.items():
         if key.rsplit("/", 1)[-1] == "controller":
             section["ros__parameters"].update(controller)
+        if key.rsplit("/", 1)[-1] == "observer":
+            section["ros__parameters"].update(observer or {})
     path = tmp_path / f"{scenario}.yaml"
     path.write_text(yaml.safe_dump(doc))
     return path
@@ -370,11 +375,12 @@ def run_foreign(
     scenario: str,
     nodes: tuple[str, ...],
     plant_args: list[str],
+    observer: dict[str, Any] | None = None,
     **controller: Any,
 ) -> tuple[dict[str, Any], dict[str, str]]:
     """Our node processes + the foreign plant; returns its summary and our nodes' logs."""
     env = child_env(tmp_path)
-    params = str(scenario_file(tmp_path, scenario, **controller))
+    params = str(scenario_file(tmp_path, scenario, observer, **controller))
     procs, logs = [], {}
     for name in nodes:
         logs[name] = tmp_path / f"{name}.log"
@@ -444,6 +450,29 @@ def test_fjm_robot_closes_the_loop_with_our_nodes(tmp_path: Path, effort: str) -
     # discovery and settle we infer it came after the robot's end: that summary had no end.)
     trips = re.findall(r"\[(\d+\.\d+)\] \[controller\]: [^\n]*zero effort", logs["controller"])
     assert all(float(t) > summary["ended_wall"] for t in trips), (trips, summary["ended_wall"])
+
+
+@pytest.mark.slow
+@pytest.mark.realtime
+def test_fjm_robot_publishing_best_effort_closes_the_loop(tmp_path: Path) -> None:
+    """The same robot with its joint_states best effort (sensor-data QoS), the observer
+    told so (``input_reliability: best_effort``): the loop closes as above. With the
+    default, reliable, the observer would hear nothing (test_node_claims)."""
+    summary, logs = run_foreign(
+        tmp_path,
+        "fjm_pbsmo_pbhsmc",
+        ("observer", "controller"),
+        ["--model", "fjm", "--qos", "best_effort", "--duration", "10", "--window", "5", "10"],
+        observer={"input_reliability": "best_effort"},
+        watchdog_timeout=0.3,
+    )
+    offline = _offline_fjm_e3_rms((5.0, 10.0))
+    report = f"{summary} offline e3 RMS {offline:.4g}"
+    print(f"e3 RMS [5, 10] s: {summary['error_rms']:.4g} rad; {report}")
+    assert summary["nonfinite_commands"] == 0 and not summary["diverged"], report
+    assert summary["commands"] >= 0.95 * summary["published"], report
+    assert summary["error_rms"] <= 2.0 * offline, report
+    assert "rejected" not in logs["observer"], logs["observer"]
 
 
 @pytest.mark.slow
