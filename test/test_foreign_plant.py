@@ -415,6 +415,22 @@ def _offline_fjm_e3_rms(window: tuple[float, float]) -> float:
     return float(np.sqrt(np.mean(e3[sel] ** 2)))
 
 
+def assert_fjm_loop_closed(
+    summary: dict[str, Any], logs: dict[str, str], window: tuple[float, float]
+) -> None:
+    """No non-finite command, >= 95 % of the measurements answered, e3 RMS over ``window``
+    within 2x of the offline run with the same gains, nothing rejected by the observer."""
+    offline = _offline_fjm_e3_rms(window)
+    report = f"{summary} offline e3 RMS {offline:.4g}"
+    ratio = summary["error_rms"] / offline
+    rms = summary["error_rms"]
+    print(f"e3 RMS {list(window)} s: {rms:.4g} rad = {ratio:.2f}x offline; {report}")
+    assert summary["nonfinite_commands"] == 0 and not summary["diverged"], report
+    assert summary["commands"] >= 0.95 * summary["published"], report
+    assert summary["error_rms"] <= 2.0 * offline, report
+    assert "rejected" not in logs["observer"], logs["observer"]
+
+
 @pytest.mark.slow
 @pytest.mark.realtime
 @pytest.mark.parametrize("effort", ["present", "absent"])
@@ -434,16 +450,9 @@ def test_fjm_robot_closes_the_loop_with_our_nodes(tmp_path: Path, effort: str) -
         ["--model", "fjm", "--effort", effort, "--duration", "15", "--window", "5", "15"],
         watchdog_timeout=0.3,
     )
-    offline = _offline_fjm_e3_rms((5.0, 15.0))
-    report = f"{summary} offline e3 RMS {offline:.4g}"
-    ratio = summary["error_rms"] / offline
-    print(f"e3 RMS [5, 15] s: {summary['error_rms']:.4g} rad = {ratio:.2f}x offline; {report}")
-    assert summary["nonfinite_commands"] == 0 and not summary["diverged"], report
-    assert summary["commands"] >= 0.95 * summary["published"], report
-    assert summary["error_rms"] <= 2.0 * offline, report
+    assert_fjm_loop_closed(summary, logs, (5.0, 15.0))
     used = "effort field of joint_states" if effort == "present" else "last effort_controller"
     assert f"effort_source auto: using the {used}" in logs["observer"]
-    assert "rejected" not in logs["observer"], logs["observer"]
     # The pause is ridden through: no trip while the robot runs. Once it has stopped
     # publishing, the watchdog rightly trips if the nodes are not yet stopped. (A fresh-clone
     # CI run logged one 15.87 s after the controller started; from the robot's 15 s run,
@@ -466,13 +475,7 @@ def test_fjm_robot_publishing_best_effort_closes_the_loop(tmp_path: Path) -> Non
         observer={"input_reliability": "best_effort"},
         watchdog_timeout=0.3,
     )
-    offline = _offline_fjm_e3_rms((5.0, 10.0))
-    report = f"{summary} offline e3 RMS {offline:.4g}"
-    print(f"e3 RMS [5, 10] s: {summary['error_rms']:.4g} rad; {report}")
-    assert summary["nonfinite_commands"] == 0 and not summary["diverged"], report
-    assert summary["commands"] >= 0.95 * summary["published"], report
-    assert summary["error_rms"] <= 2.0 * offline, report
-    assert "rejected" not in logs["observer"], logs["observer"]
+    assert_fjm_loop_closed(summary, logs, (5.0, 10.0))
 
 
 @pytest.mark.slow

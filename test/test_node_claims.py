@@ -74,10 +74,18 @@ def ctx() -> Iterator[Context]:
         rclpy.try_shutdown(context=context)
 
 
-def make_node(cls: type, ctx: Context, sf: ScenarioFile, section: str, **over: Any) -> Any:
+def make_node(
+    cls: type,
+    ctx: Context,
+    sf: ScenarioFile,
+    section: str,
+    namespace: str | None = None,
+    **over: Any,
+) -> Any:
     values = {**sf.sections[section], **over}
     return cls(
         node_name=f"{section}_claims{os.getpid()}_{next(_NAMES)}",
+        namespace=namespace,
         context=ctx,
         parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
         start_parameter_services=False,
@@ -425,16 +433,9 @@ def test_input_reliability_decides_whether_a_best_effort_publisher_is_heard(
     from ums_control.ros.observer_node import ObserverNode
 
     cls = {"observer": ObserverNode, "controller": ControllerNode}[section]
-    sf = load_scenario(scenario)
     ns = f"/qos{os.getpid()}_{next(_NAMES)}"
-    values = {**sf.sections[section], "input_reliability": reliability}
-    node = cls(
-        node_name=section,
-        namespace=ns,
-        context=ctx,
-        parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
-        start_parameter_services=False,
-        enable_rosout=False,
+    node = make_node(
+        cls, ctx, load_scenario(scenario), section, namespace=ns, input_reliability=reliability
     )
     peer = rclpy.create_node("robot", namespace=ns, context=ctx, enable_rosout=False)
     try:
