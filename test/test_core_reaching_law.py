@@ -11,6 +11,7 @@ law the controller is designed to impose.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -81,9 +82,14 @@ def fjm_ref(t: float, kind: str) -> tuple[float, float, float, float, float, flo
 # --------------------------------------------------------------------- FJM
 
 
-def run_fjm_true_state(gains: FJMControllerGains, x0: tuple[float, ...]) -> dict[str, np.ndarray]:
-    """Closed loop with x̂ = x (true state), no disturbance; per-sample true Ṡ and law."""
-    plant = FJMPlant(P, NoDisturbance(2), x0, DT)
+def run_fjm_true_state(
+    gains: FJMControllerGains, x0: tuple[float, ...], true: fjm.FJMParams = P
+) -> dict[str, np.ndarray]:
+    """Closed loop with x̂ = x (true state), no disturbance; per-sample true Ṡ and law.
+
+    ``true`` is the plant's parameters; the controller and the reference keep ``P``.
+    """
+    plant = FJMPlant(true, NoDisturbance(2), x0, DT)
     kind = "linear" if gains.kind == "hsmc" else gains.sigma
     (c1, c2), (l1, l2) = gains.c, gains.lam
     a, b = gains.alpha, gains.beta
@@ -93,7 +99,7 @@ def run_fjm_true_state(gains: FJMControllerGains, x0: tuple[float, ...]) -> dict
         t = k * DT
         x = plant.state
         out = fjm_control(x, t, gains, P)
-        xdot = fjm.dynamics(t, np.array(x), out.u, P)
+        xdot = fjm.dynamics(t, np.array(x), out.u, true)
         x1d, x2d, x2d_dot, x3d, x4d, x4d_dot = fjm_ref(t, gains.reference)
         e1, e2, e3, e4 = x[0] - x1d, x[1] - x2d, x[2] - x3d, x[3] - x4d
         S = a * (e2 + pot(e1, c1, l1, kind)) + b * (e4 + pot(e3, c2, l2, kind))
@@ -107,11 +113,12 @@ def run_fjm_true_state(gains: FJMControllerGains, x0: tuple[float, ...]) -> dict
         else:
             law = -gains.k1 * unit_sat(S / gains.phi) - gains.k2 * S
         scale = abs(a * xdot[1]) + abs(a * x2d_dot) + abs(b * xdot[3]) + abs(b * x4d_dot)
-        rows.append((t, S, out.S, sdot, law, scale, abs(c1 * e1) - l1, abs(c2 * e3) - l2, out.u))
+        kinks = (abs(c1 * e1) - l1, abs(c2 * e3) - l2)
+        rows.append((t, S, out.S, sdot, law, scale, *kinks, out.u, x[0], x[2]))
         if k < n:
             plant.advance(out.u, k)
     arr = np.array(rows)
-    names = ("t", "S", "S_ctl", "sdot", "law", "scale", "kink1", "kink2", "u")
+    names = ("t", "S", "S_ctl", "sdot", "law", "scale", "kink1", "kink2", "u", "x1", "x3")
     return {nm: arr[:, i] for i, nm in enumerate(names)}
 
 
@@ -193,6 +200,36 @@ def test_pbhsmc_sliding_variable_decays() -> None:
     # left is the O(dt) drift of the zero-order hold between samples
     late = r["t"] >= 2.0
     assert np.abs(r["S"][late]).max() < 0.05 * gains.phi
+
+
+@pytest.mark.parametrize(
+    ("error", "true"),
+    [("K x1.2", replace(P, K=1.2 * P.K)), ("m x0.8", replace(P, m=0.8 * P.m))],
+    ids=["K", "m"],
+)
+@pytest.mark.parametrize("ratio", [P.I / P.J, 14.0], ids=["beta/alpha=I/J", "beta/alpha=14"])
+def test_pbhsmc_model_error_enters_the_reaching_law_as_derived(
+    error: str, true: fjm.FJMParams, ratio: float
+) -> None:
+    """A K or m model error adds ΔK(x3 − x1)(α/J − β/I) − β Δm g L sin x3 / I to Ṡ.
+
+    docs/studies.md derives this from Eq. 43 and uses it: the K error drops out at
+    β/α = I/J, the m error does not, so holding |S| ≤ φ with m off needs k1 + k2 of
+    at least (β/α)·|Δm| g L max|sin x3| / I.
+    """
+    gains = FJMControllerGains(kind="pbhsmc", sigma="tanh", alpha=1.0, beta=ratio)
+    r = run_fjm_true_state(gains, X0_OFFSET, true)
+    a, b = gains.alpha, gains.beta
+    dk, dm = true.K - P.K, true.m - P.m
+    extra = (
+        dk * (r["x3"] - r["x1"]) * (a / P.J - b / P.I) - b * dm * P.g * P.L * np.sin(r["x3"]) / P.I
+    )
+    tol = ATOL * np.maximum(1.0, r["scale"]) + RTOL * np.abs(r["law"])
+    off = np.abs(r["sdot"] - r["law"] - extra)
+    assert (off <= tol).all(), f"{error}: Ṡ − law − extra up to {off.max():.3g}"
+    # the term is there, except for the K error on β/α = I/J, where it is zero
+    vanishes = error.startswith("K") and ratio == P.I / P.J
+    assert np.abs(extra).max() < 1e-12 if vanishes else np.abs(extra).max() > 0.5
 
 
 # --------------------------------------------------------------------- USV
