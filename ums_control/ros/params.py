@@ -146,6 +146,11 @@ PLANT_ROS: tuple[RosParam, ...] = (
 )  # fmt: skip
 """ROS-only parameters of the plant."""
 
+INPUT_RELIABILITIES: tuple[str, ...] = ("reliable", "best_effort")
+"""Values of ``input_reliability``: the names of rclpy's ``ReliabilityPolicy`` in lower case."""
+DEFAULT_INPUT_RELIABILITY = INPUT_RELIABILITIES[0]
+"""``input_reliability`` of a node that has no such parameter (plant, recorder)."""
+
 INPUT_ROS: tuple[RosParam, ...] = (
     RosParam("joint_names", ["motor", "link"],
              "FJM: names of the (motor, link) joints in joint_states and the estimate; other "
@@ -163,13 +168,13 @@ INPUT_ROS: tuple[RosParam, ...] = (
              "5 s, then warns) until its publisher of each topic has matched n "
              "subscriptions, so that a reader the graph already shows (a recorder) gets "
              "sample 0; the launcher sets them from the node table; empty: no wait"),
-    RosParam("input_reliability", "reliable",
+    RosParam("input_reliability", DEFAULT_INPUT_RELIABILITY,
              "QoS reliability of the measured-input subscription (observer: joint_states; "
              "controller: the estimate, or the vessel's odom): reliable matches reliable "
              "publishers only (our plant, ros2_control's joint_state_broadcaster); "
              "best_effort also matches a best-effort one (a sensor-data QoS driver or "
              "simulator bridge), and then a lost sample is a gap (SPEC §7.1)",
-             choices=("reliable", "best_effort")),
+             choices=INPUT_RELIABILITIES),
     RosParam("max_stamp_lead", 10.0,
              "a first stamp, or one after a pause longer than max_gap, more than this ahead "
              "of the node's clock is rejected (a far-future stamp must not take the stream "

@@ -46,6 +46,8 @@ from ..config import ConfigError
 from ..interface import NS_PER_S, TOPIC_DIAGNOSTICS, StampTracker, period_ns
 from . import stop
 from .params import (
+    DEFAULT_INPUT_RELIABILITY,
+    INPUT_RELIABILITIES,
     NodeConfig,
     NodeParameters,
     RosParam,
@@ -109,17 +111,16 @@ class Health:
         return (self.samples - n0) / (now - t0)
 
 
-def loop_qos(depth: int, reliability: str = "reliable") -> QoSProfile:
+def loop_qos(depth: int, reliability: str = DEFAULT_INPUT_RELIABILITY) -> QoSProfile:
     """QoS of the control-loop topics: reliable, keep-last ``depth``, volatile (SPEC §7).
 
     ``reliability="best_effort"`` is for a measured input only (``input_reliability``): a
     best-effort subscription also matches a best-effort publisher (a driver or simulator
     bridge on the sensor-data QoS), which a reliable one never does.
     """
-    policy = {
-        "reliable": ReliabilityPolicy.RELIABLE,
-        "best_effort": ReliabilityPolicy.BEST_EFFORT,
-    }[reliability]
+    if reliability not in INPUT_RELIABILITIES:
+        raise ValueError(f"reliability {reliability!r}: expected one of {INPUT_RELIABILITIES}")
+    policy = ReliabilityPolicy[reliability.upper()]
     return QoSProfile(  # type: ignore[no-untyped-call]
         reliability=policy,
         history=HistoryPolicy.KEEP_LAST,
@@ -263,7 +264,7 @@ class UmsNode(Node):
         self.dt_ns: int = period_ns(float(cfg.values["rate"]))
         self.qos = loop_qos(cfg.ros["qos_depth"])
         self.input_qos = loop_qos(
-            cfg.ros["qos_depth"], cfg.ros.get("input_reliability", "reliable")
+            cfg.ros["qos_depth"], cfg.ros.get("input_reliability", DEFAULT_INPUT_RELIABILITY)
         )
         if "wait_subscribers" in cfg.ros:
             self._wait_subscribers = parse_wait_subscribers(cfg.ros["wait_subscribers"])
