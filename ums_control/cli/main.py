@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -21,9 +20,6 @@ from typing import Any
 from ..config import ConfigError, available_scenarios, load_scenario
 
 EXIT_USAGE = 2
-EXIT_BROKEN_PIPE = 141
-"""Exit status when the reader of stdout went away (``| head``): 128 + SIGPIPE, as a C tool
-killed by SIGPIPE reports it."""
 
 
 def _write_json(path: str, data: Any) -> None:
@@ -631,17 +627,6 @@ def _ros_commands() -> list[tuple[str, Callable[[Any, str], None]]]:
     return list(ROS_COMMANDS)
 
 
-def stdout_closed() -> int:
-    """Stop writing to a stdout whose reader went away; :data:`EXIT_BROKEN_PIPE`.
-
-    Python's recipe (the ``signal`` module's notes on SIGPIPE): point stdout at
-    ``/dev/null`` so that the flush at interpreter exit does not fail again.
-    """
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, sys.stdout.fileno())
-    return EXIT_BROKEN_PIPE
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ums-control`` console script."""
     args = build_parser().parse_args(argv)
@@ -649,7 +634,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = int(args.func(args))
         sys.stdout.flush()  # a reader gone (| head) fails here, not at interpreter exit
         return code
-    except BrokenPipeError:
+    except BrokenPipeError:  # exit 128 + SIGPIPE, quietly (standard library only)
+        from ..ros.stop import stdout_closed
+
         return stdout_closed()
     except (ConfigError, FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -697,8 +697,7 @@ def node_main(
             print_help(prog, section, summary, ros_params)
             sys.stdout.flush()
         except BrokenPipeError:  # ``--help | head``: stop quietly, 128 + SIGPIPE
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            return 141
+            return stop.stdout_closed()
         return 0
     return run_node(factory, argv, prog=prog)
 

@@ -20,6 +20,10 @@ The handlers must be in place before the node modules import rclpy and numpy
 process is a node executable (:func:`is_node_process`: ``python -m`` of a node
 module, a console script ``ums-*-node``, or a ``lib/ums_control/*_node`` wrapper).
 Only the interpreter's own start, before any of our code runs, is not covered.
+
+A closed stdout (``ums-plant-node --help | head``, ``ums-control scenarios | head -1``)
+stops a process quietly too: :func:`stdout_closed`, used by the node executables'
+``--help`` and by the ``ums-control`` command line, which imports it from here.
 """
 
 from __future__ import annotations
@@ -50,6 +54,10 @@ NODE_SCRIPTS = frozenset(
     for name in (f"ums-{n}-node", f"{n}_node")
 )
 """Executable names of the node processes (console scripts and ament wrappers)."""
+
+EXIT_BROKEN_PIPE = 141
+"""Exit status when the reader of stdout went away (``| head``): 128 + SIGPIPE, as a C tool
+killed by SIGPIPE reports it."""
 
 _count = 0
 _installed = False
@@ -107,6 +115,18 @@ def ignore_from_now_on() -> None:
     if threading.current_thread() is threading.main_thread():
         for sig in STOP_SIGNALS:
             signal.signal(sig, signal.SIG_IGN)
+
+
+def stdout_closed() -> int:
+    """Stop writing to a stdout whose reader went away; :data:`EXIT_BROKEN_PIPE`.
+
+    Call it where ``BrokenPipeError`` was caught. Python's recipe (the ``signal``
+    module's notes on SIGPIPE): point stdout at ``/dev/null`` so that the flush at
+    interpreter exit does not fail again.
+    """
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return EXIT_BROKEN_PIPE
 
 
 def is_node_process() -> bool:
