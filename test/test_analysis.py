@@ -13,6 +13,7 @@ from ums_control.config import load_scenario
 from ums_control.core.analysis import (
     boundary_layer,
     check_gains,
+    mass_error,
     re_h,
     render_check_gains,
     sliding_dynamics,
@@ -22,6 +23,7 @@ from ums_control.core.analysis import (
     usv_boundary_layer,
 )
 from ums_control.core.controllers import FJMControllerGains
+from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.observers import ObserverGains
 from ums_control.core.scenario import FJMScenario, USVScenario
 
@@ -253,6 +255,91 @@ def test_usv_singular_horizon() -> None:
     rep = check_gains(near)
     assert rep["ok"] is False
     assert "INSIDE the run" in render_check_gains(rep)
+
+
+# --------------------------------------------------------------------------- mass error
+
+
+def _with_controller(base: FJMScenario, **gains: object) -> FJMScenario:
+    return dataclasses.replace(base, controller=dataclasses.replace(base.controller, **gains))
+
+
+def _mass_runs(scn: FJMScenario, duration: float = 15.0) -> dict[str, np.ndarray]:
+    """m at x0.8 and x1.2 in the plant only, no disturbance (observer and controller nominal)."""
+    runs = [RunSpec(plant=dataclasses.replace(scn.params, m=f * scn.params.m)) for f in (0.8, 1.2)]
+    return run_batch(scn, runs, duration=duration, disturbance="none").metrics
+
+
+@pytest.fixture(scope="module")
+def tuned() -> FJMScenario:
+    sc = load_scenario("fjm_tuned").scenario
+    assert isinstance(sc, FJMScenario)
+    return sc
+
+
+@pytest.mark.parametrize(
+    "gains",
+    [
+        # docs/studies.md's linear-sigma trial: the layer holds, the link misses the band
+        dict(sigma="linear", c=(6.0, 0.3), alpha=1.0, beta=14.0, k1=26.0, k2=1.0, phi=0.05),
+        # the paper's controller gains (with the tuned file's observer)
+        dict(
+            sigma="tanh",
+            c=(4.5, 5.0),
+            lam=(0.47, 0.15),
+            alpha=7.2,
+            beta=3.8,
+            k1=1.15,
+            k2=1.0,
+            phi=0.1,
+        ),
+    ],
+    ids=["linear-trial", "paper-controller"],
+)
+def test_mass_error_estimates_the_simulated_link_error(tuned: FJMScenario, gains: dict) -> None:
+    """Where S stays in the layer, the linearised estimate is the size of what a plant with
+    m at x0.8 / x1.2 leaves on the link (max |e3| over [5, 15] s; slightly optimistic)."""
+    scn = _with_controller(tuned, **gains)
+    est = mass_error(scn)
+    assert est["holds_layer"] and not est["within_band"]
+    e3_max = _mass_runs(scn)["e3_max"]
+    assert np.all(e3_max > est["band"])  # the verdict agrees: out of the band
+    ratio = e3_max / est["link_error"]
+    assert np.all((ratio > 0.9) & (ratio < 1.8)), ratio
+
+
+def test_a_switching_gain_below_the_mass_error_loses_the_link(tuned: FJMScenario) -> None:
+    """docs/studies.md's tanh trial: k1 + k2 = 5 against the 26.5 the m error needs."""
+    scn = _with_controller(
+        tuned,
+        sigma="tanh",
+        c=(6.0, 5.0),
+        lam=(0.5, 0.5),
+        alpha=1.0,
+        beta=14.0,
+        k1=4.0,
+        k2=1.0,
+        phi=0.5,
+    )
+    est = mass_error(scn)
+    assert not est["holds_layer"]
+    assert est["switching"] == pytest.approx(5.0)
+    assert est["switching_needed"] == pytest.approx(26.46, abs=0.01)
+    assert _mass_runs(scn)["e3_rms"].max() > 1.0  # rad: the link is lost
+    text = render_check_gains(check_gains(scn))
+    assert "does NOT hold" in text and "[WARNING] link-mass error of +-20 %" in text
+
+
+def test_mass_error_scales_and_is_information_only(paper: FJMScenario) -> None:
+    small, large = mass_error(paper, 0.1), mass_error(paper, 0.2)
+    for key in ("switching_needed", "reference_shift", "link_error"):
+        assert large[key] == pytest.approx(2.0 * small[key], rel=1e-12), key
+    assert large["share"] == small["share"]  # the share is the gains', not the error's
+    spr = load_scenario("fjm_pbsmo_pbhsmc_spr").scenario
+    rep = check_gains(spr)
+    assert rep["ok"] is True and rep["mass_error"]["within_band"] is False
+    with pytest.raises(ValueError, match="mass error"):
+        mass_error(paper, 0.0)
 
 
 # --------------------------------------------------------------------------- combined

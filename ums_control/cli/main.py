@@ -20,6 +20,8 @@ from typing import Any
 from ..config import ConfigError, available_scenarios, load_scenario
 
 EXIT_USAGE = 2
+MASS_ERROR_DEFAULT = 0.2
+"""``check-gains --mass-error`` default (core.analysis.MASS_ERROR, not imported at start-up)."""
 
 
 def _write_json(path: str, data: Any) -> None:
@@ -100,12 +102,25 @@ def _positive_rate(text: str) -> float:
     return value
 
 
+def _mass_error_fraction(text: str) -> float:
+    """argparse type of ``--mass-error``: a fraction in (0, 1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and 0.0 < value < 1.0):
+        raise argparse.ArgumentTypeError(
+            f"must be a fraction in (0, 1) (0.2: ±20 %), got {text!r}"
+        )
+    return value
+
+
 def cmd_check_gains(args: argparse.Namespace) -> int:
     """``ums-control check-gains``: SPEC §5 gain analysis."""
     from ..core.analysis import check_gains, render_check_gains
 
     sf = load_scenario(args.scenario)
-    report = check_gains(sf.scenario, rate=args.rate)
+    report = check_gains(sf.scenario, rate=args.rate, mass_rel=args.mass_error)
     if args.json:
         _write_json(args.json, report)
     if args.json != "-":
@@ -462,6 +477,14 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_rate,
         help="sample rate the controller receives [Hz] (a robot's joint_states, a vessel's "
         "odometry); default the scenario's rate",
+    )
+    p.add_argument(
+        "--mass-error",
+        type=_mass_error_fraction,
+        default=MASS_ERROR_DEFAULT,
+        metavar="REL",
+        help="FJM: relative link-mass error the model-error estimate assumes (default 0.2: "
+        "±20 %%; information, not counted in the verdict)",
     )
     p.set_defaults(func=cmd_check_gains)
 

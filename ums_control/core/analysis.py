@@ -11,6 +11,9 @@ lists, ``None``); :func:`render_check_gains` turns the combined report of
   about the feed-forward reference, (s + a)(s² + K/I + G) + (K/I)(β/α)(s + b) = 0,
   G = (m g L/I) cos x3d, a = σ1′(0), b = σ2′(0), over the range of G the reference visits.
 * :func:`boundary_layer` — the sampled reaching law inside |S| < φ.
+* :func:`mass_error` — what a plant-only error in the link mass m costs: the switching
+  gain that keeps |S| ≤ φ against it, and the link's linearised share of the motor
+  reference it moves.
 * :func:`usv_analysis` — the singular horizon z1 = β/α of Eq. 55 and when the
   reference reaches it.
 """
@@ -40,6 +43,15 @@ REFERENCE_PERIOD = 4.0 * math.pi
 SLOW_DECAY_RATE = 0.2
 """Sliding dynamics slower than this [1/s] (time constant > 5 s) get a WARNING."""
 
+REFERENCE_FREQUENCIES = (0.5, 1.0)
+"""Angular frequencies of x3d = 0.5 sin t + sin 0.5t [rad/s]."""
+
+MASS_ERROR = 0.2
+"""Relative link-mass error :func:`mass_error` assumes by default (the tuner's ±20 %)."""
+
+BAND_FRACTION = 0.02
+"""The settling band as a fraction of max |x3d| (SPEC §4)."""
+
 RENDER_WIDTH = 99
 """Lines of :func:`render_check_gains` are wrapped to this width."""
 
@@ -47,6 +59,7 @@ __all__ = [
     "boundary_layer",
     "sampled_boundary_layer",
     "check_gains",
+    "mass_error",
     "re_h",
     "render_check_gains",
     "sliding_dynamics",
@@ -291,6 +304,95 @@ def sliding_dynamics(scenario: FJMScenario, *, samples: int = 4001) -> dict[str,
     }
 
 
+# --------------------------------------------------------------------------- model error
+
+
+def mass_error(
+    scenario: FJMScenario, rel: float = MASS_ERROR, *, samples: int = 4001
+) -> dict[str, Any]:
+    """What a plant-only link-mass error m → (1 ± rel)·m costs the FJM controller.
+
+    Observer and controller keep the nominal m. With true states the control law
+    (Eq. 43 for PBHSMC, Eqs. 29-36 for HSMC) leaves an extra term −β·Δm·g·L·sin x3 / I
+    in Ṡ (docs/studies.md; the K error's term is not part of this), so S stays in the
+    boundary layer |S| ≤ φ along the reference only if
+
+    * PBHSMC (Ṡ = −α(k1 + k2) sat(S/φ) + ...): k1 + k2 ≥ (β/α)·D,
+    * HSMC (Ṡ = −k1 sat(S/φ) − k2 S + ...): k1 + k2·φ ≥ β·D,
+
+    with D = rel·m·g·L·max|sin x3d| / I [rad/s²]. The feed-forward motor reference is
+    off by δ(t) = rel·m·g·L·sin x3d / K [rad], and on S = 0 (linearised as in
+    :func:`sliding_dynamics`, G frozen along the reference) the link keeps
+    |H(jω)| = (K/I)·|jω + a| / |p(jω)| of it at frequency ω, p being the sliding
+    polynomial. The link-error estimate is max over t and the reference's two
+    frequencies of |H|·|δ(t)|, against the 2 % settling band. Both are engineering
+    estimates (linearised, true states, no observer), not bounds.
+
+    Parameters
+    ----------
+    scenario : FJMScenario
+        Nominal model and gains.
+    rel : float
+        Relative mass error, > 0 (0.2: ±20 %).
+    samples : int
+        Points over one period of the reference.
+
+    Returns
+    -------
+    dict
+        ``rel``, ``controller``, ``switching`` (k1 + k2, or k1 + k2·φ for HSMC),
+        ``switching_needed``, ``switching_formula``, ``holds_layer``,
+        ``reference_shift`` (max |δ| [rad]), ``share`` (|H| per frequency where |δ|
+        peaks), ``frequencies`` [rad/s], ``link_error`` [rad], ``band`` [rad],
+        ``within_band``.
+    """
+    if not rel > 0.0:
+        raise ValueError(f"mass error {rel!r}: expected > 0")
+    p: FJMParams = scenario.params
+    g: FJMControllerGains = scenario.controller
+    sd = sliding_dynamics(scenario, samples=samples)
+    a, b, ratio, k_over_i = sd["a"], sd["b"], sd["beta_over_alpha"], sd["k_over_i"]
+    t = np.linspace(0.0, REFERENCE_PERIOD, samples)
+    x3d = np.asarray(link_reference(t)[0], dtype=float)
+    mgl = p.m * p.g * p.L
+    sin_max = float(np.max(np.abs(np.sin(x3d))))
+    drift = rel * mgl * sin_max / p.I
+    if g.kind == "hsmc":
+        have = float(g.k1 + g.k2 * g.phi)
+        needed = float(g.beta) * drift
+        formula = "k1 + k2*phi >= beta*dm*g*L*max|sin x3d|/I"
+    else:
+        have = float(g.k1 + g.k2)
+        needed = ratio * drift
+        formula = "k1 + k2 >= (beta/alpha)*dm*g*L*max|sin x3d|/I"
+    delta = rel * mgl * np.abs(np.sin(x3d)) / p.K
+    w = k_over_i + (mgl / p.I) * np.cos(x3d)
+    kap = k_over_i * ratio
+    shares = []
+    for om in REFERENCE_FREQUENCIES:
+        s = 1j * om
+        poly = s**3 + a * s**2 + (w + kap) * s + (a * w + kap * b)
+        shares.append(np.abs(k_over_i * (s + a) / poly))
+    share = np.max(shares, axis=0)
+    i_peak = int(np.argmax(delta))
+    link_error = float(np.max(share * delta))
+    band = BAND_FRACTION * float(np.max(np.abs(x3d)))
+    return {
+        "rel": float(rel),
+        "controller": str(g.kind),
+        "switching": have,
+        "switching_needed": float(needed),
+        "switching_formula": formula,
+        "holds_layer": bool(have >= needed),
+        "reference_shift": float(delta[i_peak]),
+        "frequencies": [float(om) for om in REFERENCE_FREQUENCIES],
+        "share": [float(sh[i_peak]) for sh in shares],
+        "link_error": link_error,
+        "band": band,
+        "within_band": bool(link_error <= band),
+    }
+
+
 # --------------------------------------------------------------------------- boundary layer
 
 
@@ -405,10 +507,14 @@ def usv_analysis(scenario: USVScenario) -> dict[str, Any]:
 # --------------------------------------------------------------------------- combined
 
 
-def check_gains(scenario: Scenario, rate: float | None = None) -> dict[str, Any]:
+def check_gains(
+    scenario: Scenario, rate: float | None = None, mass_rel: float = MASS_ERROR
+) -> dict[str, Any]:
     """All the SPEC §5 checks of a scenario.
 
-    FJM: ``{"model", "scenario", "spr", "sliding_dynamics", "boundary_layer", "ok"}``.
+    FJM: ``{"model", "scenario", "spr", "sliding_dynamics", "boundary_layer",
+    "mass_error", "ok"}``; ``mass_error`` (:func:`mass_error`) is information and does
+    not count in ``ok``.
     USV: ``{"model", "scenario", "singular_horizon", "boundary_layer", "ok"}``.
     ``ok`` is true when every hard check passes; the SPR violation counts for the
     PBSMO (whose proof needs Lemma 3; the paper's observer gains fail it) and is shown
@@ -420,6 +526,8 @@ def check_gains(scenario: Scenario, rate: float | None = None) -> dict[str, Any]
     rate : float, optional
         Sample rate the controller will receive [Hz] (a robot's ``joint_states`` or a
         vessel's odometry, SPEC §7.1); default the scenario's own rate.
+    mass_rel : float
+        FJM: the relative link-mass error of the ``mass_error`` estimate (0.2: ±20 %).
     """
     dt = float(scenario.run.dt) if rate is None else 1.0 / float(rate)
     if isinstance(scenario, FJMScenario):
@@ -433,6 +541,7 @@ def check_gains(scenario: Scenario, rate: float | None = None) -> dict[str, Any]
             "spr": spr,
             "sliding_dynamics": sd,
             "boundary_layer": bl,
+            "mass_error": mass_error(scenario, mass_rel),
             "ok": bool(
                 (spr["satisfied"] or scenario.observer.kind != "pbsmo")
                 and sd["stable"]
@@ -483,6 +592,43 @@ def _roots_text(roots: list[list[float]]) -> str:
         else:
             out.append(f"{re:.4g}{'+' if im >= 0 else '-'}{abs(im):.4g}j")
     return ", ".join(out)
+
+
+def _mass_error_lines(me: dict[str, Any]) -> list[str]:
+    """The :func:`mass_error` part of :func:`render_check_gains`."""
+    ok = bool(me["holds_layer"] and me["within_band"])
+    shares = ", ".join(
+        f"{sh:.3g} at w = {om:g} rad/s" for sh, om in zip(me["share"], me["frequencies"])
+    )
+    lines = [
+        f"[{_verdict(True, not ok)}] link-mass error of +-{100.0 * me['rel']:g} % "
+        "(plant only; linearised, true states)",
+        "  Information only, not counted in overall. The error adds -beta*dm*g*L*sin(x3)/I",
+        f"  to dS/dt; S stays in |S| <= phi only if {me['switching_formula']}:",
+        f"  {me['switching']:.4g} against {me['switching_needed']:.4g} needed "
+        f"({'holds' if me['holds_layer'] else 'does NOT hold'}).",
+        f"  The motor reference moves by up to {me['reference_shift']:.3g} rad, and on S = 0 "
+        "the link keeps",
+        f"  |H(jw)| = (K/I)|jw + a|/|p(jw)| of it ({shares}):",
+        f"  about {me['link_error']:.3g} rad of link error against the 2 % band of "
+        f"{me['band']:.3g} rad ({'within' if me['within_band'] else 'OUTSIDE'}).",
+    ]
+    if not me["holds_layer"]:
+        lines.append(
+            "  -> outside the layer the reaching law cannot hold S and the link may be lost: "
+            + (
+                "raise k1 + k2*phi or lower beta."
+                if me["controller"] == "hsmc"
+                else "raise k1 + k2 or lower beta/alpha."
+            )
+        )
+    if not me["within_band"]:
+        lines.append(
+            "  -> the nominal feed-forward leaves this error on the link; a smaller share needs "
+            "(beta/alpha)*b large against a*(K + m g L cos x3d)/K (and a > b), which the "
+            "first command pays for (docs/studies.md)."
+        )
+    return lines
 
 
 def render_check_gains(report: dict[str, Any]) -> str:
@@ -606,5 +752,8 @@ def render_check_gains(report: dict[str, Any]) -> str:
     elif not bl["monotone"]:
         lines.append("  -> S alternates sign each sample (chattering); aim for rho < 1.")
     lines.append("")
+    if "mass_error" in report:
+        lines += _mass_error_lines(report["mass_error"])
+        lines.append("")
     lines.append(f"overall: {'PASS' if report['ok'] else 'FAIL'}")
     return _wrap(lines)
