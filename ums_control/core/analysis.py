@@ -29,6 +29,7 @@ import numpy.typing as npt
 
 from .controllers import FJMControllerGains
 from .fjm import FJMParams, link_reference
+from .metrics import SETTLING_BAND
 from .observers import ObserverGains
 from .potentials import sigma_slope
 from .scenario import FJMScenario, Scenario, USVScenario
@@ -48,9 +49,6 @@ REFERENCE_FREQUENCIES = (0.5, 1.0)
 
 MASS_ERROR = 0.2
 """Relative link-mass error :func:`mass_error` assumes by default (the tuner's ±20 %)."""
-
-BAND_FRACTION = 0.02
-"""The settling band as a fraction of max |x3d| (SPEC §4)."""
 
 RENDER_WIDTH = 99
 """Lines of :func:`render_check_gains` are wrapped to this width."""
@@ -376,7 +374,7 @@ def mass_error(
     share = np.max(shares, axis=0)
     i_peak = int(np.argmax(delta))
     link_error = float(np.max(share * delta))
-    band = BAND_FRACTION * float(np.max(np.abs(x3d)))
+    band = SETTLING_BAND * float(np.max(np.abs(x3d)))
     return {
         "rel": float(rel),
         "controller": str(g.kind),

@@ -19,6 +19,9 @@ FJM_WINDOW_START = 5.0
 USV_WINDOW_START = 20.0
 SETTLING_MARGIN = 5.0
 """A settling time later than T − 5 s counts as "not settled" (SPEC §4)."""
+SETTLING_BAND = 0.02
+"""The settling band as a fraction (SPEC §4): FJM 2 % of max|x3d|; USV 2 % of the initial
+heading error and of the initial along-track error."""
 
 FJM_METRIC_KEYS = (
     "e3_rms",
@@ -137,7 +140,7 @@ def fjm_metrics(
         "e3_rms": _out(rms(e3, win)),
         "e3_max": _out(_max_or_nan(np.abs(e3[win]))),
         "iae": _out(np.sum(np.abs(e3), axis=0) * dt),
-        "settling_time": settling_time(t, e3, 0.02 * amp),
+        "settling_time": settling_time(t, e3, SETTLING_BAND * amp),
         "overshoot_pct": _out(100.0 * over / amp),
         "peak_effort": _out(np.max(np.abs(u), axis=0)),
         "effort_tv": _out(total_variation(u)),
@@ -160,8 +163,8 @@ def usv_metrics(
     ey = signals["y"] - signals["y_d"][(slice(None),) + (None,) * (signals["y"].ndim - 1)]
     psi = signals["psi"]
     z1e = signals["z1e"]
-    heading_band = 0.02 * np.abs(psi_d - psi[0])
-    along_band = 0.02 * np.abs(z1e[0])
+    heading_band = SETTLING_BAND * np.abs(psi_d - psi[0])
+    along_band = SETTLING_BAND * np.abs(z1e[0])
     tu, tr = signals["tau_u"], signals["tau_r"]
     return {
         "position_error_final": _out(np.hypot(ex[-1], ey[-1])),

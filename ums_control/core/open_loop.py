@@ -40,7 +40,7 @@ import numpy.typing as npt
 
 from .disturbances import Disturbance
 from .fjm import FJMParams, link_reference
-from .metrics import settling_time
+from .metrics import SETTLING_BAND, settling_time
 from .plants import FJMPlant
 from .streaming import link_extremes
 from .tuning import FJMTargets, feedforward_torque
@@ -70,7 +70,7 @@ class TrackingTargets:
 
     settle: float = FJMTargets.settling
     overshoot_pct: float = FJMTargets.overshoot
-    band_fraction: float = 0.02
+    band_fraction: float = SETTLING_BAND
     reference_duration: float = 30.0
 
 

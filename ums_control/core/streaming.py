@@ -33,7 +33,13 @@ import numpy as np
 import numpy.typing as npt
 
 from .fjm import link_reference
-from .metrics import FJM_WINDOW_START, SETTLING_MARGIN, USV_METRIC_KEYS, USV_WINDOW_START
+from .metrics import (
+    FJM_WINDOW_START,
+    SETTLING_BAND,
+    SETTLING_MARGIN,
+    USV_METRIC_KEYS,
+    USV_WINDOW_START,
+)
 
 Array = npt.NDArray[np.float64]
 
@@ -121,7 +127,7 @@ class FJMMetricStream:
         self.steps, self.dt = int(steps), float(dt)
         self.phi = phi
         self.x3d_max, self.x3d_min, self.amp = link_extremes(self.steps, self.dt)
-        self.band = 0.02 * self.amp
+        self.band = SETTLING_BAND * self.amp
         self.window_start = window_start - 1e-12
         zeros = np.zeros(batch)
         self.iae = zeros.copy()
@@ -241,7 +247,7 @@ class USVMetricStream:
         np.maximum(self.peak, np.abs(tau), out=self.peak)
         if self.tau_prev is None:
             self.tau0 = tau
-            self.bands = np.array((0.02 * np.abs(self.psi_d - s[2]), 0.02 * np.abs(ze[0])))
+            self.bands = SETTLING_BAND * np.array((np.abs(self.psi_d - s[2]), np.abs(ze[0])))
         else:
             self.tv += np.abs(tau - self.tau_prev)
         self.tau_prev = tau

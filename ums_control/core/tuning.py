@@ -50,6 +50,7 @@ from .analysis import (
 )
 from .controllers import FJMControllerGains, fjm_control
 from .fjm import FJMParams, f1, reference
+from .metrics import SETTLING_BAND
 from .montecarlo import RunSpec
 from .observers import ObserverGains
 from .scenario import FJMScenario, Scenario, USVScenario
@@ -371,7 +372,7 @@ def _ratio(v: Any, limit: float) -> Array:
 
 @functools.lru_cache(maxsize=16)
 def _band(duration: float, dt: float) -> float:
-    return 0.02 * link_extremes(int(round(duration / dt)), dt)[2]
+    return SETTLING_BAND * link_extremes(int(round(duration / dt)), dt)[2]
 
 
 def fjm_ratios(
