@@ -14,6 +14,7 @@ from ums_control.core.analysis import (
     boundary_layer,
     check_gains,
     mass_error,
+    mass_error_region,
     re_h,
     render_check_gains,
     sliding_dynamics,
@@ -26,6 +27,7 @@ from ums_control.core.controllers import FJMControllerGains
 from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.observers import ObserverGains
 from ums_control.core.scenario import FJMScenario, USVScenario
+from ums_control.core.tuning import first_fjm_command
 
 
 @pytest.fixture(scope="module")
@@ -340,6 +342,44 @@ def test_mass_error_scales_and_is_information_only(paper: FJMScenario) -> None:
     assert rep["ok"] is True and rep["mass_error"]["within_band"] is False
     with pytest.raises(ValueError, match="mass error"):
         mass_error(paper, 0.0)
+
+
+def test_mass_error_region_fastest_point_passes_the_per_gain_checks(tuned: FJMScenario) -> None:
+    """The region's fastest gain set, built as a controller, is what the region says it is:
+    the layer held, the link error in the band, u_0 within the budget, the same decay."""
+    region = mass_error_region(tuned, 25.0, points=60)
+    best = region["fastest"]
+    assert region["kept"] > 0 and best is not None
+    scn = _with_controller(
+        tuned,
+        sigma="linear",
+        c=(best["a"], best["b"]),
+        alpha=1.0,
+        beta=best["beta_over_alpha"],
+        k1=best["k"] - 1.0,
+        k2=1.0,
+        phi=0.05,
+    )
+    est = mass_error(scn)
+    assert est["switching_needed"] == pytest.approx(best["k"], rel=1e-12)
+    assert est["link_error"] <= 1.02 * est["band"]  # the region samples 33 link angles
+    assert first_fjm_command(scn, scn.controller) == pytest.approx(best["first_command"])
+    assert abs(best["first_command"]) <= 25.0
+    decay = sliding_dynamics(scn)["slowest_decay_rate"]
+    assert decay == pytest.approx(best["decay_rate"], rel=0.02)
+    assert best["decay_rate"] <= best["a"] / 3.0 + 1e-12  # the roots sum to -a
+    assert best["a"] <= region["max_a"]
+
+
+def test_mass_error_region_grows_with_the_budget(tuned: FJMScenario) -> None:
+    tight, loose = (mass_error_region(tuned, peak, points=60) for peak in (25.0, 100.0))
+    assert loose["fastest"]["decay_rate"] > 5.0 * tight["fastest"]["decay_rate"]
+    none = mass_error_region(tuned, 2.0, points=40)
+    assert none["kept"] == 0 and none["fastest"] is None
+    text = render_check_gains(check_gains(tuned, region_peak=2.0))
+    assert "no gain set keeps the link error within the 2 % band" in text
+    with pytest.raises(ValueError, match="vessel"):
+        check_gains(load_scenario("usv_pbhsmc").scenario, region_peak=25.0)
 
 
 # --------------------------------------------------------------------------- combined

@@ -115,12 +115,28 @@ def _mass_error_fraction(text: str) -> float:
     return value
 
 
+def _positive_peak(text: str) -> float:
+    """argparse type of ``--mass-error-region``: a positive, finite torque [N·m]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a positive torque in N·m, got {text!r}")
+    return value
+
+
 def cmd_check_gains(args: argparse.Namespace) -> int:
     """``ums-control check-gains``: SPEC §5 gain analysis."""
     from ..core.analysis import check_gains, render_check_gains
 
     sf = load_scenario(args.scenario)
-    report = check_gains(sf.scenario, rate=args.rate, mass_rel=args.mass_error)
+    report = check_gains(
+        sf.scenario,
+        rate=args.rate,
+        mass_rel=args.mass_error,
+        region_peak=args.mass_error_region,
+    )
     if args.json:
         _write_json(args.json, report)
     if args.json != "-":
@@ -485,6 +501,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="REL",
         help="FJM: relative link-mass error the model-error estimate assumes (default 0.2: "
         "±20 %%; information, not counted in the verdict)",
+    )
+    p.add_argument(
+        "--mass-error-region",
+        type=_positive_peak,
+        metavar="PEAK",
+        help="FJM: also search the linear-sigma gains whose first command is within PEAK N·m "
+        "for the fastest sliding dynamics that still hold the link-mass error (a few seconds)",
     )
     p.set_defaults(func=cmd_check_gains)
 

@@ -28,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .controllers import FJMControllerGains
-from .fjm import FJMParams, link_reference
+from .fjm import FJMParams, f1, f2, link_reference, reference
 from .metrics import SETTLING_BAND
 from .observers import ObserverGains
 from .potentials import sigma_slope
@@ -57,7 +57,9 @@ __all__ = [
     "boundary_layer",
     "sampled_boundary_layer",
     "check_gains",
+    "link_share",
     "mass_error",
+    "mass_error_region",
     "re_h",
     "render_check_gains",
     "sliding_dynamics",
@@ -305,6 +307,18 @@ def sliding_dynamics(scenario: FJMScenario, *, samples: int = 4001) -> dict[str,
 # --------------------------------------------------------------------------- model error
 
 
+def link_share(a: Any, b: Any, ratio: Any, k_over_i: float, w: Any, omega: float) -> Any:
+    """|H(jω)| = (K/I)|jω + a| / |p(jω)|: the link's share of a motor-reference error on S = 0.
+
+    p(s) = s³ + a s² + (w + κ) s + (a w + κ b) is the sliding polynomial of
+    :func:`sliding_dynamics` (w = K/I + G, κ = (K/I)(β/α)); arguments broadcast.
+    """
+    s = 1j * omega
+    kap = k_over_i * ratio
+    poly = s**3 + a * s**2 + (w + kap) * s + (a * w + kap * b)
+    return np.abs(k_over_i * (s + a) / poly)
+
+
 def mass_error(
     scenario: FJMScenario, rel: float = MASS_ERROR, *, samples: int = 4001
 ) -> dict[str, Any]:
@@ -365,12 +379,7 @@ def mass_error(
         formula = "k1 + k2 >= (beta/alpha)*dm*g*L*max|sin x3d|/I"
     delta = rel * mgl * np.abs(np.sin(x3d)) / p.K
     w = k_over_i + (mgl / p.I) * np.cos(x3d)
-    kap = k_over_i * ratio
-    shares = []
-    for om in REFERENCE_FREQUENCIES:
-        s = 1j * om
-        poly = s**3 + a * s**2 + (w + kap) * s + (a * w + kap * b)
-        shares.append(np.abs(k_over_i * (s + a) / poly))
+    shares = [link_share(a, b, ratio, k_over_i, w, om) for om in REFERENCE_FREQUENCIES]
     share = np.max(shares, axis=0)
     i_peak = int(np.argmax(delta))
     link_error = float(np.max(share * delta))
@@ -389,6 +398,148 @@ def mass_error(
         "band": band,
         "within_band": bool(link_error <= band),
     }
+
+
+def mass_error_region(
+    scenario: FJMScenario,
+    peak: float,
+    rel: float = MASS_ERROR,
+    *,
+    points: int = 160,
+    x3d_points: int = 33,
+) -> dict[str, Any]:
+    """The fastest sliding dynamics any PBHSMC gain set may have under a link-mass error.
+
+    Linear σ (slopes a = c1, b = c2), β/α = r and k = k1 + k2 are searched on a
+    logarithmic grid of ``points``³ (a, b, r), k set to the least that keeps S in the
+    boundary layer against the error (``switching_needed`` of :func:`mass_error`:
+    r·D). A point is kept when, as in :func:`mass_error` and :func:`sliding_dynamics`
+    (linearised, true states): a > b (Routh); the link error |H(jω)|·|δ| is within the
+    2 % band at the reference's frequencies, with G and δ at each of ``x3d_points``
+    link angles of the reference's range; and the first command on the scenario's
+    initial estimate, u_0 = −J[(f̂1 − ẋ2d) + r(f̂2 − ẋ4d) + a e2 + r b e4 + k sgn S0],
+    is at most ``peak`` (a boundary layer φ ≥ |S0| would shrink the k term, but its
+    inside-layer offset of S then exceeds the band; not searched). For the kept
+    points the slowest decay rate of the sliding dynamics over G is computed (at most
+    a/3: the three roots sum to −a), fastest first.
+
+    Parameters
+    ----------
+    scenario : FJMScenario
+        Nominal model, reference and initial estimate (its gains are not used).
+    peak : float
+        Budget for |u_0| [N·m], > 0.
+    rel : float
+        Relative mass error, > 0.
+    points, x3d_points : int
+        Grid sizes.
+
+    Returns
+    -------
+    dict
+        ``peak``, ``rel``, ``points``, ``kept`` (number of grid points kept),
+        ``max_a``, ``fastest`` ({``a``, ``b``, ``beta_over_alpha``, ``k``,
+        ``first_command`` [N·m], ``link_error`` [rad], ``decay_rate`` [1/s]} or None),
+        ``band`` [rad].
+    """
+    if not peak > 0.0:
+        raise ValueError(f"peak {peak!r}: expected > 0 N·m")
+    if not rel > 0.0:
+        raise ValueError(f"mass error {rel!r}: expected > 0")
+    p: FJMParams = scenario.params
+    k_over_i = p.K / p.I
+    mgl = p.m * p.g * p.L
+    t = np.linspace(0.0, REFERENCE_PERIOD, 4001)
+    x3d_ref = np.asarray(link_reference(t)[0], dtype=float)
+    band = SETTLING_BAND * float(np.max(np.abs(x3d_ref)))
+    drift = rel * mgl * float(np.max(np.abs(np.sin(x3d_ref)))) / p.I
+    q = np.linspace(float(x3d_ref.min()), float(x3d_ref.max()), x3d_points)
+    delta = rel * mgl * np.abs(np.sin(q)) / p.K
+    w = k_over_i + (mgl / p.I) * np.cos(q)
+    # the first command: u_0 = -(c0 + a c_a + r (c_r + b c_rb) + k sgn S0) / g
+    x1, x2, x3, x4 = (float(v) for v in scenario.initial_estimate)
+    r0 = reference(0.0, p)
+    e1, e2, e3, e4 = (
+        float(x - ref) for x, ref in zip((x1, x2, x3, x4), (r0.x1d, r0.x2d, r0.x3d, r0.x4d))
+    )
+    c0 = float(f1(x1, x2, x3, p) - r0.x2d_dot)
+    c_r = float(f2(x1, x3, p) - r0.x4d_dot)
+    scale = 1.0 / p.input_gain
+    a_max = peak / (scale * abs(e2)) if e2 != 0.0 else 100.0
+    r_max = peak / (scale * drift)
+    a_grid = np.geomspace(1e-2, a_max, points)
+    b_grid = np.geomspace(1e-3, a_max, points)[:, None]
+    r_grid = np.geomspace(1e-2, r_max, points)[None, :]
+    k = r_grid * drift
+    kept: list[npt.NDArray[np.float64]] = []
+    for a in a_grid:
+        s0 = (e2 + a * e1) + r_grid * (e4 + b_grid * e3)
+        u0 = -scale * (c0 + a * e2 + r_grid * (c_r + b_grid * e4) + k * np.sign(s0))
+        ok = (np.abs(u0) <= peak) & (b_grid < a)
+        if not ok.any():
+            continue
+        bi, ri = np.nonzero(ok)
+        bb, rr = b_grid[bi, 0], r_grid[0, ri]
+        err = np.zeros(bb.shape)
+        for om in REFERENCE_FREQUENCIES:
+            h = link_share(a, bb[:, None], rr[:, None], k_over_i, w[None, :], om)
+            err = np.maximum(err, np.max(h * delta[None, :], axis=1))
+        inside = err <= band
+        if inside.any():
+            n = int(inside.sum())
+            kept.append(
+                np.column_stack(
+                    [np.full(n, a), bb[inside], rr[inside], err[inside], np.abs(u0[ok])[inside]]
+                )
+            )
+    result: dict[str, Any] = {
+        "peak": float(peak),
+        "rel": float(rel),
+        "points": int(points),
+        "band": band,
+        "kept": 0,
+        "max_a": None,
+        "fastest": None,
+    }
+    if not kept:
+        return result
+    rows = np.concatenate(kept)
+    rows = rows[np.argsort(-rows[:, 0])]
+    g_range = np.linspace(float(w.min()), float(w.max()), 9) - k_over_i
+    best_rate, best_row = -math.inf, rows[0]
+    for start in range(0, rows.shape[0], 4096):
+        chunk = rows[start : start + 4096]
+        if chunk[0, 0] / 3.0 <= best_rate:
+            break  # the roots sum to -a: no later (smaller a) row can be faster
+        rate = np.full(chunk.shape[0], math.inf)
+        for G in g_range:
+            comp = np.zeros((chunk.shape[0], 3, 3))
+            wk = k_over_i + G
+            kap = k_over_i * chunk[:, 2]
+            comp[:, 0, 0] = -chunk[:, 0]
+            comp[:, 0, 1] = -(wk + kap)
+            comp[:, 0, 2] = -(chunk[:, 0] * wk + kap * chunk[:, 1])
+            comp[:, 1, 0] = 1.0
+            comp[:, 2, 1] = 1.0
+            rate = np.minimum(rate, -np.linalg.eigvals(comp).real.max(axis=1))
+        i = int(np.argmax(rate))
+        if rate[i] > best_rate:
+            best_rate, best_row = float(rate[i]), chunk[i]
+    fa, fb, fr, ferr, fu0 = (float(v) for v in best_row)
+    result.update(
+        kept=int(rows.shape[0]),
+        max_a=float(rows[0, 0]),
+        fastest={
+            "a": fa,
+            "b": fb,
+            "beta_over_alpha": fr,
+            "k": fr * drift,
+            "first_command": fu0,
+            "link_error": ferr,
+            "decay_rate": best_rate,
+        },
+    )
+    return result
 
 
 # --------------------------------------------------------------------------- boundary layer
@@ -506,7 +657,10 @@ def usv_analysis(scenario: USVScenario) -> dict[str, Any]:
 
 
 def check_gains(
-    scenario: Scenario, rate: float | None = None, mass_rel: float = MASS_ERROR
+    scenario: Scenario,
+    rate: float | None = None,
+    mass_rel: float = MASS_ERROR,
+    region_peak: float | None = None,
 ) -> dict[str, Any]:
     """All the SPEC §5 checks of a scenario.
 
@@ -526,8 +680,13 @@ def check_gains(
         vessel's odometry, SPEC §7.1); default the scenario's own rate.
     mass_rel : float
         FJM: the relative link-mass error of the ``mass_error`` estimate (0.2: ±20 %).
+    region_peak : float, optional
+        FJM: also search :func:`mass_error_region` under this first-command budget
+        [N·m] (key ``mass_error_region``; information, not in ``ok``).
     """
     dt = float(scenario.run.dt) if rate is None else 1.0 / float(rate)
+    if region_peak is not None and not isinstance(scenario, FJMScenario):
+        raise ValueError("the mass-error region is an FJM analysis; this is a vessel scenario")
     if isinstance(scenario, FJMScenario):
         spr = spr_analysis(scenario.observer, dt=dt)
         sd = sliding_dynamics(scenario)
@@ -540,6 +699,11 @@ def check_gains(
             "sliding_dynamics": sd,
             "boundary_layer": bl,
             "mass_error": mass_error(scenario, mass_rel),
+            **(
+                {"mass_error_region": mass_error_region(scenario, region_peak, mass_rel)}
+                if region_peak is not None
+                else {}
+            ),
             "ok": bool(
                 (spr["satisfied"] or scenario.observer.kind != "pbsmo")
                 and sd["stable"]
@@ -627,6 +791,35 @@ def _mass_error_lines(me: dict[str, Any]) -> list[str]:
             "first command pays for (docs/studies.md)."
         )
     return lines
+
+
+def _region_lines(rg: dict[str, Any]) -> list[str]:
+    """The :func:`mass_error_region` part of :func:`render_check_gains`."""
+    head = (
+        f"[INFO] fastest sliding dynamics with +-{100.0 * rg['rel']:g} % link mass under a "
+        f"{rg['peak']:g} N·m first command (linearised, true states)"
+    )
+    text = (
+        f"On a {rg['points']}^3 grid of linear-sigma gains (a, b, beta/alpha), with k1 + k2 the "
+        "least that holds the layer, "
+    )
+    best = rg["fastest"]
+    if best is None:
+        text += (
+            "no gain set keeps the link error within the 2 % band with a > b and |u_0| within "
+            "the budget."
+        )
+    else:
+        text += (
+            f"{rg['kept']} keep the link error within the 2 % band ({rg['band']:.3g} rad) with "
+            f"a > b and |u_0| <= {rg['peak']:g} N·m. All of them have a <= {rg['max_a']:.3g}. "
+            f"The fastest (a = {best['a']:.3g}, b = {best['b']:.3g}, beta/alpha = "
+            f"{best['beta_over_alpha']:.3g}, k1 + k2 = {best['k']:.3g}, u_0 = "
+            f"{best['first_command']:.3g} N·m) decays at {best['decay_rate']:.3g} 1/s (time "
+            f"constant {1.0 / best['decay_rate']:.3g} s)."
+        )
+    wrapped = textwrap.wrap(text, RENDER_WIDTH, initial_indent="  ", subsequent_indent="  ")
+    return [head, *wrapped]
 
 
 def render_check_gains(report: dict[str, Any]) -> str:
@@ -752,6 +945,9 @@ def render_check_gains(report: dict[str, Any]) -> str:
     lines.append("")
     if "mass_error" in report:
         lines += _mass_error_lines(report["mass_error"])
+        lines.append("")
+    if "mass_error_region" in report:
+        lines += _region_lines(report["mass_error_region"])
         lines.append("")
     lines.append(f"overall: {'PASS' if report['ok'] else 'FAIL'}")
     return _wrap(lines)
