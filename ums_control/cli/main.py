@@ -18,10 +18,9 @@ from pathlib import Path
 from typing import Any
 
 from ..config import ConfigError, available_scenarios, load_scenario
+from ..core.analysis import MASS_ERROR
 
 EXIT_USAGE = 2
-MASS_ERROR_DEFAULT = 0.2
-"""``check-gains --mass-error`` default (core.analysis.MASS_ERROR, not imported at start-up)."""
 
 
 def _write_json(path: str, data: Any) -> None:
@@ -91,39 +90,27 @@ def _fmt(v: Any) -> str:
 # --------------------------------------------------------------------------- check-gains
 
 
-def _positive_rate(text: str) -> float:
-    """argparse type of ``--rate``: a positive, finite number [Hz]."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"must be a positive rate in Hz, got {text!r}")
-    return value
+def _number(valid: Callable[[float], bool], expected: str) -> Callable[[str], float]:
+    """An argparse ``type``: a finite number for which ``valid`` holds, else a usage error."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not (math.isfinite(value) and valid(value)):
+            raise argparse.ArgumentTypeError(f"must be {expected}, got {text!r}")
+        return value
+
+    return parse
 
 
-def _mass_error_fraction(text: str) -> float:
-    """argparse type of ``--mass-error``: a fraction in (0, 1)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and 0.0 < value < 1.0):
-        raise argparse.ArgumentTypeError(
-            f"must be a fraction in (0, 1) (0.2: ±20 %), got {text!r}"
-        )
-    return value
-
-
-def _positive_peak(text: str) -> float:
-    """argparse type of ``--mass-error-region``: a positive, finite torque [N·m]."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"must be a positive torque in N·m, got {text!r}")
-    return value
+_positive_rate = _number(lambda v: v > 0.0, "a positive rate in Hz")
+"""``--rate`` [Hz]."""
+_mass_error_fraction = _number(lambda v: 0.0 < v < 1.0, "a fraction in (0, 1) (0.2: ±20 %)")
+"""``--mass-error``."""
+_positive_peak = _number(lambda v: v > 0.0, "a positive torque in N·m")
+"""``--mass-error-region`` [N·m]."""
 
 
 def cmd_check_gains(args: argparse.Namespace) -> int:
@@ -497,10 +484,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--mass-error",
         type=_mass_error_fraction,
-        default=MASS_ERROR_DEFAULT,
+        default=MASS_ERROR,
         metavar="REL",
-        help="FJM: relative link-mass error the model-error estimate assumes (default 0.2: "
-        "±20 %%; information, not counted in the verdict)",
+        help="FJM: relative link-mass error the model-error estimate assumes (default "
+        "%(default)s; information, not counted in the verdict)",
     )
     p.add_argument(
         "--mass-error-region",
