@@ -184,21 +184,23 @@ def sliding_polynomial(a: float, b: float, k_over_i: float, ratio: float, G: flo
 
 
 def _max_real_parts(
-    a: float, b: float, k_over_i: float, ratio: float, G: npt.NDArray[np.float64]
+    a: Any, b: Any, k_over_i: float, ratio: Any, G: Any
 ) -> npt.NDArray[np.float64]:
-    """Largest real part of the roots of the sliding polynomial for each G (vectorised).
+    """Largest real part of the roots of the sliding polynomial (vectorised, broadcasting).
 
-    Eigenvalues of the companion matrices of s³ + a s² + (w + κ) s + (a w + κ b).
+    Eigenvalues of the companion matrices of s³ + a s² + (w + κ) s + (a w + κ b); ``a``,
+    ``b``, ``ratio`` and ``G`` broadcast against each other.
     """
+    a, b, ratio, G = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, ratio, G)))
     w = k_over_i + G
     kap = k_over_i * ratio
-    comp = np.zeros((G.shape[0], 3, 3))
-    comp[:, 0, 0] = -a
-    comp[:, 0, 1] = -(w + kap)
-    comp[:, 0, 2] = -(a * w + kap * b)
-    comp[:, 1, 0] = 1.0
-    comp[:, 2, 1] = 1.0
-    out: npt.NDArray[np.float64] = np.linalg.eigvals(comp).real.max(axis=1)
+    comp = np.zeros(a.shape + (3, 3))
+    comp[..., 0, 0] = -a
+    comp[..., 0, 1] = -(w + kap)
+    comp[..., 0, 2] = -(a * w + kap * b)
+    comp[..., 1, 0] = 1.0
+    comp[..., 2, 1] = 1.0
+    out: npt.NDArray[np.float64] = np.linalg.eigvals(comp).real.max(axis=-1)
     return out
 
 
@@ -513,15 +515,9 @@ def mass_error_region(
             break  # the roots sum to -a: no later (smaller a) row can be faster
         rate = np.full(chunk.shape[0], math.inf)
         for G in g_range:
-            comp = np.zeros((chunk.shape[0], 3, 3))
-            wk = k_over_i + G
-            kap = k_over_i * chunk[:, 2]
-            comp[:, 0, 0] = -chunk[:, 0]
-            comp[:, 0, 1] = -(wk + kap)
-            comp[:, 0, 2] = -(chunk[:, 0] * wk + kap * chunk[:, 1])
-            comp[:, 1, 0] = 1.0
-            comp[:, 2, 1] = 1.0
-            rate = np.minimum(rate, -np.linalg.eigvals(comp).real.max(axis=1))
+            rate = np.minimum(
+                rate, -_max_real_parts(chunk[:, 0], chunk[:, 1], k_over_i, chunk[:, 2], G)
+            )
         i = int(np.argmax(rate))
         if rate[i] > best_rate:
             best_rate, best_row = float(rate[i]), chunk[i]
