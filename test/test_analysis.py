@@ -284,24 +284,19 @@ def tuned() -> FJMScenario:
     [
         # docs/studies.md's linear-sigma trial: the layer holds, the link misses the band
         dict(sigma="linear", c=(6.0, 0.3), alpha=1.0, beta=14.0, k1=26.0, k2=1.0, phi=0.05),
-        # the paper's controller gains (with the tuned file's observer)
-        dict(
-            sigma="tanh",
-            c=(4.5, 5.0),
-            lam=(0.47, 0.15),
-            alpha=7.2,
-            beta=3.8,
-            k1=1.15,
-            k2=1.0,
-            phi=0.1,
-        ),
+        None,  # the paper's controller (fjm_pbsmo_pbhsmc.yaml), with the tuned file's observer
     ],
     ids=["linear-trial", "paper-controller"],
 )
-def test_mass_error_estimates_the_simulated_link_error(tuned: FJMScenario, gains: dict) -> None:
+def test_mass_error_estimates_the_simulated_link_error(
+    tuned: FJMScenario, paper: FJMScenario, gains: dict | None
+) -> None:
     """Where S stays in the layer, the linearised estimate is the size of what a plant with
     m at x0.8 / x1.2 leaves on the link (max |e3| over [5, 15] s; slightly optimistic)."""
-    scn = _with_controller(tuned, **gains)
+    if gains is None:
+        scn = dataclasses.replace(tuned, controller=paper.controller)
+    else:
+        scn = _with_controller(tuned, **gains)
     est = mass_error(scn)
     assert est["holds_layer"] and not est["within_band"]
     e3_max = _mass_runs(scn)["e3_max"]
