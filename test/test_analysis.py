@@ -13,8 +13,8 @@ from ums_control.config import load_scenario
 from ums_control.core.analysis import (
     boundary_layer,
     check_gains,
-    mass_error,
     mass_error_region,
+    model_error,
     re_h,
     render_check_gains,
     sliding_dynamics,
@@ -259,16 +259,21 @@ def test_usv_singular_horizon() -> None:
     assert "INSIDE the run" in render_check_gains(rep)
 
 
-# --------------------------------------------------------------------------- mass error
+# --------------------------------------------------------------------------- model error
 
 
 def _with_controller(base: FJMScenario, **gains: object) -> FJMScenario:
     return dataclasses.replace(base, controller=dataclasses.replace(base.controller, **gains))
 
 
-def _mass_runs(scn: FJMScenario, duration: float = 15.0) -> dict[str, np.ndarray]:
-    """m at x0.8 and x1.2 in the plant only, no disturbance (observer and controller nominal)."""
-    runs = [RunSpec(plant=dataclasses.replace(scn.params, m=f * scn.params.m)) for f in (0.8, 1.2)]
+def _error_runs(scn: FJMScenario, parameter: str, duration: float = 15.0) -> dict[str, np.ndarray]:
+    """``parameter`` at x0.8 and x1.2 in the plant only, no disturbance (the observer and the
+    controller keep the nominal model)."""
+    nominal = getattr(scn.params, parameter)
+    runs = [
+        RunSpec(plant=dataclasses.replace(scn.params, **{parameter: f * nominal}))
+        for f in (0.8, 1.2)
+    ]
     return run_batch(scn, runs, duration=duration, disturbance="none").metrics
 
 
@@ -279,64 +284,84 @@ def tuned() -> FJMScenario:
     return sc
 
 
-@pytest.mark.parametrize(
-    "gains",
-    [
-        # docs/studies.md's linear-sigma trial: the layer holds, the link misses the band
-        dict(sigma="linear", c=(6.0, 0.3), alpha=1.0, beta=14.0, k1=26.0, k2=1.0, phi=0.05),
-        None,  # the paper's controller (fjm_pbsmo_pbhsmc.yaml), with the tuned file's observer
-    ],
-    ids=["linear-trial", "paper-controller"],
+LINEAR_TRIAL = dict(sigma="linear", c=(6.0, 0.3), alpha=1.0, beta=14.0, k1=26.0, k2=1.0, phi=0.05)
+"""docs/studies.md's linear-sigma trial: the layer holds against m and K, the band does not."""
+
+TANH_TRIAL = dict(
+    sigma="tanh", c=(6.0, 5.0), lam=(0.5, 0.5), alpha=1.0, beta=14.0, k1=4.0, k2=1.0, phi=0.5
 )
-def test_mass_error_estimates_the_simulated_link_error(
-    tuned: FJMScenario, paper: FJMScenario, gains: dict | None
+"""docs/studies.md's tanh trial: k1 + k2 = 5 against the 26.5 the m error needs."""
+
+
+@pytest.mark.parametrize(
+    "gains, parameter",
+    [(LINEAR_TRIAL, "m"), (LINEAR_TRIAL, "K"), (None, "m")],
+    ids=["linear-trial-m", "linear-trial-K", "paper-controller-m"],
+)
+def test_model_error_estimates_the_simulated_link_error(
+    tuned: FJMScenario, paper: FJMScenario, gains: dict | None, parameter: str
 ) -> None:
     """Where S stays in the layer, the linearised estimate is the size of what a plant with
-    m at x0.8 / x1.2 leaves on the link (max |e3| over [5, 15] s; slightly optimistic)."""
+    m or K at x0.8 / x1.2 leaves on the link (max |e3| over [5, 15] s, the worse side; the
+    estimate is somewhat optimistic). ``None``: the paper's controller (fjm_pbsmo_pbhsmc.yaml)
+    with the tuned file's observer."""
     if gains is None:
         scn = dataclasses.replace(tuned, controller=paper.controller)
     else:
         scn = _with_controller(tuned, **gains)
-    est = mass_error(scn)
+    est = model_error(scn, parameter)  # type: ignore[arg-type]
     assert est["holds_layer"] and not est["within_band"]
-    e3_max = _mass_runs(scn)["e3_max"]
+    e3_max = _error_runs(scn, parameter)["e3_max"]
     assert np.all(e3_max > est["band"])  # the verdict agrees: out of the band
-    ratio = e3_max / est["link_error"]
-    assert np.all((ratio > 0.9) & (ratio < 1.8)), ratio
+    ratio = e3_max.max() / est["link_error"]
+    assert 0.9 < ratio < 1.8, ratio
 
 
-def test_a_switching_gain_below_the_mass_error_loses_the_link(tuned: FJMScenario) -> None:
-    """docs/studies.md's tanh trial: k1 + k2 = 5 against the 26.5 the m error needs."""
-    scn = _with_controller(
-        tuned,
-        sigma="tanh",
-        c=(6.0, 5.0),
-        lam=(0.5, 0.5),
-        alpha=1.0,
-        beta=14.0,
-        k1=4.0,
-        k2=1.0,
-        phi=0.5,
-    )
-    est = mass_error(scn)
+@pytest.mark.parametrize(
+    "gains, parameter", [(TANH_TRIAL, "m"), (None, "K")], ids=["tanh-trial-m", "paper-K"]
+)
+def test_a_switching_gain_below_the_model_error_loses_the_link(
+    tuned: FJMScenario, paper: FJMScenario, gains: dict | None, parameter: str
+) -> None:
+    """Where k1 + k2 cannot hold S in the layer against the error, the link is lost."""
+    if gains is None:
+        scn = dataclasses.replace(tuned, controller=paper.controller)
+    else:
+        scn = _with_controller(tuned, **gains)
+    est = model_error(scn, parameter)  # type: ignore[arg-type]
     assert not est["holds_layer"]
-    assert est["switching"] == pytest.approx(5.0)
-    assert est["switching_needed"] == pytest.approx(26.46, abs=0.01)
-    assert _mass_runs(scn)["e3_rms"].max() > 1.0  # rad: the link is lost
+    if gains is TANH_TRIAL:
+        assert est["switching"] == pytest.approx(5.0)
+        assert est["switching_needed"] == pytest.approx(26.46, abs=0.01)
+    assert _error_runs(scn, parameter)["e3_rms"].max() > 1.0  # rad: the link is lost
+    title = {"m": "link-mass", "K": "spring-stiffness"}[parameter]
     text = render_check_gains(check_gains(scn))
-    assert "does NOT hold" in text and "[WARNING] link-mass error of +-20 %" in text
+    assert "does NOT hold" in text and f"[WARNING] {title} error of +-20 % ({parameter};" in text
 
 
-def test_mass_error_scales_and_is_information_only(paper: FJMScenario) -> None:
-    small, large = mass_error(paper, 0.1), mass_error(paper, 0.2)
-    for key in ("switching_needed", "reference_shift", "link_error"):
-        assert large[key] == pytest.approx(2.0 * small[key], rel=1e-12), key
-    assert large["share"] == small["share"]  # the share is the gains', not the error's
+def test_model_error_scales_and_is_information_only(paper: FJMScenario) -> None:
+    for parameter in ("m", "K"):
+        small, large = model_error(paper, parameter, 0.1), model_error(paper, parameter, 0.2)
+        assert large["switching_needed"] == pytest.approx(2.0 * small["switching_needed"])
+        assert large["link_error"] == pytest.approx(2.0 * small["link_error"], rel=0.15)
+    m = model_error(paper, "m", 0.2)
+    assert m["reference_shift"] == pytest.approx(0.4 * 9.81 * math.sin(1.299038) / 10.0, rel=1e-6)
     spr = load_scenario("fjm_pbsmo_pbhsmc_spr").scenario
     rep = check_gains(spr)
-    assert rep["ok"] is True and rep["mass_error"]["within_band"] is False
-    with pytest.raises(ValueError, match="mass error"):
-        mass_error(paper, 0.0)
+    assert rep["ok"] is True and rep["model_error"]["m"]["within_band"] is False
+    with pytest.raises(ValueError, match="model error"):
+        model_error(paper, "m", 0.0)
+    with pytest.raises(ValueError, match="model parameter"):
+        model_error(paper, "J")  # type: ignore[arg-type]
+
+
+def test_the_stiffness_error_drops_out_at_beta_over_alpha_equal_to_I_over_J(
+    paper: FJMScenario,
+) -> None:
+    """docs/studies.md: at β/α = I/J the K error leaves nothing in Ṡ to hold against."""
+    scn = _with_controller(paper, alpha=1.0, beta=paper.params.I / paper.params.J)
+    assert model_error(scn, "K")["switching_needed"] == pytest.approx(0.0, abs=1e-12)
+    assert model_error(scn, "m")["switching_needed"] > 1.0
 
 
 def test_mass_error_region_fastest_point_passes_the_per_gain_checks(tuned: FJMScenario) -> None:
@@ -355,7 +380,7 @@ def test_mass_error_region_fastest_point_passes_the_per_gain_checks(tuned: FJMSc
         k2=1.0,
         phi=0.05,
     )
-    est = mass_error(scn)
+    est = model_error(scn, "m")
     assert est["switching_needed"] == pytest.approx(best["k"], rel=1e-12)
     assert est["link_error"] <= 1.02 * est["band"]  # the region samples 33 link angles
     assert first_fjm_command(scn, scn.controller) == pytest.approx(best["first_command"])

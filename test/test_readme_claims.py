@@ -115,18 +115,18 @@ def test_check_gains_json_is_the_analysis(capsys: pytest.CaptureFixture[str]) ->
     assert text.startswith("scenario fjm_pbsmo_pbhsmc (") and "Lemma 3" in text
 
 
-def test_check_gains_mass_error_option(capsys: pytest.CaptureFixture[str]) -> None:
-    """``--mass-error REL`` sets the model-error estimate; a value outside (0, 1) is refused."""
-    assert cli.main(["check-gains", "fjm_tuned", "--mass-error", "0.1", "--json", "-"]) == 0
+def test_check_gains_model_error_option(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--model-error REL`` sets the model-error estimates; a value outside (0, 1) is refused."""
+    assert cli.main(["check-gains", "fjm_tuned", "--model-error", "0.1", "--json", "-"]) == 0
     report = json.loads(capsys.readouterr().out)
     scenario = load_scenario("fjm_tuned").scenario
-    assert report == jsonable(check_gains(scenario, mass_rel=0.1))
-    assert report["mass_error"]["rel"] == 0.1
+    assert report == jsonable(check_gains(scenario, model_rel=0.1))
+    assert {q: e["rel"] for q, e in report["model_error"].items()} == {"m": 0.1, "K": 0.1}
     for bad in ("0", "1.5", "nan", "ten"):
         with pytest.raises(SystemExit) as exc:
-            cli.main(["check-gains", "fjm_tuned", "--mass-error", bad])
+            cli.main(["check-gains", "fjm_tuned", "--model-error", bad])
         assert exc.value.code == 2
-        assert "--mass-error" in capsys.readouterr().err
+        assert "--model-error" in capsys.readouterr().err
 
 
 def test_scenarios_lists_every_file_the_docs_name(capsys: pytest.CaptureFixture[str]) -> None:

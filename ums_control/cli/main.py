@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import ConfigError, available_scenarios, load_scenario
-from ..core.analysis import MASS_ERROR
+from ..core.analysis import MODEL_ERROR
 
 EXIT_USAGE = 2
 
@@ -107,8 +107,8 @@ def _number(valid: Callable[[float], bool], expected: str) -> Callable[[str], fl
 
 _positive_rate = _number(lambda v: v > 0.0, "a positive rate in Hz")
 """``--rate`` [Hz]."""
-_mass_error_fraction = _number(lambda v: 0.0 < v < 1.0, "a fraction in (0, 1) (0.2: ±20 %)")
-"""``--mass-error``."""
+_error_fraction = _number(lambda v: 0.0 < v < 1.0, "a fraction in (0, 1) (0.2: ±20 %)")
+"""``--model-error``."""
 _positive_peak = _number(lambda v: v > 0.0, "a positive torque in N·m")
 """``--mass-error-region`` [N·m]."""
 
@@ -121,7 +121,7 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
     report = check_gains(
         sf.scenario,
         rate=args.rate,
-        mass_rel=args.mass_error,
+        model_rel=args.model_error,
         region_peak=args.mass_error_region,
     )
     if args.json:
@@ -482,12 +482,12 @@ def build_parser() -> argparse.ArgumentParser:
         "odometry); default the scenario's rate",
     )
     p.add_argument(
-        "--mass-error",
-        type=_mass_error_fraction,
-        default=MASS_ERROR,
+        "--model-error",
+        type=_error_fraction,
+        default=MODEL_ERROR,
         metavar="REL",
-        help="FJM: relative link-mass error the model-error estimate assumes (default "
-        "%(default)s; information, not counted in the verdict)",
+        help="FJM: relative error in m and in K that the model-error estimates assume "
+        "(default %(default)s; information, not counted in the verdict)",
     )
     p.add_argument(
         "--mass-error-region",

@@ -11,9 +11,10 @@ lists, ``None``); :func:`render_check_gains` turns the combined report of
   about the feed-forward reference, (s + a)(s² + K/I + G) + (K/I)(β/α)(s + b) = 0,
   G = (m g L/I) cos x3d, a = σ1′(0), b = σ2′(0), over the range of G the reference visits.
 * :func:`boundary_layer` — the sampled reaching law inside |S| < φ.
-* :func:`mass_error` — what a plant-only error in the link mass m costs: the switching
-  gain that keeps |S| ≤ φ against it, and the link's linearised share of the motor
-  reference it moves.
+* :func:`model_error` — what a plant-only error in the link mass m or the stiffness K
+  costs: the switching gain that keeps |S| ≤ φ against it, and the link's linearised
+  share of the motor reference it moves; :func:`mass_error_region`, the fastest sliding
+  dynamics any gain set may have while it holds the m error within a first-command budget.
 * :func:`usv_analysis` — the singular horizon z1 = β/α of Eq. 55 and when the
   reference reaches it.
 """
@@ -22,7 +23,7 @@ from __future__ import annotations
 
 import math
 import textwrap
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -47,8 +48,8 @@ SLOW_DECAY_RATE = 0.2
 REFERENCE_FREQUENCIES = (0.5, 1.0)
 """Angular frequencies of x3d = 0.5 sin t + sin 0.5t [rad/s]."""
 
-MASS_ERROR = 0.2
-"""Relative link-mass error :func:`mass_error` assumes by default (the tuner's ±20 %)."""
+MODEL_ERROR = 0.2
+"""Relative model error :func:`model_error` assumes by default (the tuner's ±20 %)."""
 
 RENDER_WIDTH = 99
 """Lines of :func:`render_check_gains` are wrapped to this width."""
@@ -58,8 +59,8 @@ __all__ = [
     "sampled_boundary_layer",
     "check_gains",
     "link_share",
-    "mass_error",
     "mass_error_region",
+    "model_error",
     "re_h",
     "render_check_gains",
     "sliding_dynamics",
@@ -321,91 +322,123 @@ def link_share(a: Any, b: Any, ratio: Any, k_over_i: float, w: Any, omega: float
     return np.abs(k_over_i * (s + a) / poly)
 
 
-def mass_error(
-    scenario: FJMScenario, rel: float = MASS_ERROR, *, samples: int = 4001
+ModelParameter = Literal["m", "K"]
+MODEL_PARAMETERS: tuple[ModelParameter, ...] = ("m", "K")
+"""The plant parameters :func:`model_error` perturbs: the link mass m and the stiffness K."""
+
+_ERROR_TITLES = {"m": "link-mass", "K": "spring-stiffness"}
+
+
+def model_error(
+    scenario: FJMScenario,
+    parameter: ModelParameter = "m",
+    rel: float = MODEL_ERROR,
+    *,
+    samples: int = 4001,
 ) -> dict[str, Any]:
-    """What a plant-only link-mass error m → (1 ± rel)·m costs the FJM controller.
+    """What a plant-only error in m or K (× (1 ± rel)) costs the FJM controller.
 
-    Observer and controller keep the nominal m. With true states the control law
-    (Eq. 43 for PBHSMC, Eqs. 29-36 for HSMC) leaves an extra term −β·Δm·g·L·sin x3 / I
-    in Ṡ (docs/studies.md; the K error's term is not part of this), so S stays in the
-    boundary layer |S| ≤ φ along the reference only if
+    Observer and controller keep the nominal model. With true states the control
+    law (Eq. 43 for PBHSMC, Eqs. 29-36 for HSMC) leaves an extra term in Ṡ
+    (docs/studies.md; tested in test_core_reaching_law),
 
-    * PBHSMC (Ṡ = −α(k1 + k2) sat(S/φ) + ...): k1 + k2 ≥ (β/α)·D,
-    * HSMC (Ṡ = −k1 sat(S/φ) − k2 S + ...): k1 + k2·φ ≥ β·D,
+        E(t) = ΔK·(x3 − x1)·(α/J − β/I) − β·Δm·g·L·sin x3 / I,
 
-    with D = rel·m·g·L·max|sin x3d| / I [rad/s²]. The feed-forward motor reference is
-    off by δ(t) = rel·m·g·L·sin x3d / K [rad], and on S = 0 (linearised as in
-    :func:`sliding_dynamics`, G frozen along the reference) the link keeps
-    |H(jω)| = (K/I)·|jω + a| / |p(jω)| of it at frequency ω, p being the sliding
-    polynomial. The link-error estimate is max over t and the reference's two
-    frequencies of |H|·|δ(t)|, against the 2 % settling band. Both are engineering
-    estimates (linearised, true states, no observer), not bounds.
+    so S stays in the boundary layer |S| ≤ φ along the reference only if
+    PBHSMC (Ṡ = −α(k1 + k2) sat(S/φ) + E): α(k1 + k2) ≥ max|E|, or
+    HSMC (Ṡ = −k1 sat(S/φ) − k2 S + E): k1 + k2·φ ≥ max|E|, with E evaluated on
+    the reference (x1 − x3 → x1d − x3d). The error also moves the motor angle the
+    link needs: δ(t) = x3d + (I ẍ3d + m_t g L sin x3d)/K_t − x1d [rad]. On S = 0
+    (linearised as in :func:`sliding_dynamics`, G frozen along the reference, the
+    true plant's K_t and m_t) the link keeps |H(jω)| = (K_t/I)·|jω + a| / |p(jω)| of
+    it at frequency ω. The link-error estimate is the max over t, the reference's
+    two frequencies and both signs of the error of |H|·|δ(t)|, against the 2 %
+    settling band. Both are engineering estimates (linearised, true states, no
+    observer), not bounds; against simulations the simulated error has been 1.0-1.6
+    times the estimate for m (docs/offline.md).
 
     Parameters
     ----------
     scenario : FJMScenario
         Nominal model and gains.
+    parameter : {"m", "K"}
+        Which plant parameter is off.
     rel : float
-        Relative mass error, > 0 (0.2: ±20 %).
+        Relative error, in (0, 1) (0.2: ±20 %).
     samples : int
         Points over one period of the reference.
 
     Returns
     -------
     dict
-        ``rel``, ``controller``, ``switching`` (k1 + k2, or k1 + k2·φ for HSMC),
-        ``switching_needed``, ``switching_formula``, ``holds_layer``,
-        ``reference_shift`` (max |δ| [rad]), ``share`` (|H| per frequency where |δ|
-        peaks), ``frequencies`` [rad/s], ``link_error`` [rad], ``band`` [rad],
-        ``within_band``.
+        ``parameter``, ``rel``, ``controller``, ``switching`` (k1 + k2, or k1 + k2·φ
+        for HSMC), ``switching_needed``, ``switching_formula``, ``holds_layer``,
+        ``term`` (E's text), ``worst_factor`` (1 − rel or 1 + rel: the side with the
+        larger link error), ``reference_shift`` (max |δ| on that side [rad]),
+        ``share`` (|H| per frequency where that |δ| peaks), ``frequencies`` [rad/s],
+        ``link_error`` [rad], ``band`` [rad], ``within_band``.
     """
-    if not rel > 0.0:
-        raise ValueError(f"mass error {rel!r}: expected > 0")
+    if parameter not in MODEL_PARAMETERS:
+        raise ValueError(f"model parameter {parameter!r}: expected one of {MODEL_PARAMETERS}")
+    if not 0.0 < rel < 1.0:
+        raise ValueError(f"model error {rel!r}: expected a fraction in (0, 1)")
     p: FJMParams = scenario.params
     g: FJMControllerGains = scenario.controller
     sd = sliding_dynamics(scenario, samples=samples)
-    a, b, ratio, k_over_i = sd["a"], sd["b"], sd["beta_over_alpha"], sd["k_over_i"]
+    a, b, ratio = sd["a"], sd["b"], sd["beta_over_alpha"]
     t = np.linspace(0.0, REFERENCE_PERIOD, samples)
-    x3d = np.asarray(link_reference(t)[0], dtype=float)
-    mgl = p.m * p.g * p.L
-    sin_max = float(np.max(np.abs(np.sin(x3d))))
-    drift = rel * mgl * sin_max / p.I
-    if g.kind == "hsmc":
-        have = float(g.k1 + g.k2 * g.phi)
-        needed = float(g.beta) * drift
-        formula = "k1 + k2*phi >= beta*dm*g*L*max|sin x3d|/I"
+    ref = reference(t, p)
+    x3d, qdd = np.asarray(ref.x3d, dtype=float), np.asarray(ref.x4d_dot, dtype=float)
+    spring = (p.I * qdd + p.m * p.g * p.L * np.sin(x3d)) / p.K  # x1d − x3d
+    alpha, beta = float(g.alpha), float(g.beta)
+    if parameter == "m":
+        term = "-beta*dm*g*L*sin(x3)/I"
+        extra = beta * rel * p.m * p.g * p.L * float(np.max(np.abs(np.sin(x3d)))) / p.I
     else:
-        have = float(g.k1 + g.k2)
-        needed = ratio * drift
-        formula = "k1 + k2 >= (beta/alpha)*dm*g*L*max|sin x3d|/I"
-    delta = rel * mgl * np.abs(np.sin(x3d)) / p.K
-    w = k_over_i + (mgl / p.I) * np.cos(x3d)
-    shares = [link_share(a, b, ratio, k_over_i, w, om) for om in REFERENCE_FREQUENCIES]
-    share = np.max(shares, axis=0)
-    i_peak = int(np.argmax(delta))
-    link_error = float(np.max(share * delta))
+        term = "dK*(x3 - x1)*(alpha/J - beta/I)"
+        extra = rel * p.K * float(np.max(np.abs(spring))) * abs(alpha / p.J - beta / p.I)
+    if g.kind == "hsmc":
+        have, needed, formula = float(g.k1 + g.k2 * g.phi), extra, f"k1 + k2*phi >= max|{term}|"
+    else:
+        have, needed = float(g.k1 + g.k2), extra / alpha
+        formula = f"k1 + k2 >= max|{term}|/alpha"
+    worst: dict[str, Any] = {}
+    for factor in (1.0 - rel, 1.0 + rel):
+        k_t, m_t = (p.K * factor, p.m) if parameter == "K" else (p.K, p.m * factor)
+        needed_motor = x3d + (p.I * qdd + m_t * p.g * p.L * np.sin(x3d)) / k_t
+        delta = np.abs(needed_motor - (x3d + spring))
+        w = k_t / p.I + (m_t * p.g * p.L / p.I) * np.cos(x3d)
+        shares = [link_share(a, b, ratio, k_t / p.I, w, om) for om in REFERENCE_FREQUENCIES]
+        err = float(np.max(np.max(shares, axis=0) * delta))
+        if not worst or err > worst["link_error"]:
+            i = int(np.argmax(delta))
+            worst = {
+                "worst_factor": factor,
+                "reference_shift": float(delta[i]),
+                "share": [float(sh[i]) for sh in shares],
+                "link_error": err,
+            }
     band = SETTLING_BAND * float(np.max(np.abs(x3d)))
     return {
+        "parameter": parameter,
         "rel": float(rel),
         "controller": str(g.kind),
         "switching": have,
         "switching_needed": float(needed),
         "switching_formula": formula,
         "holds_layer": bool(have >= needed),
-        "reference_shift": float(delta[i_peak]),
+        "term": term,
         "frequencies": [float(om) for om in REFERENCE_FREQUENCIES],
-        "share": [float(sh[i_peak]) for sh in shares],
-        "link_error": link_error,
+        **worst,
         "band": band,
-        "within_band": bool(link_error <= band),
+        "within_band": bool(worst["link_error"] <= band),
     }
 
 
 def mass_error_region(
     scenario: FJMScenario,
     peak: float,
-    rel: float = MASS_ERROR,
+    rel: float = MODEL_ERROR,
     *,
     points: int = 160,
     x3d_points: int = 33,
@@ -414,16 +447,17 @@ def mass_error_region(
 
     Linear σ (slopes a = c1, b = c2), β/α = r and k = k1 + k2 are searched on a
     logarithmic grid of ``points``³ (a, b, r), k set to the least that keeps S in the
-    boundary layer against the error (``switching_needed`` of :func:`mass_error`:
-    r·D). A point is kept when, as in :func:`mass_error` and :func:`sliding_dynamics`
+    boundary layer against the error (``switching_needed`` of :func:`model_error` for m:
+    r·D). A point is kept when, as in :func:`model_error` and :func:`sliding_dynamics`
     (linearised, true states): a > b (Routh); the link error |H(jω)|·|δ| is within the
-    2 % band at the reference's frequencies, with G and δ at each of ``x3d_points``
-    link angles of the reference's range; and the first command on the scenario's
-    initial estimate, u_0 = −J[(f̂1 − ẋ2d) + r(f̂2 − ẋ4d) + a e2 + r b e4 + k sgn S0],
-    is at most ``peak`` (a boundary layer φ ≥ |S0| would shrink the k term, but its
-    inside-layer offset of S then exceeds the band; not searched). For the kept
-    points the slowest decay rate of the sliding dynamics over G is computed (at most
-    a/3: the three roots sum to −a), fastest first.
+    2 % band at the reference's frequencies on both sides of the error, with G (of the
+    true m) and δ at each of ``x3d_points`` link angles of the reference's range; and
+    the first command on the scenario's initial estimate,
+    u_0 = −J[(f̂1 − ẋ2d) + r(f̂2 − ẋ4d) + a e2 + r b e4 + k sgn S0], is at most
+    ``peak`` (a boundary layer φ ≥ |S0| would shrink the k term, but its inside-layer
+    offset of S then exceeds the band; not searched). For the kept points the slowest
+    decay rate of the sliding dynamics over G is computed (at most a/3: the three roots
+    sum to −a), fastest first.
 
     Parameters
     ----------
@@ -457,7 +491,8 @@ def mass_error_region(
     drift = rel * mgl * float(np.max(np.abs(np.sin(x3d_ref)))) / p.I
     q = np.linspace(float(x3d_ref.min()), float(x3d_ref.max()), x3d_points)
     delta = rel * mgl * np.abs(np.sin(q)) / p.K
-    w = k_over_i + (mgl / p.I) * np.cos(q)
+    # G of the true plant on either side of the error (m x (1 -+ rel)); the shift is the same
+    w_sides = [k_over_i + (f * mgl / p.I) * np.cos(q) for f in (1.0 - rel, 1.0 + rel)]
     # the first command: u_0 = -(c0 + a c_a + r (c_r + b c_rb) + k sgn S0) / g
     x1, x2, x3, x4 = (float(v) for v in scenario.initial_estimate)
     r0 = reference(0.0, p)
@@ -483,9 +518,10 @@ def mass_error_region(
         bi, ri = np.nonzero(ok)
         bb, rr = b_grid[bi, 0], r_grid[0, ri]
         err = np.zeros(bb.shape)
-        for om in REFERENCE_FREQUENCIES:
-            h = link_share(a, bb[:, None], rr[:, None], k_over_i, w[None, :], om)
-            err = np.maximum(err, np.max(h * delta[None, :], axis=1))
+        for w in w_sides:
+            for om in REFERENCE_FREQUENCIES:
+                h = link_share(a, bb[:, None], rr[:, None], k_over_i, w[None, :], om)
+                err = np.maximum(err, np.max(h * delta[None, :], axis=1))
         inside = err <= band
         if inside.any():
             n = int(inside.sum())
@@ -507,7 +543,8 @@ def mass_error_region(
         return result
     rows = np.concatenate(kept)
     rows = rows[np.argsort(-rows[:, 0])]
-    g_range = np.linspace(float(w.min()), float(w.max()), 9) - k_over_i
+    w_nominal = k_over_i + (mgl / p.I) * np.cos(q)  # the sliding dynamics' own G
+    g_range = np.linspace(float(w_nominal.min()), float(w_nominal.max()), 9) - k_over_i
     best_rate, best_row = -math.inf, rows[0]
     for start in range(0, rows.shape[0], 4096):
         chunk = rows[start : start + 4096]
@@ -655,14 +692,14 @@ def usv_analysis(scenario: USVScenario) -> dict[str, Any]:
 def check_gains(
     scenario: Scenario,
     rate: float | None = None,
-    mass_rel: float = MASS_ERROR,
+    model_rel: float = MODEL_ERROR,
     region_peak: float | None = None,
 ) -> dict[str, Any]:
     """All the SPEC §5 checks of a scenario.
 
     FJM: ``{"model", "scenario", "spr", "sliding_dynamics", "boundary_layer",
-    "mass_error", "ok"}``; ``mass_error`` (:func:`mass_error`) is information and does
-    not count in ``ok``.
+    "model_error", "ok"}``; ``model_error`` ({"m": ..., "K": ...} of :func:`model_error`)
+    is information and does not count in ``ok``, nor does ``mass_error_region``.
     USV: ``{"model", "scenario", "singular_horizon", "boundary_layer", "ok"}``.
     ``ok`` is true when every hard check passes; the SPR violation counts for the
     PBSMO (whose proof needs Lemma 3; the paper's observer gains fail it) and is shown
@@ -674,8 +711,8 @@ def check_gains(
     rate : float, optional
         Sample rate the controller will receive [Hz] (a robot's ``joint_states`` or a
         vessel's odometry, SPEC §7.1); default the scenario's own rate.
-    mass_rel : float
-        FJM: the relative link-mass error of the ``mass_error`` estimate (0.2: ±20 %).
+    model_rel : float
+        FJM: the relative error in m and in K of the ``model_error`` estimates (0.2: ±20 %).
     region_peak : float, optional
         FJM: also search :func:`mass_error_region` under this first-command budget
         [N·m] (key ``mass_error_region``; information, not in ``ok``).
@@ -694,9 +731,9 @@ def check_gains(
             "spr": spr,
             "sliding_dynamics": sd,
             "boundary_layer": bl,
-            "mass_error": mass_error(scenario, mass_rel),
+            "model_error": {q: model_error(scenario, q, model_rel) for q in MODEL_PARAMETERS},
             **(
-                {"mass_error_region": mass_error_region(scenario, region_peak, mass_rel)}
+                {"mass_error_region": mass_error_region(scenario, region_peak, model_rel)}
                 if region_peak is not None
                 else {}
             ),
@@ -752,33 +789,34 @@ def _roots_text(roots: list[list[float]]) -> str:
     return ", ".join(out)
 
 
-def _mass_error_lines(me: dict[str, Any]) -> list[str]:
-    """The :func:`mass_error` part of :func:`render_check_gains`."""
+def _model_error_lines(me: dict[str, Any]) -> list[str]:
+    """One :func:`model_error` part of :func:`render_check_gains`."""
     ok = bool(me["holds_layer"] and me["within_band"])
-    shares = ", ".join(
+    name = me["parameter"]
+    shares = " and ".join(
         f"{sh:.3g} at w = {om:g} rad/s" for sh, om in zip(me["share"], me["frequencies"])
     )
+    text = (
+        f"Information only, not counted in overall. The error adds {me['term']} to dS/dt; "
+        f"S stays in |S| <= phi only if {me['switching_formula']}: {me['switching']:.4g} "
+        f"against {me['switching_needed']:.4g} needed "
+        f"({'holds' if me['holds_layer'] else 'does NOT hold'}). With {name} "
+        f"x{me['worst_factor']:g} the motor angle the link needs moves by up to "
+        f"{me['reference_shift']:.3g} rad, and on S = 0 the link keeps "
+        f"|H(jw)| = (K/I)|jw + a|/|p(jw)| of it ({shares}): about {me['link_error']:.3g} rad "
+        f"of link error against the 2 % band of {me['band']:.3g} rad "
+        f"({'within' if me['within_band'] else 'OUTSIDE'})."
+    )
     lines = [
-        f"[{_verdict(True, not ok)}] link-mass error of +-{100.0 * me['rel']:g} % "
-        "(plant only; linearised, true states)",
-        "  Information only, not counted in overall. The error adds -beta*dm*g*L*sin(x3)/I",
-        f"  to dS/dt; S stays in |S| <= phi only if {me['switching_formula']}:",
-        f"  {me['switching']:.4g} against {me['switching_needed']:.4g} needed "
-        f"({'holds' if me['holds_layer'] else 'does NOT hold'}).",
-        f"  The motor reference moves by up to {me['reference_shift']:.3g} rad, and on S = 0 "
-        "the link keeps",
-        f"  |H(jw)| = (K/I)|jw + a|/|p(jw)| of it ({shares}):",
-        f"  about {me['link_error']:.3g} rad of link error against the 2 % band of "
-        f"{me['band']:.3g} rad ({'within' if me['within_band'] else 'OUTSIDE'}).",
+        f"[{_verdict(True, not ok)}] {_ERROR_TITLES[name]} error of +-{100.0 * me['rel']:g} % "
+        f"({name}; plant only; linearised, true states)",
+        *textwrap.wrap(text, RENDER_WIDTH, initial_indent="  ", subsequent_indent="  "),
     ]
     if not me["holds_layer"]:
+        raise_what = "k1 + k2*phi" if me["controller"] == "hsmc" else "k1 + k2"
         lines.append(
             "  -> outside the layer the reaching law cannot hold S and the link may be lost: "
-            + (
-                "raise k1 + k2*phi or lower beta."
-                if me["controller"] == "hsmc"
-                else "raise k1 + k2 or lower beta/alpha."
-            )
+            f"raise {raise_what}."
         )
     if not me["within_band"]:
         lines.append(
@@ -939,8 +977,8 @@ def render_check_gains(report: dict[str, Any]) -> str:
     elif not bl["monotone"]:
         lines.append("  -> S alternates sign each sample (chattering); aim for rho < 1.")
     lines.append("")
-    if "mass_error" in report:
-        lines += _mass_error_lines(report["mass_error"])
+    for est in report.get("model_error", {}).values():
+        lines += _model_error_lines(est)
         lines.append("")
     if "mass_error_region" in report:
         lines += _region_lines(report["mass_error_region"])
