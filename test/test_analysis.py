@@ -13,8 +13,8 @@ from ums_control.config import load_scenario
 from ums_control.core.analysis import (
     boundary_layer,
     check_gains,
-    mass_error_region,
     model_error,
+    model_error_region,
     re_h,
     render_check_gains,
     sliding_dynamics,
@@ -364,12 +364,16 @@ def test_the_stiffness_error_drops_out_at_beta_over_alpha_equal_to_I_over_J(
     assert model_error(scn, "m")["switching_needed"] > 1.0
 
 
-def test_mass_error_region_fastest_point_passes_the_per_gain_checks(tuned: FJMScenario) -> None:
+@pytest.mark.parametrize("parameters", [("m",), ("m", "K")], ids=["m", "m+K"])
+def test_model_error_region_fastest_point_passes_the_per_gain_checks(
+    tuned: FJMScenario, parameters: tuple[str, ...]
+) -> None:
     """The region's fastest gain set, built as a controller, is what the region says it is:
-    the layer held, the link error in the band, u_0 within the budget, the same decay."""
-    region = mass_error_region(tuned, 25.0, points=60)
+    the layer held and the link error in the band for each error, u_0 within the budget,
+    the same decay."""
+    region = model_error_region(tuned, 25.0, parameters=parameters, points=60)  # type: ignore[arg-type]
     best = region["fastest"]
-    assert region["kept"] > 0 and best is not None
+    assert region["kept"] > 0 and best is not None and region["parameters"] == list(parameters)
     scn = _with_controller(
         tuned,
         sigma="linear",
@@ -380,9 +384,13 @@ def test_mass_error_region_fastest_point_passes_the_per_gain_checks(tuned: FJMSc
         k2=1.0,
         phi=0.05,
     )
-    est = model_error(scn, "m")
-    assert est["switching_needed"] == pytest.approx(best["k"], rel=1e-12)
-    assert est["link_error"] <= 1.02 * est["band"]  # the region samples 33 link angles
+    needed = []
+    for parameter in parameters:
+        est = model_error(scn, parameter)  # type: ignore[arg-type]
+        assert est["holds_layer"], parameter
+        assert est["link_error"] <= 1.03 * est["band"], parameter  # the region samples t
+        needed.append(est["switching_needed"])
+    assert max(needed) == pytest.approx(best["k"], rel=1e-12)
     assert first_fjm_command(scn, scn.controller) == pytest.approx(best["first_command"])
     assert abs(best["first_command"]) <= 25.0
     decay = sliding_dynamics(scn)["slowest_decay_rate"]
@@ -391,15 +399,23 @@ def test_mass_error_region_fastest_point_passes_the_per_gain_checks(tuned: FJMSc
     assert best["a"] <= region["max_a"]
 
 
-def test_mass_error_region_grows_with_the_budget(tuned: FJMScenario) -> None:
-    tight, loose = (mass_error_region(tuned, peak, points=60) for peak in (25.0, 100.0))
-    assert loose["fastest"]["decay_rate"] > 5.0 * tight["fastest"]["decay_rate"]
-    none = mass_error_region(tuned, 2.0, points=40)
+def test_model_error_region_narrows_with_more_errors_and_grows_with_the_budget(
+    tuned: FJMScenario,
+) -> None:
+    m_only = model_error_region(tuned, 25.0, parameters=("m",), points=60)
+    both = model_error_region(tuned, 25.0, points=60)
+    assert both["kept"] < m_only["kept"]  # the same grid, one more condition to meet
+    assert both["fastest"]["decay_rate"] <= m_only["fastest"]["decay_rate"]
+    loose = model_error_region(tuned, 100.0, points=60)
+    assert loose["fastest"]["decay_rate"] > 5.0 * both["fastest"]["decay_rate"]
+    none = model_error_region(tuned, 2.0, points=40)
     assert none["kept"] == 0 and none["fastest"] is None
     text = render_check_gains(check_gains(tuned, region_peak=2.0))
     assert "no gain set keeps the link error within the 2 % band" in text
     with pytest.raises(ValueError, match="vessel"):
         check_gains(load_scenario("usv_pbhsmc").scenario, region_peak=25.0)
+    with pytest.raises(ValueError, match="parameters"):
+        model_error_region(tuned, 25.0, parameters=("K",))
 
 
 # --------------------------------------------------------------------------- combined

@@ -110,7 +110,7 @@ _positive_rate = _number(lambda v: v > 0.0, "a positive rate in Hz")
 _error_fraction = _number(lambda v: 0.0 < v < 1.0, "a fraction in (0, 1) (0.2: ±20 %)")
 """``--model-error``."""
 _positive_peak = _number(lambda v: v > 0.0, "a positive torque in N·m")
-"""``--mass-error-region`` [N·m]."""
+"""``--model-error-region`` [N·m]."""
 
 
 def cmd_check_gains(args: argparse.Namespace) -> int:
@@ -122,7 +122,7 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
         sf.scenario,
         rate=args.rate,
         model_rel=args.model_error,
-        region_peak=args.mass_error_region,
+        region_peak=args.model_error_region,
     )
     if args.json:
         _write_json(args.json, report)
@@ -490,11 +490,11 @@ def build_parser() -> argparse.ArgumentParser:
         "(default %(default)s; information, not counted in the verdict)",
     )
     p.add_argument(
-        "--mass-error-region",
+        "--model-error-region",
         type=_positive_peak,
         metavar="PEAK",
         help="FJM: also search the linear-sigma gains whose first command is within PEAK N·m "
-        "for the fastest sliding dynamics that still hold the link-mass error (a few seconds)",
+        "for the fastest sliding dynamics that still hold the m and K errors (about 20 s)",
     )
     p.set_defaults(func=cmd_check_gains)
 

@@ -13,7 +13,7 @@ lists, ``None``); :func:`render_check_gains` turns the combined report of
 * :func:`boundary_layer` — the sampled reaching law inside |S| < φ.
 * :func:`model_error` — what a plant-only error in the link mass m or the stiffness K
   costs: the switching gain that keeps |S| ≤ φ against it, and the link's linearised
-  share of the motor reference it moves; :func:`mass_error_region`, the fastest sliding
+  share of the motor reference it moves; :func:`model_error_region`, the fastest sliding
   dynamics any gain set may have while it holds the m error within a first-command budget.
 * :func:`usv_analysis` — the singular horizon z1 = β/α of Eq. 55 and when the
   reference reaches it.
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import textwrap
+from collections.abc import Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -59,8 +60,8 @@ __all__ = [
     "sampled_boundary_layer",
     "check_gains",
     "link_share",
-    "mass_error_region",
     "model_error",
+    "model_error_region",
     "re_h",
     "render_check_gains",
     "sliding_dynamics",
@@ -435,29 +436,32 @@ def model_error(
     }
 
 
-def mass_error_region(
+def model_error_region(
     scenario: FJMScenario,
     peak: float,
     rel: float = MODEL_ERROR,
+    parameters: Sequence[ModelParameter] = MODEL_PARAMETERS,
     *,
     points: int = 160,
-    x3d_points: int = 33,
+    t_points: int = 65,
 ) -> dict[str, Any]:
-    """The fastest sliding dynamics any PBHSMC gain set may have under a link-mass error.
+    """The fastest sliding dynamics any PBHSMC gain set may have under plant model errors.
 
     Linear σ (slopes a = c1, b = c2), β/α = r and k = k1 + k2 are searched on a
     logarithmic grid of ``points``³ (a, b, r), k set to the least that keeps S in the
-    boundary layer against the error (``switching_needed`` of :func:`model_error` for m:
-    r·D). A point is kept when, as in :func:`model_error` and :func:`sliding_dynamics`
-    (linearised, true states): a > b (Routh); the link error |H(jω)|·|δ| is within the
-    2 % band at the reference's frequencies on both sides of the error, with G (of the
-    true m) and δ at each of ``x3d_points`` link angles of the reference's range; and
-    the first command on the scenario's initial estimate,
-    u_0 = −J[(f̂1 − ẋ2d) + r(f̂2 − ẋ4d) + a e2 + r b e4 + k sgn S0], is at most
+    boundary layer against every error in ``parameters`` (the largest
+    ``switching_needed`` of :func:`model_error`; m: r·D, K: ΔK·max|x1d − x3d|·|1/J − r/I|).
+    A point is kept when, as in :func:`model_error` and :func:`sliding_dynamics`
+    (linearised, true states): a > b (Routh); for every error in ``parameters`` and
+    both of its signs, the link error |H(jω)|·|δ(t)| is within the 2 % band at the
+    reference's frequencies (G, K and δ of the true plant, at ``t_points`` times over a
+    period and where |δ| peaks); and the first command on the scenario's initial
+    estimate, u_0 = −J[(f̂1 − ẋ2d) + r(f̂2 − ẋ4d) + a e2 + r b e4 + k sgn S0], is at most
     ``peak`` (a boundary layer φ ≥ |S0| would shrink the k term, but its inside-layer
-    offset of S then exceeds the band; not searched). For the kept points the slowest
-    decay rate of the sliding dynamics over G is computed (at most a/3: the three roots
-    sum to −a), fastest first.
+    offset of S then exceeds the band; not searched). Sampling t can only miss a peak,
+    so the kept set contains every grid point that meets these conditions. For the
+    kept points the slowest decay rate of the sliding dynamics over G is computed (at
+    most a/3: the three roots sum to −a), fastest first.
 
     Parameters
     ----------
@@ -466,34 +470,52 @@ def mass_error_region(
     peak : float
         Budget for |u_0| [N·m], > 0.
     rel : float
-        Relative mass error, > 0.
-    points, x3d_points : int
+        Relative error, in (0, 1).
+    parameters : sequence of {"m", "K"}
+        The errors to hold, each at ±rel (one at a time, as the tuner's conditions);
+        must include ``m`` (its switching need bounds β/α).
+    points, t_points : int
         Grid sizes.
 
     Returns
     -------
     dict
-        ``peak``, ``rel``, ``points``, ``kept`` (number of grid points kept),
-        ``max_a``, ``fastest`` ({``a``, ``b``, ``beta_over_alpha``, ``k``,
+        ``peak``, ``rel``, ``parameters``, ``points``, ``kept`` (number of grid points
+        kept), ``max_a``, ``fastest`` ({``a``, ``b``, ``beta_over_alpha``, ``k``,
         ``first_command`` [N·m], ``link_error`` [rad], ``decay_rate`` [1/s]} or None),
         ``band`` [rad].
     """
     if not peak > 0.0:
         raise ValueError(f"peak {peak!r}: expected > 0 N·m")
-    if not rel > 0.0:
-        raise ValueError(f"mass error {rel!r}: expected > 0")
+    if not 0.0 < rel < 1.0:
+        raise ValueError(f"model error {rel!r}: expected a fraction in (0, 1)")
+    chosen = tuple(dict.fromkeys(parameters))
+    if "m" not in chosen or not set(chosen) <= set(MODEL_PARAMETERS):
+        raise ValueError(f"parameters {parameters!r}: expected 'm' and optionally 'K'")
     p: FJMParams = scenario.params
     k_over_i = p.K / p.I
     mgl = p.m * p.g * p.L
-    t = np.linspace(0.0, REFERENCE_PERIOD, 4001)
-    x3d_ref = np.asarray(link_reference(t)[0], dtype=float)
-    band = SETTLING_BAND * float(np.max(np.abs(x3d_ref)))
-    drift = rel * mgl * float(np.max(np.abs(np.sin(x3d_ref)))) / p.I
-    q = np.linspace(float(x3d_ref.min()), float(x3d_ref.max()), x3d_points)
-    delta = rel * mgl * np.abs(np.sin(q)) / p.K
-    # G of the true plant on either side of the error (m x (1 -+ rel)); the shift is the same
-    w_sides = [k_over_i + (f * mgl / p.I) * np.cos(q) for f in (1.0 - rel, 1.0 + rel)]
-    # the first command: u_0 = -(c0 + a c_a + r (c_r + b c_rb) + k sgn S0) / g
+    fine = np.linspace(0.0, REFERENCE_PERIOD, 4001)
+    ref = reference(fine, p)
+    x3d_fine = np.asarray(ref.x3d, dtype=float)
+    qdd_fine = np.asarray(ref.x4d_dot, dtype=float)
+    band = SETTLING_BAND * float(np.max(np.abs(x3d_fine)))
+    spring_fine = (p.I * qdd_fine + mgl * np.sin(x3d_fine)) / p.K  # x1d − x3d
+    drift = rel * mgl * float(np.max(np.abs(np.sin(x3d_fine)))) / p.I
+    spring_max = float(np.max(np.abs(spring_fine)))
+    coarse = np.linspace(0, fine.size - 1, t_points).round().astype(int)
+    # (K_t/I, w(t), δ(t)) of each condition: the true plant on each side of each error
+    conditions = []
+    for name in chosen:
+        for factor in (1.0 - rel, 1.0 + rel):
+            k_t, m_t = (p.K * factor, p.m) if name == "K" else (p.K, p.m * factor)
+            shift = np.abs(
+                (p.I * qdd_fine + m_t * p.g * p.L * np.sin(x3d_fine)) / k_t - spring_fine
+            )
+            idx = np.union1d(coarse, [int(np.argmax(shift))])
+            w = k_t / p.I + (m_t * p.g * p.L / p.I) * np.cos(x3d_fine[idx])
+            conditions.append((k_t / p.I, w, shift[idx]))
+    # the first command: u_0 = -(c0 + a e2 + r (c_r + b e4) + k sgn S0) / g
     x1, x2, x3, x4 = (float(v) for v in scenario.initial_estimate)
     r0 = reference(0.0, p)
     e1, e2, e3, e4 = (
@@ -508,6 +530,8 @@ def mass_error_region(
     b_grid = np.geomspace(1e-3, a_max, points)[:, None]
     r_grid = np.geomspace(1e-2, r_max, points)[None, :]
     k = r_grid * drift
+    if "K" in chosen:
+        k = np.maximum(k, rel * p.K * spring_max * np.abs(1.0 / p.J - r_grid / p.I))
     kept: list[npt.NDArray[np.float64]] = []
     for a in a_grid:
         s0 = (e2 + a * e1) + r_grid * (e4 + b_grid * e3)
@@ -516,23 +540,31 @@ def mass_error_region(
         if not ok.any():
             continue
         bi, ri = np.nonzero(ok)
-        bb, rr = b_grid[bi, 0], r_grid[0, ri]
+        bb, rr, kk = b_grid[bi, 0], r_grid[0, ri], k[0, ri]
         err = np.zeros(bb.shape)
-        for w in w_sides:
+        for kt_i, w, shift in conditions:
             for om in REFERENCE_FREQUENCIES:
-                h = link_share(a, bb[:, None], rr[:, None], k_over_i, w[None, :], om)
-                err = np.maximum(err, np.max(h * delta[None, :], axis=1))
+                h = link_share(a, bb[:, None], rr[:, None], kt_i, w[None, :], om)
+                err = np.maximum(err, np.max(h * shift[None, :], axis=1))
         inside = err <= band
         if inside.any():
             n = int(inside.sum())
             kept.append(
                 np.column_stack(
-                    [np.full(n, a), bb[inside], rr[inside], err[inside], np.abs(u0[ok])[inside]]
+                    [
+                        np.full(n, a),
+                        bb[inside],
+                        rr[inside],
+                        err[inside],
+                        np.abs(u0[ok])[inside],
+                        kk[inside],
+                    ]
                 )
             )
     result: dict[str, Any] = {
         "peak": float(peak),
         "rel": float(rel),
+        "parameters": list(chosen),
         "points": int(points),
         "band": band,
         "kept": 0,
@@ -543,8 +575,8 @@ def mass_error_region(
         return result
     rows = np.concatenate(kept)
     rows = rows[np.argsort(-rows[:, 0])]
-    w_nominal = k_over_i + (mgl / p.I) * np.cos(q)  # the sliding dynamics' own G
-    g_range = np.linspace(float(w_nominal.min()), float(w_nominal.max()), 9) - k_over_i
+    g_nominal = (mgl / p.I) * np.cos(x3d_fine)  # the sliding dynamics' own G
+    g_range = np.linspace(float(g_nominal.min()), float(g_nominal.max()), 9)
     best_rate, best_row = -math.inf, rows[0]
     for start in range(0, rows.shape[0], 4096):
         chunk = rows[start : start + 4096]
@@ -558,7 +590,7 @@ def mass_error_region(
         i = int(np.argmax(rate))
         if rate[i] > best_rate:
             best_rate, best_row = float(rate[i]), chunk[i]
-    fa, fb, fr, ferr, fu0 = (float(v) for v in best_row)
+    fa, fb, fr, ferr, fu0, fk = (float(v) for v in best_row)
     result.update(
         kept=int(rows.shape[0]),
         max_a=float(rows[0, 0]),
@@ -566,7 +598,7 @@ def mass_error_region(
             "a": fa,
             "b": fb,
             "beta_over_alpha": fr,
-            "k": fr * drift,
+            "k": fk,
             "first_command": fu0,
             "link_error": ferr,
             "decay_rate": best_rate,
@@ -699,7 +731,7 @@ def check_gains(
 
     FJM: ``{"model", "scenario", "spr", "sliding_dynamics", "boundary_layer",
     "model_error", "ok"}``; ``model_error`` ({"m": ..., "K": ...} of :func:`model_error`)
-    is information and does not count in ``ok``, nor does ``mass_error_region``.
+    is information and does not count in ``ok``, nor does ``model_error_region``.
     USV: ``{"model", "scenario", "singular_horizon", "boundary_layer", "ok"}``.
     ``ok`` is true when every hard check passes; the SPR violation counts for the
     PBSMO (whose proof needs Lemma 3; the paper's observer gains fail it) and is shown
@@ -714,8 +746,8 @@ def check_gains(
     model_rel : float
         FJM: the relative error in m and in K of the ``model_error`` estimates (0.2: ±20 %).
     region_peak : float, optional
-        FJM: also search :func:`mass_error_region` under this first-command budget
-        [N·m] (key ``mass_error_region``; information, not in ``ok``).
+        FJM: also search :func:`model_error_region` (m and K) under this first-command
+        budget [N·m] (key ``model_error_region``; information, not in ``ok``).
     """
     dt = float(scenario.run.dt) if rate is None else 1.0 / float(rate)
     if region_peak is not None and not isinstance(scenario, FJMScenario):
@@ -733,7 +765,7 @@ def check_gains(
             "boundary_layer": bl,
             "model_error": {q: model_error(scenario, q, model_rel) for q in MODEL_PARAMETERS},
             **(
-                {"mass_error_region": mass_error_region(scenario, region_peak, model_rel)}
+                {"model_error_region": model_error_region(scenario, region_peak, model_rel)}
                 if region_peak is not None
                 else {}
             ),
@@ -828,14 +860,15 @@ def _model_error_lines(me: dict[str, Any]) -> list[str]:
 
 
 def _region_lines(rg: dict[str, Any]) -> list[str]:
-    """The :func:`mass_error_region` part of :func:`render_check_gains`."""
+    """The :func:`model_error_region` part of :func:`render_check_gains`."""
     head = (
-        f"[INFO] fastest sliding dynamics with +-{100.0 * rg['rel']:g} % link mass under a "
-        f"{rg['peak']:g} N·m first command (linearised, true states)"
+        f"[INFO] fastest sliding dynamics with {' and '.join(rg['parameters'])} off by "
+        f"+-{100.0 * rg['rel']:g} % under a {rg['peak']:g} N·m first command (linearised, "
+        "true states)"
     )
     text = (
         f"On a {rg['points']}^3 grid of linear-sigma gains (a, b, beta/alpha), with k1 + k2 the "
-        "least that holds the layer, "
+        "least that holds the layer against each error, "
     )
     best = rg["fastest"]
     if best is None:
@@ -980,8 +1013,8 @@ def render_check_gains(report: dict[str, Any]) -> str:
     for est in report.get("model_error", {}).values():
         lines += _model_error_lines(est)
         lines.append("")
-    if "mass_error_region" in report:
-        lines += _region_lines(report["mass_error_region"])
+    if "model_error_region" in report:
+        lines += _region_lines(report["model_error_region"])
         lines.append("")
     lines.append(f"overall: {'PASS' if report['ok'] else 'FAIL'}")
     return _wrap(lines)
