@@ -353,6 +353,9 @@ def test_model_error_scales_and_is_information_only(paper: FJMScenario) -> None:
         model_error(paper, "m", 0.0)
     with pytest.raises(ValueError, match="model parameter"):
         model_error(paper, "J")  # type: ignore[arg-type]
+    # with the naive motor reference x1d = x3d the link needs the whole spring deflection
+    naive = model_error(_with_controller(paper, reference="naive"), "m")
+    assert naive["reference_shift"] > 5.0 * m["reference_shift"]
 
 
 def test_the_stiffness_error_drops_out_at_beta_over_alpha_equal_to_I_over_J(

@@ -348,8 +348,9 @@ def model_error(
     so S stays in the boundary layer |S| ≤ φ along the reference only if
     PBHSMC (Ṡ = −α(k1 + k2) sat(S/φ) + E): α(k1 + k2) ≥ max|E|, or
     HSMC (Ṡ = −k1 sat(S/φ) − k2 S + E): k1 + k2·φ ≥ max|E|, with E evaluated on
-    the reference (x1 − x3 → x1d − x3d). The error also moves the motor angle the
-    link needs: δ(t) = x3d + (I ẍ3d + m_t g L sin x3d)/K_t − x1d [rad]. On S = 0
+    the reference (x1 − x3 → the nominal spring deflection (I ẍ3d + m g L sin x3d)/K).
+    The error also moves the motor angle the link needs away from the controller's x1d
+    (feed-forward or naive reference): δ(t) = x3d + (I ẍ3d + m_t g L sin x3d)/K_t − x1d. On S = 0
     (linearised as in :func:`sliding_dynamics`, G frozen along the reference, the
     true plant's K_t and m_t) the link keeps |H(jω)| = (K_t/I)·|jω + a| / |p(jω)| of
     it at frequency ω. The link-error estimate is the max over t, the reference's
@@ -388,9 +389,10 @@ def model_error(
     sd = sliding_dynamics(scenario, samples=samples)
     a, b, ratio = sd["a"], sd["b"], sd["beta_over_alpha"]
     t = np.linspace(0.0, REFERENCE_PERIOD, samples)
-    ref = reference(t, p)
+    ref = reference(t, p, g.reference)  # x1d: feed-forward (x3d + spring) or naive (x3d)
     x3d, qdd = np.asarray(ref.x3d, dtype=float), np.asarray(ref.x4d_dot, dtype=float)
-    spring = (p.I * qdd + p.m * p.g * p.L * np.sin(x3d)) / p.K  # x1d − x3d
+    x1d = np.asarray(ref.x1d, dtype=float)
+    spring = (p.I * qdd + p.m * p.g * p.L * np.sin(x3d)) / p.K  # the nominal plant's x1 − x3
     alpha, beta = float(g.alpha), float(g.beta)
     if parameter == "m":
         term = "-beta*dm*g*L*sin(x3)/I"
@@ -407,7 +409,7 @@ def model_error(
     for factor in (1.0 - rel, 1.0 + rel):
         k_t, m_t = (p.K * factor, p.m) if parameter == "K" else (p.K, p.m * factor)
         needed_motor = x3d + (p.I * qdd + m_t * p.g * p.L * np.sin(x3d)) / k_t
-        delta = np.abs(needed_motor - (x3d + spring))
+        delta = np.abs(needed_motor - x1d)
         w = k_t / p.I + (m_t * p.g * p.L / p.I) * np.cos(x3d)
         shares = [link_share(a, b, ratio, k_t / p.I, w, om) for om in REFERENCE_FREQUENCIES]
         err = float(np.max(np.max(shares, axis=0) * delta))
