@@ -468,7 +468,8 @@ def model_error_region(
     Parameters
     ----------
     scenario : FJMScenario
-        Nominal model, reference and initial estimate (its gains are not used).
+        Nominal model and initial estimate; the motor reference is the feed-forward one
+        (the scenario's gains, its reference kind included, are not used).
     peak : float
         Budget for |u_0| [N·m], > 0.
     rel : float
