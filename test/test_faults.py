@@ -337,8 +337,16 @@ def test_kill9_controller_realtime_plant_applies_zero(
     held = [i for i, u in enumerate(values) if u != 0.0]
     first_final_zero = held[-1] + 1 if held else 0
     assert len(values) - first_final_zero >= 20, values  # zero for good
-    delay = after[first_final_zero][0] - t_kill
-    assert delay <= COMMAND_TIMEOUT + MARGIN, f"zero effort {delay:.3f} s after the kill"
+    arrival, k_zero, _ = after[first_final_zero]
+    delay = arrival - t_kill
+    # which side was late, if it was: the plant's sample clock, placed in this process's
+    # time by the least-lag sample before the kill, against when this test took the sample
+    dt = 1.0 / RATE
+    sample_zero = min(a - k * dt for a, k, _ in o.efforts[:n_eff]) + k_zero * dt
+    assert delay <= COMMAND_TIMEOUT + MARGIN, (
+        f"zero effort {delay:.3f} s after the kill: on the plant's sample clock "
+        f"{sample_zero - t_kill:.3f} s, taken by this test {arrival - sample_zero:.3f} s later"
+    )
     ks = [k for _, k, _ in after]
     assert ks == list(range(ks[0], ks[0] + len(ks)))  # the plant kept sampling
     lvl, msg, vals = o.diag_of("plant")[-1]
