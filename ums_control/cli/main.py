@@ -494,7 +494,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_peak,
         metavar="PEAK",
         help="FJM: also search the linear-sigma gains whose first command is within PEAK N·m "
-        "for the fastest sliding dynamics that still hold the m and K errors (about 20 s)",
+        "for the fastest sliding dynamics that still hold the m and K errors (about 30 s)",
     )
     p.set_defaults(func=cmd_check_gains)
 

@@ -29,8 +29,8 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from .controllers import FJMControllerGains
-from .fjm import FJMParams, f1, f2, link_reference, reference
+from .controllers import FJMControllerGains, fjm_control
+from .fjm import FJMParams, link_reference, reference
 from .metrics import SETTLING_BAND
 from .observers import ObserverGains
 from .potentials import sigma_slope
@@ -51,6 +51,9 @@ REFERENCE_FREQUENCIES = (0.5, 1.0)
 
 MODEL_ERROR = 0.2
 """Relative model error :func:`model_error` assumes by default (the tuner's ±20 %)."""
+
+_PHI_BELOW_S0 = 1e-9
+"""Boundary layer of :func:`model_error_region`'s first command: below any |S(0)| [rad/s]."""
 
 RENDER_WIDTH = 99
 """Lines of :func:`render_check_gains` are wrapped to this width."""
@@ -330,6 +333,47 @@ MODEL_PARAMETERS: tuple[ModelParameter, ...] = ("m", "K")
 _ERROR_TITLES = {"m": "link-mass", "K": "spring-stiffness"}
 
 
+def _spring_deflection(p: FJMParams, x3d: Any, x3d_ddot: Any) -> Any:
+    """(I ẍ3d + m g L sin x3d)/K: the nominal plant's x1 − x3 along the reference [rad]."""
+    return (p.I * x3d_ddot + p.m * p.g * p.L * np.sin(x3d)) / p.K
+
+
+def _switching_need(
+    p: FJMParams,
+    parameter: ModelParameter,
+    rel: float,
+    alpha: Any,
+    beta: Any,
+    x3d: Any,
+    spring: Any,
+) -> Any:
+    """max|E| over the reference: the extra Ṡ term of an m or K error of ±rel [1/s²·…].
+
+    E = ΔK·(x3 − x1)·(α/J − β/I) − β·Δm·g·L·sin x3 / I, with x3 → x3d and x1 − x3 → the
+    nominal spring deflection; ``alpha`` and ``beta`` broadcast.
+    """
+    if parameter == "m":
+        return beta * rel * p.m * p.g * p.L * float(np.max(np.abs(np.sin(x3d)))) / p.I
+    return rel * p.K * float(np.max(np.abs(spring))) * np.abs(alpha / p.J - beta / p.I)
+
+
+def _error_sides(
+    p: FJMParams, parameter: ModelParameter, rel: float, x3d: Any, x3d_ddot: Any, x1d: Any
+) -> list[tuple[float, float, Any, Any]]:
+    """The true plant on either side of the error: (factor, K_t/I, w(t), |δ(t)|).
+
+    w = K_t/I + (m_t g L/I) cos x3d enters the sliding polynomial; δ is the motor angle
+    the true plant needs, x3d + (I ẍ3d + m_t g L sin x3d)/K_t, minus the controller's x1d.
+    """
+    sides = []
+    for factor in (1.0 - rel, 1.0 + rel):
+        k_t, m_t = (p.K * factor, p.m) if parameter == "K" else (p.K, p.m * factor)
+        needed = x3d + (p.I * x3d_ddot + m_t * p.g * p.L * np.sin(x3d)) / k_t
+        w = k_t / p.I + (m_t * p.g * p.L / p.I) * np.cos(x3d)
+        sides.append((factor, k_t / p.I, w, np.abs(needed - x1d)))
+    return sides
+
+
 def model_error(
     scenario: FJMScenario,
     parameter: ModelParameter = "m",
@@ -392,26 +436,18 @@ def model_error(
     ref = reference(t, p, g.reference)  # x1d: feed-forward (x3d + spring) or naive (x3d)
     x3d, qdd = np.asarray(ref.x3d, dtype=float), np.asarray(ref.x4d_dot, dtype=float)
     x1d = np.asarray(ref.x1d, dtype=float)
-    spring = (p.I * qdd + p.m * p.g * p.L * np.sin(x3d)) / p.K  # the nominal plant's x1 − x3
+    spring = _spring_deflection(p, x3d, qdd)
     alpha, beta = float(g.alpha), float(g.beta)
-    if parameter == "m":
-        term = "-beta*dm*g*L*sin(x3)/I"
-        extra = beta * rel * p.m * p.g * p.L * float(np.max(np.abs(np.sin(x3d)))) / p.I
-    else:
-        term = "dK*(x3 - x1)*(alpha/J - beta/I)"
-        extra = rel * p.K * float(np.max(np.abs(spring))) * abs(alpha / p.J - beta / p.I)
+    term = "-beta*dm*g*L*sin(x3)/I" if parameter == "m" else "dK*(x3 - x1)*(alpha/J - beta/I)"
+    extra = float(_switching_need(p, parameter, rel, alpha, beta, x3d, spring))
     if g.kind == "hsmc":
         have, needed, formula = float(g.k1 + g.k2 * g.phi), extra, f"k1 + k2*phi >= max|{term}|"
     else:
         have, needed = float(g.k1 + g.k2), extra / alpha
         formula = f"k1 + k2 >= max|{term}|/alpha"
     worst: dict[str, Any] = {}
-    for factor in (1.0 - rel, 1.0 + rel):
-        k_t, m_t = (p.K * factor, p.m) if parameter == "K" else (p.K, p.m * factor)
-        needed_motor = x3d + (p.I * qdd + m_t * p.g * p.L * np.sin(x3d)) / k_t
-        delta = np.abs(needed_motor - x1d)
-        w = k_t / p.I + (m_t * p.g * p.L / p.I) * np.cos(x3d)
-        shares = [link_share(a, b, ratio, k_t / p.I, w, om) for om in REFERENCE_FREQUENCIES]
+    for factor, kt_i, w, delta in _error_sides(p, parameter, rel, x3d, qdd, x1d):
+        shares = [link_share(a, b, ratio, kt_i, w, om) for om in REFERENCE_FREQUENCIES]
         err = float(np.max(np.max(shares, axis=0) * delta))
         if not worst or err > worst["link_error"]:
             i = int(np.argmax(delta))
@@ -497,48 +533,43 @@ def model_error_region(
         raise ValueError(f"parameters {parameters!r}: expected 'm' and optionally 'K'")
     p: FJMParams = scenario.params
     k_over_i = p.K / p.I
-    mgl = p.m * p.g * p.L
     fine = np.linspace(0.0, REFERENCE_PERIOD, 4001)
-    ref = reference(fine, p)
-    x3d_fine = np.asarray(ref.x3d, dtype=float)
-    qdd_fine = np.asarray(ref.x4d_dot, dtype=float)
-    band = SETTLING_BAND * float(np.max(np.abs(x3d_fine)))
-    spring_fine = (p.I * qdd_fine + mgl * np.sin(x3d_fine)) / p.K  # x1d − x3d
-    drift = rel * mgl * float(np.max(np.abs(np.sin(x3d_fine)))) / p.I
-    spring_max = float(np.max(np.abs(spring_fine)))
+    ref = reference(fine, p)  # the feed-forward reference
+    x3d, qdd = np.asarray(ref.x3d, dtype=float), np.asarray(ref.x4d_dot, dtype=float)
+    band = SETTLING_BAND * float(np.max(np.abs(x3d)))
+    spring = _spring_deflection(p, x3d, qdd)
     coarse = np.linspace(0, fine.size - 1, t_points).round().astype(int)
-    # (K_t/I, w(t), δ(t)) of each condition: the true plant on each side of each error
+    # (K_t/I, w(t), δ(t)) of each condition, at the coarse times and where |δ| peaks
     conditions = []
     for name in chosen:
-        for factor in (1.0 - rel, 1.0 + rel):
-            k_t, m_t = (p.K * factor, p.m) if name == "K" else (p.K, p.m * factor)
-            shift = np.abs(
-                (p.I * qdd_fine + m_t * p.g * p.L * np.sin(x3d_fine)) / k_t - spring_fine
-            )
-            idx = np.union1d(coarse, [int(np.argmax(shift))])
-            w = k_t / p.I + (m_t * p.g * p.L / p.I) * np.cos(x3d_fine[idx])
-            conditions.append((k_t / p.I, w, shift[idx]))
-    # the first command: u_0 = -(c0 + a e2 + r (c_r + b e4) + k sgn S0) / g
-    x1, x2, x3, x4 = (float(v) for v in scenario.initial_estimate)
-    r0 = reference(0.0, p)
-    e1, e2, e3, e4 = (
-        float(x - ref) for x, ref in zip((x1, x2, x3, x4), (r0.x1d, r0.x2d, r0.x3d, r0.x4d))
-    )
-    c0 = float(f1(x1, x2, x3, p) - r0.x2d_dot)
-    c_r = float(f2(x1, x3, p) - r0.x4d_dot)
+        for _, kt_i, w, delta in _error_sides(p, name, rel, x3d, qdd, np.asarray(ref.x1d)):
+            idx = np.union1d(coarse, [int(np.argmax(delta))])
+            conditions.append((kt_i, w[idx], delta[idx]))
+    # the grid; β/α is bounded by the m error's need r·D alone, which u_0 pays for
+    drift = float(_switching_need(p, "m", rel, 1.0, 1.0, x3d, spring))
     scale = 1.0 / p.input_gain
+    x_hat0 = tuple(float(v) for v in scenario.initial_estimate)
+    e2 = x_hat0[1] - float(reference(0.0, p).x2d)
     a_max = peak / (scale * abs(e2)) if e2 != 0.0 else 100.0
-    r_max = peak / (scale * drift)
     a_grid = np.geomspace(1e-2, a_max, points)
     b_grid = np.geomspace(1e-3, a_max, points)[:, None]
-    r_grid = np.geomspace(1e-2, r_max, points)[None, :]
-    k = r_grid * drift
-    if "K" in chosen:
-        k = np.maximum(k, rel * p.K * spring_max * np.abs(1.0 / p.J - r_grid / p.I))
+    r_grid = np.geomspace(1e-2, peak / (scale * drift), points)[None, :]
+    k = np.max([_switching_need(p, q, rel, 1.0, r_grid, x3d, spring) for q in chosen], axis=0)
     kept: list[npt.NDArray[np.float64]] = []
     for a in a_grid:
-        s0 = (e2 + a * e1) + r_grid * (e4 + b_grid * e3)
-        u0 = -scale * (c0 + a * e2 + r_grid * (c_r + b_grid * e4) + k * np.sign(s0))
+        # Eq. 43 at t = 0 on the initial estimate, φ below |S(0)| so that sat = sgn
+        gains = FJMControllerGains(
+            kind="pbhsmc",
+            sigma="linear",
+            c=(a, b_grid),
+            lam=(1.0, 1.0),
+            alpha=1.0,
+            beta=r_grid,
+            k1=k,
+            k2=0.0,
+            phi=_PHI_BELOW_S0,
+        )
+        u0 = np.asarray(fjm_control(x_hat0, 0.0, gains, p).u)  # type: ignore[arg-type]
         ok = (np.abs(u0) <= peak) & (b_grid < a)
         if not ok.any():
             continue
@@ -578,7 +609,7 @@ def model_error_region(
         return result
     rows = np.concatenate(kept)
     rows = rows[np.argsort(-rows[:, 0])]
-    g_nominal = (mgl / p.I) * np.cos(x3d_fine)  # the sliding dynamics' own G
+    g_nominal = (p.m * p.g * p.L / p.I) * np.cos(x3d)  # the sliding dynamics' own G
     g_range = np.linspace(float(g_nominal.min()), float(g_nominal.max()), 9)
     best_rate, best_row = -math.inf, rows[0]
     for start in range(0, rows.shape[0], 4096):
@@ -754,7 +785,7 @@ def check_gains(
     """
     dt = float(scenario.run.dt) if rate is None else 1.0 / float(rate)
     if region_peak is not None and not isinstance(scenario, FJMScenario):
-        raise ValueError("the mass-error region is an FJM analysis; this is a vessel scenario")
+        raise ValueError("the model-error region is an FJM analysis; this is a vessel scenario")
     if isinstance(scenario, FJMScenario):
         spr = spr_analysis(scenario.observer, dt=dt)
         sd = sliding_dynamics(scenario)
