@@ -400,8 +400,8 @@ def model_error(
     it at frequency ω. The link-error estimate is the max over t, the reference's
     two frequencies and both signs of the error of |H|·|δ(t)|, against the 2 %
     settling band. Both are engineering estimates (linearised, true states, no
-    observer), not bounds; against simulations the simulated error has been 1.0-1.6
-    times the estimate for m (docs/offline.md).
+    observer), not bounds: in 15 s simulations the simulated error was 1.07-1.63 times
+    the estimate (docs/offline.md; test_analysis checks two gain sets within [0.9, 1.8]).
 
     Parameters
     ----------
