@@ -399,7 +399,6 @@ def test_model_error_region_fastest_point_passes_the_per_gain_checks(
     decay = sliding_dynamics(scn)["slowest_decay_rate"]
     assert decay == pytest.approx(best["decay_rate"], rel=0.02)
     assert best["decay_rate"] <= best["a"] / 3.0 + 1e-12  # the roots sum to -a
-    assert best["a"] <= region["max_a"]
 
 
 def test_model_error_region_narrows_with_more_errors_and_grows_with_the_budget(

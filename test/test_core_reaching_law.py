@@ -227,9 +227,11 @@ def test_pbhsmc_model_error_enters_the_reaching_law_as_derived(
     tol = ATOL * np.maximum(1.0, r["scale"]) + RTOL * np.abs(r["law"])
     off = np.abs(r["sdot"] - r["law"] - extra)
     assert (off <= tol).all(), f"{error}: Ṡ − law − extra up to {off.max():.3g}"
-    # the term is there, except for the K error on β/α = I/J, where it is zero
-    vanishes = error.startswith("K") and ratio == P.I / P.J
-    assert np.abs(extra).max() < 1e-12 if vanishes else np.abs(extra).max() > 0.5
+    if error.startswith("K") and ratio == P.I / P.J:
+        # the plant's own Ṡ obeys the nominal reaching law, K error and all
+        assert (np.abs(r["sdot"] - r["law"]) <= tol).all()
+    else:
+        assert np.abs(extra).max() > 0.5  # the term is there, so the check above has teeth
 
 
 # --------------------------------------------------------------------- USV
