@@ -422,12 +422,11 @@ def assert_fjm_loop_closed(
     within 2x of the offline run with the same gains, nothing rejected by the observer."""
     offline = _offline_fjm_e3_rms(window)
     report = f"{summary} offline e3 RMS {offline:.4g}"
-    ratio = summary["error_rms"] / offline
     rms = summary["error_rms"]
-    print(f"e3 RMS {list(window)} s: {rms:.4g} rad = {ratio:.2f}x offline; {report}")
+    print(f"e3 RMS {list(window)} s: {rms:.4g} rad = {rms / offline:.2f}x offline; {report}")
     assert summary["nonfinite_commands"] == 0 and not summary["diverged"], report
     assert summary["commands"] >= 0.95 * summary["published"], report
-    assert summary["error_rms"] <= 2.0 * offline, report
+    assert rms <= 2.0 * offline, report
     assert "rejected" not in logs["observer"], logs["observer"]
 
 
