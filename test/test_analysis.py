@@ -13,6 +13,7 @@ from ums_control.config import load_scenario
 from ums_control.core.analysis import (
     boundary_layer,
     check_gains,
+    link_share,
     model_error,
     model_error_region,
     re_h,
@@ -293,28 +294,53 @@ TANH_TRIAL = dict(
 """docs/studies.md's tanh trial: k1 + k2 = 5 against the 26.5 the m error needs."""
 
 
+WIDE_LAYER_TRIAL = {**LINEAR_TRIAL, "phi": 3.0}
+"""The linear-sigma trial with a boundary layer 60 times as wide: κ = α(k1 + k2)/φ = 9 1/s."""
+
+
 @pytest.mark.parametrize(
     "gains, parameter",
-    [(LINEAR_TRIAL, "m"), (LINEAR_TRIAL, "K"), (None, "m")],
-    ids=["linear-trial-m", "linear-trial-K", "paper-controller-m"],
+    [
+        (LINEAR_TRIAL, "m"),
+        (LINEAR_TRIAL, "K"),
+        (None, "m"),
+        ({}, "m"),
+        (WIDE_LAYER_TRIAL, "m"),
+        (WIDE_LAYER_TRIAL, "K"),
+    ],
+    ids=["linear-trial-m", "linear-trial-K", "paper-controller-m", "tuned-m", "wide-m", "wide-K"],
 )
 def test_model_error_estimates_the_simulated_link_error(
     tuned: FJMScenario, paper: FJMScenario, gains: dict | None, parameter: str
 ) -> None:
-    """Where S stays in the layer, the linearised estimate is the size of what a plant with
-    m or K at x0.8 / x1.2 leaves on the link (max |e3| over [5, 15] s, the worse side; the
-    estimate is somewhat optimistic). ``None``: the paper's controller (fjm_pbsmo_pbhsmc.yaml)
-    with the tuned file's observer."""
+    """Where S stays in the layer, the linearised estimate is what a plant with m or K at
+    x0.8 / x1.2 leaves on the link (max |e3| over [5, 15] s, the worse side). ``None``: the
+    paper's controller (fjm_pbsmo_pbhsmc.yaml) with the tuned file's observer; ``{}``:
+    fjm_tuned itself. The layer rates run from 9 (wide) to 540 1/s: with S held at 0
+    (κ = inf) instead, the wide layer's m error would be underestimated 2.7 times."""
     if gains is None:
         scn = dataclasses.replace(tuned, controller=paper.controller)
     else:
         scn = _with_controller(tuned, **gains)
     est = model_error(scn, parameter)  # type: ignore[arg-type]
-    assert est["holds_layer"] and not est["within_band"]
+    assert est["holds_layer"]
+    assert est["layer_rate"] == pytest.approx(boundary_layer(scn.controller)["rate"])
     e3_max = _error_runs(scn, parameter)["e3_max"]
-    assert np.all(e3_max > est["band"])  # the verdict agrees: out of the band
+    assert bool(np.all(e3_max > est["band"])) == (not est["within_band"])  # the same verdict
     ratio = e3_max.max() / est["link_error"]
-    assert 0.9 < ratio < 1.8, ratio
+    assert 0.8 < ratio < 1.3, ratio
+
+
+def test_link_share_with_an_infinitely_fast_layer_is_the_sliding_share() -> None:
+    """κ → inf leaves (K/I)|jω + a|/|p(jω)|; a finite κ adds (K/I)c/(jω + κ) to jω + a."""
+    a, b, r, k_i, w, om = 2.0, 0.5, 10.0, 5.0, 14.0, 0.5
+    s = 1j * om
+    poly = s**3 + a * s**2 + (w + k_i * r) * s + (a * w + k_i * r * b)
+    assert link_share(a, b, r, k_i, w, om) == pytest.approx(abs(k_i * (s + a) / poly))
+    assert link_share(a, b, r, k_i, w, om, 1e12, r) == pytest.approx(abs(k_i * (s + a) / poly))
+    slow = link_share(a, b, r, k_i, w, om, 3.0, r)
+    assert slow == pytest.approx(abs(k_i * (s + a + k_i * r / (s + 3.0)) / poly))
+    assert slow > 2.0 * link_share(a, b, r, k_i, w, om)
 
 
 @pytest.mark.parametrize(
@@ -367,16 +393,30 @@ def test_the_stiffness_error_drops_out_at_beta_over_alpha_equal_to_I_over_J(
     assert model_error(scn, "m")["switching_needed"] > 1.0
 
 
-@pytest.mark.parametrize("parameters", [("m",), ("m", "K")], ids=["m", "m+K"])
+@pytest.mark.parametrize(
+    "parameters, peak, layer_rates",
+    [(("m",), 25.0, (math.inf,)), (("m", "K"), 25.0, (math.inf,)), (("m", "K"), 100.0, (100.0,))],
+    ids=["m", "m+K", "m+K-layer"],
+)
 def test_model_error_region_fastest_point_passes_the_per_gain_checks(
-    tuned: FJMScenario, parameters: tuple[str, ...]
+    tuned: FJMScenario,
+    parameters: tuple[str, ...],
+    peak: float,
+    layer_rates: tuple[float, ...],
 ) -> None:
     """The region's fastest gain set, built as a controller, is what the region says it is:
     the layer held and the link error in the band for each error, u_0 within the budget,
-    the same decay."""
-    region = model_error_region(tuned, 25.0, parameters=parameters, points=60)  # type: ignore[arg-type]
+    the same decay (with a finite layer rate κ, φ = α(k1 + k2)/κ)."""
+    region = model_error_region(
+        tuned,
+        peak,
+        parameters=parameters,  # type: ignore[arg-type]
+        points=60 if math.isinf(layer_rates[0]) else 40,
+        layer_rates=layer_rates,
+    )
     best = region["fastest"]
     assert region["kept"] > 0 and best is not None and region["parameters"] == list(parameters)
+    assert best["layer_rate"] == region["min_layer_rate"] == layer_rates[0]
     scn = _with_controller(
         tuned,
         sigma="linear",
@@ -385,8 +425,10 @@ def test_model_error_region_fastest_point_passes_the_per_gain_checks(
         beta=best["beta_over_alpha"],
         k1=best["k"] - 1.0,
         k2=1.0,
-        phi=0.05,
+        phi=best["phi"],
     )
+    if not math.isinf(layer_rates[0]):
+        assert boundary_layer(scn.controller)["rate"] == pytest.approx(layer_rates[0])
     needed = []
     for parameter in parameters:
         est = model_error(scn, parameter)  # type: ignore[arg-type]
@@ -395,10 +437,24 @@ def test_model_error_region_fastest_point_passes_the_per_gain_checks(
         needed.append(est["switching_needed"])
     assert max(needed) == pytest.approx(best["k"], rel=1e-12)
     assert first_fjm_command(scn, scn.controller) == pytest.approx(best["first_command"])
-    assert abs(best["first_command"]) <= 25.0
-    decay = sliding_dynamics(scn)["slowest_decay_rate"]
+    assert abs(best["first_command"]) <= peak
+    decay = min(sliding_dynamics(scn)["slowest_decay_rate"], layer_rates[0])
     assert decay == pytest.approx(best["decay_rate"], rel=0.02)
     assert best["decay_rate"] <= best["a"] / 3.0 + 1e-12  # the roots sum to -a
+
+
+def test_a_boundary_layer_buys_no_speed_under_the_cap(tuned: FJMScenario) -> None:
+    """With S in a layer of finite rate κ the link keeps more of the m and K errors (the
+    layer's term adds to jω + a), so at 25 N·m only fast layers are kept, and none is
+    faster than S held at 0 on the same grid; a slow layer is kept nowhere."""
+    held = model_error_region(tuned, 25.0, points=40)
+    layered = model_error_region(tuned, 25.0, points=40, layer_rates=(1.0, 10.0, 100.0, 1e3, 1e4))
+    assert layered["kept"] > 0 and layered["min_layer_rate"] >= 100.0
+    assert layered["fastest"]["decay_rate"] <= held["fastest"]["decay_rate"]
+    slow = model_error_region(tuned, 100.0, points=40, layer_rates=(1.0, 3.0))
+    assert slow["kept"] == 0
+    with pytest.raises(ValueError, match="layer rates"):
+        model_error_region(tuned, 25.0, layer_rates=(0.0,))
 
 
 def test_model_error_region_narrows_with_more_errors_and_grows_with_the_budget(

@@ -52,6 +52,12 @@ REFERENCE_FREQUENCIES = (0.5, 1.0)
 MODEL_ERROR = 0.2
 """Relative model error :func:`model_error` assumes by default (the tuner's ±20 %)."""
 
+LAYER_RATES = tuple(float(v) for v in np.geomspace(0.1, 1e4, 11))
+"""Boundary-layer rates κ = α(k1 + k2)/φ [1/s] check-gains' layer scan searches (two a decade)."""
+
+LAYER_POINTS = 64
+"""Grid size per axis (a, b, β/α) of check-gains' layer scan."""
+
 _PHI_BELOW_S0 = 1e-9
 """Boundary layer of :func:`model_error_region`'s first command: below any |S(0)| [rad/s]."""
 
@@ -314,16 +320,38 @@ def sliding_dynamics(scenario: FJMScenario, *, samples: int = 4001) -> dict[str,
 # --------------------------------------------------------------------------- model error
 
 
-def link_share(a: Any, b: Any, ratio: Any, k_over_i: float, w: Any, omega: float) -> Any:
-    """|H(jω)| = (K/I)|jω + a| / |p(jω)|: the link's share of a motor-reference error on S = 0.
+def link_share(
+    a: Any,
+    b: Any,
+    ratio: Any,
+    k_over_i: float,
+    w: Any,
+    omega: float,
+    layer_rate: Any = math.inf,
+    coupling: Any = 0.0,
+) -> Any:
+    """The link's share of a motor-reference error δ at frequency ω (linearised, true states).
 
-    p(s) = s³ + a s² + (w + κ) s + (a w + κ b) is the sliding polynomial of
-    :func:`sliding_dynamics` (w = K/I + G, κ = (K/I)(β/α)); arguments broadcast.
+    With e1 = x1 − x1d and s1 = ė1 + a e1, S = α s1 + β s2 gives ė1 = S/α − r s2 − a e1
+    (r = β/α), and the link, linearised about x3d, I ë3 = K(e1 − e3) − m g L cos x3d·e3 + ŵ,
+    where the model error's force is ŵ = −K δ. Inside the boundary layer the reaching law
+    is Ṡ = −κ S + E with E/α = c ŵ/I (κ = ``layer_rate``: α(k1 + k2)/φ for PBHSMC,
+    k1/φ + k2 for HSMC; c = ``coupling``: r for an m error, r − I/J for a K error). So
+
+        e3 = −(K/I)·[(s + a) + (K/I)·c/(s + κ)]·δ / p(s),
+
+    p(s) = s³ + a s² + (w + κ_r) s + (a w + κ_r b), the sliding polynomial of
+    :func:`sliding_dynamics` (w = K/I + G, κ_r = (K/I)(β/α)). Returns the modulus of the
+    bracket over p at s = jω; κ = inf (S held at 0) gives (K/I)|jω + a|/|p(jω)|.
+    Arguments broadcast.
     """
     s = 1j * omega
     kap = k_over_i * ratio
     poly = s**3 + a * s**2 + (w + kap) * s + (a * w + kap * b)
-    return np.abs(k_over_i * (s + a) / poly)
+    rate = np.asarray(layer_rate, dtype=float)
+    finite = np.isfinite(rate)
+    offset = np.where(finite, k_over_i * coupling / (s + np.where(finite, rate, 1.0)), 0.0)
+    return np.abs(k_over_i * ((s + a) + offset) / poly)
 
 
 ModelParameter = Literal["m", "K"]
@@ -374,6 +402,11 @@ def _error_sides(
     return sides
 
 
+def _layer_coupling(p: FJMParams, parameter: ModelParameter, ratio: Any) -> Any:
+    """c of :func:`link_share`: E/α = c·ŵ/I, r for an m error and r − I/J for a K error."""
+    return ratio if parameter == "m" else ratio - p.I / p.J
+
+
 def model_error(
     scenario: FJMScenario,
     parameter: ModelParameter = "m",
@@ -394,14 +427,18 @@ def model_error(
     HSMC (Ṡ = −k1 sat(S/φ) − k2 S + E): k1 + k2·φ ≥ max|E|, with E evaluated on
     the reference (x1 − x3 → the nominal spring deflection (I ẍ3d + m g L sin x3d)/K).
     The error also moves the motor angle the link needs away from the controller's x1d
-    (feed-forward or naive reference): δ(t) = x3d + (I ẍ3d + m_t g L sin x3d)/K_t − x1d. On S = 0
-    (linearised as in :func:`sliding_dynamics`, G frozen along the reference, the
-    true plant's K_t and m_t) the link keeps |H(jω)| = (K_t/I)·|jω + a| / |p(jω)| of
-    it at frequency ω. The link-error estimate is the max over t, the reference's
-    two frequencies and both signs of the error of |H|·|δ(t)|, against the 2 %
-    settling band. Both are engineering estimates (linearised, true states, no
-    observer), not bounds: in 15 s simulations the simulated error was 1.07-1.63 times
-    the estimate (docs/offline.md; test_analysis checks two gain sets within [0.9, 1.8]).
+    (feed-forward or naive reference): δ(t) = x3d + (I ẍ3d + m_t g L sin x3d)/K_t − x1d.
+    Linearised as in :func:`sliding_dynamics` (G frozen along the reference, the true
+    plant's K_t and m_t), with S inside the layer (Ṡ = −κ S + E, κ the layer's rate of
+    :func:`boundary_layer`), the link keeps
+    |H(jω)| = (K_t/I)·|jω + a + (K_t/I)·c/(jω + κ)| / |p(jω)| of it at frequency ω
+    (:func:`link_share`; c = β/α for m, β/α − I/J for K; κ → ∞ is S held at 0). The
+    link-error estimate is the max over t, the reference's two frequencies and both
+    signs of the error of |H|·|δ(t)|, against the 2 % settling band. Both are
+    engineering estimates (linearised, true states, no observer), not bounds: in 15 s
+    simulations with the layer holding (κ from 9 to 540 1/s) the simulated error was
+    0.86-1.20 times the estimate (docs/offline.md; test_analysis checks five gain sets
+    within [0.8, 1.3]); without the layer's term (S = 0) it was 1.07-2.73 times.
 
     Parameters
     ----------
@@ -422,7 +459,8 @@ def model_error(
         ``term`` (E's text), ``worst_factor`` (1 − rel or 1 + rel: the side with the
         larger link error), ``reference_shift`` (max |δ| on that side [rad]),
         ``share`` (|H| per frequency where that |δ| peaks), ``frequencies`` [rad/s],
-        ``link_error`` [rad], ``band`` [rad], ``within_band``.
+        ``layer_rate`` (κ [1/s]), ``coupling`` (c), ``coupling_text``, ``link_error``
+        [rad], ``band`` [rad], ``within_band``.
     """
     if parameter not in MODEL_PARAMETERS:
         raise ValueError(f"model parameter {parameter!r}: expected one of {MODEL_PARAMETERS}")
@@ -445,9 +483,13 @@ def model_error(
     else:
         have, needed = float(g.k1 + g.k2), extra / alpha
         formula = f"k1 + k2 >= max|{term}|/alpha"
+    layer = float(boundary_layer(g)["rate"])
+    coupling = _layer_coupling(p, parameter, ratio)
     worst: dict[str, Any] = {}
     for factor, kt_i, w, delta in _error_sides(p, parameter, rel, x3d, qdd, x1d):
-        shares = [link_share(a, b, ratio, kt_i, w, om) for om in REFERENCE_FREQUENCIES]
+        shares = [
+            link_share(a, b, ratio, kt_i, w, om, layer, coupling) for om in REFERENCE_FREQUENCIES
+        ]
         err = float(np.max(np.max(shares, axis=0) * delta))
         if not worst or err > worst["link_error"]:
             i = int(np.argmax(delta))
@@ -468,6 +510,9 @@ def model_error(
         "holds_layer": bool(have >= needed),
         "term": term,
         "frequencies": [float(om) for om in REFERENCE_FREQUENCIES],
+        "layer_rate": layer,
+        "coupling": float(coupling),
+        "coupling_text": "beta/alpha" if parameter == "m" else "beta/alpha - I/J",
         **worst,
         "band": band,
         "within_band": bool(worst["link_error"] <= band),
@@ -482,24 +527,26 @@ def model_error_region(
     *,
     points: int = 160,
     t_points: int = 65,
+    layer_rates: Sequence[float] = (math.inf,),
 ) -> dict[str, Any]:
     """The fastest sliding dynamics any PBHSMC gain set may have under plant model errors.
 
     Linear σ (slopes a = c1, b = c2), β/α = r and k = k1 + k2 are searched on a
-    logarithmic grid of ``points``³ (a, b, r), k set to the least that keeps S in the
-    boundary layer against every error in ``parameters`` (the largest
-    ``switching_needed`` of :func:`model_error`; m: r·D, K: ΔK·max|x1d − x3d|·|1/J − r/I|).
-    A point is kept when, as in :func:`model_error` and :func:`sliding_dynamics`
-    (linearised, true states): a > b (Routh); for every error in ``parameters`` and
-    both of its signs, the link error |H(jω)|·|δ(t)| is within the 2 % band at the
-    reference's frequencies (G, K and δ of the true plant, at ``t_points`` times over a
-    period and where |δ| peaks); and the first command on the scenario's initial
-    estimate, u_0 = −J[(f̂1 − ẋ2d) + r(f̂2 − ẋ4d) + a e2 + r b e4 + k sgn S0], is at most
-    ``peak`` (a boundary layer φ ≥ |S0| would shrink the k term, but its inside-layer
-    offset of S then exceeds the band; not searched). Sampling t can only miss a peak,
-    so the kept set contains every grid point that meets these conditions. For the
-    kept points the slowest decay rate of the sliding dynamics over G is computed (at
-    most a/3: the three roots sum to −a), fastest first.
+    logarithmic grid of ``points``³ (a, b, r) times ``layer_rates`` (κ = α k/φ, the
+    boundary layer's rate of :func:`boundary_layer`; inf: S held at 0, φ below |S0|), k
+    set to the least that keeps S in the boundary layer against every error in
+    ``parameters`` (the largest ``switching_needed`` of :func:`model_error`; m: r·D, K:
+    ΔK·max|x1d − x3d|·|1/J − r/I|) and φ = α k/κ. A point is kept when, as in
+    :func:`model_error` and :func:`sliding_dynamics` (linearised, true states): a > b
+    (Routh); for every error in ``parameters`` and both of its signs, the link error
+    |H(jω)|·|δ(t)| (:func:`link_share`, with the layer's term) is within the 2 % band at
+    the reference's frequencies (G, K and δ of the true plant, at ``t_points`` times over a
+    period and where |δ| peaks); and the first command on the scenario's initial estimate,
+    u_0 = −J[(f̂1 − ẋ2d) + r(f̂2 − ẋ4d) + a e2 + r b e4 + k sat(S0/φ)], is at most ``peak``
+    (a wide layer, φ > |S0|, pays k|S0|/φ = κ|S0|/α instead of k). Sampling t can only miss
+    a peak, so the kept set contains every grid point that meets these conditions. For
+    the kept points the slowest decay rate over G is computed: that of the sliding
+    dynamics (at most a/3: the three roots sum to −a), or κ if it is slower; fastest first.
 
     Parameters
     ----------
@@ -515,14 +562,17 @@ def model_error_region(
         must include ``m`` (its switching need bounds β/α).
     points, t_points : int
         Grid sizes.
+    layer_rates : sequence of float
+        The κ values searched [1/s], > 0; inf for S held at 0.
 
     Returns
     -------
     dict
-        ``peak``, ``rel``, ``parameters``, ``points``, ``kept`` (number of grid points
-        kept), ``max_a``, ``fastest`` ({``a``, ``b``, ``beta_over_alpha``, ``k``,
-        ``first_command`` [N·m], ``link_error`` [rad], ``decay_rate`` [1/s]} or None),
-        ``band`` [rad].
+        ``peak``, ``rel``, ``parameters``, ``points``, ``layer_rates``, ``kept`` (number
+        of grid points kept), ``max_a``, ``min_layer_rate`` (the least κ kept),
+        ``fastest`` ({``a``, ``b``, ``beta_over_alpha``, ``k``, ``layer_rate`` (κ),
+        ``phi``, ``first_command`` [N·m], ``link_error`` [rad], ``decay_rate`` [1/s]} or
+        None), ``band`` [rad].
     """
     if not peak > 0.0:
         raise ValueError(f"peak {peak!r}: expected > 0 N·m")
@@ -531,6 +581,9 @@ def model_error_region(
     chosen = tuple(dict.fromkeys(parameters))
     if "m" not in chosen or not set(chosen) <= set(MODEL_PARAMETERS):
         raise ValueError(f"parameters {parameters!r}: expected 'm' and optionally 'K'")
+    rates = np.asarray(sorted(float(v) for v in layer_rates), dtype=float)
+    if rates.size == 0 or not np.all(rates > 0.0):
+        raise ValueError(f"layer rates {layer_rates!r}: expected at least one, each > 0 1/s")
     p: FJMParams = scenario.params
     k_over_i = p.K / p.I
     fine = np.linspace(0.0, REFERENCE_PERIOD, 4001)
@@ -539,12 +592,12 @@ def model_error_region(
     band = SETTLING_BAND * float(np.max(np.abs(x3d)))
     spring = _spring_deflection(p, x3d, qdd)
     coarse = np.linspace(0, fine.size - 1, t_points).round().astype(int)
-    # (K_t/I, w(t), δ(t)) of each condition, at the coarse times and where |δ| peaks
+    # (error, K_t/I, w(t), δ(t)) of each condition, at the coarse times and where |δ| peaks
     conditions = []
     for name in chosen:
         for _, kt_i, w, delta in _error_sides(p, name, rel, x3d, qdd, np.asarray(ref.x1d)):
             idx = np.union1d(coarse, [int(np.argmax(delta))])
-            conditions.append((kt_i, w[idx], delta[idx]))
+            conditions.append((name, kt_i, w[idx], delta[idx]))
     # the grid; β/α is bounded by the m error's need r·D alone, which u_0 pays for
     drift = float(_switching_need(p, "m", rel, 1.0, 1.0, x3d, spring))
     scale = 1.0 / p.input_gain
@@ -552,12 +605,14 @@ def model_error_region(
     e2 = x_hat0[1] - float(reference(0.0, p).x2d)
     a_max = peak / (scale * abs(e2)) if e2 != 0.0 else 100.0
     a_grid = np.geomspace(1e-2, a_max, points)
-    b_grid = np.geomspace(1e-3, a_max, points)[:, None]
-    r_grid = np.geomspace(1e-2, peak / (scale * drift), points)[None, :]
+    b_grid = np.geomspace(1e-3, a_max, points)[:, None, None]
+    r_grid = np.geomspace(1e-2, peak / (scale * drift), points)[None, :, None]
+    kappa = rates[None, None, :]
     k = np.max([_switching_need(p, q, rel, 1.0, r_grid, x3d, spring) for q in chosen], axis=0)
+    phi = np.where(np.isinf(kappa), _PHI_BELOW_S0, k / np.where(np.isinf(kappa), 1.0, kappa))
     kept: list[npt.NDArray[np.float64]] = []
     for a in a_grid:
-        # Eq. 43 at t = 0 on the initial estimate, φ below |S(0)| so that sat = sgn
+        # Eq. 43 at t = 0 on the initial estimate
         gains = FJMControllerGains(
             kind="pbhsmc",
             sigma="linear",
@@ -567,18 +622,21 @@ def model_error_region(
             beta=r_grid,
             k1=k,
             k2=0.0,
-            phi=_PHI_BELOW_S0,
+            phi=phi,
         )
         u0 = np.asarray(fjm_control(x_hat0, 0.0, gains, p).u)  # type: ignore[arg-type]
         ok = (np.abs(u0) <= peak) & (b_grid < a)
         if not ok.any():
             continue
-        bi, ri = np.nonzero(ok)
-        bb, rr, kk = b_grid[bi, 0], r_grid[0, ri], k[0, ri]
+        bi, ri, ki = np.nonzero(ok)
+        bb, rr, kk, ka = b_grid[bi, 0, 0], r_grid[0, ri, 0], k[0, ri, 0], rates[ki]
         err = np.zeros(bb.shape)
-        for kt_i, w, shift in conditions:
+        for name, kt_i, w, shift in conditions:
+            coupling = _layer_coupling(p, name, rr)[:, None]
             for om in REFERENCE_FREQUENCIES:
-                h = link_share(a, bb[:, None], rr[:, None], kt_i, w[None, :], om)
+                h = link_share(
+                    a, bb[:, None], rr[:, None], kt_i, w[None, :], om, ka[:, None], coupling
+                )
                 err = np.maximum(err, np.max(h * shift[None, :], axis=1))
         inside = err <= band
         if inside.any():
@@ -589,6 +647,7 @@ def model_error_region(
                         np.full(n, a),
                         bb[inside],
                         rr[inside],
+                        ka[inside],
                         err[inside],
                         np.abs(u0[ok])[inside],
                         kk[inside],
@@ -600,9 +659,11 @@ def model_error_region(
         "rel": float(rel),
         "parameters": list(chosen),
         "points": int(points),
+        "layer_rates": [float(v) for v in rates],
         "band": band,
         "kept": 0,
         "max_a": None,
+        "min_layer_rate": None,
         "fastest": None,
     }
     if not kept:
@@ -616,7 +677,7 @@ def model_error_region(
         chunk = rows[start : start + 4096]
         if chunk[0, 0] / 3.0 <= best_rate:
             break  # the roots sum to -a: no later (smaller a) row can be faster
-        rate = np.full(chunk.shape[0], math.inf)
+        rate = chunk[:, 3].copy()  # S's own decay in the layer
         for G in g_range:
             rate = np.minimum(
                 rate, -_max_real_parts(chunk[:, 0], chunk[:, 1], k_over_i, chunk[:, 2], G)
@@ -624,15 +685,18 @@ def model_error_region(
         i = int(np.argmax(rate))
         if rate[i] > best_rate:
             best_rate, best_row = float(rate[i]), chunk[i]
-    fa, fb, fr, ferr, fu0, fk = (float(v) for v in best_row)
+    fa, fb, fr, fkap, ferr, fu0, fk = (float(v) for v in best_row)
     result.update(
         kept=int(rows.shape[0]),
         max_a=float(rows[0, 0]),
+        min_layer_rate=float(rows[:, 3].min()),
         fastest={
             "a": fa,
             "b": fb,
             "beta_over_alpha": fr,
             "k": fk,
+            "layer_rate": fkap,
+            "phi": _PHI_BELOW_S0 if math.isinf(fkap) else fk / fkap,
             "first_command": fu0,
             "link_error": ferr,
             "decay_rate": best_rate,
@@ -765,7 +829,8 @@ def check_gains(
 
     FJM: ``{"model", "scenario", "spr", "sliding_dynamics", "boundary_layer",
     "model_error", "ok"}``; ``model_error`` ({"m": ..., "K": ...} of :func:`model_error`)
-    is information and does not count in ``ok``, nor does ``model_error_region``.
+    is information and does not count in ``ok``, nor do ``model_error_region`` and
+    ``model_error_layer``.
     USV: ``{"model", "scenario", "singular_horizon", "boundary_layer", "ok"}``.
     ``ok`` is true when every hard check passes; the SPR violation counts for the
     PBSMO (whose proof needs Lemma 3; the paper's observer gains fail it) and is shown
@@ -781,7 +846,9 @@ def check_gains(
         FJM: the relative error in m and in K of the ``model_error`` estimates (0.2: ±20 %).
     region_peak : float, optional
         FJM: also search :func:`model_error_region` (m and K) under this first-command
-        budget [N·m] (key ``model_error_region``; information, not in ``ok``).
+        budget [N·m]: with S held at 0 (key ``model_error_region``) and with a boundary
+        layer of rate κ in LAYER_RATES on a LAYER_POINTS³ grid (``model_error_layer``);
+        information, not in ``ok``.
     """
     dt = float(scenario.run.dt) if rate is None else 1.0 / float(rate)
     if region_peak is not None and not isinstance(scenario, FJMScenario):
@@ -799,7 +866,16 @@ def check_gains(
             "boundary_layer": bl,
             "model_error": {q: model_error(scenario, q, model_rel) for q in MODEL_PARAMETERS},
             **(
-                {"model_error_region": model_error_region(scenario, region_peak, model_rel)}
+                {
+                    "model_error_region": model_error_region(scenario, region_peak, model_rel),
+                    "model_error_layer": model_error_region(
+                        scenario,
+                        region_peak,
+                        model_rel,
+                        points=LAYER_POINTS,
+                        layer_rates=LAYER_RATES,
+                    ),
+                }
                 if region_peak is not None
                 else {}
             ),
@@ -868,8 +944,11 @@ def _model_error_lines(me: dict[str, Any]) -> list[str]:
         f"against {me['switching_needed']:.4g} needed "
         f"({'holds' if me['holds_layer'] else 'does NOT hold'}). With {name} "
         f"x{me['worst_factor']:g} the motor angle the link needs moves by up to "
-        f"{me['reference_shift']:.3g} rad, and on S = 0 the link keeps "
-        f"|H(jw)| = (K/I)|jw + a|/|p(jw)| of it ({shares}): about {me['link_error']:.3g} rad "
+        f"{me['reference_shift']:.3g} rad, and with S in the layer (rate kappa = "
+        f"{me['layer_rate']:.4g} 1/s, c = {me['coupling_text']} = {me['coupling']:.4g}) "
+        "the link keeps "
+        f"|H(jw)| = (K/I)|jw + a + (K/I)c/(jw + kappa)|/|p(jw)| of it ({shares}): about "
+        f"{me['link_error']:.3g} rad "
         f"of link error against the 2 % band of {me['band']:.3g} rad "
         f"({'within' if me['within_band'] else 'OUTSIDE'})."
     )
@@ -919,6 +998,39 @@ def _region_lines(rg: dict[str, Any]) -> list[str]:
             f"{best['first_command']:.3g} N·m) decays at {best['decay_rate']:.3g} 1/s (time "
             f"constant {1.0 / best['decay_rate']:.3g} s)."
         )
+    wrapped = textwrap.wrap(text, RENDER_WIDTH, initial_indent="  ", subsequent_indent="  ")
+    return [head, *wrapped]
+
+
+def _layer_lines(ly: dict[str, Any], held: dict[str, Any] | None) -> list[str]:
+    """The boundary-layer scan of :func:`model_error_region` in :func:`render_check_gains`."""
+    rates = ly["layer_rates"]
+    head = (
+        f"[INFO] the same with S in a boundary layer of rate kappa = alpha(k1 + k2)/phi from "
+        f"{rates[0]:g} to {rates[-1]:g} 1/s (linearised, true states)"
+    )
+    text = (
+        f"On a {ly['points']}^3 grid times {len(rates)} layer rates (phi = alpha(k1 + k2)/kappa; "
+        "a layer wider than |S0| pays kappa |S0|/alpha in u_0 instead of k1 + k2), "
+    )
+    best = ly["fastest"]
+    if best is None:
+        text += "no gain set keeps the link error within the 2 % band within the budget."
+    else:
+        text += (
+            f"{ly['kept']} keep the link error within the band, all with kappa >= "
+            f"{ly['min_layer_rate']:.4g} 1/s. The fastest (a = {best['a']:.3g}, b = "
+            f"{best['b']:.3g}, beta/alpha = {best['beta_over_alpha']:.3g}, kappa = "
+            f"{best['layer_rate']:.4g} 1/s) decays at {best['decay_rate']:.3g} 1/s"
+        )
+        if held is not None and held["fastest"] is not None:
+            faster = best["decay_rate"] > held["fastest"]["decay_rate"]
+            text += (
+                f", {'faster' if faster else 'no faster'} than with S held at 0 "
+                f"({held['fastest']['decay_rate']:.3g} 1/s)."
+            )
+        else:
+            text += "."
     wrapped = textwrap.wrap(text, RENDER_WIDTH, initial_indent="  ", subsequent_indent="  ")
     return [head, *wrapped]
 
@@ -1049,6 +1161,9 @@ def render_check_gains(report: dict[str, Any]) -> str:
         lines.append("")
     if "model_error_region" in report:
         lines += _region_lines(report["model_error_region"])
+        lines.append("")
+    if "model_error_layer" in report:
+        lines += _layer_lines(report["model_error_layer"], report.get("model_error_region"))
         lines.append("")
     lines.append(f"overall: {'PASS' if report['ok'] else 'FAIL'}")
     return _wrap(lines)
