@@ -317,18 +317,41 @@ def test_model_error_estimates_the_simulated_link_error(
     x0.8 / x1.2 leaves on the link (max |e3| over [5, 15] s, the worse side). ``None``: the
     paper's controller (fjm_pbsmo_pbhsmc.yaml) with the tuned file's observer; ``{}``:
     fjm_tuned itself. The layer rates run from 9 (wide) to 540 1/s: with S held at 0
-    (κ = inf) instead, the wide layer's m error would be underestimated 2.7 times."""
+    (κ = inf) instead, the wide layer's m error would be underestimated 2.7 times (not
+    checked here)."""
     if gains is None:
         scn = dataclasses.replace(tuned, controller=paper.controller)
     else:
         scn = _with_controller(tuned, **gains)
     est = model_error(scn, parameter)  # type: ignore[arg-type]
-    assert est["holds_layer"]
+    assert est["holds_layer"] and est["loop_stable"]
     assert est["layer_rate"] == pytest.approx(boundary_layer(scn.controller)["rate"])
     e3_max = _error_runs(scn, parameter)["e3_max"]
     assert bool(np.all(e3_max > est["band"])) == (not est["within_band"])  # the same verdict
     ratio = e3_max.max() / est["link_error"]
-    assert 0.8 < ratio < 1.3, ratio
+    assert 0.75 < ratio < 1.3, ratio
+
+
+@pytest.mark.parametrize("slope", [1.0, 0.8], ids=["full-slope", "slope-x0.8"])
+def test_the_error_loop_decides_whether_the_link_is_kept(tuned: FJMScenario, slope: float) -> None:
+    """fjm_tuned's surface with linear σ (a = c1·λ1, b = c2·λ2): its sliding dynamics have a
+    lightly damped 13.5 rad/s pair, which K x1.2 damps less through E's ΔK(α/J − β/I)(x3 − x1).
+    At the full slope the loop with the error stays stable and the link is kept; with a at
+    x0.8 (still stable on the nominal plant) the loop with the error grows and the link is
+    lost, although the layer holds against the error on the reference in both."""
+    g = tuned.controller
+    a = slope * float(g.c[0]) * float(g.lam[0])
+    b = float(g.c[1]) * float(g.lam[1])
+    scn = _with_controller(tuned, sigma="linear", c=(a, b), lam=(1.0, 1.0))
+    assert sliding_dynamics(scn)["stable"]
+    est = model_error(scn, "K")
+    assert est["holds_layer"] and est["loop_factor"] == 1.2
+    e3_max = _error_runs(scn, "K")["e3_max"]
+    if slope == 1.0:
+        assert est["loop_stable"] and e3_max.max() < 2.0 * est["band"]
+    else:
+        assert not est["loop_stable"] and e3_max[1] > 1.0  # rad: K x1.2 loses the link
+        assert "grows" in render_check_gains(check_gains(scn))
 
 
 def test_link_share_with_an_infinitely_fast_layer_is_the_sliding_share() -> None:

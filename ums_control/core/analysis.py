@@ -68,6 +68,7 @@ __all__ = [
     "boundary_layer",
     "sampled_boundary_layer",
     "check_gains",
+    "error_loop_polynomial",
     "link_share",
     "model_error",
     "model_error_region",
@@ -215,6 +216,29 @@ def _max_real_parts(
     return out
 
 
+def _loop_max_real_parts(
+    a: float, b: float, ratio: float, k_over_i: float, w: Any, layer_rate: float, q1: Any, q2: Any
+) -> npt.NDArray[np.float64]:
+    """Largest real part of the roots of :func:`error_loop_polynomial` for each w (and q2).
+
+    κ = inf (S held at 0) leaves the sliding polynomial's roots.
+    """
+    w, q1, q2 = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (w, q1, q2)))
+    if math.isinf(layer_rate):
+        return _max_real_parts(a, b, k_over_i, ratio, w - k_over_i)
+    coeffs = np.array(
+        [
+            error_loop_polynomial(a, b, ratio, k_over_i, wi, layer_rate, d1, d2)
+            for wi, d1, d2 in zip(w.ravel(), q1.ravel(), q2.ravel())
+        ]
+    )
+    comp = np.zeros((coeffs.shape[0], 4, 4))
+    comp[:, 0, :] = -coeffs[:, 1:]
+    comp[:, 1, 0] = comp[:, 2, 1] = comp[:, 3, 2] = 1.0
+    out: npt.NDArray[np.float64] = np.linalg.eigvals(comp).real.max(axis=-1).reshape(w.shape)
+    return out
+
+
 def _routh_vector(
     a: float, b: float, k_over_i: float, ratio: float, G: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.bool_]:
@@ -329,29 +353,62 @@ def link_share(
     omega: float,
     layer_rate: Any = math.inf,
     coupling: Any = 0.0,
+    drift_spring: Any = 0.0,
+    drift_link: Any = 0.0,
 ) -> Any:
     """The link's share of a motor-reference error δ at frequency ω (linearised, true states).
 
     With e1 = x1 − x1d and s1 = ė1 + a e1, S = α s1 + β s2 gives ė1 = S/α − r s2 − a e1
-    (r = β/α), and the link, linearised about x3d, I ë3 = K(e1 − e3) − m g L cos x3d·e3 + ŵ,
-    where the model error's force is ŵ = −K δ. Inside the boundary layer the reaching law
-    is Ṡ = −κ S + E with E/α = c ŵ/I (κ = ``layer_rate``: α(k1 + k2)/φ for PBHSMC,
-    k1/φ + k2 for HSMC; c = ``coupling``: r for an m error, r − I/J for a K error). So
+    (r = β/α), and the link, linearised about x3d, I ë3 = K(e1 − e3) − m g L cos x3d·e3 + F,
+    where the model error's force is F = −K δ (K, m: the true plant's). Inside the boundary
+    layer the reaching law is Ṡ = −κ S + E, κ = ``layer_rate`` (α(k1 + k2)/φ for PBHSMC,
+    k1/φ + k2 for HSMC), and the error's term E, linearised about the reference, is
 
-        e3 = −(K/I)·[(s + a) + (K/I)·c/(s + κ)]·δ / p(s),
+        E/α = c F/I − q1 (e1 − e3) − q2 e3,
+
+    c = ``coupling`` (r for an m error, r − I/J for a K error), q1 = ``drift_spring``
+    (ΔK(1/J − r/I)) and q2 = ``drift_link`` (r Δm g L cos x3d/I). Solving the three,
+
+        e3 = (F/I)·[(s + a)(s + κ) + (K/I)c + q1] / D(s),
+        D(s) = (s + κ) p(s) + q1 (s² + w) + (K/I)(q2 − q1),
 
     p(s) = s³ + a s² + (w + κ_r) s + (a w + κ_r b), the sliding polynomial of
-    :func:`sliding_dynamics` (w = K/I + G, κ_r = (K/I)(β/α)). Returns the modulus of the
-    bracket over p at s = jω; κ = inf (S held at 0) gives (K/I)|jω + a|/|p(jω)|.
-    Arguments broadcast.
+    :func:`sliding_dynamics` (w = K/I + G, κ_r = (K/I)(β/α)); D is the loop's
+    characteristic polynomial (:func:`error_loop_polynomial`). Returns |e3/δ| at s = jω;
+    κ = inf (S held at 0) gives (K/I)|jω + a|/|p(jω)|. Arguments broadcast.
     """
     s = 1j * omega
     kap = k_over_i * ratio
     poly = s**3 + a * s**2 + (w + kap) * s + (a * w + kap * b)
     rate = np.asarray(layer_rate, dtype=float)
     finite = np.isfinite(rate)
-    offset = np.where(finite, k_over_i * coupling / (s + np.where(finite, rate, 1.0)), 0.0)
-    return np.abs(k_over_i * ((s + a) + offset) / poly)
+    inv = np.where(finite, 1.0 / (s + np.where(finite, rate, 1.0)), 0.0)  # 1/(s + κ)
+    num = (s + a) + (k_over_i * coupling + drift_spring) * inv
+    den = poly + (drift_spring * (s**2 + w) + k_over_i * (drift_link - drift_spring)) * inv
+    return np.abs(k_over_i * num / den)
+
+
+def error_loop_polynomial(
+    a: float,
+    b: float,
+    ratio: float,
+    k_over_i: float,
+    w: float,
+    layer_rate: float,
+    drift_spring: float = 0.0,
+    drift_link: float = 0.0,
+) -> list[float]:
+    """Coefficients (highest first) of D(s) = (s + κ) p(s) + q1 (s² + w) + (K/I)(q2 − q1).
+
+    The frozen-time characteristic polynomial of the loop inside the boundary layer with a
+    model error (:func:`link_share`; K and G of the true plant). q1 = q2 = 0 leaves the
+    sliding polynomial times (s + κ).
+    """
+    p = np.asarray(sliding_polynomial(a, b, k_over_i, ratio, w - k_over_i))
+    d = np.polymul([1.0, layer_rate], p)
+    d = np.polyadd(d, drift_spring * np.array([1.0, 0.0, w]))
+    d = np.polyadd(d, [k_over_i * (drift_link - drift_spring)])
+    return [float(v) for v in d]
 
 
 ModelParameter = Literal["m", "K"]
@@ -403,8 +460,21 @@ def _error_sides(
 
 
 def _layer_coupling(p: FJMParams, parameter: ModelParameter, ratio: Any) -> Any:
-    """c of :func:`link_share`: E/α = c·ŵ/I, r for an m error and r − I/J for a K error."""
+    """c of :func:`link_share`: E/α = c·F/I + …, r for an m error and r − I/J for a K error."""
     return ratio if parameter == "m" else ratio - p.I / p.J
+
+
+def _error_drifts(
+    p: FJMParams, parameter: ModelParameter, factor: float, ratio: Any, x3d: Any
+) -> tuple[Any, Any]:
+    """(q1, q2) of :func:`link_share` for the plant's ``parameter`` × ``factor``.
+
+    q1 = ΔK(1/J − r/I) (E's gain on the spring deflection e1 − e3), q2 = r Δm g L cos x3d/I
+    (its gain on e3); arguments broadcast.
+    """
+    if parameter == "K":
+        return (factor - 1.0) * p.K * (1.0 / p.J - ratio / p.I), 0.0 * np.cos(x3d)
+    return 0.0 * ratio, ratio * (factor - 1.0) * p.m * p.g * p.L * np.cos(x3d) / p.I
 
 
 def model_error(
@@ -430,15 +500,20 @@ def model_error(
     (feed-forward or naive reference): δ(t) = x3d + (I ẍ3d + m_t g L sin x3d)/K_t − x1d.
     Linearised as in :func:`sliding_dynamics` (G frozen along the reference, the true
     plant's K_t and m_t), with S inside the layer (Ṡ = −κ S + E, κ the layer's rate of
-    :func:`boundary_layer`), the link keeps
-    |H(jω)| = (K_t/I)·|jω + a + (K_t/I)·c/(jω + κ)| / |p(jω)| of it at frequency ω
-    (:func:`link_share`; c = β/α for m, β/α − I/J for K; κ → ∞ is S held at 0). The
-    link-error estimate is the max over t, the reference's two frequencies and both
-    signs of the error of |H|·|δ(t)|, against the 2 % settling band. Both are
-    engineering estimates (linearised, true states, no observer), not bounds: in 15 s
-    simulations with the layer holding (κ from 9 to 540 1/s) the simulated error was
-    0.86-1.20 times the estimate (docs/offline.md; test_analysis checks five gain sets
-    within [0.8, 1.3]); without the layer's term (S = 0) it was 1.07-2.73 times.
+    :func:`boundary_layer`, E linearised about the reference), the link keeps
+    |H(jω)| = (K_t/I)·|(jω + a)(jω + κ) + (K_t/I)·c + q1| / |D(jω)| of it at frequency ω
+    (:func:`link_share`: c = β/α for m, β/α − I/J for K; q1, q2 E's gains on the errors;
+    κ → ∞ is S held at 0). The link-error estimate is the max over t, the reference's
+    two frequencies and both signs of the error of |H|·|δ(t)|, against the 2 % settling
+    band. The loop's own stability with the error is the largest real part of D's roots
+    (:func:`error_loop_polynomial`) along the reference, both signs. All are engineering
+    estimates (linearised, true states, no observer), not bounds: in 15 s simulations with
+    the layer holding and the loop stable (κ from 9 to 540 1/s) the simulated error was
+    0.80-1.26 times the estimate (docs/offline.md; test_analysis checks six cases
+    within [0.75, 1.3]); without the layer's terms (S = 0) it was 1.07-2.73 times. tanh
+    potentials lower the slope at large errors (c·tanh(λe)/e < cλ), which a lightly damped
+    loop may not survive: fjm_tuned with φ = 4 decays at 0.34 1/s with K x1.2 here and
+    loses the link in simulation.
 
     Parameters
     ----------
@@ -459,8 +534,10 @@ def model_error(
         ``term`` (E's text), ``worst_factor`` (1 − rel or 1 + rel: the side with the
         larger link error), ``reference_shift`` (max |δ| on that side [rad]),
         ``share`` (|H| per frequency where that |δ| peaks), ``frequencies`` [rad/s],
-        ``layer_rate`` (κ [1/s]), ``coupling`` (c), ``coupling_text``, ``link_error``
-        [rad], ``band`` [rad], ``within_band``.
+        ``layer_rate`` (κ [1/s]), ``coupling`` (c), ``coupling_text``,
+        ``loop_decay_rate`` [1/s] (negative: the loop grows), ``loop_factor`` (the side
+        where it is slowest), ``loop_stable``, ``link_error`` [rad], ``band`` [rad],
+        ``within_band``.
     """
     if parameter not in MODEL_PARAMETERS:
         raise ValueError(f"model parameter {parameter!r}: expected one of {MODEL_PARAMETERS}")
@@ -486,10 +563,16 @@ def model_error(
     layer = float(boundary_layer(g)["rate"])
     coupling = _layer_coupling(p, parameter, ratio)
     worst: dict[str, Any] = {}
+    loop_rate, loop_factor = math.inf, 1.0
     for factor, kt_i, w, delta in _error_sides(p, parameter, rel, x3d, qdd, x1d):
+        q1, q2 = _error_drifts(p, parameter, factor, ratio, x3d)
         shares = [
-            link_share(a, b, ratio, kt_i, w, om, layer, coupling) for om in REFERENCE_FREQUENCIES
+            link_share(a, b, ratio, kt_i, w, om, layer, coupling, q1, q2)
+            for om in REFERENCE_FREQUENCIES
         ]
+        rate = float(np.min(-_loop_max_real_parts(a, b, ratio, kt_i, w, layer, q1, q2)))
+        if rate < loop_rate:
+            loop_rate, loop_factor = rate, factor
         err = float(np.max(np.max(shares, axis=0) * delta))
         if not worst or err > worst["link_error"]:
             i = int(np.argmax(delta))
@@ -511,6 +594,9 @@ def model_error(
         "term": term,
         "frequencies": [float(om) for om in REFERENCE_FREQUENCIES],
         "layer_rate": layer,
+        "loop_decay_rate": loop_rate,
+        "loop_factor": loop_factor,
+        "loop_stable": bool(loop_rate > 0.0),
         "coupling": float(coupling),
         "coupling_text": "beta/alpha" if parameter == "m" else "beta/alpha - I/J",
         **worst,
@@ -592,12 +678,13 @@ def model_error_region(
     band = SETTLING_BAND * float(np.max(np.abs(x3d)))
     spring = _spring_deflection(p, x3d, qdd)
     coarse = np.linspace(0, fine.size - 1, t_points).round().astype(int)
-    # (error, K_t/I, w(t), δ(t)) of each condition, at the coarse times and where |δ| peaks
+    # (error, factor, K_t/I, w(t), δ(t), x3d(t)) of each condition, at the coarse times
+    # and where |δ| peaks
     conditions = []
     for name in chosen:
-        for _, kt_i, w, delta in _error_sides(p, name, rel, x3d, qdd, np.asarray(ref.x1d)):
+        for factor, kt_i, w, delta in _error_sides(p, name, rel, x3d, qdd, np.asarray(ref.x1d)):
             idx = np.union1d(coarse, [int(np.argmax(delta))])
-            conditions.append((name, kt_i, w[idx], delta[idx]))
+            conditions.append((name, factor, kt_i, w[idx], delta[idx], x3d[idx]))
     # the grid; β/α is bounded by the m error's need r·D alone, which u_0 pays for
     drift = float(_switching_need(p, "m", rel, 1.0, 1.0, x3d, spring))
     scale = 1.0 / p.input_gain
@@ -631,11 +718,21 @@ def model_error_region(
         bi, ri, ki = np.nonzero(ok)
         bb, rr, kk, ka = b_grid[bi, 0, 0], r_grid[0, ri, 0], k[0, ri, 0], rates[ki]
         err = np.zeros(bb.shape)
-        for name, kt_i, w, shift in conditions:
+        for name, factor, kt_i, w, shift, x3 in conditions:
             coupling = _layer_coupling(p, name, rr)[:, None]
+            q1, q2 = _error_drifts(p, name, factor, rr[:, None], x3[None, :])
             for om in REFERENCE_FREQUENCIES:
                 h = link_share(
-                    a, bb[:, None], rr[:, None], kt_i, w[None, :], om, ka[:, None], coupling
+                    a,
+                    bb[:, None],
+                    rr[:, None],
+                    kt_i,
+                    w[None, :],
+                    om,
+                    ka[:, None],
+                    coupling,
+                    q1,
+                    q2,
                 )
                 err = np.maximum(err, np.max(h * shift[None, :], axis=1))
         inside = err <= band
@@ -933,7 +1030,7 @@ def _roots_text(roots: list[list[float]]) -> str:
 
 def _model_error_lines(me: dict[str, Any]) -> list[str]:
     """One :func:`model_error` part of :func:`render_check_gains`."""
-    ok = bool(me["holds_layer"] and me["within_band"])
+    ok = bool(me["holds_layer"] and me["within_band"] and me["loop_stable"])
     name = me["parameter"]
     shares = " and ".join(
         f"{sh:.3g} at w = {om:g} rad/s" for sh, om in zip(me["share"], me["frequencies"])
@@ -947,10 +1044,18 @@ def _model_error_lines(me: dict[str, Any]) -> list[str]:
         f"{me['reference_shift']:.3g} rad, and with S in the layer (rate kappa = "
         f"{me['layer_rate']:.4g} 1/s, c = {me['coupling_text']} = {me['coupling']:.4g}) "
         "the link keeps "
-        f"|H(jw)| = (K/I)|jw + a + (K/I)c/(jw + kappa)|/|p(jw)| of it ({shares}): about "
+        f"|H(jw)| = (K/I)|(jw + a)(jw + kappa) + (K/I)c + q1|/|D(jw)| of it ({shares}; "
+        "docs/offline.md): about "
         f"{me['link_error']:.3g} rad "
         f"of link error against the 2 % band of {me['band']:.3g} rad "
-        f"({'within' if me['within_band'] else 'OUTSIDE'})."
+        f"({'within' if me['within_band'] else 'OUTSIDE'}). The loop with the error, "
+        "D(s) = (s + kappa)p(s) + q1(s^2 + w) + (K/I)(q2 - q1), "
+        + (
+            f"decays at {me['loop_decay_rate']:.3g} 1/s at the slowest ({name} "
+            f"x{me['loop_factor']:g})."
+            if me["loop_stable"]
+            else f"GROWS at {-me['loop_decay_rate']:.3g} 1/s with {name} x{me['loop_factor']:g}."
+        )
     )
     lines = [
         f"[{_verdict(True, not ok)}] {_ERROR_TITLES[name]} error of +-{100.0 * me['rel']:g} % "
@@ -962,6 +1067,11 @@ def _model_error_lines(me: dict[str, Any]) -> list[str]:
         lines.append(
             "  -> outside the layer the reaching law cannot hold S and the link may be lost: "
             f"raise {raise_what}."
+        )
+    if not me["loop_stable"]:
+        lines.append(
+            "  -> the error's term in dS/dt feeds the spring deflection back into S and the loop "
+            "grows: the link is lost (raise a = sigma1'(0), or lower phi for a faster layer)."
         )
     if not me["within_band"]:
         lines.append(
