@@ -13,6 +13,7 @@ from ums_control.config import load_scenario
 from ums_control.core.analysis import (
     boundary_layer,
     check_gains,
+    error_loop_polynomial,
     link_share,
     model_error,
     model_error_region,
@@ -352,6 +353,29 @@ def test_the_error_loop_decides_whether_the_link_is_kept(tuned: FJMScenario, slo
     else:
         assert not est["loop_stable"] and e3_max[1] > 1.0  # rad: K x1.2 loses the link
         assert "grows" in render_check_gains(check_gains(scn))
+
+
+@pytest.mark.parametrize("q1, q2", [(0.0, 0.0), (-26.8, 0.0), (0.0, 14.2), (3.0, -2.0)])
+def test_error_loop_is_the_state_space_of_its_three_equations(q1: float, q2: float) -> None:
+    """D(s) and the share, against the state-space model they solve: x = (e1, e3, ė3, S/α),
+    ė1 = −a e1 − r(ė3 + b e3) + S/α, ë3 = (K/I) e1 − w e3 + F/I,
+    (S/α)˙ = −κ S/α + c F/I − q1 (e1 − e3) − q2 e3, with F/I = −(K/I) δ."""
+    a, b, r, k_i, w, kap, c = 10.7, 7.8, 30.8, 6.0, 15.0, 9.9, 26.8
+    A = np.array(
+        [
+            [-a, -r * b, -r, 1.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [k_i, -w, 0.0, 0.0],
+            [-q1, q1 - q2, 0.0, -kap],
+        ]
+    )
+    roots = np.sort_complex(np.roots(error_loop_polynomial(a, b, r, k_i, w, kap, q1, q2)))
+    assert np.allclose(roots, np.sort_complex(np.linalg.eigvals(A)), atol=1e-9)
+    B = np.array([0.0, 0.0, 1.0, c])  # F/I enters the link and S
+    for om in (0.5, 1.0, 13.0):
+        e3 = np.linalg.solve(1j * om * np.eye(4) - A, B)[1]
+        share = link_share(a, b, r, k_i, w, om, kap, c, q1, q2)
+        assert share == pytest.approx(abs(k_i * e3), rel=1e-12)
 
 
 def test_link_share_with_an_infinitely_fast_layer_is_the_sliding_share() -> None:

@@ -473,8 +473,8 @@ def _error_drifts(
     (its gain on e3); arguments broadcast.
     """
     if parameter == "K":
-        return (factor - 1.0) * p.K * (1.0 / p.J - ratio / p.I), 0.0 * np.cos(x3d)
-    return 0.0 * ratio, ratio * (factor - 1.0) * p.m * p.g * p.L * np.cos(x3d) / p.I
+        return (factor - 1.0) * p.K * (1.0 / p.J - ratio / p.I), np.zeros(np.shape(x3d))
+    return np.zeros(np.shape(ratio)), ratio * (factor - 1.0) * p.m * p.g * p.L * np.cos(x3d) / p.I
 
 
 def model_error(
