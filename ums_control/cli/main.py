@@ -330,6 +330,34 @@ def cmd_torque_bound(args: argparse.Namespace) -> int:
     return 130 if res.interrupted else 0
 
 
+def cmd_region(args: argparse.Namespace) -> int:
+    """``ums-control region``: every gain set of the model-error region, run in the loop."""
+    from ..core.scenario import FJMScenario
+    from ..studies import region as rg
+    from ..studies.engine import Backend
+
+    sf = load_scenario(args.scenario)
+    if not isinstance(sf.scenario, FJMScenario):
+        raise ConfigError(f"{sf.path}: region needs an FJM scenario")
+    with Backend(workers=args.workers, scheduler=args.scheduler) as be:
+        if not args.quiet:
+            print(f"model-error region in the loop on {be.describe()}", file=sys.stderr)
+        out = rg.region_in_loop(
+            sf,
+            args.peak,
+            points=args.points,
+            duration=args.duration,
+            backend=be,
+            chunk=args.chunk,
+            progress=not args.quiet and sys.stderr.isatty(),
+        )
+    if args.json:
+        _write_json(args.json, out)
+    if args.json != "-":
+        print(rg.render_region_in_loop(out), end="")
+    return 130 if out["interrupted"] else 0
+
+
 # --------------------------------------------------------------------------- report
 
 
@@ -586,6 +614,30 @@ def build_parser() -> argparse.ArgumentParser:
     _add_backend_options(p, chunk=False)
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_torque_bound)
+
+    p = sub.add_parser(
+        "region",
+        help="run every gain set check-gains' model-error region keeps on every tuner "
+        "condition (FJM, docs/studies.md)",
+    )
+    p.add_argument("scenario", nargs="?", default="fjm_tuned")
+    p.add_argument(
+        "--peak",
+        type=_positive_peak,
+        default=25.0,
+        help="first-command budget of the region and peak-|u| target [N·m] (default 25)",
+    )
+    p.add_argument("--points", type=int, default=160, help="region grid size per axis")
+    p.add_argument(
+        "--duration", type=float, default=8.0, help="T [s] of each run (settling up to T - 5 s)"
+    )
+    p.add_argument("--json", help="write the counts and the best point to FILE (- for stdout)")
+    _add_backend_options(p, chunk=False)
+    p.add_argument(
+        "--chunk", type=int, help="runs per task (default: the points spread over the workers)"
+    )
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_region)
 
     p = sub.add_parser("report", help="metrics, Table 2 and figures from bags or .npz runs")
     p.add_argument("runs", nargs="+", help="rosbag2 directories or .npz files")

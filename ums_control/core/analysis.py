@@ -58,6 +58,9 @@ LAYER_RATES = tuple(float(v) for v in np.geomspace(0.1, 1e4, 11))
 LAYER_POINTS = 64
 """Grid size per axis (a, b, β/α) of check-gains' layer scan."""
 
+REGION_COLUMNS = ("a", "b", "beta_over_alpha", "layer_rate", "link_error", "first_command", "k")
+"""Columns of :func:`model_error_region`'s ``points`` (units as its ``fastest``)."""
+
 _PHI_BELOW_S0 = 1e-9
 """Boundary layer of :func:`model_error_region`'s first command: below any |S(0)| [rad/s]."""
 
@@ -614,6 +617,7 @@ def model_error_region(
     points: int = 160,
     t_points: int = 65,
     layer_rates: Sequence[float] = (math.inf,),
+    return_points: bool = False,
 ) -> dict[str, Any]:
     """The fastest sliding dynamics any PBHSMC gain set may have under plant model errors.
 
@@ -650,6 +654,9 @@ def model_error_region(
         Grid sizes.
     layer_rates : sequence of float
         The κ values searched [1/s], > 0; inf for S held at 0.
+    return_points : bool
+        Also return every kept point, ``points``: an array of shape (kept, 7), columns
+        :data:`REGION_COLUMNS` (not JSON-ready; for :mod:`ums_control.studies.region`).
 
     Returns
     -------
@@ -764,9 +771,13 @@ def model_error_region(
         "fastest": None,
     }
     if not kept:
+        if return_points:
+            result["points"] = np.zeros((0, len(REGION_COLUMNS)))
         return result
     rows = np.concatenate(kept)
     rows = rows[np.argsort(-rows[:, 0])]
+    if return_points:
+        result["points"] = rows
     g_nominal = (p.m * p.g * p.L / p.I) * np.cos(x3d)  # the sliding dynamics' own G
     g_range = np.linspace(float(g_nominal.min()), float(g_nominal.max()), 9)
     best_rate, best_row = -math.inf, rows[0]

@@ -1,0 +1,122 @@
+"""The model-error region in the loop (ums_control.studies.region, `ums-control region`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ums_control.config import load_scenario
+from ums_control.core.analysis import (
+    REGION_COLUMNS,
+    boundary_layer,
+    model_error,
+    model_error_region,
+)
+from ums_control.core.montecarlo import RunSpec, run_batch
+from ums_control.core.tuning import (
+    FJMTargets,
+    condition_params,
+    first_fjm_command,
+    fjm_conditions,
+    fjm_ratios,
+)
+from ums_control.studies.region import REGION_LAYER_RATE, region_controller, region_in_loop
+
+
+@pytest.fixture(scope="module")
+def tuned_file():  # type: ignore[no-untyped-def]
+    return load_scenario("fjm_tuned")
+
+
+def test_a_kept_point_built_as_a_controller_is_that_point(tuned_file) -> None:  # type: ignore[no-untyped-def]
+    """Its first command, switching need and layer rate are the region's."""
+    scn = tuned_file.scenario
+    region = model_error_region(scn, 25.0, points=30, return_points=True)
+    rows = region["points"]
+    assert rows.shape == (region["kept"], len(REGION_COLUMNS)) and region["kept"] > 0
+    for row in rows[[0, len(rows) // 2, -1]]:
+        point = dict(zip(REGION_COLUMNS, row))
+        ctl = region_controller(scn.controller, row)
+        built = dataclasses.replace(scn, controller=ctl)
+        assert abs(first_fjm_command(built, ctl)) == pytest.approx(point["first_command"])
+        assert boundary_layer(ctl)["rate"] == pytest.approx(REGION_LAYER_RATE)
+        needs = [model_error(built, q)["switching_needed"] for q in ("m", "K")]
+        assert max(needs) == pytest.approx(point["k"], rel=1e-12)
+
+
+def test_region_in_loop_grades_each_point_as_the_tuner_would(tuned_file) -> None:  # type: ignore[no-untyped-def]
+    """The counts are the runs' own: the best point, rerun condition by condition and graded
+    with fjm_ratios, has the reported worst-case ratio and binding condition. A generous
+    budget lets some points settle; none meets every target in every condition."""
+    duration = 6.5
+    out = region_in_loop(tuned_file, 200.0, points=16, duration=duration)
+    assert out["kept"] > 0 and not out["interrupted"]
+    names = [c.name for c in fjm_conditions()]
+    assert list(out["conditions"]) == names
+    for c in out["conditions"].values():
+        assert 0 <= c["meets"] <= c["settled"] <= out["kept"]
+    assert out["conditions"]["no disturbance"]["settled"] > 0
+    assert out["meets_every_condition"] == 0
+    best = out["best"]
+    scn = tuned_file.scenario
+    ctl = region_controller(scn.controller, [best[c] for c in REGION_COLUMNS])
+    targets = FJMTargets(peak_effort=200.0)
+    worst, binding = 0.0, ""
+    for cond in fjm_conditions():
+        plant = condition_params(scn.params, cond) if cond.plant else None
+        metrics = run_batch(
+            scn,
+            [RunSpec(plant=plant, controller=ctl)],
+            duration=duration,
+            disturbance=cond.disturbance,
+        ).metrics
+        for key, ratio in fjm_ratios(metrics, duration, scn.run.dt, targets).items():
+            if float(ratio[0]) > worst:
+                worst, binding = float(ratio[0]), f"{cond.name}: {key}"
+    assert best["ratio"] == pytest.approx(worst, rel=1e-12)
+    assert best["binding"] == binding
+    with pytest.raises(ValueError, match="vessel"):
+        region_in_loop(load_scenario("usv_pbhsmc"), 25.0, points=8)
+
+
+def test_the_region_command_writes_its_counts() -> None:
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ums_control.cli",
+            "region",
+            "fjm_tuned",
+            "--points",
+            "16",
+            "--duration",
+            "6",
+            "--workers",
+            "0",
+            "--json",
+            "-",
+            "-q",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout)
+    assert report["points"] == 16 and report["duration"] == 6.0
+    assert set(report["conditions"]) == {c.name for c in fjm_conditions()}
+    assert report["kept"] > 0 and np.isfinite(report["best"]["ratio"])
+    bad = subprocess.run(
+        [sys.executable, "-m", "ums_control.cli", "region", "usv_pbhsmc", "--workers", "0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert bad.returncode == 2 and "FJM" in bad.stderr
