@@ -36,8 +36,10 @@ REGION_DURATION = 8.0
 """Simulated time [s]: settling is measured up to T − 5 s (SPEC §4), 3 s here, which
 decides the 1.5 s target."""
 
-REGION_CHUNK = 8000
-"""Largest default task [runs]: a batch's cost is mostly per step, so large batches pay."""
+REGION_CHUNK = 4000
+"""Largest default task [runs]: a batch's cost is mostly per step, so large batches pay, up
+to a point: in a Dask worker here an 8 s FJM batch of 4,000 runs took 9.9 s and one of 5,000
+took 37.3 s (in a plain process 6,500 take 10 s; the cause is not known)."""
 
 LOST_LINK = 1.0
 """max |e3| over the metric window above which a run counts as having lost the link [rad]."""
