@@ -188,14 +188,32 @@ def spr_analysis(gains: ObserverGains, *, dt: float = DEFAULT_DT) -> dict[str, A
 # --------------------------------------------------------------------------- sliding dynamics
 
 
-def sliding_polynomial(a: float, b: float, k_over_i: float, ratio: float, G: float) -> list[float]:
+def sliding_polynomial(a: Any, b: Any, k_over_i: float, ratio: Any, G: Any) -> list[Any]:
     """Coefficients (highest power first) of (s + a)(s² + K/I + G) + (K/I)(β/α)(s + b).
 
-    = s³ + a s² + (w + κ) s + (a w + κ b) with w = K/I + G, κ = (K/I)(β/α).
+    = s³ + a s² + (w + κ) s + (a w + κ b) with w = K/I + G, κ = (K/I)(β/α); arguments
+    broadcast.
     """
     w = k_over_i + G
     kap = k_over_i * ratio
     return [1.0, a, w + kap, a * w + kap * b]
+
+
+def _max_real_root(coeffs: Sequence[Any]) -> npt.NDArray[np.float64]:
+    """Largest real part of the roots of monic polynomials (vectorised, broadcasting).
+
+    ``coeffs`` are the coefficients, highest power first, the leading one 1, each a
+    scalar or an array (they broadcast); the eigenvalues of the companion matrices.
+    """
+    c = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in coeffs[1:]))
+    n = len(c)
+    comp = np.zeros(c[0].shape + (n, n))
+    for j, v in enumerate(c):
+        comp[..., 0, j] = -v
+    for j in range(1, n):
+        comp[..., j, j - 1] = 1.0
+    out: npt.NDArray[np.float64] = np.linalg.eigvals(comp).real.max(axis=-1)
+    return out
 
 
 def _max_real_parts(
@@ -203,20 +221,9 @@ def _max_real_parts(
 ) -> npt.NDArray[np.float64]:
     """Largest real part of the roots of the sliding polynomial (vectorised, broadcasting).
 
-    Eigenvalues of the companion matrices of s³ + a s² + (w + κ) s + (a w + κ b); ``a``,
-    ``b``, ``ratio`` and ``G`` broadcast against each other.
+    ``a``, ``b``, ``ratio`` and ``G`` broadcast against each other.
     """
-    a, b, ratio, G = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, ratio, G)))
-    w = k_over_i + G
-    kap = k_over_i * ratio
-    comp = np.zeros(a.shape + (3, 3))
-    comp[..., 0, 0] = -a
-    comp[..., 0, 1] = -(w + kap)
-    comp[..., 0, 2] = -(a * w + kap * b)
-    comp[..., 1, 0] = 1.0
-    comp[..., 2, 1] = 1.0
-    out: npt.NDArray[np.float64] = np.linalg.eigvals(comp).real.max(axis=-1)
-    return out
+    return _max_real_root(sliding_polynomial(a, b, k_over_i, ratio, G))
 
 
 def _loop_max_real_parts(
@@ -226,19 +233,16 @@ def _loop_max_real_parts(
 
     κ = inf (S held at 0) leaves the sliding polynomial's roots.
     """
-    w, q1, q2 = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (w, q1, q2)))
     if math.isinf(layer_rate):
-        return _max_real_parts(a, b, k_over_i, ratio, w - k_over_i)
-    coeffs = np.array(
-        [
-            error_loop_polynomial(a, b, ratio, k_over_i, wi, layer_rate, d1, d2)
-            for wi, d1, d2 in zip(w.ravel(), q1.ravel(), q2.ravel())
-        ]
-    )
-    comp = np.zeros((coeffs.shape[0], 4, 4))
-    comp[:, 0, :] = -coeffs[:, 1:]
-    comp[:, 1, 0] = comp[:, 2, 1] = comp[:, 3, 2] = 1.0
-    out: npt.NDArray[np.float64] = np.linalg.eigvals(comp).real.max(axis=-1).reshape(w.shape)
+        return _max_real_parts(a, b, k_over_i, ratio, np.asarray(w) - k_over_i)
+    return _max_real_root(error_loop_polynomial(a, b, ratio, k_over_i, w, layer_rate, q1, q2))
+
+
+def _horner(coeffs: Sequence[Any], s: complex) -> Any:
+    """The polynomial with ``coeffs`` (highest first, each scalar or array) at ``s``."""
+    out: Any = 0.0
+    for c in coeffs:
+        out = out * s + c
     return out
 
 
@@ -381,8 +385,7 @@ def link_share(
     κ = inf (S held at 0) gives (K/I)|jω + a|/|p(jω)|. Arguments broadcast.
     """
     s = 1j * omega
-    kap = k_over_i * ratio
-    poly = s**3 + a * s**2 + (w + kap) * s + (a * w + kap * b)
+    poly = _horner(sliding_polynomial(a, b, k_over_i, ratio, w - k_over_i), s)
     rate = np.asarray(layer_rate, dtype=float)
     finite = np.isfinite(rate)
     inv = np.where(finite, 1.0 / (s + np.where(finite, rate, 1.0)), 0.0)  # 1/(s + κ)
@@ -392,26 +395,30 @@ def link_share(
 
 
 def error_loop_polynomial(
-    a: float,
-    b: float,
-    ratio: float,
+    a: Any,
+    b: Any,
+    ratio: Any,
     k_over_i: float,
-    w: float,
+    w: Any,
     layer_rate: float,
-    drift_spring: float = 0.0,
-    drift_link: float = 0.0,
-) -> list[float]:
+    drift_spring: Any = 0.0,
+    drift_link: Any = 0.0,
+) -> list[Any]:
     """Coefficients (highest first) of D(s) = (s + κ) p(s) + q1 (s² + w) + (K/I)(q2 − q1).
 
     The frozen-time characteristic polynomial of the loop inside the boundary layer with a
     model error (:func:`link_share`; K and G of the true plant). q1 = q2 = 0 leaves the
-    sliding polynomial times (s + κ).
+    sliding polynomial times (s + κ). Arguments broadcast.
     """
-    p = np.asarray(sliding_polynomial(a, b, k_over_i, ratio, w - k_over_i))
-    d = np.polymul([1.0, layer_rate], p)
-    d = np.polyadd(d, drift_spring * np.array([1.0, 0.0, w]))
-    d = np.polyadd(d, [k_over_i * (drift_link - drift_spring)])
-    return [float(v) for v in d]
+    _, pa, p1, p0 = sliding_polynomial(a, b, k_over_i, ratio, w - k_over_i)
+    kap, q1, q2 = layer_rate, drift_spring, drift_link
+    return [
+        1.0,
+        pa + kap,
+        p1 + kap * pa + q1,
+        p0 + kap * p1,
+        kap * p0 + q1 * w + k_over_i * (q2 - q1),
+    ]
 
 
 ModelParameter = Literal["m", "K"]
