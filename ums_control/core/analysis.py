@@ -13,8 +13,10 @@ lists, ``None``); :func:`render_check_gains` turns the combined report of
 * :func:`boundary_layer` — the sampled reaching law inside |S| < φ.
 * :func:`model_error` — what a plant-only error in the link mass m or the stiffness K
   costs: the switching gain that keeps |S| ≤ φ against it, and the link's linearised
-  share of the motor reference it moves; :func:`model_error_region`, the fastest sliding
-  dynamics any gain set may have while it holds the m error within a first-command budget.
+  share of the motor reference it moves (with S in the boundary layer), and the loop's
+  stability with the error; :func:`model_error_region`, the fastest sliding dynamics any
+  linear-σ gain set may have while it holds the m and K errors within a first-command
+  budget, with S held at 0 or in a boundary layer.
 * :func:`usv_analysis` — the singular horizon z1 = β/α of Eq. 55 and when the
   reference reaches it.
 """
@@ -59,7 +61,8 @@ LAYER_POINTS = 64
 """Grid size per axis (a, b, β/α) of check-gains' layer scan."""
 
 REGION_COLUMNS = ("a", "b", "beta_over_alpha", "layer_rate", "link_error", "first_command", "k")
-"""Columns of :func:`model_error_region`'s ``points`` (units as its ``fastest``)."""
+"""Columns of :func:`model_error_region`'s ``points`` (units as its ``fastest``); a is
+column 0 and κ column 3, which the ranking reads."""
 
 _PHI_BELOW_S0 = 1e-9
 """Boundary layer of :func:`model_error_region`'s first command: below any |S(0)| [rad/s]."""
@@ -751,20 +754,16 @@ def model_error_region(
                 err = np.maximum(err, np.max(h * shift[None, :], axis=1))
         inside = err <= band
         if inside.any():
-            n = int(inside.sum())
-            kept.append(
-                np.column_stack(
-                    [
-                        np.full(n, a),
-                        bb[inside],
-                        rr[inside],
-                        ka[inside],
-                        err[inside],
-                        np.abs(u0[ok])[inside],
-                        kk[inside],
-                    ]
-                )
-            )
+            cols = {
+                "a": np.full(int(inside.sum()), a),
+                "b": bb[inside],
+                "beta_over_alpha": rr[inside],
+                "layer_rate": ka[inside],
+                "link_error": err[inside],
+                "first_command": np.abs(u0[ok])[inside],
+                "k": kk[inside],
+            }
+            kept.append(np.column_stack([cols[c] for c in REGION_COLUMNS]))
     result: dict[str, Any] = {
         "peak": float(peak),
         "rel": float(rel),
@@ -800,20 +799,15 @@ def model_error_region(
         i = int(np.argmax(rate))
         if rate[i] > best_rate:
             best_rate, best_row = float(rate[i]), chunk[i]
-    fa, fb, fr, fkap, ferr, fu0, fk = (float(v) for v in best_row)
+    best = {c: float(v) for c, v in zip(REGION_COLUMNS, best_row)}
+    kap_best = best["layer_rate"]
     result.update(
         kept=int(rows.shape[0]),
         max_a=float(rows[0, 0]),
         min_layer_rate=float(rows[:, 3].min()),
         fastest={
-            "a": fa,
-            "b": fb,
-            "beta_over_alpha": fr,
-            "k": fk,
-            "layer_rate": fkap,
-            "phi": _PHI_BELOW_S0 if math.isinf(fkap) else fk / fkap,
-            "first_command": fu0,
-            "link_error": ferr,
+            **best,
+            "phi": _PHI_BELOW_S0 if math.isinf(kap_best) else best["k"] / kap_best,
             "decay_rate": best_rate,
         },
     )
