@@ -12,6 +12,7 @@ process), then grades the runs with the tuner's own target ratios
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from collections.abc import Sequence
@@ -122,8 +123,8 @@ def region_in_loop(
         ``meets``, runs meeting every target), ``meets_every_condition`` (points meeting
         every target in every condition), ``best`` (the point with the least worst-case
         target ratio: its gains, ``ratio``, ``binding`` condition and target) or None,
-        ``duration``, ``layer_rate``, ``peak``, ``rel``, ``points``, ``elapsed_s``,
-        ``backend``, ``interrupted``.
+        ``duration``, ``layer_rate``, ``settling_target`` [s], ``peak``, ``rel``,
+        ``points``, ``elapsed_s``, ``backend``, ``interrupted``.
     """
     scn = sf.scenario
     if not isinstance(scn, FJMScenario):
@@ -140,6 +141,7 @@ def region_in_loop(
         "kept": n,
         "duration": float(duration),
         "layer_rate": float(layer_rate),
+        "settling_target": float(targets.settling),
         "conditions": {c.name: {"settled": 0, "lost": 0, "meets": 0} for c in conditions},
         "meets_every_condition": 0,
         "best": None,
@@ -162,10 +164,7 @@ def region_in_loop(
             )
             spans.append((ci, lo, hi))
     t0 = time.perf_counter()
-    if backend is None:
-        with own:
-            res = own.map(run_task, tasks, progress=progress, desc=f"region {sf.name}")
-    else:
+    with own if backend is None else contextlib.nullcontext(own):
         res = own.map(run_task, tasks, progress=progress, desc=f"region {sf.name}")
     result["elapsed_s"] = round(time.perf_counter() - t0, 1)
     result["backend"] = own.describe()
@@ -217,7 +216,8 @@ def render_region_in_loop(out: dict[str, Any]) -> str:
     ]
     for name, c in out["conditions"].items():
         lines.append(
-            f"  {name:22s} settled <= 1.5 s: {c['settled']:6d}   lost the link: {c['lost']:6d}"
+            f"  {name:22s} settled <= {out['settling_target']:g} s: {c['settled']:6d}   "
+            f"lost the link: {c['lost']:6d}"
             f"   met every target: {c['meets']:6d}"
         )
     lines.append(f"  met every target in every condition: {out['meets_every_condition']}")
