@@ -326,7 +326,8 @@ def test_model_error_estimates_the_simulated_link_error(
         scn = _with_controller(tuned, **gains)
     est = model_error(scn, parameter)  # type: ignore[arg-type]
     assert est["holds_layer"] and est["loop_stable"]
-    assert est["layer_rate"] == pytest.approx(boundary_layer(scn.controller)["rate"])
+    g = scn.controller
+    assert est["layer_rate"] == pytest.approx(g.alpha * (g.k1 + g.k2) / g.phi)  # all PBHSMC
     e3_max = _error_runs(scn, parameter)["e3_max"]
     assert bool(np.all(e3_max > est["band"])) == (not est["within_band"])  # the same verdict
     ratio = e3_max.max() / est["link_error"]

@@ -50,22 +50,30 @@ def test_a_kept_point_built_as_a_controller_is_that_point(tuned_file) -> None:  
 
 
 def test_region_in_loop_grades_each_point_as_the_tuner_would(tuned_file) -> None:  # type: ignore[no-untyped-def]
-    """The counts are the runs' own: the best point, rerun condition by condition and graded
-    with fjm_ratios, has the reported worst-case ratio and binding condition. A generous
-    budget lets some points settle; none meets every target in every condition."""
+    """The counts are the runs' own: one condition's counts equal those of every kept point
+    run in one batch and graded with fjm_ratios, and the best point, rerun condition by
+    condition, has the reported worst-case ratio and binding condition. A generous budget
+    lets some points settle; none meets every target in every condition."""
     duration = 6.5
     out = region_in_loop(tuned_file, 200.0, points=16, duration=duration)
     assert out["kept"] > 0 and not out["interrupted"]
     names = [c.name for c in fjm_conditions()]
     assert list(out["conditions"]) == names
-    for c in out["conditions"].values():
-        assert 0 <= c["meets"] <= c["settled"] <= out["kept"]
-    assert out["conditions"]["no disturbance"]["settled"] > 0
+    scn = tuned_file.scenario
+    targets = FJMTargets(peak_effort=200.0)
+    # one condition's counts, from every kept point run in one batch of our own
+    rows = model_error_region(scn, 200.0, points=16, return_points=True)["points"]
+    assert len(rows) == out["kept"]
+    runs = [RunSpec(controller=region_controller(scn.controller, row)) for row in rows]
+    metrics = run_batch(scn, runs, duration=duration, disturbance="none").metrics
+    ratios = fjm_ratios(metrics, duration, scn.run.dt, targets)
+    counted = out["conditions"]["no disturbance"]
+    assert counted["settled"] == int(np.sum(ratios["settling"] <= 1.0)) > 0
+    assert counted["meets"] == int(np.sum(np.max(list(ratios.values()), axis=0) <= 1.0))
+    assert counted["lost"] == int(np.sum(~(metrics["e3_max"] <= 1.0)))
     assert out["meets_every_condition"] == 0
     best = out["best"]
-    scn = tuned_file.scenario
     ctl = region_controller(scn.controller, [best[c] for c in REGION_COLUMNS])
-    targets = FJMTargets(peak_effort=200.0)
     worst, binding = 0.0, ""
     for cond in fjm_conditions():
         plant = condition_params(scn.params, cond) if cond.plant else None
