@@ -317,9 +317,9 @@ def test_model_error_estimates_the_simulated_link_error(
     """Where S stays in the layer, the linearised estimate is what a plant with m or K at
     x0.8 / x1.2 leaves on the link (max |e3| over [5, 15] s, the worse side). ``None``: the
     paper's controller (fjm_pbsmo_pbhsmc.yaml) with the tuned file's observer; ``{}``:
-    fjm_tuned itself. The layer rates run from 9 (wide) to 540 1/s: with S held at 0
-    (κ = inf) instead, the wide layer's m error would be underestimated 2.7 times (not
-    checked here)."""
+    fjm_tuned itself. The layer rates run from 9 (wide) to 540 1/s. With S held at 0
+    (φ → 0, the estimate before the layer's terms) the slow layers (κ < 50 1/s: fjm_tuned
+    and the wide trial) fall outside the window (measured 1.48-2.73)."""
     if gains is None:
         scn = dataclasses.replace(tuned, controller=paper.controller)
     else:
@@ -331,7 +331,12 @@ def test_model_error_estimates_the_simulated_link_error(
     e3_max = _error_runs(scn, parameter)["e3_max"]
     assert bool(np.all(e3_max > est["band"])) == (not est["within_band"])  # the same verdict
     ratio = e3_max.max() / est["link_error"]
+    held = model_error(_with_controller(scn, phi=1e-9), parameter)  # type: ignore[arg-type]
+    held_ratio = e3_max.max() / held["link_error"]
+    print(f"simulated / estimated: {ratio:.3f}; with S held at 0: {held_ratio:.3f}")
     assert 0.75 < ratio < 1.3, ratio
+    if est["layer_rate"] < 50.0:
+        assert held_ratio > 1.3, held_ratio
 
 
 @pytest.mark.parametrize("slope", [1.0, 0.8], ids=["full-slope", "slope-x0.8"])

@@ -523,7 +523,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PEAK",
         help="FJM: also search the linear-sigma gains whose first command is within PEAK N·m "
         "for the fastest sliding dynamics that still hold the m and K errors, with S held at 0 "
-        "and in boundary layers of rate 0.1 to 1e4 1/s (about 75 s)",
+        "and in boundary layers of rate 0.1 to 1e4 1/s (1-2 min)",
     )
     p.set_defaults(func=cmd_check_gains)
 

@@ -522,8 +522,8 @@ def model_error(
     (:func:`error_loop_polynomial`) along the reference, both signs. All are engineering
     estimates (linearised, true states, no observer), not bounds: in 15 s simulations with
     the layer holding and the loop stable (κ from 9 to 540 1/s) the simulated error was
-    0.80-1.26 times the estimate (docs/offline.md; test_analysis checks six cases
-    within [0.75, 1.3]); without the layer's terms (S = 0) it was 1.07-2.73 times. tanh
+    0.80-1.19 times the estimate on test_analysis's six cases (window [0.75, 1.3];
+    docs/offline.md); without the layer's terms (S = 0) it was 1.07-2.73 times. tanh
     potentials lower the slope at large errors (c·tanh(λe)/e < cλ), which a lightly damped
     loop may not survive: fjm_tuned with φ = 4 decays at 0.34 1/s with K x1.2 here and
     loses the link in simulation.
