@@ -73,7 +73,9 @@ def test_region_in_loop_grades_each_point_as_the_tuner_would(tuned_file) -> None
     assert counted["lost"] == int(np.sum(~(metrics["e3_max"] <= 1.0)))
     assert out["meets_every_condition"] == 0
     best = out["best"]
+    assert best["layer_rate"] == out["layer_rate"] == REGION_LAYER_RATE
     ctl = region_controller(scn.controller, [best[c] for c in REGION_COLUMNS])
+    assert ctl.alpha * (ctl.k1 + ctl.k2) / ctl.phi == pytest.approx(best["layer_rate"])
     worst, binding = 0.0, ""
     for cond in fjm_conditions():
         plant = condition_params(scn.params, cond) if cond.plant else None

@@ -200,6 +200,8 @@ def region_in_loop(
         i = int(np.flatnonzero(done)[np.argmin(worst[done])])
         result["best"] = {
             **{c: float(v) for c, v in zip(REGION_COLUMNS, rows[i])},
+            # the layer the loop ran with (the region's column is its S = 0 model, inf)
+            "layer_rate": float(layer_rate),
             "ratio": float(worst[i]),
             "binding": str(binding[i]),
         }
