@@ -266,6 +266,36 @@ def test_scheduler_address_backend(cluster: Backend) -> None:
         assert len(set(remote.pids())) == 2
 
 
+def _on_the_heap(nbytes: int) -> bool:
+    """Whether a fresh array of ``nbytes`` lies in this process's brk heap (not a mapping
+    of its own, as glibc gives an allocation above its mmap threshold)."""
+    a = np.empty(nbytes, dtype=np.uint8)
+    with open("/proc/self/maps", encoding="ascii") as maps:
+        for line in maps:
+            if line.rstrip().endswith("[heap]"):
+                lo, hi = (int(v, 16) for v in line.split()[0].split("-"))
+                return lo <= a.ctypes.data < hi
+    return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs Linux /proc")
+def test_local_workers_place_large_arrays_on_the_heap() -> None:
+    """Dask's MALLOC_TRIM_THRESHOLD_ freezes glibc's mmap threshold at 128 KiB, so a batch
+    state above it was mapped and unmapped on every step (a 6,500-run FJM task 3x slower
+    in a worker); the local cluster's workers get MALLOC_MMAP_THRESHOLD_ (engine.WORKER_ENVIRON),
+    and the nannies' writes to this process's environment are undone."""
+    before = dict(os.environ)
+    with Backend(workers=1) as backend:
+        assert dict(os.environ) == before
+        placed = backend.client.run(_on_the_heap, 1 << 20)
+        env = backend.client.run(lambda: dict(os.environ))
+    assert list(placed.values()) == [True]
+    for worker_env in env.values():
+        assert worker_env["MALLOC_MMAP_THRESHOLD_"] == str(32 << 20)
+        assert worker_env["MALLOC_TRIM_THRESHOLD_"] == "65536"  # Dask's own, kept
+    assert dict(os.environ) == before
+
+
 def test_sweep_in_process_equals_local_cluster(cluster: Backend) -> None:
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     var = parse_variations(sf, ["plant.J=±20%", "controller.k1=[1,3]"])

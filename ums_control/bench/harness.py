@@ -209,6 +209,50 @@ def montecarlo_benchmark(quick: bool = False, progress: bool = True) -> dict[str
     pe = study.summary()["position_error_final"]
     out["usv_mc_position_error_final_p50_m"] = _round(pe["p50"], 4)
     out["usv_mc_position_error_final_worst_m"] = _round(pe["worst"], 4)
+    out.update(large_task_benchmark(quick=quick))
+    return out
+
+
+LARGE_TASK_RUNS = 6500
+"""FJM runs in the large-task benchmark: a batch state of 6,500 × 4 × 8 B = 208 KB, above
+the 128 KiB where glibc maps an allocation of its own once Dask's ``MALLOC_TRIM_THRESHOLD_``
+has frozen its mmap threshold (:data:`ums_control.studies.engine.WORKER_ENVIRON`)."""
+
+
+def _timed_task(task: Any) -> float:
+    """Seconds :func:`~ums_control.core.montecarlo.run_task` takes, where it is called."""
+    from ..core.montecarlo import run_task
+
+    t0 = time.perf_counter()
+    run_task(task)
+    return time.perf_counter() - t0
+
+
+def large_task_benchmark(quick: bool = False) -> dict[str, Any]:
+    """One task of :data:`LARGE_TASK_RUNS` FJM runs (8 s; 1 s with ``quick``), timed where it
+    runs: in this process, in a 1-worker LocalCluster with Dask's own worker environment
+    (the study engine before :data:`~ums_control.studies.engine.WORKER_ENVIRON`), and in one
+    as the study engine starts it. A large ``--chunk`` (``ums-control region --chunk``) runs
+    such tasks."""
+    import dask
+    import distributed  # noqa: F401  (its config defaults, before dask.config.set)
+
+    from ..config import load_scenario
+    from ..core.montecarlo import BatchTask, RunSpec
+    from ..studies import Backend
+    from ..studies.engine import PRE_SPAWN_KEY
+
+    duration = 1.0 if quick else 8.0
+    sf = load_scenario("fjm_pbsmo_pbhsmc")
+    runs = tuple(RunSpec() for _ in range(LARGE_TASK_RUNS))
+    task = BatchTask(0, sf.scenario, runs, duration, "none")
+    tag = f"fjm_task_{LARGE_TASK_RUNS}runs_{duration:g}s"
+    out: dict[str, Any] = {f"{tag}_in_process_s": round(_timed_task(task), 1)}
+    dask_own = {f"{PRE_SPAWN_KEY}.MALLOC_MMAP_THRESHOLD_": None}  # None: not set
+    for label, cfg in (("dask_environ", dask_own), ("worker", {})):
+        with dask.config.set(cfg), Backend(workers=1) as backend:
+            seconds = backend.map(_timed_task, [task]).results[0]
+        out[f"{tag}_{label}_s"] = _round(seconds)
     return out
 
 
@@ -294,6 +338,7 @@ MC_BEGIN = (
 MC_END = "<!-- END benchmark montecarlo -->"
 
 _MC = "usv_mc_1000seeds_100s"
+_TASK = "fjm_task_6500runs_8s"
 MC_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
     ("offline", f"{_MC}_legacy_pool2_s",
      "1,000-seed 100 s USV Monte Carlo, before: process pool, recorded batches of 250", "s", ""),
@@ -312,6 +357,12 @@ MC_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
     ("offline", f"{_MC}_dask_loadavg_1min", "  1-minute load average before it", "", ""),
     ("offline", f"{_MC}_max_abs_diff_position_error_m",
      "  largest difference of a final position error, before vs now", "m", "0"),
+    ("offline", f"{_TASK}_in_process_s",
+     "one task of 6,500 FJM runs × 8 s (a large `--chunk`), in this process", "s", ""),
+    ("offline", f"{_TASK}_dask_environ_s",
+     "  in a Dask worker with Dask's own environment (MALLOC_TRIM_THRESHOLD_ only)", "s", ""),
+    ("offline", f"{_TASK}_worker_s",
+     "  in a Dask worker as the study engine starts it (`engine.WORKER_ENVIRON`)", "s", ""),
 )  # fmt: skip
 
 

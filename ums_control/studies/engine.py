@@ -17,15 +17,48 @@ a task cancels the rest and is raised here.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import uuid
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")
+
+PRE_SPAWN_KEY = "distributed.nanny.pre-spawn-environ"
+WORKER_ENVIRON: dict[str, str] = {"MALLOC_MMAP_THRESHOLD_": str(32 * 1024 * 1024)}
+"""Environment the local cluster's nannies give their workers, on top of Dask's own
+(``distributed.nanny.pre-spawn-environ``; a value configured there or set in the
+environment wins).
+
+Why: Dask sets ``MALLOC_TRIM_THRESHOLD_=65536``, and setting any of glibc's malloc
+thresholds switches off its dynamic mmap threshold, which stays at 128 KiB. Every
+array above that (a batch's state, runs × 4 × 8 B: above about 4,000 FJM runs) is then
+mmapped and unmapped on every step. Measured (one task of 6,500 FJM runs × 8 s, timed
+inside a 1-worker LocalCluster, 2026-12-21): 45.3 s with Dask's environment, 14.0 s with
+this threshold, 14.7 s with Dask's trim threshold unset. In a plain process,
+``MALLOC_TRIM_THRESHOLD_=65536`` alone took the same task at 2 s runs from 3.2-3.5 s to
+9.7-11.0 s. 32 MiB is the ceiling of glibc's own dynamic threshold on 64-bit, so
+arrays are placed as in a process without Dask's setting, and the trim still returns
+the top of the heap. Workers of a running cluster (``--scheduler``) get what their
+own environment says (docs/studies.md)."""
+
+
+@contextlib.contextmanager
+def _environ_kept() -> Iterator[None]:
+    """Restore ``os.environ`` on exit: a local cluster's nannies write their workers'
+    environment (``MALLOC_TRIM_THRESHOLD_``, ``OMP_NUM_THREADS``, ``PYTHONHASHSEED``, ...)
+    into the process that starts them, and every process it starts later would inherit it."""
+    saved = dict(os.environ)
+    try:
+        yield
+    finally:
+        for k in set(os.environ) - set(saved):
+            del os.environ[k]
+        os.environ.update(saved)
 
 
 @dataclass
@@ -105,15 +138,19 @@ class Backend:
         if self.scheduler is not None:
             self.client = dd.Client(self.scheduler, set_as_default=False)
         else:
+            import dask
+
             n = int(self.workers or os.cpu_count() or 1)
-            self.cluster = dd.LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address="127.0.0.1:0",  # loopback only, any free port
-                silence_logs=logging.ERROR,
-            )
+            environ = {**WORKER_ENVIRON, **dask.config.get(PRE_SPAWN_KEY, default={})}
+            with dask.config.set({PRE_SPAWN_KEY: environ}), _environ_kept():
+                self.cluster = dd.LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address="127.0.0.1:0",  # loopback only, any free port
+                    silence_logs=logging.ERROR,
+                )
             self.client = dd.Client(self.cluster, set_as_default=False)
         return self
 

@@ -39,8 +39,11 @@ decides the 1.5 s target."""
 
 REGION_CHUNK = 4000
 """Largest default task [runs]: a batch's cost is mostly per step, so large batches pay, up
-to a point: in a Dask worker here an 8 s FJM batch of 4,000 runs took 9.9 s and one of 5,000
-took 37.3 s (in a plain process 6,500 take 10 s; the cause is not known)."""
+to a point. In a Dask worker with Dask's own environment an 8 s FJM batch of 4,000 runs took
+9.9 s here and one of 5,000 took 37.3 s: glibc's frozen mmap threshold maps every array
+above 128 KiB (4,000 × 4 × 8 B is just under it). The local cluster's workers no longer
+have that (:data:`ums_control.studies.engine.WORKER_ENVIRON`), but workers of a cluster
+of the user's (``--scheduler``) may still have it."""
 
 LOST_LINK = 1.0
 """max |e3| over the metric window above which a run counts as having lost the link [rad]."""
