@@ -12,7 +12,7 @@
 # Gain analysis: SPR margins 4.16, 0.213 (> 0); boundary layer rho = 0.0303 (< 1); sliding dynamics a = 10.71 > b = 7.803, slowest decay 0.902 1/s.
 # Result: worst-case target ratio 6.724, binding peak_effort in 'no disturbance': NOT every target met.
 # The peak is the first command, u_0 = J (2.837 c1 lambda1 + (beta/alpha) c2 lambda2 + k1 + k2) = 168.1 N m, the same in every condition (docs/studies.md).
-# Caution (docs/studies.md): the targets are infeasible for this controller as measured. With K or m at +-20 % no gain set found settles within 1.5 s under 25 N m (best worst-case ratio 22.8 with the command clamped at 25 N m, 48.1-61.7 without; binding: settling with m or K x0.8): the feed-forward uses the nominal model and there is no integral action.
+# Caution (docs/studies.md): the targets are infeasible for this controller as measured. With K or m at +-20 % no gain set found settles within 1.5 s under 25 N m (best worst-case ratio 22.8 with the command clamped at 25 N m, 48.1 without; binding: m or K x0.8): the feed-forward uses the nominal model and there is no integral action.
 /**:
   ros__parameters:
     model: fjm
