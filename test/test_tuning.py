@@ -51,18 +51,24 @@ def test_fjm_constraints_are_the_spec_5_checks(paper: FJMScenario) -> None:
     # the paper's gains: Lemma 3 violated, sliding dynamics slower than 0.2 1/s
     assert not c["passed"] and c["violation"] > 0
     assert min(c["spr_margins"]) < 0 and c["slowest_decay_rate"] < 0.2
+    assert c["failed"] == ["observer SPR (Lemma 3)", "sliding dynamics decay >= 0.2 1/s"]
     spr_obs = load_scenario("fjm_pbsmo_pbhsmc_spr").scenario.observer
     fast = dataclasses.replace(  # the random search's gains of an earlier fjm_tuned.yaml
         paper.controller, c=(2.786, 0.6461), lam=(2.002, 0.1085), alpha=0.6475, beta=1.108,
         k1=2.984, k2=0.3294,
     )  # fmt: skip
     ok = tn.fjm_constraints(paper, fast, spr_obs)
-    assert ok["passed"] and ok["violation"] == 0.0
+    assert ok["passed"] and ok["violation"] == 0.0 and ok["failed"] == []
     rep = check_gains(dataclasses.replace(paper, controller=fast, observer=spr_obs))
     assert rep["ok"] and rep["boundary_layer"]["monotone"]
     # rho = alpha (k1 + k2) dt / phi >= 1 is pruned, and a > b is needed
     hot = tn.fjm_constraints(paper, dataclasses.replace(fast, k1=200.0), spr_obs)
     assert not hot["passed"] and hot["boundary_ratio"] >= 1.0
+    assert hot["failed"] == ["boundary layer rho < 1"]
+    capped = tn.fjm_constraints(
+        paper, dataclasses.replace(fast, k1=60.0), spr_obs, first_command=True
+    )
+    assert capped["first_command"] > 25.0 and capped["failed"] == ["first command <= 25 N m"]
     slow = tn.fjm_constraints(paper, dataclasses.replace(fast, c=(0.1, 6.0)), spr_obs)
     assert not slow["passed"] and slow["a"] < slow["b"]
 
@@ -73,14 +79,15 @@ def test_usv_constraints() -> None:
     c = tn.usv_constraints(usv, usv.controller)
     # the paper's k2 = k4 = 100: rho = (k1/phi + k2) dt = 2.0002 at 50 Hz
     assert not c["passed"] and c["boundary_ratios_at_odometry_rate"][0] == pytest.approx(2.0002)
+    assert c["failed"] == ["boundary layers rho < 1 at 50 Hz"]
     g = dataclasses.replace(usv.controller, k2=20.0, k4=20.0)
     assert tn.usv_constraints(usv, g)["passed"]
     near = dataclasses.replace(g, alpha=0.5)  # singular horizon at 180 m < 2 x 143 m
-    assert not tn.usv_constraints(usv, near)["passed"]
+    assert tn.usv_constraints(usv, near)["failed"] == ["singular horizon beta/alpha"]
     # on request the first wrench counts too: these gains command tau_u(0) ~ -2e5 N
     c = tn.usv_constraints(usv, g, first_command=True)
     tau_u0, _ = c["first_wrench"]
-    assert abs(tau_u0) > 1000.0 and not c["passed"]
+    assert abs(tau_u0) > 1000.0 and c["failed"] == ["first wrench within the peak targets"]
     limited = dataclasses.replace(g, effort_limit=(1000.0, 500.0))
     assert tn.usv_constraints(usv, limited, first_command=True)["passed"]
 
@@ -174,6 +181,20 @@ def test_a_condition_outside_the_tuners_is_refused_before_anything_runs() -> Non
         tune(load_scenario("fjm_tuned"), backend=None, conditions=("plant K x1.5",))  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"FJM only"):
         tune(load_scenario("usv_tuned"), backend=None, conditions=("no disturbance",))  # type: ignore[arg-type]
+
+
+def test_a_search_that_never_passes_the_constraints_says_why() -> None:
+    """The paper's FJM gains fail two SPEC §5 checks, so the first generations are all
+    pruned; the error names them and what to do (it said "widen the space")."""
+    from ums_control.studies import Backend
+    from ums_control.studies.tune import tune
+
+    with pytest.raises(ValueError) as err, Backend(workers=0) as backend:
+        tune(load_scenario("fjm_pbsmo_pbhsmc"), backend=backend, generations=1)
+    text = str(err.value)
+    assert "in 1 generation(s) (12 pruned)" in text
+    assert "fails observer SPR (Lemma 3) and sliding dynamics decay >= 0.2 1/s" in text
+    assert "run more generations" in text
 
 
 def test_conditions(paper: FJMScenario) -> None:

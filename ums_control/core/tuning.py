@@ -280,7 +280,8 @@ def fjm_constraints(
     ``first_command``, its first command within the peak target (module doc).
 
     Returns ``passed``, ``violation`` (0 iff passed; the sum of the relative amounts by
-    which each check fails) and the checked numbers.
+    which each check fails), ``failed`` (the names of the checks that fail) and the
+    checked numbers.
     """
     dt = float(scenario.run.dt)
     bl = boundary_layer(ctl, dt)
@@ -294,9 +295,20 @@ def fjm_constraints(
     u0 = first_fjm_command(scenario, ctl)
     v_u0 = max(0.0, abs(u0) - targets.peak_effort) / targets.peak_effort if first_command else 0.0
     violation = v_spr + v_bl + v_sd + v_u0
+    failed = [
+        name
+        for name, v in (
+            ("observer SPR (Lemma 3)", v_spr),
+            ("boundary layer rho < 1", v_bl),
+            (f"sliding dynamics decay >= {SLOW_DECAY_RATE:g} 1/s", v_sd),
+            (f"first command <= {targets.peak_effort:g} N m", v_u0),
+        )
+        if v > 0.0
+    ]
     return {
         "passed": violation == 0.0,
         "violation": violation,
+        "failed": failed,
         "first_command": u0,
         "spr_margins": [float(m) for m in spr["margins"]],
         "boundary_ratio": float(bl["ratio"]),
@@ -313,7 +325,8 @@ def usv_constraints(
     first_command: bool = False,
 ) -> dict[str, Any]:
     """ρ < 1 at the odometry rate for S1 and S2; β/α ≥ margin × the reference's reach;
-    with ``first_command``, the first wrench within the peak targets."""
+    with ``first_command``, the first wrench within the peak targets. Returns what
+    :func:`fjm_constraints` does, with the vessel's numbers."""
     bl = usv_boundary_layer(ctl, 1.0 / targets.odometry_rate)
     r1, r2 = bl["ratios"]["S1"], bl["ratios"]["S2"]
     z1_reach = abs(scenario.initial_state[0]) + float(
@@ -321,15 +334,28 @@ def usv_constraints(
     )
     horizon = float(ctl.beta) / float(ctl.alpha)
     need = targets.horizon_margin * z1_reach
-    violation = max(0.0, r1 - 1.0 + 1e-9) + max(0.0, r2 - 1.0 + 1e-9)
-    violation += max(0.0, need - horizon) / need
+    v_layer = max(0.0, r1 - 1.0 + 1e-9) + max(0.0, r2 - 1.0 + 1e-9)
+    v_horizon = max(0.0, need - horizon) / need
+    violation = v_layer + v_horizon
     tau_u0, tau_r0 = first_usv_wrench(scenario, ctl)
+    v_wrench = 0.0
     if first_command:
-        violation += max(0.0, abs(tau_u0) - targets.tau_u) / targets.tau_u
-        violation += max(0.0, abs(tau_r0) - targets.tau_r) / targets.tau_r
+        v_wrench += max(0.0, abs(tau_u0) - targets.tau_u) / targets.tau_u
+        v_wrench += max(0.0, abs(tau_r0) - targets.tau_r) / targets.tau_r
+    violation += v_wrench
+    failed = [
+        name
+        for name, v in (
+            (f"boundary layers rho < 1 at {targets.odometry_rate:g} Hz", v_layer),
+            ("singular horizon beta/alpha", v_horizon),
+            ("first wrench within the peak targets", v_wrench),
+        )
+        if v > 0.0
+    ]
     return {
         "passed": violation == 0.0,
         "violation": violation,
+        "failed": failed,
         "first_wrench": [tau_u0, tau_r0],
         "boundary_ratios_at_odometry_rate": [r1, r2],
         "singular_z1": horizon,

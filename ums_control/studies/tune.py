@@ -323,7 +323,19 @@ def tune(
         if bar is not None:
             bar.close()
     if not seen:
-        raise ValueError("no candidate passed the SPEC §5 constraints: widen the space")
+        start = _constraints(sf, *tn.decode(sf.scenario, space, x0), prune_first_command)
+        why = (
+            f"the start point ({sf.name}'s gains) fails {' and '.join(start['failed'])}; "
+            "CMA-ES moves toward the constraints only generation by generation: run more "
+            "generations, or start from gains that pass (ums-control check-gains FILE)"
+            if start["failed"]
+            else "the start point passes, so the candidates around it stepped out of the "
+            "constraints: lower --sigma0"
+        )
+        raise ValueError(
+            f"no candidate passed the SPEC §5 constraints in {len(history)} generation(s) "
+            f"({pruned} pruned): {why}"
+        )
     ranked = sorted(seen.values(), key=lambda v: v[0])[: max(1, confirm)]
     full, _ = _evaluate(
         sf, [(c, o) for _, c, o, _ in ranked], cond_full, t_full, backend, chunk, hard
