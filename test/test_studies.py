@@ -338,6 +338,28 @@ def test_outputs_and_kept_runs(tmp_path: Path) -> None:
         assert _stored_metrics(sim)["e3_rms"] == pytest.approx(res.columns["e3_rms"][i], rel=TOL)
 
 
+def test_a_histogram_writes_out_a_metric_that_every_run_shares() -> None:
+    """A constant metric (the vessel's first wrench, 229,724.5 N in every run) was one bar
+    at "4.5" under an axis offset of "+2.2972e5"; it is now written out, and no axis shows
+    an offset."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from ums_control.studies.outputs import _histogram
+
+    fig = Figure()
+    FigureCanvasAgg(fig)  # draw() formats the ticks
+    same, spread = fig.subplots(1, 2)
+    _histogram(same, np.full(1000, 229724.5), 229724.5)
+    _histogram(spread, np.linspace(229700.0, 229750.0, 1000), 229750.0)
+    fig.canvas.draw()
+    assert [x.get_text() for x in same.texts] == ["every run: 229724.5"]
+    assert list(same.get_xticks()) == [229724.5]
+    assert len(spread.texts) == 0 and len(spread.get_xticks()) > 2
+    for ax in (same, spread):
+        assert ax.xaxis.get_major_formatter().get_offset() == ""
+
+
 def test_sweep_heatmap(tmp_path: Path) -> None:
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     var = parse_variations(sf, ["controller.k1=1:3:3", "controller.phi=[0.05,0.2]"])

@@ -116,6 +116,31 @@ def _label(key: str) -> str:
     return f"{key} [{unit}]" if unit else key
 
 
+def _histogram(ax: Any, finite: npt.NDArray[np.float64], worst: float | None) -> None:
+    """One metric's histogram, median and worst on ``ax``. Values are shown in full on the
+    axis, without an offset, and a metric that is the same in every run (a vessel's first
+    wrench, say) is one bar on its value, written out, instead of a lone bar beside
+    "+2.3e5"."""
+    median = float(np.median(finite))
+    same = bool(np.ptp(finite) <= 1e-9 * max(1.0, abs(median)))
+    if same:
+        width = 1e-3 * max(1.0, abs(median))
+        ax.bar([median], [finite.size], width=width, color="#4477aa")
+        ax.set_xlim(median - 5.0 * width, median + 5.0 * width)
+        ax.set_xticks([median])
+    else:
+        ax.hist(finite, bins=min(40, max(5, finite.size // 5)), color="#4477aa")
+    ax.axvline(median, color="k", lw=1, ls="--", label="median")
+    if worst is not None:
+        ax.axvline(worst, color="#cc3311", lw=1, label="worst")
+    ax.ticklabel_format(axis="x", useOffset=False)
+    if same:
+        box = {"facecolor": "white", "edgecolor": "0.6", "boxstyle": "round"}
+        ax.text(
+            0.5, 0.8, f"every run: {median:.7g}", transform=ax.transAxes, ha="center", bbox=box
+        )
+
+
 def histograms(result: StudyResult, path: Path) -> Path:
     """``histograms.png``: one histogram per main metric over the finished runs."""
     from matplotlib.figure import Figure
@@ -128,11 +153,7 @@ def histograms(result: StudyResult, path: Path) -> Path:
         v = result.columns[key][result.finished]
         finite = v[np.isfinite(v)]
         if finite.size:
-            ax.hist(finite, bins=min(40, max(5, finite.size // 5)), color="#4477aa")
-            ax.axvline(float(np.median(finite)), color="k", lw=1, ls="--", label="median")
-            w = worst_value(v, key)
-            if w is not None:
-                ax.axvline(w, color="#cc3311", lw=1, label="worst")
+            _histogram(ax, finite, worst_value(v, key))
         missing = v.size - finite.size
         title = key + (f" ({missing} not settled)" if missing and "settling" in key else "")
         title += f" ({missing} not finite)" if missing and "settling" not in key else ""
