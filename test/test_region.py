@@ -130,3 +130,21 @@ def test_the_region_command_writes_its_counts() -> None:
         check=False,
     )
     assert bad.returncode == 2 and "FJM" in bad.stderr
+
+
+def test_the_region_commands_defaults_are_the_functions() -> None:
+    """The CLI's defaults, typed in the parser (importing studies at parser build costs
+    ~0.4 s), are region_in_loop's."""
+    import argparse
+    import inspect
+
+    from ums_control.cli.main import build_parser
+    from ums_control.studies.region import REGION_CHUNK
+
+    args = build_parser().parse_args(["region"])
+    defaults = inspect.signature(region_in_loop).parameters
+    assert args.points == defaults["points"].default
+    assert args.duration == defaults["duration"].default
+    assert args.scenario == "fjm_tuned" and args.peak == 25.0
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert f"at most {REGION_CHUNK}" in " ".join(sub.choices["region"].format_help().split())

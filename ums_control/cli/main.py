@@ -620,21 +620,28 @@ def build_parser() -> argparse.ArgumentParser:
         help="run every gain set check-gains' model-error region keeps on every tuner "
         "condition (FJM, docs/studies.md)",
     )
-    p.add_argument("scenario", nargs="?", default="fjm_tuned")
+    p.add_argument("scenario", nargs="?", default="fjm_tuned", help="an FJM scenario (default fjm_tuned)")
     p.add_argument(
         "--peak",
         type=_positive_peak,
         default=25.0,
         help="first-command budget of the region and peak-|u| target [N·m] (default 25)",
     )
-    p.add_argument("--points", type=int, default=160, help="region grid size per axis")
     p.add_argument(
-        "--duration", type=float, default=8.0, help="T [s] of each run (settling up to T - 5 s)"
+        "--points", type=int, default=160, help="region grid size per axis (default 160)"
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=8.0,
+        help="T [s] of each run (settling up to T - 5 s; default 8)",
     )
     p.add_argument("--json", help="write the counts and the best point to FILE (- for stdout)")
     _add_backend_options(p, chunk=False)
     p.add_argument(
-        "--chunk", type=int, help="runs per task (default: the points spread over the workers)"
+        "--chunk",
+        type=int,
+        help="runs per task (default: the points spread over the workers, at most 4000)",
     )
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_region)
