@@ -620,7 +620,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="run every gain set check-gains' model-error region keeps on every tuner "
         "condition (FJM, docs/studies.md)",
     )
-    p.add_argument("scenario", nargs="?", default="fjm_tuned", help="an FJM scenario (default fjm_tuned)")
+    p.add_argument(
+        "scenario", nargs="?", default="fjm_tuned", help="an FJM scenario (default fjm_tuned)"
+    )
     p.add_argument(
         "--peak",
         type=_positive_peak,
