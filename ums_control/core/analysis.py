@@ -61,8 +61,8 @@ LAYER_POINTS = 64
 """Grid size per axis (a, b, β/α) of check-gains' layer scan."""
 
 REGION_COLUMNS = ("a", "b", "beta_over_alpha", "layer_rate", "link_error", "first_command", "k")
-"""Columns of :func:`model_error_region`'s ``points`` (units as its ``fastest``); a is
-column 0 and κ column 3, which the ranking reads."""
+"""Columns of :func:`model_error_region`'s ``points`` (units as its ``fastest``)."""
+_COL = {name: i for i, name in enumerate(REGION_COLUMNS)}
 
 _PHI_BELOW_S0 = 1e-9
 """Boundary layer of :func:`model_error_region`'s first command: below any |S(0)| [rad/s]."""
@@ -781,7 +781,7 @@ def model_error_region(
             result["points"] = np.zeros((0, len(REGION_COLUMNS)))
         return result
     rows = np.concatenate(kept)
-    rows = rows[np.argsort(-rows[:, 0])]
+    rows = rows[np.argsort(-rows[:, _COL["a"]])]
     if return_points:
         result["points"] = rows
     g_nominal = (p.m * p.g * p.L / p.I) * np.cos(x3d)  # the sliding dynamics' own G
@@ -789,13 +789,12 @@ def model_error_region(
     best_rate, best_row = -math.inf, rows[0]
     for start in range(0, rows.shape[0], 4096):
         chunk = rows[start : start + 4096]
-        if chunk[0, 0] / 3.0 <= best_rate:
+        ca, cb, cr = (chunk[:, _COL[c]] for c in ("a", "b", "beta_over_alpha"))
+        if ca[0] / 3.0 <= best_rate:
             break  # the roots sum to -a: no later (smaller a) row can be faster
-        rate = chunk[:, 3].copy()  # S's own decay in the layer
+        rate = chunk[:, _COL["layer_rate"]].copy()  # S's own decay in the layer
         for G in g_range:
-            rate = np.minimum(
-                rate, -_max_real_parts(chunk[:, 0], chunk[:, 1], k_over_i, chunk[:, 2], G)
-            )
+            rate = np.minimum(rate, -_max_real_parts(ca, cb, k_over_i, cr, G))
         i = int(np.argmax(rate))
         if rate[i] > best_rate:
             best_rate, best_row = float(rate[i]), chunk[i]
@@ -803,8 +802,8 @@ def model_error_region(
     kap_best = best["layer_rate"]
     result.update(
         kept=int(rows.shape[0]),
-        max_a=float(rows[0, 0]),
-        min_layer_rate=float(rows[:, 3].min()),
+        max_a=float(rows[0, _COL["a"]]),
+        min_layer_rate=float(rows[:, _COL["layer_rate"]].min()),
         fastest={
             **best,
             "phi": _PHI_BELOW_S0 if math.isinf(kap_best) else best["k"] / kap_best,
