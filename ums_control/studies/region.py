@@ -28,6 +28,7 @@ from ..core.montecarlo import BatchTask, RunSpec, run_task
 from ..core.scenario import FJMScenario
 from ..core.tuning import FJMTargets, condition_params, fjm_conditions, fjm_ratios
 from .engine import Backend
+from .study import default_chunk
 
 REGION_LAYER_RATE = 500.0
 """κ = α(k1 + k2)/φ of the simulated controllers [1/s]: ρ = κ·dt = 0.5 at 1 kHz (a
@@ -113,8 +114,8 @@ def region_in_loop(
     backend : Backend, optional
         Where the runs go (default in process).
     chunk : int, optional
-        Runs per task (default: the points spread over the workers, at most REGION_CHUNK;
-        one condition per task).
+        Runs per task (default: :func:`~ums_control.studies.study.default_chunk` with at
+        most REGION_CHUNK; one condition per task).
     progress : bool
         Progress bar over the tasks.
 
@@ -137,6 +138,7 @@ def region_in_loop(
     n = int(rows.shape[0])
     targets = dataclasses.replace(FJMTargets(), peak_effort=float(peak))
     conditions = fjm_conditions(rel)
+    own = backend or Backend(workers=0)
     result: dict[str, Any] = {
         "peak": float(peak),
         "rel": float(rel),
@@ -148,13 +150,14 @@ def region_in_loop(
         "conditions": {c.name: {"settled": 0, "lost": 0, "meets": 0} for c in conditions},
         "meets_every_condition": 0,
         "best": None,
+        "elapsed_s": 0.0,
+        "backend": own.describe(),
         "interrupted": False,
     }
     if n == 0:
         return result
     controllers = [region_controller(scn.controller, row, layer_rate) for row in rows]
-    own = backend or Backend(workers=0)
-    size = chunk or min(REGION_CHUNK, -(-n // own.n_workers))
+    size = chunk or default_chunk(n, own.n_workers, largest=REGION_CHUNK)
     tasks: list[BatchTask] = []
     spans: list[tuple[int, int, int]] = []  # (condition, first point, end)
     for ci, cond in enumerate(conditions):
@@ -170,7 +173,6 @@ def region_in_loop(
     with own if backend is None else contextlib.nullcontext(own):
         res = own.map(run_task, tasks, progress=progress, desc=f"region {sf.name}")
     result["elapsed_s"] = round(time.perf_counter() - t0, 1)
-    result["backend"] = own.describe()
     result["interrupted"] = bool(res.interrupted)
     worst = np.zeros(n)
     binding = np.full(n, "", dtype=object)
@@ -216,8 +218,7 @@ def render_region_in_loop(out: dict[str, Any]) -> str:
     lines = [
         f"model-error region in the loop: {out['kept']} kept gain sets ({out['points']}^3 grid, "
         f"{out['peak']:g} N·m), each run {out['duration']:g} s on every condition with "
-        f"kappa = {out['layer_rate']:g} 1/s ({out.get('backend', 'in-process')}, "
-        f"{out.get('elapsed_s', 0.0):g} s)"
+        f"kappa = {out['layer_rate']:g} 1/s ({out['backend']}, {out['elapsed_s']:g} s)"
     ]
     for name, c in out["conditions"].items():
         lines.append(

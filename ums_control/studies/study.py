@@ -131,9 +131,9 @@ def rank_worst(values: npt.NDArray[np.float64], key: str) -> npt.NDArray[np.int6
     return out
 
 
-def default_chunk(n_runs: int, n_workers: int) -> int:
-    """Runs per task: the runs spread over the workers, within [MIN_CHUNK, MAX_CHUNK]."""
-    return max(1, min(MAX_CHUNK, max(MIN_CHUNK, math.ceil(n_runs / max(1, n_workers)))))
+def default_chunk(n_runs: int, n_workers: int, largest: int = MAX_CHUNK) -> int:
+    """Runs per task: the runs spread over the workers, within [MIN_CHUNK, ``largest``]."""
+    return max(1, min(largest, max(MIN_CHUNK, math.ceil(n_runs / max(1, n_workers)))))
 
 
 def _run(
