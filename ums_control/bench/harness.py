@@ -217,6 +217,13 @@ LARGE_TASK_RUNS = 6500
 """FJM runs in the large-task benchmark: a batch state of 6,500 × 4 × 8 B = 208 KB, above
 the 128 KiB where glibc maps an allocation of its own once Dask's ``MALLOC_TRIM_THRESHOLD_``
 has frozen its mmap threshold (:data:`ums_control.studies.engine.WORKER_ENVIRON`)."""
+LARGE_TASK_DURATION = 8.0
+"""Simulated time of each of its runs [s] (1 s with ``--quick``)."""
+
+
+def _task_tag(duration: float) -> str:
+    """Key prefix of the large-task figures."""
+    return f"fjm_task_{LARGE_TASK_RUNS}runs_{duration:g}s"
 
 
 def _timed_task(task: Any) -> float:
@@ -229,7 +236,7 @@ def _timed_task(task: Any) -> float:
 
 
 def large_task_benchmark(quick: bool = False) -> dict[str, Any]:
-    """One task of :data:`LARGE_TASK_RUNS` FJM runs (8 s; 1 s with ``quick``), timed where it
+    """One task of :data:`LARGE_TASK_RUNS` FJM runs (:data:`LARGE_TASK_DURATION`), timed where it
     runs: in this process, in a 1-worker LocalCluster with Dask's own worker environment
     (the study engine before :data:`~ums_control.studies.engine.WORKER_ENVIRON`), and in one
     as the study engine starts it. A large ``--chunk`` (``ums-control region --chunk``) runs
@@ -242,11 +249,11 @@ def large_task_benchmark(quick: bool = False) -> dict[str, Any]:
     from ..studies import Backend
     from ..studies.engine import PRE_SPAWN_KEY
 
-    duration = 1.0 if quick else 8.0
+    duration = 1.0 if quick else LARGE_TASK_DURATION
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     runs = tuple(RunSpec() for _ in range(LARGE_TASK_RUNS))
     task = BatchTask(0, sf.scenario, runs, duration, "none")
-    tag = f"fjm_task_{LARGE_TASK_RUNS}runs_{duration:g}s"
+    tag = _task_tag(duration)
     out: dict[str, Any] = {f"{tag}_in_process_s": round(_timed_task(task), 1)}
     dask_own = {f"{PRE_SPAWN_KEY}.MALLOC_MMAP_THRESHOLD_": None}  # None: not set
     for label, cfg in (("dask_environ", dask_own), ("worker", {})):
@@ -338,7 +345,7 @@ MC_BEGIN = (
 MC_END = "<!-- END benchmark montecarlo -->"
 
 _MC = "usv_mc_1000seeds_100s"
-_TASK = "fjm_task_6500runs_8s"
+_TASK = _task_tag(LARGE_TASK_DURATION)
 MC_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
     ("offline", f"{_MC}_legacy_pool2_s",
      "1,000-seed 100 s USV Monte Carlo, before: process pool, recorded batches of 250", "s", ""),
@@ -358,7 +365,8 @@ MC_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
     ("offline", f"{_MC}_max_abs_diff_position_error_m",
      "  largest difference of a final position error, before vs now", "m", "0"),
     ("offline", f"{_TASK}_in_process_s",
-     "one task of 6,500 FJM runs × 8 s (a large `--chunk`), in this process", "s", ""),
+     f"one task of {LARGE_TASK_RUNS:,} FJM runs × {LARGE_TASK_DURATION:g} s (a large `--chunk`), "
+     "in this process", "s", ""),
     ("offline", f"{_TASK}_dask_environ_s",
      "  in a Dask worker with Dask's own environment (MALLOC_TRIM_THRESHOLD_ only)", "s", ""),
     ("offline", f"{_TASK}_worker_s",
