@@ -19,6 +19,7 @@ from ums_control.config import (
     available_scenarios,
     load_scenario,
     resolve_scenario,
+    specs_for,
 )
 from ums_control.core.scenario import FJMScenario, USVScenario
 
@@ -262,12 +263,66 @@ def test_replay_needs_a_sequence_and_nominal_is_fjm_only(tmp_path: Path) -> None
     )
 
 
-def test_defaults_fill_missing_keys(tmp_path: Path) -> None:
-    """A file may omit a gain: the schema default (the paper's value) is used."""
+def _required_keys() -> list[tuple[str, str, str]]:
+    """(file, section key, parameter) for every required parameter of the shipped files."""
+    out = []
+    for path in (BASE, USV_BASE):
+        for section, body in raw_of(path).items():
+            params = body["ros__parameters"]
+            name = "common" if section == "/**" else section.removeprefix("/**/")
+            model = raw_of(path)["/**"]["ros__parameters"]["model"]
+            for key in params:
+                if specs_for(model, name)[key].required:
+                    out.append((path.name, section, key))
+    return out
+
+
+REQUIRED_KEYS = _required_keys()
+
+
+def test_every_gain_is_required() -> None:
+    """The required set is the model, the rate, the physical parameters and every gain."""
+    keys = {key for _, _, key in REQUIRED_KEYS}
+    for gain in ("eta", "mu", "w_bar", "gamma", "k1", "k2", "k3", "k4", "phi", "alpha", "K"):
+        assert gain in keys
+    assert "duration" not in keys and "effort_limit" not in keys
+
+
+@pytest.mark.parametrize(
+    "file,section,key", REQUIRED_KEYS, ids=[f"{f}-{k}" for f, _, k in REQUIRED_KEYS]
+)
+def test_a_file_that_omits_a_required_key_is_refused(
+    tmp_path: Path, file: str, section: str, key: str
+) -> None:
+    """Fail closed: a missing gain is one line naming the file, the section and the key."""
+    raw = copy.deepcopy(raw_of(CONFIG / file))
+    del raw[section]["ros__parameters"][key]
+    path = write(tmp_path, raw)
+    with pytest.raises(ConfigError) as exc:
+        load_scenario(path)
+    msg = str(exc.value)
+    expected = "missing (expected fjm or usv)" if key == "model" else "missing required parameter"
+    assert str(path) in msg and expected in msg and key in msg
+    assert "\n" not in msg
+
+
+def test_an_optional_key_may_be_omitted(tmp_path: Path) -> None:
+    """Run settings and safety limits keep their defaults when a file leaves them out."""
     raw = copy.deepcopy(raw_of(BASE))
-    del raw["/**/controller"]["ros__parameters"]["k1"]
+    del raw["/**/controller"]["ros__parameters"]["effort_limit"]
+    del raw["/**/plant"]["ros__parameters"]["duration"]
     sf = load_scenario(write(tmp_path, raw))
-    assert sf.scenario.controller.k1 == 1.15
+    assert sf.scenario.controller.effort_limit == 0.0 and sf.scenario.run.duration == 30.0
+
+
+def test_a_misspelt_key_names_the_closest(tmp_path: Path) -> None:
+    raw = copy.deepcopy(raw_of(BASE))
+    params = raw["/**/controller"]["ros__parameters"]
+    params["k_1"] = params.pop("k1")
+    with pytest.raises(
+        ConfigError, match=r"controller\.k_1: unknown parameter .*did you mean k1\?"
+    ):
+        load_scenario(write(tmp_path, raw))
 
 
 # --------------------------------------------------------------------- resolution

@@ -19,10 +19,11 @@ Imports: ``core``; never ``rclpy``.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import os
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -73,6 +74,10 @@ class ParamSpec:
     choices : tuple of str or None
     read_only : bool
         Structural: cannot be changed at run time.
+    required : bool
+        A scenario file, and the parameters of a node that uses it, must give it: the
+        model, the sample rate, the physical parameters and every observer and
+        controller gain. A node or file without it refuses to start (fail closed).
     """
 
     name: str
@@ -87,6 +92,7 @@ class ParamSpec:
     length: int | None = None
     choices: tuple[str, ...] | None = None
     read_only: bool = False
+    required: bool = False
 
 
 _FJM = ("fjm",)
@@ -108,7 +114,9 @@ def _model_params() -> list[ParamSpec]:
         "g": "gravitational acceleration g [m/s^2] (Table 1)",
     }
     for f in dataclasses.fields(FJMParams):
-        out.append(ParamSpec(f.name, "float", f.default, docs[f.name], _FJM, positive=True))
+        out.append(
+            ParamSpec(f.name, "float", f.default, docs[f.name], _FJM, positive=True, required=True)
+        )
     for f in dataclasses.fields(USVParams):
         unit = "kg" if f.name.startswith("m") else "kg/s"
         out.append(
@@ -119,6 +127,7 @@ def _model_params() -> list[ParamSpec]:
                 f"vessel {f.name} [{unit}] (Sec. 5.2)",
                 _USV,
                 positive=True,
+                required=True,
             )
         )
     return out
@@ -126,7 +135,13 @@ def _model_params() -> list[ParamSpec]:
 
 SCHEMA: tuple[ParamSpec, ...] = (
     ParamSpec(
-        "model", "str", "fjm", "plant model: fjm | usv", choices=("fjm", "usv"), read_only=True
+        "model",
+        "str",
+        "fjm",
+        "plant model: fjm | usv",
+        choices=("fjm", "usv"),
+        read_only=True,
+        required=True,
     ),
     ParamSpec(
         "rate",
@@ -136,6 +151,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         minimum=1e-3,
         maximum=1e6,
         read_only=True,
+        required=True,
     ),
     *_model_params(),
     ParamSpec(
@@ -235,6 +251,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _O,
         choices=OBSERVER_KINDS,
         read_only=True,
+        required=True,
     ),
     ParamSpec(
         "eta",
@@ -245,6 +262,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _O,
         positive=True,
         length=4,
+        required=True,
     ),
     ParamSpec(
         "mu",
@@ -255,6 +273,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _O,
         positive=True,
         length=4,
+        required=True,
     ),
     ParamSpec(
         "w_bar",
@@ -265,6 +284,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _O,
         positive=True,
         length=2,
+        required=True,
     ),
     ParamSpec(
         "gamma",
@@ -275,6 +295,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _O,
         positive=True,
         length=2,
+        required=True,
     ),
     ParamSpec(
         "r_amplitude",
@@ -285,6 +306,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _O,
         minimum=0.0,
         length=2,
+        required=True,
     ),
     ParamSpec(
         "initial_estimate",
@@ -304,6 +326,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         sections=_C,
         choices=CONTROLLER_KINDS,
         read_only=True,
+        required=True,
     ),
     ParamSpec(
         "sigma",
@@ -312,6 +335,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "potential: linear | saturation | tanh (Eqs. 44-47)",
         sections=_C,
         choices=SIGMA_KINDS,
+        required=True,
     ),
     ParamSpec(
         "reference",
@@ -332,6 +356,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _C,
         positive=True,
         length=2,
+        required=True,
     ),
     ParamSpec(
         "lambda",
@@ -342,6 +367,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _C,
         positive=True,
         length=2,
+        required=True,
     ),
     ParamSpec(
         "c",
@@ -352,6 +378,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _C,
         positive=True,
         length=3,
+        required=True,
     ),
     ParamSpec(
         "lambda",
@@ -362,21 +389,19 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _C,
         positive=True,
         length=3,
+        required=True,
     ),
-    ParamSpec(
-        "alpha", "float", 7.2, "weight alpha of s1 in S (Eq. 41 / 54)", sections=_C, positive=True
-    ),
-    ParamSpec(
-        "beta", "float", 3.8, "weight beta of s2 in S (Eq. 41 / 54)", sections=_C, positive=True
-    ),
-    ParamSpec("k1", "float", 1.15, "switching gain k1", sections=_C, positive=True),
-    ParamSpec("k2", "float", 1.0, "reaching gain k2", sections=_C, positive=True),
-    ParamSpec(
-        "k3", "float", 0.001, "switching gain k3 of tau_u (Eq. 60)", _USV, _C, positive=True
-    ),
-    ParamSpec("k4", "float", 100.0, "reaching gain k4 of tau_u (Eq. 60)", _USV, _C, positive=True),
-    ParamSpec(
-        "phi", "float", 0.1, "boundary-layer width phi of sat(S/phi)", sections=_C, positive=True
+    *(
+        ParamSpec(name, "float", default, text, models, _C, positive=True, required=True)
+        for name, default, text, models in (
+            ("alpha", 7.2, "weight alpha of s1 in S (Eq. 41 / 54)", ("fjm", "usv")),
+            ("beta", 3.8, "weight beta of s2 in S (Eq. 41 / 54)", ("fjm", "usv")),
+            ("k1", 1.15, "switching gain k1", ("fjm", "usv")),
+            ("k2", 1.0, "reaching gain k2", ("fjm", "usv")),
+            ("k3", 0.001, "switching gain k3 of tau_u (Eq. 60)", _USV),
+            ("k4", 100.0, "reaching gain k4 of tau_u (Eq. 60)", _USV),
+            ("phi", 0.1, "boundary-layer width phi of sat(S/phi)", ("fjm", "usv")),
+        )
     ),
     ParamSpec(
         "effort_limit", "float", 0.0, "clamp |u| <= limit [N m]; 0 disables", _FJM, _C, minimum=0.0
@@ -409,6 +434,34 @@ def specs_for(model: str, section: str) -> dict[str, ParamSpec]:
         if model in s.models and ("common" in s.sections or section in s.sections):
             out[s.name] = s
     return out
+
+
+def did_you_mean(name: str, known: Iterable[str]) -> str:
+    """`` (did you mean k1?)`` for the known name closest to ``name``; "" if none is close."""
+    close = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.6)
+    if not close and len(name) > 1:  # k_1 -> k1, Eta -> eta
+        squeezed = {k.replace("_", "").lower(): k for k in known}
+        hit = squeezed.get(name.replace("_", "").lower())
+        close = [hit] if hit else []
+    return f" (did you mean {close[0]}?)" if close else ""
+
+
+def required_names(model: str, section: str) -> list[str]:
+    """Parameters a node of ``section`` must be given (:attr:`ParamSpec.required`)."""
+    return [name for name, spec in specs_for(model, section).items() if spec.required]
+
+
+def missing_message(model: str, section: str, given: Iterable[str], where: str) -> str | None:
+    """One line naming the required parameters of ``section`` not in ``given`` (None: none)."""
+    have = set(given)
+    missing = [k for k in required_names(model, section) if k not in have]
+    if not missing:
+        return None
+    what = ", ".join(missing)
+    return (
+        f"{where}: missing required parameter{'s' if len(missing) > 1 else ''} {what} "
+        f"(a {section} runs only on gains the file gives: docs/parameters.md)"
+    )
 
 
 def _check_value(spec: ParamSpec, value: Any, where: str) -> Any:
@@ -484,7 +537,9 @@ def validate_section(
     for key, value in values.items():
         where = f"{source}: {section}.{key}"
         if key not in specs:
-            raise ConfigError(f"{where}: unknown parameter for model {model!r}")
+            raise ConfigError(
+                f"{where}: unknown parameter for model {model!r}{did_you_mean(key, specs)}"
+            )
         out[key] = _check_value(specs[key], value, where)
     for key, spec in specs.items():
         if key not in out:
@@ -706,8 +761,27 @@ def load_scenario(name_or_path: str | Path) -> ScenarioFile:
     return build_scenario(raw, source, path)
 
 
-def build_scenario(raw: Mapping[str, Any], source: str, path: Path | None = None) -> ScenarioFile:
-    """Validate the content of a scenario file (already parsed) and build it."""
+def build_scenario(
+    raw: Mapping[str, Any], source: str, path: Path | None = None, *, complete: bool = True
+) -> ScenarioFile:
+    """Validate the content of a scenario file (already parsed) and build it.
+
+    Parameters
+    ----------
+    raw : mapping
+        The file's YAML content.
+    source : str
+        Named in error messages (the file's path).
+    path : Path, optional
+    complete : bool
+        Every required parameter (:attr:`ParamSpec.required`: model, rate, physical
+        parameters, every gain) must be given; False completes missing ones from the
+        schema defaults (a bag's embedded parameter set, which is complete already).
+
+    Raises
+    ------
+    ConfigError
+    """
     secs = _sections_of(raw, source)
     common = secs.get("common", {})
     model = common.get("model")
@@ -732,12 +806,18 @@ def build_scenario(raw: Mapping[str, Any], source: str, path: Path | None = None
     common_specs = specs_for(model, "common")
     for key, value in common.items():
         if key not in common_specs:
-            raise ConfigError(f"{source}: /**.{key}: unknown common parameter for {model!r}")
+            raise ConfigError(
+                f"{source}: /**.{key}: unknown common parameter for {model!r}"
+                f"{did_you_mean(key, common_specs)}"
+            )
         _check_value(common_specs[key], value, f"{source}: /**.{key}")
     merged: dict[str, dict[str, Any]] = {}
     for s in nodes:
         values = {**common, **secs.get(s, {})}
         merged[s] = validate_section(model, s, values, source)
+        missing = missing_message(model, s, values, f"{source}: {s}") if complete else None
+        if missing is not None:
+            raise ConfigError(missing)
         if merged[s]["model"] != model:
             raise ConfigError(f"{source}: {s}.model: {merged[s]['model']!r} != {model!r}")
     scenario, warnings = scenario_from_sections(model, merged, source, path)

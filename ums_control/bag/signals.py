@@ -261,7 +261,9 @@ def bag_scenario(path: str | Path, params: Mapping[str, Any] | None = None) -> S
             raise BagSignalsError(f"{bag}: embedded parameters lack the {s!r} section")
         raw[s] = {"ros__parameters": dict(sec)}
     try:
-        return build_scenario(raw, f"{bag} (embedded parameters)", Path(f"{name}.yaml"))
+        return build_scenario(
+            raw, f"{bag} (embedded parameters)", Path(f"{name}.yaml"), complete=False
+        )
     except ConfigError as exc:
         raise BagSignalsError(str(exc)) from None
 

@@ -62,6 +62,8 @@ from ..config import (
     NODE_SECTIONS,
     ConfigError,
     ParamSpec,
+    did_you_mean,
+    missing_message,
     scenario_from_sections,
     specs_for,
     validate_section,
@@ -288,12 +290,59 @@ def section_matches(key: str, fqn: str) -> bool:
         return False
 
 
-def _section_keys(path: str) -> list[str]:
+def _read_sections(path: str) -> dict[str, dict[str, Any]]:
+    """``{section key: ros__parameters}`` of a parameter file ({} when unreadable)."""
     try:
         doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError):
-        return []
-    return [str(k) for k in doc] if isinstance(doc, dict) else []
+        return {}
+    if not isinstance(doc, dict):
+        return {}
+    out: dict[str, dict[str, Any]] = {}
+    for key, body in doc.items():
+        params = body.get("ros__parameters") if isinstance(body, dict) else None
+        out[str(key)] = {str(k): v for k, v in params.items()} if isinstance(params, dict) else {}
+    return out
+
+
+def _section_keys(path: str) -> list[str]:
+    return list(_read_sections(path))
+
+
+def _is_own_section(key: str, fqn: str) -> bool:
+    """A section that names the node (its last token is not a wildcard) and applies to it."""
+    return not key.rstrip("/").endswith("*") and section_matches(key, fqn)
+
+
+@dataclass(frozen=True)
+class FileSection:
+    """A parameter-file section that applies to a node.
+
+    Attributes
+    ----------
+    file : str
+    key : str
+        The section's key as written (``/**/controller``, ``/**``).
+    own : bool
+        It names the node (``/**/controller``), rather than every node (``/**``).
+    names : tuple of str
+        The parameters it sets.
+    """
+
+    file: str
+    key: str
+    own: bool
+    names: tuple[str, ...]
+
+
+def applying_sections(fqn: str, params_files: Sequence[str]) -> list[FileSection]:
+    """The sections of ``params_files`` that rcl applies to node ``fqn``, in file order."""
+    out = []
+    for f in params_files:
+        for key, params in _read_sections(f).items():
+            if section_matches(key, fqn):
+                out.append(FileSection(f, key, _is_own_section(key, fqn), tuple(params)))
+    return out
 
 
 def own_section_error(fqn: str, node_name: str, params_files: Sequence[str]) -> str | None:
@@ -308,7 +357,7 @@ def own_section_error(fqn: str, node_name: str, params_files: Sequence[str]) -> 
     if not params_files:
         return f"{fqn}: no --params-file given, so no section {wanted} sets its gains ({hint})"
     keys = [k for f in params_files for k in _section_keys(f)]
-    if any(not k.rstrip("/").endswith("*") and section_matches(k, fqn) for k in keys):
+    if any(_is_own_section(k, fqn) for k in keys):
         return None
     files = ", ".join(params_files)
     near = [k for k in keys if k.rstrip("/").rsplit("/", 1)[-1] == node_name]
@@ -574,29 +623,86 @@ class NodeParameters:
         for p in self._ros_params.values():
             default = _default_executor() if p.name == "executor" else p.default
             self._declare(p.name, default, _ros_descriptor(p))
-        # Overrides no node of this model knows are typos: warn (parameters of the
-        # other nodes, e.g. from a global ``-p``, are silently ignored).
-        known = {"use_sim_time"} | {
-            p.name for p in (*COMMON_ROS, *PLANT_ROS, *OBSERVER_ROS, *CONTROLLER_ROS)
-        }
-        for s in nodes_of(model):
-            known |= set(specs_for(model, s))
-        log: Any = node.get_logger()  # type: ignore[no-untyped-call]
-        for k in sorted(k for k in overrides if k not in known and "." not in k):
-            log.warning(f"parameter {k!r} is not a parameter of any {model} node (ignored)")
+        self._given: set[str] = set(overrides)
         own_keys = set(self._specs) - set(specs_for(model, "common"))
-        if not node.get_parameter("allow_defaults").value and not any(
-            p.name in own_keys for p in code_overrides
-        ):
-            error = own_section_error(self.source, node.get_name(), cmd.params_files)
-            if error is not None:
-                raise ConfigError(error)
+        self._code_chose = any(p.name in own_keys for p in code_overrides)
+        self._refusal = self._file_refusal(cmd)
         self.config: NodeConfig | None = None
         if validate:
             self.load()
         self._pending: NodeConfig | None = None
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
+
+    def _known(self) -> tuple[set[str], set[str]]:
+        """(this node's parameter names, the names any node of its model knows)."""
+        own = {"use_sim_time", *self._specs, *self._ros_params}
+        every = {"use_sim_time"} | {
+            p.name for p in (*COMMON_ROS, *PLANT_ROS, *OBSERVER_ROS, *CONTROLLER_ROS)
+        }
+        for s in nodes_of(self.model):
+            every |= set(specs_for(self.model, s))
+        return own, every | own
+
+    def _file_refusal(self, cmd: CommandLine) -> str | None:
+        """Why the node must not configure on its parameter files and ``-p`` rules (None: ok).
+
+        A file section that names this node (``/**/controller``) may set only this
+        node's parameters; a section for every node (``/**``) and a plain ``-p``
+        only parameters some node of the model has; ``-p controller:name:=v`` only
+        this node's. Dotted names (``qos_overrides.*``, ``markers.*``) are rclpy's or
+        the node's own namespaces and pass. Without ``allow_defaults`` a section of
+        the node's own must exist (:func:`own_section_error`).
+        """
+        own, every = self._known()
+        name = self._node.get_name()
+        role = self.section
+        for sec in applying_sections(self.source, cmd.params_files):
+            for key in sec.names:
+                if "." in key or key in (own if sec.own else every):
+                    continue
+                known = own if sec.own else every
+                other = [
+                    r
+                    for r in nodes_of(self.model)
+                    if r != role and key in specs_for(self.model, r)
+                ]
+                if sec.own and other:
+                    why = f"is a parameter of the {other[0]}, not of the {role}"
+                else:
+                    scope = f"the {role}" if sec.own else f"any {self.model} node"
+                    why = f"is not a parameter of {scope}{did_you_mean(key, known)}"
+                return f"{sec.file}: {sec.key}: {key} {why}"
+        for prefix, key, _ in cmd.assignments:
+            if "." in key:
+                continue
+            mine = bool(prefix) and (prefix == name or section_matches(prefix, self.source))
+            if prefix and not mine:
+                continue
+            known = own if mine else every
+            if key not in known:
+                scope = f"the {role}" if mine else f"any {self.model} node"
+                where = f"-p {prefix + ':' if prefix else ''}{key}"
+                return (
+                    f"{self.source}: {where}: {key} is not a parameter of {scope}"
+                    f"{did_you_mean(key, known)}"
+                )
+        if not self._on_defaults():
+            return own_section_error(self.source, name, cmd.params_files)
+        return None
+
+    def _on_defaults(self) -> bool:
+        """Schema defaults are allowed: ``allow_defaults``, or the node was built in code
+        with ``parameter_overrides`` of its own section (the code chose them)."""
+        return bool(self._node.get_parameter("allow_defaults").value) or self._code_chose
+
+    def _missing_refusal(self) -> str | None:
+        """The required parameters no file, ``-p`` or accepted ``param set`` gave (None: all)."""
+        if self._on_defaults():
+            return None
+        return missing_message(
+            self.model, self.section, self._given, f"{self.source}: {self.section}"
+        )
 
     def ros_value(self, name: str) -> Any:
         """A ROS-only parameter's current value, checked.
@@ -615,8 +721,14 @@ class NodeParameters:
         Raises
         ------
         ConfigError
-            One line naming the node and the parameter.
+            One line naming the node and the parameter; also a parameter file that
+            sets a parameter the node does not know, or lacks a required one
+            (:meth:`_file_refusal`; fail closed, as a ros2_control controller that
+            refuses to configure).
         """
+        refusal = self._refusal or self._missing_refusal()
+        if refusal is not None:
+            raise ConfigError(refusal)
         ros = {
             k: check_ros_value(p, _plain(self._node.get_parameter(k).value), f"{self.source}: {k}")
             for k, p in self._ros_params.items()
@@ -696,6 +808,7 @@ class NodeParameters:
         return SetParametersResult(successful=True)
 
     def _apply(self, params: list[Parameter]) -> None:
+        self._given.update(p.name for p in params if p.type_ != Parameter.Type.NOT_SET)
         cfg, self._pending = self._pending, None
         if cfg is None:
             return
