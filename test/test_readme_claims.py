@@ -57,7 +57,7 @@ def _ticked(text: str) -> list[str]:
 
 def _json_keys_in_readme() -> dict[str, list[str]]:
     """The keys of ``simulate --json`` as docs/offline.md lists them, per model."""
-    text = " ".join(_paragraph("`simulate` follows SPEC §3").split())
+    text = " ".join(_paragraph("`simulate` follows the discrete-time scheme").split())
     fjm = text[text.index("(FJM:") : text.index("; USV:")]
     usv = text[text.index("; USV:") : text.index("; plus ")]
     plus = text[text.index("; plus ") : text.index(")", text.index("; plus "))]
@@ -91,7 +91,7 @@ def test_simulate_json_has_the_readme_keys(
     )
     assert set(names) <= set(run.signals), sorted(run.signals)
     if model == "fjm":  # the names the documentation gives as examples
-        example = _paragraph("`simulate` follows SPEC §3")
+        example = _paragraph("`simulate` follows the discrete-time scheme")
         named = _ticked(example[example.index("self-describing names") :])
         assert {"q_l", "q_l_hat", "u", "S"} <= set(named) <= set(run.signals), named
 
