@@ -326,3 +326,45 @@ def test_a_moved_marker_is_found() -> None:
         "`ums-control robustness --readme docs/studies.md`) -->"
     )
     assert "its --readme is not" in "".join(check_markers(page, text))
+
+
+LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+def _slug(heading: str) -> str:
+    """GitHub's anchor of a Markdown heading."""
+    text = re.sub(r"[^\w\- ]", "", heading.strip().lower().replace("`", ""))
+    return text.replace(" ", "-")
+
+
+def broken_links(page: Path, text: str | None = None) -> list[str]:
+    """Relative links of ``page`` whose file or ``#anchor`` does not exist."""
+    text = page.read_text(encoding="utf-8") if text is None else text
+    problems = []
+    for target in LINK.findall(text):
+        if re.match(r"[a-z]+:", target):
+            continue  # https:, mailto:
+        path, _, anchor = target.partition("#")
+        dest = (page.parent / path).resolve() if path else page
+        if not dest.exists():
+            problems.append(f"{page.relative_to(REPO)}: {target}: no such file")
+        elif anchor and dest.suffix == ".md":
+            headings = re.findall(r"^#+ (.+)$", dest.read_text(encoding="utf-8"), re.MULTILINE)
+            if anchor not in {_slug(h) for h in headings}:
+                problems.append(f"{page.relative_to(REPO)}: {target}: no such heading")
+    return problems
+
+
+@pytest.mark.parametrize("page", DOCS, ids=lambda p: p.relative_to(REPO).as_posix())
+def test_links_resolve(page: Path) -> None:
+    """A page moved to docs/notes/ (or a heading renamed) leaves no dangling link."""
+    problems = broken_links(page)
+    assert not problems, "\n".join(problems)
+
+
+def test_a_broken_link_is_found() -> None:
+    page = REPO / "docs" / "studies.md"
+    text = (
+        "[a](notes/none.md) [b](design.md#no-such-section) [c](design.md#3-discrete-time-scheme)"
+    )
+    assert len(broken_links(page, text)) == 2
