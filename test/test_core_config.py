@@ -18,6 +18,7 @@ from ums_control.config import (
     ConfigError,
     available_scenarios,
     load_scenario,
+    required_names,
     resolve_scenario,
     specs_for,
 )
@@ -350,3 +351,26 @@ def test_resolve_from_env_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
     p = resolve_scenario("my_custom_scenario")
     assert p == tmp_path / "my_custom_scenario.yaml"
     assert load_scenario("my_custom_scenario").name == "my_custom_scenario"
+
+
+def test_parameters_page_lists_exactly_the_required_keys() -> None:
+    """docs/parameters.md's table of required keys is the schema's, row by row."""
+    page = (CONFIG.parent / "docs" / "parameters.md").read_text(encoding="utf-8")
+    listed: dict[tuple[str, str], set[str]] = {}
+    for line in page.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 3 or "`" not in cells[2] or cells[0] == "model":
+            continue
+        section = cells[1].split("`")[1].removeprefix("/**/").replace("/**", "common")
+        for model in cells[0].split(", "):
+            keys = {k for k in cells[2].split("`")[1::2]}
+            listed.setdefault((model, section), set()).update(keys)
+    expected: dict[tuple[str, str], set[str]] = {}
+    for model in ("fjm", "usv"):
+        common = set(required_names(model, "common"))
+        expected[(model, "common")] = common
+        for section in ("plant", "observer", "controller"):
+            own = set(required_names(model, section)) - common
+            if own:
+                expected[(model, section)] = own
+    assert listed == expected
