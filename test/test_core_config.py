@@ -15,6 +15,7 @@ import pytest
 import yaml
 
 from ums_control.config import (
+    SPR_POINTER,
     ConfigError,
     available_scenarios,
     load_scenario,
@@ -107,23 +108,27 @@ def test_every_file_loads_and_matches_yaml(path: Path) -> None:
 
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
 def test_warnings_only_for_spr_violations(path: Path) -> None:
-    """Lemma 3: a warning per violated 0 < μ2 < μ1η1, 0 < μ4 < μ3η3; nothing else."""
+    """Lemma 3: one warning naming each violated 0 < μ2 < μ1η1, 0 < μ4 < μ3η3; nothing else."""
     sf = load_scenario(path)
     if sf.model != "fjm":
         assert sf.warnings == []
         return
     obs = sf.scenario.observer  # type: ignore[union-attr]
     (m1, m2, m3, m4), (e1, _, e3, _) = obs.mu, obs.eta
-    violated = int(not m2 < m1 * e1) + int(not m4 < m3 * e3)
-    assert len(sf.warnings) == violated, sf.warnings
-    assert all("Lemma 3" in w or "SPR" in w for w in sf.warnings)
+    violated = [
+        name for name, bad in (("mu2", not m2 < m1 * e1), ("mu4", not m4 < m3 * e3)) if bad
+    ]
+    assert len(sf.warnings) == (1 if violated else 0), sf.warnings
+    for w in sf.warnings:
+        assert "Lemma 3" in w and SPR_POINTER in w
+        assert [n for n in ("mu2", "mu4") if f"{n} = " in w] == violated
 
 
 @pytest.mark.parametrize("name", PAPER_OBSERVER_FILES)
 def test_paper_gains_warn(name: str) -> None:
     sf = load_scenario(CONFIG / f"{name}.yaml")
-    assert len(sf.warnings) == 2  # both inequalities fail with the paper's gains
-    assert any("mu2" in w for w in sf.warnings) and any("mu4" in w for w in sf.warnings)
+    assert len(sf.warnings) == 1  # one line: both inequalities fail with the paper's gains
+    assert "mu2 = 0.88 >= mu1*eta1" in sf.warnings[0] and "mu4 = 0.28" in sf.warnings[0]
 
 
 def test_spr_file_has_no_warning() -> None:

@@ -218,3 +218,23 @@ def test_a_node_process_exits_2_with_one_line(tmp_path: Path) -> None:
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert f"{path}: /**/controller: k_1 is not a parameter of the controller" in lines[0]
     assert lines[0].endswith("(did you mean k1?)")
+
+
+def test_the_lemma_3_warning_comes_once_per_node(
+    ctx: Any, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """The paper's observer gains violate Lemma 3: one warning with the pointer to why,
+    not one more at every ``param set`` or configure."""
+    node = _build(ctx, "observer", SCENARIO)
+    try:
+        node.set_parameters([Parameter("eta", value=[0.56, 0.21, 0.44, 0.65])])
+        node.set_parameters([Parameter("eta", value=[0.55, 0.21, 0.44, 0.65])])
+        assert node.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+        assert node.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    finally:
+        node.destroy_node()
+    err = capfd.readouterr().err
+    lines = [ln for ln in err.splitlines() if "Lemma 3" in ln]
+    assert len(lines) == 1, err
+    assert "docs/reproduction.md, deviation 6" in lines[0]

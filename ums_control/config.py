@@ -614,20 +614,29 @@ def controller_gains(
     return fjm_controller_gains(v, where) if model == "fjm" else usv_controller_gains(v, where)
 
 
+SPR_POINTER = "docs/reproduction.md, deviation 6; an SPR set: config/fjm_pbsmo_pbhsmc_spr.yaml"
+"""Where a user reads why the paper's own observer gains violate Lemma 3, and what else to use."""
+
+
 def spr_warnings(g: ObserverGains) -> list[str]:
-    """Lemma 3: H(s) is SPR iff 0 < μ2 < μ1 η1 and 0 < μ4 < μ3 η3 (warnings, not errors)."""
-    out = []
+    """Lemma 3: H(s) is SPR iff 0 < μ2 < μ1 η1 and 0 < μ4 < μ3 η3 (a warning, not an error).
+
+    Returns
+    -------
+    list of str
+        One line naming every violated condition and :data:`SPR_POINTER`; empty when
+        both hold.
+    """
     m1, m2, m3, m4 = (float(x) for x in g.mu)
     e1, _, e3, _ = (float(x) for x in g.eta)
+    broken = []
     if not m2 < m1 * e1:
-        out.append(
-            f"observer gains violate Lemma 3 (SPR): mu2 = {m2:g} >= mu1*eta1 = {m1 * e1:.4g}"
-        )
+        broken.append(f"mu2 = {m2:g} >= mu1*eta1 = {m1 * e1:.4g}")
     if not m4 < m3 * e3:
-        out.append(
-            f"observer gains violate Lemma 3 (SPR): mu4 = {m4:g} >= mu3*eta3 = {m3 * e3:.4g}"
-        )
-    return out
+        broken.append(f"mu4 = {m4:g} >= mu3*eta3 = {m3 * e3:.4g}")
+    if not broken:
+        return []
+    return [f"observer gains violate Lemma 3 (SPR): {', '.join(broken)} ({SPR_POINTER})"]
 
 
 # --------------------------------------------------------------------------- files

@@ -171,6 +171,7 @@ class UmsNode(Node):
         code_overrides = list(kwargs.get("parameter_overrides") or ())
         super().__init__(node_name, **kwargs)
         self.health = Health()
+        self._warned: set[str] = set()
         self.exit_requested = False
         self._subscribers_awaited = False
         self._wait_subscribers: list[tuple[str, int]] = []
@@ -268,8 +269,10 @@ class UmsNode(Node):
         )
         if "wait_subscribers" in cfg.ros:
             self._wait_subscribers = parse_wait_subscribers(cfg.ros["wait_subscribers"])
-        for w in cfg.warnings:
-            self.get_logger().warning(w)
+        for w in cfg.warnings:  # once per node, not at every configure or param set
+            if w not in self._warned:
+                self._warned.add(w)
+                self.get_logger().warning(w)
 
     def get_logger(self) -> Any:
         """The node's logger (typed wrapper of :meth:`rclpy.node.Node.get_logger`)."""
