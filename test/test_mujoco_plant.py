@@ -199,9 +199,9 @@ def test_a_link_lighter_than_its_point_mass_is_rejected() -> None:
         "/**/plant": {"ros__parameters": {"engine": "mujoco"}},
     }
     with pytest.raises(ConfigError, match=r"plant\.I: engine 'mujoco' needs I >= m L\^2 = 2"):
-        build_scenario(raw, "bad.yaml")
+        build_scenario(raw, "bad.yaml", complete=False)
     raw["/**/plant"] = {"ros__parameters": {"engine": "builtin"}}
-    assert build_scenario(raw, "ok.yaml").scenario.engine == "builtin"
+    assert build_scenario(raw, "ok.yaml", complete=False).scenario.engine == "builtin"
 
 
 # --------------------------------------------------------------------------- offline runs

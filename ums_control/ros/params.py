@@ -301,7 +301,19 @@ def _read_sections(path: str) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     for key, body in doc.items():
         params = body.get("ros__parameters") if isinstance(body, dict) else None
-        out[str(key)] = {str(k): v for k, v in params.items()} if isinstance(params, dict) else {}
+        out[str(key)] = _flatten(params) if isinstance(params, dict) else {}
+    return out
+
+
+def _flatten(params: Mapping[Any, Any], prefix: str = "") -> dict[str, Any]:
+    """rcl's reading of nested mappings: ``markers: {rate: 5}`` is ``markers.rate``."""
+    out: dict[str, Any] = {}
+    for k, v in params.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, name + "."))
+        else:
+            out[name] = v
     return out
 
 
