@@ -61,7 +61,17 @@ hold). No command for ``command_timeout`` seconds → zero effort (counted as
 ``command_timeouts``); a tick without a command newer than the previous tick
 (Float64MultiArray) or whose newest command is older than t_{k-1}
 (WrenchStamped) counts as ``late_commands``; a non-finite command is rejected and
-zero is held; a tick later than 1.5 periods counts as a deadline miss.
+zero is held; a tick later than 1.5 periods counts as a deadline miss. The ticks' timing
+goes to ``/diagnostics`` (:mod:`.timing`): the rate achieved and the misses over the last
+second (level WARN above 1 % of the samples, ERROR above 10 %), and over the run the
+achieved rate, the misses and the worst latency (how much later than one period after
+the previous tick a tick came), published once more when the run is done.
+
+Divergence (both modes): a state that no command, not even zero effort, advances to a
+finite state is a simulator that has diverged. The node logs one ERROR line (time,
+sample, state, "diverged"), reports it at level ERROR on ``/diagnostics``, stops
+publishing and exits with code 1 (:meth:`~.runner.UmsNode.fail`): a launcher stops the
+rest of the system in order and closes the bag.
 """
 
 from __future__ import annotations
@@ -109,6 +119,7 @@ from ..interface import (
 )
 from .params import PLANT_ROS, NodeConfig, RosParam
 from .runner import UmsNode, all_finite, diagnostic_level, node_main
+from .timing import ERROR_FRACTION, WARN_FRACTION, DeadlineWindow
 
 MARKERS_RATE = RosParam(
     "markers.rate", markers.DEFAULT_RATE,
@@ -264,6 +275,8 @@ class PlantNode(UmsNode):
         self._fresh = False
         self._timed_out = False
         self._last_tick = 0.0
+        self.timing = DeadlineWindow(1.0 / self.dt)
+        self.diverged = ""
         for key in (
             "late_commands",
             "command_timeouts",
@@ -407,6 +420,33 @@ class PlantNode(UmsNode):
         self.u_prev = u
         self.k = k + 1
 
+    def _finite_successor(self, u: tuple[float, ...]) -> bool:
+        """Whether RK4 holding ``u`` advances x_k to a finite state (x_k is kept)."""
+        saved = self.plant.state
+        try:
+            if isinstance(self.plant, FJMPlant):
+                self.plant.advance(u[0], self.k)
+            else:
+                self.plant.advance(u[0], u[1], self.k)
+            return all_finite(self.plant.state)
+        except (ArithmeticError, ValueError):
+            return False
+        finally:
+            self.plant.state = saved
+
+    def _diverge(self, u: tuple[float, ...]) -> None:
+        """The state x_k has no finite successor, not even with zero effort: stop (exit 1)."""
+        self.waiting = False
+        if self._rt_timer is not None:
+            self._rt_timer.cancel()
+        state = ", ".join(f"{float(v):.6g}" for v in self.plant.state)
+        self.diverged = (
+            f"simulation diverged at t = {self.k * self.dt:.6f} s (sample {self.k}): "
+            f"state [{state}] has no finite successor, not even with zero effort "
+            f"(command {[float(v) for v in u]} rejected); stopping"
+        )
+        self.fail(self.diverged)
+
     def _finish(self) -> None:
         self.done = True
         self.waiting = False
@@ -415,6 +455,7 @@ class PlantNode(UmsNode):
         self.get_logger().info(f"run done: samples 0..{self.k} published")
         self._done_msg.sec, self._done_msg.nanosec = sample_stamp(self.k, self.dt_ns)
         self._done_pub.publish(self._done_msg)
+        self.publish_diagnostics()  # the run's totals, also when diagnostics_period is long
         if self._exit_on_done:
             # a reader that lags (the recorder, over UDP, under load) would lose what it
             # has not yet received when the process exits: in hand-run trials on a loaded
@@ -517,6 +558,8 @@ class PlantNode(UmsNode):
             self._advance(u)
         except MessageRejected as exc:
             self.reject(self._cmd_topic, exc.reason)
+            if not self._finite_successor(self._zero):
+                self._diverge(u)
             return False
         self._publish_sample(self.k)
         self._wait_since = time.monotonic()
@@ -590,22 +633,37 @@ class PlantNode(UmsNode):
         return latest
 
     def _tick(self) -> None:
-        if self.done:
+        if self.done or self.diverged:
             return
         now = time.monotonic()
-        if self.k > 0 and now - self._last_tick > 1.5 * self.dt:
-            self.health.deadline_misses += 1
-        self._last_tick = now
+        self._note_tick(now)
         self._publish_sample(self.k)
         if self.k >= self.steps:
             self._finish()
             return
+        u = self._held_command(now)
         try:
-            self._advance(self._held_command(now))
+            self._advance(u)
         except MessageRejected as exc:
             self.reject(self._cmd_topic, exc.reason)
             self._realtime_command(self._zero, None)
-            self._advance(self._zero)
+            try:
+                self._advance(self._zero)
+            except MessageRejected:
+                self._diverge(u)
+
+    def _note_tick(self, now: float) -> None:
+        """Count a tick later than 1.5 periods as a deadline miss; note its timing."""
+        late = 0.0
+        missed = False
+        if self.k > 0:
+            interval = now - self._last_tick
+            late = max(0.0, interval - self.dt)
+            missed = interval > 1.5 * self.dt
+        if missed:
+            self.health.deadline_misses += 1
+        self.timing.add(now, missed, late)
+        self._last_tick = now
 
     # ------------------------------------------------------------------ parameters
 
@@ -626,13 +684,17 @@ class PlantNode(UmsNode):
                 final, self._final = self._final, None
                 self._step(final)
             elif self._rt_timer is not None:
+                self._last_tick = time.monotonic()  # the pause was not a missed deadline
                 self._rt_timer.reset()
 
     # ------------------------------------------------------------------ diagnostics
 
     def diagnostic_values(self) -> dict[str, Any]:
-        """Mode, sample index, run state."""
-        state = "done" if self.done else ("running" if self.started else "waiting")
+        """Mode, sample index, run state; in realtime the ticks' timing (module docstring)."""
+        if self.diverged:
+            state = "diverged"
+        else:
+            state = "done" if self.done else ("running" if self.started else "waiting")
         values: dict[str, Any] = {
             "mode": self.mode,
             "sample_index": self.k,
@@ -641,17 +703,50 @@ class PlantNode(UmsNode):
         }
         if not self.started:
             values["waiting_for"] = self._missing
+        if self.mode == "realtime":
+            tm = self.timing
+            win = tm.report(time.monotonic())
+            values.update(
+                {
+                    "rate_target_hz": f"{tm.rate_hz:g}",
+                    "achieved_rate_hz": f"{tm.achieved_rate():.1f}",
+                    "ticks": tm.samples,
+                    "worst_latency_ms": f"{1e3 * tm.worst_latency:.3f}",
+                    "rate_last_1s_hz": f"{win.rate_hz:.1f}",
+                    "deadline_misses_last_1s": win.misses,
+                    "ticks_last_1s": win.samples,
+                }
+            )
         return values
 
     def diagnostic_level(self) -> tuple[int, str]:
-        """WARN while waiting to start or while commands time out."""
+        """ERROR once diverged; the timing's level in realtime; WARN while waiting to start
+        or while commands time out."""
+        if self.diverged:
+            return diagnostic_level("ERROR"), self.diverged
         if not self.started:
             return diagnostic_level("WARN"), f"waiting for: {self._missing or 'settle'}"
-        if self._timed_out:
+        level, message = "OK", "run done" if self.done else "running"
+        if self.mode == "realtime":
+            level, message = self._timing_level(message)
+        if self._timed_out and level == "OK":
             return diagnostic_level("WARN"), "command timeout: zero effort"
-        if self.done:
-            return diagnostic_level("OK"), "run done"
-        return diagnostic_level("OK"), "running"
+        return diagnostic_level(level), message
+
+    def _timing_level(self, message: str) -> tuple[str, str]:
+        """Realtime: the last second's misses while running, the run's once done."""
+        tm = self.timing
+        if not self.done:
+            win = tm.report(time.monotonic())
+            return win.level, win.message or message
+        frac = tm.misses / tm.samples if tm.samples else 0.0
+        level = "ERROR" if frac > ERROR_FRACTION else ("WARN" if frac > WARN_FRACTION else "OK")
+        if level != "OK":
+            message += (
+                f"; not real time: {tm.misses} of {tm.samples} samples missed their deadline "
+                f"({100.0 * frac:.1f} %), {tm.achieved_rate():.0f} Hz of {tm.rate_hz:g} Hz"
+            )
+        return level, message
 
 
 SUMMARY = (

@@ -6,7 +6,8 @@
   ``events``), always with a finite timeout (``EventsExecutor.spin()`` without one
   never fires timers and ignores SIGTERM in this rclpy), and stop cleanly on SIGINT /
   SIGTERM / a node's ``exit_requested``: nodes destroyed, ``try_shutdown()``.
-  Exit code 0 on a clean stop, 2 with a one-line message (no traceback) on a
+  Exit code 0 on a clean stop, 1 when a node failed (:meth:`UmsNode.fail`: one
+  ERROR line, e.g. a diverged simulator), 2 with a one-line message (no traceback) on a
   configuration error (:class:`ums_control.config.ConfigError`, an unreadable
   ``--params-file``); 1 with a stack dump if the DDS teardown hangs for more than
   :data:`TEARDOWN_TIMEOUT` (a Fast DDS 2.14 race, see :func:`run_node`).
@@ -172,6 +173,10 @@ class UmsNode(Node):
         super().__init__(node_name, **kwargs)
         self.health = Health()
         self.exit_requested = False
+        self.exit_code = 0
+        """The process's exit code once the node stops (1 after :meth:`fail`)."""
+        self.failure = ""
+        """What :meth:`fail` said ("" while none)."""
         self._subscribers_awaited = False
         self._wait_subscribers: list[tuple[str, int]] = []
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -342,6 +347,22 @@ class UmsNode(Node):
             throttle_duration_sec=1.0,
         )
 
+    def fail(self, message: str) -> None:
+        """Stop the node as failed: one ERROR line, ``/diagnostics`` at ERROR, exit code 1.
+
+        The message is logged once and becomes the diagnostic status' message; the spin
+        loop ends (``exit_requested``) and the process exits with code 1 after the usual
+        stop (:func:`run_node`: readers' acknowledgements awaited, nodes destroyed).
+        """
+        if self.failure:
+            return
+        self.failure = message
+        self.exit_code = 1
+        self.get_logger().error(message)
+        if self.context.ok():
+            self.publish_diagnostics()
+        self.exit_requested = True
+
     # ------------------------------------------------------------------ diagnostics
 
     def diagnostic_values(self) -> dict[str, Any]:
@@ -374,7 +395,9 @@ class UmsNode(Node):
             values.update(self.diagnostic_values())
         if h.last_reason:
             values["last_rejection"] = h.last_reason
-        if state is None or state == "active":
+        if self.failure:
+            level, message = diagnostic_level("ERROR"), self.failure
+        elif state is None or state == "active":
             level, message = self.diagnostic_level()
         else:  # unconfigured or inactive on purpose: not a fault
             level, message = diagnostic_level("OK"), state
@@ -544,6 +567,12 @@ def spin_until_done(executor: Any, nodes: Iterable[Node], context: Any) -> None:
         executor.spin_once(timeout_sec=SPIN_TIMEOUT)
 
 
+def nodes_exit_code(nodes: Iterable[Node]) -> int:
+    """The process's exit code after a stop: the highest ``exit_code`` of ``nodes`` (0: none
+    failed; 1: a node called :meth:`UmsNode.fail`)."""
+    return max((int(getattr(n, "exit_code", 0)) for n in nodes), default=0)
+
+
 def _finish_nodes(nodes: Sequence[Node], context: Any) -> None:
     """Each node's last words (:meth:`UmsNode.on_stop`), then what it published
     acknowledged (:meth:`UmsNode.await_acks`), while the context is valid."""
@@ -578,7 +607,8 @@ def run_node(
     Returns
     -------
     int
-        0 on a clean stop (SIGINT, SIGTERM, ``exit_requested``), 2 on a
+        0 on a clean stop (SIGINT, SIGTERM, ``exit_requested``), 1 after a node's
+        :meth:`UmsNode.fail` (its ERROR line logged, no traceback), 2 on a
         configuration error (one line on stderr, no traceback).
 
     Notes
@@ -626,6 +656,7 @@ def _run(node_factory: Callable[[], Node | Sequence[Node]], argv: list[str], pro
             apply_realtime_priority(nodes)
             spin_until_done(executor, nodes, context)
         _finish_nodes(nodes, context)
+        code = nodes_exit_code(nodes)
     except ConfigError as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         code = 2
