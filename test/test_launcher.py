@@ -338,6 +338,9 @@ def test_realtime_run_is_recorded_completely(tmp_path: Path, private_domain: int
     assert counts.get("/clock", 0) == 0  # realtime: no /clock unless realtime_clock
     assert _stamps(bag, "/joint_states") == [k * 1_000_000 for k in range(2001)]
     assert read_parameters(bag)["plant"]["mode"] == "realtime"
+    # the run's timing, from the plant's last /diagnostics (the line the run ends with)
+    assert res.timing is not None and int(res.timing["ticks"]) == 2001, res.timing
+    assert res.timing["state"] == "done" and float(res.timing["achieved_rate_hz"]) > 0.0
 
 
 @ros

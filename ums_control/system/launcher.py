@@ -42,7 +42,13 @@ Shutdown order (done, a node died, Ctrl-C / SIGTERM, or the wall-time limit)
     the drain condition of step 2.
 
 Exit status: 0 done, 1 a node died or the run failed (the message names the
-node), 2 configuration error, 130 interrupted (the bag is closed all the same).
+node; a node that logged an ERROR line before it exited, e.g. the plant's
+"simulation diverged at t = ...", is quoted instead of its last output), 2
+configuration error, 130 interrupted (the bag is closed all the same).
+
+End of a realtime run: one more line, from the plant's last ``/diagnostics`` status
+in the bag (:func:`plant_timing`, :func:`timing_line`): the rate achieved against
+the nominal one, the samples that missed their deadline, the worst latency.
 """
 
 from __future__ import annotations
@@ -53,6 +59,7 @@ import datetime as _dt
 import json
 import os
 import random
+import re
 import shutil
 import signal
 import socket
@@ -156,6 +163,8 @@ class RunResult:
     log_dir: Path | None = None
     metrics: dict[str, Any] | None = None
     json_path: Path | None = None
+    timing: dict[str, str] | None = None
+    """Realtime: the plant's last ``/diagnostics`` key/values in the bag (:func:`plant_timing`)."""
 
     @property
     def ok(self) -> bool:
@@ -255,6 +264,61 @@ def _tail(path: Path, lines: int = 8) -> str:
     except OSError:
         return ""
     return "\n".join(text.strip().splitlines()[-lines:])
+
+
+_ERROR_LINE = re.compile(r"\[ERROR\] \[[^\]]*\] \[[^\]]*\]: (.*)")
+
+
+def last_error(path: Path) -> str:
+    """The message of the last ``[ERROR]`` line a node logged (rcutils' default format), or ""."""
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return ""
+    found = ""
+    for line in text.splitlines():
+        m = _ERROR_LINE.search(line)
+        if m:
+            found = m.group(1).strip()
+    return found
+
+
+def plant_timing(bag: Path, namespace: str = "") -> dict[str, str] | None:
+    """The key/values of the plant's last ``/diagnostics`` status in ``bag`` (None: none).
+
+    ``/diagnostics`` is absolute: the status named ``<namespace>/plant`` is the one.
+    """
+    from ..bag import BagError, read_messages
+
+    name = "/".join(p for p in (namespace.strip("/"), "plant") if p)
+    last: dict[str, str] | None = None
+    try:
+        for m in read_messages(bag, topics=[itf.TOPIC_DIAGNOSTICS]):
+            for st in m.decode().status:
+                if str(st.name).lstrip("/") == name:
+                    last = {str(kv.key): str(kv.value) for kv in st.values}
+    except (BagError, ValueError):
+        return None
+    return last
+
+
+def timing_line(values: Mapping[str, str]) -> str | None:
+    """``real time: <achieved> Hz of <nominal> Hz, <misses> of <ticks> samples missed
+    their deadline (<%>), worst latency <ms> ms`` from the plant's diagnostics (None:
+    not a realtime plant's)."""
+    try:
+        achieved = float(values["achieved_rate_hz"])
+        target = float(values["rate_target_hz"])
+        ticks = int(values["ticks"])
+        misses = int(values["deadline_misses"])
+        worst = float(values["worst_latency_ms"])
+    except (KeyError, ValueError):
+        return None
+    frac = 100.0 * misses / ticks if ticks else 0.0
+    return (
+        f"real time: {achieved:.1f} Hz achieved of {target:g} Hz, {misses} of {ticks} samples "
+        f"missed their deadline ({frac:.1f} %), worst latency {worst:.1f} ms"
+    )
 
 
 def read_status(path: str | Path) -> dict[str, Any] | None:
@@ -557,8 +621,12 @@ def run_system(
                     f"node '{gone.name}' (pid {gone.pid}) {_describe_exit(gone.proc.returncode)}"
                     f" at t = {result.sim_time:.3f} s"
                 )
-                tail = _tail(gone.log_path)
-                if tail:
+                said = last_error(gone.log_path)
+                tail = "" if said else _tail(gone.log_path)
+                if said:
+                    failure += f": {said}"
+                    say(f"error: {failure}")
+                elif tail:
                     failure_tail = "\n".join("    " + ln for ln in tail.splitlines())
                     say(f"error: {failure}; its last output:\n{failure_tail}")
                 else:
@@ -589,6 +657,7 @@ def run_system(
         for signum, handler in restore:
             signal.signal(signum, handler)
 
+    announced = failure  # said on its own "error:" line already: not repeated below
     poll_status_final = read_status(status_path) or status
     result.counts = {k: int(v) for k, v in dict(poll_status_final.get("counts", {})).items()}
     clock_ns = int(poll_status_final.get("clock_ns", -1))
@@ -655,12 +724,19 @@ def run_system(
         shutil.rmtree(work, ignore_errors=True)
         result.log_dir = None
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(result.counts.items()))
+    head = result.message
+    if announced and head.startswith(announced):
+        head = "run failed" + head[len(announced) :]
     say(
-        f"{result.message}; {sum(result.counts.values())} messages recorded ({counts}) "
+        f"{head}; {sum(result.counts.values())} messages recorded ({counts}) "
         f"in {result.wall_time:.1f} s wall"
     )
     if result.log_dir is not None:
         say(f"node logs: {result.log_dir}")
+    if mode == "realtime" and bag_ok:
+        result.timing = plant_timing(result.bag, ns)
+        line = None if result.timing is None else timing_line(result.timing)
+        say(line or "real time: the plant's timing is not in the bag (no /diagnostics from it)")
     return result
 
 
@@ -925,6 +1001,9 @@ __all__ = [
     "default_bag",
     "domain_in_use",
     "free_domain_id",
+    "last_error",
+    "plant_timing",
     "read_status",
     "run_system",
+    "timing_line",
 ]
