@@ -20,9 +20,14 @@ on its status file), observer and controller get SIGINT, then the recorder, whic
 closes the bag; once all have exited the launch shuts down ("run done"). A node that
 dies first starts the same order (the reason names it); a node that does not stop
 within 5 s (recorder 30 s) makes the launch shut down, which escalates to SIGTERM and
-SIGKILL. The run's parameter file and the recorder's status file live in a
-``ums_launch_*`` temporary directory, removed when the run ends and at the launch
-process's exit.
+SIGKILL. A run that failed so (a node died, or did not stop) ends by raising
+:class:`RunFailedError` from the stop coroutine instead of a plain ``Shutdown``: upstream
+launch's ``LaunchService`` catches an exception of an action's future, logs one line,
+``Caught exception in launch (see debug for traceback): <reason>``, shuts down and
+returns 1, the exit status of ``ros2 launch`` (its only way to a non-zero status: a
+``Shutdown`` event, whatever its reason, returns 0). The run's parameter file and the
+recorder's status file live in a ``ums_launch_*`` temporary directory, removed when the
+run ends and at the launch process's exit.
 
 Arguments: ``scenario`` (name or YAML path), ``mode`` (``lockstep`` | ``realtime``;
 default: the scenario's), ``duration`` [s], ``disturbance``, ``seed``, ``namespace``,
@@ -56,6 +61,10 @@ ARGUMENTS = {
     "record": ("true", "start the recorder"),
     "executor": ("events", "executor of every node: events | single"),
 }
+
+
+class RunFailedError(RuntimeError):
+    """The run failed (a node died or did not stop): makes ``ros2 launch`` exit with 1."""
 
 
 def _truthy(text: str) -> bool:
@@ -155,9 +164,13 @@ class StopOrder:
         return RegisterEventHandler(OnProcessExit(target_action=self.nodes[name], on_exit=on_exit))
 
     async def supervise(self, context: Any) -> None:
-        """Carry out the steps of the sequence until it is finished (or launch shuts down)."""
-        from launch.events import Shutdown
+        """Carry out the steps of the sequence until it is finished (or launch shuts down).
 
+        Raises
+        ------
+        RunFailedError
+            The run failed: a node died, or did not stop in time after SIGINT.
+        """
         from ums_control.system.launcher import POLL, read_status
 
         seq = self.sequence
@@ -176,9 +189,7 @@ class StopOrder:
             late = sorted(n for n, t in self._deadlines.items() if n in seq.alive and now > t)
             if late:
                 reason = f"{seq.reason}; node '{late[0]}' did not stop after SIGINT"
-                self._log().error(reason)
-                await context.emit_event(Shutdown(reason=reason))
-                return
+                raise RunFailedError(reason)  # launch shuts down: SIGTERM, SIGKILL the rest
             await asyncio.sleep(POLL)
 
     @staticmethod
@@ -188,7 +199,13 @@ class StopOrder:
         return launch.logging.get_logger("ums_control")
 
     async def _do(self, step: Any, context: Any) -> bool:
-        """Carry out one :class:`~ums_control.system.launcher.StopStep`; True at ``shutdown``."""
+        """Carry out one :class:`~ums_control.system.launcher.StopStep`; True at ``shutdown``.
+
+        Raises
+        ------
+        RunFailedError
+            At ``shutdown`` of a failed run (instead of the ``Shutdown`` event).
+        """
         from launch.events import Shutdown, matches_action
         from launch.events.process import SignalProcess
 
@@ -211,7 +228,9 @@ class StopOrder:
             self._watch = DrainWatch(time.monotonic())
         elif step.action == "shutdown":
             shutil.rmtree(self.work_dir, ignore_errors=True)
-            (self._log().info if seq.failed_node is None else self._log().error)(step.reason)
+            if seq.failed_node is not None:  # every node has exited: launch's exit status 1
+                raise RunFailedError(step.reason)
+            self._log().info(step.reason)
             await context.emit_event(Shutdown(reason=step.reason))
             return True
         return False
