@@ -273,10 +273,12 @@ class StampVerdict(NamedTuple):
 
     Attributes
     ----------
-    kind : {"first", "next", "duplicate", "gap", "restart"}
+    kind : {"first", "next", "duplicate", "gap", "resume", "restart"}
         ``first``: the first accepted stamp (or the first after :meth:`StampTracker.reset`);
         ``next``: 0 < Δ ≤ ``max_gap``; ``duplicate``: Δ = 0 (answer with the stored
-        output); ``gap``: Δ > ``max_gap`` (the observer re-initialises); ``restart``:
+        output); ``gap``: Δ > ``max_gap`` (the observer re-initialises); ``resume``: the
+        same after a pause asked for (:meth:`StampTracker.resume`: a lifecycle node
+        activated again), not a fault; ``restart``:
         :data:`RESYNC_AFTER` consecutive older stamps in order among themselves (the
         source started a new run; the time origin follows it).
     stamp_ns : int
@@ -334,6 +336,7 @@ class StampTracker:
         self._streak_start: int | None = None
         self._streak_last: int | None = None
         self._streak = 0
+        self._resuming = False
 
     def reset(self) -> None:
         """Forget the stream: the next stamp is ``first`` (t0 re-taken unless fixed)."""
@@ -341,6 +344,15 @@ class StampTracker:
         self.last_ns = None
         self._streak_start = self._streak_last = None
         self._streak = 0
+        self._resuming = False
+
+    def resume(self) -> None:
+        """The input was paused on purpose (a lifecycle node deactivated, then activated).
+
+        Until the next :meth:`accept`, a stamp more than ``max_gap`` after the last
+        accepted one is a ``resume`` instead of a ``gap``; the time origin is kept.
+        """
+        self._resuming = True
 
     def _check_lead(self, stamp_ns: int, clock: Callable[[], int] | None) -> None:
         if self.max_lead_ns <= 0 or clock is None:
@@ -368,7 +380,7 @@ class StampTracker:
         ------
         MessageRejected
             Older than the last accepted stamp (and not a restart), or a ``first`` /
-            ``gap`` stamp too far ahead of the node's clock.
+            ``gap`` / ``resume`` stamp too far ahead of the node's clock.
         """
         last = self.last_ns
         if last is None:
@@ -382,7 +394,7 @@ class StampTracker:
             if delta <= self.max_gap_ns:
                 return StampVerdict("next", stamp_ns, delta)
             self._check_lead(stamp_ns, clock)
-            return StampVerdict("gap", stamp_ns, delta)
+            return StampVerdict("resume" if self._resuming else "gap", stamp_ns, delta)
         prev = self._streak_last
         if prev is not None and 0 < stamp_ns - prev <= self.max_gap_ns:
             self._streak += 1
@@ -405,6 +417,7 @@ class StampTracker:
         if self.origin_ns is None:
             self.origin_ns = stamp_ns
         self.last_ns = stamp_ns
+        self._resuming = False
 
     def time_of(self, stamp_ns: int) -> float:
         """Time of a stamp relative to t0 [s], as the numerics use it.

@@ -35,7 +35,8 @@ A lifecycle node (:class:`~.managed.UmsLifecycleNode`; ``autostart`` configures 
 activates it at start-up): configure builds the publishers, the subscription and
 the watchdog from validated parameters; inputs are answered only while active;
 deactivate publishes one zero command, then nothing; a stop while commanding
-(SIGINT / SIGTERM) publishes one zero command too.
+(SIGINT / SIGTERM) publishes one zero command too. Activated again, the first input
+more than ``max_gap`` after the last one is no gap (said at INFO, not warned).
 
 Watchdog (steady clock, armed by the first valid input after activation): when the
 last valid input is older than ``watchdog_timeout`` in wall time — and, when the node runs on sim
@@ -229,6 +230,10 @@ class ControllerNode(UmsLifecycleNode):
             self.health.count("restarts")
             self._psi = None
             self._intervals.clear()
+        elif verdict.kind == "resume":  # activated again after a deactivate: no fault
+            self.get_logger().info(
+                f"active again after {verdict.interval_ns / NS_PER_S:.3f} s without input"
+            )
         elif verdict.kind == "gap":
             self.health.count("gaps")
             self.get_logger().warning(
@@ -382,9 +387,12 @@ class ControllerNode(UmsLifecycleNode):
         return last is not None and now - last <= self._watchdog_timeout
 
     def on_activated(self) -> None:
-        """Active: the watchdog re-arms with the first input from now on."""
+        """Active: the watchdog re-arms with the first input from now on; after a
+        deactivate, the first input beyond ``max_gap`` is no gap (said at INFO)."""
         self.health.last_input = None
         self.tripped = False
+        if self.stamps.last_ns is not None:
+            self.stamps.resume()
 
     def on_deactivating(self) -> None:
         """Deactivated: one zero command, then nothing (no commands, no watchdog)."""

@@ -15,7 +15,8 @@ Euler step at t_{k-1} = (k−1)·dt.
 Plants we did not write (SPEC §7.1): stamps from any clock, jittered, off the
 grid, at another rate, samples lost. Δ is integrated in n = ceil(Δ/dt) equal
 substeps; a pause longer than ``max_gap`` re-initialises x̂ from the measurement
-(measured positions, zero velocities; counted as ``reinitialisations``). Time
+(measured positions, zero velocities; counted as ``reinitialisations``), with a
+warning, or, after a ``deactivate`` / ``activate`` (a pause asked for), at INFO. Time
 t in r(t) is taken from the time origin (``time_origin``; default the first stamp).
 The effort u (``effort_source``): the motor joint's effort field (our plant's
 convention; a torque sensor), or the last command on ``effort_controller/commands``
@@ -197,13 +198,20 @@ class ObserverNode(UmsLifecycleNode):
             )
             self.health.count("restarts")
             self._reset()
-        elif kind == "gap":
+        elif kind in ("gap", "resume"):
             self.health.count("reinitialisations")
-            self.get_logger().warning(
-                f"no measurement for {verdict.interval_ns / NS_PER_S:.3f} s (more than "
-                f"max_gap): observer re-initialised from the measurement",
-                throttle_duration_sec=1.0,
-            )
+            pause = verdict.interval_ns / NS_PER_S
+            if kind == "resume":  # activated again after a deactivate: asked for, no fault
+                self.get_logger().info(
+                    f"active again after {pause:.3f} s without measurements: the estimate "
+                    "restarts from the measurement"
+                )
+            else:
+                self.get_logger().warning(
+                    f"no measurement for {pause:.3f} s (more than max_gap): observer "
+                    "re-initialised from the measurement",
+                    throttle_duration_sec=1.0,
+                )
             self.observer.estimate = (m.y1, 0.0, m.y3, 0.0)
         elif kind == "next" and not self._advance(verdict.stamp_ns, verdict.interval_ns, u):
             self.reject(
@@ -253,6 +261,12 @@ class ObserverNode(UmsLifecycleNode):
         if not ok:
             self.observer.estimate = saved
         return ok
+
+    def on_activated(self) -> None:
+        """Active again after a deactivate: the first measurement beyond ``max_gap`` is no
+        gap (no warning); the estimate restarts from it (said at INFO)."""
+        if self.stamps.last_ns is not None:
+            self.stamps.resume()
 
     def _reset(self) -> None:
         xh0 = [float(v) for v in self.config.scenario.initial_estimate]  # type: ignore[union-attr]
