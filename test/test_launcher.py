@@ -341,6 +341,7 @@ def test_realtime_run_is_recorded_completely(tmp_path: Path, private_domain: int
     # the run's timing, from the plant's last /diagnostics (the line the run ends with)
     assert res.timing is not None and int(res.timing["ticks"]) == 2001, res.timing
     assert res.timing["state"] == "done" and float(res.timing["achieved_rate_hz"]) > 0.0
+    assert not any(t.endswith("plant/done") for t in counts)  # docs/ros.md: not recorded
 
 
 @ros
