@@ -199,6 +199,7 @@ def test_realtime_plant_reports_missed_deadlines(ctx: Any, tmp_path: Path) -> No
     node = _plant(ctx, tmp_path, "usv_pbhsmc", {"mode": "realtime", "duration": 10.0})
     try:
         node.started = True
+        assert node.diagnostic_level() == (diagnostic_level("OK"), "running")  # no tick yet
         now = time.monotonic()
 
         def tick_at(times: list[float]) -> None:

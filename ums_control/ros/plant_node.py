@@ -736,6 +736,8 @@ class PlantNode(UmsNode):
     def _timing_level(self, message: str) -> tuple[str, str]:
         """Realtime: the last second's misses while running, the run's once done."""
         tm = self.timing
+        if tm.last is None:  # started, the first tick not yet come
+            return "OK", message
         if not self.done:
             win = tm.report(time.monotonic())
             return win.level, win.message or message
