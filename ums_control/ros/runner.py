@@ -80,8 +80,8 @@ class Health:
     saturations : int
         Samples whose effort hit the controller's limit.
     deadline_misses : int
-        Samples whose processing (or, for the realtime plant, whose tick) came
-        later than one sample period.
+        Samples whose processing took longer than one sample period (the realtime
+        plant: ticks more than 1.5 periods after the previous one).
     last_input : float or None
         ``time.monotonic()`` of the last valid input.
     last_reason : str
