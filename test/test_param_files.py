@@ -140,6 +140,76 @@ def test_namespaced_nodes_run_the_scheme_their_file_names(
     assert {"smo", "pbsmo", "hsmc", "pbhsmc"} <= kinds  # not only the defaults
 
 
+# The scenario fields each node owns (the rest of a node's scenario is defaults).
+OWNED: dict[str, tuple[str, ...]] = {
+    "plant": ("params", "initial_state", "run", "path", "engine"),
+    "observer": ("params", "observer", "initial_estimate"),
+    "controller": ("params", "controller"),
+}
+
+
+def _owned(scn: Any, role: str) -> dict[str, Any]:
+    fields = [f for f in OWNED[role] if hasattr(scn, f)]
+    return {f: getattr(scn, f) for f in fields if not (role != "plant" and f == "run")}
+
+
+def _in_use(node: Any, role: str) -> dict[str, Any]:
+    """The core objects node ``role`` computes with (not its parameters)."""
+    if role == "controller":
+        scn = node._scenario  # what _on_estimate / _on_odom pass to the control law
+        return {"params": scn.params, "controller": scn.controller}
+    if role == "observer":
+        obs = node.observer
+        return {"params": obs.params, "observer": obs.gains, "x0": obs.estimate}
+    return {"params": node.plant.params, "state": tuple(node.plant.state), "steps": node.steps}
+
+
+def _expected_in_use(scn: Any, role: str) -> dict[str, Any]:
+    if role == "controller":
+        return {"params": scn.params, "controller": scn.controller}
+    if role == "observer":
+        return {"params": scn.params, "observer": scn.observer, "x0": scn.initial_estimate}
+    return {"params": scn.params, "state": scn.initial_state, "steps": scn.run.steps}
+
+
+def test_namespaced_nodes_compute_with_their_files_values(ros_domain_id: int) -> None:
+    """Every shipped file, every node of its model, namespaced: the gains in use are the file's.
+
+    In-process, so the comparison is on the node's built dataclasses and on the core
+    objects it runs (a node that declares ``k1`` from the file but builds its
+    controller without it fails here, not only on ``get_parameters``).
+    """
+    from ums_control.ros.controller_node import ControllerNode
+    from ums_control.ros.observer_node import ObserverNode
+    from ums_control.ros.plant_node import PlantNode
+
+    classes = {"plant": PlantNode, "observer": ObserverNode, "controller": ControllerNode}
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    checked: set[tuple[str, str]] = set()
+    try:
+        for i, path in enumerate(FILES):
+            sf = load_scenario(path)
+            for role in roles(sf.model):
+                node = classes[role](
+                    context=ctx,
+                    namespace=f"/fleet/f{i}",
+                    cli_args=["--ros-args", "--params-file", str(path)],
+                )
+                try:
+                    where = f"{path.name}: {node.get_fully_qualified_name()}"
+                    got = _owned(node.config.scenario, role)
+                    assert got == _owned(sf.scenario, role), where
+                    assert node.config.scenario.run.dt == sf.scenario.run.dt, where
+                    assert _in_use(node, role) == _expected_in_use(sf.scenario, role), where
+                    checked.add((sf.model, role))
+                finally:
+                    node.destroy_node()
+    finally:
+        ctx.try_shutdown()
+    assert len(checked) == 5, checked  # fjm: 3 nodes, usv: 2
+
+
 def _with_plain_key(tmp_path: Path, role: str) -> Path:
     """fjm_smo_hsmc with the ``role`` section keyed ``role:`` (root namespace only)."""
     doc = yaml.safe_load((CONFIG / "fjm_smo_hsmc.yaml").read_text(encoding="utf-8"))
