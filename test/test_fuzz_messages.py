@@ -11,6 +11,9 @@
   callbacks of the observer, the controller (FJM and USV) and the plant. Every junk
   message is counted as rejected, nothing published is non-finite, and the output
   and the state after the stream equal those of the same stream without junk. The
+  streams also repeat the last accepted stamp (a plant's start-up re-send), with
+  the same or other valid values: each repeat is counted as a duplicate and answered
+  with the stored output, never taken for a new sample. The
   nodes run scenarios whose every section differs from their defaults
   (``test/_scenarios.py``), and without junk their estimates and commands equal the
   offline simulator's bit for bit.
@@ -585,6 +588,50 @@ joint_junk = st.one_of(
 )
 # (stamps off the sample grid are valid input since SPEC §7.1, so they are not junk)
 
+# A repeat of the last accepted stamp, inserted before valid sample k >= 1 (so sample
+# k - 1 is the last accepted): valid input, answered with the stored output and counted
+# as a duplicate, never integrated as a new sample. Payload True: the repeat carries
+# other (valid) values than the sample it repeats.
+duplicate = st.tuples(st.just("duplicate"), st.booleans())
+DUPLICATE_SHIFT = 0.125
+"""Added to every value of a repeat that carries other values."""
+
+
+def with_duplicates(junk: st.SearchStrategy[Any]) -> st.SearchStrategy[list[Any]]:
+    """Lists of (k, junk) and (k, duplicate) to insert before valid sample k."""
+    return st.lists(
+        st.one_of(
+            st.tuples(st.integers(0, K - 1), junk),
+            st.tuples(st.integers(1, K - 1), duplicate),
+        ),
+        min_size=1,
+        max_size=12,
+    )
+
+
+def counts(junk: Sequence[tuple[int, Any]]) -> tuple[int, int]:
+    """(messages to be rejected, duplicates) of a junk list."""
+    dups = sum(1 for _, j in junk if j[0] == "duplicate")
+    return len(junk) - dups, dups
+
+
+def expected_outputs(ref: Sequence[Any], junk: Sequence[tuple[int, Any]]) -> list[Any]:
+    """The clean run's outputs ``ref`` (one per sample) as a stream with ``junk`` answers.
+
+    A rejected message publishes nothing; a duplicate re-publishes the last output.
+    """
+    out = []
+    for what, k, j in _stream(len(ref), junk):
+        if what == "valid":
+            out.append(ref[k])
+        elif j[0] == "duplicate":
+            out.append(ref[k - 1])
+    return out
+
+
+def _shifted(values: Sequence[float], shift: bool) -> tuple[float, ...]:
+    return tuple(v + DUPLICATE_SHIFT if shift else v for v in values)
+
 
 def _junk_stamp(kind: str, payload: Any, k: int, dt_ns: int) -> tuple[int, int]:
     """Stamp of a junk message inserted before valid sample k (samples < k accepted).
@@ -650,6 +697,10 @@ def _run_observer(ctx, sf, run, junk=(), swaps=None) -> tuple[Any, Recorder]:
             if what == "valid":
                 swap = bool(swaps[k]) if swaps is not None else False
                 msg = measurement_msg(k, node.dt_ns, run["y"][k], run["u_prev"][k], swap)
+            elif j[0] == "duplicate":
+                y = _shifted(run["y"][k - 1], j[1])
+                (u,) = _shifted([run["u_prev"][k - 1]], j[1])
+                msg = measurement_msg(k - 1, node.dt_ns, (y[0], y[1]), u, False)
             else:
                 kind, payload = j
                 if kind == "nonfinite" and payload[:2] == (1, 1):
@@ -677,11 +728,9 @@ def observer_reference(ros_context, fjm, fjm_run) -> tuple[Any, Recorder]:
     return _run_observer(ros_context, fjm, fjm_run)
 
 
-junk_list = st.lists(st.tuples(st.integers(0, K - 1), joint_junk), min_size=1, max_size=12)
+junk_list = with_duplicates(joint_junk)
 estimate_junk = st.one_of(joint_junk, st.tuples(st.just("extra"), st.sampled_from([1, 3])))
-estimate_junk_list = st.lists(
-    st.tuples(st.integers(0, K - 1), estimate_junk), min_size=1, max_size=12
-)
+estimate_junk_list = with_duplicates(estimate_junk)
 swaps_st = st.lists(st.booleans(), min_size=K, max_size=K)
 
 
@@ -696,13 +745,13 @@ def test_observer_ignores_and_counts_junk(
     # the node's estimates are the offline simulator's, bit for bit (SPEC §3, §7)
     got = [(m[3][0], m[4][0], m[3][1], m[4][1]) for m in ref.msgs["estimate"]]
     assert got == fjm_run["xh"]
+    assert ref_state["duplicates"] == 0
     state, rec = _run_observer(ros_context, fjm, fjm_run, junk, swaps)
     assert_all_finite(rec)
-    assert rec.msgs["estimate"] == ref.msgs["estimate"]
+    assert rec.msgs["estimate"] == expected_outputs(ref.msgs["estimate"], junk)
     assert state["estimate"] == ref_state["estimate"]
-    assert state["rejected"] == len(junk)
+    assert (state["rejected"], state["duplicates"]) == counts(junk)
     assert state["samples"] == K and state["last_index"] == K - 1
-    assert state["duplicates"] == 0
 
 
 def _run_fjm_controller(ctx, sf, run, junk=(), swaps=None) -> tuple[Any, Recorder]:
@@ -718,6 +767,8 @@ def _run_fjm_controller(ctx, sf, run, junk=(), swaps=None) -> tuple[Any, Recorde
             if what == "valid":
                 swap = bool(swaps[k]) if swaps is not None else False
                 msg = estimate_msg(k, node.dt_ns, xh, swap)
+            elif j[0] == "duplicate":
+                msg = estimate_msg(k - 1, node.dt_ns, _shifted(run["xh"][k - 1], j[1]), False)
             else:
                 kind, payload = j
                 arrays = [[xh[0], xh[2]], [xh[1], xh[3]], []]
@@ -728,6 +779,7 @@ def _run_fjm_controller(ctx, sf, run, junk=(), swaps=None) -> tuple[Any, Recorde
             "samples": node.health.samples,
             "last_index": node.last_index,
             "controller": node._scenario.controller,
+            "duplicates": node.health.extra.get("duplicates"),
         }
     finally:
         node.destroy_node()
@@ -749,11 +801,12 @@ def test_fjm_controller_ignores_and_counts_junk(
     assert ref_state["rejected"] == 0 and len(ref.msgs["cmd"]) == K
     # the node's commands are the offline simulator's, bit for bit (SPEC §3)
     assert [c[0] for c in ref.msgs["cmd"]] == fjm_run["u"]
+    assert ref_state["duplicates"] == 0
     state, rec = _run_fjm_controller(ros_context, fjm, fjm_run, junk, swaps)
     assert_all_finite(rec)
-    assert rec.msgs["cmd"] == ref.msgs["cmd"]
-    assert rec.msgs["status"] == ref.msgs["status"]
-    assert state["rejected"] == len(junk)
+    assert rec.msgs["cmd"] == expected_outputs(ref.msgs["cmd"], junk)
+    assert rec.msgs["status"] == expected_outputs(ref.msgs["status"], junk)
+    assert (state["rejected"], state["duplicates"]) == counts(junk)
     assert state["samples"] == K and state["last_index"] == K - 1
 
 
@@ -805,6 +858,8 @@ def _run_usv_controller(ctx, sf, states, junk=()) -> tuple[Any, Recorder]:
         for what, k, j in _stream(K, junk):
             if what == "valid":
                 msg = _odom_from_state(k, node.dt_ns, states[k])
+            elif j[0] == "duplicate":
+                msg = _odom_from_state(k - 1, node.dt_ns, _shifted(states[k - 1], j[1]))
             else:
                 msg = _junk_odom(j[0], j[1], k, node.dt_ns, states[k])
             node._on_odom(msg)
@@ -812,6 +867,7 @@ def _run_usv_controller(ctx, sf, states, junk=()) -> tuple[Any, Recorder]:
             "rejected": node.health.rejected,
             "samples": node.health.samples,
             "psi": node._psi,
+            "duplicates": node.health.extra.get("duplicates"),
         }
     finally:
         node.destroy_node()
@@ -824,7 +880,7 @@ def usv_controller_reference(ros_context, usv, usv_run) -> tuple[Any, Recorder]:
 
 
 @NODE
-@given(junk=st.lists(st.tuples(st.integers(0, K - 1), odom_junk), min_size=1, max_size=12))
+@given(junk=with_duplicates(odom_junk))
 def test_usv_controller_ignores_and_counts_junk(
     ros_context, usv, usv_run, usv_offline, usv_controller_reference, junk
 ) -> None:
@@ -835,11 +891,12 @@ def test_usv_controller_ignores_and_counts_junk(
     assert [(c[2], c[7]) for c in ref.msgs["cmd"]] == [
         (float(usv_offline["tau_u"][k]), float(usv_offline["tau_r"][k])) for k in range(K)
     ]
+    assert ref_state["duplicates"] == 0
     state, rec = _run_usv_controller(ros_context, usv, usv_run, junk)
     assert_all_finite(rec)
-    assert rec.msgs["cmd"] == ref.msgs["cmd"]
-    assert rec.msgs["status"] == ref.msgs["status"]
-    assert state["rejected"] == len(junk)
+    assert rec.msgs["cmd"] == expected_outputs(ref.msgs["cmd"], junk)
+    assert rec.msgs["status"] == expected_outputs(ref.msgs["status"], junk)
+    assert (state["rejected"], state["duplicates"]) == counts(junk)
     assert state["samples"] == K and state["psi"] == ref_state["psi"]
 
 
