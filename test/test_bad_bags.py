@@ -21,6 +21,14 @@ returns exactly the undamaged bag's numbers. Before the MCAP CRCs were written a
 checked, about 6 % of such damaged bags loaded silently with wrong numbers (shorter
 signals, changed ``u``, reference, ``u_raw``).
 
+Each of the three CRCs the reader checks has a case that only it catches: one
+value changed inside a chunk (the data-section CRC recomputed to match), one digit
+of the ``ums_control`` metadata record in the data section (outside every chunk), a
+time stamp of the summary's Statistics record. Each damage parses: with that one
+CRC field set to 0 ("not stored") the file loads, so nothing but the CRC check can
+name the damage; with the CRC stored, ``load_run`` fails with "CRC mismatch in the
+<region>".
+
 A run flagged incomplete carries the reasons into every report (``metrics.json``,
 ``table.md``, ``report.md``, an ``incomplete: ...`` line of ``ums-control report``)
 and into ``reobserve``.
@@ -37,6 +45,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import zlib
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -603,3 +612,101 @@ def test_randomly_damaged_bag(
     finally:
         shutil.rmtree(bag, ignore_errors=True)
         shutil.rmtree(salvaged, ignore_errors=True)
+
+
+# --------------------------------------------------------------------------- CRCs
+#
+# Offsets in MCAP records (opcode u8, length u64, then the body): Chunk body =
+# message_start_time u64, message_end_time u64, uncompressed_size u64,
+# uncompressed_crc u32, ...; DataEnd body = data_section_crc u32; Statistics body =
+# message_count u64, schema_count u16, channel_count u32, attachment_count u32,
+# metadata_count u32, chunk_count u32, message_start_time u64, message_end_time u64.
+# The footer's summary_crc is the file's last u32 before the closing magic.
+
+_CHUNK_CRC_AT = 9 + 24
+_STATS_END_TIME_AT = 9 + 8 + 2 + 4 + 4 + 4 + 4 + 8
+
+
+def _data_end(b: bytes | bytearray) -> int:
+    (off,) = [o for o, op, _ in _records(b, len(MAGIC), len(b)) if op == 0x0F]
+    return off
+
+
+def _fix_data_section_crc(b: bytearray) -> None:
+    """Store the data-section CRC of ``b`` as it now is (covers the bytes before DataEnd)."""
+    off = _data_end(b)
+    struct.pack_into("<I", b, off + 9, zlib.crc32(bytes(b[:off])))
+
+
+def _in_a_chunk(b: bytearray, zero_crc: bool) -> None:
+    """The last double of a message in the third chunk off by one in its last bit."""
+    chunks = [o for o, op, _ in _records(b, len(MAGIC), len(b)) if op == 0x06]
+    chunk = chunks[2]
+    end = chunks[3]
+    (msg_off,) = [o for o in _message_records(b) if chunk < o < end][-1:]
+    ln = struct.unpack_from("<Q", b, msg_off + 1)[0]
+    b[msg_off + 9 + ln - 8] ^= 0x01
+    if zero_crc:
+        struct.pack_into("<I", b, chunk + _CHUNK_CRC_AT, 0)
+    _fix_data_section_crc(b)  # only the chunk's own CRC sees the change
+
+
+def _in_the_data_section(b: bytearray, zero_crc: bool) -> None:
+    """One letter of the Header record's ``library`` (top level, outside every chunk).
+
+    (The ``ums_control`` metadata record is no candidate: its parameters carry their
+    own SHA-256, a second check.)
+    """
+    off = len(MAGIC)
+    assert b[off] == 0x01, "no Header record after the magic"
+    profile_len = struct.unpack_from("<I", b, off + 9)[0]
+    library = off + 9 + 4 + profile_len + 4
+    assert bytes(b[library : library + 11]) == b"ums_control"
+    b[library] = ord("U")
+    if zero_crc:
+        struct.pack_into("<I", b, _data_end(b) + 9, 0)
+
+
+def _in_the_summary(b: bytearray, zero_crc: bool) -> None:
+    """The Statistics record's message_end_time, one bit off."""
+    de = _data_end(b)
+    summary = de + 9 + 4
+    (stats,) = [o for o, op, _ in _records(b, summary, len(b) - len(MAGIC)) if op == 0x0B]
+    b[stats + _STATS_END_TIME_AT] ^= 0x01
+    if zero_crc:
+        struct.pack_into("<I", b, len(b) - len(MAGIC) - 4, 0)
+
+
+CRC_DAMAGES: dict[str, Callable[[bytearray, bool], None]] = {
+    "chunk": _in_a_chunk,
+    "data section": _in_the_data_section,
+    "summary": _in_the_summary,
+}
+
+
+def _crc_damaged(src: Path, dst: Path, region: str, zero_crc: bool) -> Path:
+    shutil.copytree(src, dst)
+    b = bytearray(_mcap(src).read_bytes())
+    CRC_DAMAGES[region](b, zero_crc)
+    _mcap(dst).write_bytes(bytes(b))
+    return dst
+
+
+@pytest.mark.parametrize("region", sorted(CRC_DAMAGES))
+def test_each_crc_catches_damage_only_it_can_see(
+    chunked_bag: Path, chunked_run: SimResult, bag_root: Path, region: str
+) -> None:
+    """Damage that parses, in the region one CRC covers: that CRC's one-line error."""
+    tag = region.replace(" ", "-")
+    bag = _crc_damaged(chunked_bag, bag_root / f"crc-{tag}", region, zero_crc=False)
+    with pytest.raises(Exception) as info:  # noqa: PT011 - the type is checked below
+        report.load_run(bag)
+    check_error(info.value, bag)
+    assert f"CRC mismatch in the {region} (the file is damaged)" in str(info.value)
+    # The same damage with that CRC not stored loads: nothing else would have caught it.
+    unchecked = _crc_damaged(chunked_bag, bag_root / f"nocrc-{tag}", region, zero_crc=True)
+    run = report.load_run(unchecked)
+    if region == "chunk":  # a recorded value silently changed (the other chunks' CRCs stay)
+        assert _same_values(run, chunked_run), "the damaged double was not a recorded value"
+    else:
+        assert region not in run.meta["crcs"], run.meta["crcs"]
