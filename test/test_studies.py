@@ -297,13 +297,22 @@ def test_local_workers_place_large_arrays_on_the_heap() -> None:
 
 
 def test_sweep_in_process_equals_local_cluster(cluster: Backend) -> None:
+    """Every row identical on both backends, with a disturbance drawn from the run's seed.
+
+    (With the seed-free ``nominal`` disturbance, a backend that ran every seed shifted
+    by one gave the same table.)
+    """
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     var = parse_variations(sf, ["plant.J=±20%", "controller.k1=[1,3]"])
-    kw = dict(kind="grid", points=2, seeds=(0, 1), duration=1.5, disturbance="nominal")
+    kw = dict(kind="grid", points=2, seeds=(0, 1), duration=1.5, disturbance="uniform")
     here = sweep(sf, var, backend=Backend(workers=0), chunk=3, **kw)
     there = sweep(sf, var, backend=cluster, **kw)
     _assert_identical(here, there)
     assert here.columns["point"].tolist() == [0, 0, 1, 1, 2, 2, 3, 3]
+    # the seed matters: at every point the two seeds' runs differ in every error metric
+    for key in ("e3_rms", "e3_max", "observer_rms_dq_l"):
+        by_seed = np.asarray(here.columns[key]).reshape(4, 2)
+        assert (by_seed[:, 0] != by_seed[:, 1]).all(), key
 
 
 # --------------------------------------------------------------------------- outputs
