@@ -2,6 +2,14 @@
 
 * The stop order (:class:`ums_control.system.launcher.StopSequence`, :class:`DrainWatch`)
   and the plan of the launch arguments need neither launch nor ROS.
+* The launch file's own actions and exit handlers, on a stand-in of the ``launch`` /
+  ``launch_ros`` API (``test/_launch_standin.py``; upstream is not on PyPI, so CI has
+  neither): the actions ``launch_actions`` builds (handlers before nodes, one per
+  node), and :class:`StopOrder` driven through whole stop orders — a finished run, a
+  node that died, a node that ignores SIGINT — with every emitted event checked in
+  order. A stand-in rather than a refactor: the code under test is the launch file's
+  glue itself (which handler feeds the sequence, what the coroutine emits, when),
+  which a launch-free factoring would leave untested.
 * With ``launch`` and ``launch_ros`` importable, the launch description is built and
   inspected: the nodes (package, executable, name, namespace, parameter file,
   remappings, environment), one ``OnProcessExit`` handler per node, and the handlers
@@ -140,6 +148,215 @@ def test_plan_of_the_arguments(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) 
     (tmp_path / "tmp").mkdir()
     assert [n["name"] for n in mod.node_table({"bag": "b2"})] == FJM_NODES
     assert list((tmp_path / "tmp").iterdir()) == []
+
+
+# --------------------------------------------------------------------------- stand-in launch
+
+
+@pytest.fixture()
+def standin(monkeypatch: pytest.MonkeyPatch) -> Any:
+    """The stand-in launch API in ``sys.modules`` (for this test only)."""
+    import _launch_standin
+
+    _launch_standin.install(monkeypatch)
+    return _launch_standin
+
+
+def _standin_actions(
+    standin: Any, tmp_path: Path, **values: str
+) -> tuple[Any, dict[str, Any], dict[str, Any], Path]:
+    """(module, nodes by name, exit handlers by node name, work dir) of launch_actions()."""
+    mod = _load()
+    work = tmp_path / "ums_launch_test"
+    work.mkdir()
+    actions = mod.launch_actions({"bag": str(tmp_path / "b"), **values}, str(work))
+    registered = [a for a in actions if isinstance(a, standin.RegisterEventHandler)]
+    nodes = [a for a in actions if isinstance(a, standin.Node)]
+    assert actions == [*registered, *nodes]  # every handler registered before any node starts
+    by_name = {n.name: n for n in nodes}
+    by_handler: dict[str, Any] = {}
+    for r in registered:
+        h = r.event_handler
+        assert isinstance(h, standin.OnProcessExit)
+        hits = [name for name, n in by_name.items() if h.matches(_standin_exit(standin, n, 0))]
+        assert len(hits) == 1, hits  # one handler per node, matching only its node
+        by_handler[hits[0]] = h
+    assert sorted(by_handler) == sorted(by_name)
+    return mod, by_name, by_handler, work
+
+
+def _standin_exit(standin: Any, node: Any, code: int) -> Any:
+    return standin.ProcessExited(action=node, returncode=code, pid=1)
+
+
+def _trace(standin: Any, ctx: Any, nodes: dict[str, Any]) -> list[tuple[str, Any]]:
+    """The emitted events as ("SIGINT", sorted node names) and ("shutdown", reason)."""
+    out: list[tuple[str, Any]] = []
+    for e in ctx.events:
+        if isinstance(e, standin.SignalProcess):
+            hit = tuple(sorted(name for name, n in nodes.items() if e.process_matcher(n)))
+            out.append((signal.Signals(e.signal).name, hit))
+        elif isinstance(e, standin.Shutdown):
+            out.append(("shutdown", e.reason))
+        else:
+            out.append((type(e).__name__, None))
+    return out
+
+
+async def _until(pred: Any, what: str, ctx: Any, timeout: float = 20.0) -> None:
+    end = time.monotonic() + timeout
+    while not pred():
+        assert time.monotonic() < end, f"timed out waiting for {what}: {ctx.events}"
+        await asyncio.sleep(0.01)
+
+
+LOOP_SIGINT = [("SIGINT", ("observer",)), ("SIGINT", ("controller",))]
+"""The loop's stop step: one SignalProcess per node, observer first."""
+
+
+def _quiet_status(work: Path) -> None:
+    """A recorder status file whose counts do not change (the drain ends 0.5 s later)."""
+    (work / "recorder_status.json").write_text('{"counts": {"/joint_states": 5}}')
+
+
+def test_standin_actions_are_the_plans_nodes(standin: Any, tmp_path: Path) -> None:
+    """launch_actions: handlers first, then one Node per node of the plan, as planned."""
+    mod, nodes, _, work = _standin_actions(standin, tmp_path, namespace="robot1")
+    plan_nodes = {n["name"]: n for n in mod.node_table({"namespace": "robot1", "bag": "x"})}
+    assert sorted(nodes) == sorted(FJM_NODES) == sorted(plan_nodes)
+    (param_file,) = {f for n in nodes.values() for f in n.parameters}  # one file for all
+    assert Path(param_file).parent == work
+    for name, n in nodes.items():
+        assert (n.package, n.executable) == (system.PACKAGE, f"{name}_node")
+        assert n.namespace == "/robot1" and n.output == "screen"
+        assert n.remappings == [("/clock", "clock")]
+
+
+def test_standin_stop_order_after_a_finished_run(standin: Any, tmp_path: Path) -> None:
+    """Plant exits 0 → drain → SIGINT observer, controller → SIGINT recorder → shutdown.
+
+    Each step only after the exits it waits for; the work directory removed at the end.
+    """
+    _, nodes, handlers, work = _standin_actions(standin, tmp_path)
+    _quiet_status(work)
+
+    async def run() -> Any:
+        ctx = standin.Context()
+        (sup,) = handlers["plant"].handle(_standin_exit(standin, nodes["plant"], 0), ctx)
+        assert isinstance(sup, standin.OpaqueCoroutine)
+        sup.execute(ctx)
+        t0 = time.monotonic()
+        await _until(lambda: len(ctx.events) >= 2, "the loop's SIGINT", ctx)
+        assert time.monotonic() - t0 >= 0.4  # the recorder drained (0.5 s quiet) first
+        assert _trace(standin, ctx, nodes) == LOOP_SIGINT
+        # a second exit does not start a second supervisor
+        assert (
+            handlers["observer"].handle(_standin_exit(standin, nodes["observer"], 0), ctx) is None
+        )
+        await asyncio.sleep(0.2)
+        assert len(ctx.events) == 2  # the controller still runs: the recorder waits
+        handlers["controller"].handle(_standin_exit(standin, nodes["controller"], 0), ctx)
+        await _until(lambda: len(ctx.events) >= 3, "the recorder's SIGINT", ctx)
+        await asyncio.sleep(0.2)
+        assert len(ctx.events) == 3 and work.exists()  # no shutdown before the recorder exits
+        handlers["recorder"].handle(_standin_exit(standin, nodes["recorder"], 0), ctx)
+        await _until(lambda: ctx.is_shutdown, "the shutdown", ctx)
+        await asyncio.wait_for(sup.task, 5.0)
+        return ctx
+
+    ctx = asyncio.run(run())
+    assert _trace(standin, ctx, nodes) == [
+        *LOOP_SIGINT,
+        ("SIGINT", ("recorder",)),
+        ("shutdown", "run done"),
+    ]
+    assert not work.exists()
+    assert standin.LOG == [("info", "run done")]
+
+
+def test_standin_stop_order_after_a_node_died(standin: Any, tmp_path: Path) -> None:
+    """The controller killed: SIGINT plant → drain → SIGINT observer → recorder → shutdown
+    naming the controller (logged as an error)."""
+    _, nodes, handlers, work = _standin_actions(standin, tmp_path)
+    _quiet_status(work)
+
+    async def run() -> Any:
+        ctx = standin.Context()
+        (sup,) = handlers["controller"].handle(
+            _standin_exit(standin, nodes["controller"], -9), ctx
+        )
+        sup.execute(ctx)
+        await _until(lambda: len(ctx.events) >= 1, "the plant's SIGINT", ctx)
+        assert _trace(standin, ctx, nodes) == [("SIGINT", ("plant",))]
+        handlers["plant"].handle(_standin_exit(standin, nodes["plant"], 0), ctx)
+        await _until(lambda: len(ctx.events) >= 2, "the observer's SIGINT", ctx)
+        handlers["observer"].handle(_standin_exit(standin, nodes["observer"], 0), ctx)
+        await _until(lambda: len(ctx.events) >= 3, "the recorder's SIGINT", ctx)
+        handlers["recorder"].handle(_standin_exit(standin, nodes["recorder"], 0), ctx)
+        await _until(lambda: ctx.is_shutdown, "the shutdown", ctx)
+        return ctx
+
+    ctx = asyncio.run(run())
+    trace = _trace(standin, ctx, nodes)
+    assert trace[:3] == [
+        ("SIGINT", ("plant",)),
+        ("SIGINT", ("observer",)),
+        ("SIGINT", ("recorder",)),
+    ]
+    assert len(trace) == 4 and trace[3][0] == "shutdown"
+    assert "node 'controller' was killed by SIGKILL" in trace[3][1]
+    assert standin.LOG == [("error", trace[3][1])]
+
+
+def test_standin_node_ignoring_sigint_shuts_the_launch_down(
+    standin: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A node that does not exit within its stop timeout after SIGINT: Shutdown naming it
+    (launch then escalates to SIGTERM / SIGKILL)."""
+    from ums_control.system import launcher
+
+    monkeypatch.setattr(launcher, "NODE_STOP_TIMEOUT", 0.3)
+    _, nodes, handlers, work = _standin_actions(standin, tmp_path)
+    _quiet_status(work)
+
+    async def run() -> Any:
+        ctx = standin.Context()
+        (sup,) = handlers["plant"].handle(_standin_exit(standin, nodes["plant"], 0), ctx)
+        sup.execute(ctx)
+        await _until(lambda: len(ctx.events) >= 2, "the loop's SIGINT", ctx)
+        handlers["controller"].handle(_standin_exit(standin, nodes["controller"], 0), ctx)
+        await _until(lambda: ctx.is_shutdown, "the shutdown", ctx)  # the observer hangs
+        await asyncio.wait_for(sup.task, 5.0)
+        return ctx
+
+    ctx = asyncio.run(run())
+    trace = _trace(standin, ctx, nodes)
+    assert trace[:2] == LOOP_SIGINT
+    assert (
+        trace[-1][0] == "shutdown" and "node 'observer' did not stop after SIGINT" in trace[-1][1]
+    )
+    assert ("SIGINT", ("recorder",)) not in trace  # the observer never exited
+
+
+def test_standin_launch_description(
+    standin: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """generate_launch_description: the arguments, then the run's actions from their values."""
+    mod = _load()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    ld = mod.generate_launch_description()
+    declared = [a for a in ld.entities if isinstance(a, standin.DeclareLaunchArgument)]
+    assert [a.name for a in declared] == list(mod.ARGUMENTS)
+    (setup,) = [a for a in ld.entities if isinstance(a, standin.OpaqueFunction)]
+    assert ld.entities[-1] is setup
+    ctx = standin.Context({"bag": str(tmp_path / "b"), "namespace": "boat1"})
+    for a in declared:
+        a.execute(ctx)
+    actions = setup.execute(ctx)
+    nodes = [a for a in actions if isinstance(a, standin.Node)]
+    assert sorted(n.name for n in nodes) == sorted(FJM_NODES)
+    assert {n.namespace for n in nodes} == {"/boat1"}
+    (work,) = tmp_path.glob("ums_launch_*")  # the run's work directory, removed at the end
 
 
 # --------------------------------------------------------------------------- description
