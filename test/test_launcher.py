@@ -13,6 +13,7 @@ import subprocess
 import sys
 import time
 from collections import Counter
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -340,37 +341,120 @@ def test_realtime_run_is_recorded_completely(tmp_path: Path, private_domain: int
     assert read_parameters(bag)["plant"]["mode"] == "realtime"
 
 
+STALL_BACKLOG = 1800
+"""Samples the plant publishes past the stall before the stopped recorder resumes (the
+backlog of the mid-run stall; with the old writer depth of 1000 such a stall lost ~940
+samples per topic)."""
+END_BACKLOG = 250
+"""Fewest samples of the end-of-run stall between the SIGSTOP and the plant's last sample."""
+STALL_GUARD = 120.0
+"""Wall-clock guard [s] of a stall (never reached unless the plant stops sampling)."""
+
+
+class RecorderStall:
+    """``on_poll`` of :func:`run_system`: stop the recorder on the plant's sample clock.
+
+    SIGSTOP once the plant's ``/clock`` passed ``after_s``; SIGCONT once ``until(clock)``
+    holds (or after :data:`STALL_GUARD`, which fails the test). Records the plant's
+    clock at both signals and whether the plant still ran at the SIGCONT.
+    """
+
+    def __init__(
+        self, clock: Any, after_s: float, until: Callable[[Any], bool], what: str
+    ) -> None:
+        self.clock = clock
+        self.after_ns = round(after_s * 1e9)
+        self.until = until
+        self.what = what
+        self.pid: int | None = None
+        self.stopped_ns = -1
+        self.resumed_ns = -1
+        self.plant_alive_at_resume: bool | None = None
+        self.guard_hit = False
+        self._t_stop = 0.0
+
+    def __call__(self, state: dict[str, Any]) -> None:
+        pid = state["pids"].get("recorder")
+        if self.pid is None:
+            if pid and self.clock.latest_ns > self.after_ns:
+                os.kill(pid, signal.SIGSTOP)
+                self.pid, self.stopped_ns = pid, self.clock.latest_ns
+                self._t_stop = time.monotonic()
+            return
+        if self.resumed_ns < 0:
+            self.guard_hit = time.monotonic() - self._t_stop > STALL_GUARD
+            if self.until(self.clock) or self.guard_hit:
+                self.resumed_ns = self.clock.latest_ns
+                self.plant_alive_at_resume = "plant" in state["pids"]
+                self.release()
+
+    def release(self) -> None:
+        """SIGCONT the recorder if it is stopped (also after a failed run)."""
+        if self.pid is not None:
+            if self.resumed_ns < 0:
+                self.resumed_ns = self.clock.latest_ns
+            try:
+                os.kill(self.pid, signal.SIGCONT)
+            except ProcessLookupError:
+                pass
+
+    def check(self) -> None:
+        assert self.pid is not None, "the recorder was never stopped"
+        assert not self.guard_hit, f"{self.what}: not reached within {STALL_GUARD:g} s"
+
+    @property
+    def backlog(self) -> int:
+        """Samples the plant published while the recorder was stopped (dt = 1 ms)."""
+        return (self.resumed_ns - self.stopped_ns) // 1_000_000
+
+
+@pytest.fixture()
+def plant_clock(private_domain: int) -> Iterator[Any]:
+    from _plant_clock import PlantClock
+
+    clock = PlantClock(private_domain)
+    try:
+        yield clock
+    finally:
+        clock.close()
+
+
 @ros
 @pytest.mark.ros
-@pytest.mark.realtime  # a 2 s wall-clock stall against the loop's speed: run alone (setup.cfg)
-def test_a_stalled_recorder_loses_nothing(tmp_path: Path, private_domain: int) -> None:
-    """The lock-step loop does not wait for the recorder: stopped (SIGSTOP) for 2 s
-    mid-run it falls ~1,800 samples behind and must still get every one of them back
-    from the writers' history (``system.LOOP_QOS_DEPTH``) over UDP
-    (``system.RECORDER_ENV``). Measured: with depth 1000 this lost ~940 samples per
-    topic; over shared memory even a 0.8 s stall lost samples."""
+@pytest.mark.realtime  # a stall of STALL_BACKLOG samples in a lock-step run: run alone (setup.cfg)
+def test_a_stalled_recorder_loses_nothing(
+    tmp_path: Path, private_domain: int, plant_clock: Any
+) -> None:
+    """The lock-step loop does not wait for the recorder: stopped (SIGSTOP) at t = 1 s
+    until the plant has published STALL_BACKLOG (1,800) more samples (its ``/clock``),
+    it must still get every one of them back from the writers' history
+    (``system.LOOP_QOS_DEPTH``) over UDP (``system.RECORDER_ENV``). Measured: with depth
+    1000 this lost ~940 samples per topic; over shared memory even a 0.8 s stall lost
+    samples."""
     from ums_control.system.launcher import run_system
 
-    stalled: dict[str, float] = {}
-
-    def on_poll(state: dict[str, Any]) -> None:
-        pid = state["pids"].get("recorder")
-        if pid and not stalled and state["sim_time"] > 1.0:
-            os.kill(pid, signal.SIGSTOP)
-            time.sleep(2.0)
-            os.kill(pid, signal.SIGCONT)
-            stalled["t"] = state["sim_time"]
-
-    bag = tmp_path / "stall"
-    res = run_system(
-        "fjm_pbsmo_pbhsmc",
-        duration=6.0,
-        bag=bag,
-        progress=False,
-        on_poll=on_poll,
-        work_parent=tmp_path,
+    stall = RecorderStall(
+        plant_clock,
+        1.0,
+        lambda c: (c.latest_ns - stall.stopped_ns) // 1_000_000 >= STALL_BACKLOG,
+        f"{STALL_BACKLOG} samples past the stall",
     )
-    assert stalled and res.exit_code == 0, res.message
+    bag = tmp_path / "stall"
+    try:
+        res = run_system(
+            "fjm_pbsmo_pbhsmc",
+            duration=6.0,
+            bag=bag,
+            progress=False,
+            on_poll=stall,
+            work_parent=tmp_path,
+        )
+    finally:
+        stall.release()
+    stall.check()
+    assert res.exit_code == 0, res.message
+    assert stall.backlog >= STALL_BACKLOG, stall.backlog
+    assert stall.plant_alive_at_resume  # the stall ended mid-run, not at the end
     assert_every_sample_once(bag, 6000)
 
 
@@ -392,34 +476,38 @@ def assert_every_sample_once(bag: Path, n: int) -> None:
 
 @ros
 @pytest.mark.ros
-@pytest.mark.realtime  # a 2 s wall-clock stall against the loop's speed: run alone (setup.cfg)
-def test_a_recorder_stalled_at_the_end_loses_nothing(tmp_path: Path, private_domain: int) -> None:
+@pytest.mark.realtime  # a stall across the end of a lock-step run: run alone (setup.cfg)
+def test_a_recorder_stalled_at_the_end_loses_nothing(
+    tmp_path: Path, private_domain: int, plant_clock: Any
+) -> None:
     """The plant, done, exits only once its readers acknowledged everything: a recorder
-    stopped (SIGSTOP) for 2 s across the end of the run still records every sample of
-    the plant's topics (before, the plant's exit took the unsent tail with it: hand-run
-    trials on a loaded machine lost the last ~0.4 s of /clock and markers)."""
+    stopped (SIGSTOP) at t = 1.5 s on the plant's clock and continued only once the
+    plant announced its last sample (``plant/done``) still records every sample of the
+    plant's topics, and the plant was still waiting for it then (before, the plant's
+    exit took the unsent tail with it: hand-run trials on a loaded machine lost the last
+    ~0.4 s of /clock and markers)."""
     from ums_control.system.launcher import run_system
 
-    stalled: dict[str, float] = {}
-
-    def on_poll(state: dict[str, Any]) -> None:
-        pid = state["pids"].get("recorder")
-        if pid and not stalled and state["sim_time"] > 1.5:
-            os.kill(pid, signal.SIGSTOP)
-            time.sleep(2.0)  # the loop finishes its last 0.5 s meanwhile
-            os.kill(pid, signal.SIGCONT)
-            stalled["t"] = state["sim_time"]
-
-    bag = tmp_path / "stall_end"
-    res = run_system(
-        "fjm_pbsmo_pbhsmc",
-        duration=2.0,
-        bag=bag,
-        progress=False,
-        on_poll=on_poll,
-        work_parent=tmp_path,
+    stall = RecorderStall(
+        plant_clock, 1.5, lambda c: c.done_ns is not None, "the plant's plant/done"
     )
-    assert stalled and res.exit_code == 0, res.message
+    bag = tmp_path / "stall_end"
+    try:
+        res = run_system(
+            "fjm_pbsmo_pbhsmc",
+            duration=2.0,
+            bag=bag,
+            progress=False,
+            on_poll=stall,
+            work_parent=tmp_path,
+        )
+    finally:
+        stall.release()
+    stall.check()
+    assert plant_clock.done_ns == 2_000_000_000, plant_clock.done_ns
+    assert stall.stopped_ns <= 2_000_000_000 - END_BACKLOG * 1_000_000, stall.stopped_ns
+    assert stall.plant_alive_at_resume, "the plant exited with its readers' data unacknowledged"
+    assert res.exit_code == 0, res.message
     counts = topic_counts(bag)
     for t in (*LOOP_TOPICS, "clock"):
         assert counts[f"/{t}"] == 2001, (t, counts)
