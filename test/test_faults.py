@@ -13,7 +13,8 @@ Lock-step runs through the launcher (:func:`ums_control.system.launcher.run_syst
 ``ums_control.cli run`` process):
 
 4. plant killed mid-run -> exit 1 naming the plant, a closed, gap-free bag;
-5. SIGINT at a seeded random moment -> exit 130, a closed, gap-free bag;
+5. SIGINT at a seeded random sample of the plant's clock -> exit 130, a closed,
+   gap-free bag holding every sample up to it;
 6. recorder killed mid-run -> the unfinished .mcap is recoverable (recover_mcap).
 
 Every process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, this test process's
@@ -315,7 +316,8 @@ def test_kill9_upstream_trips_the_controller_watchdog(
 def test_kill9_controller_realtime_plant_applies_zero(
     observer: Observer, rt_system: RealtimeSystem
 ) -> None:
-    """kill -9 controller: after command_timeout the plant holds zero effort
+    """kill -9 controller: within command_timeout on the plant's own sample clock (at most
+    COMMAND_TIMEOUT·RATE + 1 samples hold the last command) the plant holds zero effort
     (joint_states effort = u_{k-1} = 0.0), command_timeouts > 0 and WARN."""
     o, s = observer, rt_system
     _wait_running(o, s)
@@ -338,15 +340,27 @@ def test_kill9_controller_realtime_plant_applies_zero(
     first_final_zero = held[-1] + 1 if held else 0
     assert len(values) - first_final_zero >= 20, values  # zero for good
     arrival, k_zero, _ = after[first_final_zero]
-    delay = arrival - t_kill
-    # which side was late, if it was: the plant's sample clock, placed in this process's
-    # time by the least-lag sample before the kill, against when this test took the sample
+    # On the plant's own sample clock (the stamps k·dt of its joint_states): the last
+    # command it got is applied from sample k_held on (the run of equal efforts before
+    # the zeros: nothing fresh came), and zero from k_zero. The plant ticks at RATE and
+    # times out after COMMAND_TIMEOUT, so at most COMMAND_TIMEOUT·RATE + 1 samples hold
+    # it however loaded the machine (a late tick only makes fewer samples of the window).
+    every = o.efforts
+    i_zero = n_eff + first_final_zero
+    last_u = every[i_zero - 1][2]
+    i_held = i_zero - 1
+    while i_held > 0 and every[i_held - 1][2] == last_u:
+        i_held -= 1
+    k_held = every[i_held][1]
     dt = 1.0 / RATE
     sample_zero = min(a - k * dt for a, k, _ in o.efforts[:n_eff]) + k_zero * dt
-    assert delay <= COMMAND_TIMEOUT + MARGIN, (
-        f"zero effort {delay:.3f} s after the kill: on the plant's sample clock "
-        f"{sample_zero - t_kill:.3f} s, taken by this test {arrival - sample_zero:.3f} s later"
+    info = (
+        f"zero effort from sample {k_zero}, the last command held from sample {k_held}; "
+        f"in this test's time {arrival - t_kill:.3f} s after the kill (the plant's sample "
+        f"clock placed by its least-lag sample: {sample_zero - t_kill:.3f} s)"
     )
+    assert every[i_zero - 1][1] == k_zero - 1, info  # no sample lost between them
+    assert 1 <= k_zero - k_held <= round(COMMAND_TIMEOUT * RATE) + 1, info
     ks = [k for _, k, _ in after]
     assert ks == list(range(ks[0], ks[0] + len(ks)))  # the plant kept sampling
     lvl, msg, vals = o.diag_of("plant")[-1]
@@ -410,34 +424,37 @@ def test_launcher_plant_sigkill_keeps_a_complete_bag(tmp_path: Path) -> None:
 
 
 @pytest.mark.ros
-def test_cli_sigint_at_a_random_moment(tmp_path: Path) -> None:
-    delay = random.Random(SEED).uniform(1.0, 3.0)
+def test_cli_sigint_at_a_random_moment(tmp_path: Path, ros_domain_id: int) -> None:
+    """SIGINT when the plant's sample clock (its ``/clock``) reaches a seeded random
+    sample: exit 130, and every sample up to it is in the closed, gap-free bag."""
+    from _plant_clock import PlantClock
+
+    k_sigint = random.Random(SEED).randrange(1000, 3000)
     bag = tmp_path / "sigint"
     env = _env(tmp_path)
     cmd = [sys.executable, "-m", "ums_control.cli", "run", SCENARIO, "--mode", "lockstep"]
     cmd += ["--duration", "60", "--bag", str(bag), "-q"]
+    clock = PlantClock(ros_domain_id)
     proc = subprocess.Popen(  # noqa: S603
         cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=tmp_path
     )
     try:
-        deadline = time.monotonic() + 60
-        started = False
-        while time.monotonic() < deadline and proc.poll() is None:
-            files = list(bag.glob("*.mcap")) if bag.exists() else []
-            if files and files[0].stat().st_size > 100_000:  # flushed samples: running
-                started = True
-                break
-            time.sleep(0.05)
-        assert started, "the run did not start"
-        time.sleep(delay)
+        clock.wait_for(
+            lambda: clock.latest_ns >= k_sigint * 1_000_000 or proc.poll() is not None,
+            120.0,
+            f"the plant's sample {k_sigint}",
+        )
+        assert proc.poll() is None, "the run ended before the SIGINT"
         os.kill(proc.pid, signal.SIGINT)
+        k_seen = clock.latest_ns // 1_000_000
         out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
             proc.wait()
+        clock.close()
     text = out.decode() + err.decode()
-    info = f"seed {SEED}, SIGINT {delay:.3f} s after start\n{text}"
+    info = f"seed {SEED}, SIGINT at the plant's sample {k_seen} (>= {k_sigint})\n{text}"
     assert proc.returncode == 130, info
     assert "interrupted" in text, info
     counts = topic_counts(bag)
@@ -447,6 +464,7 @@ def test_cli_sigint_at_a_random_moment(tmp_path: Path) -> None:
     last = stamps[-1] // 1_000_000
     assert n == last + 1, info  # no gap: count == last sample index + 1
     assert stamps == [k * 1_000_000 for k in range(n)], info
+    assert n >= k_seen + 1, info  # everything the plant had published at the SIGINT
 
 
 # --------------------------------------------------------------------------- 6
