@@ -294,7 +294,10 @@ def test_kill9_upstream_trips_the_controller_watchdog(
         10.0,
         f"the controller watchdog after killing the {victim}",
     )
-    o.spin_for(0.3)
+    # zero for good: three more commands (the watchdog's, every half timeout), counted
+    # rather than slept for, so a loaded machine checks as many as an idle one
+    n_seen = len(o.commands)
+    o.spin_until(lambda: len(o.commands) >= n_seen + 3, 10.0, "three more zero commands")
     assert s.alive("controller"), s.output()
     after = o.commands[n_cmd:]
     first_zero = next(i for i, (_, u) in enumerate(after) if u == 0.0)
