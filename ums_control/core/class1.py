@@ -1,0 +1,396 @@
+"""A plant of the paper's class (Eq. 1) given by expressions (design: issue 27).
+
+Eq. 1: ``ẋ1 = x2, ẋ2 = f1(x) + g(x)·u + d1, ẋ3 = x4, ẋ4 = f2(x) + d2``, with x1 the
+actuated and x3 the unactuated coordinate. :class:`Class1Model` holds f1, g, f2 and
+the reference x3d(t) (optionally x1d(t)) as strings over the state, the time and
+named constants (grammar: :mod:`ums_control.core.expressions`), their nominal values,
+and the units for figures. It compiles them once and offers
+
+* f1, g, f2 on numpy arrays (:meth:`Class1Model.f1` …) and, for the laws, all three at
+  once on components (:meth:`Class1Model.drift`, floats or arrays of shape (B,));
+* the reference of every state (:meth:`Class1Model.reference`): x4d = ẋ3d and
+  ẋ4d = ẍ3d symbolically; x1d either given, or, when f2 depends on neither x2 nor x4,
+  solved by SymPy from f2(x1d, x3d) = ẍ3d with the nominal constants (the flat-output
+  feed-forward; for Eq. 48 it is the FJM's x1d = x3d + (I·ẍ3d + m g L sin x3d)/K);
+  then x2d = ẋ1d and ẋ2d = ẍ1d symbolically. Where SymPy finds several solutions the
+  one nearest 0 at t = 0 is kept (each is one continuous branch);
+* the start-up checks (:meth:`Class1Model.check_reference`): the reference stays in
+  its domain over [0, T] and g ≠ 0 along it, else the time where it fails;
+* the linearisation about the reference used by the gain check (:meth:`jacobian`,
+  :meth:`linearisation`: κ = ∂f2/∂x1 and w = −∂f2/∂x3).
+
+Errors are :class:`Class1Error` (or the parser's
+:class:`~ums_control.core.expressions.ExpressionError`), both ``ValueError``, one line
+naming the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property, lru_cache
+from typing import Any, Literal, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+import sympy
+
+from ._ops import Real
+from .expressions import (
+    STATE_NAMES,
+    TIME_NAME,
+    NumericFunction,
+    check_constant_names,
+    compile_functions,
+    parse_expression,
+    symbol,
+)
+
+__all__ = ["Class1Error", "Class1Expressions", "Class1Model", "Class1Reference"]
+
+X1D_NEAREST_ZERO_TOL = 1e-9
+"""Largest imaginary part [state unit] of a SymPy solution still taken as real at t = 0."""
+
+
+class Class1Error(ValueError):
+    """A class-(1) description that cannot run: one line, ``<key>: <reason>``."""
+
+    def __init__(self, key: str, reason: str) -> None:
+        self.key = key
+        self.reason = reason
+        super().__init__(f"{key}: {reason}")
+
+
+class Class1Reference(NamedTuple):
+    """Desired states at one time (the FJM's :class:`~ums_control.core.fjm.FJMReference`).
+
+    ``x1d, x2d, x2d_dot`` of the actuated coordinate, ``x3d, x4d, x4d_dot`` of the
+    unactuated one, in the file's state units.
+    """
+
+    x1d: Real
+    x2d: Real
+    x2d_dot: Real
+    x3d: Real
+    x4d: Real
+    x4d_dot: Real
+
+
+@dataclass(frozen=True)
+class Class1Expressions:
+    """The expression strings of a class-(1) system (parameter keys ``system.*``).
+
+    Attributes
+    ----------
+    f1, g, f2 : str
+        Drift of the actuated coordinate, input gain (g ≠ 0, Assumption 1) and drift of
+        the unactuated coordinate, in ``x1 … x4`` and the constants.
+    x3d : str
+        Reference of the unactuated coordinate, in ``t`` [s] and the constants.
+    x1d : str
+        Reference of the actuated coordinate, or ``""``: solved from f2 (module doc).
+    """
+
+    f1: str
+    g: str
+    f2: str
+    x3d: str
+    x1d: str = ""
+
+
+@dataclass(frozen=True)
+class _Compiled:
+    """What the SymPy work gives for one set of expressions (cached by their text)."""
+
+    f: tuple[Any, Any, Any]
+    drift: NumericFunction
+    jacobian: NumericFunction
+    x1d_source: Literal["given", "solved"]
+    references: tuple[tuple[Any, ...], ...]
+    """Candidate references, each (x1d, x2d, x2d_dot, x3d, x4d, x4d_dot) in SymPy."""
+    reference_functions: tuple[NumericFunction, ...]
+
+
+@dataclass(frozen=True)
+class Class1Model:
+    """A system of class (1) from expressions, with its nominal constants.
+
+    Attributes
+    ----------
+    name : str
+        Label in reports and figures.
+    constants : tuple of str
+        Names the expressions may use.
+    values : tuple of float
+        Their nominal values (the observer's and controller's model); the plant's
+        true values are another model, :meth:`with_values`.
+    expressions : Class1Expressions
+    state_units : tuple of 4 str
+        Units of x1 … x4 for figures (optional).
+    effort_unit : str
+        Unit of u (optional).
+
+    Raises
+    ------
+    ExpressionError
+        An expression or a constant's name outside the grammar.
+    Class1Error
+        Values that do not match the constants or are not finite; no x1d given while
+        f2 depends on x2 or x4, or is not solvable for x1; no real x1d at t = 0.
+    """
+
+    name: str
+    constants: tuple[str, ...]
+    values: tuple[float, ...]
+    expressions: Class1Expressions
+    state_units: tuple[str, str, str, str] = ("", "", "", "")
+    effort_unit: str = ""
+
+    def __post_init__(self) -> None:
+        names = check_constant_names(tuple(self.constants))
+        object.__setattr__(self, "constants", names)
+        object.__setattr__(self, "values", _check_values(names, self.values))
+        ex = self.expressions
+        _compile(names, ex.f1, ex.g, ex.f2, ex.x3d, ex.x1d.strip())
+        self._branch  # noqa: B018 - selects x1d now, so a bad description fails here
+
+    @classmethod
+    def build(
+        cls,
+        *,
+        name: str,
+        constants: Sequence[str],
+        values: Sequence[float],
+        f1: str,
+        g: str,
+        f2: str,
+        x3d: str,
+        x1d: str = "",
+        state_units: Sequence[str] = ("", "", "", ""),
+        effort_unit: str = "",
+    ) -> Class1Model:
+        """The model of the parameter keys ``system.*`` (flat keyword arguments)."""
+        units = tuple(state_units)
+        if len(units) != 4:
+            raise Class1Error("state_units", f"needs 4 units, got {len(units)}")
+        return cls(
+            name,
+            tuple(constants),
+            tuple(values),
+            Class1Expressions(f1, g, f2, x3d, x1d),
+            (units[0], units[1], units[2], units[3]),
+            effort_unit,
+        )
+
+    def with_values(self, values: Sequence[float]) -> Class1Model:
+        """The same system with other constants (the true plant; a run-time change)."""
+        return dataclasses.replace(self, values=tuple(values))
+
+    # ------------------------------------------------------------------ internals
+
+    @cached_property
+    def _compiled(self) -> _Compiled:
+        ex = self.expressions
+        return _compile(self.constants, ex.f1, ex.g, ex.f2, ex.x3d, ex.x1d.strip())
+
+    @cached_property
+    def _branch(self) -> int:
+        return _select_branch(self._compiled, self.values)
+
+    # ------------------------------------------------------------------ the model
+
+    @property
+    def x1d_source(self) -> Literal["given", "solved"]:
+        """``given`` (the file's x1d) or ``solved`` (from f2, module doc)."""
+        return self._compiled.x1d_source
+
+    @property
+    def symbolic(self) -> dict[str, Any]:
+        """SymPy expressions: f1, g, f2 and the reference x1d … x4d_dot (in t)."""
+        c = self._compiled
+        out = dict(zip(("f1", "g", "f2"), c.f))
+        out.update(zip(Class1Reference._fields, c.references[self._branch]))
+        return out
+
+    def drift(self, x1: Real, x2: Real, x3: Real, x4: Real) -> tuple[Real, Real, Real]:
+        """(f1(x), g(x), f2(x)) of Eq. 1 at the nominal constants.
+
+        Components are floats (a single run) or arrays of shape (B,) (a batch); a term
+        that does not depend on the state comes back as a float.
+        """
+        a, b, c = self._compiled.drift(x1, x2, x3, x4, *self.values)
+        return a, b, c
+
+    def f1(self, x: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """f1(x) on states ``x`` of shape (..., 4)."""
+        return self._on_states(x)[0]
+
+    def g(self, x: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """g(x) on states ``x`` of shape (..., 4)."""
+        return self._on_states(x)[1]
+
+    def f2(self, x: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """f2(x) on states ``x`` of shape (..., 4)."""
+        return self._on_states(x)[2]
+
+    def _on_states(self, x: npt.ArrayLike) -> list[npt.NDArray[np.float64]]:
+        xa = np.asarray(x, dtype=float)
+        if xa.shape[-1:] != (4,):
+            raise ValueError(f"states must have shape (..., 4), got {xa.shape}")
+        out = self.drift(xa[..., 0], xa[..., 1], xa[..., 2], xa[..., 3])
+        return [np.broadcast_to(np.asarray(v, dtype=float), xa.shape[:-1]) for v in out]
+
+    def reference(self, t: Real) -> Class1Reference:
+        """The desired states at time ``t`` [s] (float, or an array of times)."""
+        fn = self._compiled.reference_functions[self._branch]
+        return Class1Reference(*fn(t, *self.values))
+
+    def jacobian(self, t: Real) -> tuple[tuple[Real, ...], tuple[Real, ...]]:
+        """(∂f1/∂x1 … ∂f1/∂x4), (∂f2/∂x1 … ∂f2/∂x4) along the reference at ``t`` [s]."""
+        r = self.reference(t)
+        j = self._compiled.jacobian(r.x1d, r.x2d, r.x3d, r.x4d, *self.values)
+        return tuple(j[:4]), tuple(j[4:])
+
+    def linearisation(self, t: Real) -> tuple[Real, Real]:
+        """(κ, w) = (∂f2/∂x1, −∂f2/∂x3) along the reference at ``t`` [s].
+
+        The sliding dynamics on S = 0 linearised about the reference are
+        (s + a)(s² + w) + κ·(β/α)·(s + b) = 0, a = σ1′(0), b = σ2′(0) (design:
+        issue 27; the FJM's is κ = K/I, w = K/I + (m g L/I)·cos x3d).
+        """
+        _, d2 = self.jacobian(t)
+        return d2[0], -d2[2]
+
+    def check_reference(self, duration: float, dt: float) -> None:
+        """Refuse a reference that leaves its domain, or g = 0, on t = k·dt in [0, T].
+
+        Parameters
+        ----------
+        duration : float
+            T [s].
+        dt : float
+            Sample period [s].
+
+        Raises
+        ------
+        Class1Error
+            The first sample where a reference state is not finite (``x1d leaves its
+            domain at t = 1.571 s``: asin beyond ±1, a division by zero …), or where g
+            along the reference is zero, not finite, or has changed sign.
+        """
+        n = int(round(duration / dt))
+        t = np.arange(n + 1) * dt
+        with np.errstate(all="ignore"):
+            ref = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in self.reference(t)]
+            order = (3, 4, 5, 0, 1, 2)  # x3d first: x1d is solved from it
+            for i in order:
+                bad = ~np.isfinite(ref[i])
+                if bad.any():
+                    k = int(np.argmax(bad))
+                    name = Class1Reference._fields[i]
+                    raise Class1Error(name, f"leaves its domain at t = {t[k]:.6g} s")
+            gv = self.g(np.stack([ref[0], ref[1], ref[3], ref[4]], axis=-1))
+        bad = ~np.isfinite(gv) | (gv == 0.0)
+        bad[1:] |= np.sign(gv[1:]) != np.sign(gv[:-1])
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise Class1Error("g", f"is zero along the reference at t = {t[k]:.6g} s")
+
+
+def _check_values(names: tuple[str, ...], values: Sequence[float]) -> tuple[float, ...]:
+    vals = tuple(values)
+    if len(vals) != len(names):
+        raise Class1Error("values", f"{len(vals)} values for {len(names)} constants")
+    out = []
+    for name, v in zip(names, vals):
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise Class1Error("values", f"{name} = {v!r} is not a number") from None
+        if isinstance(v, bool) or not math.isfinite(f):
+            raise Class1Error("values", f"{name} = {v!r} is not a finite number")
+        out.append(f)
+    return tuple(out)
+
+
+@lru_cache(maxsize=64)
+def _compile(
+    constants: tuple[str, ...], f1: str, g: str, f2: str, x3d: str, x1d: str
+) -> _Compiled:
+    """Parse, derive and lambdify once per set of expressions (values stay arguments)."""
+    xs = [symbol(n) for n in STATE_NAMES]
+    t = symbol(TIME_NAME)
+    cs = [symbol(n) for n in constants]
+    fe = (
+        parse_expression("f1", f1, STATE_NAMES, constants),
+        parse_expression("g", g, STATE_NAMES, constants),
+        parse_expression("f2", f2, STATE_NAMES, constants),
+    )
+    x3 = parse_expression("x3d", x3d, (TIME_NAME,), constants)
+    x4, x4_dot = sympy.diff(x3, t), sympy.diff(x3, t, 2)
+    if x1d:
+        x1s = [parse_expression("x1d", x1d, (TIME_NAME,), constants)]
+        source: Literal["given", "solved"] = "given"
+    else:
+        x1s = _solve_x1d(fe[2], xs, x3, x4_dot)
+        source = "solved"
+    refs = tuple((x1, sympy.diff(x1, t), sympy.diff(x1, t, 2), x3, x4, x4_dot) for x1 in x1s)
+    jac = [sympy.diff(f, x) for f in (fe[0], fe[2]) for x in xs]
+    return _Compiled(
+        f=fe,
+        drift=compile_functions([*xs, *cs], list(fe)),
+        jacobian=compile_functions([*xs, *cs], jac),
+        x1d_source=source,
+        references=refs,
+        reference_functions=tuple(compile_functions([t, *cs], list(r)) for r in refs),
+    )
+
+
+def _solve_x1d(f2: Any, xs: Sequence[Any], x3d: Any, x3d_ddot: Any) -> list[Any]:
+    """Every SymPy solution x1 of f2(x1, x3d) = ẍ3d, as expressions in t (module doc)."""
+    used = [n for n, x in zip(STATE_NAMES, xs) if f2.has(x)]
+    moving = [n for n in ("x2", "x4") if n in used]
+    if moving:
+        raise Class1Error(
+            "x1d",
+            f"f2 depends on {' and '.join(moving)}, so x1d cannot be solved from it: "
+            "give system.x1d",
+        )
+    if "x1" not in used:
+        raise Class1Error("x1d", "f2 does not depend on x1, so x1d cannot be solved from it")
+    x3_, acc = sympy.Dummy("x3", real=True), sympy.Dummy("a", real=True)
+    eq = f2.xreplace({xs[2]: x3_}) - acc
+    try:
+        found = sympy.solve(eq, xs[0], dict=False)
+    except (NotImplementedError, ValueError, TypeError):
+        found = []
+    sols = [s for s in found if not s.has(sympy.I)]
+    if not sols:
+        raise Class1Error(
+            "x1d", "SymPy cannot solve f2(x1, x3d) = ẍ3d for x1 in closed form: give system.x1d"
+        )
+    return [s.xreplace({x3_: x3d, acc: x3d_ddot}) for s in sols]
+
+
+def _select_branch(c: _Compiled, values: tuple[float, ...]) -> int:
+    """Index of the reference whose x1d(0) is real and nearest 0 (module doc)."""
+    if len(c.references) == 1:
+        return 0
+    best, best_abs = -1, math.inf
+    for i, fn in enumerate(c.reference_functions):
+        try:
+            with np.errstate(all="ignore"):
+                v = complex(fn(0.0, *values)[0])
+        except (ValueError, TypeError, ZeroDivisionError, OverflowError):
+            continue
+        if (
+            math.isfinite(v.real)
+            and abs(v.imag) <= X1D_NEAREST_ZERO_TOL
+            and abs(v.real) < best_abs
+        ):
+            best, best_abs = i, abs(v.real)
+    if best < 0:
+        raise Class1Error("x1d", "f2(x1, x3d(0)) = ẍ3d(0) has no real solution x1 at t = 0")
+    return best

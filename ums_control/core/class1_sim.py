@@ -1,0 +1,175 @@
+"""The closed loop of SPEC §3 for a system of class (1): plant, disturbance, one run.
+
+:class:`Class1Plant` integrates Eq. 1 by classical RK4 with the effort held over the
+sample, at the plant's true constants; :class:`Class1Disturbance` gives the
+accelerations d1(t) (matched) and d2(t) (unmatched) from expressions;
+:func:`simulate_class1` runs the scheme of SPEC §3 with the laws of
+:mod:`ums_control.core.class1_laws`. This is the foundation the offline simulator
+(``model: class1``) will be built on; it is not yet wired into
+:mod:`ums_control.core.simulate`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ._ops import Real
+from .class1 import Class1Model
+from .class1_laws import Class1System, class1_control, class1_observer_step
+from .controllers import FJMControllerGains
+from .disturbances import Disturbance, NoDisturbance
+from .expressions import TIME_NAME, NumericFunction, compile_functions, parse_expression, symbol
+from .integrators import State, rk4_step
+from .observers import ObserverGains
+
+__all__ = ["Class1Disturbance", "Class1Plant", "simulate_class1"]
+
+CLASS1_SIGNALS = (
+    "t",
+    "x1",
+    "x2",
+    "x3",
+    "x4",
+    "x1_hat",
+    "x2_hat",
+    "x3_hat",
+    "x4_hat",
+    "u",
+    "S",
+    "x1d",
+    "x3d",
+)
+"""The signals of a class-(1) run (the names of its ``.npz``, design: issue 27)."""
+
+
+class Class1Disturbance:
+    """Disturbance accelerations (d1, d2) of Eq. 1 from expressions in t and constants.
+
+    Parameters
+    ----------
+    d1, d2 : str
+        Expressions (grammar: :mod:`ums_control.core.expressions`), in ``t`` [s] and
+        the constants, evaluated with the plant's true values.
+    model : Class1Model
+        The true plant (its constants and values).
+    scale : float
+        Multiplies both channels.
+    """
+
+    channels = 2
+
+    def __init__(self, d1: str, d2: str, model: Class1Model, scale: float = 1.0) -> None:
+        names = model.constants
+        exprs = [parse_expression(k, s, (TIME_NAME,), names) for k, s in (("d1", d1), ("d2", d2))]
+        self._fn: NumericFunction = compile_functions(
+            [symbol(TIME_NAME), *[symbol(n) for n in names]], exprs
+        )
+        self._values = model.values
+        self.scale = float(scale)
+
+    def value(self, t: float, k: int) -> tuple[Real, ...]:
+        """(d1, d2) at time ``t`` [s] (accelerations in the state units per s²)."""
+        a, b = self._fn(t, *self._values)
+        return (self.scale * a, self.scale * b)
+
+
+class Class1Plant:
+    """A plant of Eq. 1 advanced by RK4 with zero-order-hold effort (SPEC §3, step 4).
+
+    Parameters
+    ----------
+    model : Class1System
+        The true plant (``Class1Model.with_values(true_values)``).
+    disturbance : Disturbance
+        Accelerations (d1, d2), evaluated inside the integrator.
+    x0 : sequence of 4 floats or arrays
+    dt : float
+        Step [s].
+    """
+
+    def __init__(
+        self, model: Class1System, disturbance: Disturbance, x0: Sequence[Real], dt: float
+    ) -> None:
+        self.model = model
+        self.disturbance = disturbance
+        self.state: State = tuple(x0)
+        self.dt = dt
+
+    def measure(self) -> tuple[Real, Real]:
+        """y = (x1, x3) (Eq. 3)."""
+        return self.state[0], self.state[2]
+
+    def advance(self, u: Real, k: int) -> None:
+        """Advance from t_k = k·dt to t_{k+1} holding effort ``u``."""
+        drift = self.model.drift
+        value = self.disturbance.value
+
+        def f(t: float, x: State) -> State:
+            d1, d2 = value(t, k)
+            a, g, b = drift(x[0], x[1], x[2], x[3])
+            return (x[1], a + g * u + d1, x[3], b + d2)
+
+        self.state = rk4_step(f, k * self.dt, self.state, self.dt)
+
+
+def simulate_class1(
+    model: Class1System,
+    plant_model: Class1System,
+    observer: ObserverGains,
+    controller: FJMControllerGains,
+    *,
+    duration: float,
+    dt: float = 1e-3,
+    initial_state: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+    initial_estimate: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+    disturbance: Disturbance | None = None,
+) -> dict[str, npt.NDArray[Any]]:
+    """One closed-loop run of SPEC §3 on a system of class (1).
+
+    At sample k: y_k = (x1, x3); u_k from x̂_k and the reference at t_k
+    (:func:`~ums_control.core.class1_laws.class1_control`); x̂ advanced by explicit
+    Euler with y_k, u_k, t_k; the plant by RK4 over [t_k, t_{k+1}] with u_k held.
+
+    Parameters
+    ----------
+    model : Class1System
+        The observer's and controller's model (nominal constants).
+    plant_model : Class1System
+        The true plant.
+    observer, controller : ObserverGains, FJMControllerGains
+    duration : float
+        T [s]; samples k = 0 … N = round(T/dt) are recorded.
+    dt : float
+        Sample period [s].
+    initial_state, initial_estimate : sequence of 4 floats
+        x(0), x̂(0).
+    disturbance : Disturbance, optional
+        (d1, d2) accelerations; none by default.
+
+    Returns
+    -------
+    dict of str to ndarray, shape (N+1,)
+        :data:`CLASS1_SIGNALS`.
+    """
+    n = int(round(duration / dt))
+    plant = Class1Plant(
+        plant_model, disturbance or NoDisturbance(2), [float(v) for v in initial_state], dt
+    )
+    e0 = [float(v) for v in initial_estimate]
+    xh: tuple[Real, Real, Real, Real] = (e0[0], e0[1], e0[2], e0[3])
+    rows: list[tuple[Any, ...]] = []
+    for k in range(n + 1):
+        t = k * dt
+        x = plant.state
+        out = class1_control(xh, t, controller, model)
+        rows.append((t, *x, *xh, out.u, out.S, out.ref[0], out.ref[2]))
+        if k == n:
+            break
+        xh = class1_observer_step(xh, x[0], x[2], out.u, t, dt, observer, model)
+        plant.advance(out.u, k)
+    arr = np.asarray(rows, dtype=float)
+    return {name: arr[:, i] for i, name in enumerate(CLASS1_SIGNALS)}
