@@ -439,3 +439,23 @@ def test_batched_drift_equals_single_runs() -> None:
         single = m.drift(*(float(c[j]) for c in cols))
         for b, s in zip(batch, single):
             close(np.broadcast_to(b, (len(STATES),))[j], s, rtol=1e-15)
+
+
+@pytest.mark.parametrize(("obs", "ctl"), GAINS, ids=IDS)
+def test_laws_on_a_batch_equal_the_single_runs(
+    obs: ObserverGains, ctl: FJMControllerGains
+) -> None:
+    """Components of shape (B,) (the numpy path) give each run's float result (math)."""
+    m = fjm_model()
+    xh = (STATES[:, 0], STATES[:, 1], STATES[:, 2], STATES[:, 3])
+    y1, y3, u = STATES[:, 0] + 0.01, STATES[:, 2] - 0.02, STATES[:, 1] * 3.0
+    batch_obs = class1_observer_rhs(xh, y1, y3, u, 1.3, obs, m)
+    batch_ctl = class1_control(xh, 1.3, ctl, m)
+    for j in range(0, len(STATES), 13):
+        xj = (float(xh[0][j]), float(xh[1][j]), float(xh[2][j]), float(xh[3][j]))
+        single = class1_observer_rhs(xj, float(y1[j]), float(y3[j]), float(u[j]), 1.3, obs, m)
+        for b, s in zip(batch_obs, single):
+            close(np.asarray(b)[j], s, rtol=1e-13)
+        out = class1_control(xj, 1.3, ctl, m)
+        close(np.asarray(batch_ctl.u)[j], out.u, rtol=1e-13)
+        close(np.asarray(batch_ctl.S)[j], out.S, rtol=1e-13)

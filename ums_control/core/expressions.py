@@ -305,8 +305,8 @@ def _describe(node: ast.AST) -> str:
 
 # --------------------------------------------------------------------------- compiling
 
-NumericFunction = Callable[..., tuple[Any, ...]]
-"""``fn(*args) -> tuple`` of the compiled expressions, on floats or arrays."""
+NumericFunction = Callable[..., Sequence[Any]]
+"""``fn(*args) -> list`` of the compiled expressions, on floats or arrays."""
 
 
 def compile_functions(
@@ -332,7 +332,7 @@ def compile_functions(
     Returns
     -------
     callable
-        ``fn(*values) -> tuple`` of ``len(exprs)`` floats or arrays (a constant
+        ``fn(*values) -> list`` of ``len(exprs)`` floats or arrays (a constant
         expression gives a float even for array arguments; numpy broadcasts it).
     """
     safe = [sympy.Symbol(f"_a{i}", real=True) for i in range(len(args))]
@@ -344,13 +344,13 @@ def compile_functions(
     fast: Callable[..., Any] = sympy.lambdify(safe, renamed, modules="math", cse=cse)
     vector: Callable[..., Any] = sympy.lambdify(safe, renamed, modules="numpy", cse=cse)
 
-    def call(*values: Any) -> tuple[Any, ...]:
+    def call(*values: Any) -> Sequence[Any]:
         if type(values[0]) is float:
             try:
-                return tuple(fast(*values))
+                return fast(*values)  # type: ignore[no-any-return]
             except (ValueError, ZeroDivisionError, OverflowError):
                 with np.errstate(all="ignore"):
-                    return tuple(float(v) for v in vector(*map(np.float64, values)))
-        return tuple(vector(*values))
+                    return [float(v) for v in vector(*map(np.float64, values))]
+        return vector(*values)  # type: ignore[no-any-return]
 
     return call
