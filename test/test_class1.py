@@ -9,6 +9,7 @@ scipy's DOP853 on a two-mass plant whose right-hand side is written out here.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -373,7 +374,9 @@ def test_g_zero_along_the_reference_is_refused() -> None:
     m = Class1Model.build(
         name="g0", constants=[], values=[], f1="0", g="x3", f2="x1 - x3", x3d="cos(t)"
     )
-    with pytest.raises(Class1Error, match=r"^g: is zero along the reference at t = 1\.571 s"):
+    with pytest.raises(
+        Class1Error, match=r"^g: is zero or undefined along the reference at t = 1\.571 s"
+    ):
         m.check_reference(30.0, 1e-3)
     tora("0.05*sin(2*t)").check_reference(30.0, 1e-3)  # g = 1: accepted
 
@@ -459,3 +462,56 @@ def test_laws_on_a_batch_equal_the_single_runs(
         out = class1_control(xj, 1.3, ctl, m)
         close(np.asarray(batch_ctl.u)[j], out.u, rtol=1e-13)
         close(np.asarray(batch_ctl.S)[j], out.S, rtol=1e-13)
+
+
+# --------------------------------------------------------------------------- corner cases
+
+
+def test_corners_of_abs_sign_min_max_are_differentiated_almost_everywhere() -> None:
+    """SymPy's DiracDelta at a corner is dropped: numpy could not evaluate it."""
+    m = Class1Model.build(
+        name="abs", constants=[], values=[], f1="0", g="1", f2="x1 - x3", x3d="0.3*abs(sin(t))"
+    )
+    t = np.array([0.5, 2.0, 4.0, 5.5])
+    r = m.reference(t)
+    close(r.x4d_dot, -0.3 * np.abs(np.sin(t)))
+    close(r.x1d, 0.0)  # x1d = x3d + ẍ3d, 0 between the corners
+    m.check_reference(10.0, 1e-3)
+
+
+@pytest.mark.parametrize(
+    ("text", "reason"),
+    [
+        ("sqrt(-1)", "I is not a real number"),
+        ("asin(2)", "asin(2) is not a real number"),
+        ("log(0)", "undefined"),
+    ],
+)
+def test_constants_that_are_not_real_are_refused(text: str, reason: str) -> None:
+    with pytest.raises(ExpressionError, match=re.escape(reason)):
+        parse_expression("x1d", text, ("t",), ())
+
+
+def test_equally_near_solutions_keep_the_positive_one() -> None:
+    m = Class1Model.build(
+        name="sq", constants=[], values=[], f1="0", g="1", f2="x1**2 - x3", x3d="1 + 0.5*sin(t)"
+    )
+    assert m.reference(2.0).x1d == 1.0  # ±1: SymPy lists −1 first
+
+
+def test_undefined_solution_is_refused() -> None:
+    with pytest.raises(Class1Error, match=r"^x1d: f2\(x1, x3d\) = ẍ3d gives an undefined x1d"):
+        Class1Model.build(
+            name="e", constants=[], values=[], f1="0", g="1", f2="exp(x1) - x3", x3d="sin(t)"
+        )
+
+
+def test_fractional_powers_give_nan_not_complex_on_floats() -> None:
+    m = Class1Model.build(
+        name="p", constants=[], values=[], f1="x1**(1/3)", g="1", f2="x1 - x3", x3d="0"
+    )
+    a, g, _ = m.drift(-8.0, 0.0, 0.0, 0.0)
+    assert type(a) is float and math.isnan(a)
+    close(m.drift(8.0, 0.0, 0.0, 0.0)[0], 2.0)
+    assert type(g) is float  # a constant expression is a float, not SymPy's int
+    assert type(tora().reference(1.0).x1d) is float

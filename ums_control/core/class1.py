@@ -41,9 +41,11 @@ from ._ops import Real
 from .expressions import (
     STATE_NAMES,
     TIME_NAME,
+    ExpressionError,
     NumericFunction,
     check_constant_names,
     compile_functions,
+    derivative,
     parse_expression,
     symbol,
 )
@@ -296,7 +298,7 @@ class Class1Model:
         bad[1:] |= np.sign(gv[1:]) != np.sign(gv[:-1])
         if bad.any():
             k = int(np.argmax(bad))
-            raise Class1Error("g", f"is zero along the reference at t = {t[k]:.6g} s")
+            raise Class1Error("g", f"is zero or undefined along the reference at t = {t[k]:.6g} s")
 
 
 def _check_values(names: tuple[str, ...], values: Sequence[float]) -> tuple[float, ...]:
@@ -329,22 +331,36 @@ def _compile(
         parse_expression("f2", f2, STATE_NAMES, constants),
     )
     x3 = parse_expression("x3d", x3d, (TIME_NAME,), constants)
-    x4, x4_dot = sympy.diff(x3, t), sympy.diff(x3, t, 2)
+    x4, x4_dot = derivative(x3, t), derivative(x3, t, 2)
     if x1d:
         x1s = [parse_expression("x1d", x1d, (TIME_NAME,), constants)]
         source: Literal["given", "solved"] = "given"
     else:
         x1s = _solve_x1d(fe[2], xs, x3, x4_dot)
         source = "solved"
-    refs = tuple((x1, sympy.diff(x1, t), sympy.diff(x1, t, 2), x3, x4, x4_dot) for x1 in x1s)
-    jac = [sympy.diff(f, x) for f in (fe[0], fe[2]) for x in xs]
+    refs = []
+    functions = []
+    for x1 in x1s:
+        ref = (x1, derivative(x1, t), derivative(x1, t, 2), x3, x4, x4_dot)
+        try:
+            functions.append(compile_functions("reference", [t, *cs], list(ref)))
+        except ExpressionError as exc:
+            if source == "given":
+                raise Class1Error("x1d", f"{exc.reason}: {exc.text}") from None
+            continue  # one of several solutions, undefined: the others remain
+        refs.append(ref)
+    if not refs:
+        raise Class1Error(
+            "x1d", "f2(x1, x3d) = ẍ3d gives an undefined x1d (a division by zero, log(0) …)"
+        )
+    jac = [derivative(f, x) for f in (fe[0], fe[2]) for x in xs]
     return _Compiled(
         f=fe,
-        drift=compile_functions([*xs, *cs], list(fe)),
-        jacobian=compile_functions([*xs, *cs], jac),
+        drift=compile_functions("f1, g, f2", [*xs, *cs], list(fe)),
+        jacobian=compile_functions("jacobian of f1, f2", [*xs, *cs], jac),
         x1d_source=source,
-        references=refs,
-        reference_functions=tuple(compile_functions([t, *cs], list(r)) for r in refs),
+        references=tuple(refs),
+        reference_functions=tuple(functions),
     )
 
 
@@ -364,7 +380,7 @@ def _solve_x1d(f2: Any, xs: Sequence[Any], x3d: Any, x3d_ddot: Any) -> list[Any]
     eq = f2.xreplace({xs[2]: x3_}) - acc
     try:
         found = sympy.solve(eq, xs[0], dict=False)
-    except (NotImplementedError, ValueError, TypeError):
+    except Exception:  # noqa: BLE001 - any SymPy failure means: no closed form
         found = []
     sols = [s for s in found if not s.has(sympy.I)]
     if not sols:
@@ -375,22 +391,23 @@ def _solve_x1d(f2: Any, xs: Sequence[Any], x3d: Any, x3d_ddot: Any) -> list[Any]
 
 
 def _select_branch(c: _Compiled, values: tuple[float, ...]) -> int:
-    """Index of the reference whose x1d(0) is real and nearest 0 (module doc)."""
+    """Index of the reference whose x1d(0) is real and nearest 0 (module doc).
+
+    Of two solutions equally near 0 (±√·) the positive one is kept, whatever order
+    SymPy returns them in.
+    """
     if len(c.references) == 1:
         return 0
-    best, best_abs = -1, math.inf
+    best, best_key = -1, (math.inf, math.inf)
     for i, fn in enumerate(c.reference_functions):
         try:
             with np.errstate(all="ignore"):
                 v = complex(fn(0.0, *values)[0])
         except (ValueError, TypeError, ZeroDivisionError, OverflowError):
             continue
-        if (
-            math.isfinite(v.real)
-            and abs(v.imag) <= X1D_NEAREST_ZERO_TOL
-            and abs(v.real) < best_abs
-        ):
-            best, best_abs = i, abs(v.real)
+        key = (abs(v.real), -v.real)
+        if math.isfinite(v.real) and abs(v.imag) <= X1D_NEAREST_ZERO_TOL and key < best_key:
+            best, best_key = i, key
     if best < 0:
         raise Class1Error("x1d", "f2(x1, x3d(0)) = ẍ3d(0) has no real solution x1 at t = 0")
     return best

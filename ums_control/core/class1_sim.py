@@ -66,7 +66,7 @@ class Class1Disturbance:
         names = model.constants
         exprs = [parse_expression(k, s, (TIME_NAME,), names) for k, s in (("d1", d1), ("d2", d2))]
         self._fn: NumericFunction = compile_functions(
-            [symbol(TIME_NAME), *[symbol(n) for n in names]], exprs
+            "d1, d2", [symbol(TIME_NAME), *[symbol(n) for n in names]], exprs
         )
         self._values = model.values
         self.scale = float(scale)

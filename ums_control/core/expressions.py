@@ -261,7 +261,9 @@ class _Builder:
 
     def finite(self, value: Any) -> Any:
         if value.has(sympy.zoo, sympy.oo, -sympy.oo, sympy.nan):
-            raise self.fail("the expression is undefined (division by zero)")
+            raise self.fail("the expression is undefined (a division by zero, log(0) …)")
+        if value.has(sympy.I) or (value.is_number and value.is_real is False):
+            raise self.fail(f"{value} is not a real number")
         return value
 
 
@@ -303,6 +305,20 @@ def _describe(node: ast.AST) -> str:
     return names.get(type(node), type(node).__name__)
 
 
+# --------------------------------------------------------------------------- deriving
+
+
+def derivative(expr: Any, var: sympy.Symbol, order: int = 1) -> Any:
+    """d^n expr / d var^n, almost everywhere.
+
+    The impulses that derivatives of ``abs``, ``sign``, ``min`` and ``max`` produce at
+    their corners (SymPy's ``DiracDelta``) are dropped: the value between the corners,
+    which is what a sampled controller sees.
+    """
+    out = sympy.diff(expr, var, order)
+    return out.replace(lambda e: isinstance(e, sympy.DiracDelta), lambda e: sympy.S.Zero)
+
+
 # --------------------------------------------------------------------------- compiling
 
 NumericFunction = Callable[..., Sequence[Any]]
@@ -310,7 +326,7 @@ NumericFunction = Callable[..., Sequence[Any]]
 
 
 def compile_functions(
-    args: Sequence[sympy.Symbol], exprs: Sequence[sympy.Expr]
+    key: str, args: Sequence[sympy.Symbol], exprs: Sequence[sympy.Expr]
 ) -> NumericFunction:
     """One numeric function returning every expression of ``exprs`` at once.
 
@@ -322,8 +338,14 @@ def compile_functions(
     a division by zero), the float call is answered by numpy on float64 instead, so a
     single run sees the same ``nan``/``inf`` a batch would.
 
+    A power with an exponent other than an integer or ±1/2 (``x**(1/3)``, ``x**x2``)
+    would give a complex number on a negative float in plain Python; where one occurs
+    floats are evaluated by numpy too (``nan`` there, as in a batch).
+
     Parameters
     ----------
+    key : str
+        What is compiled (``f1, g, f2``, ``reference`` …), for messages.
     args : sequence of sympy.Symbol
         The function's positional arguments, in order.
     exprs : sequence of sympy.Expr
@@ -334,23 +356,52 @@ def compile_functions(
     callable
         ``fn(*values) -> list`` of ``len(exprs)`` floats or arrays (a constant
         expression gives a float even for array arguments; numpy broadcasts it).
+
+    Raises
+    ------
+    ExpressionError
+        An expression that is undefined (``zoo``, ``nan``) or that numpy cannot
+        evaluate (an unevaluated derivative).
     """
     safe = [sympy.Symbol(f"_a{i}", real=True) for i in range(len(args))]
-    renamed = [sympy.sympify(e).xreplace(dict(zip(args, safe))) for e in exprs]
+    renamed = []
+    for e in exprs:
+        e = sympy.sympify(e).xreplace(dict(zip(args, safe)))
+        if e.has(sympy.zoo, sympy.oo, -sympy.oo, sympy.nan, sympy.I):
+            raise ExpressionError(key, str(e), "the expression is undefined")
+        if e.has(sympy.Derivative, sympy.Subs, sympy.DiracDelta, sympy.Integral):
+            raise ExpressionError(key, str(e), "the expression cannot be evaluated numerically")
+        renamed.append(sympy.Float(sympy.N(e, 17), 17) if e.is_number else e)
 
     def cse(e: Any) -> Any:
         return sympy.cse(e, symbols=sympy.numbered_symbols("_c"))
 
-    fast: Callable[..., Any] = sympy.lambdify(safe, renamed, modules="math", cse=cse)
     vector: Callable[..., Any] = sympy.lambdify(safe, renamed, modules="numpy", cse=cse)
+    fast: Callable[..., Any] | None = None
+    if all(_real_in_python(e) for e in renamed):
+        fast = sympy.lambdify(safe, renamed, modules="math", cse=cse)
+
+    def on_float64(values: tuple[Any, ...]) -> list[float]:
+        with np.errstate(all="ignore"):
+            return [float(v) for v in vector(*map(np.float64, values))]
 
     def call(*values: Any) -> Sequence[Any]:
-        if type(values[0]) is float:
+        first = type(values[0])
+        if first is float or first is int:
+            if fast is None:
+                return on_float64(values)
             try:
                 return fast(*values)  # type: ignore[no-any-return]
             except (ValueError, ZeroDivisionError, OverflowError):
-                with np.errstate(all="ignore"):
-                    return [float(v) for v in vector(*map(np.float64, values))]
+                return on_float64(values)
         return vector(*values)  # type: ignore[no-any-return]
 
     return call
+
+
+def _real_in_python(expr: Any) -> bool:
+    """True when Python's float arithmetic cannot turn ``expr`` complex (see above)."""
+    for p in expr.atoms(sympy.Pow):
+        if not (p.exp.is_Integer or p.exp in (sympy.S.Half, -sympy.S.Half)):
+            return False
+    return True
