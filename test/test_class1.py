@@ -9,6 +9,7 @@ scipy's DOP853 on a two-mass plant whose right-hand side is written out here.
 from __future__ import annotations
 
 import math
+import pickle
 import re
 
 import numpy as np
@@ -515,3 +516,13 @@ def test_fractional_powers_give_nan_not_complex_on_floats() -> None:
     close(m.drift(8.0, 0.0, 0.0, 0.0)[0], 2.0)
     assert type(g) is float  # a constant expression is a float, not SymPy's int
     assert type(tora().reference(1.0).x1d) is float
+
+
+def test_a_model_pickles_as_its_description() -> None:
+    """Studies send models to other processes; the compiled functions do not travel."""
+    m = fjm_model().with_values((1.0, 2.5, 2.0, 12.0, 0.5, 0.4, 9.81))
+    m.drift(0.1, 0.2, 0.3, 0.4)  # compiled and cached on this instance
+    back = pickle.loads(pickle.dumps(m))
+    assert back == m
+    assert back.drift(0.1, 0.2, 0.3, 0.4) == m.drift(0.1, 0.2, 0.3, 0.4)
+    assert back.reference(2.0) == m.reference(2.0)

@@ -186,6 +186,18 @@ class Class1Model:
             effort_unit,
         )
 
+    def __getstate__(self) -> dict[str, Any]:
+        """The fields only: the compiled functions are rebuilt (from the cache) on load.
+
+        So a model pickles (to a Dask worker, a process pool) as its description.
+        """
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
+        self.__post_init__()
+
     def with_values(self, values: Sequence[float]) -> Class1Model:
         """The same system with other constants (the true plant; a run-time change)."""
         return dataclasses.replace(self, values=tuple(values))
