@@ -526,3 +526,14 @@ def test_a_model_pickles_as_its_description() -> None:
     assert back == m
     assert back.drift(0.1, 0.2, 0.3, 0.4) == m.drift(0.1, 0.2, 0.3, 0.4)
     assert back.reference(2.0) == m.reference(2.0)
+
+
+def test_long_and_deep_expressions_are_refused_in_one_line() -> None:
+    for text, reason in [
+        ("x1 + " * 500 + "x1", "longer than 2000 characters"),
+        ("(" * 300 + "x1" + ")" * 300, "syntax error"),
+        ("x1**1001", "exponent too large"),
+    ]:
+        with pytest.raises(ExpressionError, match=reason) as info:
+            parse_expression("f2", text, STATE_NAMES, ())
+        assert "\n" not in str(info.value) and len(str(info.value)) < 200
