@@ -112,7 +112,8 @@ def test_fjm_linearisation_is_the_gain_analysis_polynomial() -> None:
     m = fjm_model()
     kappa, w = m.linearisation(TIMES)
     x3d = reference(TIMES, P).x3d
-    close(np.broadcast_to(kappa, TIMES.shape), np.full(TIMES.shape, P.K / P.I))
+    assert np.shape(kappa) == TIMES.shape  # constant, broadcast to the times
+    close(kappa, np.full(TIMES.shape, P.K / P.I))
     close(w, P.K / P.I + P.m * P.g * P.L / P.I * np.cos(x3d))
 
 

@@ -262,9 +262,14 @@ class Class1Model:
         return Class1Reference(*fn(t, *self.values))
 
     def jacobian(self, t: Real) -> tuple[tuple[Real, ...], tuple[Real, ...]]:
-        """(∂f1/∂x1 … ∂f1/∂x4), (∂f2/∂x1 … ∂f2/∂x4) along the reference at ``t`` [s]."""
+        """(∂f1/∂x1 … ∂f1/∂x4), (∂f2/∂x1 … ∂f2/∂x4) along the reference at ``t`` [s].
+
+        For an array of times every entry has the shape of ``t`` (a constant one too).
+        """
         r = self.reference(t)
-        j = self._compiled.jacobian(r.x1d, r.x2d, r.x3d, r.x4d, *self.values)
+        j: Sequence[Any] = self._compiled.jacobian(r.x1d, r.x2d, r.x3d, r.x4d, *self.values)
+        if isinstance(t, np.ndarray):
+            j = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in j]
         return tuple(j[:4]), tuple(j[4:])
 
     def linearisation(self, t: Real) -> tuple[Real, Real]:
