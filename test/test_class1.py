@@ -351,6 +351,7 @@ def test_tora_x1d_is_the_asin_branch_nearest_zero() -> None:
     m = tora()
     assert m.x1d_source == "solved"
     assert m.reference(0.0).x1d == 0.0 and m.reference(7.0).x1d == 0.0  # not π
+    assert m.reference(TIMES).x1d.shape == TIMES.shape  # constant, broadcast to the times
     m2 = tora("0.05*sin(2*t)")
     t = np.linspace(0.0, 10.0, 1001)
     r = m2.reference(t)

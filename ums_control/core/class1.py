@@ -257,9 +257,15 @@ class Class1Model:
         return [np.broadcast_to(np.asarray(v, dtype=float), xa.shape[:-1]) for v in out]
 
     def reference(self, t: Real) -> Class1Reference:
-        """The desired states at time ``t`` [s] (float, or an array of times)."""
+        """The desired states at time ``t`` [s] (float, or an array of times).
+
+        For an array of times every state has the shape of ``t`` (a constant one too).
+        """
         fn = self._compiled.reference_functions[self._branch]
-        return Class1Reference(*fn(t, *self.values))
+        out = fn(t, *self.values)
+        if isinstance(t, np.ndarray):
+            out = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in out]
+        return Class1Reference(*out)
 
     def jacobian(self, t: Real) -> tuple[tuple[Real, ...], tuple[Real, ...]]:
         """(∂f1/∂x1 … ∂f1/∂x4), (∂f2/∂x1 … ∂f2/∂x4) along the reference at ``t`` [s].
@@ -302,7 +308,7 @@ class Class1Model:
         n = int(round(duration / dt))
         t = np.arange(n + 1) * dt
         with np.errstate(all="ignore"):
-            ref = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in self.reference(t)]
+            ref = list(self.reference(t))
             order = (3, 4, 5, 0, 1, 2)  # x3d first: x1d is solved from it
             for i in order:
                 bad = ~np.isfinite(ref[i])
