@@ -150,8 +150,11 @@ def test_fjm_table_has_labels_metrics_and_claims(fjm_report: report.ReportResult
     proposed = [ln for ln in rows if PROPOSED_ROW in ln]
     baseline = [ln for ln in rows if BASELINE_ROW in ln]
     assert len(proposed) == 1 and len(baseline) == 1
-    # 6 s runs are too short to decide the settling claims.
-    assert proposed[0].count("n/a") == 2
+    # Each claim is judged for its own scheme only (columns: smo_hsmc, pbsmo_pbhsmc), and
+    # 6 s runs are too short to decide it.
+    assert proposed[0].count("n/a") == 1 and baseline[0].count("n/a") == 1
+    assert proposed[0].split(" | ")[2] == report.OTHER_SCHEME
+    assert baseline[0].split(" | ")[3].rstrip(" |") == report.OTHER_SCHEME
     for unit in ("| rad |", "| N·m |", "| s |", "| % |", "| rad/s |"):
         assert unit in table
     assert "e3 RMS" in table and "reaching time" in table
@@ -184,29 +187,124 @@ def test_report_md_embeds_table_and_every_figure(fjm_report: report.ReportResult
     assert all(p.is_file() for p in fjm_report.paths)
 
 
-def test_claims_are_evaluated_from_the_numbers(runs: dict[str, Path]) -> None:
-    r = SimResult.load_npz(runs["fjm_smo_hsmc"])
-    base = report.metrics_json(r)
-    cases = {
-        "good": {**base, "settling_time": 2.0, "overshoot_pct": 0.0},
-        "slow": {**base, "settling_time": 3.0, "overshoot_pct": 0.0},
-        "over": {**base, "settling_time": 2.0, "overshoot_pct": 15.0},
-        "bad": {**base, "settling_time": 11.0, "overshoot_pct": 25.0},
-        "never": {**base, "settling_time": None, "overshoot_pct": 5.0},
+def _as_scheme(r: SimResult, observer: str, controller: str, T: float = 30.0) -> SimResult:
+    """``r`` relabelled as a run of (observer, controller), its time axis stretched to T."""
+    meta = {
+        **r.meta,
+        "observer": {**r.meta["observer"], "kind": observer},
+        "controller": {**r.meta["controller"], "kind": controller},
     }
-    long_run = SimResult(r.model, {**r.signals, "t": r["t"] * 5.0}, r.meta)  # T = 30 s
-    table = report.table_markdown([(k, long_run) for k in cases], cases)
-    rows = {
+    return SimResult(r.model, {**r.signals, "t": r["t"] * (T / float(r["t"][-1]))}, meta)
+
+
+CASES = {
+    "good": {"settling_time": 2.0, "overshoot_pct": 0.0},
+    "slow": {"settling_time": 3.0, "overshoot_pct": 0.0},
+    "over": {"settling_time": 2.0, "overshoot_pct": 15.0},
+    "bad": {"settling_time": 11.0, "overshoot_pct": 25.0},
+    "never": {"settling_time": None, "overshoot_pct": 5.0},
+}
+
+
+def _claim_rows(table: str) -> dict[str, list[str]]:
+    return {
         key: [c.strip() for c in ln.split("|")[3:-1]]
         for key in (PROPOSED_ROW, BASELINE_ROW)
         for ln in table.splitlines()
         if key in ln
     }
-    verdict = {key: [c.split(" ")[0] for c in cells] for key, cells in rows.items()}
-    assert verdict[PROPOSED_ROW] == ["yes", "no", "no", "no", "no"]
-    assert verdict[BASELINE_ROW] == ["yes", "yes", "yes", "no", "no"]
-    assert "settles at 2.000 s, overshoot 0.00 %" in rows[PROPOSED_ROW][0]
-    assert "not settled" in rows[BASELINE_ROW][4]
+
+
+def test_claims_are_evaluated_from_the_numbers(runs: dict[str, Path]) -> None:
+    r = SimResult.load_npz(runs["fjm_smo_hsmc"])
+    base = report.metrics_json(r)
+    for obs, ctl, row, expected in (
+        ("pbsmo", "pbhsmc", PROPOSED_ROW, ["yes", "no", "no", "no", "no"]),
+        ("smo", "hsmc", BASELINE_ROW, ["yes", "yes", "yes", "no", "no"]),
+    ):
+        run = _as_scheme(r, obs, ctl)
+        cases = {k: {**base, **v} for k, v in CASES.items()}
+        rows = _claim_rows(report.table_markdown([(k, run) for k in cases], cases))
+        assert [c.split(" ")[0] for c in rows[row]] == expected
+        other = BASELINE_ROW if row == PROPOSED_ROW else PROPOSED_ROW
+        assert rows[other] == [report.OTHER_SCHEME] * len(cases)
+        assert "settles at 2.000 s, overshoot 0.00 %" in rows[row][0]
+        assert "not settled" in rows[row][4]
+
+
+def test_each_claim_is_judged_only_for_its_own_scheme(runs: dict[str, Path]) -> None:
+    """A baseline run that meets the proposed claim is not judged against it, and the
+    other way round; a run of neither scheme is judged against no claim."""
+    r = SimResult.load_npz(runs["fjm_smo_hsmc"])
+    m = report.metrics_json(r)
+    group = [
+        ("base", _as_scheme(r, "smo", "hsmc")),
+        ("prop", _as_scheme(r, "pbsmo", "pbhsmc")),
+        ("mixed", _as_scheme(r, "smo", "pbhsmc")),
+    ]
+    metrics = {
+        "base": {**m, "settling_time": 2.0, "overshoot_pct": 0.0, "e3_rms": 0.3},
+        "prop": {**m, "settling_time": 11.0, "overshoot_pct": 10.0, "e3_rms": 0.02},
+        "mixed": {**m, "settling_time": 2.0, "overshoot_pct": 0.0},
+    }
+    metrics["base"]["effort_tv_ss"], metrics["prop"]["effort_tv_ss"] = 300.0, 900.0
+    rows = _claim_rows(report.table_markdown(group, metrics))
+    assert rows[PROPOSED_ROW][0] == report.OTHER_SCHEME  # base would meet it: not asked
+    assert rows[PROPOSED_ROW][1].startswith("no (settles at 11.000 s")
+    assert rows[BASELINE_ROW][0].startswith("yes (settles at 2.000 s")
+    assert rows[BASELINE_ROW][1] == report.OTHER_SCHEME  # prop would meet it: not asked
+    assert rows[PROPOSED_ROW][2] == rows[BASELINE_ROW][2] == report.OTHER_SCHEME
+
+    verdict = report.verdict_markdown(group, metrics)
+    assert verdict.startswith("**Verdict.** ")
+    prop, base, comp, other = _sentences(verdict.removeprefix("**Verdict.** "))
+    assert PROPOSED_ROW in prop and "does not hold in prop (settles at 11.000 s" in prop
+    assert "base" not in prop.replace("baseline", "") and "mixed" not in prop
+    assert BASELINE_ROW in base and "holds in base (settles at 2.000 s" in base
+    assert "prop" not in base.replace("proposed", "") and "mixed" not in base
+    assert "tracking (proposed 'very good', baseline 'good') holds" in comp
+    assert "0.02 rad against 0.3 rad" in comp
+    assert "chattering (proposed 'approximately none', baseline 'yes') does not hold" in comp
+    assert "900 N·m against 300 N·m" in comp
+    assert "mixed" in other and "neither scheme" in other
+
+
+def _sentences(text: str) -> list[str]:
+    """Sentences of a verdict (a full stop followed by a space and a capital letter)."""
+    import re
+
+    return [s for s in re.split(r"(?<=\.)\s+(?=[A-Z])", text.strip()) if s]
+
+
+def test_verdict_without_fjm_runs(runs: dict[str, Path]) -> None:
+    u = SimResult.load_npz(runs["usv_pbhsmc"])
+    verdict = report.verdict_markdown([("usv", u)], {"usv": report.metrics_json(u)})
+    assert verdict.startswith("**Verdict.** ") and "no Table 2 claim is judged" in verdict
+
+
+def test_report_from_bags_opens_with_a_verdict_per_scheme(tmp_path: Path) -> None:
+    """``ums-control report`` of the two demo bags (1 s lock-step runs through the nodes):
+    report.md opens with a two- or three-sentence verdict, each claim for its scheme."""
+    from _demo_bags import demo_bag
+
+    bags = [demo_bag(name) for name in FJM_LABELS]
+    res = report.report(bags, tmp_path)
+    md = res.report_md.read_text(encoding="utf-8").splitlines()
+    assert md[0] == "# ums_control run report" and md[1] == ""
+    verdict = md[2]
+    assert verdict.startswith("**Verdict.** ")
+    sentences = _sentences(verdict.removeprefix("**Verdict.** "))
+    assert 2 <= len(sentences) <= 3, sentences
+    base, prop = FJM_LABELS
+    (prop_s,) = [s for s in sentences if PROPOSED_ROW in s]
+    (base_s,) = [s for s in sentences if BASELINE_ROW in s]
+    assert f"cannot be judged in {prop} (run too short" in prop_s and base not in prop_s
+    assert f"cannot be judged in {base} (run too short" in base_s and prop not in base_s
+    # The 1 s runs have no steady window [5 s, T]: the comparisons cannot be judged.
+    assert "tracking (proposed 'very good', baseline 'good') cannot be judged" in sentences[2]
+    rows = _claim_rows(res.table_md.read_text(encoding="utf-8"))
+    assert rows[PROPOSED_ROW][0] == report.OTHER_SCHEME and rows[PROPOSED_ROW][1].startswith("n/a")
+    assert rows[BASELINE_ROW][0].startswith("n/a") and rows[BASELINE_ROW][1] == report.OTHER_SCHEME
 
 
 def test_report_prints_nothing_and_labels(

@@ -6,9 +6,11 @@ or a rosbag2 directory (SPEC §8; read by :func:`ums_control.bag.signals.signals
 
 - ``metrics.json`` — ``{label: metrics_json(run)}`` (see :func:`metrics_json`);
 - ``table.md`` — one column per run, one row per metric with its unit, plus for
-  FJM runs the two claims of the paper's Table 2 evaluated yes/no with the numbers;
+  FJM runs the two settling/overshoot claims of the paper's Table 2, each judged yes/no
+  with the numbers for the runs of its own scheme only (:data:`CLAIMS`, :func:`scheme_of`);
 - the figures of :mod:`ums_control.analysis.figures` for the model(s) present;
-- ``report.md`` — the table and the figures, embedded with relative links.
+- ``report.md`` — a verdict of two or three sentences (:func:`verdict_markdown`), then
+  the table and the figures, embedded with relative links.
 
 :func:`metrics_json` is the single place that shapes the JSON of one run; the
 CLI's ``ums-control simulate --json`` uses it too. Nothing here imports rclpy, and
@@ -375,28 +377,87 @@ def _settings_rows(runs: Sequence[tuple[str, SimResult]]) -> list[list[str]]:
     return rows
 
 
+@dataclass(frozen=True)
+class SchemeClaim:
+    """One scheme's settling/overshoot claim of the paper's Table 2 (link position q_l).
+
+    Attributes
+    ----------
+    role : str
+        ``"proposed"`` or ``"baseline"``, the paper's words for the two schemes.
+    observer, controller : str
+        The scheme's observer and controller kinds (a run's ``meta[...]["kind"]``).
+    text : str
+        The claim as written in the table.
+    settling : float
+        Largest settling time [s] that meets the claim.
+    overshoot_max : float
+        Largest overshoot [% of max|x3d|] that meets the claim.
+    """
+
+    role: str
+    observer: str
+    controller: str
+    text: str
+    settling: float
+    overshoot_max: float
+
+    @property
+    def name(self) -> str:
+        """``"PBSMO + PBHSMC"``: the scheme as the paper names it."""
+        return f"{self.observer.upper()} + {self.controller.upper()}"
+
+
+CLAIMS = (
+    SchemeClaim(
+        "proposed", "pbsmo", "pbhsmc", PROPOSED_CLAIM, PROPOSED_SETTLING, NO_OVERSHOOT_TOL_PCT
+    ),
+    SchemeClaim(
+        "baseline", "smo", "hsmc", BASELINE_CLAIM, BASELINE_SETTLING, BASELINE_OVERSHOOT_PCT
+    ),
+)
+"""Table 2's per-scheme claims; each is judged only for runs of its own scheme."""
+
+OTHER_SCHEME = "— (not this scheme's claim)"
+"""A claim row's cell for a run of the other (or of neither) scheme."""
+
+
+def scheme_of(result: SimResult) -> SchemeClaim | None:
+    """The Table 2 scheme an FJM run belongs to (by its observer and controller), or None."""
+    if result.model != "fjm":
+        return None
+    kinds = []
+    for section in ("observer", "controller"):
+        sec = result.meta.get(section)
+        kinds.append(str(sec.get("kind", "")) if isinstance(sec, Mapping) else "")
+    return next((c for c in CLAIMS if [c.observer, c.controller] == kinds), None)
+
+
 def _claim_numbers(ts: Any, ov: Any) -> str:
     settle = "not settled" if ts is None else f"settles at {float(ts):.3f} s"
     return f"{settle}, overshoot {_pct(ov)} %"
 
 
-def _claim(m: Mapping[str, Any], T: float, settling: float, overshoot_max: float) -> str:
-    """Verdict on "settles within ``settling`` s with an overshoot ≤ ``overshoot_max`` %"."""
+def judge_claim(m: Mapping[str, Any], T: float, claim: SchemeClaim) -> tuple[str, str]:
+    """``(verdict, numbers)`` of ``claim`` on one run's metrics ``m`` of duration ``T`` [s].
+
+    ``verdict`` is ``"yes"``, ``"no"`` or ``"n/a"`` (a run too short to settle within
+    the claim: a settling time later than T − 5 s counts as not settled).
+    """
     ts, ov = m.get("settling_time"), m.get("overshoot_pct")
     nums = _claim_numbers(ts, ov)
-    if ts is None and T - SETTLING_MARGIN < settling:
-        return f"n/a: run too short (T − 5 s = {T - SETTLING_MARGIN:g} s); {nums}"
+    if ts is None and T - SETTLING_MARGIN < claim.settling:
+        return "n/a", f"run too short (T − 5 s = {T - SETTLING_MARGIN:g} s); {nums}"
     ok = ts is not None and ov is not None
-    ok = ok and float(ts) <= settling and float(ov) <= overshoot_max  # type: ignore[arg-type]
-    return f"{'yes' if ok else 'no'} ({nums})"
+    ok = ok and float(ts) <= claim.settling and float(ov) <= claim.overshoot_max  # type: ignore[arg-type]
+    return ("yes" if ok else "no"), nums
 
 
-def _claim_proposed(m: Mapping[str, Any], T: float) -> str:
-    return _claim(m, T, PROPOSED_SETTLING, NO_OVERSHOOT_TOL_PCT)
-
-
-def _claim_baseline(m: Mapping[str, Any], T: float) -> str:
-    return _claim(m, T, BASELINE_SETTLING, BASELINE_OVERSHOOT_PCT)
+def _claim_cell(m: Mapping[str, Any], T: float, claim: SchemeClaim, result: SimResult) -> str:
+    if scheme_of(result) is not claim:
+        return OTHER_SCHEME
+    verdict, nums = judge_claim(m, T, claim)
+    return f"{verdict}: {nums}" if verdict == "n/a" else f"{verdict} ({nums})"
 
 
 def _table(
@@ -412,20 +473,11 @@ def _table(
         rows.append([name, unit, *(_cell(_value(metrics[lb], key), kind) for lb, _ in runs)])
     if model == "fjm":
         ends = [float(r["t"][-1]) for _, r in runs]
-        rows.append(
-            [
-                f"Table 2 claim, proposed (PBSMO + PBHSMC): {PROPOSED_CLAIM}",
-                "yes/no",
-                *(_claim_proposed(metrics[lb], T) for (lb, _), T in zip(runs, ends)),
-            ]
-        )
-        rows.append(
-            [
-                f"Table 2 claim, baseline (SMO + HSMC): {BASELINE_CLAIM}",
-                "yes/no",
-                *(_claim_baseline(metrics[lb], T) for (lb, _), T in zip(runs, ends)),
-            ]
-        )
+        for claim in CLAIMS:
+            cells = (_claim_cell(metrics[lb], T, claim, r) for (lb, r), T in zip(runs, ends))
+            rows.append(
+                [f"Table 2 claim, {claim.role} ({claim.name}): {claim.text}", "yes/no", *cells]
+            )
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return lines
 
@@ -433,16 +485,17 @@ def _table(
 def _notes(model: str) -> list[str]:
     if model == "fjm":
         return [
-            f"Metrics of SPEC §4: e3 = q_l − x3d with the true link angle; steady window "
+            f"Metrics: e3 = q_l − x3d with the true link angle; steady window "
             f"[{FJM_WINDOW_START:g} s, T]; a settling time later than T − "
             f"{SETTLING_MARGIN:g} s counts as not settled. Observer errors are true − "
             "estimate. "
             f'"Without overshoot" means an overshoot ≤ {NO_OVERSHOOT_TOL_PCT:g} % of '
-            "max|x3d|; both Table 2 claims are evaluated for every run (the first is the "
-            "paper's claim for its proposed scheme, the second for the baseline).",
+            "max|x3d|. Each Table 2 claim is the paper's claim for one scheme and is "
+            "judged only for the runs of that scheme (by their observer and controller); "
+            f'the other runs show "{OTHER_SCHEME}".',
         ]
     return [
-        f"Metrics of SPEC §4: steady window [{USV_WINDOW_START:g} s, T]; p = (x, y), "
+        f"Metrics: steady window [{USV_WINDOW_START:g} s, T]; p = (x, y), "
         "p_d = (x_d, y_d); a settling time later than T − "
         f"{SETTLING_MARGIN:g} s counts as not settled.",
     ]
@@ -467,6 +520,121 @@ def table_markdown(
             if incomplete(r):
                 out += [f"**Incomplete: {_md(lb)}**: {_md('; '.join(incomplete(r)))}.", ""]
     return "\n".join(out)
+
+
+# --------------------------------------------------------------------------- verdict
+
+
+def _runs_list(items: Sequence[str]) -> str:
+    if len(items) <= 2:
+        return " and ".join(items)
+    return ", ".join(items[:-1]) + ", and " + items[-1]
+
+
+def _claim_sentence(
+    claim: SchemeClaim,
+    own: Sequence[tuple[str, SimResult]],
+    metrics: Mapping[str, Mapping[str, Any]],
+) -> str:
+    """One sentence: ``claim`` judged on each run of its own scheme."""
+    said = {"yes": "holds", "no": "does not hold", "n/a": "cannot be judged"}
+    clauses = []
+    for verdict in ("yes", "no", "n/a"):
+        runs = []
+        for lb, r in own:
+            v, nums = judge_claim(metrics[lb], float(r["t"][-1]), claim)
+            if v == verdict:
+                runs.append(f"{_md(lb)} ({nums})")
+        if runs:
+            clauses.append(f"{said[verdict]} in {_runs_list(runs)}")
+    return (
+        f"The {claim.role} scheme's Table 2 claim ({claim.name}: {claim.text}) "
+        + "; ".join(clauses)
+        + "."
+    )
+
+
+def _all_less(
+    key: str,
+    proposed: Sequence[tuple[str, SimResult]],
+    baseline: Sequence[tuple[str, SimResult]],
+    metrics: Mapping[str, Mapping[str, Any]],
+) -> bool | None:
+    """Every proposed run's ``key`` below every baseline run's (None: not all measured)."""
+    p = [metrics[lb].get(key) for lb, _ in proposed]
+    b = [metrics[lb].get(key) for lb, _ in baseline]
+    if any(v is None for v in p + b):
+        return None
+    return max(float(v) for v in p) < min(float(v) for v in b)  # type: ignore[arg-type]
+
+
+def _comparison_sentence(
+    proposed: Sequence[tuple[str, SimResult]],
+    baseline: Sequence[tuple[str, SimResult]],
+    metrics: Mapping[str, Mapping[str, Any]],
+) -> str:
+    """Table 2's tracking and chattering rows: the proposed runs against the baseline's."""
+
+    def nums(key: str, runs: Sequence[tuple[str, SimResult]]) -> str:
+        return ", ".join(_num(metrics[lb].get(key)) for lb, _ in runs)
+
+    parts = []
+    for row, key, what, unit in (
+        ("tracking (proposed 'very good', baseline 'good')", "e3_rms", "e3 RMS", "rad"),
+        (
+            "chattering (proposed 'approximately none', baseline 'yes')",
+            "effort_tv_ss",
+            "TV(u)",
+            "N·m",
+        ),
+    ):
+        ok = _all_less(key, proposed, baseline, metrics)
+        said = {True: "holds", False: "does not hold", None: "cannot be judged"}[ok]
+        parts.append(
+            f"{row} {said}: {what} over [{FJM_WINDOW_START:g} s, T] "
+            f"{nums(key, proposed)} {unit} against {nums(key, baseline)} {unit}"
+        )
+    return "Of the comparisons between the schemes, " + "; ".join(parts) + "."
+
+
+def _disturbance(r: SimResult) -> tuple[Any, Any]:
+    return r.meta.get("disturbance"), r.meta.get("disturbance_scale", 1.0)
+
+
+def verdict_markdown(
+    runs: Sequence[tuple[str, SimResult]], metrics: Mapping[str, Mapping[str, Any]]
+) -> str:
+    """The verdict that opens ``report.md``: each Table 2 claim for its own scheme.
+
+    One sentence per scheme present (its settling/overshoot claim on each of its runs,
+    :func:`judge_claim`), and, when both schemes ran with the same disturbance, one
+    on the tracking (e3 RMS) and chattering (TV of u over the steady window) rows,
+    which compare the schemes. Runs of neither scheme, and USV runs (Table 2 is the
+    FJM's), are said to be unjudged.
+    """
+    fjm = [(lb, r) for lb, r in runs if r.model == "fjm"]
+    if not fjm:
+        return (
+            "**Verdict.** The paper's Table 2 compares the schemes on the flexible-joint "
+            "manipulator only; this report has no FJM run, so no Table 2 claim is judged."
+        )
+    out = []
+    by_role = {c.role: [(lb, r) for lb, r in fjm if scheme_of(r) is c] for c in CLAIMS}
+    for claim in CLAIMS:
+        if by_role[claim.role]:
+            out.append(_claim_sentence(claim, by_role[claim.role], metrics))
+    proposed, baseline = by_role["proposed"], by_role["baseline"]
+    if proposed and baseline:
+        same = _disturbance(baseline[0][1])
+        p_same = [(lb, r) for lb, r in proposed if _disturbance(r) == same]
+        b_same = [(lb, r) for lb, r in baseline if _disturbance(r) == same]
+        if p_same:
+            out.append(_comparison_sentence(p_same, b_same, metrics))
+    other = [lb for lb, r in fjm if scheme_of(r) is None]
+    if other:
+        names = _runs_list([_md(lb) for lb in other])
+        out.append(f"No Table 2 claim is judged for {names}: neither scheme of Table 2.")
+    return "**Verdict.** " + " ".join(out)
 
 
 # --------------------------------------------------------------------------- report
@@ -562,12 +730,13 @@ def _caption(path: Path, label_of: Mapping[str, str]) -> str:
 
 def _report_markdown(
     runs: Sequence[tuple[str, SimResult]],
+    metrics: Mapping[str, Mapping[str, Any]],
     sources: Mapping[str, str],
     table: str,
     figs: Sequence[Path],
     label_of: Mapping[str, str],
 ) -> str:
-    out = ["# ums_control run report", "", "Runs:", ""]
+    out = ["# ums_control run report", "", verdict_markdown(runs, metrics), "", "Runs:", ""]
     for lb, r in runs:
         scen = r.meta.get("scenario", "—")
         out.append(
@@ -656,7 +825,9 @@ def report(
                 label_of[fname] = name
     report_path = out / "report.md"
     report_path.write_text(
-        _report_markdown(ordered, sources, table_markdown(ordered, metrics, 2), figs, label_of),
+        _report_markdown(
+            ordered, metrics, sources, table_markdown(ordered, metrics, 2), figs, label_of
+        ),
         encoding="utf-8",
     )
     return ReportResult(
