@@ -497,3 +497,83 @@ def test_no_rclpy_and_no_pyplot_imported(runs: dict[str, Path], tmp_path: Path) 
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout == ""
+
+
+# --------------------------------------------------------------------------- figure labels
+
+
+def _drawn(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
+    """The Figure objects the figure functions save, in order (the PNGs are still written)."""
+    drawn: list[Any] = []
+    save = figures._save
+
+    def capture(fig: Any, path: Path) -> Path:
+        drawn.append(fig)
+        return save(fig, path)
+
+    monkeypatch.setattr(figures, "_save", capture)
+    return drawn
+
+
+def _legend_texts(fig: Any) -> list[str]:
+    legends = [*fig.legends, *(ax.get_legend() for ax in fig.axes)]
+    return [t.get_text() for lg in legends if lg is not None for t in lg.get_texts()]
+
+
+def test_fig05_06_names_the_chattering_band(
+    runs: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    drawn = _drawn(monkeypatch)
+    r = SimResult.load_npz(runs["fjm_pbsmo_pbhsmc"])  # 6 s at 1 kHz: 6001 samples
+    figures.fig05_06_estimation_errors("p", r, tmp_path)
+    (fig,) = drawn
+    texts = _legend_texts(fig)
+    size = int(np.ceil(r["t"].size / figures.BAND_BUCKETS))
+    assert f"chattering band: min to max of each {size:g} ms" in texts
+    assert f"mean of each {size:g} ms" in texts
+    # Each panel says how wide its band is after the transient, in the panel's unit.
+    notes = [t.get_text() for ax in fig.axes[:4] for t in ax.texts]
+    assert len(notes) == 4
+    for note, unit in zip(notes, ("rad", "rad/s", "rad", "rad/s")):
+        assert note.startswith("median band width for t ≥ 5 s: ") and note.endswith(f" {unit}")
+    t_b, lo, hi, mean, n = figures.envelope(r["t"], r["q_m"] - r["q_m_hat"])
+    width = float(np.median((hi - lo)[t_b >= 5.0]))
+    assert notes[0] == f"median band width for t ≥ 5 s: {width:.2g} rad"
+
+
+def test_envelope_buckets() -> None:
+    t = np.arange(10.0)
+    y = np.array([0.0, 2.0, 1.0, 5.0, -1.0, 3.0, 4.0, 4.0, 0.0, 9.0])
+    tb, lo, hi, mean, size = figures.envelope(t, y, buckets=4)
+    assert size == 3
+    np.testing.assert_array_equal(tb, [0.0, 3.0, 6.0, 9.0])
+    np.testing.assert_array_equal(lo, [0.0, -1.0, 0.0, 9.0])
+    np.testing.assert_array_equal(hi, [2.0, 5.0, 4.0, 9.0])
+    np.testing.assert_allclose(mean, [1.0, 7.0 / 3.0, 8.0 / 3.0, 9.0])
+
+
+def test_fig07_08_names_the_grey_box_and_the_reaching_time(
+    runs: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    drawn = _drawn(monkeypatch)
+    r = SimResult.load_npz(runs["fjm_smo_hsmc"])
+    reach = report.metrics_json(r)["reaching_time"]
+    assert reach is not None
+    figures.fig07_08_torque("b", r, tmp_path)
+    never = SimResult(r.model, {**r.signals, "S": np.full_like(r["S"], 1e3)}, r.meta)
+    figures.fig07_08_torque("never", never, tmp_path)
+    reached, unreached = (_legend_texts(f) for f in drawn)
+    assert "grey: first 2 s, shown below" in reached
+    assert f"reaching time {reach:.3f} s (first |S| ≤ φ)" in reached
+    lines = [ln for ln in drawn[0].axes[0].lines if ln.get_linestyle() == ":"]
+    assert len(lines) == 1 and lines[0].get_xdata()[0] == pytest.approx(reach)
+    assert "S never reaches |S| ≤ φ (no reaching time)" in unreached
+    assert not any(t.startswith("reaching time") for t in unreached)
+
+
+def test_fig12_names_the_faint_samples(
+    runs: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    drawn = _drawn(monkeypatch)
+    figures.fig12_wrench([("v", SimResult.load_npz(runs["usv_pbhsmc"]))], tmp_path)
+    assert {"v, every sample", "v, mean"} <= set(_legend_texts(drawn[0]))

@@ -9,14 +9,19 @@ FJM (paper Sec. 5.1):
 
 - ``fig03_link_angle.png`` — link angle q_l of each run against the reference x3d;
 - ``fig04_tracking_error.png`` — e3 = q_l − x3d of each run;
-- ``fig05_06_estimation_errors_<label>.png`` — x̃1..x̃4 (true − estimate), one per run;
-- ``fig07_08_torque_<label>.png`` — applied torque u, full run and the first 2 s.
+- ``fig05_06_estimation_errors_<label>.png`` — x̃1..x̃4 (true − estimate), one per run:
+  the chattering band (min to max of each of :data:`BAND_BUCKETS` buckets) and the
+  buckets' mean, named in a legend, and each panel's median band width for t ≥ 5 s;
+- ``fig07_08_torque_<label>.png`` — applied torque u, full run and the first 2 s; the
+  legend names the grey box (the span of the zoom panel) and the reaching time
+  (first |S| ≤ φ, dotted), or says that S never reaches the boundary layer.
 
 USV (paper Sec. 5.2):
 
 - ``fig10_path.png`` — (x, y) path against the desired line, full and the start;
 - ``fig11_velocities.png`` — surge u, sway v, yaw rate r;
-- ``fig12_wrench.png`` — τu and τr, full run on a symlog axis and after the transient.
+- ``fig12_wrench.png`` — τu and τr, full run on a symlog axis and after the transient
+  (every sample, faint, and a moving average, both in the legend).
 
 Long signals are decimated for plotting (min/max preserving, at most
 :data:`MAX_POINTS` points per line), so a 100 s run at 1 kHz draws quickly while
@@ -35,6 +40,7 @@ import numpy.typing as npt
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from ..core.metrics import FJM_WINDOW_START, metrics_for
 from ..core.simulate import SimResult
 
 Array = npt.NDArray[np.float64]
@@ -43,6 +49,9 @@ Run = tuple[str, SimResult]
 DPI = 120
 MAX_POINTS = 5000
 """At most this many points per plotted line."""
+BAND_BUCKETS = 1000
+"""Figs. 5–6: the estimation errors are drawn as this many min–max buckets (the
+chattering band) and their means, when a run has more samples than that."""
 TORQUE_ZOOM = 2.0
 """Length [s] of the FJM torque zoom panel (the initial peaking)."""
 WRENCH_ZOOM_START = 2.0
@@ -105,6 +114,26 @@ def moving_average(t: Array, y: Array, window: float) -> tuple[Array, Array]:
     c = np.cumsum(np.r_[0.0, y])
     mean = (c[w:] - c[:-w]) / w
     return t[(w - 1) // 2 : (w - 1) // 2 + mean.shape[0]], mean
+
+
+def envelope(
+    t: Array, y: Array, buckets: int = BAND_BUCKETS
+) -> tuple[Array, Array, Array, Array, int]:
+    """``(t_b, lo, hi, mean, size)``: ``y`` cut into ``buckets`` runs of ``size`` samples.
+
+    ``t_b`` is each bucket's first time, ``lo``/``hi`` its minimum/maximum (the
+    chattering band of Figs. 5–6) and ``mean`` its mean. The last bucket may be
+    shorter. With no more samples than ``buckets``, every sample is its own bucket.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n = t.shape[0]
+    size = max(1, int(np.ceil(n / max(1, buckets))))
+    starts = np.arange(0, n, size)
+    lo = np.minimum.reduceat(y, starts)
+    hi = np.maximum.reduceat(y, starts)
+    mean = np.add.reduceat(y, starts) / np.diff(np.r_[starts, n])
+    return t[starts], lo, hi, mean, size
 
 
 def _stride(n: int, max_points: int = MAX_POINTS) -> npt.NDArray[np.intp]:
@@ -206,11 +235,34 @@ def fig05_06_estimation_errors(label: str, result: SimResult, out_dir: Path) -> 
         ("dq_l", r"$\tilde{x}_4$ ($\dot{q}_l$) [rad/s]"),
     )
     t = result["t"]
-    for ax, (sig, ylabel) in zip(axes, names):
-        _plot(ax, t, result[sig] - result[f"{sig}_hat"], color="C0", linewidth=0.8)
+    units = ("rad", "rad/s", "rad", "rad/s")
+    dt = float(t[1] - t[0])
+    for ax, (sig, ylabel), unit in zip(axes, names, units):
+        err = result[sig] - result[f"{sig}_hat"]
+        tb, lo, hi, mean, size = envelope(t, err)
+        if size > 1:
+            span = f"{1e3 * size * dt:.3g} ms"
+            ax.fill_between(
+                tb, lo, hi, step="post", color="C0", alpha=0.35, linewidth=0,
+                label=f"chattering band: min to max of each {span}",
+            )  # fmt: skip
+            ax.plot(tb, mean, color="C0", linewidth=0.9, label=f"mean of each {span}")
+            steady = tb >= FJM_WINDOW_START - 1e-12
+            if steady.any():
+                width = float(np.median((hi - lo)[steady]))
+                ax.text(
+                    0.995, 0.96, f"median band width for t ≥ {FJM_WINDOW_START:g} s: "
+                    f"{width:.2g} {unit}", transform=ax.transAxes, ha="right", va="top",
+                    fontsize="x-small", bbox={"facecolor": "white", "edgecolor": "0.7",
+                    "alpha": 0.85, "boxstyle": "round"},
+                )  # fmt: skip
+        else:
+            ax.plot(t, err, color="C0", linewidth=0.8, label="every sample")
         ax.axhline(0.0, color="black", linewidth=0.5)
         ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))
         _finish(ax, None, ylabel, legend=False)
+    handles, texts = axes[0].get_legend_handles_labels()
+    fig.legend(handles, texts, loc="outside lower center", ncols=len(texts), fontsize="small")
     axes[-1].set_xlabel("time t [s]")
     fig.suptitle(f"{name} estimation errors (true − estimate), {label} (cf. paper Fig. {num})")
     return _save(fig, Path(out_dir) / f"fig05_06_estimation_errors_{safe_label(label)}.png")
@@ -229,8 +281,18 @@ def fig07_08_torque(label: str, result: SimResult, out_dir: Path) -> Path:
     if raw is not None and limited:
         _plot(ax_full, t, raw, color="C7", linewidth=0.6, label="u before the limit")
     ax_full.set_title("whole run", fontsize="medium")
-    _finish(ax_full, "time t [s]", "torque u [N·m]", legend=limited)
     t1 = min(TORQUE_ZOOM, float(t[-1]))
+    ax_full.axvspan(0.0, t1, color="0.85", zorder=0, label=f"grey: first {t1:g} s, shown below")
+    reach = metrics_for("fjm", result.signals, result.meta)["reaching_time"]
+    if reach is None:
+        ax_full.plot([], [], " ", label="S never reaches |S| ≤ φ (no reaching time)")
+    else:
+        for ax in (ax_full, ax_zoom):
+            ax.axvline(
+                reach, color="black", linestyle=":", linewidth=1.2,
+                label=f"reaching time {reach:.3f} s (first |S| ≤ φ)",
+            )  # fmt: skip
+    _finish(ax_full, "time t [s]", "torque u [N·m]")
     tz, uz = _zoom(t, u, 0.0, t1)
     _plot(ax_zoom, tz, uz, color="C3", linewidth=1.0, marker=None, label="u")
     if raw is not None and limited:
@@ -238,7 +300,6 @@ def fig07_08_torque(label: str, result: SimResult, out_dir: Path) -> Path:
     ax_zoom.set_xlim(0.0, t1)
     ax_zoom.set_title(f"first {t1:g} s (initial peaking)", fontsize="medium")
     _finish(ax_zoom, "time t [s]", "torque u [N·m]", legend=False)
-    ax_full.axvspan(0.0, t1, color="0.85", zorder=0)
     fig.suptitle(f"Applied torque u with {name}, {label} (cf. paper Fig. {num})")
     return _save(fig, Path(out_dir) / f"fig07_08_torque_{safe_label(label)}.png")
 
@@ -350,7 +411,15 @@ def fig12_wrench(runs: Sequence[Run], out_dir: Path) -> Path:
         for i, (label, r) in enumerate(runs):
             _plot(ax_full, r["t"], r[sig], color=_color(i), lw=0.9, alpha=alpha, label=label)
             tz, yz = _zoom(r["t"], r[sig], t0, float(r["t"][-1]))
-            _plot(ax_zoom, tz, yz, color=_color(i), linewidth=0.8, alpha=0.45)
+            _plot(
+                ax_zoom,
+                tz,
+                yz,
+                color=_color(i),
+                lw=0.8,
+                alpha=0.45,
+                label=f"{label}, every sample",
+            )
             tm, ym = moving_average(tz, yz, WRENCH_MEAN_WINDOW)
             _plot(ax_zoom, tm, ym, color=_color(i), linewidth=1.8, label=f"{label}, mean")
         ax_full.set_yscale("symlog", linthresh=_linthresh(r[sig] for _, r in runs))
