@@ -7,9 +7,12 @@
 * ``summary.json`` — the command, the settings, and per metric over the finished runs:
   ``mean, p5, p50, p95, worst, count, not_finite`` (``not_settled`` for settling
   times); for a sweep also every point's mean and worst.
-* ``histograms.png`` (Monte Carlo) — one histogram per main metric;
+* ``histograms.png`` (Monte Carlo) — one histogram per main metric, its axis named in
+  words and units (:data:`METRIC_AXES`: "e3 RMS [rad]", not ``e3_rms``);
   ``heatmap_<metric>.png`` (sweep over two keys) — the metric's mean over the seeds at
-  each point of the two varied keys (a curve for one key).
+  each point of the two varied keys (a curve for one key). A point with no value (NaN)
+  is drawn blank and hatched, never in a colour of the scale, with a legend entry
+  saying how many points have none and why.
 * ``runs/run<index>_seed<seed>.npz`` — the time series of the runs kept with
   ``--keep-runs`` (readable by ``ums-control report``).
 
@@ -39,14 +42,25 @@ FIGURE_METRICS: dict[str, tuple[str, ...]] = {
         "peak_tau_r",
     ),
 }
-UNITS = {
-    "e3_rms": "rad", "e3_max": "rad", "iae": "rad s", "settling_time": "s",
-    "overshoot_pct": "%", "peak_effort": "N m", "effort_tv": "N m", "effort_tv_ss": "N m",
-    "reaching_time": "s", "position_error_final": "m", "z1e_rms": "m", "z2e_rms": "m",
-    "z3e_rms": "rad", "heading_settling_time": "s", "along_track_settling_time": "s",
-    "tau_u_initial": "N", "tau_r_initial": "N m", "peak_tau_u": "N", "peak_tau_r": "N m",
-    "tau_u_tv": "N", "tau_r_tv": "N m",
+METRIC_AXES: dict[str, tuple[str, str]] = {
+    "e3_rms": ("e3 RMS", "rad"), "e3_max": ("max |e3|", "rad"), "iae": ("IAE of e3", "rad·s"),
+    "settling_time": ("settling time", "s"), "overshoot_pct": ("overshoot of q_l", "%"),
+    "peak_effort": ("peak |u|", "N·m"), "effort_tv": ("TV(u)", "N·m"),
+    "effort_tv_ss": ("TV(u), t ≥ 5 s", "N·m"), "reaching_time": ("reaching time", "s"),
+    "observer_rms_q_m": ("x̃1 RMS (q_m)", "rad"), "observer_rms_dq_m": ("x̃2 RMS (dq_m)", "rad/s"),
+    "observer_rms_q_l": ("x̃3 RMS (q_l)", "rad"), "observer_rms_dq_l": ("x̃4 RMS (dq_l)", "rad/s"),
+    "position_error_final": ("final |p − p_d|", "m"), "z1e_rms": ("z1e RMS", "m"),
+    "z2e_rms": ("z2e RMS", "m"), "z3e_rms": ("z3e RMS", "rad"),
+    "heading_settling_time": ("heading settling time", "s"),
+    "along_track_settling_time": ("along-track settling time", "s"),
+    "tau_u_initial": ("τu(0)", "N"), "tau_r_initial": ("τr(0)", "N·m"),
+    "peak_tau_u": ("peak |τu|", "N"), "peak_tau_r": ("peak |τr|", "N·m"),
+    "tau_u_tv": ("TV(τu)", "N"), "tau_r_tv": ("TV(τr)", "N·m"),
 }  # fmt: skip
+"""Metric key → (name, unit) on the figures' axes (runs.csv keeps the keys)."""
+
+NO_VALUE_HATCH = "///"
+"""Hatching of a heat-map cell (or the marker of a point) with no value (NaN)."""
 
 
 def _cell(v: Any) -> str:
@@ -111,9 +125,15 @@ def summary_json(result: StudyResult, command: str = "") -> dict[str, Any]:
     return out
 
 
-def _label(key: str) -> str:
-    unit = UNITS.get(key)
-    return f"{key} [{unit}]" if unit else key
+def axis_label(key: str) -> str:
+    """``"e3 RMS [rad]"``: a metric's name and unit for an axis (the key if unknown)."""
+    name, unit = METRIC_AXES.get(key, (key, ""))
+    return f"{name} [{unit}]" if unit else name
+
+
+def _no_value(key: str) -> str:
+    """What a missing (NaN) value of ``key`` means."""
+    return "not settled" if "settling" in key else "not finite"
 
 
 def _histogram(ax: Any, finite: npt.NDArray[np.float64], worst: float | None) -> None:
@@ -152,26 +172,47 @@ def histograms(result: StudyResult, path: Path) -> Path:
     for ax, key in zip(axes, keys):
         v = result.columns[key][result.finished]
         finite = v[np.isfinite(v)]
+        missing = v.size - finite.size
         if finite.size:
             _histogram(ax, finite, worst_value(v, key))
-        missing = v.size - finite.size
-        title = key + (f" ({missing} not settled)" if missing and "settling" in key else "")
-        title += f" ({missing} not finite)" if missing and "settling" not in key else ""
-        ax.set_title(title, fontsize=10)
-        ax.set_xlabel(_label(key))
+        else:  # no bar to draw: say so instead of an empty 0-1 frame
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.text(0.5, 0.5, f"no value: {missing} of {v.size} runs {_no_value(key)}",
+                    transform=ax.transAxes, ha="center", va="center", fontsize=9)  # fmt: skip
+        name = METRIC_AXES.get(key, (key, ""))[0]
+        ax.set_title(name + (f" ({missing} {_no_value(key)})" if missing else ""), fontsize=10)
+        ax.set_xlabel(axis_label(key))
         ax.set_ylabel("runs")
-    axes[0].legend(fontsize=8)
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(fontsize=8)
     vary = ", ".join(f"{v.key}={v.spec}" for v in result.variations) or "disturbance seeds only"
     fig.suptitle(f"Monte Carlo {result.scenario}: {n} runs; {vary}", fontsize=11)
     fig.savefig(path, dpi=110)
     return path
 
 
+def _blank_note(key: str, n: int, total: int, interrupted: bool) -> str:
+    """The legend entry of ``n`` of ``total`` sweep points without a value."""
+    why = _no_value(key) + (", or not run" if interrupted else "")
+    return f"no value: {n} of {total} points (every seed {why})"
+
+
+def _no_value_handle(note: str) -> Any:
+    from matplotlib.patches import Patch
+
+    return Patch(facecolor="white", edgecolor="0.45", hatch=NO_VALUE_HATCH, label=note)
+
+
 def heatmap(result: StudyResult, key: str, path: Path) -> Path | None:
     """``heatmap_<key>.png`` of a sweep: mean of ``key`` per point over the varied keys.
 
     Two keys: a colour map over the grid (a scatter for random/lhs designs); one key:
-    the mean and the range over the seeds against the value; more keys: nothing (None).
+    the mean over the seeds against the value; more keys: nothing (None). A point with
+    no value (NaN: not settled, or diverged, in every seed) is no colour of the scale:
+    a hatched blank cell (a hatched ring in a scatter, a cross on the axis of a curve)
+    with a legend entry that says so and how many points; with no value at all there
+    is no colour bar.
     """
     from matplotlib.figure import Figure
 
@@ -181,39 +222,90 @@ def heatmap(result: StudyResult, key: str, path: Path) -> Path | None:
     rows = _by_point(result)
     xs = np.array([r["values"][var[0].key] for r in rows])
     mean = np.array([np.nan if r[key]["mean"] is None else r[key]["mean"] for r in rows])
+    blank = ~np.isfinite(mean)
+    note = _blank_note(key, int(blank.sum()), len(rows), result.interrupted)
     fig = Figure(figsize=(7, 5.2), layout="constrained")
     ax = fig.subplots()
-    mesh: Any
+    mesh: Any = None
     title = (
-        f"sweep {result.scenario}: mean {key} over {result.meta.get('seeds_per_point', 1)} seed(s)"
+        f"sweep {result.scenario}: mean {axis_label(key)} over "
+        f"{result.meta.get('seeds_per_point', 1)} seed(s)"
     )
     if len(var) == 1:
         order = np.argsort(xs)
-        ax.plot(xs[order], mean[order], "o-", color="#4477aa")
+        ax.plot(xs[order], mean[order], "o-", color="#4477aa", label="mean over the seeds")
+        if blank.any():
+            ax.plot(
+                xs[blank], np.zeros(int(blank.sum())), "x", color="#cc3311", markersize=9,
+                clip_on=False, transform=ax.get_xaxis_transform(), label=note,
+            )  # fmt: skip
+            ax.legend(fontsize=8, loc="best")
         ax.set_xlabel(var[0].key)
-        ax.set_ylabel(_label(key))
+        ax.set_ylabel(axis_label(key))
     else:
         ys = np.array([r["values"][var[1].key] for r in rows])
         ux, uy = np.unique(xs), np.unique(ys)
         if result.meta.get("design") == "grid" and ux.size * uy.size == len(rows):
-            grid = np.full((uy.size, ux.size), np.nan)
-            for x, y, m in zip(xs, ys, mean):
-                grid[np.searchsorted(uy, y), np.searchsorted(ux, x)] = m
-            mesh = ax.pcolormesh(
-                _edges(ux), _edges(uy), np.ma.masked_invalid(grid), cmap="viridis"
-            )
-            for x, y, m in zip(xs, ys, mean):
-                if ux.size * uy.size <= 64:
-                    ax.text(x, y, "—" if not np.isfinite(m) else f"{m:.3g}", ha="center",
-                            va="center", fontsize=7, color="w")  # fmt: skip
+            mesh = _grid(ax, xs, ys, mean, ux, uy)
         else:
-            mesh = ax.scatter(xs, ys, c=mean, cmap="viridis", s=40)
-        fig.colorbar(mesh, ax=ax, label=_label(key))
+            if (~blank).any():
+                mesh = ax.scatter(xs[~blank], ys[~blank], c=mean[~blank], cmap="viridis", s=40)
+            if blank.any():
+                ax.scatter(
+                    xs[blank], ys[blank], s=60, facecolors="white", edgecolors="0.45",
+                    hatch=NO_VALUE_HATCH, linewidths=0.8,
+                )  # fmt: skip
+        if mesh is not None:
+            fig.colorbar(mesh, ax=ax, label=axis_label(key))
+        if blank.any():
+            fig.legend(
+                handles=[_no_value_handle(note)],
+                loc="outside lower center", fontsize=8,
+            )  # fmt: skip
         ax.set_xlabel(var[0].key)
         ax.set_ylabel(var[1].key)
     ax.set_title(title, fontsize=10)
     fig.savefig(path, dpi=110)
     return path
+
+
+def _grid(
+    ax: Any,
+    xs: npt.NDArray[np.float64],
+    ys: npt.NDArray[np.float64],
+    mean: npt.NDArray[np.float64],
+    ux: npt.NDArray[np.float64],
+    uy: npt.NDArray[np.float64],
+) -> Any:
+    """A grid's colour map on ``ax``; NaN cells hatched blank. Returns the mesh or None."""
+    from matplotlib.patches import Rectangle
+
+    grid = np.full((uy.size, ux.size), np.nan)
+    for x, y, m in zip(xs, ys, mean):
+        grid[np.searchsorted(uy, y), np.searchsorted(ux, x)] = m
+    ex, ey = _edges(ux), _edges(uy)
+    for j, i in zip(*np.nonzero(~np.isfinite(grid))):
+        ax.add_patch(
+            Rectangle(
+                (ex[i], ey[j]), ex[i + 1] - ex[i], ey[j + 1] - ey[j], facecolor="white",
+                edgecolor="0.45", hatch=NO_VALUE_HATCH, linewidth=0.0, zorder=0.5,
+            )
+        )  # fmt: skip
+    ax.set_xlim(ex[0], ex[-1])
+    ax.set_ylim(ey[0], ey[-1])
+    mesh: Any = None
+    if np.isfinite(grid).any():
+        mesh = ax.pcolormesh(ex, ey, np.ma.masked_invalid(grid), cmap="viridis", zorder=1)
+    if ux.size * uy.size <= 64:
+        for x, y, m in zip(xs, ys, mean):
+            if not np.isfinite(m):
+                ax.text(x, y, "no value", ha="center", va="center", fontsize=7, zorder=2,
+                        bbox={"facecolor": "white", "edgecolor": "none", "pad": 1})  # fmt: skip
+                continue
+            r, g, b, _ = mesh.cmap(mesh.norm(m))
+            ink = "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "white"
+            ax.text(x, y, f"{m:.3g}", ha="center", va="center", fontsize=7, color=ink, zorder=2)
+    return mesh
 
 
 def _edges(levels: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
