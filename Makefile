@@ -47,6 +47,28 @@ demo-usv: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m ums_control.cli benchmark
 
+# The paper's figures of docs/ and the README (resource/figures/fig*.png), from the same runs as
+# `make demo` (FJM baseline and proposed, 30 s) and the USV report (usv_pbhsmc, 100 s, uniform
+# disturbance, seed 0), simulated offline (equal to the lock-step ROS runs). Every fig*.png
+# there is written by this target; soak_1khz.png by `make bench-load`. FIGURES_SIM passes
+# options to every `simulate` (e.g. "--duration 1" for a quick look); FIGURES_DIR and
+# FIGURES_WORK move the output and the runs.
+FIGURES_DIR ?= resource/figures
+FIGURES_WORK ?= out/figures
+FIGURES_SIM ?=
+.PHONY: figures
+figures: $(STAMP)
+	rm -rf $(FIGURES_WORK)
+	mkdir -p $(FIGURES_WORK) $(FIGURES_DIR)
+	for s in fjm_smo_hsmc fjm_pbsmo_pbhsmc usv_pbhsmc; do \
+	  $(PY) -m ums_control.cli simulate $$s -q $(FIGURES_SIM) --out $(FIGURES_WORK)/$$s.npz \
+	    || exit 1; done
+	$(PY) -m ums_control.cli report $(FIGURES_WORK)/fjm_smo_hsmc.npz \
+	  $(FIGURES_WORK)/fjm_pbsmo_pbhsmc.npz --out $(FIGURES_WORK)/fjm
+	$(PY) -m ums_control.cli report $(FIGURES_WORK)/usv_pbhsmc.npz --out $(FIGURES_WORK)/usv
+	rm -f $(FIGURES_DIR)/fig*.png
+	cp $(FIGURES_WORK)/fjm/fig*.png $(FIGURES_WORK)/usv/fig*.png $(FIGURES_DIR)/
+
 bench-load: $(STAMP)
 	$(PY) -m ums_control.cli benchmark --load --figure resource/figures/soak_1khz.png
 
