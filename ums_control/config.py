@@ -631,7 +631,8 @@ def resolve_scenario(name_or_path: str | Path) -> Path:
     Raises
     ------
     ConfigError
-        Not found (the message lists where it looked).
+        Not found: the message suggests the closest name (``difflib``), lists the
+        available ones and where it looked.
     """
     p = Path(name_or_path)
     if p.is_file():
@@ -643,8 +644,16 @@ def resolve_scenario(name_or_path: str | Path) -> Path:
         cand = d / f"{stem}.yaml"
         if cand.is_file():
             return cand
-    looked = ", ".join(str(d) for d in config_dirs())
-    raise ConfigError(f"{name_or_path}: no such scenario file or name (looked in {looked})")
+    import difflib
+
+    looked = ", ".join(dict.fromkeys(str(d) for d in config_dirs()))
+    names = available_scenarios()
+    close = difflib.get_close_matches(stem, names, n=1, cutoff=0.6)
+    hint = f"did you mean {close[0]}? " if close else ""
+    raise ConfigError(
+        f"{name_or_path}: no such scenario file or name; {hint}"
+        f"available: {', '.join(names) or 'none'} (looked in {looked})"
+    )
 
 
 def available_scenarios() -> list[str]:
