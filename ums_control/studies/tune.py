@@ -10,8 +10,10 @@ A candidate's score is the worst case over its runs of the largest target ratio
 
 Screening runs are short (``screen_duration``; USV: a few seeds); at the end the best
 distinct candidates are confirmed over the full duration on the full conditions (USV:
-every seed), and the best confirmed one is the result. The same seed gives the same
-search on every backend (the evaluations are bit-identical and CMA-ES is seeded).
+every seed), and the best confirmed one is the result. The start file's own gains are
+confirmed with them; a result that ranks behind them is not written as a parameter file
+unless forced (:func:`write_outputs`). The same seed gives the same search on every
+backend (the evaluations are bit-identical and CMA-ES is seeded).
 """
 
 from __future__ import annotations
@@ -64,7 +66,12 @@ class Evaluation:
 
 @dataclass
 class TuneResult:
-    """Outcome of :func:`tune` (see the module doc)."""
+    """Outcome of :func:`tune` (see the module doc).
+
+    ``confirmed`` is the evaluation that chose the result (full duration and conditions);
+    ``start`` the start file's own gains on the same runs, to compare with
+    (:attr:`worse_than_start`); the header and ``tune.json`` report these two.
+    """
 
     model: str
     scenario: str
@@ -83,11 +90,22 @@ class TuneResult:
     pruned: int
     interrupted: bool = False
     notes: list[str] = field(default_factory=list)
+    start: Evaluation | None = None
 
     @property
     def meets(self) -> bool:
         """Every target met in every condition (full duration)."""
         return self.confirmed.targets <= 1.0
+
+    @property
+    def worse_than_start(self) -> bool:
+        """The result ranks behind the start's own gains on the confirmation conditions."""
+        return self.start is not None and rank_key(self.confirmed) > rank_key(self.start)
+
+
+def rank_key(ev: Evaluation) -> tuple[bool, float]:
+    """How confirmed evaluations rank (smaller first): targets met, then the score."""
+    return (ev.targets > 1.0, ev.score)
 
 
 def _targets_of(model: str) -> Any:
@@ -337,10 +355,13 @@ def tune(
             f"({pruned} pruned): {why}"
         )
     ranked = sorted(seen.values(), key=lambda v: v[0])[: max(1, confirm)]
-    full, _ = _evaluate(
-        sf, [(c, o) for _, c, o, _ in ranked], cond_full, t_full, backend, chunk, hard
-    )
-    order = sorted(range(len(ranked)), key=lambda i: (full[i].targets > 1.0, full[i].score))
+    start_gains = (sf.scenario.controller, getattr(sf.scenario, "observer", None))
+    full, _ = _evaluate(  # the start's gains too, on the same conditions, to compare with
+        sf, [*((c, o) for _, c, o, _ in ranked), start_gains], cond_full, t_full, backend, chunk,
+        hard,
+    )  # fmt: skip
+    *full, start_ev = full
+    order = sorted(range(len(ranked)), key=lambda i: rank_key(full[i]))
     best = order[0]
     _, ctl, obs, screen_ev = ranked[best]
     others = [
@@ -359,6 +380,7 @@ def tune(
         screen=screen_ev,
         confirmed=full[best],
         confirmed_others=others,
+        start=start_ev,
         history=history,
         settings={
             "generations": generations,
@@ -417,6 +439,11 @@ def render(result: TuneResult) -> str:
         + (f"; hard targets {_hard_verdict(s, result.confirmed)}" if s.get("hard") else ""),
         "  gains: " + ", ".join(f"{k} = {v:.4g}" for k, v in result.gains.items()),
     ]
+    if result.start is not None:
+        lines.append(
+            ("  WORSE THAN THE START: " if result.worse_than_start else "  start: ")
+            + start_comparison(result)
+        )
     for row in result.confirmed.per_condition:
         vals = ", ".join(
             f"{k} {_num(v)}" for k, v in row.items() if k not in ("condition", "runs", "score",
@@ -501,13 +528,14 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
             "Conditions: " + "; ".join(s["conditions"]) + " (plant-only: observer and "
             "controller keep the nominal model)."
         )
-        worst = {k: max(r[k] for r in ev.per_condition) for k in
-                 ("settling_time", "overshoot_pct", "peak_effort", "e3_rms")}  # fmt: skip
         lines.append(f"Worst case over the conditions ({s['duration']:g} s, dt = 1 ms):")
-        lines.append(f"  worst settling time = {worst['settling_time']:.3f} s")
-        lines.append(f"  worst overshoot = {worst['overshoot_pct']:.4f} %")
-        lines.append(f"  worst peak torque = {worst['peak_effort']:.3f} N m")
-        lines.append(f"  worst e3 RMS = {worst['e3_rms']:.3g} rad")
+        for label, key, fmt, unit in (
+            ("worst settling time", "settling_time", ".3f", " s"),
+            ("worst overshoot", "overshoot_pct", ".4f", " %"),
+            ("worst peak torque", "peak_effort", ".3f", " N m"),
+            ("worst e3 RMS", "e3_rms", ".3g", " rad"),
+        ):
+            lines.append(f"  {label} = {_worst(ev.per_condition, key, fmt, unit)}")
         c = result.constraints
         lines.append(
             f"Gain analysis: SPR margins {c['spr_margins'][0]:.3g}, {c['spr_margins'][1]:.3g} "
@@ -522,11 +550,13 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
             f"0-{n_seeds - 1}; peak |tau_u| <= 1000 N, peak |tau_r| <= 500 N m; rho < 1 at "
             "50 Hz odometry."
         )
-        row = ev.per_condition[0]
+        rows = ev.per_condition
         lines.append(f"Worst case over the seeds ({s['duration']:g} s, dt = 1 ms):")
-        lines.append(f"  worst final position error = {row['position_error_final']:.4f} m")
-        lines.append(f"  worst peak tau_u = {row['peak_tau_u']:.1f} N")
-        lines.append(f"  worst peak tau_r = {row['peak_tau_r']:.1f} N m")
+        lines.append(
+            f"  worst final position error = {_worst(rows, 'position_error_final', '.4f', ' m')}"
+        )
+        lines.append(f"  worst peak tau_u = {_worst(rows, 'peak_tau_u', '.1f', ' N')}")
+        lines.append(f"  worst peak tau_r = {_worst(rows, 'peak_tau_r', '.1f', ' N m')}")
         c = result.constraints
         r1, r2 = c["boundary_ratios_at_odometry_rate"]
         lines.append(
@@ -540,7 +570,36 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
         + ("every target met." if result.meets else "NOT every target met.")
         + (f" Hard targets {_hard_verdict(s, ev)}." if s.get("hard") else "")
     )
+    if result.worse_than_start:
+        lines.append(f"WORSE THAN THE START: {start_comparison(result)} (written with --force).")
     return lines
+
+
+def _worst(rows: Sequence[Mapping[str, Any]], key: str, fmt: str, unit: str) -> str:
+    """The worst ``key`` over the conditions' rows, as the header prints it.
+
+    A row's value is NaN where one of its runs has none: for a settling time the run
+    did not settle within T − 5 s, for another metric it diverged. Those say so, with how
+    many conditions, instead of being skipped (``max`` ignores a NaN after a number).
+    """
+    values = [float(r[key]) for r in rows]
+    bad = sum(1 for v in values if not math.isfinite(v))
+    if bad:
+        what = "not settled" if key.endswith("settling_time") else "not finite"
+        return f"{what} (in {bad} of {len(values)} conditions)"
+    return f"{max(values):{fmt}}{unit}" if values else "no runs"
+
+
+def start_comparison(result: TuneResult) -> str:
+    """'worst-case target ratio R (score S) against the start's R0 (score S0)'."""
+    ev, st = result.confirmed, result.start
+    if st is None:
+        return "the start was not evaluated"
+    return (
+        f"worst-case target ratio {ev.targets:.4g} (score {ev.score:.4g}) against "
+        f"{st.targets:.4g} (score {st.score:.4g}) for {result.scenario}'s own gains on the "
+        "same conditions"
+    )
 
 
 def result_json(result: TuneResult) -> dict[str, Any]:
@@ -560,13 +619,33 @@ def result_json(result: TuneResult) -> dict[str, Any]:
         "pruned": result.pruned,
         "interrupted": result.interrupted,
         "history": result.history,
+        "start": None if result.start is None else dataclasses.asdict(result.start),
+        "worse_than_start": result.worse_than_start,
     }
 
 
+class WorseThanStartError(Exception):
+    """:func:`write_outputs` refused to write gains that rank behind the start's."""
+
+
 def write_outputs(
-    sf: ScenarioFile, result: TuneResult, *, out: str | None, write: str | None, command: str
+    sf: ScenarioFile,
+    result: TuneResult,
+    *,
+    out: str | None,
+    write: str | None,
+    command: str,
+    force: bool = False,
 ) -> list[Path]:
-    """``tune.json`` into ``out`` and, with ``write``, the tuned parameter file."""
+    """``tune.json`` into ``out`` and, with ``write``, the tuned parameter file.
+
+    Raises
+    ------
+    WorseThanStartError
+        ``write`` given, the result ranks behind the start's gains
+        (:attr:`TuneResult.worse_than_start`) and not ``force``: ``tune.json`` is
+        written, the parameter file is not.
+    """
     from ..analysis.report import dumps
 
     paths = []
@@ -576,6 +655,11 @@ def write_outputs(
         p = d / "tune.json"
         p.write_text(dumps(result_json(result)), encoding="utf-8")
         paths.append(p)
+    if write and result.worse_than_start and not force:
+        raise WorseThanStartError(
+            f"not writing {write}: the tuned gains are worse than the start's "
+            f"({start_comparison(result)}); --force writes them anyway"
+        )
     if write:
         p = Path(write)
         p.parent.mkdir(parents=True, exist_ok=True)
