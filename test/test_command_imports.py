@@ -36,7 +36,7 @@ def imported(tmp: Path, *args: str) -> set[str]:
     [
         ("simulate", "fjm_pbsmo_pbhsmc", "--duration", "0.05", "--json", "-", "-q"),
         ("simulate", "usv_pbhsmc", "--duration", "0.05", "--json", "-", "-q"),
-        ("check-gains", "fjm_pbsmo_pbhsmc", "--json", "-"),
+        ("check-gains", "fjm_tuned", "--json", "-"),  # PASS: exit 0 (FAIL exits 1)
         ("scenarios",),
     ],
     ids=["simulate-fjm", "simulate-usv", "check-gains", "scenarios"],

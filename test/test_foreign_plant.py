@@ -557,7 +557,8 @@ def test_controller_warns_about_50_hz_odometry(tmp_path: Path) -> None:
     cli = subprocess.run(
         [sys.executable, "-m", "ums_control.cli", "check-gains", "usv_pbhsmc", "--rate", "50",
          "--json", "-"],
-        capture_output=True, text=True, check=True, env=child_env(tmp_path),
+        capture_output=True, text=True, env=child_env(tmp_path),
     )  # fmt: skip
+    assert cli.returncode == 1, cli.stderr  # its verdict: FAIL at 50 Hz
     bl = json.loads(cli.stdout)["boundary_layer"]
     assert bl["dt"] == pytest.approx(0.02) and not bl["stable"]

@@ -99,8 +99,8 @@ def test_simulate_json_has_the_readme_keys(
 def test_check_gains_json_is_the_analysis(capsys: pytest.CaptureFixture[str]) -> None:
     """``--json -`` prints the JSON of check_gains and nothing else; Lemma 3 verdicts."""
     reports = {}
-    for name in ("fjm_pbsmo_pbhsmc", "fjm_pbsmo_pbhsmc_spr", "usv_pbhsmc"):
-        assert cli.main(["check-gains", name, "--json", "-"]) == 0
+    for name, status in (("fjm_pbsmo_pbhsmc", 1), ("fjm_pbsmo_pbhsmc_spr", 0), ("usv_pbhsmc", 0)):
+        assert cli.main(["check-gains", name, "--json", "-"]) == status  # 1: overall FAIL
         reports[name] = json.loads(capsys.readouterr().out)  # only JSON on stdout
         assert reports[name] == jsonable(check_gains(load_scenario(name).scenario)), name
         assert reports[name]["scenario"] == name
@@ -110,7 +110,7 @@ def test_check_gains_json_is_the_analysis(capsys: pytest.CaptureFixture[str]) ->
     assert "0.88" in paper["conditions"][0] and "0.28" in paper["conditions"][1]
     assert reports["fjm_pbsmo_pbhsmc_spr"]["spr"]["satisfied"] is True
     # without --json the same analysis is printed as text
-    assert cli.main(["check-gains", "fjm_pbsmo_pbhsmc"]) == 0
+    assert cli.main(["check-gains", "fjm_pbsmo_pbhsmc"]) == 1  # the same FAIL verdict
     text = capsys.readouterr().out
     assert text.startswith("scenario fjm_pbsmo_pbhsmc (") and "Lemma 3" in text
 

@@ -10,7 +10,6 @@ the file and the key and exit with status 2.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -19,8 +18,16 @@ from typing import Any
 
 from ..config import ConfigError, available_scenarios, load_scenario
 from ..core.analysis import MODEL_ERROR
+from . import args as num
 
+EXIT_OK = 0
+"""Done; a verdict passed."""
+EXIT_FAILED = 1
+"""A verdict failed (``check-gains``' overall FAIL), or ``tune`` refused to write."""
 EXIT_USAGE = 2
+"""A bad argument or configuration: one line on stderr, nothing started."""
+EXIT_INTERRUPTED = 130
+"""Ctrl-C: what finished is written."""
 
 
 def _write_json(path: str, data: Any) -> None:
@@ -32,6 +39,13 @@ def _write_json(path: str, data: Any) -> None:
     else:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         Path(path).write_text(text + "\n", encoding="utf-8")
+
+
+def _one_sample(sf: Any, args: argparse.Namespace, *options: str) -> None:
+    """Refuse (exit 2) any of the duration ``options`` given shorter than one sample."""
+    for option in options:
+        value = getattr(args, option.removeprefix("--").replace("-", "_"))
+        num.at_least_one_sample(str(sf.path), option, value, None, sf.scenario.run.dt)
 
 
 def _warn(msgs: Sequence[str]) -> None:
@@ -48,6 +62,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..core.simulate import simulate
 
     sf = load_scenario(args.scenario)
+    duration = sf.scenario.run.duration if args.duration is None else args.duration
+    num.at_least_one_sample(str(sf.path), "--duration", duration, args.dt, sf.scenario.run.dt)
     _warn(sf.warnings)
     t0 = time.perf_counter()
     result = simulate(
@@ -67,16 +83,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.json:
         _write_json(args.json, metrics)
     if not args.quiet:
+        out = sys.stderr if args.json == "-" else sys.stdout  # --json -: stdout is the JSON
         n = len(result.signals["t"])
         print(
             f"{sf.name}: {n} samples, dt = {result.meta['dt']:g} s, "
-            f"{result.meta['duration']:g} s simulated in {elapsed:.2f} s wall"
+            f"{result.meta['duration']:g} s simulated in {elapsed:.2f} s wall",
+            file=out,
         )
         for key, value in metrics.items():
-            print(f"  {key:28s} {_fmt(value)}")
+            print(f"  {key:28s} {_fmt(value)}", file=out)
         if args.out:
-            print(f"time series: {args.out}")
-    return 0
+            print(f"time series: {args.out}", file=out)
+    return EXIT_OK
 
 
 def _fmt(v: Any) -> str:
@@ -88,29 +106,6 @@ def _fmt(v: Any) -> str:
 
 
 # --------------------------------------------------------------------------- check-gains
-
-
-def _number(valid: Callable[[float], bool], expected: str) -> Callable[[str], float]:
-    """An argparse ``type``: a finite number for which ``valid`` holds, else a usage error."""
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        if not (math.isfinite(value) and valid(value)):
-            raise argparse.ArgumentTypeError(f"must be {expected}, got {text!r}")
-        return value
-
-    return parse
-
-
-_positive_rate = _number(lambda v: v > 0.0, "a positive rate in Hz")
-"""``--rate`` [Hz]."""
-_error_fraction = _number(lambda v: 0.0 < v < 1.0, "a fraction in (0, 1) (0.2: ±20 %)")
-"""``--model-error``."""
-_positive_peak = _number(lambda v: v > 0.0, "a positive torque in N·m")
-"""``--model-error-region`` [N·m]."""
 
 
 def cmd_check_gains(args: argparse.Namespace) -> int:
@@ -129,7 +124,7 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
     if args.json != "-":
         print(f"scenario {sf.name} ({sf.path})")
         print(render_check_gains(report))
-    return 0
+    return EXIT_OK if report["ok"] else EXIT_FAILED
 
 
 # --------------------------------------------------------------------------- compare-engines
@@ -144,6 +139,7 @@ def cmd_compare_engines(args: argparse.Namespace) -> int:
     sf = load_scenario(args.scenario)
     if not isinstance(sf.scenario, FJMScenario):
         raise ConfigError(f"{sf.path}: compare-engines needs an FJM scenario")
+    _one_sample(sf, args, "--duration")
     report = engine_agreement(sf.scenario, closed_loop_s=args.duration)
     text = render_engine_agreement(report)
     if args.json:
@@ -161,9 +157,10 @@ def cmd_compare_engines(args: argparse.Namespace) -> int:
 
 def cmd_tune(args: argparse.Namespace) -> int:
     """``ums-control tune``: CMA-ES over controller and observer gains, worst case."""
-    from ..studies.tune import render, tune, write_outputs
+    from ..studies.tune import WorseThanStartError, render, tune, write_outputs
 
     sf = load_scenario(args.scenario)
+    _one_sample(sf, args, "--screen-duration", "--duration")
     _warn(sf.warnings)
     with _backend(args) as backend:
         result = tune(
@@ -184,11 +181,24 @@ def cmd_tune(args: argparse.Namespace) -> int:
             hard=args.hard,
             conditions=args.condition,
         )
-    paths = write_outputs(sf, result, out=args.out, write=args.write, command=_command_line())
+    stop = EXIT_INTERRUPTED if result.interrupted else EXIT_OK
+    try:
+        paths = write_outputs(
+            sf, result, out=args.out, write=args.write, command=_command_line(), force=args.force
+        )
+    except WorseThanStartError as exc:  # tune.json is written, the parameter file is not
+        print(render(result), end="")
+        if args.out:
+            print(f"written: {Path(args.out) / 'tune.json'}")
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED if result.interrupted else EXIT_FAILED
     print(render(result), end="")
     for p in paths:
         print(f"written: {p}")
-    return 130 if result.interrupted else 0
+    if result.worse_than_start:
+        what = f"written with --force to {args.write}" if args.write else "not written"
+        print(f"warning: the tuned gains are worse than the start's ({what})", file=sys.stderr)
+    return stop
 
 
 # --------------------------------------------------------------------------- studies
@@ -247,6 +257,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     from ..studies import montecarlo, parse_variations
 
     sf = load_scenario(args.scenario)
+    _one_sample(sf, args, "--duration")
     _warn(sf.warnings)
     variations = parse_variations(sf, args.vary or [])
     with _backend(args) as backend:
@@ -271,6 +282,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..studies import parse_variations, sweep
 
     sf = load_scenario(args.scenario)
+    _one_sample(sf, args, "--duration")
     _warn(sf.warnings)
     variations = parse_variations(sf, args.vary or [])
     with _backend(args) as backend:
@@ -339,6 +351,7 @@ def cmd_region(args: argparse.Namespace) -> int:
     sf = load_scenario(args.scenario)
     if not isinstance(sf.scenario, FJMScenario):
         raise ConfigError(f"{sf.path}: region needs an FJM scenario")
+    _one_sample(sf, args, "--duration")
     with Backend(workers=args.workers, scheduler=args.scheduler) as be:
         if not args.quiet:
             print(f"model-error region in the loop on {be.describe()}", file=sys.stderr)
@@ -430,17 +443,19 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def _add_run_overrides(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--duration", type=float, help="simulated time T [s]")
+    p.add_argument("--duration", type=num.duration, help="simulated time T [s]")
     p.add_argument(
         "--disturbance", choices=("none", "nominal", "uniform"), help="disturbance (SPEC §1, §2)"
     )
-    p.add_argument("--disturbance-scale", type=float, help="multiplies every channel")
-    p.add_argument("--seed", type=int, help="seed of the uniform disturbance")
+    p.add_argument("--disturbance-scale", type=num.factor, help="multiplies every channel")
+    p.add_argument("--seed", type=num.seed, help="seed of the uniform disturbance")
 
 
 def _add_study_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
-    p.add_argument("--duration", type=float, help="simulated time T [s] (default the file's)")
+    p.add_argument(
+        "--duration", type=num.duration, help="simulated time T [s] (default the file's)"
+    )
     p.add_argument(
         "--disturbance", choices=("none", "nominal", "uniform"), help="default the file's"
     )
@@ -452,11 +467,15 @@ def _add_study_options(p: argparse.ArgumentParser) -> None:
         "disturbance.scale=0:2, controller.k1=[1,2,4] (repeatable; plant.* is a model error: "
         "observer and controller keep the nominal model)",
     )
-    p.add_argument("--design-seed", type=int, default=0, help="seed of the drawn values")
-    p.add_argument("--seed-start", type=int, default=0, help="first disturbance seed")
+    p.add_argument("--design-seed", type=num.seed, default=0, help="seed of the drawn values")
+    p.add_argument("--seed-start", type=num.seed, default=0, help="first disturbance seed")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument(
-        "--keep-runs", type=int, default=0, metavar="K", help="save the time series of the K worst"
+        "--keep-runs",
+        type=num.size,
+        default=0,
+        metavar="K",
+        help="save the time series of the K worst",
     )
     p.add_argument("--worst-by", metavar="METRIC", help="metric that ranks the worst runs")
     p.add_argument(
@@ -471,7 +490,7 @@ def _add_backend_options(p: argparse.ArgumentParser, chunk: bool = True) -> None
     g = p.add_mutually_exclusive_group()
     g.add_argument(
         "--workers",
-        type=int,
+        type=num.workers,
         help="Dask LocalCluster of N worker processes (default: one per core); 0: in process",
     )
     g.add_argument(
@@ -479,13 +498,22 @@ def _add_backend_options(p: argparse.ArgumentParser, chunk: bool = True) -> None
     )
     if chunk:
         p.add_argument(
-            "--chunk", type=int, help="runs per task (default: spread over the workers, <= 500)"
+            "--chunk",
+            type=num.count,
+            help="runs per task (default: spread over the workers, <= 500)",
         )
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line usage error (exit 2): what is wrong and where to look."""
+
+    def error(self, message: str) -> Any:
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of ``ums-control``."""
-    ap = argparse.ArgumentParser(
+    """The argparse parser of ``ums-control`` (sub-commands are :class:`_Parser` too)."""
+    ap = _Parser(
         prog="ums-control",
         description="Observer-based sliding mode control of underactuated mechanical systems.",
     )
@@ -494,7 +522,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="offline closed-loop run of a scenario")
     p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
     _add_run_overrides(p)
-    p.add_argument("--dt", type=float, help="sample period [s] (default from the rate)")
+    p.add_argument("--dt", type=num.interval, help="sample period [s] (default from the rate)")
     p.add_argument("--out", help="write the full time series to FILE.npz")
     p.add_argument("--json", help="write the metrics to FILE (- for stdout)")
     p.add_argument("-q", "--quiet", action="store_true")
@@ -505,13 +533,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", help="write the analysis to FILE (- for stdout)")
     p.add_argument(
         "--rate",
-        type=_positive_rate,
+        type=num.rate,
         help="sample rate the controller receives [Hz] (a robot's joint_states, a vessel's "
         "odometry); default the scenario's rate",
     )
     p.add_argument(
         "--model-error",
-        type=_error_fraction,
+        type=num.error_fraction,
         default=MODEL_ERROR,
         metavar="REL",
         help="FJM: relative error in m and in K that the model-error estimates assume "
@@ -519,7 +547,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--model-error-region",
-        type=_positive_peak,
+        type=num.peak,
         metavar="PEAK",
         help="FJM: also search the linear-sigma gains whose first command is within PEAK N·m "
         "for the fastest sliding dynamics that still hold the m and K errors, with S held at 0 "
@@ -529,7 +557,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("compare-engines", help="MuJoCo's FJM plant against ours (docs/ros.md)")
     p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc_mujoco")
-    p.add_argument("--duration", type=float, help="closed-loop time [s] (default: scenario's)")
+    p.add_argument(
+        "--duration", type=num.duration, help="closed-loop time [s] (default: scenario's)"
+    )
     p.add_argument("--json", help="write the figures to FILE (- for stdout)")
     p.add_argument(
         "--readme",
@@ -540,15 +570,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("tune", help="robust gains by CMA-ES, worst case over conditions (Dask)")
     p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc", help="start point")
-    p.add_argument("--generations", type=int, default=60)
-    p.add_argument("--popsize", type=int, help="candidates per generation (CMA-ES default)")
-    p.add_argument("--seed", type=int, default=1, help="seed of CMA-ES (>= 1)")
-    p.add_argument("--sigma0", type=float, default=1.0, help="initial step, log coordinates")
-    p.add_argument("--screen-duration", type=float, help="[s] (FJM 11, USV 40)")
-    p.add_argument("--duration", type=float, help="confirmation [s] (FJM 30, USV 100)")
-    p.add_argument("--screen-seeds", type=int, default=8, help="USV: seeds while screening")
-    p.add_argument("--seeds", type=int, default=100, help="USV: seeds of the confirmation")
-    p.add_argument("--confirm", type=int, default=4, help="best candidates confirmed")
+    p.add_argument("--generations", type=num.count, default=60)
+    p.add_argument(
+        "--popsize", type=num.popsize, help="candidates per generation (CMA-ES default)"
+    )
+    p.add_argument("--seed", type=num.cma_seed, default=1, help="seed of CMA-ES (>= 1)")
+    p.add_argument("--sigma0", type=num.sigma, default=1.0, help="initial step, log coordinates")
+    p.add_argument("--screen-duration", type=num.duration, help="[s] (FJM 11, USV 40)")
+    p.add_argument("--duration", type=num.duration, help="confirmation [s] (FJM 30, USV 100)")
+    p.add_argument("--screen-seeds", type=num.count, default=8, help="USV: seeds while screening")
+    p.add_argument("--seeds", type=num.count, default=100, help="USV: seeds of the confirmation")
+    p.add_argument("--confirm", type=num.count, default=4, help="best candidates confirmed")
     p.add_argument(
         "--prune-first-command",
         action="store_true",
@@ -570,26 +602,36 @@ def build_parser() -> argparse.ArgumentParser:
         help="FJM: only this condition (e.g. 'no disturbance', 'plant K x1.2'); repeatable",
     )
     p.add_argument("--out", help="write tune.json (history, best, per-condition figures) here")
-    p.add_argument("--write", metavar="FILE", help="write the tuned parameter file")
+    p.add_argument(
+        "--write",
+        metavar="FILE",
+        help="write the tuned parameter file (refused, exit 1, if the result is worse than the "
+        "start's gains on the same conditions)",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="--write even a result worse than the start"
+    )
     _add_backend_options(p)
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_tune)
 
     p = sub.add_parser("montecarlo", help="Monte Carlo over seeds and model errors (Dask)")
     _add_study_options(p)
-    p.add_argument("--seeds", type=int, required=True, metavar="N", help="number of runs")
+    p.add_argument("--seeds", type=num.count, required=True, metavar="N", help="number of runs")
     p.set_defaults(func=cmd_montecarlo)
 
     p = sub.add_parser("sweep", help="parameter sweep: grid, random or Latin hypercube (Dask)")
     _add_study_options(p)
     p.add_argument("--design", choices=("grid", "random", "lhs"), default="grid")
-    p.add_argument("--points", type=int, default=5, help="grid levels per key (default 5)")
-    p.add_argument("--samples", type=int, default=64, help="points of a random/lhs design")
-    p.add_argument("--seeds", type=int, default=1, metavar="S", help="runs per point (seeds)")
+    p.add_argument("--points", type=num.count, default=5, help="grid levels per key (default 5)")
+    p.add_argument("--samples", type=num.count, default=64, help="points of a random/lhs design")
+    p.add_argument(
+        "--seeds", type=num.count, default=1, metavar="S", help="runs per point (seeds)"
+    )
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("robustness", help="paper's vs tuned gains under model error (docs)")
-    p.add_argument("--runs", type=int, default=200, help="Monte Carlo runs per row")
+    p.add_argument("--runs", type=num.count, default=200, help="Monte Carlo runs per row")
     p.add_argument(
         "--readme",
         metavar="FILE",
@@ -603,8 +645,8 @@ def build_parser() -> argparse.ArgumentParser:
         "torque-bound", help="least peak torque of any input meeting the FJM targets (docs)"
     )
     p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc")
-    p.add_argument("--horizon", type=float, default=12.57, help="end of the run [s] (4π)")
-    p.add_argument("--hold", type=float, default=0.05, help="input hold interval [s]")
+    p.add_argument("--horizon", type=num.duration, default=12.57, help="end of the run [s] (4π)")
+    p.add_argument("--hold", type=num.interval, default=0.05, help="input hold interval [s]")
     p.add_argument("--json", help="write the bounds and their inputs to FILE (- for stdout)")
     p.add_argument(
         "--readme",
@@ -625,16 +667,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--peak",
-        type=_positive_peak,
+        type=num.peak,
         default=25.0,
         help="first-command budget of the region and peak-|u| target [N·m] (default 25)",
     )
     p.add_argument(
-        "--points", type=int, default=160, help="region grid size per axis (default 160)"
+        "--points", type=num.count, default=160, help="region grid size per axis (default 160)"
     )
     p.add_argument(
         "--duration",
-        type=float,
+        type=num.duration,
         default=8.0,
         help="T [s] of each run (settling up to T - 5 s; default 8)",
     )
@@ -642,7 +684,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_backend_options(p, chunk=False)
     p.add_argument(
         "--chunk",
-        type=int,
+        type=num.count,
         help="runs per task (default: the points spread over the workers, at most 4000)",
     )
     p.add_argument("-q", "--quiet", action="store_true")
@@ -689,7 +731,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="only the Monte Carlo comparison (legacy pool vs Dask engine, ~3 min)",
     )
     p.add_argument(
-        "--soak-duration", type=float, default=600.0, help="soak length [s] (default 600)"
+        "--soak-duration", type=num.duration, default=600.0, help="soak length [s] (default 600)"
     )
     p.add_argument("--figure", help="--load: write the soak figure (PNG) here")
     p.add_argument(
@@ -699,7 +741,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--realtime-priority",
-        type=int,
+        type=num.priority_or_off,
         metavar="N",
         help="--load: SCHED_FIFO priority of the loop nodes and the probe (default 50; 0 off)",
     )

@@ -22,6 +22,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from . import args as num
+
 # --------------------------------------------------------------------------- run
 
 
@@ -43,15 +45,15 @@ def add_run_arguments(p: Any) -> None:
     from ..system.nodes import MODES
 
     p.add_argument("--mode", choices=MODES, help="default: the scenario's plant.mode")
-    p.add_argument("--duration", type=float, help="simulated time T [s]")
+    p.add_argument("--duration", type=num.duration, help="simulated time T [s]")
     p.add_argument("--bag", help="bag directory to create (default bags/<scenario>_<time>)")
     p.add_argument("--json", help="write the metrics of the recorded run to FILE (- = stdout)")
     p.add_argument("--disturbance", choices=("none", "nominal", "uniform"))
-    p.add_argument("--seed", type=int, help="seed of the uniform disturbance")
+    p.add_argument("--seed", type=num.seed, help="seed of the uniform disturbance")
     p.add_argument("--namespace", default="", help="namespace of every node (e.g. robot1)")
     p.add_argument(
         "--domain-id",
-        type=int,
+        type=num.domain_id,
         help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else random in 100..232)",
     )
     p.add_argument(
@@ -62,13 +64,13 @@ def add_run_arguments(p: Any) -> None:
     )
     p.add_argument(
         "--realtime-priority",
-        type=int,
+        type=num.priority,
         metavar="N",
         help="SCHED_FIFO priority 1-99 of plant, observer and controller (realtime mode; "
         "needs CAP_SYS_NICE or an rtprio limit)",
     )
     p.add_argument("--keep-logs", action="store_true", help="keep the node logs of a clean run")
-    p.add_argument("--timeout", type=float, help="wall-time limit [s]")
+    p.add_argument("--timeout", type=num.duration, help="wall-time limit [s]")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
@@ -130,15 +132,17 @@ def _register_reobserve(sub: Any, name: str) -> None:
 def add_replay_arguments(p: Any) -> None:
     """Arguments of ``ums-control replay``."""
     p.add_argument("bag", help="bag directory")
-    p.add_argument("--rate", type=float, default=1.0, help="playback speed (default 1)")
+    p.add_argument("--rate", type=num.speed, default=1.0, help="playback speed (default 1)")
     p.add_argument("--loop", action="store_true", help="start over at the end")
     p.add_argument("--topics", nargs="+", help="only these topics")
     p.add_argument("--clock", action="store_true", help="publish /clock from the bag time")
-    p.add_argument("--clock-rate", type=float, default=100.0, help="/clock rate [Hz]")
+    p.add_argument("--clock-rate", type=num.rate, default=100.0, help="/clock rate [Hz]")
     p.add_argument("--namespace", help="replace the recorded namespace")
-    p.add_argument("--delay", type=float, default=0.5, help="seconds before the first message")
+    p.add_argument("--delay", type=num.wait, default=0.5, help="seconds before the first message")
     p.add_argument("--wait-for", nargs="*", default=[], help="topics that need a subscriber")
-    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the environment's)")
+    p.add_argument(
+        "--domain-id", type=num.domain_id, help="ROS_DOMAIN_ID (default: the environment's)"
+    )
 
 
 def cmd_replay(args: Any) -> int:
@@ -240,8 +244,10 @@ def _register_demo(sub: Any, name: str) -> None:
     )
     p.add_argument("system", choices=sorted(DEMOS), help="fjm (30 s runs) or usv (100 s runs)")
     p.add_argument("--out", default=None, help="output directory (default out/demo-<system>)")
-    p.add_argument("--duration", type=float, help="override the demo duration [s]")
-    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: private, random)")
+    p.add_argument("--duration", type=num.duration, help="override the demo duration [s]")
+    p.add_argument(
+        "--domain-id", type=num.domain_id, help="ROS_DOMAIN_ID (default: private, random)"
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_demo)
 
