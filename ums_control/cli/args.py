@@ -28,7 +28,6 @@ __all__ = [
     "interval",
     "peak",
     "popsize",
-    "priority",
     "priority_or_off",
     "rate",
     "seed",
@@ -105,10 +104,8 @@ workers = _integer(lambda v: v >= 0, "a number of workers >= 0 (0: in process)")
 """``--workers``."""
 domain_id = _integer(lambda v: 0 <= v <= 232, "a ROS domain id in 0..232")
 """``--domain-id``."""
-priority = _integer(lambda v: 1 <= v <= 99, "a SCHED_FIFO priority in 1..99")
-"""``run --realtime-priority``."""
 priority_or_off = _integer(lambda v: 0 <= v <= 99, "a SCHED_FIFO priority in 0..99 (0: off)")
-"""``benchmark --realtime-priority``."""
+"""``--realtime-priority`` of ``run`` and ``benchmark``."""
 
 
 def at_least_one_sample(

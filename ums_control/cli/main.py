@@ -3,8 +3,10 @@
 Sub-commands: ``simulate``, ``check-gains``, ``compare-engines``, ``report``, ``reproduce``,
 ``scenarios`` (pure numpy, no ROS needed); the studies ``montecarlo``, ``sweep``, ``tune``,
 ``robustness`` (tasks on dask.distributed or in process); and the ROS 2 ones ``run``,
-``replay``, ``demo``, ``benchmark``, ``reobserve``. Configuration errors print one line naming
-the file and the key and exit with status 2.
+``replay``, ``demo``, ``benchmark``, ``reobserve``. Exit statuses (docs/offline.md, "Exit
+codes"): 0 done or a passing verdict, 1 a failing verdict (``check-gains``) or a refused
+``tune --write``, 2 a bad argument or configuration (one line on stderr, nothing started),
+130 interrupted, 141 stdout closed.
 """
 
 from __future__ import annotations
@@ -109,7 +111,7 @@ def _fmt(v: Any) -> str:
 
 
 def cmd_check_gains(args: argparse.Namespace) -> int:
-    """``ums-control check-gains``: SPEC §5 gain analysis."""
+    """``ums-control check-gains``: SPEC §5 gain analysis; exit 1 when its verdict is FAIL."""
     from ..core.analysis import check_gains, render_check_gains
 
     sf = load_scenario(args.scenario)

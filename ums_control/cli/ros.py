@@ -64,9 +64,9 @@ def add_run_arguments(p: Any) -> None:
     )
     p.add_argument(
         "--realtime-priority",
-        type=num.priority,
+        type=num.priority_or_off,
         metavar="N",
-        help="SCHED_FIFO priority 1-99 of plant, observer and controller (realtime mode; "
+        help="SCHED_FIFO priority 1-99 of plant, observer and controller (realtime mode; 0 off; "
         "needs CAP_SYS_NICE or an rtprio limit)",
     )
     p.add_argument("--keep-logs", action="store_true", help="keep the node logs of a clean run")
