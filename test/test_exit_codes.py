@@ -243,6 +243,7 @@ def test_a_duration_shorter_than_one_sample(
         ["simulate", "usv_pbhsmc", "--duration", "0.01", "--dt", "0.02"],
         ["montecarlo", "usv_pbhsmc", "--duration", "1e-5", "--seeds", "1", "--out", out,
          "--workers", "0"],
+        ["run", "fjm_pbsmo_pbhsmc", "--duration", "1e-4", "--timeout", "5", "-q"],
         ["tune", "--screen-duration", "1e-4", "--generations", "1", "--popsize", "2",
          "--condition", "no disturbance", "--workers", "0", "-q"],
     ):  # fmt: skip

@@ -76,8 +76,14 @@ def add_run_arguments(p: Any) -> None:
 
 def cmd_run(args: Any) -> int:
     """``ums-control run``."""
+    from ..config import load_scenario
     from ..system.launcher import run_system
 
+    if args.duration is not None:  # refused before any node starts (exit 2)
+        sf = load_scenario(args.scenario)
+        num.at_least_one_sample(
+            str(sf.path), "--duration", args.duration, None, sf.scenario.run.dt
+        )
     res = run_system(
         args.scenario,
         mode=args.mode,
