@@ -2,9 +2,12 @@
 
 * :mod:`.main` — :func:`main` and :func:`build_parser`: the offline commands
   (``simulate``, ``check-gains``, ``compare-engines``, ``report``, ``reproduce``,
-  ``scenarios``), the studies (``montecarlo``, ``sweep``, ``tune``, ``robustness``) and
-  ``benchmark``;
-* :mod:`.ros` — the ROS 2 commands ``run``, ``replay``, ``reobserve``, ``demo``.
+  ``scenarios``), ``benchmark``, and the arguments of the studies;
+* :mod:`.studies` — the study handlers (``tune``, ``montecarlo``, ``sweep``,
+  ``robustness``, ``torque-bound``, ``region``);
+* :mod:`.ros` — the ROS 2 commands ``run``, ``replay``, ``reobserve``, ``demo``;
+* :mod:`.args` — one checked argparse type per kind of number (exit 2 on a bad one);
+* :mod:`.common` — the exit statuses (docs/offline.md, "Exit codes") and shared output.
 
 Each command imports what it uses inside its handler, so ``ums-control --help`` and
 ``simulate --json`` load neither ROS, nor matplotlib, nor the bag readers.

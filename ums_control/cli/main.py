@@ -1,4 +1,4 @@
-"""``ums-control``: the parser and the offline, study and benchmark commands.
+"""``ums-control``: the parser, the offline and benchmark commands (studies: :mod:`.studies`).
 
 Sub-commands: ``simulate``, ``check-gains``, ``compare-engines``, ``report``, ``reproduce``,
 ``scenarios`` (pure numpy, no ROS needed); the studies ``montecarlo``, ``sweep``, ``tune``,
@@ -21,39 +21,15 @@ from typing import Any
 from ..config import ConfigError, available_scenarios, load_scenario
 from ..core.analysis import MODEL_ERROR
 from . import args as num
-
-EXIT_OK = 0
-"""Done; a verdict passed."""
-EXIT_FAILED = 1
-"""A verdict failed (``check-gains``' overall FAIL), or ``tune`` refused to write."""
-EXIT_USAGE = 2
-"""A bad argument or configuration: one line on stderr, nothing started."""
-EXIT_INTERRUPTED = 130
-"""Ctrl-C: what finished is written."""
-
-
-def _write_json(path: str, data: Any) -> None:
-    from ..analysis.report import dumps
-
-    text = dumps(data)
-    if path == "-":
-        print(text)
-    else:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(text + "\n", encoding="utf-8")
-
-
-def _one_sample(sf: Any, args: argparse.Namespace, *options: str) -> None:
-    """Refuse (exit 2) any of the duration ``options`` given shorter than one sample."""
-    for option in options:
-        value = getattr(args, option.removeprefix("--").replace("-", "_"))
-        num.at_least_one_sample(str(sf.path), option, value, None, sf.scenario.run.dt)
-
-
-def _warn(msgs: Sequence[str]) -> None:
-    for m in msgs:
-        print(f"warning: {m}", file=sys.stderr)
-
+from .common import EXIT_FAILED, EXIT_OK, EXIT_USAGE, fmt, one_sample, warn, write_json
+from .studies import (
+    cmd_montecarlo,
+    cmd_region,
+    cmd_robustness,
+    cmd_sweep,
+    cmd_torque_bound,
+    cmd_tune,
+)
 
 # --------------------------------------------------------------------------- simulate
 
@@ -66,7 +42,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     sf = load_scenario(args.scenario)
     duration = sf.scenario.run.duration if args.duration is None else args.duration
     num.at_least_one_sample(str(sf.path), "--duration", duration, args.dt, sf.scenario.run.dt)
-    _warn(sf.warnings)
+    warn(sf.warnings)
     t0 = time.perf_counter()
     result = simulate(
         sf.scenario,
@@ -83,7 +59,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         result.save_npz(args.out)
     if args.json:
-        _write_json(args.json, metrics)
+        write_json(args.json, metrics)
     if not args.quiet:
         out = sys.stderr if args.json == "-" else sys.stdout  # --json -: stdout is the JSON
         n = len(result.signals["t"])
@@ -93,18 +69,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             file=out,
         )
         for key, value in metrics.items():
-            print(f"  {key:28s} {_fmt(value)}", file=out)
+            print(f"  {key:28s} {fmt(value)}", file=out)
         if args.out:
             print(f"time series: {args.out}", file=out)
     return EXIT_OK
-
-
-def _fmt(v: Any) -> str:
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    if isinstance(v, list):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
-    return "null" if v is None else str(v)
 
 
 # --------------------------------------------------------------------------- check-gains
@@ -122,7 +90,7 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
         region_peak=args.model_error_region,
     )
     if args.json:
-        _write_json(args.json, report)
+        write_json(args.json, report)
     if args.json != "-":
         print(f"scenario {sf.name} ({sf.path})")
         print(render_check_gains(report))
@@ -141,236 +109,17 @@ def cmd_compare_engines(args: argparse.Namespace) -> int:
     sf = load_scenario(args.scenario)
     if not isinstance(sf.scenario, FJMScenario):
         raise ConfigError(f"{sf.path}: compare-engines needs an FJM scenario")
-    _one_sample(sf, args, "--duration")
+    one_sample(sf, args, "--duration")
     report = engine_agreement(sf.scenario, closed_loop_s=args.duration)
     text = render_engine_agreement(report)
     if args.json:
-        _write_json(args.json, report)
+        write_json(args.json, report)
     if args.readme:
         update_section(args.readme, "\n".join([BEGIN, "", text, "", END]), BEGIN, END)
         print(f"updated {args.readme}")
     elif args.json != "-":
         print(text)
     return 0
-
-
-# --------------------------------------------------------------------------- tune
-
-
-def cmd_tune(args: argparse.Namespace) -> int:
-    """``ums-control tune``: CMA-ES over controller and observer gains, worst case."""
-    from ..studies.tune import WorseThanStartError, render, tune, write_outputs
-
-    sf = load_scenario(args.scenario)
-    _one_sample(sf, args, "--screen-duration", "--duration")
-    _warn(sf.warnings)
-    with _backend(args) as backend:
-        result = tune(
-            sf,
-            backend=backend,
-            generations=args.generations,
-            popsize=args.popsize,
-            seed=args.seed,
-            sigma0=args.sigma0,
-            screen_duration=args.screen_duration,
-            duration=args.duration,
-            screen_seeds=args.screen_seeds,
-            seeds=args.seeds,
-            confirm=args.confirm,
-            chunk=args.chunk,
-            progress=not args.quiet,
-            prune_first_command=args.prune_first_command,
-            hard=args.hard,
-            conditions=args.condition,
-        )
-    stop = EXIT_INTERRUPTED if result.interrupted else EXIT_OK
-    try:
-        paths = write_outputs(
-            sf, result, out=args.out, write=args.write, command=_command_line(), force=args.force
-        )
-    except WorseThanStartError as exc:  # tune.json is written, the parameter file is not
-        print(render(result), end="")
-        if args.out:
-            print(f"written: {Path(args.out) / 'tune.json'}")
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INTERRUPTED if result.interrupted else EXIT_FAILED
-    print(render(result), end="")
-    for p in paths:
-        print(f"written: {p}")
-    if result.worse_than_start:
-        what = f"written with --force to {args.write}" if args.write else "not written"
-        print(f"warning: the tuned gains are worse than the start's ({what})", file=sys.stderr)
-    return stop
-
-
-# --------------------------------------------------------------------------- studies
-
-
-def _backend(args: argparse.Namespace) -> Any:
-    from ..studies import Backend
-
-    return Backend(workers=args.workers, scheduler=args.scheduler)
-
-
-def _command_line() -> str:
-    import shlex
-
-    return "ums-control " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-
-
-def _finish_study(args: argparse.Namespace, result: Any) -> int:
-    from ..studies.outputs import write_study
-    from ..studies.study import MAIN_METRIC
-
-    paths = write_study(
-        result,
-        args.out,
-        command=_command_line(),
-        figures=not args.no_figures,
-        metrics=tuple(args.metric or ()),
-    )
-    summary = result.summary()
-    if not args.quiet:
-        n, done = result.finished.size, int(result.finished.sum())
-        print(
-            f"{result.kind} {result.scenario}: {done}/{n} runs in {result.meta['elapsed_s']:.1f} s"
-            f" on {result.meta['backend']} ({result.meta['seed_samples_per_s']:,.0f} samples/s)"
-        )
-        keys = list(dict.fromkeys([MAIN_METRIC[result.model], *(args.metric or ())]))
-        for key in keys:
-            s = summary[key]
-            print(
-                f"  {key}: p50 {_fmt(s['p50'])}, p95 {_fmt(s['p95'])}, worst {_fmt(s['worst'])}"
-                f" ({s['not_finite']} not finite)"
-            )
-        print(
-            f"written: {', '.join(str(p) for p in paths[:4])}" + (" ..." if len(paths) > 4 else "")
-        )
-    if result.interrupted:
-        print(
-            f"interrupted: wrote the {int(result.finished.sum())} finished runs", file=sys.stderr
-        )
-        return 130
-    return 0
-
-
-def cmd_montecarlo(args: argparse.Namespace) -> int:
-    """``ums-control montecarlo``: one run per seed, drawn model errors, streamed metrics."""
-    from ..studies import montecarlo, parse_variations
-
-    sf = load_scenario(args.scenario)
-    _one_sample(sf, args, "--duration")
-    _warn(sf.warnings)
-    variations = parse_variations(sf, args.vary or [])
-    with _backend(args) as backend:
-        result = montecarlo(
-            sf,
-            range(args.seed_start, args.seed_start + args.seeds),
-            variations=variations,
-            design_seed=args.design_seed,
-            duration=args.duration,
-            disturbance=args.disturbance,
-            backend=backend,
-            chunk=args.chunk,
-            progress=not args.quiet,
-            keep_runs=args.keep_runs,
-            worst_by=args.worst_by,
-        )
-    return _finish_study(args, result)
-
-
-def cmd_sweep(args: argparse.Namespace) -> int:
-    """``ums-control sweep``: a grid, random or Latin-hypercube design over --vary keys."""
-    from ..studies import parse_variations, sweep
-
-    sf = load_scenario(args.scenario)
-    _one_sample(sf, args, "--duration")
-    _warn(sf.warnings)
-    variations = parse_variations(sf, args.vary or [])
-    with _backend(args) as backend:
-        result = sweep(
-            sf,
-            variations,
-            kind=args.design,
-            points=args.points,
-            samples=args.samples,
-            seeds=range(args.seed_start, args.seed_start + args.seeds),
-            design_seed=args.design_seed,
-            duration=args.duration,
-            disturbance=args.disturbance,
-            backend=backend,
-            chunk=args.chunk,
-            progress=not args.quiet,
-            keep_runs=args.keep_runs,
-            worst_by=args.worst_by,
-        )
-    return _finish_study(args, result)
-
-
-def cmd_robustness(args: argparse.Namespace) -> int:
-    """``ums-control robustness``: the robustness table of ``docs/studies.md``, measured."""
-    from ..studies.robustness import main
-
-    return main(args)
-
-
-def cmd_torque_bound(args: argparse.Namespace) -> int:
-    """``ums-control torque-bound``: least peak torque meeting the FJM targets, per condition."""
-    from ..core.scenario import FJMScenario
-    from ..studies import torque_bound as tb
-    from ..studies.engine import Backend
-
-    sf = load_scenario(args.scenario)
-    if not isinstance(sf.scenario, FJMScenario):
-        raise ConfigError(f"{sf.path}: torque-bound needs an FJM scenario")
-    if args.readme:  # checked before the run, which takes minutes
-        from ..analysis.sections import check_section
-
-        check_section(args.readme, tb.BEGIN, tb.END)
-    with Backend(workers=args.workers, scheduler=args.scheduler) as be:
-        if not args.quiet:
-            print(f"least-peak inputs on {be.describe()}", file=sys.stderr)
-        names, res = tb.torque_bounds(sf.scenario, args.horizon, args.hold, be, not args.quiet)
-    print(tb.heading(args.scenario, args.horizon, args.hold) + "\n")
-    print(tb.render(names, res.results))
-    if args.json:
-        _write_json(args.json, tb.jsonable(names, res.results))
-    if args.readme and not res.interrupted:
-        from ..analysis.sections import update_section
-
-        text = tb.section(args.scenario, args.horizon, args.hold, names, res.results)
-        update_section(args.readme, text, tb.BEGIN, tb.END)
-        print(f"updated {args.readme}", file=sys.stderr)
-    return 130 if res.interrupted else 0
-
-
-def cmd_region(args: argparse.Namespace) -> int:
-    """``ums-control region``: every gain set of the model-error region, run in the loop."""
-    from ..core.scenario import FJMScenario
-    from ..studies import region as rg
-    from ..studies.engine import Backend
-
-    sf = load_scenario(args.scenario)
-    if not isinstance(sf.scenario, FJMScenario):
-        raise ConfigError(f"{sf.path}: region needs an FJM scenario")
-    _one_sample(sf, args, "--duration")
-    with Backend(workers=args.workers, scheduler=args.scheduler) as be:
-        if not args.quiet:
-            print(f"model-error region in the loop on {be.describe()}", file=sys.stderr)
-        out = rg.region_in_loop(
-            sf,
-            args.peak,
-            points=args.points,
-            duration=args.duration,
-            backend=be,
-            chunk=args.chunk,
-            progress=not args.quiet and sys.stderr.isatty(),
-        )
-    if args.json:
-        _write_json(args.json, out)
-    if args.json != "-":
-        print(rg.render_region_in_loop(out), end="")
-    return 130 if out["interrupted"] else 0
 
 
 # --------------------------------------------------------------------------- report
