@@ -21,7 +21,16 @@ from typing import Any
 from ..config import ConfigError, available_scenarios, load_scenario
 from ..core.analysis import MODEL_ERROR
 from . import args as num
-from .common import EXIT_FAILED, EXIT_OK, EXIT_USAGE, fmt, one_sample, warn, write_json
+from .common import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_USAGE,
+    fmt,
+    one_sample,
+    warn,
+    write_json,
+)
 from .studies import (
     cmd_montecarlo,
     cmd_region,
@@ -526,12 +535,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         from ..ros.stop import stdout_closed
 
         return stdout_closed()
-    except (ConfigError, FileNotFoundError, ValueError) as exc:
+    except (ConfigError, ValueError, *BAD_PATH) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except OSError as exc:  # on the way, not a path given: a full disk, a lost device
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+
+
+BAD_PATH = (FileNotFoundError, IsADirectoryError, NotADirectoryError, PermissionError)
+"""What a wrong path given on the command line raises: exit 2 (a usage error)."""
 
 
 if __name__ == "__main__":
