@@ -21,6 +21,7 @@ from ums_control.studies.tune import (
     WorseThanStartError,
     _evaluate,
     header_lines,
+    render,
     tune,
     write_outputs,
 )
@@ -57,6 +58,12 @@ def test_the_header_says_not_settled_where_a_condition_did_not_settle() -> None:
     assert "worst settling time = not settled (in 4 of 8 conditions)" in text, text
     assert "2.362" not in text
     assert "worst peak torque = 20.000 N m" in text  # the finite ones stay the maximum
+    rows[0]["peak_effort"] = NAN  # a diverged run: not finite, which is not "not settled"
+    summary = render(_result(ev, None))
+    assert (
+        "c0: score 1.000; settling_time 1.2, overshoot_pct 0.1, peak_effort not finite" in summary
+    )
+    assert "c1: score 1.000; settling_time not settled," in summary
 
 
 def test_a_result_worse_than_the_start_is_not_written_unless_forced(tmp_path: Path) -> None:

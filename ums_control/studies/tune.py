@@ -406,8 +406,10 @@ def tune(
 # --------------------------------------------------------------------------- outputs
 
 
-def _num(v: float) -> str:
-    return "not settled" if not math.isfinite(v) else f"{v:.4g}"
+def _num(v: float, key: str = "") -> str:
+    if math.isfinite(v):
+        return f"{v:.4g}"
+    return "not settled" if key.endswith("settling_time") else "not finite"
 
 
 def _pruned_by(settings: Mapping[str, Any]) -> str:
@@ -446,7 +448,7 @@ def render(result: TuneResult) -> str:
         )
     for row in result.confirmed.per_condition:
         vals = ", ".join(
-            f"{k} {_num(v)}" for k, v in row.items() if k not in ("condition", "runs", "score",
+            f"{k} {_num(v, k)}" for k, v in row.items() if k not in ("condition", "runs", "score",
                                                                    "binding", "ratios")
         )  # fmt: skip
         lines.append(f"  {row['condition']:>32}: score {row['score']:.3f}; {vals}")
