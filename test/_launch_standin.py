@@ -113,6 +113,20 @@ class OpaqueCoroutine(Action):
     def execute(self, context: Any) -> None:
         args = self.args if self.ignore_context else [context, *self.args]
         self.task = asyncio.get_running_loop().create_task(self.coroutine(*args, **self.kwargs))
+        self.task.add_done_callback(lambda task: _launch_service_catches(task, context))
+
+
+def _launch_service_catches(task: asyncio.Task[Any], context: Any) -> None:
+    """What upstream ``LaunchService`` does with an exception of an action's future: one
+    error line "Caught exception in launch (see debug for traceback): <exception>", a
+    shutdown, and return code 1 (``context.return_code``)."""
+    if task.cancelled() or task.exception() is None:
+        return
+    exc = task.exception()
+    LOG.append(("error", f"Caught exception in launch (see debug for traceback): {exc}"))
+    context.return_code = 1
+    context.events.append(Shutdown(reason=str(exc)))
+    context.is_shutdown = True
 
 
 class OpaqueFunction(Action):
@@ -205,6 +219,7 @@ class Context:
     def __init__(self, configurations: dict[str, str] | None = None) -> None:
         self.events: list[Event] = []
         self.is_shutdown = False
+        self.return_code = 0
         self.launch_configurations: dict[str, str] = dict(configurations or {})
 
     async def emit_event(self, event: Event) -> None:

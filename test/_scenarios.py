@@ -5,7 +5,7 @@ node that ignored its parameter file would still equal the offline simulator on
 them. :func:`write_changed` writes, into a test's temporary directory, a shipped
 file with every model parameter, sample rate, initial state, initial estimate,
 disturbance setting and observer/controller gain changed (:data:`CHANGES`), node
-sections keyed ``/**/<node>`` (SPEC §6: they apply in any namespace).
+sections keyed ``/**/<node>`` (docs/design.md §6: they apply in any namespace).
 :func:`assert_every_section_changed` proves that each numeric parameter a node
 reads (bar the three timeouts) differs from the schema default and from the
 shipped file. Nothing new ships.

@@ -3,7 +3,7 @@
 Written apart from ``ums_control`` on purpose: it imports nothing of the package.
 Its dynamics are written out below from the paper (Eq. 48 for the FJM, Eq. 50 for
 the USV) and integrated in wall-clock time with its own RK4; it publishes the way a
-robot's drivers do (SPEC §7.1), not the way our plant_node does:
+robot's drivers do (docs/design.md §7.1), not the way our plant_node does:
 
 * FJM, like a ros2_control robot with joint_state_broadcaster and an effort
   forward_command_controller named ``effort_controller``: ``joint_states`` stamped

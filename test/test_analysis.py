@@ -1,4 +1,4 @@
-"""Gain analysis of SPEC §5 (ums_control.core.analysis)."""
+"""Gain analysis of docs/design.md §5 (ums_control.core.analysis)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Bags of lock-step runs: both readers, exact counts, embedded parameters, and the same
-signals, metrics and report as the offline simulator, bit for bit (SPEC §3, §8).
+signals, metrics and report as the offline simulator, bit for bit (docs/design.md §3, §8).
 
 The runs (``ums-control run`` through the launcher) use scenario files whose every
 section differs from the nodes' defaults (``test/_scenarios.py``: ``fjm_changed`` at
@@ -31,7 +31,7 @@ pytestmark = [
 ]
 
 FJM = "fjm_changed"
-FJM_T = 6.0  # > the 5 s steady window of the FJM metrics (SPEC §4)
+FJM_T = 6.0  # > the 5 s steady window of the FJM metrics (docs/design.md §4)
 FJM_RATE = 500  # fjm_changed's rate [Hz]
 USV = "usv_changed"
 USV_T = 3.0
@@ -202,7 +202,7 @@ def test_fjm_bag_equals_offline_simulation(fjm_bag: Path, fjm_offline: Any) -> N
     assert m_bag.keys() == m_off.keys()
     for k in m_off:
         assert _same(m_bag[k], m_off[k]), (k, m_bag[k], m_off[k])
-    # and the metrics are the ones of SPEC §4 (sanity: a real tracking run)
+    # and the metrics are the ones of docs/design.md §4 (sanity: a real tracking run)
     assert m_bag["e3_rms"] is not None and m_bag["e3_rms"] < 1.0
 
 

@@ -146,7 +146,7 @@ def test_soak_drift_is_the_slope_after_the_first_minute() -> None:
 
 
 def test_the_reference_loop_is_the_same_closed_loop_as_simulate() -> None:
-    """bench/reference.py writes SPEC §3 out in plain numpy: it must compute what
+    """bench/reference.py writes docs/design.md §3 out in plain numpy: it must compute what
     ``simulate`` computes (to rounding: numpy's and math's sin/tanh may differ in the
     last bit), or the speed ratio compares different work."""
     import numpy as np

@@ -42,7 +42,7 @@ FJM_VALUES = (P.L, P.I, P.m, P.K, P.B_m, P.J, P.g)
 
 
 def fjm_model(values: tuple[float, ...] = FJM_VALUES) -> Class1Model:
-    """The FJM of SPEC §1 as expressions (no x1d: solved from f2)."""
+    """The FJM of docs/design.md §1 as expressions (no x1d: solved from f2)."""
     return Class1Model.build(
         name="fjm",
         constants=FJM_CONSTANTS,

@@ -1,4 +1,4 @@
-"""Scenario parameter files (SPEC §6): every shipped file loads; bad files fail clearly.
+"""Scenario parameter files (docs/design.md §6): every shipped file loads; bad files fail clearly.
 
 Bad files are copies of a real scenario with one thing broken, written to tmp_path;
 each error must be a ConfigError whose message names the file and the offending key.
@@ -27,7 +27,7 @@ from ums_control.core.scenario import FJMScenario, USVScenario
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 FILES = sorted(CONFIG.glob("*.yaml"))
-REQUIRED = (  # SPEC §6
+REQUIRED = (  # docs/design.md §6
     "fjm_smo_hsmc",
     "fjm_pbsmo_pbhsmc",
     "fjm_pbsmo_pbhsmc_sat",
@@ -56,7 +56,7 @@ def test_config_dir_has_files() -> None:
 
 @pytest.mark.parametrize("name", REQUIRED)
 def test_required_scenarios_exist(name: str) -> None:
-    assert (CONFIG / f"{name}.yaml").is_file(), f"SPEC §6 requires config/{name}.yaml"
+    assert (CONFIG / f"{name}.yaml").is_file(), f"docs/design.md §6 requires config/{name}.yaml"
 
 
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])

@@ -32,7 +32,7 @@ IVP = {"method": "DOP853", "rtol": 1e-11, "atol": 1e-11}
 
 
 def fjm_rhs_spec(t: float, x: np.ndarray, u: float, dm: float = 0.0, dl: float = 0.0):
-    """ẋ of SPEC §1 written out from Eq. 48 (torque disturbances d_m, d_l)."""
+    """ẋ of docs/design.md §1 written out from Eq. 48 (torque disturbances d_m, d_l)."""
     x1, x2, x3, x4 = x
     return np.array(
         [
@@ -89,7 +89,7 @@ def test_fjm_constant_input_matches_dop853() -> None:
 
 
 def test_fjm_nominal_disturbance_inside_integrator() -> None:
-    """The time-varying disturbance is evaluated at the RK4 stage times (SPEC §1)."""
+    """The time-varying disturbance is evaluated at the RK4 stage times (docs/design.md §1)."""
     T, dt, u = 3.0, 1e-3, -0.4
 
     def f(t, x):
@@ -115,7 +115,7 @@ def test_fjm_disturbance_scale() -> None:
 
 
 def test_fjm_piecewise_constant_input_zero_order_hold() -> None:
-    """u changes every 100 samples and is held over [t_k, t_k+1) (SPEC §3, step 4)."""
+    """u changes every 100 samples and is held over [t_k, t_k+1) (docs/design.md §3, step 4)."""
     T, dt, hold = 3.0, 1e-3, 100
 
     def u_at(j: int) -> float:
@@ -302,7 +302,7 @@ def test_usv_dynamics_shapes_and_values() -> None:
         np.testing.assert_allclose(batch[i], want, rtol=1e-13, atol=1e-13)
 
 
-# --------------------------------------------------------------------- SPEC §3 order
+# --------------------------------------------------------------------- docs/design.md §3 order
 
 
 def test_simulate_follows_the_spec3_scheme() -> None:

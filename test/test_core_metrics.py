@@ -1,4 +1,4 @@
-"""Metrics of SPEC §4 on synthetic signals whose answers are known by hand."""
+"""Metrics of docs/design.md §4 on synthetic signals whose answers are known by hand."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The velocity observers of SPEC §1.2: formulas term by term, and convergence.
+"""The velocity observers of docs/design.md §1.2: formulas term by term, and convergence.
 
 The expected right-hand sides are written out here from the SPEC (Eq. 4 for the SMO,
 Eqs. 22-24 for the PBSMO) and compared with the core at random points, including
@@ -33,7 +33,7 @@ def sign0(v: float) -> float:
 
 
 def spec_rhs(xh, y1, y3, u, t, g: ObserverGains):
-    """SPEC §1.2 written out independently of the core."""
+    """docs/design.md §1.2 written out independently of the core."""
     x1, x2, x3, x4 = xh
     e1, e3 = y1 - x1, y3 - x3
     f1h = (P.K / P.J) * (x3 - x1) - (P.B_m / P.J) * x2
@@ -88,7 +88,7 @@ def _close(a, b) -> None:
     zero3=st.booleans(),
 )
 def test_observer_rhs_matches_spec(xh, y1, y3, u, t, g, zero1, zero3) -> None:
-    """Each component of x̂̇ equals SPEC §1.2 (both kinds, random gains and points)."""
+    """Each component of x̂̇ equals docs/design.md §1.2 (both kinds, random gains and points)."""
     if zero1:
         y1 = xh[0]  # x̃1 = 0 exactly: the sgn term vanishes
     if zero3:
@@ -107,7 +107,7 @@ def test_observer_rhs_matches_spec(xh, y1, y3, u, t, g, zero1, zero3) -> None:
     dt=st.floats(1e-4, 1e-2),
 )
 def test_observer_step_is_explicit_euler(xh, y1, y3, u, t, g, dt) -> None:
-    """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (SPEC §3, step 3)."""
+    """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (docs/design.md §3, step 3)."""
     f = spec_rhs(xh, y1, y3, u, t, g)
     want = tuple(xi + dt * fi for xi, fi in zip(xh, f))
     _close(observer_step(xh, y1, y3, u, t, dt, g, P), want)
@@ -198,7 +198,7 @@ def test_observer_converges_open_loop(kind: str) -> None:
 
 @pytest.mark.parametrize("kind", ["smo", "pbsmo"])
 def test_observer_converges_closed_loop(kind: str) -> None:
-    """The same inside the closed loop of SPEC §3 (simulate), observer-based control."""
+    """The same inside the closed loop of docs/design.md §3 (simulate), observer-based control."""
     scn = FJMScenario(
         observer=dataclasses.replace(PAPER, kind=kind),
         initial_estimate=tuple(-o for o in OFFSET),  # type: ignore[arg-type]
@@ -218,12 +218,12 @@ def test_observer_without_correction_does_not_converge() -> None:
     assert late[0] > 2e-3 or late[2] > 2e-3
 
 
-# --------------------------------------------------------------- any interval (SPEC §7.1)
+# --------------------------------------------------------------- any interval (design.md §7.1)
 
 
 @pytest.mark.parametrize("kind", ["smo", "pbsmo"])
 def test_interval_of_one_period_is_one_euler_step(kind: str) -> None:
-    """Δ = dt: advance_interval is the offline step of SPEC §3, bit for bit."""
+    """Δ = dt: advance_interval is the offline step of docs/design.md §3, bit for bit."""
     g = dataclasses.replace(PAPER, kind=kind)
     a = FJMObserver(g, P, (0.1, -0.2, 0.3, 0.05), DT)
     b = FJMObserver(g, P, (0.1, -0.2, 0.3, 0.05), DT)
@@ -236,7 +236,7 @@ def test_interval_of_one_period_is_one_euler_step(kind: str) -> None:
 
 
 def test_interval_substeps_are_equal_and_no_longer_than_dt() -> None:
-    """Δ = 3.5 dt: four explicit-Euler substeps of 0.875 dt at t, t + h, ... (SPEC §7.1)."""
+    """Δ = 3.5 dt: four explicit-Euler substeps of 0.875 dt at t, t + h, ... (design.md §7.1)."""
     xh0 = (0.1, -0.2, 0.3, 0.05)
     y1, y3, u, t, interval = 0.25, -0.1, 1.5, 2.0, 3.5 * DT
     obs = FJMObserver(PAPER, P, xh0, DT)
@@ -257,7 +257,7 @@ def _irregular_open_loop(
     """Open loop, u = sin t, sampled at jittered intervals (0.3..2.5 dt), 50 ms gaps.
 
     The plant is integrated exactly over each interval (RK4 with steps ≤ dt/4, the
-    effort held); the observer sees only the samples, as from a robot (SPEC §7.1).
+    effort held); the observer sees only the samples, as from a robot (docs/design.md §7.1).
     Returns the sample times, x − x̂ at them, and the end times of the gaps.
     """
     rng = np.random.default_rng(seed)

@@ -1,4 +1,4 @@
-"""Potential functions σ(e; c, λ) and slopes ζ = dσ/de (SPEC §1.3; Eqs. 30-31, 44-47)."""
+"""Potential functions σ(e; c, λ) and slopes ζ = dσ/de (docs/design.md §1.3; Eqs. 30-31, 44-47)."""
 
 from __future__ import annotations
 

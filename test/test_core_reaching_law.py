@@ -1,4 +1,4 @@
-"""The reaching laws of SPEC §1.3 and §2 hold exactly with true states and no disturbance.
+"""The reaching laws of design.md §1.3 and §2 hold exactly with true states and no disturbance.
 
 The closed loop is built here from the core's plant and controller, with the true state
 fed to the controller as the estimate. At every sample the true time derivative of the
@@ -34,7 +34,7 @@ P = fjm.FJMParams()
 
 
 def pot(e: float, c: float, lam: float, kind: str) -> float:
-    """σ(e; c, λ) of SPEC §1.3."""
+    """σ(e; c, λ) of docs/design.md §1.3."""
     if kind == "linear":
         return c * e
     if kind == "saturation":
@@ -56,7 +56,7 @@ def unit_sat(z: float) -> float:
 
 
 def link_ref(t: float) -> tuple[float, float, float, float, float]:
-    """x3d = 0.5 sin t + sin 0.5t and its derivatives 1..4 (SPEC §1.1)."""
+    """x3d = 0.5 sin t + sin 0.5t and its derivatives 1..4 (docs/design.md §1.1)."""
     return (
         0.5 * math.sin(t) + math.sin(0.5 * t),
         0.5 * math.cos(t) + 0.5 * math.cos(0.5 * t),
@@ -67,7 +67,7 @@ def link_ref(t: float) -> tuple[float, float, float, float, float]:
 
 
 def fjm_ref(t: float, kind: str) -> tuple[float, float, float, float, float, float]:
-    """(x1d, x2d, ẋ2d, x3d, x4d, ẋ4d) of SPEC §1.1, differentiated by hand."""
+    """(x1d, x2d, ẋ2d, x3d, x4d, ẋ4d) of docs/design.md §1.1, differentiated by hand."""
     q, q1, q2, q3, q4 = link_ref(t)
     if kind == "naive":
         return q, q1, q2, q, q1, q2
@@ -139,7 +139,7 @@ def _assert_reaching(r: dict[str, np.ndarray], mask: np.ndarray | None = None) -
 @pytest.mark.parametrize("sigma", ["linear", "saturation", "tanh"])
 @pytest.mark.parametrize("x0", [(0.0, 0.0, 0.0, 0.0), X0_OFFSET], ids=["x0=0", "x0=offset"])
 def test_pbhsmc_reaching_law(sigma: str, x0: tuple[float, ...]) -> None:
-    """PBHSMC: Ṡ = −α(k1 + k2)·sat(S/φ) at every sample (SPEC §1.3, with the factor α)."""
+    """PBHSMC: Ṡ = −α(k1 + k2)·sat(S/φ) at every sample (design.md §1.3, with the factor α)."""
     gains = FJMControllerGains(kind="pbhsmc", sigma=sigma)  # type: ignore[arg-type]
     r = run_fjm_true_state(gains, x0)
     # the controller's S is the surface of Eq. 41 built from the SPEC's σ
@@ -315,7 +315,7 @@ def _assert_close(r: dict[str, np.ndarray], got: str, want: str, scale: str, mas
     ids=["paper", "offset"],
 )
 def test_usv_reaching_laws(sigma: str, s0: tuple[float, ...]) -> None:
-    """USV: Ṡ1 = −k2 S1 − k1 sat(S1/φ), Ṡ2 = −k4 S2 − k3 sat(S2/φ) (SPEC §2)."""
+    """USV: Ṡ1 = −k2 S1 − k1 sat(S1/φ), Ṡ2 = −k4 S2 − k3 sat(S2/φ) (docs/design.md §2)."""
     gains = usv.USVControllerGains(sigma=sigma)  # type: ignore[arg-type]
     r = run_usv_true_state(gains, s0, usv.LinePath())
     np.testing.assert_allclose(r["S1_ctl"], r["S1"], rtol=1e-12, atol=1e-12)

@@ -1,4 +1,4 @@
-"""Observer and controller against plants we did not write (SPEC §7.1).
+"""Observer and controller against plants we did not write (docs/design.md §7.1).
 
 * In-process: the observer and controller nodes fed the way a robot feeds them —
   wall-clock stamps off the sample grid, jitter, lost samples, pauses, extra joints,
@@ -142,7 +142,7 @@ def test_observer_follows_a_robot_clock(ctx: Context, fjm: ScenarioFile) -> None
     """Off-grid stamps: Euler substeps over the real intervals, t from the first stamp.
 
     The estimates equal the core observer advanced over the same intervals with the
-    held measurement and the effort of each interval (SPEC §7.1), published with the
+    held measurement and the effort of each interval (docs/design.md §7.1), published with the
     measurement's stamp and the configured joint names.
     """
     from ums_control.ros.observer_node import ObserverNode

@@ -1,4 +1,4 @@
-"""Bad scenario / parameter files and bad ``param set`` values (SPEC §6, §7).
+"""Bad scenario / parameter files and bad ``param set`` values (docs/design.md §6, §7).
 
 * :func:`ums_control.config.load_scenario` refuses every bad file with a
   :class:`ConfigError` whose message is one line naming the file and the key.

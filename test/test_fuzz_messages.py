@@ -1,4 +1,4 @@
-"""Property-based robustness of the ROS message interface and the nodes (SPEC §7).
+"""Property-based robustness of the ROS message interface and the nodes (docs/design.md §7).
 
 * Decoders (:mod:`ums_control.interface`): rclpy messages *and* rosbags typestore
   messages (the classes a bag decodes to) with NaN, ±Inf, 1e308, empty or
@@ -578,7 +578,7 @@ bad_names = st.sampled_from(
         ["", "link"],
         ["Motor", "link"],
     ]
-)  # (extra joints beside motor and link are valid input, SPEC §7.1: test_foreign_plant.py)
+)  # (extra joints beside motor and link are valid input, design.md §7.1: test_foreign_plant.py)
 joint_junk = st.one_of(
     st.tuples(st.just("nonfinite"), st.tuples(st.integers(0, 1), st.integers(0, 1), bad_value)),
     st.tuples(st.just("length"), st.tuples(st.integers(0, 1), st.sampled_from([0, 1, 3, 4]))),
@@ -586,7 +586,7 @@ joint_junk = st.one_of(
     st.tuples(st.just("badstamp"), st.integers(0, 999_999)),
     st.tuples(st.just("older"), st.integers(1, 5)),
 )
-# (stamps off the sample grid are valid input since SPEC §7.1, so they are not junk)
+# (stamps off the sample grid are valid input since docs/design.md §7.1, so they are not junk)
 
 # A repeat of the last accepted stamp, inserted before valid sample k >= 1 (so sample
 # k - 1 is the last accepted): valid input, answered with the stored output and counted
@@ -704,7 +704,7 @@ def _run_observer(ctx, sf, run, junk=(), swaps=None) -> tuple[Any, Recorder]:
             else:
                 kind, payload = j
                 if kind == "nonfinite" and payload[:2] == (1, 1):
-                    # the link's effort is not used (SPEC §7.1: a robot's joint_states
+                    # the link's effort is not used (docs/design.md §7.1: a robot's joint_states
                     # may carry NaN there), so make the motor's effort non-finite
                     payload = (1, 0, payload[2])
                 y1, y3 = run["y"][k]
@@ -742,7 +742,7 @@ def test_observer_ignores_and_counts_junk(
     """Observer: junk rejected and counted, estimates identical to the run without junk."""
     ref_state, ref = observer_reference
     assert ref_state["rejected"] == 0 and ref_state["samples"] == K
-    # the node's estimates are the offline simulator's, bit for bit (SPEC §3, §7)
+    # the node's estimates are the offline simulator's, bit for bit (docs/design.md §3, §7)
     got = [(m[3][0], m[4][0], m[3][1], m[4][1]) for m in ref.msgs["estimate"]]
     assert got == fjm_run["xh"]
     assert ref_state["duplicates"] == 0
@@ -799,7 +799,7 @@ def test_fjm_controller_ignores_and_counts_junk(
     """FJM controller: junk estimates rejected and counted, commands unchanged."""
     ref_state, ref = fjm_controller_reference
     assert ref_state["rejected"] == 0 and len(ref.msgs["cmd"]) == K
-    # the node's commands are the offline simulator's, bit for bit (SPEC §3)
+    # the node's commands are the offline simulator's, bit for bit (docs/design.md §3)
     assert [c[0] for c in ref.msgs["cmd"]] == fjm_run["u"]
     assert ref_state["duplicates"] == 0
     state, rec = _run_fjm_controller(ros_context, fjm, fjm_run, junk, swaps)

@@ -305,7 +305,11 @@ def test_standin_stop_order_after_a_node_died(standin: Any, tmp_path: Path) -> N
     ]
     assert len(trace) == 4 and trace[3][0] == "shutdown"
     assert "node 'controller' was killed by SIGKILL" in trace[3][1]
-    assert standin.LOG == [("error", trace[3][1])]
+    # a failed run raises (upstream launch: one error line, return code 1), no Shutdown of its own
+    assert standin.LOG == [
+        ("error", f"Caught exception in launch (see debug for traceback): {trace[3][1]}")
+    ]
+    assert ctx.return_code == 1
 
 
 def test_standin_node_ignoring_sigint_shuts_the_launch_down(
@@ -326,7 +330,7 @@ def test_standin_node_ignoring_sigint_shuts_the_launch_down(
         await _until(lambda: len(ctx.events) >= 2, "the loop's SIGINT", ctx)
         handlers["controller"].handle(_standin_exit(standin, nodes["controller"], 0), ctx)
         await _until(lambda: ctx.is_shutdown, "the shutdown", ctx)  # the observer hangs
-        await asyncio.wait_for(sup.task, 5.0)
+        await asyncio.wait([sup.task], timeout=5.0)  # it raised: RunFailedError
         return ctx
 
     ctx = asyncio.run(run())
@@ -335,6 +339,7 @@ def test_standin_node_ignoring_sigint_shuts_the_launch_down(
     assert (
         trace[-1][0] == "shutdown" and "node 'observer' did not stop after SIGINT" in trace[-1][1]
     )
+    assert ctx.return_code == 1  # upstream launch: the raised RunFailedError
     assert ("SIGINT", ("recorder",)) not in trace  # the observer never exited
 
 

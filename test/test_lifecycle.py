@@ -1,4 +1,4 @@
-"""The observer and the controller as ROS 2 lifecycle nodes (SPEC §7; issue 9 item 4).
+"""The observer and the controller as ROS 2 lifecycle nodes (docs/design.md §7; issue 9 item 4).
 
 Transitions are requested the way ``ros2 lifecycle set`` does, through the nodes'
 ``lifecycle_msgs/srv/ChangeState`` and ``GetState`` services, from a test node:

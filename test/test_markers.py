@@ -26,7 +26,7 @@ ros = pytest.mark.skipif(
 
 
 def _x3d(t: float) -> float:
-    """SPEC §1.1, written out independently of the core."""
+    """docs/design.md §1.1, written out independently of the core."""
     return 0.5 * math.sin(t) + math.sin(0.5 * t)
 
 

@@ -1,4 +1,4 @@
-"""The package installs where ``ros2 run`` looks (ament_python layout, SPEC §7).
+"""The package installs where ``ros2 run`` looks (ament_python layout, docs/design.md §7).
 
 * ``colcon build`` of a snapshot of the repository into a temporary install base:
   the node wrappers land in ``lib/ums_control/`` (executable), the ament index

@@ -1,4 +1,4 @@
-"""Parameter files and command-line parameters of the node processes (SPEC §6).
+"""Parameter files and command-line parameters of the node processes (docs/design.md §6).
 
 * Every shipped scenario file applies to nodes in any namespace: each node of its
   model, started as a process under a two-level namespace with the file, declares

@@ -1,4 +1,4 @@
-"""The ROS 2 nodes against the offline simulator and under abuse (SPEC §3, §7).
+"""The ROS 2 nodes against the offline simulator and under abuse (docs/design.md §3, §7).
 
 * lock-step runs through the three node *processes* reproduce
   ``simulate(load_scenario(...).scenario)`` bit for bit (max difference exactly 0)
@@ -9,7 +9,7 @@
 * the same composed in one process on one executor;
 * bad messages (NaN, Inf, wrong lengths, unknown/missing/duplicated joint names,
   stale stamps) are rejected, counted and leave the state untouched (off-grid
-  stamps are valid input since SPEC §7.1: test_foreign_plant.py);
+  stamps are valid input since docs/design.md §7.1: test_foreign_plant.py);
 * the controller watchdog, the realtime plant's command timeout, ``param set``
   acceptance/rejection, and two systems side by side in two namespaces.
 
@@ -493,7 +493,7 @@ def test_lockstep_processes_equal_offline(
 ) -> None:
     """Three node processes in lock-step reproduce the offline simulator bit for bit.
 
-    5 s (SPEC §3); ``*_changed``: every section of the file differs from the nodes'
+    5 s (docs/design.md §3); ``*_changed``: every section of the file differs from the nodes'
     defaults and from the shipped file (``test/_scenarios.py``), so each value must
     reach the nodes; ``fjm_changed`` is the SPR variant with new model, rate, initial
     state and estimate, disturbance, observer and controller gains (saturation σ, an

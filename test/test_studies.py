@@ -2,7 +2,7 @@
 
 The properties a study rests on:
 
-* the metrics streamed while a batch runs equal SPEC §4's metrics of the stored series
+* the metrics streamed while a batch runs equal docs/design.md §4's metrics of the stored series
   (``metrics_for``) to 1e-12, and the batch's series equal ``simulate_batch``'s bit for bit;
 * a plant-only parameter change is a model error: the plant integrates the drawn
   parameters, observer and controller the nominal ones;
@@ -437,7 +437,7 @@ def test_ctrl_c_cancels_and_writes_what_finished(tmp_path: Path) -> None:
 
 
 def _feasible_fjm(tmp_path: Path) -> Path:
-    """The SPR observer file with controller gains that pass every SPEC §5 check."""
+    """The SPR observer file with controller gains that pass every docs/design.md §5 check."""
     import yaml
 
     raw = yaml.safe_load(

@@ -184,7 +184,7 @@ def test_a_condition_outside_the_tuners_is_refused_before_anything_runs() -> Non
 
 
 def test_a_search_that_never_passes_the_constraints_says_why() -> None:
-    """The paper's FJM gains fail two SPEC §5 checks, so the first generations are all
+    """The paper's FJM gains fail two docs/design.md §5 checks, so the first generations are all
     pruned; the error names them and what to do (it said "widen the space")."""
     from ums_control.studies import Backend
     from ums_control.studies.tune import tune

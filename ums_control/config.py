@@ -1,4 +1,4 @@
-"""Scenario parameter files (SPEC §6): load, validate, build frozen dataclasses.
+"""Scenario parameter files (docs/design.md §6): load, validate, build frozen dataclasses.
 
 A scenario file is a ROS 2 parameter file (``ros__parameters`` format) with a
 common section ``/**`` (model and physical parameters, rate) and one section per
@@ -147,7 +147,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "rate",
         "float",
         1000.0,
-        "sample rate [Hz]; dt = 1/rate (SPEC §3)",
+        "sample rate [Hz]; dt = 1/rate (docs/design.md §3)",
         minimum=1e-3,
         maximum=1e6,
         read_only=True,
@@ -168,7 +168,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "mode",
         "str",
         "lockstep",
-        "lockstep | realtime (SPEC §7)",
+        "lockstep | realtime (docs/design.md §7)",
         sections=_P,
         choices=("lockstep", "realtime"),
         read_only=True,

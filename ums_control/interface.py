@@ -1,4 +1,4 @@
-"""The ROS interface of ums_control in one place, without rclpy (SPEC §7).
+"""The ROS interface of ums_control in one place, without rclpy (docs/design.md §7).
 
 Everything that names or shapes a message lives here: relative topic names, joint
 names, message type names, the controller status layout, and the conversions
@@ -17,12 +17,12 @@ messages (``sensor_msgs.msg.JointState()``) and on rosbags-decoded messages
 * ``fill_*`` write values into a message instance the caller owns (so the caller
   chooses the class: rclpy or rosbags).
 
-Stamps: our plant stamps *sample times* (SPEC §7): sample k is stamped t_k = k·dt
+Stamps: our plant stamps *sample times* (docs/design.md §7): sample k is stamped t_k = k·dt
 with the stamp computed from integer nanoseconds, ``k * dt_ns``, never by
 accumulating floats, so a bag maps back to sample indices exactly
 (:func:`sample_index`). The float time the numerics use is ``k * dt`` with
 ``dt = 1 / rate``, exactly what the offline simulator uses (:func:`sample_time`).
-A plant we did not write stamps with its own clock (SPEC §7.1): jittered, off the
+A plant we did not write stamps with its own clock (docs/design.md §7.1): jittered, off the
 grid, at another rate. :class:`StampTracker` classifies any stamp stream and maps a
 stamp to the time the numerics use (:meth:`StampTracker.time_of`), which is
 ``k * dt`` again whenever the stamp lies on the grid of the time origin, so our
@@ -124,12 +124,12 @@ FJM_STATUS_FIELDS: Final = (
     "t", "S", "s1", "s2", "e1", "e2", "e3", "e4",
     "x1d", "x2d", "x3d", "x4d", "u_raw", "u",
 )  # fmt: skip
-"""Fields of the FJM ``controller/status`` row (SPEC §1.3 symbols)."""
+"""Fields of the FJM ``controller/status`` row (docs/design.md §1.3 symbols)."""
 USV_STATUS_FIELDS: Final = (
     "t", "S1", "S2", "z1e", "z2e", "z3e", "z1", "z2", "z3",
     "tau_u_raw", "tau_r_raw", "tau_u", "tau_r",
 )  # fmt: skip
-"""Fields of the USV ``controller/status`` row (SPEC §2 symbols)."""
+"""Fields of the USV ``controller/status`` row (docs/design.md §2 symbols)."""
 
 
 def status_fields(model: str) -> tuple[str, ...]:
@@ -168,7 +168,7 @@ class MessageRejected(ValueError):  # noqa: N818 - the name of the ROS interface
     """A message failed validation; ``reason`` is a one-line explanation.
 
     The nodes count such messages and drop them before they reach any state
-    (SPEC §7: a rejected message never enters the observer or controller).
+    (docs/design.md §7: a rejected message never enters the observer or controller).
     """
 
     def __init__(self, reason: str) -> None:
@@ -203,7 +203,7 @@ def sample_stamp(k: int, dt_ns: int) -> tuple[int, int]:
 
 
 def sample_time(k: int, dt: float) -> float:
-    """Float time t_k = k·dt [s], as the offline simulator computes it (SPEC §3)."""
+    """Float time t_k = k·dt [s], as the offline simulator computes it (docs/design.md §3)."""
     return k * dt
 
 
@@ -269,7 +269,7 @@ RESYNC_AFTER: Final = 10
 
 
 class StampVerdict(NamedTuple):
-    """What :meth:`StampTracker.check` says of a stamp (SPEC §7, §7.1).
+    """What :meth:`StampTracker.check` says of a stamp (docs/design.md §7, §7.1).
 
     Attributes
     ----------
@@ -293,7 +293,7 @@ class StampVerdict(NamedTuple):
 
 
 class StampTracker:
-    """Order and timing of an input's stamps, for any clock (SPEC §7.1).
+    """Order and timing of an input's stamps, for any clock (docs/design.md §7.1).
 
     Stamps may come from our plant (t_k = k·dt exactly), from a robot's wall clock
     (jittered, off the grid, at another rate, with samples lost) or from a
@@ -423,7 +423,7 @@ class StampTracker:
         """Time of a stamp relative to t0 [s], as the numerics use it.
 
         On the grid of t0 (``(stamp − t0) = k·dt_ns``) this is ``k * dt``, the float
-        the offline simulator computes (SPEC §3); off the grid ``(stamp − t0)/1e9``.
+        the offline simulator computes (docs/design.md §3); off the grid ``(stamp − t0)/1e9``.
         """
         origin = stamp_ns if self.origin_ns is None else self.origin_ns
         k, rem = divmod(stamp_ns - origin, self.dt_ns)
@@ -476,7 +476,7 @@ def joint_order(names: Sequence[str], expected: Sequence[str] = JOINT_NAMES) -> 
     """Index in ``names`` of each of ``expected`` (any order; other joints are ignored).
 
     A robot's ``joint_states`` may carry more joints than the FJM's two (a gripper,
-    a passive wheel): they are ignored (SPEC §7.1).
+    a passive wheel): they are ignored (docs/design.md §7.1).
 
     Raises
     ------
@@ -520,7 +520,7 @@ def _per_joint(
 
 
 class Measurement(NamedTuple):
-    """A decoded ``joint_states`` sample (SPEC §7, §7.1).
+    """A decoded ``joint_states`` sample (docs/design.md §7, §7.1).
 
     Attributes
     ----------
@@ -563,9 +563,9 @@ def decode_measurement(msg: Any, names: Sequence[str] = JOINT_NAMES) -> Measurem
 
     ``names`` = (motor joint, link joint). ``position`` holds one finite value per
     joint of the message (joints not in ``names`` are ignored, any order);
-    ``velocity`` is ignored (the FJM has no velocity sensor, SPEC §1) and may be
+    ``velocity`` is ignored (the FJM has no velocity sensor, docs/design.md §1) and may be
     empty; ``effort`` is empty or one value per joint: the motor's is returned as
-    is (NaN included: the caller decides, SPEC §7.1), the link's is ignored.
+    is (NaN included: the caller decides, docs/design.md §7.1), the link's is ignored.
 
     Raises
     ------
@@ -632,7 +632,7 @@ def fill_measurement(msg: Any, k: int, dt_ns: int, y1: float, y3: float, effort:
     """``joint_states`` of sample ``k``: position (q_m, q_l), effort (u_{k-1}, 0), no velocity.
 
     ``effort`` holds one value per joint as JointState requires: the motor's torque
-    applied over [t_{k-1}, t_k) and 0 for the unactuated link (SPEC §7).
+    applied over [t_{k-1}, t_k) and 0 for the unactuated link (docs/design.md §7).
     """
     _fill_joint_state(msg, k * dt_ns, (y1, y3), (), (effort, 0.0))
 
@@ -651,7 +651,7 @@ def fill_estimate(msg: Any, k: int, dt_ns: int, xh: Sequence[float]) -> None:
 def fill_estimate_ns(
     msg: Any, stamp_ns: int, xh: Sequence[float], names: Sequence[str] = JOINT_NAMES
 ) -> None:
-    """``joint_states/estimate`` stamped ``stamp_ns`` (the measurement's stamp, SPEC §7.1)."""
+    """``joint_states/estimate`` stamped ``stamp_ns`` (the measurement's stamp, design.md §7.1)."""
     x1, x2, x3, x4 = xh
     _fill_joint_state(msg, stamp_ns, (x1, x3), (x2, x4), (), names)
 

@@ -1,4 +1,4 @@
-"""What the plant looks like, as marker geometry: pure numbers, no rclpy (SPEC §7).
+"""What the plant looks like, as marker geometry: pure numbers, no rclpy (docs/design.md §7).
 
 The plant node publishes these shapes as a ``visualization_msgs/MarkerArray`` on
 :data:`ums_control.interface.TOPIC_MARKERS` for RViz and Foxglove (the shipped
@@ -12,7 +12,7 @@ side. The link is an arm of length 2L swinging about a horizontal pivot at heigh
 :data:`PIVOT_HEIGHT_FACTOR`·2L, its tip at pivot + 2L·(sin q, 0, −cos q), so q = 0
 hangs down (the stable equilibrium of Eq. 48) and q > 0 swings toward +x; a sphere
 marks the centroid at distance L (Table 1). Beside it on the pivot axis (y) are the
-reference arm at x3d(t) (SPEC §1.1, :func:`ums_control.core.fjm.reference`; behind
+reference arm at x3d(t) (docs/design.md §1.1, :func:`ums_control.core.fjm.reference`; behind
 the link at +y, half transparent) and the motor (in front at −y): a disc with a
 pointer at the motor angle q_m (same convention), so the spring's twist q_m − q_l
 shows as the angle between pointer and link. Seen from −y (the shipped Foxglove
@@ -268,7 +268,7 @@ def usv_shapes(
     Parameters
     ----------
     path : LinePath
-        The desired line (SPEC §2: x_d = ẋ_d·t, y_d = ẏ_d·t, heading ψ_d).
+        The desired line (docs/design.md §2: x_d = ẋ_d·t, y_d = ẏ_d·t, heading ψ_d).
     duration : float
         T [s]: the line is drawn over [0, T].
     trace : PathTrace, optional

@@ -35,9 +35,9 @@ def engine_agreement(
 
     Open loop (:func:`open_loop_difference`, u = 2 + 5 sin 1.3t, ``open_loop_s``):
     the scenario's parameters from rest and :data:`OTHER_PARAMS` from
-    :data:`OTHER_X0`, each without disturbance and with the nominal one (SPEC §1).
+    :data:`OTHER_X0`, each without disturbance and with the nominal one (docs/design.md §1).
     Closed loop: the scenario (its gains, ``closed_loop_s`` or its duration) on each
-    engine, without and with the nominal disturbance: e3 RMS (SPEC §4) and the
+    engine, without and with the nominal disturbance: e3 RMS (docs/design.md §4) and the
     largest state difference.
 
     Returns

@@ -1,7 +1,7 @@
 """``ums-control reobserve``: another scenario's FJM observer re-run on a recorded run.
 
 :func:`reobserve` re-runs an FJM observer offline (the core's
-:func:`~ums_control.core.simulate.run_observer`, the discrete scheme of SPEC §3) on
+:func:`~ums_control.core.simulate.run_observer`, the discrete scheme of docs/design.md §3) on
 a bag's recorded measurements (``joint_states`` position) and efforts (the effort
 field of sample k+1 is u_k), with the observer of another scenario, and compares
 the new estimates with the bag's estimates and, when recorded, with the ground

@@ -1,7 +1,7 @@
-"""Reports of recorded runs: metrics (SPEC §4), a Table-2-style table, the paper's figures.
+"""Reports of recorded runs: metrics (design.md §4), a Table-2-style table, the paper's figures.
 
 A *run* is an ``.npz`` written by :meth:`SimResult.save_npz` (the offline simulator)
-or a rosbag2 directory (SPEC §8; read by :func:`ums_control.bag.signals.signals_from_bag`).
+or a rosbag2 directory (design.md §8; read by :func:`ums_control.bag.signals.signals_from_bag`).
 :func:`report` writes into one output directory:
 
 - ``metrics.json`` — ``{label: metrics_json(run)}`` (see :func:`metrics_json`);
@@ -86,7 +86,7 @@ BASELINE_CLAIM = "settles in 12 s with overshoot ≤ 20 %"
 BASELINE_SETTLING = 12.0
 BASELINE_OVERSHOOT_PCT = 20.0
 NO_OVERSHOOT_TOL_PCT = 0.5
-"""Overshoot (SPEC §4, % of max|x3d|) up to which a run counts as "without overshoot"."""
+"""Overshoot (docs/design.md §4, % of max|x3d|) up to which a run counts as "without overshoot"."""
 
 
 class RunLoadError(ValueError):
@@ -219,7 +219,7 @@ def jsonable(obj: Any) -> Any:
 
 
 def metrics_json(result: SimResult) -> dict[str, Any]:
-    """The JSON object of one run: the SPEC §4 metrics of its model plus its settings.
+    """The JSON object of one run: the docs/design.md §4 metrics of its model plus its settings.
 
     Keys: FJM ``e3_rms, e3_max, iae, settling_time, overshoot_pct, peak_effort,
     effort_tv, effort_tv_ss, observer_rms`` (list of 4), ``reaching_time``; USV
@@ -232,7 +232,7 @@ def metrics_json(result: SimResult) -> dict[str, Any]:
     """
     if result.model not in METRIC_KEYS:
         raise ValueError(f"unknown model {result.model!r}")
-    # A run shorter than the steady window (SPEC §4) has NaN → null window metrics.
+    # A run shorter than the steady window (docs/design.md §4) has NaN → null window metrics.
     m = metrics_for(result.model, result.signals, result.meta)
     out: dict[str, Any] = {k: m[k] for k in METRIC_KEYS[result.model]}
     for k in META_KEYS:

@@ -1,7 +1,7 @@
 """Measure the paper's claims: the generated tables of ``docs/reproduction.md``.
 
 ``ums-control reproduce --readme docs/reproduction.md`` runs every comparison offline
-(SPEC §3) and rewrites that file between the markers ``<!-- BEGIN reproduction -->`` and
+(docs/design.md §3) and rewrites that file between the markers ``<!-- BEGIN reproduction -->`` and
 ``<!-- END reproduction -->`` (:func:`ums_control.analysis.sections.update_section`).
 Nothing in that section is typed by hand.
 """
@@ -84,7 +84,7 @@ class MeasuredRun:
 def measure(
     runs: Sequence[tuple[str, str, str]], progress: bool = False, seed: int = 0
 ) -> list[MeasuredRun]:
-    """Simulate each (label, scenario, disturbance) and compute its SPEC §4 metrics."""
+    """Simulate each (label, scenario, disturbance) and compute its docs/design.md §4 metrics."""
     out = []
     for label, name, dist in runs:
         sf = load_scenario(name)
@@ -286,7 +286,7 @@ def reproduction_markdown(
         "",
         claims_table(fjm),
         "",
-        "### FJM metrics (SPEC §4); '+ dist.' = nominal disturbance d_m = 0.1 sin 2t, "
+        "### FJM metrics (docs/design.md §4); '+ dist.' = nominal disturbance d_m = 0.1 sin 2t, "
         "d_l = 0.2 sin 3t N·m",
         "",
         metric_table(fjm, FJM_ROWS),
@@ -295,7 +295,7 @@ def reproduction_markdown(
         "",
         metric_table(usv, USV_ROWS),
         "",
-        "### Gain analysis of the paper's gains (SPEC §5)",
+        "### Gain analysis of the paper's gains (docs/design.md §5)",
         "",
         _check_gains_section(),
         "",

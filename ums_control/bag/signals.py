@@ -77,7 +77,7 @@ __all__ = [
     "signals_from_bag",
 ]
 
-SCHEME = "SPEC §3: controller on x̂_k, Euler observer, RK4 plant, ZOH"
+SCHEME = "docs/design.md §3: controller on x̂_k, Euler observer, RK4 plant, ZOH"
 
 
 class BagSignalsError(ValueError):

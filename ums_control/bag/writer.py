@@ -1,4 +1,4 @@
-"""Writing a rosbag2/MCAP bag with the ``mcap`` library's own writer (SPEC §8).
+"""Writing a rosbag2/MCAP bag with the ``mcap`` library's own writer (docs/design.md §8).
 
 Bags are rosbag2 directories holding ``metadata.yaml`` (format version 9) and one
 MCAP file, profile ``ros2``, message encoding ``cdr``, schema encoding ``ros2msg``,

@@ -1,12 +1,12 @@
 """``simulate`` against a plain-numpy loop: what the package costs beside the obvious code.
 
-:func:`reference_fjm` is the closed loop of SPEC §3 for the FJM with PBSMO and PBHSMC
+:func:`reference_fjm` is the closed loop of docs/design.md §3 for the FJM with PBSMO and PBHSMC
 (tanh potentials, feed-forward motor reference, no disturbance) written out here the
 way a newcomer would write it with numpy, one sample at a time, a state vector as an
 ``ndarray(4)`` and numpy's functions on scalars — not calling the core:
 
-1. controller on the estimate x̂_k at t_k (Eq. 43, sgn → sat(S/φ); reference of SPEC
-   §1.1, x1d = x3d + (I ẍ3d + m g L sin x3d)/K);
+1. controller on the estimate x̂_k at t_k (Eq. 43, sgn → sat(S/φ); reference of
+   docs/design.md §1.1, x1d = x3d + (I ẍ3d + m g L sin x3d)/K);
 2. observer by explicit Euler, x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (Eqs. 22-24);
 3. plant by classical RK4 over [t_k, t_{k+1}] with u_k held (Eq. 48).
 

@@ -44,7 +44,7 @@ from .studies import (
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    """``ums-control simulate``: one offline closed-loop run (SPEC §3)."""
+    """``ums-control simulate``: one offline closed-loop run (docs/design.md §3)."""
     from ..analysis.report import metrics_json
     from ..core.simulate import simulate
 
@@ -88,7 +88,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_check_gains(args: argparse.Namespace) -> int:
-    """``ums-control check-gains``: SPEC §5 gain analysis; exit 1 when its verdict is FAIL."""
+    """``ums-control check-gains``: design.md §5 gain analysis; exit 1 when its verdict is FAIL."""
     from ..core.analysis import check_gains, render_check_gains
 
     sf = load_scenario(args.scenario)
@@ -205,7 +205,9 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 def _add_run_overrides(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=num.duration, help="simulated time T [s]")
     p.add_argument(
-        "--disturbance", choices=("none", "nominal", "uniform"), help="disturbance (SPEC §1, §2)"
+        "--disturbance",
+        choices=("none", "nominal", "uniform"),
+        help="disturbance (design.md §1, §2)",
     )
     p.add_argument("--disturbance-scale", type=num.factor, help="multiplies every channel")
     p.add_argument("--seed", type=num.seed, help="seed of the uniform disturbance")

@@ -1,9 +1,9 @@
-"""``core/``: the control mathematics, pure numpy (the paper's equations, SPEC §1-§5).
+"""``core/``: the control mathematics, pure numpy (the paper's equations, docs/design.md §1-§5).
 
 Plants (:mod:`.fjm`, :mod:`.usv`, stepped by :mod:`.plants` and, as an independent
 second engine, :mod:`.mujoco_fjm`), observers (:mod:`.observers`), controllers
-(:mod:`.controllers`), disturbances, the offline closed loop of SPEC §3
-(:mod:`.simulate`), metrics (SPEC §4), the gain analysis (SPEC §5), batches, Monte
+(:mod:`.controllers`), disturbances, the offline closed loop of docs/design.md §3
+(:mod:`.simulate`), metrics (design.md §4), the gain analysis (design.md §5), batches, Monte
 Carlo (:mod:`.montecarlo`, its vessel step compiled by numba when present in
 :mod:`.usv_kernel`) and tuning. Functions and frozen dataclasses with the paper's equation numbers
 in their docstrings; nothing here knows about ROS, bags or files.

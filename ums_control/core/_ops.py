@@ -34,7 +34,7 @@ def tanh(a: Real) -> Real:
 
 
 def sgn(a: Real) -> Real:
-    """Sign function with sgn(0) = 0 (SPEC notation)."""
+    """Sign function with sgn(0) = 0 (docs/design.md notation)."""
     if type(a) is float:
         return (a > 0.0) - (a < 0.0) + 0.0
     return np.sign(a)

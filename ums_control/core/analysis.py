@@ -1,4 +1,4 @@
-"""Gain analysis beyond the paper (SPEC §5): SPR, sliding dynamics, boundary layer, USV.
+"""Gain analysis beyond the paper (docs/design.md §5): SPR, sliding dynamics, boundary layer, USV.
 
 Every function returns a plain, JSON-ready ``dict`` (floats, ints, bools, strings,
 lists, ``None``); :func:`render_check_gains` turns the combined report of
@@ -40,7 +40,7 @@ from .scenario import FJMScenario, Scenario, USVScenario
 from .usv import USVControllerGains
 
 DEFAULT_DT = 1e-3
-"""Sample period used when none is given [s] (SPEC §3)."""
+"""Sample period used when none is given [s] (docs/design.md §3)."""
 
 REFERENCE_PERIOD = 4.0 * math.pi
 """Period of x3d = 0.5 sin t + sin 0.5t [s]."""
@@ -262,7 +262,7 @@ def _routh_vector(
 
 
 def sliding_dynamics(scenario: FJMScenario, *, samples: int = 4001) -> dict[str, Any]:
-    """Linearised FJM dynamics on S = 0 about the feed-forward reference (SPEC §5).
+    """Linearised FJM dynamics on S = 0 about the feed-forward reference (docs/design.md §5).
 
     On S = α s1 + β s2 = 0 with true states, s1 = ė1 + σ1(e1), s2 = ė3 + σ2(e3), and
     the link linearised about x3d, ë3 = (K/I)(e1 − e3) − G e3, G = (m g L/I) cos x3d:
@@ -825,7 +825,7 @@ def boundary_layer(gains: FJMControllerGains, dt: float = DEFAULT_DT) -> dict[st
     * HSMC:   Ṡ = −(k1/φ + k2) S   ⇒ ρ = (k1/φ + k2)·dt.
 
     Stable iff 0 < ρ < 2; for 1 ≤ ρ < 2 S alternates sign every sample (chattering).
-    The estimate's one-sample delay (SPEC §3) makes ρ < 2 necessary, not sufficient.
+    The estimate's one-sample delay (docs/design.md §3) makes ρ < 2 necessary, not sufficient.
 
     Returns
     -------
@@ -879,7 +879,7 @@ def sampled_boundary_layer(
     """:func:`boundary_layer` (FJM) or :func:`usv_boundary_layer` (USV) at period ``dt``.
 
     Used by the controller node with the sample period it actually receives
-    (SPEC §7.1): a localisation node's 50 Hz odometry gives ``dt`` = 20 ms.
+    (docs/design.md §7.1): a localisation node's 50 Hz odometry gives ``dt`` = 20 ms.
     """
     if isinstance(gains, USVControllerGains):
         return usv_boundary_layer(gains, dt)
@@ -933,7 +933,7 @@ def check_gains(
     model_rel: float = MODEL_ERROR,
     region_peak: float | None = None,
 ) -> dict[str, Any]:
-    """All the SPEC §5 checks of a scenario.
+    """All the docs/design.md §5 checks of a scenario.
 
     FJM: ``{"model", "scenario", "spr", "sliding_dynamics", "boundary_layer",
     "model_error", "ok"}``; ``model_error`` ({"m": ..., "K": ...} of :func:`model_error`)
@@ -949,7 +949,7 @@ def check_gains(
     scenario : FJMScenario or USVScenario
     rate : float, optional
         Sample rate the controller will receive [Hz] (a robot's ``joint_states`` or a
-        vessel's odometry, SPEC §7.1); default the scenario's own rate.
+        vessel's odometry, docs/design.md §7.1); default the scenario's own rate.
     model_rel : float
         FJM: the relative error in m and in K of the ``model_error`` estimates (0.2: ±20 %).
     region_peak : float, optional
@@ -1164,7 +1164,7 @@ def render_check_gains(report: dict[str, Any]) -> str:
         bl = report["boundary_layer"]
         within = bool(sh["within_duration"])
         t_s = sh["time_to_singular"]
-        lines.append(f"USV gain analysis (SPEC §5), scenario {report.get('scenario', '?')}")
+        lines.append(f"USV gain analysis (design.md §5), scenario {report.get('scenario', '?')}")
         lines.append("")
         lines.append(f"[{_verdict(not within)}] singular horizon of tau_r (Eq. 55)")
         lines.append(
@@ -1199,7 +1199,7 @@ def render_check_gains(report: dict[str, Any]) -> str:
     spr = report["spr"]
     sd = report["sliding_dynamics"]
     bl = report["boundary_layer"]
-    lines.append(f"FJM gain analysis (SPEC §5), scenario {report.get('scenario', '?')}")
+    lines.append(f"FJM gain analysis (docs/design.md §5), scenario {report.get('scenario', '?')}")
     lines.append("")
     lines.append(f"[{_verdict(spr['satisfied'])}] observer SPR condition (Lemma 3)")
     lines.append(

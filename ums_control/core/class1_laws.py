@@ -70,7 +70,7 @@ class FJMSystem:
     ----------
     params : FJMParams
     kind : {"feedforward", "naive"}
-        Motor reference (SPEC §1.1).
+        Motor reference (docs/design.md §1.1).
     """
 
     def __init__(self, params: FJMParams, kind: ReferenceKind = "feedforward") -> None:
@@ -143,7 +143,7 @@ def class1_observer_step(
     gains: ObserverGains,
     model: Class1System,
 ) -> Estimate:
-    """One explicit-Euler step x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (SPEC §3)."""
+    """One explicit-Euler step x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (docs/design.md §3)."""
     d = class1_observer_rhs(xh, y1, y3, u, t, gains, model)
     return (xh[0] + dt * d[0], xh[1] + dt * d[1], xh[2] + dt * d[2], xh[3] + dt * d[3])
 

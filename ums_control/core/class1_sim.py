@@ -1,9 +1,9 @@
-"""The closed loop of SPEC §3 for a system of class (1): plant, disturbance, one run.
+"""The closed loop of docs/design.md §3 for a system of class (1): plant, disturbance, one run.
 
 :class:`Class1Plant` integrates Eq. 1 by classical RK4 with the effort held over the
 sample, at the plant's true constants; :class:`Class1Disturbance` gives the
 accelerations d1(t) (matched) and d2(t) (unmatched) from expressions;
-:func:`simulate_class1` runs the scheme of SPEC §3 with the laws of
+:func:`simulate_class1` runs the scheme of docs/design.md §3 with the laws of
 :mod:`ums_control.core.class1_laws`. This is the foundation the offline simulator
 (``model: class1``) will be built on; it is not yet wired into
 :mod:`ums_control.core.simulate`.
@@ -78,7 +78,7 @@ class Class1Disturbance:
 
 
 class Class1Plant:
-    """A plant of Eq. 1 advanced by RK4 with zero-order-hold effort (SPEC §3, step 4).
+    """A plant of Eq. 1 advanced by RK4 with zero-order-hold effort (docs/design.md §3, step 4).
 
     Parameters
     ----------
@@ -128,7 +128,7 @@ def simulate_class1(
     initial_estimate: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
     disturbance: Disturbance | None = None,
 ) -> dict[str, npt.NDArray[Any]]:
-    """One closed-loop run of SPEC §3 on a system of class (1).
+    """One closed-loop run of docs/design.md §3 on a system of class (1).
 
     At sample k: y_k = (x1, x3); u_k from x̂_k and the reference at t_k
     (:func:`~ums_control.core.class1_laws.class1_control`); x̂ advanced by explicit

@@ -1,6 +1,6 @@
 """FJM controllers: conventional HSMC (Eqs. 29-36) and PBHSMC (Theory 3, Eq. 43).
 
-Both act on the estimate: e_i = x̂_i − x_id, f̂ = f(x̂) (SPEC §1.3). The discontinuous
+Both act on the estimate: e_i = x̂_i − x_id, f̂ = f(x̂) (docs/design.md §1.3). The discontinuous
 sgn(S) is replaced by sat(S/φ) with boundary-layer width φ, as Sec. 5.1 says.
 """
 
@@ -21,7 +21,7 @@ CONTROLLER_KINDS: tuple[str, ...] = ("hsmc", "pbhsmc")
 
 @dataclass(frozen=True)
 class FJMControllerGains:
-    """Gains of the FJM controllers (Sec. 5.1; SPEC §1.3).
+    """Gains of the FJM controllers (Sec. 5.1; docs/design.md §1.3).
 
     Attributes
     ----------
@@ -41,9 +41,9 @@ class FJMControllerGains:
     phi : float
         Boundary-layer width φ of sat(S/φ) [rad/s] — not given by the paper.
     effort_limit : float
-        Clamp |u| ≤ limit [N·m]; 0 disables (optional, SPEC §1.3).
+        Clamp |u| ≤ limit [N·m]; 0 disables (optional, docs/design.md §1.3).
     reference : {"feedforward", "naive"}
-        Motor reference x1d (SPEC §1.1).
+        Motor reference x1d (docs/design.md §1.1).
     """
 
     kind: ControllerKind = "pbhsmc"
@@ -100,7 +100,7 @@ def fjm_control(
     giving Ṡ = −α(k1 + k2) sat(S/φ) on the undisturbed plant with true states.
 
     HSMC (Eqs. 29-36; Eq. 35 is undefined for g2 ≡ 0, so it is derived from
-    Ṡ = −k1 sat(S/φ) − k2 S with linear σ, SPEC §1.3):
+    Ṡ = −k1 sat(S/φ) − k2 S with linear σ, docs/design.md §1.3):
     u = −[α(f̂1 − ẋ2d + c1 e2) + β(f̂2 − ẋ4d + c2 e4) + k1 sat(S/φ) + k2 S] / (α g).
     """
     r = reference(t, p, gains.reference)

@@ -1,4 +1,4 @@
-"""Disturbance generators (SPEC §1 and §2; the paper gives none for the FJM).
+"""Disturbance generators (docs/design.md §1 and §2; the paper gives none for the FJM).
 
 A disturbance returns one value per *channel*: torques (d_m, d_l) [N·m] for the
 FJM, accelerations (d_u, d_v, d_r) [m/s², m/s², rad/s²] for the USV (the paper adds
@@ -48,7 +48,7 @@ class NoDisturbance:
 class NominalFJM:
     """d_m = 0.1 sin 2t N·m (matched), d_l = 0.2 sin 3t N·m (unmatched), times ``scale``.
 
-    SPEC §1 (our choice: the paper names d_m, d_l but never gives them).
+    docs/design.md §1 (our choice: the paper names d_m, d_l but never gives them).
     """
 
     channels = 2
@@ -170,7 +170,7 @@ def make_disturbance(
         return NoDisturbance(channels)
     if kind == "nominal":
         if model != "fjm":
-            raise ValueError("disturbance 'nominal' is defined for the FJM only (SPEC §1)")
+            raise ValueError("disturbance 'nominal' is defined for the FJM only (design.md §1)")
         return NominalFJM(scale)
     if kind == "uniform":
         return UniformHeld(channels, seed, scale)

@@ -3,7 +3,7 @@
 State ``x = (x1, x2, x3, x4) = (q_m, q̇_m, q_l, q̇_l)`` [rad, rad/s]; input ``u`` the
 motor torque [N·m]; measured output ``y = (x1, x3)`` (Eq. 3).
 
-Model (Eq. 48, with the state-space typos of Eq. 49 corrected as SPEC §1 says):
+Model (Eq. 48, with the state-space typos of Eq. 49 corrected as docs/design.md §1 says):
 
 * ``f1(x) = (K/J)(x3 - x1) - (B_m/J) x2``, ``g = 1/J``
 * ``f2(x) = (K/I)(x1 - x3) - (m g L / I) sin x3`` (Eq. 49 prints J for I and copies f1)
@@ -77,7 +77,7 @@ def f1(x1: Real, x2: Real, x3: Real, p: FJMParams) -> Real:
 
 
 def f2(x1: Real, x3: Real, p: FJMParams) -> Real:
-    """Link drift f2(x) = (K/I)(x1 - x3) - (m g L/I)·sin x3 [rad/s²] (Eq. 48; SPEC §1)."""
+    """Link drift f2(x) = (K/I)(x1 - x3) - (m g L/I)·sin x3 [rad/s²] (Eq. 48; design.md §1)."""
     _, _, ki, mgli = p.coefficients
     return ki * (x1 - x3) - mgli * sin(x3)
 
@@ -136,7 +136,7 @@ def dynamics(
 
 
 class FJMReference(NamedTuple):
-    """Desired trajectory at one time (SPEC §1.1).
+    """Desired trajectory at one time (docs/design.md §1.1).
 
     ``x1d, x2d, x2d_dot`` for the motor, ``x3d, x4d, x4d_dot`` for the link
     [rad, rad/s, rad/s²].
@@ -167,7 +167,7 @@ def reference(t: Real, p: FJMParams, kind: ReferenceKind = "feedforward") -> FJM
     """Desired states at time ``t`` [s].
 
     ``feedforward`` (default): the flat-output trajectory that makes (x1d, x3d) an
-    exact solution of Eq. 48 without disturbance (SPEC §1.1):
+    exact solution of Eq. 48 without disturbance (docs/design.md §1.1):
     x1d = x3d + (I·ẍ3d + m g L sin x3d)/K, x2d = ẋ1d, ẋ2d = ẍ1d (analytic).
     ``naive``: x1d = x3d (the paper never gives x1d; inconsistent with the spring).
     """

@@ -1,4 +1,4 @@
-"""Classical fixed-step RK4 over tuples of components (SPEC §3, step 4).
+"""Classical fixed-step RK4 over tuples of components (docs/design.md §3, step 4).
 
 States of 4 (FJM) and 6 (USV) components take unrolled code paths, twice as fast
 as the generic one on Python floats and bit-identical to it (same operations in the

@@ -1,4 +1,4 @@
-"""Performance metrics, one definition used by every report (SPEC §4).
+"""Performance metrics, one definition used by every report (docs/design.md §4).
 
 All functions take signals with time along axis 0: shape (N+1,) for one run or
 (N+1, B) for a batch, and return floats (one run) or arrays of shape (B,).
@@ -18,9 +18,9 @@ Array = npt.NDArray[np.float64]
 FJM_WINDOW_START = 5.0
 USV_WINDOW_START = 20.0
 SETTLING_MARGIN = 5.0
-"""A settling time later than T − 5 s counts as "not settled" (SPEC §4)."""
+"""A settling time later than T − 5 s counts as "not settled" (docs/design.md §4)."""
 SETTLING_BAND = 0.02
-"""The settling band as a fraction (SPEC §4): FJM 2 % of max|x3d|; USV 2 % of the initial
+"""The settling band as a fraction (docs/design.md §4): FJM 2 % of max|x3d|; USV 2 % of the initial
 heading error and of the initial along-track error."""
 
 FJM_METRIC_KEYS = (
@@ -117,7 +117,7 @@ def _out(v: Any) -> Any:
 def fjm_metrics(
     signals: Mapping[str, Array], phi: float, window_start: float = FJM_WINDOW_START
 ) -> dict[str, Any]:
-    """FJM metrics of SPEC §4 from a run's signals.
+    """FJM metrics of docs/design.md §4 from a run's signals.
 
     Needs ``t``, ``q_l``, ``q_l_ref``, ``u``, ``S``, the true states ``q_m, dq_m,
     q_l, dq_l`` and the estimates ``*_hat``. ``phi`` is the boundary layer of the
@@ -153,7 +153,7 @@ def fjm_metrics(
 def usv_metrics(
     signals: Mapping[str, Array], psi_d: float, window_start: float = USV_WINDOW_START
 ) -> dict[str, Any]:
-    """USV metrics of SPEC §4 from a run's signals.
+    """USV metrics of docs/design.md §4 from a run's signals.
 
     Needs ``t, x, y, psi, x_d, y_d, z1e, z2e, z3e, tau_u, tau_r``.
     """

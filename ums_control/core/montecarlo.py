@@ -1,14 +1,14 @@
 """Batches of closed loops for studies: per-run seeds and parameters, streamed metrics.
 
 :func:`run_batch` runs B closed loops of one scenario at once, the discrete-time
-scheme of SPEC §3 exactly as :mod:`ums_control.core.simulate` (the same
+scheme of docs/design.md §3 exactly as :mod:`ums_control.core.simulate` (the same
 ``fjm_control``, ``observer_step``, ``usv_control`` and plant right-hand sides), with
 three differences that make a study cheap and able to ask about model error:
 
 * each run has its own :class:`RunSpec`: disturbance seed and scale, and, per node, the
   parameters that node uses — so the *plant* can draw its K, m, J (or m11 … d33) while
   the observer and the controller keep the nominal model (a model error);
-* the SPEC §4 metrics are accumulated while the batch runs
+* the docs/design.md §4 metrics are accumulated while the batch runs
   (:mod:`ums_control.core.streaming`); no time series is kept unless ``record=True``;
 * a vessel batch steps on :mod:`ums_control.core.usv_kernel` (the controller and the
   RK4 stages as numba loops, numpy's cos/sin/tanh between them: the numpy loop's
@@ -181,7 +181,7 @@ def run_batch(
     record: bool = False,
     compiled: bool | None = None,
 ) -> BatchOutcome:
-    """Run every :class:`RunSpec` of ``runs`` as one batch (SPEC §3) and measure it.
+    """Run every :class:`RunSpec` of ``runs`` as one batch (docs/design.md §3) and measure it.
 
     Parameters
     ----------
@@ -384,7 +384,7 @@ def _meta(
             run.disturbance_scale if spec.disturbance_scale is None else spec.disturbance_scale
         ),
         "seed": int(spec.seed),
-        "scheme": "SPEC §3: controller on x̂_k, Euler observer, RK4 plant, ZOH",
+        "scheme": "docs/design.md §3: controller on x̂_k, Euler observer, RK4 plant, ZOH",
         "controller": dataclasses.asdict(controller),
         "plant_params": dataclasses.asdict(spec.plant or scn.params),
     }

@@ -1,4 +1,4 @@
-"""The FJM integrated by MuJoCo, a physics engine we did not write (SPEC §1, §3).
+"""The FJM integrated by MuJoCo, a physics engine we did not write (docs/design.md §1, §3).
 
 A second plant engine, an independent check of our own :class:`FJMPlant`: the
 shipped MJCF model ``resource/mjcf/fjm.xml`` (installed as
@@ -29,7 +29,7 @@ Integration: MuJoCo's own classical RK4 (``mjINT_RK4``) with ``opt.timestep`` = 
 the torque u is the actuator ``u``'s control, held over the step (zero-order hold);
 the disturbance torques (d_m, d_l) enter ``qfrc_applied`` from MuJoCo's control
 callback, which MuJoCo calls at every RK4 stage with that stage's time, so they are
-functions of t inside the integrator as SPEC §1 requires. The callback is global to
+functions of t inside the integrator as docs/design.md §1 requires. The callback is global to
 the ``mujoco`` module: it is installed for the duration of one ``mj_step`` only, so
 run one MuJoCo plant per thread.
 

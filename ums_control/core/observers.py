@@ -4,7 +4,7 @@ Both take the measured output y = (x1, x3) (Eq. 3) and the applied effort u, and
 estimate the full state x̂ = (x̂1, x̂2, x̂3, x̂4). Notation: x̃ = x − x̂ (true minus
 estimate; only x̃1 = y1 − x̂1 and x̃3 = y2 − x̂3 are available). The sgn function
 stays discontinuous in both observers (Sec. 5.1). Discretisation: explicit Euler
-(SPEC §3, step 3).
+(docs/design.md §3, step 3).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ Estimate = tuple[Real, Real, Real, Real]
 
 @dataclass(frozen=True)
 class ObserverGains:
-    """Observer gains (Sec. 5.1; SPEC §1.2).
+    """Observer gains (Sec. 5.1; docs/design.md §1.2).
 
     Attributes
     ----------
@@ -100,6 +100,6 @@ def observer_step(
     gains: ObserverGains,
     p: FJMParams,
 ) -> Estimate:
-    """One explicit-Euler step x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (SPEC §3)."""
+    """One explicit-Euler step x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (docs/design.md §3)."""
     d = observer_rhs(xh, y1, y3, u, t, gains, p)
     return (xh[0] + dt * d[0], xh[1] + dt * d[1], xh[2] + dt * d[2], xh[3] + dt * d[3])

@@ -7,9 +7,9 @@ rest (x(0) = 0, while the reference starts at 1 rad/s) into the settling band an
 it there:
 
 * |x3(t_k) − x3d(t_k)| ≤ band for every sample t_k in [settle, horizon] (band = 2 % of
-  max|x3d| over the 30 s run, as the settling time of SPEC §4 and the tuner use), and
+  max|x3d| over the 30 s run, as the settling time of docs/design.md §4 and the tuner use), and
 * min x3d − 0.005·max|x3d| ≤ x3(t_k) ≤ max x3d + 0.005·max|x3d| for every sample
-  (overshoot ≤ 0.5 %, SPEC §4).
+  (overshoot ≤ 0.5 %, docs/design.md §4).
 
 If that least peak is below the torque target on a condition, physics does not forbid
 the targets there: a signal exists that meets them, and what a controller misses is its
@@ -53,7 +53,7 @@ MERIT_WEIGHT = 1e4
 
 @dataclass(frozen=True)
 class TrackingTargets:
-    """What the input must achieve (SPEC §4 definitions; the defaults are the tuner's
+    """What the input must achieve (docs/design.md §4 definitions; the defaults are the tuner's
     :class:`~ums_control.core.tuning.FJMTargets`).
 
     Attributes
@@ -97,7 +97,7 @@ class LeastPeakInput:
     settling_time : float
         First sample time after the last one outside the band [s].
     overshoot_pct : float
-        Overshoot over the horizon [%] (SPEC §4, extremes of the 30 s reference).
+        Overshoot over the horizon [%] (docs/design.md §4, extremes of the 30 s reference).
     iterations : int
         Linear programmes solved.
     """
@@ -190,7 +190,7 @@ def least_peak_input(
     dt : float
         Plant sample period [s].
     horizon : float
-        End of the run [s]; the default 4π s is one period of x3d (SPEC §1.1).
+        End of the run [s]; the default 4π s is one period of x3d (docs/design.md §1.1).
     hold : float
         Interval over which each input value is held [s] (a multiple of ``dt``).
     targets : TrackingTargets
@@ -232,7 +232,7 @@ def least_peak_input(
     ref = np.asarray(link_reference(t)[0], dtype=float)
     after = t >= targets.settle - 0.5 * dt
 
-    # start: the torque that tracks the reference exactly on this plant (SPEC §1.1)
+    # start: the torque that tracks the reference exactly on this plant (docs/design.md §1.1)
     u = feedforward_torque(t[::hold_steps][:n], params).reshape(n)
 
     iterations = 0
@@ -259,7 +259,7 @@ def least_peak_input(
         u[:m_inputs] = u_stage
         iterations += used
 
-    # SPEC §4's settling time, without its T − 5 s margin (the horizon is one period, 4π s);
+    # design.md §4's settling time, without its T − 5 s margin (the horizon is one period, 4π s);
     # inf where the link is outside the band at the horizon.
     settled = settling_time(np.asarray(t, dtype=np.float64), x3 - ref, band, margin=0.0)
     settling = math.inf if settled is None else float(settled)

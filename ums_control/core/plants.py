@@ -19,7 +19,7 @@ __all__ = ["FJMPlant"]
 
 
 class FJMPlant:
-    """FJM simulator state: RK4 of Eq. 48 with zero-order-hold torque (SPEC §3).
+    """FJM simulator state: RK4 of Eq. 48 with zero-order-hold torque (docs/design.md §3).
 
     Parameters
     ----------

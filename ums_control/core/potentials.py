@@ -1,10 +1,10 @@
 """Potential functions σ(e; c, λ) and their slopes ζ = dσ/de (Eqs. 30-31, 44-47).
 
-Three kinds (SPEC §1.3):
+Three kinds (docs/design.md §1.3):
 
 * ``linear``: σ = c·e, ζ = c (Eqs. 30-31, the conventional HSMC surfaces);
 * ``saturation``: σ = clip(c·e, -λ, λ), ζ = c where |c·e| < λ else 0 — the case
-  form of Eqs. 44-45 (the text's "λ sat(ce, λ)" contradicts it; SPEC §1.3);
+  form of Eqs. 44-45 (the text's "λ sat(ce, λ)" contradicts it; docs/design.md §1.3);
 * ``tanh``: σ = c·tanh(λ·e), ζ = c·λ·(1 - tanh²(λ·e)) (Eqs. 46-47).
 """
 

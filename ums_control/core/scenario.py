@@ -1,4 +1,4 @@
-"""Scenario dataclasses: everything one closed-loop run needs (SPEC §6).
+"""Scenario dataclasses: everything one closed-loop run needs (docs/design.md §6).
 
 Built and validated from the ROS 2 parameter files by :mod:`ums_control.config`.
 """
@@ -18,7 +18,7 @@ Model = Literal["fjm", "usv"]
 
 @dataclass(frozen=True)
 class RunSettings:
-    """Discretisation and disturbance of a run (SPEC §3).
+    """Discretisation and disturbance of a run (docs/design.md §3).
 
     Attributes
     ----------

@@ -1,4 +1,4 @@
-"""Offline closed-loop simulation, exactly the discrete-time scheme of SPEC §3.
+"""Offline closed-loop simulation, exactly the discrete-time scheme of docs/design.md §3.
 
 At sample k (t_k = k·dt):
 
@@ -106,7 +106,7 @@ class USVPlant:
 
 
 class FJMObserver:
-    """Observer state x̂ advanced by explicit Euler (SPEC §3, step 3)."""
+    """Observer state x̂ advanced by explicit Euler (docs/design.md §3, step 3)."""
 
     def __init__(
         self, gains: ObserverGains, params: FJMParams, xh0: Sequence[Real], dt: float
@@ -123,7 +123,7 @@ class FJMObserver:
         )
 
     def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
-        """x̂(t) → x̂(t + Δ) over an interval of any length Δ (SPEC §7.1).
+        """x̂(t) → x̂(t + Δ) over an interval of any length Δ (docs/design.md §7.1).
 
         A plant we did not write samples at its own, varying intervals: the estimate
         advances by n = ceil(Δ/dt − 1e-9) explicit-Euler substeps of h = Δ/n (so no
@@ -299,7 +299,7 @@ def run_fjm(
     disturbance_sequence: npt.ArrayLike | None = None,
     progress: bool = False,
 ) -> SimResult:
-    """The FJM closed loop of SPEC §3 (single or batched; see :func:`simulate`)."""
+    """The FJM closed loop of docs/design.md §3 (single or batched; see :func:`simulate`)."""
     p = scenario.params
     obs_g = observer or scenario.observer
     ctl_g = controller or scenario.controller
@@ -364,7 +364,7 @@ def run_usv(
     record: Sequence[str] | None = None,
     progress: bool = False,
 ) -> SimResult:
-    """The USV closed loop of SPEC §3 with full-state feedback (see :func:`simulate`)."""
+    """The USV closed loop of docs/design.md §3 with full-state feedback (see :func:`simulate`)."""
     p = scenario.params
     ctl_g = controller or scenario.controller
     path: LinePath = scenario.path
@@ -431,7 +431,7 @@ def _meta(scenario: Scenario, run: RunSettings, seeds: Sequence[int] | None) -> 
         "disturbance": run.disturbance,
         "disturbance_scale": run.disturbance_scale,
         "seed": run.seed if seeds is None else [int(s) for s in seeds],
-        "scheme": "SPEC §3: controller on x̂_k, Euler observer, RK4 plant, ZOH",
+        "scheme": "docs/design.md §3: controller on x̂_k, Euler observer, RK4 plant, ZOH",
     }
 
 
@@ -446,7 +446,7 @@ def simulate(
     disturbance_sequence: npt.ArrayLike | None = None,
     progress: bool = False,
 ) -> SimResult:
-    """One closed-loop run of ``scenario`` (SPEC §3).
+    """One closed-loop run of ``scenario`` (docs/design.md §3).
 
     Keyword arguments override the scenario's run settings. Returns signals of
     shape (N+1,).
@@ -470,7 +470,7 @@ def simulate_batch(
     record: Sequence[str] | None = None,
     progress: bool = False,
 ) -> SimResult:
-    """B closed loops at once, vectorised over the batch (SPEC §3).
+    """B closed loops at once, vectorised over the batch (docs/design.md §3).
 
     Give ``seeds`` (one run per seed of the ``uniform`` disturbance), and/or
     ``controllers`` / ``observers`` (one gain set per run); all given sequences must
@@ -547,7 +547,7 @@ def run_observer(
     -------
     ndarray, shape (N+1, 4)
         x̂_k for every sample, with x̂_0 = ``initial_estimate`` and
-        x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (SPEC §3, step 3).
+        x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (docs/design.md §3, step 3).
     """
     ya = np.asarray(y1, dtype=float)
     yb = np.asarray(y3, dtype=float)

@@ -1,4 +1,4 @@
-"""SPEC §4 metrics accumulated sample by sample, without keeping the time series.
+"""docs/design.md §4 metrics accumulated sample by sample, without keeping the time series.
 
 A study (Monte Carlo, sweep, tuning) runs thousands of closed loops; storing every
 signal of every run costs gigabytes (the 1,000-seed 100 s USV Monte Carlo held 5.9 GB).
@@ -58,10 +58,10 @@ FJM_STREAM_KEYS: tuple[str, ...] = (
     "observer_rms_q_l",
     "observer_rms_dq_l",
 )
-"""Scalar FJM metrics of a study: SPEC §4's, ``observer_rms`` split per state."""
+"""Scalar FJM metrics of a study: docs/design.md §4's, ``observer_rms`` split per state."""
 
 USV_STREAM_KEYS: tuple[str, ...] = tuple(USV_METRIC_KEYS)
-"""Scalar USV metrics of a study: exactly SPEC §4's."""
+"""Scalar USV metrics of a study: exactly docs/design.md §4's."""
 
 
 def link_extremes(steps: int, dt: float) -> tuple[float, float, float]:
@@ -100,7 +100,7 @@ def _rms(sq_sum: Array, count: int) -> Array:
 
 
 class FJMMetricStream:
-    """FJM metrics of SPEC §4 streamed over a batch of B runs.
+    """FJM metrics of docs/design.md §4 streamed over a batch of B runs.
 
     Parameters
     ----------
@@ -204,7 +204,7 @@ class FJMMetricStream:
 
 
 class USVMetricStream:
-    """USV metrics of SPEC §4 streamed over a batch of B runs.
+    """USV metrics of docs/design.md §4 streamed over a batch of B runs.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Robust gain tuning: search space, conditions, SPEC §5 constraints, worst-case objective.
+"""Robust gain tuning: search space, conditions, design.md §5 constraints, worst-case objective.
 
 The numerics of ``ums-control tune`` (the CMA-ES loop and its tasks live in
 :mod:`ums_control.studies.tune`):
@@ -60,7 +60,7 @@ from .usv import USVControllerGains, usv_control
 Array = npt.NDArray[np.float64]
 
 PRUNED = 1e12
-"""Score of a candidate the SPEC §5 constraints reject, before its violation is added
+"""Score of a candidate the docs/design.md §5 constraints reject, before its violation is added
 (above any simulated score, even of a diverged run, so CMA-ES leaves that region)."""
 
 DIVERGED = 1e6
@@ -276,7 +276,7 @@ def fjm_constraints(
     targets: FJMTargets = FJMTargets(),
     first_command: bool = False,
 ) -> dict[str, Any]:
-    """SPEC §5 checks of a candidate: SPR, sliding dynamics, boundary layer, and, with
+    """docs/design.md §5 checks of a candidate: SPR, sliding dynamics, boundary layer, and, with
     ``first_command``, its first command within the peak target (module doc).
 
     Returns ``passed``, ``violation`` (0 iff passed; the sum of the relative amounts by
@@ -467,7 +467,7 @@ def worst_case(ratios: Mapping[str, Array]) -> tuple[float, str, int]:
 def feedforward_peak(scenario: FJMScenario, duration: float) -> float:
     """max |u_ff| over [0, duration], u_ff = (ẋ2d − f1(x1d, x2d, x3d))/g [N·m].
 
-    The torque the reference itself demands (SPEC §1.1): a lower bound, up to the
+    The torque the reference itself demands (docs/design.md §1.1): a lower bound, up to the
     tracking error, on the peak torque of any controller that tracks it (17.27 N·m over
     30 s, under the 25 N·m target).
     """
@@ -478,7 +478,7 @@ def feedforward_peak(scenario: FJMScenario, duration: float) -> float:
 
 def feedforward_torque(t: npt.ArrayLike, params: FJMParams, kind: Any = "feedforward") -> Array:
     """u_ff(t) = (ẋ2d − f1(x1d, x2d, x3d))/g [N·m]: the torque that makes the reference an
-    exact solution of Eq. 48 on a plant with ``params`` (SPEC §1.1)."""
+    exact solution of Eq. 48 on a plant with ``params`` (docs/design.md §1.1)."""
     r = reference(np.asarray(t, dtype=float), params, kind)
     u_ff = (
         np.asarray(r.x2d_dot) - np.asarray(f1(r.x1d, r.x2d, r.x3d, params))

@@ -5,7 +5,7 @@ force [N]) and τr (yaw moment [N·m]); sway is unactuated. Plant: Eq. 50 with t
 disturbance accelerations d_u, d_v, d_r added to u̇, v̇, ṙ.
 
 Controller: the PBHSMC of Eqs. 54-61 on the global coordinates of Eq. 51,
-z1 = x cos ψ + y sin ψ, z2 = −x sin ψ + y cos ψ, z3 = ψ, corrected as SPEC §2 says
+z1 = x cos ψ + y sin ψ, z2 = −x sin ψ + y cos ψ, z3 = ψ, corrected as docs/design.md §2 says
 (ψ_d = atan2(ẏ_d, ẋ_d); the factor m33 on F_r in Eq. 55). It uses the full state.
 """
 
@@ -116,7 +116,7 @@ def dynamics(
 class LinePath:
     """Straight-line desired path x_d = ẋ_d·t, y_d = ẏ_d·t (Sec. 5.2: x_d = y_d = t).
 
-    ψ_d = atan2(ẏ_d, ẋ_d) (SPEC §2: the paper never defines it; ψ_d = 0 makes the
+    ψ_d = atan2(ẏ_d, ẋ_d) (docs/design.md §2: the paper never defines it; ψ_d = 0 makes the
     line infeasible for an underactuated vessel).
     """
 
@@ -138,7 +138,7 @@ class LinePath:
 
 @dataclass(frozen=True)
 class USVControllerGains:
-    """Gains of the USV PBHSMC (Sec. 5.2; SPEC §2).
+    """Gains of the USV PBHSMC (Sec. 5.2; docs/design.md §2).
 
     Attributes
     ----------
@@ -201,7 +201,7 @@ def usv_control(
     path: LinePath = LinePath(),
     heading: tuple[Real, Real] | None = None,
 ) -> USVControlOutput:
-    """(τu, τr) from the state ``s`` at time ``t`` [s] (Eqs. 54-61, SPEC §2).
+    """(τu, τr) from the state ``s`` at time ``t`` [s] (Eqs. 54-61, docs/design.md §2).
 
     τr = m33/(α z1 − β)·[A + k2 S1 + k1 sat(S1/φ)] − m33 F_r  (Eqs. 55-57)
     τu = −m11[(m22/m11) v r − (d11/m11) u + z2 (F_r + τr/m33) + (v − z1 r) r − z̈1d

@@ -1,4 +1,4 @@
-"""The three nodes composed in one process on one executor (SPEC §7).
+"""The three nodes composed in one process on one executor (docs/design.md §7).
 
 ``python -m ums_control.ros.compose --ros-args --params-file SCENARIO.yaml`` runs a
 whole system (plant, observer for the FJM, controller) in one process, each node
@@ -25,7 +25,7 @@ __all__ = ["compose", "compose_main"]
 
 
 def compose(**kwargs: Any) -> list[Node]:
-    """Plant, observer (FJM) and controller nodes in one process (SPEC §7).
+    """Plant, observer (FJM) and controller nodes in one process (docs/design.md §7).
 
     The plant is built first; its ``model`` decides whether an observer exists.
     ``kwargs`` go to every node (``context``, ``cli_args``, ...).

@@ -1,4 +1,4 @@
-"""The controllers as a ROS 2 node (SPEC §7): FJM HSMC/PBHSMC or USV PBHSMC.
+"""The controllers as a ROS 2 node (docs/design.md §7): FJM HSMC/PBHSMC or USV PBHSMC.
 
 A thin adapter around the core control laws
 (:func:`~ums_control.core.controllers.fjm_control`,
@@ -14,12 +14,12 @@ calls.
 * Both publish ``controller/status`` (Float64MultiArray; ``layout.dim[0].label`` =
   the comma-joined field names of :mod:`ums_control.interface`).
 
-Time (SPEC §7.1): the reference is evaluated at t − t0, t0 = the stamp of the first
+Time (docs/design.md §7.1): the reference is evaluated at t − t0, t0 = the stamp of the first
 accepted sample unless ``time_origin`` fixes it. Our plant stamps t_k = k·dt from
 0, so t − t0 = k·dt, the offline simulator's time, bit for bit. Stamps from another
 clock (a robot's wall clock, a simulator's ``/clock``) may be jittered, off the
 grid, at another rate: any increasing stamp is used. The node measures the rate it
-actually receives and warns when the discrete boundary-layer check of SPEC §5
+actually receives and warns when the discrete boundary-layer check of docs/design.md §5
 fails at that rate (ρ ≥ 1: S alternates sign every sample; ρ ≥ 2: unstable).
 
 A repeated stamp (the plant's start-up re-send) is answered with the stored
@@ -113,7 +113,7 @@ STOP_ACK_TIMEOUT = 0.5
 
 
 class ControllerNode(UmsLifecycleNode):
-    """HSMC / PBHSMC (FJM) or the USV PBHSMC as a node (SPEC §7).
+    """HSMC / PBHSMC (FJM) or the USV PBHSMC as a node (docs/design.md §7).
 
     Parameters
     ----------
@@ -432,7 +432,7 @@ class ControllerNode(UmsLifecycleNode):
         """Measure the received input rate; warn when the boundary layer fails at it.
 
         The rate is 1 / median interval of the last :data:`RATE_WINDOW` accepted
-        inputs; the check is SPEC §5's discrete boundary layer
+        inputs; the check is docs/design.md §5's discrete boundary layer
         (:func:`~ums_control.core.analysis.sampled_boundary_layer`) at that period:
         ρ ≥ 1 makes S alternate sign every sample, ρ ≥ 2 is unstable. A failing
         check warns at once and then every :data:`RATE_WARN_PERIOD` seconds.
@@ -481,7 +481,7 @@ class ControllerNode(UmsLifecycleNode):
 
 
 SUMMARY = (
-    "Controller of ums_control (SPEC §7): FJM HSMC / PBHSMC on joint_states/estimate\n"
+    "Controller of ums_control (docs/design.md §7): FJM HSMC / PBHSMC on joint_states/estimate\n"
     "-> effort_controller/commands, or the USV PBHSMC on odom -> cmd_wrench; internals\n"
     "on controller/status; wall-clock watchdog."
 )

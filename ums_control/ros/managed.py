@@ -1,4 +1,4 @@
-"""Lifecycle (managed) nodes of ums_control: the observer and the controller (SPEC §7).
+"""Lifecycle (managed) nodes of ums_control: the observer and the controller (docs/design.md §7).
 
 As ros2_control's controllers, :class:`UmsLifecycleNode` follows the ROS 2 node
 lifecycle (``lifecycle_msgs``; ``ros2 lifecycle set /controller activate``):

@@ -1,10 +1,10 @@
-"""The FJM state observer (SMO, Eq. 4, or PBSMO, Eqs. 22-24) as a ROS 2 node (SPEC §7).
+"""The FJM state observer (SMO, Eq. 4, or PBSMO, Eqs. 22-24) as a ROS 2 node (docs/design.md §7).
 
 A thin adapter around the core :class:`~ums_control.core.simulate.FJMObserver`
-(explicit Euler, SPEC §3 step 3; intervals of any length, SPEC §7.1), the object
+(explicit Euler, design.md §3 step 3; intervals of any length, design.md §7.1), the object
 the offline simulator runs.
 
-Data flow (SPEC §7): on a ``joint_states`` sample j (measurement y_j stamped t_j)
+Data flow (docs/design.md §7): on a ``joint_states`` sample j (measurement y_j stamped t_j)
 the node advances x̂_{j-1} → x̂_j over Δ = t_j − t_{j-1} with the *stored* y_{j-1}
 and the effort u applied over that interval, stores y_j, and publishes x̂_j
 stamped t_j on ``joint_states/estimate`` (positions x̂1, x̂3; velocities x̂2, x̂4).
@@ -12,7 +12,7 @@ On the first sample it publishes the initial estimate. With our plant
 (t_k = k·dt, effort field u_{k-1}) this is the offline scheme exactly: Δ = dt, one
 Euler step at t_{k-1} = (k−1)·dt.
 
-Plants we did not write (SPEC §7.1): stamps from any clock, jittered, off the
+Plants we did not write (docs/design.md §7.1): stamps from any clock, jittered, off the
 grid, at another rate, samples lost. Δ is integrated in n = ceil(Δ/dt) equal
 substeps; a pause longer than ``max_gap`` re-initialises x̂ from the measurement
 (measured positions, zero velocities; counted as ``reinitialisations``), with a
@@ -69,7 +69,7 @@ from .runner import all_finite, diagnostic_level, input_tracker, node_main
 
 
 class ObserverNode(UmsLifecycleNode):
-    """SMO / PBSMO on ``joint_states`` → ``joint_states/estimate`` (SPEC §7).
+    """SMO / PBSMO on ``joint_states`` → ``joint_states/estimate`` (docs/design.md §7).
 
     Parameters
     ----------
@@ -150,7 +150,7 @@ class ObserverNode(UmsLifecycleNode):
         self.health.count("commands")
 
     def _effort(self, effort_field: float | None) -> float:
-        """The effort u applied over the interval ending at this sample (SPEC §7.1).
+        """The effort u applied over the interval ending at this sample (docs/design.md §7.1).
 
         Raises
         ------
@@ -304,7 +304,7 @@ class ObserverNode(UmsLifecycleNode):
 
 
 SUMMARY = (
-    "FJM observer of ums_control (SPEC §7): SMO (Eq. 4) or PBSMO (Eqs. 22-24) on\n"
+    "FJM observer of ums_control (docs/design.md §7): SMO (Eq. 4) or PBSMO (Eqs. 22-24) on\n"
     "joint_states, publishing joint_states/estimate stamped with the sample time."
 )
 

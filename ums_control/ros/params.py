@@ -1,4 +1,4 @@
-"""Schema-driven ROS 2 parameters of the ums_control nodes (SPEC §6, §7).
+"""Schema-driven ROS 2 parameters of the ums_control nodes (docs/design.md §6, §7).
 
 A node declares its parameters from :func:`ums_control.config.specs_for` (the same
 table the offline loader validates scenario files with), each with a
@@ -175,14 +175,14 @@ INPUT_ROS: tuple[RosParam, ...] = (
              "controller: the estimate, or the vessel's odom): reliable matches reliable "
              "publishers only (our plant, ros2_control's joint_state_broadcaster); "
              "best_effort also matches a best-effort one (a sensor-data QoS driver or "
-             "simulator bridge), and then a lost sample is a gap (SPEC §7.1)",
+             "simulator bridge), and then a lost sample is a gap (docs/design.md §7.1)",
              choices=INPUT_RELIABILITIES),
     RosParam("max_stamp_lead", 10.0,
              "a first stamp, or one after a pause longer than max_gap, more than this ahead "
              "of the node's clock is rejected (a far-future stamp must not take the stream "
              "over) [s]; 0 disables", read_only=False, minimum=0.0),
 )  # fmt: skip
-"""ROS-only parameters of every node that takes a measured input (SPEC §7.1)."""
+"""ROS-only parameters of every node that takes a measured input (docs/design.md §7.1)."""
 EFFORT_SOURCES: tuple[str, ...] = ("auto", "joint_states", "command")
 OBSERVER_ROS: tuple[RosParam, ...] = (
     *INPUT_ROS,
@@ -362,7 +362,7 @@ def own_section_error(fqn: str, node_name: str, params_files: Sequence[str]) -> 
 
     A node's own section is a key of one of ``params_files`` that names the node
     (its last token is not a wildcard) and matches ``fqn`` by :func:`section_matches`;
-    ``/**`` alone holds no gains of any one node (SPEC §6).
+    ``/**`` alone holds no gains of any one node (docs/design.md §6).
     """
     hint = "-p allow_defaults:=true runs the node on the defaults on purpose"
     wanted = f"'/**/{node_name}:'"
@@ -431,7 +431,7 @@ def build_node_config(
     ros: Mapping[str, Any] | None = None,
     source: str = "<parameters>",
 ) -> NodeConfig:
-    """Validate one node's values and build the scenario (SPEC §6).
+    """Validate one node's values and build the scenario (docs/design.md §6).
 
     Raises
     ------

@@ -1,4 +1,4 @@
-"""The simulated plant as a ROS 2 node (SPEC §3, §7): FJM or USV, lock-step or realtime.
+"""The simulated plant as a ROS 2 node (docs/design.md §3, §7): FJM or USV, lock-step or realtime.
 
 A thin adapter: messages ↔ numbers through :mod:`ums_control.interface`, the
 integration by the core's :class:`~ums_control.core.simulate.FJMPlant` /
@@ -183,7 +183,7 @@ def parse_wait_for(entries: Sequence[str], model: str, mode: str) -> list[WaitCo
 
 
 class PlantNode(UmsNode):
-    """The FJM or USV simulator node (SPEC §7).
+    """The FJM or USV simulator node (docs/design.md §7).
 
     Parameters
     ----------
@@ -752,7 +752,7 @@ class PlantNode(UmsNode):
 
 
 SUMMARY = (
-    "Simulated FJM / USV plant of ums_control (SPEC §7): publishes the measurement\n"
+    "Simulated FJM / USV plant of ums_control (docs/design.md §7): publishes the measurement\n"
     "(joint_states or odom), the FJM ground truth and /clock; applies the commands\n"
     "(effort_controller/commands or cmd_wrench); mode lockstep or realtime."
 )

@@ -1,4 +1,4 @@
-"""The recorder node: every topic of a ums_control system into a rosbag2/MCAP bag (SPEC §8).
+"""The recorder node: every topic of a ums_control system into a rosbag2/MCAP bag (design.md §8).
 
 It subscribes *raw* (``raw=True``: serialized CDR bytes, never deserialized on the
 hot path) to every topic of the system — :func:`ums_control.interface.topics_for`,
@@ -715,7 +715,7 @@ usage: recorder_node [--ros-args --params-file SCENARIO.yaml -p parameters_file:
                       -p bag:=DIR ...]
 
 Records every topic of a ums_control system (raw CDR) into a rosbag2/MCAP bag with
-the run's parameters embedded (SPEC §8). SIGINT/SIGTERM drain and close the bag.
+the run's parameters embedded (docs/design.md §8). SIGINT/SIGTERM drain and close the bag.
 
 parameters: parameters_file, overrides, parameters_yaml, run_info, bag, status_file,
 qos_depth (10000), take (drain | executor), take_period (0.005 s), flush_period

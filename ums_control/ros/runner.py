@@ -1,4 +1,4 @@
-"""The shared Jazzy ``main()`` idiom and node plumbing of ums_control (SPEC §7).
+"""The shared Jazzy ``main()`` idiom and node plumbing of ums_control (docs/design.md §7).
 
 * :func:`run_node` — ``rclpy.init(args)``, construct the node(s), spin with the
   executor chosen by the ``executor`` parameter (``single`` = SingleThreadedExecutor,
@@ -113,7 +113,7 @@ class Health:
 
 
 def loop_qos(depth: int, reliability: str = DEFAULT_INPUT_RELIABILITY) -> QoSProfile:
-    """QoS of the control-loop topics: reliable, keep-last ``depth``, volatile (SPEC §7).
+    """QoS of the control-loop topics: reliable, keep-last ``depth``, volatile (docs/design.md §7).
 
     ``reliability="best_effort"`` is for a measured input only (``input_reliability``): a
     best-effort subscription also matches a best-effort publisher (a driver or simulator
@@ -445,7 +445,7 @@ def parse_wait_subscribers(entries: Sequence[str]) -> list[tuple[str, int]]:
 
 
 def input_tracker(dt_ns: int, dt: float, ros: Mapping[str, Any]) -> StampTracker:
-    """The :class:`~ums_control.interface.StampTracker` of a node's input (SPEC §7.1).
+    """The :class:`~ums_control.interface.StampTracker` of a node's input (docs/design.md §7.1).
 
     From the node's ROS-only parameters ``max_gap``, ``time_origin`` (< 0: the first
     accepted stamp) and ``max_stamp_lead`` [s].

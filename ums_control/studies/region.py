@@ -35,7 +35,7 @@ REGION_LAYER_RATE = 500.0
 sampled layer that holds; the region's κ = inf would chatter)."""
 
 REGION_DURATION = 8.0
-"""Simulated time [s]: settling is measured up to T − 5 s (SPEC §4), 3 s here, which
+"""Simulated time [s]: settling is measured up to T − 5 s (docs/design.md §4), 3 s here, which
 decides the 1.5 s target."""
 
 REGION_CHUNK = 4000

@@ -2,7 +2,7 @@
 
 Each generation CMA-ES (the ``cma`` package, in log coordinates between the bounds of
 :data:`~ums_control.core.tuning.FJM_SPACE` / ``USV_SPACE``) proposes a population; every
-candidate is checked against the SPEC §5 constraints (rejected ones are not simulated)
+candidate is checked against the docs/design.md §5 constraints (rejected ones are not simulated)
 and the others are simulated on every condition at once — all candidates × conditions
 of a generation are one set of batch tasks on the :class:`~ums_control.studies.Backend`.
 A candidate's score is the worst case over its runs of the largest target ratio
@@ -351,7 +351,7 @@ def tune(
             "constraints: lower --sigma0"
         )
         raise ValueError(
-            f"no candidate passed the SPEC §5 constraints in {len(history)} generation(s) "
+            f"no candidate passed the design.md §5 constraints in {len(history)} generation(s) "
             f"({pruned} pruned): {why}"
         )
     ranked = sorted(seen.values(), key=lambda v: v[0])[: max(1, confirm)]
@@ -414,8 +414,8 @@ def _num(v: float, key: str = "") -> str:
 
 def _pruned_by(settings: Mapping[str, Any]) -> str:
     if settings.get("prune_first_command"):
-        return "the SPEC §5 checks and the first-command check"
-    return "the SPEC §5 checks"
+        return "the docs/design.md §5 checks and the first-command check"
+    return "the docs/design.md §5 checks"
 
 
 def _hard_verdict(settings: Mapping[str, Any], ev: Evaluation) -> str:
@@ -466,7 +466,7 @@ def _fmt_value(v: Any) -> str:
 
 
 def scenario_yaml(sf: ScenarioFile, result: TuneResult, header: Sequence[str]) -> str:
-    """A parameter file (SPEC §6, ``/**/node`` sections): ``sf`` with the tuned gains."""
+    """A parameter file (docs/design.md §6, ``/**/node`` sections): ``sf`` with the tuned gains."""
     ctl = dataclasses.asdict(result.controller)
     node_values: dict[str, dict[str, Any]] = {s: dict(v) for s, v in sf.sections.items()}
     ctl_sec = node_values["controller"]
