@@ -203,7 +203,13 @@ CASES = {
     "over": {"settling_time": 2.0, "overshoot_pct": 15.0},
     "bad": {"settling_time": 11.0, "overshoot_pct": 25.0},
     "never": {"settling_time": None, "overshoot_pct": 5.0},
+    "twelve": {"settling_time": 12.0, "overshoot_pct": 10.0},
+    "flat": {"settling_time": 12.0, "overshoot_pct": 0.0},
+    "late": {"settling_time": 16.0, "overshoot_pct": 10.0},
 }
+"""Metrics against the two readings (analysis/claims.py): the proposed claim is a bound
+(≤ 2.5 s, ≤ 0.5 %), the baseline's describes a run that settles near 12 s (9-15 s) with
+an overshoot of more than 0.5 % and at most 20 %."""
 
 
 def _claim_rows(table: str) -> dict[str, list[str]]:
@@ -219,8 +225,8 @@ def test_claims_are_evaluated_from_the_numbers(runs: dict[str, Path]) -> None:
     r = SimResult.load_npz(runs["fjm_smo_hsmc"])
     base = report.metrics_json(r)
     for obs, ctl, row, expected in (
-        ("pbsmo", "pbhsmc", PROPOSED_ROW, ["yes", "no", "no", "no", "no"]),
-        ("smo", "hsmc", BASELINE_ROW, ["yes", "yes", "yes", "no", "no"]),
+        ("pbsmo", "pbhsmc", PROPOSED_ROW, ["yes", "no", "no", "no", "no", "no", "no", "no"]),
+        ("smo", "hsmc", BASELINE_ROW, ["no", "no", "no", "no", "no", "yes", "no", "no"]),
     ):
         run = _as_scheme(r, obs, ctl)
         cases = {k: {**base, **v} for k, v in CASES.items()}
@@ -244,23 +250,23 @@ def test_each_claim_is_judged_only_for_its_own_scheme(runs: dict[str, Path]) -> 
     ]
     metrics = {
         "base": {**m, "settling_time": 2.0, "overshoot_pct": 0.0, "e3_rms": 0.3},
-        "prop": {**m, "settling_time": 11.0, "overshoot_pct": 10.0, "e3_rms": 0.02},
+        "prop": {**m, "settling_time": 12.0, "overshoot_pct": 10.0, "e3_rms": 0.02},
         "mixed": {**m, "settling_time": 2.0, "overshoot_pct": 0.0},
     }
     metrics["base"]["effort_tv_ss"], metrics["prop"]["effort_tv_ss"] = 300.0, 900.0
     rows = _claim_rows(report.table_markdown(group, metrics))
     assert rows[PROPOSED_ROW][0] == report.OTHER_SCHEME  # base would meet it: not asked
-    assert rows[PROPOSED_ROW][1].startswith("no (settles at 11.000 s")
-    assert rows[BASELINE_ROW][0].startswith("yes (settles at 2.000 s")
+    assert rows[PROPOSED_ROW][1].startswith("no (settles at 12.000 s")
+    assert rows[BASELINE_ROW][0].startswith("no (settles at 2.000 s")
     assert rows[BASELINE_ROW][1] == report.OTHER_SCHEME  # prop would meet it: not asked
     assert rows[PROPOSED_ROW][2] == rows[BASELINE_ROW][2] == report.OTHER_SCHEME
 
     verdict = report.verdict_markdown(group, metrics)
     assert verdict.startswith("**Verdict.** ")
     prop, base, comp, other = _sentences(verdict.removeprefix("**Verdict.** "))
-    assert PROPOSED_ROW in prop and "does not hold in prop (settles at 11.000 s" in prop
+    assert PROPOSED_ROW in prop and "does not hold in prop (settles at 12.000 s" in prop
     assert "base" not in prop.replace("baseline", "") and "mixed" not in prop
-    assert BASELINE_ROW in base and "holds in base (settles at 2.000 s" in base
+    assert BASELINE_ROW in base and "does not hold in base (settles at 2.000 s" in base
     assert "prop" not in base.replace("proposed", "") and "mixed" not in base
     assert "tracking (proposed 'very good', baseline 'good') holds" in comp
     assert "0.02 rad against 0.3 rad" in comp

@@ -39,6 +39,7 @@ from ..core.metrics import (
     metrics_for,
 )
 from ..core.simulate import SimResult
+from .claims import CLAIMS, SchemeClaim
 
 META_KEYS = ("scenario", "dt", "duration", "disturbance", "seed")
 """Run settings copied from a run's meta into its JSON (``None`` when absent)."""
@@ -78,15 +79,6 @@ REQUIRED_SIGNALS = {
     ),
 }
 """Signals a run needs for its metrics and figures."""
-
-# Table 2 of the paper, link position q_l.
-PROPOSED_CLAIM = "settles in ≤ 2.5 s without overshoot"
-PROPOSED_SETTLING = 2.5
-BASELINE_CLAIM = "settles in 12 s with overshoot ≤ 20 %"
-BASELINE_SETTLING = 12.0
-BASELINE_OVERSHOOT_PCT = 20.0
-NO_OVERSHOOT_TOL_PCT = 0.5
-"""Overshoot (docs/design.md §4, % of max|x3d|) up to which a run counts as "without overshoot"."""
 
 
 class RunLoadError(ValueError):
@@ -377,47 +369,6 @@ def _settings_rows(runs: Sequence[tuple[str, SimResult]]) -> list[list[str]]:
     return rows
 
 
-@dataclass(frozen=True)
-class SchemeClaim:
-    """One scheme's settling/overshoot claim of the paper's Table 2 (link position q_l).
-
-    Attributes
-    ----------
-    role : str
-        ``"proposed"`` or ``"baseline"``, the paper's words for the two schemes.
-    observer, controller : str
-        The scheme's observer and controller kinds (a run's ``meta[...]["kind"]``).
-    text : str
-        The claim as written in the table.
-    settling : float
-        Largest settling time [s] that meets the claim.
-    overshoot_max : float
-        Largest overshoot [% of max|x3d|] that meets the claim.
-    """
-
-    role: str
-    observer: str
-    controller: str
-    text: str
-    settling: float
-    overshoot_max: float
-
-    @property
-    def name(self) -> str:
-        """``"PBSMO + PBHSMC"``: the scheme as the paper names it."""
-        return f"{self.observer.upper()} + {self.controller.upper()}"
-
-
-CLAIMS = (
-    SchemeClaim(
-        "proposed", "pbsmo", "pbhsmc", PROPOSED_CLAIM, PROPOSED_SETTLING, NO_OVERSHOOT_TOL_PCT
-    ),
-    SchemeClaim(
-        "baseline", "smo", "hsmc", BASELINE_CLAIM, BASELINE_SETTLING, BASELINE_OVERSHOOT_PCT
-    ),
-)
-"""Table 2's per-scheme claims; each is judged only for runs of its own scheme."""
-
 OTHER_SCHEME = "— (not this scheme's claim)"
 """A claim row's cell for a run of the other (or of neither) scheme."""
 
@@ -446,11 +397,9 @@ def judge_claim(m: Mapping[str, Any], T: float, claim: SchemeClaim) -> tuple[str
     """
     ts, ov = m.get("settling_time"), m.get("overshoot_pct")
     nums = _claim_numbers(ts, ov)
-    if ts is None and T - SETTLING_MARGIN < claim.settling:
+    if ts is None and T - SETTLING_MARGIN < claim.settling_max:
         return "n/a", f"run too short (T − 5 s = {T - SETTLING_MARGIN:g} s); {nums}"
-    ok = ts is not None and ov is not None
-    ok = ok and float(ts) <= claim.settling and float(ov) <= claim.overshoot_max  # type: ignore[arg-type]
-    return ("yes" if ok else "no"), nums
+    return ("yes" if claim.meets(ts, ov) else "no"), nums
 
 
 def _claim_cell(m: Mapping[str, Any], T: float, claim: SchemeClaim, result: SimResult) -> str:
@@ -489,10 +438,10 @@ def _notes(model: str) -> list[str]:
             f"[{FJM_WINDOW_START:g} s, T]; a settling time later than T − "
             f"{SETTLING_MARGIN:g} s counts as not settled. Observer errors are true − "
             "estimate. "
-            f'"Without overshoot" means an overshoot ≤ {NO_OVERSHOOT_TOL_PCT:g} % of '
-            "max|x3d|. Each Table 2 claim is the paper's claim for one scheme and is "
-            "judged only for the runs of that scheme (by their observer and controller); "
-            f'the other runs show "{OTHER_SCHEME}".',
+            "Each Table 2 claim is the paper's claim for one scheme and is judged only "
+            "for the runs of that scheme (by their observer and controller), as "
+            + "; ".join(f"{c.role}: {c.reading}" for c in CLAIMS)
+            + f' (overshoot in % of max|x3d|); the other runs show "{OTHER_SCHEME}".',
         ]
     return [
         f"Metrics: steady window [{USV_WINDOW_START:g} s, T]; p = (x, y), "
