@@ -5,8 +5,11 @@ second engine, :mod:`.mujoco_fjm`), observers (:mod:`.observers`), controllers
 (:mod:`.controllers`), disturbances, the offline closed loop of docs/design.md §3
 (:mod:`.simulate`), metrics (design.md §4), the gain analysis (design.md §5), batches, Monte
 Carlo (:mod:`.montecarlo`, its vessel step compiled by numba when present in
-:mod:`.usv_kernel`) and tuning. Functions and frozen dataclasses with the paper's equation numbers
-in their docstrings; nothing here knows about ROS, bags or files.
+:mod:`.usv_kernel`), tuning, and the reference sources of the unactuated coordinate (the
+paper's sinusoid, trajectory points in :mod:`.trajectory`, setpoints through the prefilter of
+:mod:`.reference_model`, the protocol and the FJM's feed-forward in :mod:`.references`).
+Functions and frozen dataclasses with the paper's equation numbers in their docstrings; nothing
+here knows about ROS, bags or files.
 
 Imports: no other layer; never ``rclpy``, ``rosbags``, ``mcap``, ``matplotlib``, ``yaml``.
 """
