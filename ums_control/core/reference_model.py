@@ -246,8 +246,9 @@ class SetpointReference:
         ValueError
             If some t lies after the horizon or is not finite.
         """
-        scalar = np.ndim(t) == 0
-        ta = np.atleast_1d(np.asarray(t, dtype=float))
+        if np.ndim(t) == 0:
+            return self._state(float(t))
+        ta = np.asarray(t, dtype=float).reshape(-1)
         dt = self.model.dt
         if not np.all(np.isfinite(ta)) or np.any(ta > self.horizon + 1e-9 * dt):
             raise ValueError(
@@ -269,7 +270,24 @@ class SetpointReference:
                 tau,
             )
         out[before] = self.states[0]
-        if scalar:
-            r = out[0]
-            return (float(r[0]), float(r[1]), float(r[2]), float(r[3]), float(r[4]))
         return (out[:, 0], out[:, 1], out[:, 2], out[:, 3], out[:, 4])
+
+    def _state(self, t: float) -> tuple[float, float, float, float, float]:
+        """The same as :meth:`derivatives` at a scalar t, without the batched einsum's cost."""
+        model, dt = self.model, self.model.dt
+        if not math.isfinite(t) or t > self.horizon + 1e-9 * dt:
+            raise ValueError(
+                f"setpoint reference is defined on t <= {self.horizon:g} s; asked for t = {t:g} s"
+            )
+        n_seg = self.rates.shape[0]
+        if t < self.t0 or n_seg == 0:
+            z = self.states[0]
+        else:
+            k = min(max(int(math.floor((t - self.t0) / dt)), 0), n_seg - 1)
+            tau = min(max(t - (self.t0 + k * dt), 0.0), dt)
+            powers = tau ** np.arange(ORDER)
+            phi = math.exp(-model.bandwidth * tau) * (
+                powers @ model.nilpotent_powers.reshape(ORDER, -1)
+            ).reshape(ORDER, ORDER)
+            z = model._propagate(self.states[k], self.inputs[k], self.rates[k], phi, tau)
+        return (float(z[0]), float(z[1]), float(z[2]), float(z[3]), float(z[4]))

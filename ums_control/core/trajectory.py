@@ -33,9 +33,11 @@ point with a velocity or acceleration other than 0 (the hold after it would jump
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -178,18 +180,19 @@ class Trajectory:
 
     def derivatives(self, t: Real) -> tuple[Real, Real, Real, Real, Real]:
         """(x3d, ẋ3d, ẍ3d, x3d''', x3d'''') at ``t`` [s]: floats, or arrays of t's shape (n,)."""
-        scalar = np.ndim(t) == 0
-        ta = np.atleast_1d(np.asarray(t, dtype=float))
-        out = self._evaluate(ta)
-        if scalar:
-            return (
-                float(out[0, 0]),
-                float(out[1, 0]),
-                float(out[2, 0]),
-                float(out[3, 0]),
-                float(out[4, 0]),
-            )
+        if np.ndim(t) == 0:
+            return self.state(float(t))
+        out = self._evaluate(np.asarray(t, dtype=float).reshape(-1))
         return (out[0], out[1], out[2], out[3], out[4])
+
+    @cached_property
+    def _scalar_tables(self) -> tuple[list[float], list[list[list[float]]]]:
+        """Knots and, per segment and derivative, c_n·n!/(n−d)! as Python floats."""
+        rows = [
+            [(self.coefficients[i, d:] * _DERIV[d, d:]).tolist() for d in range(_ORDERS)]
+            for i in range(self.coefficients.shape[0])
+        ]
+        return self.knots.tolist(), rows
 
     def _evaluate(self, t: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         k, c = self.knots, self.coefficients
@@ -204,20 +207,46 @@ class Trajectory:
         tau = np.where(after, 1.0, np.where(before, 0.0, tau))
         out = np.empty((_ORDERS, t.shape[0]))
         inv = 1.0 / np.where(live, span, 1.0)
-        for d in range(_ORDERS):
+        scale = np.ones_like(inv)
+        for d in range(_ORDERS):  # the same operations, in the same order, as :meth:`state`
             dc = c[idx, d:] * _DERIV[d, d:]  # (n, 10 − d)
             acc = dc[:, -1].copy()
             for j in range(dc.shape[1] - 2, -1, -1):
                 acc = acc * tau + dc[:, j]
-            out[d] = acc * inv**d if d else acc
+            out[d] = acc * scale
+            scale = scale * inv
         out[1:, before | after] = 0.0
         out[1:, ~live] = 0.0
         return out
 
     def state(self, t: float) -> tuple[float, float, float, float, float]:
-        """(x3d, ẋ3d, ẍ3d, x3d''', x3d'''') at a scalar ``t`` [s], as floats."""
-        v = self._evaluate(np.array([float(t)]))[:, 0]
-        return (float(v[0]), float(v[1]), float(v[2]), float(v[3]), float(v[4]))
+        """(x3d, ẋ3d, ẍ3d, x3d''', x3d'''') at a scalar ``t`` [s], as floats.
+
+        Pure Python (a few µs, for a controller sampling once per step); equal bit for bit
+        to the array evaluation.
+        """
+        t = float(t)
+        knots, rows = self._scalar_tables
+        i = min(max(bisect.bisect_right(knots, t) - 1, 0), len(rows) - 1)
+        span = knots[i + 1] - knots[i]
+        live = span > 0.0
+        tau = (t - knots[i]) / span if live else 0.0
+        outside = t < knots[0] or t >= knots[-1]
+        if t >= knots[-1]:
+            tau = 1.0
+        elif t < knots[0]:
+            tau = 0.0
+        inv = 1.0 / span if live else 1.0
+        out = [0.0] * _ORDERS
+        scale = 1.0
+        for d in range(_ORDERS if live and not outside else 1):
+            row = rows[i][d]
+            acc = row[-1]
+            for j in range(len(row) - 2, -1, -1):
+                acc = acc * tau + row[j]
+            out[d] = acc * scale
+            scale = scale * inv
+        return (out[0], out[1], out[2], out[3], out[4])
 
     def replace(self, t_received: float, points: Sequence[TrajectoryPoint]) -> Trajectory:
         """The trajectory ``points`` received at ``t_received`` [s] replaces the rest of this one.
