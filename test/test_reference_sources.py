@@ -26,6 +26,7 @@ from ums_control.core.references import (
     feedforward_effort,
     fjm_feedforward,
     peak_feedforward_effort,
+    reference_peaks,
 )
 from ums_control.core.trajectory import Trajectory, TrajectoryPoint
 
@@ -466,3 +467,15 @@ def test_setpoint_scalar_and_array_evaluation_agree() -> None:
     assert all(type(v) is float for v in ref.derivatives(1.3))
     with pytest.raises(ValueError, match="defined on"):
         ref.derivatives(4.5)
+
+
+def test_reference_peaks() -> None:
+    assert reference_peaks(Trajectory.hold(-0.4), 0.0, 5.0) == (0.4, 0.0, 0.0, 0.0, 0.0)
+    # x3d = 0.5 sin t + sin 0.5t: |ẋ3d| peaks at 1 (t = 0); the others against a dense grid.
+    peaks = reference_peaks(PaperSinusoid(), 0.0, 4 * math.pi, dt=1e-3)
+    assert peaks[1] == pytest.approx(1.0, abs=1e-12)
+    t = np.linspace(0.0, 4 * math.pi, 400001)
+    want = [float(np.max(np.abs(x))) for x in fjm.link_reference(t)]
+    np.testing.assert_allclose(peaks, want, rtol=1e-6)
+    with pytest.raises(ValueError):
+        reference_peaks(PaperSinusoid(), 1.0, 0.0)

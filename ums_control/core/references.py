@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import Protocol, TypeAlias, runtime_checkable
 
 import numpy as np
+import numpy.typing as npt
 
 from ._ops import Real, cos, sin
 from .fjm import FJMParams, FJMReference, f1, link_reference
@@ -106,6 +107,16 @@ class EffortPeak:
     dt: float
 
 
+def _sample_times(t_start: float, t_end: float, dt: float) -> npt.NDArray[np.float64]:
+    """t_start, t_start + dt, ... up to t_end [s]; refuses a horizon or dt not finite."""
+    if not (np.isfinite(t_start) and np.isfinite(t_end) and t_end >= t_start):
+        raise ValueError(f"horizon [{t_start}, {t_end}] s is not a finite interval")
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"dt = {dt} s must be finite and > 0")
+    n = int(np.floor((t_end - t_start) / dt + 1e-9)) + 1
+    return t_start + dt * np.arange(n, dtype=float)
+
+
 def peak_feedforward_effort(
     ref: Reference, p: FJMParams, t_start: float, t_end: float, dt: float = 1e-3
 ) -> EffortPeak:
@@ -116,15 +127,23 @@ def peak_feedforward_effort(
     ValueError
         If the horizon or dt is not finite and positive, or u_ff is not finite somewhere.
     """
-    if not (np.isfinite(t_start) and np.isfinite(t_end) and t_end >= t_start):
-        raise ValueError(f"horizon [{t_start}, {t_end}] s is not a finite interval")
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt = {dt} s must be finite and > 0")
-    n = int(np.floor((t_end - t_start) / dt + 1e-9)) + 1
-    t = t_start + dt * np.arange(n, dtype=float)
+    t = _sample_times(t_start, t_end, dt)
     u = np.abs(np.asarray(feedforward_effort(ref, t, p), dtype=float))
     if not np.all(np.isfinite(u)):
         bad = float(t[~np.isfinite(u)][0])
         raise ValueError(f"feed-forward effort is not finite at t = {bad:g} s")
     i = int(np.argmax(u))
     return EffortPeak(effort=float(u[i]), time=float(t[i]), dt=float(dt))
+
+
+def reference_peaks(
+    ref: Reference, t_start: float, t_end: float, dt: float = 1e-3
+) -> tuple[float, float, float, float, float]:
+    """max |x3d|, |ẋ3d|, |ẍ3d|, |x3d'''|, |x3d''''| of ``ref`` on [t_start, t_end], every dt.
+
+    For checking a trajectory against the user's velocity and acceleration limits before it is
+    accepted (a trajectory is followed as sent; only the setpoint prefilter enforces limits).
+    """
+    d = ref.derivatives(_sample_times(t_start, t_end, dt))
+    m = [float(np.max(np.abs(np.asarray(x, dtype=float)))) for x in d]
+    return (m[0], m[1], m[2], m[3], m[4])
