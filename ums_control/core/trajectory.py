@@ -145,7 +145,9 @@ def _default_velocities(
 class Trajectory:
     """Piecewise degree-9 polynomial reference x3d(t), C⁴, held constant outside its knots.
 
-    Build with :meth:`hold` and :meth:`replace`; evaluate with :meth:`derivatives`.
+    Build with :meth:`hold` and :meth:`replace`; evaluate with :meth:`derivatives`. A
+    replacement keeps the segments before it, so the whole history can be evaluated again
+    (for a report); a :meth:`replace` costs O(number of segments so far).
 
     Attributes
     ----------
