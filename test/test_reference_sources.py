@@ -479,3 +479,11 @@ def test_reference_peaks() -> None:
     np.testing.assert_allclose(peaks, want, rtol=1e-6)
     with pytest.raises(ValueError):
         reference_peaks(PaperSinusoid(), 1.0, 0.0)
+
+
+def test_a_point_without_velocity_gets_the_harmonic_mean_of_its_slopes() -> None:
+    tr = Trajectory.hold(0.0).replace(0.0, [P(1.0, 0.2), P(3.0, 1.0), P(4.0, 0.5)])
+    left, right = 0.2 / 1.0, 0.8 / 2.0
+    assert tr.derivatives(1.0)[1] == pytest.approx(2 * left * right / (left + right), rel=1e-12)
+    assert tr.derivatives(3.0)[1] == pytest.approx(0.0, abs=1e-12)  # slopes 0.4, -0.5
+    assert tr.derivatives(4.0)[1] == 0.0
