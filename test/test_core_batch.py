@@ -17,6 +17,7 @@ from ums_control.core.observers import ObserverGains
 from ums_control.core.scenario import FJMScenario, RunSettings, USVScenario
 from ums_control.core.simulate import map_runs, simulate, simulate_batch, stack_dataclasses
 from ums_control.core.usv import USVControllerGains
+from ums_control.systems import system_for
 
 T = 2.0
 T_SHORT = 1.0  # the variants
@@ -241,12 +242,12 @@ def test_uniform_batch_of_seeds_equals_single_generators() -> None:
 
 def test_make_disturbance_errors() -> None:
     with pytest.raises(ValueError):
-        make_disturbance("nominal", "usv")
+        system_for("usv").make_disturbance("nominal")
     with pytest.raises(ValueError):
-        make_disturbance("replay", "fjm")
+        system_for("fjm").make_disturbance("replay")
     with pytest.raises(ValueError):
-        make_disturbance("gale", "fjm")
-    assert isinstance(make_disturbance("uniform", "usv", seed=[1, 2]), UniformHeld)
+        make_disturbance("gale", 2)
+    assert isinstance(system_for("usv").make_disturbance("uniform", seed=[1, 2]), UniformHeld)
 
 
 def test_replay_of_recorded_uniform_disturbance_reproduces_the_run() -> None:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from ums_control.core import metrics as mt
+from ums_control.systems import metrics_for
 
 DT = 0.01
 
@@ -307,6 +308,6 @@ def test_usv_metrics_batch_equals_columns() -> None:
 
 def test_metrics_for_dispatch() -> None:
     sig = fjm_signals()
-    assert mt.metrics_for("fjm", sig, {"controller": {"phi": 0.1}}) == mt.fjm_metrics(sig, 0.1)
-    with pytest.raises(ValueError):
-        mt.metrics_for("robot", sig, {})
+    assert metrics_for("fjm", sig, {"controller": {"phi": 0.1}}) == mt.fjm_metrics(sig, 0.1)
+    with pytest.raises(ValueError, match="registered systems: fjm, usv"):
+        metrics_for("robot", sig, {})

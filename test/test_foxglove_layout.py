@@ -20,6 +20,7 @@ import pytest
 from _demo_bags import demo_bag
 
 from ums_control import interface as itf
+from ums_control.systems import system_for
 
 REPO = Path(__file__).resolve().parent.parent
 LAYOUTS = REPO / "resource" / "foxglove"
@@ -108,7 +109,7 @@ def test_layout_names_only_what_a_demo_bag_has(model: str) -> None:
         named.add(diag["topicToRender"])
     assert named <= topics, named - topics
     first: dict[str, Any] = {}
-    fields = itf.status_fields(model)
+    fields = system_for(model).status_fields
     series = [s for plot in _panels(doc, "Plot") for s in plot["paths"]]
     for s in series:
         topic, path = _split(s["value"], topics)

@@ -215,10 +215,20 @@ def test_every_layer_states_its_rule() -> None:
     layers = {layer_of(m) for m in sources} - {None}
     have = rules(sources)
     assert sorted(layers - set(have)) == []
-    for name in ("core", "config", "interface", "bag", "analysis", "studies", "system", "ros"):
+    for name in (
+        "core",
+        "systems",
+        "config",
+        "interface",
+        "bag",
+        "analysis",
+        "studies",
+        "system",
+        "ros",
+    ):
         assert name in have, name
     assert "rclpy" in have["core"][1] and "rclpy" in have["bag"][1]
-    assert have["system"][0] == {"core", "config", "interface", "bag", "analysis"}
+    assert have["system"][0] == {"core", "systems", "config", "interface", "bag", "analysis"}
     assert {"bench", "cli"} <= set(have)
 
 

@@ -22,7 +22,7 @@ import pytest
 from _procs import REPO, child_env, message_lines
 
 from ums_control.config import ConfigError, build_scenario, load_scenario
-from ums_control.core.disturbances import NominalFJM, make_disturbance
+from ums_control.core.disturbances import NominalFJM
 from ums_control.core.fjm import FJMParams
 from ums_control.core.mujoco_fjm import (
     INSTALL_HINT,
@@ -34,6 +34,7 @@ from ums_control.core.mujoco_fjm import (
     open_loop_difference,
 )
 from ums_control.core.simulate import FJMPlant, make_fjm_plant, simulate, simulate_batch
+from ums_control.systems import system_for
 
 HAVE_MUJOCO = importlib.util.find_spec("mujoco") is not None
 needs_mujoco = pytest.mark.skipif(
@@ -99,7 +100,7 @@ def test_open_loop_matches_the_builtin_plant(params: str, disturbance: str) -> N
     """u = 2 + 5 sin 1.3t, 5 s at 1 ms: MuJoCo's RK4 stays within 1e-9 of ours."""
     p = _params(params)
     x0 = OTHER_X0 if params == "other" else (0.0, 0.0, 0.0, 0.0)
-    dist = make_disturbance(disturbance, "fjm", scale=2.0, seed=3)
+    dist = system_for("fjm").make_disturbance(disturbance, scale=2.0, seed=3)
     assert open_loop_difference(p, dist, duration=5.0, dt=DT, x0=x0) < TOL
 
 
@@ -307,8 +308,8 @@ def test_lockstep_ros_run_on_mujoco_equals_offline_and_tracks(tmp_path: Path) ->
     processes: the bag equals the offline MuJoCo run bit for bit, and its link tracking
     error equals the builtin plant's to 1e-6."""
     from ums_control.bag.signals import signals_from_bag
-    from ums_control.core.metrics import metrics_for
     from ums_control.system.launcher import run_system
+    from ums_control.systems import metrics_for
 
     bag = tmp_path / "mujoco"
     res = run_system(

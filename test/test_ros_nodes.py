@@ -56,6 +56,7 @@ from ums_control.ros.controller_node import ControllerNode  # noqa: E402
 from ums_control.ros.observer_node import ObserverNode  # noqa: E402
 from ums_control.ros.plant_node import PlantNode  # noqa: E402
 from ums_control.ros.runner import make_executor  # noqa: E402
+from ums_control.systems import system_for  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -256,7 +257,7 @@ class SystemRecording:
         self.cmd.append((self._k(w.stamp_ns), w.tau_u, w.tau_r))
 
     def _on_status(self, msg: Float64MultiArray) -> None:
-        st = itf.decode_status(msg, itf.status_fields(self.model))
+        st = itf.decode_status(msg, system_for(self.model).status_fields)
         self.status[int(round(st["t"] / self.dt))] = st
 
     def complete(self, n: int) -> bool:

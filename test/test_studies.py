@@ -25,13 +25,13 @@ import numpy as np
 import pytest
 
 from ums_control.config import ConfigError, load_scenario
-from ums_control.core.metrics import metrics_for
 from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.scenario import FJMScenario, USVScenario
 from ums_control.core.simulate import simulate_batch
 from ums_control.studies import Backend, montecarlo, parse_variation, parse_variations, sweep
 from ums_control.studies.outputs import read_csv, write_study
 from ums_control.studies.vary import design
+from ums_control.systems import metrics_for
 
 TOL = 1e-12
 OBS = ("q_m", "dq_m", "q_l", "dq_l")

@@ -6,8 +6,9 @@ docstring's ``Imports:`` line, enforced by ``test/test_layers.py``):
 ==============  ==========================================================================
 ``core/``       the control mathematics, pure numpy (plants, observers, controllers,
                 the offline closed loop, metrics, gain analysis, Monte Carlo, tuning)
-``config``      scenario parameter files: schema, validation, frozen dataclasses
 ``interface``   topic names, message layouts and conversions, without rclpy
+``systems/``    one description per system (FJM, USV, plug-ins) and their registry
+``config``      scenario parameter files: schema, validation, frozen dataclasses
 ``markers``     the plant drawn as marker geometry, without rclpy
 ``bag/``        rosbag2/MCAP bags: writing, reading, salvage, signals
 ``analysis/``   metrics reports, the paper's figures, reproduction tables, comparisons

@@ -13,7 +13,7 @@ from the same table and validate ``ros2 param set`` with the same builders.
 Errors are :class:`ConfigError` with a one-line message naming the file and the
 key; a violation of the observer's SPR condition (Lemma 3) is a warning.
 
-Imports: ``core``; never ``rclpy``.
+Imports: ``core``, ``systems``; never ``rclpy``.
 """
 
 from __future__ import annotations
@@ -30,21 +30,54 @@ from typing import Any, Literal
 
 import yaml
 
-from .core.controllers import CONTROLLER_KINDS, FJMControllerGains
+from .core.controllers import CONTROLLER_KINDS
 from .core.disturbances import DISTURBANCE_KINDS
 from .core.fjm import FJMParams
-from .core.observers import OBSERVER_KINDS, ObserverGains
+from .core.observers import OBSERVER_KINDS
 from .core.potentials import SIGMA_KINDS
-from .core.scenario import PLANT_ENGINES, FJMScenario, RunSettings, Scenario, USVScenario
-from .core.usv import LinePath, USVControllerGains, USVParams
+from .core.scenario import PLANT_ENGINES, RunSettings, Scenario
+from .core.usv import USVParams
+from .systems import SYSTEMS, ConfigError, registered, system_for
+from .systems.builders import (
+    SPR_POINTER,
+    fjm_controller_gains,
+    fjm_params,
+    observer_gains,
+    spr_warnings,
+    usv_controller_gains,
+    usv_params,
+)
+
+__all__ = [
+    "NODE_SECTIONS",
+    "SCHEMA",
+    "SPR_POINTER",
+    "ConfigError",
+    "ParamSpec",
+    "ScenarioFile",
+    "available_scenarios",
+    "build_scenario",
+    "config_dirs",
+    "did_you_mean",
+    "fjm_controller_gains",
+    "fjm_params",
+    "load_scenario",
+    "missing_message",
+    "observer_gains",
+    "required_names",
+    "resolve_scenario",
+    "scenario_from_sections",
+    "scenario_parameters",
+    "specs_for",
+    "spr_warnings",
+    "usv_controller_gains",
+    "usv_params",
+    "validate_section",
+]
 
 Section = Literal["common", "plant", "observer", "controller"]
 NODE_SECTIONS: tuple[str, ...] = ("plant", "observer", "controller")
-ParamKind = Literal["float", "int", "str", "float_array", "bool"]
-
-
-class ConfigError(ValueError):
-    """A scenario file or parameter value is invalid (message names file and key)."""
+ParamKind = Literal["float", "int", "str", "float_array", "str_array", "bool"]
 
 
 @dataclass(frozen=True)
@@ -84,7 +117,7 @@ class ParamSpec:
     kind: ParamKind
     default: Any
     description: str
-    models: tuple[str, ...] = ("fjm", "usv")
+    models: tuple[str, ...] = ("fjm", "usv", "class1")
     sections: tuple[str, ...] = ("common",)
     minimum: float | None = None
     maximum: float | None = None
@@ -96,6 +129,8 @@ class ParamSpec:
 
 
 _FJM = ("fjm",)
+_FJM1 = ("fjm", "class1")
+"""Rows the FJM shares with a class-(1) system (its observer, controller, state)."""
 _USV = ("usv",)
 _P = ("plant",)
 _O = ("observer",)
@@ -133,13 +168,131 @@ def _model_params() -> list[ParamSpec]:
     return out
 
 
+_CLASS1 = ("class1",)
+
+
+def _class1_params() -> list[ParamSpec]:
+    """The ``system.*`` block of a class-(1) file and its plant's and controller's own keys."""
+    expr = "read-only: an expression (docs/systems.md)"
+    out = [
+        ParamSpec(
+            "system.name",
+            "str",
+            "",
+            "label in reports and figures",
+            _CLASS1,
+            read_only=True,
+            required=True,
+        ),
+        ParamSpec(
+            "system.constants",
+            "str_array",
+            [],
+            "names the expressions may use",
+            _CLASS1,
+            read_only=True,
+            required=True,
+        ),
+        ParamSpec(
+            "system.values",
+            "float_array",
+            [],
+            "nominal values of the constants (the observer's and controller's model)",
+            _CLASS1,
+            required=True,
+        ),
+        *(
+            ParamSpec(
+                f"system.{key}",
+                "str",
+                "",
+                f"{text}; {expr}",
+                _CLASS1,
+                read_only=True,
+                required=True,
+            )
+            for key, text in (
+                ("f1", "f1(x1..x4) of Eq. 1 (actuated acceleration without u)"),
+                ("g", "input gain g(x1..x4) of Eq. 1 (Assumption 1: g != 0)"),
+                ("f2", "f2(x1..x4) of Eq. 1 (unactuated acceleration)"),
+                ("x3d", "reference x3d(t) of the unactuated coordinate"),
+            )
+        ),
+        ParamSpec(
+            "system.x1d",
+            "str",
+            "",
+            f"reference x1d(t); empty: solved from f2; {expr}",
+            _CLASS1,
+            read_only=True,
+        ),
+        ParamSpec(
+            "system.state_units",
+            "str_array",
+            ["", "", "", ""],
+            "units of x1..x4 (figures)",
+            _CLASS1,
+            length=4,
+            read_only=True,
+        ),
+        ParamSpec("system.effort_unit", "str", "", "unit of u (figures)", _CLASS1, read_only=True),
+        ParamSpec(
+            "true_values",
+            "float_array",
+            [],
+            "the true plant's constants (empty: system.values)",
+            _CLASS1,
+            _P,
+        ),
+        ParamSpec(
+            "d1",
+            "str",
+            "0",
+            f"matched disturbance acceleration d1(t); {expr}",
+            _CLASS1,
+            _P,
+            read_only=True,
+        ),
+        ParamSpec(
+            "d2",
+            "str",
+            "0",
+            f"unmatched disturbance acceleration d2(t); {expr}",
+            _CLASS1,
+            _P,
+            read_only=True,
+        ),
+        ParamSpec(
+            "joint_names",
+            "str_array",
+            ["actuated", "unactuated"],
+            "joints of x1 and x3 on joint_states",
+            _CLASS1,
+            _P,
+            length=2,
+            read_only=True,
+        ),
+        ParamSpec(
+            "beta",
+            "float",
+            3.8,
+            "weight beta of s2 in S (Eq. 41); either sign: the "
+            "sign of the coupling df2/dx1 (docs/systems.md)",
+            _CLASS1,
+            _C,
+            required=True,
+        ),
+    ]
+    return out
+
+
 SCHEMA: tuple[ParamSpec, ...] = (
     ParamSpec(
         "model",
         "str",
         "fjm",
-        "plant model: fjm | usv",
-        choices=("fjm", "usv"),
+        "plant model: fjm | usv (a registered system)",
+        choices=tuple(SYSTEMS),
         read_only=True,
         required=True,
     ),
@@ -218,7 +371,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float_array",
         [0.0, 0.0, 0.0, 0.0],
         "x(0) = (q_m, dq_m, q_l, dq_l) [rad, rad/s]",
-        _FJM,
+        _FJM1,
         _P,
         length=4,
         read_only=True,
@@ -247,7 +400,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "str",
         "pbsmo",
         "observer: smo (Eq. 4) | pbsmo (Eqs. 22-24)",
-        _FJM,
+        _FJM1,
         _O,
         choices=OBSERVER_KINDS,
         read_only=True,
@@ -258,7 +411,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float_array",
         [0.55, 0.21, 0.44, 0.65],
         "Luenberger gains eta1..eta4",
-        _FJM,
+        _FJM1,
         _O,
         positive=True,
         length=4,
@@ -269,7 +422,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float_array",
         [0.2, 0.88, 0.12, 0.28],
         "sliding gains mu1..mu4",
-        _FJM,
+        _FJM1,
         _O,
         positive=True,
         length=4,
@@ -280,7 +433,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float_array",
         [0.3, 0.5],
         "bounds w_bar1, w_bar2 (Eqs. 14-15)",
-        _FJM,
+        _FJM1,
         _O,
         positive=True,
         length=2,
@@ -291,7 +444,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float_array",
         [0.1, 0.1],
         "gamma1, gamma2 > 0 (Eqs. 23-24)",
-        _FJM,
+        _FJM1,
         _O,
         positive=True,
         length=2,
@@ -302,7 +455,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float_array",
         [0.1, 0.05],
         "amplitudes of r1 = a1 sin t, r2 = a2 sin t (Eqs. 23-24)",
-        _FJM,
+        _FJM1,
         _O,
         minimum=0.0,
         length=2,
@@ -313,7 +466,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float_array",
         [0.0, 0.0, 0.0, 0.0],
         "x_hat(0) [rad, rad/s]",
-        _FJM,
+        _FJM1,
         _O,
         length=4,
     ),
@@ -342,7 +495,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "str",
         "feedforward",
         "motor reference: feedforward | naive",
-        _FJM,
+        _FJM1,
         _C,
         choices=("feedforward", "naive"),
         read_only=True,
@@ -352,7 +505,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float_array",
         [4.5, 5.0],
         "c1, c2 of sigma1(e1), sigma2(e3)",
-        _FJM,
+        _FJM1,
         _C,
         positive=True,
         length=2,
@@ -363,7 +516,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "float_array",
         [0.47, 0.15],
         "lambda1, lambda2",
-        _FJM,
+        _FJM1,
         _C,
         positive=True,
         length=2,
@@ -394,17 +547,23 @@ SCHEMA: tuple[ParamSpec, ...] = (
     *(
         ParamSpec(name, "float", default, text, models, _C, positive=True, required=True)
         for name, default, text, models in (
-            ("alpha", 7.2, "weight alpha of s1 in S (Eq. 41 / 54)", ("fjm", "usv")),
+            ("alpha", 7.2, "weight alpha of s1 in S (Eq. 41 / 54)", ("fjm", "usv", "class1")),
             ("beta", 3.8, "weight beta of s2 in S (Eq. 41 / 54)", ("fjm", "usv")),
-            ("k1", 1.15, "switching gain k1", ("fjm", "usv")),
-            ("k2", 1.0, "reaching gain k2", ("fjm", "usv")),
+            ("k1", 1.15, "switching gain k1", ("fjm", "usv", "class1")),
+            ("k2", 1.0, "reaching gain k2", ("fjm", "usv", "class1")),
             ("k3", 0.001, "switching gain k3 of tau_u (Eq. 60)", _USV),
             ("k4", 100.0, "reaching gain k4 of tau_u (Eq. 60)", _USV),
-            ("phi", 0.1, "boundary-layer width phi of sat(S/phi)", ("fjm", "usv")),
+            ("phi", 0.1, "boundary-layer width phi of sat(S/phi)", ("fjm", "usv", "class1")),
         )
     ),
     ParamSpec(
-        "effort_limit", "float", 0.0, "clamp |u| <= limit [N m]; 0 disables", _FJM, _C, minimum=0.0
+        "effort_limit",
+        "float",
+        0.0,
+        "clamp |u| <= limit [N m]; 0 disables",
+        _FJM1,
+        _C,
+        minimum=0.0,
     ),
     ParamSpec(
         "effort_limit",
@@ -416,6 +575,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         minimum=0.0,
         length=2,
     ),
+    *_class1_params(),
     ParamSpec(
         "watchdog_timeout",
         "float",
@@ -428,11 +588,23 @@ SCHEMA: tuple[ParamSpec, ...] = (
 
 
 def specs_for(model: str, section: str) -> dict[str, ParamSpec]:
-    """Parameters a node of ``section`` declares for ``model`` (common ones included)."""
+    """Parameters a node of ``section`` declares for ``model`` (common ones included).
+
+    A row applies when the system's ``param_tag`` is in its ``models``.
+
+    Raises
+    ------
+    ConfigError
+        ``model`` is not a registered system.
+    """
+    tag = system_for(model).param_tag
     out: dict[str, ParamSpec] = {}
     for s in SCHEMA:
-        if model in s.models and ("common" in s.sections or section in s.sections):
+        if tag in s.models and ("common" in s.sections or section in s.sections):
             out[s.name] = s
+    names = registered()
+    if "model" in out and out["model"].choices != names:
+        out["model"] = dataclasses.replace(out["model"], choices=names)
     return out
 
 
@@ -489,6 +661,15 @@ def _check_value(spec: ParamSpec, value: Any, where: str) -> Any:
         v = _to_float(value, where)
         _check_number(spec, v, where)
         return v
+    if k == "str_array":
+        if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+            raise ConfigError(f"{where}: expected a list of strings, got {value!r}")
+        bad = next((i for i, item in enumerate(value) if not isinstance(item, str)), None)
+        if bad is not None:
+            raise ConfigError(f"{where}[{bad}]: expected a string, got {value[bad]!r}")
+        if spec.length is not None and len(value) != spec.length:
+            raise ConfigError(f"{where}: expected {spec.length} names, got {len(value)}")
+        return [str(item) for item in value]
     # float_array
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
         raise ConfigError(f"{where}: expected a list of numbers, got {value!r}")
@@ -548,95 +729,6 @@ def validate_section(
 
 
 # --------------------------------------------------------------------------- builders
-
-
-def _fjm_params(v: Mapping[str, Any]) -> FJMParams:
-    return FJMParams(**{f.name: float(v[f.name]) for f in dataclasses.fields(FJMParams)})
-
-
-def _usv_params(v: Mapping[str, Any]) -> USVParams:
-    return USVParams(**{f.name: float(v[f.name]) for f in dataclasses.fields(USVParams)})
-
-
-def observer_gains(v: Mapping[str, Any]) -> ObserverGains:
-    """ObserverGains from a validated observer section."""
-    return ObserverGains(
-        kind=v["type"],
-        eta=tuple(v["eta"]),
-        mu=tuple(v["mu"]),
-        w_bar=tuple(v["w_bar"]),
-        gamma=tuple(v["gamma"]),
-        r_amplitude=tuple(v["r_amplitude"]),
-    )
-
-
-def fjm_controller_gains(v: Mapping[str, Any], where: str = "controller") -> FJMControllerGains:
-    """FJMControllerGains from a validated controller section."""
-    return FJMControllerGains(
-        kind=v["type"],
-        sigma=v["sigma"],
-        c=tuple(v["c"]),
-        lam=tuple(v["lambda"]),
-        alpha=v["alpha"],
-        beta=v["beta"],
-        k1=v["k1"],
-        k2=v["k2"],
-        phi=v["phi"],
-        effort_limit=v["effort_limit"],
-        reference=v["reference"],
-    )
-
-
-def usv_controller_gains(v: Mapping[str, Any], where: str = "controller") -> USVControllerGains:
-    """USVControllerGains from a validated controller section."""
-    if v["type"] != "pbhsmc":
-        raise ConfigError(f"{where}.type: the USV has only the 'pbhsmc' controller")
-    lim = v["effort_limit"]
-    return USVControllerGains(
-        sigma=v["sigma"],
-        c=tuple(v["c"]),
-        lam=tuple(v["lambda"]),
-        alpha=v["alpha"],
-        beta=v["beta"],
-        k1=v["k1"],
-        k2=v["k2"],
-        k3=v["k3"],
-        k4=v["k4"],
-        phi=v["phi"],
-        effort_limit=(lim[0], lim[1]),
-    )
-
-
-def controller_gains(
-    model: str, v: Mapping[str, Any], where: str = "controller"
-) -> FJMControllerGains | USVControllerGains:
-    """Controller gains of either model from a validated section."""
-    return fjm_controller_gains(v, where) if model == "fjm" else usv_controller_gains(v, where)
-
-
-SPR_POINTER = "docs/reproduction.md, deviation 6; an SPR set: config/fjm_pbsmo_pbhsmc_spr.yaml"
-"""Where a user reads why the paper's own observer gains violate Lemma 3, and what else to use."""
-
-
-def spr_warnings(g: ObserverGains) -> list[str]:
-    """Lemma 3: H(s) is SPR iff 0 < μ2 < μ1 η1 and 0 < μ4 < μ3 η3 (a warning, not an error).
-
-    Returns
-    -------
-    list of str
-        One line naming every violated condition and :data:`SPR_POINTER`; empty when
-        both hold.
-    """
-    m1, m2, m3, m4 = (float(x) for x in g.mu)
-    e1, _, e3, _ = (float(x) for x in g.eta)
-    broken = []
-    if not m2 < m1 * e1:
-        broken.append(f"mu2 = {m2:g} >= mu1*eta1 = {m1 * e1:.4g}")
-    if not m4 < m3 * e3:
-        broken.append(f"mu4 = {m4:g} >= mu3*eta3 = {m3 * e3:.4g}")
-    if not broken:
-        return []
-    return [f"observer gains violate Lemma 3 (SPR): {', '.join(broken)} ({SPR_POINTER})"]
 
 
 # --------------------------------------------------------------------------- files
@@ -745,8 +837,28 @@ def _sections_of(raw: Mapping[str, Any], source: str) -> dict[str, dict[str, Any
             params = {}
         if not isinstance(params, Mapping):
             raise ConfigError(f"{source}: {name}.ros__parameters: expected a mapping")
-        out.setdefault(norm, {}).update({str(k): v for k, v in params.items()})
+        out.setdefault(norm, {}).update(_flatten(params))
     return out
+
+
+def _flatten(params: Mapping[Any, Any]) -> dict[str, Any]:
+    """A block of dotted schema names as rcl reads it: ``system: {f1: ...}`` is ``system.f1``.
+
+    Only a block the schema has (``system``) is flattened; any other mapping stays a
+    value, refused as the wrong type by its key.
+    """
+    out: dict[str, Any] = {}
+    for k, v in params.items():
+        name = str(k)
+        if isinstance(v, Mapping) and name in _BLOCKS:
+            out.update({f"{name}.{kk}": vv for kk, vv in v.items()})
+        else:
+            out[name] = v
+    return out
+
+
+_BLOCKS = frozenset(s.name.split(".", 1)[0] for s in SCHEMA if "." in s.name)
+"""Prefixes of dotted schema names (``system``)."""
 
 
 def load_scenario(name_or_path: str | Path) -> ScenarioFile:
@@ -814,10 +926,13 @@ def build_scenario(
             )
         model, where_model = m, f"{s}.model"
     if model is None:
-        raise ConfigError(f"{source}: /**.model: missing (expected fjm or usv)")
-    if model not in ("fjm", "usv"):
-        raise ConfigError(f"{source}: /**.model: {model!r} is not one of fjm, usv")
-    nodes = ("plant", "controller") if model == "usv" else NODE_SECTIONS
+        raise ConfigError(f"{source}: /**.model: missing (expected {' or '.join(registered())})")
+    try:
+        nodes = system_for(model).node_roles
+    except ConfigError:
+        raise ConfigError(
+            f"{source}: /**.model: {model!r} is not one of {', '.join(registered())}"
+        ) from None
     for s in secs:
         if s not in ("common", *nodes):
             raise ConfigError(f"{source}: {s}: model {model!r} has no {s} node")
@@ -849,10 +964,6 @@ def build_scenario(
     )
 
 
-def _state(values: Sequence[float]) -> tuple[float, ...]:
-    return tuple(float(x) for x in values)
-
-
 def scenario_from_sections(
     model: str,
     sections: Mapping[str, Mapping[str, Any]],
@@ -864,7 +975,6 @@ def scenario_from_sections(
     Returns the scenario and its warnings.
     """
     plant = sections["plant"]
-    ctl = sections["controller"]
     name = path.stem if path is not None else model
     run = RunSettings(
         dt=1.0 / float(plant["rate"]),
@@ -873,45 +983,7 @@ def scenario_from_sections(
         disturbance_scale=float(plant["disturbance_scale"]),
         seed=int(plant["seed"]),
     )
-    if model == "fjm":
-        if run.disturbance == "replay":
-            raise ConfigError(f"{source}: plant.disturbance: 'replay' needs a recorded sequence")
-        obs_sec = sections["observer"]
-        og = observer_gains(obs_sec)
-        x0 = _state(plant["initial_state"])
-        xh0 = _state(obs_sec["initial_estimate"])
-        params = _fjm_params(plant)
-        engine = str(plant["engine"])
-        if engine == "mujoco" and params.I < params.m * params.L**2 * (1.0 - 1e-12):
-            raise ConfigError(
-                f"{source}: plant.I: engine 'mujoco' needs I >= m L^2 = "
-                f"{params.m * params.L**2:g} kg m^2 (a link of mass m with its centre of "
-                f"mass at L), got {params.I:g}"
-            )
-        scn: Scenario = FJMScenario(
-            name=name,
-            params=params,
-            observer=og,
-            controller=fjm_controller_gains(ctl, f"{source}: controller"),
-            initial_state=x0,
-            initial_estimate=xh0,
-            run=run,
-            engine="mujoco" if engine == "mujoco" else "builtin",
-        )
-        return scn, spr_warnings(og)
-    if run.disturbance == "nominal":
-        raise ConfigError(f"{source}: plant.disturbance: 'nominal' is defined for the FJM only")
-    s0 = _state(plant["initial_state"])
-    vx, vy = plant["path_velocity"]
-    scn = USVScenario(
-        name=name,
-        params=_usv_params(plant),
-        controller=usv_controller_gains(ctl, f"{source}: controller"),
-        initial_state=s0,
-        path=LinePath(vx, vy),
-        run=run,
-    )
-    return scn, []
+    return system_for(model).build_scenario(sections, run, name, source)
 
 
 def scenario_parameters(sf: ScenarioFile) -> dict[str, Any]:

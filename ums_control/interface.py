@@ -109,15 +109,6 @@ USV_TOPICS: Final[Mapping[str, str]] = {
 """Every recorded topic of a USV system and its message type (not :data:`TOPIC_RUN_DONE`)."""
 
 
-def topics_for(model: str) -> Mapping[str, str]:
-    """Topic name → message type of a system of ``model`` ("fjm" or "usv")."""
-    if model == "fjm":
-        return FJM_TOPICS
-    if model == "usv":
-        return USV_TOPICS
-    raise ValueError(f"unknown model {model!r}; expected fjm or usv")
-
-
 # --------------------------------------------------------------------------- status layout
 
 FJM_STATUS_FIELDS: Final = (
@@ -130,15 +121,6 @@ USV_STATUS_FIELDS: Final = (
     "tau_u_raw", "tau_r_raw", "tau_u", "tau_r",
 )  # fmt: skip
 """Fields of the USV ``controller/status`` row (SPEC §2 symbols)."""
-
-
-def status_fields(model: str) -> tuple[str, ...]:
-    """Status field names of ``model``."""
-    if model == "fjm":
-        return FJM_STATUS_FIELDS
-    if model == "usv":
-        return USV_STATUS_FIELDS
-    raise ValueError(f"unknown model {model!r}; expected fjm or usv")
 
 
 def status_label(fields: Sequence[str]) -> str:
@@ -971,9 +953,7 @@ __all__ = [
     "sample_stamp",
     "sample_time",
     "stamp_to_ns",
-    "status_fields",
     "status_label",
-    "topics_for",
     "unwrap_angle",
     "usv_status_values",
     "yaw_quaternion",

@@ -8,7 +8,7 @@
 * :mod:`.reobserve` — another scenario's observer re-run on a bag's measurements;
 * :mod:`.engines` — MuJoCo's FJM against ours (``ums-control compare-engines``).
 
-Imports: ``core``, ``config``, ``interface``, ``bag``; never ``rclpy``.
+Imports: ``core``, ``systems``, ``config``, ``interface``, ``bag``; never ``rclpy``.
 """
 
 from .report import ReportResult, RunLoadError, load_run, metrics_json

@@ -13,11 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from ..core.disturbances import make_disturbance
-from ..core.metrics import metrics_for
 from ..core.mujoco_fjm import OTHER_PARAMS, OTHER_X0, import_mujoco, open_loop_difference
 from ..core.scenario import FJMScenario
 from ..core.simulate import FJM_STATE_NAMES, simulate
+from ..systems.fjm import FJM
 
 __all__ = ["BEGIN", "END", "engine_agreement", "render_engine_agreement"]
 
@@ -55,7 +54,7 @@ def engine_agreement(
     ):
         for kind in ("none", "nominal"):
             dx = open_loop_difference(
-                p, make_disturbance(kind, "fjm"), duration=open_loop_s, dt=dt, x0=x0
+                p, FJM.make_disturbance(kind), duration=open_loop_s, dt=dt, x0=x0
             )
             rows.append({"parameters": label, "disturbance": kind, "max_abs_dx": dx})
     closed = []
@@ -65,7 +64,7 @@ def engine_agreement(
             simulate(dataclasses.replace(scenario, engine=e), duration=t_end, disturbance=kind)
             for e in ("builtin", "mujoco")
         ]
-        e3 = [float(metrics_for("fjm", r.signals, r.meta)["e3_rms"]) for r in runs]
+        e3 = [float(FJM.metrics(r.signals, r.meta)["e3_rms"]) for r in runs]
         dx = max(float(np.max(np.abs(runs[0][n] - runs[1][n]))) for n in FJM_STATE_NAMES)
         closed.append(
             {

@@ -30,6 +30,7 @@ peaks and chattering envelopes stay visible.
 
 from __future__ import annotations
 
+import importlib
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -40,8 +41,10 @@ import numpy.typing as npt
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from ..core.metrics import FJM_WINDOW_START, metrics_for
+from ..core.metrics import FJM_WINDOW_START
 from ..core.simulate import SimResult
+from ..systems import SYSTEMS
+from ..systems.fjm import FJM
 
 Array = npt.NDArray[np.float64]
 Run = tuple[str, SimResult]
@@ -283,7 +286,7 @@ def fig07_08_torque(label: str, result: SimResult, out_dir: Path) -> Path:
     ax_full.set_title("whole run", fontsize="medium")
     t1 = min(TORQUE_ZOOM, float(t[-1]))
     ax_full.axvspan(0.0, t1, color="0.85", zorder=0, label=f"grey: first {t1:g} s, shown below")
-    reach = metrics_for("fjm", result.signals, result.meta)["reaching_time"]
+    reach = FJM.metrics(result.signals, result.meta)["reaching_time"]
     if reach is None:
         ax_full.plot([], [], " ", label="S never reaches |S| ≤ φ (no reaching time)")
     else:
@@ -448,10 +451,15 @@ def usv_figures(runs: Sequence[Run], out_dir: Path) -> list[Path]:
 def figures_for(runs: Sequence[Run], out_dir: Path) -> list[Path]:
     """Every figure for the model(s) present in ``runs`` (FJM first, then USV)."""
     out: list[Path] = []
-    fjm = [(lb, r) for lb, r in runs if r.model == "fjm"]
-    usv = [(lb, r) for lb, r in runs if r.model == "usv"]
-    if fjm:
-        out += fjm_figures(fjm, out_dir)
-    if usv:
-        out += usv_figures(usv, out_dir)
+    for system in SYSTEMS.values():  # registry order: FJM first, then USV
+        group = [(lb, r) for lb, r in runs if r.model == system.name]
+        if group and system.figures:
+            out += _figure_set(system.figures)(group, out_dir)
     return out
+
+
+def _figure_set(ref: str) -> Any:
+    """The function ``module:name`` of a system's ``figures`` (e.g. this module's
+    :func:`fjm_figures`)."""
+    module, _, name = ref.partition(":")
+    return getattr(importlib.import_module(module), name)

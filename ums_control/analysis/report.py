@@ -30,53 +30,17 @@ from typing import Any
 
 import numpy as np
 
-from ..core.metrics import (
-    FJM_METRIC_KEYS,
-    FJM_WINDOW_START,
-    SETTLING_MARGIN,
-    USV_METRIC_KEYS,
-    USV_WINDOW_START,
-    metrics_for,
-)
+from ..core.metrics import FJM_WINDOW_START, SETTLING_MARGIN
 from ..core.simulate import SimResult
+from ..systems import SYSTEMS, ConfigError, system_for
 
 META_KEYS = ("scenario", "dt", "duration", "disturbance", "seed")
 """Run settings copied from a run's meta into its JSON (``None`` when absent)."""
 
-METRIC_KEYS = {"fjm": FJM_METRIC_KEYS, "usv": USV_METRIC_KEYS}
+METRIC_KEYS = {s.name: s.metric_keys for s in SYSTEMS.values()}
+"""System → the metrics of its JSON (each description's ``metric_keys``)."""
 
-REQUIRED_SIGNALS = {
-    "fjm": (
-        "t",
-        "q_m",
-        "dq_m",
-        "q_l",
-        "dq_l",
-        "q_m_hat",
-        "dq_m_hat",
-        "q_l_hat",
-        "dq_l_hat",
-        "q_l_ref",
-        "u",
-        "S",
-    ),
-    "usv": (
-        "t",
-        "x",
-        "y",
-        "psi",
-        "surge",
-        "sway",
-        "yaw_rate",
-        "tau_u",
-        "tau_r",
-        "z1e",
-        "z2e",
-        "z3e",
-        "x_d",
-        "y_d",
-    ),
-}
+REQUIRED_SIGNALS = {s.name: s.required_signals for s in SYSTEMS.values()}
 """Signals a run needs for its metrics and figures."""
 
 # Table 2 of the paper, link position q_l.
@@ -162,9 +126,11 @@ def _load_bag(p: Path) -> SimResult:
 
 def check_run(result: SimResult, source: str = "<run>") -> None:
     """Raise :class:`RunLoadError` unless ``result`` has a known model and its signals."""
-    if result.model not in REQUIRED_SIGNALS:
-        raise RunLoadError(f"{source}: unknown model {result.model!r} (expected fjm or usv)")
-    missing = [k for k in REQUIRED_SIGNALS[result.model] if k not in result.signals]
+    try:
+        required = system_for(result.model).required_signals
+    except ConfigError as exc:
+        raise RunLoadError(f"{source}: {exc}") from None
+    missing = [k for k in required if k not in result.signals]
     if missing:
         raise RunLoadError(
             f"{source}: {result.model.upper()} run lacks the signals {', '.join(missing)}"
@@ -172,9 +138,7 @@ def check_run(result: SimResult, source: str = "<run>") -> None:
     n = np.asarray(result.signals["t"]).shape[0]
     if n < 2:
         raise RunLoadError(f"{source}: a run needs at least two samples")
-    short = [
-        k for k in REQUIRED_SIGNALS[result.model] if np.asarray(result.signals[k]).shape[0] != n
-    ]
+    short = [k for k in required if np.asarray(result.signals[k]).shape[0] != n]
     if short:
         raise RunLoadError(f"{source}: signals {', '.join(short)} do not match t ({n} samples)")
 
@@ -230,11 +194,10 @@ def metrics_json(result: SimResult) -> dict[str, Any]:
     ``incomplete``, the list of reasons. NaN and "not settled"/"never" are ``None``;
     values are plain Python numbers (lists for a batch), ready for :func:`json.dumps`.
     """
-    if result.model not in METRIC_KEYS:
-        raise ValueError(f"unknown model {result.model!r}")
+    system = system_for(result.model)
     # A run shorter than the steady window (SPEC §4) has NaN → null window metrics.
-    m = metrics_for(result.model, result.signals, result.meta)
-    out: dict[str, Any] = {k: m[k] for k in METRIC_KEYS[result.model]}
+    m = system.metrics(result.signals, result.meta)
+    out: dict[str, Any] = {k: m[k] for k in system.metric_keys}
     for k in META_KEYS:
         out[k] = result.meta.get(k)
     if incomplete(result):
@@ -277,43 +240,6 @@ def _pct(v: Any) -> str:
 
 def _md(text: Any) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
-
-
-_FJM_ROWS: tuple[tuple[str, str, str, str], ...] = (
-    ("e3_rms", "e3 RMS over [5 s, T]", "rad", "num"),
-    ("e3_max", "max \\|e3\\| over [5 s, T]", "rad", "num"),
-    ("iae", "IAE = Σ\\|e3\\|·dt over [0, T]", "rad·s", "num"),
-    ("settling_time", "settling time (band 2 % of max\\|x3d\\|)", "s", "settle"),
-    ("overshoot_pct", "overshoot of q_l", "%", "pct"),
-    ("peak_effort", "peak \\|u\\|", "N·m", "num"),
-    ("effort_tv", "TV(u) over [0, T] (chattering)", "N·m", "num"),
-    ("effort_tv_ss", "TV(u) over [5 s, T]", "N·m", "num"),
-    ("observer_rms.0", "observer RMS x̃1 (q_m) over [5 s, T]", "rad", "num"),
-    ("observer_rms.1", "observer RMS x̃2 (dq_m) over [5 s, T]", "rad/s", "num"),
-    ("observer_rms.2", "observer RMS x̃3 (q_l) over [5 s, T]", "rad", "num"),
-    ("observer_rms.3", "observer RMS x̃4 (dq_l) over [5 s, T]", "rad/s", "num"),
-    ("reaching_time", "reaching time (first \\|S\\| ≤ φ)", "s", "reach"),
-)
-
-_USV_ROWS: tuple[tuple[str, str, str, str], ...] = (
-    ("position_error_final", "final \\|p − p_d\\|", "m", "num"),
-    ("z1e_rms", "z1e RMS over [20 s, T]", "m", "num"),
-    ("z2e_rms", "z2e RMS over [20 s, T]", "m", "num"),
-    ("z3e_rms", "z3e RMS over [20 s, T]", "rad", "num"),
-    ("heading_settling_time", "heading settling (band 2 % of \\|ψ_d − ψ(0)\\|)", "s", "settle"),
-    (
-        "along_track_settling_time",
-        "along-track settling (band 2 % of \\|z1e(0)\\|)",
-        "s",
-        "settle",
-    ),
-    ("tau_u_initial", "τu(0)", "N", "num"),
-    ("tau_r_initial", "τr(0)", "N·m", "num"),
-    ("peak_tau_u", "peak \\|τu\\|", "N", "num"),
-    ("peak_tau_r", "peak \\|τr\\|", "N·m", "num"),
-    ("tau_u_tv", "TV(τu)", "N", "num"),
-    ("tau_r_tv", "TV(τr)", "N·m", "num"),
-)
 
 
 def _value(m: Mapping[str, Any], key: str) -> Any:
@@ -369,7 +295,7 @@ def _settings_rows(runs: Sequence[tuple[str, SimResult]]) -> list[list[str]]:
         ["duration T", "s", *(f"{float(r['t'][-1]):g}" for _, r in runs)],
         ["seed", "", *(meta(r, "seed") for _, r in runs)],
     ]
-    if runs and runs[0][1].model == "fjm":
+    if runs and system_for(runs[0][1].model).has_observer:
         rows.insert(1, ["observer", "", *(_kind_of(r, "observer") for _, r in runs)])
         rows.insert(2, ["controller", "", *(_kind_of(r, "controller") for _, r in runs)])
     else:
@@ -424,7 +350,7 @@ OTHER_SCHEME = "— (not this scheme's claim)"
 
 def scheme_of(result: SimResult) -> SchemeClaim | None:
     """The Table 2 scheme an FJM run belongs to (by its observer and controller), or None."""
-    if result.model != "fjm":
+    if not system_for(result.model).paper_table2:
         return None
     kinds = []
     for section in ("observer", "controller"):
@@ -469,9 +395,10 @@ def _table(
         "|" + "|".join(["---", "---", *(["---:"] * len(runs))]) + "|",
     ]
     rows = _settings_rows(runs)
-    for key, name, unit, kind in _FJM_ROWS if model == "fjm" else _USV_ROWS:
+    system = system_for(model)
+    for key, name, unit, kind in system.report_rows:
         rows.append([name, unit, *(_cell(_value(metrics[lb], key), kind) for lb, _ in runs)])
-    if model == "fjm":
+    if system.paper_table2:
         ends = [float(r["t"][-1]) for _, r in runs]
         for claim in CLAIMS:
             cells = (_claim_cell(metrics[lb], T, claim, r) for (lb, r), T in zip(runs, ends))
@@ -483,7 +410,8 @@ def _table(
 
 
 def _notes(model: str) -> list[str]:
-    if model == "fjm":
+    system = system_for(model)
+    if system.paper_table2:
         return [
             f"Metrics: e3 = q_l − x3d with the true link angle; steady window "
             f"[{FJM_WINDOW_START:g} s, T]; a settling time later than T − "
@@ -494,11 +422,7 @@ def _notes(model: str) -> list[str]:
             "judged only for the runs of that scheme (by their observer and controller); "
             f'the other runs show "{OTHER_SCHEME}".',
         ]
-    return [
-        f"Metrics: steady window [{USV_WINDOW_START:g} s, T]; p = (x, y), "
-        "p_d = (x_d, y_d); a settling time later than T − "
-        f"{SETTLING_MARGIN:g} s counts as not settled.",
-    ]
+    return list(system.report_notes)
 
 
 def table_markdown(
@@ -509,7 +433,7 @@ def table_markdown(
     """The Markdown of ``table.md``: one table per model present, one column per run."""
     h = "#" * heading_level
     out = [f"{h} Performance comparison (cf. paper Table 2)", ""]
-    for model, title in (("fjm", "Flexible-joint manipulator"), ("usv", "Surface vessel")):
+    for model, title in ((s.name, s.title) for s in SYSTEMS.values()):
         group = [(lb, r) for lb, r in runs if r.model == model]
         if not group:
             continue
@@ -612,7 +536,7 @@ def verdict_markdown(
     which compare the schemes. Runs of neither scheme, and USV runs (Table 2 is the
     FJM's), are said to be unjudged.
     """
-    fjm = [(lb, r) for lb, r in runs if r.model == "fjm"]
+    fjm = [(lb, r) for lb, r in runs if system_for(r.model).paper_table2]
     if not fjm:
         return (
             "**Verdict.** The paper's Table 2 compares the schemes on the flexible-joint "
@@ -805,7 +729,7 @@ def report(
     items = [(name, r) for name, (_, r, _) in zip(names, loaded)]
     sources = {name: src for name, (_, _, src) in zip(names, loaded)}
     # Table and figures grouped by model (FJM first), keeping the input order inside.
-    ordered = [it for m in ("fjm", "usv") for it in items if it[1].model == m]
+    ordered = [it for m in SYSTEMS for it in items if it[1].model == m]
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -820,7 +744,7 @@ def report(
     figs = figures.figures_for(ordered, out)
     label_of = {}
     for name, r in ordered:
-        if r.model == "fjm":
+        if system_for(r.model).paper_figures:
             for fname in figures.fjm_figure_names([name])[len(figures.FJM_FIGURES) :]:
                 label_of[fname] = name
     report_path = out / "report.md"

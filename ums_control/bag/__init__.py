@@ -9,7 +9,7 @@
   (:func:`~.signals.signals_from_bag`; not imported here: it loads the core);
 * :mod:`.errors` — :class:`BagError`, raised by all of them.
 
-Imports: ``core``, ``config``, ``interface``; never ``rclpy``, ``matplotlib``.
+Imports: ``core``, ``systems``, ``config``, ``interface``; never ``rclpy``, ``matplotlib``.
 """
 
 from .errors import BagError

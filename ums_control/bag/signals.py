@@ -55,7 +55,6 @@ import numpy.typing as npt
 
 from .. import interface as itf
 from ..config import ConfigError, ScenarioFile, build_scenario
-from ..core.disturbances import make_disturbance
 from ..core.scenario import FJMScenario, USVScenario
 from ..core.simulate import (
     FJM_ESTIMATE_NAMES,
@@ -65,6 +64,7 @@ from ..core.simulate import (
     SimResult,
     _json_default,
 )
+from ..systems import system_for
 from .errors import BagError
 from .reader import BagCheck, check_bag, read_messages, read_parameters
 
@@ -250,10 +250,12 @@ def bag_scenario(path: str | Path, params: Mapping[str, Any] | None = None) -> S
         except BagError as exc:
             raise BagSignalsError(str(exc)) from None
     model = params.get("model")
-    if model not in ("fjm", "usv"):
-        raise BagSignalsError(f"{bag}: embedded parameters have no valid model ({model!r})")
+    try:
+        sections = system_for(model).node_roles
+    except ConfigError:
+        msg = f"{bag}: embedded parameters have no valid model ({model!r})"
+        raise BagSignalsError(msg) from None
     name = str(params.get("scenario") or model)
-    sections = ("plant", "controller") if model == "usv" else ("plant", "observer", "controller")
     raw: dict[str, Any] = {"/**": {"ros__parameters": {"model": model}}}
     for s in sections:
         sec = params.get(s)
@@ -275,7 +277,7 @@ def resolve_topics(
     names = set(available)
     ns = (namespace or "/").rstrip("/")
     out: dict[str, str] = {}
-    for rel in itf.topics_for(model):
+    for rel in system_for(model).topics:
         if rel.startswith("/"):
             if rel in names:
                 out[rel] = rel
@@ -446,8 +448,8 @@ def _disturbances(ctx: _Context, n: int, names: tuple[str, ...]) -> dict[str, An
     run = ctx.sf.scenario.run
     if run.disturbance == "replay":
         return {}
-    dist = make_disturbance(
-        run.disturbance, ctx.sf.model, scale=run.disturbance_scale, seed=run.seed
+    dist = system_for(ctx.sf.model).make_disturbance(
+        run.disturbance, scale=run.disturbance_scale, seed=run.seed
     )
     dt = run.dt
     rows = [tuple(float(v) for v in dist.value(k * dt, k)) for k in range(n)]
@@ -471,7 +473,7 @@ def signals_from_bag(path: str | Path) -> SimResult:
     """
     ctx = _context(path)
     try:
-        return _fjm(ctx) if ctx.sf.model == "fjm" else _usv(ctx)
+        return _fjm(ctx) if system_for(ctx.sf.model).has_observer else _usv(ctx)
     except BagError as exc:  # corrupt data met while reading: one line, a ValueError
         raise BagSignalsError(str(exc)) from None
 
@@ -659,8 +661,11 @@ def measurements_from_bag(path: str | Path) -> Measurements:
         Not an FJM bag, or no ``joint_states``.
     """
     ctx = _context(path)
-    if ctx.sf.model != "fjm":
-        raise BagSignalsError(f"{ctx.bag}: reobserve needs an FJM bag (this one is USV)")
+    if not system_for(ctx.sf.model).has_observer:
+        raise BagSignalsError(
+            f"{ctx.bag}: reobserve needs a bag of a system with an observer "
+            f"(this one is {ctx.sf.model.upper()}, which has none)"
+        )
     _require(ctx, (itf.TOPIC_JOINT_STATES,))
     T = ctx.topics
     rels = (

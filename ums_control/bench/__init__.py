@@ -6,6 +6,6 @@
 * :mod:`.load` — ``--load``: 2 kHz, two namespaced systems, the 10-minute soak,
   recorder stalls.
 
-Imports: ``core``, ``config``, ``interface``, ``markers``, ``bag``, ``analysis``,
+Imports: ``core``, ``systems``, ``config``, ``interface``, ``markers``, ``bag``, ``analysis``,
 ``studies``, ``system``, ``ros``.
 """

@@ -132,8 +132,8 @@ def _legacy_chunk(args: tuple[Any, list[int], float]) -> dict[str, Any]:
     """One chunk of the pre-Dask Monte Carlo: a recorded batch, then its metrics."""
     import numpy as np
 
-    from ..core.metrics import metrics_for
     from ..core.simulate import simulate_batch
+    from ..systems import metrics_for
 
     scenario, seeds, duration = args
     res = simulate_batch(

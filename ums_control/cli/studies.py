@@ -88,7 +88,7 @@ def _command_line() -> str:
 
 def _finish_study(args: argparse.Namespace, result: Any) -> int:
     from ..studies.outputs import write_study
-    from ..studies.study import MAIN_METRIC
+    from ..studies.study import main_metric
 
     paths = write_study(
         result,
@@ -104,7 +104,7 @@ def _finish_study(args: argparse.Namespace, result: Any) -> int:
             f"{result.kind} {result.scenario}: {done}/{n} runs in {result.meta['elapsed_s']:.1f} s"
             f" on {result.meta['backend']} ({result.meta['seed_samples_per_s']:,.0f} samples/s)"
         )
-        keys = list(dict.fromkeys([MAIN_METRIC[result.model], *(args.metric or ())]))
+        keys = list(dict.fromkeys([main_metric(result.model), *(args.metric or ())]))
         for key in keys:
             s = summary[key]
             print(

@@ -1159,7 +1159,7 @@ def _layer_lines(ly: dict[str, Any], held: dict[str, Any] | None) -> list[str]:
 def render_check_gains(report: dict[str, Any]) -> str:
     """A person-readable, multi-line explanation of a :func:`check_gains` report."""
     lines: list[str] = []
-    if report.get("model") == "usv":
+    if "singular_horizon" in report:  # the USV's analysis
         sh = report["singular_horizon"]
         bl = report["boundary_layer"]
         within = bool(sh["within_duration"])

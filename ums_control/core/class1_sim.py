@@ -4,14 +4,15 @@
 sample, at the plant's true constants; :class:`Class1Disturbance` gives the
 accelerations d1(t) (matched) and d2(t) (unmatched) from expressions;
 :func:`simulate_class1` runs the scheme of SPEC §3 with the laws of
-:mod:`ums_control.core.class1_laws`. This is the foundation the offline simulator
-(``model: class1``) will be built on; it is not yet wired into
-:mod:`ums_control.core.simulate`.
+:mod:`ums_control.core.class1_laws`. :class:`Class1Scenario` is a run of
+``model: class1`` and :func:`run_class1` its offline run, which
+:func:`ums_control.core.simulate.simulate` calls.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -21,12 +22,21 @@ from ._ops import Real
 from .class1 import Class1Model
 from .class1_laws import Class1System, class1_control, class1_observer_step
 from .controllers import FJMControllerGains
-from .disturbances import Disturbance, NoDisturbance
+from .disturbances import Disturbance, NoDisturbance, UniformHeld
 from .expressions import TIME_NAME, NumericFunction, compile_functions, parse_expression, symbol
 from .integrators import State, rk4_step
 from .observers import ObserverGains
+from .scenario import RunSettings
 
-__all__ = ["Class1Disturbance", "Class1Plant", "simulate_class1"]
+__all__ = [
+    "CLASS1_SIGNALS",
+    "Class1Disturbance",
+    "Class1Plant",
+    "Class1Scenario",
+    "class1_disturbance",
+    "run_class1",
+    "simulate_class1",
+]
 
 CLASS1_SIGNALS = (
     "t",
@@ -173,3 +183,79 @@ def simulate_class1(
         plant.advance(out.u, k)
     arr = np.asarray(rows, dtype=float)
     return {name: arr[:, i] for i, name in enumerate(CLASS1_SIGNALS)}
+
+
+@dataclass(frozen=True)
+class Class1Scenario:
+    """A run of a class-(1) system (``model: class1``, design: issue 27).
+
+    Attributes
+    ----------
+    name : str
+    model : Class1Model
+        The observer's and controller's model (the file's nominal ``system.values``).
+    true_values : tuple of float
+        The true plant's constants (``plant.true_values``).
+    d1, d2 : str
+        Disturbance accelerations in t and the constants (``disturbance: nominal``).
+    observer : ObserverGains
+    controller : FJMControllerGains
+        The flat keys of SPEC §6 (its ``reference`` field is not used: the reference
+        is the model's).
+    initial_state, initial_estimate : tuple of 4 floats
+    run : RunSettings
+    joint_names : tuple of 2 str
+        Names of the actuated and unactuated joints on ``joint_states``.
+    """
+
+    name: str
+    model: Class1Model
+    true_values: tuple[float, ...]
+    d1: str
+    d2: str
+    observer: ObserverGains
+    controller: FJMControllerGains
+    initial_state: tuple[float, ...]
+    initial_estimate: tuple[float, ...]
+    run: RunSettings
+    joint_names: tuple[str, ...] = ("actuated", "unactuated")
+
+    @property
+    def plant_model(self) -> Class1Model:
+        """The true plant: the model at :attr:`true_values`."""
+        return self.model.with_values(self.true_values)
+
+
+def class1_disturbance(scenario: Class1Scenario, run: RunSettings) -> Disturbance:
+    """The run's disturbance: ``none``, ``nominal`` (d1, d2 at the true values) or ``uniform``.
+
+    Raises
+    ------
+    ValueError
+        ``replay`` (needs a recorded sequence) or an unknown kind.
+    """
+    kind = run.disturbance
+    if kind == "nominal":
+        return Class1Disturbance(
+            scenario.d1, scenario.d2, scenario.plant_model, run.disturbance_scale
+        )
+    if kind == "none":
+        return NoDisturbance(2)
+    if kind == "uniform":
+        return UniformHeld(2, run.seed, run.disturbance_scale)
+    raise ValueError(f"disturbance {kind!r}: not available for a class-(1) run offline")
+
+
+def run_class1(scenario: Class1Scenario, run: RunSettings) -> dict[str, npt.NDArray[Any]]:
+    """One offline run of ``scenario`` with the settings ``run`` (:data:`CLASS1_SIGNALS`)."""
+    return simulate_class1(
+        scenario.model,
+        scenario.plant_model,
+        scenario.observer,
+        scenario.controller,
+        duration=run.duration,
+        dt=run.dt,
+        initial_state=scenario.initial_state,
+        initial_estimate=scenario.initial_estimate,
+        disturbance=class1_disturbance(scenario, run),
+    )

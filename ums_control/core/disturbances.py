@@ -11,7 +11,7 @@ For a batch of runs every channel is an array of shape ``(B,)``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Literal, Protocol
 
 import numpy as np
@@ -151,27 +151,32 @@ class Replay:
 
 def make_disturbance(
     kind: str,
-    model: str,
+    channels: int,
     *,
+    nominal: Callable[[float], Disturbance] | None = None,
     scale: float = 1.0,
     seed: int | Sequence[int] = 0,
     sequence: npt.ArrayLike | None = None,
+    system: str = "this system",
 ) -> Disturbance:
-    """Build a disturbance by name for ``model`` ("fjm" or "usv").
+    """Build a disturbance by name, of ``channels`` channels.
+
+    ``nominal`` builds the system's ``nominal`` disturbance from the scale (the FJM's
+    :class:`NominalFJM`); a system's description passes its own
+    (:meth:`ums_control.systems.SystemDescription.make_disturbance`).
 
     Raises
     ------
     ValueError
-        Unknown kind, ``nominal`` for the USV (no nominal disturbance is defined
-        for it), or ``replay`` without a sequence.
+        Unknown kind, ``nominal`` for a system without one (``system`` names it), or
+        ``replay`` without a sequence.
     """
-    channels = 2 if model == "fjm" else 3
     if kind == "none":
         return NoDisturbance(channels)
     if kind == "nominal":
-        if model != "fjm":
-            raise ValueError("disturbance 'nominal' is defined for the FJM only (SPEC §1)")
-        return NominalFJM(scale)
+        if nominal is None:
+            raise ValueError(f"disturbance 'nominal' is not defined for the {system}")
+        return nominal(scale)
     if kind == "uniform":
         return UniformHeld(channels, seed, scale)
     if kind == "replay":

@@ -180,15 +180,3 @@ def usv_metrics(
         "tau_u_tv": _out(total_variation(tu)),
         "tau_r_tv": _out(total_variation(tr)),
     }
-
-
-def metrics_for(
-    model: str, signals: Mapping[str, Array], meta: Mapping[str, Any]
-) -> dict[str, Any]:
-    """Metrics of a run given its model and meta (``controller.phi`` / ``psi_d``)."""
-    if model == "fjm":
-        ctl = meta.get("controller", {})
-        return fjm_metrics(signals, float(ctl.get("phi", 0.1)))
-    if model == "usv":
-        return usv_metrics(signals, float(meta.get("psi_d", np.pi / 4)))
-    raise ValueError(f"unknown model {model!r}")

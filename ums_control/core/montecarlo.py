@@ -41,7 +41,14 @@ import numpy.typing as npt
 from . import usv_kernel
 from ._ops import Real
 from .controllers import FJMControllerGains, fjm_control
-from .disturbances import Disturbance, NoDisturbance, Replay, UniformHeld, make_disturbance
+from .disturbances import (
+    Disturbance,
+    NoDisturbance,
+    NominalFJM,
+    Replay,
+    UniformHeld,
+    make_disturbance,
+)
 from .fjm import FJMParams
 from .fjm import rhs as fjm_rhs
 from .observers import ObserverGains, observer_step
@@ -55,7 +62,7 @@ from .simulate import (
     _json_default,
     stack_dataclasses,
 )
-from .streaming import FJM_STREAM_KEYS, USV_STREAM_KEYS, FJMMetricStream, USVMetricStream
+from .streaming import FJMMetricStream, USVMetricStream
 from .usv import USVControllerGains, USVParams, input_accelerations, rhs_accel, usv_control
 
 Array = npt.NDArray[np.float64]
@@ -110,11 +117,6 @@ class BatchOutcome:
     runs: list[SimResult] = dataclasses.field(default_factory=list)
 
 
-def metric_keys(model: str) -> tuple[str, ...]:
-    """The scalar metrics a study reports for ``model``."""
-    return FJM_STREAM_KEYS if model == "fjm" else USV_STREAM_KEYS
-
-
 def _merge(values: Sequence[Any]) -> Any:
     """One shared value when all runs agree, else the runs stacked along the batch."""
     first = values[0]
@@ -136,15 +138,18 @@ class _PerRunScale:
         return tuple(self.scale * v for v in self.base.value(t, k))
 
 
-def _disturbance(kind: str, model: str, seeds: list[int], scale: Any) -> Disturbance:
-    channels = 2 if model == "fjm" else 3
+def _disturbance(
+    kind: str, channels: int, nominal: Any, seeds: list[int], scale: Any, system: str
+) -> Disturbance:
     per_run = isinstance(scale, np.ndarray)
     s = 1.0 if per_run else float(scale)
     dist: Disturbance
     if kind == "uniform":
         dist = UniformHeld(channels, seeds, s, block=UNIFORM_BLOCK)
     else:
-        dist = make_disturbance(kind, model, scale=s, seed=seeds)
+        dist = make_disturbance(
+            kind, channels, nominal=nominal, scale=s, seed=seeds, system=system
+        )
     return _PerRunScale(dist, scale) if per_run else dist
 
 
@@ -235,7 +240,7 @@ def _run_fjm(
     obs_g = _merge([r.observer or scn.observer for r in runs])
     ctl_g = _merge([r.controller or scn.controller for r in runs])
     seeds = [int(r.seed) for r in runs]
-    dist = _disturbance(run.disturbance, "fjm", seeds, _scale(run, runs))
+    dist = _disturbance(run.disturbance, 2, NominalFJM, seeds, _scale(run, runs), "FJM")
     value = dist.value
     inv_j, inv_i = 1.0 / p_plant.J, 1.0 / p_plant.I
     stream = FJMMetricStream(n, dt, b, ctl_g.phi)
@@ -275,7 +280,7 @@ def _run_usv(
     ctl_g = _merge([r.controller or scn.controller for r in runs])
     path = scn.path
     seeds = [int(r.seed) for r in runs]
-    dist = _disturbance(run.disturbance, "usv", seeds, _scale(run, runs))
+    dist = _disturbance(run.disturbance, 3, None, seeds, _scale(run, runs), "USV")
     held = _held(dist)
     stream = USVMetricStream(n, dt, b, path.psi_d, (path.vx, path.vy))
     s = _initial(scn.initial_state, b)

@@ -24,20 +24,23 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 from ._ops import Real
 from .controllers import FJMControllerGains, fjm_control
-from .disturbances import Disturbance, make_disturbance
+from .disturbances import Disturbance, NominalFJM, make_disturbance
 from .fjm import FJMParams
 from .integrators import State, rk4_step
 from .observers import Estimate, ObserverGains, observer_step
 from .plants import FJMPlant as FJMPlant  # re-exported: core.simulate.FJMPlant
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
 from .usv import LinePath, USVControllerGains, USVParams, usv_control
+
+if TYPE_CHECKING:
+    from .class1_sim import Class1Scenario
 from .usv import rhs as usv_rhs
 
 FJM_STATE_NAMES = ("q_m", "dq_m", "q_l", "dq_l")
@@ -306,7 +309,9 @@ def run_fjm(
     seed_arg: int | Sequence[int] = run.seed if seeds is None else list(seeds)
     dist = make_disturbance(
         run.disturbance,
-        "fjm",
+        2,
+        nominal=NominalFJM,
+        system="FJM",
         scale=run.disturbance_scale,
         seed=seed_arg,
         sequence=disturbance_sequence,
@@ -371,7 +376,8 @@ def run_usv(
     seed_arg: int | Sequence[int] = run.seed if seeds is None else list(seeds)
     dist = make_disturbance(
         run.disturbance,
-        "usv",
+        3,
+        system="USV",
         scale=run.disturbance_scale,
         seed=seed_arg,
         sequence=disturbance_sequence,
@@ -423,7 +429,9 @@ def run_usv(
     return SimResult("usv", sig, json.loads(json.dumps(meta, default=_json_default)))
 
 
-def _meta(scenario: Scenario, run: RunSettings, seeds: Sequence[int] | None) -> dict[str, Any]:
+def _meta(
+    scenario: Scenario | Class1Scenario, run: RunSettings, seeds: Sequence[int] | None
+) -> dict[str, Any]:
     return {
         "scenario": scenario.name,
         "dt": run.dt,
@@ -435,8 +443,20 @@ def _meta(scenario: Scenario, run: RunSettings, seeds: Sequence[int] | None) -> 
     }
 
 
+def _simulate_class1(scenario: Class1Scenario, run: RunSettings) -> SimResult:
+    """A class-(1) run as a :class:`SimResult` (signals: ``CLASS1_SIGNALS``)."""
+    from .class1_sim import run_class1
+
+    sig: dict[str, Signal] = dict(run_class1(scenario, run))
+    meta = _meta(scenario, run, None)
+    meta["system"] = scenario.model.name
+    meta["observer"] = dataclasses.asdict(scenario.observer)
+    meta["controller"] = dataclasses.asdict(scenario.controller)
+    return SimResult("class1", sig, json.loads(json.dumps(meta, default=_json_default)))
+
+
 def simulate(
-    scenario: Scenario,
+    scenario: Scenario | Class1Scenario,
     *,
     duration: float | None = None,
     dt: float | None = None,
@@ -452,6 +472,8 @@ def simulate(
     shape (N+1,).
     """
     run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, seed)
+    if not isinstance(scenario, (FJMScenario, USVScenario)):  # class (1): SymPy, loaded lazily
+        return _simulate_class1(scenario, run)
     if isinstance(scenario, FJMScenario):
         return run_fjm(scenario, run, disturbance_sequence=disturbance_sequence, progress=progress)
     return run_usv(scenario, run, disturbance_sequence=disturbance_sequence, progress=progress)

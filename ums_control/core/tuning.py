@@ -70,11 +70,10 @@ HARD_MISSED = 1e9
 """Score of a simulated candidate that misses a hard target (``tune --hard``), before its
 worst hard ratio is added: above any score that meets them, below :data:`PRUNED`."""
 
-TARGET_NAMES: dict[str, tuple[str, ...]] = {
-    "fjm": ("settling", "overshoot", "peak_effort"),
-    "usv": ("position", "tau_u", "tau_r"),
-}
-"""The target ratios of each model (:func:`fjm_ratios`, :func:`usv_ratios`)."""
+FJM_TARGET_NAMES: tuple[str, ...] = ("settling", "overshoot", "peak_effort")
+"""The target ratios of the FJM (:func:`fjm_ratios`)."""
+USV_TARGET_NAMES: tuple[str, ...] = ("position", "tau_u", "tau_r")
+"""The target ratios of the USV (:func:`usv_ratios`)."""
 
 DIGITS = 4
 """Significant digits of an evaluated (and written) gain."""

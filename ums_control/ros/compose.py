@@ -16,6 +16,7 @@ from typing import Any, cast
 
 from rclpy.node import Node
 
+from ..systems import system_for
 from .controller_node import ControllerNode
 from .observer_node import ObserverNode
 from .plant_node import PlantNode
@@ -34,7 +35,7 @@ def compose(**kwargs: Any) -> list[Node]:
     try:
         plant = PlantNode(**kwargs)
         nodes.append(plant)
-        if plant.model == "fjm":
+        if system_for(plant.model).has_observer:
             nodes.append(ObserverNode(**kwargs))
         nodes.append(ControllerNode(**kwargs))
     except BaseException:

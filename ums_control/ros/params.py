@@ -35,6 +35,7 @@ executor, diagnostics period; the plant's lock-step handshake): :data:`COMMON_RO
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import sys
@@ -59,7 +60,7 @@ from rclpy.parameter import Parameter, get_parameter_value
 from rclpy.utilities import get_default_context
 
 from ..config import (
-    NODE_SECTIONS,
+    SCHEMA,
     ConfigError,
     ParamSpec,
     did_you_mean,
@@ -69,6 +70,7 @@ from ..config import (
     validate_section,
 )
 from ..core.scenario import Scenario
+from ..systems import registered, system_for
 
 _FLOAT_MAX = sys.float_info.max
 _INT_MAX = 2**63 - 1
@@ -421,7 +423,23 @@ class NodeConfig:
 
 def nodes_of(model: str) -> tuple[str, ...]:
     """Node sections a system of ``model`` has (the USV has no observer)."""
-    return ("plant", "controller") if model == "usv" else NODE_SECTIONS
+    return system_for(model).node_roles
+
+
+def _known_nodes_of(model: Any, source: str) -> tuple[str, ...]:
+    """:func:`nodes_of` a registered ``model``; else one line naming ``source``."""
+    try:
+        return system_for(model).node_roles
+    except ConfigError:
+        raise ConfigError(
+            f"{source}: model: {model!r} is not one of {', '.join(registered())}"
+        ) from None
+
+
+def model_param_spec() -> ParamSpec:
+    """The common ``model`` parameter's schema row (its choices: the registered systems)."""
+    spec = next(s for s in SCHEMA if s.name == "model")
+    return dataclasses.replace(spec, choices=registered())
 
 
 def build_node_config(
@@ -438,9 +456,7 @@ def build_node_config(
     ConfigError
         Unknown model or section, invalid value (message names source and key).
     """
-    if model not in ("fjm", "usv"):
-        raise ConfigError(f"{source}: model: {model!r} is not one of fjm, usv")
-    if section not in nodes_of(model):
+    if section not in _known_nodes_of(model, source):
         raise ConfigError(f"{source}: model {model!r} has no {section} node")
     own = validate_section(model, section, values, source)
     common = specs_for(model, "common")
@@ -620,13 +636,12 @@ class NodeParameters:
         cmd = command_line if command_line is not None else CommandLine()
         for ov in (*command_line_overrides(cmd, self.source, node.get_name()), *code_overrides):
             overrides[ov.name] = ov
-        model_spec = specs_for("fjm", "common")["model"]
+        model_spec = model_param_spec()
         self._declare_schema(model_spec, overrides)
         model = node.get_parameter("model").value
-        if model not in ("fjm", "usv"):
-            raise ConfigError(f"{self.source}: model: {model!r} is not one of fjm, usv")
+        roles = _known_nodes_of(model, self.source)
         self.model: str = model
-        if section not in nodes_of(model):
+        if section not in roles:
             raise ConfigError(f"{self.source}: model {model!r} has no {section} node")
         self._specs = specs_for(model, section)
         for spec in self._specs.values():

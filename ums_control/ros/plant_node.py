@@ -92,7 +92,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from .. import markers
 from ..config import ConfigError
-from ..core.disturbances import Disturbance, make_disturbance
+from ..core.disturbances import Disturbance
 from ..core.scenario import FJMScenario, RunSettings
 from ..core.simulate import FJMPlant, USVPlant, make_fjm_plant
 from ..core.usv import LinePath
@@ -101,7 +101,6 @@ from ..interface import (
     TOPIC_CLOCK,
     TOPIC_CMD_WRENCH,
     TOPIC_EFFORT_COMMANDS,
-    TOPIC_ESTIMATE,
     TOPIC_GROUND_TRUTH,
     TOPIC_JOINT_STATES,
     TOPIC_MARKERS,
@@ -117,6 +116,7 @@ from ..interface import (
     fill_odometry,
     sample_stamp,
 )
+from ..systems import system_for
 from .params import PLANT_ROS, NodeConfig, RosParam
 from .runner import UmsNode, all_finite, diagnostic_level, node_main
 from .timing import ERROR_FRACTION, WARN_FRACTION, DeadlineWindow
@@ -157,14 +157,7 @@ def parse_wait_for(entries: Sequence[str], model: str, mode: str) -> list[WaitCo
         if e == "auto":
             if mode != "lockstep":
                 continue
-            if model == "fjm":
-                out += [
-                    (TOPIC_JOINT_STATES, 1, 0),
-                    (TOPIC_ESTIMATE, 1, 1),
-                    (TOPIC_EFFORT_COMMANDS, 0, 1),
-                ]
-            else:
-                out += [(TOPIC_ODOM, 1, 0), (TOPIC_CMD_WRENCH, 0, 1)]
+            out += system_for(model).lockstep_waits
             continue
         parts = e.split(":")
         try:
@@ -314,8 +307,8 @@ class PlantNode(UmsNode):
 
     def _disturbance(self, run: RunSettings) -> Disturbance:
         try:
-            return make_disturbance(
-                run.disturbance, self.model, scale=run.disturbance_scale, seed=run.seed
+            return system_for(self.model).make_disturbance(
+                run.disturbance, scale=run.disturbance_scale, seed=run.seed
             )
         except ValueError as exc:
             raise ConfigError(f"{self.get_fully_qualified_name()}: disturbance: {exc}") from None

@@ -1,7 +1,7 @@
 """The recorder node: every topic of a ums_control system into a rosbag2/MCAP bag (SPEC §8).
 
 It subscribes *raw* (``raw=True``: serialized CDR bytes, never deserialized on the
-hot path) to every topic of the system — :func:`ums_control.interface.topics_for`,
+hot path) to every topic of the system — :attr:`ums_control.systems.SystemDescription.topics`,
 relative names so a namespace moves it, plus the absolute ``/clock`` and
 ``/diagnostics`` — with a reliable QoS of deep history (``qos_depth``, default
 10000 samples per topic) so nothing is dropped, and writes the bytes unchanged
@@ -86,6 +86,7 @@ from .. import interface as itf
 from ..bag import BagError, BagWriter
 from ..config import ConfigError, build_scenario, load_scenario, scenario_parameters
 from ..system.nodes import READY_TOPIC, RECORDER_EXECUTOR, apply_overrides, expected_publishers
+from ..systems import system_for
 from .runner import run_node, wants_help
 
 STATE_WAITING = "waiting"
@@ -394,7 +395,7 @@ class RecorderNode(Node):
 
         params = run_parameters(parameters_file, overrides, parameters_yaml)
         model = str(params["model"])
-        topics = itf.topics_for(model)
+        topics = system_for(model).topics
         plant = params.get("plant", {})
         rate = float(plant.get("rate", 1000.0)) if isinstance(plant, Mapping) else 1000.0
         self.model = model
@@ -440,7 +441,7 @@ class RecorderNode(Node):
         self._drained: list[tuple[Any, Any, Callable[[bytes], None]]] = []
         self._batch: list[tuple[int, int, bytes]] | None = None
         self._stamper = CommandStamper() if itf.TOPIC_EFFORT_COMMANDS in topics else None
-        fields = itf.status_fields(model)
+        fields = system_for(model).status_fields
         self._status_u = fields.index("u") if "u" in fields else len(fields)
         expected = expected_publishers(model)
         self._expect: list[tuple[Any, int]] = []

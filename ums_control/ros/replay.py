@@ -25,6 +25,7 @@ from typing import Any
 from .. import interface as itf
 from ..bag.errors import BagError
 from ..bag.reader import BagCheck, check_bag, read_messages
+from ..systems import registered, system_for
 
 __all__ = ["PRELOAD_MAX", "ReplayResult", "map_topic", "replay_bag"]
 
@@ -58,7 +59,7 @@ def map_topic(topic: str, recorded_ns: str, namespace: str | None, model: str | 
     """
     if namespace is None:
         return topic
-    rels = [t for t in itf.topics_for(model) if not t.startswith("/")] if model else []
+    rels = [t for t in system_for(model).topics if not t.startswith("/")] if model else []
     prefix = recorded_ns.rstrip("/")
     if prefix:  # a namespaced system records its own clock, /<ns>/clock
         rels.append(itf.TOPIC_CLOCK.lstrip("/"))
@@ -159,7 +160,7 @@ def replay_bag(
         params = check.parameters()
     except BagError:
         params = {}
-    model = params.get("model") if params.get("model") in ("fjm", "usv") else None
+    model = params.get("model") if params.get("model") in registered() else None
     rec_ns = _namespace_of_bag(params)
     types: dict[str, str] = {}
     with contextlib.suppress(Exception):

@@ -45,6 +45,7 @@ from rclpy.utilities import get_default_context, try_shutdown
 
 from ..config import ConfigError
 from ..interface import NS_PER_S, TOPIC_DIAGNOSTICS, StampTracker, period_ns
+from ..systems import registered, system_for
 from . import stop
 from .params import (
     DEFAULT_INPUT_RELIABILITY,
@@ -709,8 +710,8 @@ def print_help(prog: str, section: str, summary: str, ros_params: Sequence[RosPa
     print(f"usage: {prog} [--ros-args --params-file SCENARIO.yaml [-p NAME:=VALUE] ...]")
     print()
     print(summary)
-    for model in ("fjm", "usv"):
-        if model == "usv" and section == "observer":
+    for model in registered():
+        if section not in system_for(model).node_roles:
             continue
         print(f"\nparameters ({model}):")
         print(describe_parameters(model, section, ros_params))

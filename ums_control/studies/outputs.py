@@ -29,19 +29,11 @@ import numpy as np
 import numpy.typing as npt
 
 from ..analysis.report import dumps
+from ..systems import SYSTEMS, system_for
 from .study import StudyResult, summarize, worst_value
 
-FIGURE_METRICS: dict[str, tuple[str, ...]] = {
-    "fjm": ("e3_rms", "settling_time", "overshoot_pct", "peak_effort", "effort_tv_ss", "iae"),
-    "usv": (
-        "position_error_final",
-        "z2e_rms",
-        "heading_settling_time",
-        "along_track_settling_time",
-        "peak_tau_u",
-        "peak_tau_r",
-    ),
-}
+FIGURE_METRICS: dict[str, tuple[str, ...]] = {s.name: s.figure_metrics for s in SYSTEMS.values()}
+"""System → the metrics a study's figures show (each description's ``figure_metrics``)."""
 METRIC_AXES: dict[str, tuple[str, str]] = {
     "e3_rms": ("e3 RMS", "rad"), "e3_max": ("max |e3|", "rad"), "iae": ("IAE of e3", "rad·s"),
     "settling_time": ("settling time", "s"), "overshoot_pct": ("overshoot of q_l", "%"),
@@ -165,7 +157,7 @@ def histograms(result: StudyResult, path: Path) -> Path:
     """``histograms.png``: one histogram per main metric over the finished runs."""
     from matplotlib.figure import Figure
 
-    keys = FIGURE_METRICS[result.model]
+    keys = system_for(result.model).figure_metrics
     fig = Figure(figsize=(12, 6.5), layout="constrained")
     axes = fig.subplots(2, 3).ravel()
     n = int(result.finished.sum())
@@ -333,9 +325,9 @@ def write_study(
         if result.kind == "montecarlo":
             paths.append(histograms(result, out / "histograms.png"))
         else:
-            from .study import MAIN_METRIC
+            from .study import main_metric
 
-            for key in metrics or (MAIN_METRIC[result.model],):
+            for key in metrics or (main_metric(result.model),):
                 p = heatmap(result, key, out / f"heatmap_{key}.png")
                 if p is not None:
                     paths.append(p)

@@ -18,6 +18,9 @@ import numpy as np
 
 from ..analysis.sections import update_section
 from ..config import load_scenario
+from ..systems import SYSTEMS, SystemDescription, system_for
+from ..systems.fjm import FJM
+from ..systems.usv import USV
 from .engine import Backend
 from .study import StudyResult, montecarlo
 from .vary import parse_variations
@@ -37,37 +40,18 @@ class Row:
     vary: tuple[str, ...]
 
 
-FJM_ROWS: tuple[Row, ...] = (
-    Row("nominal disturbance × U(0, 2)", "nominal", ("disturbance.scale=0:2",)),
-    Row("plant K ±20 %", "none", ("plant.K=±20%",)),
-    Row("plant m ±20 %", "none", ("plant.m=±20%",)),
-    Row("plant J ±20 %", "none", ("plant.J=±20%",)),
-    Row(
-        "K, m, J ±20 % and nominal disturbance × U(0, 2)",
-        "nominal",
-        ("plant.K=±20%", "plant.m=±20%", "plant.J=±20%", "disturbance.scale=0:2"),
-    ),
-)
-USV_ROWS: tuple[Row, ...] = (
-    Row("uniform disturbance", "uniform", ()),
-    Row(
-        "m11, m22, m33, d11, d22, d33 ±20 %, uniform disturbance",
-        "uniform",
-        tuple(f"plant.{k}=±20%" for k in ("m11", "m22", "m33", "d11", "d22", "d33")),
-    ),
-)
-SCHEMES = {
-    "fjm": (("paper's gains", "fjm_pbsmo_pbhsmc"), ("tuned", "fjm_tuned")),
-    "usv": (("paper's gains", "usv_pbhsmc"), ("tuned", "usv_tuned")),
-}
-COLUMNS = {
-    "fjm": (("e3_rms", "e3 RMS [rad]", "{:.3g}"), ("settling_time", "settling [s]", "{:.2f}"),
-            ("peak_effort", "peak abs(u) [N·m]", "{:.1f}")),
-    "usv": (("position_error_final", "final position error [m]", "{:.3g}"),
-            ("heading_settling_time", "heading settling [s]", "{:.2f}"),
-            ("peak_tau_u", "peak abs(τu) [N]", "{:.4g}"),
-            ("peak_tau_r", "peak abs(τr) [N·m]", "{:.4g}")),
-}  # fmt: skip
+def rows_of(model: str) -> tuple[Row, ...]:
+    """The robustness rows of a system (its description's ``robustness_conditions``)."""
+    return tuple(Row(*c) for c in system_for(model).robustness_conditions)
+
+
+FJM_ROWS: tuple[Row, ...] = rows_of(FJM.name)
+USV_ROWS: tuple[Row, ...] = rows_of(USV.name)
+
+
+def _studied() -> list[SystemDescription]:
+    """The systems ``ums-control robustness`` studies (those that name their scenarios)."""
+    return [s for s in SYSTEMS.values() if s.robustness]
 
 
 def _cell(values: np.ndarray, key: str, fmt: str) -> str:
@@ -84,10 +68,10 @@ def measure(
     model: str, runs: int, backend: Backend, progress: bool = False
 ) -> list[tuple[Row, str, StudyResult]]:
     """Every (row, scheme) Monte Carlo of ``model``."""
-    rows = FJM_ROWS if model == "fjm" else USV_ROWS
+    rows = rows_of(model)
     out = []
     for row in rows:
-        for label, name in SCHEMES[model]:
+        for label, name in system_for(model).robustness:
             sf = load_scenario(name)
             res = montecarlo(
                 sf,
@@ -104,7 +88,7 @@ def measure(
 
 def table(model: str, measured: Sequence[tuple[Row, str, StudyResult]]) -> str:
     """Markdown: a row per (condition, scheme), 'median / worst' per metric."""
-    cols = COLUMNS[model]
+    cols = system_for(model).robustness_rows
     head = "| condition | gains | " + " | ".join(c[1] for c in cols) + " |"
     lines = [head, "|---|---|" + "---|" * len(cols)]
     for row, label, res in measured:
@@ -122,12 +106,17 @@ def robustness_markdown(
     if own:
         be.__enter__()
     try:
-        fjm = measure("fjm", runs, be, progress)
-        usv = measure("usv", runs, be, progress)
+        measured = [(sys_, measure(sys_.name, runs, be, progress)) for sys_ in _studied()]
     finally:
         if own:
             be.close()
-    dur = {m: res.meta["duration"] for m, res in (("fjm", fjm[0][2]), ("usv", usv[0][2]))}
+    paper = ", ".join(f"`{sys_.robustness[0][1]}`" for sys_, _ in measured)
+    tuned = ", ".join(f"`{sys_.robustness[1][1]}`" for sys_, _ in measured)
+    body: list[str] = []
+    for sys_, m in measured:
+        seeds = f", disturbance seeds 0–{runs - 1}" if sys_.robustness_seeded else ""
+        dur = m[0][2].meta["duration"]
+        body += [f"{sys_.name.upper()}, {dur:g} s, dt = 1 ms{seeds}:", "", table(sys_.name, m), ""]
     return "\n".join(
         [
             BEGIN,
@@ -135,17 +124,9 @@ def robustness_markdown(
             f"Monte Carlo, {runs} runs per row (`ums-control montecarlo SCENARIO --seeds {runs} "
             "--vary ... --design-seed 1`); each cell is median / worst over the runs. "
             "`plant.*` draws the plant's parameter uniformly per run while observer and "
-            "controller keep the nominal model. Paper's gains: `fjm_pbsmo_pbhsmc`, "
-            "`usv_pbhsmc`; tuned: `fjm_tuned`, `usv_tuned`.",
+            f"controller keep the nominal model. Paper's gains: {paper}; tuned: {tuned}.",
             "",
-            f"FJM, {dur['fjm']:g} s, dt = 1 ms:",
-            "",
-            table("fjm", fjm),
-            "",
-            f"USV, {dur['usv']:g} s, dt = 1 ms, disturbance seeds 0–{runs - 1}:",
-            "",
-            table("usv", usv),
-            "",
+            *body,
             END,
         ]
     )

@@ -25,8 +25,9 @@ import numpy as np
 import numpy.typing as npt
 
 from ..config import ScenarioFile
-from ..core.montecarlo import BatchOutcome, BatchTask, RunSpec, metric_keys, run_task
+from ..core.montecarlo import BatchOutcome, BatchTask, RunSpec, run_task
 from ..core.simulate import SimResult
+from ..systems import system_for
 from .engine import Backend
 from .vary import Variation, design, run_spec
 
@@ -36,8 +37,16 @@ MAX_CHUNK = 500
 
 MIN_CHUNK = 16
 
-MAIN_METRIC = {"fjm": "e3_rms", "usv": "position_error_final"}
-"""The metric that ranks runs (worst first) unless told otherwise."""
+
+def main_metric(model: str) -> str:
+    """The metric that ranks runs of ``model`` (worst first) unless told otherwise."""
+    return system_for(model).main_metric
+
+
+def metric_keys(model: str) -> tuple[str, ...]:
+    """The scalar metrics a study reports for ``model``."""
+    return system_for(model).stream_keys
+
 
 SETTLING_KEYS = frozenset({"settling_time", "heading_settling_time", "along_track_settling_time"})
 SIGNED_KEYS = frozenset({"tau_u_initial", "tau_r_initial"})
@@ -220,7 +229,7 @@ def _keep(
     duration: float | None,
     disturbance: str | None,
 ) -> list[tuple[int, SimResult]]:
-    key = worst_by or MAIN_METRIC[sf.model]
+    key = worst_by or main_metric(sf.model)
     if key not in result.columns:
         raise ValueError(
             f"--worst-by {key}: not a metric of {sf.model} ({', '.join(result.metric_keys)})"
@@ -269,7 +278,7 @@ def montecarlo(
     keep_runs : int
         Record and return the time series of this many worst runs.
     worst_by : str, optional
-        Metric that ranks them (default :data:`MAIN_METRIC`).
+        Metric that ranks them (default :func:`main_metric`).
     """
     seeds = [int(s) for s in seeds]
     var = list(variations)

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..config import ConfigError
-from ..core.disturbances import make_disturbance
 from ..core.open_loop import LeastPeakInput, least_peak_input
 from ..core.scenario import FJMScenario
 from ..core.tuning import Condition, FJMTargets, condition_params, fjm_conditions
+from ..systems.fjm import FJM
 from .engine import Backend, MapResult
 
 BEGIN = (
@@ -42,7 +42,7 @@ class BoundTask:
 def run_bound(task: BoundTask) -> LeastPeakInput:
     """:func:`least_peak_input` on the condition's true plant and disturbance."""
     params = condition_params(task.scenario.params, task.condition)
-    disturbance = make_disturbance(task.condition.disturbance, "fjm")
+    disturbance = FJM.make_disturbance(task.condition.disturbance)
     return least_peak_input(
         params, disturbance, dt=task.scenario.run.dt, horizon=task.horizon, hold=task.hold
     )

@@ -32,6 +32,7 @@ from ..config import ScenarioFile
 from ..core import tuning as tn
 from ..core.montecarlo import BatchTask, RunSpec, run_task
 from ..core.scenario import FJMScenario
+from ..systems import TuningSpec, system_for
 from .engine import Backend
 from .study import default_chunk
 
@@ -108,8 +109,12 @@ def rank_key(ev: Evaluation) -> tuple[bool, float]:
     return (ev.targets > 1.0, ev.score)
 
 
-def _targets_of(model: str) -> Any:
-    return tn.FJMTargets() if model == "fjm" else tn.USVTargets()
+def _tuning_of(model: str) -> TuningSpec:
+    """How ``model`` is tuned; a system without a tuner is one line."""
+    make = system_for(model).tuning
+    if make is None:
+        raise ValueError(f"system {model!r} has no tuner")
+    return make()
 
 
 def _evaluate(
@@ -161,6 +166,7 @@ def _score(
     dt: float,
     hard: Sequence[str] = (),
 ) -> Evaluation:
+    spec = _tuning_of(model)
     worst = (-math.inf, "", "")
     worst_hard = 0.0
     chatter = 0.0
@@ -169,19 +175,15 @@ def _score(
         if not runs:  # interrupted
             return Evaluation(math.inf, math.inf, "", "", [], math.inf)
         m = {k: np.array([r[k] for r in runs]) for k in runs[0]}
-        ratios = tn.fjm_ratios(m, duration, dt) if model == "fjm" else tn.usv_ratios(m)
+        ratios = spec.ratios(m, duration, dt)
         score, target, i = tn.worst_case(ratios)
         for name in hard:
             worst_hard = max(worst_hard, float(np.max(ratios[name])))
-        if model == "fjm":
+        if spec.chatter:
             chatter = max(chatter, tn.chatter_penalty(m, duration))
         if score > worst[0]:
             worst = (score, target, cond.name)
-        keys = (
-            ("settling_time", "overshoot_pct", "peak_effort", "e3_rms", "effort_tv_ss")
-            if model == "fjm"
-            else ("position_error_final", "peak_tau_u", "peak_tau_r", "z2e_rms")
-        )
+        keys = spec.summary_keys
         row: dict[str, Any] = {"condition": cond.name, "runs": len(runs), "score": score,
                                "binding": target}  # fmt: skip
         for k in keys:
@@ -248,7 +250,7 @@ def tune(
         Also prune a candidate whose first command (the same in every condition) already
         exceeds a peak-effort target: the search then stays where that target can hold.
     hard : sequence of str
-        Targets met first (:data:`~ums_control.core.tuning.TARGET_NAMES`): a candidate
+        Targets met first (the system's ``TuningSpec.target_names``): a candidate
         that misses one ranks behind every candidate that meets them all, whatever its
         other ratios; among those, the worst ratio over every target decides. For a
         target that no gain set can meet (docs/studies.md), this keeps the search from
@@ -263,25 +265,26 @@ def tune(
     if seed < 1:
         raise ValueError("--seed must be >= 1 (CMA-ES reads 0 as 'from the clock')")
     model = sf.model
-    unknown = sorted(set(hard) - set(tn.TARGET_NAMES[model]))
+    spec = _tuning_of(model)
+    unknown = sorted(set(hard) - set(spec.target_names))
     if unknown:
         raise ValueError(
             f"--hard {', '.join(unknown)}: not a target of the {model} "
-            f"(one of {', '.join(tn.TARGET_NAMES[model])})"
+            f"(one of {', '.join(spec.target_names)})"
         )
     hard = tuple(dict.fromkeys(hard))
-    space = tn.FJM_SPACE if model == "fjm" else tn.USV_SPACE
-    t_screen = float(screen_duration or (11.0 if model == "fjm" else 40.0))
-    t_full = float(duration or (30.0 if model == "fjm" else 100.0))
-    cond_screen = tn.fjm_conditions() if model == "fjm" else tn.usv_conditions(range(screen_seeds))
-    cond_full = tn.fjm_conditions() if model == "fjm" else tn.usv_conditions(range(seeds))
+    space = spec.space()
+    t_screen = float(screen_duration or spec.screen_duration)
+    t_full = float(duration or spec.duration)
+    cond_screen = spec.conditions(range(screen_seeds))
+    cond_full = spec.conditions(range(seeds))
     if conditions:
         names = [c.name for c in cond_full]
-        wrong = [c for c in conditions if model != "fjm" or c not in names]
+        wrong = [c for c in conditions if not spec.named_conditions or c not in names]
         if wrong:
             raise ValueError(
                 f"--condition {', '.join(wrong)}: not a condition of the {model} tuner"
-                + (f" (one of {', '.join(names)})" if model == "fjm" else " (FJM only)")
+                + (f" (one of {', '.join(names)})" if spec.named_conditions else " (FJM only)")
             )
         cond_screen = tuple(c for c in cond_screen if c.name in conditions)
         cond_full = tuple(c for c in cond_full if c.name in conditions)
@@ -509,19 +512,14 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
         f"screening {s['screen_duration']:g} s, confirmation {s['duration']:g} s; "
         f"{result.elapsed_s / 60:.0f} min on {s['backend']}.",
         "Objective: the worst case over every run of every condition of the largest target "
-        "ratio (<= 1 meets every target)"
-        + (
-            ", plus 0.1 per 40 N m/s of torque TV above 40 N m/s (a preference)."
-            if result.model == "fjm"
-            else "."
-        ),
+        "ratio (<= 1 meets every target)" + _tuning_of(result.model).objective_note,
     ]
     if s.get("hard"):
         lines.append(
             "Hard targets (met first; a candidate missing one ranks behind every one that "
             f"meets them): {', '.join(s['hard'])}."
         )
-    if result.model == "fjm":
+    if _tuning_of(result.model).named_conditions:
         lines.append(
             "Targets in every condition: settling (2 % band) <= 1.5 s, overshoot <= 0.5 %, "
             "peak |u| <= 25 N m."

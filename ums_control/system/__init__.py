@@ -11,7 +11,7 @@ The nodes run as processes (``python -m ums_control.ros.<node>``); nothing here
 imports them or rclpy. The package imports only the node table (the recorder node and the
 command line's parser need it; the launcher is imported by what runs a system).
 
-Imports: ``core``, ``config``, ``interface``, ``bag``, ``analysis``; never ``rclpy``.
+Imports: ``core``, ``systems``, ``config``, ``interface``, ``bag``, ``analysis``; never ``rclpy``.
 """
 
 from .nodes import PACKAGE, NodeLaunch, RunPlan, prepare_run

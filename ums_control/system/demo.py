@@ -19,13 +19,14 @@ import time
 from pathlib import Path
 from typing import Any
 
+from ..systems import SYSTEMS
+
 __all__ = ["DEMOS", "run_demo"]
 
 DEMOS: dict[str, tuple[tuple[str, ...], float]] = {
-    "fjm": (("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc"), 30.0),
-    "usv": (("usv_pbhsmc", "usv_pbhsmc_sat"), 100.0),
+    s.name: s.demo for s in SYSTEMS.values() if s.demo is not None
 }
-"""Demo name → (scenarios, duration [s])."""
+"""Demo name (the system's) → (scenarios, duration [s]): each shipped system's ``demo``."""
 
 
 def _is_bag(path: Path) -> bool:

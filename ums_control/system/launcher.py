@@ -75,6 +75,7 @@ from typing import IO, Any
 
 from .. import interface as itf
 from ..config import ConfigError, load_scenario
+from ..systems import system_for
 from . import nodes as node_table
 
 EXIT_OK = 0
@@ -749,7 +750,7 @@ def _missing_samples(bag: Path, model: str, dt: float, counts: Mapping[str, int]
     """
     from ..bag import BagError, read_messages
 
-    topic = itf.TOPIC_JOINT_STATES if model == "fjm" else itf.TOPIC_ODOM
+    topic = system_for(model).measurement_topic
     names = [k for k in counts if k == "/" + topic or k.endswith("/" + topic)]
     if len(names) != 1:
         return None

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from .. import interface as itf
+from ..systems import system_for
 
 if TYPE_CHECKING:
     from ..config import ScenarioFile
@@ -91,62 +92,17 @@ class NodeRole:
 
 
 def _roles(model: str) -> tuple[NodeRole, ...]:
-    loop: tuple[NodeRole, ...]
-    diag = itf.TOPIC_DIAGNOSTICS
-    if model == "fjm":
-        plant = NodeRole(
-            "plant",
-            "ums_control.ros.plant_node",
-            "plant_node",
-            (
-                itf.TOPIC_CLOCK,
-                itf.TOPIC_GROUND_TRUTH,
-                itf.TOPIC_JOINT_STATES,
-                itf.TOPIC_MARKERS,
-                itf.TOPIC_RUN_DONE,
-                diag,
-            ),
-            (itf.TOPIC_EFFORT_COMMANDS,),
-        )
-        observer = NodeRole(
-            "observer",
-            "ums_control.ros.observer_node",
-            "observer_node",
-            (itf.TOPIC_ESTIMATE, diag),
-            (itf.TOPIC_JOINT_STATES,),
-        )
-        controller = NodeRole(
-            "controller",
-            "ums_control.ros.controller_node",
-            "controller_node",
-            (itf.TOPIC_EFFORT_COMMANDS, itf.TOPIC_STATUS, diag),
-            (itf.TOPIC_ESTIMATE, itf.TOPIC_RUN_DONE),
-        )
-        loop = (plant, observer, controller)
-    elif model == "usv":
-        plant = NodeRole(
-            "plant",
-            "ums_control.ros.plant_node",
-            "plant_node",
-            (itf.TOPIC_CLOCK, itf.TOPIC_ODOM, itf.TOPIC_MARKERS, itf.TOPIC_RUN_DONE, diag),
-            (itf.TOPIC_CMD_WRENCH,),
-        )
-        controller = NodeRole(
-            "controller",
-            "ums_control.ros.controller_node",
-            "controller_node",
-            (itf.TOPIC_CMD_WRENCH, itf.TOPIC_STATUS, diag),
-            (itf.TOPIC_ODOM, itf.TOPIC_RUN_DONE),
-        )
-        loop = (plant, controller)
-    else:
-        raise ValueError(f"unknown model {model!r}; expected fjm or usv")
+    system = system_for(model)
+    loop = tuple(
+        NodeRole(role, f"ums_control.ros.{role}_node", f"{role}_node", pubs, subs)
+        for role, pubs, subs in system.node_topics
+    )
     recorder = NodeRole(
         "recorder",
         "ums_control.ros.recorder_node",
         "recorder_node",
         (READY_TOPIC,),
-        tuple(itf.topics_for(model)),
+        tuple(system.topics),
     )
     return (*loop, recorder)
 
@@ -163,7 +119,7 @@ def node_names(model: str) -> tuple[str, ...]:
 
 def expected_publishers(model: str) -> dict[str, int]:
     """Topic → number of system nodes publishing it (what the recorder waits to match)."""
-    out: dict[str, int] = {t: 0 for t in itf.topics_for(model)}
+    out: dict[str, int] = {t: 0 for t in system_for(model).topics}
     for role in _roles(model):
         if role.name == "recorder":
             continue

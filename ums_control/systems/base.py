@@ -1,0 +1,220 @@
+"""What a system is: :class:`SystemDescription`, the contract every layer asks.
+
+A description is plain data and functions (no rclpy, no YAML): the layers above
+(config, bags, analysis, studies, nodes, CLI) read the answers they need from it
+instead of comparing the model's name. Adding a system is writing one description
+and registering it (:mod:`ums_control.systems.registry`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..core.disturbances import Disturbance
+from ..core.scenario import RunSettings, Scenario
+
+__all__ = ["ConfigError", "SystemDescription", "TuningSpec"]
+
+
+class ConfigError(ValueError):
+    """A scenario file or parameter value is invalid (message names file and key)."""
+
+
+ScenarioBuilder = Callable[
+    [Mapping[str, Mapping[str, Any]], RunSettings, str, str], tuple[Scenario, list[str]]
+]
+"""``(sections, run, name, source) -> (scenario, warnings)``: the validated node sections
+(one dict per node role), the run settings, the scenario's name and the file named in
+errors; raises :class:`ConfigError`."""
+
+
+@dataclass(frozen=True)
+class TuningSpec:
+    """How ``ums-control tune`` searches a system's gains (:mod:`ums_control.core.tuning`).
+
+    Attributes
+    ----------
+    target_names : tuple of str
+        The target ratios (``--hard`` accepts these).
+    screen_duration, duration : float
+        Default screening and confirmation durations [s].
+    named_conditions : bool
+        The conditions have names a user may pick (``--condition``).
+    summary_keys : tuple of str
+        Metrics shown per condition (their worst over the runs).
+    chatter : bool
+        The objective adds the torque-TV preference
+        (:func:`~ums_control.core.tuning.chatter_penalty`).
+    objective_note : str
+        The sentence ending "Objective: ..." in the written summary.
+    """
+
+    target_names: tuple[str, ...]
+    screen_duration: float
+    duration: float
+    named_conditions: bool
+    summary_keys: tuple[str, ...]
+    chatter: bool
+    objective_note: str
+    targets: Callable[[], Any]
+    ratios: Callable[[Mapping[str, Any], float, float], Mapping[str, Any]]
+    space: Callable[[], Any]
+    conditions: Callable[[range], tuple[Any, ...]]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SystemDescription:
+    """One system of the package: everything a layer needs to know about it.
+
+    Attributes
+    ----------
+    name : str
+        The ``model`` parameter's value (``fjm``, ``usv``, a plug-in's name).
+    title : str
+        Human name, for reports ("Flexible-joint manipulator").
+    state_names, state_units : tuple of str
+        The plant's state coordinates and their units (figures, ``--out``).
+    measured : tuple of str
+        The measured coordinates (of :attr:`state_names`).
+    effort_names, effort_units : tuple of str
+        The input channels and their units.
+    node_roles : tuple of str
+        Node sections the system has, in start order (the USV has no observer).
+    param_tag : str
+        Which rows of ``config.SCHEMA`` apply: a row applies when this tag is in its
+        ``models``.
+    build_scenario : ScenarioBuilder
+        Validated sections → the core scenario dataclass and its warnings.
+    controller_gains : callable
+        ``(controller_section, where) -> gains`` (the core gains dataclass).
+    disturbance_channels : int
+        Channels of its disturbance vector (d1, d2 for the FJM; surge, sway, yaw).
+    nominal_disturbance : callable or None
+        ``scale -> Disturbance``: the ``nominal`` disturbance, or None when it has none.
+    topics : mapping of str to str
+        Every recorded topic and its message type (not the run-done latch).
+    measurement_topic, effort_topic : str
+        The plant's measurement and the effort it takes.
+    node_topics : tuple of (role, publishes, subscribes)
+        The topics each node role publishes and subscribes (relative, or absolute
+        ``/clock`` / ``/diagnostics``), one entry per :attr:`node_roles`.
+    lockstep_waits : tuple of (topic, subscribers, publishers)
+        What the plant waits for before a lock-step run (``wait_for: [auto]``).
+    status_fields : tuple of str
+        Fields of the ``controller/status`` row.
+    metrics : callable
+        ``(signals, meta) -> dict``: :mod:`ums_control.core.metrics` of one run.
+    metric_keys : tuple of str
+        Keys :attr:`metrics` returns, in report order.
+    stream_keys : tuple of str
+        Scalar metrics a batch study reports (:mod:`ums_control.core.streaming`).
+    main_metric : str
+        The metric that ranks runs of a study (worst first).
+    figure_metrics : tuple of str
+        Metrics a study's figures show.
+    required_signals : tuple of str
+        Signals a run needs for its metrics and figures.
+    report_rows : tuple of (key, label, unit, kind)
+        Rows of the report's table.
+    report_notes : tuple of str
+        Notes under the report's table.
+    paper_table2 : bool
+        Its runs are judged against the paper's Table 2 claims (the FJM).
+    paper_figures : bool
+        The paper's FJM figures (Figs. 3–8) apply to its runs.
+    figures : str
+        ``module:function`` drawing its figures for a report (``(runs, out_dir) ->
+        paths``); "" when it has none.
+    demo : (tuple of str, float)
+        ``ums-control demo NAME``: the scenarios and their duration [s].
+    robustness : tuple of (label, scenario)
+        The scenarios ``ums-control robustness`` compares.
+    robustness_conditions : tuple of (label, disturbance, vary keys)
+        The rows of ``ums-control robustness``: a Monte Carlo each.
+    robustness_rows : tuple of (metric, label, format)
+    robustness_seeded : bool
+        Its robustness runs differ by disturbance seed.
+    tuning : callable or None
+        ``() -> TuningSpec`` (lazy: the tuner imports CMA-ES), None when it cannot be tuned.
+    marker_frame : str
+        Frame of its marker geometry (``visualization/markers``).
+    """
+
+    name: str
+    title: str
+    state_names: tuple[str, ...]
+    state_units: tuple[str, ...]
+    measured: tuple[str, ...]
+    effort_names: tuple[str, ...]
+    effort_units: tuple[str, ...]
+    node_roles: tuple[str, ...]
+    param_tag: str
+    build_scenario: ScenarioBuilder
+    controller_gains: Callable[[Mapping[str, Any], str], Any]
+    disturbance_channels: int
+    nominal_disturbance: Callable[[float], Disturbance] | None
+    topics: Mapping[str, str]
+    measurement_topic: str
+    effort_topic: str
+    node_topics: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...]
+    lockstep_waits: tuple[tuple[str, int, int], ...]
+    status_fields: tuple[str, ...]
+    metrics: Callable[[Mapping[str, Any], Mapping[str, Any]], dict[str, Any]]
+    metric_keys: tuple[str, ...]
+    stream_keys: tuple[str, ...]
+    main_metric: str
+    figure_metrics: tuple[str, ...]
+    required_signals: tuple[str, ...]
+    report_rows: tuple[tuple[str, str, str, str], ...] = ()
+    report_notes: tuple[str, ...] = ()
+    paper_table2: bool = False
+    paper_figures: bool = False
+    figures: str = ""
+    demo: tuple[tuple[str, ...], float] | None = None
+    robustness: tuple[tuple[str, str], ...] = ()
+    robustness_conditions: tuple[tuple[str, str, tuple[str, ...]], ...] = ()
+    robustness_rows: tuple[tuple[str, str, str], ...] = ()
+    robustness_seeded: bool = False
+    tuning: Callable[[], TuningSpec] | None = None
+    marker_frame: str = ""
+
+    @property
+    def has_observer(self) -> bool:
+        """The system has an observer node (the USV's controller uses the measured state)."""
+        return "observer" in self.node_roles
+
+    def make_disturbance(
+        self,
+        kind: str,
+        *,
+        scale: float = 1.0,
+        seed: int | Any = 0,
+        sequence: Any = None,
+    ) -> Disturbance:
+        """A disturbance of this system by name (``none``, ``nominal``, ``uniform``, ``replay``).
+
+        Raises
+        ------
+        ValueError
+            Unknown kind, ``nominal`` for a system without one, ``replay`` without a
+            sequence.
+        """
+        from ..core.disturbances import make_disturbance
+
+        return make_disturbance(
+            kind,
+            self.disturbance_channels,
+            nominal=self.nominal_disturbance,
+            scale=scale,
+            seed=seed,
+            sequence=sequence,
+            system=self.title,
+        )
+
+
+def scenario_name(path: Path | None, model: str) -> str:
+    """A scenario's name: its file's stem, else the model's name."""
+    return path.stem if path is not None else model

@@ -1,0 +1,111 @@
+"""Builders of the core dataclasses from validated parameter sections (one per concept).
+
+Shared by the systems' scenario builders and by the nodes' run-time ``param set``
+checks: a section is the dict :func:`ums_control.config.validate_section` returns.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+from ..core.controllers import FJMControllerGains
+from ..core.fjm import FJMParams
+from ..core.observers import ObserverGains
+from ..core.usv import USVControllerGains, USVParams
+from .base import ConfigError
+
+__all__ = [
+    "SPR_POINTER",
+    "fjm_controller_gains",
+    "fjm_params",
+    "observer_gains",
+    "spr_warnings",
+    "usv_controller_gains",
+    "usv_params",
+]
+
+
+def fjm_params(v: Mapping[str, Any]) -> FJMParams:
+    """FJMParams from a validated section (Table 1's names)."""
+    return FJMParams(**{f.name: float(v[f.name]) for f in dataclasses.fields(FJMParams)})
+
+
+def usv_params(v: Mapping[str, Any]) -> USVParams:
+    """USVParams from a validated section (Sec. 5.2's names)."""
+    return USVParams(**{f.name: float(v[f.name]) for f in dataclasses.fields(USVParams)})
+
+
+def observer_gains(v: Mapping[str, Any]) -> ObserverGains:
+    """ObserverGains from a validated observer section."""
+    return ObserverGains(
+        kind=v["type"],
+        eta=tuple(v["eta"]),
+        mu=tuple(v["mu"]),
+        w_bar=tuple(v["w_bar"]),
+        gamma=tuple(v["gamma"]),
+        r_amplitude=tuple(v["r_amplitude"]),
+    )
+
+
+def fjm_controller_gains(v: Mapping[str, Any], where: str = "controller") -> FJMControllerGains:
+    """FJMControllerGains from a validated controller section."""
+    return FJMControllerGains(
+        kind=v["type"],
+        sigma=v["sigma"],
+        c=tuple(v["c"]),
+        lam=tuple(v["lambda"]),
+        alpha=v["alpha"],
+        beta=v["beta"],
+        k1=v["k1"],
+        k2=v["k2"],
+        phi=v["phi"],
+        effort_limit=v["effort_limit"],
+        reference=v["reference"],
+    )
+
+
+def usv_controller_gains(v: Mapping[str, Any], where: str = "controller") -> USVControllerGains:
+    """USVControllerGains from a validated controller section."""
+    if v["type"] != "pbhsmc":
+        raise ConfigError(f"{where}.type: the USV has only the 'pbhsmc' controller")
+    lim = v["effort_limit"]
+    return USVControllerGains(
+        sigma=v["sigma"],
+        c=tuple(v["c"]),
+        lam=tuple(v["lambda"]),
+        alpha=v["alpha"],
+        beta=v["beta"],
+        k1=v["k1"],
+        k2=v["k2"],
+        k3=v["k3"],
+        k4=v["k4"],
+        phi=v["phi"],
+        effort_limit=(lim[0], lim[1]),
+    )
+
+
+SPR_POINTER = "docs/reproduction.md, deviation 6; an SPR set: config/fjm_pbsmo_pbhsmc_spr.yaml"
+"""Where a user reads why the paper's own observer gains violate Lemma 3, and what else to use."""
+
+
+def spr_warnings(g: ObserverGains) -> list[str]:
+    """Lemma 3: H(s) is SPR iff 0 < μ2 < μ1 η1 and 0 < μ4 < μ3 η3 (a warning, not an error).
+
+    Returns
+    -------
+    list of str
+        One line naming every violated condition and :data:`SPR_POINTER`; empty when
+        both hold.
+    """
+    m1, m2, m3, m4 = (float(x) for x in g.mu)
+    e1, _, e3, _ = (float(x) for x in g.eta)
+    broken = []
+    if not m2 < m1 * e1:
+        broken.append(f"mu2 = {m2:g} >= mu1*eta1 = {m1 * e1:.4g}")
+    if not m4 < m3 * e3:
+        broken.append(f"mu4 = {m4:g} >= mu3*eta3 = {m3 * e3:.4g}")
+    if not broken:
+        return []
+    return [f"observer gains violate Lemma 3 (SPR): {', '.join(broken)} ({SPR_POINTER})"]
