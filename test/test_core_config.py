@@ -23,6 +23,7 @@ from ums_control.config import (
     resolve_scenario,
     specs_for,
 )
+from ums_control.core.class1_sim import Class1Scenario
 from ums_control.core.scenario import FJMScenario, USVScenario
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
@@ -96,6 +97,10 @@ def test_every_file_loads_and_matches_yaml(path: Path) -> None:
         for f in ("J", "I", "m", "L", "K", "B_m", "g"):
             if f in common:
                 assert getattr(scn.params, f) == common[f]
+    elif sf.model == "class1":
+        assert isinstance(scn, Class1Scenario)
+        assert list(scn.model.values) == common["system"]["values"]
+        assert list(scn.observer.eta) == params(raw, "observer")["eta"]
     else:
         assert isinstance(scn, USVScenario)
         for key in ("k3", "k4"):
@@ -307,7 +312,11 @@ def test_a_file_that_omits_a_required_key_is_refused(
     with pytest.raises(ConfigError) as exc:
         load_scenario(path)
     msg = str(exc.value)
-    expected = "missing (expected fjm or usv)" if key == "model" else "missing required parameter"
+    expected = (
+        "missing (expected one of fjm, usv, class1)"
+        if key == "model"
+        else "missing required parameter"
+    )
     assert str(path) in msg and expected in msg and key in msg
     assert "\n" not in msg
 

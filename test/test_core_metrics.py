@@ -309,5 +309,5 @@ def test_usv_metrics_batch_equals_columns() -> None:
 def test_metrics_for_dispatch() -> None:
     sig = fjm_signals()
     assert metrics_for("fjm", sig, {"controller": {"phi": 0.1}}) == mt.fjm_metrics(sig, 0.1)
-    with pytest.raises(ValueError, match="registered systems: fjm, usv"):
+    with pytest.raises(ValueError, match="registered systems: fjm, usv, class1"):
         metrics_for("robot", sig, {})

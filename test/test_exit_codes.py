@@ -29,6 +29,7 @@ from ums_control import cli
 from ums_control.cli import args as num
 from ums_control.config import ConfigError, available_scenarios, load_scenario, resolve_scenario
 from ums_control.core.analysis import check_gains
+from ums_control.systems import system_for
 
 REPO = Path(__file__).resolve().parents[1]
 DOC = REPO / "docs" / "offline.md"
@@ -143,7 +144,11 @@ def test_each_row_exits_as_documented(row: dict[str, str], tmp_path: Path) -> No
 # --------------------------------------------------------------------------- check-gains
 
 
-@pytest.mark.parametrize("name", available_scenarios())
+CHECKED = [n for n in available_scenarios() if system_for(load_scenario(n).model).runs_on_nodes]
+"""Scenarios check-gains analyses (``model: class1`` runs in ``simulate`` only so far)."""
+
+
+@pytest.mark.parametrize("name", CHECKED)
 def test_check_gains_status_is_its_verdict(name: str, capsys: pytest.CaptureFixture[str]) -> None:
     ok = check_gains(load_scenario(name).scenario)["ok"]
     assert cli.main(["check-gains", name]) == (0 if ok else 1)

@@ -33,6 +33,7 @@ from ums_control.config import ConfigError, load_scenario  # noqa: E402
 from ums_control.ros.controller_node import ControllerNode  # noqa: E402
 from ums_control.ros.observer_node import ObserverNode  # noqa: E402
 from ums_control.ros.plant_node import PlantNode  # noqa: E402
+from ums_control.systems import system_for  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -177,6 +178,8 @@ def test_every_shipped_file_configures_every_node(ctx: Any) -> None:
     the file's own gains."""
     for path in sorted((REPO / "config").glob("*.yaml")):
         sf = load_scenario(path)
+        if not system_for(sf.model).runs_on_nodes:  # model: class1 runs offline only so far
+            continue
         for role in sf.sections:
             node = _build(ctx, role, path)
             try:

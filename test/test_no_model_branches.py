@@ -82,7 +82,9 @@ def test_the_systems_are_registered() -> None:
 
     assert {"fjm", "usv"} <= set(SYSTEMS)
     assert system_for("fjm").has_observer and not system_for("usv").has_observer
-    with pytest.raises(ConfigError, match=r"unknown model 'robot'; registered systems: fjm, usv"):
+    with pytest.raises(
+        ConfigError, match=r"unknown model 'robot'; registered systems: fjm, usv, class1"
+    ):
         system_for("robot")
 
 

@@ -31,11 +31,19 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import parameter_value_to_python  # noqa: E402
 
 from ums_control.config import load_scenario  # noqa: E402
+from ums_control.systems import system_for  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 CONFIG = REPO / "config"
-FILES = sorted(CONFIG.glob("*.yaml"))
+FILES = sorted(
+    p
+    for p in CONFIG.glob("*.yaml")
+    if system_for(
+        yaml.safe_load(p.read_text(encoding="utf-8"))["/**"]["ros__parameters"]["model"]
+    ).runs_on_nodes
+)
+"""The shipped files the nodes run (``model: class1`` runs offline only so far)."""
 START_TIMEOUT = 120.0
 
 

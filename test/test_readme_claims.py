@@ -136,7 +136,7 @@ def test_scenarios_lists_every_file_the_docs_name(capsys: pytest.CaptureFixture[
     assert sorted(listed) == available_scenarios()
     assert {p.stem for p in (REPO / "config").glob("*.yaml")} <= set(listed)
     for name, row in listed.items():
-        assert row[1] in ("fjm", "usv") and "INVALID" not in row, row
+        assert row[1] in ("fjm", "usv", "class1") and "INVALID" not in row, row
         assert row[1] == load_scenario(name).model
     paragraph = _paragraph("Scenario files (`config/`", PARAMETERS)
     named = {t for t in _ticked(paragraph) if re.fullmatch(r"(fjm|usv)_\w+", t)}

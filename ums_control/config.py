@@ -291,7 +291,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
         "model",
         "str",
         "fjm",
-        "plant model: fjm | usv (a registered system)",
+        "plant model: fjm | usv | class1 (a registered system)",
         choices=tuple(SYSTEMS),
         read_only=True,
         required=True,
@@ -926,7 +926,9 @@ def build_scenario(
             )
         model, where_model = m, f"{s}.model"
     if model is None:
-        raise ConfigError(f"{source}: /**.model: missing (expected {' or '.join(registered())})")
+        raise ConfigError(
+            f"{source}: /**.model: missing (expected one of {', '.join(registered())})"
+        )
     try:
         nodes = system_for(model).node_roles
     except ConfigError:

@@ -37,6 +37,7 @@ from .metrics import SETTLING_BAND
 from .observers import ObserverGains
 from .potentials import sigma_slope
 from .scenario import FJMScenario, Scenario, USVScenario
+from .simulate import CLASS1_OFFLINE_ONLY
 from .usv import USVControllerGains
 
 DEFAULT_DT = 1e-3
@@ -959,6 +960,8 @@ def check_gains(
         information, not in ``ok``.
     """
     dt = float(scenario.run.dt) if rate is None else 1.0 / float(rate)
+    if not isinstance(scenario, (FJMScenario, USVScenario)):
+        raise ValueError(CLASS1_OFFLINE_ONLY)
     if region_peak is not None and not isinstance(scenario, FJMScenario):
         raise ValueError("the model-error region is an FJM analysis; this is a vessel scenario")
     if isinstance(scenario, FJMScenario):

@@ -54,6 +54,7 @@ from .fjm import rhs as fjm_rhs
 from .observers import ObserverGains, observer_step
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
 from .simulate import (
+    CLASS1_OFFLINE_ONLY,
     FJM_ESTIMATE_NAMES,
     FJM_REFERENCE_NAMES,
     FJM_STATE_NAMES,
@@ -216,6 +217,8 @@ def run_batch(
         duration=scenario.run.duration if duration is None else float(duration),
         disturbance=scenario.run.disturbance if disturbance is None else disturbance,
     )
+    if not isinstance(scenario, (FJMScenario, USVScenario)):
+        raise ValueError(CLASS1_OFFLINE_ONLY)
     if isinstance(scenario, FJMScenario):
         return _run_fjm(scenario, run, list(runs), record)
     return _run_usv(scenario, run, list(runs), record, compiled)

@@ -443,6 +443,13 @@ def _meta(
     }
 
 
+CLASS1_OFFLINE_ONLY = (
+    "a system of class (1) (model: class1) runs in `ums-control simulate` only so far "
+    "(docs/systems.md)"
+)
+"""The one line every part that does not run a class-(1) system yet answers."""
+
+
 def _simulate_class1(scenario: Class1Scenario, run: RunSettings) -> SimResult:
     """A class-(1) run as a :class:`SimResult` (signals: ``CLASS1_SIGNALS``)."""
     from .class1_sim import run_class1
@@ -507,6 +514,8 @@ def simulate_batch(
         raise ValueError("a batch needs at least one run")
     run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, None)
     seed_list = list(seeds) if seeds is not None else [run.seed] * b
+    if not isinstance(scenario, (FJMScenario, USVScenario)):
+        raise ValueError(CLASS1_OFFLINE_ONLY)
     if isinstance(scenario, FJMScenario):
         ctl = stack_dataclasses(list(controllers)) if controllers else None
         obs = stack_dataclasses(list(observers)) if observers else None

@@ -70,6 +70,7 @@ from ..config import (
     validate_section,
 )
 from ..core.scenario import Scenario
+from ..core.simulate import CLASS1_OFFLINE_ONLY
 from ..systems import registered, system_for
 
 _FLOAT_MAX = sys.float_info.max
@@ -429,11 +430,14 @@ def nodes_of(model: str) -> tuple[str, ...]:
 def _known_nodes_of(model: Any, source: str) -> tuple[str, ...]:
     """:func:`nodes_of` a registered ``model``; else one line naming ``source``."""
     try:
-        return system_for(model).node_roles
+        system = system_for(model)
     except ConfigError:
         raise ConfigError(
             f"{source}: model: {model!r} is not one of {', '.join(registered())}"
         ) from None
+    if not system.runs_on_nodes:
+        raise ConfigError(f"{source}: model: {CLASS1_OFFLINE_ONLY}")
+    return system.node_roles
 
 
 def model_param_spec() -> ParamSpec:
@@ -505,6 +509,7 @@ _SCHEMA_TYPES = {
     "str": Parameter.Type.STRING,
     "bool": Parameter.Type.BOOL,
     "float_array": Parameter.Type.DOUBLE_ARRAY,
+    "str_array": Parameter.Type.STRING_ARRAY,
 }
 
 

@@ -711,7 +711,8 @@ def print_help(prog: str, section: str, summary: str, ros_params: Sequence[RosPa
     print()
     print(summary)
     for model in registered():
-        if section not in system_for(model).node_roles:
+        system = system_for(model)
+        if not system.runs_on_nodes or section not in system.node_roles:
             continue
         print(f"\nparameters ({model}):")
         print(describe_parameters(model, section, ros_params))

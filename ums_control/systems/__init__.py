@@ -10,6 +10,7 @@ the model's name. Installed packages add systems under the entry-point group
 Imports: ``core``, ``interface``; never ``rclpy``, ``rosbags``, ``matplotlib``, ``yaml``.
 """
 
+from . import registry
 from .base import ConfigError, SystemDescription, TuningSpec
 from .registry import ENTRY_POINT_GROUP, SYSTEMS, metrics_for, register, registered, system_for
 
@@ -22,5 +23,6 @@ __all__ = [
     "metrics_for",
     "register",
     "registered",
+    "registry",
     "system_for",
 ]

@@ -83,6 +83,9 @@ class SystemDescription:
         The input channels and their units.
     node_roles : tuple of str
         Node sections the system has, in start order (the USV has no observer).
+    runs_on_nodes : bool
+        The ROS nodes run it (``model: class1`` runs offline only so far: the nodes
+        refuse it with one line).
     param_tag : str
         Which rows of ``config.SCHEMA`` apply: a row applies when this tag is in its
         ``models``.
@@ -152,6 +155,7 @@ class SystemDescription:
     effort_units: tuple[str, ...]
     node_roles: tuple[str, ...]
     param_tag: str
+    runs_on_nodes: bool = True
     build_scenario: ScenarioBuilder
     controller_gains: Callable[[Mapping[str, Any], str], Any]
     disturbance_channels: int

@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from .base import ConfigError, SystemDescription
+from .class1 import CLASS1
 from .fjm import FJM
 from .usv import USV
 
@@ -23,7 +24,7 @@ __all__ = ["ENTRY_POINT_GROUP", "SYSTEMS", "metrics_for", "register", "registere
 ENTRY_POINT_GROUP = "ums_control.systems"
 """The entry-point group an installed package registers its systems under."""
 
-SYSTEMS: dict[str, SystemDescription] = {FJM.name: FJM, USV.name: USV}
+SYSTEMS: dict[str, SystemDescription] = {FJM.name: FJM, USV.name: USV, CLASS1.name: CLASS1}
 """Registered systems by their ``model`` name (the shipped ones, then plug-ins)."""
 
 _loaded_entry_points = False
@@ -67,9 +68,9 @@ def _load_entry_points() -> None:
 
 
 def registered() -> tuple[str, ...]:
-    """Names of every registered system, plug-ins included (sorted)."""
+    """Names of every registered system, plug-ins included (shipped first, in order)."""
     _load_entry_points()
-    return tuple(sorted(SYSTEMS))
+    return tuple(SYSTEMS)
 
 
 def system_for(model: Any) -> SystemDescription:
