@@ -26,7 +26,7 @@ import numpy.typing as npt
 
 from ..config import ScenarioFile
 from ..core.montecarlo import BatchOutcome, BatchTask, RunSpec, run_task
-from ..core.simulate import SimResult
+from ..core.simulate import CLASS1_OFFLINE_ONLY, SimResult
 from ..systems import system_for
 from .engine import Backend
 from .vary import Variation, design, run_spec
@@ -41,6 +41,12 @@ MIN_CHUNK = 16
 def main_metric(model: str) -> str:
     """The metric that ranks runs of ``model`` (worst first) unless told otherwise."""
     return system_for(model).main_metric
+
+
+def _require_studies(sf: ScenarioFile) -> None:
+    """Refuse, in one line, a system the batch engine does not run yet (``model: class1``)."""
+    if not system_for(sf.model).runs_in_studies:
+        raise ValueError(f"{sf.path}: {CLASS1_OFFLINE_ONLY}")
 
 
 def metric_keys(model: str) -> tuple[str, ...]:
@@ -280,6 +286,7 @@ def montecarlo(
     worst_by : str, optional
         Metric that ranks them (default :func:`main_metric`).
     """
+    _require_studies(sf)
     seeds = [int(s) for s in seeds]
     var = list(variations)
     values = (
@@ -317,6 +324,7 @@ def sweep(
     ``kind`` grid uses ``points`` levels per key (unless the SPEC gives them); random and
     lhs draw ``samples`` points.
     """
+    _require_studies(sf)
     var = list(variations)
     if not var:
         raise ValueError("a sweep needs at least one --vary")

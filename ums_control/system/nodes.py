@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from .. import interface as itf
-from ..systems import system_for
+from ..core.simulate import CLASS1_OFFLINE_ONLY
+from ..systems import ConfigError, system_for
 
 if TYPE_CHECKING:
     from ..config import ScenarioFile
@@ -93,6 +94,8 @@ class NodeRole:
 
 def _roles(model: str) -> tuple[NodeRole, ...]:
     system = system_for(model)
+    if not system.runs_on_nodes:
+        raise ConfigError(f"model {model!r}: {CLASS1_OFFLINE_ONLY}")
     loop = tuple(
         NodeRole(role, f"ums_control.ros.{role}_node", f"{role}_node", pubs, subs)
         for role, pubs, subs in system.node_topics

@@ -86,6 +86,8 @@ class SystemDescription:
     runs_on_nodes : bool
         The ROS nodes run it (``model: class1`` runs offline only so far: the nodes
         refuse it with one line).
+    runs_in_studies : bool
+        Monte Carlo and sweeps run it (``model: class1`` not yet: one line).
     param_tag : str
         Which rows of ``config.SCHEMA`` apply: a row applies when this tag is in its
         ``models``.
@@ -156,6 +158,7 @@ class SystemDescription:
     node_roles: tuple[str, ...]
     param_tag: str
     runs_on_nodes: bool = True
+    runs_in_studies: bool = True
     build_scenario: ScenarioBuilder
     controller_gains: Callable[[Mapping[str, Any], str], Any]
     disturbance_channels: int

@@ -120,6 +120,7 @@ CLASS1 = SystemDescription(
     node_roles=("plant", "observer", "controller"),
     param_tag="class1",
     runs_on_nodes=False,
+    runs_in_studies=False,
     build_scenario=build_class1_scenario,  # type: ignore[arg-type]
     controller_gains=fjm_controller_gains,
     disturbance_channels=2,
