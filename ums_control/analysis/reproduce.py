@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from ..config import load_scenario
-from ..core.metrics import metrics_for
 from ..core.simulate import simulate
+from ..systems import metrics_for
 from .claims import BASELINE, PROPOSED
 
 BEGIN = (
