@@ -12,7 +12,10 @@ test starts (they inherit ``os.environ``):
 * ``ROS_LOG_DIR`` — a temporary directory, removed at exit;
 * ``AMENT_PREFIX_PATH`` — includes the venv (``sys.prefix``): the PyPI ROS wheels
   leave it unset, and ament-index lookups (``ros2 run``-style, config lookup) need it;
-* ``MPLBACKEND=Agg`` — no display.
+* ``MPLBACKEND=Agg`` — no display;
+* ``UMS_TEST_SHARED`` — a directory every process of the session shares (made by the
+  controller, inherited by the xdist workers, removed at exit): session-wide fixtures
+  such as ``_demo_bags.demo_bag`` are made there once, under a file lock.
 
 Tests marked ``ros`` are skipped when rclpy cannot be imported, and **a skip fails
 the run** unless its reason is on :data:`ALLOWED_SKIPS` (so a CI without rclpy cannot
@@ -35,6 +38,7 @@ from pathlib import Path
 from typing import Final
 
 import pytest
+from _demo_bags import make_shared_dir
 from _procs import own_domain
 
 REPO = Path(__file__).resolve().parent.parent
@@ -52,6 +56,7 @@ def _setup_environment() -> None:
         prefixes.append(sys.prefix)
     os.environ["AMENT_PREFIX_PATH"] = os.pathsep.join(prefixes)
     os.environ["MPLBACKEND"] = "Agg"
+    make_shared_dir()  # before xdist starts its workers: they inherit it
 
 
 _setup_environment()

@@ -105,38 +105,47 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, (list, tuple)) else value
 
 
-def test_namespaced_nodes_run_the_scheme_their_file_names(
-    children: tuple[dict[str, str], Probe, list[Any]],
-) -> None:
+def test_namespaced_nodes_run_the_scheme_their_file_names(ros_domain_id: int) -> None:
     """Each node of each shipped file, namespaced, declares the file's values.
 
-    One file at a time (its two or three node processes together), so a loaded
-    machine starts a few processes at once, not twenty.
+    In process: each node is built with the arguments its process gets
+    (``--ros-args -r __ns:=... --params-file FILE``, which rcl parses the same way in a
+    node's ``cli_args``) and its parameters are read as its ``get_parameters`` service
+    answers them (``parameter_value_to_python``). Before, this started 2-3 processes per
+    file and asked each over DDS (~30 s); that a node *process* takes ``__ns`` and
+    ``--params-file`` from its command line is shown by
+    :func:`test_command_line_parameters_win_over_the_file` and
+    :func:`test_allow_defaults_starts_on_the_defaults`.
     """
-    env, probe, procs = children
+    from ums_control.ros.controller_node import ControllerNode
+    from ums_control.ros.observer_node import ObserverNode
+    from ums_control.ros.plant_node import PlantNode
+
+    classes = {"plant": PlantNode, "observer": ObserverNode, "controller": ControllerNode}
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
     kinds = set()
-    for i, path in enumerate(FILES):
-        sf = load_scenario(path)
-        wanted: dict[str, dict[str, Any]] = {}
-        batch = []
-        for role in roles(sf.model):
-            ns = f"/f{i}/{role[0]}"
-            cmd = node_cmd(role, "-r", f"__ns:={ns}", "--params-file", str(path))
-            batch.append(
-                subprocess.Popen(
-                    cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
-                )
-            )
-            wanted[f"{ns}/{role}"] = dict(sf.sections[role])
-        procs.extend(batch)
-        for fqn, values in wanted.items():
-            got = probe.get(fqn, list(values), batch)
-            assert {k: _plain(v) for k, v in got.items()} == values, fqn
-            kinds.add(values.get("type"))
-        for p in batch:
-            p.send_signal(signal.SIGINT)
-        for p in batch:
-            assert p.wait(timeout=START_TIMEOUT) == 0, p.args
+    try:
+        for i, path in enumerate(FILES):
+            sf = load_scenario(path)
+            for role in roles(sf.model):
+                ns = f"/f{i}/{role[0]}"
+                args = ["--ros-args", "-r", f"__ns:={ns}", "--params-file", str(path)]
+                node = classes[role](context=ctx, cli_args=args)
+                try:
+                    fqn = node.get_fully_qualified_name()
+                    assert fqn == f"{ns}/{role}", (path.name, fqn)
+                    values = dict(sf.sections[role])
+                    got = {
+                        p.name: parameter_value_to_python(p.get_parameter_value())
+                        for p in node.get_parameters(list(values))
+                    }
+                    assert {k: _plain(v) for k, v in got.items()} == values, (path.name, fqn)
+                    kinds.add(values.get("type"))
+                finally:
+                    node.destroy_node()
+    finally:
+        ctx.try_shutdown()
     assert {"smo", "pbsmo", "hsmc", "pbhsmc"} <= kinds  # not only the defaults
 
 

@@ -10,6 +10,7 @@ import dataclasses
 import math
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -29,6 +30,43 @@ def paper() -> FJMScenario:
     sc = load_scenario("fjm_pbsmo_pbhsmc").scenario
     assert isinstance(sc, FJMScenario)
     return sc
+
+
+CLIP_LIMITS = (0.0, 25.0, 100.0)
+"""effort_limit of the clipping runs (0: no limit)."""
+
+
+@pytest.fixture(scope="module")
+def tuned_30s() -> dict[str, tuple[list[tn.Condition], Any]]:
+    """fjm_tuned over 30 s, one batch per disturbance kind, shared by three tests.
+
+    Each 30 s batch costs the same whatever its size (the time goes into the per-step
+    loop, the members are vectorised), so the undisturbed batch also carries the runs
+    the other tests need: ``RunSpec()`` (the first command's peak) and the clipping
+    runs (:data:`CLIP_LIMITS`), after the conditions' runs. Before, three tests ran four
+    such batches (~65 s); the members are computed element by element, so a run's
+    metrics do not depend on its batch-mates.
+    """
+    sc = load_scenario("fjm_tuned").scenario
+    assert isinstance(sc, FJMScenario)
+    out: dict[str, tuple[list[tn.Condition], Any]] = {}
+    for kind in ("none", "nominal"):  # one batch per disturbance kind
+        conds = [c for c in tn.fjm_conditions() if c.disturbance == kind]
+        runs = [r for c in conds for r in tn.condition_runs(sc, c)]
+        if kind == "none":
+            runs.append(RunSpec())
+            runs += [
+                RunSpec(controller=dataclasses.replace(sc.controller, effort_limit=lim))
+                for lim in CLIP_LIMITS
+            ]
+        out[kind] = (conds, run_batch(sc, runs, duration=30.0, disturbance=kind))
+    return out
+
+
+def _extra(tuned_30s: dict[str, tuple[list[tn.Condition], Any]], key: str) -> np.ndarray:
+    """The metric ``key`` of the undisturbed batch's extra runs: RunSpec(), then clipping."""
+    conds, out = tuned_30s["none"]
+    return np.asarray(out.metrics[key])[-1 - len(CLIP_LIMITS) :]
 
 
 def test_encode_decode_round_trip_and_rounding(paper: FJMScenario) -> None:
@@ -92,7 +130,9 @@ def test_usv_constraints() -> None:
     assert tn.usv_constraints(usv, limited, first_command=True)["passed"]
 
 
-def test_the_first_command_bounds_every_condition_peak() -> None:
+def test_the_first_command_bounds_every_condition_peak(
+    tuned_30s: dict[str, tuple[list[tn.Condition], Any]],
+) -> None:
     """u_0 is what every condition's run commands first; above the target it is pruned."""
     tuned = load_scenario("fjm_tuned").scenario
     assert isinstance(tuned, FJMScenario)
@@ -107,8 +147,8 @@ def test_the_first_command_bounds_every_condition_peak() -> None:
         2.837 * g.c[0] * g.lam[0] + g.beta / g.alpha * g.c[1] * g.lam[1] + g.k1 + g.k2
     )
     assert u0 == pytest.approx(closed_form, rel=1e-3)  # x2d(0) = 2.837 rad/s (module doc)
-    full = run_batch(tuned, [RunSpec()], duration=30.0, disturbance="none").metrics
-    assert full["peak_effort"][0] == pytest.approx(abs(u0), rel=1e-9)  # its peak is u_0
+    full_peak = _extra(tuned_30s, "peak_effort")[0]  # RunSpec(), 30 s, no disturbance
+    assert full_peak == pytest.approx(abs(u0), rel=1e-9)  # its peak is u_0
     assert tn.fjm_constraints(tuned, g, tuned.observer)["passed"]
     c = tn.fjm_constraints(tuned, g, tuned.observer, first_command=True)
     assert not c["passed"] and c["violation"] == pytest.approx(abs(u0) / 25.0 - 1.0)
@@ -120,15 +160,11 @@ def test_the_first_command_bounds_every_condition_peak() -> None:
         assert (r["tau_u"][0], r["tau_r"][0]) == pytest.approx(w0, rel=1e-12)
 
 
-def test_clipping_fjm_tuned_at_the_torque_target_loses_the_reference() -> None:
+def test_clipping_fjm_tuned_at_the_torque_target_loses_the_reference(
+    tuned_30s: dict[str, tuple[list[tn.Condition], Any]],
+) -> None:
     """docs/studies.md: effort_limit = 25 N·m does not make fjm_tuned meet its targets."""
-    tuned = load_scenario("fjm_tuned").scenario
-    assert isinstance(tuned, FJMScenario)
-    runs = [
-        RunSpec(controller=dataclasses.replace(tuned.controller, effort_limit=lim))
-        for lim in (0.0, 25.0, 100.0)
-    ]
-    m = run_batch(tuned, runs, duration=30.0, disturbance="none").metrics
+    m = {k: _extra(tuned_30s, k)[1:] for k in ("peak_effort", "e3_rms", "settling_time")}
     assert m["peak_effort"][1] == pytest.approx(25.0)  # clipped
     assert m["e3_rms"][0] < 0.01 and m["e3_rms"][2] < 0.01  # unclipped, and at 100 N m
     assert m["e3_rms"][1] > 1.0 and not np.isfinite(m["settling_time"][1])
@@ -230,7 +266,9 @@ def _says_met(text: str) -> bool:
     return "NOT every target met" not in line
 
 
-def test_fjm_tuned_header_is_what_the_file_does_in_every_condition() -> None:
+def test_fjm_tuned_header_is_what_the_file_does_in_every_condition(
+    tuned_30s: dict[str, tuple[list[tn.Condition], Any]],
+) -> None:
     """The header's worst-case figures are recomputed from the file, condition by condition,
     and its verdict (targets met or not) follows from them."""
     path = CONFIG / "fjm_tuned.yaml"
@@ -244,10 +282,10 @@ def test_fjm_tuned_header_is_what_the_file_does_in_every_condition() -> None:
     assert tn.fjm_constraints(sc, sc.controller, sc.observer)["passed"]
     assert check_gains(sc)["ok"]
     worst = {"settling_time": 0.0, "overshoot_pct": 0.0, "peak_effort": 0.0, "e3_rms": 0.0}
+    assert sc == load_scenario("fjm_tuned").scenario  # the fixture's runs are of this file
     for kind in ("none", "nominal"):  # one batch per disturbance kind
-        conds = [c for c in tn.fjm_conditions() if c.disturbance == kind]
-        runs = [r for c in conds for r in tn.condition_runs(sc, c)]
-        out = run_batch(sc, runs, duration=30.0, disturbance=kind)
+        conds, out = tuned_30s[kind]
+        assert [c.disturbance for c in conds] == [kind] * len(conds) and conds
         for j, cond in enumerate(conds):
             m = {k: float(v[j]) for k, v in out.metrics.items()}
             assert all(math.isfinite(m[k]) for k in worst), cond.name  # settles, no divergence
