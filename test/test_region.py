@@ -95,6 +95,13 @@ def test_region_in_loop_grades_each_point_as_the_tuner_would(tuned_file) -> None
 
 
 def test_the_region_command_writes_its_counts() -> None:
+    """The command's JSON: counts per condition, kept points, a best point.
+
+    2 s runs (not 6): what is checked here is the command's output, not the counts'
+    values (test_region_in_loop_grades_each_point_as_the_tuner_would checks those on
+    6.5 s runs); a 2 s run grades every kept point too (no settled window: every ratio
+    is the finite DIVERGED penalty), ~3.6 s of CPU against ~12 s.
+    """
     proc = subprocess.run(
         [
             sys.executable,
@@ -105,7 +112,7 @@ def test_the_region_command_writes_its_counts() -> None:
             "--points",
             "16",
             "--duration",
-            "6",
+            "2",
             "--workers",
             "0",
             "--json",
@@ -119,7 +126,7 @@ def test_the_region_command_writes_its_counts() -> None:
     )
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
-    assert report["points"] == 16 and report["duration"] == 6.0
+    assert report["points"] == 16 and report["duration"] == 2.0
     assert set(report["conditions"]) == {c.name for c in fjm_conditions()}
     assert report["kept"] > 0 and np.isfinite(report["best"]["ratio"])
     bad = subprocess.run(
