@@ -31,9 +31,12 @@ typecheck: $(STAMP)
 	$(VENV)/bin/mypy ums_control
 
 # Wall-clock (realtime-marked) tests run alone after the rest: on 2 cores a parallel
-# test's load would otherwise become part of what they measure.
+# test's load would otherwise become part of what they measure. --dist worksteal: each
+# worker starts on its half of the tests in file order (a module's fixtures stay on one
+# worker) and an idle worker takes tests from the other's tail, so neither waits at the
+# end behind a run of slow ROS tests (the default split hands out tests by count).
 pytest: $(STAMP)
-	$(PY) -m pytest -n 2 -q -rs -m "not realtime"
+	$(PY) -m pytest -n 2 --dist worksteal -q -rs -m "not realtime"
 	$(PY) -m pytest -q -rs -m realtime
 
 test: lint typecheck pytest
