@@ -49,7 +49,8 @@ def test_never_collected():
 
 
 def _pytest(tmp_path: Path, *args: str, allow: bool = False) -> subprocess.CompletedProcess[str]:
-    for name in ("conftest.py", "_procs.py"):  # conftest takes its domain from _procs
+    # conftest takes its domain from _procs and its shared directory from _demo_bags
+    for name in ("conftest.py", "_procs.py", "_demo_bags.py"):
         shutil.copy(HERE / name, tmp_path / name)
     env = {k: v for k, v in os.environ.items() if k != "UMS_ALLOW_SKIPS"}
     if allow:
