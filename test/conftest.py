@@ -1,5 +1,10 @@
 """Shared pytest set-up of ums_control (generic: every test module may rely on it).
 
+The tree is laid out like the package (docs/development.md): ``core/`` (numpy only,
+``make check``), ``ros/``, ``bag/``, ``analysis/``, ``studies/``, ``cli/``, ``docs/``,
+``package/``; the helpers are in ``support/``, which this file puts on ``sys.path``
+(there are no ``__init__.py`` files: every basename in the tree is unique).
+
 Set at import, before any test imports rclpy, for this process and every process a
 test starts (they inherit ``os.environ``):
 
@@ -38,10 +43,15 @@ from pathlib import Path
 from typing import Final
 
 import pytest
-from _demo_bags import make_shared_dir
-from _procs import own_domain
 
-REPO = Path(__file__).resolve().parent.parent
+SUPPORT = Path(__file__).resolve().parent / "support"
+"""The helpers (``_procs``, ``_scenarios``, ``_demo_bags``, ...): importable by basename."""
+if str(SUPPORT) not in sys.path:
+    sys.path.insert(0, str(SUPPORT))
+
+from _demo_bags import make_shared_dir  # noqa: E402
+from _procs import own_domain  # noqa: E402
+from _repo import REPO  # noqa: E402
 
 
 def _setup_environment() -> None:

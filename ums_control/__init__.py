@@ -1,7 +1,7 @@
 """ums_control: observer-based sliding mode control of underactuated mechanical systems.
 
 The tree is the architecture; each layer imports only the layers before it (its
-docstring's ``Imports:`` line, enforced by ``test/test_layers.py``):
+docstring's ``Imports:`` line, enforced by ``test/package/test_layers.py``):
 
 ==============  ==========================================================================
 ``core/``       the control mathematics, pure numpy (plants, observers, controllers,

@@ -36,7 +36,7 @@ observer and controller gains — ``phi`` included —, ``psi_d`` for the USV), 
 ``source``, ``bag``, ``mode``, ``samples``, ``missing``, ``crcs`` (the CRCs
 verified), ``incomplete`` and the recorder's ``run`` info. A lock-step bag therefore
 gives the same signals and metrics as the offline run of its scenario, bit for bit
-(``test/test_bag_roundtrip.py``).
+(``test/bag/test_bag_roundtrip.py``).
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ way a newcomer would write it with numpy, one sample at a time, a state vector a
 ``ums-control simulate SCENARIO --duration T --json -`` (interpreter start-up and
 imports included, as a user waits for it) and this loop in the benchmark's process
 (its imports already done), and reports the ratio reference / simulate.
-``test/test_benchmark_readme.py`` checks that the loop computes the same closed loop as
+``test/analysis/test_benchmark_readme.py`` checks that the loop computes the same closed loop as
 :func:`ums_control.core.simulate.simulate`.
 """
 

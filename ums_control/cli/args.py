@@ -3,7 +3,7 @@
 Each is an argparse ``type``: a value that is not a number, not finite, or outside the
 kind's range is a usage error — argparse prints one line naming the option and exits
 with status 2 (docs/offline.md, "Exit codes"). Every numeric option of every
-sub-command uses one of these (``test/test_exit_codes.py`` walks the parser to check).
+sub-command uses one of these (``test/cli/test_exit_codes.py`` walks the parser to check).
 
 :func:`at_least_one_sample` is the one check that needs the scenario: a duration shorter
 than one sample period simulates nothing.

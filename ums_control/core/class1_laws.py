@@ -7,7 +7,7 @@ take any model that provides f1, g, f2 and the reference (:class:`Class1System`)
 through :class:`FJMSystem`. The FJM's own functions stay as they are (the lock-step
 ROS run and the golden figures depend on their floating-point operations); these are
 written in the same order of operations, so on :class:`FJMSystem` they give the FJM's
-numbers bit for bit (``test/test_class1.py``).
+numbers bit for bit (``test/core/test_class1.py``).
 
 Gains are the FJM's dataclasses, which hold nothing FJM-specific but
 :attr:`~ums_control.core.controllers.FJMControllerGains.reference` (ignored here: the
