@@ -1,6 +1,7 @@
 # The two commands of the README:
 #   make demo   - set up, then the FJM comparison through the real ROS 2 nodes (bags + report)
 #   make test   - set up, then lint, type-check and the full test suite
+#   make check  - the numpy-only tests of the control core (test/core/), under a minute
 # Set-up is a .venv/ in the repository with the PyPI ROS 2 Jazzy wheels; no sourcing needed.
 
 PYTHON ?= python3
@@ -13,7 +14,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export AMENT_PREFIX_PATH := $(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 export MPLBACKEND := Agg
 
-.PHONY: setup test lint typecheck pytest demo demo-usv bench bench-load clean
+.PHONY: setup test check lint typecheck pytest demo demo-usv bench bench-load clean
 
 setup: $(STAMP)
 
@@ -40,6 +41,11 @@ pytest: $(STAMP)
 	$(PY) -m pytest -q -rs -m realtime
 
 test: lint typecheck pytest
+
+# The numpy-only loop: the control core and the config layer (test/core/, no rclpy, no
+# processes), well under a minute; `make test` runs everything.
+check: $(STAMP)
+	$(PY) -m pytest -q test/core
 
 demo: $(STAMP)
 	$(PY) -m ums_control.cli demo fjm --out $(OUT)
