@@ -1,6 +1,7 @@
 # The two commands of the README:
 #   make demo   - set up, then the FJM comparison through the real ROS 2 nodes (bags + report)
 #   make test   - set up, then lint, type-check and the full test suite
+#   make check  - the numpy-only tests of the control core (test/core/), under a minute
 # Set-up is a .venv/ in the repository with the PyPI ROS 2 Jazzy wheels; no sourcing needed.
 
 PYTHON ?= python3
@@ -13,7 +14,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export AMENT_PREFIX_PATH := $(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 export MPLBACKEND := Agg
 
-.PHONY: setup test lint typecheck pytest demo demo-usv bench bench-load clean
+.PHONY: setup test check lint typecheck pytest demo demo-usv bench bench-load clean
 
 setup: $(STAMP)
 
@@ -31,12 +32,20 @@ typecheck: $(STAMP)
 	$(VENV)/bin/mypy ums_control
 
 # Wall-clock (realtime-marked) tests run alone after the rest: on 2 cores a parallel
-# test's load would otherwise become part of what they measure.
+# test's load would otherwise become part of what they measure. --dist worksteal: each
+# worker starts on its half of the tests in file order (a module's fixtures stay on one
+# worker) and an idle worker takes tests from the other's tail, so neither waits at the
+# end behind a run of slow ROS tests (the default split hands out tests by count).
 pytest: $(STAMP)
-	$(PY) -m pytest -n 2 -q -rs -m "not realtime"
+	$(PY) -m pytest -n 2 --dist worksteal -q -rs -m "not realtime"
 	$(PY) -m pytest -q -rs -m realtime
 
 test: lint typecheck pytest
+
+# The numpy-only loop: the control core and the config layer (test/core/, no rclpy, no
+# processes), well under a minute; `make test` runs everything.
+check: $(STAMP)
+	$(PY) -m pytest -q test/core
 
 demo: $(STAMP)
 	$(PY) -m ums_control.cli demo fjm --out $(OUT)

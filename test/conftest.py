@@ -1,5 +1,10 @@
 """Shared pytest set-up of ums_control (generic: every test module may rely on it).
 
+The tree is laid out like the package (docs/development.md): ``core/`` (numpy only,
+``make check``), ``ros/``, ``bag/``, ``analysis/``, ``studies/``, ``cli/``, ``docs/``,
+``package/``; the helpers are in ``support/``, which this file puts on ``sys.path``
+(there are no ``__init__.py`` files: every basename in the tree is unique).
+
 Set at import, before any test imports rclpy, for this process and every process a
 test starts (they inherit ``os.environ``):
 
@@ -12,7 +17,10 @@ test starts (they inherit ``os.environ``):
 * ``ROS_LOG_DIR`` — a temporary directory, removed at exit;
 * ``AMENT_PREFIX_PATH`` — includes the venv (``sys.prefix``): the PyPI ROS wheels
   leave it unset, and ament-index lookups (``ros2 run``-style, config lookup) need it;
-* ``MPLBACKEND=Agg`` — no display.
+* ``MPLBACKEND=Agg`` — no display;
+* ``UMS_TEST_SHARED`` — a directory every process of the session shares (made by the
+  controller, inherited by the xdist workers, removed at exit): session-wide fixtures
+  such as ``_demo_bags.demo_bag`` are made there once, under a file lock.
 
 Tests marked ``ros`` are skipped when rclpy cannot be imported, and **a skip fails
 the run** unless its reason is on :data:`ALLOWED_SKIPS` (so a CI without rclpy cannot
@@ -35,9 +43,15 @@ from pathlib import Path
 from typing import Final
 
 import pytest
-from _procs import own_domain
 
-REPO = Path(__file__).resolve().parent.parent
+SUPPORT = Path(__file__).resolve().parent / "support"
+"""The helpers (``_procs``, ``_scenarios``, ``_demo_bags``, ...): importable by basename."""
+if str(SUPPORT) not in sys.path:
+    sys.path.insert(0, str(SUPPORT))
+
+from _demo_bags import make_shared_dir  # noqa: E402
+from _procs import own_domain  # noqa: E402
+from _repo import REPO  # noqa: E402
 
 
 def _setup_environment() -> None:
@@ -52,6 +66,7 @@ def _setup_environment() -> None:
         prefixes.append(sys.prefix)
     os.environ["AMENT_PREFIX_PATH"] = os.pathsep.join(prefixes)
     os.environ["MPLBACKEND"] = "Agg"
+    make_shared_dir()  # before xdist starts its workers: they inherit it
 
 
 _setup_environment()
