@@ -17,13 +17,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from _repo import REPO
 
 from ums_control.config import ConfigError, load_scenario
 from ums_control.core.class1_sim import CLASS1_SIGNALS
 from ums_control.core.simulate import simulate
 from ums_control.systems import system_for
 
-CONFIG = Path(__file__).resolve().parent.parent / "config"
+CONFIG = REPO / "config"
 FILE = CONFIG / "fjm_class1.yaml"
 AS_FJM = {
     "x1": "q_m", "x2": "dq_m", "x3": "q_l", "x4": "dq_l",
