@@ -418,6 +418,7 @@ def test_launch_description_nodes(tmp_path: Path, monkeypatch: pytest.MonkeyPatc
     from launch import LaunchContext
 
     monkeypatch.delenv("FASTDDS_BUILTIN_TRANSPORTS", raising=False)
+    monkeypatch.delenv(system.DISCOVERY_ENV_VAR, raising=False)
     values = {
         "namespace": "robot1",
         "mode": "lockstep",
@@ -438,7 +439,13 @@ def test_launch_description_nodes(tmp_path: Path, monkeypatch: pytest.MonkeyPatc
             perform_substitutions(LaunchContext(), k): perform_substitutions(LaunchContext(), v)
             for k, v in (n.process_description.additional_env or [])
         }
-        assert env == ({"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"} if name == "recorder" else {})
+        profile = {
+            system.DISCOVERY_ENV_VAR: str(
+                tmp_path / "ums_launch_test" / system.DISCOVERY_PROFILE_NAME
+            )
+        }
+        transports = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"} if name == "recorder" else {}
+        assert env == {**transports, **profile}
     (path,) = files  # one parameter file for all
     assert Path(path).parent == tmp_path / "ums_launch_test"
     doc = yaml.safe_load(Path(path).read_text())

@@ -26,7 +26,10 @@
    ``/diagnostics`` counters from the bag, CPU per node (psutil, over the running
    part) and peak RSS (``VmHWM``) per node. The probe is one more subscriber of the
    two topics, so it adds a little load to the system it measures.
-3. **Composed mode**: plant, observer and controller in one process
+3. **Start-up to sample 0** (:mod:`.startup`): from the launcher's start to the
+   plant's sample 0, median of 5 short lock-step runs (2 with ``--quick``), with the
+   nodes-configured and recorder-ready times on the way.
+4. **Composed mode**: plant, observer and controller in one process
    (:func:`ums_control.ros.compose.compose`, EventsExecutor, lock-step), samples per
    second of the loop from the plant's start to its end, and simulated seconds per
    wall second.
@@ -696,6 +699,16 @@ def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path, priority: 
         out[f"{prefix}{key}"] = value
 
 
+def _startup(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
+    from .startup import startup_benchmark
+
+    sdir = work / "startup"
+    try:
+        out.update(startup_benchmark(dom, runs=2 if quick else 5, work=sdir))
+    except Exception as exc:  # noqa: BLE001
+        out["startup_error"] = str(exc)[:300]
+
+
 def _composed(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
     from ..system.nodes import prepare_run
 
@@ -739,7 +752,8 @@ def ros_benchmarks(quick: bool = False) -> dict[str, float | int | str]:
     }
     work = Path(tempfile.mkdtemp(prefix="ums_ros_bench_"))
     try:
-        doms = _domains(6)
+        doms = _domains(7)
+        _startup(out, quick, doms[6], work)
         _lockstep(out, quick, doms[:3], work)
         _realtime(out, quick, doms[3], work)
         _realtime(out, quick, doms[5], work, priority=FIFO_PRIORITY)

@@ -16,12 +16,15 @@ Isolation
     the message packages and ``ums_control`` without sourcing anything.
 
 Start-up
-    The recorder starts first; once it is up (its status file exists) the
-    controller, observer and plant follow. In lock-step the plant's ``wait_for``
-    holds sample 0 until the loop is connected, the plant's topics have every
-    subscriber of the node table (the recorder included) matched, and the recorder
-    has advertised ``recorder/ready`` (it has matched every publisher): nothing of
-    the run is missed.
+    Every node starts at once (each spends most of its start-up importing rclpy and
+    joining discovery; one after the other cost a second or more). The plant's
+    ``wait_for`` holds sample 0 until the loop is connected, the plant's topics have
+    every subscriber of the node table (the recorder included) matched, and the
+    recorder has advertised ``recorder/ready`` (it has matched every publisher):
+    nothing of the run is missed. Every node gets the run's Fast DDS discovery profile
+    (:data:`ums_control.system.nodes.DISCOVERY_PROFILE_XML`), so nodes created up to
+    4 s apart match at once instead of at the next 3 s announcement. A recorder that
+    has not written its status file within :data:`STARTUP_TIMEOUT` fails the run.
 
 Progress
     Read from the recorder's JSON status file (messages per topic, last ``/clock``):
@@ -590,23 +593,13 @@ def run_system(
             f"run {sf.name} ({sf.model}, {mode}, T = {duration_s:g} s, {steps + 1} samples) "
             f"on ROS_DOMAIN_ID={dom}, namespace {ns or '/'}; logs in {work}"
         )
-        rec_spec = nodes[0]
-        procs["recorder"] = start(rec_spec)
-        deadline = time.monotonic() + STARTUP_TIMEOUT
-        while not status_path.exists():
-            if not procs["recorder"].alive():
-                break
-            if stop["signal"] or time.monotonic() > deadline:
-                break
-            time.sleep(POLL)
-        if procs["recorder"].alive() and status_path.exists() and not stop["signal"]:
-            for spec in nodes[1:]:
-                procs[spec.name] = start(spec)
-            bar = _Progress(duration_s, show_bar, f"{sf.name} ({mode})")
-        elif procs["recorder"].alive() and not stop["signal"]:
-            result.failed_node = "recorder"
-            failure = f"the recorder did not come up within {STARTUP_TIMEOUT:g} s"
-            say(f"error: {failure}")
+        # Every process at once: each spends most of its start-up importing rclpy and
+        # joining discovery, and the plant holds sample 0 until the recorder is ready
+        # and the loop matched (wait_for), so nothing waits on the recorder here.
+        for spec in nodes:
+            procs[spec.name] = start(spec)
+        bar = _Progress(duration_s, show_bar, f"{sf.name} ({mode})")
+        recorder_deadline = time.monotonic() + STARTUP_TIMEOUT
         # ------------------------------------------------------------ monitor
         while not failure:
             poll_status()
@@ -648,7 +641,11 @@ def run_system(
                 result.failed_node = None
                 say(f"error: {failure}")
                 break
-            if "plant" not in procs and not procs["recorder"].alive():
+            if not status_path.exists() and time.monotonic() > recorder_deadline:
+                bar.close()
+                result.failed_node = "recorder"
+                failure = f"the recorder did not come up within {STARTUP_TIMEOUT:g} s"
+                say(f"error: {failure}")
                 break
             time.sleep(POLL)
     finally:

@@ -57,6 +57,66 @@ stall lost only what the history could not hold. With :data:`LOOP_QOS_DEPTH` 500
 neither transport has lost a message in the ``stall`` part of ``ums-control
 benchmark --load`` (README load table). The CPU per message is the same for both
 transports. A ``FASTDDS_BUILTIN_TRANSPORTS`` already in the environment wins."""
+SETTLE_WITH_RECORDER = 0.0
+"""The plant's ``wait_settle`` [s] in a recorded run (the node default is 0.25 s).
+
+The settle is a margin for matches the plant cannot see. In a recorded run there are
+none left: the plant counts its own writers' and reader's matches, the recorder says
+``ready`` only once its readers matched every publisher, and the observer and
+controller hold their first output until their own writers matched every reader
+(``wait_subscribers``). A scenario's ``wait_settle`` wins."""
+DISCOVERY_ENV_VAR = "FASTRTPS_DEFAULT_PROFILES_FILE"
+"""The variable Fast DDS 2.x (Jazzy's) reads its default XML profiles from."""
+DISCOVERY_PROFILE_NAME = "fastdds_discovery.xml"
+"""File name of :data:`DISCOVERY_PROFILE_XML` in a run's work directory."""
+DISCOVERY_ANNOUNCEMENTS = (40, 0.1)
+"""Initial participant announcements of every node of a run: (count, period [s]).
+
+Fast DDS' default is 5 every 0.1 s, then one every 3 s. The recorder runs on UDP only
+(:data:`RECORDER_ENV`) and the loop nodes on shared memory and UDP; between two such
+participants a node created after the other's first 0.5 s matched only at the other's
+next 3 s announcement (hand-run pairs of processes, one UDP-only, created 0.5-2 s
+apart: matched 1.3-3.0 s after the later one was created; with the same transports on
+both, or created at once, within 0.03 s). With 40 announcements (4 s) every pair
+created within 4 s of each other matched within 0.03 s in the same trials. Only the
+start-up is affected: afterwards the participants announce every 3 s as before."""
+PARTICIPANT_LEASE = 120.0
+"""Participant lease duration [s] of every node of a run (Fast DDS' default is 20 s).
+
+A participant that sends nothing for its lease is dropped by its peers: a reliable
+writer forgets the dropped reader with everything it had not acknowledged, matches it
+again when it is heard from, and, the topics being volatile, sends it only what comes
+after. That was the recorder stall that lost exactly the stall on one topic or all
+(``test_a_stalled_recorder_loses_nothing``, a stall of 1,800 lock-step samples): on a
+loaded machine those samples took more than 20 s of wall time. Measured (real time at
+100 Hz, recorder stopped with SIGSTOP, one hand-run trial each, load ~8): a 10 s stall
+lost nothing, a 25 s stall lost exactly the stall on every topic (2,473 samples, no
+unmatched event at the recorder's readers: the writers had dropped it), the same 25 s
+stall with a 60 s lease nothing. The cost: a killed node stays in its peers' graph for
+this long (a dead reader of a reliable writer is harmless there: the history is
+keep-last and the writer does not block)."""
+DISCOVERY_PROFILE_XML = f"""<?xml version="1.0" encoding="UTF-8" ?>
+<!-- ums_control: the default participant profile of the nodes of one run
+     (ums_control.system.nodes.PARTICIPANT_LEASE, DISCOVERY_ANNOUNCEMENTS). -->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="ums_control_run" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseDuration><sec>{round(PARTICIPANT_LEASE)}</sec></leaseDuration>
+          <initialAnnouncements>
+            <count>{DISCOVERY_ANNOUNCEMENTS[0]}</count>
+            <period><nanosec>{round(DISCOVERY_ANNOUNCEMENTS[1] * 1e9)}</nanosec></period>
+          </initialAnnouncements>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
+</profiles>
+"""
+"""Fast DDS XML of :data:`PARTICIPANT_LEASE` and :data:`DISCOVERY_ANNOUNCEMENTS`, given to
+every node of a run through :data:`DISCOVERY_ENV_VAR` (a profiles file already set in the
+environment wins)."""
 RECORDER_EXECUTOR = "events"
 """Executor of the recorder. Its subscriptions are not spun by the executor but
 drained by a 5 ms timer (``take: drain``, :mod:`ums_control.ros.recorder_node`), so
@@ -383,6 +443,8 @@ def run_parameter_file(
             if role.name == "plant":
                 params["exit_on_done"] = bool(exit_on_done)
                 params["wait_for"] = plant_wait_for(model, mode, recorder)
+                if recorder:
+                    params.setdefault("wait_settle", SETTLE_WITH_RECORDER)
             elif recorder:
                 params["wait_subscribers"] = node_wait_subscribers(model, role.name)
         doc[f"/**/{role.name}"] = {"ros__parameters": params}
@@ -400,16 +462,22 @@ def system_nodes(
     *,
     namespace: str = "",
     recorder: bool = True,
+    discovery_profile: str | Path | None = None,
 ) -> list[NodeLaunch]:
     """The nodes of one run, in start-up order: recorder, controller, observer, plant.
 
-    Every subscriber exists before the plant publishes; every node reads the same
-    ``params_file`` (:func:`run_parameter_file`); under a namespace ``/clock`` is
-    remapped into it (:attr:`NodeLaunch.remappings`).
+    They may start at once: the plant holds sample 0 until every subscriber is matched
+    (``wait_for``). Every node reads the same ``params_file``
+    (:func:`run_parameter_file`); under a namespace ``/clock`` is remapped into it
+    (:attr:`NodeLaunch.remappings`); with ``discovery_profile`` (the file of
+    :data:`DISCOVERY_PROFILE_XML`) every node gets it as :data:`DISCOVERY_ENV_VAR`.
     """
     ns = normalize_namespace(namespace)
     files = (str(params_file),)
     remaps = ((itf.TOPIC_CLOCK, itf.TOPIC_CLOCK.lstrip("/")),) if ns else ()
+    common: tuple[tuple[str, str], ...] = (
+        ((DISCOVERY_ENV_VAR, str(discovery_profile)),) if discovery_profile else ()
+    )
     out = [
         NodeLaunch(
             r.name,
@@ -418,7 +486,7 @@ def system_nodes(
             ns,
             files,
             remaps,
-            RECORDER_ENV if r.name == "recorder" else (),
+            (*(RECORDER_ENV if r.name == "recorder" else ()), *common),
         )
         for r in _roles(model)
         if recorder or r.name != "recorder"
@@ -480,7 +548,9 @@ def prepare_run(
     recorder: bool = True,
     realtime_priority: int | None = None,
 ) -> RunPlan:
-    """Validate a run and write its parameter file into ``work_dir`` (launcher, launch file).
+    """Validate a run; write its parameter file and discovery profile into ``work_dir``.
+
+    Used by the launcher and the launch file alike.
 
     The recorder gets the full, validated parameter set of the run
     (``parameters_yaml`` = :func:`ums_control.config.scenario_parameters` of the
@@ -558,18 +628,28 @@ def prepare_run(
         rec_params.setdefault("executor", RECORDER_EXECUTOR)
     path = Path(work_dir) / f"{sf.name}.run.yaml"
     path.write_text(parameter_file_text(doc), encoding="utf-8")
-    nodes = system_nodes(sf.model, path, namespace=ns, recorder=recorder)
+    profile = Path(work_dir) / DISCOVERY_PROFILE_NAME
+    profile.write_text(DISCOVERY_PROFILE_XML, encoding="utf-8")
+    nodes = system_nodes(
+        sf.model, path, namespace=ns, recorder=recorder, discovery_profile=profile
+    )
     return RunPlan(run_sf, mode, dict(overrides), ns, str(bag), doc, path, nodes)
 
 
 __all__ = [
+    "DISCOVERY_ANNOUNCEMENTS",
+    "DISCOVERY_ENV_VAR",
+    "DISCOVERY_PROFILE_NAME",
+    "DISCOVERY_PROFILE_XML",
     "MODES",
     "NodeLaunch",
     "NodeRole",
     "PACKAGE",
+    "PARTICIPANT_LEASE",
     "READY_TOPIC",
     "RunPlan",
     "READY_TYPE",
+    "SETTLE_WITH_RECORDER",
     "apply_overrides",
     "expected_publishers",
     "node_names",
