@@ -6,6 +6,7 @@ localhost-only discovery (the launcher sets both), short lock-step runs.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import os
 import signal
@@ -516,3 +517,100 @@ def test_a_recorder_stalled_at_the_end_loses_nothing(
     for t in (*LOOP_TOPICS, "clock"):
         assert counts[f"/{t}"] == 2001, (t, counts)
     assert counts["/visualization/markers"] == 2000 // 33 + 1, counts
+
+
+LEASE_STALL_S = 25.0
+"""Wall-clock length of the stall that outlasts Fast DDS' default participant lease (20 s)."""
+
+
+@ros
+@pytest.mark.ros
+@pytest.mark.realtime  # a 25 s wall-clock stall in a real-time run: run alone (setup.cfg)
+def test_a_recorder_stalled_longer_than_the_default_lease_loses_nothing(
+    tmp_path: Path, private_domain: int
+) -> None:
+    """A recorder that does not run for longer than its participant lease is dropped by
+    the writers, which then forget what it had not acknowledged: the mid-run stall of
+    ``test_a_stalled_recorder_loses_nothing`` on a loaded machine (1,800 lock-step
+    samples took more than 20 s) lost exactly the stall, on one topic or on all. Here
+    the stall is in wall time: real time at 100 Hz, the recorder stopped (SIGSTOP) at
+    t = 2 s for 25 s, 2,500 samples (within the writers' history of 5,000). With
+    Fast DDS' default lease of 20 s this lost exactly the stall on every topic (hand-run
+    trials); with the run's lease (``system.PARTICIPANT_LEASE``) nothing."""
+    import yaml
+
+    from ums_control.system.launcher import run_system
+
+    raw = yaml.safe_load((ROOT / "config" / "fjm_pbsmo_pbhsmc.yaml").read_text())
+    raw["/**"]["ros__parameters"]["rate"] = 100.0
+    raw["/**/plant"]["ros__parameters"].update(mode="realtime", duration=32.0, command_timeout=0.5)
+    raw["/**/controller"]["ros__parameters"]["watchdog_timeout"] = 0.5
+    scenario = tmp_path / "fjm_100hz.yaml"
+    scenario.write_text(yaml.safe_dump(raw, sort_keys=False))
+    stall: dict[str, Any] = {"pid": None, "t": 0.0, "sim": -1.0, "resumed": False}
+
+    def on_poll(state: dict[str, Any]) -> None:
+        pid = state["pids"].get("recorder")
+        if stall["pid"] is None:
+            if pid and state["sim_time"] > 2.0:
+                os.kill(pid, signal.SIGSTOP)
+                stall.update(pid=pid, t=time.monotonic())
+        elif not stall["resumed"] and time.monotonic() - stall["t"] >= LEASE_STALL_S:
+            os.kill(stall["pid"], signal.SIGCONT)
+            stall["resumed"] = True
+            stall["plant_alive"] = "plant" in state["pids"]
+
+    bag = tmp_path / "stall_lease"
+    try:
+        res = run_system(scenario, bag=bag, progress=False, on_poll=on_poll, work_parent=tmp_path)
+    finally:
+        if stall["pid"] is not None and not stall["resumed"]:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(stall["pid"], signal.SIGCONT)
+    assert stall["resumed"] and stall["plant_alive"], stall  # the stall ended mid-run
+    assert res.exit_code == 0, res.message
+    seen: dict[str, set[int]] = {}
+    for m in read_messages(bag, [f"/{t}" for t in LOOP_TOPICS]):
+        seen.setdefault(m.topic, set()).add(round(m.timestamp_ns / 10_000_000))
+    for topic in LOOP_TOPICS:
+        missing = set(range(3200)) - seen.get(f"/{topic}", set())
+        assert not missing, (topic, len(missing), min(missing), max(missing))
+
+
+def test_a_bag_missing_the_tail_of_a_finished_run_fails_it(tmp_path: Path) -> None:
+    """A recorder whose readers stopped getting the plant's data mid-run (seen once after
+    a 25 s stall: ``joint_states`` ended at 3.15 s of a 45 s run) left a bag without
+    gaps below its last sample: the launcher's check compared the bag with itself and
+    the run ended with exit 0. A finished run's plant published samples 0..N, so a
+    missing tail is counted too."""
+    from ums_control.bag import BagWriter
+    from ums_control.system.launcher import _missing_samples
+
+    bag = tmp_path / "tail"
+    with BagWriter(bag) as w:
+        cid = w.add_topic("/joint_states", "sensor_msgs/msg/JointState")
+        for k in range(300):
+            w.write(cid, k * 1_000_000, b"\x00\x01\x00\x00")
+    counts = {"/joint_states": 300}
+    assert _missing_samples(bag, "fjm", 0.001, counts) is None  # a prefix: no gap
+    msg = _missing_samples(bag, "fjm", 0.001, counts, published=4501)
+    assert msg is not None and "misses 4201 of the 4501 joint_states samples" in msg, msg
+    assert _missing_samples(bag, "fjm", 0.001, counts, published=300) is None
+
+
+def test_commands_wait_for_rows_repaired_long_after_a_stall() -> None:
+    """On a loaded machine (load 15) the rows of a stalled recorder came more than 5 s
+    after their commands: with a 5 s wait 1,725 commands of a 1,800-sample stall were
+    logged at one sample time (and ``assert_every_sample_once`` failed on them). Rows
+    20 s late still give every command its own sample time."""
+    from ums_control.ros.recorder_node import CommandStamper
+
+    st = CommandStamper()
+    out = []
+    for k in range(5):
+        out += st.command(float(k), b"c%d" % k, 100.0)
+    out += st.expire(120.0)
+    for k in range(5):
+        out += st.status(k * 1_000_000, float(k), 120.0)
+    assert out == [(k * 1_000_000, b"c%d" % k) for k in range(5)]
+    assert st.strays == 0

@@ -190,11 +190,13 @@ def _same_effort(command: float | None, status_u: float) -> bool:
     return not math.isfinite(status_u) and command == 0.0  # the node's non-finite fallback
 
 
-PAIR_TIMEOUT = 5.0
-"""How long a stamp-less command waits for its status row [s]. Longer than Fast DDS'
+PAIR_TIMEOUT = 30.0
+"""How long a stamp-less command waits for its status row [s]. Much longer than Fast DDS'
 3 s heartbeat period: after a stall of the recorder, the commands and the rows are
 repaired by their writers independently, and a row can come seconds after its command
-(with 0.5 s, 412 commands of a 2 s stall were logged at the last paired sample)."""
+(with 0.5 s, 412 commands of a 2 s stall were logged at the last paired sample; with 5 s,
+on a machine at load 15, 1,725 commands of a 1,800-sample stall, and 2,707 of a 25 s
+stall at 100 Hz). The commands wait in memory (about 100 bytes each)."""
 
 
 class CommandStamper:

@@ -691,7 +691,9 @@ def run_system(
         result.exit_code = EXIT_FAILED
         result.message += "; no readable bag was written"
     elif result.exit_code == EXIT_OK:
-        gap = _missing_samples(result.bag, sf.model, sf.scenario.run.dt, result.counts)
+        gap = _missing_samples(  # the plant finished: it published samples 0..N
+            result.bag, sf.model, sf.scenario.run.dt, result.counts, published=steps + 1
+        )
         if gap is not None:
             result.exit_code = EXIT_FAILED
             result.failed_node = "recorder"
@@ -737,12 +739,16 @@ def run_system(
     return result
 
 
-def _missing_samples(bag: Path, model: str, dt: float, counts: Mapping[str, int]) -> str | None:
+def _missing_samples(
+    bag: Path, model: str, dt: float, counts: Mapping[str, int], published: int = 0
+) -> str | None:
     """Compare the bag's measurement samples with what the plant published.
 
     The plant publishes every sample index 0..n−1 (log time = sample time), so a
-    sample index missing below the last recorded one was published but not recorded
-    (a recorder that fell behind, e.g. in real time). Returns a message, or None.
+    sample index missing below the last recorded one, or below ``published`` (the
+    samples of a run the plant finished: its tail too), was published but not
+    recorded (a recorder that fell behind, e.g. in real time). Returns a message, or
+    None.
     """
     from ..bag import BagError, read_messages
 
@@ -754,10 +760,8 @@ def _missing_samples(bag: Path, model: str, dt: float, counts: Mapping[str, int]
         stamps = {m.timestamp_ns for m in read_messages(bag, names)}
     except BagError:
         return None
-    if not stamps:
-        return None
     dt_ns = round(dt * 1e9)
-    expected = round(max(stamps) / dt_ns) + 1
+    expected = max(round(max(stamps) / dt_ns) + 1 if stamps else 0, int(published))
     missing = expected - len(stamps)
     if missing <= 0:
         return None
