@@ -614,3 +614,20 @@ def test_commands_wait_for_rows_repaired_long_after_a_stall() -> None:
         out += st.status(k * 1_000_000, float(k), 120.0)
     assert out == [(k * 1_000_000, b"c%d" % k) for k in range(5)]
     assert st.strays == 0
+
+
+def test_the_plant_log_says_how_many_samples_it_published(tmp_path: Path) -> None:
+    """The tail check counts what the plant says it published (its last "run done"
+    line: a ``duration`` set at run time changes it), not the planned N."""
+    from ums_control.system.launcher import _published_samples
+
+    log = tmp_path / "plant.log"
+    log.write_text(
+        "[INFO] [1.0] [plant]: run done: samples 0..2000 published\n"
+        "[INFO] [2.0] [plant]: duration extended: continuing to sample 3000\n"
+        "[INFO] [3.0] [plant]: run done: samples 0..3000 published\n"
+    )
+    assert _published_samples(log) == 3001
+    log.write_text("[INFO] [1.0] [plant]: starting at sample 0\n")
+    assert _published_samples(log) is None
+    assert _published_samples(tmp_path / "missing.log") is None

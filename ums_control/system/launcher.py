@@ -691,8 +691,14 @@ def run_system(
         result.exit_code = EXIT_FAILED
         result.message += "; no readable bag was written"
     elif result.exit_code == EXIT_OK:
+        plant_proc = procs.get("plant")
+        published = _published_samples(plant_proc.log_path) if plant_proc else None
         gap = _missing_samples(  # the plant finished: it published samples 0..N
-            result.bag, sf.model, sf.scenario.run.dt, result.counts, published=steps + 1
+            result.bag,
+            sf.model,
+            sf.scenario.run.dt,
+            result.counts,
+            published=steps + 1 if published is None else published,
         )
         if gap is not None:
             result.exit_code = EXIT_FAILED
@@ -737,6 +743,19 @@ def run_system(
         line = None if result.timing is None else timing_line(result.timing)
         say(line or "real time: the plant's timing is not in the bag (no /diagnostics from it)")
     return result
+
+
+_RUN_DONE = re.compile(r"run done: samples 0\.\.(\d+) published")
+
+
+def _published_samples(log_path: Path) -> int | None:
+    """The number of samples a finished plant says it published (its last "run done"
+    log line: a ``duration`` set at run time changes it), or None without one."""
+    try:
+        found = _RUN_DONE.findall(log_path.read_text(encoding="utf-8", errors="replace"))
+    except OSError:
+        return None
+    return int(found[-1]) + 1 if found else None
 
 
 def _missing_samples(
