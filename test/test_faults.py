@@ -367,8 +367,35 @@ def test_kill9_controller_realtime_plant_applies_zero(
     ks = [k for _, k, _ in after]
     assert ks == list(range(ks[0], ks[0] + len(ks)))  # the plant kept sampling
     lvl, msg, vals = o.diag_of("plant")[-1]
-    assert lvl == WARN and "command timeout" in msg, (lvl, msg)
+    # WARN, or the timing's ERROR on a very loaded machine; the timeout is always named
+    assert lvl >= WARN and msg.startswith("command timeout"), (lvl, msg)
     assert int(vals["command_timeouts"]) > 0, vals
+
+
+@pytest.mark.ros
+def test_a_command_timeout_is_named_beside_missed_deadlines() -> None:
+    """Tier run on a loaded machine: the real-time plant timed out on the killed controller
+    and missed deadlines in the same second; its /diagnostics said only "not real time: 4
+    of 97 samples ... missed their deadline", so the command timeout was invisible."""
+    from types import SimpleNamespace
+
+    from ums_control.ros.plant_node import PlantNode
+
+    late = "not real time: 4 of 97 samples in the last 1 s missed their deadline (4.1 %)"
+    plant = SimpleNamespace(
+        diverged="",
+        started=True,
+        done=False,
+        mode="realtime",
+        _timed_out=True,
+        _timing_level=lambda message: ("WARN", late),
+    )
+    lvl, msg = PlantNode.diagnostic_level(plant)  # type: ignore[arg-type]
+    assert lvl == WARN and msg == f"command timeout: zero effort; {late}", msg
+    plant._timing_level = lambda message: ("OK", message)
+    assert PlantNode.diagnostic_level(plant) == (WARN, "command timeout: zero effort")  # type: ignore[arg-type]
+    plant._timed_out = False
+    assert PlantNode.diagnostic_level(plant)[1] == "running"  # type: ignore[arg-type]
 
 
 # --------------------------------------------------------------------------- 4

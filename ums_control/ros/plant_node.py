@@ -721,7 +721,9 @@ class PlantNode(UmsNode):
 
     def diagnostic_level(self) -> tuple[int, str]:
         """ERROR once diverged; the timing's level in realtime; WARN while waiting to start
-        or while commands time out."""
+        or while commands time out. A command timeout is always in the message, first:
+        on a loaded machine it comes with missed deadlines (both WARN), and the timing's
+        message alone hid it."""
         if self.diverged:
             return diagnostic_level("ERROR"), self.diverged
         if not self.started:
@@ -729,8 +731,11 @@ class PlantNode(UmsNode):
         level, message = "OK", "run done" if self.done else "running"
         if self.mode == "realtime":
             level, message = self._timing_level(message)
-        if self._timed_out and level == "OK":
-            return diagnostic_level("WARN"), "command timeout: zero effort"
+        if self._timed_out:
+            timeout = "command timeout: zero effort"
+            if level == "OK":
+                return diagnostic_level("WARN"), timeout
+            return diagnostic_level(level), f"{timeout}; {message}"
         return diagnostic_level(level), message
 
     def _timing_level(self, message: str) -> tuple[str, str]:
