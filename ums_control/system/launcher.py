@@ -16,12 +16,15 @@ Isolation
     the message packages and ``ums_control`` without sourcing anything.
 
 Start-up
-    The recorder starts first; once it is up (its status file exists) the
-    controller, observer and plant follow. In lock-step the plant's ``wait_for``
-    holds sample 0 until the loop is connected, the plant's topics have every
-    subscriber of the node table (the recorder included) matched, and the recorder
-    has advertised ``recorder/ready`` (it has matched every publisher): nothing of
-    the run is missed.
+    Every node starts at once (each spends most of its start-up importing rclpy and
+    joining discovery; one after the other cost a second or more). The plant's
+    ``wait_for`` holds sample 0 until the loop is connected, the plant's topics have
+    every subscriber of the node table (the recorder included) matched, and the
+    recorder has advertised ``recorder/ready`` (it has matched every publisher):
+    nothing of the run is missed. Every node gets the run's Fast DDS discovery profile
+    (:data:`ums_control.system.nodes.DISCOVERY_PROFILE_XML`), so nodes created up to
+    4 s apart match at once instead of at the next 3 s announcement. A recorder that
+    has not written its status file within :data:`STARTUP_TIMEOUT` fails the run.
 
 Progress
     Read from the recorder's JSON status file (messages per topic, last ``/clock``):
@@ -591,23 +594,13 @@ def run_system(
             f"run {sf.name} ({sf.model}, {mode}, T = {duration_s:g} s, {steps + 1} samples) "
             f"on ROS_DOMAIN_ID={dom}, namespace {ns or '/'}; logs in {work}"
         )
-        rec_spec = nodes[0]
-        procs["recorder"] = start(rec_spec)
-        deadline = time.monotonic() + STARTUP_TIMEOUT
-        while not status_path.exists():
-            if not procs["recorder"].alive():
-                break
-            if stop["signal"] or time.monotonic() > deadline:
-                break
-            time.sleep(POLL)
-        if procs["recorder"].alive() and status_path.exists() and not stop["signal"]:
-            for spec in nodes[1:]:
-                procs[spec.name] = start(spec)
-            bar = _Progress(duration_s, show_bar, f"{sf.name} ({mode})")
-        elif procs["recorder"].alive() and not stop["signal"]:
-            result.failed_node = "recorder"
-            failure = f"the recorder did not come up within {STARTUP_TIMEOUT:g} s"
-            say(f"error: {failure}")
+        # Every process at once: each spends most of its start-up importing rclpy and
+        # joining discovery, and the plant holds sample 0 until the recorder is ready
+        # and the loop matched (wait_for), so nothing waits on the recorder here.
+        for spec in nodes:
+            procs[spec.name] = start(spec)
+        bar = _Progress(duration_s, show_bar, f"{sf.name} ({mode})")
+        recorder_deadline = time.monotonic() + STARTUP_TIMEOUT
         # ------------------------------------------------------------ monitor
         while not failure:
             poll_status()
@@ -649,7 +642,11 @@ def run_system(
                 result.failed_node = None
                 say(f"error: {failure}")
                 break
-            if "plant" not in procs and not procs["recorder"].alive():
+            if not status_path.exists() and time.monotonic() > recorder_deadline:
+                bar.close()
+                result.failed_node = "recorder"
+                failure = f"the recorder did not come up within {STARTUP_TIMEOUT:g} s"
+                say(f"error: {failure}")
                 break
             time.sleep(POLL)
     finally:
@@ -695,7 +692,15 @@ def run_system(
         result.exit_code = EXIT_FAILED
         result.message += "; no readable bag was written"
     elif result.exit_code == EXIT_OK:
-        gap = _missing_samples(result.bag, sf.model, sf.scenario.run.dt, result.counts)
+        plant_proc = procs.get("plant")
+        published = _published_samples(plant_proc.log_path) if plant_proc else None
+        gap = _missing_samples(  # the plant finished: it published samples 0..N
+            result.bag,
+            sf.model,
+            sf.scenario.run.dt,
+            result.counts,
+            published=steps + 1 if published is None else published,
+        )
         if gap is not None:
             result.exit_code = EXIT_FAILED
             result.failed_node = "recorder"
@@ -741,12 +746,29 @@ def run_system(
     return result
 
 
-def _missing_samples(bag: Path, model: str, dt: float, counts: Mapping[str, int]) -> str | None:
+_RUN_DONE = re.compile(r"run done: samples 0\.\.(\d+) published")
+
+
+def _published_samples(log_path: Path) -> int | None:
+    """The number of samples a finished plant says it published (its last "run done"
+    log line: a ``duration`` set at run time changes it), or None without one."""
+    try:
+        found = _RUN_DONE.findall(log_path.read_text(encoding="utf-8", errors="replace"))
+    except OSError:
+        return None
+    return int(found[-1]) + 1 if found else None
+
+
+def _missing_samples(
+    bag: Path, model: str, dt: float, counts: Mapping[str, int], published: int = 0
+) -> str | None:
     """Compare the bag's measurement samples with what the plant published.
 
     The plant publishes every sample index 0..n−1 (log time = sample time), so a
-    sample index missing below the last recorded one was published but not recorded
-    (a recorder that fell behind, e.g. in real time). Returns a message, or None.
+    sample index missing below the last recorded one, or below ``published`` (the
+    samples of a run the plant finished: its tail too), was published but not
+    recorded (a recorder that fell behind, e.g. in real time). Returns a message, or
+    None.
     """
     from ..bag import BagError, read_messages
 
@@ -758,10 +780,8 @@ def _missing_samples(bag: Path, model: str, dt: float, counts: Mapping[str, int]
         stamps = {m.timestamp_ns for m in read_messages(bag, names)}
     except BagError:
         return None
-    if not stamps:
-        return None
     dt_ns = round(dt * 1e9)
-    expected = round(max(stamps) / dt_ns) + 1
+    expected = max(round(max(stamps) / dt_ns) + 1 if stamps else 0, int(published))
     missing = expected - len(stamps)
     if missing <= 0:
         return None
