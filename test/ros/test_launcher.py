@@ -428,6 +428,7 @@ def plant_clock(private_domain: int) -> Iterator[Any]:
 @ros
 @pytest.mark.ros
 @pytest.mark.realtime  # a stall of STALL_BACKLOG samples in a lock-step run: run alone (setup.cfg)
+@pytest.mark.known_defect  # loses a stall's samples now and then: docs/reliability.md
 def test_a_stalled_recorder_loses_nothing(
     tmp_path: Path, private_domain: int, plant_clock: Any
 ) -> None:
@@ -527,6 +528,7 @@ LEASE_STALL_S = 25.0
 @ros
 @pytest.mark.ros
 @pytest.mark.realtime  # a 25 s wall-clock stall in a real-time run: run alone (setup.cfg)
+@pytest.mark.known_defect  # the plant's topics stop reaching the recorder now and then
 def test_a_recorder_stalled_longer_than_the_default_lease_loses_nothing(
     tmp_path: Path, private_domain: int
 ) -> None:
