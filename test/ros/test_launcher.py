@@ -488,7 +488,7 @@ def test_a_recorder_stalled_at_the_end_loses_nothing(
     tmp_path: Path, private_domain: int, plant_clock: Any
 ) -> None:
     """The plant, done, exits only once its readers acknowledged everything: a recorder
-    stopped (SIGSTOP) at t = 1.5 s on the plant's clock and continued only once the
+    stopped (SIGSTOP) at t = 1.0 s on the plant's clock and continued only once the
     plant announced its last sample (``plant/done``) still records every sample of the
     plant's topics, and the plant was still waiting for it then (before, the plant's
     exit took the unsent tail with it: hand-run trials on a loaded machine lost the last
@@ -496,7 +496,7 @@ def test_a_recorder_stalled_at_the_end_loses_nothing(
     from ums_control.system.launcher import run_system
 
     stall = RecorderStall(
-        plant_clock, 1.5, lambda c: c.done_ns is not None, "the plant's plant/done"
+        plant_clock, 1.0, lambda c: c.done_ns is not None, "the plant's plant/done"
     )
     bag = tmp_path / "stall_end"
     try:
