@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -183,6 +184,45 @@ def test_replay_rate_namespace_and_clock(bag: Path, domain: int, tmp_path: Path)
     assert len(clocks) >= 10  # ~0.5 s at 50 Hz
     assert clocks == sorted(clocks)
     assert 0 <= clocks[0] and clocks[-1] <= int(T * 1e9)
+
+
+def test_a_reader_stalled_through_the_replay_loses_nothing(
+    bag: Path, domain: int, tmp_path: Path
+) -> None:
+    """A reader stopped (SIGSTOP) as the first message goes out and continued 1.5 s later,
+    after a 4x replay of 2,001 samples (0.5 s) has published everything, still gets every
+    message, in order: the writers keep a pass's messages and outlive the readers'
+    acknowledgements (before, a keep-last depth of 1000 and a fixed 0.2 s at the end lost
+    the rest; a loaded CI machine lost 2 of 2,001 at the end)."""
+    from ums_control.ros.replay import replay_bag
+
+    recorded = list(read_messages(bag, ["/joint_states"]))
+    n = len(recorded)
+    proc, out = _probe(tmp_path, "/joint_states", n)
+    # the SIGCONT comes from another process: rclpy's wait for acknowledgements holds the
+    # GIL, so a thread of this process could not send it before that wait ends
+    resume: list[Any] = []
+
+    def stall() -> None:
+        os.kill(proc.pid, signal.SIGSTOP)
+        resume.append(subprocess.Popen(["sh", "-c", f"sleep 1.5; kill -CONT {proc.pid}"]))
+
+    try:
+        res = replay_bag(
+            bag,
+            rate=4.0,
+            topics=["joint_states"],
+            wait_for=["/joint_states"],
+            delay=0.3,
+            on_start=stall,
+        )
+    finally:
+        for p in resume:
+            p.wait()
+        os.kill(proc.pid, signal.SIGCONT)
+    data = _finish(proc, out)
+    assert res.messages == n and res.unacknowledged == ()
+    assert [h for _, h in data["got"]] == [m.rawdata.hex() for m in recorded]
 
 
 def test_replay_cli_rejects_unknown_topics(bag: Path, domain: int) -> None:

@@ -154,7 +154,7 @@ def add_replay_arguments(p: Any) -> None:
 def cmd_replay(args: Any) -> int:
     """``ums-control replay``."""
     from ..bag import BagError
-    from ..ros.replay import replay_bag
+    from ..ros.replay import ACK_TIMEOUT, replay_bag
 
     if args.domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
@@ -175,6 +175,13 @@ def cmd_replay(args: Any) -> int:
         return 2
     for reason in res.incomplete:
         print(f"incomplete: {args.bag}: {reason}", file=sys.stderr)
+    if res.unacknowledged:
+        print(
+            f"warning: not every reader acknowledged {', '.join(res.unacknowledged)} "
+            f"within {ACK_TIMEOUT:g} s of the last message (a slow reader may have lost "
+            "the end)",
+            file=sys.stderr,
+        )
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(res.counts.items()))
     print(
         f"replayed {res.messages} messages ({counts}) in {res.wall_time:.2f} s, "

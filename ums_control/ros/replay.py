@@ -43,12 +43,46 @@ class ReplayResult:
     interrupted: bool = False
     incomplete: tuple[str, ...] = ()
     """Why the bag holds less than its run (:attr:`.BagCheck.incomplete`)."""
+    unacknowledged: tuple[str, ...] = ()
+    """Topics whose readers had not acknowledged every message within
+    :data:`ACK_TIMEOUT` when the replay ended (they may have lost the tail)."""
+
+
+ACK_TIMEOUT = 10.0
+"""Longest wait [s], after the last message, for every reliable reader to acknowledge
+what was published (a reader that lagged would lose the tail with the writer's process)."""
+DEPTH_MAX = 100_000
+"""Largest keep-last depth of a replay publisher (see ``qos_depth``)."""
 
 
 def _namespace_of_bag(params: Mapping[str, Any]) -> str:
     run = params.get("run")
     ns = str(run.get("namespace", "/")) if isinstance(run, Mapping) else "/"
     return ns.rstrip("/")
+
+
+def _await_acks(publishers: Sequence[Any], timeout: float) -> tuple[str, ...]:
+    """Wait up to ``timeout`` s in all for every reader to acknowledge every publication.
+
+    Returns the topics still unacknowledged then. Fast DDS repeats what a reader missed
+    on its heartbeat (every 3 s by default), so a reader that was stalled near the end
+    is served only if the writer outlives that repetition.
+    """
+    from rclpy.duration import Duration
+
+    deadline = time.monotonic() + timeout
+    late: list[str] = []
+    for pub in publishers:
+        if pub.topic_name in ("/parameter_events", "/rosout"):
+            continue
+        left = max(0.0, deadline - time.monotonic())
+        try:
+            acked = pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+        except Exception:  # a context torn down by a signal: nothing more to wait for
+            acked = False
+        if not acked:
+            late.append(str(pub.topic_name))
+    return tuple(late)
 
 
 def map_topic(topic: str, recorded_ns: str, namespace: str | None, model: str | None) -> str:
@@ -137,7 +171,10 @@ def replay_bag(
         Topics (replay names) that must have a matched subscriber before starting
         (up to ``wait_timeout`` s).
     qos_depth : int
-        Reliable keep-last depth of the publishers.
+        Least reliable keep-last depth of the publishers; a topic with more messages
+        in one pass gets a depth of its count (at most :data:`DEPTH_MAX`), so a reader
+        that falls behind (a stalled process) loses nothing that a reliable reader can
+        still be sent.
     context : rclpy Context, optional
         An initialised context to use (default: init/shutdown the default one).
     on_start : callable, optional
@@ -194,23 +231,26 @@ def replay_bag(
     result = ReplayResult(incomplete=check.incomplete)
     t_begin = time.monotonic()
     try:
-        qos = QoSProfile(
-            reliability=ReliabilityPolicy.RELIABLE,
-            history=HistoryPolicy.KEEP_LAST,
-            depth=int(qos_depth),
-            durability=DurabilityPolicy.VOLATILE,
-        )
+
+        def qos(count: int) -> Any:
+            return QoSProfile(
+                reliability=ReliabilityPolicy.RELIABLE,
+                history=HistoryPolicy.KEEP_LAST,
+                depth=min(max(int(qos_depth), count), DEPTH_MAX),
+                durability=DurabilityPolicy.VOLATILE,
+            )
+
         pubs: dict[str, Any] = {}
         for t in chosen:
             name = map_topic(t, rec_ns, namespace, model)
-            pubs[t] = node.create_publisher(message_class(types[t]), name, qos)
+            pubs[t] = node.create_publisher(message_class(types[t]), name, qos(counts[t]))
             result.counts[name] = 0
         clock_pub = None
         clock_msg: Any = None
         if clock:
             from rosgraph_msgs.msg import Clock as ClockMsg
 
-            clock_pub = node.create_publisher(ClockMsg, clock_topic, qos)
+            clock_pub = node.create_publisher(ClockMsg, clock_topic, qos(0))
             clock_msg = ClockMsg()
         names = {t: map_topic(t, rec_ns, namespace, model) for t in chosen}
         by_name = {names[t]: pubs[t] for t in chosen}
@@ -272,9 +312,8 @@ def replay_bag(
         result.interrupted = True
     finally:
         result.wall_time = time.monotonic() - t_begin
-        # give reliable writers a moment to deliver the last samples
-        with contextlib.suppress(Exception):
-            time.sleep(0.2)
+        if not result.interrupted:
+            result.unacknowledged = _await_acks(list(node.publishers), ACK_TIMEOUT)
         node.destroy_node()
         if own:
             with contextlib.suppress(Exception):
