@@ -589,9 +589,9 @@ def decode_estimate(msg: Any, names: Sequence[str] = JOINT_NAMES) -> JointSample
     return decode_joint_sample(msg, names=names)
 
 
-def decode_ground_truth(msg: Any) -> JointSample:
+def decode_ground_truth(msg: Any, names: Sequence[str] = JOINT_NAMES) -> JointSample:
     """``joint_states/ground_truth`` → (stamp, x = (x1, x2, x3, x4), u_{k-1})."""
-    return decode_joint_sample(msg, need_effort=True)
+    return decode_joint_sample(msg, need_effort=True, names=names)
 
 
 def _fill_joint_state(
@@ -610,19 +610,35 @@ def _fill_joint_state(
     msg.effort = _float_array(msg.effort, effort)
 
 
-def fill_measurement(msg: Any, k: int, dt_ns: int, y1: float, y3: float, effort: float) -> None:
+def fill_measurement(
+    msg: Any,
+    k: int,
+    dt_ns: int,
+    y1: float,
+    y3: float,
+    effort: float,
+    names: Sequence[str] = JOINT_NAMES,
+) -> None:
     """``joint_states`` of sample ``k``: position (q_m, q_l), effort (u_{k-1}, 0), no velocity.
 
     ``effort`` holds one value per joint as JointState requires: the motor's torque
     applied over [t_{k-1}, t_k) and 0 for the unactuated link (docs/design.md §7).
+    ``names``: the (actuated, unactuated) joints (a class-(1) file's ``joint_names``).
     """
-    _fill_joint_state(msg, k * dt_ns, (y1, y3), (), (effort, 0.0))
+    _fill_joint_state(msg, k * dt_ns, (y1, y3), (), (effort, 0.0), names)
 
 
-def fill_ground_truth(msg: Any, k: int, dt_ns: int, state: Sequence[float], effort: float) -> None:
+def fill_ground_truth(
+    msg: Any,
+    k: int,
+    dt_ns: int,
+    state: Sequence[float],
+    effort: float,
+    names: Sequence[str] = JOINT_NAMES,
+) -> None:
     """``joint_states/ground_truth`` of sample ``k``: the full state and u_{k-1}."""
     x1, x2, x3, x4 = state
-    _fill_joint_state(msg, k * dt_ns, (x1, x3), (x2, x4), (effort, 0.0))
+    _fill_joint_state(msg, k * dt_ns, (x1, x3), (x2, x4), (effort, 0.0), names)
 
 
 def fill_estimate(msg: Any, k: int, dt_ns: int, xh: Sequence[float]) -> None:

@@ -55,7 +55,7 @@ import numpy.typing as npt
 
 from .. import interface as itf
 from ..config import ConfigError, ScenarioFile, build_scenario
-from ..core.scenario import FJMScenario, USVScenario
+from ..core.scenario import USVScenario
 from ..core.simulate import (
     FJM_ESTIMATE_NAMES,
     FJM_REFERENCE_NAMES,
@@ -421,10 +421,14 @@ def _meta(ctx: _Context, n: int, missing: Mapping[str, int]) -> dict[str, Any]:
         "seed": run.seed,
         "scheme": SCHEME,
     }
-    if isinstance(scn, FJMScenario):
-        meta["observer"] = dataclasses.asdict(scn.observer)
+    system = system_for(ctx.sf.model)
+    if system.run_labels is not None:
+        meta.update(system.run_labels(scn))
+    if system.has_observer:
+        meta["observer"] = dataclasses.asdict(scn.observer)  # type: ignore[union-attr]
         meta["controller"] = dataclasses.asdict(scn.controller)
     else:
+        assert isinstance(scn, USVScenario)
         meta["controller"] = dataclasses.asdict(scn.controller)
         meta["psi_d"] = scn.path.psi_d
     rinfo = ctx.params.get("run")
@@ -448,9 +452,11 @@ def _disturbances(ctx: _Context, n: int, names: tuple[str, ...]) -> dict[str, An
     run = ctx.sf.scenario.run
     if run.disturbance == "replay":
         return {}
-    dist = system_for(ctx.sf.model).make_disturbance(
-        run.disturbance, scale=run.disturbance_scale, seed=run.seed
-    )
+    system = system_for(ctx.sf.model)
+    if system.joint_loop is not None:  # as the plant node builds it
+        dist = system.joint_loop(ctx.sf.scenario).disturbance()
+    else:
+        dist = system.make_disturbance(run.disturbance, scale=run.disturbance_scale, seed=run.seed)
     dt = run.dt
     rows = [tuple(float(v) for v in dist.value(k * dt, k)) for k in range(n)]
     arr = np.asarray(rows, dtype=float).reshape(n, len(names))
@@ -478,8 +484,16 @@ def signals_from_bag(path: str | Path) -> SimResult:
         raise BagSignalsError(str(exc)) from None
 
 
+def _joint_names(ctx: _Context) -> tuple[str, str]:
+    """The joints the run's plant published (the loop's: ``motor, link`` for the FJM)."""
+    make_loop = system_for(ctx.sf.model).joint_loop
+    return itf.JOINT_NAMES if make_loop is None else make_loop(ctx.sf.scenario).joint_names
+
+
 def _fjm(ctx: _Context) -> SimResult:
+    """A run on ``joint_states`` (the FJM, a class-(1) file: its ``signal_names``)."""
     T = ctx.topics
+    names = _joint_names(ctx)
     need = (itf.TOPIC_GROUND_TRUTH, itf.TOPIC_ESTIMATE, itf.TOPIC_STATUS)
     _require(ctx, need)
     fields = itf.FJM_STATUS_FIELDS
@@ -491,10 +505,10 @@ def _fjm(ctx: _Context) -> SimResult:
         try:
             msg = _decode(m, bag)
             if rel == itf.TOPIC_GROUND_TRUTH:
-                s = itf.decode_ground_truth(msg)
+                s = itf.decode_ground_truth(msg, names)
                 gt.put(_index(s.stamp_ns, dt_ns, rel, bag), s.state)
             elif rel == itf.TOPIC_ESTIMATE:
-                s = itf.decode_estimate(msg)
+                s = itf.decode_estimate(msg, names)
                 est.put(_index(s.stamp_ns, dt_ns, rel, bag), s.state)
             elif rel == itf.TOPIC_STATUS:
                 row = itf.decode_status(msg, fields)
@@ -549,7 +563,9 @@ def _fjm(ctx: _Context) -> SimResult:
         )
         if v.duplicates
     }
-    return SimResult("fjm", sig, meta)
+    rename = system_for(ctx.sf.model).signal_names
+    sig = {rename.get(k, k): v for k, v in sig.items()}
+    return SimResult(ctx.sf.model, sig, meta)
 
 
 def _usv(ctx: _Context) -> SimResult:
@@ -677,6 +693,7 @@ def measurements_from_bag(path: str | Path) -> Measurements:
     by_topic = {T[r]: r for r in rels if r in T and ctx.counts.get(T[r])}
     meas, est, gt, cmd = _Series(3), _Series(4), _Series(4), _Series(1)
     dt_ns, bag = ctx.dt_ns, ctx.bag
+    names = _joint_names(ctx)
     try:
         messages = list(read_messages(bag, list(by_topic), checked=ctx.check))
     except BagError as exc:
@@ -686,14 +703,14 @@ def measurements_from_bag(path: str | Path) -> Measurements:
         try:
             msg = _decode(m, bag)
             if rel == itf.TOPIC_JOINT_STATES:
-                ym = itf.decode_measurement(msg)
+                ym = itf.decode_measurement(msg, names)
                 u_prev = math.nan if ym.effort is None else ym.effort
                 meas.put(_index(ym.stamp_ns, dt_ns, rel, bag), (ym.y1, ym.y3, u_prev))
             elif rel == itf.TOPIC_ESTIMATE:
-                s = itf.decode_estimate(msg)
+                s = itf.decode_estimate(msg, names)
                 est.put(_index(s.stamp_ns, dt_ns, rel, bag), s.state)
             elif rel == itf.TOPIC_GROUND_TRUTH:
-                s = itf.decode_ground_truth(msg)
+                s = itf.decode_ground_truth(msg, names)
                 gt.put(_index(s.stamp_ns, dt_ns, rel, bag), s.state)
             else:
                 cmd.put(m.timestamp_ns // dt_ns, (itf.decode_effort_command(msg),))

@@ -11,6 +11,7 @@ accelerations d1(t) (matched) and d2(t) (unmatched) from expressions;
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -21,19 +22,23 @@ import numpy.typing as npt
 from ._ops import Real
 from .class1 import Class1Model
 from .class1_laws import Class1System, class1_control, class1_observer_step
-from .controllers import FJMControllerGains
+from .controllers import FJMControllerGains, FJMControlOutput
 from .disturbances import Disturbance, NoDisturbance, UniformHeld
 from .expressions import TIME_NAME, NumericFunction, compile_functions, parse_expression, symbol
 from .integrators import State, rk4_step
-from .observers import ObserverGains
+from .joint_loop import JointObserver, JointPlant
+from .observers import Estimate, ObserverGains
 from .scenario import RunSettings
 
 __all__ = [
     "CLASS1_SIGNALS",
     "Class1Disturbance",
+    "Class1Loop",
+    "Class1Observer",
     "Class1Plant",
     "Class1Scenario",
     "class1_disturbance",
+    "class1_labels",
     "run_class1",
     "simulate_class1",
 ]
@@ -126,6 +131,51 @@ class Class1Plant:
         self.state = rk4_step(f, k * self.dt, self.state, self.dt)
 
 
+class Class1Observer:
+    """Observer state x̂ of a class-(1) system advanced by explicit Euler (docs/design.md §3).
+
+    The offline run (:func:`simulate_class1`) and the observer node step this object.
+
+    Parameters
+    ----------
+    gains : ObserverGains
+    model : Class1System
+        The nominal model (``Class1Scenario.model``).
+    xh0 : sequence of 4 floats
+        x̂(0).
+    dt : float
+        Step [s].
+    """
+
+    def __init__(
+        self, gains: ObserverGains, model: Class1System, xh0: Sequence[Real], dt: float
+    ) -> None:
+        self.gains = gains
+        self.model = model
+        self.estimate: Estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+        self.dt = dt
+
+    def advance(self, y1: Real, y3: Real, u: Real, t: float) -> None:
+        """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (:func:`class1_observer_step`)."""
+        self.estimate = class1_observer_step(
+            self.estimate, y1, y3, u, t, self.dt, self.gains, self.model
+        )
+
+    def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
+        """x̂(t) → x̂(t + Δ) in n = ceil(Δ/dt − 1e-9) equal substeps (docs/design.md §7.1).
+
+        As :meth:`~ums_control.core.simulate.FJMObserver.advance_interval`: substep i
+        at t + i·h, h = Δ/n, holding y and u; returns n.
+        """
+        n = max(1, math.ceil(interval / self.dt - 1e-9))
+        h = interval / n
+        xh = self.estimate
+        for i in range(n):
+            xh = class1_observer_step(xh, y1, y3, u, t + i * h, h, self.gains, self.model)
+        self.estimate = xh
+        return n
+
+
 def simulate_class1(
     model: Class1System,
     plant_model: Class1System,
@@ -169,17 +219,17 @@ def simulate_class1(
     plant = Class1Plant(
         plant_model, disturbance or NoDisturbance(2), [float(v) for v in initial_state], dt
     )
-    e0 = [float(v) for v in initial_estimate]
-    xh: tuple[Real, Real, Real, Real] = (e0[0], e0[1], e0[2], e0[3])
+    obs = Class1Observer(observer, model, [float(v) for v in initial_estimate], dt)
     rows: list[tuple[Any, ...]] = []
     for k in range(n + 1):
         t = k * dt
         x = plant.state
+        xh = obs.estimate
         out = class1_control(xh, t, controller, model)
         rows.append((t, *x, *xh, out.u, out.S, out.ref[0], out.ref[2]))
         if k == n:
             break
-        xh = class1_observer_step(xh, x[0], x[2], out.u, t, dt, observer, model)
+        obs.advance(x[0], x[2], out.u, t)  # y_k = (x1, x3), Class1Plant.measure()
         plant.advance(out.u, k)
     arr = np.asarray(rows, dtype=float)
     return {name: arr[:, i] for i, name in enumerate(CLASS1_SIGNALS)}
@@ -246,6 +296,17 @@ def class1_disturbance(scenario: Class1Scenario, run: RunSettings) -> Disturbanc
     raise ValueError(f"disturbance {kind!r}: not available for a class-(1) run offline")
 
 
+def class1_labels(scenario: Class1Scenario) -> dict[str, Any]:
+    """The run's labels for reports and figures: ``system`` (the file's ``system.name``),
+    ``state_units`` (of x1..x4) and ``effort_unit`` (of u)."""
+    m = scenario.model
+    return {
+        "system": m.name,
+        "state_units": list(m.state_units),
+        "effort_unit": m.effort_unit,
+    }
+
+
 def run_class1(scenario: Class1Scenario, run: RunSettings) -> dict[str, npt.NDArray[Any]]:
     """One offline run of ``scenario`` with the settings ``run`` (:data:`CLASS1_SIGNALS`)."""
     return simulate_class1(
@@ -259,3 +320,55 @@ def run_class1(scenario: Class1Scenario, run: RunSettings) -> dict[str, npt.NDAr
         initial_estimate=scenario.initial_estimate,
         disturbance=class1_disturbance(scenario, run),
     )
+
+
+class Class1Loop:
+    """A class-(1) scenario's :class:`~ums_control.core.joint_loop.JointLoop`: what its
+    nodes run — :class:`Class1Plant`, :class:`Class1Observer` and
+    :func:`~ums_control.core.class1_laws.class1_control`, the objects of
+    :func:`simulate_class1`."""
+
+    def __init__(self, scenario: Class1Scenario) -> None:
+        self.scenario = scenario
+
+    @property
+    def joint_names(self) -> tuple[str, str]:
+        """The file's ``joint_names`` (actuated, unactuated)."""
+        a, b = self.scenario.joint_names
+        return (a, b)
+
+    @property
+    def engine(self) -> str:
+        """Always ``builtin`` (RK4 of the expressions)."""
+        return "builtin"
+
+    def disturbance(self) -> Disturbance:
+        """:func:`class1_disturbance` of the scenario's run."""
+        return class1_disturbance(self.scenario, self.scenario.run)
+
+    def plant(self, disturbance: Disturbance, dt: float) -> Class1Plant:
+        """The true plant (:attr:`Class1Scenario.plant_model`) at x(0)."""
+        scn = self.scenario
+        return Class1Plant(scn.plant_model, disturbance, [float(v) for v in scn.initial_state], dt)
+
+    def observer(self, dt: float) -> Class1Observer:
+        """The observer on the nominal model at x̂(0)."""
+        scn = self.scenario
+        return Class1Observer(
+            scn.observer, scn.model, [float(v) for v in scn.initial_estimate], dt
+        )
+
+    def control(self, xh: tuple[Real, Real, Real, Real], t: Real) -> FJMControlOutput:
+        """:func:`class1_control` with the scenario's gains and nominal model."""
+        return class1_control(xh, t, self.scenario.controller, self.scenario.model)
+
+    def retune_plant(self, plant: JointPlant) -> None:
+        """The true constants (``true_values``) for a running plant."""
+        assert isinstance(plant, Class1Plant)
+        plant.model = self.scenario.plant_model
+
+    def retune_observer(self, observer: JointObserver) -> None:
+        """New gains and nominal constants for a running observer."""
+        assert isinstance(observer, Class1Observer)
+        observer.gains = self.scenario.observer
+        observer.model = self.scenario.model

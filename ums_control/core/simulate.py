@@ -444,19 +444,24 @@ def _meta(
 
 
 CLASS1_OFFLINE_ONLY = (
-    "a system of class (1) (model: class1) runs in `ums-control simulate` only so far "
+    "a system of class (1) (model: class1) runs in `ums-control simulate` and `ums-control run` "
+    "only so far, not in batches and studies "
     "(docs/systems.md)"
 )
 """The one line every part that does not run a class-(1) system yet answers."""
 
+NOT_ON_NODES = "does not run on the ROS nodes (docs/systems.md)"
+"""What the nodes and ``ums-control run`` answer a system whose description has
+``runs_on_nodes`` False (a plug-in's, say)."""
+
 
 def _simulate_class1(scenario: Class1Scenario, run: RunSettings) -> SimResult:
     """A class-(1) run as a :class:`SimResult` (signals: ``CLASS1_SIGNALS``)."""
-    from .class1_sim import run_class1
+    from .class1_sim import class1_labels, run_class1
 
     sig: dict[str, Signal] = dict(run_class1(scenario, run))
     meta = _meta(scenario, run, None)
-    meta["system"] = scenario.model.name
+    meta.update(class1_labels(scenario))
     meta["observer"] = dataclasses.asdict(scenario.observer)
     meta["controller"] = dataclasses.asdict(scenario.controller)
     return SimResult("class1", sig, json.loads(json.dumps(meta, default=_json_default)))

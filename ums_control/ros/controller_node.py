@@ -1,13 +1,15 @@
-"""The controllers as a ROS 2 node (docs/design.md §7): FJM HSMC/PBHSMC or USV PBHSMC.
+"""The controllers as a ROS 2 node (docs/design.md §7): HSMC/PBHSMC or the USV's PBHSMC.
 
-A thin adapter around the core control laws
-(:func:`~ums_control.core.controllers.fjm_control`,
-:func:`~ums_control.core.usv.usv_control`), the functions the offline simulator
+A thin adapter around the core control laws — the one the scenario's
+:class:`~ums_control.core.joint_loop.JointLoop` names
+(:func:`~ums_control.core.controllers.fjm_control` for the FJM,
+:func:`~ums_control.core.class1_laws.class1_control` for a class-(1) file),
+:func:`~ums_control.core.usv.usv_control` —, the functions the offline simulator
 calls.
 
-* FJM: on each ``joint_states/estimate`` sample (x̂ stamped t) computes u at
-  t − t0 and publishes it on ``effort_controller/commands`` (Float64MultiArray,
-  one value).
+* FJM and class (1): on each ``joint_states/estimate`` sample (x̂ stamped t)
+  computes u at t − t0 and publishes it on ``effort_controller/commands``
+  (Float64MultiArray, one value).
 * USV: on each ``odom`` sample (full state; heading unwrapped for continuity)
   computes (τu, τr) at t − t0 and publishes ``cmd_wrench`` with the odometry's
   stamp (force.x = τu, torque.z = τr).
@@ -69,8 +71,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..core.analysis import sampled_boundary_layer
-from ..core.controllers import fjm_control
-from ..core.scenario import FJMScenario, USVScenario
+from ..core.joint_loop import JointLoop
+from ..core.scenario import USVScenario
 from ..core.usv import usv_control
 from ..interface import (
     FJM_STATUS_FIELDS,
@@ -95,6 +97,7 @@ from ..interface import (
     unwrap_angle,
     usv_status_values,
 )
+from ..systems import system_for
 from .managed import UmsLifecycleNode
 from .params import CONTROLLER_ROS, NodeConfig
 from .runner import diagnostic_level, input_tracker, node_main
@@ -139,6 +142,7 @@ class ControllerNode(UmsLifecycleNode):
         """Configure: publishers, the input subscription, watchdog and state."""
         scn = self.config.scenario
         self._scenario = scn
+        self._loop = self._joint_loop(scn)
         self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, self.config.ros)
         self.joint_names: tuple[str, str] = tuple(self.config.ros["joint_names"])
         self._intervals: deque[int] = deque(maxlen=RATE_WINDOW)
@@ -151,14 +155,14 @@ class ControllerNode(UmsLifecycleNode):
         self._status = Float64MultiArray()
         qos = self.qos
         fields: tuple[str, ...]
-        if isinstance(scn, FJMScenario):
+        if self._loop is not None:
             fields = FJM_STATUS_FIELDS
             self._cmd: Any = Float64MultiArray()
             self._cmd_pub = self.create_publisher(Float64MultiArray, TOPIC_EFFORT_COMMANDS, qos)
             self._sub = self.create_subscription(
                 JointState, TOPIC_ESTIMATE, self.when_active(self._on_estimate), self.input_qos
             )
-            kind = scn.controller.kind
+            kind = scn.controller.kind  # type: ignore[union-attr]
         else:
             fields = USV_STATUS_FIELDS
             self._cmd = WrenchStamped()
@@ -195,6 +199,11 @@ class ControllerNode(UmsLifecycleNode):
             f"{self.model} {kind} controller, dt = {self.dt:g} s, "
             f"watchdog {self._watchdog_timeout:g} s"
         )
+
+    def _joint_loop(self, scenario: object) -> JointLoop | None:
+        """The scenario's loop (a system on ``joint_states``), None for the USV."""
+        make_loop = system_for(self.model).joint_loop
+        return None if make_loop is None else make_loop(scenario)
 
     def _watchdog_period(self) -> float:
         return min(max(0.5 * self._watchdog_timeout, 0.001), 0.5)
@@ -254,10 +263,10 @@ class ControllerNode(UmsLifecycleNode):
             return
         if t is None:
             return
-        scn = self._scenario
-        assert isinstance(scn, FJMScenario)
+        loop = self._loop
+        assert loop is not None
         try:
-            out = fjm_control(est.state, t, scn.controller, scn.params)
+            out = loop.control(est.state, t)
             row = [float(v) for v in fjm_status_values(t, out)]
         except (ArithmeticError, ValueError):  # e.g. math.sin(inf) on absurd estimates
             row = [t] + [math.nan] * (len(self._fields) - 1)
@@ -416,6 +425,7 @@ class ControllerNode(UmsLifecycleNode):
     def on_config(self, cfg: NodeConfig) -> None:
         """New gains, model parameters and watchdog timeout from the next sample."""
         self._scenario = cfg.scenario
+        self._loop = self._joint_loop(cfg.scenario)
         self.stamps.max_gap_ns = round(float(cfg.ros["max_gap"]) * NS_PER_S)
         self.stamps.max_lead_ns = round(float(cfg.ros["max_stamp_lead"]) * NS_PER_S)
         self._rate_warned_at = -math.inf  # re-check the received rate with the new gains
@@ -481,7 +491,7 @@ class ControllerNode(UmsLifecycleNode):
 
 
 SUMMARY = (
-    "Controller of ums_control (docs/design.md §7): FJM HSMC / PBHSMC on joint_states/estimate\n"
+    "Controller of ums_control (docs/design.md §7): HSMC / PBHSMC on joint_states/estimate\n"
     "-> effort_controller/commands, or the USV PBHSMC on odom -> cmd_wrench; internals\n"
     "on controller/status; wall-clock watchdog."
 )

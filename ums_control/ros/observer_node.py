@@ -1,8 +1,10 @@
-"""The FJM state observer (SMO, Eq. 4, or PBSMO, Eqs. 22-24) as a ROS 2 node (docs/design.md §7).
+"""The state observer (SMO, Eq. 4, or PBSMO, Eqs. 22-24) as a ROS 2 node (docs/design.md §7).
 
-A thin adapter around the core :class:`~ums_control.core.simulate.FJMObserver`
-(explicit Euler, design.md §3 step 3; intervals of any length, design.md §7.1), the object
-the offline simulator runs.
+A thin adapter around the observer the scenario's
+:class:`~ums_control.core.joint_loop.JointLoop` builds — the FJM's
+:class:`~ums_control.core.simulate.FJMObserver`, a class-(1) file's
+:class:`~ums_control.core.class1_sim.Class1Observer` (explicit Euler, design.md §3 step 3;
+intervals of any length, design.md §7.1) —, the object the offline simulator runs.
 
 Data flow (docs/design.md §7): on a ``joint_states`` sample j (measurement y_j stamped t_j)
 the node advances x̂_{j-1} → x̂_j over Δ = t_j − t_{j-1} with the *stored* y_{j-1}
@@ -50,8 +52,7 @@ from typing import Any
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from ..core.scenario import FJMScenario
-from ..core.simulate import FJMObserver
+from ..core.joint_loop import JointLoop, JointObserver
 from ..interface import (
     NS_PER_S,
     TOPIC_EFFORT_COMMANDS,
@@ -63,6 +64,7 @@ from ..interface import (
     decode_measurement,
     fill_estimate_ns,
 )
+from ..systems import system_for
 from .managed import UmsLifecycleNode
 from .params import OBSERVER_ROS, NodeConfig
 from .runner import all_finite, diagnostic_level, input_tracker, node_main
@@ -80,7 +82,7 @@ class ObserverNode(UmsLifecycleNode):
 
     Attributes
     ----------
-    observer : FJMObserver
+    observer : JointObserver
         The core observer; ``observer.estimate`` is x̂ of the last published sample.
     last_index : int or None
         Sample index of the last accepted measurement.
@@ -92,11 +94,9 @@ class ObserverNode(UmsLifecycleNode):
     def on_configured(self, cfg: NodeConfig) -> None:
         """Configure: the core observer, publisher, subscriptions and state."""
         scn = self.config.scenario
-        assert isinstance(scn, FJMScenario)
         ros = self.config.ros
-        self.observer = FJMObserver(
-            scn.observer, scn.params, [float(v) for v in scn.initial_estimate], self.dt
-        )
+        self._loop = self._joint_loop(scn)
+        self.observer: JointObserver = self._loop.observer(self.dt)
         self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, ros)
         self.joint_names: tuple[str, str] = tuple(ros["joint_names"])
         self.effort_source: str = str(ros["effort_source"])
@@ -125,9 +125,14 @@ class ObserverNode(UmsLifecycleNode):
         ):
             self.health.extra[key] = 0
         self.get_logger().info(
-            f"{scn.observer.kind} observer, dt = {self.dt:g} s, joints "
+            f"{self.observer.gains.kind} observer, dt = {self.dt:g} s, joints "
             f"{list(self.joint_names)}, effort from {self.effort_source}"
         )
+
+    def _joint_loop(self, scenario: object) -> JointLoop:
+        make_loop = system_for(self.model).joint_loop
+        assert make_loop is not None  # a system with an observer runs on joint_states
+        return make_loop(scenario)
 
     @property
     def last_index(self) -> int | None:
@@ -237,7 +242,7 @@ class ObserverNode(UmsLifecycleNode):
 
         On the grid of t0 (our plant) one Euler step per sample period at t = k·dt,
         exactly the offline scheme (a lost sample: one more step with the held y);
-        otherwise :meth:`FJMObserver.advance_interval` over the real interval.
+        otherwise the observer's ``advance_interval`` over the real interval.
         """
         saved = self.observer.estimate
         y1, y3 = self._y
@@ -275,14 +280,12 @@ class ObserverNode(UmsLifecycleNode):
     def on_config(self, cfg: NodeConfig) -> None:
         """New gains / model parameters from the next sample; x̂(0) before the first."""
         scn = cfg.scenario
-        assert isinstance(scn, FJMScenario)
-        self.observer.gains = scn.observer
-        self.observer.params = scn.params
+        self._loop = self._joint_loop(scn)
+        self._loop.retune_observer(self.observer)
         self.stamps.max_gap_ns = round(float(cfg.ros["max_gap"]) * NS_PER_S)
         self.stamps.max_lead_ns = round(float(cfg.ros["max_stamp_lead"]) * NS_PER_S)
         if self.stamps.last_ns is None:
-            xh0 = [float(v) for v in scn.initial_estimate]
-            self.observer.estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+            self.observer.estimate = self._loop.observer(self.dt).estimate
 
     def diagnostic_values(self) -> dict[str, Any]:
         """Last sample index, observer kind, effort source and time origin."""
@@ -304,7 +307,7 @@ class ObserverNode(UmsLifecycleNode):
 
 
 SUMMARY = (
-    "FJM observer of ums_control (docs/design.md §7): SMO (Eq. 4) or PBSMO (Eqs. 22-24) on\n"
+    "Observer of ums_control (docs/design.md §7): SMO (Eq. 4) or PBSMO (Eqs. 22-24) on\n"
     "joint_states, publishing joint_states/estimate stamped with the sample time."
 )
 

@@ -70,7 +70,7 @@ from ..config import (
     validate_section,
 )
 from ..core.scenario import Scenario
-from ..core.simulate import CLASS1_OFFLINE_ONLY
+from ..core.simulate import NOT_ON_NODES
 from ..systems import registered, system_for
 
 _FLOAT_MAX = sys.float_info.max
@@ -436,7 +436,7 @@ def _known_nodes_of(model: Any, source: str) -> tuple[str, ...]:
             f"{source}: model: {model!r} is not one of {', '.join(registered())}"
         ) from None
     if not system.runs_on_nodes:
-        raise ConfigError(f"{source}: model: {CLASS1_OFFLINE_ONLY}")
+        raise ConfigError(f"{source}: model: {model!r} {NOT_ON_NODES}")
     return system.node_roles
 
 

@@ -1,17 +1,19 @@
-"""The simulated plant as a ROS 2 node (docs/design.md §3, §7): FJM or USV, lock-step or realtime.
+"""The simulated plant as a ROS 2 node (docs/design.md §3, §7): FJM, class (1) or USV.
 
 A thin adapter: messages ↔ numbers through :mod:`ums_control.interface`, the
-integration by the core's :class:`~ums_control.core.simulate.FJMPlant` /
-:class:`~ums_control.core.simulate.USVPlant` (classical RK4 with zero-order hold)
-and the disturbance by :func:`~ums_control.core.disturbances.make_disturbance` —
-the very objects the offline simulator runs. With ``engine: mujoco`` the FJM is
-integrated by MuJoCo instead (:mod:`ums_control.core.mujoco_fjm`, same interface).
+integration and the disturbance by the very objects the offline simulator runs: for
+a system on ``joint_states`` (the FJM, a ``model: class1`` file) the plant and
+disturbance its scenario's :class:`~ums_control.core.joint_loop.JointLoop` builds
+(:class:`~ums_control.core.simulate.FJMPlant`, or MuJoCo's with ``engine: mujoco``;
+:class:`~ums_control.core.class1_sim.Class1Plant`), for the USV
+:class:`~ums_control.core.simulate.USVPlant` (classical RK4 with zero-order hold each).
 
 Topics (relative, so ``-r __ns:=/robot1`` moves the system):
 
-* FJM: publishes ``joint_states`` (position = measured (q_m, q_l); effort =
-  (u_{k-1}, 0), the torque applied over [t_{k-1}, t_k) per joint; velocity empty)
-  and ``joint_states/ground_truth`` (full state, same effort); subscribes
+* FJM and class (1): publishes ``joint_states`` (joints ``motor``, ``link`` for the FJM,
+  the file's ``joint_names`` for a class-(1) system; position = measured (x1, x3);
+  effort = (u_{k-1}, 0), the effort applied over [t_{k-1}, t_k) per joint; velocity
+  empty) and ``joint_states/ground_truth`` (full state, same effort); subscribes
   ``effort_controller/commands`` (Float64MultiArray, one value).
 * USV: publishes ``odom`` (pose in ``odom`` with a yaw quaternion, twist u, v, r in
   ``base_link``; it is also the ground truth); subscribes ``cmd_wrench``
@@ -22,7 +24,8 @@ Topics (relative, so ``-r __ns:=/robot1`` moves the system):
 * ``visualization/markers`` (visualization_msgs/MarkerArray): what the plant looks
   like (:mod:`ums_control.markers`), stamped with the sample time, every
   round(rate / ``markers.rate``) samples (default 30 Hz; 0 turns it off), counted in
-  samples so lock-step bags hold the same frames every run.
+  samples so lock-step bags hold the same frames every run. A system without a marker
+  geometry (``SystemDescription.marker_frame`` empty: a class-(1) file) publishes none.
 * ``plant/done`` (builtin_interfaces/Time, reliable, transient local): the stamp of
   the last sample t_N, published when the run is done, so the controller's watchdog
   knows the inputs stopped because the run ended.
@@ -93,8 +96,9 @@ from visualization_msgs.msg import Marker, MarkerArray
 from .. import markers
 from ..config import ConfigError
 from ..core.disturbances import Disturbance
-from ..core.scenario import FJMScenario, RunSettings
-from ..core.simulate import FJMPlant, USVPlant, make_fjm_plant
+from ..core.joint_loop import JointLoop, JointPlant
+from ..core.scenario import RunSettings, USVScenario
+from ..core.simulate import FJMPlant, USVPlant
 from ..core.usv import LinePath
 from ..interface import (
     FJM_MARKER_FRAME,
@@ -190,7 +194,7 @@ class PlantNode(UmsNode):
     ----------
     k : int
         Index of the last published sample.
-    plant : FJMPlant or USVPlant
+    plant : JointPlant or USVPlant
     done : bool
         The last sample N has been published and answered.
     """
@@ -216,14 +220,17 @@ class PlantNode(UmsNode):
         self._resend = float(cfg.ros["lockstep_resend"])
         self._clock_on = self.mode == "lockstep" or bool(cfg.ros["realtime_clock"])
         self._conditions = parse_wait_for(cfg.ros["wait_for"], self.model, self.mode)
+        make_loop = system_for(self.model).joint_loop
+        self._loop: JointLoop | None = None if make_loop is None else make_loop(scn)
         dist = self._disturbance(run)
-        self._fjm = isinstance(scn, FJMScenario)
         qos = self.qos
         self._clock_pub = self.create_publisher(ClockMsg, TOPIC_CLOCK, qos)
         self._clock_msg = ClockMsg()
-        self.plant: FJMPlant | USVPlant
-        if isinstance(scn, FJMScenario):
-            self.plant = self._fjm_plant(scn, dist)
+        self.plant: JointPlant | USVPlant
+        self._joint_names: tuple[str, str] = ("", "")
+        if self._loop is not None:
+            self.plant = self._joint_plant(self._loop, dist)
+            self._joint_names = self._loop.joint_names
             self._zero: tuple[float, ...] = (0.0,)
             self._meas_pub = self.create_publisher(JointState, TOPIC_JOINT_STATES, qos)
             self._gt_pub = self.create_publisher(JointState, TOPIC_GROUND_TRUTH, qos)
@@ -239,6 +246,7 @@ class PlantNode(UmsNode):
             }
             self._cmd_topic = TOPIC_EFFORT_COMMANDS
         else:
+            assert isinstance(scn, USVScenario)
             self.plant = USVPlant(scn.params, dist, [float(v) for v in scn.initial_state], self.dt)
             self._zero = (0.0, 0.0)
             self._meas_pub = self.create_publisher(Odometry, TOPIC_ODOM, qos)
@@ -287,26 +295,28 @@ class PlantNode(UmsNode):
             f"disturbance {run.disturbance}"
         )
 
-    def _fjm_plant(self, scn: FJMScenario, dist: Disturbance) -> FJMPlant:
-        """The FJM plant of the read-only ``engine`` parameter (``builtin`` | ``mujoco``).
+    def _joint_plant(self, loop: JointLoop, dist: Disturbance) -> JointPlant:
+        """The plant the scenario's loop builds (the FJM's of the read-only ``engine``
+        parameter, ``builtin`` | ``mujoco``).
 
         Raises
         ------
         ConfigError
             The engine cannot be built (``mujoco`` not installed: says what to install).
         """
-        x0 = [float(v) for v in scn.initial_state]
         try:
-            plant = make_fjm_plant(scn.engine, scn.params, dist, x0, self.dt)
+            plant = loop.plant(dist, self.dt)
         except (ValueError, FileNotFoundError) as exc:
             raise ConfigError(f"{self.get_fully_qualified_name()}: engine: {exc}") from None
-        if scn.engine != "builtin":
+        if loop.engine != "builtin":
             where = getattr(plant, "model_path", "")
-            self.get_logger().info(f"plant engine {scn.engine}: {where}")
+            self.get_logger().info(f"plant engine {loop.engine}: {where}")
         return plant
 
     def _disturbance(self, run: RunSettings) -> Disturbance:
         try:
+            if self._loop is not None:
+                return self._loop.disturbance()
             return system_for(self.model).make_disturbance(
                 run.disturbance, scale=run.disturbance_scale, seed=run.seed
             )
@@ -374,13 +384,14 @@ class PlantNode(UmsNode):
         if not measurement_only and self._clock_on:
             fill_clock(self._clock_msg, k, dt_ns)
             self._clock_pub.publish(self._clock_msg)
-        if isinstance(self.plant, FJMPlant):
+        if self._loop is not None:
             u = self.u_prev[0]
+            names = self._joint_names
             if not measurement_only:
-                fill_ground_truth(self._gt_msg, k, dt_ns, state, u)  # type: ignore[arg-type]
+                fill_ground_truth(self._gt_msg, k, dt_ns, state, u, names)  # type: ignore[arg-type]
                 self._gt_pub.publish(self._gt_msg)
-            y1, y3 = self.plant.measure()
-            fill_measurement(self._meas_msg, k, dt_ns, y1, y3, u)  # type: ignore[arg-type]
+            y1, y3 = self.plant.measure()  # type: ignore[union-attr]
+            fill_measurement(self._meas_msg, k, dt_ns, y1, y3, u, names)  # type: ignore[arg-type]
         else:
             fill_odometry(self._meas_msg, k, dt_ns, state)  # type: ignore[arg-type]
         self._meas_pub.publish(self._meas_msg)
@@ -400,10 +411,10 @@ class PlantNode(UmsNode):
         k = self.k
         saved = self.plant.state
         try:
-            if isinstance(self.plant, FJMPlant):
-                self.plant.advance(u[0], k)
-            else:
+            if isinstance(self.plant, USVPlant):
                 self.plant.advance(u[0], u[1], k)
+            else:
+                self.plant.advance(u[0], k)
             ok = all_finite(self.plant.state)
         except (ArithmeticError, ValueError):
             ok = False
@@ -417,10 +428,10 @@ class PlantNode(UmsNode):
         """Whether RK4 holding ``u`` advances x_k to a finite state (x_k is kept)."""
         saved = self.plant.state
         try:
-            if isinstance(self.plant, FJMPlant):
-                self.plant.advance(u[0], self.k)
-            else:
+            if isinstance(self.plant, USVPlant):
                 self.plant.advance(u[0], u[1], self.k)
+            else:
+                self.plant.advance(u[0], self.k)
             return all_finite(self.plant.state)
         except (ArithmeticError, ValueError):
             return False
@@ -466,6 +477,8 @@ class PlantNode(UmsNode):
             )
         except ValueError as exc:
             raise ConfigError(f"{self.get_fully_qualified_name()}: markers.rate: {exc}") from None
+        if not system_for(self.model).marker_frame:  # no geometry to draw
+            self._marker_stride = 0
         self._marker_pub = self.create_publisher(MarkerArray, TOPIC_MARKERS, self.qos)
         self._marker_msg = MarkerArray()
         self._own_pubs[TOPIC_MARKERS] = self._marker_pub
@@ -521,7 +534,7 @@ class PlantNode(UmsNode):
         now = time.monotonic()
         self.health.last_input = now
         resends = self.health.extra["resends"]
-        if self.k == 0 and resends and isinstance(self.plant, FJMPlant):
+        if self.k == 0 and resends and self._loop is not None:
             # Sample 0 went out 1 + resends times and a Float64MultiArray command has no
             # stamp: take the first answer, absorb the repeats (same value) until all
             # came or 2 resend periods passed, so none is mistaken for u_1.
@@ -663,7 +676,12 @@ class PlantNode(UmsNode):
     def on_config(self, cfg: NodeConfig) -> None:
         """Apply accepted changes: model parameters, duration, disturbance scale, timeouts."""
         scn = cfg.scenario
-        self.plant.params = scn.params
+        make_loop = system_for(self.model).joint_loop
+        if make_loop is not None:
+            self._loop = make_loop(scn)
+            self._loop.retune_plant(self.plant)  # type: ignore[arg-type]
+        else:
+            self.plant.params = scn.params  # type: ignore[union-attr]
         self.plant.disturbance = self._disturbance(scn.run)
         self._command_timeout = float(cfg.values["command_timeout"])
         self._exit_on_done = bool(cfg.ros["exit_on_done"])
@@ -750,9 +768,9 @@ class PlantNode(UmsNode):
 
 
 SUMMARY = (
-    "Simulated FJM / USV plant of ums_control (docs/design.md §7): publishes the measurement\n"
-    "(joint_states or odom), the FJM ground truth and /clock; applies the commands\n"
-    "(effort_controller/commands or cmd_wrench); mode lockstep or realtime."
+    "Simulated FJM / class-(1) / USV plant of ums_control (docs/design.md §7): publishes the\n"
+    "measurement (joint_states or odom), the ground truth on joint_states and /clock; applies\n"
+    "the commands (effort_controller/commands or cmd_wrench); mode lockstep or realtime."
 )
 
 

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from .. import interface as itf
-from ..core.simulate import CLASS1_OFFLINE_ONLY
+from ..core.simulate import NOT_ON_NODES
 from ..systems import ConfigError, system_for
 
 if TYPE_CHECKING:
@@ -155,7 +155,7 @@ class NodeRole:
 def _roles(model: str) -> tuple[NodeRole, ...]:
     system = system_for(model)
     if not system.runs_on_nodes:
-        raise ConfigError(f"model {model!r}: {CLASS1_OFFLINE_ONLY}")
+        raise ConfigError(f"model {model!r} {NOT_ON_NODES}")
     loop = tuple(
         NodeRole(role, f"ums_control.ros.{role}_node", f"{role}_node", pubs, subs)
         for role, pubs, subs in system.node_topics
@@ -491,6 +491,17 @@ class RunPlan:
         return [n.as_dict() for n in self.nodes]
 
 
+def _share_joint_names(doc: dict[str, Any], names: Any) -> None:
+    """The plant's ``joint_names`` (a class-(1) file's, in its plant section) name the
+    joints of the observer's and controller's inputs too, unless their own section
+    names them (``ros2 run`` without the launcher: give them ``joint_names`` as well)."""
+    if names is None:
+        return
+    for key, section in doc.items():
+        if key.startswith("/**/") and key not in ("/**/plant", "/**/recorder"):
+            section["ros__parameters"].setdefault("joint_names", [str(n) for n in names])
+
+
 def prepare_run(
     scenario: str | Path,
     work_dir: str | Path,
@@ -571,6 +582,7 @@ def prepare_run(
         exit_on_done=True,
         recorder=recorder,
     )
+    _share_joint_names(doc, run_sf.sections["plant"].get("joint_names"))
     if executor is not None:
         if executor not in ("single", "events"):
             raise ConfigError(f"executor: {executor!r} is not one of single, events")

@@ -9,11 +9,12 @@ and registering it (:mod:`ums_control.systems.registry`).
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ..core.disturbances import Disturbance
+from ..core.joint_loop import JointLoop
 from ..core.scenario import RunSettings, Scenario
 
 __all__ = ["ConfigError", "SystemDescription", "TuningSpec"]
@@ -84,8 +85,7 @@ class SystemDescription:
     node_roles : tuple of str
         Node sections the system has, in start order (the USV has no observer).
     runs_on_nodes : bool
-        The ROS nodes run it (``model: class1`` runs offline only so far: the nodes
-        refuse it with one line).
+        The ROS nodes run it (otherwise the nodes refuse it with one line).
     runs_in_studies : bool
         Monte Carlo and sweeps run it (``model: class1`` not yet: one line).
     param_tag : str
@@ -145,7 +145,12 @@ class SystemDescription:
     tuning : callable or None
         ``() -> TuningSpec`` (lazy: the tuner imports CMA-ES), None when it cannot be tuned.
     marker_frame : str
-        Frame of its marker geometry (``visualization/markers``).
+        Frame of its marker geometry (``visualization/markers``); "" when it has none
+        (its plant publishes no markers).
+    joint_loop : callable or None
+        ``scenario -> JointLoop`` (:mod:`ums_control.core.joint_loop`): the plant,
+        observer and control law the ``joint_states`` nodes run for a scenario of this
+        system; None for a system of another topology (the USV).
     """
 
     name: str
@@ -187,6 +192,9 @@ class SystemDescription:
     robustness_seeded: bool = False
     tuning: Callable[[], TuningSpec] | None = None
     marker_frame: str = ""
+    joint_loop: Callable[[Any], JointLoop] | None = None
+    signal_names: Mapping[str, str] = field(default_factory=dict)
+    run_labels: Callable[[Any], Mapping[str, Any]] | None = None
 
     @property
     def has_observer(self) -> bool:

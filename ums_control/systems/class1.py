@@ -4,8 +4,9 @@ The ``system.*`` block of the common section gives the constants, their nominal 
 and the expressions f1, g, f2, x3d (optionally x1d) (:class:`~ums_control.core.class1.
 Class1Model`); the plant's section its true values and disturbances d1, d2; the observer
 and the controller take the FJM's flat keys, except that β may have either sign (the
-sign of the coupling ∂f2/∂x1). Offline only so far: the nodes, bags and studies do not
-run it yet (``docs/systems.md``).
+sign of the coupling ∂f2/∂x1). It runs offline and on the plant, observer and
+controller nodes (:class:`~ums_control.core.class1_sim.Class1Loop`, the FJM's topics
+with the file's ``joint_names``); studies do not run it yet (``docs/systems.md``).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from .base import ConfigError, SystemDescription
 from .builders import fjm_controller_gains, observer_gains
 
 if TYPE_CHECKING:
-    from ..core.class1_sim import Class1Scenario
+    from ..core.class1_sim import Class1Loop, Class1Scenario
 
 __all__ = ["CLASS1", "build_class1_scenario"]
 
@@ -100,6 +101,40 @@ def build_class1_scenario(
     return scn, []
 
 
+def _joint_loop(scenario: Class1Scenario) -> Class1Loop:
+    """What the nodes run (imported here: ``core.class1_sim`` loads SymPy)."""
+    from ..core.class1_sim import Class1Loop
+
+    return Class1Loop(scenario)
+
+
+TOPICS = {k: v for k, v in itf.FJM_TOPICS.items() if k != itf.TOPIC_MARKERS}
+"""The FJM's recorded topics but the markers (a file-defined system has no geometry)."""
+
+
+def _node_topics() -> tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...]:
+    """The FJM's node table without ``visualization/markers``."""
+    from .fjm import FJM
+
+    return tuple(
+        (role, tuple(t for t in pubs if t != itf.TOPIC_MARKERS), subs)
+        for role, pubs, subs in FJM.node_topics
+    )
+
+
+def _run_labels(scenario: Class1Scenario) -> dict[str, Any]:
+    from ..core.class1_sim import class1_labels
+
+    return class1_labels(scenario)
+
+
+_FROM_FJM = {
+    **{v: k for k, v in _AS_FJM.items()},
+    "q_m_ref": "x1d", "dq_m_ref": "x2d", "dq_l_ref": "x4d", "d_m": "d1", "d_l": "d2",
+}  # fmt: skip
+"""An FJM signal → the class-(1) signal of the same role (the bags' names, SIGNALS)."""
+
+
 def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, Any]:
     """docs/design.md §4's FJM metrics with e3 = x3 − x3d (the same definitions, other names)."""
     renamed = {_AS_FJM.get(k, k): v for k, v in signals.items()}
@@ -119,17 +154,21 @@ CLASS1 = SystemDescription(
     effort_units=("",),
     node_roles=("plant", "observer", "controller"),
     param_tag="class1",
-    runs_on_nodes=False,
+    runs_on_nodes=True,
     runs_in_studies=False,
     build_scenario=build_class1_scenario,  # type: ignore[arg-type]
     controller_gains=fjm_controller_gains,
     disturbance_channels=2,
     nominal_disturbance=None,
-    topics=itf.FJM_TOPICS,
+    topics=TOPICS,
     measurement_topic=itf.TOPIC_JOINT_STATES,
     effort_topic=itf.TOPIC_EFFORT_COMMANDS,
-    node_topics=(),
-    lockstep_waits=(),
+    node_topics=_node_topics(),
+    lockstep_waits=(
+        (itf.TOPIC_JOINT_STATES, 1, 0),
+        (itf.TOPIC_ESTIMATE, 1, 1),
+        (itf.TOPIC_EFFORT_COMMANDS, 0, 1),
+    ),
     status_fields=itf.FJM_STATUS_FIELDS,
     metrics=_metrics,
     metric_keys=FJM_METRIC_KEYS,
@@ -137,5 +176,8 @@ CLASS1 = SystemDescription(
     main_metric="e3_rms",
     figure_metrics=(),
     required_signals=SIGNALS,
+    joint_loop=_joint_loop,
+    signal_names=_FROM_FJM,
+    run_labels=_run_labels,
 )
-"""``model: class1``: offline simulation (``ums-control simulate``) so far."""
+"""``model: class1``: offline simulation and the plant, observer and controller nodes."""

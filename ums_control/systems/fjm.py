@@ -7,6 +7,7 @@ from typing import Any
 
 from .. import interface as itf
 from ..core.disturbances import NominalFJM
+from ..core.fjm_loop import FJMLoop
 from ..core.metrics import FJM_METRIC_KEYS, fjm_metrics
 from ..core.scenario import FJMScenario, RunSettings, Scenario
 from ..core.streaming import FJM_STREAM_KEYS
@@ -180,5 +181,6 @@ FJM = SystemDescription(
     robustness_seeded=False,
     tuning=_tuning,
     marker_frame=itf.FJM_MARKER_FRAME,
+    joint_loop=FJMLoop,
 )
 """The paper's case study 1 (Eq. 48): observer, controller and plant nodes."""

@@ -1,0 +1,76 @@
+"""The FJM's :class:`~ums_control.core.joint_loop.JointLoop`: what its nodes run.
+
+The very objects of the offline FJM run (:func:`~ums_control.core.simulate.run_fjm`):
+the plant of the scenario's engine (:func:`~ums_control.core.simulate.make_fjm_plant`),
+:class:`~ums_control.core.simulate.FJMObserver` and
+:func:`~ums_control.core.controllers.fjm_control`.
+"""
+
+from __future__ import annotations
+
+from ._ops import Real
+from .controllers import FJMControlOutput, fjm_control
+from .disturbances import Disturbance, NominalFJM, make_disturbance
+from .joint_loop import JointObserver, JointPlant
+from .scenario import FJMScenario
+from .simulate import FJMObserver, FJMPlant, make_fjm_plant
+
+__all__ = ["FJM_JOINT_NAMES", "FJMLoop"]
+
+FJM_JOINT_NAMES = ("motor", "link")
+"""The FJM's joints on ``joint_states`` (``interface.JOINT_NAMES``)."""
+
+
+class FJMLoop:
+    """Plant, observer and controller of an :class:`FJMScenario` (Eq. 48)."""
+
+    def __init__(self, scenario: FJMScenario) -> None:
+        self.scenario = scenario
+
+    @property
+    def joint_names(self) -> tuple[str, str]:
+        """``(motor, link)``."""
+        return FJM_JOINT_NAMES
+
+    @property
+    def engine(self) -> str:
+        """``builtin`` or ``mujoco``."""
+        return self.scenario.engine
+
+    def disturbance(self) -> Disturbance:
+        """``make_disturbance`` with the FJM's nominal torques (as ``run_fjm``)."""
+        run = self.scenario.run
+        return make_disturbance(
+            run.disturbance,
+            2,
+            nominal=NominalFJM,
+            system="Flexible-joint manipulator",
+            scale=run.disturbance_scale,
+            seed=run.seed,
+        )
+
+    def plant(self, disturbance: Disturbance, dt: float) -> FJMPlant:
+        """:func:`make_fjm_plant` of the scenario's engine at x(0)."""
+        scn = self.scenario
+        x0 = [float(v) for v in scn.initial_state]
+        return make_fjm_plant(scn.engine, scn.params, disturbance, x0, dt)
+
+    def observer(self, dt: float) -> FJMObserver:
+        """:class:`FJMObserver` at x̂(0)."""
+        scn = self.scenario
+        return FJMObserver(scn.observer, scn.params, [float(v) for v in scn.initial_estimate], dt)
+
+    def control(self, xh: tuple[Real, Real, Real, Real], t: Real) -> FJMControlOutput:
+        """:func:`fjm_control` with the scenario's gains and parameters."""
+        return fjm_control(xh, t, self.scenario.controller, self.scenario.params)
+
+    def retune_plant(self, plant: JointPlant) -> None:
+        """New model parameters for the plant (one this loop built)."""
+        assert isinstance(plant, FJMPlant)
+        plant.params = self.scenario.params
+
+    def retune_observer(self, observer: JointObserver) -> None:
+        """New gains and model parameters for the observer (one this loop built)."""
+        assert isinstance(observer, FJMObserver)
+        observer.gains = self.scenario.observer
+        observer.params = self.scenario.params

@@ -1,0 +1,106 @@
+"""What the joint-state nodes run: a system of class (1) with one actuated joint (Eq. 1).
+
+The plant, observer and controller nodes of the ``joint_states`` topology (the FJM's,
+docs/design.md §7) do not know which system they run: they ask the scenario's
+:class:`JointLoop` (``SystemDescription.joint_loop``) for the plant stepper, the observer
+stepper and the control law, and execute exactly what the offline simulator of that
+system executes (the same objects and functions), so a lock-step run equals the
+offline run bit for bit. The FJM's loop is :class:`~ums_control.core.fjm_loop.FJMLoop`,
+a file-defined system's :class:`~ums_control.core.class1_sim.Class1Loop`.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from ._ops import Real
+from .controllers import FJMControlOutput
+from .disturbances import Disturbance
+from .integrators import State
+from .observers import Estimate, ObserverGains
+
+__all__ = ["JointLoop", "JointObserver", "JointPlant"]
+
+
+class JointPlant(Protocol):
+    """A plant of Eq. 1 stepped one sample at a time (RK4, zero-order-hold effort)."""
+
+    state: State
+    disturbance: Disturbance
+
+    def measure(self) -> tuple[Real, Real]:
+        """y = (x1, x3) (Eq. 3)."""
+        ...
+
+    def advance(self, u: Real, k: int) -> None:
+        """x_k → x_{k+1} holding effort ``u`` over [t_k, t_{k+1}]."""
+        ...
+
+
+class JointObserver(Protocol):
+    """An observer state x̂ advanced by explicit Euler (docs/design.md §3, §7.1)."""
+
+    gains: ObserverGains
+    estimate: Estimate
+
+    def advance(self, y1: Real, y3: Real, u: Real, t: float) -> None:
+        """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k)."""
+        ...
+
+    def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
+        """x̂(t) → x̂(t + Δ) in ceil(Δ/dt) equal substeps; returns their number."""
+        ...
+
+
+class JointLoop(Protocol):
+    """One scenario's plant, observer and controller, as the nodes run them.
+
+    Attributes
+    ----------
+    joint_names : tuple of 2 str
+        Names of the actuated and unactuated joints the plant publishes.
+    engine : str
+        What integrates the plant (``builtin``, ``mujoco``), for the plant's log.
+    """
+
+    @property
+    def joint_names(self) -> tuple[str, str]: ...
+
+    @property
+    def engine(self) -> str: ...
+
+    def disturbance(self) -> Disturbance:
+        """The run's disturbance, as the offline simulator builds it.
+
+        Raises
+        ------
+        ValueError
+            A kind this system has not.
+        """
+        ...
+
+    def plant(self, disturbance: Disturbance, dt: float) -> JointPlant:
+        """The true plant at x(0), stepping ``dt`` [s].
+
+        Raises
+        ------
+        ValueError, FileNotFoundError
+            The plant's engine cannot be built.
+        """
+        ...
+
+    def observer(self, dt: float) -> JointObserver:
+        """The observer at x̂(0), stepping ``dt`` [s]."""
+        ...
+
+    def control(self, xh: tuple[Real, Real, Real, Real], t: Real) -> FJMControlOutput:
+        """u from the estimate ``xh`` and the reference at ``t`` [s] (Eq. 43 / Eq. 35)."""
+        ...
+
+    def retune_plant(self, plant: JointPlant) -> None:
+        """Give a running plant this scenario's (true) model parameters."""
+        ...
+
+    def retune_observer(self, observer: JointObserver) -> None:
+        """Give a running observer this scenario's gains and nominal model."""
+        ...
