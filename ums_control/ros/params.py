@@ -803,7 +803,12 @@ class NodeParameters:
             default = float(default)
         elif spec.kind == "float_array":
             default = [float(v) for v in default]
-        self._declare(spec.name, default, _schema_descriptor(spec))
+        descriptor = _schema_descriptor(spec)
+        if isinstance(default, list) and not default:
+            # rclpy types an empty list as a byte array and then refuses the file's
+            # strings (``system.constants: [k, m]``): the schema's validator checks it
+            descriptor.dynamic_typing = True
+        self._declare(spec.name, default, descriptor)
 
     # ------------------------------------------------------------------ set
 
