@@ -1,7 +1,9 @@
-"""``ums-control reobserve``: another scenario's FJM observer re-run on a recorded run.
+"""``ums-control reobserve``: another scenario's observer re-run on a recorded run.
 
-:func:`reobserve` re-runs an FJM observer offline (the core's
-:func:`~ums_control.core.simulate.run_observer`, the discrete scheme of docs/design.md §3) on
+:func:`reobserve` re-runs an observer offline (the one the scenario's
+:class:`~ums_control.core.joint_loop.JointLoop` builds, stepped by
+:func:`~ums_control.core.simulate.step_observer`: the discrete scheme of docs/design.md §3;
+the FJM's or a class-(1) file's) on
 a bag's recorded measurements (``joint_states`` position) and efforts (the effort
 field of sample k+1 is u_k), with the observer of another scenario, and compares
 the new estimates with the bag's estimates and, when recorded, with the ground
@@ -20,8 +22,8 @@ import numpy as np
 
 from ..bag.signals import BagSignalsError, measurements_from_bag
 from ..config import load_scenario
-from ..core.scenario import FJMScenario
-from ..core.simulate import run_observer
+from ..core.simulate import step_observer
+from ..systems import system_for
 from .report import jsonable
 
 __all__ = ["STATE_LABELS", "ReobserveResult", "reobserve"]
@@ -47,6 +49,8 @@ class ReobserveResult:
     samples: int
     incomplete: list[str] = field(default_factory=list)
     """Why the bag's run, or the part of it the observer ran on, is incomplete."""
+    states: tuple[str, ...] = STATE_LABELS
+    """Names of x1..x4 (the bag's system's ``state_names``)."""
 
     def table(self) -> str:
         """A small text table of the RMS values."""
@@ -56,7 +60,7 @@ class ReobserveResult:
         def cell(v: list[float] | None, i: int, w: int) -> str:
             return f"{v[i]:>{w}.4g}" if v is not None else f"{'—':>{w}}"
 
-        for i, name in enumerate(STATE_LABELS):
+        for i, name in enumerate(self.states):
             lines.append(
                 f"{name:<7} {cell(self.rms_vs_recorded, i, 15)} {cell(self.rms_new_error, i, 13)}"
                 f" {cell(self.rms_recorded_error, i, 17)}"
@@ -72,7 +76,7 @@ class ReobserveResult:
                 "observer": self.observer,
                 "samples": self.samples,
                 "incomplete": self.incomplete,
-                "states": list(STATE_LABELS),
+                "states": list(self.states),
                 "rms_new_minus_recorded": self.rms_vs_recorded,
                 "rms_truth_minus_new": self.rms_new_error,
                 "rms_truth_minus_recorded": self.rms_recorded_error,
@@ -96,8 +100,12 @@ def reobserve(bag: str | Path, scenario: str | Path) -> ReobserveResult:
     meas = measurements_from_bag(bag)
     sf = load_scenario(scenario)
     scn = sf.scenario
-    if not isinstance(scn, FJMScenario):
-        raise BagSignalsError(f"{sf.path}: reobserve needs an FJM scenario (this one is USV)")
+    make_loop = system_for(sf.model).joint_loop
+    if make_loop is None:
+        raise BagSignalsError(
+            f"{sf.path}: reobserve needs a scenario with an observer "
+            f"(this one is {sf.model.upper()})"
+        )
     n = len(meas.t)
     incomplete = list(meas.incomplete)
     # usable prefix: y finite for k < n and u finite for k < n - 1
@@ -114,9 +122,7 @@ def reobserve(bag: str | Path, scenario: str | Path) -> ReobserveResult:
     u = np.nan_to_num(meas.u[:n]).tolist()
     y1, y3 = meas.y1[:n].tolist(), meas.y3[:n].tolist()
     dt = float(meas.scenario.scenario.run.dt)  # the bag's sampling
-    est = run_observer(
-        y1, y3, u, dt, scn.observer, scn.params, [float(v) for v in scn.initial_estimate]
-    )
+    est = step_observer(make_loop(scn).observer(dt), y1, y3, u, dt)
     rec = meas.estimate[:n] if meas.estimate is not None else None
     truth = meas.truth[:n] if meas.truth is not None else None
     return ReobserveResult(
@@ -129,7 +135,8 @@ def reobserve(bag: str | Path, scenario: str | Path) -> ReobserveResult:
         rms_recorded_error=_rms(truth - rec) if truth is not None and rec is not None else None,
         bag_scenario=meas.scenario.name,
         observer_scenario=sf.name,
-        observer=dataclasses.asdict(scn.observer),
+        observer=dataclasses.asdict(scn.observer),  # type: ignore[union-attr]
         samples=n,
         incomplete=incomplete,
+        states=system_for(meas.scenario.model).state_names,
     )

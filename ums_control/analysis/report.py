@@ -590,12 +590,14 @@ _FIG_CAPTIONS = {
     "fig10": "Fig. 10 — path in the (x, y) plane against the desired line y = x.",
     "fig11": "Fig. 11 — surge, sway and yaw velocities.",
     "fig12": "Fig. 12 — surge force τu and yaw moment τr (symlog, and after the transient).",
+    "class1_tracking": "Unactuated coordinate x3 of each run against x3d, and e3 = x3 − x3d.",
+    "class1_effort": "Effort u of each run.",
 }
 
 
 def _caption(path: Path, label_of: Mapping[str, str]) -> str:
     key = path.name[:5]
-    cap = _FIG_CAPTIONS.get(key, path.stem)
+    cap = _FIG_CAPTIONS.get(key, _FIG_CAPTIONS.get(path.stem, path.stem))
     if key in ("fig05", "fig07"):
         cap += f", {label_of.get(path.name, '')}."
     return cap

@@ -34,6 +34,7 @@ from .controllers import FJMControllerGains, fjm_control
 from .disturbances import Disturbance, NominalFJM, make_disturbance
 from .fjm import FJMParams
 from .integrators import State, rk4_step
+from .joint_loop import JointObserver
 from .observers import Estimate, ObserverGains, observer_step
 from .plants import FJMPlant as FJMPlant  # re-exported: core.simulate.FJMPlant
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
@@ -592,10 +593,24 @@ def run_observer(
     if not (ya.shape == yb.shape == ua.shape == (n,)):
         raise ValueError("y1, y3 and u must all have shape (N+1,)")
     obs = FJMObserver(gains, params, [float(v) for v in initial_estimate], dt)
+    return step_observer(obs, ya.tolist(), yb.tolist(), ua.tolist(), dt)
+
+
+def step_observer(
+    obs: JointObserver, y1: Sequence[float], y3: Sequence[float], u: Sequence[float], dt: float
+) -> Signal:
+    """x̂_k of any observer (:class:`~ums_control.core.joint_loop.JointObserver`, e.g. the
+    one a scenario's loop builds) stepped open loop on y_k, u_k at t_k = k·dt.
+
+    Returns
+    -------
+    ndarray, shape (N+1, 4)
+        Row k is x̂_k; the observer starts from its own estimate.
+    """
+    n = len(y1)
     out = np.empty((n, 4))
-    y1l, y3l, ul = ya.tolist(), yb.tolist(), ua.tolist()
     for k in range(n):
         out[k] = obs.estimate
         if k + 1 < n:
-            obs.advance(y1l[k], y3l[k], ul[k], k * dt)
+            obs.advance(y1[k], y3[k], u[k], k * dt)
     return out

@@ -176,6 +176,7 @@ CLASS1 = SystemDescription(
     main_metric="e3_rms",
     figure_metrics=(),
     required_signals=SIGNALS,
+    figures="ums_control.analysis.class1_figures:class1_figures",
     joint_loop=_joint_loop,
     signal_names=_FROM_FJM,
     run_labels=_run_labels,
