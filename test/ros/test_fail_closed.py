@@ -171,6 +171,8 @@ def test_allow_defaults_runs_on_the_defaults_on_purpose(ctx: Any, tmp_path: Path
 
 
 PART = {"plant": "params", "observer": "observer", "controller": "controller"}
+PLANT_PART = {"class1": "true_values"}
+"""What a plant of another model is given instead of ``params``."""
 
 
 def test_every_shipped_file_configures_every_node(ctx: Any) -> None:
@@ -178,13 +180,14 @@ def test_every_shipped_file_configures_every_node(ctx: Any) -> None:
     the file's own gains."""
     for path in sorted((REPO / "config").glob("*.yaml")):
         sf = load_scenario(path)
-        if not system_for(sf.model).runs_on_nodes:  # model: class1 runs offline only so far
+        if not system_for(sf.model).runs_on_nodes:
             continue
         for role in sf.sections:
             node = _build(ctx, role, path)
+            part = PLANT_PART.get(sf.model, "params") if role == "plant" else PART[role]
             try:
-                used = getattr(node.config.scenario, PART[role])
-                assert used == getattr(sf.scenario, PART[role]), (path.name, role)
+                used = getattr(node.config.scenario, part)
+                assert used == getattr(sf.scenario, part), (path.name, role)
             finally:
                 node.destroy_node()
 

@@ -81,6 +81,7 @@ def test_launch_file_is_valid_python_and_lazy() -> None:
     [
         ("fjm_pbsmo_pbhsmc", ["recorder", "controller", "observer", "plant"]),
         ("usv_pbhsmc", ["recorder", "controller", "plant"]),
+        ("fjm_class1", ["recorder", "controller", "observer", "plant"]),
     ],
 )
 def test_launch_file_node_table_equals_launcher(
@@ -127,6 +128,31 @@ def test_launch_file_node_table_equals_launcher(
         rec["executor"] == system.RECORDER_EXECUTOR == "events"
         and doc["/**"]["ros__parameters"]["executor"] == "events"
     )
+
+
+def test_a_class1_run_gives_the_plants_joint_names_to_observer_and_controller(
+    tmp_path: Path,
+) -> None:
+    """A class-(1) file names its joints in the plant's section (``joint_names``, default
+    ``[actuated, unactuated]``); the observer and controller of a run read the same."""
+    import yaml
+
+    raw = yaml.safe_load((ROOT / "config" / "fjm_class1.yaml").read_text(encoding="utf-8"))
+    raw["/**/plant"]["ros__parameters"]["joint_names"] = ["cart", "pole"]
+    path = tmp_path / "cartpole.yaml"
+    path.write_text(yaml.safe_dump(raw), encoding="utf-8")
+    doc = system.prepare_run(path, tmp_path, mode="lockstep").parameters
+    for role in ("plant", "observer", "controller"):
+        assert doc[f"/**/{role}"]["ros__parameters"]["joint_names"] == ["cart", "pole"], role
+    del raw["/**/plant"]["ros__parameters"]["joint_names"]  # the schema's default
+    path.write_text(yaml.safe_dump(raw), encoding="utf-8")
+    doc = system.prepare_run(path, tmp_path, mode="lockstep").parameters
+    for role in ("observer", "controller"):
+        names = doc[f"/**/{role}"]["ros__parameters"]["joint_names"]
+        assert names == ["actuated", "unactuated"], role
+    # the FJM's observer and controller keep their own default ([motor, link])
+    doc = system.prepare_run("fjm_pbsmo_pbhsmc", tmp_path, mode="lockstep").parameters
+    assert "joint_names" not in doc["/**/observer"]["ros__parameters"]
 
 
 def test_node_table_of_the_models() -> None:

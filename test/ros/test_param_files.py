@@ -42,7 +42,7 @@ FILES = sorted(
         yaml.safe_load(p.read_text(encoding="utf-8"))["/**"]["ros__parameters"]["model"]
     ).runs_on_nodes
 )
-"""The shipped files the nodes run (``model: class1`` runs offline only so far)."""
+"""The shipped files the nodes run (every registered system's, class1's included)."""
 START_TIMEOUT = 120.0
 
 
