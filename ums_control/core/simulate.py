@@ -34,6 +34,7 @@ from .controllers import FJMControllerGains, fjm_control
 from .disturbances import Disturbance, NominalFJM, make_disturbance
 from .fjm import FJMParams
 from .integrators import State, rk4_step
+from .joint_loop import JointObserver
 from .observers import Estimate, ObserverGains, observer_step
 from .plants import FJMPlant as FJMPlant  # re-exported: core.simulate.FJMPlant
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
@@ -444,19 +445,24 @@ def _meta(
 
 
 CLASS1_OFFLINE_ONLY = (
-    "a system of class (1) (model: class1) runs in `ums-control simulate` only so far "
+    "a system of class (1) (model: class1) runs in `ums-control simulate` and `ums-control run` "
+    "only so far, not in batches and studies "
     "(docs/systems.md)"
 )
 """The one line every part that does not run a class-(1) system yet answers."""
 
+NOT_ON_NODES = "does not run on the ROS nodes (docs/systems.md)"
+"""What the nodes and ``ums-control run`` answer a system whose description has
+``runs_on_nodes`` False (a plug-in's, say)."""
+
 
 def _simulate_class1(scenario: Class1Scenario, run: RunSettings) -> SimResult:
     """A class-(1) run as a :class:`SimResult` (signals: ``CLASS1_SIGNALS``)."""
-    from .class1_sim import run_class1
+    from .class1_sim import class1_labels, run_class1
 
     sig: dict[str, Signal] = dict(run_class1(scenario, run))
     meta = _meta(scenario, run, None)
-    meta["system"] = scenario.model.name
+    meta.update(class1_labels(scenario))
     meta["observer"] = dataclasses.asdict(scenario.observer)
     meta["controller"] = dataclasses.asdict(scenario.controller)
     return SimResult("class1", sig, json.loads(json.dumps(meta, default=_json_default)))
@@ -587,10 +593,24 @@ def run_observer(
     if not (ya.shape == yb.shape == ua.shape == (n,)):
         raise ValueError("y1, y3 and u must all have shape (N+1,)")
     obs = FJMObserver(gains, params, [float(v) for v in initial_estimate], dt)
+    return step_observer(obs, ya.tolist(), yb.tolist(), ua.tolist(), dt)
+
+
+def step_observer(
+    obs: JointObserver, y1: Sequence[float], y3: Sequence[float], u: Sequence[float], dt: float
+) -> Signal:
+    """x̂_k of any observer (:class:`~ums_control.core.joint_loop.JointObserver`, e.g. the
+    one a scenario's loop builds) stepped open loop on y_k, u_k at t_k = k·dt.
+
+    Returns
+    -------
+    ndarray, shape (N+1, 4)
+        Row k is x̂_k; the observer starts from its own estimate.
+    """
+    n = len(y1)
     out = np.empty((n, 4))
-    y1l, y3l, ul = ya.tolist(), yb.tolist(), ua.tolist()
     for k in range(n):
         out[k] = obs.estimate
         if k + 1 < n:
-            obs.advance(y1l[k], y3l[k], ul[k], k * dt)
+            obs.advance(y1[k], y3[k], u[k], k * dt)
     return out

@@ -70,7 +70,7 @@ from ..config import (
     validate_section,
 )
 from ..core.scenario import Scenario
-from ..core.simulate import CLASS1_OFFLINE_ONLY
+from ..core.simulate import NOT_ON_NODES
 from ..systems import registered, system_for
 
 _FLOAT_MAX = sys.float_info.max
@@ -436,7 +436,7 @@ def _known_nodes_of(model: Any, source: str) -> tuple[str, ...]:
             f"{source}: model: {model!r} is not one of {', '.join(registered())}"
         ) from None
     if not system.runs_on_nodes:
-        raise ConfigError(f"{source}: model: {CLASS1_OFFLINE_ONLY}")
+        raise ConfigError(f"{source}: model: {model!r} {NOT_ON_NODES}")
     return system.node_roles
 
 
@@ -803,7 +803,12 @@ class NodeParameters:
             default = float(default)
         elif spec.kind == "float_array":
             default = [float(v) for v in default]
-        self._declare(spec.name, default, _schema_descriptor(spec))
+        descriptor = _schema_descriptor(spec)
+        if isinstance(default, list) and not default:
+            # rclpy types an empty list as a byte array and then refuses the file's
+            # strings (``system.constants: [k, m]``): the schema's validator checks it
+            descriptor.dynamic_typing = True
+        self._declare(spec.name, default, descriptor)
 
     # ------------------------------------------------------------------ set
 
