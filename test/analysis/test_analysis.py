@@ -1,4 +1,4 @@
-"""Gain analysis of docs/design.md §5 (ums_control.core.analysis)."""
+"""Gain analysis of docs/design.md §5 (core.gain_analysis; its text: analysis.gains_text)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,10 @@ import math
 import numpy as np
 import pytest
 
+from ums_control.analysis.gains_text import render_check_gains
 from ums_control.config import load_scenario
-from ums_control.core.analysis import (
+from ums_control.core.controllers import FJMControllerGains
+from ums_control.core.gain_analysis import (
     boundary_layer,
     check_gains,
     error_loop_polynomial,
@@ -18,14 +20,12 @@ from ums_control.core.analysis import (
     model_error,
     model_error_region,
     re_h,
-    render_check_gains,
     sliding_dynamics,
     sliding_polynomial,
     spr_analysis,
     usv_analysis,
     usv_boundary_layer,
 )
-from ums_control.core.controllers import FJMControllerGains
 from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.observers import ObserverGains
 from ums_control.core.scenario import FJMScenario, USVScenario

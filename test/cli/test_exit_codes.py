@@ -29,8 +29,7 @@ from _repo import REPO
 from ums_control import cli
 from ums_control.cli import args as num
 from ums_control.config import ConfigError, available_scenarios, load_scenario, resolve_scenario
-from ums_control.core.analysis import check_gains
-from ums_control.systems import system_for
+from ums_control.core.gain_analysis import check_gains
 
 DOC = REPO / "docs" / "offline.md"
 CLI = [sys.executable, "-m", "ums_control.cli"]
@@ -144,8 +143,8 @@ def test_each_row_exits_as_documented(row: dict[str, str], tmp_path: Path) -> No
 # --------------------------------------------------------------------------- check-gains
 
 
-CHECKED = [n for n in available_scenarios() if system_for(load_scenario(n).model).runs_on_nodes]
-"""Scenarios check-gains analyses (``model: class1`` runs in ``simulate`` only so far)."""
+CHECKED = available_scenarios()
+"""Scenarios check-gains analyses: every file in config/, ``model: class1`` included."""
 
 
 @pytest.mark.parametrize("name", CHECKED)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ums_control.config import load_scenario
-from ums_control.core.analysis import (
+from ums_control.core.gain_analysis import (
     REGION_COLUMNS,
     boundary_layer,
     model_error,

@@ -19,7 +19,7 @@ from _repo import REPO
 
 from ums_control.config import load_scenario
 from ums_control.core import tuning as tn
-from ums_control.core.analysis import check_gains
+from ums_control.core.gain_analysis import check_gains
 from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.scenario import FJMScenario, USVScenario
 

@@ -222,7 +222,8 @@ def claims_table(runs: Sequence[MeasuredRun]) -> str:
 
 
 def _check_gains_section() -> str:
-    from ..core.analysis import check_gains, render_check_gains
+    from ..core.gain_analysis import check_gains
+    from .gains_text import render_check_gains
 
     parts = []
     for name in ("fjm_pbsmo_pbhsmc", "fjm_smo_hsmc", "usv_pbhsmc"):

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import ConfigError, available_scenarios, load_scenario
-from ..core.analysis import MODEL_ERROR
+from ..core.gain_model_error import MODEL_ERROR
 from . import args as num
 from .common import (
     EXIT_FAILED,
@@ -89,7 +89,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_check_gains(args: argparse.Namespace) -> int:
     """``ums-control check-gains``: design.md §5 gain analysis; exit 1 when its verdict is FAIL."""
-    from ..core.analysis import check_gains, render_check_gains
+    from ..analysis.gains_text import render_check_gains
+    from ..core.gain_analysis import check_gains
 
     sf = load_scenario(args.scenario)
     report = check_gains(

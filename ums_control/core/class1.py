@@ -17,7 +17,8 @@ and the units for figures. It compiles them once and offers
 * the start-up checks (:meth:`Class1Model.check_reference`): the reference stays in
   its domain over [0, T] and g ≠ 0 along it, else the time where it fails;
 * the linearisation about the reference used by the gain check (:meth:`jacobian`,
-  :meth:`linearisation`: κ = ∂f2/∂x1 and w = −∂f2/∂x3).
+  :meth:`linearisation`: κ = ∂f2/∂x1 and w = −∂f2/∂x3) and the reference's period
+  (:attr:`reference_period`) over which it samples them.
 
 Errors are :class:`Class1Error` (or the parser's
 :class:`~ums_control.core.expressions.ExpressionError`), both ``ValueError``, one line
@@ -287,6 +288,38 @@ class Class1Model:
         """
         _, d2 = self.jacobian(t)
         return d2[0], -d2[2]
+
+    @cached_property
+    def reference_period(self) -> float | None:
+        """The reference's period [s] at the nominal constants, or None.
+
+        SymPy's ``periodicity`` of x3d, and of x1d when the file gives it (a solved x1d
+        depends on t only through x3d and ẍ3d), their least common multiple; None when
+        a part is not periodic, the periods are incommensurate, or the reference is
+        constant. The gain check samples one period (the FJM's 4π).
+        """
+        t = symbol(TIME_NAME)
+        sym = self.symbolic
+        parts = [sym["x3d"]] + ([sym["x1d"]] if self.x1d_source == "given" else [])
+        periods = []
+        try:
+            for expr in parts:
+                if not expr.has(t):
+                    continue
+                found = sympy.periodicity(expr, t)
+                if found is None:
+                    return None
+                periods.append(found)
+            if not periods:
+                return None
+            both = periods[0] if len(periods) == 1 else sympy.calculus.util.lcim(periods)
+            if both is None:
+                return None
+            values = {symbol(n): sympy.Float(v) for n, v in zip(self.constants, self.values)}
+            out = float(sympy.sympify(both).xreplace(values))
+        except (TypeError, ValueError, NotImplementedError):
+            return None
+        return out if math.isfinite(out) and out > 0.0 else None
 
     def check_reference(self, duration: float, dt: float) -> None:
         """Refuse a reference that leaves its domain, or g = 0, on t = k·dt in [0, T].

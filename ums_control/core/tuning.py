@@ -11,7 +11,7 @@ The numerics of ``ums-control tune`` (the CMA-ES loop and its tasks live in
   K, m, J at ×0.8 and ×1.2 while observer and controller keep the nominal model; USV
   (:func:`usv_conditions`): the uniform disturbance over seeds;
 * constraints checked before a candidate is simulated (:func:`fjm_constraints`,
-  :func:`usv_constraints`, from :mod:`ums_control.core.analysis`): FJM — the linearised
+  :func:`usv_constraints`, from :mod:`ums_control.core.gain_analysis`): FJM — the linearised
   sliding dynamics stable with decay rate ≥ 0.2 1/s (a > b is its Routh condition), the
   discrete boundary layer monotone (ρ = α(k1 + k2)·dt/φ < 1) and the observer SPR
   (Lemma 3); USV — ρ < 1 for both surfaces at the odometry rate (50 Hz) and the
@@ -41,15 +41,15 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .analysis import (
+from .controllers import FJMControllerGains, fjm_control
+from .fjm import FJMParams, f1, reference
+from .gain_analysis import (
     SLOW_DECAY_RATE,
     boundary_layer,
     sliding_dynamics,
     spr_analysis,
     usv_boundary_layer,
 )
-from .controllers import FJMControllerGains, fjm_control
-from .fjm import FJMParams, f1, reference
 from .metrics import SETTLING_BAND
 from .montecarlo import RunSpec
 from .observers import ObserverGains

@@ -68,8 +68,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from ..core.analysis import sampled_boundary_layer
 from ..core.controllers import fjm_control
+from ..core.gain_layer import sampled_boundary_layer
 from ..core.scenario import FJMScenario, USVScenario
 from ..core.usv import usv_control
 from ..interface import (
@@ -433,7 +433,7 @@ class ControllerNode(UmsLifecycleNode):
 
         The rate is 1 / median interval of the last :data:`RATE_WINDOW` accepted
         inputs; the check is docs/design.md §5's discrete boundary layer
-        (:func:`~ums_control.core.analysis.sampled_boundary_layer`) at that period:
+        (:func:`~ums_control.core.gain_layer.sampled_boundary_layer`) at that period:
         ρ ≥ 1 makes S alternate sign every sample, ρ ≥ 2 is unstable. A failing
         check warns at once and then every :data:`RATE_WARN_PERIOD` seconds.
         """
