@@ -385,8 +385,7 @@ def _class1_text(report: dict[str, Any]) -> str:
         *_spr_lines(report["spr"]),
         *_class1_sliding_lines(report["sliding_dynamics"]),
         *_layer_text(report["boundary_layer"]),
-        f"[INFO] model-error estimates and region (--model-error, --model-error-region): "
-        f"{report['model_error']}.",
+        f"[INFO] model-error estimates and region: {report['model_error']}.",
         "",
         f"overall: {'PASS' if report['ok'] else 'FAIL'}",
     ]

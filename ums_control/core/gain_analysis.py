@@ -47,7 +47,7 @@ from .scenario import FJMScenario, Scenario, USVScenario
 if TYPE_CHECKING:
     from .class1_sim import Class1Scenario
 
-FJM_ONLY = "not available for class1 (the FJM's link mass m and stiffness K)"
+FJM_ONLY = "not available for class1 (FJM only: its m and K)"
 """Why a class-(1) report has no model-error estimates (:func:`check_gains`)."""
 
 __all__ = [
