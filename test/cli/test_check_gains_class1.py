@@ -6,7 +6,8 @@
 * a ball-and-beam-like f2 = B(x3·x2² − G sin x1) has κ = −B G cos x1 < 0 along the
   reference: β > 0 FAILS (exit 1, the reason on the sliding-dynamics lines), β < 0 passes;
 * κ that changes sign along the reference: no β sign works, FAIL with that reason;
-* a reference SymPy finds no period for is sampled at the run's own times;
+* one period of x3d and a given x1d together is sampled; a reference SymPy finds no period
+  for, at the run's own times;
 * the FJM-only estimates say "not available for class1" in one line (exit 2 for the
   ``--model-error-region`` option).
 """
@@ -167,3 +168,13 @@ def test_fjm_only_parts_say_so_in_one_line(capsys: pytest.CaptureFixture[str]) -
     assert cli.main(["check-gains", str(FJM_CLASS1), "--model-error-region", "25"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "not available for class1" in err
+
+
+def test_the_period_is_that_of_x3d_and_a_given_x1d_together(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """x3d repeats every 4π s, the file's x1d every 6π s: one period of both is 12π s."""
+    system = {**BALL_BEAM, "x1d": "0.01*sin(t/3)"}
+    status, report = _json(_write(tmp_path, system, -1.0, duration=40.0), capsys)
+    sd = report["sliding_dynamics"]
+    assert sd["window"] == "one period" and sd["t_range"][1] == pytest.approx(12 * np.pi)
