@@ -124,7 +124,6 @@ def test_beta_may_be_negative_for_class1_only(tmp_path: Path) -> None:
 
 
 def test_what_does_not_run_class1_yet_says_so_in_one_line() -> None:
-    from ums_control.core.analysis import check_gains
     from ums_control.core.simulate import simulate_batch
     from ums_control.studies import montecarlo
     from ums_control.studies.engine import Backend
@@ -132,7 +131,6 @@ def test_what_does_not_run_class1_yet_says_so_in_one_line() -> None:
     sf = load_scenario(FILE)
     for call in (
         lambda: simulate_batch(sf.scenario, seeds=[0, 1], duration=0.01),
-        lambda: check_gains(sf.scenario),
         lambda: montecarlo(sf, [0, 1], backend=Backend(workers=1)),
     ):
         with pytest.raises(ValueError, match=r"only so far, not in batches and studies"):

@@ -70,7 +70,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from ..core.analysis import sampled_boundary_layer
+from ..core.gain_layer import sampled_boundary_layer
 from ..core.joint_loop import JointLoop
 from ..core.scenario import USVScenario
 from ..core.usv import usv_control
@@ -443,7 +443,7 @@ class ControllerNode(UmsLifecycleNode):
 
         The rate is 1 / median interval of the last :data:`RATE_WINDOW` accepted
         inputs; the check is docs/design.md §5's discrete boundary layer
-        (:func:`~ums_control.core.analysis.sampled_boundary_layer`) at that period:
+        (:func:`~ums_control.core.gain_layer.sampled_boundary_layer`) at that period:
         ρ ≥ 1 makes S alternate sign every sample, ρ ≥ 2 is unstable. A failing
         check warns at once and then every :data:`RATE_WARN_PERIOD` seconds.
         """
