@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import interface as itf
-from ..core.metrics import FJM_METRIC_KEYS, fjm_metrics
+from ..core.metrics import FJM_METRIC_KEYS, SETTLING_BAND, fjm_metrics, settling_time
 from ..core.scenario import RunSettings
 from ..core.streaming import FJM_STREAM_KEYS
 from .base import ConfigError, SystemDescription
@@ -100,13 +100,37 @@ def build_class1_scenario(
     return scn, []
 
 
+def _settle_band(x3d: Any, x3: Any) -> float:
+    """Half-width of the settling band (docs/design.md §9): 2 % of max|x3d|, or of |x3(0)|.
+
+    The second when x3d ≡ 0 (regulation); 0 when x3(0) is 0 as well (nothing to settle).
+    """
+    ref = np.asarray(x3d, dtype=float)
+    scale = float(np.max(np.abs(ref))) if np.any(ref) else abs(float(np.asarray(x3)[0]))
+    return SETTLING_BAND * scale
+
+
 def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, Any]:
-    """docs/design.md §4's FJM metrics with e3 = x3 − x3d (the same definitions, other names)."""
+    """docs/design.md §4's FJM metrics with e3 = x3 − x3d (the same definitions, other names).
+
+    Regulation (x3d ≡ 0, docs/design.md §9): the settling band is 2 % of |x3(0)| and the
+    overshoot the largest excursion past 0 on the side away from x3(0), in % of |x3(0)|.
+    """
     renamed = {_AS_FJM.get(k, k): v for k, v in signals.items()}
     ctl = meta.get("controller", {})
-    if not np.any(np.asarray(signals["x3d"])):
-        raise ConfigError("class1 metrics: x3d = 0 (regulation) is not supported yet")
-    return fjm_metrics(renamed, float(ctl.get("phi", 0.1)))
+    if np.any(np.asarray(signals["x3d"])):
+        return fjm_metrics(renamed, float(ctl.get("phi", 0.1)))
+    x3 = np.asarray(signals["x3"], dtype=float)
+    band = _settle_band(signals["x3d"], x3)
+    if band == 0.0:
+        raise ConfigError("class1 metrics: x3d = 0 and x3(0) = 0: nothing to regulate")
+    with np.errstate(divide="ignore", invalid="ignore"):  # max|x3d| = 0: replaced below
+        out = fjm_metrics(renamed, float(ctl.get("phi", 0.1)))
+    t = np.asarray(signals["t"], dtype=float)
+    out["settling_time"] = settling_time(t, x3, band)
+    past = max(0.0, -float(np.min(np.sign(x3[0]) * x3)))
+    out["overshoot_pct"] = 100.0 * past / abs(float(x3[0]))
+    return out
 
 
 CLASS1 = SystemDescription(
