@@ -1,0 +1,111 @@
+"""The shipped class-(1) systems: our RK4 plant against scipy on the sources' equations.
+
+For each shipped file (two-mass, TORA, ball and beam) a closed-loop run records the
+efforts u_k; the plant's equations are written out here from the sources (not from our
+expressions), integrated by ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-10, atol 1e-12)
+over each sample interval separately with u_k held, and compared with our trajectory.
+The true constants are set away from the nominal ones (the benchmark's extreme k = 2, the
+TORA's ε = 0.24, a hollow ball B = 0.6), so a plant that used the nominal model would
+differ, and the nominal disturbance d2 is on.
+
+Tolerance: 1e-10 on every state at every sample. Measured (T = 3 s): the largest
+difference is 1.8e-13 (two-mass), 2e-14 (TORA), 1e-14 (ball and beam); halving our RK4
+step on the same input shrinks the two-mass difference about 12-fold (RK4's error goes as
+dt⁴: 16-fold), so what remains is our RK4's truncation error, not scipy's. The states
+are of order 0.1-1, so 1e-10 leaves a 500-fold margin and is still far below any modelling
+slip (a wrong constant or a dropped disturbance gives differences of 1e-4 and more).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pytest
+from _repo import REPO
+from scipy.integrate import solve_ivp
+
+from ums_control.config import load_scenario
+from ums_control.core.class1_sim import Class1Scenario, run_class1
+
+Rhs = Callable[[float, np.ndarray, float], list[float]]
+
+DURATION = 3.0
+TOLERANCE = 1e-10
+
+
+def two_mass(k: float, m1: float, m2: float) -> Rhs:
+    """Wie & Bernstein 1992: m1 ẍ1 = k(x3 − x1) + u, m2 ẍ3 = k(x1 − x3) + w, w = 0.1 sin 2t."""
+
+    def rhs(t: float, s: np.ndarray, u: float) -> list[float]:
+        w = 0.1 * math.sin(2.0 * t)
+        return [s[1], (k * (s[2] - s[0]) + u) / m1, s[3], (k * (s[0] - s[2]) + w) / m2]
+
+    return rhs
+
+
+def tora(eps: float) -> Rhs:
+    """Bupp, Bernstein & Coppola 1998, cascade form: θ̈ = u, z̈ = −z + ε sin θ + 0.02 sin 2t."""
+
+    def rhs(t: float, s: np.ndarray, u: float) -> list[float]:
+        return [s[1], u, s[3], -s[2] + eps * math.sin(s[0]) + 0.02 * math.sin(2.0 * t)]
+
+    return rhs
+
+
+def ball_beam(b: float, g: float) -> Rhs:
+    """Hauser, Sastry & Kokotović 1992: θ̈ = u, r̈ = B(r θ̇² − G sin θ) + 0.02 sin 2t."""
+
+    def rhs(t: float, s: np.ndarray, u: float) -> list[float]:
+        return [
+            s[1],
+            u,
+            s[3],
+            b * (s[2] * s[1] ** 2 - g * math.sin(s[0])) + 0.02 * math.sin(2.0 * t),
+        ]
+
+    return rhs
+
+
+CASES = [
+    ("twomass_pbsmo_pbhsmc", two_mass, (2.0, 1.0, 1.0), "0.1*sin(2*t)/m2"),
+    ("tora_pbsmo_pbhsmc", tora, (0.24,), "0.02*sin(2*t)"),
+    ("ballbeam_pbsmo_pbhsmc", ball_beam, (0.6, 9.81), "0.02*sin(2*t)"),
+]
+
+
+def scipy_trajectory(rhs: Rhs, x0: Sequence[float], u: np.ndarray, dt: float) -> np.ndarray:
+    """x_0 … x_N: DOP853 over each [t_k, t_{k+1}] separately with u_k held."""
+    out = [np.asarray(x0, dtype=float)]
+    for k in range(len(u) - 1):
+        sol = solve_ivp(
+            rhs,
+            (k * dt, (k + 1) * dt),
+            out[-1],
+            method="DOP853",
+            rtol=1e-10,
+            atol=1e-12,
+            args=(float(u[k]),),
+        )
+        assert sol.success, sol.message
+        out.append(sol.y[:, -1])
+    return np.asarray(out)
+
+
+@pytest.mark.parametrize(("name", "source", "true_values", "d2"), CASES, ids=[c[0] for c in CASES])
+def test_rk4_plant_agrees_with_dop853_on_the_source_equations(
+    name: str, source: Callable[..., Rhs], true_values: tuple[float, ...], d2: str
+) -> None:
+    scn = load_scenario(str(REPO / "config" / f"{name}.yaml")).scenario
+    assert isinstance(scn, Class1Scenario)
+    assert scn.d1 == "0" and scn.d2 == d2  # the disturbance written out above
+    scn = dataclasses.replace(scn, true_values=true_values)
+    run = dataclasses.replace(scn.run, duration=DURATION, disturbance="nominal")
+    sig = run_class1(scn, run)
+    ours = np.stack([sig[f"x{i}"] for i in range(1, 5)], axis=1)
+    ref = scipy_trajectory(source(*true_values), scn.initial_state, sig["u"], run.dt)
+    diff = np.max(np.abs(ours - ref), axis=0)
+    assert np.all(diff < TOLERANCE), diff
+    assert np.max(np.ptp(ours, axis=0)) > 0.05  # the plant moved
