@@ -43,8 +43,8 @@
 /**/observer:
   ros__parameters:
     type: pbsmo
-    eta: [5.0, 6.0, 5.0, 6.0]
-    mu: [0.2, 0.5, 0.2, 0.5]
+    eta: [2.806, 12.12, 0.9377, 31.44]
+    mu: [0.3517, 0.4079, 1.001, 0.7514]
     w_bar: [0.3, 0.5]
     gamma: [0.1, 0.1]
     r_amplitude: [0.1, 0.05]
@@ -54,12 +54,12 @@
     type: pbhsmc
     sigma: tanh
     reference: feedforward
-    c: [3.0, 1.0]
-    lambda: [1.0, 1.0]
+    c: [1.101, 0.1551]
+    lambda: [0.3015, 0.1001]
     alpha: 1.0
-    beta: 1.0
-    k1: 1.0
+    beta: 1.105
+    k1: 0.01062
     k2: 1.0
-    phi: 0.1
+    phi: 0.1336
     effort_limit: 0.0
     watchdog_timeout: 0.1

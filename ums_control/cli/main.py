@@ -1,12 +1,12 @@
 """``ums-control``: the parser, the offline and benchmark commands (studies: :mod:`.studies`).
 
 Sub-commands: ``simulate``, ``check-gains``, ``compare-engines``, ``report``, ``reproduce``,
-``scenarios`` (pure numpy, no ROS needed); the studies ``montecarlo``, ``sweep``, ``tune``,
-``robustness`` (tasks on dask.distributed or in process); and the ROS 2 ones ``run``,
-``replay``, ``demo``, ``benchmark``, ``reobserve``. Exit statuses (docs/offline.md, "Exit
-codes"): 0 done or a passing verdict, 1 a failing verdict (``check-gains``) or a refused
-``tune --write``, 2 a bad argument or configuration (one line on stderr, nothing started),
-130 interrupted, 141 stdout closed.
+``scenarios``, ``systems-table`` (pure numpy, no ROS needed); the studies ``montecarlo``,
+``sweep``, ``tune``, ``robustness`` (tasks on dask.distributed or in process); and the ROS 2
+ones ``run``, ``replay``, ``demo``, ``benchmark``, ``reobserve``. Exit statuses
+(docs/offline.md, "Exit codes"): 0 done or a passing verdict, 1 a failing verdict
+(``check-gains``) or a refused ``tune --write``, 2 a bad argument or configuration (one line
+on stderr, nothing started), 130 interrupted, 141 stdout closed.
 """
 
 from __future__ import annotations
@@ -129,6 +129,25 @@ def cmd_compare_engines(args: argparse.Namespace) -> int:
     elif args.json != "-":
         print(text)
     return 0
+
+
+# --------------------------------------------------------------------------- systems-table
+
+
+def cmd_systems_table(args: argparse.Namespace) -> int:
+    """``ums-control systems-table``: the shipped systems' metrics (docs/systems.md)."""
+    from ..analysis import systems_table as st
+    from ..analysis.sections import check_section, update_section
+
+    if args.readme:  # the markers before the runs
+        check_section(args.readme, st.BEGIN, st.END)
+    text = st.render(st.systems_table(st.FILES))
+    if args.readme:
+        update_section(args.readme, text, st.BEGIN, st.END)
+        print(f"updated {args.readme}")
+    else:
+        print(text)
+    return EXIT_OK
 
 
 # --------------------------------------------------------------------------- report
@@ -329,6 +348,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="rewrite the generated engine section of FILE (docs/ros.md)",
     )
     p.set_defaults(func=cmd_compare_engines)
+
+    p = sub.add_parser(
+        "systems-table", help="the shipped systems' metrics, one run each (docs/systems.md)"
+    )
+    p.add_argument(
+        "--readme", metavar="FILE", help="rewrite the generated section of FILE (docs/systems.md)"
+    )
+    p.set_defaults(func=cmd_systems_table)
 
     p = sub.add_parser("tune", help="robust gains by CMA-ES, worst case over conditions (Dask)")
     p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc", help="start point")
