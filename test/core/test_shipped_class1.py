@@ -109,3 +109,25 @@ def test_rk4_plant_agrees_with_dop853_on_the_source_equations(
     diff = np.max(np.abs(ours - ref), axis=0)
     assert np.all(diff < TOLERANCE), diff
     assert np.max(np.ptp(ours, axis=0)) > 0.05  # the plant moved
+
+
+@pytest.mark.parametrize("name", [c[0] for c in CASES])
+def test_shipped_gains_meet_lemma_3_and_the_sliding_dynamics_sign_rule(name: str) -> None:
+    """Lemma 3 (0 < μ2 < μ1·η1, 0 < μ4 < μ3·η3) and docs/design.md §9's Routh conditions.
+
+    Along the reference (every 10 ms over the file's duration), with κ = ∂f2/∂x1,
+    w = −∂f2/∂x3, a = c1·λ1, b = c2·λ2 (tanh σ) and r = β/α: κ·r·(a − b) > 0 and
+    a·w + κ·r·b > 0; the sampled boundary layer α(k1 + k2)·dt/φ < 1 (docs/design.md §5).
+    check-gains does not run class-(1) files yet; this is its verdict for ours.
+    """
+    scn = load_scenario(str(REPO / "config" / f"{name}.yaml")).scenario
+    assert isinstance(scn, Class1Scenario)
+    eta, mu = scn.observer.eta, scn.observer.mu
+    assert 0 < mu[1] < mu[0] * eta[0] and 0 < mu[3] < mu[2] * eta[2], (eta, mu)
+    ctl = scn.controller
+    assert ctl.effective_sigma == "tanh"
+    t = np.arange(0.0, scn.run.duration, 0.01)
+    kappa, w = (np.asarray(v) for v in scn.model.linearisation(t))
+    a, b, r = ctl.c[0] * ctl.lam[0], ctl.c[1] * ctl.lam[1], ctl.beta / ctl.alpha
+    assert np.all(kappa * r * (a - b) > 0) and np.all(a * w + kappa * r * b > 0)
+    assert ctl.alpha * (ctl.k1 + ctl.k2) * scn.run.dt / ctl.phi < 1.0
