@@ -43,8 +43,8 @@
 /**/observer:
   ros__parameters:
     type: pbsmo
-    eta: [5.0, 6.0, 5.0, 6.0]
-    mu: [0.2, 0.5, 0.2, 0.5]
+    eta: [4.305, 28.51, 14.37, 0.8847]
+    mu: [0.1082, 0.1995, 0.06909, 0.7562]
     w_bar: [0.3, 0.5]
     gamma: [0.1, 0.1]
     r_amplitude: [0.1, 0.05]
@@ -54,12 +54,12 @@
     type: pbhsmc
     sigma: tanh
     reference: feedforward
-    c: [3.0, 1.0]
-    lambda: [1.0, 1.0]
+    c: [4.881, 1.001]
+    lambda: [0.6342, 1.971]
     alpha: 1.0
-    beta: -1.0
-    k1: 1.0
+    beta: -2.69
+    k1: 0.05741
     k2: 1.0
-    phi: 0.1
+    phi: 0.1199
     effort_limit: 0.0
     watchdog_timeout: 0.1

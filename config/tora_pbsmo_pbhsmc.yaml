@@ -42,8 +42,8 @@
 /**/observer:
   ros__parameters:
     type: pbsmo
-    eta: [5.0, 6.0, 5.0, 6.0]
-    mu: [0.2, 0.5, 0.2, 0.5]
+    eta: [0.4532, 12.87, 0.2779, 5.617]
+    mu: [0.1403, 0.02631, 0.1413, 0.03459]
     w_bar: [0.3, 0.5]
     gamma: [0.1, 0.1]
     r_amplitude: [0.1, 0.05]
@@ -53,12 +53,12 @@
     type: pbhsmc
     sigma: tanh
     reference: feedforward
-    c: [3.0, 1.0]
-    lambda: [1.0, 1.0]
+    c: [10.74, 0.288]
+    lambda: [0.1023, 0.431]
     alpha: 1.0
-    beta: 5.0
-    k1: 1.0
+    beta: 2.306
+    k1: 0.01001
     k2: 1.0
-    phi: 0.1
+    phi: 0.3177
     effort_limit: 0.0
     watchdog_timeout: 0.1
