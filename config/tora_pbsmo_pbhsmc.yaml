@@ -42,8 +42,8 @@
 /**/observer:
   ros__parameters:
     type: pbsmo
-    eta: [0.4532, 12.87, 0.2779, 5.617]
-    mu: [0.1403, 0.02631, 0.1413, 0.03459]
+    eta: [1.773, 19.89, 1.764, 0.5766]
+    mu: [1.021, 0.5936, 1.15, 0.4536]
     w_bar: [0.3, 0.5]
     gamma: [0.1, 0.1]
     r_amplitude: [0.1, 0.05]
@@ -53,12 +53,12 @@
     type: pbhsmc
     sigma: tanh
     reference: feedforward
-    c: [10.74, 0.288]
-    lambda: [0.1023, 0.431]
+    c: [10.33, 0.1219]
+    lambda: [0.1341, 0.3247]
     alpha: 1.0
-    beta: 2.306
-    k1: 0.01001
+    beta: 4.224
+    k1: 0.3269
     k2: 1.0
-    phi: 0.3177
+    phi: 0.1746
     effort_limit: 0.0
     watchdog_timeout: 0.1

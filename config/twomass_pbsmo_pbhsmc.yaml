@@ -43,8 +43,8 @@
 /**/observer:
   ros__parameters:
     type: pbsmo
-    eta: [2.806, 12.12, 0.9377, 31.44]
-    mu: [0.3517, 0.4079, 1.001, 0.7514]
+    eta: [3.033, 23.77, 0.5135, 43.48]
+    mu: [0.5688, 1.099, 0.09984, 0.01955]
     w_bar: [0.3, 0.5]
     gamma: [0.1, 0.1]
     r_amplitude: [0.1, 0.05]
@@ -54,12 +54,12 @@
     type: pbhsmc
     sigma: tanh
     reference: feedforward
-    c: [1.101, 0.1551]
-    lambda: [0.3015, 0.1001]
+    c: [0.5857, 0.1112]
+    lambda: [1.456, 0.2235]
     alpha: 1.0
-    beta: 1.105
-    k1: 0.01062
+    beta: 2.004
+    k1: 0.01699
     k2: 1.0
-    phi: 0.1336
+    phi: 0.9357
     effort_limit: 0.0
     watchdog_timeout: 0.1
