@@ -139,7 +139,8 @@ def test_scenarios_lists_every_file_the_docs_name(capsys: pytest.CaptureFixture[
         assert row[1] in ("fjm", "usv", "class1") and "INVALID" not in row, row
         assert row[1] == load_scenario(name).model
     paragraph = _paragraph("Scenario files (`config/`", PARAMETERS)
-    named = {t for t in _ticked(paragraph) if re.fullmatch(r"(fjm|usv|twomass|tora|ballbeam)_\w+", t)}
+    stems = r"(fjm|usv|twomass|tora|ballbeam)_\w+"
+    named = {t for t in _ticked(paragraph) if re.fullmatch(stems, t)}
     assert named == set(listed), (sorted(named), sorted(listed))
 
 
