@@ -1,4 +1,5 @@
-"""The shipped class-(1) systems: our RK4 plant against scipy on the sources' equations.
+"""The shipped class-(1) systems: our RK4 plant against scipy on the sources' equations;
+their gains against Lemma 3 and the sign rule of docs/design.md §9.
 
 For each shipped file (two-mass, TORA, ball and beam) a closed-loop run records the
 efforts u_k; the plant's equations are written out here from the sources (not from our
@@ -131,3 +132,26 @@ def test_shipped_gains_meet_lemma_3_and_the_sliding_dynamics_sign_rule(name: str
     a, b, r = ctl.c[0] * ctl.lam[0], ctl.c[1] * ctl.lam[1], ctl.beta / ctl.alpha
     assert np.all(kappa * r * (a - b) > 0) and np.all(a * w + kappa * r * b > 0)
     assert ctl.alpha * (ctl.k1 + ctl.k2) * scn.run.dt / ctl.phi < 1.0
+
+
+def test_the_ball_and_beam_needs_its_negative_beta() -> None:
+    """docs/design.md §9 "Signs": κ = −B·G·cos x1 < 0, so β < 0 tracks and β > 0 does not.
+
+    The shipped file over 10 s: its β keeps |e3| within 0.002 m (1 % of the 0.2 m
+    amplitude) over the last second; the same file with β negated leaves every bound
+    (the state overflows, or |e3| exceeds the amplitude).
+    """
+    scn = load_scenario(str(REPO / "config" / "ballbeam_pbsmo_pbhsmc.yaml")).scenario
+    assert isinstance(scn, Class1Scenario) and scn.controller.beta < 0
+    run = dataclasses.replace(scn.run, duration=10.0)
+    late = []
+    for beta in (scn.controller.beta, -scn.controller.beta):
+        flipped = dataclasses.replace(
+            scn, controller=dataclasses.replace(scn.controller, beta=beta)
+        )
+        with np.errstate(all="ignore"):
+            sig = run_class1(flipped, run)
+        e3 = np.abs(sig["x3"] - sig["x3d"])
+        late.append(float(np.max(e3[-1000:])) if np.all(np.isfinite(e3)) else math.inf)
+    assert late[0] < 0.002
+    assert late[1] > 0.2
