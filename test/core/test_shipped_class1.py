@@ -9,12 +9,14 @@ The true constants are set away from the nominal ones (the benchmark's extreme k
 TORA's ε = 0.24, a hollow ball B = 0.6), so a plant that used the nominal model would
 differ, and the nominal disturbance d2 is on.
 
-Tolerance: 1e-10 on every state at every sample. Measured (T = 3 s): the largest
-difference is 1.8e-13 (two-mass), 2e-14 (TORA), 1e-14 (ball and beam); halving our RK4
-step on the same input shrinks the two-mass difference about 12-fold (RK4's error goes as
-dt⁴: 16-fold), so what remains is our RK4's truncation error, not scipy's. The states
-are of order 0.1-1, so 1e-10 leaves a 500-fold margin and is still far below any modelling
-slip (a wrong constant or a dropped disturbance gives differences of 1e-4 and more).
+Tolerance: 1e-10 on every state at every sample. Measured with the shipped gains
+(T = 3 s): the largest difference is 1.1e-13 (two-mass), 1.4e-14 (TORA), 1.5e-15 (ball and
+beam); halving our RK4 step on the same input shrinks the two-mass difference at the end
+13-fold (RK4's error goes as dt⁴: 16-fold), so what remains is our RK4's truncation error,
+not scipy's (smaller than the ~1e-9 one might expect at dt = 1 ms: the states are of order
+0.1-1 and their natural frequencies about 1 rad/s). 1e-10 leaves a margin of about 1000
+and still catches small slips: a dropped d2, the nominal constants in the plant, and RK4's
+third stage evaluated at t instead of t + dt/2 each fail it.
 """
 
 from __future__ import annotations
