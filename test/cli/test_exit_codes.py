@@ -164,6 +164,15 @@ def test_the_papers_fjm_files_fail_on_purpose() -> None:
     assert cli.main(["check-gains", "fjm_pbsmo_pbhsmc_spr", "--json", os.devnull]) == 0
 
 
+@pytest.mark.parametrize(
+    "name", ["twomass_pbsmo_pbhsmc", "tora_pbsmo_pbhsmc", "ballbeam_pbsmo_pbhsmc"]
+)
+def test_the_shipped_class1_systems_pass_check_gains(name: str) -> None:
+    """Our gains for the shipped systems of class (1) (docs/systems.md) pass every check:
+    Lemma 3, the sliding dynamics with the sign of beta, the boundary layer."""
+    assert cli.main(["check-gains", name, "--json", os.devnull]) == 0, name
+
+
 # --------------------------------------------------------------------------- --json -
 
 
