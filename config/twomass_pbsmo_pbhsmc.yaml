@@ -26,7 +26,7 @@
       x3d: "0.5*sin(0.5*t)"
       x1d: ""
       state_units: [m, m/s, m, m/s]
-      effort_unit: N
+      effort_unit: "N"   # quoted: ROS 2 reads an unquoted N as the boolean false
 /**/plant:
   ros__parameters:
     mode: lockstep

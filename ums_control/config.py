@@ -22,6 +22,7 @@ import dataclasses
 import difflib
 import math
 import os
+import re
 import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -640,6 +641,11 @@ def _check_value(spec: ParamSpec, value: Any, where: str) -> Any:
     """Type- and range-check one value; returns it normalised (floats, lists)."""
     k = spec.kind
     if k == "str":
+        if isinstance(value, bool):
+            raise ConfigError(
+                f"{where}: expected a string, got the boolean {str(value).lower()} (ROS 2 reads "
+                "an unquoted y, n, yes, no, on, off, true or false as a boolean: quote it)"
+            )
         if not isinstance(value, str):
             raise ConfigError(f"{where}: expected a string, got {type(value).__name__}")
         if spec.choices is not None and value not in spec.choices:
@@ -861,6 +867,27 @@ _BLOCKS = frozenset(s.name.split(".", 1)[0] for s in SCHEMA if "." in s.name)
 """Prefixes of dotted schema names (``system``)."""
 
 
+class _RosYamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with the booleans of ROS 2's parameter-file parser.
+
+    rcl_yaml_param_parser also reads an unquoted ``y``, ``Y``, ``n``, ``N`` (and the YAML 1.1
+    words PyYAML knows) as booleans; so that a file means the same offline as on the nodes
+    (``effort_unit: N`` is the boolean false to both), they are booleans here too.
+    """
+
+    bool_values = {**yaml.SafeLoader.bool_values, "y": True, "n": False}
+
+
+_RosYamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:y|Y|n|N)$"), list("yYnN")
+)
+
+
+def load_ros_yaml(text: str) -> Any:
+    """Parse a parameter file's text as the ROS 2 nodes will (:class:`_RosYamlLoader`)."""
+    return yaml.load(text, Loader=_RosYamlLoader)  # noqa: S506 - a SafeLoader subclass
+
+
 def load_scenario(name_or_path: str | Path) -> ScenarioFile:
     """Load, validate and build a scenario file.
 
@@ -879,7 +906,7 @@ def load_scenario(name_or_path: str | Path) -> ScenarioFile:
     except UnicodeDecodeError:
         raise ConfigError(f"{source}: not a text (UTF-8) file") from None
     try:
-        raw = yaml.safe_load(text)
+        raw = load_ros_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}" if mark is not None else ""

@@ -244,3 +244,21 @@ def test_the_lemma_3_warning_comes_once_per_node(
     lines = [ln for ln in err.splitlines() if "Lemma 3" in ln]
     assert len(lines) == 1, err
     assert "docs/reproduction.md, deviation 6" in lines[0]
+
+
+def test_an_unquoted_n_for_a_string_is_refused_as_rcl_reads_it(ctx: Any, tmp_path: Path) -> None:
+    """``effort_unit: N`` (newton) is the boolean false to ROS 2's parameter-file parser: the
+    node says so and how to fix it, and the offline loader refuses the same file alike
+    (before, the offline run took the string while the node failed on a type error)."""
+    from ums_control.config import load_scenario
+
+    text = (REPO / "config" / "twomass_pbsmo_pbhsmc.yaml").read_text(encoding="utf-8")
+    bad = tmp_path / "twomass_unquoted.yaml"
+    bad.write_text(text.replace('effort_unit: "N"', "effort_unit: N"), encoding="utf-8")
+    assert bad.read_text(encoding="utf-8") != text
+    msg = _refusal(ctx, "plant", bad)
+    assert "system.effort_unit: expected a string, got the boolean false" in msg
+    assert "quote it" in msg
+    with pytest.raises(ConfigError, match=r"system\.effort_unit: expected a string, got the "):
+        load_scenario(bad)
+    assert load_scenario(REPO / "config" / "twomass_pbsmo_pbhsmc.yaml").scenario is not None

@@ -922,7 +922,7 @@ def _run_plant(ctx, sf, junk=()) -> tuple[Any, Recorder]:
     assert node.mode == "lockstep"
     rec = Recorder()
     rec.wrap("clock", node._clock_pub, _clock_tuple)
-    if node._fjm:
+    if node._loop is not None:
         rec.wrap("joint_states", node._meas_pub, _js_tuple)
         rec.wrap("ground_truth", node._gt_pub, _js_tuple)
     else:
@@ -931,7 +931,7 @@ def _run_plant(ctx, sf, junk=()) -> tuple[Any, Recorder]:
         node._start()  # lock-step: publishes sample 0 and waits for its command
         for what, k, j in _stream(K, junk):
             u = _commands(k)
-            if node._fjm:
+            if node._loop is not None:
                 data = [u[0]] if what == "valid" else list(j)
                 node._on_effort(Float64MultiArray(data=[float(v) for v in data]))
             else:
@@ -1139,7 +1139,7 @@ def test_plant_survives_huge_finite_commands(ros_context, fjm, usv, model) -> No
     sf = fjm if model == "fjm" else usv
     node = make_node(PlantNode, ros_context, sf, "plant")
     rec = Recorder()
-    if node._fjm:
+    if node._loop is not None:
         rec.wrap("joint_states", node._meas_pub, _js_tuple)
         rec.wrap("ground_truth", node._gt_pub, _js_tuple)
     else:
@@ -1149,7 +1149,7 @@ def test_plant_survives_huge_finite_commands(ros_context, fjm, usv, model) -> No
         node._start()
         for k in range(5):
             try:
-                if node._fjm:
+                if node._loop is not None:
                     node._on_effort(Float64MultiArray(data=[1e308]))
                 else:
                     m = WrenchStamped()

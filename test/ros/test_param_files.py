@@ -169,23 +169,30 @@ def _owned(scn: Any, role: str) -> dict[str, Any]:
     return {f: getattr(scn, f) for f in fields if not (role != "plant" and f == "run")}
 
 
+def _model(obj: Any) -> Any:
+    """The model parameters an object computes with: the FJM's or USV's ``params``, a
+    class-(1) system's constant values (its expressions are read-only)."""
+    return obj.params if hasattr(obj, "params") else tuple(obj.model.values)
+
+
 def _in_use(node: Any, role: str) -> dict[str, Any]:
     """The core objects node ``role`` computes with (not its parameters)."""
     if role == "controller":
         scn = node._scenario  # what _on_estimate / _on_odom pass to the control law
-        return {"params": scn.params, "controller": scn.controller}
+        return {"params": _model(scn), "controller": scn.controller}
     if role == "observer":
         obs = node.observer
-        return {"params": obs.params, "observer": obs.gains, "x0": obs.estimate}
-    return {"params": node.plant.params, "state": tuple(node.plant.state), "steps": node.steps}
+        return {"params": _model(obs), "observer": obs.gains, "x0": obs.estimate}
+    return {"params": _model(node.plant), "state": tuple(node.plant.state), "steps": node.steps}
 
 
 def _expected_in_use(scn: Any, role: str) -> dict[str, Any]:
     if role == "controller":
-        return {"params": scn.params, "controller": scn.controller}
+        return {"params": _model(scn), "controller": scn.controller}
     if role == "observer":
-        return {"params": scn.params, "observer": scn.observer, "x0": scn.initial_estimate}
-    return {"params": scn.params, "state": scn.initial_state, "steps": scn.run.steps}
+        return {"params": _model(scn), "observer": scn.observer, "x0": scn.initial_estimate}
+    plant = scn.params if hasattr(scn, "params") else tuple(scn.true_values)
+    return {"params": plant, "state": scn.initial_state, "steps": scn.run.steps}
 
 
 def test_namespaced_nodes_compute_with_their_files_values(ros_domain_id: int) -> None:
@@ -223,7 +230,7 @@ def test_namespaced_nodes_compute_with_their_files_values(ros_domain_id: int) ->
                     node.destroy_node()
     finally:
         ctx.try_shutdown()
-    assert len(checked) == 5, checked  # fjm: 3 nodes, usv: 2
+    assert len(checked) == 8, checked  # fjm, class1: 3 nodes each; usv: 2
 
 
 def _with_plain_key(tmp_path: Path, role: str) -> Path:

@@ -64,6 +64,7 @@ from ..config import (
     ConfigError,
     ParamSpec,
     did_you_mean,
+    load_ros_yaml,
     missing_message,
     scenario_from_sections,
     specs_for,
@@ -296,7 +297,7 @@ def section_matches(key: str, fqn: str) -> bool:
 def _read_sections(path: str) -> dict[str, dict[str, Any]]:
     """``{section key: ros__parameters}`` of a parameter file ({} when unreadable)."""
     try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+        doc = load_ros_yaml(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError):
         return {}
     if not isinstance(doc, dict):
@@ -784,6 +785,12 @@ class NodeParameters:
     def _declare_schema(self, spec: ParamSpec, overrides: dict[str, Parameter]) -> None:
         want = _SCHEMA_TYPES[spec.kind]
         ov = overrides.get(spec.name)
+        if ov is not None and want == Parameter.Type.STRING and ov.type_ == Parameter.Type.BOOL:
+            raise ConfigError(
+                f"{self.source}: {spec.name}: expected a string, got the boolean "
+                f"{str(ov.value).lower()} (ROS 2 reads an unquoted y, n, yes, no, on, off, true "
+                "or false as a boolean: quote it)"
+            )
         # YAML integers where the schema wants floats (``duration: 30``, ``[0, 0]``):
         # the offline loader accepts them, so the nodes do too.
         if ov is not None and want == Parameter.Type.DOUBLE and ov.type_ == Parameter.Type.INTEGER:
