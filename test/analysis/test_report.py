@@ -583,3 +583,32 @@ def test_fig12_names_the_faint_samples(
     drawn = _drawn(monkeypatch)
     figures.fig12_wrench([("v", SimResult.load_npz(runs["usv_pbhsmc"]))], tmp_path)
     assert {"v, every sample", "v, mean"} <= set(_legend_texts(drawn[0]))
+
+
+def _rows(table: str) -> dict[str, list[str]]:
+    cells = [[c.strip() for c in ln.strip("|").split(" | ")] for ln in table.splitlines()]
+    return {c[0]: c[1:] for c in cells if len(c) > 2}
+
+
+def test_a_class1_table_has_its_metrics_in_the_files_units(tmp_path: Path) -> None:
+    """A file-defined system's rows carry the units its file gives (``state_units``,
+    ``effort_unit``), the same unit across runs that agree and "unit of u" where they
+    differ; the values are the run's metrics."""
+    paths = {}
+    for name in ("twomass_pbsmo_pbhsmc", "ballbeam_pbsmo_pbhsmc"):
+        r = simulate(load_scenario(name).scenario, duration=6.0)
+        paths[name] = tmp_path / f"{name}.npz"
+        r.save_npz(paths[name])
+    one = report.report([paths["twomass_pbsmo_pbhsmc"]], tmp_path / "one")
+    rows = _rows(one.table_md.read_text(encoding="utf-8"))
+    e3 = rows["e3 = x3 − x3d, RMS over [5 s, T]"]
+    assert e3[0] == "m" and float(e3[1]) == pytest.approx(
+        one.metrics["twomass_pbsmo_pbhsmc"]["e3_rms"], rel=1e-3
+    )
+    assert rows["peak \\|u\\|"][0] == "N"
+    assert rows["IAE = Σ\\|e3\\|·dt over [0, T]"][0] == "m·s"
+    both = report.report(list(paths.values()), tmp_path / "both")
+    rows = _rows(both.table_md.read_text(encoding="utf-8"))
+    assert rows["e3 = x3 − x3d, RMS over [5 s, T]"][0] == "m"  # both files: x3 in m
+    assert rows["peak \\|u\\|"][0] == "unit of u"  # N against rad/s^2
+    assert rows["observer RMS x̃1 over [5 s, T]"][0] == "unit of x1"  # m against rad

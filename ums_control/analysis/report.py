@@ -335,6 +335,33 @@ def _claim_cell(m: Mapping[str, Any], T: float, claim: SchemeClaim, result: SimR
     return f"{verdict}: {nums}" if verdict == "n/a" else f"{verdict} ({nums})"
 
 
+_UNIT_SLOTS = {"{x1}": 0, "{x2}": 1, "{x3}": 2, "{x4}": 3, "{u}": None}
+"""Unit placeholders of a ``report_rows`` unit: a system whose units come with its file
+(``model: class1``: ``state_units``, ``effort_unit``, in each run's meta)."""
+
+
+def _resolve_units(unit: str, runs: Sequence[tuple[str, SimResult]]) -> str:
+    """``unit`` with each placeholder replaced by the runs' unit ("" when every run gives
+    none), "unit of x3" (say) when the runs disagree."""
+    for slot, index in _UNIT_SLOTS.items():
+        if slot not in unit:
+            continue
+        found = set()
+        for _, r in runs:
+            units = r.meta.get("state_units") or ["", "", "", ""]
+            found.add(str(r.meta.get("effort_unit") or "") if index is None else str(units[index]))
+        name = slot.strip("{}")
+        if len(found) == 1:  # "" for all: dimensionless (a normalised coordinate)
+            one = found.pop()
+            bare = unit.replace(f"{slot}·", "").replace(slot, "")
+            unit = unit.replace(slot, one) if one else bare
+        elif unit == slot:
+            unit = f"unit of {name}"
+        else:
+            unit = unit.replace(slot, f"({name})")
+    return unit
+
+
 def _table(
     model: str, runs: Sequence[tuple[str, SimResult]], metrics: Mapping[str, Mapping[str, Any]]
 ) -> list[str]:
@@ -346,6 +373,7 @@ def _table(
     rows = _settings_rows(runs)
     system = system_for(model)
     for key, name, unit, kind in system.report_rows:
+        unit = _resolve_units(unit, runs)
         rows.append([name, unit, *(_cell(_value(metrics[lb], key), kind) for lb, _ in runs)])
     if system.paper_table2:
         ends = [float(r["t"][-1]) for _, r in runs]

@@ -204,5 +204,25 @@ CLASS1 = SystemDescription(
     joint_loop=_joint_loop,
     signal_names=_FROM_FJM,
     run_labels=_run_labels,
+    report_rows=(
+        ("e3_rms", "e3 = x3 − x3d, RMS over [5 s, T]", "{x3}", "num"),
+        ("e3_max", "max \\|e3\\| over [5 s, T]", "{x3}", "num"),
+        ("iae", "IAE = Σ\\|e3\\|·dt over [0, T]", "{x3}·s", "num"),
+        (
+            "settling_time",
+            "settling time (band 2 % of max\\|x3d\\|, or of \\|x3(0)\\| for a regulation)",
+            "s",
+            "settle",
+        ),
+        ("overshoot_pct", "overshoot of x3", "%", "pct"),
+        ("peak_effort", "peak \\|u\\|", "{u}", "num"),
+        ("effort_tv", "TV(u) over [0, T] (chattering)", "{u}", "num"),
+        ("effort_tv_ss", "TV(u) over [5 s, T]", "{u}", "num"),
+        ("observer_rms.0", "observer RMS x̃1 over [5 s, T]", "{x1}", "num"),
+        ("observer_rms.1", "observer RMS x̃2 over [5 s, T]", "{x2}", "num"),
+        ("observer_rms.2", "observer RMS x̃3 over [5 s, T]", "{x3}", "num"),
+        ("observer_rms.3", "observer RMS x̃4 over [5 s, T]", "{x4}", "num"),
+        ("reaching_time", "reaching time (first \\|S\\| ≤ φ)", "s", "reach"),
+    ),
 )
 """``model: class1``: offline simulation and the plant, observer and controller nodes."""
