@@ -125,19 +125,16 @@ def test_beta_may_be_negative_for_class1_only(tmp_path: Path) -> None:
 
 def test_what_does_not_run_class1_yet_says_so_in_one_line() -> None:
     from ums_control.core.analysis import check_gains
-    from ums_control.core.simulate import simulate_batch
     from ums_control.ros.params import build_node_config
-    from ums_control.studies import montecarlo
-    from ums_control.studies.engine import Backend
     from ums_control.system.nodes import node_roles
 
     sf = load_scenario(FILE)
     for call in (
-        lambda: simulate_batch(sf.scenario, seeds=[0, 1], duration=0.01),
         lambda: check_gains(sf.scenario),
         lambda: build_node_config("class1", "plant", sf.sections["plant"]),
-        lambda: montecarlo(sf, [0, 1], backend=Backend(workers=1)),
         lambda: node_roles("class1"),  # ums-control run: refused before a node starts
     ):
-        with pytest.raises(ValueError, match=r"runs in `ums-control simulate` only so far"):
+        with pytest.raises(
+            ValueError, match=r"`ums-control simulate` and the studies only so far"
+        ):
             call()

@@ -21,6 +21,7 @@ from typing import Any
 
 from ..analysis.sections import DOCS, update_section
 from .bag_writing import bag_writing
+from .class1 import BATCH_DURATION, BATCH_RUNS, class1_benchmark
 from .reference import simulate_vs_reference
 
 
@@ -71,6 +72,7 @@ def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
         out[f"fjm_30s_1kHz_{name}_s"] = round(t, 3)
         out[f"fjm_30s_1kHz_{name}_us_per_sample"] = round(t / 30001 * 1e6, 1)
     out.update(simulate_vs_reference(duration=5.0 if quick else 30.0, repeats=1 if quick else 3))
+    out.update(class1_benchmark(quick=quick))
     out.update(montecarlo_benchmark(quick=quick, progress=progress))
     return out
 
@@ -295,6 +297,25 @@ README_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
      "  the same closed loop as a plain-numpy loop (bench/reference.py)", "s", ""),
     ("offline", "reference_over_simulate_process_fjm_30s_fjm_pbsmo_pbhsmc",
      "  plain-numpy loop / simulate process, one benchmark run", "×", "≥ 5"),
+    ("offline", "class1_bench_fjm_single_30s_s",
+     "30 s FJM run, nominal disturbance, `model: fjm` (fjm_pbsmo_pbhsmc.yaml), best of 3", "s",
+     ""),
+    ("offline", "class1_bench_class1_single_30s_s",
+     "  the same run from its expressions, `model: class1` (fjm_class1.yaml)", "s", ""),
+    ("offline", "class1_bench_fjm_single_us_per_sample", "  per sample, `model: fjm`", "µs", ""),
+    ("offline", "class1_bench_class1_single_us_per_sample", "  per sample, `model: class1`", "µs",
+     ""),
+    ("offline", f"class1_bench_fjm_batch_{BATCH_RUNS}x{BATCH_DURATION:g}s_s",
+     f"one batch of {BATCH_RUNS:,} FJM runs × {BATCH_DURATION:g} s, plant.K=±20 % per run, "
+     "`model: fjm`", "s", ""),
+    ("offline", f"class1_bench_class1_batch_{BATCH_RUNS}x{BATCH_DURATION:g}s_s",
+     "  the same batch, `model: class1` (the expressions on arrays)", "s", ""),
+    ("offline", "class1_bench_fjm_batch_us_per_run_sample", "  per run-sample, `model: fjm`",
+     "µs", ""),
+    ("offline", "class1_bench_class1_batch_us_per_run_sample",
+     "  per run-sample, `model: class1`", "µs", "≤ model: fjm"),
+    ("offline", "class1_bench_batch_iae_max_rel_diff",
+     "  largest relative difference of a run's IAE, class1 vs fjm", "", "≤ 1e-9"),
     ("offline", "bag_write_30s_fjm_best_s",
      "writing a 30 s FJM bag (180,947 messages) with BagWriter, best of 5", "s", ""),
     ("offline", "bag_write_30s_fjm_us_per_message", "  per message", "µs", ""),

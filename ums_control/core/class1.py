@@ -38,6 +38,7 @@ import numpy.typing as npt
 import sympy
 
 from ._ops import Real
+from .batch_expressions import HoistedFunction, compile_hoisted
 from .expressions import (
     STATE_NAMES,
     TIME_NAME,
@@ -108,6 +109,8 @@ class _Compiled:
 
     f: tuple[Any, Any, Any]
     drift: NumericFunction
+    drift_batch: HoistedFunction
+    """f1, g, f2 for a batch: constant factors computed once (:mod:`.batch_expressions`)."""
     jacobian: NumericFunction
     x1d_source: Literal["given", "solved"]
     references: tuple[tuple[Any, ...], ...]
@@ -236,6 +239,12 @@ class Class1Model:
         """
         a, b, c = self._compiled.drift(x1, x2, x3, x4, *self.values)
         return a, b, c
+
+    def batch_drift(self, values: Sequence[Any]) -> NumericFunction:
+        """``fn(x1, x2, x3, x4) -> (f1, g, f2)`` on arrays of shape (B,) at constants
+        ``values`` (floats, or arrays of shape (B,) drawn per run), the constant factors
+        computed once here (:mod:`ums_control.core.batch_expressions`)."""
+        return self._compiled.drift_batch.bind(values)
 
     def f1(self, x: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """f1(x) on states ``x`` of shape (..., 4)."""
@@ -380,6 +389,7 @@ def _compile(
     return _Compiled(
         f=fe,
         drift=compile_functions("f1, g, f2", [*xs, *cs], list(fe)),
+        drift_batch=compile_hoisted(xs, cs, list(fe)),
         jacobian=compile_functions("jacobian of f1, f2", [*xs, *cs], jac),
         x1d_source=source,
         references=tuple(refs),

@@ -8,6 +8,7 @@ same order).
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 from ._ops import Real
 
@@ -88,3 +89,18 @@ def _rk4_6(rhs: RHS, t: float, x: State, dt: float) -> State:
         x4 + h6 * (a4 + 2.0 * (b4 + c4) + d4),
         x5 + h6 * (a5 + 2.0 * (b5 + c5) + d5),
     )
+
+
+def rk4_stacked(f: Callable[[float, Any], Any], t: float, x: Any, dt: float) -> Any:
+    """Classical RK4 on a stacked state of shape (n, B): elementwise as :func:`rk4_step`.
+
+    The batch kernels' step (:mod:`ums_control.core.montecarlo`,
+    :mod:`ums_control.core.class1_batch`): a stage costs a few numpy calls instead of one
+    per component, with the same operations per element.
+    """
+    h2 = 0.5 * dt
+    k1 = f(t, x)
+    k2 = f(t + h2, x + h2 * k1)
+    k3 = f(t + h2, x + h2 * k2)
+    k4 = f(t + dt, x + dt * k3)
+    return x + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)

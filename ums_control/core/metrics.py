@@ -114,6 +114,21 @@ def _out(v: Any) -> Any:
     return float(arr) if arr.ndim == 0 else arr
 
 
+def regulation_overshoot_pct(x3_max: Any, x3_min: Any, x3_0: Any) -> Any:
+    """Overshoot [%] of a regulation to x3d ≡ 0 (a class-(1) file, docs/design.md §9).
+
+    The excursion past 0 on the side opposite the start, relative to the start:
+    100·max(0, −min x3)/x3(0) for x3(0) > 0, 100·max(0, max x3)/|x3(0)| for x3(0) < 0
+    (NaN for x3(0) = 0: nothing to regulate). ``x3_max``, ``x3_min`` are the extremes of
+    x3 over [0, T]; floats or arrays of shape (B,).
+    """
+    x0 = np.asarray(x3_0, dtype=float)
+    past = np.where(x0 > 0.0, -np.asarray(x3_min, dtype=float), np.asarray(x3_max, dtype=float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(x0 != 0.0, 100.0 * np.maximum(past, 0.0) / np.abs(x0), np.nan)
+    return _out(out)
+
+
 def fjm_metrics(
     signals: Mapping[str, Array], phi: float, window_start: float = FJM_WINDOW_START
 ) -> dict[str, Any]:

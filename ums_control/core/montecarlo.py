@@ -33,7 +33,7 @@ import dataclasses
 import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -51,10 +51,10 @@ from .disturbances import (
 )
 from .fjm import FJMParams
 from .fjm import rhs as fjm_rhs
+from .integrators import rk4_stacked
 from .observers import ObserverGains, observer_step
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
 from .simulate import (
-    CLASS1_OFFLINE_ONLY,
     FJM_ESTIMATE_NAMES,
     FJM_REFERENCE_NAMES,
     FJM_STATE_NAMES,
@@ -65,6 +65,9 @@ from .simulate import (
 )
 from .streaming import FJMMetricStream, USVMetricStream
 from .usv import USVControllerGains, USVParams, input_accelerations, rhs_accel, usv_control
+
+if TYPE_CHECKING:
+    from .class1_sim import Class1Scenario
 
 Array = npt.NDArray[np.float64]
 
@@ -82,9 +85,10 @@ class RunSpec:
         Seed of the ``uniform`` disturbance.
     disturbance_scale : float or None
         Multiplies every disturbance channel.
-    plant : FJMParams or USVParams or None
+    plant : FJMParams or USVParams or tuple of float or None
         Parameters the plant simulates (a model error when they differ from the
-        controller's).
+        controller's); for a class-(1) scenario its true constants, in the order of
+        ``system.constants``.
     observer_model : FJMParams or None
         Model the FJM observer uses (f1, f2, g of Eqs. 22-24).
     controller_model : FJMParams or USVParams or None
@@ -95,7 +99,7 @@ class RunSpec:
 
     seed: int = 0
     disturbance_scale: float | None = None
-    plant: FJMParams | USVParams | None = None
+    plant: FJMParams | USVParams | tuple[float, ...] | None = None
     observer_model: FJMParams | None = None
     controller_model: FJMParams | USVParams | None = None
     observer: ObserverGains | None = None
@@ -159,15 +163,8 @@ def _held(dist: Disturbance) -> bool:
     return isinstance(base, (UniformHeld, Replay, NoDisturbance))
 
 
-def _rk4(f: Callable[[float, Array], Array], t: float, x: Array, dt: float) -> Array:
-    """Classical RK4 on a stacked state (n, B): elementwise as ``integrators.rk4_step``."""
-    h2 = 0.5 * dt
-    k1 = f(t, x)
-    k2 = f(t + h2, x + h2 * k1)
-    k3 = f(t + h2, x + h2 * k2)
-    k4 = f(t + dt, x + dt * k3)
-    out: Array = x + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-    return out
+_rk4 = rk4_stacked
+"""Classical RK4 on a stacked state (n, B): elementwise as ``integrators.rk4_step``."""
 
 
 def _initial(values: Sequence[float], batch: int) -> Array:
@@ -179,7 +176,7 @@ def _column(values: Any, batch: int) -> Array:
 
 
 def run_batch(
-    scenario: Scenario,
+    scenario: Scenario | Class1Scenario,
     runs: Sequence[RunSpec],
     *,
     duration: float | None = None,
@@ -191,8 +188,9 @@ def run_batch(
 
     Parameters
     ----------
-    scenario : FJMScenario or USVScenario
-        Nominal parameters, gains, initial conditions, dt.
+    scenario : FJMScenario or USVScenario or Class1Scenario
+        Nominal parameters, gains, initial conditions, dt (a class-(1) scenario runs on
+        :mod:`ums_control.core.class1_batch`).
     runs : sequence of RunSpec
         B >= 1 runs.
     duration : float, optional
@@ -217,8 +215,8 @@ def run_batch(
         duration=scenario.run.duration if duration is None else float(duration),
         disturbance=scenario.run.disturbance if disturbance is None else disturbance,
     )
-    if not isinstance(scenario, (FJMScenario, USVScenario)):
-        raise ValueError(CLASS1_OFFLINE_ONLY)
+    if not isinstance(scenario, (FJMScenario, USVScenario)):  # class (1): SymPy, lazily
+        return _run_class1(scenario, run, list(runs), record)
     if isinstance(scenario, FJMScenario):
         return _run_fjm(scenario, run, list(runs), record)
     return _run_usv(scenario, run, list(runs), record, compiled)
@@ -271,6 +269,36 @@ def _run_fjm(
     result = BatchOutcome(stream.result())
     if record:
         result.runs = _fjm_records(scn, run, runs, rows, b)
+    return result
+
+
+def _run_class1(
+    scn: Class1Scenario, run: RunSettings, runs: list[RunSpec], record: bool
+) -> BatchOutcome:
+    """A class-(1) batch (:func:`ums_control.core.class1_batch.class1_batch`): each run's
+    ``plant`` is its true constants (None: ``plant.true_values``)."""
+    from .class1_batch import class1_batch
+
+    plant = [tuple(r.plant or scn.true_values) for r in runs]  # type: ignore[arg-type]
+    metrics, signals = class1_batch(
+        scn,
+        run,
+        tuple(_merge(list(col)) for col in zip(*plant)),
+        _merge([r.observer or scn.observer for r in runs]),
+        _merge([r.controller or scn.controller for r in runs]),
+        seeds=[int(r.seed) for r in runs],
+        scale=_scale(run, runs),
+        record=record,
+    )
+    result = BatchOutcome(metrics)
+    for j, spec in enumerate(runs if record else ()):
+        sig = {k: (v if v.ndim == 1 else v[:, j].copy()) for k, v in signals.items()}
+        meta = _meta(
+            scn, run, spec, spec.controller or scn.controller, spec.observer or scn.observer
+        )
+        meta["system"] = scn.model.name
+        meta["true_values"] = list(plant[j])
+        result.runs.append(SimResult("class1", sig, meta))
     return result
 
 
@@ -381,7 +409,11 @@ def _usv_compiled(
 
 
 def _meta(
-    scn: Scenario, run: RunSettings, spec: RunSpec, controller: Any, observer: Any = None
+    scn: Scenario | Class1Scenario,
+    run: RunSettings,
+    spec: RunSpec,
+    controller: Any,
+    observer: Any = None,
 ) -> dict[str, Any]:
     meta: dict[str, Any] = {
         "scenario": scn.name,
@@ -394,8 +426,9 @@ def _meta(
         "seed": int(spec.seed),
         "scheme": "docs/design.md §3: controller on x̂_k, Euler observer, RK4 plant, ZOH",
         "controller": dataclasses.asdict(controller),
-        "plant_params": dataclasses.asdict(spec.plant or scn.params),
     }
+    if hasattr(scn, "params"):  # a class-(1) scenario has its true_values instead
+        meta["plant_params"] = dataclasses.asdict(spec.plant or scn.params)  # type: ignore[arg-type]
     if observer is not None:
         meta["observer"] = dataclasses.asdict(observer)
     out: dict[str, Any] = json.loads(json.dumps(meta, default=_json_default))
@@ -490,7 +523,7 @@ class BatchTask:
     """
 
     index: int
-    scenario: Scenario
+    scenario: Scenario | Class1Scenario
     runs: tuple[RunSpec, ...]
     duration: float | None = None
     disturbance: str | None = None

@@ -444,8 +444,8 @@ def _meta(
 
 
 CLASS1_OFFLINE_ONLY = (
-    "a system of class (1) (model: class1) runs in `ums-control simulate` only so far "
-    "(docs/systems.md)"
+    "a system of class (1) (model: class1) runs in `ums-control simulate` and the studies "
+    "only so far (docs/systems.md)"
 )
 """The one line every part that does not run a class-(1) system yet answers."""
 
@@ -486,8 +486,33 @@ def simulate(
     return run_usv(scenario, run, disturbance_sequence=disturbance_sequence, progress=progress)
 
 
+def _class1_batch(
+    scenario: Class1Scenario,
+    run: RunSettings,
+    seeds: list[int],
+    controllers: Sequence[Any] | None,
+    observers: Sequence[ObserverGains] | None,
+) -> SimResult:
+    """:func:`simulate_batch` of a class-(1) scenario (:mod:`.class1_batch`)."""
+    from .class1_batch import class1_batch
+
+    _, sig = class1_batch(
+        scenario,
+        run,
+        scenario.true_values,
+        stack_dataclasses(list(observers)) if observers else scenario.observer,
+        stack_dataclasses(list(controllers)) if controllers else scenario.controller,
+        seeds=seeds,
+        scale=run.disturbance_scale,
+        record=True,
+    )
+    meta = _meta(scenario, run, seeds)
+    meta["system"] = scenario.model.name
+    return SimResult("class1", dict(sig), json.loads(json.dumps(meta, default=_json_default)))
+
+
 def simulate_batch(
-    scenario: Scenario,
+    scenario: Scenario | Class1Scenario,
     *,
     seeds: Sequence[int] | None = None,
     controllers: Sequence[FJMControllerGains] | Sequence[USVControllerGains] | None = None,
@@ -514,8 +539,8 @@ def simulate_batch(
         raise ValueError("a batch needs at least one run")
     run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, None)
     seed_list = list(seeds) if seeds is not None else [run.seed] * b
-    if not isinstance(scenario, (FJMScenario, USVScenario)):
-        raise ValueError(CLASS1_OFFLINE_ONLY)
+    if not isinstance(scenario, (FJMScenario, USVScenario)):  # class (1): SymPy, lazily
+        return _class1_batch(scenario, run, seed_list, controllers, observers)
     if isinstance(scenario, FJMScenario):
         ctl = stack_dataclasses(list(controllers)) if controllers else None
         obs = stack_dataclasses(list(observers)) if observers else None

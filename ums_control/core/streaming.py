@@ -21,7 +21,9 @@ How each definition streams (t_k = k·dt, k = 0..N):
   The FJM band 0.02·max|x3d| needs the whole reference, which is known before the run
   (x3d depends on t only): :func:`link_extremes` evaluates it over the grid with the same
   scalar calls the controller makes;
-* overshoot: running max/min of q_l against the reference's extremes;
+* overshoot: running max/min of q_l against the reference's extremes (for regulation,
+  x3d ≡ 0 of a class-(1) file: against x3(0), :func:`~ums_control.core.metrics.
+  regulation_overshoot_pct`, and the settling band is 2 % of |x3(0)|);
 * reaching time: the first t with |S| ≤ φ.
 """
 
@@ -39,6 +41,7 @@ from .metrics import (
     SETTLING_MARGIN,
     USV_METRIC_KEYS,
     USV_WINDOW_START,
+    regulation_overshoot_pct,
 )
 
 Array = npt.NDArray[np.float64]
@@ -114,6 +117,9 @@ class FJMMetricStream:
         Boundary layer of the reaching criterion |S| ≤ φ.
     window_start : float
         Start of the steady window [s] (5 s).
+    x3d_extremes : (float, float, float), optional
+        (max x3d, min x3d, max|x3d|) of the run's reference (a class-(1) file's);
+        default the FJM's, :func:`link_extremes`. All zero: regulation (module doc).
     """
 
     def __init__(
@@ -123,11 +129,16 @@ class FJMMetricStream:
         batch: int,
         phi: Any,
         window_start: float = FJM_WINDOW_START,
+        x3d_extremes: tuple[float, float, float] | None = None,
     ) -> None:
         self.steps, self.dt = int(steps), float(dt)
         self.phi = phi
-        self.x3d_max, self.x3d_min, self.amp = link_extremes(self.steps, self.dt)
-        self.band = SETTLING_BAND * self.amp
+        if x3d_extremes is None:
+            x3d_extremes = link_extremes(self.steps, self.dt)
+        self.x3d_max, self.x3d_min, self.amp = (float(v) for v in x3d_extremes)
+        self.regulation = self.amp == 0.0
+        self.band: Any = SETTLING_BAND * self.amp
+        self.x3_0: Array = np.zeros(batch)
         self.window_start = window_start - 1e-12
         zeros = np.zeros(batch)
         self.iae = zeros.copy()
@@ -151,6 +162,9 @@ class FJMMetricStream:
         """Fold sample k: true state ``x`` (4, B), estimate ``xh``, effort, S, x3d_k."""
         t = k * self.dt
         ql = x[2]
+        if k == 0 and self.regulation:  # x3d ≡ 0: the band is 2 % of |x3(0)|
+            self.x3_0 = np.array(ql, dtype=float)
+            self.band = SETTLING_BAND * np.abs(self.x3_0)
         e3 = ql - x3d
         ae = np.abs(e3)
         self.iae += ae
@@ -183,7 +197,13 @@ class FJMMetricStream:
     def result(self) -> dict[str, Array]:
         """The metrics, arrays of shape (B,) (keys :data:`FJM_STREAM_KEYS`)."""
         zero = np.zeros_like(self.ql_max)
-        over = np.maximum.reduce([zero, self.ql_max - self.x3d_max, self.x3d_min - self.ql_min])
+        if self.regulation:
+            overshoot = regulation_overshoot_pct(self.ql_max, self.ql_min, self.x3_0)
+        else:
+            over = np.maximum.reduce(
+                [zero, self.ql_max - self.x3d_max, self.x3d_min - self.ql_min]
+            )
+            overshoot = 100.0 * over / self.amp
         nan = np.full(zero.shape, np.nan)
         obs = [_rms(self.obs_sq[i], self.n_win) for i in range(4)]
         return {
@@ -191,7 +211,7 @@ class FJMMetricStream:
             "e3_max": self.e3_max.copy() if self.n_win else nan,
             "iae": self.iae * self.dt,
             "settling_time": _settling(self.last_out, self.steps, self.dt),
-            "overshoot_pct": 100.0 * over / self.amp,
+            "overshoot_pct": overshoot,
             "peak_effort": self.peak.copy(),
             "effort_tv": self.tv.copy(),
             "effort_tv_ss": self.tv_ss.copy(),

@@ -3,7 +3,10 @@
 KEY names a node's parameter of the scenario schema (:data:`ums_control.config.SCHEMA`):
 
 * ``plant.K``, ``plant.m``, ``plant.m11`` … — the *plant's* model parameter only; the
-  observer and the controller keep the nominal model: a model error;
+  observer and the controller keep the nominal model: a model error. For a class-(1)
+  file, ``plant.NAME`` names one of its ``system.constants`` (``plant.k=±50%``): the
+  true plant's value (``plant.true_values``), the observer and the controller keeping
+  ``system.values`` (:attr:`~ums_control.systems.base.SystemDescription.plant_constants`);
 * ``observer.K``, ``controller.m`` … — the model that node uses (the other way round);
 * ``observer.mu[1]``, ``controller.k1``, ``controller.c[0]``, ``controller.phi`` … — gains
   (one element of a list by index);
@@ -41,6 +44,7 @@ import numpy.typing as npt
 
 from ..config import ConfigError, ScenarioFile, specs_for, validate_section
 from ..core.montecarlo import RunSpec
+from ..systems import system_for
 
 DESIGNS: tuple[str, ...] = ("grid", "random", "lhs")
 
@@ -60,6 +64,9 @@ NOT_PER_RUN = frozenset(
     }
 )
 """Schema keys that are not per-run parameters of a batch (structure, time base, I/O)."""
+
+PLANT_CONSTANT_LISTS = frozenset({"true_values", "values"})
+"""Schema lists of a system's constants: drawn by the constant's name instead."""
 
 _GAIN_FIELDS = {"lambda": "lam"}
 _OBSERVER_FIELDS = {"eta", "mu", "w_bar", "gamma", "r_amplitude"}
@@ -221,15 +228,58 @@ def parse_variation(sf: ScenarioFile, text: str) -> Variation:
     if section not in sf.sections:
         raise ConfigError(f"{where}: model {sf.model!r} has no {section} node")
     specs = specs_for(sf.model, section)
+    constants = plant_constants(sf)
+    if name in constants and index is None:
+        return _constant_variation(sf, key, section, name, spec, constants, specs, where)
     if name not in specs:
-        raise ConfigError(f"{where}: {section}.{name}: unknown parameter for model {sf.model!r}")
-    if name in NOT_PER_RUN or specs[name].kind not in ("float", "float_array"):
-        raise ConfigError(f"{where}: {section}.{name} is not a per-run number of a study")
+        hint = f" (the plant's constants: {', '.join(constants)})" if constants else ""
+        raise ConfigError(
+            f"{where}: {section}.{name}: unknown parameter for model {sf.model!r}{hint}"
+        )
+    listed = bool(constants) and name in PLANT_CONSTANT_LISTS
+    if listed or name in NOT_PER_RUN or specs[name].kind not in ("float", "float_array"):
+        hint = f"; vary a constant by name, e.g. plant.{next(iter(constants))}" if listed else ""
+        raise ConfigError(f"{where}: {section}.{name} is not a per-run number of a study{hint}")
     nominal = _nominal(sf, section, name, index, where)
     low, high, levels, discrete = _spec_values(spec, nominal, where)
     for v in {low, high, *(levels or ())}:
         _check(sf, section, name, index, v, where)
     return Variation(key, section, name, index, nominal, low, high, levels, discrete, spec)
+
+
+def plant_constants(sf: ScenarioFile) -> Mapping[str, float]:
+    """The true plant's constants ``--vary plant.NAME`` may draw (none for the FJM, USV)."""
+    get = system_for(sf.model).plant_constants
+    return {} if get is None else get(sf.scenario)
+
+
+def _constant_variation(
+    sf: ScenarioFile,
+    key: str,
+    section: str,
+    name: str,
+    spec: str,
+    constants: Mapping[str, float],
+    specs: Mapping[str, Any],
+    where: str,
+) -> Variation:
+    """A variation of one of the true plant's constants (module doc)."""
+    if name in specs:
+        raise ConfigError(
+            f"{where}: {name!r} is both a constant of the system and a parameter of the "
+            f"{section} node: rename the constant"
+        )
+    if section != "plant":
+        raise ConfigError(
+            f"{where}: {name} is a constant of the system: vary the true plant's, "
+            f"plant.{name} (the observer and the controller keep system.values)"
+        )
+    nominal = float(constants[name])
+    low, high, levels, discrete = _spec_values(spec, nominal, where)
+    for v in {low, high, *(levels or ())}:
+        if not math.isfinite(v):
+            raise ConfigError(f"{where}: must be finite")
+    return Variation(key, section, name, None, nominal, low, high, levels, discrete, spec)
 
 
 def parse_variations(sf: ScenarioFile, texts: Sequence[str]) -> list[Variation]:
@@ -299,18 +349,24 @@ def run_spec(
 ) -> RunSpec:
     """The :class:`RunSpec` of one run: the scenario with ``values`` of ``variations``."""
     scn: Any = sf.scenario
+    params = getattr(scn, "params", None)  # a class-(1) scenario has its constants instead
     nodes: dict[str, Any] = {
-        "plant": scn.params,
-        "observer_model": scn.params,
-        "controller_model": scn.params,
+        "plant": params,
+        "observer_model": params,
+        "controller_model": params,
         "observer": getattr(scn, "observer", None),
         "controller": scn.controller,
     }
     scale: float | None = None
-    model_fields = {f.name for f in dataclasses.fields(scn.params)}
+    model_fields = {f.name for f in dataclasses.fields(params)} if params is not None else set()
+    constants = dict(plant_constants(sf))
+    drawn = False
     for var, value in zip(variations, values):
         if var.name == "disturbance_scale":
             scale = float(value)
+        elif var.section == "plant" and var.index is None and var.name in constants:
+            constants[var.name] = float(value)
+            drawn = True
         elif var.name in model_fields:
             slot = {"plant": "plant", "observer": "observer_model"}.get(
                 var.section, "controller_model"
@@ -323,6 +379,8 @@ def run_spec(
             nodes["controller"] = _replace_value(nodes["controller"], fname, var.index, value)
         else:  # parse_variation admits nothing else
             raise ConfigError(f"--vary {var.key}: not a parameter a run can take")
+    if drawn:
+        nodes["plant"] = tuple(constants.values())
     same = {k: v for k, v in nodes.items() if v is not None}
     return RunSpec(seed=int(seed), disturbance_scale=scale, **same)
 

@@ -144,6 +144,12 @@ class SystemDescription:
         Its robustness runs differ by disturbance seed.
     tuning : callable or None
         ``() -> TuningSpec`` (lazy: the tuner imports CMA-ES), None when it cannot be tuned.
+    plant_constants : callable or None
+        ``scenario -> {name: value}``: the true plant's model constants that are not
+        parameters of the schema (a class-(1) file's ``system.constants`` at
+        ``plant.true_values``, in that order). ``--vary plant.NAME`` draws them per run,
+        and a run's ``RunSpec.plant`` is then the tuple of their values. None when the
+        schema names every model parameter (the FJM's K, the USV's m11 …).
     marker_frame : str
         Frame of its marker geometry (``visualization/markers``).
     """
@@ -186,6 +192,7 @@ class SystemDescription:
     robustness_rows: tuple[tuple[str, str, str], ...] = ()
     robustness_seeded: bool = False
     tuning: Callable[[], TuningSpec] | None = None
+    plant_constants: Callable[[Any], Mapping[str, float]] | None = None
     marker_frame: str = ""
 
     @property

@@ -4,8 +4,8 @@ The ``system.*`` block of the common section gives the constants, their nominal 
 and the expressions f1, g, f2, x3d (optionally x1d) (:class:`~ums_control.core.class1.
 Class1Model`); the plant's section its true values and disturbances d1, d2; the observer
 and the controller take the FJM's flat keys, except that β may have either sign (the
-sign of the coupling ∂f2/∂x1). Offline only so far: the nodes, bags and studies do not
-run it yet (``docs/systems.md``).
+sign of the coupling ∂f2/∂x1). Offline only so far: ``simulate`` and the studies
+(``core/class1_batch.py``); the nodes and bags do not run it yet (``docs/systems.md``).
 """
 
 from __future__ import annotations
@@ -109,6 +109,11 @@ def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, A
     return fjm_metrics(renamed, float(ctl.get("phi", 0.1)))
 
 
+def _plant_constants(scenario: Any) -> dict[str, float]:
+    """The true plant's constants by name (``--vary plant.NAME``)."""
+    return dict(zip(scenario.model.constants, scenario.true_values))
+
+
 CLASS1 = SystemDescription(
     name="class1",
     title="System of class (1)",
@@ -120,7 +125,6 @@ CLASS1 = SystemDescription(
     node_roles=("plant", "observer", "controller"),
     param_tag="class1",
     runs_on_nodes=False,
-    runs_in_studies=False,
     build_scenario=build_class1_scenario,  # type: ignore[arg-type]
     controller_gains=fjm_controller_gains,
     disturbance_channels=2,
@@ -137,5 +141,7 @@ CLASS1 = SystemDescription(
     main_metric="e3_rms",
     figure_metrics=(),
     required_signals=SIGNALS,
+    plant_constants=_plant_constants,
 )
-"""``model: class1``: offline simulation (``ums-control simulate``) so far."""
+"""``model: class1``: offline simulation (``ums-control simulate``) and the studies
+(batches, Monte Carlo, sweeps) so far."""

@@ -1,0 +1,103 @@
+"""``model: class1`` in Monte Carlo and sweeps: ``--vary plant.NAME`` on its constants.
+
+A class-(1) file's constants are not schema parameters, so ``--vary plant.K=±50%``
+names one by its ``system.constants`` name: the true plant's value, drawn per run, the
+observer and the controller keeping ``system.values`` (a model error, as the FJM's
+``plant.K``). The study's table holds the drawn values, and each row equals the batch
+of that one run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ums_control.config import ConfigError, load_scenario
+from ums_control.core.montecarlo import RunSpec, run_batch
+from ums_control.studies import Backend, montecarlo, parse_variations, sweep
+from ums_control.studies.vary import run_spec
+
+FILE = "fjm_class1"
+K = 3  # index of K in the file's constants
+
+
+@pytest.fixture(scope="module")
+def sf():
+    return load_scenario(FILE)
+
+
+def test_vary_names_a_constant_of_the_true_plant(sf) -> None:
+    (v,) = parse_variations(sf, ["plant.K=±50%"])
+    assert (v.section, v.name, v.nominal, v.low, v.high) == ("plant", "K", 10.0, 5.0, 15.0)
+    spec = run_spec(sf, [v], [12.5], seed=4)
+    want = list(sf.scenario.true_values)
+    want[K] = 12.5
+    assert spec.plant == tuple(want) and spec.seed == 4
+    assert spec.observer_model is None and spec.controller_model is None  # nominal model
+    (g,) = parse_variations(sf, ["controller.k1=1:2"])
+    assert run_spec(sf, [g], [1.5], 0).controller.k1 == 1.5
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("controller.K=±20%", "K is a constant of the system: vary the true plant's, plant.K"),
+        ("plant.true_values[3]=±20%", "vary a constant by name, e.g. plant.L"),
+        ("plant.Kx=±20%", "the plant's constants: L, I, m, K, B_m, J, g"),
+        ("plant.K=uniform(3,1)", "uniform(a,b) needs a <= b"),
+    ],
+)
+def test_vary_errors_name_the_key(sf, text: str, message: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_variations(sf, [text])
+    assert str(info.value).startswith(f"--vary {text}: ") and message in str(info.value)
+
+
+def test_sweep_rows_are_the_runs_of_their_drawn_constants(sf) -> None:
+    var = parse_variations(sf, ["plant.K=[6,10,14]"])
+    res = sweep(sf, var, duration=1.0, disturbance="nominal", backend=Backend(workers=0))
+    assert res.finished.all() and list(res.columns["plant.K"]) == [6.0, 10.0, 14.0]
+    iae = res.columns["iae"]
+    assert len(set(iae.tolist())) == 3  # the plants differ
+    one = run_batch(
+        sf.scenario,
+        [
+            RunSpec(
+                plant=tuple(14.0 if i == K else v for i, v in enumerate(sf.scenario.true_values))
+            )
+        ],
+        duration=1.0,
+        disturbance="nominal",
+    )
+    assert iae[2] == one.metrics["iae"][0]
+
+
+def test_montecarlo_draws_per_run_and_chunks_do_not_matter(sf) -> None:
+    var = parse_variations(sf, ["plant.K=±50%", "disturbance.scale=0:2"])
+    kw = dict(variations=var, duration=0.5, disturbance="uniform", backend=Backend(workers=0))
+    a = montecarlo(sf, range(5), chunk=2, **kw)
+    b = montecarlo(sf, range(5), chunk=5, **kw)
+    k = a.columns["plant.K"]
+    assert np.all((k >= 5.0) & (k <= 15.0)) and np.ptp(k) > 1.0
+    for key in a.metric_keys:
+        np.testing.assert_array_equal(a.columns[key], b.columns[key], err_msg=key)
+
+
+def test_cli_montecarlo_on_a_class1_file(tmp_path: Path) -> None:
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    res = subprocess.run(
+        [sys.executable, "-m", "ums_control.cli", "montecarlo", FILE, "--seeds", "3",
+         "--duration", "0.5", "--workers", "0", "--vary", "plant.K=±50%", "--out",
+         str(tmp_path), "--no-figures"],
+        capture_output=True, text=True, env=env, timeout=300, check=False,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert "montecarlo fjm_class1: 3/3 runs" in res.stdout
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["vary"] == {"plant.K": "±50%"} and summary["runs_finished"] == 3
