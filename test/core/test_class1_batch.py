@@ -178,3 +178,47 @@ def test_hoisted_expressions_equal_the_plain_ones(text: str) -> None:
         want = np.broadcast_to(plain(*x, *values)[0], (50,))
         got = np.broadcast_to(hoisted.bind(values)(*x)[0], (50,))
         np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
+
+
+def _regulation(tmp_path, x30: float = 0.5):
+    """Two unit masses and a spring (Wie & Bernstein), mass 2 regulated to x3d ≡ 0 from a
+    displacement of both masses (it settles in 7.6 s with these gains)."""
+    import yaml
+    from _repo import REPO
+
+    doc = yaml.safe_load((REPO / "config" / "fjm_class1.yaml").read_text(encoding="utf-8"))
+    system = doc["/**"]["ros__parameters"]["system"]
+    system.update(
+        name="two_mass", constants=["k"], values=[1.0], f1="k*(x3 - x1)", g="1",
+        f2="k*(x1 - x3)", x3d="0", state_units=["m", "m/s", "m", "m/s"],
+    )  # fmt: skip
+    plant = doc["/**/plant"]["ros__parameters"]
+    plant.update(true_values=[1.0], d1="0", d2="0", initial_state=[x30, 0.0, x30, 0.0])
+    doc["/**/observer"]["ros__parameters"]["initial_estimate"] = [x30, 0.0, x30, 0.0]
+    doc["/**/controller"]["ros__parameters"].update(c=[3.0, 1.0], alpha=1.0, beta=2.0)
+    path = tmp_path / "two_mass.yaml"
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    return load_scenario(path).scenario
+
+
+def test_regulation_metrics_use_the_initial_displacement(tmp_path) -> None:
+    """x3d ≡ 0: band 2 % of |x3(0)|, overshoot past 0 relative to |x3(0)|, streamed as stored."""
+    scn = _regulation(tmp_path)
+    specs = [RunSpec(plant=(k,)) for k in (1.0, 1.2)]
+    out = run_batch(scn, specs, duration=15.0, disturbance="none", record=True)
+    for j, sim in enumerate(out.runs):
+        stored = _stored(sim)
+        for key, ref in stored.items():
+            got = float(out.metrics[key][j])
+            if np.isnan(ref):
+                assert np.isnan(got), (key, got)
+            else:
+                assert abs(got - ref) <= TOL * max(1.0, abs(ref)), (key, got, ref)
+        x3, t = sim.signals["x3"], sim.signals["t"]
+        band = 0.02 * 0.5
+        outside = np.flatnonzero(np.abs(x3) > band)
+        want_ts = t[outside[-1] + 1] if outside.size else 0.0
+        assert stored["settling_time"] == pytest.approx(want_ts, abs=1e-12)
+        assert stored["overshoot_pct"] == pytest.approx(100 * max(0.0, -x3.min()) / 0.5)
+        assert 0.0 < stored["overshoot_pct"] < 100.0  # it crosses 0, by a few %
+    assert np.all(np.isfinite(out.metrics["settling_time"]))  # it regulates

@@ -101,3 +101,62 @@ def test_cli_montecarlo_on_a_class1_file(tmp_path: Path) -> None:
     assert "montecarlo fjm_class1: 3/3 runs" in res.stdout
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["vary"] == {"plant.K": "±50%"} and summary["runs_finished"] == 3
+
+
+def _with_tuned_gains(tmp_path: Path, duration: float = 30.0) -> Path:
+    """fjm_class1.yaml with fjm_tuned.yaml's gains (they pass the design.md §5 checks)."""
+    import yaml
+    from _repo import REPO
+
+    doc = yaml.safe_load((REPO / "config" / "fjm_class1.yaml").read_text(encoding="utf-8"))
+    tuned = yaml.safe_load((REPO / "config" / "fjm_tuned.yaml").read_text(encoding="utf-8"))
+    for sec in ("/**/observer", "/**/controller"):
+        mine = doc[sec]["ros__parameters"]
+        mine.update({k: v for k, v in tuned[sec]["ros__parameters"].items() if k in mine})
+    doc["/**/plant"]["ros__parameters"]["duration"] = duration
+    path = tmp_path / "class1_tuned.yaml"
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    return path
+
+
+def test_tune_a_class1_file_writes_a_file_that_loads(tmp_path: Path) -> None:
+    from ums_control.studies.tune import tune, write_outputs
+
+    sf = load_scenario(_with_tuned_gains(tmp_path))
+    res = tune(
+        sf, backend=Backend(workers=0), generations=1, popsize=3, screen_duration=2.0,
+        duration=2.0, confirm=1, conditions=("no disturbance", "plant K x0.8"),
+    )  # fmt: skip
+    assert res.model == "class1" and res.evaluated >= 1
+    assert res.settings["conditions"] == ["no disturbance", "plant K x0.8"]
+    assert {"spr_margins", "boundary_ratio", "slowest_decay_rate"} <= set(res.constraints)
+    (path,) = write_outputs(sf, res, out=None, write=str(tmp_path / "out.yaml"),
+                            command="ums-control tune", force=True)  # fmt: skip
+    back = load_scenario(path)
+    assert back.model == "class1" and back.scenario.model == sf.scenario.model
+    assert back.scenario.controller == res.controller and back.scenario.observer == res.observer
+
+
+def test_class1_conditions_scale_each_true_constant() -> None:
+    from ums_control.core.class1_tuning import class1_conditions, class1_runs
+
+    scn = load_scenario(FILE).scenario
+    conds = {c.name: c for c in class1_conditions(scn)}
+    assert len(conds) == 2 + 2 * len(scn.model.constants)
+    (run,) = class1_runs(scn, conds["plant K x1.2"])
+    assert run.plant[K] == pytest.approx(12.0) and run.plant[:K] == scn.true_values[:K]
+    assert class1_runs(scn, conds["nominal disturbance"])[0].plant is None
+
+
+def test_robustness_table_of_class1_files(tmp_path: Path) -> None:
+    from ums_control.studies.robustness import measure_files, table
+
+    files = [str(_with_tuned_gains(tmp_path, duration=0.5))]
+    model, measured = measure_files(files, 2, Backend(workers=0))
+    text = table(model, measured)
+    lines = text.splitlines()
+    assert lines[0] == "| condition | gains | e3 RMS | settling [s] | peak abs(u) |"
+    assert len(lines) == 2 + 1 + 7 + 1  # disturbance, each of 7 constants, all of them
+    assert "| plant K ±20 % | class1_tuned |" in text
+    k_row = next(r for r, _, res in measured if r.label == "plant K ±20 %")
+    assert k_row.vary == ("plant.K=±20%",)

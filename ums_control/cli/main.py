@@ -393,6 +393,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("robustness", help="paper's vs tuned gains under model error (docs)")
+    p.add_argument(
+        "scenarios",
+        nargs="*",
+        metavar="FILE",
+        help="scenario files of one system to compare (e.g. a class-(1) file); "
+        "default: the paper's vs the tuned gains of the FJM and the USV",
+    )
     p.add_argument("--runs", type=num.count, default=200, help="Monte Carlo runs per row")
     p.add_argument(
         "--readme",

@@ -236,7 +236,7 @@ def decode(
     """(controller, observer) gains of the log-coordinate vector ``x`` (rounded)."""
     xs = np.asarray(x, dtype=float)
     ctl: Any = scenario.controller
-    obs = scenario.observer if isinstance(scenario, FJMScenario) else None
+    obs = getattr(scenario, "observer", None)  # the USV has none
     for g, xi in zip(space, xs):
         v = round_gain(math.exp(min(max(float(xi), math.log(g.low)), math.log(g.high))))
         if g.node == "controller":
@@ -401,15 +401,21 @@ def _band(duration: float, dt: float) -> float:
 
 
 def fjm_ratios(
-    metrics: Mapping[str, Array], duration: float, dt: float, targets: FJMTargets = FJMTargets()
+    metrics: Mapping[str, Array],
+    duration: float,
+    dt: float,
+    targets: FJMTargets = FJMTargets(),
+    band: float | None = None,
 ) -> dict[str, Array]:
     """Target ratios per run: settling, overshoot, peak |u| (≤ 1: met).
 
     A run that does not settle counts T·max(1, max|e3|/band)/t_target (band = 2 % of
     max|x3d|, as the settling time's; the e3 part only grades unsettled runs among
-    themselves).
+    themselves). ``band`` [rad] defaults to the FJM reference's; a class-(1) file gives
+    its own (:func:`ums_control.core.class1_tuning.class1_band`).
     """
-    band = _band(float(duration), float(dt))
+    if band is None:
+        band = _band(float(duration), float(dt))
     ts = np.asarray(metrics["settling_time"], dtype=float)
     e3 = np.asarray(metrics["e3_max"], dtype=float)
     grade = duration * np.maximum(1.0, np.where(np.isfinite(e3), e3 / band, DIVERGED))

@@ -132,8 +132,56 @@ def robustness_markdown(
     )
 
 
+def measure_files(
+    files: Sequence[str], runs: int, backend: Backend, progress: bool = False
+) -> tuple[str, list[tuple[Row, str, StudyResult]]]:
+    """Every (row, file) Monte Carlo of scenario files of one system (``FILE ...``).
+
+    The rows are the system's ``robustness_conditions``, or, where they depend on the file
+    (``robustness_conditions_for``: a class-(1) file's constants), the first file's.
+    """
+    sfs = [load_scenario(f) for f in files]
+    models = sorted({sf.model for sf in sfs})
+    if len(models) != 1:
+        raise ValueError(f"robustness FILE ...: the files are of {', '.join(models)}: give one")
+    system = system_for(models[0])
+    conditions = (
+        system.robustness_conditions_for(sfs[0].scenario)
+        if system.robustness_conditions_for is not None
+        else system.robustness_conditions
+    )
+    if not conditions or not system.robustness_rows:
+        raise ValueError(f"robustness FILE ...: the {system.name} has no robustness rows")
+    out = []
+    for row in (Row(*c) for c in conditions):
+        for sf in sfs:
+            res = montecarlo(
+                sf,
+                range(runs),
+                variations=parse_variations(sf, row.vary),
+                design_seed=1,
+                disturbance=row.disturbance,
+                backend=backend,
+                progress=progress,
+            )
+            out.append((row, sf.name, res))
+    return system.name, out
+
+
 def main(args: Any) -> int:
-    """``ums-control robustness``."""
+    """``ums-control robustness [FILE ...]``."""
+    files = list(getattr(args, "scenarios", None) or [])
+    if files:
+        if args.readme:
+            raise ValueError("robustness FILE ...: prints its table; --readme rewrites the docs'")
+        with Backend(workers=args.workers, scheduler=args.scheduler) as be:
+            model, measured = measure_files(files, args.runs, be, progress=not args.quiet)
+        dur = measured[0][2].meta["duration"]
+        print(
+            f"{model}, {dur:g} s, dt = 1 ms, {args.runs} runs per row (median / worst):\n\n"
+            + table(model, measured)
+        )
+        return 0
     with Backend(workers=args.workers, scheduler=args.scheduler) as be:
         text = robustness_markdown(args.runs, be, progress=not args.quiet)
     if args.readme:

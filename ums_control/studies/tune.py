@@ -19,6 +19,7 @@ backend (the evaluations are bit-identical and CMA-ES is seeded).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -117,6 +118,12 @@ def _tuning_of(model: str) -> TuningSpec:
     return make()
 
 
+def _tuning_for(sf: ScenarioFile) -> TuningSpec:
+    """How ``sf`` is tuned (its system's spec, bound to the file where it depends on it)."""
+    spec = _tuning_of(sf.model)
+    return spec.bind(sf.scenario) if spec.bind is not None else spec
+
+
 def _evaluate(
     sf: ScenarioFile,
     cands: Sequence[tuple[Any, Any]],
@@ -125,17 +132,20 @@ def _evaluate(
     backend: Backend,
     chunk: int | None,
     hard: Sequence[str] = (),
+    spec: TuningSpec | None = None,
 ) -> tuple[list[Evaluation], bool]:
     """Simulate every candidate on every condition (as few batch tasks as fit)."""
     scn = sf.scenario
+    spec = spec or _tuning_for(sf)
+    runs_of = spec.condition_runs or tn.condition_runs
     groups: dict[str, list[tuple[int, int, RunSpec]]] = {}
     for ci, (ctl, obs) in enumerate(cands):
         kw: dict[str, Any] = {"controller": ctl}
         if obs is not None:
             kw["observer"] = obs
         for ki, cond in enumerate(conditions):
-            for spec in tn.condition_runs(scn, cond, **kw):
-                groups.setdefault(cond.disturbance, []).append((ci, ki, spec))
+            for run in runs_of(scn, cond, **kw):
+                groups.setdefault(cond.disturbance, []).append((ci, ki, run))
     total = sum(len(v) for v in groups.values())
     size = chunk or default_chunk(total, backend.n_workers)
     tasks: list[BatchTask] = []
@@ -154,19 +164,19 @@ def _evaluate(
         for j, (ci, ki) in enumerate(own):
             metrics[ci][ki].append({k: float(v[j]) for k, v in m.items()})
     dt = float(scn.run.dt)
-    out = [_score(sf.model, conditions, per, duration, dt, hard) for per in metrics]
+    out = [_score(spec, conditions, per, duration, dt, hard) for per in metrics]
     return out, res.interrupted
 
 
 def _score(
-    model: str,
+    model: str | TuningSpec,
     conditions: Sequence[tn.Condition],
     per: list[list[dict[str, float]]],
     duration: float,
     dt: float,
     hard: Sequence[str] = (),
 ) -> Evaluation:
-    spec = _tuning_of(model)
+    spec = _tuning_of(model) if isinstance(model, str) else model
     worst = (-math.inf, "", "")
     worst_hard = 0.0
     chatter = 0.0
@@ -201,6 +211,9 @@ def _constraints(
     sf: ScenarioFile, ctl: Any, obs: Any, first_command: bool = False
 ) -> dict[str, Any]:
     scn = sf.scenario
+    check = _tuning_for(sf).constraints
+    if check is not None:
+        return check(scn, ctl, obs, first_command)
     if isinstance(scn, FJMScenario):
         return tn.fjm_constraints(scn, ctl, obs, first_command=first_command)
     return tn.usv_constraints(scn, ctl, first_command=first_command)
@@ -265,7 +278,7 @@ def tune(
     if seed < 1:
         raise ValueError("--seed must be >= 1 (CMA-ES reads 0 as 'from the clock')")
     model = sf.model
-    spec = _tuning_of(model)
+    spec = _tuning_for(sf)
     unknown = sorted(set(hard) - set(spec.target_names))
     if unknown:
         raise ValueError(
@@ -311,7 +324,7 @@ def tune(
             checks = [_constraints(sf, c, o, prune_first_command) for c, o in cands]
             ok = [i for i, c in enumerate(checks) if c["passed"]]
             evals, interrupted = _evaluate(
-                sf, [cands[i] for i in ok], cond_screen, t_screen, backend, chunk, hard
+                sf, [cands[i] for i in ok], cond_screen, t_screen, backend, chunk, hard, spec
             )
             if interrupted:
                 break
@@ -361,7 +374,7 @@ def tune(
     start_gains = (sf.scenario.controller, getattr(sf.scenario, "observer", None))
     full, _ = _evaluate(  # the start's gains too, on the same conditions, to compare with
         sf, [*((c, o) for _, c, o, _ in ranked), start_gains], cond_full, t_full, backend, chunk,
-        hard,
+        hard, spec,
     )  # fmt: skip
     *full, start_ev = full
     order = sorted(range(len(ranked)), key=lambda i: rank_key(full[i]))
@@ -465,7 +478,18 @@ def _fmt_value(v: Any) -> str:
         return repr(tn.round_gain(v, 6)) if v != 0 else "0.0"
     if isinstance(v, list):
         return "[" + ", ".join(_fmt_value(x) for x in v) + "]"
+    if isinstance(v, str) and _reads_back(v) != v:  # "", "0", "x: y" (an expression)
+        return json.dumps(v)
     return str(v)
+
+
+def _reads_back(text: str) -> Any:
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return None
 
 
 def scenario_yaml(sf: ScenarioFile, result: TuneResult, header: Sequence[str]) -> str:

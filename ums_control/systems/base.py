@@ -63,6 +63,14 @@ class TuningSpec:
     ratios: Callable[[Mapping[str, Any], float, float], Mapping[str, Any]]
     space: Callable[[], Any]
     conditions: Callable[[range], tuple[Any, ...]]
+    bind: Callable[[Any], TuningSpec] | None = None
+    """``scenario -> TuningSpec``: the spec of one file, for a system whose conditions,
+    band or constraints depend on it (a class-(1) file's constants); None: this one."""
+    constraints: Callable[..., dict[str, Any]] | None = None
+    """``(scenario, ctl, obs, first_command) -> dict`` of the pre-simulation checks;
+    None: ``core.tuning``'s FJM or USV ones."""
+    condition_runs: Callable[..., list[Any]] | None = None
+    """``(scenario, condition, **gains) -> [RunSpec]``; None: ``core.tuning.condition_runs``."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -139,6 +147,9 @@ class SystemDescription:
         The scenarios ``ums-control robustness`` compares.
     robustness_conditions : tuple of (label, disturbance, vary keys)
         The rows of ``ums-control robustness``: a Monte Carlo each.
+    robustness_conditions_for : callable or None
+        ``scenario -> robustness_conditions`` for a system whose rows depend on the file
+        (a class-(1) file's constants); ``ums-control robustness FILE ...`` uses it.
     robustness_rows : tuple of (metric, label, format)
     robustness_seeded : bool
         Its robustness runs differ by disturbance seed.
@@ -189,6 +200,9 @@ class SystemDescription:
     demo: tuple[tuple[str, ...], float] | None = None
     robustness: tuple[tuple[str, str], ...] = ()
     robustness_conditions: tuple[tuple[str, str, tuple[str, ...]], ...] = ()
+    robustness_conditions_for: (
+        Callable[[Any], tuple[tuple[str, str, tuple[str, ...]], ...]] | None
+    ) = None
     robustness_rows: tuple[tuple[str, str, str], ...] = ()
     robustness_seeded: bool = False
     tuning: Callable[[], TuningSpec] | None = None

@@ -16,10 +16,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import interface as itf
-from ..core.metrics import FJM_METRIC_KEYS, fjm_metrics
+from ..core.metrics import (
+    FJM_METRIC_KEYS,
+    SETTLING_BAND,
+    fjm_metrics,
+    regulation_overshoot_pct,
+    settling_time,
+)
 from ..core.scenario import RunSettings
 from ..core.streaming import FJM_STREAM_KEYS
-from .base import ConfigError, SystemDescription
+from .base import ConfigError, SystemDescription, TuningSpec
 from .builders import fjm_controller_gains, observer_gains
 
 if TYPE_CHECKING:
@@ -105,8 +111,83 @@ def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, A
     renamed = {_AS_FJM.get(k, k): v for k, v in signals.items()}
     ctl = meta.get("controller", {})
     if not np.any(np.asarray(signals["x3d"])):
-        raise ConfigError("class1 metrics: x3d = 0 (regulation) is not supported yet")
+        return _regulation_metrics(renamed, float(ctl.get("phi", 0.1)))
     return fjm_metrics(renamed, float(ctl.get("phi", 0.1)))
+
+
+def _regulation_metrics(renamed: Mapping[str, Any], phi: float) -> dict[str, Any]:
+    """The metrics of a regulation x3d ≡ 0 (docs/design.md §9): the FJM's, with the
+    settling band 2 % of |x3(0)| and the overshoot past 0 relative to |x3(0)|
+    (:func:`~ums_control.core.metrics.regulation_overshoot_pct`)."""
+    with np.errstate(divide="ignore", invalid="ignore"):  # the band of max|x3d| = 0
+        out = fjm_metrics(renamed, phi)
+    t = np.asarray(renamed["t"], dtype=float)
+    x3 = np.asarray(renamed["q_l"], dtype=float)
+    e3 = x3 - np.asarray(renamed["q_l_ref"], dtype=float)
+    out["settling_time"] = settling_time(t, e3, SETTLING_BAND * np.abs(x3[0]))
+    out["overshoot_pct"] = regulation_overshoot_pct(x3.max(axis=0), x3.min(axis=0), x3[0])
+    return out
+
+
+def _tuning() -> TuningSpec:
+    """The FJM's space and targets; conditions, band and checks from the file
+    (:mod:`ums_control.core.class1_tuning`)."""
+    from ..core import tuning as tn
+
+    def bind(scenario: Any) -> TuningSpec:
+        from dataclasses import replace
+
+        from ..core import class1_tuning as c1
+
+        def ratios(m: Mapping[str, Any], duration: float, dt: float) -> Mapping[str, Any]:
+            return tn.fjm_ratios(m, duration, dt, band=c1.class1_band(scenario, float(duration)))
+
+        return replace(
+            spec,
+            ratios=ratios,
+            conditions=lambda seeds: c1.class1_conditions(scenario),
+            constraints=lambda scn, ctl, obs, first: c1.class1_constraints(
+                scn, ctl, obs, first_command=first
+            ),
+            condition_runs=c1.class1_runs,
+            bind=None,
+        )
+
+    def unbound(*_: Any) -> Any:
+        raise ValueError("a class-(1) tuning needs its file: TuningSpec.bind(scenario)")
+
+    spec = TuningSpec(
+        target_names=tn.FJM_TARGET_NAMES,
+        screen_duration=11.0,
+        duration=30.0,
+        named_conditions=True,
+        summary_keys=("settling_time", "overshoot_pct", "peak_effort", "e3_rms", "effort_tv_ss"),
+        chatter=True,
+        objective_note=", plus 0.1 per 40 (effort unit)/s of effort TV above 40 (a preference).",
+        targets=tn.FJMTargets,
+        ratios=unbound,
+        space=lambda: tn.FJM_SPACE,
+        conditions=unbound,
+        bind=bind,
+    )
+    return spec
+
+
+def _robustness_conditions(scenario: Any) -> tuple[tuple[str, str, tuple[str, ...]], ...]:
+    """The rows of ``ums-control robustness FILE``: the file's disturbance × U(0, 2), each
+    constant of the true plant ±20 %, and all of them with the disturbance."""
+    names = scenario.model.constants
+    each = tuple((f"plant {n} ±20 %", "none", (f"plant.{n}=±20%",)) for n in names)
+    every = tuple(f"plant.{n}=±20%" for n in names)
+    return (
+        ("nominal disturbance × U(0, 2)", "nominal", ("disturbance.scale=0:2",)),
+        *each,
+        (
+            "every constant ±20 % and nominal disturbance × U(0, 2)",
+            "nominal",
+            (*every, "disturbance.scale=0:2"),
+        ),
+    )
 
 
 def _plant_constants(scenario: Any) -> dict[str, float]:
@@ -142,6 +223,13 @@ CLASS1 = SystemDescription(
     figure_metrics=(),
     required_signals=SIGNALS,
     plant_constants=_plant_constants,
+    tuning=_tuning,
+    robustness_conditions_for=_robustness_conditions,
+    robustness_rows=(
+        ("e3_rms", "e3 RMS", "{:.3g}"),
+        ("settling_time", "settling [s]", "{:.2f}"),
+        ("peak_effort", "peak abs(u)", "{:.1f}"),
+    ),
 )
 """``model: class1``: offline simulation (``ums-control simulate``) and the studies
 (batches, Monte Carlo, sweeps) so far."""
