@@ -60,7 +60,7 @@ def _edited(tmp_path: Path, section: str, key: str, value: object) -> Path:
 
 def test_class1_is_a_registered_system_that_runs_offline_only() -> None:
     system = system_for("class1")
-    assert system.has_observer and not system.runs_on_nodes
+    assert system.has_observer and not system.runs_on_nodes and system.runs_in_studies
     assert system.required_signals == CLASS1_SIGNALS  # the description imports no SymPy
     sf = load_scenario(FILE)
     assert sf.model == "class1" and sf.scenario.model.constants[3] == "K"

@@ -10,6 +10,8 @@ three differences that make a study cheap and able to ask about model error:
   the observer and the controller keep the nominal model (a model error);
 * the docs/design.md §4 metrics are accumulated while the batch runs
   (:mod:`ums_control.core.streaming`); no time series is kept unless ``record=True``;
+* a class-(1) scenario (``model: class1``) runs on :mod:`ums_control.core.class1_batch`
+  (its expressions on arrays over the runs; ``RunSpec.plant`` its true constants);
 * a vessel batch steps on :mod:`ums_control.core.usv_kernel` (the controller and the
   RK4 stages as numba loops, numpy's cos/sin/tanh between them: the numpy loop's
   numbers bit for bit, tested) when numba is importable;

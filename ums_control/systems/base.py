@@ -95,7 +95,7 @@ class SystemDescription:
         The ROS nodes run it (``model: class1`` runs offline only so far: the nodes
         refuse it with one line).
     runs_in_studies : bool
-        Monte Carlo and sweeps run it (``model: class1`` not yet: one line).
+        Monte Carlo, sweeps, tuning and robustness run it (all three systems do now).
     param_tag : str
         Which rows of ``config.SCHEMA`` apply: a row applies when this tag is in its
         ``models``.
