@@ -160,3 +160,19 @@ def test_robustness_table_of_class1_files(tmp_path: Path) -> None:
     assert "| plant K ±20 % | class1_tuned |" in text
     k_row = next(r for r, _, res in measured if r.label == "plant K ±20 %")
     assert k_row.vary == ("plant.K=±20%",)
+
+
+@pytest.mark.parametrize("gains_from", ["fjm_pbsmo_pbhsmc", "fjm_tuned"])
+def test_class1_sliding_check_is_the_fjm_gain_analysis_on_the_fjm_file(gains_from: str) -> None:
+    """Along the FJM file's reference the generic polynomial is design.md §5's."""
+    import dataclasses
+
+    from ums_control.core.analysis import sliding_dynamics
+    from ums_control.core.class1_tuning import sliding_decay
+
+    fjm = load_scenario(gains_from).scenario
+    scn = dataclasses.replace(load_scenario(FILE).scenario, controller=fjm.controller)
+    got = sliding_decay(scn, fjm.controller)
+    want = sliding_dynamics(fjm)
+    assert (got["a"], got["b"]) == (want["a"], want["b"])
+    assert got["slowest_decay_rate"] == pytest.approx(want["slowest_decay_rate"], rel=1e-9)
