@@ -103,7 +103,7 @@ def test_cli_montecarlo_on_a_class1_file(tmp_path: Path) -> None:
     assert summary["vary"] == {"plant.K": "±50%"} and summary["runs_finished"] == 3
 
 
-def _with_tuned_gains(tmp_path: Path, duration: float = 30.0) -> Path:
+def _with_tuned_gains(tmp_path: Path, duration: float = 30.0, effort_unit: str = "N m") -> Path:
     """fjm_class1.yaml with fjm_tuned.yaml's gains (they pass the design.md §5 checks)."""
     import yaml
     from _repo import REPO
@@ -114,6 +114,7 @@ def _with_tuned_gains(tmp_path: Path, duration: float = 30.0) -> Path:
         mine = doc[sec]["ros__parameters"]
         mine.update({k: v for k, v in tuned[sec]["ros__parameters"].items() if k in mine})
     doc["/**/plant"]["ros__parameters"]["duration"] = duration
+    doc["/**"]["ros__parameters"]["system"]["effort_unit"] = effort_unit
     path = tmp_path / "class1_tuned.yaml"
     path.write_text(yaml.safe_dump(doc), encoding="utf-8")
     return path
@@ -122,7 +123,7 @@ def _with_tuned_gains(tmp_path: Path, duration: float = 30.0) -> Path:
 def test_tune_a_class1_file_writes_a_file_that_loads(tmp_path: Path) -> None:
     from ums_control.studies.tune import tune, write_outputs
 
-    sf = load_scenario(_with_tuned_gains(tmp_path))
+    sf = load_scenario(_with_tuned_gains(tmp_path, effort_unit="kN"))
     res = tune(
         sf, backend=Backend(workers=0), generations=1, popsize=3, screen_duration=2.0,
         duration=2.0, confirm=1, conditions=("no disturbance", "plant K x0.8"),
@@ -132,6 +133,8 @@ def test_tune_a_class1_file_writes_a_file_that_loads(tmp_path: Path) -> None:
     assert {"spr_margins", "boundary_ratio", "slowest_decay_rate"} <= set(res.constraints)
     (path,) = write_outputs(sf, res, out=None, write=str(tmp_path / "out.yaml"),
                             command="ums-control tune", force=True)  # fmt: skip
+    head = path.read_text(encoding="utf-8")
+    assert "peak |u| <= 25 kN." in head and " kN\n" in head  # the file's unit, not N m
     back = load_scenario(path)
     assert back.model == "class1" and back.scenario.model == sf.scenario.model
     assert back.scenario.controller == res.controller and back.scenario.observer == res.observer

@@ -524,8 +524,13 @@ def scenario_yaml(sf: ScenarioFile, result: TuneResult, header: Sequence[str]) -
     return "\n".join(lines) + "\n"
 
 
-def header_lines(result: TuneResult, command: str) -> list[str]:
-    """The file header: how the gains were found and their worst-case figures."""
+def header_lines(result: TuneResult, command: str, spec: TuningSpec | None = None) -> list[str]:
+    """The file header: how the gains were found and their worst-case figures.
+
+    ``spec`` is the file's bound spec (its effort unit); default the system's.
+    """
+    spec = spec or _tuning_of(result.model)
+    effort = spec.effort_unit
     s = result.settings
     ev = result.confirmed
     lines = [
@@ -536,17 +541,17 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
         f"screening {s['screen_duration']:g} s, confirmation {s['duration']:g} s; "
         f"{result.elapsed_s / 60:.0f} min on {s['backend']}.",
         "Objective: the worst case over every run of every condition of the largest target "
-        "ratio (<= 1 meets every target)" + _tuning_of(result.model).objective_note,
+        "ratio (<= 1 meets every target)" + spec.objective_note,
     ]
     if s.get("hard"):
         lines.append(
             "Hard targets (met first; a candidate missing one ranks behind every one that "
             f"meets them): {', '.join(s['hard'])}."
         )
-    if _tuning_of(result.model).named_conditions:
+    if spec.named_conditions:
         lines.append(
             "Targets in every condition: settling (2 % band) <= 1.5 s, overshoot <= 0.5 %, "
-            "peak |u| <= 25 N m."
+            f"peak |u| <= 25 {effort}."
         )
         lines.append(
             "Conditions: " + "; ".join(s["conditions"]) + " (plant-only: observer and "
@@ -556,7 +561,7 @@ def header_lines(result: TuneResult, command: str) -> list[str]:
         for label, key, fmt, unit in (
             ("worst settling time", "settling_time", ".3f", " s"),
             ("worst overshoot", "overshoot_pct", ".4f", " %"),
-            ("worst peak torque", "peak_effort", ".3f", " N m"),
+            ("worst peak torque", "peak_effort", ".3f", f" {effort}"),
             ("worst e3 RMS", "e3_rms", ".3g", " rad"),
         ):
             lines.append(f"  {label} = {_worst(ev.per_condition, key, fmt, unit)}")
@@ -687,6 +692,7 @@ def write_outputs(
     if write:
         p = Path(write)
         p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(scenario_yaml(sf, result, header_lines(result, command)), encoding="utf-8")
+        head = header_lines(result, command, _tuning_for(sf))
+        p.write_text(scenario_yaml(sf, result, head), encoding="utf-8")
         paths.append(p)
     return paths

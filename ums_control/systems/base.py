@@ -71,6 +71,8 @@ class TuningSpec:
     None: ``core.tuning``'s FJM or USV ones."""
     condition_runs: Callable[..., list[Any]] | None = None
     """``(scenario, condition, **gains) -> [RunSpec]``; None: ``core.tuning.condition_runs``."""
+    effort_unit: str = "N m"
+    """Unit of the peak-effort target in a written file's header."""
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -150,6 +150,7 @@ def _tuning() -> TuningSpec:
                 scn, ctl, obs, first_command=first
             ),
             condition_runs=c1.class1_runs,
+            effort_unit=scenario.model.effort_unit or "(effort unit)",
             bind=None,
         )
 
