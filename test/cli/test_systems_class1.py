@@ -60,7 +60,7 @@ def _edited(tmp_path: Path, section: str, key: str, value: object) -> Path:
 
 def test_class1_is_a_registered_system_that_runs_offline_and_on_the_nodes() -> None:
     system = system_for("class1")
-    assert system.has_observer and system.runs_on_nodes and not system.runs_in_studies
+    assert system.has_observer and system.runs_on_nodes and system.runs_in_studies
     assert system.required_signals == CLASS1_SIGNALS  # the description imports no SymPy
     sf = load_scenario(FILE)
     assert sf.model == "class1" and sf.scenario.model.constants[3] == "K"
@@ -121,17 +121,3 @@ def test_beta_may_be_negative_for_class1_only(tmp_path: Path) -> None:
     (tmp_path / "fjm.yaml").write_text(yaml.safe_dump(doc), encoding="utf-8")
     with pytest.raises(ConfigError, match="controller.beta"):
         load_scenario(tmp_path / "fjm.yaml")
-
-
-def test_what_does_not_run_class1_yet_says_so_in_one_line() -> None:
-    from ums_control.core.simulate import simulate_batch
-    from ums_control.studies import montecarlo
-    from ums_control.studies.engine import Backend
-
-    sf = load_scenario(FILE)
-    for call in (
-        lambda: simulate_batch(sf.scenario, seeds=[0, 1], duration=0.01),
-        lambda: montecarlo(sf, [0, 1], backend=Backend(workers=1)),
-    ):
-        with pytest.raises(ValueError, match=r"only so far, not in batches and studies"):
-            call()

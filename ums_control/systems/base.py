@@ -64,6 +64,16 @@ class TuningSpec:
     ratios: Callable[[Mapping[str, Any], float, float], Mapping[str, Any]]
     space: Callable[[], Any]
     conditions: Callable[[range], tuple[Any, ...]]
+    bind: Callable[[Any], TuningSpec] | None = None
+    """``scenario -> TuningSpec``: the spec of one file, for a system whose conditions,
+    band or constraints depend on it (a class-(1) file's constants); None: this one."""
+    constraints: Callable[..., dict[str, Any]] | None = None
+    """``(scenario, ctl, obs, first_command) -> dict`` of the pre-simulation checks;
+    None: ``core.tuning``'s FJM or USV ones."""
+    condition_runs: Callable[..., list[Any]] | None = None
+    """``(scenario, condition, **gains) -> [RunSpec]``; None: ``core.tuning.condition_runs``."""
+    effort_unit: str = "N m"
+    """Unit of the peak-effort target in a written file's header."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -87,7 +97,7 @@ class SystemDescription:
     runs_on_nodes : bool
         The ROS nodes run it (otherwise the nodes refuse it with one line).
     runs_in_studies : bool
-        Monte Carlo and sweeps run it (``model: class1`` not yet: one line).
+        Monte Carlo, sweeps, tuning and robustness run it (all three systems do now).
     param_tag : str
         Which rows of ``config.SCHEMA`` apply: a row applies when this tag is in its
         ``models``.
@@ -139,11 +149,20 @@ class SystemDescription:
         The scenarios ``ums-control robustness`` compares.
     robustness_conditions : tuple of (label, disturbance, vary keys)
         The rows of ``ums-control robustness``: a Monte Carlo each.
+    robustness_conditions_for : callable or None
+        ``scenario -> robustness_conditions`` for a system whose rows depend on the file
+        (a class-(1) file's constants); ``ums-control robustness FILE ...`` uses it.
     robustness_rows : tuple of (metric, label, format)
     robustness_seeded : bool
         Its robustness runs differ by disturbance seed.
     tuning : callable or None
         ``() -> TuningSpec`` (lazy: the tuner imports CMA-ES), None when it cannot be tuned.
+    plant_constants : callable or None
+        ``scenario -> {name: value}``: the true plant's model constants that are not
+        parameters of the schema (a class-(1) file's ``system.constants`` at
+        ``plant.true_values``, in that order). ``--vary plant.NAME`` draws them per run,
+        and a run's ``RunSpec.plant`` is then the tuple of their values. None when the
+        schema names every model parameter (the FJM's K, the USV's m11 …).
     marker_frame : str
         Frame of its marker geometry (``visualization/markers``); "" when it has none
         (its plant publishes no markers).
@@ -188,9 +207,13 @@ class SystemDescription:
     demo: tuple[tuple[str, ...], float] | None = None
     robustness: tuple[tuple[str, str], ...] = ()
     robustness_conditions: tuple[tuple[str, str, tuple[str, ...]], ...] = ()
+    robustness_conditions_for: (
+        Callable[[Any], tuple[tuple[str, str, tuple[str, ...]], ...]] | None
+    ) = None
     robustness_rows: tuple[tuple[str, str, str], ...] = ()
     robustness_seeded: bool = False
     tuning: Callable[[], TuningSpec] | None = None
+    plant_constants: Callable[[Any], Mapping[str, float]] | None = None
     marker_frame: str = ""
     joint_loop: Callable[[Any], JointLoop] | None = None
     signal_names: Mapping[str, str] = field(default_factory=dict)
