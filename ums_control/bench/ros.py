@@ -276,10 +276,13 @@ _COMPOSED = r"""
 import json, sys, time
 import rclpy
 from ums_control.ros.compose import compose
+from ums_control.ros.params import remember_arguments
 from ums_control.ros.runner import make_executor
 
 params, kind, life = sys.argv[1], sys.argv[2], float(sys.argv[3])
-rclpy.init(args=["--ros-args", "--params-file", params])
+ros_args = ["composed", "--ros-args", "--params-file", params]
+rclpy.init(args=ros_args)
+remember_arguments(rclpy.utilities.get_default_context(), ros_args)  # the nodes read them
 nodes = compose()
 ex = make_executor(kind)
 for n in nodes:
