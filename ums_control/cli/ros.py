@@ -69,6 +69,12 @@ def add_run_arguments(p: Any) -> None:
         help="SCHED_FIFO priority 1-99 of plant, observer and controller (realtime mode; 0 off; "
         "needs CAP_SYS_NICE or an rtprio limit)",
     )
+    p.add_argument(
+        "--compose",
+        action="store_true",
+        help="plant, observer and controller in one process (the recorder in its own; same "
+        "bag); default: one process per node",
+    )
     p.add_argument("--keep-logs", action="store_true", help="keep the node logs of a clean run")
     p.add_argument("--timeout", type=num.duration, help="wall-time limit [s]")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -99,6 +105,7 @@ def cmd_run(args: Any) -> int:
         wall_timeout=args.timeout,
         executor=args.executor,
         realtime_priority=args.realtime_priority,
+        compose=args.compose,
     )
     out = sys.stderr if args.json == "-" else sys.stdout  # keep stdout pure JSON then
     print(f"bag: {res.bag}", file=out)

@@ -46,7 +46,7 @@ from rclpy.utilities import get_default_context, try_shutdown
 from ..config import ConfigError
 from ..interface import NS_PER_S, TOPIC_DIAGNOSTICS, StampTracker, period_ns
 from ..systems import registered, system_for
-from . import stop
+from . import loop_profile, stop
 from .params import (
     DEFAULT_INPUT_RELIABILITY,
     INPUT_RELIABILITIES,
@@ -284,8 +284,36 @@ class UmsNode(Node):
         """The node's logger (typed wrapper of :meth:`rclpy.node.Node.get_logger`)."""
         return super().get_logger()  # type: ignore[no-untyped-call]
 
+    def create_publisher(self, msg_type: Any, topic: str, *args: Any, **kwargs: Any) -> Any:
+        """:meth:`rclpy.node.Node.create_publisher`; timed under ``$UMS_LOOP_PROFILE``
+        (:mod:`.loop_profile`)."""
+        pub = super().create_publisher(msg_type, topic, *args, **kwargs)
+        prof = loop_profile.PROFILE
+        if prof is not None:
+            prof.publisher(self.get_name(), topic, pub)
+        return pub
+
+    def create_subscription(
+        self, msg_type: Any, topic: str, callback: Callable[..., None], *args: Any, **kwargs: Any
+    ) -> Any:
+        """:meth:`rclpy.node.Node.create_subscription`; the callback timed under
+        ``$UMS_LOOP_PROFILE`` (:mod:`.loop_profile`)."""
+        prof = loop_profile.PROFILE
+        if prof is not None:
+            callback = prof.callback(self.get_name(), topic, callback)
+            if self.get_name() not in prof.nodes:
+                prof.nodes.append(self.get_name())
+        return super().create_subscription(msg_type, topic, callback, *args, **kwargs)
+
     def destroy_node(self) -> None:
-        """Destroy the node (typed wrapper of :meth:`rclpy.node.Node.destroy_node`)."""
+        """Destroy the node (typed wrapper of :meth:`rclpy.node.Node.destroy_node`); under
+        ``$UMS_LOOP_PROFILE`` the process's profile is written first."""
+        prof = loop_profile.PROFILE
+        if prof is not None:
+            try:
+                prof.dump()
+            except OSError as exc:
+                self.get_logger().warning(f"{loop_profile.ENV}: profile not written: {exc}")
         super().destroy_node()  # type: ignore[no-untyped-call]
 
     @property

@@ -392,6 +392,7 @@ def run_system(
     executor: str | None = "events",
     work_parent: str | Path | None = None,
     realtime_priority: int | None = None,
+    compose: bool = False,
 ) -> RunResult:
     """Run a scenario through the ROS nodes as separate processes, recording a bag.
 
@@ -440,6 +441,10 @@ def run_system(
     realtime_priority : int, optional
         SCHED_FIFO priority of the plant, observer and controller processes
         (``realtime_priority`` parameter; 0 or None: the default scheduler).
+    compose : bool
+        Plant, observer and controller in one process (``ums-control run --compose``,
+        :data:`ums_control.system.nodes.COMPOSE_MODULE`), the recorder in its own: the
+        same parameter file and bag; node logs and exit codes under ``plant``.
 
     Returns
     -------
@@ -497,6 +502,7 @@ def run_system(
             recorder_parameters={"status_file": str(status_path)},
             executor=executor,
             realtime_priority=realtime_priority,
+            compose=compose,
         )
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)

@@ -119,6 +119,9 @@ DISCOVERY_PROFILE_XML = f"""<?xml version="1.0" encoding="UTF-8" ?>
 """Fast DDS XML of :data:`PARTICIPANT_LEASE` and :data:`DISCOVERY_ANNOUNCEMENTS`, given to
 every node of a run through :data:`DISCOVERY_ENV_VAR` (a profiles file already set in the
 environment wins)."""
+COMPOSE_MODULE = "ums_control.ros.compose"
+"""The module of a composed run's one loop process (``ums-control run --compose``): plant,
+observer (FJM) and controller on one executor, each reading its own section."""
 RECORDER_EXECUTOR = "events"
 """Executor of the recorder. Its subscriptions are not spun by the executor but
 drained by a 5 ms timer (``take: drain``, :mod:`ums_control.ros.recorder_node`), so
@@ -255,6 +258,10 @@ class NodeLaunch:
     env : tuple of (str, str)
         Extra environment of the process (defaults: variables already set win);
         :data:`RECORDER_ENV` for the recorder.
+    hosts : tuple of str
+        The nodes a composed process runs (:data:`COMPOSE_MODULE`, ``run --compose``),
+        each under its own default name (no ``__node`` remapping); empty for a process
+        of one node.
     """
 
     name: str
@@ -264,6 +271,7 @@ class NodeLaunch:
     params_files: tuple[str, ...]
     remappings: tuple[tuple[str, str], ...] = ()
     env: tuple[tuple[str, str], ...] = ()
+    hosts: tuple[str, ...] = ()
 
     def environment(self, base: Mapping[str, str]) -> dict[str, str]:
         """``base`` with :attr:`env` added where ``base`` does not set the variable."""
@@ -274,7 +282,7 @@ class NodeLaunch:
 
     def ros_args(self) -> list[str]:
         """``--ros-args`` of a process running this node."""
-        out = ["--ros-args", "-r", f"__node:={self.name}"]
+        out = ["--ros-args"] if self.hosts else ["--ros-args", "-r", f"__node:={self.name}"]
         if self.namespace:
             out += ["-r", f"__ns:={self.namespace}"]
         for src, dst in self.remappings:
@@ -293,6 +301,7 @@ class NodeLaunch:
             "params_files": list(self.params_files),
             "remappings": [list(r) for r in self.remappings],
             "env": [list(e) for e in self.env],
+            **({"hosts": list(self.hosts)} if self.hosts else {}),
         }
 
 
@@ -422,6 +431,7 @@ def system_nodes(
     namespace: str = "",
     recorder: bool = True,
     discovery_profile: str | Path | None = None,
+    compose: bool = False,
 ) -> list[NodeLaunch]:
     """The nodes of one run, in start-up order: recorder, controller, observer, plant.
 
@@ -430,6 +440,9 @@ def system_nodes(
     (:func:`run_parameter_file`); under a namespace ``/clock`` is remapped into it
     (:attr:`NodeLaunch.remappings`); with ``discovery_profile`` (the file of
     :data:`DISCOVERY_PROFILE_XML`) every node gets it as :data:`DISCOVERY_ENV_VAR`.
+    With ``compose`` the loop nodes are one process, :data:`COMPOSE_MODULE`, named
+    ``plant`` (its exit is the run's end, as the plant's) and hosting them all
+    (:attr:`NodeLaunch.hosts`); the recorder stays a process of its own.
     """
     ns = normalize_namespace(namespace)
     files = (str(params_file),)
@@ -452,6 +465,9 @@ def system_nodes(
     ]
     rec = [n for n in out if n.name == "recorder"]
     loop = [n for n in out if n.name != "recorder"]
+    if compose:
+        hosts = tuple(n.name for n in loop)
+        loop = [NodeLaunch("plant", COMPOSE_MODULE, "", ns, files, remaps, common, hosts)]
     return rec + loop[::-1]
 
 
@@ -517,6 +533,7 @@ def prepare_run(
     executor: str | None = None,
     recorder: bool = True,
     realtime_priority: int | None = None,
+    compose: bool = False,
 ) -> RunPlan:
     """Validate a run; write its parameter file and discovery profile into ``work_dir``.
 
@@ -543,6 +560,9 @@ def prepare_run(
     realtime_priority : int, optional
         ``realtime_priority`` (SCHED_FIFO 1-99, 0 off) of the plant, observer and
         controller; the recorder keeps the default scheduler.
+    compose : bool
+        Plant, observer and controller in one process (:func:`system_nodes`); the
+        parameter file is the same.
 
     Raises
     ------
@@ -602,12 +622,13 @@ def prepare_run(
     profile = Path(work_dir) / DISCOVERY_PROFILE_NAME
     profile.write_text(DISCOVERY_PROFILE_XML, encoding="utf-8")
     nodes = system_nodes(
-        sf.model, path, namespace=ns, recorder=recorder, discovery_profile=profile
+        sf.model, path, namespace=ns, recorder=recorder, discovery_profile=profile, compose=compose
     )
     return RunPlan(run_sf, mode, dict(overrides), ns, str(bag), doc, path, nodes)
 
 
 __all__ = [
+    "COMPOSE_MODULE",
     "DISCOVERY_ANNOUNCEMENTS",
     "DISCOVERY_ENV_VAR",
     "DISCOVERY_PROFILE_NAME",

@@ -1,0 +1,152 @@
+"""Per lock-step sample: where the wall time and the CPU go, by node and by kind.
+
+:func:`breakdown` turns the process profiles of one profiled run
+(:mod:`ums_control.ros.loop_profile`, ``$UMS_LOOP_PROFILE``) into flat figures
+``<label>_...`` [µs per sample]; :func:`breakdown_text` prints them as a table
+(``ums-control benchmark``; docs/benchmarks.md, "Where a sample's time goes").
+
+Kinds, per node (the plant, observer and controller; averages over the run's samples,
+N = the plant's command callbacks):
+
+* ``code``: our code inside the node's subscription callbacks (decoding, the plant's
+  RK4, the observer and controller mathematics, filling messages): callback time
+  minus the ``publish`` calls it made;
+* ``publish``: rclpy's serialisation and Fast DDS' write of the messages the
+  callbacks published (on the loop's path: the next node can only start once the
+  message is written);
+* ``clock``: rclpy's own ``/clock`` callback of a sim-time node (one per sample);
+* ``executor``, CPU only: the spinning thread outside the callbacks (the
+  EventsExecutor's dispatch, ``take`` and deserialisation, timers, ``/diagnostics``);
+* ``dds_threads``, CPU only: the process's other threads (Fast DDS' receive and event
+  threads).
+
+The loop's wall time per sample is the plant's span from its first to its last command
+callback over N; what the callbacks of all nodes do not account for is ``transport``:
+the three hops from one node's ``publish`` returning to the next node's callback
+(delivery, ``take``, dispatch, and waiting for a core). In one process (composed) the
+same figures apply to its single process. No rclpy import here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+LOOP_NODES = ("plant", "observer", "controller")
+CLOCK_TOPIC = "/clock"
+
+
+def _node_topic(key: str) -> tuple[str, str]:
+    node, _, topic = key.partition(" ")
+    return node, topic
+
+
+def breakdown(
+    profiles: Sequence[Mapping[str, Any]],
+    label: str,
+    extra_cpu_s: Mapping[str, float] | None = None,
+) -> dict[str, float | int]:
+    """Flat figures of one profiled run (module docstring).
+
+    Parameters
+    ----------
+    profiles : sequence of mapping
+        :func:`ums_control.ros.loop_profile.read_profiles` of the run.
+    label : str
+        Prefix of every key (``pipeline``, ``composed``).
+    extra_cpu_s : mapping, optional
+        CPU seconds of other processes of the run over its running part (the recorder,
+        measured with psutil), added as ``<label>_cpu_<name>_us``.
+
+    Returns
+    -------
+    dict
+        ``<label>_samples``, ``<label>_wall_us`` (per sample), per node
+        ``<label>_<node>_{code,publish,clock}_{wall,cpu}_us``,
+        ``<label>_<node>_executor_cpu_us``, per process ``<label>_proc_<nodes>_...``,
+        ``<label>_transport_wall_us`` and ``<label>_cpu_total_us``; empty without a
+        plant profile.
+
+    Raises
+    ------
+    ValueError
+        No profile names a ``plant`` node with callbacks.
+    """
+    plant = [p for p in profiles if "plant" in p.get("nodes", [])]
+    if not plant:
+        raise ValueError("no profile of the plant (was UMS_LOOP_PROFILE set for the run?)")
+    pcb = {
+        topic: rec
+        for key, rec in plant[0]["callbacks"].items()
+        for node, topic in [_node_topic(key)]
+        if node == "plant"
+    }
+    n = max((int(rec[0]) for t, rec in pcb.items() if t != CLOCK_TOPIC), default=0)
+    if n <= 0:
+        raise ValueError("the plant's profile has no command callbacks")
+    span = int(plant[0]["span_wall_ns"])
+    per = 1e-3 / n  # ns total -> µs per sample
+    out: dict[str, float | int] = {f"{label}_samples": n, f"{label}_wall_us": span * per}
+    in_callbacks_wall = 0.0
+    cpu_total = 0.0
+    for prof in profiles:
+        cb_cpu = 0.0
+        nodes: dict[str, dict[str, float]] = {}
+        for key, (_count, wall, cpu, pub_wall, pub_cpu) in prof["callbacks"].items():
+            node, topic = _node_topic(key)
+            d = nodes.setdefault(node, {})
+            kind = "clock" if topic == CLOCK_TOPIC else "code"
+            d[f"{kind}_wall"] = d.get(f"{kind}_wall", 0.0) + (wall - pub_wall)
+            d[f"{kind}_cpu"] = d.get(f"{kind}_cpu", 0.0) + (cpu - pub_cpu)
+            d["publish_wall"] = d.get("publish_wall", 0.0) + pub_wall
+            d["publish_cpu"] = d.get("publish_cpu", 0.0) + pub_cpu
+            cb_cpu += cpu
+            in_callbacks_wall += wall
+        for node, d in sorted(nodes.items()):
+            for k, v in d.items():
+                out[f"{label}_{node}_{k}_us"] = v * per
+        thread = float(prof["span_thread_cpu_ns"])
+        process = float(prof["span_process_cpu_ns"])
+        tag = "+".join(n_ for n_ in LOOP_NODES if n_ in nodes) or "+".join(sorted(nodes))
+        out[f"{label}_proc_{tag}_executor_cpu_us"] = max(0.0, thread - cb_cpu) * per
+        out[f"{label}_proc_{tag}_dds_threads_cpu_us"] = max(0.0, process - thread) * per
+        out[f"{label}_proc_{tag}_cpu_us"] = process * per
+        cpu_total += process * per
+    for name, seconds in (extra_cpu_s or {}).items():
+        out[f"{label}_cpu_{name}_us"] = seconds * 1e6 / n
+        cpu_total += seconds * 1e6 / n
+    out[f"{label}_transport_wall_us"] = max(0.0, span - in_callbacks_wall) * per
+    out[f"{label}_cpu_total_us"] = cpu_total
+    return {k: round(v, 1) if isinstance(v, float) else v for k, v in out.items()}
+
+
+def breakdown_text(figures: Mapping[str, Any], label: str) -> str:
+    """The figures of :func:`breakdown` as a small table (µs per sample)."""
+    pre = f"{label}_"
+    if f"{pre}wall_us" not in figures:
+        return f"{label}: no breakdown"
+    get = figures.get
+    lines = [
+        f"{label}: {get(pre + 'samples')} samples, {get(pre + 'wall_us')} µs wall per sample, "
+        f"{get(pre + 'cpu_total_us')} µs CPU per sample (all processes measured)",
+        f"  {'node':16s} {'kind':10s} {'wall µs':>9s} {'CPU µs':>9s}",
+    ]
+    for node in LOOP_NODES:
+        for kind in ("code", "publish", "clock"):
+            wall, cpu = get(f"{pre}{node}_{kind}_wall_us"), get(f"{pre}{node}_{kind}_cpu_us")
+            if wall is not None:
+                lines.append(f"  {node:16s} {kind:10s} {wall:9.1f} {cpu:9.1f}")
+    hops = get(pre + "transport_wall_us")
+    lines.append(f"  {'three hops':16s} {'transport':10s} {hops:9.1f}")
+    for key in sorted(k for k in figures if k.startswith(pre + "proc_")):
+        proc, _, kind = key[len(pre) + 5 :].removesuffix("_us").partition("_")
+        kind = {"cpu": "process", "executor_cpu": "executor", "dds_threads_cpu": "DDS thr."}[kind]
+        lines.append(f"  {'process ' + proc:16s} {kind:10s} {'':9s} {figures[key]:9.1f}")
+    others = [k for k in figures if k.startswith(pre + "cpu_") and k != pre + "cpu_total_us"]
+    for key in sorted(others):
+        name = key[len(pre) + 4 : -3]
+        lines.append(f"  {'process ' + name:16s} {'process':10s} {'':9s} {figures[key]:9.1f}")
+    return "\n".join(lines)
+
+
+__all__ = ["LOOP_NODES", "breakdown", "breakdown_text"]
