@@ -12,13 +12,13 @@ from typing import Any
 
 import pytest
 
-from ums_control.bench import ros as bench_ros
+from ums_control.bench import lockstep as bench_lockstep
 
 
 @pytest.mark.ros
 def test_the_composed_row_is_measured(tmp_path: Path, ros_domain_id: int) -> None:
     out: dict[str, Any] = {}
-    bench_ros._composed(out, True, ros_domain_id, tmp_path)
+    bench_lockstep._bare_composed(out, 0.5, ros_domain_id, tmp_path)
     assert "composed_error" not in out, out.get("composed_error")
     assert out["composed_samples"] > 0
     assert out["composed_sim_s_per_wall_s"] > 0

@@ -10,11 +10,14 @@ N = the plant's command callbacks):
 
 * ``code``: our code inside the node's subscription callbacks (decoding, the plant's
   RK4, the observer and controller mathematics, filling messages): callback time
-  minus the ``publish`` calls it made;
+  minus the ``publish`` calls it made (wall: every call; CPU: estimated from the
+  sampled calls, mean × count, :data:`ums_control.ros.loop_profile.CPU_EVERY`);
 * ``publish``: rclpy's serialisation and Fast DDS' write of the messages the
   callbacks published (on the loop's path: the next node can only start once the
   message is written);
 * ``clock``: rclpy's own ``/clock`` callback of a sim-time node (one per sample);
+* ``off-CPU`` (printed): wall minus CPU of the above, the time the thread was not
+  running: waiting for a core (other processes, the other nodes) or blocked in rclpy;
 * ``executor``, CPU only: the spinning thread outside the callbacks (the
   EventsExecutor's dispatch, ``take`` and deserialisation, timers, ``/diagnostics``);
 * ``dds_threads``, CPU only: the process's other threads (Fast DDS' receive and event
@@ -75,38 +78,51 @@ def breakdown(
     plant = [p for p in profiles if "plant" in p.get("nodes", [])]
     if not plant:
         raise ValueError("no profile of the plant (was UMS_LOOP_PROFILE set for the run?)")
-    pcb = {
-        topic: rec
-        for key, rec in plant[0]["callbacks"].items()
-        for node, topic in [_node_topic(key)]
-        if node == "plant"
-    }
-    n = max((int(rec[0]) for t, rec in pcb.items() if t != CLOCK_TOPIC), default=0)
+    n = max(
+        (
+            int(rec[0])
+            for key, rec in plant[0]["callbacks"].items()
+            for node, topic in [_node_topic(key)]
+            if node == "plant" and topic != CLOCK_TOPIC
+        ),
+        default=0,
+    )
     if n <= 0:
         raise ValueError("the plant's profile has no command callbacks")
-    span = int(plant[0]["span_wall_ns"])
-    per = 1e-3 / n  # ns total -> µs per sample
+    span = float(plant[0]["span_wall_ns"])
+    per = 1e-3 / n  # ns in total -> µs per sample
     out: dict[str, float | int] = {f"{label}_samples": n, f"{label}_wall_us": span * per}
     in_callbacks_wall = 0.0
     cpu_total = 0.0
     for prof in profiles:
-        cb_cpu = 0.0
         nodes: dict[str, dict[str, float]] = {}
-        for key, (_count, wall, cpu, pub_wall, pub_cpu) in prof["callbacks"].items():
+        cb_cpu = 0.0
+        for key, (count, wall, pub_wall, cpu_n, cpu) in prof["callbacks"].items():
             node, topic = _node_topic(key)
             d = nodes.setdefault(node, {})
             kind = "clock" if topic == CLOCK_TOPIC else "code"
             d[f"{kind}_wall"] = d.get(f"{kind}_wall", 0.0) + (wall - pub_wall)
-            d[f"{kind}_cpu"] = d.get(f"{kind}_cpu", 0.0) + (cpu - pub_cpu)
             d["publish_wall"] = d.get("publish_wall", 0.0) + pub_wall
-            d["publish_cpu"] = d.get("publish_cpu", 0.0) + pub_cpu
-            cb_cpu += cpu
+            est = cpu / cpu_n * count if cpu_n else 0.0  # sampled: mean x count
+            d[f"{kind}_cpu"] = d.get(f"{kind}_cpu", 0.0) + est
+            cb_cpu += est
             in_callbacks_wall += wall
+        for key, (_count, _wall, cpu_n, cpu, in_cb) in prof["publishes"].items():
+            node, _topic = _node_topic(key)
+            if node in nodes and cpu_n:
+                pub_cpu = cpu / cpu_n * in_cb
+                d = nodes[node]
+                d["publish_cpu"] = d.get("publish_cpu", 0.0) + pub_cpu
+                d["code_cpu"] = d.get("code_cpu", 0.0) - pub_cpu  # the callbacks' CPU held it
         for node, d in sorted(nodes.items()):
             for k, v in d.items():
                 out[f"{label}_{node}_{k}_us"] = v * per
-        thread = float(prof["span_thread_cpu_ns"])
-        process = float(prof["span_process_cpu_ns"])
+        win = float(prof.get("cpu_window_wall_ns", 0))
+        proc_span = float(prof["span_wall_ns"])
+        if win <= 0:
+            continue
+        thread = float(prof["cpu_window_thread_ns"]) / win * proc_span  # rate x span
+        process = float(prof["cpu_window_process_ns"]) / win * proc_span
         tag = "+".join(n_ for n_ in LOOP_NODES if n_ in nodes) or "+".join(sorted(nodes))
         out[f"{label}_proc_{tag}_executor_cpu_us"] = max(0.0, thread - cb_cpu) * per
         out[f"{label}_proc_{tag}_dds_threads_cpu_us"] = max(0.0, process - thread) * per
@@ -129,13 +145,14 @@ def breakdown_text(figures: Mapping[str, Any], label: str) -> str:
     lines = [
         f"{label}: {get(pre + 'samples')} samples, {get(pre + 'wall_us')} µs wall per sample, "
         f"{get(pre + 'cpu_total_us')} µs CPU per sample (all processes measured)",
-        f"  {'node':16s} {'kind':10s} {'wall µs':>9s} {'CPU µs':>9s}",
+        f"  {'node':16s} {'kind':10s} {'wall µs':>9s} {'CPU µs':>9s} {'off-CPU µs':>10s}",
     ]
     for node in LOOP_NODES:
         for kind in ("code", "publish", "clock"):
             wall, cpu = get(f"{pre}{node}_{kind}_wall_us"), get(f"{pre}{node}_{kind}_cpu_us")
             if wall is not None:
-                lines.append(f"  {node:16s} {kind:10s} {wall:9.1f} {cpu:9.1f}")
+                off = wall - cpu
+                lines.append(f"  {node:16s} {kind:10s} {wall:9.1f} {cpu:9.1f} {off:10.1f}")
     hops = get(pre + "transport_wall_us")
     lines.append(f"  {'three hops':16s} {'transport':10s} {hops:9.1f}")
     for key in sorted(k for k in figures if k.startswith(pre + "proc_")):

@@ -21,6 +21,7 @@ from typing import Any
 
 from ..analysis.sections import DOCS, update_section
 from .bag_writing import bag_writing
+from .parts import PartStatus, run_part, status_lines
 from .reference import simulate_vs_reference
 
 
@@ -54,24 +55,49 @@ def _best_of(fn: Callable[[], Any], repeats: int) -> float:
     return best
 
 
-def offline(quick: bool = False, progress: bool = True) -> dict[str, Any]:
+def offline(
+    quick: bool = False, progress: bool = True, status: dict[str, PartStatus] | None = None
+) -> dict[str, Any]:
     """Offline figures: bag writing, the 30 s FJM run (in process, and as the whole
-    ``simulate`` process beside a plain-numpy loop), the Monte Carlo comparison."""
+    ``simulate`` process beside a plain-numpy loop), the Monte Carlo comparison.
+
+    Every part of :data:`.parts.OFFLINE_PARTS` runs through :func:`.parts.run_part`
+    (``status`` gets what each produced); ``quick``: seconds per part (1 s runs, 20
+    seeds), for the smoke test.
+    """
     from ..config import load_scenario
     from ..core.simulate import simulate
 
-    out: dict[str, Any] = bag_writing(duration=5.0 if quick else 30.0, repeats=2 if quick else 5)
-    for name in ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc"):
-        scn = load_scenario(name).scenario
+    status = {} if status is None else status
+    out: dict[str, Any] = {}
+    run_part(
+        "bag_writing",
+        out,
+        status,
+        lambda: bag_writing(duration=0.5 if quick else 30.0, repeats=1 if quick else 5),
+    )
+    duration = 1.0 if quick else 30.0
 
-        def one_run(scn: Any = scn) -> None:
-            simulate(scn, duration=30.0)
+    def fjm_runs() -> None:
+        for name in ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc"):
+            scn = load_scenario(name).scenario
 
-        t = _best_of(one_run, 2 if quick else 5)
-        out[f"fjm_30s_1kHz_{name}_s"] = round(t, 3)
-        out[f"fjm_30s_1kHz_{name}_us_per_sample"] = round(t / 30001 * 1e6, 1)
-    out.update(simulate_vs_reference(duration=5.0 if quick else 30.0, repeats=1 if quick else 3))
-    out.update(montecarlo_benchmark(quick=quick, progress=progress))
+            def one_run(scn: Any = scn) -> None:
+                simulate(scn, duration=duration)
+
+            t = _best_of(one_run, 1 if quick else 5)
+            samples = int(round(duration * 1000)) + 1
+            out[f"fjm_{duration:g}s_1kHz_{name}_s"] = round(t, 3)
+            out[f"fjm_{duration:g}s_1kHz_{name}_us_per_sample"] = round(t / samples * 1e6, 1)
+
+    run_part("fjm_run", out, status, fjm_runs)
+    run_part(
+        "simulate_process",
+        out,
+        status,
+        lambda: simulate_vs_reference(duration=0.5 if quick else 30.0, repeats=1 if quick else 3),
+    )
+    out.update(montecarlo_benchmark(quick=quick, progress=progress, status=status))
     return out
 
 
@@ -160,7 +186,20 @@ def legacy_monte_carlo(scenario: Any, seeds: list[int], duration: float) -> dict
     return {k: np.concatenate([r[k] for r in results]) for k in results[0]}
 
 
-def montecarlo_benchmark(quick: bool = False, progress: bool = True) -> dict[str, Any]:
+def montecarlo_benchmark(
+    quick: bool = False, progress: bool = True, status: dict[str, PartStatus] | None = None
+) -> dict[str, Any]:
+    """The parts ``montecarlo`` (:func:`montecarlo_figures`) and ``large_task``
+    (:func:`large_task_benchmark`), through :func:`.parts.run_part`."""
+    status = {} if status is None else status
+    out: dict[str, Any] = {}
+    run_part("montecarlo", out, status, lambda: montecarlo_figures(quick, progress))
+    if dask_missing() is None:
+        run_part("large_task", out, status, lambda: large_task_benchmark(quick=quick))
+    return out
+
+
+def montecarlo_figures(quick: bool = False, progress: bool = True) -> dict[str, Any]:
     """The 1,000-seed 100 s USV Monte Carlo, legacy pool vs the Dask study engine.
 
     Both in this run, one after the other, on :data:`MC_WORKERS` processes; the wall time
@@ -174,8 +213,8 @@ def montecarlo_benchmark(quick: bool = False, progress: bool = True) -> dict[str
     from ..config import load_scenario
     from ..studies import Backend, montecarlo
 
-    seeds = 100 if quick else 1000
-    duration = 20.0 if quick else 100.0
+    seeds = 20 if quick else 1000
+    duration = 2.0 if quick else 100.0
     sf = load_scenario("usv_pbhsmc")
     samples = seeds * (int(round(duration / sf.scenario.run.dt)) + 1)
     tag = f"usv_mc_{seeds}seeds_{duration:g}s"
@@ -209,7 +248,6 @@ def montecarlo_benchmark(quick: bool = False, progress: bool = True) -> dict[str
     pe = study.summary()["position_error_final"]
     out["usv_mc_position_error_final_p50_m"] = _round(pe["p50"], 4)
     out["usv_mc_position_error_final_worst_m"] = _round(pe["worst"], 4)
-    out.update(large_task_benchmark(quick=quick))
     return out
 
 
@@ -218,12 +256,12 @@ LARGE_TASK_RUNS = 6500
 the 128 KiB where glibc maps an allocation of its own once Dask's ``MALLOC_TRIM_THRESHOLD_``
 has frozen its mmap threshold (:data:`ums_control.studies.engine.WORKER_ENVIRON`)."""
 LARGE_TASK_DURATION = 8.0
-"""Simulated time of each of its runs [s] (1 s with ``--quick``)."""
+"""Simulated time of each of its runs [s] (``--quick``: 200 runs × 0.2 s)."""
 
 
-def _task_tag(duration: float) -> str:
+def _task_tag(duration: float, runs: int = LARGE_TASK_RUNS) -> str:
     """Key prefix of the large-task figures."""
-    return f"fjm_task_{LARGE_TASK_RUNS}runs_{duration:g}s"
+    return f"fjm_task_{runs}runs_{duration:g}s"
 
 
 def _timed_task(task: Any) -> float:
@@ -249,11 +287,12 @@ def large_task_benchmark(quick: bool = False) -> dict[str, Any]:
     from ..studies import Backend
     from ..studies.engine import PRE_SPAWN_KEY
 
-    duration = 1.0 if quick else LARGE_TASK_DURATION
+    duration = 0.2 if quick else LARGE_TASK_DURATION
+    n_runs = 200 if quick else LARGE_TASK_RUNS
     sf = load_scenario("fjm_pbsmo_pbhsmc")
-    runs = tuple(RunSpec() for _ in range(LARGE_TASK_RUNS))
+    runs = tuple(RunSpec() for _ in range(n_runs))
     task = BatchTask(0, sf.scenario, runs, duration, "none")
-    tag = _task_tag(duration)
+    tag = _task_tag(duration, n_runs)
     out: dict[str, Any] = {f"{tag}_in_process_s": round(_timed_task(task), 1)}
     dask_own = {f"{PRE_SPAWN_KEY}.MALLOC_MMAP_THRESHOLD_": None}  # None: not set
     for label, cfg in (("dask_environ", dask_own), ("worker", {})):
@@ -612,24 +651,36 @@ def run(
 
     results: dict[str, Any] = {"machine": machine(), "date": dt.date.today().isoformat()}
     print(f"machine: {json.dumps(results['machine'])}", flush=True)
-    results["offline"] = offline(quick, progress=sys.stderr.isatty())
+    status: dict[str, PartStatus] = {}
+    results["offline"] = offline(quick, progress=sys.stderr.isatty(), status=status)
     for k, v in results["offline"].items():
         print(f"  offline  {k:48s} {v}", flush=True)
     if ros:
         try:
+            from .lockstep import breakdown_tables
             from .ros import ros_benchmarks
         except ImportError as exc:
             print(f"  (ROS benchmarks skipped: {exc})")
         else:
-            results["ros"] = ros_benchmarks(quick=quick)
+            results["ros"] = ros_benchmarks(quick=quick, status=status)
             for k, v in results["ros"].items():
                 print(f"  ros      {k:48s} {v}", flush=True)
+            tables = breakdown_tables(results["ros"])
+            if tables:
+                print("\nper lock-step sample (docs/benchmarks.md, where a sample's time goes):")
+                print(tables, flush=True)
+    results["parts"] = {name: st.as_dict() for name, st in status.items()}
     if json_path:
         Path(json_path).write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
     if readme:
         update_section(readme, readme_table(results), BEGIN, END)
         update_section(readme, montecarlo_table(results), MC_BEGIN, MC_END)
         print(f"updated {readme}")
+    print("\n".join(["parts:", *status_lines(status)]), flush=True)
+    failed = [name for name, st in status.items() if not st.ok]
+    if failed:
+        print(f"benchmark: {len(failed)} part(s) failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -645,7 +696,8 @@ def run_montecarlo(
         earlier = json.loads(Path(json_path).read_text(encoding="utf-8"))
         results = {**earlier, **results}
     print(f"machine: {json.dumps(results['machine'])}", flush=True)
-    new = montecarlo_benchmark(quick=quick, progress=sys.stderr.isatty())
+    status: dict[str, PartStatus] = {}
+    new = montecarlo_benchmark(quick=quick, progress=sys.stderr.isatty(), status=status)
     results.setdefault("offline", {}).update(new)
     for k, v in new.items():
         print(f"  offline  {k:48s} {v}", flush=True)
@@ -654,4 +706,5 @@ def run_montecarlo(
     if readme:
         update_section(readme, montecarlo_table(results), MC_BEGIN, MC_END)
         print(f"updated {readme}")
-    return 0
+    print("\n".join(["parts:", *status_lines(status)]), flush=True)
+    return 0 if all(st.ok for st in status.values()) else 1

@@ -52,10 +52,47 @@ from typing import Any
 
 import numpy as np
 
+from .parts import PartStatus, run_part
+
 SCENARIO = "fjm_pbsmo_pbhsmc"
 DOMAIN_RANGE = (150, 199)
 FIFO_PRIORITY = 50
 """SCHED_FIFO priority of the second real-time run (loop nodes and probe)."""
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """How long each ROS part runs.
+
+    Attributes
+    ----------
+    ring_window : float
+        Wall window of each bare-ring measurement [s].
+    lockstep : float
+        Simulated time of each lock-step run through the launcher [s].
+    realtime : float
+        Simulated (= wall) time of each real-time run [s].
+    startup_runs : int
+        Start-up runs (their median is the figure).
+    composed : float
+        Simulated time of the bare composed run [s].
+    rate_runs : bool
+        Measure the lock-step rates in runs of their own, without the loop profile
+        (else only the profiled runs' rates).
+    """
+
+    ring_window: float
+    lockstep: float
+    realtime: float
+    startup_runs: int
+    composed: float
+    rate_runs: bool = True
+
+
+FULL = Sizes(ring_window=5.0, lockstep=10.0, realtime=60.0, startup_runs=5, composed=10.0)
+"""The sizes of the figures in docs/benchmarks.md."""
+QUICK = Sizes(0.5, lockstep=0.5, realtime=1.0, startup_runs=1, composed=0.5, rate_runs=False)
+"""``--quick``: every part in seconds (the CI smoke test); figures not comparable."""
 
 # --------------------------------------------------------------------------- scripts
 
@@ -272,42 +309,6 @@ with open(out_file, "w") as f:
     json.dump(res, f)
 """
 
-_COMPOSED = r"""
-import json, sys, time
-import rclpy
-from ums_control.ros.compose import compose
-from ums_control.ros.params import remember_arguments
-from ums_control.ros.runner import make_executor
-
-params, kind, life = sys.argv[1], sys.argv[2], float(sys.argv[3])
-ros_args = ["composed", "--ros-args", "--params-file", params]
-rclpy.init(args=ros_args)
-remember_arguments(rclpy.utilities.get_default_context(), ros_args)  # the nodes read them
-nodes = compose()
-ex = make_executor(kind)
-for n in nodes:
-    ex.add_node(n)
-plant = nodes[0]
-t0 = None
-t_end = None
-start = time.monotonic()
-while time.monotonic() - start < life:
-    ex.spin_once(timeout_sec=0.05)
-    if t0 is None and plant.started:
-        t0 = time.perf_counter()
-    if plant.done or plant.exit_requested:
-        t_end = time.perf_counter()
-        break
-res = {"samples": int(plant.health.samples), "k": int(plant.k), "dt": float(plant.dt),
-       "done": bool(plant.done)}
-if t0 is not None and t_end is not None:
-    res["loop_wall_s"] = t_end - t0
-print(json.dumps(res), flush=True)
-for n in nodes:
-    n.destroy_node()
-"""
-
-
 # --------------------------------------------------------------------------- helpers
 
 
@@ -452,6 +453,8 @@ def _run(
     tag: str = "",
     priority: int = 0,
     allow_failure: bool = False,
+    compose: bool = False,
+    env: dict[str, str] | None = None,
 ) -> Any:
     from ..system.launcher import run_system
 
@@ -467,6 +470,8 @@ def _run(
         wall_timeout=duration * 20.0 + 90.0 if mode == "lockstep" else duration + 60.0,
         on_poll=poll,
         realtime_priority=priority or None,
+        compose=compose,
+        env=env,
     )
     if res.exit_code != 0 and not (allow_failure and res.bag is not None and res.bag.exists()):
         raise RuntimeError(f"run_system({mode}) failed: {res.message}")
@@ -529,31 +534,6 @@ def _plant_rate(series: list[tuple[float, dict[str, str]]]) -> float | None:
 
 
 # --------------------------------------------------------------------------- sections
-
-
-def _lockstep(out: dict[str, Any], quick: bool, doms: list[int], work: Path) -> None:
-    window = 3.0 if quick else 5.0
-    floors: dict[str, float] = {}
-    for kind, dom in (("events", doms[0]), ("single", doms[1])):
-        try:
-            floors[kind] = _ring(kind, window, dom)
-            out[f"ring_floor_{kind}_round_trips_per_s"] = round(floors[kind], 1)
-        except Exception as exc:  # noqa: BLE001
-            out[f"ring_floor_{kind}_error"] = str(exc)[:200]
-    duration = 3.0 if quick else 10.0
-    try:
-        poll = _Poll(False)
-        t0 = time.monotonic()
-        res = _run("lockstep", duration, doms[2], work, poll)
-        rate = poll.rate()
-        out["lockstep_pipeline_bag_samples"] = _bag_samples(res)
-        out["lockstep_pipeline_total_wall_s"] = round(time.monotonic() - t0, 2)
-        if rate is not None:
-            out["lockstep_pipeline_samples_per_s_recorder_count_over_wall"] = round(rate, 1)
-            if "events" in floors:
-                out["lockstep_pipeline_over_ring_floor_events"] = round(rate / floors["events"], 3)
-    except Exception as exc:  # noqa: BLE001
-        out["lockstep_pipeline_error"] = str(exc)[:300]
 
 
 @dataclass
@@ -691,9 +671,9 @@ def measure_realtime(
     return run
 
 
-def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path, priority: int = 0) -> None:
+def _realtime(out: dict[str, Any], sizes: Sizes, dom: int, work: Path, priority: int = 0) -> None:
     run = measure_realtime(
-        SCENARIO, 10.0 if quick else 60.0, dom, work, tag=f"rt{priority}", priority=priority
+        SCENARIO, sizes.realtime, dom, work, tag=f"rt{priority}", priority=priority
     )
     prefix = "realtime_fifo_" if priority else "realtime_"
     for key, value in run.figures.items():
@@ -702,53 +682,26 @@ def _realtime(out: dict[str, Any], quick: bool, dom: int, work: Path, priority: 
         out[f"{prefix}{key}"] = value
 
 
-def _startup(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
+def _startup(out: dict[str, Any], sizes: Sizes, dom: int, work: Path) -> None:
     from .startup import startup_benchmark
 
     sdir = work / "startup"
     try:
-        out.update(startup_benchmark(dom, runs=2 if quick else 5, work=sdir))
+        out.update(startup_benchmark(dom, runs=sizes.startup_runs, work=sdir))
     except Exception as exc:  # noqa: BLE001
         out["startup_error"] = str(exc)[:300]
 
 
-def _composed(out: dict[str, Any], quick: bool, dom: int, work: Path) -> None:
-    from ..system.nodes import prepare_run
+def ros_benchmarks(
+    quick: bool = False, status: dict[str, PartStatus] | None = None
+) -> dict[str, float | int | str]:
+    """ROS 2 figures (module docstring), every part of :data:`.parts.ROS_PARTS` through
+    :func:`.parts.run_part` (``status`` gets what each produced); failures become
+    ``*_error`` entries. ``quick``: :data:`QUICK` sizes (seconds per part)."""
+    from .lockstep import composed_part, pipeline_part, ring_part
 
-    duration = 3.0 if quick else 10.0
-    cdir = work / "composed"
-    cdir.mkdir()
-    proc: subprocess.Popen[str] | None = None
-    try:
-        plan = prepare_run(
-            SCENARIO, cdir, mode="lockstep", duration=duration, recorder=False, executor="events"
-        )
-        life = duration * 20.0 + 60.0
-        proc = subprocess.Popen(
-            [sys.executable, "-c", _COMPOSED, str(plan.params_file), "events", str(life)],
-            env=_env(dom),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        o, e = proc.communicate(timeout=life + 20.0)
-        res = _last_json(o + "\n" + e)
-        if "loop_wall_s" not in res or res["loop_wall_s"] <= 0:
-            raise RuntimeError(f"composed run did not finish: {res}")
-        wall = float(res["loop_wall_s"])
-        sim = int(res["k"]) * float(res["dt"])
-        out["composed_samples"] = int(res["samples"])
-        out["composed_samples_per_s_plant_start_to_done"] = round(int(res["samples"]) / wall, 1)
-        out["composed_sim_s_per_wall_s"] = round(sim / wall, 2)
-    except Exception as exc:  # noqa: BLE001
-        out["composed_error"] = str(exc)[:300]
-    finally:
-        if proc is not None:
-            _kill([proc])
-
-
-def ros_benchmarks(quick: bool = False) -> dict[str, float | int | str]:
-    """ROS 2 figures (module docstring); failures become ``*_error`` entries."""
+    sizes = QUICK if quick else FULL
+    status = {} if status is None else status
     out: dict[str, Any] = {
         "ros_scenario": SCENARIO,
         "ros_loadavg_1min_at_start": round(os.getloadavg()[0], 2),
@@ -756,11 +709,16 @@ def ros_benchmarks(quick: bool = False) -> dict[str, float | int | str]:
     work = Path(tempfile.mkdtemp(prefix="ums_ros_bench_"))
     try:
         doms = _domains(7)
-        _startup(out, quick, doms[6], work)
-        _lockstep(out, quick, doms[:3], work)
-        _realtime(out, quick, doms[3], work)
-        _realtime(out, quick, doms[5], work, priority=FIFO_PRIORITY)
-        _composed(out, quick, doms[4], work)
+        steps: list[tuple[str, Any]] = [
+            ("startup", lambda: _startup(out, sizes, doms[6], work)),
+            ("ring", lambda: ring_part(out, sizes, doms[:2])),
+            ("lockstep", lambda: pipeline_part(out, sizes, doms[2], work)),
+            ("realtime", lambda: _realtime(out, sizes, doms[3], work)),
+            ("realtime_fifo", lambda: _realtime(out, sizes, doms[5], work, FIFO_PRIORITY)),
+            ("composed", lambda: composed_part(out, sizes, doms[4], work)),
+        ]
+        for name, fn in steps:
+            run_part(name, out, status, fn)
         out["ros_loadavg_1min_at_end"] = round(os.getloadavg()[0], 2)
     finally:
         shutil.rmtree(work, ignore_errors=True)

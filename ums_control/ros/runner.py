@@ -220,6 +220,15 @@ class UmsNode(Node):
         wanted = self._wait_subscribers
         if not wanted:
             return
+        prof = loop_profile.PROFILE
+        token = prof.pause() if prof is not None else None
+        try:
+            self._await_subscribers(wanted)
+        finally:
+            if prof is not None and token is not None:
+                prof.resume(token)
+
+    def _await_subscribers(self, wanted: Sequence[tuple[str, int]]) -> None:
         pubs = {p.topic_name: p for p in self.publishers}
         pending = []
         for topic, n in wanted:
@@ -252,7 +261,15 @@ class UmsNode(Node):
         writer still had to repeat — Fast DDS repeats lost samples on its heartbeat, every
         3 s by default, and the writer goes with the process.
         """
-        limit = STOP_ACK_TIMEOUT if timeout is None else float(timeout)
+        prof = loop_profile.PROFILE
+        token = prof.pause() if prof is not None else None
+        try:
+            self._await_acks(STOP_ACK_TIMEOUT if timeout is None else float(timeout))
+        finally:
+            if prof is not None and token is not None:
+                prof.resume(token)
+
+    def _await_acks(self, limit: float) -> None:
         deadline = time.monotonic() + limit
         for pub in self.publishers:
             if pub.topic_name in ("/parameter_events", "/rosout"):
