@@ -7,6 +7,7 @@ table starts two processes: the recorder and one composed loop process.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -33,15 +34,29 @@ def test_the_composed_node_table_is_recorder_and_one_loop_process(tmp_path: Path
 
 
 @pytest.mark.ros
-@pytest.mark.parametrize("scenario", ["fjm_pbsmo_pbhsmc", "usv_pbhsmc"])
-def test_a_composed_run_records_the_offline_simulation(
-    tmp_path: Path, ros_domain_id: int, scenario: str
+@pytest.mark.parametrize(
+    ("scenario", "compose", "profiled"),
+    [
+        ("fjm_pbsmo_pbhsmc", True, False),
+        ("usv_pbhsmc", True, False),
+        ("fjm_pbsmo_pbhsmc", True, True),
+        ("fjm_pbsmo_pbhsmc", False, True),
+    ],
+)
+def test_a_run_records_the_offline_simulation_composed_or_profiled(
+    tmp_path: Path, ros_domain_id: int, scenario: str, compose: bool, profiled: bool
 ) -> None:
+    """Composed (``run --compose``) or under the loop profile (``$UMS_LOOP_PROFILE``, the
+    benchmark's breakdown runs), the bag equals the offline simulator bit for bit."""
     from ums_control.bag.signals import signals_from_bag
+    from ums_control.ros.loop_profile import ENV, read_profiles
     from ums_control.system.launcher import run_system
 
     duration = 1.0
     bag = tmp_path / "bag"
+    env = dict(os.environ)
+    if profiled:
+        env[ENV] = str(tmp_path / "profile")
     res = run_system(
         scenario,
         mode="lockstep",
@@ -50,13 +65,31 @@ def test_a_composed_run_records_the_offline_simulation(
         domain_id=ros_domain_id,
         progress=False,
         verbose=False,
-        compose=True,
+        compose=compose,
         work_parent=tmp_path,
+        env=env,
     )
     assert res.exit_code == 0, res.message
-    assert set(res.exit_codes) == {"recorder", "plant"}
+    loop = {"plant"} if compose else {"plant", "observer", "controller"}
+    assert set(res.exit_codes) == {"recorder", *loop}
     got = signals_from_bag(bag)
     off = simulate(load_scenario(scenario).scenario, duration=duration)
     assert got.meta["missing"] == {} and got.meta["incomplete"] == []
     for k, v in off.signals.items():
         np.testing.assert_array_equal(got.signals[k], v, err_msg=k)  # bit for bit
+    profiles = read_profiles(tmp_path / "profile")
+    if not profiled:
+        assert profiles == []
+        return
+    hosted = sorted(sorted(p["nodes"]) for p in profiles)
+    want = (
+        [["controller", "observer", "plant"]]
+        if compose
+        else [["controller"], ["observer"], ["plant"]]
+    )
+    assert hosted == want
+    steps = int(round(duration / float(off.meta["dt"])))
+    calls = {k: v[0] for p in profiles for k, v in p["callbacks"].items()}
+    assert calls["plant effort_controller/commands"] >= steps + 1  # one per sample 0..N
+    assert calls["observer joint_states"] == steps + 1
+    assert calls["controller joint_states/estimate"] == steps + 1

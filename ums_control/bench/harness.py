@@ -658,7 +658,7 @@ def run(
     if ros:
         try:
             from .lockstep import breakdown_tables
-            from .ros import ros_benchmarks
+            from .ros_suite import ros_benchmarks
         except ImportError as exc:
             print(f"  (ROS benchmarks skipped: {exc})")
         else:

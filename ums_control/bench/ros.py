@@ -39,20 +39,15 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import random
-import shutil
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from .parts import PartStatus, run_part
 
 SCENARIO = "fjm_pbsmo_pbhsmc"
 DOMAIN_RANGE = (150, 199)
@@ -690,36 +685,3 @@ def _startup(out: dict[str, Any], sizes: Sizes, dom: int, work: Path) -> None:
         out.update(startup_benchmark(dom, runs=sizes.startup_runs, work=sdir))
     except Exception as exc:  # noqa: BLE001
         out["startup_error"] = str(exc)[:300]
-
-
-def ros_benchmarks(
-    quick: bool = False, status: dict[str, PartStatus] | None = None
-) -> dict[str, float | int | str]:
-    """ROS 2 figures (module docstring), every part of :data:`.parts.ROS_PARTS` through
-    :func:`.parts.run_part` (``status`` gets what each produced); failures become
-    ``*_error`` entries. ``quick``: :data:`QUICK` sizes (seconds per part)."""
-    from .lockstep import composed_part, pipeline_part, ring_part
-
-    sizes = QUICK if quick else FULL
-    status = {} if status is None else status
-    out: dict[str, Any] = {
-        "ros_scenario": SCENARIO,
-        "ros_loadavg_1min_at_start": round(os.getloadavg()[0], 2),
-    }
-    work = Path(tempfile.mkdtemp(prefix="ums_ros_bench_"))
-    try:
-        doms = _domains(7)
-        steps: list[tuple[str, Any]] = [
-            ("startup", lambda: _startup(out, sizes, doms[6], work)),
-            ("ring", lambda: ring_part(out, sizes, doms[:2])),
-            ("lockstep", lambda: pipeline_part(out, sizes, doms[2], work)),
-            ("realtime", lambda: _realtime(out, sizes, doms[3], work)),
-            ("realtime_fifo", lambda: _realtime(out, sizes, doms[5], work, FIFO_PRIORITY)),
-            ("composed", lambda: composed_part(out, sizes, doms[4], work)),
-        ]
-        for name, fn in steps:
-            run_part(name, out, status, fn)
-        out["ros_loadavg_1min_at_end"] = round(os.getloadavg()[0], 2)
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-    return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in out.items()}
