@@ -71,6 +71,7 @@ def test_per_sample_figures() -> None:
     assert f["pipeline_proc_observer_cpu_us"] == pytest.approx(0.5 * 990.0)
     assert f["pipeline_cpu_recorder_us"] == 200.0
     assert f["pipeline_cpu_total_us"] == pytest.approx(600.0 + 495.0 + 200.0)
+    assert f["pipeline_cores_busy"] == pytest.approx(1.295, abs=0.01)  # 1295 µs of CPU in 1000 µs
     text = breakdown_text(f, "pipeline")
     assert "1000.0 µs wall per sample" in text and "transport" in text
 

@@ -26,7 +26,9 @@ N = the plant's command callbacks):
 The loop's wall time per sample is the plant's span from its first to its last command
 callback over N; what the callbacks of all nodes do not account for is ``transport``:
 the three hops from one node's ``publish`` returning to the next node's callback
-(delivery, ``take``, dispatch, and waiting for a core). In one process (composed) the
+(delivery, ``take``, dispatch, and waiting for a core). It is a lower bound, 0 when the
+nodes' callbacks overlap in time (separate processes on two cores: a writer descheduled
+in ``publish`` while the reader it woke already runs). In one process (composed) the
 same figures apply to its single process. No rclpy import here.
 """
 
@@ -67,8 +69,9 @@ def breakdown(
         ``<label>_samples``, ``<label>_wall_us`` (per sample), per node
         ``<label>_<node>_{code,publish,clock}_{wall,cpu}_us``,
         ``<label>_<node>_executor_cpu_us``, per process ``<label>_proc_<nodes>_...``,
-        ``<label>_transport_wall_us`` and ``<label>_cpu_total_us``; empty without a
-        plant profile.
+        ``<label>_transport_wall_us``, ``<label>_cpu_total_us`` and
+        ``<label>_cores_busy`` (that CPU over the wall time: the cores the run's
+        processes kept busy on average).
 
     Raises
     ------
@@ -133,7 +136,14 @@ def breakdown(
         cpu_total += seconds * 1e6 / n
     out[f"{label}_transport_wall_us"] = max(0.0, span - in_callbacks_wall) * per
     out[f"{label}_cpu_total_us"] = cpu_total
-    return {k: round(v, 1) if isinstance(v, float) else v for k, v in out.items()}
+    out[f"{label}_cores_busy"] = cpu_total / (span * per) if span > 0 else 0.0
+    return {k: _round(k, v) for k, v in out.items()}
+
+
+def _round(key: str, v: Any) -> Any:
+    if not isinstance(v, float):
+        return v
+    return round(v, 2) if key.endswith("_cores_busy") else round(v, 1)
 
 
 def breakdown_text(figures: Mapping[str, Any], label: str) -> str:
@@ -144,14 +154,15 @@ def breakdown_text(figures: Mapping[str, Any], label: str) -> str:
     get = figures.get
     lines = [
         f"{label}: {get(pre + 'samples')} samples, {get(pre + 'wall_us')} µs wall per sample, "
-        f"{get(pre + 'cpu_total_us')} µs CPU per sample (all processes measured)",
+        f"{get(pre + 'cpu_total_us')} µs CPU per sample (all processes measured): "
+        f"{get(pre + 'cores_busy')} cores busy on average",
         f"  {'node':16s} {'kind':10s} {'wall µs':>9s} {'CPU µs':>9s} {'off-CPU µs':>10s}",
     ]
     for node in LOOP_NODES:
         for kind in ("code", "publish", "clock"):
             wall, cpu = get(f"{pre}{node}_{kind}_wall_us"), get(f"{pre}{node}_{kind}_cpu_us")
             if wall is not None:
-                off = wall - cpu
+                off = max(0.0, wall - cpu)  # the CPU is estimated from sampled calls
                 lines.append(f"  {node:16s} {kind:10s} {wall:9.1f} {cpu:9.1f} {off:10.1f}")
     hops = get(pre + "transport_wall_us")
     lines.append(f"  {'three hops':16s} {'transport':10s} {hops:9.1f}")

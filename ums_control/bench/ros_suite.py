@@ -13,6 +13,8 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +30,13 @@ def ros_benchmarks(
 ) -> dict[str, float | int | str]:
     """ROS 2 figures (module docstring), every part of :data:`.parts.ROS_PARTS` through
     :func:`.parts.run_part` (``status`` gets what each produced); failures become
-    ``*_error`` entries. ``quick``: :data:`QUICK` sizes (seconds per part)."""
+    ``*_error`` entries.
+
+    ``quick``: :data:`.ros.QUICK` sizes, and the parts run :data:`QUICK_CONCURRENCY` at a
+    time (their own domains and files; the figures, never comparable with ``--quick``,
+    are then those of a machine the parts share): most of a tiny part's wall time is its
+    processes starting and discovering each other, which overlap.
+    """
     sizes = QUICK if quick else FULL
     status = {} if status is None else status
     out: dict[str, Any] = {
@@ -38,20 +46,56 @@ def ros_benchmarks(
     work = Path(tempfile.mkdtemp(prefix="ums_ros_bench_"))
     try:
         doms = _domains(7)
-        steps: list[tuple[str, Any]] = [
-            ("startup", lambda: _startup(out, sizes, doms[6], work)),
-            ("ring", lambda: ring_part(out, sizes, doms[:2])),
-            ("lockstep", lambda: pipeline_part(out, sizes, doms[2], work)),
-            ("realtime", lambda: _realtime(out, sizes, doms[3], work)),
-            ("realtime_fifo", lambda: _realtime(out, sizes, doms[5], work, FIFO_PRIORITY)),
-            ("composed", lambda: composed_part(out, sizes, doms[4], work)),
+        steps: list[tuple[str, Callable[[dict[str, Any]], None]]] = [
+            ("startup", lambda o: _startup(o, sizes, doms[6], work)),
+            ("ring", lambda o: ring_part(o, sizes, doms[:2])),
+            ("lockstep", lambda o: pipeline_part(o, sizes, doms[2], work)),
+            ("realtime", lambda o: _realtime(o, sizes, doms[3], work)),
+            ("realtime_fifo", lambda o: _realtime(o, sizes, doms[5], work, FIFO_PRIORITY)),
+            ("composed", lambda o: composed_part(o, sizes, doms[4], work)),
         ]
-        for name, fn in steps:
-            run_part(name, out, status, fn)
+        if quick:
+            _warm_imports()
+            with ThreadPoolExecutor(max_workers=QUICK_CONCURRENCY) as pool:
+                done = [pool.submit(_one_part, name, fn, dict(out)) for name, fn in steps]
+                results = [f.result() for f in done]
+        else:  # one after the other; a part sees the figures before it (the ring's floor)
+            results = []
+            for name, fn in steps:
+                results.append(_one_part(name, fn, out))
+                out.update(results[-1][0])
+        for (new, st), (name, _fn) in zip(results, steps):
+            out.update(new)
+            status[name] = st
         out["ros_loadavg_1min_at_end"] = round(os.getloadavg()[0], 2)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in out.items()}
 
 
-__all__ = ["ros_benchmarks"]
+QUICK_CONCURRENCY = 3
+"""ROS parts running at once with ``--quick``."""
+
+
+def _one_part(
+    name: str, fn: Callable[[dict[str, Any]], None], base: dict[str, Any]
+) -> tuple[dict[str, Any], PartStatus]:
+    """Part ``name`` on a copy of ``base``: its new figures and its status."""
+    o = dict(base)
+    st: dict[str, PartStatus] = {}
+    run_part(name, o, st, lambda: fn(o))
+    return {k: v for k, v in o.items() if k not in base}, st[name]
+
+
+def _warm_imports() -> None:
+    """Import what the parts import lazily before the threads start: a module loaded (a
+    shared library opened) in one thread while another forks a node process could leave
+    the loader's lock held in the child."""
+    import psutil  # noqa: F401
+
+    from ..bag import read_messages  # noqa: F401
+    from ..bag.signals import signals_from_bag  # noqa: F401
+    from ..ros.loop_profile import read_profiles  # noqa: F401
+    from ..system.launcher import run_system  # noqa: F401
+    from ..system.nodes import prepare_run  # noqa: F401
+    from .startup import startup_benchmark  # noqa: F401
