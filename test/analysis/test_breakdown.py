@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -80,3 +82,17 @@ def test_no_plant_profile_is_an_error() -> None:
     with pytest.raises(ValueError, match="no profile of the plant"):
         breakdown(_run()[1:], "pipeline")
     assert breakdown_text({}, "composed") == "composed: no breakdown"
+
+
+def test_the_command_prints_the_table_or_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from ums_control.bench.breakdown import main
+
+    for i, prof in enumerate(_run()):
+        (tmp_path / f"{i}.json").write_text(json.dumps(prof))
+    assert main([str(tmp_path), "pipeline"]) == 0
+    assert "pipeline: 1000 samples, 1000.0 µs wall per sample" in capsys.readouterr().out
+    assert main([str(tmp_path / "empty")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no profile of the plant" in err

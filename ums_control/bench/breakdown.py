@@ -177,4 +177,32 @@ def breakdown_text(figures: Mapping[str, Any], label: str) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["LOOP_NODES", "breakdown", "breakdown_text"]
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m ums_control.bench.breakdown DIR [LABEL]``: the table of a profiled run.
+
+    ``DIR`` is the ``$UMS_LOOP_PROFILE`` directory of a finished lock-step run. Exit 2
+    (one line) when it holds no plant profile.
+    """
+    import sys
+
+    from ..ros.loop_profile import read_profiles
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help"):
+        print("usage: python -m ums_control.bench.breakdown DIR [LABEL]")
+        return 0 if args else 2
+    label = args[1] if len(args) > 1 else "run"
+    try:
+        figures = breakdown(read_profiles(args[0]), label)
+    except ValueError as exc:
+        print(f"{args[0]}: {exc}", file=sys.stderr)
+        return 2
+    print(breakdown_text(figures, label))
+    return 0
+
+
+__all__ = ["LOOP_NODES", "breakdown", "breakdown_text", "main"]
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,19 +1,15 @@
-"""ROS 2 figures of ``ums-control benchmark`` (printed by the caller, never asserted).
+"""ROS 2 measurements of ``ums-control benchmark`` (printed by the caller, never asserted).
 
-:func:`ros_benchmarks` measures, in one run, each in its own ``ROS_DOMAIN_ID``
-(150–199, localhost discovery) and with every child process killed afterwards:
+Each in its own ``ROS_DOMAIN_ID`` (150–199, localhost discovery), every child process
+killed afterwards; :mod:`.ros_suite` runs them all, in the sizes of :class:`Sizes`:
 
-1. **Lock-step pipeline against a bare rclpy ring.** The three-process
-   ``fjm_pbsmo_pbhsmc`` system through :func:`ums_control.system.launcher.run_system`
-   (lock-step, EventsExecutor); its rate is the growth of the recorder's
-   ``/joint_states`` count between the first and the last status-file observation
-   that changed (so start-up and shutdown are excluded). The floor is a ring of
-   three bare rclpy processes with the same message types and sizes
-   (JointState → JointState → Float64MultiArray → back, one message in flight, no
-   control mathematics), round trips per second over a fixed wall window, with the
-   EventsExecutor and with the SingleThreadedExecutor.
-2. **Real time at 1 kHz** (``mode="realtime"``), once on the default scheduler and
-   once with plant, observer, controller and probe at SCHED_FIFO
+1. **The bare ring** (:func:`_ring`): three bare rclpy processes with the same message
+   types and sizes as the loop (JointState → JointState → Float64MultiArray → back, one
+   message in flight, no control mathematics), round trips per second over a fixed
+   wall window, with the EventsExecutor and with the SingleThreadedExecutor: the floor
+   of the lock-step pipeline (:mod:`.lockstep`).
+2. **Real time at 1 kHz** (:func:`measure_realtime`, ``mode="realtime"``), once on the
+   default scheduler and once with plant, observer, controller and probe at SCHED_FIFO
    :data:`FIFO_PRIORITY` (``realtime_fifo_*``): achieved rate (status-file count
    growth over wall time, the plant's own ``samples`` over its ``/diagnostics``
    stamps, and bag samples over the simulated duration), the measurement-to-command
@@ -27,12 +23,8 @@
    part) and peak RSS (``VmHWM``) per node. The probe is one more subscriber of the
    two topics, so it adds a little load to the system it measures.
 3. **Start-up to sample 0** (:mod:`.startup`): from the launcher's start to the
-   plant's sample 0, median of 5 short lock-step runs (2 with ``--quick``), with the
+   plant's sample 0, median of 5 short lock-step runs (1 with ``--quick``), with the
    nodes-configured and recorder-ready times on the way.
-4. **Composed mode**: plant, observer and controller in one process
-   (:func:`ums_control.ros.compose.compose`, EventsExecutor, lock-step), samples per
-   second of the loop from the plant's start to its end, and simulated seconds per
-   wall second.
 """
 
 from __future__ import annotations
