@@ -469,7 +469,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("benchmark", help="speed and memory figures (offline and ROS)")
-    p.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke test")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="every part at a tiny size (seconds; figures not comparable): the CI smoke test",
+    )
     p.add_argument("--offline-only", action="store_true", help="skip the ROS benchmarks")
     p.add_argument("--json", help="also write the figures to FILE")
     p.add_argument(
