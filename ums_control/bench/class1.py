@@ -45,7 +45,7 @@ def class1_benchmark(quick: bool = False) -> dict[str, Any]:
     from ..core.simulate import simulate
     from ..studies.vary import design, parse_variations, run_spec
 
-    single = 5.0 if quick else SINGLE_DURATION
+    single = 1.0 if quick else SINGLE_DURATION
     batch_t = 0.5 if quick else BATCH_DURATION
     out: dict[str, Any] = {}
     iae: list[Any] = []
