@@ -17,7 +17,9 @@ from collections.abc import Callable, MutableMapping
 from dataclasses import dataclass, field
 from typing import Any
 
-OFFLINE_PARTS = ("bag_writing", "fjm_run", "simulate_process", "montecarlo", "large_task")
+OFFLINE_PARTS = (
+    "bag_writing", "fjm_run", "simulate_process", "class1", "montecarlo", "large_task"
+)  # fmt: skip
 """The offline parts, in the order they run (the last two: ``--montecarlo`` too)."""
 ROS_PARTS = ("startup", "ring", "lockstep", "realtime", "realtime_fifo", "composed")
 """The ROS parts, in the order they run."""
