@@ -30,6 +30,7 @@ from typing import Any, Literal
 
 import yaml
 
+from .core.commanded import REFERENCE_SOURCES
 from .core.controllers import CONTROLLER_KINDS
 from .core.disturbances import DISTURBANCE_KINDS
 from .core.fjm import FJMParams
@@ -498,6 +499,51 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _FJM1,
         _C,
         choices=("feedforward", "naive"),
+        read_only=True,
+    ),
+    ParamSpec(
+        "reference_source",
+        "str",
+        "paper",
+        "link reference: paper (the scenario's own: x3d = 0.5 sin t + sin 0.5t, a class-(1) "
+        "file's system.x3d) | setpoint (controller/setpoint through a prefilter) | trajectory "
+        "(controller/joint_trajectory); docs/design.md §1.4",
+        _FJM1,
+        _C,
+        choices=REFERENCE_SOURCES,
+        read_only=True,
+    ),
+    ParamSpec(
+        "reference_bandwidth",
+        "float",
+        2.0,
+        "bandwidth omega of the setpoint prefilter omega^5/(s + omega)^5 [rad/s]; a step "
+        "settles to 98 % in 10.58/omega s",
+        _FJM,
+        _C,
+        positive=True,
+        maximum=1e4,
+        read_only=True,
+    ),
+    ParamSpec(
+        "reference_max_velocity",
+        "float",
+        0.0,
+        "limit on |dx3d/dt| [rad/s]: the setpoint's rate limit; a trajectory beyond it is "
+        "refused; 0 disables",
+        _FJM,
+        _C,
+        minimum=0.0,
+        read_only=True,
+    ),
+    ParamSpec(
+        "reference_max_acceleration",
+        "float",
+        0.0,
+        "limit on |d2x3d/dt2| [rad/s^2], likewise; 0 disables",
+        _FJM,
+        _C,
+        minimum=0.0,
         read_only=True,
     ),
     ParamSpec(

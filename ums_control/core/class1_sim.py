@@ -28,9 +28,11 @@ from .expressions import TIME_NAME, NumericFunction, compile_functions, parse_ex
 from .integrators import State, rk4_step
 from .joint_loop import JointObserver, JointPlant
 from .observers import Estimate, ObserverGains
+from .references import Derivatives
 from .scenario import RunSettings
 
 __all__ = [
+    "CLASS1_PAPER_ONLY",
     "CLASS1_SIGNALS",
     "Class1Disturbance",
     "Class1Loop",
@@ -59,6 +61,13 @@ CLASS1_SIGNALS = (
     "x3d",
 )
 """The signals of a class-(1) run (the names of its ``.npz``, design: issue 27)."""
+
+
+CLASS1_PAPER_ONLY = (
+    "a system of class (1) follows its own system.x3d only: reference_source must be "
+    "'paper' (docs/design.md §1.4)"
+)
+"""The one line refusing a commanded reference for ``model: class1``."""
 
 
 class Class1Disturbance:
@@ -358,8 +367,22 @@ class Class1Loop:
             scn.observer, scn.model, [float(v) for v in scn.initial_estimate], dt
         )
 
-    def control(self, xh: tuple[Real, Real, Real, Real], t: Real) -> FJMControlOutput:
-        """:func:`class1_control` with the scenario's gains and nominal model."""
+    def control(
+        self,
+        xh: tuple[Real, Real, Real, Real],
+        t: Real,
+        reference: Derivatives | None = None,
+    ) -> FJMControlOutput:
+        """:func:`class1_control` with the scenario's gains and nominal model.
+
+        Raises
+        ------
+        ValueError
+            A commanded ``reference``: a class-(1) file follows its ``system.x3d`` only
+            (docs/design.md §1.4).
+        """
+        if reference is not None:
+            raise ValueError(CLASS1_PAPER_ONLY)
         return class1_control(xh, t, self.scenario.controller, self.scenario.model)
 
     def retune_plant(self, plant: JointPlant) -> None:

@@ -12,7 +12,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from ._ops import Real, clip, sat
-from .fjm import FJMParams, ReferenceKind, f1, f2, reference
+from .fjm import FJMParams, FJMReference, ReferenceKind, f1, f2, reference
 from .potentials import SigmaKind, sigma_with_slope
 
 ControllerKind = Literal["hsmc", "pbhsmc"]
@@ -91,9 +91,17 @@ class FJMControlOutput(NamedTuple):
 
 
 def fjm_control(
-    xh: tuple[Real, Real, Real, Real], t: Real, gains: FJMControllerGains, p: FJMParams
+    xh: tuple[Real, Real, Real, Real],
+    t: Real,
+    gains: FJMControllerGains,
+    p: FJMParams,
+    desired: FJMReference | None = None,
 ) -> FJMControlOutput:
     """Control torque from the estimate ``xh`` at time ``t`` [s].
+
+    ``desired``: the desired state at ``t`` of a commanded reference
+    (:func:`~ums_control.core.commanded.fjm_desired`); None (the default) takes the paper's,
+    :func:`~ums_control.core.fjm.reference` with ``gains.reference``.
 
     PBHSMC (Eq. 43, sgn → sat):
     u = −(1/g)[(f̂1 − ẋ2d) + (β/α)(f̂2 − ẋ4d) + ζ1 e2 + (β/α) ζ2 e4 + (k1 + k2) sat(S/φ)],
@@ -103,7 +111,7 @@ def fjm_control(
     Ṡ = −k1 sat(S/φ) − k2 S with linear σ, docs/design.md §1.3):
     u = −[α(f̂1 − ẋ2d + c1 e2) + β(f̂2 − ẋ4d + c2 e4) + k1 sat(S/φ) + k2 S] / (α g).
     """
-    r = reference(t, p, gains.reference)
+    r = reference(t, p, gains.reference) if desired is None else desired
     x1, x2, x3, x4 = xh
     e1 = x1 - r.x1d
     e2 = x2 - r.x2d

@@ -9,9 +9,11 @@ the plant of the scenario's engine (:func:`~ums_control.core.simulate.make_fjm_p
 from __future__ import annotations
 
 from ._ops import Real
+from .commanded import fjm_desired
 from .controllers import FJMControlOutput, fjm_control
 from .disturbances import Disturbance, NominalFJM, make_disturbance
 from .joint_loop import JointObserver, JointPlant
+from .references import Derivatives
 from .scenario import FJMScenario
 from .simulate import FJMObserver, FJMPlant, make_fjm_plant
 
@@ -60,9 +62,23 @@ class FJMLoop:
         scn = self.scenario
         return FJMObserver(scn.observer, scn.params, [float(v) for v in scn.initial_estimate], dt)
 
-    def control(self, xh: tuple[Real, Real, Real, Real], t: Real) -> FJMControlOutput:
-        """:func:`fjm_control` with the scenario's gains and parameters."""
-        return fjm_control(xh, t, self.scenario.controller, self.scenario.params)
+    def control(
+        self,
+        xh: tuple[Real, Real, Real, Real],
+        t: Real,
+        reference: Derivatives | None = None,
+    ) -> FJMControlOutput:
+        """:func:`fjm_control` with the scenario's gains and parameters.
+
+        ``reference``: x3d and four derivatives of a commanded reference at ``t``
+        (:class:`~ums_control.core.commanded.CommandedReference`), fed forward by
+        :func:`~ums_control.core.commanded.fjm_desired`; None: the paper's.
+        """
+        scn = self.scenario
+        if reference is None:
+            return fjm_control(xh, t, scn.controller, scn.params)
+        desired = fjm_desired(reference, scn.params, scn.controller.reference)
+        return fjm_control(xh, t, scn.controller, scn.params, desired)
 
     def retune_plant(self, plant: JointPlant) -> None:
         """New model parameters for the plant (one this loop built)."""

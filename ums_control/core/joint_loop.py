@@ -18,6 +18,7 @@ from .controllers import FJMControlOutput
 from .disturbances import Disturbance
 from .integrators import State
 from .observers import Estimate, ObserverGains
+from .references import Derivatives
 
 __all__ = ["JointLoop", "JointObserver", "JointPlant"]
 
@@ -93,8 +94,22 @@ class JointLoop(Protocol):
         """The observer at x̂(0), stepping ``dt`` [s]."""
         ...
 
-    def control(self, xh: tuple[Real, Real, Real, Real], t: Real) -> FJMControlOutput:
-        """u from the estimate ``xh`` and the reference at ``t`` [s] (Eq. 43 / Eq. 35)."""
+    def control(
+        self,
+        xh: tuple[Real, Real, Real, Real],
+        t: Real,
+        reference: Derivatives | None = None,
+    ) -> FJMControlOutput:
+        """u from the estimate ``xh`` and the reference at ``t`` [s] (Eq. 43 / Eq. 35).
+
+        ``reference``: x3d and its four derivatives of a commanded reference at ``t``
+        (docs/design.md §1.4); None: the scenario's own (``reference_source: paper``).
+
+        Raises
+        ------
+        ValueError
+            A commanded reference given to a system that cannot follow one.
+        """
         ...
 
     def retune_plant(self, plant: JointPlant) -> None:

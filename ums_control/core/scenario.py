@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from .commanded import ReferenceSettings
 from .controllers import FJMControllerGains
 from .fjm import FJMParams
 from .observers import ObserverGains
@@ -55,7 +56,8 @@ class FJMScenario:
 
     ``engine`` integrates the plant: ``builtin`` (our RK4 of Eq. 48,
     :class:`~ums_control.core.simulate.FJMPlant`) or ``mujoco`` (MuJoCo's RK4 of the
-    shipped MJCF model, :mod:`ums_control.core.mujoco_fjm`).
+    shipped MJCF model, :mod:`ums_control.core.mujoco_fjm`). ``reference`` says where the
+    link reference comes from (the paper's sinusoid by default; docs/design.md §1.4).
     """
 
     name: str = "fjm"
@@ -67,6 +69,7 @@ class FJMScenario:
     run: RunSettings = field(default_factory=RunSettings)
     model: Model = "fjm"
     engine: PlantEngine = "builtin"
+    reference: ReferenceSettings = field(default_factory=ReferenceSettings)
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._ops import Real
+from .commanded import Command, CommandedReference, fjm_desired
 from .controllers import FJMControllerGains, fjm_control
 from .disturbances import Disturbance, NominalFJM, make_disturbance
 from .fjm import FJMParams
@@ -301,9 +302,20 @@ def run_fjm(
     seeds: Sequence[int] | None = None,
     batch: int | None = None,
     disturbance_sequence: npt.ArrayLike | None = None,
+    commands: Sequence[Command] = (),
     progress: bool = False,
 ) -> SimResult:
-    """The FJM closed loop of docs/design.md §3 (single or batched; see :func:`simulate`)."""
+    """The FJM closed loop of docs/design.md §3 (single or batched; see :func:`simulate`).
+
+    With a commanded reference (``scenario.reference.source`` not ``paper``), the controller
+    follows a :class:`~ums_control.core.commanded.CommandedReference` holding x̂3(0) and
+    receiving ``commands``, exactly as the controller node does.
+
+    Raises
+    ------
+    ValueError
+        ``commands`` with the paper's reference, or a command the reference refuses.
+    """
     p = scenario.params
     obs_g = observer or scenario.observer
     ctl_g = controller or scenario.controller
@@ -320,6 +332,7 @@ def run_fjm(
     dt, n = run.dt, run.steps
     plant = make_fjm_plant(scenario.engine, p, dist, _initial(scenario.initial_state, batch), dt)
     obs = FJMObserver(obs_g, p, _initial(scenario.initial_estimate, batch), dt)
+    cref = _commanded(scenario, dt, commands)
     rows: list[tuple[State, Estimate, Any, tuple[Real, ...]]] = []
     append = rows.append
     value = dist.value
@@ -328,7 +341,13 @@ def run_fjm(
         t = k * dt
         x = plant.state
         xh = obs.estimate
-        out = fjm_control(xh, t, ctl_g, p)
+        if cref is None:
+            out = fjm_control(xh, t, ctl_g, p)
+        else:
+            d = cref.at(t, float(np.ravel(xh[2])[0]))
+            if cref.refusals:
+                raise ValueError(cref.refusals[0])
+            out = fjm_control(xh, t, ctl_g, p, fjm_desired(d, p, ctl_g.reference))
         append((x, xh, out, value(t, k)))
         if bar is not None and k % 1000 == 0:
             bar.update(min(1000, n + 1 - bar.n))
@@ -354,9 +373,28 @@ def run_fjm(
         sig[key] = _series([getattr(o, key) for o in outs], batch)
     meta = _meta(scenario, run, seeds)
     meta["engine"] = scenario.engine
+    if cref is not None:  # the paper's runs keep their meta as before
+        meta["reference_source"] = scenario.reference.source
     meta["observer"] = dataclasses.asdict(obs_g) if batch is None else obs_g
     meta["controller"] = dataclasses.asdict(ctl_g) if batch is None else ctl_g
     return SimResult("fjm", sig, json.loads(json.dumps(meta, default=_json_default)))
+
+
+def _commanded(
+    scenario: FJMScenario, dt: float, commands: Sequence[Command]
+) -> CommandedReference | None:
+    """The commanded reference of a run with ``commands`` queued; None for ``paper``."""
+    if not scenario.reference.commanded:
+        if commands:
+            raise ValueError(
+                "commands for the reference, but reference_source is 'paper' "
+                "(set controller.reference_source, docs/design.md §1.4)"
+            )
+        return None
+    cref = CommandedReference(scenario.reference, dt)
+    for c in commands:
+        cref.schedule(c)
+    return cref
 
 
 def run_usv(
@@ -477,18 +515,31 @@ def simulate(
     disturbance_scale: float | None = None,
     seed: int | None = None,
     disturbance_sequence: npt.ArrayLike | None = None,
+    commands: Sequence[Command] = (),
     progress: bool = False,
 ) -> SimResult:
     """One closed-loop run of ``scenario`` (docs/design.md §3).
 
-    Keyword arguments override the scenario's run settings. Returns signals of
-    shape (N+1,).
+    Keyword arguments override the scenario's run settings; ``commands`` are the
+    trajectories or setpoints a commanded reference receives (FJM only; docs/design.md
+    §1.4). Returns signals of shape (N+1,).
     """
     run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, seed)
+    if not isinstance(scenario, FJMScenario) and commands:
+        raise ValueError(
+            "commanded references (--reference) are for the FJM; a class-(1) file follows its "
+            "system.x3d and the vessel its line (docs/design.md §1.4)"
+        )
     if not isinstance(scenario, (FJMScenario, USVScenario)):  # class (1): SymPy, loaded lazily
         return _simulate_class1(scenario, run)
     if isinstance(scenario, FJMScenario):
-        return run_fjm(scenario, run, disturbance_sequence=disturbance_sequence, progress=progress)
+        return run_fjm(
+            scenario,
+            run,
+            disturbance_sequence=disturbance_sequence,
+            commands=commands,
+            progress=progress,
+        )
     return run_usv(scenario, run, disturbance_sequence=disturbance_sequence, progress=progress)
 
 

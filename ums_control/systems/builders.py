@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Literal
 
+from ..core.commanded import ReferenceSettings
 from ..core.controllers import FJMControllerGains
 from ..core.fjm import FJMParams
 from ..core.observers import ObserverGains
@@ -20,6 +21,7 @@ __all__ = [
     "SPR_POINTER",
     "fjm_controller_gains",
     "fjm_params",
+    "reference_settings",
     "observer_gains",
     "spr_warnings",
     "usv_controller_gains",
@@ -63,6 +65,21 @@ def fjm_controller_gains(v: Mapping[str, Any], where: str = "controller") -> FJM
         phi=v["phi"],
         effort_limit=v["effort_limit"],
         reference=v["reference"],
+    )
+
+
+def reference_settings(v: Mapping[str, Any]) -> ReferenceSettings:
+    """ReferenceSettings from a validated FJM controller section (docs/design.md §1.4)."""
+    sources: dict[str, Literal["paper", "setpoint", "trajectory"]] = {
+        "paper": "paper",
+        "setpoint": "setpoint",
+        "trajectory": "trajectory",
+    }
+    return ReferenceSettings(
+        source=sources[str(v["reference_source"])],
+        bandwidth=float(v["reference_bandwidth"]),
+        max_velocity=float(v["reference_max_velocity"]),
+        max_acceleration=float(v["reference_max_acceleration"]),
     )
 
 

@@ -59,7 +59,7 @@ def build_class1_scenario(
         its domain during the run or g = 0 along it: one line naming the file and key.
     """
     from ..core.class1 import Class1Error, Class1Model
-    from ..core.class1_sim import Class1Disturbance, Class1Scenario
+    from ..core.class1_sim import CLASS1_PAPER_ONLY, Class1Disturbance, Class1Scenario
     from ..core.expressions import ExpressionError
 
     plant, obs, ctl = sections["plant"], sections["observer"], sections["controller"]
@@ -76,6 +76,11 @@ def build_class1_scenario(
         )
     if run.disturbance == "replay":
         raise ConfigError(f"{source}: plant.disturbance: 'replay' needs a recorded sequence")
+    if ctl["reference_source"] != "paper":
+        raise ConfigError(
+            f"{source}: controller.reference_source: {ctl['reference_source']!r}: "
+            f"{CLASS1_PAPER_ONLY}"
+        )
     try:
         model = Class1Model.build(**system)
         model.check_reference(run.duration, run.dt)

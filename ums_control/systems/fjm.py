@@ -12,7 +12,13 @@ from ..core.metrics import FJM_METRIC_KEYS, fjm_metrics
 from ..core.scenario import FJMScenario, RunSettings, Scenario
 from ..core.streaming import FJM_STREAM_KEYS
 from .base import ConfigError, SystemDescription, TuningSpec
-from .builders import fjm_controller_gains, fjm_params, observer_gains, spr_warnings
+from .builders import (
+    fjm_controller_gains,
+    fjm_params,
+    observer_gains,
+    reference_settings,
+    spr_warnings,
+)
 
 __all__ = ["FJM"]
 
@@ -46,6 +52,7 @@ def build_fjm_scenario(
         initial_estimate=_state(obs_sec["initial_estimate"]),
         run=run,
         engine="mujoco" if engine == "mujoco" else "builtin",
+        reference=reference_settings(ctl),
     )
     return scn, spr_warnings(og)
 
