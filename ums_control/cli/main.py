@@ -51,17 +51,24 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     sf = load_scenario(args.scenario)
     duration = sf.scenario.run.duration if args.duration is None else args.duration
     num.at_least_one_sample(str(sf.path), "--duration", duration, args.dt, sf.scenario.run.dt)
+    scenario, commands = _with_reference(sf, args.reference)
     warn(sf.warnings)
     t0 = time.perf_counter()
-    result = simulate(
-        sf.scenario,
-        duration=args.duration,
-        dt=args.dt,
-        disturbance=args.disturbance,
-        disturbance_scale=args.disturbance_scale,
-        seed=args.seed,
-        progress=not args.quiet and sys.stderr.isatty(),
-    )
+    try:
+        result = simulate(
+            scenario,
+            commands=commands,
+            duration=args.duration,
+            dt=args.dt,
+            disturbance=args.disturbance,
+            disturbance_scale=args.disturbance_scale,
+            seed=args.seed,
+            progress=not args.quiet and sys.stderr.isatty(),
+        )
+    except ValueError as exc:
+        if not commands:
+            raise
+        raise ConfigError(f"{args.reference}: {exc}") from None  # a command refused
     elapsed = time.perf_counter() - t0
     metrics = metrics_json(result)
     if args.out:
@@ -82,6 +89,35 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if args.out:
             print(f"time series: {args.out}", file=out)
     return EXIT_OK
+
+
+def _with_reference(sf: Any, path: str | None) -> tuple[Any, tuple[Any, ...]]:
+    """The scenario following the ``--reference`` file's commands (its source set to the
+    file's kind), or the scenario as it is without one (docs/design.md §1.4)."""
+    if path is None:
+        return sf.scenario, ()
+    import dataclasses
+
+    from ..systems import system_for
+    from .reference_file import load_reference
+
+    settings = getattr(sf.scenario, "reference", None)
+    make_loop = system_for(sf.model).joint_loop
+    if settings is None or make_loop is None:
+        raise ConfigError(
+            f"{sf.path}: --reference: model {sf.model!r} follows its own reference only "
+            "(docs/design.md §1.4)"
+        )
+    ref = load_reference(path, make_loop(sf.scenario).joint_names[1])
+    if settings.source not in ("paper", ref.kind):
+        raise ConfigError(
+            f"{ref.path}: {ref.kind} commands, but {sf.path} has reference_source "
+            f"{settings.source!r}"
+        )
+    scenario = dataclasses.replace(
+        sf.scenario, reference=dataclasses.replace(settings, source=ref.kind)
+    )
+    return scenario, ref.commands
 
 
 # --------------------------------------------------------------------------- check-gains
@@ -286,6 +322,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
     _add_run_overrides(p)
     p.add_argument("--dt", type=num.interval, help="sample period [s] (default from the rate)")
+    p.add_argument(
+        "--reference",
+        metavar="REF.yaml",
+        help="follow these trajectories or setpoints (FJM; docs/robots.md, 'Commanding the "
+        "controller')",
+    )
     p.add_argument("--out", help="write the full time series to FILE.npz")
     p.add_argument("--json", help="write the metrics to FILE (- for stdout)")
     p.add_argument("-q", "--quiet", action="store_true")
