@@ -61,6 +61,12 @@ TOPIC_CLOCK: Final = "/clock"
 TOPIC_MARKERS: Final = "visualization/markers"
 """What the plant looks like (visualization_msgs/MarkerArray) at a display rate, for
 RViz and Foxglove (:mod:`ums_control.markers`)."""
+TOPIC_SETPOINT: Final = "controller/setpoint"
+"""A setpoint of the unactuated coordinate (std_msgs/Float64MultiArray, one value), through
+the reference model from the next sample on (``reference_source: setpoint``)."""
+TOPIC_JOINT_TRAJECTORY: Final = "controller/joint_trajectory"
+"""A trajectory of the unactuated joint (trajectory_msgs/JointTrajectory), replacing the rest
+of the current one (``reference_source: trajectory``; docs/design.md §1.4)."""
 TOPIC_RUN_DONE: Final = "plant/done"
 """Our plant's end of run: the stamp t_N of its last sample (builtin_interfaces/Time,
 reliable, transient local); the controller's watchdog then knows that the inputs
@@ -86,6 +92,7 @@ MSG_DIAGNOSTIC_ARRAY: Final = "diagnostic_msgs/msg/DiagnosticArray"
 MSG_CLOCK: Final = "rosgraph_msgs/msg/Clock"
 MSG_MARKER_ARRAY: Final = "visualization_msgs/msg/MarkerArray"
 MSG_TIME: Final = "builtin_interfaces/msg/Time"
+MSG_JOINT_TRAJECTORY: Final = "trajectory_msgs/msg/JointTrajectory"
 
 FJM_TOPICS: Final[Mapping[str, str]] = {
     TOPIC_JOINT_STATES: MSG_JOINT_STATE,
@@ -96,6 +103,8 @@ FJM_TOPICS: Final[Mapping[str, str]] = {
     TOPIC_DIAGNOSTICS: MSG_DIAGNOSTIC_ARRAY,
     TOPIC_CLOCK: MSG_CLOCK,
     TOPIC_MARKERS: MSG_MARKER_ARRAY,
+    TOPIC_SETPOINT: MSG_FLOAT64_MULTI_ARRAY,
+    TOPIC_JOINT_TRAJECTORY: MSG_JOINT_TRAJECTORY,
 }
 """Every recorded topic of an FJM system and its message type (not :data:`TOPIC_RUN_DONE`)."""
 USV_TOPICS: Final[Mapping[str, str]] = {
@@ -673,6 +682,75 @@ def fill_effort_command(msg: Any, u: float) -> None:
     msg.data = _float_array(msg.data, (u,))
 
 
+# --------------------------------------------------------------------------- references
+
+
+class TrajectoryPointValues(NamedTuple):
+    """One point of a decoded trajectory, for the unactuated joint.
+
+    ``time_from_start`` [s] (nanoseconds / 1e9), ``position`` [rad], ``velocity`` and
+    ``acceleration`` [rad/s, rad/s²] or None when the point carries none.
+    """
+
+    time_from_start: float
+    position: float
+    velocity: float | None
+    acceleration: float | None
+
+
+def decode_setpoint(msg: Any) -> float:
+    """``controller/setpoint`` (Float64MultiArray, one value) → the setpoint [rad].
+
+    Raises
+    ------
+    MessageRejected
+        Not exactly one value, or not finite.
+    """
+    data = msg.data
+    if len(data) != 1:
+        raise MessageRejected(f"setpoint has {len(data)} values, expected 1")
+    return _finite_scalar(data[0], "setpoint")
+
+
+def decode_joint_trajectory(
+    msg: Any, joint: str
+) -> tuple[int | None, tuple[TrajectoryPointValues, ...]]:
+    """``controller/joint_trajectory`` → (header.stamp [ns] or None when 0, the points of
+    ``joint``).
+
+    Raises
+    ------
+    MessageRejected
+        ``joint`` not in ``joint_names`` (or named twice), no points, a point whose
+        positions, velocities or accelerations do not have one value per joint, a value or
+        a time not finite or negative.
+    """
+    names = list(msg.joint_names)
+    if names.count(joint) != 1:
+        raise MessageRejected(f"joint_names {names} must name the unactuated joint {joint!r} once")
+    i, n = names.index(joint), len(names)
+    if len(msg.points) == 0:
+        raise MessageRejected("trajectory has no points (to stop, send one point to hold)")
+    out = []
+    for j, pt in enumerate(msg.points):
+        if len(pt.positions) != n:
+            raise MessageRejected(f"point {j}: {len(pt.positions)} positions for {n} joints")
+        opt = []
+        for key in ("velocities", "accelerations"):
+            vals = getattr(pt, key)
+            if len(vals) not in (0, n):
+                raise MessageRejected(f"point {j}: {len(vals)} {key} for {n} joints")
+            opt.append(_finite_scalar(vals[i], f"point {j} {key}") if len(vals) else None)
+        d = pt.time_from_start
+        ns = int(d.sec) * NS_PER_S + int(d.nanosec)
+        if ns < 0:
+            raise MessageRejected(f"point {j}: time_from_start is negative")
+        pos = _finite_scalar(pt.positions[i], f"point {j} position")
+        out.append(TrajectoryPointValues(ns / NS_PER_S, pos, opt[0], opt[1]))
+    stamp = stamp_to_ns(msg.header.stamp)
+    return (None if stamp == 0 else stamp), tuple(out)
+
+
 # --------------------------------------------------------------------------- USV
 
 
@@ -912,6 +990,7 @@ __all__ = [
     "MSG_DIAGNOSTIC_ARRAY",
     "MSG_FLOAT64_MULTI_ARRAY",
     "MSG_JOINT_STATE",
+    "MSG_JOINT_TRAJECTORY",
     "MSG_MARKER_ARRAY",
     "MSG_ODOMETRY",
     "MSG_TIME",
@@ -923,6 +1002,7 @@ __all__ = [
     "RESYNC_AFTER",
     "StampTracker",
     "StampVerdict",
+    "TrajectoryPointValues",
     "TOPIC_CLOCK",
     "TOPIC_CMD_WRENCH",
     "TOPIC_DIAGNOSTICS",
@@ -930,9 +1010,11 @@ __all__ = [
     "TOPIC_ESTIMATE",
     "TOPIC_GROUND_TRUTH",
     "TOPIC_JOINT_STATES",
+    "TOPIC_JOINT_TRAJECTORY",
     "TOPIC_MARKERS",
     "TOPIC_ODOM",
     "TOPIC_RUN_DONE",
+    "TOPIC_SETPOINT",
     "TOPIC_STATUS",
     "USVSample",
     "USV_MARKER_FRAME",
@@ -943,8 +1025,10 @@ __all__ = [
     "decode_estimate",
     "decode_ground_truth",
     "decode_joint_sample",
+    "decode_joint_trajectory",
     "decode_measurement",
     "decode_odometry",
+    "decode_setpoint",
     "decode_status",
     "decode_wrench",
     "fill_clock",

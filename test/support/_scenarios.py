@@ -67,6 +67,11 @@ CHANGES: dict[str, tuple[str, dict[str, dict[str, Any]]]] = {
                 "k2": 1.2,
                 "phi": 0.08,
                 "effort_limit": 12.0,
+                # the commanded reference's settings (unused by a paper run: declared and
+                # carried by every node and bag all the same)
+                "reference_bandwidth": 2.5,
+                "reference_max_velocity": 4.0,
+                "reference_max_acceleration": 30.0,
             },
         },
     ),
@@ -108,6 +113,11 @@ CHANGES: dict[str, tuple[str, dict[str, dict[str, Any]]]] = {
                 "k2": 0.9,
                 "phi": 0.12,
                 "effort_limit": 25.0,
+                # the commanded reference's settings (unused by a paper run: declared and
+                # carried by every node and bag all the same)
+                "reference_bandwidth": 2.5,
+                "reference_max_velocity": 4.0,
+                "reference_max_acceleration": 30.0,
             },
         },
     ),

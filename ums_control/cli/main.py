@@ -51,7 +51,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     sf = load_scenario(args.scenario)
     duration = sf.scenario.run.duration if args.duration is None else args.duration
     num.at_least_one_sample(str(sf.path), "--duration", duration, args.dt, sf.scenario.run.dt)
-    scenario, commands = _with_reference(sf, args.reference)
+    scenario, commands = _with_reference(sf, args.reference, args.dt or sf.scenario.run.dt)
     warn(sf.warnings)
     t0 = time.perf_counter()
     try:
@@ -91,13 +91,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _with_reference(sf: Any, path: str | None) -> tuple[Any, tuple[Any, ...]]:
+def _with_reference(sf: Any, path: str | None, dt: float) -> tuple[Any, tuple[Any, ...]]:
     """The scenario following the ``--reference`` file's commands (its source set to the
-    file's kind), or the scenario as it is without one (docs/design.md §1.4)."""
+    file's kind), or the scenario as it is without one (docs/design.md §1.4).
+
+    A trajectory's stamp becomes the time the controller node computes from a message stamp
+    (whole nanoseconds; k·dt on the sample grid), so a lock-step run receiving it equals
+    this run bit for bit."""
     if path is None:
         return sf.scenario, ()
     import dataclasses
 
+    from ..core.commanded import TrajectoryCommand
     from ..systems import system_for
     from .reference_file import load_reference
 
@@ -117,7 +122,16 @@ def _with_reference(sf: Any, path: str | None) -> tuple[Any, tuple[Any, ...]]:
     scenario = dataclasses.replace(
         sf.scenario, reference=dataclasses.replace(settings, source=ref.kind)
     )
-    return scenario, ref.commands
+    dt_ns = round(dt * 1e9)
+
+    def stamped(cmd: Any) -> Any:
+        if not isinstance(cmd, TrajectoryCommand) or cmd.time is None:
+            return cmd
+        ns = round(cmd.time * 1e9)
+        k, rem = divmod(ns, dt_ns)
+        return TrajectoryCommand(k * dt if rem == 0 else ns / 1e9, cmd.points)
+
+    return scenario, tuple(stamped(c) for c in ref.commands)
 
 
 # --------------------------------------------------------------------------- check-gains

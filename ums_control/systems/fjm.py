@@ -114,7 +114,12 @@ FJM = SystemDescription(
         (
             "controller",
             (itf.TOPIC_EFFORT_COMMANDS, itf.TOPIC_STATUS, itf.TOPIC_DIAGNOSTICS),
-            (itf.TOPIC_ESTIMATE, itf.TOPIC_RUN_DONE),
+            (
+                itf.TOPIC_ESTIMATE,
+                itf.TOPIC_RUN_DONE,
+                itf.TOPIC_SETPOINT,
+                itf.TOPIC_JOINT_TRAJECTORY,
+            ),
         ),
     ),
     lockstep_waits=(

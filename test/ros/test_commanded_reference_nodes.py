@@ -1,0 +1,111 @@
+"""A lock-step run that receives a trajectory on ``controller/joint_trajectory`` equals
+``ums-control simulate --reference`` of the same trajectory bit for bit (issue 26,
+docs/design.md §1.4), and records it in the bag."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import threading
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+from _repo import REPO
+
+pytestmark = [
+    pytest.mark.ros,
+    pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
+]
+
+STAMP = 1.2
+"""header.stamp of the trajectory [s] (simulated time), on the 1 ms grid."""
+
+
+def _scenario(tmp: Path) -> Path:
+    raw = yaml.safe_load((REPO / "config" / "fjm_pbsmo_pbhsmc.yaml").read_text("utf-8"))
+    raw["/**/controller"]["ros__parameters"]["reference_source"] = "trajectory"
+    path = tmp / "fjm_trajectory.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def _reference_file(tmp: Path) -> Path:
+    path = tmp / "ref.yaml"
+    pts = [
+        {"time_from_start": 0.5, "positions": [0.7, 0.2], "velocities": [0.0, 0.4]},
+        {"time_from_start": 1.25, "positions": [0.0, 0.3]},
+    ]
+    doc = {"joint_names": ["motor", "link"], "trajectories": [{"stamp": STAMP, "points": pts}]}
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    return path
+
+
+def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path: Path) -> None:
+    import rclpy
+    from builtin_interfaces.msg import Duration
+    from rclpy.context import Context
+    from rclpy.signals import SignalHandlerOptions
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from ums_control import cli
+    from ums_control.bag import topic_counts
+    from ums_control.bag.signals import signals_from_bag
+    from ums_control.core.simulate import SimResult
+    from ums_control.system.launcher import run_system
+
+    scn, ref, bag = _scenario(tmp_path), _reference_file(tmp_path), tmp_path / "bag"
+    ctx = Context()
+    rclpy.init(
+        context=ctx,
+        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    try:
+        node = rclpy.create_node("user", context=ctx)
+        pub = node.create_publisher(JointTrajectory, "/controller/joint_trajectory", 10)
+        msg = JointTrajectory()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 200_000_000
+        msg.joint_names = ["motor", "link"]
+        for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
+            pt = JointTrajectoryPoint()
+            pt.positions, pt.velocities = pos, vel
+            pt.time_from_start = Duration(sec=int(tfs), nanosec=round((tfs % 1) * 1e9))
+            msg.points.append(pt)
+        sent: dict[str, Any] = {}
+
+        def on_poll(info: dict[str, Any]) -> None:  # the launcher's 50 ms poll
+            if "at" in sent or pub.get_subscription_count() < 2:  # controller, recorder
+                return
+            sent["at"] = info.get("sim_time")
+            pub.publish(msg)
+
+        result: dict[str, Any] = {}
+        worker = threading.Thread(
+            target=lambda: result.update(
+                res=run_system(
+                    str(scn), mode="lockstep", duration=2.5, bag=bag, progress=False,
+                    verbose=False, work_parent=tmp_path, on_poll=on_poll,
+                )
+            )
+        )  # fmt: skip
+        worker.start()
+        worker.join(timeout=300)
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    res = result["res"]
+    assert res.exit_code == 0, res.message
+    assert "at" in sent and (sent["at"] or 0.0) < STAMP - 0.1, f"sent too late: {sent}"
+    out = tmp_path / "off.npz"
+    code = cli.main(["simulate", str(scn), "--duration", "2.5", "--reference", str(ref),
+                     "--out", str(out), "-q"])  # fmt: skip
+    assert code == 0
+    off = SimResult.load_npz(out)
+    run = signals_from_bag(bag)
+    for k in ("q_m", "q_l", "q_l_hat", "u", "S", "q_l_ref", "dq_l_ref", "q_m_ref"):
+        np.testing.assert_array_equal(run.signals[k], off.signals[k], err_msg=k)
+    ref_x3 = off.signals["q_l_ref"]
+    assert np.all(ref_x3[:1201] == 0.0) and ref_x3[1800] != 0.0  # held, then followed
+    assert topic_counts(bag)["/controller/joint_trajectory"] == 1
