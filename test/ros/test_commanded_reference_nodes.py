@@ -109,3 +109,76 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
     ref_x3 = off.signals["q_l_ref"]
     assert np.all(ref_x3[:1201] == 0.0) and ref_x3[1800] != 0.0  # held, then followed
     assert topic_counts(bag)["/controller/joint_trajectory"] == 1
+
+
+def _estimate(k: int, x3: float) -> Any:
+    from sensor_msgs.msg import JointState
+
+    from ums_control import interface as itf
+
+    m = JointState()
+    itf.fill_estimate(m, k, 1_000_000, (0.0, 0.0, x3, 0.0))
+    return m
+
+
+def test_node_holds_takes_a_setpoint_and_rejects_the_other_source() -> None:
+    """In process: the controller holds x̂3 of its first sample (0.05 rad), a setpoint
+    received after sample 2 moves x3d from sample 3 on exactly as CommandedReference does, a
+    trajectory to a setpoint controller and a two-value setpoint are rejected with the reason."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from ums_control.config import load_scenario
+    from ums_control.core.commanded import CommandedReference, SetpointCommand
+    from ums_control.interface import decode_status
+    from ums_control.ros.controller_node import ControllerNode
+
+    sf = load_scenario("fjm_pbsmo_pbhsmc")
+    values = {**sf.sections["controller"], "reference_source": "setpoint", "rate": 1000.0}
+    ctx = Context()
+    rclpy.init(
+        context=ctx,
+        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    try:
+        node = ControllerNode(
+            node_name=f"controller_ref{os.getpid()}",
+            context=ctx,
+            parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
+            start_parameter_services=False,
+            enable_rosout=False,
+        )
+        rows: list[dict[str, float]] = []
+        node._status_pub.publish = lambda m: rows.append(decode_status(m))
+        try:
+            for k in range(3):
+                node._on_estimate(_estimate(k, 0.05 if k == 0 else 0.5))
+            node._on_setpoint(Float64MultiArray(data=[0.3]))
+            for k in range(3, 200):
+                node._on_estimate(_estimate(k, 0.5))
+            bad = JointTrajectory(joint_names=["link"], points=[JointTrajectoryPoint()])
+            bad.points[0].positions = [0.1]
+            bad.points[0].time_from_start.sec = 1
+            node._on_trajectory(bad)
+            assert "reference_source is 'setpoint'" in node.health.last_reason
+            node._on_setpoint(Float64MultiArray(data=[0.3, 0.1]))
+            assert "2 values, expected 1" in node.health.last_reason
+            assert node.health.rejected == 2 and node.health.extra["reference_commands"] == 1
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    want = CommandedReference(sf.scenario.reference.__class__("setpoint"), 0.001)
+    expected = []
+    for k in range(200):
+        if k == 3:
+            want.schedule(SetpointCommand(None, 0.3))
+        expected.append(want.at(k * 0.001, 0.05)[0])
+    got = [r["x3d"] for r in rows]
+    assert got[:4] == [0.05] * 4 and got[10] > 0.05
+    assert got == expected

@@ -16,8 +16,9 @@ commands and evaluate the reference at the same sample times t_k = k·dt.
   filter's target from the first sample t_k ≥ t on (as
   :meth:`~ums_control.core.reference_model.SetpointReference.build`).
 
-A command with no time (``None``: a ``std_msgs`` setpoint, or a trajectory stamped 0) applies
-from the next sample evaluated, counting from it. A trajectory the reference cannot take (a
+A command with no time (``None``: a ``std_msgs`` setpoint, or a trajectory stamped 0) takes
+the time of the next sample evaluated: it applies from that sample on (the samples before it,
+and the filter's step into it, are unchanged). A trajectory the reference cannot take (a
 jump at time 0, a peak beyond the velocity or acceleration limit) is refused when it comes due:
 the current reference is kept and the reason is queued in :attr:`CommandedReference.refusals`.
 
@@ -262,6 +263,11 @@ class CommandedReference:
         if t < previous:
             raise ValueError(f"reference asked at t = {t:g} s, before {previous:g} s")
         self._last_t = t
+        self._pending = [  # a command without a time: from this sample on
+            c if c.time is not None else _Pending(t, c.order, c.trajectory, c.setpoint)
+            for c in self._pending
+        ]
+        self._pending.sort(key=lambda c: (t if c.time is None else c.time, c.order))
         if self._model is not None:
             return self._setpoint_at(t)
         self._apply_trajectories(t, previous)
@@ -293,7 +299,7 @@ class CommandedReference:
         for cmd in self._due(t):
             assert cmd.trajectory is not None
             late = cmd.time is None or cmd.time <= previous or cmd.time < self._t0
-            t_r = t if late else float(cmd.time)  # type: ignore[arg-type]
+            t_r = t if late or cmd.time is None else cmd.time
             try:
                 new = self.trajectory.replace(t_r, cmd.trajectory)
                 self._check_limits(new, t_r)
