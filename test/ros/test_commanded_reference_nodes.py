@@ -182,3 +182,46 @@ def test_node_holds_takes_a_setpoint_and_rejects_the_other_source() -> None:
     got = [r["x3d"] for r in rows]
     assert got[:4] == [0.05] * 4 and got[10] > 0.05
     assert got == expected
+
+
+def _trajectory_msg(names: list[str], points: list[dict[str, Any]], stamp_ns: int = 0) -> Any:
+    from types import SimpleNamespace as Msg
+
+    def pt(p: dict[str, Any]) -> Any:
+        ns = round(p["t"] * 1e9)
+        return Msg(
+            positions=p["pos"],
+            velocities=p.get("vel", []),
+            accelerations=p.get("acc", []),
+            time_from_start=Msg(sec=ns // 10**9, nanosec=ns % 10**9),
+        )
+
+    stamp = Msg(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
+    return Msg(header=Msg(stamp=stamp), joint_names=names, points=[pt(p) for p in points])
+
+
+def test_joint_trajectory_decoding_picks_the_unactuated_joint_and_refuses_bad_points() -> None:
+    from ums_control.interface import MessageRejected, decode_joint_trajectory
+
+    msg = _trajectory_msg(
+        ["motor", "link"],
+        [{"t": 0.5, "pos": [9.0, 0.2], "vel": [9.0, 0.4]}, {"t": 1.25, "pos": [9.0, 0.3]}],
+        stamp_ns=1_200_000_000,
+    )
+    stamp, pts = decode_joint_trajectory(msg, "link")
+    assert stamp == 1_200_000_000
+    assert [tuple(p) for p in pts] == [(0.5, 0.2, 0.4, None), (1.25, 0.3, None, None)]
+    assert (
+        decode_joint_trajectory(_trajectory_msg(["link"], [{"t": 1, "pos": [0.1]}]), "link")[0]
+        is None
+    )  # stamp 0: from the next sample
+    for names, points, says in (
+        (["motor"], [{"t": 1, "pos": [0.1]}], "unactuated joint 'link'"),
+        (["link", "link"], [{"t": 1, "pos": [0.1, 0.1]}], "once"),
+        (["link"], [], "no points"),
+        (["link", "motor"], [{"t": 1, "pos": [0.1]}], "1 positions for 2 joints"),
+        (["link"], [{"t": 1, "pos": [0.1], "acc": [0.0, 1.0]}], "2 accelerations"),
+        (["link"], [{"t": 1, "pos": [float("nan")]}], "not finite"),
+    ):
+        with pytest.raises(MessageRejected, match=says):
+            decode_joint_trajectory(_trajectory_msg(names, points), "link")
