@@ -134,3 +134,30 @@ def test_a_reference_for_a_system_that_follows_its_own_is_refused(
     missing = str(REFS / "no_such.yaml")
     code, err = _run(capsys, "fjm_pbsmo_pbhsmc", "--duration", "0.1", "--reference", missing)
     assert code == 2 and "cannot read" in err
+
+
+def test_check_gains_gives_the_peak_feedforward_effort_of_a_reference_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The shipped trajectory's peak |u_ff| over 30 s equals peak_feedforward_effort of the
+    same Trajectory built by hand (hold at 0, replaced at 0 s and 5 s), to the last digit."""
+    import json
+
+    from ums_control.core.references import peak_feedforward_effort, reference_peaks
+    from ums_control.core.trajectory import Trajectory, TrajectoryPoint
+
+    out = tmp_path / "gains.json"
+    cli.main(["check-gains", "fjm_pbsmo_pbhsmc", "--reference",
+              str(REFS / "link_trajectory.yaml"), "--json", str(out)])  # fmt: skip
+    assert "peak feed-forward effort" in capsys.readouterr().out
+    got = json.loads(out.read_text())["reference"]
+    traj = Trajectory.hold(0.0).replace(0.0, [TrajectoryPoint(2.0, 0.3)])
+    traj = traj.replace(5.0, [TrajectoryPoint(2.0, -0.2)])
+    p = load_scenario("fjm_pbsmo_pbhsmc").scenario.params
+    want = peak_feedforward_effort(traj, p, 0.0, 30.0, 1e-3)
+    assert got["peak_feedforward_effort"] == pytest.approx(want.effort, rel=1e-12)
+    assert got["peak_feedforward_effort_time"] == pytest.approx(want.time)
+    _, v, a, _, _ = reference_peaks(traj, 0.0, 30.0, 1e-3)
+    assert got["peak_velocity"] == pytest.approx(v, rel=1e-12)
+    assert got["peak_acceleration"] == pytest.approx(a, rel=1e-12)
+    assert got["within_effort_limit"] is None  # the paper's file has no limit

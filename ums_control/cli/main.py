@@ -149,12 +149,58 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
         model_rel=args.model_error,
         region_peak=args.model_error_region,
     )
+    ref_line = None
+    if args.reference is not None:
+        ref_line = _reference_peaks(sf, args.reference, report)
     if args.json:
         write_json(args.json, report)
     if args.json != "-":
         print(f"scenario {sf.name} ({sf.path})")
         print(render_check_gains(report))
+        if ref_line is not None:
+            print(ref_line)
     return EXIT_OK if report["ok"] else EXIT_FAILED
+
+
+def _reference_peaks(sf: Any, path: str, report: dict[str, Any]) -> str:
+    """``check-gains --reference``: the feed-forward effort and the reference's peaks over
+    the scenario's duration, held at x̂3(0) until the first command (as the controller);
+    added to ``report`` under ``reference`` (information, not in the verdict)."""
+    from ..core.commanded import commanded_peaks
+
+    scenario, commands = _with_reference(sf, path, sf.scenario.run.dt)
+    run = scenario.run
+    try:
+        peaks = commanded_peaks(
+            scenario.reference,
+            commands,
+            scenario.params,
+            float(scenario.initial_estimate[2]),
+            run.duration,
+            run.dt,
+        )
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    limit = float(scenario.controller.effort_limit)
+    report["reference"] = {
+        "file": str(path),
+        "peak_feedforward_effort": peaks.effort,
+        "peak_feedforward_effort_time": peaks.effort_time,
+        "peak_velocity": peaks.velocity,
+        "peak_acceleration": peaks.acceleration,
+        "within_effort_limit": None if limit <= 0.0 else peaks.effort <= limit,
+    }
+    verdict = (
+        ""
+        if limit <= 0.0
+        else (f" (effort_limit {limit:g}: {'within' if peaks.effort <= limit else 'EXCEEDED'})")
+    )
+    return (
+        f"reference {path} over {run.duration:g} s: peak feed-forward effort "
+        f"{peaks.effort:.4g} N·m at t = {peaks.effort_time:g} s{verdict}; peak |dx3d/dt| "
+        f"{peaks.velocity:.4g} rad/s, |d2x3d/dt2| {peaks.acceleration:.4g} rad/s^2 "
+        "(information, not in the verdict)"
+    )
 
 
 # --------------------------------------------------------------------------- compare-engines
@@ -371,6 +417,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="FJM: also search the linear-sigma gains whose first command is within PEAK N·m "
         "for the fastest sliding dynamics that still hold the m and K errors, with S held at 0 "
         "and in boundary layers of rate 0.1 to 1e4 1/s (1-2 min)",
+    )
+    p.add_argument(
+        "--reference",
+        metavar="REF.yaml",
+        help="FJM: also the peak feed-forward effort (and velocity, acceleration) of this "
+        "trajectory or setpoint file over the scenario's duration, before it is sent",
     )
     p.set_defaults(func=cmd_check_gains)
 

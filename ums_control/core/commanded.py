@@ -43,10 +43,12 @@ from .trajectory import Trajectory, TrajectoryPoint
 __all__ = [
     "REFERENCE_SOURCES",
     "Command",
+    "CommandedPeaks",
     "CommandedReference",
     "ReferenceSettings",
     "SetpointCommand",
     "TrajectoryCommand",
+    "commanded_peaks",
     "fjm_desired",
 ]
 
@@ -349,3 +351,64 @@ class CommandedReference:
             np.asarray(state.z), state.u, rho, model.transition(min(tau, self.dt)), tau
         )
         return (float(out[0]), float(out[1]), float(out[2]), float(out[3]), float(out[4]))
+
+
+@dataclass(frozen=True)
+class CommandedPeaks:
+    """Peaks of a commanded reference over a run, sampled at t_k = k·dt (``check-gains``).
+
+    Attributes
+    ----------
+    effort : float
+        max |u_ff| [N·m]: the torque the nominal FJM needs to follow it exactly
+        (:func:`~ums_control.core.references.feedforward_effort`).
+    effort_time : float
+        Time of that sample [s].
+    velocity, acceleration : float
+        max |ẋ3d| [rad/s], max |ẍ3d| [rad/s²].
+    """
+
+    effort: float
+    effort_time: float
+    velocity: float
+    acceleration: float
+
+
+def commanded_peaks(
+    settings: ReferenceSettings,
+    commands: Sequence[Command],
+    p: FJMParams,
+    position: float,
+    duration: float,
+    dt: float,
+) -> CommandedPeaks:
+    """Peaks of the reference ``commands`` make, held at ``position`` [rad] from t = 0.
+
+    Raises
+    ------
+    ValueError
+        A command the reference refuses (its reason), or a feed-forward not finite.
+    """
+    from .fjm import f1
+
+    cref = CommandedReference(settings, dt)
+    for c in commands:
+        cref.schedule(c)
+    n = int(round(duration / dt))
+    d = np.empty((n + 1, 5))
+    for k in range(n + 1):
+        d[k] = cref.at(k * dt, position)
+        if cref.refusals:
+            raise ValueError(cref.refusals[0])
+    cols = (d[:, 0], d[:, 1], d[:, 2], d[:, 3], d[:, 4])
+    r = fjm_desired(cols, p)
+    u = np.abs((r.x2d_dot - f1(r.x1d, r.x2d, r.x3d, p)) / p.input_gain)
+    if not np.all(np.isfinite(u)):
+        raise ValueError("the feed-forward effort of the reference is not finite")
+    i = int(np.argmax(u))
+    return CommandedPeaks(
+        effort=float(u[i]),
+        effort_time=i * dt,
+        velocity=float(np.max(np.abs(d[:, 1]))),
+        acceleration=float(np.max(np.abs(d[:, 2]))),
+    )
