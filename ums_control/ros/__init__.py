@@ -4,7 +4,7 @@
   (lock-step or realtime);
 * :mod:`.observer_node` — :class:`~.observer_node.ObserverNode`, SMO / PBSMO;
 * :mod:`.controller_node` — :class:`~.controller_node.ControllerNode`, HSMC / PBHSMC
-  (FJM) or the USV PBHSMC;
+  (FJM) or the USV PBHSMC; :mod:`.reference_inbox` — its trajectory and setpoint commands;
 * :mod:`.recorder_node` — every topic of a system into a bag (:mod:`ums_control.bag`);
 * :mod:`.runner` — the shared ``main()`` (:func:`~.runner.run_node`) and the node base
   class :class:`~.runner.UmsNode`; :mod:`.managed` — the lifecycle base of the

@@ -19,8 +19,9 @@ calls.
   ``controller/setpoint`` (Float64MultiArray, one value) and
   ``controller/joint_trajectory`` (trajectory_msgs/JointTrajectory, the unactuated joint
   named as in ``joint_names``) feed a :class:`~ums_control.core.commanded.CommandedReference`
-  — the object the offline simulator steps. Before the first command the reference holds x̂3
-  of the first sample; a trajectory stamped t (simulated time) applies from the first sample
+  — the object the offline simulator steps — through a
+  :class:`~.reference_inbox.ReferenceInbox`. Before the first command the reference holds
+  x̂3 of the first sample; a trajectory stamped t (simulated time) applies from the first sample
   at or after t (stamp 0, or a time already passed: from the next sample, counted from it); a
   setpoint from the next sample. A trajectory the reference refuses (a jump, a limit) is
   logged and the current one kept. Commands are queued from configuration on (also before
@@ -81,11 +82,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory
 
-from ..core.commanded import CommandedReference, SetpointCommand, TrajectoryCommand
 from ..core.gain_layer import sampled_boundary_layer
 from ..core.joint_loop import JointLoop
 from ..core.scenario import USVScenario
-from ..core.trajectory import TrajectoryPoint
 from ..core.usv import usv_control
 from ..interface import (
     FJM_STATUS_FIELDS,
@@ -117,6 +116,7 @@ from ..interface import (
 from ..systems import system_for
 from .managed import UmsLifecycleNode
 from .params import CONTROLLER_ROS, NodeConfig
+from .reference_inbox import ReferenceInbox
 from .runner import diagnostic_level, input_tracker, node_main
 
 RATE_WINDOW = 200
@@ -180,8 +180,7 @@ class ControllerNode(UmsLifecycleNode):
                 JointState, TOPIC_ESTIMATE, self.when_active(self._on_estimate), self.input_qos
             )
             kind = scn.controller.kind  # type: ignore[union-attr]
-            self._inbox: list[tuple[int | None, TrajectoryCommand | SetpointCommand]] = []
-            self._reference = self._commanded(scn)
+            self._inbox = ReferenceInbox(scn, self.dt, self.dt_ns)
             self._setpoint_sub = self.create_subscription(
                 Float64MultiArray, TOPIC_SETPOINT, self._on_setpoint, 10
             )
@@ -232,76 +231,40 @@ class ControllerNode(UmsLifecycleNode):
         make_loop = system_for(self.model).joint_loop
         return None if make_loop is None else make_loop(scenario)
 
-    def _commanded(self, scenario: object) -> CommandedReference | None:
-        """A fresh commanded reference, None for ``reference_source: paper``."""
-        settings = getattr(scenario, "reference", None)
-        if settings is None or not settings.commanded:
-            return None
-        return CommandedReference(settings, self.dt)
-
     # ------------------------------------------------------------------ reference commands
-
-    def _command(self, topic: str, kind: str) -> bool:
-        """Whether a command of ``kind`` can be taken (else rejected with the reason)."""
-        ref = self._reference
-        source = "paper" if ref is None else ref.source
-        if source != kind:
-            self.reject(topic, f"a {kind}, but reference_source is {source!r}")
-            return False
-        return True
 
     def _on_setpoint(self, msg: Float64MultiArray) -> None:
         """A setpoint [rad]: the filter's target from the next sample on."""
         try:
-            value = decode_setpoint(msg)
+            reason = self._inbox.offer_setpoint(decode_setpoint(msg))
         except MessageRejected as exc:
-            self.reject(TOPIC_SETPOINT, exc.reason)
-            return
-        if self._command(TOPIC_SETPOINT, "setpoint"):
-            self._inbox.append((None, SetpointCommand(None, value)))
-            self.health.count("reference_commands")
+            reason = exc.reason
+        self._took(TOPIC_SETPOINT, reason)
 
     def _on_trajectory(self, msg: JointTrajectory) -> None:
         """A trajectory of the unactuated joint, for the time of its stamp (0: now)."""
         try:
-            stamp_ns, pts = decode_joint_trajectory(msg, self.joint_names[1])
+            reason = self._inbox.offer_trajectory(
+                *decode_joint_trajectory(msg, self.joint_names[1])
+            )
         except MessageRejected as exc:
-            self.reject(TOPIC_JOINT_TRAJECTORY, exc.reason)
-            return
-        if self._command(TOPIC_JOINT_TRAJECTORY, "trajectory"):
-            points = tuple(TrajectoryPoint(*p) for p in pts)
-            self._inbox.append((stamp_ns, TrajectoryCommand(None, points)))
+            reason = exc.reason
+        self._took(TOPIC_JOINT_TRAJECTORY, reason)
+
+    def _took(self, topic: str, reason: str | None) -> None:
+        if reason is None:
             self.health.count("reference_commands")
+        else:
+            self.reject(topic, reason)
 
     def _reference_at(self, t: float, stamp_ns: int, x3: float) -> Any:
-        """x3d and its derivatives at sample time ``t`` (None: the paper's reference).
-
-        Queued commands are scheduled first, their stamps turned into times as the
-        input's (:meth:`~ums_control.interface.StampTracker.time_of`, origin t0).
-        """
-        ref = self._reference
-        if ref is None:
-            return None
+        """x3d and its derivatives at sample time ``t`` (None: the paper's reference)."""
         origin = self.stamps.origin_ns
-        origin = stamp_ns if origin is None else origin
-        for cmd_ns, cmd in self._inbox:
-            when = None if cmd_ns is None else self._relative_time(cmd_ns, origin)
-            if isinstance(cmd, TrajectoryCommand):
-                ref.schedule(TrajectoryCommand(when, cmd.points))
-            else:
-                ref.schedule(SetpointCommand(when, cmd.value))
-        self._inbox.clear()
-        out = ref.at(t, x3)
-        for reason in ref.refusals:
+        out, refusals = self._inbox.at(t, stamp_ns if origin is None else origin, x3)
+        for reason in refusals:
             self.health.count("refused_commands")
             self.get_logger().warning(reason)
-        ref.refusals.clear()
         return out
-
-    def _relative_time(self, stamp_ns: int, origin_ns: int) -> float:
-        """A command's stamp as a time since t0 [s]: ``k * dt`` on the sample grid."""
-        k, rem = divmod(stamp_ns - origin_ns, self.dt_ns)
-        return k * self.dt if rem == 0 else (stamp_ns - origin_ns) / NS_PER_S
 
     def _watchdog_period(self) -> float:
         return min(max(0.5 * self._watchdog_timeout, 0.001), 0.5)
@@ -338,7 +301,7 @@ class ControllerNode(UmsLifecycleNode):
             self._psi = None
             self._intervals.clear()
             if self._loop is not None:
-                self._reference = self._commanded(self._scenario)
+                self._inbox.restart(self._scenario)
         elif verdict.kind == "resume":  # activated again after a deactivate: no fault
             self.get_logger().info(
                 f"active again after {verdict.interval_ns / NS_PER_S:.3f} s without input"
