@@ -51,17 +51,24 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     sf = load_scenario(args.scenario)
     duration = sf.scenario.run.duration if args.duration is None else args.duration
     num.at_least_one_sample(str(sf.path), "--duration", duration, args.dt, sf.scenario.run.dt)
+    scenario, commands = _with_reference(sf, args.reference, args.dt or sf.scenario.run.dt)
     warn(sf.warnings)
     t0 = time.perf_counter()
-    result = simulate(
-        sf.scenario,
-        duration=args.duration,
-        dt=args.dt,
-        disturbance=args.disturbance,
-        disturbance_scale=args.disturbance_scale,
-        seed=args.seed,
-        progress=not args.quiet and sys.stderr.isatty(),
-    )
+    try:
+        result = simulate(
+            scenario,
+            commands=commands,
+            duration=args.duration,
+            dt=args.dt,
+            disturbance=args.disturbance,
+            disturbance_scale=args.disturbance_scale,
+            seed=args.seed,
+            progress=not args.quiet and sys.stderr.isatty(),
+        )
+    except ValueError as exc:
+        if not commands:
+            raise
+        raise ConfigError(f"{args.reference}: {exc}") from None  # a command refused
     elapsed = time.perf_counter() - t0
     metrics = metrics_json(result)
     if args.out:
@@ -84,6 +91,49 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _with_reference(sf: Any, path: str | None, dt: float) -> tuple[Any, tuple[Any, ...]]:
+    """The scenario following the ``--reference`` file's commands (its source set to the
+    file's kind), or the scenario as it is without one (docs/design.md §1.4).
+
+    A trajectory's stamp becomes the time the controller node computes from a message stamp
+    (whole nanoseconds; k·dt on the sample grid), so a lock-step run receiving it equals
+    this run bit for bit."""
+    if path is None:
+        return sf.scenario, ()
+    import dataclasses
+
+    from ..core.commanded import TrajectoryCommand
+    from ..systems import system_for
+    from .reference_file import load_reference
+
+    settings = getattr(sf.scenario, "reference", None)
+    make_loop = system_for(sf.model).joint_loop
+    if settings is None or make_loop is None:
+        raise ConfigError(
+            f"{sf.path}: --reference: model {sf.model!r} follows its own reference only "
+            "(docs/design.md §1.4)"
+        )
+    ref = load_reference(path, make_loop(sf.scenario).joint_names[1])
+    if settings.source not in ("paper", ref.kind):
+        raise ConfigError(
+            f"{ref.path}: {ref.kind} commands, but {sf.path} has reference_source "
+            f"{settings.source!r}"
+        )
+    scenario = dataclasses.replace(
+        sf.scenario, reference=dataclasses.replace(settings, source=ref.kind)
+    )
+    dt_ns = round(dt * 1e9)
+
+    def stamped(cmd: Any) -> Any:
+        if not isinstance(cmd, TrajectoryCommand) or cmd.time is None:
+            return cmd
+        ns = round(cmd.time * 1e9)
+        k, rem = divmod(ns, dt_ns)
+        return TrajectoryCommand(k * dt if rem == 0 else ns / 1e9, cmd.points)
+
+    return scenario, tuple(stamped(c) for c in ref.commands)
+
+
 # --------------------------------------------------------------------------- check-gains
 
 
@@ -99,12 +149,58 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
         model_rel=args.model_error,
         region_peak=args.model_error_region,
     )
+    ref_line = None
+    if args.reference is not None:
+        ref_line = _reference_peaks(sf, args.reference, report)
     if args.json:
         write_json(args.json, report)
     if args.json != "-":
         print(f"scenario {sf.name} ({sf.path})")
         print(render_check_gains(report))
+        if ref_line is not None:
+            print(ref_line)
     return EXIT_OK if report["ok"] else EXIT_FAILED
+
+
+def _reference_peaks(sf: Any, path: str, report: dict[str, Any]) -> str:
+    """``check-gains --reference``: the feed-forward effort and the reference's peaks over
+    the scenario's duration, held at x̂3(0) until the first command (as the controller);
+    added to ``report`` under ``reference`` (information, not in the verdict)."""
+    from ..core.commanded import commanded_peaks
+
+    scenario, commands = _with_reference(sf, path, sf.scenario.run.dt)
+    run = scenario.run
+    try:
+        peaks = commanded_peaks(
+            scenario.reference,
+            commands,
+            scenario.params,
+            float(scenario.initial_estimate[2]),
+            run.duration,
+            run.dt,
+        )
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    limit = float(scenario.controller.effort_limit)
+    report["reference"] = {
+        "file": str(path),
+        "peak_feedforward_effort": peaks.effort,
+        "peak_feedforward_effort_time": peaks.effort_time,
+        "peak_velocity": peaks.velocity,
+        "peak_acceleration": peaks.acceleration,
+        "within_effort_limit": None if limit <= 0.0 else peaks.effort <= limit,
+    }
+    verdict = (
+        ""
+        if limit <= 0.0
+        else (f" (effort_limit {limit:g}: {'within' if peaks.effort <= limit else 'EXCEEDED'})")
+    )
+    return (
+        f"reference {path} over {run.duration:g} s: peak feed-forward effort "
+        f"{peaks.effort:.4g} N·m at t = {peaks.effort_time:g} s{verdict}; peak |dx3d/dt| "
+        f"{peaks.velocity:.4g} rad/s, |d2x3d/dt2| {peaks.acceleration:.4g} rad/s^2 "
+        "(information, not in the verdict)"
+    )
 
 
 # --------------------------------------------------------------------------- compare-engines
@@ -305,6 +401,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="scenario name in config/ or a path to a YAML file")
     _add_run_overrides(p)
     p.add_argument("--dt", type=num.interval, help="sample period [s] (default from the rate)")
+    p.add_argument(
+        "--reference",
+        metavar="REF.yaml",
+        help="follow these trajectories or setpoints (FJM; docs/robots.md, 'Commanding the "
+        "controller')",
+    )
     p.add_argument("--out", help="write the full time series to FILE.npz")
     p.add_argument("--json", help="write the metrics to FILE (- for stdout)")
     p.add_argument("-q", "--quiet", action="store_true")
@@ -334,6 +436,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="FJM: also search the linear-sigma gains whose first command is within PEAK N·m "
         "for the fastest sliding dynamics that still hold the m and K errors, with S held at 0 "
         "and in boundary layers of rate 0.1 to 1e4 1/s (1-2 min)",
+    )
+    p.add_argument(
+        "--reference",
+        metavar="REF.yaml",
+        help="FJM: also the peak feed-forward effort (and velocity, acceleration) of this "
+        "trajectory or setpoint file over the scenario's duration, before it is sent",
     )
     p.set_defaults(func=cmd_check_gains)
 

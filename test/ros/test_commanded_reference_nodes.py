@@ -1,0 +1,227 @@
+"""A lock-step run that receives a trajectory on ``controller/joint_trajectory`` equals
+``ums-control simulate --reference`` of the same trajectory bit for bit (issue 26,
+docs/design.md §1.4), and records it in the bag."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import threading
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+from _repo import REPO
+
+pytestmark = [
+    pytest.mark.ros,
+    pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
+]
+
+STAMP = 1.2
+"""header.stamp of the trajectory [s] (simulated time), on the 1 ms grid."""
+
+
+def _scenario(tmp: Path) -> Path:
+    raw = yaml.safe_load((REPO / "config" / "fjm_pbsmo_pbhsmc.yaml").read_text("utf-8"))
+    raw["/**/controller"]["ros__parameters"]["reference_source"] = "trajectory"
+    path = tmp / "fjm_trajectory.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def _reference_file(tmp: Path) -> Path:
+    path = tmp / "ref.yaml"
+    pts = [
+        {"time_from_start": 0.5, "positions": [0.7, 0.2], "velocities": [0.0, 0.4]},
+        {"time_from_start": 1.25, "positions": [0.0, 0.3]},
+    ]
+    doc = {"joint_names": ["motor", "link"], "trajectories": [{"stamp": STAMP, "points": pts}]}
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    return path
+
+
+def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path: Path) -> None:
+    import rclpy
+    from builtin_interfaces.msg import Duration
+    from rclpy.context import Context
+    from rclpy.signals import SignalHandlerOptions
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from ums_control import cli
+    from ums_control.bag import topic_counts
+    from ums_control.bag.signals import signals_from_bag
+    from ums_control.core.simulate import SimResult
+    from ums_control.system.launcher import run_system
+
+    scn, ref, bag = _scenario(tmp_path), _reference_file(tmp_path), tmp_path / "bag"
+    ctx = Context()
+    rclpy.init(
+        context=ctx,
+        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    try:
+        node = rclpy.create_node("user", context=ctx)
+        pub = node.create_publisher(JointTrajectory, "/controller/joint_trajectory", 10)
+        msg = JointTrajectory()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 200_000_000
+        msg.joint_names = ["motor", "link"]
+        for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
+            pt = JointTrajectoryPoint()
+            pt.positions, pt.velocities = pos, vel
+            pt.time_from_start = Duration(sec=int(tfs), nanosec=round((tfs % 1) * 1e9))
+            msg.points.append(pt)
+        sent: dict[str, Any] = {}
+
+        def on_poll(info: dict[str, Any]) -> None:  # the launcher's 50 ms poll
+            if "at" in sent or pub.get_subscription_count() < 2:  # controller, recorder
+                return
+            sent["at"] = info.get("sim_time")
+            pub.publish(msg)
+
+        result: dict[str, Any] = {}
+        worker = threading.Thread(
+            target=lambda: result.update(
+                res=run_system(
+                    str(scn), mode="lockstep", duration=2.5, bag=bag, progress=False,
+                    verbose=False, work_parent=tmp_path, on_poll=on_poll,
+                )
+            )
+        )  # fmt: skip
+        worker.start()
+        worker.join(timeout=300)
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    res = result["res"]
+    assert res.exit_code == 0, res.message
+    assert "at" in sent and (sent["at"] or 0.0) < STAMP - 0.1, f"sent too late: {sent}"
+    out = tmp_path / "off.npz"
+    code = cli.main(["simulate", str(scn), "--duration", "2.5", "--reference", str(ref),
+                     "--out", str(out), "-q"])  # fmt: skip
+    assert code == 0
+    off = SimResult.load_npz(out)
+    run = signals_from_bag(bag)
+    for k in ("q_m", "q_l", "q_l_hat", "u", "S", "q_l_ref", "dq_l_ref", "q_m_ref"):
+        np.testing.assert_array_equal(run.signals[k], off.signals[k], err_msg=k)
+    ref_x3 = off.signals["q_l_ref"]
+    assert np.all(ref_x3[:1201] == 0.0) and ref_x3[1800] != 0.0  # held, then followed
+    assert topic_counts(bag)["/controller/joint_trajectory"] == 1
+
+
+def _estimate(k: int, x3: float) -> Any:
+    from sensor_msgs.msg import JointState
+
+    from ums_control import interface as itf
+
+    m = JointState()
+    itf.fill_estimate(m, k, 1_000_000, (0.0, 0.0, x3, 0.0))
+    return m
+
+
+def test_node_holds_takes_a_setpoint_and_rejects_the_other_source() -> None:
+    """In process: the controller holds x̂3 of its first sample (0.05 rad), a setpoint
+    received after sample 2 moves x3d from sample 3 on exactly as CommandedReference does, a
+    trajectory to a setpoint controller and a two-value setpoint are rejected with the reason."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from ums_control.config import load_scenario
+    from ums_control.core.commanded import CommandedReference, SetpointCommand
+    from ums_control.interface import decode_status
+    from ums_control.ros.controller_node import ControllerNode
+
+    sf = load_scenario("fjm_pbsmo_pbhsmc")
+    values = {**sf.sections["controller"], "reference_source": "setpoint", "rate": 1000.0}
+    ctx = Context()
+    rclpy.init(
+        context=ctx,
+        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    try:
+        node = ControllerNode(
+            node_name=f"controller_ref{os.getpid()}",
+            context=ctx,
+            parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
+            start_parameter_services=False,
+            enable_rosout=False,
+        )
+        rows: list[dict[str, float]] = []
+        node._status_pub.publish = lambda m: rows.append(decode_status(m))
+        try:
+            for k in range(3):
+                node._on_estimate(_estimate(k, 0.05 if k == 0 else 0.5))
+            node._on_setpoint(Float64MultiArray(data=[0.3]))
+            for k in range(3, 200):
+                node._on_estimate(_estimate(k, 0.5))
+            bad = JointTrajectory(joint_names=["link"], points=[JointTrajectoryPoint()])
+            bad.points[0].positions = [0.1]
+            bad.points[0].time_from_start.sec = 1
+            node._on_trajectory(bad)
+            assert "reference_source is 'setpoint'" in node.health.last_reason
+            node._on_setpoint(Float64MultiArray(data=[0.3, 0.1]))
+            assert "2 values, expected 1" in node.health.last_reason
+            assert node.health.rejected == 2 and node.health.extra["reference_commands"] == 1
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    want = CommandedReference(sf.scenario.reference.__class__("setpoint"), 0.001)
+    expected = []
+    for k in range(200):
+        if k == 3:
+            want.schedule(SetpointCommand(None, 0.3))
+        expected.append(want.at(k * 0.001, 0.05)[0])
+    got = [r["x3d"] for r in rows]
+    assert got[:4] == [0.05] * 4 and got[10] > 0.05
+    assert got == expected
+
+
+def _trajectory_msg(names: list[str], points: list[dict[str, Any]], stamp_ns: int = 0) -> Any:
+    from types import SimpleNamespace as Msg
+
+    def pt(p: dict[str, Any]) -> Any:
+        ns = round(p["t"] * 1e9)
+        return Msg(
+            positions=p["pos"],
+            velocities=p.get("vel", []),
+            accelerations=p.get("acc", []),
+            time_from_start=Msg(sec=ns // 10**9, nanosec=ns % 10**9),
+        )
+
+    stamp = Msg(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
+    return Msg(header=Msg(stamp=stamp), joint_names=names, points=[pt(p) for p in points])
+
+
+def test_joint_trajectory_decoding_picks_the_unactuated_joint_and_refuses_bad_points() -> None:
+    from ums_control.interface import MessageRejected, decode_joint_trajectory
+
+    msg = _trajectory_msg(
+        ["motor", "link"],
+        [{"t": 0.5, "pos": [9.0, 0.2], "vel": [9.0, 0.4]}, {"t": 1.25, "pos": [9.0, 0.3]}],
+        stamp_ns=1_200_000_000,
+    )
+    stamp, pts = decode_joint_trajectory(msg, "link")
+    assert stamp == 1_200_000_000
+    assert [tuple(p) for p in pts] == [(0.5, 0.2, 0.4, None), (1.25, 0.3, None, None)]
+    assert (
+        decode_joint_trajectory(_trajectory_msg(["link"], [{"t": 1, "pos": [0.1]}]), "link")[0]
+        is None
+    )  # stamp 0: from the next sample
+    for names, points, says in (
+        (["motor"], [{"t": 1, "pos": [0.1]}], "unactuated joint 'link'"),
+        (["link", "link"], [{"t": 1, "pos": [0.1, 0.1]}], "once"),
+        (["link"], [], "no points"),
+        (["link", "motor"], [{"t": 1, "pos": [0.1]}], "1 positions for 2 joints"),
+        (["link"], [{"t": 1, "pos": [0.1], "acc": [0.0, 1.0]}], "2 accelerations"),
+        (["link"], [{"t": 1, "pos": [float("nan")]}], "not finite"),
+    ):
+        with pytest.raises(MessageRejected, match=says):
+            decode_joint_trajectory(_trajectory_msg(names, points), "link")
