@@ -591,16 +591,20 @@ SCHEMA: tuple[ParamSpec, ...] = (
 def specs_for(model: str, section: str) -> dict[str, ParamSpec]:
     """Parameters a node of ``section`` declares for ``model`` (common ones included).
 
-    A row applies when the system's ``param_tag`` is in its ``models``.
+    A row applies when the system's ``param_tag`` is in its ``models`` and its name is
+    not in the system's ``param_omit``.
 
     Raises
     ------
     ConfigError
         ``model`` is not a registered system.
     """
-    tag = system_for(model).param_tag
+    system = system_for(model)
+    tag, omit = system.param_tag, set(system.param_omit)
     out: dict[str, ParamSpec] = {}
     for s in SCHEMA:
+        if s.name in omit:
+            continue
         if tag in s.models and ("common" in s.sections or section in s.sections):
             out[s.name] = s
     names = registered()

@@ -33,9 +33,9 @@ import numpy as np
 import numpy.typing as npt
 
 from ._ops import Real
-from .class1 import Class1Model, Class1Reference
+from .class1 import Class1Reference
 from .class1_laws import class1_control, class1_observer_step
-from .class1_sim import CLASS1_SIGNALS, Class1Disturbance, Class1Scenario
+from .class1_sim import CLASS1_SIGNALS, Class1Description, Class1Disturbance, Class1Scenario
 from .controllers import FJMControllerGains
 from .disturbances import Disturbance, NoDisturbance, UniformHeld
 from .integrators import rk4_stacked
@@ -52,13 +52,13 @@ UNIFORM_BLOCK = 512
 
 
 class _BatchModel:
-    """A :class:`Class1Model`'s drift at constants that may differ per run.
+    """A class-(1) model's drift at constants that may differ per run.
 
     ``values`` holds one entry per constant: a float (shared by every run) or an array
     of shape (B,); the constant factors of f1, g, f2 are computed once here.
     """
 
-    def __init__(self, model: Class1Model, values: Sequence[Any]) -> None:
+    def __init__(self, model: Class1Description, values: Sequence[Any]) -> None:
         self._fn = model.batch_drift(values)
 
     def drift(self, x1: Real, x2: Real, x3: Real, x4: Real) -> tuple[Real, Real, Real]:
@@ -69,7 +69,7 @@ class _BatchModel:
 class _Tabulated:
     """The nominal model with its reference evaluated once per sample (module doc)."""
 
-    def __init__(self, model: Class1Model, steps: int, dt: float) -> None:
+    def __init__(self, model: Class1Description, steps: int, dt: float) -> None:
         self.model = model
         self.dt = dt
         self._drift = _BatchModel(model, model.values).drift

@@ -21,6 +21,7 @@ import numpy.typing as npt
 
 from ._ops import Real
 from .class1 import Class1Model
+from .class1_code import Class1Code
 from .class1_laws import Class1System, class1_control, class1_observer_step
 from .controllers import FJMControllerGains, FJMControlOutput
 from .disturbances import Disturbance, NoDisturbance, UniformHeld
@@ -32,6 +33,7 @@ from .scenario import RunSettings
 
 __all__ = [
     "CLASS1_SIGNALS",
+    "Class1Description",
     "Class1Disturbance",
     "Class1Loop",
     "Class1Observer",
@@ -60,6 +62,9 @@ CLASS1_SIGNALS = (
 )
 """The signals of a class-(1) run (the names of its ``.npz``, design: issue 27)."""
 
+Class1Description = Class1Model | Class1Code
+"""A model of Eq. 1: from a file's expressions, or from a plug-in's code."""
+
 
 class Class1Disturbance:
     """Disturbance accelerations (d1, d2) of Eq. 1 from expressions in t and constants.
@@ -69,7 +74,7 @@ class Class1Disturbance:
     d1, d2 : str
         Expressions (grammar: :mod:`ums_control.core.expressions`), in ``t`` [s] and
         the constants, evaluated with the plant's true values.
-    model : Class1Model
+    model : Class1Model or Class1Code
         The true plant (its constants and values).
     scale : float
         Multiplies both channels.
@@ -77,7 +82,7 @@ class Class1Disturbance:
 
     channels = 2
 
-    def __init__(self, d1: str, d2: str, model: Class1Model, scale: float = 1.0) -> None:
+    def __init__(self, d1: str, d2: str, model: Class1Description, scale: float = 1.0) -> None:
         names = model.constants
         exprs = [parse_expression(k, s, (TIME_NAME,), names) for k, s in (("d1", d1), ("d2", d2))]
         self._fn: NumericFunction = compile_functions(
@@ -242,8 +247,9 @@ class Class1Scenario:
     Attributes
     ----------
     name : str
-    model : Class1Model
-        The observer's and controller's model (the file's nominal ``system.values``).
+    model : Class1Model or Class1Code
+        The observer's and controller's model (the file's nominal ``system.values``, or
+        a plug-in's code and values).
     true_values : tuple of float
         The true plant's constants (``plant.true_values``).
     d1, d2 : str
@@ -256,10 +262,12 @@ class Class1Scenario:
     run : RunSettings
     joint_names : tuple of 2 str
         Names of the actuated and unactuated joints on ``joint_states``.
+    system : str
+        The ``model`` name the run belongs to (``class1``, a plug-in's name).
     """
 
     name: str
-    model: Class1Model
+    model: Class1Description
     true_values: tuple[float, ...]
     d1: str
     d2: str
@@ -269,9 +277,10 @@ class Class1Scenario:
     initial_estimate: tuple[float, ...]
     run: RunSettings
     joint_names: tuple[str, ...] = ("actuated", "unactuated")
+    system: str = "class1"
 
     @property
-    def plant_model(self) -> Class1Model:
+    def plant_model(self) -> Class1Description:
         """The true plant: the model at :attr:`true_values`."""
         return self.model.with_values(self.true_values)
 

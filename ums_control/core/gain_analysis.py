@@ -210,7 +210,7 @@ def _check_class1(scenario: Class1Scenario, dt: float) -> dict[str, Any]:
     sd = class1_sliding_dynamics(scenario)
     bl = boundary_layer(scenario.controller, dt)
     return {
-        "model": "class1",
+        "model": scenario.system,
         "scenario": scenario.name,
         "system": scenario.model.name,
         "dt": dt,

@@ -300,7 +300,7 @@ def _run_class1(
         )
         meta["system"] = scn.model.name
         meta["true_values"] = list(plant[j])
-        result.runs.append(SimResult("class1", sig, meta))
+        result.runs.append(SimResult(scn.system, sig, meta))
     return result
 
 

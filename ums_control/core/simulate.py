@@ -464,7 +464,7 @@ def _simulate_class1(scenario: Class1Scenario, run: RunSettings) -> SimResult:
     meta.update(class1_labels(scenario))
     meta["observer"] = dataclasses.asdict(scenario.observer)
     meta["controller"] = dataclasses.asdict(scenario.controller)
-    return SimResult("class1", sig, json.loads(json.dumps(meta, default=_json_default)))
+    return SimResult(scenario.system, sig, json.loads(json.dumps(meta, default=_json_default)))
 
 
 def simulate(
@@ -513,7 +513,9 @@ def _class1_batch(
     )
     meta = _meta(scenario, run, seeds)
     meta["system"] = scenario.model.name
-    return SimResult("class1", dict(sig), json.loads(json.dumps(meta, default=_json_default)))
+    return SimResult(
+        scenario.system, dict(sig), json.loads(json.dumps(meta, default=_json_default))
+    )
 
 
 def simulate_batch(

@@ -12,6 +12,7 @@ Imports: ``core``, ``interface``; never ``rclpy``, ``rosbags``, ``matplotlib``, 
 
 from . import registry
 from .base import ConfigError, SystemDescription, TuningSpec
+from .class1_plugin import class1_plugin
 from .registry import ENTRY_POINT_GROUP, SYSTEMS, metrics_for, register, registered, system_for
 
 __all__ = [
@@ -20,6 +21,7 @@ __all__ = [
     "ConfigError",
     "SystemDescription",
     "TuningSpec",
+    "class1_plugin",
     "metrics_for",
     "register",
     "registered",

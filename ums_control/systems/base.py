@@ -101,6 +101,9 @@ class SystemDescription:
     param_tag : str
         Which rows of ``config.SCHEMA`` apply: a row applies when this tag is in its
         ``models``.
+    param_omit : tuple of str
+        Rows of :attr:`param_tag` that do not apply all the same (a class-(1) plug-in's
+        ``system.*``: its code gives them).
     build_scenario : ScenarioBuilder
         Validated sections → the core scenario dataclass and its warnings.
     controller_gains : callable
@@ -181,6 +184,7 @@ class SystemDescription:
     effort_units: tuple[str, ...]
     node_roles: tuple[str, ...]
     param_tag: str
+    param_omit: tuple[str, ...] = ()
     runs_on_nodes: bool = True
     runs_in_studies: bool = True
     build_scenario: ScenarioBuilder
