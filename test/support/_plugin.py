@@ -10,8 +10,10 @@ process given that ``PYTHONPATH`` (the nodes of ``ums-control run``).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 from _repo import REPO, SUPPORT
@@ -58,3 +60,22 @@ def deactivate(paths: list[str]) -> None:
         while p in sys.path:
             sys.path.remove(p)
     sys.modules.pop("ums_twomass_code", None)
+
+
+@contextlib.contextmanager
+def installed(site: Path) -> Iterator[list[str]]:
+    """The plug-in installed under ``site`` and visible to this process's registry.
+
+    On exit the registry forgets it (and rescans entry points at the next miss).
+    """
+    from ums_control.systems import SYSTEMS, registry
+
+    paths = install_plugin(site)
+    activate(paths)
+    registry._loaded_entry_points = False
+    try:
+        yield paths
+    finally:
+        deactivate(paths)
+        SYSTEMS.pop(NAME, None)
+        registry._loaded_entry_points = False

@@ -194,7 +194,7 @@ class Class1Code:
 
     def check_reference(self, duration: float, dt: float) -> None:
         """Refuse a reference that is not finite, or g = 0, on t = k·dt in [0, T]
-        (as :meth:`Class1Model.check_reference <ums_control.core.class1.Class1Model.check_reference>`).
+        (as :meth:`ums_control.core.class1.Class1Model.check_reference`).
 
         Raises
         ------
