@@ -51,43 +51,54 @@ def test_a_kept_point_built_as_a_controller_is_that_point(tuned_file) -> None:  
 
 def test_region_in_loop_grades_each_point_as_the_tuner_would(tuned_file) -> None:  # type: ignore[no-untyped-def]
     """The counts are the runs' own: one condition's counts equal those of every kept point
-    run in one batch and graded with fjm_ratios, and the best point, rerun condition by
+    run in one batch and graded with fjm_ratios, and the best point, rerun on every
     condition, has the reported worst-case ratio and binding condition. A generous budget
-    lets some points settle; none meets every target in every condition."""
+    lets some points settle; none meets every target in every condition.
+
+    The reruns share batches (a batch's cost is per step, not per run): one batch per
+    disturbance kind, each run with its condition's plant, the kept points first (17 s
+    of CPU here, against 28 s for a batch per condition).
+    """
     duration = 6.5
     out = region_in_loop(tuned_file, 200.0, points=16, duration=duration)
     assert out["kept"] > 0 and not out["interrupted"]
-    names = [c.name for c in fjm_conditions()]
-    assert list(out["conditions"]) == names
+    conditions = fjm_conditions()
+    assert list(out["conditions"]) == [c.name for c in conditions]
     scn = tuned_file.scenario
     targets = FJMTargets(peak_effort=200.0)
-    # one condition's counts, from every kept point run in one batch of our own
-    rows = model_error_region(scn, 200.0, points=16, return_points=True)["points"]
-    assert len(rows) == out["kept"]
-    runs = [RunSpec(controller=region_controller(scn.controller, row)) for row in rows]
-    metrics = run_batch(scn, runs, duration=duration, disturbance="none").metrics
-    ratios = fjm_ratios(metrics, duration, scn.run.dt, targets)
-    counted = out["conditions"]["no disturbance"]
-    assert counted["settled"] == int(np.sum(ratios["settling"] <= 1.0)) > 0
-    assert counted["meets"] == int(np.sum(np.max(list(ratios.values()), axis=0) <= 1.0))
-    assert counted["lost"] == int(np.sum(~(metrics["e3_max"] <= 1.0)))
-    assert out["meets_every_condition"] == 0
     best = out["best"]
     assert best["layer_rate"] == out["layer_rate"] == REGION_LAYER_RATE
     ctl = region_controller(scn.controller, [best[c] for c in REGION_COLUMNS])
     assert ctl.alpha * (ctl.k1 + ctl.k2) / ctl.phi == pytest.approx(best["layer_rate"])
+    rows = model_error_region(scn, 200.0, points=16, return_points=True)["points"]
+    assert len(rows) == out["kept"]
+    kept = [RunSpec(controller=region_controller(scn.controller, row)) for row in rows]
+    rerun: dict[str, dict[str, float]] = {}  # condition name -> its target ratios
+    for kind in dict.fromkeys(c.disturbance for c in conditions):
+        conds = [c for c in conditions if c.disturbance == kind]
+        first = kept if kind == "none" else []
+        reruns = [
+            RunSpec(plant=condition_params(scn.params, c) if c.plant else None, controller=ctl)
+            for c in conds
+        ]
+        metrics = run_batch(scn, first + reruns, duration=duration, disturbance=kind).metrics
+        ratios = fjm_ratios(metrics, duration, scn.run.dt, targets)
+        if first:
+            # one condition's counts, from every kept point run in a batch of our own
+            n = len(first)
+            counted = out["conditions"]["no disturbance"]
+            assert counted["settled"] == int(np.sum(ratios["settling"][:n] <= 1.0)) > 0
+            top = np.max([r[:n] for r in ratios.values()], axis=0)
+            assert counted["meets"] == int(np.sum(top <= 1.0))
+            assert counted["lost"] == int(np.sum(~(metrics["e3_max"][:n] <= 1.0)))
+        for j, cond in enumerate(conds, start=len(first)):
+            rerun[cond.name] = {key: float(ratio[j]) for key, ratio in ratios.items()}
     worst, binding = 0.0, ""
-    for cond in fjm_conditions():
-        plant = condition_params(scn.params, cond) if cond.plant else None
-        metrics = run_batch(
-            scn,
-            [RunSpec(plant=plant, controller=ctl)],
-            duration=duration,
-            disturbance=cond.disturbance,
-        ).metrics
-        for key, ratio in fjm_ratios(metrics, duration, scn.run.dt, targets).items():
-            if float(ratio[0]) > worst:
-                worst, binding = float(ratio[0]), f"{cond.name}: {key}"
+    for cond in conditions:  # in the conditions' order, as the first of equal ratios binds
+        for key, value in rerun[cond.name].items():
+            if value > worst:
+                worst, binding = value, f"{cond.name}: {key}"
+    assert out["meets_every_condition"] == 0
     assert best["ratio"] == pytest.approx(worst, rel=1e-12)
     assert best["binding"] == binding
     with pytest.raises(ValueError, match="vessel"):
