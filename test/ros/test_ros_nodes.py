@@ -494,13 +494,19 @@ def test_lockstep_processes_equal_offline(
 ) -> None:
     """Three node processes in lock-step reproduce the offline simulator bit for bit.
 
-    5 s (docs/design.md §3); ``*_changed``: every section of the file differs from the nodes'
+    2 s (docs/design.md §3); ``*_changed``: every section of the file differs from the nodes'
     defaults and from the shipped file (``test/support/_scenarios.py``), so each value must
     reach the nodes; ``fjm_changed`` is the SPR variant with new model, rate, initial
     state and estimate, disturbance, observer and controller gains (saturation σ, an
     effort clamp that acts).
+
+    Why 2 s is enough: offline, every parameter of these four files set to its default
+    (or x1.05 where the file holds the default) changes the run within the first 1.6 s
+    if it changes it within 5 s at all; the last to show are ``fjm_pbsmo_pbhsmc``'s φ
+    (1.56 s) and ``fjm_changed``'s effort clamp (1.40 s) and φ (1.14 s). 5 s runs took
+    ~2.5x as long (at 110 samples/s on a loaded machine, 45 s of loop per FJM file).
     """
-    duration = 5.0
+    duration = 2.0
     path = changed_scenario(tmp_path, scenario) if scenario.endswith("_changed") else None
     (rec,), rate = run_lockstep_processes(
         harness, [(path or scenario, "")], duration, ros_env, tmp_path
