@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -298,21 +299,98 @@ TANH_TRIAL = dict(
 WIDE_LAYER_TRIAL = {**LINEAR_TRIAL, "phi": 3.0}
 """The linear-sigma trial with a boundary layer 60 times as wide: κ = α(k1 + k2)/φ = 9 1/s."""
 
+HOLDING_CASES: list[tuple[dict | None, str]] = [
+    (LINEAR_TRIAL, "m"),
+    (LINEAR_TRIAL, "K"),
+    (None, "m"),
+    ({}, "m"),
+    (WIDE_LAYER_TRIAL, "m"),
+    (WIDE_LAYER_TRIAL, "K"),
+]
+"""(gains, parameter) of test_model_error_estimates_the_simulated_link_error."""
+
+LOSING_CASES: list[tuple[dict | None, str]] = [(TANH_TRIAL, "m"), (None, "K")]
+"""(gains, parameter) of test_a_switching_gain_below_the_model_error_loses_the_link."""
+
+SLOPES = (1.0, 0.8)
+"""Slopes of test_the_error_loop_decides_whether_the_link_is_kept (its parameter is K)."""
+
+
+def _case(tuned: FJMScenario, paper: FJMScenario, gains: dict | None) -> FJMScenario:
+    """fjm_tuned with ``gains``; ``None``: with the paper's controller."""
+    if gains is None:
+        return dataclasses.replace(tuned, controller=paper.controller)
+    return _with_controller(tuned, **gains)
+
+
+def _sloped(tuned: FJMScenario, slope: float) -> FJMScenario:
+    """fjm_tuned's surface with linear σ, a = slope·c1·λ1, b = c2·λ2."""
+    g = tuned.controller
+    a = slope * float(g.c[0]) * float(g.lam[0])
+    b = float(g.c[1]) * float(g.lam[1])
+    return _with_controller(tuned, sigma="linear", c=(a, b), lam=(1.0, 1.0))
+
+
+ErrorRuns = Callable[[FJMScenario, str], dict[str, np.ndarray]]
+
+
+@pytest.fixture(scope="module")
+def error_runs(tuned: FJMScenario, paper: FJMScenario) -> ErrorRuns:
+    """:func:`_error_runs` of every case of the three tests below, from shared batches.
+
+    A 15 s batch costs per step, not per run (2 runs: 2.0 s of CPU here, 20 runs: 2.4 s),
+    so the cases' runs share one batch per form of the controller (its text fields: σ,
+    reference), which a batch cannot mix: two batches for the ten cases, against ten.
+    Every case is fjm_tuned with another controller; a run's metrics are computed element
+    by element, whatever its batch-mates. A case not listed is run on its own.
+    """
+    cases = [(_case(tuned, paper, g), q) for g, q in HOLDING_CASES + LOSING_CASES]
+    cases += [(_sloped(tuned, slope), "K") for slope in SLOPES]
+    forms: dict[tuple[object, ...], list[tuple[FJMScenario, str]]] = {}
+    for scn, q in cases:
+        c = scn.controller
+        key = tuple(
+            getattr(c, f.name)
+            for f in dataclasses.fields(c)
+            if isinstance(getattr(c, f.name), (str, bool))
+        )
+        forms.setdefault(key, []).append((scn, q))
+    table: list[tuple[FJMControllerGains, str, dict[str, np.ndarray]]] = []
+    for group in forms.values():
+        runs = [
+            RunSpec(
+                plant=dataclasses.replace(tuned.params, **{q: f * getattr(tuned.params, q)}),
+                controller=scn.controller,
+            )
+            for scn, q in group
+            for f in (0.8, 1.2)
+        ]
+        metrics = run_batch(tuned, runs, duration=15.0, disturbance="none").metrics
+        for i, (scn, q) in enumerate(group):
+            rows = {k: np.asarray(v)[2 * i : 2 * i + 2] for k, v in metrics.items()}
+            table.append((scn.controller, q, rows))
+
+    def lookup(scn: FJMScenario, parameter: str) -> dict[str, np.ndarray]:
+        if dataclasses.replace(scn, controller=tuned.controller) == tuned:
+            for ctl, q, rows in table:
+                if q == parameter and ctl == scn.controller:
+                    return rows
+        return _error_runs(scn, parameter)
+
+    return lookup
+
 
 @pytest.mark.parametrize(
     "gains, parameter",
-    [
-        (LINEAR_TRIAL, "m"),
-        (LINEAR_TRIAL, "K"),
-        (None, "m"),
-        ({}, "m"),
-        (WIDE_LAYER_TRIAL, "m"),
-        (WIDE_LAYER_TRIAL, "K"),
-    ],
+    HOLDING_CASES,
     ids=["linear-trial-m", "linear-trial-K", "paper-controller-m", "tuned-m", "wide-m", "wide-K"],
 )
 def test_model_error_estimates_the_simulated_link_error(
-    tuned: FJMScenario, paper: FJMScenario, gains: dict | None, parameter: str
+    tuned: FJMScenario,
+    paper: FJMScenario,
+    error_runs: ErrorRuns,
+    gains: dict | None,
+    parameter: str,
 ) -> None:
     """Where S stays in the layer, the linearised estimate is what a plant with m or K at
     x0.8 / x1.2 leaves on the link (max |e3| over [5, 15] s, the worse side). ``None``: the
@@ -320,15 +398,12 @@ def test_model_error_estimates_the_simulated_link_error(
     fjm_tuned itself. The layer rates run from 9 (wide) to 540 1/s. With S held at 0
     (φ → 0, the estimate before the layer's terms) the slow layers (κ < 50 1/s: fjm_tuned
     and the wide trial) fall outside the window (measured 1.48-2.73)."""
-    if gains is None:
-        scn = dataclasses.replace(tuned, controller=paper.controller)
-    else:
-        scn = _with_controller(tuned, **gains)
+    scn = _case(tuned, paper, gains)
     est = model_error(scn, parameter)  # type: ignore[arg-type]
     assert est["holds_layer"] and est["loop_stable"]
     g = scn.controller
     assert est["layer_rate"] == pytest.approx(g.alpha * (g.k1 + g.k2) / g.phi)  # all PBHSMC
-    e3_max = _error_runs(scn, parameter)["e3_max"]
+    e3_max = error_runs(scn, parameter)["e3_max"]
     assert bool(np.all(e3_max > est["band"])) == (not est["within_band"])  # the same verdict
     ratio = e3_max.max() / est["link_error"]
     held = model_error(_with_controller(scn, phi=1e-9), parameter)  # type: ignore[arg-type]
@@ -339,21 +414,20 @@ def test_model_error_estimates_the_simulated_link_error(
         assert held_ratio > 1.3, held_ratio
 
 
-@pytest.mark.parametrize("slope", [1.0, 0.8], ids=["full-slope", "slope-x0.8"])
-def test_the_error_loop_decides_whether_the_link_is_kept(tuned: FJMScenario, slope: float) -> None:
+@pytest.mark.parametrize("slope", SLOPES, ids=["full-slope", "slope-x0.8"])
+def test_the_error_loop_decides_whether_the_link_is_kept(
+    tuned: FJMScenario, error_runs: ErrorRuns, slope: float
+) -> None:
     """fjm_tuned's surface with linear σ (a = c1·λ1, b = c2·λ2): its sliding dynamics have a
     lightly damped 13.5 rad/s pair, which K x1.2 damps less through E's ΔK(α/J − β/I)(x3 − x1).
     At the full slope the loop with the error stays stable and the link is kept; with a at
     x0.8 (still stable on the nominal plant) the loop with the error grows and the link is
     lost, although the layer holds against the error on the reference in both."""
-    g = tuned.controller
-    a = slope * float(g.c[0]) * float(g.lam[0])
-    b = float(g.c[1]) * float(g.lam[1])
-    scn = _with_controller(tuned, sigma="linear", c=(a, b), lam=(1.0, 1.0))
+    scn = _sloped(tuned, slope)
     assert sliding_dynamics(scn)["stable"]
     est = model_error(scn, "K")
     assert est["holds_layer"] and est["loop_factor"] == 1.2
-    e3_max = _error_runs(scn, "K")["e3_max"]
+    e3_max = error_runs(scn, "K")["e3_max"]
     if slope == 1.0:
         assert est["loop_stable"] and e3_max.max() < 2.0 * est["band"]
     else:
@@ -396,23 +470,22 @@ def test_link_share_with_an_infinitely_fast_layer_is_the_sliding_share() -> None
     assert slow > 2.0 * link_share(a, b, r, k_i, w, om)
 
 
-@pytest.mark.parametrize(
-    "gains, parameter", [(TANH_TRIAL, "m"), (None, "K")], ids=["tanh-trial-m", "paper-K"]
-)
+@pytest.mark.parametrize("gains, parameter", LOSING_CASES, ids=["tanh-trial-m", "paper-K"])
 def test_a_switching_gain_below_the_model_error_loses_the_link(
-    tuned: FJMScenario, paper: FJMScenario, gains: dict | None, parameter: str
+    tuned: FJMScenario,
+    paper: FJMScenario,
+    error_runs: ErrorRuns,
+    gains: dict | None,
+    parameter: str,
 ) -> None:
     """Where k1 + k2 cannot hold S in the layer against the error, the link is lost."""
-    if gains is None:
-        scn = dataclasses.replace(tuned, controller=paper.controller)
-    else:
-        scn = _with_controller(tuned, **gains)
+    scn = _case(tuned, paper, gains)
     est = model_error(scn, parameter)  # type: ignore[arg-type]
     assert not est["holds_layer"]
     if gains is TANH_TRIAL:
         assert est["switching"] == pytest.approx(5.0)
         assert est["switching_needed"] == pytest.approx(26.46, abs=0.01)
-    assert _error_runs(scn, parameter)["e3_rms"].max() > 1.0  # rad: the link is lost
+    assert error_runs(scn, parameter)["e3_rms"].max() > 1.0  # rad: the link is lost
     title = {"m": "link-mass", "K": "spring-stiffness"}[parameter]
     text = render_check_gains(check_gains(scn))
     assert "does NOT hold" in text and f"[WARNING] {title} error of +-20 % ({parameter};" in text
