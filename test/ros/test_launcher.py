@@ -207,12 +207,15 @@ def test_domain_probe_sees_a_bound_port() -> None:
 @ros
 @pytest.mark.ros
 def test_run_starts_and_stops_cleanly(tmp_path: Path, private_domain: int) -> None:
+    """A namespaced lock-step run: every node exits 0, every sample of every loop topic and
+    of the system's own /clock is in the bag. 1 s: nothing asserted depends on the length
+    (the writers' history, 5000 samples, is not reached by a 3 s run either)."""
     from ums_control.system.launcher import run_system
 
     bag = tmp_path / "run"
     res = run_system(
         "fjm_pbsmo_pbhsmc",
-        duration=3.0,
+        duration=1.0,
         bag=bag,
         namespace="ums_test",
         progress=False,
@@ -226,17 +229,17 @@ def test_run_starts_and_stops_cleanly(tmp_path: Path, private_domain: int) -> No
     assert res.domain_id == private_domain
     counts = topic_counts(bag)
     for t in LOOP_TOPICS:
-        assert counts[f"/ums_test/{t}"] == 3001, (t, counts)
-    assert counts["/ums_test/clock"] == 3001  # a namespaced system has its own sim clock
+        assert counts[f"/ums_test/{t}"] == 1001, (t, counts)
+    assert counts["/ums_test/clock"] == 1001  # a namespaced system has its own sim clock
     assert "/clock" not in counts
     assert res.counts == counts
-    assert res.sim_time == pytest.approx(3.0)
+    assert res.sim_time == pytest.approx(1.0)
     run = read_parameters(bag)["run"]
     assert run["namespace"] == "/ums_test" and run["mode"] == "lockstep"
     assert run["domain_id"] == private_domain
     # the nodes ran with the run's parameters (node sections under a namespace)
     log = (res.log_dir / "plant.log").read_text()  # type: ignore[operator]
-    assert "N = 3000 samples" in log
+    assert "N = 1000 samples" in log
 
 
 @ros
