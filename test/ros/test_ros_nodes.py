@@ -505,6 +505,7 @@ def test_lockstep_processes_equal_offline(
     if it changes it within 5 s at all; the last to show are ``fjm_pbsmo_pbhsmc``'s φ
     (1.56 s) and ``fjm_changed``'s effort clamp (1.40 s) and φ (1.14 s). 5 s runs took
     ~2.5x as long (at 110 samples/s on a loaded machine, 45 s of loop per FJM file).
+    The measurement: docs/notes/test-run-lengths.md.
     """
     duration = 2.0
     path = changed_scenario(tmp_path, scenario) if scenario.endswith("_changed") else None
