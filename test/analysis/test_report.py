@@ -289,7 +289,7 @@ def test_verdict_without_fjm_runs(runs: dict[str, Path]) -> None:
 
 
 def test_report_from_bags_opens_with_a_verdict_per_scheme(tmp_path: Path) -> None:
-    """``ums-control report`` of the two demo bags (1 s lock-step runs through the nodes):
+    """``ums-control report`` of the two demo bags (1 and 2 s lock-step runs through the nodes):
     report.md opens with a two- or three-sentence verdict, each claim for its scheme."""
     from _demo_bags import demo_bag
 
@@ -306,7 +306,7 @@ def test_report_from_bags_opens_with_a_verdict_per_scheme(tmp_path: Path) -> Non
     (base_s,) = [s for s in sentences if BASELINE_ROW in s]
     assert f"cannot be judged in {prop} (run too short" in prop_s and base not in prop_s
     assert f"cannot be judged in {base} (run too short" in base_s and prop not in base_s
-    # The 1 s runs have no steady window [5 s, T]: the comparisons cannot be judged.
+    # The 1 and 2 s runs have no steady window [5 s, T]: the comparisons cannot be judged.
     assert "tracking (proposed 'very good', baseline 'good') cannot be judged" in sentences[2]
     rows = _claim_rows(res.table_md.read_text(encoding="utf-8"))
     assert rows[PROPOSED_ROW][0] == report.OTHER_SCHEME and rows[PROPOSED_ROW][1].startswith("n/a")

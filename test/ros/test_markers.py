@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 
 import pytest
-from _demo_bags import demo_bag
+from _demo_bags import demo_bag, duration
 from _repo import REPO
 
 from ums_control import interface as itf
@@ -216,7 +216,8 @@ def test_fjm_bag_markers_follow_the_ground_truth() -> None:
     stride = mk.marker_stride(1000.0, mk.DEFAULT_RATE)
     truth = _by_stamp(bag, "/joint_states/ground_truth")
     frames = list(read_messages(bag, ["/" + itf.TOPIC_MARKERS]))
-    assert len(frames) == 1000 // stride + 1  # a display rate, never every sample
+    steps = round(duration("fjm_pbsmo_pbhsmc") * 1000)
+    assert len(frames) == steps // stride + 1  # a display rate, never every sample
     p = FJMParams()
     for m in frames:
         msg = m.decode()

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from _demo_bags import demo_bag, duration
 from _repo import REPO
 
 from ums_control.bag import read_messages
@@ -25,7 +26,8 @@ pytestmark = [
 
 ROOT = REPO
 SCENARIO = "fjm_pbsmo_pbhsmc"
-T = 2.0
+T = duration(SCENARIO)
+"""The bag's length [s]: 2 s, 2,001 samples (test/support/_demo_bags.py)."""
 
 PROBE = r"""
 import json, sys, time
@@ -67,16 +69,10 @@ rclpy.shutdown()
 
 
 @pytest.fixture(scope="module")
-def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from ums_control.system.launcher import run_system
-
-    tmp = tmp_path_factory.mktemp("replay_bag")
-    # on this test process's domain (test/conftest.py: distinct per xdist worker)
-    res = run_system(
-        SCENARIO, mode="lockstep", duration=T, bag=tmp / "bag", progress=False, work_parent=tmp
-    )
-    assert res.exit_code == 0, res.message
-    return res.bag
+def bag() -> Path:
+    """The session's demo bag of SCENARIO (``ums-control run --mode lockstep``, made once
+    for this module, test_markers.py, test_report.py and test_foxglove_layout.py); read only."""
+    return demo_bag(SCENARIO)
 
 
 @pytest.fixture

@@ -1,12 +1,12 @@
 """Short lock-step demo bags from ``ums-control run`` (one per scenario and test session).
 
 Made on first use with the command a user types, ``ums-control run SCENARIO --mode
-lockstep --duration 1``, in the session's shared directory (:func:`shared_dir`, set up by
-``test/conftest.py`` in the controller and inherited by every xdist worker, removed at
-exit): the first worker that needs a scenario's bag makes it under a file lock, the
-others wait for it and read the same bag (before, each worker made its own: 3 bags of
-~10 s each twice per ``pytest -n 2``). Later calls in the same process return the same
-path without touching the lock.
+lockstep --duration 1`` (2 for ``fjm_pbsmo_pbhsmc``: :data:`LONGER`), in the session's
+shared directory (:func:`shared_dir`, set up by ``test/conftest.py`` in the controller and
+inherited by every xdist worker, removed at exit): the first worker that needs a
+scenario's bag makes it under a file lock, the others wait for it and read the same bag
+(before, each worker made its own: 3 bags of ~10 s each twice per ``pytest -n 2``). Later
+calls in the same process return the same path without touching the lock.
 """
 
 from __future__ import annotations
@@ -26,6 +26,13 @@ from pathlib import Path
 from _repo import REPO
 
 DURATION = 1.0
+"""Length of a demo bag [s], unless :data:`LONGER` names its scenario."""
+
+LONGER: dict[str, float] = {"fjm_pbsmo_pbhsmc": 2.0}
+"""Scenarios whose demo bag is longer [s]: test_replay.py replays the FJM bag and needs its
+2,001 samples (a reader stalled through a 4x replay; a writer history of 1,000 must lose
+samples). Before, it made a 2 s bag of its own beside the 1 s one (a run start-up more)."""
+
 SHARED_ENV = "UMS_TEST_SHARED"
 """Environment variable naming the session's shared directory (test/conftest.py)."""
 
@@ -56,9 +63,14 @@ def locked(path: Path) -> Iterator[None]:
             fcntl.flock(f, fcntl.LOCK_UN)
 
 
+def duration(scenario: str) -> float:
+    """The length of ``scenario``'s demo bag [s]."""
+    return LONGER.get(scenario, DURATION)
+
+
 @functools.cache
 def demo_bag(scenario: str) -> Path:
-    """The bag of a 1 s lock-step run of ``scenario`` (asserts the run succeeded)."""
+    """The bag of a :func:`duration` lock-step run of ``scenario`` (asserts it succeeded)."""
     root = shared_dir() / "demo_bags"
     root.mkdir(exist_ok=True)
     bag = root / scenario
@@ -69,7 +81,7 @@ def demo_bag(scenario: str) -> Path:
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
         cmd = [sys.executable, "-m", "ums_control.cli", "run", scenario, "--mode", "lockstep"]
-        cmd += ["--duration", f"{DURATION:g}", "--bag", str(bag), "-q"]
+        cmd += ["--duration", f"{duration(scenario):g}", "--bag", str(bag), "-q"]
         p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=240, check=False)
         assert p.returncode == 0, p.stdout + p.stderr
         assert (bag / "metadata.yaml").is_file(), p.stdout + p.stderr
