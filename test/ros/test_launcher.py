@@ -517,21 +517,23 @@ def test_a_recorder_stalled_at_the_end_loses_nothing(
     tmp_path: Path, private_domain: int, plant_clock: Any
 ) -> None:
     """The plant, done, exits only once its readers acknowledged everything: a recorder
-    stopped (SIGSTOP) at t = 1.0 s on the plant's clock and continued only once the
+    stopped (SIGSTOP) at t = 2.0 s on the plant's clock and continued only once the
     plant announced its last sample (``plant/done``) still records every sample of the
     plant's topics, and the plant was still waiting for it then (before, the plant's
     exit took the unsent tail with it: hand-run trials on a loaded machine lost the last
-    ~0.4 s of /clock and markers)."""
+    ~0.4 s of /clock and markers). The run is 4 s long: the plant does not wait for this
+    test's own /clock reader, which on an idle machine matched only ~1.9 s into a 2 s run
+    (the stall then came too late, or never)."""
     from ums_control.system.launcher import run_system
 
     stall = RecorderStall(
-        plant_clock, 1.0, lambda c: c.done_ns is not None, "the plant's plant/done"
+        plant_clock, 2.0, lambda c: c.done_ns is not None, "the plant's plant/done"
     )
     bag = tmp_path / "stall_end"
     try:
         res = run_system(
             "fjm_pbsmo_pbhsmc",
-            duration=2.0,
+            duration=4.0,
             bag=bag,
             progress=False,
             on_poll=stall,
@@ -540,14 +542,14 @@ def test_a_recorder_stalled_at_the_end_loses_nothing(
     finally:
         stall.release()
     stall.check()
-    assert plant_clock.done_ns == 2_000_000_000, plant_clock.done_ns
-    assert stall.stopped_ns <= 2_000_000_000 - END_BACKLOG * 1_000_000, stall.stopped_ns
+    assert plant_clock.done_ns == 4_000_000_000, plant_clock.done_ns
+    assert stall.stopped_ns <= 4_000_000_000 - END_BACKLOG * 1_000_000, stall.stopped_ns
     assert stall.plant_alive_at_resume, "the plant exited with its readers' data unacknowledged"
     assert res.exit_code == 0, res.message
     counts = topic_counts(bag)
     for t in (*LOOP_TOPICS, "clock"):
-        assert counts[f"/{t}"] == 2001, (t, counts)
-    assert counts["/visualization/markers"] == 2000 // 33 + 1, counts
+        assert counts[f"/{t}"] == 4001, (t, counts)
+    assert counts["/visualization/markers"] == 4000 // 33 + 1, counts
 
 
 LEASE_STALL_S = 25.0

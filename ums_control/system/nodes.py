@@ -97,6 +97,16 @@ unmatched event at the recorder's readers: the writers had dropped it), the same
 stall with a 60 s lease nothing. The cost: a killed node stays in its peers' graph for
 this long (a dead reader of a reliable writer is harmless there: the history is
 keep-last and the writer does not block)."""
+WRITER_HEARTBEAT = 0.1
+"""Heartbeat period [s] of every reliable writer of a run (Fast DDS' default is 3 s).
+
+A reader that fell behind (the recorder stopped, or starved on a loaded machine) asks for
+what it missed only when a heartbeat comes, and a writer repeats at most what its socket
+buffers take per round: at 3 s a round, a recorder stalled across the end of a 4 s
+lock-step run lost the ~2,000 samples of ``joint_states/estimate`` and
+``controller/status`` it missed, because the observer and controller waited 3.5 s for
+acknowledgements as they stopped (``test_a_recorder_stalled_at_the_end_loses_nothing``).
+Ten heartbeats a second cost a few small packets per writer and second."""
 DISCOVERY_PROFILE_XML = f"""<?xml version="1.0" encoding="UTF-8" ?>
 <!-- ums_control: the default participant profile of the nodes of one run
      (ums_control.system.nodes.PARTICIPANT_LEASE, DISCOVERY_ANNOUNCEMENTS). -->
@@ -114,9 +124,18 @@ DISCOVERY_PROFILE_XML = f"""<?xml version="1.0" encoding="UTF-8" ?>
       </builtin>
     </rtps>
   </participant>
+  <data_writer profile_name="ums_control_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod>
+        <sec>{int(WRITER_HEARTBEAT)}</sec>
+        <nanosec>{round((WRITER_HEARTBEAT - int(WRITER_HEARTBEAT)) * 1e9)}</nanosec>
+      </heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>
 """
-"""Fast DDS XML of :data:`PARTICIPANT_LEASE` and :data:`DISCOVERY_ANNOUNCEMENTS`, given to
+"""Fast DDS XML of :data:`PARTICIPANT_LEASE`, :data:`DISCOVERY_ANNOUNCEMENTS` and
+:data:`WRITER_HEARTBEAT`, given to
 every node of a run through :data:`DISCOVERY_ENV_VAR` (a profiles file already set in the
 environment wins)."""
 COMPOSE_MODULE = "ums_control.ros.compose"
