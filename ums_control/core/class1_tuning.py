@@ -34,14 +34,11 @@ import numpy as np
 from .class1_laws import class1_control
 from .class1_sim import Class1Scenario
 from .controllers import FJMControllerGains
-from .gain_layer import boundary_layer
-from .gain_sliding import SLOW_DECAY_RATE
-from .gain_spr import spr_analysis
 from .metrics import SETTLING_BAND
 from .montecarlo import RunSpec
 from .observers import ObserverGains
 from .potentials import sigma_slope
-from .tuning import Condition, FJMTargets
+from .tuning import Condition, FJMTargets, candidate_checks
 
 __all__ = [
     "class1_band",
@@ -94,40 +91,10 @@ def class1_constraints(
 ) -> dict[str, Any]:
     """The module doc's checks of a candidate; the keys of ``tuning.fjm_constraints``."""
     targets = targets or FJMTargets()
-    dt = float(scenario.run.dt)
-    bl = boundary_layer(ctl, dt)
-    spr = spr_analysis(obs, dt=dt)
-    mu = [float(v) for v in obs.mu]
-    v_spr = sum(max(0.0, -m) / mu[i] for i, m in zip((1, 3), spr["margins"]))
-    v_bl = max(0.0, bl["ratio"] - 1.0 + 1e-9)
-    sd = sliding_decay(scenario, ctl)
-    decay = sd["slowest_decay_rate"]
-    v_sd = max(0.0, SLOW_DECAY_RATE - decay) / SLOW_DECAY_RATE
     x1, x2, x3, x4 = (float(v) for v in scenario.initial_estimate)
     u0 = float(class1_control((x1, x2, x3, x4), 0.0, ctl, scenario.model).u)
-    v_u0 = max(0.0, abs(u0) - targets.peak_effort) / targets.peak_effort if first_command else 0.0
-    violation = v_spr + v_bl + v_sd + v_u0
-    failed = [
-        name
-        for name, v in (
-            ("observer SPR (Lemma 3)", v_spr),
-            ("boundary layer rho < 1", v_bl),
-            (f"sliding dynamics decay >= {SLOW_DECAY_RATE:g} 1/s", v_sd),
-            (f"first command <= {targets.peak_effort:g}", v_u0),
-        )
-        if v > 0.0
-    ]
-    return {
-        "passed": violation == 0.0,
-        "violation": violation,
-        "failed": failed,
-        "first_command": u0,
-        "spr_margins": [float(m) for m in spr["margins"]],
-        "boundary_ratio": float(bl["ratio"]),
-        "slowest_decay_rate": decay,
-        "a": sd["a"],
-        "b": sd["b"],
-    }
+    sd = sliding_decay(scenario, ctl)
+    return candidate_checks(ctl, obs, float(scenario.run.dt), sd, u0, targets, first_command)
 
 
 def sliding_decay(scenario: Class1Scenario, ctl: FJMControllerGains) -> dict[str, float]:

@@ -282,25 +282,44 @@ def fjm_constraints(
     which each check fails), ``failed`` (the names of the checks that fail) and the
     checked numbers.
     """
-    dt = float(scenario.run.dt)
+    sd = sliding_dynamics(dataclasses.replace(scenario, controller=ctl), samples=401)
+    u0 = first_fjm_command(scenario, ctl)
+    return candidate_checks(
+        ctl, obs, float(scenario.run.dt), sd, u0, targets, first_command, effort_unit="N m"
+    )
+
+
+def candidate_checks(
+    ctl: FJMControllerGains,
+    obs: ObserverGains,
+    dt: float,
+    sliding: Mapping[str, Any],
+    first_u: float,
+    targets: FJMTargets,
+    first_command: bool,
+    effort_unit: str = "",
+) -> dict[str, Any]:
+    """The checks of :func:`fjm_constraints` given a candidate's sliding dynamics
+    (``slowest_decay_rate``, ``a``, ``b``) and its first command [``effort_unit``]: the same
+    for the FJM and for a system of class (1) (:mod:`~ums_control.core.class1_tuning`)."""
     bl = boundary_layer(ctl, dt)
     spr = spr_analysis(obs, dt=dt)
     mu = [float(v) for v in obs.mu]
     v_spr = sum(max(0.0, -m) / mu[i] for i, m in zip((1, 3), spr["margins"]))
     v_bl = max(0.0, bl["ratio"] - 1.0 + 1e-9)
-    sd = sliding_dynamics(dataclasses.replace(scenario, controller=ctl), samples=401)
-    decay = float(sd["slowest_decay_rate"])
+    decay = float(sliding["slowest_decay_rate"])
     v_sd = max(0.0, SLOW_DECAY_RATE - decay) / SLOW_DECAY_RATE
-    u0 = first_fjm_command(scenario, ctl)
+    u0 = float(first_u)
     v_u0 = max(0.0, abs(u0) - targets.peak_effort) / targets.peak_effort if first_command else 0.0
     violation = v_spr + v_bl + v_sd + v_u0
+    unit = f" {effort_unit}" if effort_unit else ""
     failed = [
         name
         for name, v in (
             ("observer SPR (Lemma 3)", v_spr),
             ("boundary layer rho < 1", v_bl),
             (f"sliding dynamics decay >= {SLOW_DECAY_RATE:g} 1/s", v_sd),
-            (f"first command <= {targets.peak_effort:g} N m", v_u0),
+            (f"first command <= {targets.peak_effort:g}{unit}", v_u0),
         )
         if v > 0.0
     ]
@@ -312,8 +331,8 @@ def fjm_constraints(
         "spr_margins": [float(m) for m in spr["margins"]],
         "boundary_ratio": float(bl["ratio"]),
         "slowest_decay_rate": decay,
-        "a": float(sd["a"]),
-        "b": float(sd["b"]),
+        "a": float(sliding["a"]),
+        "b": float(sliding["b"]),
     }
 
 
