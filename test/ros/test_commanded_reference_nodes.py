@@ -20,8 +20,10 @@ pytestmark = [
     pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
 ]
 
-STAMP = 1.2
-"""header.stamp of the trajectory [s] (simulated time), on the 1 ms grid."""
+STAMP = 2.5
+"""header.stamp of the trajectory [s] (simulated time), on the 1 ms grid: late enough that
+the launcher's poll can send it in time on a fast idle machine (sent at 1.245 s once, for a
+stamp of 1.2 s)."""
 
 
 def _scenario(tmp: Path) -> Path:
@@ -67,7 +69,7 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
         node = rclpy.create_node("user", context=ctx)
         pub = node.create_publisher(JointTrajectory, "/controller/joint_trajectory", 10)
         msg = JointTrajectory()
-        msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 200_000_000
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(STAMP), round(STAMP % 1 * 1e9)
         msg.joint_names = ["motor", "link"]
         for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
             pt = JointTrajectoryPoint()
@@ -86,7 +88,7 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
         worker = threading.Thread(
             target=lambda: result.update(
                 res=run_system(
-                    str(scn), mode="lockstep", duration=2.5, bag=bag, progress=False,
+                    str(scn), mode="lockstep", duration=3.8, bag=bag, progress=False,
                     verbose=False, work_parent=tmp_path, on_poll=on_poll,
                 )
             )
@@ -99,7 +101,7 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
     assert res.exit_code == 0, res.message
     assert "at" in sent and (sent["at"] or 0.0) < STAMP - 0.1, f"sent too late: {sent}"
     out = tmp_path / "off.npz"
-    code = cli.main(["simulate", str(scn), "--duration", "2.5", "--reference", str(ref),
+    code = cli.main(["simulate", str(scn), "--duration", "3.8", "--reference", str(ref),
                      "--out", str(out), "-q"])  # fmt: skip
     assert code == 0
     off = SimResult.load_npz(out)
@@ -107,7 +109,7 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
     for k in ("q_m", "q_l", "q_l_hat", "u", "S", "q_l_ref", "dq_l_ref", "q_m_ref"):
         np.testing.assert_array_equal(run.signals[k], off.signals[k], err_msg=k)
     ref_x3 = off.signals["q_l_ref"]
-    assert np.all(ref_x3[:1201] == 0.0) and ref_x3[1800] != 0.0  # held, then followed
+    assert np.all(ref_x3[:2501] == 0.0) and ref_x3[3100] != 0.0  # held, then followed
     assert topic_counts(bag)["/controller/joint_trajectory"] == 1
 
 
