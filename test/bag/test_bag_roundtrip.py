@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pytest
 from _scenarios import assert_every_section_changed, write_changed
+from _shared import shared_directory
 
 from ums_control.analysis.report import metrics_json, report
 from ums_control.bag import read_messages, read_parameters, topic_counts
@@ -39,10 +40,15 @@ USV_RATE = 500
 
 
 @pytest.fixture(scope="module")
-def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+def files() -> dict[str, Path]:
     """The two scenario files, every section changed from the defaults."""
-    tmp = tmp_path_factory.mktemp("scenarios")
-    out = {name: write_changed(tmp, name) for name in (FJM, USV)}
+
+    def write(directory: Path) -> None:
+        for name in (FJM, USV):
+            write_changed(directory, name)
+
+    tmp = shared_directory("roundtrip_scenarios", write)  # once per session, not per worker
+    out = {name: tmp / f"{name}.yaml" for name in (FJM, USV)}
     for name, path in out.items():
         assert_every_section_changed(load_scenario(path), name)
     assert int(load_scenario(out[FJM]).sections["plant"]["rate"]) == FJM_RATE
@@ -68,15 +74,20 @@ def _run(tmp: Path, scenario: Path, duration: float, **kw: Any) -> Path:
 
 
 @pytest.fixture(scope="module")
-def fjm_bag(tmp_path_factory: pytest.TempPathFactory, files: dict[str, Path]) -> Path:
-    tmp = tmp_path_factory.mktemp("fjm_bag")
-    return _run(tmp, files[FJM], FJM_T, disturbance="nominal")
+def fjm_bag(files: dict[str, Path]) -> Path:
+    tmp = shared_directory(  # once per session, not per xdist worker
+        "roundtrip_fjm_bag", lambda d: _run(d, files[FJM], FJM_T, disturbance="nominal")
+    )
+    return tmp / files[FJM].stem
 
 
 @pytest.fixture(scope="module")
-def usv_bag(tmp_path_factory: pytest.TempPathFactory, files: dict[str, Path]) -> Path:
-    tmp = tmp_path_factory.mktemp("usv_bag")
-    return _run(tmp, files[USV], USV_T, disturbance="uniform", seed=7)
+def usv_bag(files: dict[str, Path]) -> Path:
+    tmp = shared_directory(
+        "roundtrip_usv_bag",
+        lambda d: _run(d, files[USV], USV_T, disturbance="uniform", seed=7),
+    )
+    return tmp / files[USV].stem
 
 
 @pytest.fixture(scope="module")

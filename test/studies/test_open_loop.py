@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from _shared import shared_value
 from scipy.integrate import solve_ivp
 
 from ums_control.cli.main import main as cli_main
@@ -24,7 +25,10 @@ HEAVY = dataclasses.replace(FJMParams(), m=2.4)  # m x1.2: the most torque to tr
 
 @pytest.fixture(scope="module")
 def heavy_bound():  # type: ignore[no-untyped-def]
-    return least_peak_input(HEAVY, NoDisturbance(2), horizon=3.0, hold=0.25)
+    return shared_value(  # once per session, not once per xdist worker (36 s)
+        "open_loop_heavy_bound",
+        lambda: least_peak_input(HEAVY, NoDisturbance(2), horizon=3.0, hold=0.25),
+    )
 
 
 def test_the_input_meets_the_targets_under_the_torque_target(heavy_bound) -> None:  # type: ignore[no-untyped-def]
