@@ -8,8 +8,9 @@ docstring's ``Imports:`` line, enforced by ``test/package/test_layers.py``):
                 the offline closed loop, metrics, gain analysis, Monte Carlo, tuning)
 ``interface``   topic names, message layouts and conversions, without rclpy
 ``systems/``    one description per system (FJM, USV, plug-ins) and their registry
-``config``      scenario parameter files: schema, validation, frozen dataclasses
 ``markers``     the plant drawn as marker geometry, without rclpy
+``params/``     every parameter declared once: the table, its checks, help and docs text
+``config``      scenario parameter files: loading, validation, frozen dataclasses
 ``bag/``        rosbag2/MCAP bags: writing, reading, salvage, signals
 ``analysis/``   metrics reports, the paper's figures, reproduction tables, comparisons
 ``studies/``    Monte Carlo, sweeps and tuning over many runs

@@ -11,7 +11,7 @@
   random bad value): the file either still validates — and then the value kept is
   the one written, every value satisfies the schema's bounds (type, finiteness,
   minimum, maximum, positivity, length, choices; :func:`schema_violation`, written
-  from :class:`~ums_control.config.ParamSpec`'s fields, not from the loader) and the
+  from :class:`~ums_control.params.ParamSpec`'s fields, not from the loader) and the
   run length and sample period the nodes derive exist — or ConfigError names that
   key; never another exception.
 * ``ros2 param set`` equivalents (``Node.set_parameters`` and the
@@ -41,7 +41,8 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 from ums_control import interface as itf
-from ums_control.config import ConfigError, ParamSpec, load_scenario, specs_for
+from ums_control.config import ConfigError, load_scenario
+from ums_control.params import ParamSpec, node_specs, specs_for
 
 CONFIG = REPO / "config"
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -830,12 +831,10 @@ def assert_accepted_value_applies(node: Any, name: str, value: Any) -> None:
 
     Schema parameters satisfy :func:`schema_violation` and reach what the controller
     computes with (its gains, model parameters or watchdog timeout); ROS-only ones
-    their :class:`~ums_control.ros.params.RosParam` minimum/maximum/choices.
+    their rows' minimum/maximum/choices (:func:`ums_control.params.node_specs`).
     """
-    from ums_control.ros.params import COMMON_ROS, CONTROLLER_ROS
-
     schema = specs_for("fjm", "controller")
-    ros_only = {p.name: p for p in (*COMMON_ROS, *CONTROLLER_ROS)}
+    ros_only = node_specs("fjm", "controller")
     where = f"{name} = {value!r} accepted"
     if name in schema:
         spec = schema[name]

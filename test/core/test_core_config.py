@@ -20,12 +20,11 @@ from ums_control.config import (
     ConfigError,
     available_scenarios,
     load_scenario,
-    required_names,
     resolve_scenario,
-    specs_for,
 )
 from ums_control.core.class1_sim import Class1Scenario
 from ums_control.core.scenario import FJMScenario, USVScenario
+from ums_control.params import required_names, specs_for
 
 CONFIG = REPO / "config"
 FILES = sorted(CONFIG.glob("*.yaml"))

@@ -324,24 +324,24 @@ def test_command_line_parameters_win_over_the_file(
 
 
 def test_help_and_descriptors_speak_ros() -> None:
-    """``--help`` names ROS parameter types only; schema bounds are text, not rclpy ranges."""
-    from ums_control.config import specs_for
+    """``--help`` names ROS parameter types only; scenario bounds are text, not rclpy ranges."""
+    from ums_control.params import node_specs, specs_for
     from ums_control.ros import params as rp
 
     ros_types = {"bool", "integer", "double", "string", "double_array", "string_array"}
-    for model, section, extra in (
-        ("fjm", "plant", rp.PLANT_ROS),
-        ("fjm", "observer", rp.OBSERVER_ROS),
-        ("usv", "controller", rp.CONTROLLER_ROS),
-    ):
-        text = rp.describe_parameters(model, section, extra)
+    for model, section in (("fjm", "plant"), ("fjm", "observer"), ("usv", "controller")):
+        text = rp.describe_parameters(model, section)
         kinds = {ln.split()[1] for ln in text.splitlines() if ln.startswith("  ") and ln[2] != " "}
         assert kinds and kinds <= ros_types, kinds - ros_types
         for spec in specs_for(model, section).values():
-            d = rp._schema_descriptor(spec)
+            d = rp.descriptor(spec)
             assert not d.floating_point_range and not d.integer_range, spec.name
             if spec.positive:
                 assert "> 0" in d.additional_constraints, spec.name
+        # a node's own bounded rows are rclpy ranges, as they were (rclpy answers first)
+        own = node_specs(model, section)
+        d = rp.descriptor(own["qos_depth"])
+        assert [(r.from_value, r.to_value) for r in d.integer_range] == [(1, 2**63 - 1)]
 
 
 def test_docs_list_the_status_fields() -> None:

@@ -1168,7 +1168,7 @@ def test_interface_round_trips_rclpy_and_rosbags_messages() -> None:
 
 def test_parameters_declared_from_schema(harness: Harness, tmp_path: Path) -> None:
     """Schema parameters with descriptors; YAML integers accepted where floats are due."""
-    from ums_control.config import specs_for
+    from ums_control.params import specs_for
 
     h = harness
     ov = overrides_file(

@@ -20,7 +20,8 @@ from typing import Any
 import yaml
 from _repo import REPO
 
-from ums_control.config import NODE_SECTIONS, ScenarioFile, load_scenario, specs_for
+from ums_control.config import NODE_SECTIONS, ScenarioFile, load_scenario
+from ums_control.params import specs_for
 
 CONFIG = REPO / "config"
 

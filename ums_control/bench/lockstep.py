@@ -34,7 +34,7 @@ _COMPOSED = r"""
 import json, sys, time
 import rclpy
 from ums_control.ros.compose import compose
-from ums_control.ros.params import remember_arguments
+from ums_control.ros.command_line import remember_arguments
 from ums_control.ros.runner import make_executor
 
 params, kind, life = sys.argv[1], sys.argv[2], float(sys.argv[3])

@@ -13,8 +13,8 @@ Each command imports what it uses inside its handler, so ``ums-control --help`` 
 ``simulate --json`` load neither ROS, nor matplotlib, nor the bag readers.
 ``python -m ums_control.cli`` is ``ums-control``.
 
-Imports: ``core``, ``systems``, ``config``, ``interface``, ``markers``, ``bag``, ``analysis``,
-``studies``, ``system``, ``ros``, ``bench``.
+Imports: ``core``, ``systems``, ``params``, ``config``, ``interface``, ``markers``, ``bag``,
+``analysis``, ``studies``, ``system``, ``ros``, ``bench``.
 """
 
 from .main import build_parser, main

@@ -19,7 +19,7 @@ Setpoints (std_msgs/Float64MultiArray on ``controller/setpoint``)::
 
 Every error is one line naming the file and the entry (a :class:`ConfigError`, exit 2).
 
-Imports: ``config``, ``core``.
+Imports: ``config``, ``core``, ``params``.
 """
 
 from __future__ import annotations
@@ -31,9 +31,10 @@ from typing import Any
 
 import yaml
 
-from ..config import ConfigError, did_you_mean
+from ..config import ConfigError
 from ..core.commanded import Command, SetpointCommand, TrajectoryCommand
 from ..core.trajectory import TrajectoryPoint
+from ..params import did_you_mean
 
 __all__ = ["ReferenceFile", "load_reference"]
 

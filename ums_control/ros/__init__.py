@@ -19,8 +19,8 @@ Topic names, message layouts and conversions are in :mod:`ums_control.interface`
 imports :mod:`.stop` (standard library only), which, in a node process only, makes
 SIGINT / SIGTERM request a quiet stop before the node module's imports begin.
 
-Imports: ``core``, ``systems``, ``config``, ``interface``, ``markers``, ``bag``, ``system``;
-``rclpy`` and the message packages.
+Imports: ``core``, ``systems``, ``config``, ``params``, ``interface``, ``markers``, ``bag``,
+``system``; ``rclpy`` and the message packages.
 """
 
 from . import stop as stop  # first: a node process's stop handlers (see .stop)

@@ -115,7 +115,7 @@ from ..interface import (
 )
 from ..systems import system_for
 from .managed import UmsLifecycleNode
-from .params import CONTROLLER_ROS, NodeConfig
+from .params import NodeConfig
 from .reference_inbox import ReferenceInbox
 from .runner import diagnostic_level, input_tracker, node_main
 
@@ -153,7 +153,7 @@ class ControllerNode(UmsLifecycleNode):
     """
 
     def __init__(self, node_name: str = "controller", **kwargs: Any) -> None:
-        super().__init__(node_name, "controller", CONTROLLER_ROS, **kwargs)
+        super().__init__(node_name, "controller", **kwargs)
 
     def on_configured(self, cfg: NodeConfig) -> None:
         """Configure: publishers, the input subscription, watchdog and state."""
@@ -563,9 +563,7 @@ SUMMARY = (
 
 def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run ums_control controller_node --ros-args --params-file SCENARIO.yaml``."""
-    return node_main(
-        ControllerNode, "controller_node", "controller", SUMMARY, CONTROLLER_ROS, args
-    )
+    return node_main(ControllerNode, "controller_node", "controller", SUMMARY, args)
 
 
 if __name__ == "__main__":

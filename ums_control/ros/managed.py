@@ -31,13 +31,13 @@ inactive node reports OK with its state) and reject counting are
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Any
 
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 
 from ..config import ConfigError
-from .params import NodeConfig, RosParam
+from .params import NodeConfig
 from .runner import UmsNode
 
 SUCCESS = TransitionCallbackReturn.SUCCESS
@@ -49,9 +49,9 @@ class UmsLifecycleNode(UmsNode, LifecycleNode):
 
     Parameters
     ----------
-    node_name, section, ros_params, **kwargs
-        As :class:`~.runner.UmsNode`; ``ros_params`` must include ``autostart``
-        (:data:`~.params.LIFECYCLE_ROS`).
+    node_name, section, **kwargs
+        As :class:`~.runner.UmsNode`; the table's rows of ``section`` must include
+        ``autostart`` (docs/parameters.md).
 
     Raises
     ------
@@ -62,14 +62,12 @@ class UmsLifecycleNode(UmsNode, LifecycleNode):
 
     validate_at_start = False
 
-    def __init__(
-        self, node_name: str, section: str, ros_params: Sequence[RosParam] = (), **kwargs: Any
-    ) -> None:
+    def __init__(self, node_name: str, section: str, **kwargs: Any) -> None:
         self._active = False
         self._starting = True
         self._base_entities: frozenset[Any] = frozenset()
         self.configure_error = ""
-        super().__init__(node_name, section, ros_params, **kwargs)
+        super().__init__(node_name, section, **kwargs)
         try:
             if bool(self.parameters.ros_value("autostart")):
                 if self.trigger_configure() != SUCCESS:  # type: ignore[no-untyped-call]

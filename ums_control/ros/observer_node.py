@@ -66,7 +66,7 @@ from ..interface import (
 )
 from ..systems import system_for
 from .managed import UmsLifecycleNode
-from .params import OBSERVER_ROS, NodeConfig
+from .params import NodeConfig
 from .runner import all_finite, diagnostic_level, input_tracker, node_main
 
 
@@ -89,7 +89,7 @@ class ObserverNode(UmsLifecycleNode):
     """
 
     def __init__(self, node_name: str = "observer", **kwargs: Any) -> None:
-        super().__init__(node_name, "observer", OBSERVER_ROS, **kwargs)
+        super().__init__(node_name, "observer", **kwargs)
 
     def on_configured(self, cfg: NodeConfig) -> None:
         """Configure: the core observer, publisher, subscriptions and state."""
@@ -314,7 +314,7 @@ SUMMARY = (
 
 def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run ums_control observer_node --ros-args --params-file SCENARIO.yaml``."""
-    return node_main(ObserverNode, "observer_node", "observer", SUMMARY, OBSERVER_ROS, args)
+    return node_main(ObserverNode, "observer_node", "observer", SUMMARY, args)
 
 
 if __name__ == "__main__":

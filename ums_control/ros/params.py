@@ -28,373 +28,61 @@ A ``ros2 param set`` is validated by the same validator and builders (reason in
 node's ``on_change`` callback after rclpy stored them, so new gains take effect
 from the next sample.
 
-Besides the schema, every node has a few ROS-only parameters (QoS depth,
-executor, diagnostics period; the plant's lock-step handshake): :data:`COMMON_ROS`,
-:data:`PLANT_ROS`, :data:`CONTROLLER_ROS`.
+Besides the scenario rows, every node declares its own rows of the same table
+(QoS depth, executor, diagnostics period; the plant's lock-step handshake; the
+observer's and controller's input handling): :func:`ums_control.params.node_specs`,
+checked by the same :func:`ums_control.params.check_value`.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import os
-import re
 import sys
-import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-import yaml
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
-    ParameterType,
     SetParametersResult,
 )
-from rcl_interfaces.msg import Parameter as ParameterMsg
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.parameter import Parameter, get_parameter_value
-from rclpy.utilities import get_default_context
+from rclpy.parameter import Parameter
 
-from ..config import (
-    SCHEMA,
-    ConfigError,
-    ParamSpec,
-    did_you_mean,
-    load_ros_yaml,
-    missing_message,
-    scenario_from_sections,
-    specs_for,
-    validate_section,
-)
+from ..config import ConfigError, scenario_from_sections, validate_section
 from ..core.scenario import Scenario
 from ..core.simulate import NOT_ON_NODES
+from ..params import (
+    LOOP_NODES,
+    NODE_ROWS,
+    ParamSpec,
+    check_value,
+    constraints,
+    did_you_mean,
+    missing_message,
+    model_spec,
+    node_specs,
+    specs_for,
+)
+from ..params.render import help_text
 from ..systems import registered, system_for
+from .command_line import (
+    CommandLine,
+    applying_sections,
+    command_line_overrides,
+    own_section_error,
+    section_matches,
+)
 
 _FLOAT_MAX = sys.float_info.max
 _INT_MAX = 2**63 - 1
 
 
-@dataclass(frozen=True)
-class RosParam:
-    """A ROS-only parameter (not part of the scenario schema).
-
-    Attributes
-    ----------
-    name : str
-    default : bool, int, float, str or list of str
-        Its type is the parameter's type.
-    description : str
-    read_only : bool
-    minimum, maximum : float or None
-    choices : tuple of str or None
-    length : int or None
-        A list of strings must hold exactly this many distinct, non-empty names.
-    """
-
-    name: str
-    default: Any
-    description: str
-    read_only: bool = True
-    minimum: float | None = None
-    choices: tuple[str, ...] | None = None
-    maximum: float | None = None
-    length: int | None = None
-
-
 def _default_executor() -> str:
     return os.environ.get("UMS_EXECUTOR", "events")
-
-
-COMMON_ROS: tuple[RosParam, ...] = (
-    RosParam("allow_defaults", False,
-             "start although no section of a --params-file applies to this node (the "
-             "schema defaults, on purpose); otherwise such a node refuses to start"),
-    RosParam("qos_depth", 1000,
-             "depth of the reliable keep-last QoS of the loop topics (publisher history: a "
-             "recorder may lag this many samples without losing one)", minimum=1),
-    RosParam("executor", "events",
-             "executor of the standalone process: events (rclpy.experimental.EventsExecutor, "
-             "~3-5x the lock-step throughput) | single (SingleThreadedExecutor); default "
-             "$UMS_EXECUTOR or events",
-             choices=("single", "events")),
-    RosParam("diagnostics_period", 1.0, "period of the /diagnostics status [s]",
-             minimum=0.0),
-    RosParam("realtime_priority", 0,
-             "SCHED_FIFO priority (1-99) of every thread of the node's process, as "
-             "ros2_control_node's thread_priority; 0 keeps the default scheduler. Needs "
-             "CAP_SYS_NICE or an rtprio limit: a refused request warns and runs on",
-             minimum=0, maximum=99),
-)  # fmt: skip
-"""ROS-only parameters of every node."""
-
-PLANT_ROS: tuple[RosParam, ...] = (
-    RosParam("exit_on_done", False,
-             "exit the process once the last sample N = duration/dt is published and its "
-             "command received (otherwise idle)", read_only=False),
-    RosParam("wait_for", ["auto"],
-             "start conditions before sample 0: 'auto' (the loop is connected) and/or "
-             "'topic:min_subscribers[:min_publishers]'"),
-    RosParam("wait_timeout", 30.0,
-             "start anyway (with a warning) after this long waiting for wait_for [s]; "
-             "0 waits forever", minimum=0.0),
-    RosParam("wait_settle", 0.25,
-             "delay between the start conditions being met and sample 0 [s]", minimum=0.0),
-    RosParam("lockstep_resend", 3.0,
-             "lockstep: re-publish sample 0 when its command has not come for this long [s] "
-             "(startup handshake); 0 disables", minimum=0.0),
-    RosParam("realtime_clock", False,
-             "realtime: also publish /clock with the sample time t_k (the nodes run on wall "
-             "time there; off saves one publication per sample)", read_only=False),
-)  # fmt: skip
-"""ROS-only parameters of the plant."""
-
-INPUT_RELIABILITIES: tuple[str, ...] = ("reliable", "best_effort")
-"""Values of ``input_reliability``: the names of rclpy's ``ReliabilityPolicy`` in lower case."""
-DEFAULT_INPUT_RELIABILITY = INPUT_RELIABILITIES[0]
-"""``input_reliability`` of a node that has no such parameter (plant, recorder)."""
-
-INPUT_ROS: tuple[RosParam, ...] = (
-    RosParam("joint_names", ["motor", "link"],
-             "FJM: names of the (motor, link) joints in joint_states and the estimate; other "
-             "joints in joint_states are ignored", length=2),
-    RosParam("time_origin", -1.0,
-             "time origin t0 of the input stamps [s]: the reference (and the PBSMO's r(t)) "
-             "is evaluated at t - t0; < 0 takes the stamp of the first accepted sample "
-             "(0 with our plant)"),
-    RosParam("max_gap", 1.0,
-             "longest interval between accepted input stamps that is integrated through "
-             "[s]; a longer pause re-initialises the observer from the measurement",
-             read_only=False, minimum=1e-6),
-    RosParam("wait_subscribers", [""],
-             "'topic:n' entries: before its first loop output the node waits (at most "
-             "5 s, then warns) until its publisher of each topic has matched n "
-             "subscriptions, so that a reader the graph already shows (a recorder) gets "
-             "sample 0; the launcher sets them from the node table; empty: no wait"),
-    RosParam("input_reliability", DEFAULT_INPUT_RELIABILITY,
-             "QoS reliability of the measured-input subscription (observer: joint_states; "
-             "controller: the estimate, or the vessel's odom): reliable matches reliable "
-             "publishers only (our plant, ros2_control's joint_state_broadcaster); "
-             "best_effort also matches a best-effort one (a sensor-data QoS driver or "
-             "simulator bridge), and then a lost sample is a gap (docs/design.md §7.1)",
-             choices=INPUT_RELIABILITIES),
-    RosParam("max_stamp_lead", 10.0,
-             "a first stamp, or one after a pause longer than max_gap, more than this ahead "
-             "of the node's clock is rejected (a far-future stamp must not take the stream "
-             "over) [s]; 0 disables", read_only=False, minimum=0.0),
-)  # fmt: skip
-"""ROS-only parameters of every node that takes a measured input (docs/design.md §7.1)."""
-EFFORT_SOURCES: tuple[str, ...] = ("auto", "joint_states", "command")
-OBSERVER_ROS: tuple[RosParam, ...] = (
-    *INPUT_ROS,
-    RosParam("effort_source", "auto",
-             "effort u the observer integrates: joint_states (the motor's effort field: our "
-             "plant's applied torque, or a torque sensor), command (the last command on "
-             "effort_controller/commands, for robots without an effort field), auto (the "
-             "effort field if the first sample has a finite one, else the command)",
-             choices=EFFORT_SOURCES),
-)  # fmt: skip
-LIFECYCLE_ROS: tuple[RosParam, ...] = (
-    RosParam("autostart", True,
-             "lifecycle: configure and activate at start-up; false leaves the node "
-             "unconfigured for `ros2 lifecycle set <node> configure`, then `activate`"),
-)  # fmt: skip
-"""ROS-only parameters of the lifecycle (managed) nodes."""
-OBSERVER_ROS = (*OBSERVER_ROS, *LIFECYCLE_ROS)
-"""ROS-only parameters of the observer."""
-CONTROLLER_ROS: tuple[RosParam, ...] = (*INPUT_ROS, *LIFECYCLE_ROS)
-"""ROS-only parameters of the controller (``watchdog_timeout`` is in the schema)."""
-
-
-# --------------------------------------------------------------------------- command line
-
-_ROS_FLAGS_WITH_VALUE = frozenset(
-    ("-r", "--remap", "-e", "--enclave", "--log-level", "--log-config-file", "--log-file-name")
-)
-_PROCESS_ARGS: weakref.WeakKeyDictionary[Any, tuple[str, ...]] = weakref.WeakKeyDictionary()
-
-
-@dataclass(frozen=True)
-class CommandLine:
-    """What a node's ROS arguments say about its parameters.
-
-    Attributes
-    ----------
-    params_files : tuple of str
-        ``--params-file`` arguments, in order.
-    assignments : tuple of (str, str, str)
-        ``-p [node:]name:=value`` rules, in order: (node prefix or "", name, value text).
-    """
-
-    params_files: tuple[str, ...] = ()
-    assignments: tuple[tuple[str, str, str], ...] = ()
-
-
-def parse_ros_arguments(argv: Sequence[str]) -> CommandLine:
-    """The ``--params-file`` and ``-p`` rules of ``--ros-args ... [--]`` blocks in ``argv``."""
-    files: list[str] = []
-    rules: list[tuple[str, str, str]] = []
-    in_ros = False
-    it = iter(argv)
-    for a in it:
-        if a == "--ros-args":
-            in_ros = True
-        elif not in_ros:
-            continue
-        elif a == "--":
-            in_ros = False
-        elif a == "--params-file":
-            files.append(next(it, ""))
-        elif a in ("-p", "--param"):
-            lhs, sep, value = next(it, "").partition(":=")
-            if sep:
-                prefix, _, name = lhs.rpartition(":")
-                rules.append((prefix, name, value))
-        elif a in _ROS_FLAGS_WITH_VALUE:
-            next(it, None)
-    return CommandLine(tuple(f for f in files if f), tuple(rules))
-
-
-def remember_arguments(context: Any, argv: Sequence[str]) -> None:
-    """Record the arguments ``rclpy.init`` got for ``context`` (rclpy does not keep them)."""
-    _PROCESS_ARGS[context] = tuple(argv)
-
-
-def node_command_line(
-    context: Any = None, cli_args: Sequence[str] | None = None, use_global_arguments: bool = True
-) -> CommandLine:
-    """The ROS arguments a node built with these keyword arguments is given.
-
-    The process-wide ones (recorded by :func:`remember_arguments`, else ``sys.argv``,
-    which is what ``rclpy.init()`` without ``args`` reads), then the node's own
-    ``cli_args``.
-    """
-    args: list[str] = []
-    if use_global_arguments:
-        ctx = context if context is not None else get_default_context()
-        args += _PROCESS_ARGS.get(ctx, tuple(sys.argv))
-    if cli_args:
-        args += ["--", *cli_args]
-    return parse_ros_arguments(args)
-
-
-def section_matches(key: str, fqn: str) -> bool:
-    """rcl's rule: does parameter-file section ``key`` apply to the node ``fqn``?
-
-    As rclpy: a leading ``/`` is implied, ``/*`` is one namespace token and ``/**``
-    any number (``/**/plant`` matches ``/plant`` and ``/robot1/plant``).
-    """
-    name = key if key.startswith("/") else "/" + key
-    try:
-        return re.fullmatch(name.replace("/*", r"(/\w+)"), fqn) is not None
-    except re.error:
-        return False
-
-
-def _read_sections(path: str) -> dict[str, dict[str, Any]]:
-    """``{section key: ros__parameters}`` of a parameter file ({} when unreadable)."""
-    try:
-        doc = load_ros_yaml(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
-        return {}
-    if not isinstance(doc, dict):
-        return {}
-    out: dict[str, dict[str, Any]] = {}
-    for key, body in doc.items():
-        params = body.get("ros__parameters") if isinstance(body, dict) else None
-        out[str(key)] = _flatten(params) if isinstance(params, dict) else {}
-    return out
-
-
-def _flatten(params: Mapping[Any, Any], prefix: str = "") -> dict[str, Any]:
-    """rcl's reading of nested mappings: ``markers: {rate: 5}`` is ``markers.rate``."""
-    out: dict[str, Any] = {}
-    for k, v in params.items():
-        name = f"{prefix}{k}"
-        if isinstance(v, Mapping):
-            out.update(_flatten(v, name + "."))
-        else:
-            out[name] = v
-    return out
-
-
-def _section_keys(path: str) -> list[str]:
-    return list(_read_sections(path))
-
-
-def _is_own_section(key: str, fqn: str) -> bool:
-    """A section that names the node (its last token is not a wildcard) and applies to it."""
-    return not key.rstrip("/").endswith("*") and section_matches(key, fqn)
-
-
-@dataclass(frozen=True)
-class FileSection:
-    """A parameter-file section that applies to a node.
-
-    Attributes
-    ----------
-    file : str
-    key : str
-        The section's key as written (``/**/controller``, ``/**``).
-    own : bool
-        It names the node (``/**/controller``), rather than every node (``/**``).
-    names : tuple of str
-        The parameters it sets.
-    """
-
-    file: str
-    key: str
-    own: bool
-    names: tuple[str, ...]
-
-
-def applying_sections(fqn: str, params_files: Sequence[str]) -> list[FileSection]:
-    """The sections of ``params_files`` that rcl applies to node ``fqn``, in file order."""
-    out = []
-    for f in params_files:
-        for key, params in _read_sections(f).items():
-            if section_matches(key, fqn):
-                out.append(FileSection(f, key, _is_own_section(key, fqn), tuple(params)))
-    return out
-
-
-def own_section_error(fqn: str, node_name: str, params_files: Sequence[str]) -> str | None:
-    """Why no parameter-file section applies to node ``fqn`` (None: one does).
-
-    A node's own section is a key of one of ``params_files`` that names the node
-    (its last token is not a wildcard) and matches ``fqn`` by :func:`section_matches`;
-    ``/**`` alone holds no gains of any one node (docs/design.md §6).
-    """
-    hint = "-p allow_defaults:=true runs the node on the defaults on purpose"
-    wanted = f"'/**/{node_name}:'"
-    if not params_files:
-        return f"{fqn}: no --params-file given, so no section {wanted} sets its gains ({hint})"
-    keys = [k for f in params_files for k in _section_keys(f)]
-    if any(_is_own_section(k, fqn) for k in keys):
-        return None
-    files = ", ".join(params_files)
-    near = [k for k in keys if k.rstrip("/").rsplit("/", 1)[-1] == node_name]
-    why = f" ('{near[0]}:' does not match {fqn})" if near else ""
-    return f"{files}: no section for {fqn}: expected {wanted}{why} ({hint})"
-
-
-def command_line_overrides(cmd: CommandLine, fqn: str, node_name: str) -> list[Parameter]:
-    """The ``-p`` rules that apply to this node, as parameters (later rules win).
-
-    A plain ``-p name:=value`` and ``-p node:name:=value`` where ``node`` is this
-    node's name or matches its full name (:func:`section_matches`). Values are
-    typed as ``ros2 param set`` types them (YAML).
-    """
-    out: dict[str, Parameter] = {}
-    for prefix, name, text in cmd.assignments:
-        if prefix and prefix != node_name and not section_matches(prefix, fqn):
-            continue
-        msg = ParameterMsg(name=name, value=get_parameter_value(text))
-        out[name] = Parameter.from_parameter_msg(msg)  # type: ignore[no-untyped-call]
-    return list(out.values())
 
 
 @dataclass(frozen=True)
@@ -441,12 +129,6 @@ def _known_nodes_of(model: Any, source: str) -> tuple[str, ...]:
     return system.node_roles
 
 
-def model_param_spec() -> ParamSpec:
-    """The common ``model`` parameter's schema row (its choices: the registered systems)."""
-    spec = next(s for s in SCHEMA if s.name == "model")
-    return dataclasses.replace(spec, choices=registered())
-
-
 def build_node_config(
     model: str,
     section: str,
@@ -479,32 +161,41 @@ def build_node_config(
     return NodeConfig(model, section, own, dict(ros or {}), scenario, tuple(warnings))
 
 
-def _schema_descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    """The descriptor of a schema parameter: bounds as text, not as rclpy ranges.
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """The descriptor of a row: description, read-only, bounds and choices as text.
 
-    rclpy checks a descriptor's ``floating_point_range`` before any callback, so a
-    range would answer ``ros2 param set /controller k1 -1.0`` with rclpy's own
-    message; the bounds go to ``additional_constraints`` instead and the schema's
-    validator answers ("controller.k1: must be > 0, got -1").
+    A scenario row's bounds are text only (``additional_constraints``): rclpy checks a
+    descriptor's ``floating_point_range`` before any callback, so a range would answer
+    ``ros2 param set /controller k1 -1.0`` with rclpy's own message; the table's check
+    answers instead ("controller.k1: must be > 0, got -1"). A row with
+    :attr:`~ums_control.params.ParamSpec.ros_range` (the nodes' own: ``qos_depth``,
+    ``max_gap``, ...) also carries them as an rclpy range.
     """
     d = ParameterDescriptor(name=spec.name, description=spec.description, read_only=spec.read_only)
-    extra = []
-    if spec.choices:
-        extra.append("one of: " + ", ".join(spec.choices))
-    if spec.positive:
-        extra.append("> 0")
-    if spec.minimum is not None:
-        extra.append(f">= {spec.minimum:g}")
-    if spec.maximum is not None:
-        extra.append(f"<= {spec.maximum:g}")
-    if spec.length is not None:
-        extra.append(f"{spec.length} values")
+    extra = constraints(spec)
     if extra:
-        d.additional_constraints = "; ".join(extra)
+        d.additional_constraints = extra
+    if spec.ros_range and (spec.minimum is not None or spec.maximum is not None):
+        lo, hi = spec.minimum, spec.maximum
+        if spec.kind == "float":
+            d.floating_point_range = [
+                FloatingPointRange(
+                    from_value=-_FLOAT_MAX if lo is None else float(lo),
+                    to_value=_FLOAT_MAX if hi is None else float(hi),
+                )
+            ]
+        elif spec.kind == "int":
+            d.integer_range = [
+                IntegerRange(
+                    from_value=-_INT_MAX - 1 if lo is None else int(lo),
+                    to_value=_INT_MAX if hi is None else int(hi),
+                    step=1,
+                )
+            ]
     return d
 
 
-_SCHEMA_TYPES = {
+_ROS_TYPES = {
     "float": Parameter.Type.DOUBLE,
     "int": Parameter.Type.INTEGER,
     "str": Parameter.Type.STRING,
@@ -512,69 +203,74 @@ _SCHEMA_TYPES = {
     "float_array": Parameter.Type.DOUBLE_ARRAY,
     "str_array": Parameter.Type.STRING_ARRAY,
 }
+"""A row's ``kind`` → its rclpy parameter type (``ROS_TYPE_NAMES`` names them)."""
 
 
-def _ros_type(value: Any) -> Parameter.Type:
-    if isinstance(value, bool):
-        return Parameter.Type.BOOL
-    if isinstance(value, int):
-        return Parameter.Type.INTEGER
-    if isinstance(value, float):
-        return Parameter.Type.DOUBLE
-    if isinstance(value, str):
-        return Parameter.Type.STRING
-    if isinstance(value, list) and all(isinstance(v, str) for v in value):
-        return Parameter.Type.STRING_ARRAY
-    raise TypeError(f"unsupported ROS-only parameter default {value!r}")
+def declare_row(
+    node: Node,
+    spec: ParamSpec,
+    overrides: dict[str, Parameter],
+    source: str,
+    default: Any = None,
+) -> None:
+    """Declare one row of the parameter table on ``node``, with its :func:`descriptor`.
 
-
-def _ros_descriptor(p: RosParam) -> ParameterDescriptor:
-    d = ParameterDescriptor(name=p.name, description=p.description, read_only=p.read_only)
-    if p.choices:
-        d.additional_constraints = "one of: " + ", ".join(p.choices)
-    if p.minimum is not None:
-        if isinstance(p.default, float):
-            d.floating_point_range = [
-                FloatingPointRange(from_value=p.minimum, to_value=_FLOAT_MAX)
-            ]
-        elif isinstance(p.default, int) and not isinstance(p.default, bool):
-            top = _INT_MAX if p.maximum is None else int(p.maximum)
-            d.integer_range = [IntegerRange(from_value=int(p.minimum), to_value=top, step=1)]
-    return d
-
-
-def check_ros_value(p: RosParam, value: Any, where: str) -> Any:
-    """Type- and range-check a ROS-only value; returns it normalised.
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    spec : ParamSpec
+    overrides : dict
+        The node's parameter overrides (rclpy's ``_parameter_overrides``); a YAML
+        integer where the row wants a float (``duration: 30``, ``[0, 0]``) is made one
+        there, as the offline loader accepts it.
+    source : str
+        Named in error messages (the node's name).
+    default : optional
+        Instead of the row's default (``executor``: ``$UMS_EXECUTOR``).
 
     Raises
     ------
     ConfigError
+        An override of the wrong type (a boolean for a string: "quote it"), or one
+        rclpy refuses (its message).
     """
-    t = _ros_type(p.default)
-    if t == Parameter.Type.DOUBLE and isinstance(value, int) and not isinstance(value, bool):
+    want = _ROS_TYPES[spec.kind]
+    ov = overrides.get(spec.name)
+    if ov is not None and want == Parameter.Type.STRING and ov.type_ == Parameter.Type.BOOL:
+        raise ConfigError(
+            f"{source}: {spec.name}: expected a string, got the boolean "
+            f"{str(ov.value).lower()} (ROS 2 reads an unquoted y, n, yes, no, on, off, true "
+            "or false as a boolean: quote it)"
+        )
+    if ov is not None and want == Parameter.Type.DOUBLE and ov.type_ == Parameter.Type.INTEGER:
+        overrides[spec.name] = Parameter(  # type: ignore[no-untyped-call]
+            spec.name, Parameter.Type.DOUBLE, float(ov.value)
+        )
+    elif (
+        ov is not None
+        and want == Parameter.Type.DOUBLE_ARRAY
+        and ov.type_ == Parameter.Type.INTEGER_ARRAY
+    ):
+        overrides[spec.name] = Parameter(  # type: ignore[no-untyped-call]
+            spec.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in ov.value]
+        )
+    value = spec.default if default is None else default
+    if spec.kind == "float":
         value = float(value)
-    if t == Parameter.Type.STRING_ARRAY:
-        if isinstance(value, str) or not isinstance(value, Sequence):
-            raise ConfigError(f"{where}: expected a list of strings, got {value!r}")
-        value = [str(v) for v in value]
-        if p.length is not None and (
-            len(value) != p.length or len(set(value)) != p.length or "" in value
-        ):
-            raise ConfigError(
-                f"{where}: expected {p.length} distinct, non-empty names, got {value!r}"
-            )
-    elif _ros_type(value) != t:
-        raise ConfigError(f"{where}: expected {t.name.lower()}, got {value!r}")
-    if p.choices is not None and value not in p.choices:
-        raise ConfigError(f"{where}: {value!r} is not one of {', '.join(p.choices)}")
-    if p.minimum is not None and isinstance(value, (int, float)) and value < p.minimum:
-        raise ConfigError(f"{where}: must be >= {p.minimum:g}, got {value}")
-    if p.maximum is not None and isinstance(value, (int, float)) and value > p.maximum:
-        raise ConfigError(f"{where}: must be <= {p.maximum:g}, got {value}")
-    return value
+    elif spec.kind == "float_array":
+        value = [float(v) for v in value]
+    desc = descriptor(spec)
+    if isinstance(value, list) and not value:
+        # rclpy types an empty list as a byte array and then refuses the file's
+        # strings (``system.constants: [k, m]``): the table's check checks it
+        desc.dynamic_typing = True
+    try:
+        node.declare_parameter(spec.name, value, desc)
+    except ParameterException as exc:
+        raise ConfigError(f"{source}: {spec.name}: {exc}") from None
 
 
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
     """rclpy parameter value → plain Python (arrays as lists)."""
     if isinstance(value, (str, bytes, bool, int, float)) or value is None:
         return value
@@ -589,8 +285,6 @@ class NodeParameters:
     node : rclpy.node.Node
     section : {"plant", "observer", "controller"}
         Schema section of the node (its *role*; the node's name may differ).
-    ros_params : sequence of RosParam
-        ROS-only parameters besides :data:`COMMON_ROS`.
     on_change : callable, optional
         Called with the new :class:`NodeConfig` after an accepted ``param set``.
     validate : bool
@@ -624,7 +318,6 @@ class NodeParameters:
         self,
         node: Node,
         section: str,
-        ros_params: Sequence[RosParam] = (),
         on_change: Callable[[NodeConfig], None] | None = None,
         *,
         command_line: CommandLine | None = None,
@@ -635,27 +328,23 @@ class NodeParameters:
         self.section = section
         self.source = node.get_fully_qualified_name()
         self._on_change = on_change
-        self._ros_params = {p.name: p for p in (*COMMON_ROS, *ros_params)}
         overrides: dict[str, Parameter] = getattr(node, "_parameter_overrides", {})
         # rcl lets a node's own file section beat a plain ``-p``: put the ``-p`` rules
         # back on top, then the code's overrides (rclpy's precedence for those).
         cmd = command_line if command_line is not None else CommandLine()
         for ov in (*command_line_overrides(cmd, self.source, node.get_name()), *code_overrides):
             overrides[ov.name] = ov
-        model_spec = model_param_spec()
-        self._declare_schema(model_spec, overrides)
+        self._declare_row(model_spec(), overrides)
         model = node.get_parameter("model").value
         roles = _known_nodes_of(model, self.source)
         self.model: str = model
         if section not in roles:
             raise ConfigError(f"{self.source}: model {model!r} has no {section} node")
         self._specs = specs_for(model, section)
-        for spec in self._specs.values():
+        self._ros_params = node_specs(model, section)
+        for spec in (*self._specs.values(), *self._ros_params.values()):
             if spec.name != "model":
-                self._declare_schema(spec, overrides)
-        for p in self._ros_params.values():
-            default = _default_executor() if p.name == "executor" else p.default
-            self._declare(p.name, default, _ros_descriptor(p))
+                self._declare_row(spec, overrides)
         self._given: set[str] = set(overrides)
         own_keys = set(self._specs) - set(specs_for(model, "common"))
         self._code_chose = any(p.name in own_keys for p in code_overrides)
@@ -671,7 +360,7 @@ class NodeParameters:
         """(this node's parameter names, the names any node of its model knows)."""
         own = {"use_sim_time", *self._specs, *self._ros_params}
         every = {"use_sim_time"} | {
-            p.name for p in (*COMMON_ROS, *PLANT_ROS, *OBSERVER_ROS, *CONTROLLER_ROS)
+            s.name for s in NODE_ROWS if any(s.declared_by(r) for r in LOOP_NODES)
         }
         for s in nodes_of(self.model):
             every |= set(specs_for(self.model, s))
@@ -745,8 +434,8 @@ class NodeParameters:
         ConfigError
         """
         p = self._ros_params[name]
-        value = _plain(self._node.get_parameter(name).value)
-        return check_ros_value(p, value, f"{self.source}: {name}")
+        value = plain(self._node.get_parameter(name).value)
+        return check_value(p, value, f"{self.source}: {name}")
 
     def load(self) -> NodeConfig:
         """Validate the current values and build :attr:`config` (a lifecycle configure).
@@ -763,7 +452,7 @@ class NodeParameters:
         if refusal is not None:
             raise ConfigError(refusal)
         ros = {
-            k: check_ros_value(p, _plain(self._node.get_parameter(k).value), f"{self.source}: {k}")
+            k: check_value(p, plain(self._node.get_parameter(k).value), f"{self.source}: {k}")
             for k, p in self._ros_params.items()
         }
         cfg = build_node_config(self.model, self.section, self.current_values(), ros, self.source)
@@ -776,52 +465,15 @@ class NodeParameters:
 
     # ------------------------------------------------------------------ declare
 
-    def _declare(self, name: str, default: Any, descriptor: ParameterDescriptor) -> None:
-        try:
-            self._node.declare_parameter(name, default, descriptor)
-        except ParameterException as exc:
-            raise ConfigError(f"{self.source}: {name}: {exc}") from None
-
-    def _declare_schema(self, spec: ParamSpec, overrides: dict[str, Parameter]) -> None:
-        want = _SCHEMA_TYPES[spec.kind]
-        ov = overrides.get(spec.name)
-        if ov is not None and want == Parameter.Type.STRING and ov.type_ == Parameter.Type.BOOL:
-            raise ConfigError(
-                f"{self.source}: {spec.name}: expected a string, got the boolean "
-                f"{str(ov.value).lower()} (ROS 2 reads an unquoted y, n, yes, no, on, off, true "
-                "or false as a boolean: quote it)"
-            )
-        # YAML integers where the schema wants floats (``duration: 30``, ``[0, 0]``):
-        # the offline loader accepts them, so the nodes do too.
-        if ov is not None and want == Parameter.Type.DOUBLE and ov.type_ == Parameter.Type.INTEGER:
-            overrides[spec.name] = Parameter(  # type: ignore[no-untyped-call]
-                spec.name, Parameter.Type.DOUBLE, float(ov.value)
-            )
-        elif (
-            ov is not None
-            and want == Parameter.Type.DOUBLE_ARRAY
-            and ov.type_ == Parameter.Type.INTEGER_ARRAY
-        ):
-            overrides[spec.name] = Parameter(  # type: ignore[no-untyped-call]
-                spec.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in ov.value]
-            )
-        default = spec.default
-        if spec.kind == "float":
-            default = float(default)
-        elif spec.kind == "float_array":
-            default = [float(v) for v in default]
-        descriptor = _schema_descriptor(spec)
-        if isinstance(default, list) and not default:
-            # rclpy types an empty list as a byte array and then refuses the file's
-            # strings (``system.constants: [k, m]``): the schema's validator checks it
-            descriptor.dynamic_typing = True
-        self._declare(spec.name, default, descriptor)
+    def _declare_row(self, spec: ParamSpec, overrides: dict[str, Parameter]) -> None:
+        default = _default_executor() if spec.name == "executor" else spec.default
+        declare_row(self._node, spec, overrides, self.source, default)
 
     # ------------------------------------------------------------------ set
 
     def current_values(self) -> dict[str, Any]:
         """The node's schema parameter values as stored by rclpy."""
-        return {k: _plain(self._node.get_parameter(k).value) for k in self._specs}
+        return {k: plain(self._node.get_parameter(k).value) for k in self._specs}
 
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
         mine = [p for p in params if p.name in self._specs or p.name in self._ros_params]
@@ -835,10 +487,10 @@ class NodeParameters:
                 if p.type_ == Parameter.Type.NOT_SET:
                     raise ConfigError(f"{self.source}: {p.name}: cannot be undeclared")
                 if p.name in self._specs:
-                    values[p.name] = changed[p.name] = _plain(p.value)
+                    values[p.name] = changed[p.name] = plain(p.value)
                 else:
-                    ros[p.name] = check_ros_value(
-                        self._ros_params[p.name], _plain(p.value), f"{self.source}: {p.name}"
+                    ros[p.name] = check_value(
+                        self._ros_params[p.name], plain(p.value), f"{self.source}: {p.name}"
                     )
             if self.config is None:  # unconfigured: each value alone; configure builds
                 validate_section(self.model, self.section, changed, self.source)
@@ -861,25 +513,9 @@ class NodeParameters:
             self._on_change(cfg)
 
 
-def parameter_type_name(t: int) -> str:
-    """Readable name of a ``rcl_interfaces/ParameterType`` constant (for help texts)."""
-    for name in dir(ParameterType):
-        if name.startswith("PARAMETER_") and getattr(ParameterType, name) == t:
-            return name.removeprefix("PARAMETER_").lower()
-    return str(t)
+def describe_parameters(model: str, section: str) -> str:
+    """A help text listing a node's parameters (``--help`` of the node executables).
 
-
-def describe_parameters(model: str, section: str, ros_params: Sequence[RosParam] = ()) -> str:
-    """A help text listing a node's parameters (``--help`` of the node executables)."""
-    lines = []
-    for spec in specs_for(model, section).values():
-        ro = " (read-only)" if spec.read_only else ""
-        kind = _SCHEMA_TYPES[spec.kind].name.lower()  # the ROS type names, as below
-        lines.append(f"  {spec.name:<20} {kind:<12} default {spec.default!r}{ro}")
-        lines.append(f"      {spec.description}")
-    for p in (*COMMON_ROS, *ros_params):
-        ro = " (read-only)" if p.read_only else ""
-        kind = _ros_type(p.default).name.lower()
-        lines.append(f"  {p.name:<20} {kind:<12} default {p.default!r}{ro}")
-        lines.append(f"      {p.description}")
-    return "\n".join(lines)
+    Its scenario rows, then its own (:func:`ums_control.params.render.help_text`).
+    """
+    return help_text([*specs_for(model, section).values(), *node_specs(model, section).values()])

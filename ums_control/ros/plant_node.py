@@ -121,20 +121,12 @@ from ..interface import (
     sample_stamp,
 )
 from ..systems import system_for
-from .params import PLANT_ROS, NodeConfig, RosParam
+from .params import NodeConfig
 from .runner import UmsNode, all_finite, diagnostic_level, node_main
 from .timing import ERROR_FRACTION, WARN_FRACTION, DeadlineWindow
 
-MARKERS_RATE = RosParam(
-    "markers.rate", markers.DEFAULT_RATE,
-    "display rate of visualization/markers [Hz], counted in samples (a frame every "
-    "round(rate / markers.rate) samples); at most rate/2; 0 turns the markers off",
-    minimum=0.0,
-)  # fmt: skip
 ACK_TIMEOUT = 10.0
 """Longest wait [s], before an ``exit_on_done`` exit, for the readers' acknowledgements."""
-PLANT_NODE_ROS: tuple[RosParam, ...] = (*PLANT_ROS, MARKERS_RATE)
-"""ROS-only parameters of the plant node (the dotted ``markers.*`` are its own)."""
 
 WaitCondition = tuple[str, int, int]
 """(topic, minimum subscribers, minimum publishers)."""
@@ -200,7 +192,7 @@ class PlantNode(UmsNode):
     """
 
     def __init__(self, node_name: str = "plant", **kwargs: Any) -> None:
-        super().__init__(node_name, "plant", PLANT_NODE_ROS, **kwargs)
+        super().__init__(node_name, "plant", **kwargs)
         try:
             self._setup()
         except BaseException:
@@ -473,7 +465,7 @@ class PlantNode(UmsNode):
         """The ``visualization/markers`` and ``plant/done`` publishers (module docstring)."""
         try:
             self._marker_stride = markers.marker_stride(
-                1.0 / self.dt, float(self.config.ros[MARKERS_RATE.name])
+                1.0 / self.dt, float(self.config.ros["markers.rate"])
             )
         except ValueError as exc:
             raise ConfigError(f"{self.get_fully_qualified_name()}: markers.rate: {exc}") from None
@@ -776,7 +768,7 @@ SUMMARY = (
 
 def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run ums_control plant_node --ros-args --params-file SCENARIO.yaml``."""
-    return node_main(PlantNode, "plant_node", "plant", SUMMARY, PLANT_NODE_ROS, args)
+    return node_main(PlantNode, "plant_node", "plant", SUMMARY, args)
 
 
 if __name__ == "__main__":

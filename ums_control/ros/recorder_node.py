@@ -31,7 +31,9 @@ Log time
     So a lock-step bag replays at sample time (1 s of simulated time per second at
     rate 1), and a realtime bag at the rate the plant ran.
 
-Parameters (besides ``executor``): ``parameters_file`` (scenario YAML) and
+Parameters (rows of the parameter table, docs/parameters.md, declared with
+descriptors: ``ros2 param describe /recorder bag``; besides ``executor``):
+``parameters_file`` (scenario YAML) and
 ``overrides`` (YAML mapping ``{section: {key: value}}`` applied on top, e.g. the
 plant's duration), or ``parameters_yaml`` (the full parameter set as YAML; wins);
 ``run_info`` (YAML mapping, stored under ``run``); ``bag`` (output directory,
@@ -85,8 +87,10 @@ from rclpy.utilities import try_shutdown
 from .. import interface as itf
 from ..bag import BagError, BagWriter
 from ..config import ConfigError, build_scenario, load_scenario, scenario_parameters
+from ..params import check_value, recorder_specs
 from ..system.nodes import READY_TOPIC, RECORDER_EXECUTOR, apply_overrides, expected_publishers
 from ..systems import system_for
+from .params import declare_row, plain
 from .runner import run_node, wants_help
 
 STATE_WAITING = "waiting"
@@ -366,34 +370,45 @@ class RecorderNode(Node):
 
     # ------------------------------------------------------------------ set-up
 
-    def _param(self, name: str, default: Any) -> Any:
-        if not self.has_parameter(name):
-            self.declare_parameter(name, default)
-        return self.get_parameter(name).value
+    def _read_parameters(self) -> dict[str, Any]:
+        """Declare the recorder's rows of the parameter table and read them, checked.
+
+        Raises
+        ------
+        ConfigError
+            One line naming the parameter (wrong type, out of range, not a choice).
+        """
+        specs = recorder_specs()
+        overrides: dict[str, Any] = getattr(self, "_parameter_overrides", {})
+        env_exec = os.environ.get("UMS_EXECUTOR", RECORDER_EXECUTOR)
+        for spec in specs.values():
+            if self.has_parameter(spec.name):
+                continue
+            default = None
+            if spec.name == "executor" and spec.choices is not None:
+                default = env_exec if env_exec in spec.choices else spec.default
+            declare_row(self, spec, overrides, "recorder", default)
+        return {
+            name: check_value(spec, plain(self.get_parameter(name).value), f"recorder: {name}")
+            for name, spec in specs.items()
+        }
 
     def _setup(self) -> None:
-        env_exec = os.environ.get("UMS_EXECUTOR", RECORDER_EXECUTOR)
-        self._param("executor", env_exec if env_exec in ("single", "events") else "events")
-        parameters_file = str(self._param("parameters_file", ""))
-        overrides = _yaml_mapping(str(self._param("overrides", "")), "overrides")
-        parameters_yaml = str(self._param("parameters_yaml", ""))
-        run_info = _yaml_mapping(str(self._param("run_info", "")), "run_info")
-        bag = str(self._param("bag", ""))
-        self._status_file = str(self._param("status_file", ""))
-        depth = int(self._param("qos_depth", 10000))
-        flush_period = float(self._param("flush_period", 1.0))
-        status_period = float(self._param("status_period", 0.2))
-        self._drain_quiet = float(self._param("drain_quiet", 0.3))
-        self._drain_timeout = float(self._param("drain_timeout", 5.0))
-        ready_when = [str(x) for x in self._param("ready_when", [""]) if str(x).strip()]
-        take = str(self._param("take", "drain"))
-        take_period = float(self._param("take_period", 0.005))
-        if depth < 1:
-            raise ConfigError("recorder: qos_depth must be >= 1")
-        if take not in ("drain", "executor"):
-            raise ConfigError(f"recorder: take: {take!r} is not 'drain' or 'executor'")
-        if not (take_period > 0.0 and math.isfinite(take_period)):
-            raise ConfigError("recorder: take_period must be a positive number of seconds")
+        p = self._read_parameters()
+        parameters_file = str(p["parameters_file"])
+        overrides = _yaml_mapping(str(p["overrides"]), "overrides")
+        parameters_yaml = str(p["parameters_yaml"])
+        run_info = _yaml_mapping(str(p["run_info"]), "run_info")
+        bag = str(p["bag"])
+        self._status_file = str(p["status_file"])
+        depth = int(p["qos_depth"])
+        flush_period = float(p["flush_period"])
+        status_period = float(p["status_period"])
+        self._drain_quiet = float(p["drain_quiet"])
+        self._drain_timeout = float(p["drain_timeout"])
+        ready_when = [str(x) for x in p["ready_when"] if str(x).strip()]
+        take = str(p["take"])
+        take_period = float(p["take_period"])
 
         params = run_parameters(parameters_file, overrides, parameters_yaml)
         model = str(params["model"])

@@ -45,18 +45,11 @@ from rclpy.utilities import get_default_context, try_shutdown
 
 from ..config import ConfigError
 from ..interface import NS_PER_S, TOPIC_DIAGNOSTICS, StampTracker, period_ns
+from ..params import DEFAULT_INPUT_RELIABILITY, INPUT_RELIABILITIES
 from ..systems import registered, system_for
 from . import loop_profile, stop
-from .params import (
-    DEFAULT_INPUT_RELIABILITY,
-    INPUT_RELIABILITIES,
-    NodeConfig,
-    NodeParameters,
-    RosParam,
-    describe_parameters,
-    node_command_line,
-    remember_arguments,
-)
+from .command_line import node_command_line, remember_arguments
+from .params import NodeConfig, NodeParameters, describe_parameters
 
 SPIN_TIMEOUT = 0.1
 """Timeout of every ``spin_once`` [s] (finite: see the module docstring)."""
@@ -141,8 +134,8 @@ class UmsNode(Node):
         file section of that name applies (and ``/**``).
     section : str
         Schema section (the node's role).
-    ros_params : sequence of RosParam
-        Extra ROS-only parameters.
+        It declares the scenario rows and its own rows of the parameter table
+        (:func:`ums_control.params.node_specs`) for this role.
     **kwargs
         Passed to :class:`rclpy.node.Node` (``context``, ``namespace``,
         ``cli_args``, ``parameter_overrides``, ...), so the nodes compose in one
@@ -164,9 +157,7 @@ class UmsNode(Node):
     validate_at_start: bool = True
     """Build the configuration at construction (a lifecycle node: at configure)."""
 
-    def __init__(
-        self, node_name: str, section: str, ros_params: Sequence[RosParam] = (), **kwargs: Any
-    ) -> None:
+    def __init__(self, node_name: str, section: str, **kwargs: Any) -> None:
         command_line = node_command_line(
             kwargs.get("context"), kwargs.get("cli_args"), kwargs.get("use_global_arguments", True)
         )
@@ -186,7 +177,6 @@ class UmsNode(Node):
             self.parameters = NodeParameters(
                 self,
                 section,
-                ros_params,
                 self._config_changed,
                 command_line=command_line,
                 code_overrides=code_overrides,
@@ -750,7 +740,7 @@ def wants_help(argv: Sequence[str]) -> bool:
     return False
 
 
-def print_help(prog: str, section: str, summary: str, ros_params: Sequence[RosParam]) -> None:
+def print_help(prog: str, section: str, summary: str) -> None:
     """Usage and parameter list of a node executable (``--help``)."""
     print(f"usage: {prog} [--ros-args --params-file SCENARIO.yaml [-p NAME:=VALUE] ...]")
     print()
@@ -760,7 +750,7 @@ def print_help(prog: str, section: str, summary: str, ros_params: Sequence[RosPa
         if not system.runs_on_nodes or section not in system.node_roles:
             continue
         print(f"\nparameters ({model}):")
-        print(describe_parameters(model, section, ros_params))
+        print(describe_parameters(model, section))
 
 
 def node_main(
@@ -768,14 +758,13 @@ def node_main(
     prog: str,
     section: str,
     summary: str,
-    ros_params: Sequence[RosParam],
     args: Sequence[str] | None = None,
 ) -> int:
     """The ``main()`` of a node executable: ``--help``, else :func:`run_node`."""
     argv = list(sys.argv if args is None else args)
     if wants_help(argv):
         try:
-            print_help(prog, section, summary, ros_params)
+            print_help(prog, section, summary)
             sys.stdout.flush()
         except BrokenPipeError:  # ``--help | head``: stop quietly, 128 + SIGPIPE
             return stop.stdout_closed()

@@ -10,7 +10,8 @@ Runs its tasks on ``dask.distributed`` (optional extra ``studies``) or in this p
 * :mod:`.tune` — CMA-ES over controller and observer gains, worst case over conditions;
 * :mod:`.robustness` — the robustness table of ``docs/studies.md`` (paper's vs tuned gains).
 
-Imports: ``core``, ``systems``, ``config``, ``analysis`` (the metrics JSON); never ``rclpy``.
+Imports: ``core``, ``systems``, ``config``, ``params``, ``analysis`` (the metrics JSON);
+never ``rclpy``.
 """
 
 from .engine import Backend, MapResult

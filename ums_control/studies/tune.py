@@ -507,7 +507,7 @@ def scenario_yaml(sf: ScenarioFile, result: TuneResult, header: Sequence[str]) -
         obs = dataclasses.asdict(result.observer)
         for name in ("eta", "mu", "w_bar", "gamma", "r_amplitude"):
             node_values["observer"][name] = [float(x) for x in obs[name]]
-    from ..config import specs_for
+    from ..params import specs_for
 
     common_keys = [k for k in specs_for(sf.model, "common") if k in node_values["plant"]]
     lines = [f"# {h}" if h else "#" for h in header]

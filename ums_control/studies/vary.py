@@ -1,6 +1,6 @@
 """``--vary KEY=SPEC``: which parameter a study varies, over what, validated like a file.
 
-KEY names a node's parameter of the scenario schema (:data:`ums_control.config.SCHEMA`):
+KEY names a node's parameter of the scenario schema (:data:`ums_control.params.SCHEMA`):
 
 * ``plant.K``, ``plant.m``, ``plant.m11`` … — the *plant's* model parameter only; the
   observer and the controller keep the nominal model: a model error. For a class-(1)
@@ -42,8 +42,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..config import ConfigError, ScenarioFile, specs_for, validate_section
+from ..config import ConfigError, ScenarioFile, validate_section
 from ..core.montecarlo import RunSpec
+from ..params import specs_for
 from ..systems import system_for
 
 DESIGNS: tuple[str, ...] = ("grid", "random", "lhs")

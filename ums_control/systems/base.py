@@ -99,7 +99,7 @@ class SystemDescription:
     runs_in_studies : bool
         Monte Carlo, sweeps, tuning and robustness run it (all three systems do now).
     param_tag : str
-        Which rows of ``config.SCHEMA`` apply: a row applies when this tag is in its
+        Which rows of ``params.SCHEMA`` apply: a row applies when this tag is in its
         ``models``.
     param_omit : tuple of str
         Rows of :attr:`param_tag` that do not apply all the same (a class-(1) plug-in's
