@@ -1,10 +1,10 @@
 """``ums-control``: the parser, the offline and benchmark commands (studies: :mod:`.studies`).
 
 Sub-commands: ``simulate``, ``check-gains``, ``compare-engines``, ``report``, ``reproduce``,
-``scenarios``, ``systems-table`` (pure numpy, no ROS needed); the studies ``montecarlo``,
-``sweep``, ``tune``, ``robustness`` (tasks on dask.distributed or in process); and the ROS 2
-ones ``run``, ``replay``, ``demo``, ``benchmark``, ``reobserve``. Exit statuses
-(docs/offline.md, "Exit codes"): 0 done or a passing verdict, 1 a failing verdict
+``scenarios``, ``systems-table``, ``params-table`` (pure numpy, no ROS needed); the studies
+``montecarlo``, ``sweep``, ``tune``, ``robustness`` (tasks on dask.distributed or in
+process); and the ROS 2 ones ``run``, ``replay``, ``demo``, ``benchmark``, ``reobserve``.
+Exit statuses (docs/offline.md, "Exit codes"): 0 done or a passing verdict, 1 a failing verdict
 (``check-gains``) or a refused ``tune --write``, 2 a bad argument or configuration (one line
 on stderr, nothing started), 130 interrupted, 141 stdout closed.
 """
@@ -247,6 +247,24 @@ def cmd_systems_table(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- params-table
+
+
+def cmd_params_table(args: argparse.Namespace) -> int:
+    """``ums-control params-table``: the parameter table (docs/parameters.md)."""
+    from ..analysis.sections import check_section, update_section
+    from ..params import render
+
+    text = render.render_table()
+    if args.write:
+        check_section(args.write, render.BEGIN, render.END)
+        update_section(args.write, text, render.BEGIN, render.END)
+        print(f"updated {args.write}")
+    else:
+        print(text)
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- report
 
 
@@ -465,6 +483,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--readme", metavar="FILE", help="rewrite the generated section of FILE (docs/systems.md)"
     )
     p.set_defaults(func=cmd_systems_table)
+
+    p = sub.add_parser(
+        "params-table", help="every parameter, one row each, as Markdown (docs/parameters.md)"
+    )
+    p.add_argument(
+        "--write", metavar="FILE", help="rewrite the generated table of FILE (docs/parameters.md)"
+    )
+    p.set_defaults(func=cmd_params_table)
 
     p = sub.add_parser("tune", help="robust gains by CMA-ES, worst case over conditions (Dask)")
     p.add_argument("scenario", nargs="?", default="fjm_pbsmo_pbhsmc", help="start point")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Sequence
 
-from .spec import LOOP_NODES, ROS_TYPE_NAMES, ParamSpec, constraints
+from .spec import ROS_TYPE_NAMES, ParamSpec, constraints
 from .table import SCHEMA
 
 __all__ = ["BEGIN", "END", "help_text", "render_table", "unit_of"]
@@ -42,7 +42,8 @@ def unit_of(spec: ParamSpec) -> str:
 
 
 def _nodes(spec: ParamSpec) -> str:
-    return ", ".join(LOOP_NODES) if "common" in spec.nodes else ", ".join(spec.nodes)
+    """``all`` for a common row (every loop node the model has: the ``/**`` section)."""
+    return "all" if "common" in spec.nodes else ", ".join(spec.nodes)
 
 
 def _cell(text: str) -> str:
@@ -50,9 +51,10 @@ def _cell(text: str) -> str:
 
 
 def _default(spec: ParamSpec) -> str:
-    if spec.required:
-        return f"required (paper: `{spec.default!r}`)"
-    return f"`{spec.default!r}`"
+    """The default; ``required`` (with the value ``allow_defaults`` runs on, if any)."""
+    if not spec.required:
+        return f"`{spec.default!r}`"
+    return f"required (`{spec.default!r}`)" if spec.default not in ("", []) else "required"
 
 
 def render_table(rows: Sequence[ParamSpec] = SCHEMA) -> str:

@@ -88,6 +88,7 @@ from .. import interface as itf
 from ..bag import BagError, BagWriter
 from ..config import ConfigError, build_scenario, load_scenario, scenario_parameters
 from ..params import check_value, recorder_specs
+from ..params.render import help_text
 from ..system.nodes import READY_TOPIC, RECORDER_EXECUTOR, apply_overrides, expected_publishers
 from ..systems import system_for
 from .params import declare_row, plain
@@ -746,6 +747,8 @@ def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if args is None else args)
     if wants_help(argv):
         print(SUMMARY)
+        print("\nparameters:")
+        print(help_text(recorder_specs().values()))
         return 0
 
     # SIGINT / SIGTERM reach the node as request_stop (the runner's quiet stop)
