@@ -1,7 +1,7 @@
 """docs/parameters.md's table of every parameter is the one ``ums-control params-table`` renders.
 
 The table is generated from :data:`ums_control.params.SCHEMA` (one row per parameter);
-a row added, dropped or changed in the code without ``ums-control params-table --write
+a row added, dropped or changed in the code without ``ums-control params-table --readme
 docs/parameters.md`` fails here.
 """
 
@@ -27,9 +27,9 @@ def committed_section(path: Path) -> str:
 
 
 def test_committed_table_is_the_generated_one() -> None:
-    """Regenerate with ``ums-control params-table --write docs/parameters.md``."""
+    """Regenerate with ``ums-control params-table --readme docs/parameters.md``."""
     assert committed_section(DOC) == render.render_table(), (
-        "docs/parameters.md is stale: run `ums-control params-table --write docs/parameters.md`"
+        "docs/parameters.md is stale: run `ums-control params-table --readme docs/parameters.md`"
     )
 
 
@@ -42,10 +42,10 @@ def test_every_row_is_one_table_line() -> None:
 def test_write_rewrites_only_the_section(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """``--write`` replaces a stale table between the markers; the rest stays."""
+    """``--readme`` replaces a stale table between the markers; the rest stays."""
     doc = tmp_path / "p.md"
     doc.write_text(f"# before\n\n{render.BEGIN}\n| stale |\n{render.END}\n\nafter\n")
-    assert main(["params-table", "--write", str(doc)]) == 0
+    assert main(["params-table", "--readme", str(doc)]) == 0
     text = doc.read_text(encoding="utf-8")
     assert text == f"# before\n\n{render.render_table()}\n\nafter\n"
     assert capsys.readouterr().out == f"updated {doc}\n"
@@ -56,7 +56,7 @@ def test_write_without_markers_is_one_line_exit_2(
 ) -> None:
     doc = tmp_path / "p.md"
     doc.write_text("# no markers\n")
-    assert main(["params-table", "--write", str(doc)]) == 2
+    assert main(["params-table", "--readme", str(doc)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "markers" in err and str(doc) in err
     assert doc.read_text() == "# no markers\n"

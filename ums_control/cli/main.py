@@ -256,10 +256,10 @@ def cmd_params_table(args: argparse.Namespace) -> int:
     from ..params import render
 
     text = render.render_table()
-    if args.write:
-        check_section(args.write, render.BEGIN, render.END)
-        update_section(args.write, text, render.BEGIN, render.END)
-        print(f"updated {args.write}")
+    if args.readme:
+        check_section(args.readme, render.BEGIN, render.END)
+        update_section(args.readme, text, render.BEGIN, render.END)
+        print(f"updated {args.readme}")
     else:
         print(text)
     return EXIT_OK
@@ -488,7 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
         "params-table", help="every parameter, one row each, as Markdown (docs/parameters.md)"
     )
     p.add_argument(
-        "--write", metavar="FILE", help="rewrite the generated table of FILE (docs/parameters.md)"
+        "--readme", metavar="FILE", help="rewrite the generated table of FILE (docs/parameters.md)"
     )
     p.set_defaults(func=cmd_params_table)
 

@@ -1,21 +1,23 @@
-"""Schema-driven ROS 2 parameters of the ums_control nodes (docs/design.md §6, §7).
+"""Table-driven ROS 2 parameters of the ums_control nodes (docs/design.md §6, §7).
 
-A node declares its parameters from :func:`ums_control.config.specs_for` (the same
-table the offline loader validates scenario files with), each with a
-``ParameterDescriptor`` (description, bounds and choices as
-``additional_constraints``, ``read_only`` for the structural ones such as ``model``,
-``type``, ``mode``, ``rate``; the ROS-only parameters have ranges). ``model`` is
-declared first: it decides which other parameters exist.
+A node declares its parameters from the parameter table (:mod:`ums_control.params`:
+the scenario rows :func:`~ums_control.params.specs_for`, the same the offline loader
+validates scenario files with, and its own rows :func:`~ums_control.params.node_specs`),
+each by :func:`declare_row` with the row's ``ParameterDescriptor`` (:func:`descriptor`:
+description, bounds and choices as ``additional_constraints``, ``read_only`` for the
+structural ones such as ``model``, ``type``, ``mode``, ``rate``; the node's own bounded
+rows also as rclpy ranges). ``model`` is declared first: it decides which other
+parameters exist.
 
 Values come from rcl's parameter overrides, so a ``--params-file`` scenario file
 applies both its ``/**`` section and the node's own section (``/**/controller``),
 exactly as the offline loader merges them. Two rules on top of rcl's
-(:func:`node_command_line`, read from the arguments ``rclpy.init`` and the node
+(:func:`~.command_line.node_command_line`, read from the arguments ``rclpy.init`` and the node
 got): a command-line ``-p [node:]name:=value`` wins over every file section (rcl
 files a plain ``-p`` under ``/**``, which a node section beats); and a node none of
 whose ``--params-file`` sections names it refuses to start with a one-line
 :class:`~ums_control.config.ConfigError` naming the files and the section it needs
-(:func:`own_section_error`), unless ``allow_defaults`` is set or its code passed
+(:func:`~.command_line.own_section_error`), unless ``allow_defaults`` is set or its code passed
 parameters of its own section as ``parameter_overrides``.
 
 The node then builds the core dataclasses with the config builders
@@ -28,10 +30,9 @@ A ``ros2 param set`` is validated by the same validator and builders (reason in
 node's ``on_change`` callback after rclpy stored them, so new gains take effect
 from the next sample.
 
-Besides the scenario rows, every node declares its own rows of the same table
-(QoS depth, executor, diagnostics period; the plant's lock-step handshake; the
-observer's and controller's input handling): :func:`ums_control.params.node_specs`,
-checked by the same :func:`ums_control.params.check_value`.
+A node's own rows (QoS depth, executor, diagnostics period; the plant's lock-step
+handshake; the observer's and controller's input handling) are checked by the same
+:func:`ums_control.params.check_value` and handed to the node as ``NodeConfig.ros``.
 """
 
 from __future__ import annotations
