@@ -12,9 +12,10 @@ packages none of its modules may import. Every module's imports are read with
 ``ast`` — at module level, inside functions and under ``TYPE_CHECKING`` alike (a lazy
 import is still a dependency); only an ``if __name__ == "__main__":`` block is left
 out, since it runs only when the module is the program — and checked against the rule
-of the module's layer. The import graph between modules must have no cycle (the
-nodes import their base class :mod:`ums_control.ros.runner`, which imports none of
-them: composing them is :mod:`ums_control.ros.compose`). The checks are plain
+of the module's layer. The import graph between modules must have no cycle, ``__main__`` blocks
+included (the nodes import their base class :mod:`ums_control.ros.runner`, which
+imports none of them: composing them is :mod:`ums_control.ros.compose`, and the older
+``python -m ums_control.ros.runner`` is the package's own ``__main__.py``). The checks are plain
 functions, fed below with a made-up tree that breaks each rule, so they can fail.
 """
 
@@ -55,12 +56,16 @@ def _is_main_guard(node: ast.If) -> bool:
     return "__name__" in text and "__main__" in text
 
 
-def imports_of(module: str, source: str, is_package: bool) -> list[str]:
-    """Absolute names of everything ``module`` imports (``from a import b``: ``a.b``)."""
+def imports_of(module: str, source: str, is_package: bool, main_blocks: bool = False) -> list[str]:
+    """Absolute names of everything ``module`` imports (``from a import b``: ``a.b``).
+
+    ``main_blocks``: also the imports of an ``if __name__ == "__main__":`` block (left
+    out of the layer rules, kept in the cycle check).
+    """
     found: list[str] = []
 
     def visit(node: ast.AST) -> None:
-        if isinstance(node, ast.If) and _is_main_guard(node):
+        if isinstance(node, ast.If) and _is_main_guard(node) and not main_blocks:
             return
         if isinstance(node, ast.Import):
             found.extend(alias.name for alias in node.names)
@@ -158,11 +163,12 @@ def violations(sources: Mapping[str, str], init_modules: Iterable[str] = ()) -> 
 def import_graph(
     sources: Mapping[str, str], init_modules: Iterable[str] = ()
 ) -> dict[str, set[str]]:
-    """Module -> the package modules it imports."""
+    """Module -> the package modules it imports, ``__main__`` blocks included."""
     packages = set(init_modules)
     graph: dict[str, set[str]] = {}
     for module, source in sources.items():
-        targets = {resolve(n, sources) for n in imports_of(module, source, module in packages)}
+        names = imports_of(module, source, module in packages, main_blocks=True)
+        targets = {resolve(n, sources) for n in names}
         graph[module] = {t for t in targets if t is not None and t != module}
     return graph
 
@@ -288,6 +294,17 @@ def test_the_cycle_check_finds_cycles() -> None:
     graph = import_graph(FAKE, inits)
     assert graph["ums_control.bag.w"] == {"ums_control.core.a"}
     assert cycles(graph) == [["ums_control.ros.base", "ums_control.ros.node"]]
+
+
+def test_the_cycle_check_reads_main_blocks() -> None:
+    """A ``__main__`` block that imports a module importing back is a cycle (the old runner)."""
+    tree = {
+        **FAKE,
+        "ums_control.ros.base": "if __name__ == '__main__':\n    from .node import main\n",
+    }
+    inits = ["ums_control", "ums_control.core", "ums_control.bag", "ums_control.ros"]
+    assert cycles(import_graph(tree, inits)) == [["ums_control.ros.base", "ums_control.ros.node"]]
+    assert violations(tree, inits) == violations(FAKE, inits)  # the layer rules skip it
 
 
 @pytest.mark.parametrize(

@@ -113,10 +113,10 @@ if __name__ == "__main__":  # pragma: no cover - hand-run: python -m ums_control
     import json
     import shutil
 
-    from .ros import _domains
+    from ..system.launcher import free_domain_id  # not .ros, which imports this module
 
     tmp = Path(tempfile.mkdtemp(prefix="ums_startup_"))
     try:
-        print(json.dumps(startup_benchmark(_domains(1)[0], runs=5, work=tmp), indent=1))
+        print(json.dumps(startup_benchmark(free_domain_id(), runs=5, work=tmp), indent=1))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

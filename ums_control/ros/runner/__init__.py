@@ -12,13 +12,15 @@
   ``--params-file``); 1 with a stack dump if the DDS teardown hangs for more than
   :data:`TEARDOWN_TIMEOUT` (a Fast DDS 2.14 race, see :func:`run_node`).
 * :class:`UmsNode` — the base of the plant, observer and controller nodes:
-  schema parameters (:mod:`.params`), the loop QoS (reliable, keep-last
+  schema parameters (:mod:`ums_control.ros.params`), the loop QoS (reliable, keep-last
   ``qos_depth``), wall-clock timers, counted and throttled rejection of bad
   messages, and ``/diagnostics`` at ``diagnostics_period``.
 
 The nodes import this module; it imports none of them. Composing them in one process
-is :mod:`.compose` (``python -m ums_control.ros.compose``); ``python -m
-ums_control.ros.runner`` still starts it, through the ``__main__`` block below.
+is :mod:`ums_control.ros.compose` (``python -m ums_control.ros.compose``); ``python -m
+ums_control.ros.runner`` still starts it, through :mod:`ums_control.ros.runner.__main__`
+(a module of its own, which nothing imports: no import circle, ``__main__`` blocks
+included, ``test/package/test_layers.py``).
 """
 
 from __future__ import annotations
@@ -43,11 +45,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import get_default_context, try_shutdown
 
-from ..config import ConfigError
-from ..interface import NS_PER_S, TOPIC_DIAGNOSTICS, StampTracker, period_ns
-from ..systems import registered, system_for
-from . import loop_profile, stop
-from .params import (
+from ...config import ConfigError
+from ...interface import NS_PER_S, TOPIC_DIAGNOSTICS, StampTracker, period_ns
+from ...systems import registered, system_for
+from .. import loop_profile, stop
+from ..params import (
     DEFAULT_INPUT_RELIABILITY,
     INPUT_RELIABILITIES,
     NodeConfig,
@@ -781,9 +783,3 @@ def node_main(
             return stop.stdout_closed()
         return 0
     return run_node(factory, argv, prog=prog)
-
-
-if __name__ == "__main__":  # the documented ``python -m ums_control.ros.runner``
-    from ums_control.ros.compose import compose_main
-
-    sys.exit(compose_main())
