@@ -141,7 +141,9 @@ def test_colcon_layout(colcon_install: Path) -> None:
     shipped = {p.name for p in (prefix / "share" / "ums_control" / "config").glob("*.yaml")}
     assert shipped == {p.name for p in (REPO / "config").glob("*.yaml")}
     assert (prefix / "share" / "ums_control" / "mjcf" / "fjm.xml").is_file()  # MuJoCo model
-    assert (prefix / "lib" / PYVER / "site-packages" / "ums_control" / "interface.py").is_file()
+    assert (
+        prefix / "lib" / PYVER / "site-packages" / "ums_control" / "interface" / "stamps.py"
+    ).is_file()
 
 
 def _install_env(prefix: Path, **extra: str) -> dict[str, str]:

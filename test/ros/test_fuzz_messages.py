@@ -392,6 +392,24 @@ def test_decode_effort_command(data, rosbags) -> None:
 
 
 @pytest.mark.parametrize(
+    ("decode", "data", "reason"),
+    [
+        (itf.decode_effort_command, [], "effort command has 0 values, expected 1 (motor)"),
+        (itf.decode_effort_command, [1.0, 2.0], "effort command has 2 values, expected 1 (motor)"),
+        (itf.decode_effort_command, [math.nan], "effort command is not finite (nan)"),
+        (itf.decode_setpoint, [1.0, 2.0], "setpoint has 2 values, expected 1"),
+        (itf.decode_setpoint, [-math.inf], "setpoint is not finite (-inf)"),
+    ],
+)
+def test_one_value_decoders_reasons(decode: Any, data: list[float], reason: str) -> None:
+    """The effort command and the setpoint share one decoder; each keeps its own reason."""
+    with pytest.raises(MessageRejected) as info:
+        decode(Float64MultiArray(data=data))
+    assert info.value.reason == reason
+    assert decode(Float64MultiArray(data=[0.25])) == 0.25
+
+
+@pytest.mark.parametrize(
     ("sec", "nsec"),
     [(-1, 0), (0, -1), (0, NS), (-(2**31), 0), (3, 2**32 - 1), (0, -(2**40))],
 )
