@@ -99,7 +99,7 @@ def test_the_launcher_starts_every_node_before_the_recorder_is_up(
     """All four processes are started before the recorder could write its status file
     (its process needs most of a second to import rclpy): nothing waits on it, the
     plant's ``wait_for`` holds sample 0 instead; and the run is still complete."""
-    from ums_control.system import launcher
+    from ums_control.system import launcher, processes
 
     spawned: list[tuple[str, bool]] = []
     real = subprocess.Popen
@@ -109,7 +109,7 @@ def test_the_launcher_starts_every_node_before_the_recorder_is_up(
         spawned.append((cmd[2], (params.parent / "recorder_status.json").exists()))
         return real(cmd, *args, **kwargs)
 
-    monkeypatch.setattr(launcher.subprocess, "Popen", popen)
+    monkeypatch.setattr(processes.subprocess, "Popen", popen)
     res = launcher.run_system(
         "fjm_pbsmo_pbhsmc",
         mode="lockstep",

@@ -4,7 +4,10 @@
   with which parameters it starts (:func:`prepare_run`), shared by the launcher and
   ``launch/ums_control.launch.py``;
 * :mod:`.launcher` — :func:`~.launcher.run_system` (``ums-control run``): the nodes as separate
-  processes on a private domain, stopped in order, the bag closed (or salvaged);
+  processes on a private domain, stopped in order, the bag closed (or salvaged); it runs
+  as the state machine of :mod:`.run_states`, with :mod:`.processes` (domain,
+  environment, start and signals of a node process), :mod:`.stopping` (the stop order)
+  and :mod:`.run_report` (the :class:`~.run_report.RunResult`, the bag's checks);
 * :mod:`.demo` — ``ums-control demo``: both runs of a comparison and their report.
 
 The nodes run as processes (``python -m ums_control.ros.<node>``); nothing here

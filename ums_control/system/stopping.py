@@ -1,0 +1,212 @@
+"""The stop order of a run: the plant, the recorder's drain, the loop, the recorder.
+
+1. plant: exits by itself when done (``exit_on_done``), else SIGINT;
+2. recorder drained (:class:`DrainWatch`): its counts (``/diagnostics`` aside)
+   unchanged for :data:`DRAIN_QUIET` s;
+3. SIGINT observer and controller, wait (:data:`NODE_STOP_TIMEOUT`), SIGKILL stragglers;
+4. SIGINT recorder: it drains once more and closes the bag; wait
+   (:data:`RECORDER_STOP_TIMEOUT`), SIGKILL if it hangs.
+
+:func:`shutdown` does it by polling (:func:`ums_control.system.launcher.run_system`);
+:class:`StopSequence` is the same order as a state machine fed by process exits (the
+launch file ``launch/ums_control.launch.py``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import subprocess
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .processes import NodeProcess, _describe_exit, _kill_stragglers, _signal, _wait
+from .run_report import read_status
+
+NODE_STOP_TIMEOUT = 5.0
+RECORDER_STOP_TIMEOUT = 30.0
+DRAIN_QUIET = 0.5
+DRAIN_TIMEOUT = 10.0
+POLL = 0.05
+
+
+def _loop_count(status: Mapping[str, Any]) -> int:
+    counts = status.get("counts", {})
+    return sum(int(v) for k, v in counts.items() if not str(k).endswith("/diagnostics"))
+
+
+class DrainWatch:
+    """Step 2 of the shutdown order: has the recorder drained?
+
+    Drained once the recorder's counts of the loop topics (``/diagnostics`` aside)
+    have not changed for ``quiet`` seconds, or ``timeout`` seconds after ``start``.
+
+    Parameters
+    ----------
+    start : float
+        Monotonic time [s] the watch starts (the plant has exited).
+    quiet, timeout : float
+        [s]; default :data:`DRAIN_QUIET`, :data:`DRAIN_TIMEOUT`.
+    """
+
+    def __init__(
+        self, start: float, quiet: float = DRAIN_QUIET, timeout: float = DRAIN_TIMEOUT
+    ) -> None:
+        self.quiet = quiet
+        self.deadline = start + timeout
+        self._last = -1
+        self._since = start
+
+    def update(self, status: Mapping[str, Any] | None, now: float) -> bool:
+        """Feed the latest status file content (None: unreadable); True once drained."""
+        n = _loop_count(status or {})
+        if now >= self.deadline:
+            return True
+        if n != self._last:
+            self._last, self._since = n, now
+            return False
+        return now - self._since >= self.quiet
+
+
+@dataclass(frozen=True)
+class StopStep:
+    """What a :class:`StopSequence` asks for next.
+
+    Attributes
+    ----------
+    action : {"signal", "drain", "shutdown"}
+        ``signal``: send SIGINT to :attr:`nodes`; ``drain``: wait until the recorder
+        has drained (:class:`DrainWatch`), then call :meth:`StopSequence.drained`;
+        ``shutdown``: everything has exited, the run is over (:attr:`reason`).
+    nodes : tuple of str
+    reason : str
+        One line: ``run done`` or which node failed.
+    """
+
+    action: str
+    nodes: tuple[str, ...] = ()
+    reason: str = ""
+
+
+class StopSequence:
+    """The shutdown order of :func:`run_system` as a state machine fed by process exits.
+
+    For launchers that react to events (the launch file's ``OnProcessExit``
+    handlers) instead of polling: the first exit starts the order (the plant exiting
+    with 0 is the end of the run; any other exit a failure), and every further exit,
+    and the end of the drain, yields the next steps: SIGINT the plant if it still
+    runs; drain the recorder; SIGINT observer and controller; SIGINT the recorder
+    (it closes the bag); ``shutdown`` once all have exited. Each node is signalled
+    once.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The nodes started (:func:`ums_control.system.nodes.system_nodes` names).
+    """
+
+    PLANT = "plant"
+    RECORDER = "recorder"
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self.alive = set(names)
+        self.reason = ""
+        self.failed_node: str | None = None
+        self.stopping = False
+        self._signalled: set[str] = set()
+        self._drain = "pending"
+        self._finished = False
+
+    @property
+    def finished(self) -> bool:
+        """The ``shutdown`` step was given."""
+        return self._finished
+
+    def exited(self, name: str, returncode: int | None) -> list[StopStep]:
+        """Node ``name`` exited with ``returncode``: the next steps."""
+        self.alive.discard(name)
+        if not self.stopping:
+            self.stopping = True
+            if name == self.PLANT and returncode == 0:
+                self.reason = "run done"
+            else:
+                self.failed_node = name
+                self.reason = f"node '{name}' {_describe_exit(returncode)}"
+        return self._next()
+
+    def drained(self) -> list[StopStep]:
+        """The recorder has drained (after a ``drain`` step)."""
+        self._drain = "done"
+        return self._next()
+
+    def _signal(self, names: Sequence[str]) -> list[StopStep]:
+        todo = tuple(n for n in names if n not in self._signalled)
+        self._signalled.update(todo)
+        return [StopStep("signal", todo)] if todo else []
+
+    def _next(self) -> list[StopStep]:
+        if not self.stopping or self._finished:
+            return []
+        if self.PLANT in self.alive:
+            return self._signal([self.PLANT])
+        if self._drain == "pending":
+            if self.RECORDER in self.alive:
+                self._drain = "running"
+                return [StopStep("drain")]
+            self._drain = "done"
+        if self._drain == "running":
+            return []
+        loop = sorted(
+            (n for n in self.alive if n not in (self.PLANT, self.RECORDER)),
+            key=lambda n: (n != "observer", n),
+        )
+        if loop:
+            return self._signal(loop)
+        if self.RECORDER in self.alive:
+            return self._signal([self.RECORDER])
+        self._finished = True
+        return [StopStep("shutdown", reason=self.reason)]
+
+
+def shutdown(
+    procs: Mapping[str, NodeProcess],
+    status_path: Path,
+    poll: Callable[[], None],
+    say: Callable[[str], None],
+) -> None:
+    """Stop everything in the documented order (module docstring)."""
+    try:
+        plant = procs.get("plant")
+        if plant is not None and plant.alive():
+            _signal(plant, signal.SIGINT)
+            _wait([plant], NODE_STOP_TIMEOUT)
+            _kill_stragglers([plant], say)
+        rec = procs.get("recorder")
+        if rec is not None and rec.alive():
+            watch = DrainWatch(time.monotonic())
+            while rec.alive():
+                poll()
+                if watch.update(read_status(status_path), time.monotonic()):
+                    break
+                time.sleep(POLL)
+        others = [p for n, p in procs.items() if n not in ("plant", "recorder")]
+        others.sort(key=lambda p: 0 if p.name == "observer" else 1)
+        for p in others:
+            _signal(p, signal.SIGINT)
+        _wait(others, NODE_STOP_TIMEOUT)
+        _kill_stragglers(others, say)
+        if rec is not None and rec.alive():
+            _signal(rec, signal.SIGINT)
+            _wait([rec], RECORDER_STOP_TIMEOUT)
+            _kill_stragglers([rec], say)
+    finally:
+        for p in procs.values():
+            if p.alive():  # pragma: no cover - last resort
+                _signal(p, signal.SIGKILL)
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    p.proc.wait(timeout=5.0)
+            with contextlib.suppress(Exception):
+                p.log.close()
