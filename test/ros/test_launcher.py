@@ -618,7 +618,7 @@ def test_a_bag_missing_the_tail_of_a_finished_run_fails_it(tmp_path: Path) -> No
     the run ended with exit 0. A finished run's plant published samples 0..N, so a
     missing tail is counted too."""
     from ums_control.bag import BagWriter
-    from ums_control.system.launcher import _missing_samples
+    from ums_control.system.run_report import missing_samples as _missing_samples
 
     bag = tmp_path / "tail"
     with BagWriter(bag) as w:
@@ -653,7 +653,7 @@ def test_commands_wait_for_rows_repaired_long_after_a_stall() -> None:
 def test_the_plant_log_says_how_many_samples_it_published(tmp_path: Path) -> None:
     """The tail check counts what the plant says it published (its last "run done"
     line: a ``duration`` set at run time changes it), not the planned N."""
-    from ums_control.system.launcher import _published_samples
+    from ums_control.system.run_report import published_samples as _published_samples
 
     log = tmp_path / "plant.log"
     log.write_text(

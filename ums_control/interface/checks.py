@@ -25,7 +25,8 @@ class MessageRejected(ValueError):  # noqa: N818 - the name of the ROS interface
         self.reason = reason
 
 
-def _finite(values: Sequence[float], what: str) -> tuple[float, ...]:
+def finite(values: Sequence[float], what: str) -> tuple[float, ...]:
+    """``values`` as floats; :class:`MessageRejected` naming ``what[i]`` if one is not finite."""
     out = tuple(float(v) for v in values)
     for i, v in enumerate(out):
         if not math.isfinite(v):
@@ -33,14 +34,15 @@ def _finite(values: Sequence[float], what: str) -> tuple[float, ...]:
     return out
 
 
-def _finite_scalar(value: float, what: str) -> float:
+def finite_scalar(value: float, what: str) -> float:
+    """``value`` as a float; :class:`MessageRejected` naming ``what`` if it is not finite."""
     v = float(value)
     if not math.isfinite(v):
         raise MessageRejected(f"{what} is not finite ({v})")
     return v
 
 
-def _float_array(current: Any, values: Sequence[float]) -> Any:
+def float_array(current: Any, values: Sequence[float]) -> Any:
     """A float64 sequence of the kind the message already holds.
 
     rclpy messages hold ``array.array('d')`` (assigned without per-element
@@ -72,4 +74,4 @@ def one_value(msg: Any, what: str, note: str = "") -> float:
     data = msg.data
     if len(data) != 1:
         raise MessageRejected(f"{what} has {len(data)} values, expected 1{note}")
-    return _finite_scalar(data[0], what)
+    return finite_scalar(data[0], what)

@@ -12,7 +12,7 @@ import math
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
-from .checks import MessageRejected, _finite_scalar, _float_array, one_value
+from .checks import MessageRejected, finite_scalar, float_array, one_value
 from .names import JOINT_NAMES
 from .stamps import NS_PER_S, fill_stamp_ns, stamp_to_ns
 
@@ -167,9 +167,9 @@ def _fill_joint_state(
     fill_stamp_ns(msg.header.stamp, stamp_ns)
     if list(msg.name) != list(names):
         msg.name = list(names)
-    msg.position = _float_array(msg.position, position)
-    msg.velocity = _float_array(msg.velocity, velocity)
-    msg.effort = _float_array(msg.effort, effort)
+    msg.position = float_array(msg.position, position)
+    msg.velocity = float_array(msg.velocity, velocity)
+    msg.effort = float_array(msg.effort, effort)
 
 
 def fill_measurement(
@@ -229,7 +229,7 @@ def decode_effort_command(msg: Any) -> float:
 
 def fill_effort_command(msg: Any, u: float) -> None:
     """``effort_controller/commands`` holding the single motor torque ``u``."""
-    msg.data = _float_array(msg.data, (u,))
+    msg.data = float_array(msg.data, (u,))
 
 
 class TrajectoryPointValues(NamedTuple):
@@ -284,12 +284,12 @@ def decode_joint_trajectory(
             vals = getattr(pt, key)
             if len(vals) not in (0, n):
                 raise MessageRejected(f"point {j}: {len(vals)} {key} for {n} joints")
-            opt.append(_finite_scalar(vals[i], f"point {j} {key}") if len(vals) else None)
+            opt.append(finite_scalar(vals[i], f"point {j} {key}") if len(vals) else None)
         d = pt.time_from_start
         ns = int(d.sec) * NS_PER_S + int(d.nanosec)
         if ns < 0:
             raise MessageRejected(f"point {j}: time_from_start is negative")
-        pos = _finite_scalar(pt.positions[i], f"point {j} position")
+        pos = finite_scalar(pt.positions[i], f"point {j} position")
         out.append(TrajectoryPointValues(ns / NS_PER_S, pos, opt[0], opt[1]))
     stamp = stamp_to_ns(msg.header.stamp)
     return (None if stamp == 0 else stamp), tuple(out)

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any, Final
 
-from .checks import MessageRejected, _float_array
+from .checks import MessageRejected, float_array
 
 FJM_STATUS_FIELDS: Final = (
     "t", "S", "s1", "s2", "e1", "e2", "e3", "e4",
@@ -81,7 +81,7 @@ def fill_status(
     label = status_label(fields)
     if not msg.layout.dim or msg.layout.dim[0].label != label:
         fill_status_layout(msg, fields, dim_factory)
-    msg.data = _float_array(msg.data, [float(v) for v in values])
+    msg.data = float_array(msg.data, [float(v) for v in values])
 
 
 def decode_status(msg: Any, fields: Sequence[str] | None = None) -> dict[str, float]:

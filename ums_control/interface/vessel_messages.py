@@ -11,7 +11,7 @@ import math
 from collections.abc import Sequence
 from typing import Any, Final, NamedTuple
 
-from .checks import MessageRejected, _finite
+from .checks import MessageRejected, finite
 from .names import BASE_FRAME, ODOM_FRAME
 from .stamps import fill_stamp, fill_stamp_ns, stamp_to_ns
 
@@ -109,16 +109,16 @@ def decode_odometry(msg: Any) -> USVSample:
     """
     pose = msg.pose.pose
     tw = msg.twist.twist
-    px, py, _ = _finite((pose.position.x, pose.position.y, pose.position.z), "position")
-    qx, qy, qz, qw = _finite(
+    px, py, _ = finite((pose.position.x, pose.position.y, pose.position.z), "position")
+    qx, qy, qz, qw = finite(
         (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w),
         "orientation",
     )
     norm2 = qx * qx + qy * qy + qz * qz + qw * qw
     if abs(norm2 - 1.0) > 2e-6:
         raise MessageRejected(f"orientation quaternion has norm {math.sqrt(norm2):.6g}, not 1")
-    u, v, _ = _finite((tw.linear.x, tw.linear.y, tw.linear.z), "twist.linear")
-    _, _, r = _finite((tw.angular.x, tw.angular.y, tw.angular.z), "twist.angular")
+    u, v, _ = finite((tw.linear.x, tw.linear.y, tw.linear.z), "twist.linear")
+    _, _, r = finite((tw.angular.x, tw.angular.y, tw.angular.z), "twist.angular")
     psi = quaternion_yaw(qx, qy, qz, qw)
     return USVSample(stamp_to_ns(msg.header.stamp), (px, py, psi, u, v, r))
 
@@ -150,8 +150,8 @@ def decode_wrench(msg: Any) -> Wrench:
     """
     f = msg.wrench.force
     tq = msg.wrench.torque
-    fx, _, _ = _finite((f.x, f.y, f.z), "force")
-    _, _, tz = _finite((tq.x, tq.y, tq.z), "torque")
+    fx, _, _ = finite((f.x, f.y, f.z), "force")
+    _, _, tz = finite((tq.x, tq.y, tq.z), "torque")
     return Wrench(stamp_to_ns(msg.header.stamp), fx, tz)
 
 

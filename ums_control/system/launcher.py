@@ -94,8 +94,6 @@ from .run_report import (
     read_status,
     timing_line,
 )
-from .run_report import missing_samples as _missing_samples
-from .run_report import published_samples as _published_samples
 from .run_states import STARTUP_TIMEOUT, RunSetup, RunState, SystemRun, Transition
 from .stopping import (
     DRAIN_QUIET,
@@ -318,8 +316,6 @@ __all__ = [
     "StopStep",
     "SystemRun",
     "Transition",
-    "_missing_samples",
-    "_published_samples",
     "child_env",
     "choose_domain_id",
     "default_bag",

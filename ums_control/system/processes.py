@@ -144,7 +144,8 @@ def start_process(
     return NodeProcess(spec.name, cmd, proc, log_path, log)
 
 
-def _describe_exit(code: int | None) -> str:
+def describe_exit(code: int | None) -> str:
+    """``exited with code 3``, ``was killed by SIGKILL``, ``is still running``."""
     if code is None:
         return "is still running"
     if code < 0:
@@ -156,7 +157,8 @@ def _describe_exit(code: int | None) -> str:
     return f"exited with code {code}"
 
 
-def _tail(path: Path, lines: int = 8) -> str:
+def log_tail(path: Path, lines: int = 8) -> str:
+    """The last ``lines`` lines of a node's log ("" when unreadable)."""
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError:
@@ -181,13 +183,15 @@ def last_error(path: Path) -> str:
     return found
 
 
-def _signal(p: NodeProcess, sig: int) -> None:
+def signal_node(p: NodeProcess, sig: int) -> None:
+    """Send ``sig`` to a node process that still runs."""
     if p.alive():
         with contextlib.suppress(ProcessLookupError):
             os.kill(p.pid, sig)
 
 
-def _wait(ps: Sequence[NodeProcess], timeout: float) -> None:
+def wait_all(ps: Sequence[NodeProcess], timeout: float) -> None:
+    """Wait up to ``timeout`` [s] in all for the processes ``ps`` to exit."""
     deadline = time.monotonic() + timeout
     for p in ps:
         remaining = max(0.0, deadline - time.monotonic())
@@ -195,11 +199,12 @@ def _wait(ps: Sequence[NodeProcess], timeout: float) -> None:
             p.proc.wait(timeout=remaining)
 
 
-def _kill_stragglers(ps: Sequence[NodeProcess], say: Callable[[str], None]) -> None:
+def kill_stragglers(ps: Sequence[NodeProcess], say: Callable[[str], None]) -> None:
+    """SIGKILL every process of ``ps`` still running, with a warning line each."""
     for p in ps:
         if p.alive():
             say(f"warning: node '{p.name}' (pid {p.pid}) did not stop: SIGKILL")
             p.killed = True
-            _signal(p, signal.SIGKILL)
+            signal_node(p, signal.SIGKILL)
             with contextlib.suppress(subprocess.TimeoutExpired):
                 p.proc.wait(timeout=5.0)

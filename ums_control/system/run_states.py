@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from . import nodes as node_table
-from .processes import NodeProcess, _describe_exit, _signal, _tail, last_error
+from .processes import NodeProcess, describe_exit, last_error, log_tail, signal_node
 from .run_report import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
@@ -303,10 +303,10 @@ class SystemRun:
                 bag_ok = True
         if not failure and rec is not None and rec.proc.returncode != 0:
             result.failed_node = "recorder"
-            failure = f"node 'recorder' (pid {rec.pid}) {_describe_exit(rec.proc.returncode)}"
+            failure = f"node 'recorder' (pid {rec.pid}) {describe_exit(rec.proc.returncode)}"
         if not failure and "plant" not in self.procs and not result.interrupted:
             result.failed_node = "recorder"
-            tail = _tail(rec.log_path) if rec is not None else ""
+            tail = log_tail(rec.log_path) if rec is not None else ""
             failure = "the recorder did not start" + (f": {tail.splitlines()[-1]}" if tail else "")
 
         if failure:
@@ -359,7 +359,7 @@ class SystemRun:
         the bag)."""
         if self.signal:
             for p in self.procs.values():
-                _signal(p, signal.SIGINT if p.name == "recorder" else signal.SIGKILL)
+                signal_node(p, signal.SIGINT if p.name == "recorder" else signal.SIGKILL)
         self.signal = signum
 
     def _install_signals(self) -> None:
@@ -389,11 +389,11 @@ class SystemRun:
         self._bar.close()
         self.result.failed_node = gone.name
         failure = (
-            f"node '{gone.name}' (pid {gone.pid}) {_describe_exit(gone.proc.returncode)}"
+            f"node '{gone.name}' (pid {gone.pid}) {describe_exit(gone.proc.returncode)}"
             f" at t = {self.result.sim_time:.3f} s"
         )
         said = last_error(gone.log_path)
-        tail = "" if said else _tail(gone.log_path)
+        tail = "" if said else log_tail(gone.log_path)
         if said:
             failure += f": {said}"
             self.say(f"error: {failure}")

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .processes import NodeProcess, _describe_exit, _kill_stragglers, _signal, _wait
+from .processes import NodeProcess, describe_exit, kill_stragglers, signal_node, wait_all
 from .run_report import read_status
 
 NODE_STOP_TIMEOUT = 5.0
@@ -134,7 +134,7 @@ class StopSequence:
                 self.reason = "run done"
             else:
                 self.failed_node = name
-                self.reason = f"node '{name}' {_describe_exit(returncode)}"
+                self.reason = f"node '{name}' {describe_exit(returncode)}"
         return self._next()
 
     def drained(self) -> list[StopStep]:
@@ -181,9 +181,9 @@ def shutdown(
     try:
         plant = procs.get("plant")
         if plant is not None and plant.alive():
-            _signal(plant, signal.SIGINT)
-            _wait([plant], NODE_STOP_TIMEOUT)
-            _kill_stragglers([plant], say)
+            signal_node(plant, signal.SIGINT)
+            wait_all([plant], NODE_STOP_TIMEOUT)
+            kill_stragglers([plant], say)
         rec = procs.get("recorder")
         if rec is not None and rec.alive():
             watch = DrainWatch(time.monotonic())
@@ -195,17 +195,17 @@ def shutdown(
         others = [p for n, p in procs.items() if n not in ("plant", "recorder")]
         others.sort(key=lambda p: 0 if p.name == "observer" else 1)
         for p in others:
-            _signal(p, signal.SIGINT)
-        _wait(others, NODE_STOP_TIMEOUT)
-        _kill_stragglers(others, say)
+            signal_node(p, signal.SIGINT)
+        wait_all(others, NODE_STOP_TIMEOUT)
+        kill_stragglers(others, say)
         if rec is not None and rec.alive():
-            _signal(rec, signal.SIGINT)
-            _wait([rec], RECORDER_STOP_TIMEOUT)
-            _kill_stragglers([rec], say)
+            signal_node(rec, signal.SIGINT)
+            wait_all([rec], RECORDER_STOP_TIMEOUT)
+            kill_stragglers([rec], say)
     finally:
         for p in procs.values():
             if p.alive():  # pragma: no cover - last resort
-                _signal(p, signal.SIGKILL)
+                signal_node(p, signal.SIGKILL)
                 with contextlib.suppress(subprocess.TimeoutExpired):
                     p.proc.wait(timeout=5.0)
             with contextlib.suppress(Exception):
