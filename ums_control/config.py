@@ -39,6 +39,7 @@ from .core.observers import OBSERVER_KINDS
 from .core.potentials import SIGMA_KINDS
 from .core.scenario import PLANT_ENGINES, RunSettings, Scenario
 from .core.usv import USVParams
+from .core.usv_path import PATH_SOURCES
 from .systems import SYSTEMS, ConfigError, registered, system_for
 from .systems.builders import (
     SPR_POINTER,
@@ -545,6 +546,39 @@ SCHEMA: tuple[ParamSpec, ...] = (
         _FJM,
         _C,
         minimum=0.0,
+        read_only=True,
+    ),
+    ParamSpec(
+        "reference_source",
+        "str",
+        "paper",
+        "vessel's path: paper (the line x_d = vx t, y_d = vy t of path_velocity) | path "
+        "(the waypoints of controller/path, nav_msgs/Path in odom); docs/design.md §1.4",
+        _USV,
+        _C,
+        choices=PATH_SOURCES,
+        read_only=True,
+    ),
+    ParamSpec(
+        "path_speed",
+        "float",
+        1.0,
+        "speed V of the desired point along each segment of controller/path [m/s]",
+        _USV,
+        _C,
+        positive=True,
+        maximum=1e3,
+        read_only=True,
+    ),
+    ParamSpec(
+        "path_acceptance_radius",
+        "float",
+        1.0,
+        "radius R of the circle of acceptance around each waypoint of controller/path [m]",
+        _USV,
+        _C,
+        positive=True,
+        maximum=1e6,
         read_only=True,
     ),
     ParamSpec(

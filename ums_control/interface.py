@@ -67,6 +67,9 @@ the reference model from the next sample on (``reference_source: setpoint``)."""
 TOPIC_JOINT_TRAJECTORY: Final = "controller/joint_trajectory"
 """A trajectory of the unactuated joint (trajectory_msgs/JointTrajectory), replacing the rest
 of the current one (``reference_source: trajectory``; docs/design.md §1.4)."""
+TOPIC_PATH: Final = "controller/path"
+"""The vessel's waypoints (nav_msgs/Path in the ``odom`` frame), replacing the current path
+(``reference_source: path``; docs/design.md §1.4)."""
 TOPIC_RUN_DONE: Final = "plant/done"
 """Our plant's end of run: the stamp t_N of its last sample (builtin_interfaces/Time,
 reliable, transient local); the controller's watchdog then knows that the inputs
@@ -93,6 +96,7 @@ MSG_CLOCK: Final = "rosgraph_msgs/msg/Clock"
 MSG_MARKER_ARRAY: Final = "visualization_msgs/msg/MarkerArray"
 MSG_TIME: Final = "builtin_interfaces/msg/Time"
 MSG_JOINT_TRAJECTORY: Final = "trajectory_msgs/msg/JointTrajectory"
+MSG_PATH: Final = "nav_msgs/msg/Path"
 
 FJM_TOPICS: Final[Mapping[str, str]] = {
     TOPIC_JOINT_STATES: MSG_JOINT_STATE,
@@ -114,6 +118,7 @@ USV_TOPICS: Final[Mapping[str, str]] = {
     TOPIC_DIAGNOSTICS: MSG_DIAGNOSTIC_ARRAY,
     TOPIC_CLOCK: MSG_CLOCK,
     TOPIC_MARKERS: MSG_MARKER_ARRAY,
+    TOPIC_PATH: MSG_PATH,
 }
 """Every recorded topic of a USV system and its message type (not :data:`TOPIC_RUN_DONE`)."""
 
@@ -991,6 +996,7 @@ __all__ = [
     "MSG_FLOAT64_MULTI_ARRAY",
     "MSG_JOINT_STATE",
     "MSG_JOINT_TRAJECTORY",
+    "MSG_PATH",
     "MSG_MARKER_ARRAY",
     "MSG_ODOMETRY",
     "MSG_TIME",
@@ -1011,6 +1017,7 @@ __all__ = [
     "TOPIC_GROUND_TRUTH",
     "TOPIC_JOINT_STATES",
     "TOPIC_JOINT_TRAJECTORY",
+    "TOPIC_PATH",
     "TOPIC_MARKERS",
     "TOPIC_ODOM",
     "TOPIC_RUN_DONE",

@@ -106,6 +106,9 @@ def _with_reference(sf: Any, path: str | None, dt: float) -> tuple[Any, tuple[An
     from ..systems import system_for
     from .reference_file import load_reference
 
+    dt_ns = round(dt * 1e9)
+    if getattr(sf.scenario, "path_reference", None) is not None:
+        return _with_path(sf, path, dt, dt_ns)
     settings = getattr(sf.scenario, "reference", None)
     make_loop = system_for(sf.model).joint_loop
     if settings is None or make_loop is None:
@@ -122,7 +125,6 @@ def _with_reference(sf: Any, path: str | None, dt: float) -> tuple[Any, tuple[An
     scenario = dataclasses.replace(
         sf.scenario, reference=dataclasses.replace(settings, source=ref.kind)
     )
-    dt_ns = round(dt * 1e9)
 
     def stamped(cmd: Any) -> Any:
         if not isinstance(cmd, TrajectoryCommand) or cmd.time is None:
@@ -132,6 +134,32 @@ def _with_reference(sf: Any, path: str | None, dt: float) -> tuple[Any, tuple[An
         return TrajectoryCommand(k * dt if rem == 0 else ns / 1e9, cmd.points)
 
     return scenario, tuple(stamped(c) for c in ref.commands)
+
+
+def _on_grid(time: float | None, dt: float, dt_ns: int) -> float | None:
+    """A stamp [s] as the controller node turns it into a time (k·dt on the grid)."""
+    if time is None:
+        return None
+    ns = round(time * 1e9)
+    k, rem = divmod(ns, dt_ns)
+    return k * dt if rem == 0 else ns / 1e9
+
+
+def _with_path(sf: Any, path: str, dt: float, dt_ns: int) -> tuple[Any, tuple[Any, ...]]:
+    """The vessel following the ``--reference`` file's paths (reference_source set to
+    ``path``; docs/design.md §1.4)."""
+    import dataclasses
+
+    from ..core.usv_path import PathCommand
+    from .reference_file import load_path_reference
+
+    settings = sf.scenario.path_reference
+    ref = load_path_reference(path)
+    scenario = dataclasses.replace(
+        sf.scenario, path_reference=dataclasses.replace(settings, source="path")
+    )
+    cmds = tuple(PathCommand(_on_grid(c.time, dt, dt_ns), c.waypoints) for c in ref.commands)
+    return scenario, cmds
 
 
 # --------------------------------------------------------------------------- check-gains

@@ -17,6 +17,14 @@ Setpoints (std_msgs/Float64MultiArray on ``controller/setpoint``)::
     setpoints:
       - {time: 0.0, value: 0.3}    # [s], [rad]: from the first sample at or after time
 
+The vessel's paths (nav_msgs/Path on ``controller/path``, waypoints in the ``odom`` frame)::
+
+    paths:
+      - stamp: 0.0                 # header.stamp [s]: from the first sample at or after it
+        poses: [[0.0, 0.0], [30.0, 0.0], [60.0, 15.0]]   # (x, y) [m]; [] stops
+
+A single path may be written as top-level ``poses`` (and ``stamp``, default 0).
+
 Every error is one line naming the file and the entry (a :class:`ConfigError`, exit 2).
 
 Imports: ``config``, ``core``.
@@ -34,17 +42,19 @@ import yaml
 from ..config import ConfigError, did_you_mean
 from ..core.commanded import Command, SetpointCommand, TrajectoryCommand
 from ..core.trajectory import TrajectoryPoint
+from ..core.usv_path import PathCommand, check_waypoints
 
-__all__ = ["ReferenceFile", "load_reference"]
+__all__ = ["ReferenceFile", "load_path_reference", "load_reference"]
 
 _TOP = ("joint_names", "trajectories", "points", "stamp", "setpoints")
 _POINT = ("time_from_start", "positions", "velocities", "accelerations")
 
 
 class ReferenceFile:
-    """A loaded ``--reference`` file: its kind (``trajectory`` or ``setpoint``) and commands."""
+    """A loaded ``--reference`` file: its kind (``trajectory``, ``setpoint`` or ``path``) and
+    commands."""
 
-    def __init__(self, path: Path, kind: str, commands: tuple[Command, ...]) -> None:
+    def __init__(self, path: Path, kind: str, commands: tuple[Any, ...]) -> None:
         self.path = path
         self.kind = kind
         self.commands = commands
@@ -102,6 +112,62 @@ def _trajectory(body: Mapping[str, Any], index: int, width: int, where: str) -> 
             )
         )
     return TrajectoryCommand(stamp, tuple(points))
+
+
+def _read(path: str | Path) -> tuple[Path, Any]:
+    p = Path(path)
+    try:
+        return p, yaml.safe_load(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
+    except yaml.YAMLError:
+        raise ConfigError(f"{p}: not valid YAML") from None
+
+
+def _path(body: Mapping[str, Any], where: str) -> PathCommand:
+    stamp = _number(body.get("stamp", 0.0), f"{where}.stamp")
+    if stamp < 0.0:
+        raise ConfigError(f"{where}.stamp: must be >= 0 s, got {stamp:g}")
+    raw = body.get("poses")
+    if isinstance(raw, (str, bytes)) or not isinstance(raw, Sequence):
+        raise ConfigError(f"{where}.poses: expected a list of [x, y]")
+    poses = []
+    for i, pose in enumerate(raw):
+        w = f"{where}.poses[{i}]"
+        if isinstance(pose, (str, bytes)) or not isinstance(pose, Sequence) or len(pose) != 2:
+            raise ConfigError(f"{w}: expected [x, y] [m]")
+        poses.append((_number(pose[0], f"{w}[0]"), _number(pose[1], f"{w}[1]")))
+    try:
+        return PathCommand(stamp, check_waypoints(poses))
+    except ValueError as exc:
+        raise ConfigError(f"{where}.poses: {exc}") from None
+
+
+def load_path_reference(path: str | Path) -> ReferenceFile:
+    """Read a ``--reference`` file of the vessel's paths.
+
+    Raises
+    ------
+    ConfigError
+        Not readable, not YAML, an unknown key, a pose not [x, y], a value not finite, one
+        waypoint, two that coincide.
+    """
+    p, raw = _read(path)
+    src = str(p)
+    top = _mapping(raw, ("paths", "poses", "stamp"), src)
+    if "paths" in top:
+        if "poses" in top or "stamp" in top:
+            raise ConfigError(f"{src}: give paths or poses, not both")
+        bodies = _list(top["paths"], f"{src}: paths")
+        cmds = tuple(
+            _path(_mapping(b, ("stamp", "poses"), f"{src}: paths[{i}]"), f"{src}: paths[{i}]")
+            for i, b in enumerate(bodies)
+        )
+    elif "poses" in top:
+        cmds = (_path(top, src + ":"),)
+    else:
+        raise ConfigError(f"{src}: expected paths or poses (a vessel's path)")
+    return ReferenceFile(p, "path", cmds)
 
 
 def load_reference(path: str | Path, joint: str) -> ReferenceFile:

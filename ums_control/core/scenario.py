@@ -13,6 +13,7 @@ from .controllers import FJMControllerGains
 from .fjm import FJMParams
 from .observers import ObserverGains
 from .usv import LinePath, USVControllerGains, USVParams
+from .usv_path import PathSettings
 
 Model = Literal["fjm", "usv"]
 
@@ -83,6 +84,8 @@ class USVScenario:
     path: LinePath = field(default_factory=LinePath)
     run: RunSettings = field(default_factory=lambda: RunSettings(duration=100.0))
     model: Model = "usv"
+    path_reference: PathSettings = field(default_factory=PathSettings)
+    """``paper``: follow ``path``; ``path``: the commanded waypoints (docs/design.md §1.4)."""
 
 
 Scenario = FJMScenario | USVScenario

@@ -40,6 +40,7 @@ from .observers import Estimate, ObserverGains, observer_step
 from .plants import FJMPlant as FJMPlant  # re-exported: core.simulate.FJMPlant
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
 from .usv import LinePath, USVControllerGains, USVParams, usv_control
+from .usv_path import PathCommand, PathFollower
 
 if TYPE_CHECKING:
     from .class1_sim import Class1Scenario
@@ -407,11 +408,19 @@ def run_usv(
     disturbance_sequence: npt.ArrayLike | None = None,
     record: Sequence[str] | None = None,
     progress: bool = False,
+    commands: Sequence[PathCommand] = (),
 ) -> SimResult:
-    """The USV closed loop of docs/design.md §3 with full-state feedback (see :func:`simulate`)."""
+    """The USV closed loop of docs/design.md §3 with full-state feedback (see :func:`simulate`).
+
+    With ``reference_source`` ``path`` the controller is a
+    :class:`~.usv_path.PathFollower` receiving ``commands``, exactly as the controller node
+    does (docs/design.md §1.4); ``x_d``, ``y_d`` are then its desired point.
+    """
     p = scenario.params
     ctl_g = controller or scenario.controller
     path: LinePath = scenario.path
+    follower = _path_follower(scenario, run.dt, commands, batch)
+    desired: list[tuple[float, float]] = []
     seed_arg: int | Sequence[int] = run.seed if seeds is None else list(seeds)
     dist = make_disturbance(
         run.disturbance,
@@ -429,7 +438,13 @@ def run_usv(
     for k in range(n + 1):
         t = k * dt
         s = plant.state
-        out = usv_control(s, t, ctl_g, p, path)  # type: ignore[arg-type]
+        if follower is None:
+            out = usv_control(s, t, ctl_g, p, path)  # type: ignore[arg-type]
+        else:
+            out = follower.control(tuple(float(v) for v in s), t, ctl_g, p)  # type: ignore[arg-type]
+            if follower.refusals:
+                raise ValueError(follower.refusals[0])
+            desired.append(follower.desired)
         rec["s"].append(s)
         rec["tau"].append((out.tau_u, out.tau_r))
         rec["S"].append((out.S1, out.S2))
@@ -460,12 +475,35 @@ def run_usv(
         for i, name in enumerate(cols):
             if names is None or name in names:
                 sig[name] = arr[:, i]
-    sig["x_d"] = path.vx * t_arr
-    sig["y_d"] = path.vy * t_arr
+    if follower is None:
+        sig["x_d"] = path.vx * t_arr
+        sig["y_d"] = path.vy * t_arr
+    else:
+        sig["x_d"] = np.array([d[0] for d in desired])
+        sig["y_d"] = np.array([d[1] for d in desired])
     meta = _meta(scenario, run, seeds)
     meta["controller"] = dataclasses.asdict(ctl_g) if batch is None else ctl_g
     meta["psi_d"] = path.psi_d
     return SimResult("usv", sig, json.loads(json.dumps(meta, default=_json_default)))
+
+
+def _path_follower(
+    scenario: USVScenario, dt: float, commands: Sequence[PathCommand], batch: int | None
+) -> PathFollower | None:
+    """The path follower of a run with ``commands`` queued; None for ``paper``."""
+    if not scenario.path_reference.commanded:
+        if commands:
+            raise ValueError(
+                "a path for the vessel, but reference_source is 'paper' "
+                "(set controller.reference_source: path, docs/design.md §1.4)"
+            )
+        return None
+    if batch is not None:
+        raise ValueError("a commanded path runs one vessel at a time (no batches)")
+    follower = PathFollower(scenario.path_reference, dt)
+    for c in commands:
+        follower.schedule(c)
+    return follower
 
 
 def _meta(
@@ -514,20 +552,20 @@ def simulate(
     disturbance_scale: float | None = None,
     seed: int | None = None,
     disturbance_sequence: npt.ArrayLike | None = None,
-    commands: Sequence[Command] = (),
+    commands: Sequence[Command | PathCommand] = (),
     progress: bool = False,
 ) -> SimResult:
     """One closed-loop run of ``scenario`` (docs/design.md §3).
 
     Keyword arguments override the scenario's run settings; ``commands`` are the
-    trajectories or setpoints a commanded reference receives (FJM only; docs/design.md
-    §1.4). Returns signals of shape (N+1,).
+    trajectories or setpoints a commanded reference receives (FJM), or the paths the
+    vessel's controller receives (USV; docs/design.md §1.4). Returns signals of shape (N+1,).
     """
     run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, seed)
-    if not isinstance(scenario, FJMScenario) and commands:
+    if not isinstance(scenario, (FJMScenario, USVScenario)) and commands:
         raise ValueError(
-            "commanded references (--reference) are for the FJM; a class-(1) file follows its "
-            "system.x3d and the vessel its line (docs/design.md §1.4)"
+            "commanded references (--reference) are for the FJM and the vessel; a class-(1) "
+            "file follows its system.x3d (docs/design.md §1.4)"
         )
     if not isinstance(scenario, (FJMScenario, USVScenario)):  # class (1): SymPy, loaded lazily
         return _simulate_class1(scenario, run)
@@ -536,10 +574,16 @@ def simulate(
             scenario,
             run,
             disturbance_sequence=disturbance_sequence,
-            commands=commands,
+            commands=commands,  # type: ignore[arg-type]
             progress=progress,
         )
-    return run_usv(scenario, run, disturbance_sequence=disturbance_sequence, progress=progress)
+    return run_usv(
+        scenario,
+        run,
+        disturbance_sequence=disturbance_sequence,
+        progress=progress,
+        commands=commands,  # type: ignore[arg-type]
+    )
 
 
 def _class1_batch(

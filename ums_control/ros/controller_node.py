@@ -26,6 +26,10 @@ calls.
   setpoint from the next sample. A trajectory the reference refuses (a jump, a limit) is
   logged and the current one kept. Commands are queued from configuration on (also before
   activation).
+* USV with ``reference_source`` ``path``: ``controller/path`` (nav_msgs/Path in ``odom``)
+  feeds a :class:`~ums_control.core.usv_path.PathFollower` through a
+  :class:`~.reference_inbox.PathInbox` (segment by segment, zero surge with the heading held
+  before the first path and after the last waypoint).
 
 Time (docs/design.md §7.1): the reference is evaluated at t − t0, t0 = the stamp of the first
 accepted sample unless ``time_origin`` fixes it. Our plant stamps t_k = k·dt from
@@ -76,6 +80,7 @@ from typing import Any
 from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as NavPath
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -94,6 +99,7 @@ from ..interface import (
     TOPIC_ESTIMATE,
     TOPIC_JOINT_TRAJECTORY,
     TOPIC_ODOM,
+    TOPIC_PATH,
     TOPIC_RUN_DONE,
     TOPIC_SETPOINT,
     TOPIC_STATUS,
@@ -116,7 +122,7 @@ from ..interface import (
 from ..systems import system_for
 from .managed import UmsLifecycleNode
 from .params import CONTROLLER_ROS, NodeConfig
-from .reference_inbox import ReferenceInbox
+from .reference_inbox import PathInbox, ReferenceInbox, decode_path
 from .runner import diagnostic_level, input_tracker, node_main
 
 RATE_WINDOW = 200
@@ -197,6 +203,10 @@ class ControllerNode(UmsLifecycleNode):
                 Odometry, TOPIC_ODOM, self.when_active(self._on_odom), self.input_qos
             )
             kind = "pbhsmc"
+            self._paths = PathInbox(scn, self.dt, self.dt_ns)
+            self._path_sub = self.create_subscription(NavPath, TOPIC_PATH, self._on_path, 10)
+            self.health.extra["reference_commands"] = 0
+            self.health.extra["refused_commands"] = 0
         self._fields = fields
         fill_status_layout(self._status, fields, MultiArrayDimension)
         self._status_pub = self.create_publisher(Float64MultiArray, TOPIC_STATUS, qos)
@@ -251,6 +261,14 @@ class ControllerNode(UmsLifecycleNode):
             reason = exc.reason
         self._took(TOPIC_JOINT_TRAJECTORY, reason)
 
+    def _on_path(self, msg: NavPath) -> None:
+        """The vessel's waypoints, for the time of the stamp (0: now)."""
+        try:
+            reason = self._paths.offer(*decode_path(msg))
+        except MessageRejected as exc:
+            reason = exc.reason
+        self._took(TOPIC_PATH, reason)
+
     def _took(self, topic: str, reason: str | None) -> None:
         if reason is None:
             self.health.count("reference_commands")
@@ -302,6 +320,8 @@ class ControllerNode(UmsLifecycleNode):
             self._intervals.clear()
             if self._loop is not None:
                 self._inbox.restart(self._scenario)
+            else:
+                self._paths.restart(self._scenario)
         elif verdict.kind == "resume":  # activated again after a deactivate: no fault
             self.get_logger().info(
                 f"active again after {verdict.interval_ns / NS_PER_S:.3f} s without input"
@@ -361,7 +381,20 @@ class ControllerNode(UmsLifecycleNode):
         psi = unwrap_angle(psi, self._psi)
         self._psi = psi
         try:
-            out = usv_control((x, y, psi, u, v, r), t, scn.controller, scn.params, scn.path)
+            if self._paths.follower is None:
+                out = usv_control((x, y, psi, u, v, r), t, scn.controller, scn.params, scn.path)
+            else:
+                origin = self.stamps.origin_ns
+                out, refusals = self._paths.control(
+                    (x, y, psi, u, v, r),
+                    t,
+                    od.stamp_ns if origin is None else origin,
+                    scn.controller,
+                    scn.params,
+                )
+                for reason in refusals:
+                    self.health.count("refused_commands")
+                    self.get_logger().warning(reason)
             row = [float(v) for v in usv_status_values(t, out)]
         except (ArithmeticError, ValueError):
             row = [t] + [math.nan] * (len(self._fields) - 1)

@@ -7,19 +7,23 @@ sample the queue is scheduled into the :class:`~ums_control.core.commanded.Comma
 — the object the offline simulator steps — with each stamp turned into a time since the
 controller's t0 as the input stamps are (``k * dt`` on the sample grid,
 :meth:`~ums_control.interface.StampTracker.time_of`), so a lock-step run equals
-``simulate --reference`` bit for bit.
+``simulate --reference`` bit for bit. The vessel's ``controller/path`` likewise
+(:class:`PathInbox`, :class:`~ums_control.core.usv_path.PathFollower`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 from ..core.commanded import CommandedReference, SetpointCommand, TrajectoryCommand
 from ..core.references import Derivatives
 from ..core.trajectory import TrajectoryPoint
-from ..interface import NS_PER_S, TrajectoryPointValues
+from ..core.usv import USVControlOutput
+from ..core.usv_path import PathCommand, PathFollower, check_waypoints
+from ..interface import NS_PER_S, MessageRejected, TrajectoryPointValues
 
-__all__ = ["ReferenceInbox"]
+__all__ = ["PathInbox", "ReferenceInbox", "decode_path"]
 
 
 class ReferenceInbox:
@@ -76,8 +80,7 @@ class ReferenceInbox:
 
     def time_of(self, stamp_ns: int, origin_ns: int) -> float:
         """A stamp as a time since t0 [s]: ``k * dt`` on the sample grid, else ns / 1e9."""
-        k, rem = divmod(stamp_ns - origin_ns, self.dt_ns)
-        return k * self.dt if rem == 0 else (stamp_ns - origin_ns) / NS_PER_S
+        return _time_of(stamp_ns, origin_ns, self.dt, self.dt_ns)
 
     def at(self, t: float, origin_ns: int, x3: float) -> tuple[Derivatives | None, list[str]]:
         """The reference at sample time ``t`` [s] (None: the paper's) and the refusals.
@@ -102,3 +105,91 @@ class ReferenceInbox:
     def restart(self, scenario: object) -> None:
         """A fresh reference (the input stream restarted); the queue is kept."""
         self.reference = ReferenceInbox(scenario, self.dt, self.dt_ns).reference
+
+
+def decode_path(msg: Any) -> tuple[int | None, tuple[tuple[float, float], ...]]:
+    """``controller/path`` (nav_msgs/Path) → (header.stamp [ns] or None when 0, waypoints).
+
+    Raises
+    ------
+    MessageRejected
+        ``header.frame_id`` not ``odom`` (or empty), a pose in another frame, a position not
+        finite, one waypoint, two consecutive ones that coincide.
+    """
+    frame = str(msg.header.frame_id)
+    if frame not in ("odom", ""):
+        raise MessageRejected(f"path in frame {frame!r}: the controller follows paths in 'odom'")
+    pts = []
+    for i, ps in enumerate(msg.poses):
+        pf = str(ps.header.frame_id)
+        if pf not in ("", "odom"):
+            raise MessageRejected(f"pose {i} in frame {pf!r}, not 'odom'")
+        pts.append((float(ps.pose.position.x), float(ps.pose.position.y)))
+    try:
+        waypoints = check_waypoints(pts)
+    except ValueError as exc:
+        raise MessageRejected(str(exc)) from None
+    stamp = int(msg.header.stamp.sec) * NS_PER_S + int(msg.header.stamp.nanosec)
+    return (stamp or None), waypoints
+
+
+class PathInbox:
+    """Queued paths of the vessel's controller and the follower they command.
+
+    Parameters
+    ----------
+    scenario : object
+        The controller's scenario; its ``path_reference`` settings (a USV scenario's)
+        choose the source; none, or ``paper``: nothing is commanded.
+    dt : float
+        Sample period [s].
+    dt_ns : int
+        Sample period [ns] (the grid of the stamps).
+    """
+
+    def __init__(self, scenario: object, dt: float, dt_ns: int) -> None:
+        settings = getattr(scenario, "path_reference", None)
+        self.follower: PathFollower | None = (
+            PathFollower(settings, dt) if settings is not None and settings.commanded else None
+        )
+        self.dt, self.dt_ns = dt, dt_ns
+        self._queue: list[tuple[int | None, tuple[tuple[float, float], ...]]] = []
+
+    @property
+    def source(self) -> str:
+        """``paper`` or ``path``."""
+        return "paper" if self.follower is None else "path"
+
+    def offer(
+        self, stamp_ns: int | None, waypoints: tuple[tuple[float, float], ...]
+    ) -> str | None:
+        """Queue a path stamped ``stamp_ns`` (None: now); the reason when it cannot be taken."""
+        if self.follower is None:
+            return "a path, but reference_source is 'paper'"
+        self._queue.append((stamp_ns, waypoints))
+        return None
+
+    def control(
+        self, s: Any, t: float, origin_ns: int, gains: Any, params: Any
+    ) -> tuple[USVControlOutput, list[str]]:
+        """The follower's output at sample time ``t`` [s] and the refusals (``origin_ns``:
+        t0's stamp, as :meth:`ReferenceInbox.time_of`)."""
+        f = self.follower
+        assert f is not None
+        for stamp_ns, wps in self._queue:
+            when = None if stamp_ns is None else _time_of(stamp_ns, origin_ns, self.dt, self.dt_ns)
+            f.schedule(PathCommand(when, wps))
+        self._queue.clear()
+        out = f.control(s, t, gains, params)
+        refusals = list(f.refusals)
+        f.refusals.clear()
+        return out, refusals
+
+    def restart(self, scenario: object) -> None:
+        """A fresh follower (the input stream restarted); the queue is kept."""
+        self.follower = PathInbox(scenario, self.dt, self.dt_ns).follower
+
+
+def _time_of(stamp_ns: int, origin_ns: int, dt: float, dt_ns: int) -> float:
+    k, rem = divmod(stamp_ns - origin_ns, dt_ns)
+    return k * dt if rem == 0 else (stamp_ns - origin_ns) / NS_PER_S

@@ -12,6 +12,7 @@ from ..core.metrics import SETTLING_MARGIN, USV_METRIC_KEYS, USV_WINDOW_START, u
 from ..core.scenario import RunSettings, Scenario, USVScenario
 from ..core.streaming import USV_STREAM_KEYS
 from ..core.usv import LinePath
+from ..core.usv_path import PathSettings
 from .base import ConfigError, SystemDescription, TuningSpec
 from .builders import usv_controller_gains, usv_params
 
@@ -33,6 +34,11 @@ def build_usv_scenario(
         initial_state=tuple(float(x) for x in plant["initial_state"]),
         path=LinePath(vx, vy),
         run=run,
+        path_reference=PathSettings(
+            source=ctl["reference_source"],
+            speed=float(ctl["path_speed"]),
+            acceptance_radius=float(ctl["path_acceptance_radius"]),
+        ),
     )
     return scn, []
 
@@ -91,7 +97,7 @@ USV = SystemDescription(
         (
             "controller",
             (itf.TOPIC_CMD_WRENCH, itf.TOPIC_STATUS, itf.TOPIC_DIAGNOSTICS),
-            (itf.TOPIC_ODOM, itf.TOPIC_RUN_DONE),
+            (itf.TOPIC_ODOM, itf.TOPIC_RUN_DONE, itf.TOPIC_PATH),
         ),
     ),
     lockstep_waits=((itf.TOPIC_ODOM, 1, 0), (itf.TOPIC_CMD_WRENCH, 0, 1)),

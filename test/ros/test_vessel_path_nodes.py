@@ -1,0 +1,147 @@
+"""A lock-step run that receives a path on ``controller/path`` equals ``ums-control simulate
+--reference`` of the same path bit for bit (issue 26, docs/design.md §1.4), and records it in
+the bag; the node's decoding of nav_msgs/Path."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import threading
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+from _repo import REPO
+
+pytestmark = [
+    pytest.mark.ros,
+    pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
+]
+
+STAMP = 1.0
+"""header.stamp of the path [s] (simulated time), on the 1 ms grid."""
+WAYPOINTS = ((0.0, 0.0), (2.0, 0.0), (3.0, 1.5))
+"""Short segments: the switch (acceptance radius 0.5 m) comes at about 2.5 s of the 3.5 s run."""
+
+
+def _scenario(tmp: Path) -> Path:
+    raw = yaml.safe_load((REPO / "config" / "usv_pbhsmc.yaml").read_text("utf-8"))
+    ctl = raw["/**/controller"]["ros__parameters"]
+    ctl.update(reference_source="path", path_speed=1.0, path_acceptance_radius=0.5)
+    raw["/**/plant"]["ros__parameters"]["initial_state"] = [0.0, 0.2, 0.0, 1.0, 0.0, 0.0]
+    path = tmp / "usv_path.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def _path_msg(waypoints: Any, stamp: float, frame: str = "odom") -> Any:
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path as NavPath
+
+    msg = NavPath()
+    msg.header.frame_id = frame
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
+    for x, y in waypoints:
+        ps = PoseStamped()
+        ps.header.frame_id = frame
+        ps.pose.position.x, ps.pose.position.y = x, y
+        ps.pose.orientation.w = 1.0
+        msg.poses.append(ps)
+    return msg
+
+
+def test_lockstep_run_receiving_a_path_equals_simulate_reference(tmp_path: Path) -> None:
+    import rclpy
+    from nav_msgs.msg import Path as NavPath
+    from rclpy.context import Context
+    from rclpy.signals import SignalHandlerOptions
+
+    from ums_control import cli
+    from ums_control.bag import topic_counts
+    from ums_control.bag.signals import signals_from_bag
+    from ums_control.core.simulate import SimResult
+    from ums_control.system.launcher import run_system
+
+    scn, bag = _scenario(tmp_path), tmp_path / "bag"
+    ref = tmp_path / "path.yaml"
+    ref.write_text(
+        yaml.safe_dump({"paths": [{"stamp": STAMP, "poses": [list(w) for w in WAYPOINTS]}]})
+    )
+    ctx = Context()
+    rclpy.init(
+        context=ctx,
+        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    try:
+        node = rclpy.create_node("user", context=ctx)
+        pub = node.create_publisher(NavPath, "/controller/path", 10)
+        msg = _path_msg(WAYPOINTS, STAMP)
+        sent: dict[str, Any] = {}
+
+        def on_poll(info: dict[str, Any]) -> None:  # the launcher's 50 ms poll
+            if "at" in sent or pub.get_subscription_count() < 2:  # controller, recorder
+                return
+            sent["at"] = info.get("sim_time")
+            pub.publish(msg)
+
+        result: dict[str, Any] = {}
+        worker = threading.Thread(
+            target=lambda: result.update(
+                res=run_system(
+                    str(scn), mode="lockstep", duration=3.5, bag=bag, progress=False,
+                    verbose=False, work_parent=tmp_path, on_poll=on_poll,
+                )
+            )
+        )  # fmt: skip
+        worker.start()
+        worker.join(timeout=300)
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    res = result["res"]
+    assert res.exit_code == 0, res.message
+    assert "at" in sent and (sent["at"] or 0.0) < STAMP - 0.1, f"sent too late: {sent}"
+    out = tmp_path / "off.npz"
+    code = cli.main(["simulate", str(scn), "--duration", "3.5", "--reference", str(ref),
+                     "--out", str(out), "-q"])  # fmt: skip
+    assert code == 0
+    off = SimResult.load_npz(out)
+    run = signals_from_bag(bag)
+    for k in ("x", "y", "psi", "tau_u", "tau_r", "S1", "S2", "z1e", "z2e", "z3e"):
+        np.testing.assert_array_equal(run.signals[k], off.signals[k], err_msg=k)
+    # held (zero surge: S2 = u) before the stamp, the first segment after it
+    s2 = off.signals["S2"]
+    k0 = round(STAMP / 1e-3)
+    np.testing.assert_array_equal(s2[:k0], off.signals["surge"][:k0])
+    assert not np.array_equal(s2[k0 + 1 :], off.signals["surge"][k0 + 1 :])
+    assert off.signals["y_d"][k0 - 1] == 0.2 and off.signals["y_d"][-1] > 0.5  # second segment
+    assert topic_counts(bag)["/controller/path"] == 1
+
+
+def test_path_decoding_takes_odom_waypoints_and_refuses_the_rest() -> None:
+    from ums_control.interface import MessageRejected
+    from ums_control.ros.reference_inbox import decode_path
+
+    stamp, wps = decode_path(_path_msg(WAYPOINTS, 0.0))
+    assert stamp is None and wps == WAYPOINTS
+    assert decode_path(_path_msg(WAYPOINTS, 2.25))[0] == 2_250_000_000
+    assert decode_path(_path_msg((), 0.0))[1] == ()  # a stop
+    for bad, why in (
+        (_path_msg(WAYPOINTS, 0.0, frame="map"), "frame 'map'"),
+        (_path_msg(WAYPOINTS[:1], 0.0), "two waypoints"),
+        (_path_msg(((0.0, 0.0), (0.0, 0.0)), 0.0), "coincide"),
+        (_path_msg(((0.0, float("nan")), (1.0, 0.0)), 0.0), "not finite"),
+    ):
+        with pytest.raises(MessageRejected, match=why):
+            decode_path(bad)
+
+
+def test_a_path_to_a_controller_of_the_paper_line_is_rejected() -> None:
+    from ums_control.config import load_scenario
+    from ums_control.ros.reference_inbox import PathInbox
+
+    inbox = PathInbox(load_scenario("usv_pbhsmc").scenario, 1e-3, 1_000_000)
+    assert inbox.source == "paper"
+    assert inbox.offer(None, WAYPOINTS) == "a path, but reference_source is 'paper'"
