@@ -124,13 +124,22 @@ def test_bad_reference_files_are_one_line_and_exit_2(
     assert "Traceback" not in err
 
 
-def test_a_reference_for_a_system_that_follows_its_own_is_refused(
+def test_a_reference_the_system_cannot_take_is_refused(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     code, err = _run(
         capsys, "usv_pbhsmc", "--duration", "0.1", "--reference", str(REFS / "link_setpoints.yaml")
     )
-    assert code == 2 and "follows its own reference" in err
+    assert code == 2 and "setpoints: the vessel follows paths" in err, err
+    code, err = _run(
+        capsys,
+        "fjm_pbsmo_pbhsmc",
+        "--duration",
+        "0.1",
+        "--reference",
+        str(REFS / "vessel_path.yaml"),
+    )
+    assert code == 2 and "unknown key 'paths'" in err, err
     missing = str(REFS / "no_such.yaml")
     code, err = _run(capsys, "fjm_pbsmo_pbhsmc", "--duration", "0.1", "--reference", missing)
     assert code == 2 and "cannot read" in err

@@ -154,6 +154,12 @@ def load_path_reference(path: str | Path) -> ReferenceFile:
     """
     p, raw = _read(path)
     src = str(p)
+    joint = sorted(set(raw) & set(_TOP) - {"stamp"}) if isinstance(raw, Mapping) else []
+    if joint:
+        raise ConfigError(
+            f"{src}: {joint[0]}: the vessel follows paths (paths or poses), not a joint's "
+            "trajectories or setpoints (docs/robots.md)"
+        )
     top = _mapping(raw, ("paths", "poses", "stamp"), src)
     if "paths" in top:
         if "poses" in top or "stamp" in top:
