@@ -35,6 +35,9 @@ rclpy = pytest.importorskip("rclpy")
 
 from _procs import REPO, child_env, stop_processes  # noqa: E402
 from builtin_interfaces.msg import Duration  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from nav_msgs.msg import Path as NavPath  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
@@ -69,12 +72,12 @@ def setpoint(value: float) -> Float64MultiArray:
     return Float64MultiArray(data=[value])
 
 
-def scenario_file(tmp_path: Path, **controller: Any) -> Path:
-    doc = yaml.safe_load((REPO / "config" / "fjm_pbsmo_pbhsmc.yaml").read_text())
+def scenario_file(tmp_path: Path, scenario: str, **controller: Any) -> Path:
+    doc = yaml.safe_load((REPO / "config" / f"{scenario}.yaml").read_text())
     for key, section in doc.items():
         if key.rsplit("/", 1)[-1] == "controller":
             section["ros__parameters"].update(controller)
-    path = tmp_path / "fjm_commanded.yaml"
+    path = tmp_path / f"{scenario}_commanded.yaml"
     path.write_text(yaml.safe_dump(doc))
     return path
 
@@ -85,17 +88,26 @@ def run_commanded(
     msg_type: type,
     schedule: list[tuple[float, Callable[[], Any]]],
     duration: float,
+    vessel: bool = False,
     **controller: Any,
 ) -> tuple[dict[str, Any], np.ndarray, list[float]]:
-    """Our observer + controller processes, the foreign FJM, and a client publishing
-    ``schedule`` (robot time [s], message) on ``topic``.
+    """Our observer + controller processes, the foreign FJM (or our controller and the
+    foreign vessel), and a client publishing ``schedule`` (robot time [s], message) on
+    ``topic``.
 
-    Returns the robot's summary, its log (t, q_m, dq_m, q_l, dq_l per tick) and the robot
-    times at which the client published (the last stamp it had seen, from the first)."""
+    Returns the robot's summary, its log (t and its state per tick: FJM q_m, dq_m, q_l, dq_l;
+    vessel x, y, ψ, u, v, r) and the robot times at which the client published (the last
+    stamp it had seen, from the first)."""
     env = child_env(tmp_path)
-    params = str(scenario_file(tmp_path, watchdog_timeout=0.3, **controller))
+    scenario, nodes = (
+        ("usv_pbhsmc", ("controller",))
+        if vessel
+        else ("fjm_pbsmo_pbhsmc", ("observer", "controller"))
+    )
+    controller = {"watchdog_timeout": 0.3, **controller} if not vessel else controller
+    params = str(scenario_file(tmp_path, scenario, **controller))
     procs, logs = [], {}
-    for name in ("observer", "controller"):
+    for name in nodes:
         logs[name] = tmp_path / f"{name}.log"
         procs.append(
             subprocess.Popen(
@@ -122,10 +134,13 @@ def run_commanded(
     node = rclpy.create_node("user", context=ctx, enable_rosout=False)
     stamps: list[int] = []
 
-    def seen(m: JointState) -> None:
+    def seen(m: Any) -> None:
         stamps.append(itf.stamp_to_ns(m.header.stamp))
 
-    node.create_subscription(JointState, itf.TOPIC_JOINT_STATES, seen, 100)
+    if vessel:
+        node.create_subscription(Odometry, itf.TOPIC_ODOM, seen, 100)
+    else:
+        node.create_subscription(JointState, itf.TOPIC_JOINT_STATES, seen, 100)
     pub = node.create_publisher(msg_type, topic, 10)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
@@ -133,9 +148,10 @@ def run_commanded(
     plant = None
     try:
         plant = subprocess.Popen(
-            [sys.executable, str(FOREIGN), "--model", "fjm", "--duration", str(duration),
-             "--drop", "0", "--pause", "0", "--window", "0", str(duration),
-             "--out", str(out), "--log", str(log)],
+            [sys.executable, str(FOREIGN), "--duration", str(duration), "--pause", "0",
+             "--window", "0", str(duration), "--out", str(out), "--log", str(log),
+             *(["--model", "usv", "--rate", "200", "--clock", "sim", "--drop", "0"] if vessel
+               else ["--model", "fjm", "--drop", "0"])],
             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         )  # fmt: skip
         deadline = time.monotonic() + 120.0
@@ -213,3 +229,57 @@ def test_robot_follows_setpoints_a_user_publishes(tmp_path: Path) -> None:
     assert summary["nonfinite_commands"] == 0 and not summary["diverged"], summary
     assert all(math.isfinite(v) for v in robot.ravel())
     assert max(errors) <= TOLERANCE, errors
+
+
+VESSEL_PATH = ((0.0, 0.0), (8.0, 0.0), (16.0, 4.0))
+"""Three waypoints, a turn of 26.6° at (8, 0); the foreign vessel starts at (2, 0), at rest."""
+
+
+def vessel_path(waypoints: Any) -> NavPath:
+    """``ros2 topic pub --once /controller/path nav_msgs/msg/Path "{header: {frame_id: odom},
+    poses: [{pose: {position: {x: 0.0, y: 0.0}}}, ...]}"``."""
+    m = NavPath()
+    m.header.frame_id = "odom"
+    for x, y in waypoints:
+        ps = PoseStamped()
+        ps.pose.position.x, ps.pose.position.y = x, y
+        m.poses.append(ps)
+    return m
+
+
+def distance_to_path(x: np.ndarray, y: np.ndarray, waypoints: Any) -> np.ndarray:
+    """Distance [m] of each (x, y) to the nearest segment of ``waypoints``."""
+    out = []
+    for (ax, ay), (bx, by) in zip(waypoints, waypoints[1:]):
+        dx, dy = bx - ax, by - ay
+        s = np.clip(((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy), 0.0, 1.0)
+        out.append(np.hypot(x - (ax + s * dx), y - (ay + s * dy)))
+    return np.min(np.array(out), axis=0)
+
+
+def test_foreign_vessel_follows_a_path_a_user_publishes(tmp_path: Path) -> None:
+    """The foreign vessel (odometry at 200 Hz on its own simulated clock, none lost; see
+    test_foreign_plant's vessel test for why not the wall clock) with our controller,
+    ``reference_source: path``, V = 1 m/s, R = 3 m: a nav_msgs/Path of three waypoints sent
+    at 0.5 s; within 0.5 m of the path from 5 s on (offline, same gains, 5 ms: 0.26 m), and
+    held at zero surge after the last waypoint."""
+    summary, vessel, sent = run_commanded(
+        tmp_path,
+        itf.TOPIC_PATH,
+        NavPath,
+        [(0.5, lambda: vessel_path(VESSEL_PATH))],
+        duration=16.0,
+        vessel=True,
+        reference_source="path",
+        path_speed=1.0,
+        path_acceptance_radius=3.0,
+    )
+    t, x, y, u = vessel[:, 0], vessel[:, 1], vessel[:, 2], vessel[:, 4]
+    d = distance_to_path(x, y, VESSEL_PATH)
+    worst = float(d[t >= 5.0].max())
+    end = math.hypot(x[-1] - 16.0, y[-1] - 4.0)
+    print(f"path sent at {sent} s: max distance from 5 s {worst:.3f} m, {end:.2f} m from the "
+          f"last waypoint, surge {u[-1]:.2g} m/s at the end; {summary}")  # fmt: skip
+    assert summary["nonfinite_commands"] == 0 and not summary["diverged"], summary
+    assert worst <= 0.5, worst
+    assert end <= 3.0 + 1.0 and abs(u[-1]) < 0.05, (end, u[-1])
