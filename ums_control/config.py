@@ -573,7 +573,7 @@ SCHEMA: tuple[ParamSpec, ...] = (
     ParamSpec(
         "path_acceptance_radius",
         "float",
-        1.0,
+        3.0,
         "radius R of the circle of acceptance around each waypoint of controller/path [m]",
         _USV,
         _C,

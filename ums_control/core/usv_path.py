@@ -76,7 +76,7 @@ class PathSettings:
 
     source: Literal["paper", "path"] = "paper"
     speed: float = 1.0
-    acceptance_radius: float = 1.0
+    acceptance_radius: float = 3.0
 
     @property
     def commanded(self) -> bool:
