@@ -359,6 +359,7 @@ def test_recorder_standalone_with_a_parameters_file(tmp_path: Path) -> None:
         "/robot3/cmd_wrench",
         "/robot3/controller/status",
         "/robot3/visualization/markers",
+        "/robot3/controller/path",
         "/diagnostics",
         "/clock",
     }

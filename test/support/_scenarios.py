@@ -151,6 +151,10 @@ CHANGES: dict[str, tuple[str, dict[str, dict[str, Any]]]] = {
                 "k4": 95.0,
                 "phi": 0.12,
                 "effort_limit": [600.0, 300.0],
+                # the commanded path's settings (unused by a paper run: declared and carried
+                # by every node and bag all the same)
+                "path_speed": 1.3,
+                "path_acceptance_radius": 2.5,
             },
         },
     ),
