@@ -140,6 +140,9 @@ def test_a_reference_the_system_cannot_take_is_refused(
         str(REFS / "vessel_path.yaml"),
     )
     assert code == 2 and "unknown key 'paths'" in err, err
+    code = cli.main(["check-gains", "usv_pbhsmc", "--reference", str(REFS / "vessel_path.yaml")])
+    err = capsys.readouterr().err
+    assert code == 2 and "a vessel's path has none to report" in err and "Traceback" not in err
     missing = str(REFS / "no_such.yaml")
     code, err = _run(capsys, "fjm_pbsmo_pbhsmc", "--duration", "0.1", "--reference", missing)
     assert code == 2 and "cannot read" in err
@@ -170,3 +173,44 @@ def test_check_gains_gives_the_peak_feedforward_effort_of_a_reference_file(
     assert got["peak_velocity"] == pytest.approx(v, rel=1e-12)
     assert got["peak_acceleration"] == pytest.approx(a, rel=1e-12)
     assert got["within_effort_limit"] is None  # the paper's file has no limit
+
+
+@pytest.mark.parametrize(
+    ("text", "says"),
+    [
+        ("poses: [[0, 0]]", "two waypoints or more"),
+        ("poses: [[0, 0], [0, 0]]", "coincide"),
+        ("poses: [[0, 0], [1, .nan]]", "must be finite"),
+        ("poses: [[0, 0, 0], [1, 0]]", "expected [x, y]"),
+        ("poses: [[0, 0], [1, 0]]\npaths: []", "paths or poses, not both"),
+        ("paths: [{stamp: -1, poses: [[0, 0], [1, 0]]}]", "must be >= 0 s"),
+        ("paths: [{stamp: 0, pose: [[0, 0], [1, 0]]}]", "unknown key 'pose'"),
+        ("waypoints: [[0, 0], [1, 0]]", "unknown key 'waypoints'"),
+        ("{}", "expected paths or poses"),
+    ],
+)  # fmt: skip
+def test_bad_path_files_are_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, says: str
+) -> None:
+    ref = tmp_path / "path.yaml"
+    ref.write_text(text, encoding="utf-8")
+    code, err = _run(capsys, "usv_pbhsmc", "--duration", "0.1", "--reference", str(ref))
+    assert code == 2 and len(err.splitlines()) == 1 and says in err, err
+
+
+def test_simulate_reference_of_a_path_follows_it_from_its_stamp(tmp_path: Path) -> None:
+    """The file's path, stamped 0.25 s: held until then (zero surge: S2 = u), then the
+    first segment from the vessel's projection; ``x_d``, ``y_d`` the desired point."""
+    from ums_control.core.simulate import SimResult
+
+    ref = tmp_path / "path.yaml"
+    ref.write_text("paths: [{stamp: 0.25, poses: [[0, 0], [40, 0], [40, 40]]}]")
+    out = tmp_path / "p.npz"
+    code = cli.main(["simulate", "usv_pbhsmc", "--duration", "1", "--reference", str(ref),
+                     "--out", str(out), "-q"])  # fmt: skip
+    assert code == 0
+    sig = SimResult.load_npz(out).signals
+    np.testing.assert_array_equal(sig["S2"][:250], sig["surge"][:250])
+    assert np.all(sig["x_d"][:250] == 2.0) and sig["x_d"][250] == sig["x"][250]
+    assert sig["x_d"][-1] == pytest.approx(sig["x"][250] + 0.75)  # V = 1 m/s
+    assert np.all(sig["y_d"][250:] == 0.0)

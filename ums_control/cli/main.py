@@ -197,6 +197,11 @@ def _reference_peaks(sf: Any, path: str, report: dict[str, Any]) -> str:
     from ..core.commanded import commanded_peaks
 
     scenario, commands = _with_reference(sf, path, sf.scenario.run.dt)
+    if getattr(scenario, "reference", None) is None:
+        raise ConfigError(
+            f"{sf.path}: check-gains --reference: the peaks are of a link's reference; a "
+            "vessel's path has none to report (docs/design.md §1.4)"
+        )
     run = scenario.run
     try:
         peaks = commanded_peaks(
