@@ -437,8 +437,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--reference",
         metavar="REF.yaml",
-        help="follow these trajectories or setpoints (FJM; docs/robots.md, 'Commanding the "
-        "controller')",
+        help="follow these trajectories or setpoints (FJM), or paths (vessel; docs/robots.md, "
+        "'Commanding the controller')",
     )
     p.add_argument("--out", help="write the full time series to FILE.npz")
     p.add_argument("--json", help="write the metrics to FILE (- for stdout)")

@@ -1,4 +1,4 @@
-"""``simulate --reference FILE``: trajectories or setpoints from a YAML file (docs/robots.md).
+"""``simulate --reference FILE``: trajectories, setpoints or paths from YAML (docs/robots.md).
 
 The file holds what a user would send the controller on its topics (docs/design.md §1.4),
 with the times in simulated seconds, so that a lock-step run receiving the same messages
