@@ -2,7 +2,7 @@
 
 The table sits between :data:`BEGIN` and :data:`END` in ``docs/parameters.md``;
 ``ums-control params-table --readme docs/parameters.md`` rewrites it, and
-``test/docs/test_params_table.py`` fails when the committed one differs.
+``test/docs/test_parameters_doc_table.py`` fails when the committed one differs.
 """
 
 from __future__ import annotations
