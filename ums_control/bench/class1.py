@@ -11,6 +11,10 @@ other in this process:
   (``--vary plant.K=±20%``: per-run constants, the expressions on numpy arrays), in
   µs per run-sample; and the largest relative difference of the two batches' IAE
   (the same drawn stiffnesses: the same closed loops).
+
+Times are the process's CPU time (:func:`time.process_time`), not the wall clock: the
+two models are compared on a machine other work shares, where the wall clock of one
+run swings by a factor of two with the load and its CPU time by a few per cent.
 """
 
 from __future__ import annotations
@@ -32,9 +36,9 @@ FILES = (("fjm", "fjm_pbsmo_pbhsmc"), ("class1", "fjm_class1"))
 def _best_of(fn: Any, repeats: int) -> float:
     best = float("inf")
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best
 
 
@@ -64,9 +68,9 @@ def class1_benchmark(quick: bool = False) -> dict[str, Any]:
         var = parse_variations(sf, ["plant.K=±20%"])
         rows = design(var, "random", n=BATCH_RUNS, seed=0)
         specs = [run_spec(sf, var, row, i) for i, row in enumerate(rows)]
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         res = run_batch(scn, specs, duration=batch_t, disturbance="nominal")
-        tb = time.perf_counter() - t0
+        tb = time.process_time() - t0
         n = BATCH_RUNS * (int(round(batch_t / scn.run.dt)) + 1)
         out[f"class1_bench_{key}_batch_{BATCH_RUNS}x{batch_t:g}s_s"] = round(tb, 2)
         out[f"class1_bench_{key}_batch_us_per_run_sample"] = round(tb / n * 1e6, 3)

@@ -7,7 +7,7 @@ named constants (grammar: :mod:`ums_control.core.expressions`), their nominal va
 and the units for figures. It compiles them once and offers
 
 * f1, g, f2 on numpy arrays (:meth:`Class1Model.f1` …) and, for the laws, all three at
-  once on components (:meth:`Class1Model.drift`, floats or arrays of shape (B,));
+  once on components (:attr:`Class1Model.drift`, floats or arrays of shape (B,));
 * the reference of every state (:meth:`Class1Model.reference`): x4d = ẋ3d and
   ẋ4d = ẍ3d symbolically; x1d either given, or, when f2 depends on neither x2 nor x4,
   solved by SymPy from f2(x1d, x3d) = ẍ3d with the nominal constants (the flat-output
@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from typing import Any, Literal, NamedTuple
@@ -51,8 +51,12 @@ from .expressions import (
     parse_expression,
     symbol,
 )
+from .scalar_expressions import BindableFunction, compile_bindable
 
 __all__ = ["Class1Error", "Class1Expressions", "Class1Model", "Class1Reference"]
+
+DriftFunction = Callable[[Real, Real, Real, Real], Sequence[Real]]
+"""``drift(x1, x2, x3, x4) -> (f1, g, f2)`` of Eq. 1 (floats or arrays of shape (B,))."""
 
 X1D_NEAREST_ZERO_TOL = 1e-9
 """Largest imaginary part [state unit] of a SymPy solution still taken as real at t = 0."""
@@ -109,14 +113,14 @@ class _Compiled:
     """What the SymPy work gives for one set of expressions (cached by their text)."""
 
     f: tuple[Any, Any, Any]
-    drift: NumericFunction
+    drift: BindableFunction
     drift_batch: HoistedFunction
     """f1, g, f2 for a batch: constant factors computed once (:mod:`.batch_expressions`)."""
     jacobian: NumericFunction
     x1d_source: Literal["given", "solved"]
     references: tuple[tuple[Any, ...], ...]
     """Candidate references, each (x1d, x2d, x2d_dot, x3d, x4d, x4d_dot) in SymPy."""
-    reference_functions: tuple[NumericFunction, ...]
+    reference_functions: tuple[BindableFunction, ...]
 
 
 @dataclass(frozen=True)
@@ -217,6 +221,10 @@ class Class1Model:
     def _branch(self) -> int:
         return _select_branch(self._compiled, self.values)
 
+    @cached_property
+    def _reference(self) -> NumericFunction:
+        return self._compiled.reference_functions[self._branch].bind(self.values)
+
     # ------------------------------------------------------------------ the model
 
     @property
@@ -232,14 +240,16 @@ class Class1Model:
         out.update(zip(Class1Reference._fields, c.references[self._branch]))
         return out
 
-    def drift(self, x1: Real, x2: Real, x3: Real, x4: Real) -> tuple[Real, Real, Real]:
-        """(f1(x), g(x), f2(x)) of Eq. 1 at the nominal constants.
+    @cached_property
+    def drift(self) -> DriftFunction:
+        """``drift(x1, x2, x3, x4) -> (f1(x), g(x), f2(x))`` of Eq. 1 at the nominal constants.
 
         Components are floats (a single run) or arrays of shape (B,) (a batch); a term
-        that does not depend on the state comes back as a float.
+        that does not depend on the state comes back as a float. The function is bound
+        to :attr:`values` once per model (:mod:`ums_control.core.scalar_expressions`:
+        the same numbers, less work per call than passing the constants each time).
         """
-        a, b, c = self._compiled.drift(x1, x2, x3, x4, *self.values)
-        return a, b, c
+        return self._compiled.drift.bind(self.values)
 
     def batch_drift(self, values: Sequence[Any]) -> NumericFunction:
         """``fn(x1, x2, x3, x4) -> (f1, g, f2)`` on arrays of shape (B,) at constants
@@ -271,8 +281,7 @@ class Class1Model:
 
         For an array of times every state has the shape of ``t`` (a constant one too).
         """
-        fn = self._compiled.reference_functions[self._branch]
-        out = fn(t, *self.values)
+        out = self._reference(t)
         if isinstance(t, np.ndarray):
             out = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in out]
         return Class1Reference(*out)
@@ -408,7 +417,7 @@ def _compile(
     for x1 in x1s:
         ref = (x1, derivative(x1, t), derivative(x1, t, 2), x3, x4, x4_dot)
         try:
-            functions.append(compile_functions("reference", [t, *cs], list(ref)))
+            functions.append(compile_bindable("reference", [t, *cs], list(ref), len(cs)))
         except ExpressionError as exc:
             if source == "given":
                 raise Class1Error("x1d", f"{exc.reason}: {exc.text}") from None
@@ -421,7 +430,7 @@ def _compile(
     jac = [derivative(f, x) for f in (fe[0], fe[2]) for x in xs]
     return _Compiled(
         f=fe,
-        drift=compile_functions("f1, g, f2", [*xs, *cs], list(fe)),
+        drift=compile_bindable("f1, g, f2", [*xs, *cs], list(fe), len(cs)),
         drift_batch=compile_hoisted(xs, cs, list(fe)),
         jacobian=compile_functions("jacobian of f1, f2", [*xs, *cs], jac),
         x1d_source=source,

@@ -97,7 +97,7 @@ class _BatchDisturbance:
 
     def __init__(self, scn: Class1Scenario, values: Sequence[Any], scale: Any) -> None:
         base = Class1Disturbance(scn.d1, scn.d2, scn.plant_model)
-        self._fn = base._fn
+        self._fn = base.function
         self._values = tuple(values)
         self._per_run = any(isinstance(v, np.ndarray) for v in self._values)
         self.scale = scale

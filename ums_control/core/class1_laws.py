@@ -19,6 +19,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from ._ops import Real, sat, sgn, sin
+from .class1 import DriftFunction
 from .controllers import FJMControllerGains, FJMControlOutput, _limit
 from .fjm import FJMParams, ReferenceKind, f1, f2, reference
 from .observers import Estimate, ObserverGains
@@ -54,8 +55,10 @@ class ReferenceLike(Protocol):
 class Class1System(Protocol):
     """What the laws need of a model of Eq. 1 (at its nominal constants)."""
 
-    def drift(self, x1: Real, x2: Real, x3: Real, x4: Real) -> tuple[Real, Real, Real]:
-        """(f1(x), g(x), f2(x)) on components (floats or arrays of shape (B,))."""
+    @property
+    def drift(self) -> DriftFunction:
+        """``drift(x1, x2, x3, x4) -> (f1(x), g(x), f2(x))`` on components (floats or
+        arrays of shape (B,)): a method, or a function bound to the model's constants."""
         ...
 
     def reference(self, t: Real) -> ReferenceLike:

@@ -25,11 +25,12 @@ from .class1_code import Class1Code
 from .class1_laws import Class1System, class1_control, class1_observer_step
 from .controllers import FJMControllerGains, FJMControlOutput
 from .disturbances import Disturbance, NoDisturbance, UniformHeld
-from .expressions import TIME_NAME, NumericFunction, compile_functions, parse_expression, symbol
+from .expressions import TIME_NAME, NumericFunction, parse_expression, symbol
 from .integrators import State, rk4_step
 from .joint_loop import JointObserver, JointPlant
 from .observers import Estimate, ObserverGains
 from .references import Derivatives
+from .scalar_expressions import compile_bindable
 from .scenario import RunSettings
 
 __all__ = [
@@ -94,15 +95,17 @@ class Class1Disturbance:
     def __init__(self, d1: str, d2: str, model: Class1Description, scale: float = 1.0) -> None:
         names = model.constants
         exprs = [parse_expression(k, s, (TIME_NAME,), names) for k, s in (("d1", d1), ("d2", d2))]
-        self._fn: NumericFunction = compile_functions(
-            "d1, d2", [symbol(TIME_NAME), *[symbol(n) for n in names]], exprs
+        compiled = compile_bindable(
+            "d1, d2", [symbol(TIME_NAME), *[symbol(n) for n in names]], exprs, len(names)
         )
-        self._values = model.values
+        self.function: NumericFunction = compiled
+        """``fn(t, *constants) -> (d1, d2)`` before ``scale`` (a batch's constants per run)."""
+        self._fn = compiled.bind(model.values)
         self.scale = float(scale)
 
     def value(self, t: float, k: int) -> tuple[Real, ...]:
         """(d1, d2) at time ``t`` [s] (accelerations in the state units per s²)."""
-        a, b = self._fn(t, *self._values)
+        a, b = self._fn(t)
         return (self.scale * a, self.scale * b)
 
 

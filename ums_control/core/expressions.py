@@ -363,23 +363,11 @@ def compile_functions(
         An expression that is undefined (``zoo``, ``nan``) or that numpy cannot
         evaluate (an unevaluated derivative).
     """
-    safe = [sympy.Symbol(f"_a{i}", real=True) for i in range(len(args))]
-    renamed = []
-    for e in exprs:
-        e = sympy.sympify(e).xreplace(dict(zip(args, safe)))
-        if e.has(sympy.zoo, sympy.oo, -sympy.oo, sympy.nan, sympy.I):
-            raise ExpressionError(key, str(e), "the expression is undefined")
-        if e.has(sympy.Derivative, sympy.Subs, sympy.DiracDelta, sympy.Integral):
-            raise ExpressionError(key, str(e), "the expression cannot be evaluated numerically")
-        renamed.append(sympy.Float(sympy.N(e, 17), 17) if e.is_number else e)
-
-    def cse(e: Any) -> Any:
-        return sympy.cse(e, symbols=sympy.numbered_symbols("_c"))
-
-    vector: Callable[..., Any] = sympy.lambdify(safe, renamed, modules="numpy", cse=cse)
+    safe, renamed = checked_expressions(key, args, exprs)
+    vector: Callable[..., Any] = sympy.lambdify(safe, renamed, modules="numpy", cse=common)
     fast: Callable[..., Any] | None = None
-    if all(_real_in_python(e) for e in renamed):
-        fast = sympy.lambdify(safe, renamed, modules="math", cse=cse)
+    if real_in_python(renamed):
+        fast = sympy.lambdify(safe, renamed, modules="math", cse=common)
 
     def on_float64(values: tuple[Any, ...]) -> list[float]:
         with np.errstate(all="ignore"):
@@ -399,9 +387,32 @@ def compile_functions(
     return call
 
 
-def _real_in_python(expr: Any) -> bool:
-    """True when Python's float arithmetic cannot turn ``expr`` complex (see above)."""
-    for p in expr.atoms(sympy.Pow):
-        if not (p.exp.is_Integer or p.exp in (sympy.S.Half, -sympy.S.Half)):
-            return False
+def checked_expressions(
+    key: str, args: Sequence[sympy.Symbol], exprs: Sequence[sympy.Expr]
+) -> tuple[list[sympy.Symbol], list[Any]]:
+    """``exprs`` over the safe names ``_a0, _a1 …`` of ``args`` (what is lambdified),
+    numbers as 17-digit floats; refuses what :func:`compile_functions` refuses."""
+    safe = [sympy.Symbol(f"_a{i}", real=True) for i in range(len(args))]
+    renamed = []
+    for e in exprs:
+        e = sympy.sympify(e).xreplace(dict(zip(args, safe)))
+        if e.has(sympy.zoo, sympy.oo, -sympy.oo, sympy.nan, sympy.I):
+            raise ExpressionError(key, str(e), "the expression is undefined")
+        if e.has(sympy.Derivative, sympy.Subs, sympy.DiracDelta, sympy.Integral):
+            raise ExpressionError(key, str(e), "the expression cannot be evaluated numerically")
+        renamed.append(sympy.Float(sympy.N(e, 17), 17) if e.is_number else e)
+    return safe, renamed
+
+
+def common(exprs: Any) -> Any:
+    """SymPy's common subexpressions ``(_c0, …), reduced`` (lambdify's ``cse``)."""
+    return sympy.cse(exprs, symbols=sympy.numbered_symbols("_c"))
+
+
+def real_in_python(exprs: Iterable[Any]) -> bool:
+    """True when Python's float arithmetic cannot turn ``exprs`` complex (see above)."""
+    for expr in exprs:
+        for p in expr.atoms(sympy.Pow):
+            if not (p.exp.is_Integer or p.exp in (sympy.S.Half, -sympy.S.Half)):
+                return False
     return True
