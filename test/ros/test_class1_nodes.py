@@ -6,7 +6,9 @@
   are renamed, whose true plant differs from the nominal model and with the file's
   disturbance expressions d1, d2: a node that ran the FJM's laws, ignored a value of the
   file or the joint names fails;
-* a short real-time run closes the loop: every sample recorded, the link tracks as offline.
+* a short real-time run closes the loop: every sample recorded, everything finite, and the
+  link's tracking error over its second half within 5x of the offline run's (a loop
+  that does not track: 11x to 15x).
 """
 
 from __future__ import annotations
@@ -70,23 +72,70 @@ def test_lockstep_class1_run_equals_offline_bit_for_bit(tmp_path: Path) -> None:
     assert "/visualization/markers" not in topic_counts(bag)
 
 
+RT_DURATION = 4.0
+"""Length [s] of the real-time run."""
+RT_WINDOW = 2.0
+"""Start [s] of the window whose link tracking error is compared with the offline run's."""
+RT_FACTOR = 5.0
+"""Largest ratio of the real-time run's e3 RMS over [RT_WINDOW, RT_DURATION] to the
+offline run's. Measured in real time on the shared 2 cores: 1.8x (load 11, 517 Hz of
+1000 Hz achieved, 79 command timeouts) and 3.8x (load 8); offline with the effort held
+for m samples, as a plant receiving every m-th command: 1.33x (m = 30), 1.59x (m = 50).
+A loop that does not track gives 11x to 15x offline: the effort's sign flipped 14x, zero
+effort 14x, the feed-forward f̂1 − ẋ2d + (β/α)(f̂2 − ẋ4d) dropped 14x, half the effort 15x."""
+OFFLINE_TRACKING = 0.1
+"""Largest e3 RMS of the offline run over the window, relative to the RMS of x3d there
+(0.070: 0.0736 rad of 1.044 rad); a law that does not track (flipped, no feed-forward)
+gives about 1. This anchors the bound above, which a wrong law shared by the offline run
+and the nodes would otherwise move with it."""
+
+
+def _window_rms(signals: dict[str, np.ndarray], model: object) -> tuple[float, float]:
+    """RMS [rad] of e3 = x3 − x3d and of x3d over t ≥ :data:`RT_WINDOW` (x3d: the file's)."""
+    t = np.asarray(signals["t"], dtype=float)
+    sel = t >= RT_WINDOW - 1e-9
+    x3d = np.asarray(model.reference(t[sel]).x3d, dtype=float)  # type: ignore[attr-defined]
+    e3 = np.asarray(signals["x3"], dtype=float)[sel] - x3d
+    return float(np.sqrt(np.mean(e3**2))), float(np.sqrt(np.mean(x3d**2)))
+
+
 @pytest.mark.realtime  # wall-clock paced: run alone (setup.cfg)
 def test_realtime_class1_run_closes_the_loop(tmp_path: Path) -> None:
+    """Every sample recorded, every state and command finite, and the link tracks x3d:
+    e3 RMS over [2, 4] s within :data:`RT_FACTOR` of the offline run of the same file,
+    which itself tracks (:data:`OFFLINE_TRACKING`).
+
+    Not bit for bit: the plant holds the latest command, which on a loaded machine is
+    several samples old (measured at load 10 on 2 cores: 131 Hz of 1000 Hz achieved).
+    """
     from ums_control.bag.signals import signals_from_bag
     from ums_control.system.launcher import run_system
 
     bag = tmp_path / "rt"
     res = run_system(
-        str(FILE), mode="realtime", duration=2.0, bag=bag, progress=False, work_parent=tmp_path
+        str(FILE),
+        mode="realtime",
+        duration=RT_DURATION,
+        bag=bag,
+        progress=False,
+        work_parent=tmp_path,
     )
     assert res.exit_code == 0, res.message
+    n = int(round(RT_DURATION * 1000)) + 1
     counts = topic_counts(bag)
-    assert counts["/joint_states"] == counts["/joint_states/ground_truth"] == 2001
+    assert counts["/joint_states"] == counts["/joint_states/ground_truth"] == n
     run = signals_from_bag(bag)
-    off = simulate(load_scenario(FILE).scenario, duration=2.0)
-    # closed loop: the controller's effort drove the link up towards x3d (1.3 rad at
-    # t = 2 s; offline 1.15 rad). Not bit for bit: the plant holds the latest command,
-    # which on a loaded machine is several samples old (measured at load 10 on 2 cores:
-    # 131 Hz of 1000 Hz achieved, x3(2 s) = 0.89 rad)
-    assert np.nanmax(np.abs(run["u"])) > 1.0
-    assert float(run["x3"][-1]) > 0.5 and float(off["x3"][-1]) > 1.0
+    scn = load_scenario(FILE).scenario
+    off = simulate(scn, duration=RT_DURATION)
+    assert len(run["t"]) == len(off["t"]) == n
+    for key in ("x1", "x2", "x3", "x4"):
+        assert np.all(np.isfinite(run[key])), key
+    efforts = [
+        v for m in read_messages(bag, ["/effort_controller/commands"]) for v in m.decode().data
+    ]
+    assert efforts and np.all(np.isfinite(efforts))
+    (rt, _), (ref, size) = _window_rms(run.signals, scn.model), _window_rms(off.signals, scn.model)
+    report = f"e3 RMS [{RT_WINDOW:g}, {RT_DURATION:g}] s: {rt:.4g} rad, offline {ref:.4g} rad"
+    print(f"{report} ({rt / ref:.2f}x), x3d RMS {size:.4g} rad; {res.timing}")
+    assert ref <= OFFLINE_TRACKING * size, f"the offline run does not track: {report}"
+    assert rt <= RT_FACTOR * ref, report
