@@ -270,21 +270,14 @@ class Class1Model:
         return self._on_states(x)[2]
 
     def _on_states(self, x: npt.ArrayLike) -> list[npt.NDArray[np.float64]]:
-        xa = np.asarray(x, dtype=float)
-        if xa.shape[-1:] != (4,):
-            raise ValueError(f"states must have shape (..., 4), got {xa.shape}")
-        out = self.drift(xa[..., 0], xa[..., 1], xa[..., 2], xa[..., 3])
-        return [np.broadcast_to(np.asarray(v, dtype=float), xa.shape[:-1]) for v in out]
+        return on_states(self.drift, x)
 
     def reference(self, t: Real) -> Class1Reference:
         """The desired states at time ``t`` [s] (float, or an array of times).
 
         For an array of times every state has the shape of ``t`` (a constant one too).
         """
-        out = self._reference(t)
-        if isinstance(t, np.ndarray):
-            out = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in out]
-        return Class1Reference(*out)
+        return Class1Reference(*shaped(self._reference(t), t))
 
     def jacobian(self, t: Real) -> tuple[tuple[Real, ...], tuple[Real, ...]]:
         """(∂f1/∂x1 … ∂f1/∂x4), (∂f2/∂x1 … ∂f2/∂x4) along the reference at ``t`` [s].
@@ -292,9 +285,7 @@ class Class1Model:
         For an array of times every entry has the shape of ``t`` (a constant one too).
         """
         r = self.reference(t)
-        j: Sequence[Any] = self._compiled.jacobian(r.x1d, r.x2d, r.x3d, r.x4d, *self.values)
-        if isinstance(t, np.ndarray):
-            j = [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in j]
+        j = shaped(self._compiled.jacobian(r.x1d, r.x2d, r.x3d, r.x4d, *self.values), t)
         return tuple(j[:4]), tuple(j[4:])
 
     def linearisation(self, t: Real) -> tuple[Real, Real]:
@@ -356,23 +347,7 @@ class Class1Model:
             domain at t = 1.571 s``: asin beyond ±1, a division by zero …), or where g
             along the reference is zero, not finite, or has changed sign.
         """
-        n = int(round(duration / dt))
-        t = np.arange(n + 1) * dt
-        with np.errstate(all="ignore"):
-            ref = list(self.reference(t))
-            order = (3, 4, 5, 0, 1, 2)  # x3d first: x1d is solved from it
-            for i in order:
-                bad = ~np.isfinite(ref[i])
-                if bad.any():
-                    k = int(np.argmax(bad))
-                    name = Class1Reference._fields[i]
-                    raise Class1Error(name, f"leaves its domain at t = {t[k]:.6g} s")
-            gv = self.g(np.stack([ref[0], ref[1], ref[3], ref[4]], axis=-1))
-        bad = ~np.isfinite(gv) | (gv == 0.0)
-        bad[1:] |= np.sign(gv[1:]) != np.sign(gv[:-1])
-        if bad.any():
-            k = int(np.argmax(bad))
-            raise Class1Error("g", f"is zero or undefined along the reference at t = {t[k]:.6g} s")
+        check_reference_samples(self.reference, self.g, duration, dt, "leaves its domain")
 
 
 def _check_values(names: tuple[str, ...], values: Sequence[float]) -> tuple[float, ...]:
@@ -389,6 +364,67 @@ def _check_values(names: tuple[str, ...], values: Sequence[float]) -> tuple[floa
             raise Class1Error("values", f"{name} = {v!r} is not a finite number")
         out.append(f)
     return tuple(out)
+
+
+def shaped(values: Sequence[Any], t: Real) -> list[Any]:
+    """``values`` with the shape of ``t`` when ``t`` is an array of times (a constant one
+    too, broadcast), else as they are."""
+    if isinstance(t, np.ndarray):
+        return [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in values]
+    return list(values)
+
+
+def on_states(drift: DriftFunction, x: npt.ArrayLike) -> list[npt.NDArray[np.float64]]:
+    """[f1, g, f2] of ``drift`` on states ``x`` of shape (..., 4), each of shape (...)."""
+    xa = np.asarray(x, dtype=float)
+    if xa.shape[-1:] != (4,):
+        raise ValueError(f"states must have shape (..., 4), got {xa.shape}")
+    out = drift(xa[..., 0], xa[..., 1], xa[..., 2], xa[..., 3])
+    return [np.broadcast_to(np.asarray(v, dtype=float), xa.shape[:-1]) for v in out]
+
+
+def check_reference_samples(
+    reference: Callable[[Real], Class1Reference],
+    g: Callable[[npt.ArrayLike], npt.NDArray[np.float64]],
+    duration: float,
+    dt: float,
+    not_finite: str,
+) -> None:
+    """The start-up check of a class-(1) description (``check_reference``).
+
+    Parameters
+    ----------
+    reference : callable
+        ``reference(t)`` on an array of times [s].
+    g : callable
+        g(x) on states of shape (..., 4).
+    duration, dt : float
+        T [s] and the sample period [s]: the samples t = k·dt in [0, T].
+    not_finite : str
+        How the message says a reference state is not finite (``leaves its domain``).
+
+    Raises
+    ------
+    Class1Error
+        At the first sample where a reference state is not finite (x3d, x4d, ẋ4d
+        first: x1d is solved from them), or where g along the reference is zero, not
+        finite, or has changed sign.
+    """
+    n = int(round(duration / dt))
+    t = np.arange(n + 1) * dt
+    with np.errstate(all="ignore"):
+        ref = list(reference(t))
+        for i in (3, 4, 5, 0, 1, 2):
+            bad = ~np.isfinite(ref[i])
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise Class1Error(Class1Reference._fields[i], f"{not_finite} at t = {t[k]:.6g} s")
+        gv = g(np.stack([ref[0], ref[1], ref[3], ref[4]], axis=-1))
+    bad = ~np.isfinite(gv) | (gv == 0.0)
+    bad[1:] |= np.sign(gv[1:]) != np.sign(gv[:-1])
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise Class1Error("g", f"is zero or undefined along the reference at t = {t[k]:.6g} s")
 
 
 @lru_cache(maxsize=64)

@@ -30,7 +30,14 @@ import numpy as np
 import numpy.typing as npt
 
 from ._ops import Real
-from .class1 import Class1Error, Class1Reference, _check_values
+from .class1 import (
+    Class1Error,
+    Class1Reference,
+    _check_values,
+    check_reference_samples,
+    on_states,
+    shaped,
+)
 from .expressions import check_constant_names
 
 __all__ = ["JACOBIAN_STEP", "Class1Code"]
@@ -140,26 +147,16 @@ class Class1Code:
 
         return fn
 
-    def _on_states(self, x: npt.ArrayLike) -> list[npt.NDArray[np.float64]]:
-        xa = np.asarray(x, dtype=float)
-        if xa.shape[-1:] != (4,):
-            raise ValueError(f"states must have shape (..., 4), got {xa.shape}")
-        out = self.drift(xa[..., 0], xa[..., 1], xa[..., 2], xa[..., 3])
-        return [np.broadcast_to(np.asarray(v, dtype=float), xa.shape[:-1]) for v in out]
-
     def g_on(self, x: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """g(x) on states ``x`` of shape (..., 4)."""
-        return self._on_states(x)[1]
+        return on_states(self.drift, x)[1]
 
     def reference(self, t: Real) -> Class1Reference:
         """The desired states at time ``t`` [s] (float, or an array of times)."""
         v = self.values
         x1d, x2d, x2d_dot = self.x1d(t, *v)
         x3d, x4d, x4d_dot = self.x3d(t, *v)
-        out = [x1d, x2d, x2d_dot, x3d, x4d, x4d_dot]
-        if isinstance(t, np.ndarray):
-            out = [np.broadcast_to(np.asarray(r, dtype=float), t.shape) for r in out]
-        return Class1Reference(*out)
+        return Class1Reference(*shaped([x1d, x2d, x2d_dot, x3d, x4d, x4d_dot], t))
 
     def jacobian(self, t: Real) -> tuple[tuple[Real, ...], tuple[Real, ...]]:
         """(∂f1/∂x1 … ∂f1/∂x4), (∂f2/∂x1 … ∂f2/∂x4) along the reference at ``t`` [s]:
@@ -180,10 +177,7 @@ class Class1Code:
                 for n, f in enumerate((self.f1, self.f2)):
                     j[n].append((np.asarray(f(*up, *v)) - np.asarray(f(*dn, *v))) / (2.0 * h))
             j = [*j[0], *j[1]]
-        if isinstance(t, np.ndarray):
-            j = [np.broadcast_to(np.asarray(e, dtype=float), t.shape) for e in j]
-        else:
-            j = [float(e) for e in j]
+        j = shaped(j, t) if isinstance(t, np.ndarray) else [float(e) for e in j]
         return tuple(j[:4]), tuple(j[4:])
 
     def linearisation(self, t: Real) -> tuple[Real, Real]:
@@ -201,19 +195,4 @@ class Class1Code:
         Class1Error
             The first sample where it fails, with its time.
         """
-        n = int(round(duration / dt))
-        t = np.arange(n + 1) * dt
-        with np.errstate(all="ignore"):
-            ref = list(self.reference(t))
-            for i in (3, 4, 5, 0, 1, 2):
-                bad = ~np.isfinite(ref[i])
-                if bad.any():
-                    k = int(np.argmax(bad))
-                    name = Class1Reference._fields[i]
-                    raise Class1Error(name, f"is not finite at t = {t[k]:.6g} s")
-            gv = self.g_on(np.stack([ref[0], ref[1], ref[3], ref[4]], axis=-1))
-        bad = ~np.isfinite(gv) | (gv == 0.0)
-        bad[1:] |= np.sign(gv[1:]) != np.sign(gv[:-1])
-        if bad.any():
-            k = int(np.argmax(bad))
-            raise Class1Error("g", f"is zero or undefined along the reference at t = {t[k]:.6g} s")
+        check_reference_samples(self.reference, self.g_on, duration, dt, "is not finite")
