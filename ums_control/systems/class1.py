@@ -33,7 +33,7 @@ from .builders import fjm_controller_gains, observer_gains
 if TYPE_CHECKING:
     from ..core.class1_sim import Class1Loop, Class1Scenario
 
-__all__ = ["CLASS1", "build_class1_scenario"]
+__all__ = ["CLASS1", "build_class1_scenario", "class1_scenario", "plant_true_values"]
 
 SIGNALS = (
     "t", "x1", "x2", "x3", "x4", "x1_hat", "x2_hat", "x3_hat", "x4_hat", "u", "S", "x1d",
@@ -66,23 +66,17 @@ def build_class1_scenario(
         its domain during the run or g = 0 along it: one line naming the file and key.
     """
     from ..core.class1 import Class1Error, Class1Model
-    from ..core.class1_sim import CLASS1_PAPER_ONLY, Class1Disturbance, Class1Scenario
+    from ..core.class1_sim import CLASS1_PAPER_ONLY
     from ..core.expressions import ExpressionError
 
-    plant, obs, ctl = sections["plant"], sections["observer"], sections["controller"]
+    plant, ctl = sections["plant"], sections["controller"]
     system = {k: plant[f"system.{k}"] for k in _KEYS}
     n = len(system["constants"])
     if len(system["values"]) != n:
         raise ConfigError(
             f"{source}: /**.system.values: {len(system['values'])} values for {n} constants"
         )
-    true_values = tuple(float(v) for v in (plant["true_values"] or system["values"]))
-    if len(true_values) != n:
-        raise ConfigError(
-            f"{source}: plant.true_values: {len(true_values)} values for {n} constants"
-        )
-    if run.disturbance == "replay":
-        raise ConfigError(f"{source}: plant.disturbance: 'replay' needs a recorded sequence")
+    true_values = plant_true_values(plant, system["values"], n, run, source)
     if ctl["reference_source"] != "paper":
         raise ConfigError(
             f"{source}: controller.reference_source: {ctl['reference_source']!r}: "
@@ -93,6 +87,52 @@ def build_class1_scenario(
         model.check_reference(run.duration, run.dt)
     except (Class1Error, ExpressionError) as exc:
         raise ConfigError(f"{source}: /**.system.{exc}") from None
+    return class1_scenario(model, true_values, sections, run, name, source), []
+
+
+def plant_true_values(
+    plant: Mapping[str, Any], values: Any, n: int, run: RunSettings, source: str, names: str = ""
+) -> tuple[float, ...]:
+    """``plant.true_values`` (default: the nominal ``values``) of ``n`` constants.
+
+    Raises
+    ------
+    ConfigError
+        Another count than ``n`` (``names``, if given, listed after it), or the
+        ``replay`` disturbance (it needs a recorded sequence).
+    """
+    true_values = tuple(float(v) for v in (plant["true_values"] or values))
+    if len(true_values) != n:
+        raise ConfigError(
+            f"{source}: plant.true_values: {len(true_values)} values for {n} constants{names}"
+        )
+    if run.disturbance == "replay":
+        raise ConfigError(f"{source}: plant.disturbance: 'replay' needs a recorded sequence")
+    return true_values
+
+
+def class1_scenario(
+    model: Any,
+    true_values: tuple[float, ...],
+    sections: Mapping[str, Mapping[str, Any]],
+    run: RunSettings,
+    name: str,
+    source: str,
+    system: str = "class1",
+) -> Class1Scenario:
+    """The Class1Scenario of ``model`` (expressions or a plug-in's code) and a file's
+    plant, observer and controller sections; the disturbance expressions d1, d2 parsed
+    here, whatever the run's disturbance.
+
+    Raises
+    ------
+    ConfigError
+        A bad d1 or d2 (one line naming the key).
+    """
+    from ..core.class1_sim import Class1Disturbance, Class1Scenario
+    from ..core.expressions import ExpressionError
+
+    plant, obs, ctl = sections["plant"], sections["observer"], sections["controller"]
     scn = Class1Scenario(
         name=name,
         model=model,
@@ -105,12 +145,13 @@ def build_class1_scenario(
         initial_estimate=tuple(float(x) for x in obs["initial_estimate"]),
         run=run,
         joint_names=tuple(plant["joint_names"]),
+        system=system,
     )
-    try:  # the disturbance expressions, parsed at load (whatever the run's disturbance)
+    try:
         Class1Disturbance(scn.d1, scn.d2, scn.plant_model)
     except ExpressionError as exc:
         raise ConfigError(f"{source}: plant.{exc}") from None
-    return scn, []
+    return scn
 
 
 def _joint_loop(scenario: Class1Scenario) -> Class1Loop:

@@ -18,8 +18,7 @@ from typing import Any
 
 from ..core.scenario import RunSettings
 from .base import ConfigError, SystemDescription
-from .builders import fjm_controller_gains, observer_gains
-from .class1 import CLASS1
+from .class1 import CLASS1, class1_scenario, plant_true_values
 
 __all__ = ["SYSTEM_KEYS", "class1_plugin"]
 
@@ -130,39 +129,12 @@ def _build_scenario(
         not finite or g = 0 along it, a bad disturbance expression: one line.
     """
     from ..core.class1 import Class1Error
-    from ..core.class1_sim import Class1Disturbance, Class1Scenario
-    from ..core.expressions import ExpressionError
 
-    plant, obs, ctl = sections["plant"], sections["observer"], sections["controller"]
     n = len(model.constants)
-    true_values = tuple(float(v) for v in (plant["true_values"] or model.values))
-    if len(true_values) != n:
-        raise ConfigError(
-            f"{source}: plant.true_values: {len(true_values)} values for {n} constants "
-            f"({', '.join(model.constants)})"
-        )
-    if run.disturbance == "replay":
-        raise ConfigError(f"{source}: plant.disturbance: 'replay' needs a recorded sequence")
+    names = f" ({', '.join(model.constants)})"
+    true_values = plant_true_values(sections["plant"], model.values, n, run, source, names)
     try:
         model.check_reference(run.duration, run.dt)
     except Class1Error as exc:
         raise ConfigError(f"{source}: plug-in {model.name!r}: {exc}") from None
-    scn = Class1Scenario(
-        name=name,
-        model=model,
-        true_values=true_values,
-        d1=str(plant["d1"]),
-        d2=str(plant["d2"]),
-        observer=observer_gains(obs),
-        controller=fjm_controller_gains(ctl, f"{source}: controller"),
-        initial_state=tuple(float(x) for x in plant["initial_state"]),
-        initial_estimate=tuple(float(x) for x in obs["initial_estimate"]),
-        run=run,
-        joint_names=tuple(plant["joint_names"]),
-        system=model.name,
-    )
-    try:
-        Class1Disturbance(scn.d1, scn.d2, scn.plant_model)
-    except ExpressionError as exc:
-        raise ConfigError(f"{source}: plant.{exc}") from None
-    return scn, []
+    return class1_scenario(model, true_values, sections, run, name, source, model.name), []
