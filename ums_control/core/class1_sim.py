@@ -27,7 +27,7 @@ from .controllers import FJMControllerGains, FJMControlOutput
 from .disturbances import Disturbance, NoDisturbance, UniformHeld
 from .expressions import TIME_NAME, NumericFunction, parse_expression, symbol
 from .integrators import State, rk4_step
-from .joint_loop import JointObserver, JointPlant
+from .joint_loop import JointObserver, JointPlant, retune
 from .observers import Estimate, ObserverGains
 from .references import Derivatives
 from .scalar_expressions import compile_bindable
@@ -399,11 +399,8 @@ class Class1Loop:
 
     def retune_plant(self, plant: JointPlant) -> None:
         """The true constants (``true_values``) for a running plant."""
-        assert isinstance(plant, Class1Plant)
-        plant.model = self.scenario.plant_model
+        retune(plant, Class1Plant, model=self.scenario.plant_model)
 
     def retune_observer(self, observer: JointObserver) -> None:
         """New gains and nominal constants for a running observer."""
-        assert isinstance(observer, Class1Observer)
-        observer.gains = self.scenario.observer
-        observer.model = self.scenario.model
+        retune(observer, Class1Observer, gains=self.scenario.observer, model=self.scenario.model)

@@ -12,7 +12,7 @@ from ._ops import Real
 from .commanded import fjm_desired
 from .controllers import FJMControlOutput, fjm_control
 from .disturbances import Disturbance, NominalFJM, make_disturbance
-from .joint_loop import JointObserver, JointPlant
+from .joint_loop import JointObserver, JointPlant, retune
 from .references import Derivatives
 from .scenario import FJMScenario
 from .simulate import FJMObserver, FJMPlant, make_fjm_plant
@@ -82,11 +82,8 @@ class FJMLoop:
 
     def retune_plant(self, plant: JointPlant) -> None:
         """New model parameters for the plant (one this loop built)."""
-        assert isinstance(plant, FJMPlant)
-        plant.params = self.scenario.params
+        retune(plant, FJMPlant, params=self.scenario.params)
 
     def retune_observer(self, observer: JointObserver) -> None:
         """New gains and model parameters for the observer (one this loop built)."""
-        assert isinstance(observer, FJMObserver)
-        observer.gains = self.scenario.observer
-        observer.params = self.scenario.params
+        retune(observer, FJMObserver, gains=self.scenario.observer, params=self.scenario.params)

@@ -11,7 +11,7 @@ a file-defined system's :class:`~ums_control.core.class1_sim.Class1Loop`.
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Any, Protocol
 
 from ._ops import Real
 from .controllers import FJMControlOutput
@@ -20,7 +20,7 @@ from .integrators import State
 from .observers import Estimate, ObserverGains
 from .references import Derivatives
 
-__all__ = ["JointLoop", "JointObserver", "JointPlant"]
+__all__ = ["JointLoop", "JointObserver", "JointPlant", "retune"]
 
 
 class JointPlant(Protocol):
@@ -119,3 +119,20 @@ class JointLoop(Protocol):
     def retune_observer(self, observer: JointObserver) -> None:
         """Give a running observer this scenario's gains and nominal model."""
         ...
+
+
+def retune(stepper: object, kind: type, **fields: Any) -> None:
+    """Set ``fields`` on a running plant or observer (``JointLoop.retune_*``).
+
+    Parameters
+    ----------
+    stepper : object
+        The plant or observer, one the loop built.
+    kind : type
+        Its class (a loop retunes only its own).
+    **fields
+        Attribute → new value (the gains, the model's parameters).
+    """
+    assert isinstance(stepper, kind), f"{type(stepper).__name__} is not a {kind.__name__}"
+    for name, value in fields.items():
+        setattr(stepper, name, value)
