@@ -13,22 +13,22 @@ sign of the coupling ∂f2/∂x1). It runs offline, in batches and studies
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import interface as itf
 from ..core.metrics import (
-    FJM_METRIC_KEYS,
     SETTLING_BAND,
     fjm_metrics,
     regulation_overshoot_pct,
     settling_time,
 )
 from ..core.scenario import RunSettings
-from ..core.streaming import FJM_STREAM_KEYS
 from .base import ConfigError, SystemDescription, TuningSpec
 from .builders import fjm_controller_gains, observer_gains
+from .fjm import FJM, fjm_tuning
 
 if TYPE_CHECKING:
     from ..core.class1_sim import Class1Loop, Class1Scenario
@@ -167,8 +167,6 @@ TOPICS = {k: v for k, v in itf.FJM_TOPICS.items() if k != itf.TOPIC_MARKERS}
 
 def _node_topics() -> tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...]:
     """The FJM's node table without ``visualization/markers``."""
-    from .fjm import FJM
-
     return tuple(
         (role, tuple(t for t in pubs if t != itf.TOPIC_MARKERS), subs)
         for role, pubs, subs in FJM.node_topics
@@ -233,8 +231,6 @@ def _tuning() -> TuningSpec:
     from ..core import tuning as tn
 
     def bind(scenario: Any) -> TuningSpec:
-        from dataclasses import replace
-
         from ..core import class1_tuning as c1
 
         def ratios(m: Mapping[str, Any], duration: float, dt: float) -> Mapping[str, Any]:
@@ -255,17 +251,10 @@ def _tuning() -> TuningSpec:
     def unbound(*_: Any) -> Any:
         raise ValueError("a class-(1) tuning needs its file: TuningSpec.bind(scenario)")
 
-    spec = TuningSpec(
-        target_names=tn.FJM_TARGET_NAMES,
-        screen_duration=11.0,
-        duration=30.0,
-        named_conditions=True,
-        summary_keys=("settling_time", "overshoot_pct", "peak_effort", "e3_rms", "effort_tv_ss"),
-        chatter=True,
+    spec = replace(
+        fjm_tuning(),
         objective_note=", plus 0.1 per 40 (effort unit)/s of effort TV above 40 (a preference).",
-        targets=tn.FJMTargets,
         ratios=unbound,
-        space=lambda: tn.FJM_SPACE,
         conditions=unbound,
         bind=bind,
     )
@@ -294,35 +283,29 @@ def _plant_constants(scenario: Any) -> dict[str, float]:
     return dict(zip(scenario.model.constants, scenario.true_values))
 
 
+SHARED_WITH_FJM = (
+    "effort_names", "node_roles", "controller_gains", "disturbance_channels",
+    "measurement_topic", "effort_topic", "lockstep_waits", "status_fields", "metric_keys",
+    "stream_keys", "main_metric",
+)  # fmt: skip
+"""The fields of :data:`CLASS1` that are the FJM's: one effort on the joint-state nodes
+and topics (docs/design.md §7), the FJM's flat controller gains and its metrics."""
+
 CLASS1 = SystemDescription(
+    **{k: getattr(FJM, k) for k in SHARED_WITH_FJM},
     name="class1",
     title="System of class (1)",
     state_names=("x1", "x2", "x3", "x4"),
     state_units=("", "", "", ""),
     measured=("x1", "x3"),
-    effort_names=("u",),
     effort_units=("",),
-    node_roles=("plant", "observer", "controller"),
     param_tag="class1",
     runs_on_nodes=True,
     build_scenario=build_class1_scenario,  # type: ignore[arg-type]
-    controller_gains=fjm_controller_gains,
-    disturbance_channels=2,
     nominal_disturbance=None,
     topics=TOPICS,
-    measurement_topic=itf.TOPIC_JOINT_STATES,
-    effort_topic=itf.TOPIC_EFFORT_COMMANDS,
     node_topics=_node_topics(),
-    lockstep_waits=(
-        (itf.TOPIC_JOINT_STATES, 1, 0),
-        (itf.TOPIC_ESTIMATE, 1, 1),
-        (itf.TOPIC_EFFORT_COMMANDS, 0, 1),
-    ),
-    status_fields=itf.FJM_STATUS_FIELDS,
     metrics=_metrics,
-    metric_keys=FJM_METRIC_KEYS,
-    stream_keys=FJM_STREAM_KEYS,
-    main_metric="e3_rms",
     figure_metrics=(),
     required_signals=SIGNALS,
     figures="ums_control.analysis.class1_figures:class1_figures",

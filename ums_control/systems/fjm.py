@@ -62,7 +62,8 @@ def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, A
     return fjm_metrics(signals, float(ctl.get("phi", 0.1)))
 
 
-def _tuning() -> TuningSpec:
+def fjm_tuning() -> TuningSpec:
+    """The FJM's tuning: its space, targets, conditions and ratios (``ums-control tune``)."""
     from ..core import tuning as tn
 
     return TuningSpec(
@@ -191,7 +192,7 @@ FJM = SystemDescription(
         ("peak_effort", "peak abs(u) [N·m]", "{:.1f}"),
     ),
     robustness_seeded=False,
-    tuning=_tuning,
+    tuning=fjm_tuning,
     marker_frame=itf.FJM_MARKER_FRAME,
     joint_loop=FJMLoop,
 )
