@@ -37,7 +37,7 @@ from .class1 import Class1Reference
 from .class1_laws import class1_control, class1_observer_step
 from .class1_sim import CLASS1_SIGNALS, Class1Description, Class1Disturbance, Class1Scenario
 from .controllers import FJMControllerGains
-from .disturbances import Disturbance, NoDisturbance, UniformHeld
+from .disturbances import Disturbance, NoDisturbance, PerRunScale, UniformHeld
 from .integrators import rk4_stacked
 from .observers import ObserverGains
 from .scenario import RunSettings
@@ -108,17 +108,6 @@ class _BatchDisturbance:
         return (self.scale * a, self.scale * b)
 
 
-class _PerRunScale:
-    """A disturbance multiplied per run by ``scale`` (shape (B,))."""
-
-    def __init__(self, base: Disturbance, scale: Array) -> None:
-        self.base, self.scale = base, scale
-        self.channels = base.channels
-
-    def value(self, t: float, k: int) -> tuple[Real, ...]:
-        return tuple(self.scale * v for v in self.base.value(t, k))
-
-
 def _disturbance(
     scn: Class1Scenario, run: RunSettings, values: Sequence[Any], seeds: list[int], scale: Any
 ) -> Disturbance:
@@ -133,7 +122,7 @@ def _disturbance(
         dist = UniformHeld(2, seeds, s, block=UNIFORM_BLOCK)
     else:
         raise ValueError(f"disturbance {run.disturbance!r}: not available for a class-(1) batch")
-    return _PerRunScale(dist, scale) if per_run else dist
+    return PerRunScale(dist, scale) if per_run else dist
 
 
 def class1_batch(

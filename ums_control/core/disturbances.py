@@ -45,6 +45,18 @@ class NoDisturbance:
         return self._zeros
 
 
+class PerRunScale:
+    """A batch's disturbance ``base`` multiplied per run by ``scale`` (shape (B,))."""
+
+    def __init__(self, base: Disturbance, scale: npt.NDArray[np.float64]) -> None:
+        self.base, self.scale = base, scale
+        self.channels = base.channels
+
+    def value(self, t: float, k: int) -> tuple[Real, ...]:
+        """``scale`` times the base's value on every channel."""
+        return tuple(self.scale * v for v in self.base.value(t, k))
+
+
 class NominalFJM:
     """d_m = 0.1 sin 2t N·m (matched), d_l = 0.2 sin 3t N·m (unmatched), times ``scale``.
 

@@ -47,6 +47,7 @@ from .disturbances import (
     Disturbance,
     NoDisturbance,
     NominalFJM,
+    PerRunScale,
     Replay,
     UniformHeld,
     make_disturbance,
@@ -134,17 +135,6 @@ def _merge(values: Sequence[Any]) -> Any:
     return np.asarray(values, dtype=float)
 
 
-class _PerRunScale:
-    """A disturbance multiplied per run by ``scale`` (shape (B,))."""
-
-    def __init__(self, base: Disturbance, scale: Array) -> None:
-        self.base, self.scale = base, scale
-        self.channels = base.channels
-
-    def value(self, t: float, k: int) -> tuple[Real, ...]:
-        return tuple(self.scale * v for v in self.base.value(t, k))
-
-
 def _disturbance(
     kind: str, channels: int, nominal: Any, seeds: list[int], scale: Any, system: str
 ) -> Disturbance:
@@ -157,11 +147,11 @@ def _disturbance(
         dist = make_disturbance(
             kind, channels, nominal=nominal, scale=s, seed=seeds, system=system
         )
-    return _PerRunScale(dist, scale) if per_run else dist
+    return PerRunScale(dist, scale) if per_run else dist
 
 
 def _held(dist: Disturbance) -> bool:
-    base = dist.base if isinstance(dist, _PerRunScale) else dist
+    base = dist.base if isinstance(dist, PerRunScale) else dist
     return isinstance(base, (UniformHeld, Replay, NoDisturbance))
 
 
