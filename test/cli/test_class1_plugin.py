@@ -9,8 +9,8 @@ installed distribution by a ``*.dist-info`` with its ``entry_points.txt``
   equals the same plant written as expressions (``config/twomass_pbsmo_pbhsmc.yaml``)
   to rounding, with its disturbance d2 and the nominal model;
 * a plug-in's file is checked as a class-(1) file is: a ``system.*`` key is unknown, the
-  true values must match its constants; a plug-in that does not take its arguments is
-  one line naming it;
+  true values must match its constants, the reference is its own (no commanded one); a
+  plug-in that does not take its arguments is one line naming it;
 * the Jacobian of the gain check by central differences equals the analytic one.
 """
 
@@ -66,6 +66,12 @@ def test_a_plugins_file_is_checked_as_a_class1_file(tmp_path: Path) -> None:
         raw["/**/plant"]["ros__parameters"]["true_values"] = [1.0, 1.0]
         path.write_text(yaml.safe_dump(raw), encoding="utf-8")
         with pytest.raises(ConfigError, match=r"true_values: 2 values for 3 constants"):
+            load_scenario(path)
+        # it follows its own x3d only, as a class-(1) file (docs/design.md §1.4)
+        raw["/**/plant"]["ros__parameters"]["true_values"] = [1.0, 1.0, 1.0]
+        raw["/**/controller"]["ros__parameters"]["reference_source"] = "setpoint"
+        path.write_text(yaml.safe_dump(raw), encoding="utf-8")
+        with pytest.raises(ConfigError, match=r"controller\.reference_source: 'setpoint': "):
             load_scenario(path)
 
 

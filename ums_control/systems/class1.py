@@ -33,7 +33,13 @@ from .fjm import FJM, fjm_tuning
 if TYPE_CHECKING:
     from ..core.class1_sim import Class1Loop, Class1Scenario
 
-__all__ = ["CLASS1", "build_class1_scenario", "class1_scenario", "plant_true_values"]
+__all__ = [
+    "CLASS1",
+    "build_class1_scenario",
+    "check_paper_reference",
+    "class1_scenario",
+    "plant_true_values",
+]
 
 SIGNALS = (
     "t", "x1", "x2", "x3", "x4", "x1_hat", "x2_hat", "x3_hat", "x4_hat", "u", "S", "x1d",
@@ -66,7 +72,6 @@ def build_class1_scenario(
         its domain during the run or g = 0 along it: one line naming the file and key.
     """
     from ..core.class1 import Class1Error, Class1Model
-    from ..core.class1_sim import CLASS1_PAPER_ONLY
     from ..core.expressions import ExpressionError
 
     plant, ctl = sections["plant"], sections["controller"]
@@ -77,17 +82,30 @@ def build_class1_scenario(
             f"{source}: /**.system.values: {len(system['values'])} values for {n} constants"
         )
     true_values = plant_true_values(plant, system["values"], n, run, source)
-    if ctl["reference_source"] != "paper":
-        raise ConfigError(
-            f"{source}: controller.reference_source: {ctl['reference_source']!r}: "
-            f"{CLASS1_PAPER_ONLY}"
-        )
+    check_paper_reference(ctl, source)
     try:
         model = Class1Model.build(**system)
         model.check_reference(run.duration, run.dt)
     except (Class1Error, ExpressionError) as exc:
         raise ConfigError(f"{source}: /**.system.{exc}") from None
     return class1_scenario(model, true_values, sections, run, name, source), []
+
+
+def check_paper_reference(ctl: Mapping[str, Any], source: str) -> None:
+    """Refuse a commanded reference: a class-(1) system follows its own x3d only.
+
+    Raises
+    ------
+    ConfigError
+        ``controller.reference_source`` other than ``paper`` (docs/design.md §1.4).
+    """
+    from ..core.class1_sim import CLASS1_PAPER_ONLY
+
+    if ctl["reference_source"] != "paper":
+        raise ConfigError(
+            f"{source}: controller.reference_source: {ctl['reference_source']!r}: "
+            f"{CLASS1_PAPER_ONLY}"
+        )
 
 
 def plant_true_values(
