@@ -14,7 +14,8 @@ other in this process:
 
 Times are the process's CPU time (:func:`time.process_time`), not the wall clock: the
 two models are compared on a machine other work shares, where the wall clock of one
-run swings by a factor of two with the load and its CPU time by a few per cent.
+run swung by a factor of two with the load (23 to 48 µs per sample, 2026-12-24) and its
+CPU time much less (19 to 29 µs, docs/benchmarks.md).
 """
 
 from __future__ import annotations
