@@ -14,8 +14,8 @@ other in this process:
 
 Times are the process's CPU time (:func:`time.process_time`), not the wall clock: the
 two models are compared on a machine other work shares, where the wall clock of one
-run swung by a factor of two with the load (23 to 48 µs per sample, 2026-12-24) and its
-CPU time much less (19 to 29 µs, docs/benchmarks.md).
+run swung by 60 % with the load (the FJM: 30 to 48 µs per sample, 2026-12-24) and its
+CPU time less (24 to 29 µs, docs/benchmarks.md).
 """
 
 from __future__ import annotations
