@@ -7,8 +7,8 @@
   disturbance expressions d1, d2: a node that ran the FJM's laws, ignored a value of the
   file or the joint names fails;
 * a short real-time run closes the loop: every sample recorded, everything finite, and the
-  link's tracking error over its second half within 5x of the offline run's (a loop
-  that does not track: 11x to 15x).
+  link's tracking error over its second half within 7x of the offline run's (measured
+  1.1x to 3.8x; a loop that does not track: 11x to 15x).
 """
 
 from __future__ import annotations
@@ -76,13 +76,15 @@ RT_DURATION = 4.0
 """Length [s] of the real-time run."""
 RT_WINDOW = 2.0
 """Start [s] of the window whose link tracking error is compared with the offline run's."""
-RT_FACTOR = 5.0
+RT_FACTOR = 7.0
 """Largest ratio of the real-time run's e3 RMS over [RT_WINDOW, RT_DURATION] to the
-offline run's. Measured in real time on the shared 2 cores: 1.8x (load 11, 517 Hz of
-1000 Hz achieved, 79 command timeouts) and 3.8x (load 8); offline with the effort held
-for m samples, as a plant receiving every m-th command: 1.33x (m = 30), 1.59x (m = 50).
-A loop that does not track gives 11x to 15x offline: the effort's sign flipped 14x, zero
-effort 14x, the feed-forward f̂1 − ẋ2d + (β/α)(f̂2 − ẋ4d) dropped 14x, half the effort 15x."""
+offline run's, about the geometric middle of what a tracking loop and a broken one give.
+Measured in real time on the shared 2 cores at a load of 8 to 11: 1.06x, 1.09x, 1.8x,
+3.3x (161 command timeouts: the plant applied zero effort) and 3.8x; offline with the
+effort held for m samples, as a plant receiving every m-th command: 1.33x (m = 30),
+1.59x (m = 50). A loop that does not track gives 11x to 15x: the effort's sign flipped
+14x, zero effort 14x, the feed-forward f̂1 − ẋ2d + (β/α)(f̂2 − ẋ4d) dropped 14x, half
+the effort 15x."""
 OFFLINE_TRACKING = 0.1
 """Largest e3 RMS of the offline run over the window, relative to the RMS of x3d there
 (0.070: 0.0736 rad of 1.044 rad); a law that does not track (flipped, no feed-forward)
