@@ -37,7 +37,7 @@ from .class1 import Class1Reference
 from .class1_laws import class1_control, class1_observer_step
 from .class1_sim import CLASS1_SIGNALS, Class1Description, Class1Disturbance, Class1Scenario
 from .controllers import FJMControllerGains
-from .disturbances import Disturbance, NoDisturbance, UniformHeld
+from .disturbances import Disturbance, NoDisturbance, PerRunScale, UniformHeld
 from .integrators import rk4_stacked
 from .observers import ObserverGains
 from .scenario import RunSettings
@@ -97,7 +97,7 @@ class _BatchDisturbance:
 
     def __init__(self, scn: Class1Scenario, values: Sequence[Any], scale: Any) -> None:
         base = Class1Disturbance(scn.d1, scn.d2, scn.plant_model)
-        self._fn = base._fn
+        self._fn = base.function
         self._values = tuple(values)
         self._per_run = any(isinstance(v, np.ndarray) for v in self._values)
         self.scale = scale
@@ -106,17 +106,6 @@ class _BatchDisturbance:
         # shared constants: the float call of a single run; per-run ones: numpy
         a, b = self._fn(np.float64(t) if self._per_run else t, *self._values)
         return (self.scale * a, self.scale * b)
-
-
-class _PerRunScale:
-    """A disturbance multiplied per run by ``scale`` (shape (B,))."""
-
-    def __init__(self, base: Disturbance, scale: Array) -> None:
-        self.base, self.scale = base, scale
-        self.channels = base.channels
-
-    def value(self, t: float, k: int) -> tuple[Real, ...]:
-        return tuple(self.scale * v for v in self.base.value(t, k))
 
 
 def _disturbance(
@@ -133,7 +122,7 @@ def _disturbance(
         dist = UniformHeld(2, seeds, s, block=UNIFORM_BLOCK)
     else:
         raise ValueError(f"disturbance {run.disturbance!r}: not available for a class-(1) batch")
-    return _PerRunScale(dist, scale) if per_run else dist
+    return PerRunScale(dist, scale) if per_run else dist
 
 
 def class1_batch(

@@ -13,27 +13,33 @@ sign of the coupling ∂f2/∂x1). It runs offline, in batches and studies
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import interface as itf
 from ..core.metrics import (
-    FJM_METRIC_KEYS,
     SETTLING_BAND,
     fjm_metrics,
     regulation_overshoot_pct,
     settling_time,
 )
 from ..core.scenario import RunSettings
-from ..core.streaming import FJM_STREAM_KEYS
 from .base import ConfigError, SystemDescription, TuningSpec
 from .builders import fjm_controller_gains, observer_gains
+from .fjm import FJM, fjm_tuning
 
 if TYPE_CHECKING:
     from ..core.class1_sim import Class1Loop, Class1Scenario
 
-__all__ = ["CLASS1", "build_class1_scenario"]
+__all__ = [
+    "CLASS1",
+    "build_class1_scenario",
+    "check_paper_reference",
+    "class1_scenario",
+    "plant_true_values",
+]
 
 SIGNALS = (
     "t", "x1", "x2", "x3", "x4", "x1_hat", "x2_hat", "x3_hat", "x4_hat", "u", "S", "x1d",
@@ -66,33 +72,85 @@ def build_class1_scenario(
         its domain during the run or g = 0 along it: one line naming the file and key.
     """
     from ..core.class1 import Class1Error, Class1Model
-    from ..core.class1_sim import CLASS1_PAPER_ONLY, Class1Disturbance, Class1Scenario
     from ..core.expressions import ExpressionError
 
-    plant, obs, ctl = sections["plant"], sections["observer"], sections["controller"]
+    plant, ctl = sections["plant"], sections["controller"]
     system = {k: plant[f"system.{k}"] for k in _KEYS}
     n = len(system["constants"])
     if len(system["values"]) != n:
         raise ConfigError(
             f"{source}: /**.system.values: {len(system['values'])} values for {n} constants"
         )
-    true_values = tuple(float(v) for v in (plant["true_values"] or system["values"]))
-    if len(true_values) != n:
-        raise ConfigError(
-            f"{source}: plant.true_values: {len(true_values)} values for {n} constants"
-        )
-    if run.disturbance == "replay":
-        raise ConfigError(f"{source}: plant.disturbance: 'replay' needs a recorded sequence")
-    if ctl["reference_source"] != "paper":
-        raise ConfigError(
-            f"{source}: controller.reference_source: {ctl['reference_source']!r}: "
-            f"{CLASS1_PAPER_ONLY}"
-        )
+    true_values = plant_true_values(plant, system["values"], n, run, source)
+    check_paper_reference(ctl, source)
     try:
         model = Class1Model.build(**system)
         model.check_reference(run.duration, run.dt)
     except (Class1Error, ExpressionError) as exc:
         raise ConfigError(f"{source}: /**.system.{exc}") from None
+    return class1_scenario(model, true_values, sections, run, name, source), []
+
+
+def check_paper_reference(ctl: Mapping[str, Any], source: str) -> None:
+    """Refuse a commanded reference: a class-(1) system follows its own x3d only.
+
+    Raises
+    ------
+    ConfigError
+        ``controller.reference_source`` other than ``paper`` (docs/design.md §1.4).
+    """
+    from ..core.class1_sim import CLASS1_PAPER_ONLY
+
+    if ctl["reference_source"] != "paper":
+        raise ConfigError(
+            f"{source}: controller.reference_source: {ctl['reference_source']!r}: "
+            f"{CLASS1_PAPER_ONLY}"
+        )
+
+
+def plant_true_values(
+    plant: Mapping[str, Any], values: Any, n: int, run: RunSettings, source: str, names: str = ""
+) -> tuple[float, ...]:
+    """``plant.true_values`` (default: the nominal ``values``) of ``n`` constants.
+
+    Raises
+    ------
+    ConfigError
+        Another count than ``n`` (``names``, if given, listed after it), or the
+        ``replay`` disturbance (it needs a recorded sequence).
+    """
+    true_values = tuple(float(v) for v in (plant["true_values"] or values))
+    if len(true_values) != n:
+        raise ConfigError(
+            f"{source}: plant.true_values: {len(true_values)} values for {n} constants{names}"
+        )
+    if run.disturbance == "replay":
+        raise ConfigError(f"{source}: plant.disturbance: 'replay' needs a recorded sequence")
+    return true_values
+
+
+def class1_scenario(
+    model: Any,
+    true_values: tuple[float, ...],
+    sections: Mapping[str, Mapping[str, Any]],
+    run: RunSettings,
+    name: str,
+    source: str,
+    system: str = "class1",
+) -> Class1Scenario:
+    """The Class1Scenario of ``model`` (expressions or a plug-in's code) and a file's
+    plant, observer and controller sections; the disturbance expressions d1, d2 parsed
+    here, whatever the run's disturbance.
+
+    Raises
+    ------
+    ConfigError
+        A bad d1 or d2 (one line naming the key).
+    """
+    from ..core.class1_sim import Class1Disturbance, Class1Scenario
+    from ..core.expressions import ExpressionError
+
+    plant, obs, ctl = sections["plant"], sections["observer"], sections["controller"]
     scn = Class1Scenario(
         name=name,
         model=model,
@@ -105,12 +163,13 @@ def build_class1_scenario(
         initial_estimate=tuple(float(x) for x in obs["initial_estimate"]),
         run=run,
         joint_names=tuple(plant["joint_names"]),
+        system=system,
     )
-    try:  # the disturbance expressions, parsed at load (whatever the run's disturbance)
+    try:
         Class1Disturbance(scn.d1, scn.d2, scn.plant_model)
     except ExpressionError as exc:
         raise ConfigError(f"{source}: plant.{exc}") from None
-    return scn, []
+    return scn
 
 
 def _joint_loop(scenario: Class1Scenario) -> Class1Loop:
@@ -126,8 +185,6 @@ TOPICS = {k: v for k, v in itf.FJM_TOPICS.items() if k != itf.TOPIC_MARKERS}
 
 def _node_topics() -> tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...]:
     """The FJM's node table without ``visualization/markers``."""
-    from .fjm import FJM
-
     return tuple(
         (role, tuple(t for t in pubs if t != itf.TOPIC_MARKERS), subs)
         for role, pubs, subs in FJM.node_topics
@@ -192,8 +249,6 @@ def _tuning() -> TuningSpec:
     from ..core import tuning as tn
 
     def bind(scenario: Any) -> TuningSpec:
-        from dataclasses import replace
-
         from ..core import class1_tuning as c1
 
         def ratios(m: Mapping[str, Any], duration: float, dt: float) -> Mapping[str, Any]:
@@ -214,17 +269,10 @@ def _tuning() -> TuningSpec:
     def unbound(*_: Any) -> Any:
         raise ValueError("a class-(1) tuning needs its file: TuningSpec.bind(scenario)")
 
-    spec = TuningSpec(
-        target_names=tn.FJM_TARGET_NAMES,
-        screen_duration=11.0,
-        duration=30.0,
-        named_conditions=True,
-        summary_keys=("settling_time", "overshoot_pct", "peak_effort", "e3_rms", "effort_tv_ss"),
-        chatter=True,
+    spec = replace(
+        fjm_tuning(),
         objective_note=", plus 0.1 per 40 (effort unit)/s of effort TV above 40 (a preference).",
-        targets=tn.FJMTargets,
         ratios=unbound,
-        space=lambda: tn.FJM_SPACE,
         conditions=unbound,
         bind=bind,
     )
@@ -253,35 +301,29 @@ def _plant_constants(scenario: Any) -> dict[str, float]:
     return dict(zip(scenario.model.constants, scenario.true_values))
 
 
+SHARED_WITH_FJM = (
+    "effort_names", "node_roles", "controller_gains", "disturbance_channels",
+    "measurement_topic", "effort_topic", "lockstep_waits", "status_fields", "metric_keys",
+    "stream_keys", "main_metric",
+)  # fmt: skip
+"""The fields of :data:`CLASS1` that are the FJM's: one effort on the joint-state nodes
+and topics (docs/design.md §7), the FJM's flat controller gains and its metrics."""
+
 CLASS1 = SystemDescription(
+    **{k: getattr(FJM, k) for k in SHARED_WITH_FJM},
     name="class1",
     title="System of class (1)",
     state_names=("x1", "x2", "x3", "x4"),
     state_units=("", "", "", ""),
     measured=("x1", "x3"),
-    effort_names=("u",),
     effort_units=("",),
-    node_roles=("plant", "observer", "controller"),
     param_tag="class1",
     runs_on_nodes=True,
     build_scenario=build_class1_scenario,  # type: ignore[arg-type]
-    controller_gains=fjm_controller_gains,
-    disturbance_channels=2,
     nominal_disturbance=None,
     topics=TOPICS,
-    measurement_topic=itf.TOPIC_JOINT_STATES,
-    effort_topic=itf.TOPIC_EFFORT_COMMANDS,
     node_topics=_node_topics(),
-    lockstep_waits=(
-        (itf.TOPIC_JOINT_STATES, 1, 0),
-        (itf.TOPIC_ESTIMATE, 1, 1),
-        (itf.TOPIC_EFFORT_COMMANDS, 0, 1),
-    ),
-    status_fields=itf.FJM_STATUS_FIELDS,
     metrics=_metrics,
-    metric_keys=FJM_METRIC_KEYS,
-    stream_keys=FJM_STREAM_KEYS,
-    main_metric="e3_rms",
     figure_metrics=(),
     required_signals=SIGNALS,
     figures="ums_control.analysis.class1_figures:class1_figures",
