@@ -162,3 +162,11 @@ def ros_env() -> dict[str, str]:
     env["PYTHONPATH"] = os.pathsep.join(path)
     env["PYTHONUNBUFFERED"] = "1"
     return env
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """``UMS_TEST_CPU=FILE``: record every test's CPU time there (``_cpu_per_test``)."""
+    if os.environ.get("UMS_TEST_CPU"):
+        import _cpu_per_test
+
+        config.pluginmanager.register(_cpu_per_test, "ums_cpu_per_test")

@@ -1,10 +1,10 @@
 """Opt-in pytest plugin: the CPU time of every test, its own and its child processes'.
 
-``pytest -p _cpu_per_test`` writes one row per test to ``$UMS_TEST_CPU`` (default
-``test-cpu.json`` in the working directory): ``[nodeid, own CPU s, children's CPU s,
-wall s]``. Children count once they are reaped (the node processes a launcher starts,
-the CLI subprocesses, a Dask cluster's workers when it closes). docs/notes/test-suite-cpu.md
-reads such a file; run it without ``-n`` so each process's counters are one test's.
+With ``UMS_TEST_CPU=FILE`` set, test/conftest.py registers it and it writes one row per
+test to FILE: ``[nodeid, own CPU s, children's CPU s, wall s]``. Children count once they
+are reaped (the node processes a launcher starts, the CLI subprocesses, a Dask cluster's
+workers when it closes). docs/notes/test-suite-cpu.md reads such a file; run it without
+``-n`` so each process's counters are one test's.
 """
 
 from __future__ import annotations
@@ -37,6 +37,6 @@ def pytest_runtest_protocol(item: pytest.Item, nextitem: Any) -> Iterator[None]:
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:
-    path = os.environ.get("UMS_TEST_CPU", "test-cpu.json")
+    path = os.environ["UMS_TEST_CPU"]
     with open(path, "w", encoding="utf-8") as f:
         json.dump(_ROWS, f)
