@@ -613,6 +613,26 @@ SCHEMA: tuple[ParamSpec, ...] = (
         minimum=0.0,
     ),
     ParamSpec(
+        "integral_gain",
+        "float",
+        0.0,
+        "extension (not in the paper): k_i [1/s^2] of the integral surface "
+        "s2 = e4 + sigma2(e3) + k_i z, dz/dt = e3 (docs/design.md §1.5); 0 disables",
+        _FJM1,
+        _C,
+        minimum=0.0,
+    ),
+    ParamSpec(
+        "integral_limit",
+        "float",
+        0.0,
+        "extension (not in the paper): clamp |k_i z| <= limit [rad/s] of the integral "
+        "surface (docs/design.md §1.5); 0: no clamp",
+        _FJM1,
+        _C,
+        minimum=0.0,
+    ),
+    ParamSpec(
         "effort_limit",
         "float_array",
         [0.0, 0.0],

@@ -27,7 +27,7 @@ from .controllers import FJMControllerGains, FJMControlOutput
 from .disturbances import Disturbance, NoDisturbance, UniformHeld
 from .expressions import TIME_NAME, NumericFunction, compile_functions, parse_expression, symbol
 from .integrators import State, rk4_step
-from .joint_loop import JointObserver, JointPlant
+from .joint_loop import JointController, JointObserver, JointPlant
 from .observers import Estimate, ObserverGains
 from .references import Derivatives
 from .scenario import RunSettings
@@ -375,6 +375,16 @@ class Class1Loop:
         return Class1Observer(
             scn.observer, scn.model, [float(v) for v in scn.initial_estimate], dt
         )
+
+    z: Real = 0.0
+    """No integrator state: the integral extension is refused at load (docs/design.md §1.5)."""
+
+    def controller(self, dt: float, previous: JointController | None = None) -> Class1Loop:
+        """Itself: the class-(1) law keeps no state (``dt``, ``previous`` unused)."""
+        return self
+
+    def reset(self) -> None:
+        """Nothing to forget (the law keeps no state)."""
 
     def control(
         self,

@@ -44,6 +44,11 @@ class FJMControllerGains:
         Clamp |u| ≤ limit [N·m]; 0 disables (optional, docs/design.md §1.3).
     reference : {"feedforward", "naive"}
         Motor reference x1d (docs/design.md §1.1).
+    integral_gain : float
+        k_i [1/s²] of the integral surface s2 = e4 + σ2(e3) + k_i·z, ż = e3 — an
+        extension (not in the paper), docs/design.md §1.5; 0 (the default) is the paper's law.
+    integral_limit : float
+        Clamp |k_i·z| ≤ limit [rad/s] (extension, docs/design.md §1.5); 0: no clamp.
     """
 
     kind: ControllerKind = "pbhsmc"
@@ -57,6 +62,16 @@ class FJMControllerGains:
     phi: Real = 0.1
     effort_limit: Real = 0.0
     reference: ReferenceKind = "feedforward"
+    integral_gain: Real = 0.0
+    integral_limit: Real = 0.0
+
+    @property
+    def integral(self) -> bool:
+        """The integral extension is on (k_i ≠ 0 for some run of a batch)."""
+        k = self.integral_gain
+        if isinstance(k, float | int):
+            return k != 0.0
+        return bool(np.any(np.asarray(k) != 0.0))
 
     @property
     def effective_sigma(self) -> SigmaKind:
@@ -96,6 +111,7 @@ def fjm_control(
     gains: FJMControllerGains,
     p: FJMParams,
     desired: FJMReference | None = None,
+    z: Real = 0.0,
 ) -> FJMControlOutput:
     """Control torque from the estimate ``xh`` at time ``t`` [s].
 
@@ -110,6 +126,13 @@ def fjm_control(
     HSMC (Eqs. 29-36; Eq. 35 is undefined for g2 ≡ 0, so it is derived from
     Ṡ = −k1 sat(S/φ) − k2 S with linear σ, docs/design.md §1.3):
     u = −[α(f̂1 − ẋ2d + c1 e2) + β(f̂2 − ẋ4d + c2 e4) + k1 sat(S/φ) + k2 S] / (α g).
+
+    Integral surface (extension, not in the paper; docs/design.md §1.5), when
+    ``gains.integral_gain`` k_i ≠ 0: s2 = e4 + σ2(e3) + k_i·z with ``z`` = ∫e3 dt [rad·s]
+    (kept by :class:`~ums_control.core.integral.FJMController`), and both laws gain
+    (β/α)·k_i·e3 inside the bracket (HSMC: β·k_i·e3 before the division by α g), the
+    term ż = e3 adds to Ṡ, so Ṡ keeps the reaching law above. k_i = 0 runs exactly the
+    paper's operations.
     """
     r = reference(t, p, gains.reference) if desired is None else desired
     x1, x2, x3, x4 = xh
@@ -124,6 +147,9 @@ def fjm_control(
     sig2, z2 = sigma_with_slope(e3, c2, l2, kind)
     s1 = e2 + sig1
     s2 = e4 + sig2
+    integral = gains.integral
+    if integral:
+        s2 = s2 + gains.integral_gain * z
     S = gains.alpha * s1 + gains.beta * s2
     f1h = f1(x1, x2, x3, p)
     f2h = f2(x1, x3, p)
@@ -141,6 +167,8 @@ def fjm_control(
             )
             / g
         )
+        if integral:
+            u_raw = u_raw - ba * gains.integral_gain * e3 / g
     elif gains.kind == "hsmc":
         u_raw = -(
             gains.alpha * (f1h - r.x2d_dot + c1 * e2)
@@ -148,6 +176,8 @@ def fjm_control(
             + gains.k1 * sw
             + gains.k2 * S
         ) / (gains.alpha * g)
+        if integral:
+            u_raw = u_raw - gains.beta * gains.integral_gain * e3 / (gains.alpha * g)
     else:
         raise ValueError(f"unknown controller kind {gains.kind!r}")
     u = _limit(u_raw, gains.effort_limit)

@@ -3,24 +3,51 @@
 The very objects of the offline FJM run (:func:`~ums_control.core.simulate.run_fjm`):
 the plant of the scenario's engine (:func:`~ums_control.core.simulate.make_fjm_plant`),
 :class:`~ums_control.core.simulate.FJMObserver` and
-:func:`~ums_control.core.controllers.fjm_control`.
+:class:`~ums_control.core.integral.FJMController` (``fjm_control`` with the integral
+surface's state, when that extension is on).
 """
 
 from __future__ import annotations
 
 from ._ops import Real
 from .commanded import fjm_desired
-from .controllers import FJMControlOutput, fjm_control
+from .controllers import FJMControlOutput
 from .disturbances import Disturbance, NominalFJM, make_disturbance
-from .joint_loop import JointObserver, JointPlant
+from .integral import FJMController
+from .joint_loop import JointController, JointObserver, JointPlant
 from .references import Derivatives
 from .scenario import FJMScenario
 from .simulate import FJMObserver, FJMPlant, make_fjm_plant
 
-__all__ = ["FJM_JOINT_NAMES", "FJMLoop"]
+__all__ = ["FJM_JOINT_NAMES", "FJMLoop", "FJMLoopController"]
 
 FJM_JOINT_NAMES = ("motor", "link")
 """The FJM's joints on ``joint_states`` (``interface.JOINT_NAMES``)."""
+
+
+class FJMLoopController(FJMController):
+    """:class:`~ums_control.core.integral.FJMController` of an :class:`FJMScenario`, taking
+    a commanded reference's derivatives as the node receives them."""
+
+    def __init__(self, scenario: FJMScenario, dt: float) -> None:
+        super().__init__(scenario.controller, scenario.params, dt)
+        self.reference_kind = scenario.controller.reference
+
+    def control(  # type: ignore[override]
+        self,
+        xh: tuple[Real, Real, Real, Real],
+        t: Real,
+        reference: Derivatives | None = None,
+    ) -> FJMControlOutput:
+        """:func:`~ums_control.core.controllers.fjm_control` (with z, if on).
+
+        ``reference``: x3d and four derivatives of a commanded reference at ``t``
+        (:class:`~ums_control.core.commanded.CommandedReference`), fed forward by
+        :func:`~ums_control.core.commanded.fjm_desired`; None: the paper's.
+        """
+        if reference is None:
+            return super().control(xh, t)
+        return super().control(xh, t, fjm_desired(reference, self.params, self.reference_kind))
 
 
 class FJMLoop:
@@ -62,23 +89,12 @@ class FJMLoop:
         scn = self.scenario
         return FJMObserver(scn.observer, scn.params, [float(v) for v in scn.initial_estimate], dt)
 
-    def control(
-        self,
-        xh: tuple[Real, Real, Real, Real],
-        t: Real,
-        reference: Derivatives | None = None,
-    ) -> FJMControlOutput:
-        """:func:`fjm_control` with the scenario's gains and parameters.
-
-        ``reference``: x3d and four derivatives of a commanded reference at ``t``
-        (:class:`~ums_control.core.commanded.CommandedReference`), fed forward by
-        :func:`~ums_control.core.commanded.fjm_desired`; None: the paper's.
-        """
-        scn = self.scenario
-        if reference is None:
-            return fjm_control(xh, t, scn.controller, scn.params)
-        desired = fjm_desired(reference, scn.params, scn.controller.reference)
-        return fjm_control(xh, t, scn.controller, scn.params, desired)
+    def controller(self, dt: float, previous: JointController | None = None) -> FJMLoopController:
+        """:class:`FJMLoopController` of the scenario's gains, z from ``previous`` (or 0)."""
+        ctl = FJMLoopController(self.scenario, dt)
+        if previous is not None:
+            ctl.z = previous.z
+        return ctl
 
     def retune_plant(self, plant: JointPlant) -> None:
         """New model parameters for the plant (one this loop built)."""

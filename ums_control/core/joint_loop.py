@@ -20,7 +20,7 @@ from .integrators import State
 from .observers import Estimate, ObserverGains
 from .references import Derivatives
 
-__all__ = ["JointLoop", "JointObserver", "JointPlant"]
+__all__ = ["JointController", "JointLoop", "JointObserver", "JointPlant"]
 
 
 class JointPlant(Protocol):
@@ -50,6 +50,41 @@ class JointObserver(Protocol):
 
     def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
         """x̂(t) → x̂(t + Δ) in ceil(Δ/dt) equal substeps; returns their number."""
+        ...
+
+
+class JointController(Protocol):
+    """The control law of a loop, called once per new sample (it may keep a state).
+
+    Attributes
+    ----------
+    z : float
+        The integral surface's ∫e3 dt [rad·s] (extension, docs/design.md §1.5); 0 when off.
+    """
+
+    z: Real
+
+    def control(
+        self,
+        xh: tuple[Real, Real, Real, Real],
+        t: Real,
+        reference: Derivatives | None = None,
+    ) -> FJMControlOutput:
+        """u from the estimate ``xh`` and the reference at ``t`` [s] (Eq. 43 / Eq. 35).
+
+        ``reference``: x3d and its four derivatives of a commanded reference at ``t``
+        (docs/design.md §1.4); None: the scenario's own (``reference_source: paper``).
+        Called once per sample, in order: a state advances with each call.
+
+        Raises
+        ------
+        ValueError
+            A commanded reference given to a system that cannot follow one.
+        """
+        ...
+
+    def reset(self) -> None:
+        """Forget the state (the node re-initialises: activation, a restart, a gap)."""
         ...
 
 
@@ -94,22 +129,10 @@ class JointLoop(Protocol):
         """The observer at x̂(0), stepping ``dt`` [s]."""
         ...
 
-    def control(
-        self,
-        xh: tuple[Real, Real, Real, Real],
-        t: Real,
-        reference: Derivatives | None = None,
-    ) -> FJMControlOutput:
-        """u from the estimate ``xh`` and the reference at ``t`` [s] (Eq. 43 / Eq. 35).
-
-        ``reference``: x3d and its four derivatives of a commanded reference at ``t``
-        (docs/design.md §1.4); None: the scenario's own (``reference_source: paper``).
-
-        Raises
-        ------
-        ValueError
-            A commanded reference given to a system that cannot follow one.
-        """
+    def controller(self, dt: float, previous: JointController | None = None) -> JointController:
+        """The control law stepping ``dt`` [s], with its state (the integral surface's z,
+        an extension, docs/design.md §1.5) carried over from ``previous`` (new gains from
+        ``ros2 param set``) or zero."""
         ...
 
     def retune_plant(self, plant: JointPlant) -> None:

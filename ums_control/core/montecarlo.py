@@ -42,7 +42,7 @@ import numpy.typing as npt
 
 from . import usv_kernel
 from ._ops import Real
-from .controllers import FJMControllerGains, fjm_control
+from .controllers import FJMControllerGains
 from .disturbances import (
     Disturbance,
     NoDisturbance,
@@ -53,6 +53,7 @@ from .disturbances import (
 )
 from .fjm import FJMParams
 from .fjm import rhs as fjm_rhs
+from .integral import FJMController
 from .integrators import rk4_stacked
 from .observers import ObserverGains, observer_step
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
@@ -257,9 +258,10 @@ def _run_fjm(
         d_m, d_l = value(t, k)
         return np.array(fjm_rhs(s[0], s[1], s[2], s[3], u, d_m * inv_j, d_l * inv_i, p_plant))
 
+    ctl = FJMController(ctl_g, p_ctl, dt, b)  # z of the integral surface (extension), if on
     for k in range(n + 1):
         t = k * dt
-        out = fjm_control(xh, t, ctl_g, p_ctl)
+        out = ctl.control(xh, t)
         stream.update(k, x, xh, out.u, out.S, float(out.ref[2]))
         if record:
             rows.append((x, xh, out, value(t, k)))

@@ -31,9 +31,11 @@ import numpy.typing as npt
 
 from ._ops import Real
 from .commanded import Command, CommandedReference, fjm_desired
-from .controllers import FJMControllerGains, fjm_control
+from .controllers import FJMControllerGains
 from .disturbances import Disturbance, NominalFJM, make_disturbance
 from .fjm import FJMParams
+from .integral import EXTENSION_LABEL as INTEGRAL_LABEL
+from .integral import FJMController
 from .integrators import State, rk4_step
 from .joint_loop import JointObserver
 from .observers import Estimate, ObserverGains, observer_step
@@ -333,6 +335,8 @@ def run_fjm(
     plant = make_fjm_plant(scenario.engine, p, dist, _initial(scenario.initial_state, batch), dt)
     obs = FJMObserver(obs_g, p, _initial(scenario.initial_estimate, batch), dt)
     cref = _commanded(scenario, dt, commands)
+    ctl = FJMController(ctl_g, p, dt, batch)
+    zs: list[Real] | None = [] if ctl_g.integral else None  # extension only: z_int
     rows: list[tuple[State, Estimate, Any, tuple[Real, ...]]] = []
     append = rows.append
     value = dist.value
@@ -341,13 +345,15 @@ def run_fjm(
         t = k * dt
         x = plant.state
         xh = obs.estimate
+        if zs is not None:
+            zs.append(ctl.z)
         if cref is None:
-            out = fjm_control(xh, t, ctl_g, p)
+            out = ctl.control(xh, t)
         else:
             d = cref.at(t, float(np.ravel(xh[2])[0]))
             if cref.refusals:
                 raise ValueError(cref.refusals[0])
-            out = fjm_control(xh, t, ctl_g, p, fjm_desired(d, p, ctl_g.reference))
+            out = ctl.control(xh, t, fjm_desired(d, p, ctl_g.reference))
         append((x, xh, out, value(t, k)))
         if bar is not None and k % 1000 == 0:
             bar.update(min(1000, n + 1 - bar.n))
@@ -372,6 +378,9 @@ def run_fjm(
     for key in ("u", "u_raw", "S", "s1", "s2"):
         sig[key] = _series([getattr(o, key) for o in outs], batch)
     meta = _meta(scenario, run, seeds)
+    if zs is not None:  # the paper's runs keep their signals and meta as before
+        sig["z_int"] = _series(zs, batch)
+        meta["extension"] = INTEGRAL_LABEL
     meta["engine"] = scenario.engine
     if cref is not None:  # the paper's runs keep their meta as before
         meta["reference_source"] = scenario.reference.source

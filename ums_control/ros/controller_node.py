@@ -83,7 +83,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.gain_layer import sampled_boundary_layer
-from ..core.joint_loop import JointLoop
+from ..core.joint_loop import JointController, JointLoop
 from ..core.scenario import USVScenario
 from ..core.usv import usv_control
 from ..interface import (
@@ -160,6 +160,9 @@ class ControllerNode(UmsLifecycleNode):
         scn = self.config.scenario
         self._scenario = scn
         self._loop = self._joint_loop(scn)
+        self._controller: JointController | None = (
+            None if self._loop is None else self._loop.controller(self.dt)
+        )
         self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, self.config.ros)
         self.joint_names: tuple[str, str] = tuple(self.config.ros["joint_names"])
         self._intervals: deque[int] = deque(maxlen=RATE_WINDOW)
@@ -300,13 +303,16 @@ class ControllerNode(UmsLifecycleNode):
             self.health.count("restarts")
             self._psi = None
             self._intervals.clear()
+            self._reset_controller()
             if self._loop is not None:
                 self._inbox.restart(self._scenario)
         elif verdict.kind == "resume":  # activated again after a deactivate: no fault
+            self._reset_controller()
             self.get_logger().info(
                 f"active again after {verdict.interval_ns / NS_PER_S:.3f} s without input"
             )
         elif verdict.kind == "gap":
+            self._reset_controller()
             self.health.count("gaps")
             self.get_logger().warning(
                 f"no input for {verdict.interval_ns / NS_PER_S:.3f} s (more than max_gap)",
@@ -326,11 +332,11 @@ class ControllerNode(UmsLifecycleNode):
             return
         if t is None:
             return
-        loop = self._loop
-        assert loop is not None
+        ctl = self._controller
+        assert ctl is not None
         try:
             ref = self._reference_at(t, est.stamp_ns, est.state[2])
-            out = loop.control(est.state, t, ref)
+            out = ctl.control(est.state, t, ref)
             row = [float(v) for v in fjm_status_values(t, out)]
         except (ArithmeticError, ValueError):  # e.g. math.sin(inf) on absurd estimates
             row = [t] + [math.nan] * (len(self._fields) - 1)
@@ -344,6 +350,11 @@ class ControllerNode(UmsLifecycleNode):
         fill_effort_command(self._cmd, u)
         fill_status(self._status, self._fields, row)
         self._publish(est.stamp_ns, t0)
+
+    def _reset_controller(self) -> None:
+        """z = 0 of the integral surface (extension, docs/design.md §1.5), if any."""
+        if self._controller is not None:
+            self._controller.reset()
 
     def _on_odom(self, msg: Odometry) -> None:
         t0 = time.perf_counter()
@@ -464,6 +475,7 @@ class ControllerNode(UmsLifecycleNode):
         deactivate, the first input beyond ``max_gap`` is no gap (said at INFO)."""
         self.health.last_input = None
         self.tripped = False
+        self._reset_controller()
         if self.stamps.last_ns is not None:
             self.stamps.resume()
 
@@ -490,6 +502,8 @@ class ControllerNode(UmsLifecycleNode):
         """New gains, model parameters and watchdog timeout from the next sample."""
         self._scenario = cfg.scenario
         self._loop = self._joint_loop(cfg.scenario)
+        if self._loop is not None:  # new gains (k_i too) from the next sample, z kept
+            self._controller = self._loop.controller(self.dt, self._controller)
         self.stamps.max_gap_ns = round(float(cfg.ros["max_gap"]) * NS_PER_S)
         self.stamps.max_lead_ns = round(float(cfg.ros["max_stamp_lead"]) * NS_PER_S)
         self._rate_warned_at = -math.inf  # re-check the received rate with the new gains

@@ -19,6 +19,7 @@ from .base import ConfigError
 
 __all__ = [
     "SPR_POINTER",
+    "class1_controller_gains",
     "fjm_controller_gains",
     "fjm_params",
     "reference_settings",
@@ -65,7 +66,30 @@ def fjm_controller_gains(v: Mapping[str, Any], where: str = "controller") -> FJM
         phi=v["phi"],
         effort_limit=v["effort_limit"],
         reference=v["reference"],
+        integral_gain=v.get("integral_gain", 0.0),
+        integral_limit=v.get("integral_limit", 0.0),
     )
+
+
+INTEGRAL_FJM_ONLY = (
+    "integral_gain > 0: the integral surface (extension, not in the paper) runs on the FJM "
+    "only, not on a class-(1) file yet (docs/design.md §1.5); set it to 0"
+)
+"""What a class-(1) file with the integral extension on is answered (fail closed)."""
+
+
+def class1_controller_gains(v: Mapping[str, Any], where: str = "controller") -> FJMControllerGains:
+    """:func:`fjm_controller_gains` of a class-(1) file: the integral extension refused.
+
+    Raises
+    ------
+    ConfigError
+        ``integral_gain`` > 0 (class-(1) laws do not carry its state z).
+    """
+    gains = fjm_controller_gains(v, where)
+    if gains.integral:
+        raise ConfigError(f"{where}.{INTEGRAL_FJM_ONLY}")
+    return gains
 
 
 def reference_settings(v: Mapping[str, Any]) -> ReferenceSettings:

@@ -28,7 +28,7 @@ from ..core.metrics import (
 from ..core.scenario import RunSettings
 from ..core.streaming import FJM_STREAM_KEYS
 from .base import ConfigError, SystemDescription, TuningSpec
-from .builders import fjm_controller_gains, observer_gains
+from .builders import class1_controller_gains, observer_gains
 
 if TYPE_CHECKING:
     from ..core.class1_sim import Class1Loop, Class1Scenario
@@ -100,7 +100,7 @@ def build_class1_scenario(
         d1=str(plant["d1"]),
         d2=str(plant["d2"]),
         observer=observer_gains(obs),
-        controller=fjm_controller_gains(ctl, f"{source}: controller"),
+        controller=class1_controller_gains(ctl, f"{source}: controller"),
         initial_state=tuple(float(x) for x in plant["initial_state"]),
         initial_estimate=tuple(float(x) for x in obs["initial_estimate"]),
         run=run,
@@ -265,7 +265,7 @@ CLASS1 = SystemDescription(
     param_tag="class1",
     runs_on_nodes=True,
     build_scenario=build_class1_scenario,  # type: ignore[arg-type]
-    controller_gains=fjm_controller_gains,
+    controller_gains=class1_controller_gains,
     disturbance_channels=2,
     nominal_disturbance=None,
     topics=TOPICS,

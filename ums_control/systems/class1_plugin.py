@@ -18,7 +18,7 @@ from typing import Any
 
 from ..core.scenario import RunSettings
 from .base import ConfigError, SystemDescription
-from .builders import fjm_controller_gains, observer_gains
+from .builders import class1_controller_gains, observer_gains
 from .class1 import CLASS1
 
 __all__ = ["SYSTEM_KEYS", "class1_plugin"]
@@ -154,7 +154,7 @@ def _build_scenario(
         d1=str(plant["d1"]),
         d2=str(plant["d2"]),
         observer=observer_gains(obs),
-        controller=fjm_controller_gains(ctl, f"{source}: controller"),
+        controller=class1_controller_gains(ctl, f"{source}: controller"),
         initial_state=tuple(float(x) for x in plant["initial_state"]),
         initial_estimate=tuple(float(x) for x in obs["initial_estimate"]),
         run=run,
