@@ -143,12 +143,15 @@ def cmd_check_gains(args: argparse.Namespace) -> int:
     from ..core.gain_analysis import check_gains
 
     sf = load_scenario(args.scenario)
-    report = check_gains(
-        sf.scenario,
-        rate=args.rate,
-        model_rel=args.model_error,
-        region_peak=args.model_error_region,
-    )
+    try:
+        report = check_gains(
+            sf.scenario,
+            rate=args.rate,
+            model_rel=args.model_error,
+            region_peak=args.model_error_region,
+        )
+    except ValueError as exc:  # e.g. the integral extension: no closed form (one line)
+        raise ConfigError(f"{sf.path}: {exc}") from None
     ref_line = None
     if args.reference is not None:
         ref_line = _reference_peaks(sf, args.reference, report)
@@ -498,6 +501,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="NAME",
         help="FJM: only this condition (e.g. 'no disturbance', 'plant K x1.2'); repeatable",
+    )
+    p.add_argument(
+        "--evaluate",
+        action="store_true",
+        help="no search: the file's own gains on the conditions (--duration, --condition), "
+        "its figures per condition",
     )
     p.add_argument("--out", help="write tune.json (history, best, per-condition figures) here")
     p.add_argument(

@@ -32,6 +32,16 @@ def cmd_tune(args: argparse.Namespace) -> int:
     sf = load_scenario(args.scenario)
     one_sample(sf, args, "--screen-duration", "--duration")
     warn(sf.warnings)
+    if args.evaluate:
+        from ..studies.tune import evaluate, render_evaluation
+
+        with _backend(args) as backend:
+            ev, duration = evaluate(
+                sf, backend=backend, duration=args.duration, conditions=args.condition,
+                seeds=args.seeds, chunk=args.chunk,
+            )  # fmt: skip
+        print(render_evaluation(sf, ev, duration, _command_line()), end="")
+        return EXIT_OK
     with _backend(args) as backend:
         result = tune(
             sf,

@@ -29,6 +29,7 @@ from .gain_sliding import (
     sliding_dynamics,
     sliding_polynomial,
 )
+from .integral import refuse_integral
 from .metrics import SETTLING_BAND
 from .scenario import FJMScenario
 
@@ -281,6 +282,7 @@ def model_error(
         where it is slowest), ``loop_stable``, ``link_error`` [rad], ``band`` [rad],
         ``within_band``.
     """
+    refuse_integral(scenario.controller, "the model-error estimate (docs/design.md §5)")
     if parameter not in MODEL_PARAMETERS:
         raise ValueError(f"model parameter {parameter!r}: expected one of {MODEL_PARAMETERS}")
     if not 0.0 < rel < 1.0:
@@ -406,6 +408,7 @@ def model_error_region(
         ``phi``, ``first_command`` [N·m], ``link_error`` [rad], ``decay_rate`` [1/s]} or
         None), ``band`` [rad].
     """
+    refuse_integral(scenario.controller, "the model-error region (docs/design.md §5)")
     if not peak > 0.0:
         raise ValueError(f"peak {peak!r}: expected > 0 N·m")
     if not 0.0 < rel < 1.0:

@@ -20,6 +20,7 @@ import numpy.typing as npt
 
 from .controllers import FJMControllerGains
 from .fjm import FJMParams, link_reference
+from .integral import refuse_integral
 from .potentials import sigma_slope
 from .scenario import FJMScenario
 
@@ -139,6 +140,7 @@ def sliding_dynamics(scenario: FJMScenario, *, samples: int = 4001) -> dict[str,
         Routh–Hurwitz over the range, equal to ``stable`` up to round-off),
         ``sigma``, ``characteristic_polynomial``.
     """
+    refuse_integral(scenario.controller, "the sliding-dynamics check (docs/design.md §5)")
     p: FJMParams = scenario.params
     g: FJMControllerGains = scenario.controller
     kind = g.effective_sigma

@@ -23,10 +23,27 @@ from ._ops import Real
 from .controllers import FJMControllerGains, FJMControlOutput, fjm_control
 from .fjm import FJMParams, FJMReference
 
-__all__ = ["EXTENSION_LABEL", "FJMController", "integral_step"]
+__all__ = ["EXTENSION_LABEL", "FJMController", "integral_step", "refuse_integral"]
 
 EXTENSION_LABEL = "integral surface, extension (not in the paper)"
 """How reports, figures and files name a run with k_i ≠ 0 (issue 24, item 4)."""
+
+
+def refuse_integral(gains: FJMControllerGains, what: str) -> None:
+    """Fail closed where ``what`` (a closed form of the paper's surface) cannot follow z.
+
+    Raises
+    ------
+    ValueError
+        ``gains.integral_gain`` > 0: one line naming ``what`` and what to do.
+    """
+    if gains.integral:
+        raise ValueError(
+            f"{what} is derived for the paper's surface; controller.integral_gain > 0 "
+            "(integral surface, extension, not in the paper; docs/design.md §1.5) has no "
+            "closed form here: set it to 0, or measure the file (ums-control tune FILE "
+            "--evaluate, montecarlo, sweep)"
+        )
 
 
 def integral_step(z: Real, out: FJMControlOutput, gains: FJMControllerGains, dt: float) -> Real:

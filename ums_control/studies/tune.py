@@ -219,6 +219,69 @@ def _constraints(
     return tn.usv_constraints(scn, ctl, first_command=first_command)
 
 
+def evaluate(
+    sf: ScenarioFile,
+    *,
+    backend: Backend,
+    duration: float | None = None,
+    conditions: Sequence[str] = (),
+    seeds: int = 100,
+    chunk: int | None = None,
+) -> tuple[Evaluation, float]:
+    """The file's own gains on the tuner's conditions (``tune --evaluate``): no search, no
+    docs/design.md §5 constraints (so a file they cannot check, e.g. with the integral
+    extension, is measured all the same).
+
+    Returns
+    -------
+    Evaluation, float
+        Its figures per condition; the simulated duration T [s].
+
+    Raises
+    ------
+    ValueError
+        A condition name the system's tuner has not.
+    """
+    spec = _tuning_for(sf)
+    t_full = float(duration or spec.duration)
+    conds = spec.conditions(range(seeds))
+    if conditions:
+        names = [c.name for c in conds]
+        wrong = [c for c in conditions if c not in names]
+        if wrong:
+            raise ValueError(f"--condition {', '.join(wrong)}: one of {', '.join(names)}")
+        conds = tuple(c for c in conds if c.name in conditions)
+    start = (sf.scenario.controller, getattr(sf.scenario, "observer", None))
+    (ev,), _ = _evaluate(sf, [start], conds, t_full, backend, chunk, (), spec)
+    return ev, t_full
+
+
+def render_evaluation(sf: ScenarioFile, ev: Evaluation, duration: float, command: str) -> str:
+    """``tune --evaluate``'s text: one line per condition, then the worst case."""
+    spec = _tuning_of(sf.model)
+    keys = spec.summary_keys
+    ctl = sf.scenario.controller
+    label = (
+        " — integral surface, extension (not in the paper)"
+        if getattr(ctl, "integral", False)
+        else ""
+    )
+    lines = [f"{sf.name}{label}: its own gains, {duration:g} s per run ({command})"]
+    lines.append("| condition | " + " | ".join(keys) + " | worst ratio (binding) |")
+    lines.append("|---|" + "---|" * (len(keys) + 1))
+    for row in ev.per_condition:
+        cells = [_num(float(row[k]), k) for k in keys]
+        lines.append(
+            f"| {row['condition']} | " + " | ".join(cells)
+            + f" | {row['score']:.4g} ({row['binding']}) |"
+        )  # fmt: skip
+    lines.append(
+        f"worst-case target ratio {ev.targets:.4g}, binding {ev.binding} in '{ev.condition}': "
+        + ("every target met" if ev.targets <= 1.0 else "NOT every target met")
+    )
+    return "\n".join(lines) + "\n"
+
+
 def tune(
     sf: ScenarioFile,
     *,
