@@ -582,6 +582,22 @@ def _default_label(run: str | Path | SimResult, i: int) -> str:
     return p.stem if p.suffix in (".npz", ".mcap") else p.name or f"run{i + 1}"
 
 
+EXTENSION_SUFFIX = " (extension, not in the paper)"
+"""Appended to the label (legends, table columns, captions) of a run with an extension."""
+
+
+def _labelled(label: str, result: SimResult) -> str:
+    """``label`` + :data:`EXTENSION_SUFFIX` for a run with the integral surface on (its
+    offline meta's ``extension``, or a bag's recorded ``controller.integral_gain`` > 0)."""
+    ctl = result.meta.get("controller")
+    k_i = ctl.get("integral_gain", 0.0) if isinstance(ctl, Mapping) else 0.0
+    try:
+        on = bool(result.meta.get("extension")) or bool(np.any(np.asarray(k_i, float) > 0.0))
+    except (TypeError, ValueError):
+        on = False
+    return label + EXTENSION_SUFFIX if on and EXTENSION_SUFFIX not in label else label
+
+
 def _unique(labels: Sequence[str]) -> list[str]:
     """Labels made unique, also once reduced to file-name characters."""
     from . import figures
@@ -703,7 +719,7 @@ def report(
             result = run
         else:
             result = load_run(run)
-        loaded += [(sub, r, _source(run)) for sub, r in _expand(lb, result)]
+        loaded += [(sub, r, _source(run)) for sub, r in _expand(_labelled(lb, result), result)]
     names = _unique([lb for lb, _, _ in loaded])
     items = [(name, r) for name, (_, r, _) in zip(names, loaded)]
     sources = {name: src for name, (_, _, src) in zip(names, loaded)}
