@@ -82,3 +82,12 @@ def test_tune_evaluate_measures_the_file(tmp_path: Path, capsys: Any, k_i: float
     assert code == 0
     assert "| no disturbance |" in out
     assert ("extension (not in the paper)" in out.splitlines()[0]) == (k_i > 0)
+
+
+def test_simulate_names_the_extension(tmp_path: Path, capsys: Any) -> None:
+    """``simulate``'s first line says a run has the extension; the paper's does not."""
+    for k_i in (0.0, 1.0):
+        path = _with_integral(tmp_path, FJM, k_i)
+        code, out, _ = _run(["simulate", str(path), "--duration", "0.01"], capsys)
+        assert code == 0
+        assert ("extension (not in the paper)" in out.splitlines()[0]) == (k_i > 0)

@@ -79,8 +79,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if not args.quiet:
         out = sys.stderr if args.json == "-" else sys.stdout  # --json -: stdout is the JSON
         n = len(result.signals["t"])
+        ext = result.meta.get("extension")
         print(
-            f"{sf.name}: {n} samples, dt = {result.meta['dt']:g} s, "
+            f"{sf.name}{f' ({ext})' if ext else ''}: {n} samples, dt = {result.meta['dt']:g} s, "
             f"{result.meta['duration']:g} s simulated in {elapsed:.2f} s wall",
             file=out,
         )
