@@ -226,6 +226,63 @@ def test_controller_transitions(probe: Probe) -> None:
     assert ctl.exit_requested
 
 
+INTEGRAL = REPO / "config" / "fjm_integral.yaml"
+NEAR = (0.0, 2.8, 0.01, 1.0)
+"""An estimate near the paper's reference at t = 0 (x1d, x2d, x3d, x4d = 0, 2.837, 0, 1):
+S inside fjm_integral's boundary layer, u within its clamp, so z shows in u."""
+
+
+def test_controller_keeps_and_resets_the_integral(probe: Probe) -> None:
+    """The integral surface's z (extension, docs/design.md §1.5) on the node: it advances
+    sample by sample as offline (:class:`FJMController`), restarts at 0 when the node is
+    activated again, and ``integral_gain`` set at run time applies from the next sample with
+    z kept."""
+    import dataclasses
+
+    from ums_control.core.integral import FJMController
+
+    p = probe
+    ns = "/li"
+    fqn = f"{ns}/controller"
+    scn = load_scenario(INTEGRAL).scenario
+    dt = scn.run.dt
+    dt_ns = itf.period_ns(1.0 / dt)
+    args = ["--ros-args", "-r", f"__ns:={ns}", "--params-file", str(INTEGRAL)]
+    p.add(ControllerNode(context=p.ctx, cli_args=args))
+    loop = Loop(p, ns)
+
+    def command(k: int) -> float:
+        n = len(loop.commands)
+        p.spin_until(lambda: loop.pub.get_subscription_count() >= 1, "the controller")
+        msg = JointState()
+        itf.fill_estimate(msg, k, dt_ns, NEAR)
+        loop.pub.publish(msg)
+        p.spin_until(lambda: len(loop.commands) > n, f"the command of sample {k}")
+        return loop.commands[-1]
+
+    offline = FJMController(scn.controller, scn.params, dt)  # type: ignore[arg-type]
+    for k in range(1, 4):
+        out = offline.control(NEAR, (k - 1) * dt)
+        assert abs(out.u) < scn.controller.effort_limit  # type: ignore[union-attr]
+        assert command(k) == out.u
+    assert offline.z != 0.0
+    assert p.transition(fqn, Transition.TRANSITION_DEACTIVATE)
+    assert p.transition(fqn, Transition.TRANSITION_ACTIVATE)
+    fresh = FJMController(scn.controller, scn.params, dt)  # type: ignore[arg-type]
+    went_on = offline.control(NEAR, 9 * dt).u
+    u = command(10)
+    assert u == fresh.control(NEAR, 9 * dt).u != went_on  # z reset on activation
+    (ok,) = p.set_params(fqn, integral_gain=1.0)
+    assert ok.successful, ok.reason
+    after = FJMController(
+        dataclasses.replace(scn.controller, integral_gain=1.0),
+        scn.params,
+        dt,  # type: ignore[arg-type]
+    )
+    after.z = fresh.z
+    assert command(11) == after.control(NEAR, 10 * dt).u  # new k_i, z kept
+
+
 def test_observer_estimates_only_while_active(probe: Probe) -> None:
     p = probe
     ns = "/lo"
