@@ -24,8 +24,12 @@ from ums_control.config import NODE_SECTIONS, ScenarioFile, load_scenario, specs
 
 CONFIG = REPO / "config"
 
-NOT_CHANGED = frozenset({"duration", "command_timeout", "watchdog_timeout"})
-"""Numeric parameters that may keep their default (run length and timeouts)."""
+NOT_CHANGED = frozenset(
+    {"duration", "command_timeout", "watchdog_timeout", "integral_gain", "integral_limit"}
+)
+"""Numeric parameters that may keep their default (run length and timeouts; the integral
+surface's keys, an extension whose 0 is the paper's law: these files run the paper's laws,
+and ``fjm_integral``'s lock-step test and test_lifecycle carry them through the nodes)."""
 
 CHANGES: dict[str, tuple[str, dict[str, dict[str, Any]]]] = {
     # PBSMO + PBHSMC from the SPR variant: still SPR (mu2 < mu1*eta1, mu4 < mu3*eta3),

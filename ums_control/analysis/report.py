@@ -687,7 +687,8 @@ def report(
         Created if needed; existing files of the same names are overwritten.
     labels : sequence of str, optional
         One per entry of ``runs``; default: the file stem (or the scenario name
-        of an in-memory result). Duplicates get a ``-2``, ``-3`` suffix.
+        of an in-memory result), with :data:`EXTENSION_SUFFIX` for a run with an
+        extension. Duplicates get a ``-2``, ``-3`` suffix.
 
     Returns
     -------
@@ -719,7 +720,8 @@ def report(
             result = run
         else:
             result = load_run(run)
-        loaded += [(sub, r, _source(run)) for sub, r in _expand(_labelled(lb, result), result)]
+        lb = lb if labels is not None else _labelled(lb, result)  # the user's labels as given
+        loaded += [(sub, r, _source(run)) for sub, r in _expand(lb, result)]
     names = _unique([lb for lb, _, _ in loaded])
     items = [(name, r) for name, (_, r, _) in zip(names, loaded)]
     sources = {name: src for name, (_, _, src) in zip(names, loaded)}
