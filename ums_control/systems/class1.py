@@ -27,7 +27,7 @@ from ..core.metrics import (
 )
 from ..core.scenario import RunSettings
 from .base import ConfigError, SystemDescription, TuningSpec
-from .builders import fjm_controller_gains, observer_gains
+from .builders import class1_controller_gains, observer_gains
 from .fjm import FJM, fjm_tuning
 
 if TYPE_CHECKING:
@@ -158,7 +158,7 @@ def class1_scenario(
         d1=str(plant["d1"]),
         d2=str(plant["d2"]),
         observer=observer_gains(obs),
-        controller=fjm_controller_gains(ctl, f"{source}: controller"),
+        controller=class1_controller_gains(ctl, f"{source}: controller"),
         initial_state=tuple(float(x) for x in plant["initial_state"]),
         initial_estimate=tuple(float(x) for x in obs["initial_estimate"]),
         run=run,
@@ -302,7 +302,7 @@ def _plant_constants(scenario: Any) -> dict[str, float]:
 
 
 SHARED_WITH_FJM = (
-    "effort_names", "node_roles", "controller_gains", "disturbance_channels",
+    "effort_names", "node_roles", "disturbance_channels",
     "measurement_topic", "effort_topic", "lockstep_waits", "status_fields", "metric_keys",
     "stream_keys", "main_metric",
 )  # fmt: skip
@@ -320,6 +320,7 @@ CLASS1 = SystemDescription(
     param_tag="class1",
     runs_on_nodes=True,
     build_scenario=build_class1_scenario,  # type: ignore[arg-type]
+    controller_gains=class1_controller_gains,
     nominal_disturbance=None,
     topics=TOPICS,
     node_topics=_node_topics(),
