@@ -479,11 +479,24 @@ def chunked_run(chunked_bag: Path) -> SimResult:
 def test_salvaged_bag_is_flagged_incomplete_with_exact_values(
     chunked_bag: Path, chunked_run: SimResult, bag_root: Path, fraction: float
 ) -> None:
-    """A torn file salvaged by recover_mcap: a prefix, exact, and flagged incomplete."""
+    """A torn file salvaged by recover_mcap: a prefix, exact, and flagged incomplete.
+
+    Torn at ``fraction`` of the way from the end of the first chunk to the start of the
+    last one, so that at least one chunk survives and one is lost whatever the size of
+    the run's parameters at the head of the file (20 % of the whole file once fell
+    inside the first chunk when the parameter table grew by 95 bytes)."""
+    from mcap.reader import make_reader
+
     torn = bag_root / f"torn-{fraction}"
     shutil.copytree(chunked_bag, torn)
     data = _mcap(torn).read_bytes()
-    _mcap(torn).write_bytes(data[: int(len(data) * fraction)])
+    with _mcap(torn).open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    first_end = chunks[0].chunk_start_offset + chunks[0].chunk_length
+    last_start = chunks[-1].chunk_start_offset
+    _mcap(torn).write_bytes(data[: first_end + int((last_start - first_end) * fraction)])
     salvaged = bag_root / f"salvaged-{fraction}"
     assert recover_mcap(torn, salvaged) > 0
     run = report.load_run(salvaged)
