@@ -204,11 +204,12 @@ def test_realtime_plant_counts_late_commands_and_deadline_misses(
     stamped before t_{k-1} (USV) is late, and the previous command is held; a tick
     more than 1.5 periods after the previous one is a deadline miss.
     """
-    from ums_control.ros import plant_node
+    from ums_control.ros import plant_node, plant_realtime
     from ums_control.ros.plant_node import PlantNode
 
     clock = FakeClock()
-    monkeypatch.setattr(plant_node, "time", types.SimpleNamespace(monotonic=clock.monotonic))
+    for module in (plant_node, plant_realtime):  # the start; the ticks
+        monkeypatch.setattr(module, "time", types.SimpleNamespace(monotonic=clock.monotonic))
     sf = load_scenario("fjm_pbsmo_pbhsmc" if model == "fjm" else "usv_pbhsmc")
     node = make_node(PlantNode, ctx, sf, "plant", mode="realtime", duration=1.0)
     late, missed = {4, 9, 10}, {6, 13}

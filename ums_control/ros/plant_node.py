@@ -49,7 +49,8 @@ Lock-step protocol (``mode: lockstep``; deterministic, equals the offline run):
    go to 2. After sample N = duration/dt and its command, the run is done: the
    node idles (late subscribers still see its diagnostics) or, with
    ``exit_on_done``, the process exits with code 0 once every reliable reader (the
-   recorder too) has acknowledged what it published (at most ``ACK_TIMEOUT`` s).
+   recorder too) has acknowledged what it published (at most
+   :data:`.plant_sampling.ACK_TIMEOUT` s).
 5. Start-up handshake: if the command of sample 0 has not come within
    ``lockstep_resend`` seconds, sample 0's measurement is published again (the
    observer and controller answer a repeated stamp with their stored output). A
@@ -84,49 +85,34 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from builtin_interfaces.msg import Time as TimeMsg
-from geometry_msgs.msg import Point, WrenchStamped
+from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
-from visualization_msgs.msg import Marker, MarkerArray
 
-from .. import markers
 from ..config import ConfigError
 from ..core.disturbances import Disturbance
 from ..core.joint_loop import JointLoop, JointPlant
 from ..core.scenario import RunSettings, USVScenario
-from ..core.simulate import FJMPlant, USVPlant
-from ..core.usv import LinePath
+from ..core.simulate import USVPlant
 from ..interface import (
-    FJM_MARKER_FRAME,
     TOPIC_CLOCK,
     TOPIC_CMD_WRENCH,
     TOPIC_EFFORT_COMMANDS,
     TOPIC_GROUND_TRUTH,
     TOPIC_JOINT_STATES,
-    TOPIC_MARKERS,
     TOPIC_ODOM,
-    TOPIC_RUN_DONE,
-    USV_MARKER_FRAME,
     MessageRejected,
     decode_effort_command,
     decode_wrench,
-    fill_clock,
-    fill_ground_truth,
-    fill_measurement,
-    fill_odometry,
-    sample_stamp,
 )
 from ..systems import system_for
 from .params import NodeConfig
-from .runner import UmsNode, all_finite, diagnostic_level, node_main
-from .timing import ERROR_FRACTION, WARN_FRACTION, DeadlineWindow
-
-ACK_TIMEOUT = 10.0
-"""Longest wait [s], before an ``exit_on_done`` exit, for the readers' acknowledgements."""
+from .plant_lockstep import PlantLockstep
+from .plant_realtime import PlantRealtime
+from .runner import diagnostic_level, node_main
+from .timing import DeadlineWindow
 
 WaitCondition = tuple[str, int, int]
 """(topic, minimum subscribers, minimum publishers)."""
@@ -171,7 +157,7 @@ def parse_wait_for(entries: Sequence[str], model: str, mode: str) -> list[WaitCo
     return out
 
 
-class PlantNode(UmsNode):
+class PlantNode(PlantLockstep, PlantRealtime):
     """The FJM or USV simulator node (docs/design.md §7).
 
     Parameters
@@ -203,8 +189,8 @@ class PlantNode(UmsNode):
         cfg = self.config
         scn = cfg.scenario
         run = scn.run
-        self.mode: str = str(cfg.values["mode"])
-        self.steps: int = run.steps
+        self.mode = str(cfg.values["mode"])
+        self.steps = run.steps
         self._command_timeout = float(cfg.values["command_timeout"])
         self._exit_on_done = bool(cfg.ros["exit_on_done"])
         self._settle = float(cfg.ros["wait_settle"])
@@ -218,15 +204,14 @@ class PlantNode(UmsNode):
         qos = self.qos
         self._clock_pub = self.create_publisher(ClockMsg, TOPIC_CLOCK, qos)
         self._clock_msg = ClockMsg()
-        self.plant: JointPlant | USVPlant
-        self._joint_names: tuple[str, str] = ("", "")
+        self._joint_names = ("", "")
         if self._loop is not None:
             self.plant = self._joint_plant(self._loop, dist)
             self._joint_names = self._loop.joint_names
-            self._zero: tuple[float, ...] = (0.0,)
+            self._zero = (0.0,)
             self._meas_pub = self.create_publisher(JointState, TOPIC_JOINT_STATES, qos)
             self._gt_pub = self.create_publisher(JointState, TOPIC_GROUND_TRUTH, qos)
-            self._meas_msg: Any = JointState()
+            self._meas_msg = JointState()
             self._gt_msg = JointState()
             self._cmd_sub = self.create_subscription(
                 Float64MultiArray, TOPIC_EFFORT_COMMANDS, self._on_effort, qos
@@ -249,22 +234,22 @@ class PlantNode(UmsNode):
             self._own_pubs = {TOPIC_ODOM: self._meas_pub, TOPIC_CLOCK: self._clock_pub}
             self._cmd_topic = TOPIC_CMD_WRENCH
         self.k = 0
-        self.u_prev: tuple[float, ...] = self._zero
+        self.u_prev = self._zero
         self.started = False
         self.done = False
         self.waiting = False
-        self._final: tuple[float, ...] | None = None
+        self._final = None
         self._answers0 = 0
-        self._u0: tuple[float, ...] = self._zero
+        self._u0 = self._zero
         self._absorb_until = 0.0
         self._wait_since = 0.0
         self._created = time.monotonic()
         self._ok_since: float | None = None
         self._missing = ""
         # realtime: the latest valid command, when it came, which sample it refers to
-        self._latest: tuple[float, ...] | None = None
+        self._latest = None
         self._latest_wall = 0.0
-        self._latest_stamp: int | None = None
+        self._latest_stamp = None
         self._fresh = False
         self._timed_out = False
         self._last_tick = 0.0
@@ -279,8 +264,8 @@ class PlantNode(UmsNode):
         ):
             self.health.extra[key] = 0
         self._start_timer = self.wall_timer(0.02, self._try_start)
-        self._rt_timer: Any = None
-        self._resend_timer: Any = None
+        self._rt_timer = None
+        self._resend_timer = None
         self._setup_markers()
         self.get_logger().info(
             f"{self.model} plant, {self.mode}, dt = {self.dt:g} s, N = {self.steps} samples, "
@@ -368,201 +353,6 @@ class PlantNode(UmsNode):
             self._last_tick = time.monotonic()
             self._rt_timer = self.wall_timer(self.dt, self._tick)
 
-    # ------------------------------------------------------------------ samples
-
-    def _publish_sample(self, k: int, measurement_only: bool = False) -> None:
-        dt_ns = self.dt_ns
-        state = self.plant.state
-        if not measurement_only and self._clock_on:
-            fill_clock(self._clock_msg, k, dt_ns)
-            self._clock_pub.publish(self._clock_msg)
-        if self._loop is not None:
-            u = self.u_prev[0]
-            names = self._joint_names
-            if not measurement_only:
-                fill_ground_truth(self._gt_msg, k, dt_ns, state, u, names)  # type: ignore[arg-type]
-                self._gt_pub.publish(self._gt_msg)
-            y1, y3 = self.plant.measure()  # type: ignore[union-attr]
-            fill_measurement(self._meas_msg, k, dt_ns, y1, y3, u, names)  # type: ignore[arg-type]
-        else:
-            fill_odometry(self._meas_msg, k, dt_ns, state)  # type: ignore[arg-type]
-        self._meas_pub.publish(self._meas_msg)
-        self.health.samples += 1
-        if not measurement_only and self._marker_stride and k % self._marker_stride == 0:
-            self._publish_markers(k)
-
-    def _advance(self, u: tuple[float, ...]) -> None:
-        """RK4 x_k → x_{k+1} holding ``u``; k += 1.
-
-        Raises
-        ------
-        MessageRejected
-            ``u`` drives the state to non-finite values (e.g. a finite 1e308): the
-            state is left at x_k.
-        """
-        k = self.k
-        saved = self.plant.state
-        try:
-            if isinstance(self.plant, USVPlant):
-                self.plant.advance(u[0], u[1], k)
-            else:
-                self.plant.advance(u[0], k)
-            ok = all_finite(self.plant.state)
-        except (ArithmeticError, ValueError):
-            ok = False
-        if not ok:
-            self.plant.state = saved
-            raise MessageRejected(f"command {list(u)} drives the simulated state to non-finite")
-        self.u_prev = u
-        self.k = k + 1
-
-    def _finite_successor(self, u: tuple[float, ...]) -> bool:
-        """Whether RK4 holding ``u`` advances x_k to a finite state (x_k is kept)."""
-        saved = self.plant.state
-        try:
-            if isinstance(self.plant, USVPlant):
-                self.plant.advance(u[0], u[1], self.k)
-            else:
-                self.plant.advance(u[0], self.k)
-            return all_finite(self.plant.state)
-        except (ArithmeticError, ValueError):
-            return False
-        finally:
-            self.plant.state = saved
-
-    def _diverge(self, u: tuple[float, ...]) -> None:
-        """The state x_k has no finite successor, not even with zero effort: stop (exit 1)."""
-        self.waiting = False
-        if self._rt_timer is not None:
-            self._rt_timer.cancel()
-        state = ", ".join(f"{float(v):.6g}" for v in self.plant.state)
-        self.diverged = (
-            f"simulation diverged at t = {self.k * self.dt:.6f} s (sample {self.k}): "
-            f"state [{state}] has no finite successor, not even with zero effort "
-            f"(command {[float(v) for v in u]} rejected); stopping"
-        )
-        self.fail(self.diverged)
-
-    def _finish(self) -> None:
-        self.done = True
-        self.waiting = False
-        if self._rt_timer is not None:
-            self._rt_timer.cancel()
-        self.get_logger().info(f"run done: samples 0..{self.k} published")
-        self._done_msg.sec, self._done_msg.nanosec = sample_stamp(self.k, self.dt_ns)
-        self._done_pub.publish(self._done_msg)
-        self.publish_diagnostics()  # the run's totals, also when diagnostics_period is long
-        if self._exit_on_done:
-            # a reader that lags (the recorder, over UDP, under load) would lose what it
-            # has not yet received when the process exits: in hand-run trials on a loaded
-            # machine a bag lost the last ~0.4 s of /clock and markers that way
-            self.await_acks(ACK_TIMEOUT)
-            self.exit_requested = True
-
-    # ------------------------------------------------------------------ markers, done
-
-    def _setup_markers(self) -> None:
-        """The ``visualization/markers`` and ``plant/done`` publishers (module docstring)."""
-        try:
-            self._marker_stride = markers.marker_stride(
-                1.0 / self.dt, float(self.config.ros["markers.rate"])
-            )
-        except ValueError as exc:
-            raise ConfigError(f"{self.get_fully_qualified_name()}: markers.rate: {exc}") from None
-        if not system_for(self.model).marker_frame:  # no geometry to draw
-            self._marker_stride = 0
-        self._marker_pub = self.create_publisher(MarkerArray, TOPIC_MARKERS, self.qos)
-        self._marker_msg = MarkerArray()
-        self._own_pubs[TOPIC_MARKERS] = self._marker_pub
-        self._trace = markers.PathTrace()
-        latched = QoSProfile(  # type: ignore[no-untyped-call]
-            depth=1,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
-        self._done_pub = self.create_publisher(TimeMsg, TOPIC_RUN_DONE, latched)
-        self._done_msg = TimeMsg()
-
-    def _publish_markers(self, k: int) -> None:
-        t = k * self.dt
-        state = [float(v) for v in self.plant.state]
-        if isinstance(self.plant, FJMPlant):
-            shapes = markers.fjm_shapes(t, state, self.plant.params)
-            frame = FJM_MARKER_FRAME
-        else:
-            changed = self._trace.add(state[0], state[1])
-            path = getattr(self.config.scenario, "path", LinePath())
-            duration = self.steps * self.dt
-            shapes = markers.usv_shapes(t, state, path, duration, self._trace, changed)
-            frame = USV_MARKER_FRAME
-        markers.fill_marker_array(self._marker_msg, shapes, k, self.dt_ns, frame, Marker, Point)
-        self._marker_pub.publish(self._marker_msg)
-
-    # ------------------------------------------------------------------ lock-step
-
-    def _check_resend(self) -> None:
-        if not (self.waiting and self.k == 0):
-            if self._resend_timer is not None and self.k > 0:
-                self._resend_timer.cancel()
-            return
-        now = time.monotonic()
-        if self._answers0:
-            if now >= self._absorb_until:
-                self._answers0 = 0
-                self._step(self._u0)
-            return
-        if now - self._wait_since >= self._resend:
-            self.health.count("resends")
-            self.get_logger().warning(
-                "no command for sample 0 yet: publishing sample 0 again", throttle_duration_sec=1.0
-            )
-            self._publish_sample(0, measurement_only=True)
-            self._wait_since = now
-
-    def _lockstep_command(self, u: tuple[float, ...]) -> None:
-        if not self.waiting:
-            self.health.count("unexpected_commands")
-            return
-        now = time.monotonic()
-        self.health.last_input = now
-        resends = self.health.extra["resends"]
-        if self.k == 0 and resends and self._loop is not None:
-            # Sample 0 went out 1 + resends times and a Float64MultiArray command has no
-            # stamp: take the first answer, absorb the repeats (same value) until all
-            # came or 2 resend periods passed, so none is mistaken for u_1.
-            self._answers0 += 1
-            if self._answers0 == 1:
-                self._u0 = u
-                self._absorb_until = now + 2.0 * self._resend
-            else:
-                self.health.count("duplicate_commands")
-            if self._answers0 <= resends and now < self._absorb_until:
-                return
-            u = self._u0
-            self._answers0 = 0
-        self._step(u)
-
-    def _step(self, u: tuple[float, ...]) -> bool:
-        """Accept u_k: advance and publish sample k+1, or finish after sample N.
-
-        Returns False (command rejected and counted, still waiting) when ``u`` would
-        make the state non-finite.
-        """
-        if self.k >= self.steps:
-            self._final = u
-            self._finish()
-            return True
-        try:
-            self._advance(u)
-        except MessageRejected as exc:
-            self.reject(self._cmd_topic, exc.reason)
-            if not self._finite_successor(self._zero):
-                self._diverge(u)
-            return False
-        self._publish_sample(self.k)
-        self._wait_since = time.monotonic()
-        return True
-
     # ------------------------------------------------------------------ commands
 
     def _on_effort(self, msg: Float64MultiArray) -> None:
@@ -597,71 +387,6 @@ class PlantNode(UmsNode):
         self.reject(self._cmd_topic, reason)
         if self.mode == "realtime":
             self._realtime_command(self._zero, None)
-
-    # ------------------------------------------------------------------ realtime
-
-    def _realtime_command(self, u: tuple[float, ...], stamp_ns: int | None) -> None:
-        self._latest = u
-        self._latest_wall = time.monotonic()
-        self._latest_stamp = stamp_ns
-        self._fresh = True
-        self.health.last_input = self._latest_wall
-
-    def _held_command(self, now: float) -> tuple[float, ...]:
-        latest = self._latest
-        if latest is None or now - self._latest_wall > self._command_timeout:
-            self.health.count("command_timeouts")
-            if not self._timed_out and latest is not None:
-                self.get_logger().warning(
-                    f"no command for {self._command_timeout:g} s: applying zero effort",
-                    throttle_duration_sec=1.0,
-                )
-            self._timed_out = latest is not None
-            self._fresh = False
-            return self._zero
-        if self._timed_out:
-            self.get_logger().info("commands resumed")
-            self._timed_out = False
-        if self._latest_stamp is None:
-            if not self._fresh and self.k > 0:
-                self.health.count("late_commands")
-        elif self._latest_stamp < (self.k - 1) * self.dt_ns:
-            self.health.count("late_commands")
-        self._fresh = False
-        return latest
-
-    def _tick(self) -> None:
-        if self.done or self.diverged:
-            return
-        now = time.monotonic()
-        self._note_tick(now)
-        self._publish_sample(self.k)
-        if self.k >= self.steps:
-            self._finish()
-            return
-        u = self._held_command(now)
-        try:
-            self._advance(u)
-        except MessageRejected as exc:
-            self.reject(self._cmd_topic, exc.reason)
-            self._realtime_command(self._zero, None)
-            try:
-                self._advance(self._zero)
-            except MessageRejected:
-                self._diverge(u)
-
-    def _note_tick(self, now: float) -> None:
-        """Count a tick later than 1.5 periods as a deadline miss; note its timing."""
-        late = 0.0
-        missed = False
-        if self.k > 0:
-            interval = now - self._last_tick
-            late = max(0.0, interval - self.dt)
-            missed = interval > 1.5 * self.dt
-        if missed:
-            self.health.deadline_misses += 1
-        self.timing.add(now, missed, late)
-        self._last_tick = now
 
     # ------------------------------------------------------------------ parameters
 
@@ -707,19 +432,7 @@ class PlantNode(UmsNode):
         if not self.started:
             values["waiting_for"] = self._missing
         if self.mode == "realtime":
-            tm = self.timing
-            win = tm.report(time.monotonic())
-            values.update(
-                {
-                    "rate_target_hz": f"{tm.rate_hz:g}",
-                    "achieved_rate_hz": f"{tm.achieved_rate():.1f}",
-                    "ticks": tm.samples,
-                    "worst_latency_ms": f"{1e3 * tm.worst_latency:.3f}",
-                    "rate_last_1s_hz": f"{win.rate_hz:.1f}",
-                    "deadline_misses_last_1s": win.misses,
-                    "ticks_last_1s": win.samples,
-                }
-            )
+            values.update(self._timing_values())
         return values
 
     def diagnostic_level(self) -> tuple[int, str]:
@@ -740,23 +453,6 @@ class PlantNode(UmsNode):
                 return diagnostic_level("WARN"), timeout
             return diagnostic_level(level), f"{timeout}; {message}"
         return diagnostic_level(level), message
-
-    def _timing_level(self, message: str) -> tuple[str, str]:
-        """Realtime: the last second's misses while running, the run's once done."""
-        tm = self.timing
-        if tm.last is None:  # started, the first tick not yet come
-            return "OK", message
-        if not self.done:
-            win = tm.report(time.monotonic())
-            return win.level, win.message or message
-        frac = tm.misses / tm.samples if tm.samples else 0.0
-        level = "ERROR" if frac > ERROR_FRACTION else ("WARN" if frac > WARN_FRACTION else "OK")
-        if level != "OK":
-            message += (
-                f"; not real time: {tm.misses} of {tm.samples} samples missed their deadline "
-                f"({100.0 * frac:.1f} %), {tm.achieved_rate():.0f} Hz of {tm.rate_hz:g} Hz"
-            )
-        return level, message
 
 
 SUMMARY = (
