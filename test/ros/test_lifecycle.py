@@ -340,7 +340,7 @@ def test_first_command_waits_for_the_subscribers_it_is_told(
     command waits until the command publisher has matched that many subscriptions — the
     whole timeout when one of two never comes, only the matching when both exist — and
     only the first one waits."""
-    from ums_control.ros import runner
+    from ums_control.ros.runner import node as runner  # where the timeout is read
 
     p = probe
     scn = load_scenario(SCENARIO).scenario
