@@ -290,7 +290,7 @@ def test_truncated_run_is_nan_free_up_to_its_end(
 
 
 def test_command_stamper_pairs_commands_with_their_status_rows() -> None:
-    from ums_control.ros.recorder_node import CommandStamper
+    from ums_control.ros.recorder_stamps import CommandStamper
 
     st = CommandStamper(timeout=0.5)
     # in order: command then row
@@ -320,7 +320,7 @@ def test_command_stamper_waits_for_rows_repaired_after_a_stall() -> None:
     lost samples on its 3 s heartbeat): rows that come 3.2 s after their commands still
     give every command its own sample time (a 0.5 s wait logged 412 commands of a 2 s
     stall at one sample)."""
-    from ums_control.ros.recorder_node import PAIR_TIMEOUT, CommandStamper
+    from ums_control.ros.recorder_stamps import PAIR_TIMEOUT, CommandStamper
 
     assert PAIR_TIMEOUT > 3.0
     st = CommandStamper()
@@ -435,7 +435,7 @@ def test_cdr_helpers_read_stamps_and_rows() -> None:
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
     from ums_control import interface as itf
-    from ums_control.ros.recorder_node import cdr_float64_data, cdr_stamp_ns
+    from ums_control.ros.recorder_stamps import cdr_float64_data, cdr_stamp_ns
 
     js = JointState()
     itf.fill_measurement(js, 12345, 1_000_000, 0.1, 0.2, 0.3)

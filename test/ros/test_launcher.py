@@ -637,7 +637,7 @@ def test_commands_wait_for_rows_repaired_long_after_a_stall() -> None:
     after their commands: with a 5 s wait 1,725 commands of a 1,800-sample stall were
     logged at one sample time (and ``assert_every_sample_once`` failed on them). Rows
     20 s late still give every command its own sample time."""
-    from ums_control.ros.recorder_node import CommandStamper
+    from ums_control.ros.recorder_stamps import CommandStamper
 
     st = CommandStamper()
     out = []

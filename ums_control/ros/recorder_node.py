@@ -69,15 +69,12 @@ import importlib
 import json
 import math
 import os
-import struct
 import sys
 import time
-from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
@@ -86,12 +83,25 @@ from rclpy.utilities import try_shutdown
 
 from .. import interface as itf
 from ..bag import BagError, BagWriter
-from ..config import ConfigError, build_scenario, load_scenario, scenario_parameters
-from ..params import check_value, recorder_specs
+from ..config import ConfigError
+from ..params import recorder_specs
 from ..params.render import help_text
-from ..system.nodes import READY_TOPIC, RECORDER_EXECUTOR, apply_overrides, expected_publishers
+from ..system.nodes import READY_TOPIC, expected_publishers
 from ..systems import system_for
-from .params import declare_row, plain
+from .recorder_params import read_parameters, ready_counts, run_parameters, yaml_mapping
+from .recorder_stamps import (
+    KIND_COMMAND,
+    KIND_MARKERS,
+    KIND_STAMPED,
+    KIND_STATUS,
+    LOG_TIME_POLICY,
+    CommandStamper,
+    cdr_first_float64,
+    cdr_float64_data,
+    cdr_marker_array_stamp_ns,
+    cdr_stamp_ns,
+    log_time_kind,
+)
 from .runner import run_node, wants_help
 
 STATE_WAITING = "waiting"
@@ -99,229 +109,11 @@ STATE_RECORDING = "recording"
 STATE_DRAINING = "draining"
 STATE_CLOSED = "closed"
 
-_STAMPED = 0  # header.stamp / clock at bytes 4..12
-_STATUS = 1  # Float64MultiArray whose first value is t
-_COMMAND = 2  # stamp-less command: paired with its status row (CommandStamper)
-_OTHER = 3  # the latest sample time seen
-_MARKERS = 4  # MarkerArray: the first marker's header.stamp (bytes 8..16)
-
-_STAMPED_TYPES = frozenset(
-    {
-        itf.MSG_JOINT_STATE,
-        itf.MSG_ODOMETRY,
-        itf.MSG_WRENCH_STAMPED,
-        itf.MSG_CLOCK,
-    }
-)
-LOG_TIME_POLICY = (
-    "sample time: header.stamp (JointState, Odometry, WrenchStamped), clock (/clock), "
-    "t (controller/status), t of the status row paired with it (effort commands), first "
-    "marker's header.stamp (MarkerArray), latest sample time (others)"
-)
-
 
 def message_class(msgtype: str) -> Any:
     """The rclpy message class of ``pkg/msg/Name``."""
     pkg, kind, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
-
-
-def cdr_stamp_ns(data: bytes) -> int | None:
-    """Nanoseconds of the ``builtin_interfaces/Time`` at the start of a CDR message.
-
-    That is ``header.stamp`` of a message beginning with a ``std_msgs/Header`` and
-    ``clock`` of ``rosgraph_msgs/Clock``. ``None`` for an unknown encapsulation.
-    """
-    if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
-        return None
-    sec, nsec = struct.unpack_from("<iI" if data[1] else ">iI", data, 4)
-    if sec < 0 or nsec >= itf.NS_PER_S:
-        return None
-    return int(sec) * itf.NS_PER_S + int(nsec)
-
-
-def cdr_marker_array_stamp_ns(data: bytes) -> int | None:
-    """Nanoseconds of the first marker's ``header.stamp`` in a CDR MarkerArray.
-
-    The sequence length follows the encapsulation header (bytes 4..8), the first
-    marker's header the length (bytes 8..16). ``None`` for an empty array or an
-    unknown encapsulation.
-    """
-    if len(data) < 16 or data[0] != 0 or data[1] not in (0, 1):
-        return None
-    (count,) = struct.unpack_from("<I" if data[1] else ">I", data, 4)
-    if count == 0:
-        return None
-    return cdr_stamp_ns(data[:4] + data[8:16])
-
-
-def cdr_float64_data(data: bytes) -> tuple[float, ...] | None:
-    """``data`` of a CDR ``std_msgs/Float64MultiArray`` (``None`` for an unknown encoding)."""
-    if len(data) < 16 or data[0] != 0 or data[1] not in (0, 1):
-        return None
-    e = "<" if data[1] else ">"
-    try:
-        pos = 4
-        (ndim,) = struct.unpack_from(e + "I", data, pos)
-        pos += 4
-        for _ in range(ndim):
-            pos = 4 + (((pos - 4) + 3) & ~3)
-            (slen,) = struct.unpack_from(e + "I", data, pos)
-            pos += 4 + slen
-            pos = 4 + (((pos - 4) + 3) & ~3)
-            pos += 8  # size, stride
-        pos = 4 + (((pos - 4) + 3) & ~3)
-        pos += 4  # data_offset
-        (n,) = struct.unpack_from(e + "I", data, pos)
-        pos += 4
-        if n == 0:
-            return ()
-        pos = 4 + (((pos - 4) + 7) & ~7)
-        return tuple(float(v) for v in struct.unpack_from(f"{e}{n}d", data, pos))
-    except struct.error:
-        return None
-
-
-def cdr_first_float64(data: bytes) -> float | None:
-    """``data[0]`` of a CDR ``std_msgs/Float64MultiArray`` (``None`` if empty or unknown)."""
-    values = cdr_float64_data(data)
-    return values[0] if values else None
-
-
-def _same_effort(command: float | None, status_u: float) -> bool:
-    if command is None:
-        return True
-    if command == status_u:
-        return True
-    return not math.isfinite(status_u) and command == 0.0  # the node's non-finite fallback
-
-
-PAIR_TIMEOUT = 30.0
-"""How long a stamp-less command waits for its status row [s]. Much longer than Fast DDS'
-3 s heartbeat period: after a stall of the recorder, the commands and the rows are
-repaired by their writers independently, and a row can come seconds after its command
-(with 0.5 s, 412 commands of a 2 s stall were logged at the last paired sample; with 5 s,
-on a machine at load 15, 1,725 commands of a 1,800-sample stall, and 2,707 of a 25 s
-stall at 100 Hz). The commands wait in memory (about 100 bytes each)."""
-
-
-class CommandStamper:
-    """Sample times of the stamp-less FJM effort commands (``Float64MultiArray``).
-
-    The controller publishes, for every sample k it computes, the command u_k and
-    then its ``controller/status`` row (stamped by ``t``, with ``u`` = u_k last).
-    Commands and rows come from two writers, so the recorder may receive them in
-    either order, and the loop may even run ahead of a delayed delivery; pairing
-    them *in order*, checked by value (the command's u equals the row's ``u``), gives
-    every command the exact k of its row. A command with no matching row (the
-    watchdog's zero effort) is logged at the sample of the last paired command; one
-    whose row does not come within ``timeout`` s likewise.
-
-    Methods return the ``(log_time_ns, data)`` pairs ready to be written.
-    """
-
-    def __init__(self, timeout: float = PAIR_TIMEOUT) -> None:
-        self.timeout = timeout
-        self._cmds: deque[tuple[float | None, bytes, float]] = deque()
-        self._rows: deque[tuple[int, float, float]] = deque()
-        self.last_ns = 0
-        self.strays = 0
-
-    def command(self, value: float | None, data: bytes, now: float) -> list[tuple[int, bytes]]:
-        """A command arrived."""
-        self._cmds.append((value, data, now))
-        return self._pair()
-
-    def status(self, ns: int, u: float, now: float) -> list[tuple[int, bytes]]:
-        """A status row of sample time ``ns`` with effort ``u`` arrived."""
-        self._rows.append((ns, u, now))
-        return self._pair()
-
-    def _pair(self) -> list[tuple[int, bytes]]:
-        out: list[tuple[int, bytes]] = []
-        while self._cmds and self._rows:
-            value, data, _ = self._cmds[0]
-            j = next((i for i, r in enumerate(self._rows) if _same_effort(value, r[1])), None)
-            self._cmds.popleft()
-            if j is None:  # no row for it: a stray command
-                self.strays += 1
-                out.append((self.last_ns, data))
-                continue
-            for _ in range(j):  # rows whose command never came
-                self._rows.popleft()
-            ns, _, _ = self._rows.popleft()
-            self.last_ns = ns
-            out.append((ns, data))
-        return out
-
-    def expire(self, now: float, force: bool = False) -> list[tuple[int, bytes]]:
-        """Commands waiting longer than ``timeout`` (all with ``force``); drop stale rows."""
-        out: list[tuple[int, bytes]] = []
-        while self._cmds and (force or now - self._cmds[0][2] > self.timeout):
-            _, data, _ = self._cmds.popleft()
-            self.strays += 1
-            out.append((self.last_ns, data))
-        while self._rows and (force or now - self._rows[0][2] > self.timeout):
-            self._rows.popleft()
-        return out
-
-    @property
-    def pending(self) -> int:
-        """Commands not yet written."""
-        return len(self._cmds)
-
-
-def _yaml_mapping(text: str, what: str) -> dict[str, Any]:
-    if not text.strip():
-        return {}
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"recorder: {what}: not valid YAML ({exc})") from None
-    if value is None:
-        return {}
-    if not isinstance(value, dict):
-        raise ConfigError(f"recorder: {what}: expected a mapping, got {type(value).__name__}")
-    return value
-
-
-def run_parameters(
-    parameters_file: str = "",
-    overrides: Mapping[str, Any] | None = None,
-    parameters_yaml: str = "",
-) -> dict[str, Any]:
-    """The run's full parameter set: ``scenario_parameters`` of the (overridden) file.
-
-    Parameters
-    ----------
-    parameters_file : str
-        Scenario YAML (name or path).
-    overrides : mapping, optional
-        ``{section: {key: value}}`` applied to the file's node sections before
-        validation (e.g. ``{"plant": {"duration": 3.0}}``).
-    parameters_yaml : str
-        A full parameter set as YAML (``{model, scenario, plant, ...}``); used
-        instead of the file when given.
-
-    Raises
-    ------
-    ConfigError
-        Neither given, unreadable or invalid.
-    """
-    if parameters_yaml.strip():
-        params = _yaml_mapping(parameters_yaml, "parameters_yaml")
-        if "model" not in params:
-            raise ConfigError("recorder: parameters_yaml: no 'model' key")
-        return params
-    if not parameters_file:
-        raise ConfigError("recorder: set parameters_file (scenario YAML) or parameters_yaml")
-    sf = load_scenario(parameters_file)
-    if overrides:
-        for section, values in overrides.items():
-            if not isinstance(values, Mapping):
-                raise ConfigError(f"recorder: overrides.{section}: expected a mapping")
-        sf = build_scenario(apply_overrides(sf.raw, overrides), str(sf.path), sf.path)
-    return scenario_parameters(sf)
 
 
 class RecorderNode(Node):
@@ -371,35 +163,12 @@ class RecorderNode(Node):
 
     # ------------------------------------------------------------------ set-up
 
-    def _read_parameters(self) -> dict[str, Any]:
-        """Declare the recorder's rows of the parameter table and read them, checked.
-
-        Raises
-        ------
-        ConfigError
-            One line naming the parameter (wrong type, out of range, not a choice).
-        """
-        specs = recorder_specs()
-        overrides: dict[str, Any] = getattr(self, "_parameter_overrides", {})
-        env_exec = os.environ.get("UMS_EXECUTOR", RECORDER_EXECUTOR)
-        for spec in specs.values():
-            if self.has_parameter(spec.name):
-                continue
-            default = None
-            if spec.name == "executor" and spec.choices is not None:
-                default = env_exec if env_exec in spec.choices else spec.default
-            declare_row(self, spec, overrides, "recorder", default)
-        return {
-            name: check_value(spec, plain(self.get_parameter(name).value), f"recorder: {name}")
-            for name, spec in specs.items()
-        }
-
     def _setup(self) -> None:
-        p = self._read_parameters()
+        p = read_parameters(self)
         parameters_file = str(p["parameters_file"])
-        overrides = _yaml_mapping(str(p["overrides"]), "overrides")
+        overrides = yaml_mapping(str(p["overrides"]), "overrides")
         parameters_yaml = str(p["parameters_yaml"])
-        run_info = _yaml_mapping(str(p["run_info"]), "run_info")
+        run_info = yaml_mapping(str(p["run_info"]), "run_info")
         bag = str(p["bag"])
         self._status_file = str(p["status_file"])
         depth = int(p["qos_depth"])
@@ -461,29 +230,10 @@ class RecorderNode(Node):
         self._stamper = CommandStamper() if itf.TOPIC_EFFORT_COMMANDS in topics else None
         fields = system_for(model).status_fields
         self._status_u = fields.index("u") if "u" in fields else len(fields)
-        expected = expected_publishers(model)
         self._expect: list[tuple[Any, int]] = []
-        want = dict(expected)
-        for entry in ready_when:
-            topic, _, num = entry.rpartition(":")
-            try:
-                want[topic] = int(num)
-            except ValueError:
-                raise ConfigError(
-                    f"recorder: ready_when: {entry!r} is not 'topic:min_publishers'"
-                ) from None
+        want = ready_counts(expected_publishers(model), ready_when)
         for topic, msgtype in topics.items():
-            if msgtype in _STAMPED_TYPES:
-                kind = _STAMPED
-            elif topic == itf.TOPIC_STATUS:
-                kind = _STATUS
-            elif topic == itf.TOPIC_EFFORT_COMMANDS:
-                kind = _COMMAND
-            elif msgtype == itf.MSG_MARKER_ARRAY:
-                kind = _MARKERS
-            else:
-                kind = _OTHER
-            handler = self._callback(topic, msgtype, kind)
+            handler = self._callback(topic, msgtype, log_time_kind(topic, msgtype))
             sub = self.create_subscription(message_class(msgtype), topic, handler, qos, raw=True)
             if take == "drain" and sub in self._subscriptions:
                 # Hidden from the executor (it spins only Node.subscriptions); _drain
@@ -528,7 +278,7 @@ class RecorderNode(Node):
         dt_ns = self.dt_ns
         is_clock = topic == itf.TOPIC_CLOCK
         stamper = self._stamper
-        if kind == _COMMAND:
+        if kind == KIND_COMMAND:
             self._cmd_conn, self._cmd_name = conn, name
         u_index = self._status_u
 
@@ -537,7 +287,7 @@ class RecorderNode(Node):
                 return
             now = time.monotonic()
             self._last_msg = now
-            if kind == _STAMPED:
+            if kind == KIND_STAMPED:
                 ns = cdr_stamp_ns(data)
                 if ns is None:
                     ns = self._now_ns
@@ -545,7 +295,7 @@ class RecorderNode(Node):
                     self._now_ns = ns
                 if is_clock:
                     self._clock_ns = ns
-            elif kind == _STATUS:
+            elif kind == KIND_STATUS:
                 values = cdr_float64_data(data)
                 t = values[0] if values else math.nan
                 if not (0.0 <= t < 9.2e9):
@@ -557,11 +307,11 @@ class RecorderNode(Node):
                 if stamper is not None and values and u_index < len(values):
                     self._write_commands(stamper.status(ns, values[u_index], now))
                 return
-            elif kind == _MARKERS:
+            elif kind == KIND_MARKERS:
                 ns = cdr_marker_array_stamp_ns(data)
                 if ns is None:
                     ns = self._now_ns
-            elif kind == _COMMAND:
+            elif kind == KIND_COMMAND:
                 if stamper is not None:
                     self._write_commands(stamper.command(cdr_first_float64(data), data, now))
                     return
