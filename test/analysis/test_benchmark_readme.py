@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from ums_control.analysis.sections import update_section
-from ums_control.bench.harness import BEGIN, END, readme_table
+from ums_control.bench.tables import BEGIN, END, readme_table
 
 
 def test_readme_section_is_replaced_with_the_measured_figures(tmp_path: Path) -> None:
@@ -28,7 +28,7 @@ def test_readme_section_is_replaced_with_the_measured_figures(tmp_path: Path) ->
 
 
 def test_load_section_is_rendered_from_the_load_figures(tmp_path: Path) -> None:
-    from ums_control.bench.harness import LOAD_BEGIN, LOAD_END, load_table
+    from ums_control.bench.tables import LOAD_BEGIN, LOAD_END, load_table
 
     results = {
         "machine": {"cores": 2, "cpu": "CPU", "python": "3.11", "numpy": "2", "platform": "p"},
@@ -52,7 +52,7 @@ def test_a_block_keeps_its_label_when_its_plant_rate_is_missing(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The two-systems FIFO block once lost ``robot2``: its rows read as robot1's."""
-    from ums_control.bench.harness import LOAD_BEGIN, LOAD_END, load_table
+    from ums_control.bench.tables import LOAD_BEGIN, LOAD_END, load_table
 
     results = {
         "machine": {"cores": 2, "cpu": "CPU", "python": "3.11", "numpy": "2", "platform": "p"},
@@ -82,7 +82,7 @@ def test_a_block_keeps_its_label_when_its_plant_rate_is_missing(
 
 def test_the_probe_pairs_only_answers() -> None:
     """Zero commands and a stall of the probe itself are not latencies (the 110 s row)."""
-    from ums_control.bench.ros import LatencyPairing
+    from ums_control.bench.probe import LatencyPairing
 
     ms = 1_000_000
     p = LatencyPairing(0, stall_ns=500 * ms)
@@ -171,7 +171,7 @@ def test_the_benchmark_runs_without_dask(monkeypatch: pytest.MonkeyPatch) -> Non
     """A plain ``pip install`` has no ``dask.distributed``: that half is skipped, said so."""
     import sys
 
-    from ums_control.bench.harness import dask_missing
+    from ums_control.bench.montecarlo import dask_missing
 
     monkeypatch.setitem(sys.modules, "distributed", None)  # import fails
     assert "pip install 'ums_control[studies]'" in (dask_missing() or "")

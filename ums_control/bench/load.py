@@ -44,7 +44,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .ros import SCENARIO, RealtimeRun, _domains, measure_realtime
+from .children import _domains
+from .ros import SCENARIO, RealtimeRun, measure_realtime
 
 WINDOW_S = 30.0
 """Window of the soak's latency and counter series [s]."""

@@ -28,7 +28,9 @@ from pathlib import Path
 from typing import Any
 
 from .breakdown import breakdown, breakdown_text
-from .ros import SCENARIO, Sizes, _bag_samples, _env, _kill, _last_json, _Poll, _ring, _run
+from .children import _env, _kill, _last_json
+from .ring import _ring
+from .ros import SCENARIO, Sizes, _bag_samples, _Poll, _run
 
 _COMPOSED = r"""
 import json, sys, time

@@ -3,7 +3,7 @@
 Each in its own ``ROS_DOMAIN_ID`` (150–199, localhost discovery), every child process
 killed afterwards; :mod:`.ros_suite` runs them all, in the sizes of :class:`Sizes`:
 
-1. **The bare ring** (:func:`_ring`): three bare rclpy processes with the same message
+1. **The bare ring** (:func:`.ring._ring`): three bare rclpy processes with the same message
    types and sizes as the loop (JointState → JointState → Float64MultiArray → back, one
    message in flight, no control mathematics), round trips per second over a fixed
    wall window, with the EventsExecutor and with the SingleThreadedExecutor: the floor
@@ -15,7 +15,7 @@ killed afterwards; :mod:`.ros_suite` runs them all, in the sizes of :class:`Size
    stamps, and bag samples over the simulated duration), the measurement-to-command
    latency seen by a separate probe process (for each ``joint_states``, the receive
    time of the first ``effort_controller/commands`` after it minus its own receive
-   time, both ``time.perf_counter_ns`` in the probe; :class:`LatencyPairing`: commands
+   time, both ``time.perf_counter_ns`` in the probe; :class:`.probe.LatencyPairing`: commands
    with no new measurement before them, zero commands — the controller's watchdog, its
    stop — and a measurement that waited through a stall of the probe itself are
    counted apart, not as latencies), the plant's, observer's and controller's last
@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import random
 import subprocess
 import sys
 import time
@@ -41,8 +40,10 @@ from typing import Any
 
 import numpy as np
 
+from .children import _env, _kill
+from .probe import _PROBE
+
 SCENARIO = "fjm_pbsmo_pbhsmc"
-DOMAIN_RANGE = (150, 199)
 FIFO_PRIORITY = 50
 """SCHED_FIFO priority of the second real-time run (loop nodes and probe)."""
 
@@ -80,290 +81,6 @@ FULL = Sizes(ring_window=5.0, lockstep=10.0, realtime=60.0, startup_runs=5, comp
 """The sizes of the figures in docs/benchmarks.md."""
 QUICK = Sizes(0.5, lockstep=0.5, realtime=1.0, startup_runs=1, composed=0.5, rate_runs=False)
 """``--quick``: every part in seconds (the CI smoke test); figures not comparable."""
-
-# --------------------------------------------------------------------------- scripts
-
-_RING = r"""
-import json, sys, time
-import rclpy
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, DurabilityPolicy
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
-
-role, kind, window, life = sys.argv[1], sys.argv[2], float(sys.argv[3]), float(sys.argv[4])
-rclpy.init()
-node = rclpy.create_node("ring_" + role)
-qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                 depth=10, durability=DurabilityPolicy.VOLATILE)
-if kind == "events":
-    from rclpy.experimental import EventsExecutor
-    ex = EventsExecutor()
-else:
-    from rclpy.executors import SingleThreadedExecutor
-    ex = SingleThreadedExecutor()
-names = ["motor", "link"]
-state = {"seq": 0, "n": 0, "t0": None, "sent": 0.0, "done": False}
-
-if role == "a":
-    pub = node.create_publisher(JointState, "ring/joint_states", qos)
-    msg = JointState()
-    msg.name = names
-
-    def send():
-        s = state["seq"]
-        msg.header.stamp.sec = s // 1000
-        msg.header.stamp.nanosec = (s % 1000) * 1000000
-        msg.position = [0.1 * s, 0.2]
-        msg.effort = [0.3, 0.0]
-        state["sent"] = time.monotonic()
-        pub.publish(msg)
-
-    def on_cmd(m):
-        if int(m.data[0]) != state["seq"] or state["done"]:
-            return
-        now = time.monotonic()
-        if state["t0"] is None:
-            state["t0"] = now
-        else:
-            state["n"] += 1
-        if now - state["t0"] >= window:
-            state["done"] = True
-            state["t1"] = now
-            return
-        state["seq"] += 1
-        send()
-
-    sub = node.create_subscription(Float64MultiArray, "ring/commands", on_cmd, qos)
-elif role == "b":
-    pub = node.create_publisher(JointState, "ring/estimate", qos)
-    out = JointState()
-    out.name = names
-
-    def on_js(m):
-        out.header.stamp = m.header.stamp
-        out.position = [m.position[0], m.position[1]]
-        out.velocity = [0.0, 0.0]
-        pub.publish(out)
-
-    sub = node.create_subscription(JointState, "ring/joint_states", on_js, qos)
-else:
-    pub = node.create_publisher(Float64MultiArray, "ring/commands", qos)
-    out = Float64MultiArray()
-
-    def on_est(m):
-        out.data = [float(m.header.stamp.sec * 1000 + m.header.stamp.nanosec // 1000000)]
-        pub.publish(out)
-
-    sub = node.create_subscription(JointState, "ring/estimate", on_est, qos)
-
-ex.add_node(node)
-start = time.monotonic()
-ready = None
-while time.monotonic() - start < life:
-    ex.spin_once(timeout_sec=0.05)
-    if role != "a":
-        continue
-    if state["done"]:
-        break
-    now = time.monotonic()
-    if ready is None:
-        if pub.get_subscription_count() >= 1 and sub.get_publisher_count() >= 1:
-            ready = now
-        continue
-    if state["t0"] is None and now - ready > 1.0 and now - state["sent"] > 1.0:
-        state["seq"] += 1  # first message (or a lost one during discovery): a new seq
-        send()
-if role == "a":
-    t1 = state.get("t1")
-    secs = (t1 - state["t0"]) if (t1 is not None and state["t0"] is not None) else 0.0
-    print(json.dumps({"round_trips": state["n"], "seconds": secs}), flush=True)
-"""
-
-
-class LatencyPairing:
-    """The probe's pairing of measurements with the commands that answer them.
-
-    For each ``joint_states`` the receive time of the first
-    ``effort_controller/commands`` after it, minus its own receive time [ns]: both
-    are the times the probe's callbacks run. Not answers, and so not latencies, are
-    counted apart:
-
-    * ``cmd_unpaired``: a command with no measurement since the last paired one (a
-      duplicate, a watchdog repeat);
-    * ``cmd_zero``: a command of exactly zero (the controller's watchdog, its
-      deactivation or its stop, or a non-finite effort it zeroed; a computed torque
-      is never exactly 0);
-    * ``meas_stalled``: a measurement still waiting for its command when the probe
-      itself did not run for :attr:`stall_ns` (:meth:`tick` sees the gap): the
-      command's receive time would include the probe's own stall. In the load
-      table's two-systems run at SCHED_FIFO, equal-priority loop nodes that never
-      yield kept a probe off the CPU until the launcher stopped the run at its
-      wall-time limit; the first command after it was paired with the last
-      measurement before it, a "latency" of 110 s.
-
-    Parameters
-    ----------
-    t_start_ns : int
-        The probe's start [ns]; :attr:`when_ns` counts from it.
-    stall_ns : int, optional
-        Longest gap between two :meth:`tick` calls of a running probe [ns] (the probe
-        spins with a 0.05 s timeout; default 0.5 s).
-    """
-
-    def __init__(self, t_start_ns: int, stall_ns: int = 500_000_000) -> None:
-        self.t_start_ns = t_start_ns
-        self.stall_ns = stall_ns
-        self.last_ns: int | None = None
-        self.tick_ns: int | None = None
-        self.latency_ns: list[int] = []
-        self.when_ns: list[int] = []
-        """Receive time of each paired command [ns since the probe started]."""
-        self.counts = {"meas": 0, "cmd": 0, "cmd_unpaired": 0, "cmd_zero": 0, "meas_stalled": 0}
-
-    def tick(self, t_ns: int) -> None:
-        """The probe's loop runs at ``t_ns`` (called before every spin)."""
-        if self.tick_ns is not None and t_ns - self.tick_ns > self.stall_ns:
-            if self.last_ns is not None:  # waited through the probe's own stall
-                self.counts["meas_stalled"] += 1
-                self.last_ns = None
-        self.tick_ns = t_ns
-
-    def measurement(self, t_ns: int) -> None:
-        """A ``joint_states`` received at ``t_ns``."""
-        self.last_ns = t_ns
-        self.counts["meas"] += 1
-
-    def command(self, t_ns: int, value: float | None) -> None:
-        """An effort command (its first value, None if empty) received at ``t_ns``."""
-        self.counts["cmd"] += 1
-        if value is not None and value == 0.0:
-            self.counts["cmd_zero"] += 1
-            return
-        if self.last_ns is None:  # no measurement since the last paired command
-            self.counts["cmd_unpaired"] += 1
-            return
-        self.latency_ns.append(t_ns - self.last_ns)
-        self.when_ns.append(t_ns - self.t_start_ns)
-        self.last_ns = None
-
-
-_PROBE = r"""
-import json, os, sys, time
-import numpy as np
-import rclpy
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, DurabilityPolicy
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
-
-stop_file, out_file, life, ns = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
-prio = int(sys.argv[5])
-rclpy.init()
-node = rclpy.create_node("bench_probe", namespace=ns or None)
-qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                 depth=100, durability=DurabilityPolicy.VOLATILE)
-from rclpy.experimental import EventsExecutor
-ex = EventsExecutor()
-from ums_control.bench.ros import LatencyPairing
-clock = time.perf_counter_ns
-pairing = LatencyPairing(clock())
-
-def on_meas(m):
-    pairing.measurement(clock())
-
-def on_cmd(m):
-    pairing.command(clock(), m.data[0] if len(m.data) else None)
-
-node.create_subscription(JointState, "joint_states", on_meas, qos)
-node.create_subscription(Float64MultiArray, "effort_controller/commands", on_cmd, qos)
-ex.add_node(node)
-if prio > 0:  # the instrument runs at the priority of what it measures
-    from ums_control.ros.runner import set_fifo_priority
-    set_fifo_priority(prio)
-start = time.monotonic()
-with open(out_file + ".ready", "w") as f:
-    f.write("1")
-while time.monotonic() - start < life and not os.path.exists(stop_file):
-    pairing.tick(clock())
-    ex.spin_once(timeout_sec=0.05)
-np.savez(out_file + ".npz", latency_ns=np.asarray(pairing.latency_ns, dtype=np.int64),
-         t_ns=np.asarray(pairing.when_ns, dtype=np.int64))
-a = np.asarray(pairing.latency_ns, dtype=float) / 1e3
-res = dict(pairing.counts)
-if a.size:
-    res.update(p50_us=float(np.percentile(a, 50)), p99_us=float(np.percentile(a, 99)),
-               max_us=float(a.max()), n=int(a.size))
-with open(out_file, "w") as f:
-    json.dump(res, f)
-"""
-
-# --------------------------------------------------------------------------- helpers
-
-
-def _domains(n: int) -> list[int]:
-    """``n`` distinct ROS_DOMAIN_IDs in :data:`DOMAIN_RANGE` that look unused."""
-    from ..system.launcher import domain_in_use
-
-    ids = list(range(DOMAIN_RANGE[0], DOMAIN_RANGE[1] + 1))
-    random.shuffle(ids)
-    free = [d for d in ids if not domain_in_use(d)]
-    out = (free + [d for d in ids if d not in free])[:n]
-    return out
-
-
-def _env(domain_id: int) -> dict[str, str]:
-    from ..system.launcher import child_env
-
-    return child_env(domain_id)
-
-
-def _kill(procs: list[subprocess.Popen[Any]]) -> None:
-    for p in procs:
-        if p.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                p.kill()
-    for p in procs:
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            p.wait(timeout=5.0)
-
-
-def _last_json(text: str) -> dict[str, Any]:
-    for line in reversed(text.strip().splitlines()):
-        line = line.strip()
-        if line.startswith("{"):
-            return dict(json.loads(line))
-    raise RuntimeError(f"no result from the child process: {text[-300:]!r}")
-
-
-def _ring(kind: str, window: float, domain_id: int) -> float:
-    """Round trips per second of the bare three-process ring."""
-    env = _env(domain_id)
-    life = window + 40.0
-    procs: list[subprocess.Popen[Any]] = []
-    try:
-        for role in ("c", "b"):
-            procs.append(
-                subprocess.Popen(
-                    [sys.executable, "-c", _RING, role, kind, str(window), str(life)],
-                    env=env,
-                    stdout=subprocess.DEVNULL,
-                    stderr=subprocess.DEVNULL,
-                )
-            )
-        a = subprocess.Popen(
-            [sys.executable, "-c", _RING, "a", kind, str(window), str(life)],
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        procs.append(a)
-        out, err = a.communicate(timeout=life + 10.0)
-        res = _last_json(out + "\n" + err)
-        if res["seconds"] <= 0.0:
-            raise RuntimeError("the ring never closed (no round trip)")
-        return float(res["round_trips"]) / float(res["seconds"])
-    finally:
-        _kill(procs)
 
 
 class _Poll:

@@ -20,9 +20,10 @@ from typing import Any
 
 import numpy as np
 
+from .children import _domains
 from .lockstep import composed_part, pipeline_part, ring_part
 from .parts import PartStatus, run_part
-from .ros import FIFO_PRIORITY, FULL, QUICK, SCENARIO, _domains, _realtime, _startup
+from .ros import FIFO_PRIORITY, FULL, QUICK, SCENARIO, _realtime, _startup
 
 
 def ros_benchmarks(
