@@ -96,8 +96,12 @@ def run_commanded(
     ``topic``.
 
     Returns the robot's summary, its log (t and its state per tick: FJM q_m, dq_m, q_l, dq_l;
-    vessel x, y, ψ, u, v, r) and the robot times at which the client published (the last
-    stamp it had seen, from the first)."""
+    vessel x, y, ψ, u, v, r) and the robot times at which the client published: the stamp it
+    had seen last, on the robot's own time axis (less the stamp of its first tick,
+    ``start_stamp``). The client's schedule is in time since the first stamp it saw. The
+    robot starts only once this client reads its measurements and the controller's
+    reference subscription has matched the client's publisher: otherwise the client joined
+    1.8–2.4 s after the robot's start, and its commands came too late for their windows."""
     env = child_env(tmp_path)
     scenario, nodes = (
         ("usv_pbhsmc", ("controller",))
@@ -147,9 +151,15 @@ def run_commanded(
     sent: list[float] = []
     plant = None
     try:
+        # The controller's subscription to the reference topic first: matched ~2 s after
+        # the robot started otherwise, and the first command went out that late.
+        deadline = time.monotonic() + 60.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
         plant = subprocess.Popen(
             [sys.executable, str(FOREIGN), "--duration", str(duration), "--pause", "0",
              "--window", "0", str(duration), "--out", str(out), "--log", str(log),
+             "--measurement-readers", "2",  # the observer (or controller) and this client
              *(["--model", "usv", "--rate", "200", "--clock", "sim", "--drop", "0"] if vessel
                else ["--model", "fjm", "--drop", "0"])],
             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -162,7 +172,7 @@ def run_commanded(
                 now = (stamps[-1] - stamps[0]) / itf.NS_PER_S
                 if now >= todo[0][0]:
                     pub.publish(todo.pop(0)[1]())
-                    sent.append(now)
+                    sent.append(stamps[-1] / itf.NS_PER_S)
         text = plant.communicate(timeout=30)[0]
     finally:
         if plant is not None and plant.poll() is None:
@@ -174,7 +184,8 @@ def run_commanded(
     node_logs = "\n".join(v.read_text(errors="replace") for v in logs.values())
     assert plant.returncode == 0, text + node_logs
     assert len(sent) == len(schedule), (sent, node_logs)
-    return json.loads(out.read_text()), np.loadtxt(log, delimiter=","), sent
+    summary, robot = json.loads(out.read_text()), np.loadtxt(log, delimiter=",")
+    return summary, robot, [t - summary["start_stamp"] for t in sent]
 
 
 def settled_errors(

@@ -216,7 +216,8 @@ class ForeignPlant:
     def connected(self) -> bool:
         """Our nodes are up: someone reads the measurements and publishes commands."""
         meas, cmd = self.watch
-        ok = self.node.count_subscribers(meas) >= 1 and self.node.count_publishers(cmd) >= 1
+        readers = self.args.measurement_readers
+        ok = self.node.count_subscribers(meas) >= readers and self.node.count_publishers(cmd) >= 1
         if self.fjm:  # and the observer's estimate reaches the controller
             est = "joint_states/estimate"
             ok = ok and self.node.count_subscribers(est) >= 1
@@ -259,6 +260,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--clock", choices=("wall", "sim"), default="wall")
     ap.add_argument("--connect-timeout", type=float, default=30.0)
+    ap.add_argument(
+        "--measurement-readers", type=int, default=1,
+        help="start once the measurements have this many subscribers (a test's client too)",
+    )  # fmt: skip
     ap.add_argument("--out", required=True)
     ap.add_argument("--log", help="also write t and the state at every tick to this CSV file")
     args = ap.parse_args(argv)
@@ -278,7 +283,8 @@ def main(argv: list[str] | None = None) -> int:
         ex.spin_once(timeout_sec=0.1)
     ended = time.time()  # wall clock, as the nodes' log stamps: after it, nothing is published
     with open(args.out, "w") as fh:
-        json.dump({**plant.summary(), "ended_wall": ended}, fh)
+        start = None if plant.t0_ns is None else plant.t0_ns / 1e9  # the log's t = 0
+        json.dump({**plant.summary(), "ended_wall": ended, "start_stamp": start}, fh)
     if args.log:
         with open(args.log, "w") as fh:
             for t, state in plant.log:
