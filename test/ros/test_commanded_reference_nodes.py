@@ -111,6 +111,12 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
     ref_x3 = off.signals["q_l_ref"]
     assert np.all(ref_x3[:2501] == 0.0) and ref_x3[3100] != 0.0  # held, then followed
     assert topic_counts(bag)["/controller/joint_trajectory"] == 1
+    # reobserve of the commanded run: its own observer on its measurements gives back the
+    # recorded estimates exactly (the observer does not see the reference)
+    from ums_control.analysis.reobserve import reobserve
+
+    again = reobserve(bag, scn)
+    assert again.rms_vs_recorded == [0.0, 0.0, 0.0, 0.0] and not again.incomplete
 
 
 def _estimate(k: int, x3: float) -> Any:
