@@ -5,6 +5,7 @@ docs/design.md §1.4), and records it in the bag."""
 from __future__ import annotations
 
 import importlib.util
+import math
 import os
 import threading
 from pathlib import Path
@@ -20,10 +21,13 @@ pytestmark = [
     pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
 ]
 
-STAMP = 2.5
-"""header.stamp of the trajectory [s] (simulated time), on the 1 ms grid: late enough that
-the launcher's poll can send it in time on a fast idle machine (sent at 1.245 s once, for a
-stamp of 1.2 s)."""
+LEAD = 0.5
+"""The trajectory is stamped this long [s] (simulated time, rounded up to the 1 ms grid)
+after the simulated time at which the test sends it: a fixed stamp came too late on fast
+idle machines (sent at 1.245 s once for a stamp of 1.2 s, at 1.791 s for the vessel's
+1.0 s: the nodes discover the test's publisher 1-2 s after the loop starts)."""
+DURATION = 3.8
+"""Run length [s]: the trajectory (1.25 s long) is sent by ~2 s."""
 
 
 def _scenario(tmp: Path) -> Path:
@@ -34,13 +38,13 @@ def _scenario(tmp: Path) -> Path:
     return path
 
 
-def _reference_file(tmp: Path) -> Path:
+def _reference_file(tmp: Path, stamp: float) -> Path:
     path = tmp / "ref.yaml"
     pts = [
         {"time_from_start": 0.5, "positions": [0.7, 0.2], "velocities": [0.0, 0.4]},
         {"time_from_start": 1.25, "positions": [0.0, 0.3]},
     ]
-    doc = {"joint_names": ["motor", "link"], "trajectories": [{"stamp": STAMP, "points": pts}]}
+    doc = {"joint_names": ["motor", "link"], "trajectories": [{"stamp": stamp, "points": pts}]}
     path.write_text(yaml.safe_dump(doc), encoding="utf-8")
     return path
 
@@ -58,7 +62,7 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
     from ums_control.core.simulate import SimResult
     from ums_control.system.launcher import run_system
 
-    scn, ref, bag = _scenario(tmp_path), _reference_file(tmp_path), tmp_path / "bag"
+    scn, bag = _scenario(tmp_path), tmp_path / "bag"
     ctx = Context()
     rclpy.init(
         context=ctx,
@@ -69,7 +73,6 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
         node = rclpy.create_node("user", context=ctx)
         pub = node.create_publisher(JointTrajectory, "/controller/joint_trajectory", 10)
         msg = JointTrajectory()
-        msg.header.stamp.sec, msg.header.stamp.nanosec = int(STAMP), round(STAMP % 1 * 1e9)
         msg.joint_names = ["motor", "link"]
         for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
             pt = JointTrajectoryPoint()
@@ -81,14 +84,16 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
         def on_poll(info: dict[str, Any]) -> None:  # the launcher's 50 ms poll
             if "at" in sent or pub.get_subscription_count() < 2:  # controller, recorder
                 return
-            sent["at"] = info.get("sim_time")
+            sent["at"] = float(info.get("sim_time") or 0.0)
+            stamp = sent["stamp"] = math.ceil((sent["at"] + LEAD) * 1000.0) / 1000.0
+            msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
             pub.publish(msg)
 
         result: dict[str, Any] = {}
         worker = threading.Thread(
             target=lambda: result.update(
                 res=run_system(
-                    str(scn), mode="lockstep", duration=3.8, bag=bag, progress=False,
+                    str(scn), mode="lockstep", duration=DURATION, bag=bag, progress=False,
                     verbose=False, work_parent=tmp_path, on_poll=on_poll,
                 )
             )
@@ -99,9 +104,10 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
         rclpy.try_shutdown(context=ctx)
     res = result["res"]
     assert res.exit_code == 0, res.message
-    assert "at" in sent and (sent["at"] or 0.0) < STAMP - 0.1, f"sent too late: {sent}"
+    assert "stamp" in sent and sent["stamp"] < DURATION - 1.25, f"sent too late: {sent}"
+    ref = _reference_file(tmp_path, sent["stamp"])
     out = tmp_path / "off.npz"
-    code = cli.main(["simulate", str(scn), "--duration", "3.8", "--reference", str(ref),
+    code = cli.main(["simulate", str(scn), "--duration", str(DURATION), "--reference", str(ref),
                      "--out", str(out), "-q"])  # fmt: skip
     assert code == 0
     off = SimResult.load_npz(out)
@@ -109,7 +115,8 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
     for k in ("q_m", "q_l", "q_l_hat", "u", "S", "q_l_ref", "dq_l_ref", "q_m_ref"):
         np.testing.assert_array_equal(run.signals[k], off.signals[k], err_msg=k)
     ref_x3 = off.signals["q_l_ref"]
-    assert np.all(ref_x3[:2501] == 0.0) and ref_x3[3100] != 0.0  # held, then followed
+    k0 = round(sent["stamp"] * 1000.0)
+    assert np.all(ref_x3[: k0 + 1] == 0.0) and ref_x3[k0 + 600] != 0.0  # held, then followed
     assert topic_counts(bag)["/controller/joint_trajectory"] == 1
     # reobserve of the commanded run: its own observer on its measurements gives back the
     # recorded estimates exactly (the observer does not see the reference)

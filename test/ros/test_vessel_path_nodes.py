@@ -5,6 +5,7 @@ the bag; the node's decoding of nav_msgs/Path."""
 from __future__ import annotations
 
 import importlib.util
+import math
 import os
 import threading
 from pathlib import Path
@@ -20,10 +21,16 @@ pytestmark = [
     pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
 ]
 
-STAMP = 1.0
-"""header.stamp of the path [s] (simulated time), on the 1 ms grid."""
+LEAD = 0.5
+"""The path is stamped this long [s] (simulated time, rounded up to the 1 ms grid) after the
+simulated time at which the test sends it: a fixed stamp came too late on an idle machine
+(sent at 1.791 s for a stamp of 1.0 s: the nodes discover the test's publisher ~2 s after
+the loop starts)."""
+DURATION = 5.0
+"""Run length [s]: the path is sent by ~2 s, and its switch (acceptance radius 0.5 m) comes
+about 1.5 s after its stamp."""
 WAYPOINTS = ((0.0, 0.0), (2.0, 0.0), (3.0, 1.5))
-"""Short segments: the switch (acceptance radius 0.5 m) comes at about 2.5 s of the 3.5 s run."""
+"""Short segments, so that the switch to the second comes within the run."""
 
 
 def _scenario(tmp: Path) -> Path:
@@ -65,10 +72,6 @@ def test_lockstep_run_receiving_a_path_equals_simulate_reference(tmp_path: Path)
     from ums_control.system.launcher import run_system
 
     scn, bag = _scenario(tmp_path), tmp_path / "bag"
-    ref = tmp_path / "path.yaml"
-    ref.write_text(
-        yaml.safe_dump({"paths": [{"stamp": STAMP, "poses": [list(w) for w in WAYPOINTS]}]})
-    )
     ctx = Context()
     rclpy.init(
         context=ctx,
@@ -78,20 +81,20 @@ def test_lockstep_run_receiving_a_path_equals_simulate_reference(tmp_path: Path)
     try:
         node = rclpy.create_node("user", context=ctx)
         pub = node.create_publisher(NavPath, "/controller/path", 10)
-        msg = _path_msg(WAYPOINTS, STAMP)
         sent: dict[str, Any] = {}
 
         def on_poll(info: dict[str, Any]) -> None:  # the launcher's 50 ms poll
             if "at" in sent or pub.get_subscription_count() < 2:  # controller, recorder
                 return
-            sent["at"] = info.get("sim_time")
-            pub.publish(msg)
+            sent["at"] = float(info.get("sim_time") or 0.0)
+            sent["stamp"] = math.ceil((sent["at"] + LEAD) * 1000.0) / 1000.0
+            pub.publish(_path_msg(WAYPOINTS, sent["stamp"]))
 
         result: dict[str, Any] = {}
         worker = threading.Thread(
             target=lambda: result.update(
                 res=run_system(
-                    str(scn), mode="lockstep", duration=3.5, bag=bag, progress=False,
+                    str(scn), mode="lockstep", duration=DURATION, bag=bag, progress=False,
                     verbose=False, work_parent=tmp_path, on_poll=on_poll,
                 )
             )
@@ -102,9 +105,14 @@ def test_lockstep_run_receiving_a_path_equals_simulate_reference(tmp_path: Path)
         rclpy.try_shutdown(context=ctx)
     res = result["res"]
     assert res.exit_code == 0, res.message
-    assert "at" in sent and (sent["at"] or 0.0) < STAMP - 0.1, f"sent too late: {sent}"
+    assert "stamp" in sent and sent["stamp"] < DURATION - 2.0, f"sent too late: {sent}"
+    stamp = sent["stamp"]
+    ref = tmp_path / "path.yaml"
+    ref.write_text(
+        yaml.safe_dump({"paths": [{"stamp": stamp, "poses": [list(w) for w in WAYPOINTS]}]})
+    )
     out = tmp_path / "off.npz"
-    code = cli.main(["simulate", str(scn), "--duration", "3.5", "--reference", str(ref),
+    code = cli.main(["simulate", str(scn), "--duration", str(DURATION), "--reference", str(ref),
                      "--out", str(out), "-q"])  # fmt: skip
     assert code == 0
     off = SimResult.load_npz(out)
@@ -113,7 +121,7 @@ def test_lockstep_run_receiving_a_path_equals_simulate_reference(tmp_path: Path)
         np.testing.assert_array_equal(run.signals[k], off.signals[k], err_msg=k)
     # held (zero surge: S2 = u) before the stamp, the first segment after it
     s2 = off.signals["S2"]
-    k0 = round(STAMP / 1e-3)
+    k0 = round(stamp / 1e-3)
     np.testing.assert_array_equal(s2[:k0], off.signals["surge"][:k0])
     assert not np.array_equal(s2[k0 + 1 :], off.signals["surge"][k0 + 1 :])
     assert off.signals["y_d"][k0 - 1] == 0.2 and off.signals["y_d"][-1] > 0.5  # second segment

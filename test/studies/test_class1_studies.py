@@ -179,3 +179,18 @@ def test_class1_sliding_check_is_the_fjm_gain_analysis_on_the_fjm_file(gains_fro
     want = sliding_dynamics(fjm)
     assert (got["a"], got["b"]) == (want["a"], want["b"])
     assert got["slowest_decay_rate"] == pytest.approx(want["slowest_decay_rate"], rel=1e-9)
+
+
+def test_tune_searches_the_ball_and_beam_with_a_negative_beta() -> None:
+    """The ball and beam needs β < 0 (κ = −B G cos x1): its start point passes the
+    pre-run checks as check-gains passes it, and every candidate keeps β < 0."""
+    from ums_control.studies.tune import tune
+
+    sf = load_scenario("ballbeam_pbsmo_pbhsmc")
+    res = tune(
+        sf, backend=Backend(workers=0), generations=1, popsize=3, screen_duration=1.0,
+        duration=1.0, confirm=1, conditions=("no disturbance",), sigma0=0.01, seed=1,
+    )  # fmt: skip
+    assert res.evaluated >= 1
+    assert res.controller.beta < 0.0
+    assert res.constraints["slowest_decay_rate"] > 0.0, res.constraints

@@ -19,9 +19,9 @@ what depends on the file computed from it:
   least :data:`~ums_control.core.gain_sliding.SLOW_DECAY_RATE` over 401 samples of
   [0, T]; with ``first_command`` also |u_0| within the peak target.
 
-β is searched in log coordinates, so a positive one: a file whose coupling κ is
-negative (β < 0, the ball and beam) cannot be tuned yet (:func:`class1_constraints`
-refuses its start point with the reason).
+Gains are searched in log coordinates of their magnitude, with the sign of the file's own
+value (``tuning.decode``): a file whose coupling κ is negative starts from β < 0 (the ball
+and beam) and its candidates keep β < 0.
 """
 
 from __future__ import annotations

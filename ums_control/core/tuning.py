@@ -230,15 +230,28 @@ def _get(obj: Any, gain: Gain) -> float:
     return float(v if gain.index is None else v[gain.index])
 
 
+def _start_sign(scenario: Scenario, gain: Gain) -> float:
+    """−1 where the scenario's own value of ``gain`` is negative, else +1.
+
+    The search runs over the magnitude (log coordinates, bounds on |value|) and keeps the
+    start point's sign: a class-(1) system whose coupling κ = ∂f2/∂x1 is negative needs
+    β < 0 (docs/design.md §9, the ball and beam), every other gain is positive.
+    """
+    node: Any = scenario.controller if gain.node == "controller" else scenario.observer  # type: ignore[union-attr]
+    return -1.0 if _get(node, gain) < 0.0 else 1.0
+
+
 def decode(
     scenario: Scenario, space: Sequence[Gain], x: npt.ArrayLike
 ) -> tuple[Any, ObserverGains | None]:
-    """(controller, observer) gains of the log-coordinate vector ``x`` (rounded)."""
+    """(controller, observer) gains of the log-coordinate vector ``x`` (rounded), each with
+    the sign of the scenario's own value (:func:`_start_sign`)."""
     xs = np.asarray(x, dtype=float)
     ctl: Any = scenario.controller
     obs = getattr(scenario, "observer", None)  # the USV has none
     for g, xi in zip(space, xs):
         v = round_gain(math.exp(min(max(float(xi), math.log(g.low)), math.log(g.high))))
+        v *= _start_sign(scenario, g)
         if g.node == "controller":
             ctl = _set(ctl, g, v)
         else:
@@ -247,11 +260,12 @@ def decode(
 
 
 def encode(scenario: Scenario, space: Sequence[Gain]) -> Array:
-    """The scenario's gains as a log-coordinate vector (clipped to the bounds)."""
+    """The scenario's gains as a log-coordinate vector of their magnitudes (clipped to the
+    bounds; :func:`decode` gives the signs back)."""
     out = []
     for g in space:
         node: Any = scenario.controller if g.node == "controller" else scenario.observer  # type: ignore[union-attr]
-        out.append(math.log(min(max(_get(node, g), g.low), g.high)))
+        out.append(math.log(min(max(abs(_get(node, g)), g.low), g.high)))
     return np.asarray(out)
 
 
