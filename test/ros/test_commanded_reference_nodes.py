@@ -5,15 +5,14 @@ docs/design.md §1.4), and records it in the bag."""
 from __future__ import annotations
 
 import importlib.util
-import math
 import os
-import threading
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import yaml
+from _commanding import run_receiving
 from _repo import REPO
 
 pytestmark = [
@@ -21,11 +20,6 @@ pytestmark = [
     pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
 ]
 
-LEAD = 0.5
-"""The trajectory is stamped this long [s] (simulated time, rounded up to the 1 ms grid)
-after the simulated time at which the test sends it: a fixed stamp came too late on fast
-idle machines (sent at 1.245 s once for a stamp of 1.2 s, at 1.791 s for the vessel's
-1.0 s: the nodes discover the test's publisher 1-2 s after the loop starts)."""
 DURATION = 3.8
 """Run length [s]: the trajectory (1.25 s long) is sent by ~2 s."""
 
@@ -50,62 +44,31 @@ def _reference_file(tmp: Path, stamp: float) -> Path:
 
 
 def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path: Path) -> None:
-    import rclpy
     from builtin_interfaces.msg import Duration
-    from rclpy.context import Context
-    from rclpy.signals import SignalHandlerOptions
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
     from ums_control import cli
     from ums_control.bag import topic_counts
     from ums_control.bag.signals import signals_from_bag
     from ums_control.core.simulate import SimResult
-    from ums_control.system.launcher import run_system
 
-    scn, bag = _scenario(tmp_path), tmp_path / "bag"
-    ctx = Context()
-    rclpy.init(
-        context=ctx,
-        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
-        signal_handler_options=SignalHandlerOptions.NO,
-    )
-    try:
-        node = rclpy.create_node("user", context=ctx)
-        pub = node.create_publisher(JointTrajectory, "/controller/joint_trajectory", 10)
+    def trajectory(stamp: float) -> JointTrajectory:
         msg = JointTrajectory()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
         msg.joint_names = ["motor", "link"]
         for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
             pt = JointTrajectoryPoint()
             pt.positions, pt.velocities = pos, vel
             pt.time_from_start = Duration(sec=int(tfs), nanosec=round((tfs % 1) * 1e9))
             msg.points.append(pt)
-        sent: dict[str, Any] = {}
+        return msg
 
-        def on_poll(info: dict[str, Any]) -> None:  # the launcher's 50 ms poll
-            if "at" in sent or pub.get_subscription_count() < 2:  # controller, recorder
-                return
-            sent["at"] = float(info.get("sim_time") or 0.0)
-            stamp = sent["stamp"] = math.ceil((sent["at"] + LEAD) * 1000.0) / 1000.0
-            msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
-            pub.publish(msg)
-
-        result: dict[str, Any] = {}
-        worker = threading.Thread(
-            target=lambda: result.update(
-                res=run_system(
-                    str(scn), mode="lockstep", duration=DURATION, bag=bag, progress=False,
-                    verbose=False, work_parent=tmp_path, on_poll=on_poll,
-                )
-            )
-        )  # fmt: skip
-        worker.start()
-        worker.join(timeout=300)
-    finally:
-        rclpy.try_shutdown(context=ctx)
-    res = result["res"]
-    assert res.exit_code == 0, res.message
-    assert "stamp" in sent and sent["stamp"] < DURATION - 1.25, f"sent too late: {sent}"
-    ref = _reference_file(tmp_path, sent["stamp"])
+    scn, bag = _scenario(tmp_path), tmp_path / "bag"
+    _, stamp = run_receiving(
+        scn, bag, tmp_path, DURATION, "/controller/joint_trajectory", JointTrajectory, trajectory
+    )
+    assert stamp < DURATION - 1.25, f"sent too late: stamp {stamp} s"
+    ref = _reference_file(tmp_path, stamp)
     out = tmp_path / "off.npz"
     code = cli.main(["simulate", str(scn), "--duration", str(DURATION), "--reference", str(ref),
                      "--out", str(out), "-q"])  # fmt: skip
@@ -115,7 +78,7 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
     for k in ("q_m", "q_l", "q_l_hat", "u", "S", "q_l_ref", "dq_l_ref", "q_m_ref"):
         np.testing.assert_array_equal(run.signals[k], off.signals[k], err_msg=k)
     ref_x3 = off.signals["q_l_ref"]
-    k0 = round(sent["stamp"] * 1000.0)
+    k0 = round(stamp * 1000.0)
     assert np.all(ref_x3[: k0 + 1] == 0.0) and ref_x3[k0 + 600] != 0.0  # held, then followed
     assert topic_counts(bag)["/controller/joint_trajectory"] == 1
     # reobserve of the commanded run: its own observer on its measurements gives back the

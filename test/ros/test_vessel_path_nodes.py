@@ -5,15 +5,14 @@ the bag; the node's decoding of nav_msgs/Path."""
 from __future__ import annotations
 
 import importlib.util
-import math
 import os
-import threading
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import yaml
+from _commanding import run_receiving
 from _repo import REPO
 
 pytestmark = [
@@ -21,11 +20,6 @@ pytestmark = [
     pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
 ]
 
-LEAD = 0.5
-"""The path is stamped this long [s] (simulated time, rounded up to the 1 ms grid) after the
-simulated time at which the test sends it: a fixed stamp came too late on an idle machine
-(sent at 1.791 s for a stamp of 1.0 s: the nodes discover the test's publisher ~2 s after
-the loop starts)."""
 DURATION = 5.0
 """Run length [s]: the path is sent by ~2 s, and its switch (acceptance radius 0.5 m) comes
 about 1.5 s after its stamp."""
@@ -60,53 +54,19 @@ def _path_msg(waypoints: Any, stamp: float, frame: str = "odom") -> Any:
 
 
 def test_lockstep_run_receiving_a_path_equals_simulate_reference(tmp_path: Path) -> None:
-    import rclpy
     from nav_msgs.msg import Path as NavPath
-    from rclpy.context import Context
-    from rclpy.signals import SignalHandlerOptions
 
     from ums_control import cli
     from ums_control.bag import topic_counts
     from ums_control.bag.signals import signals_from_bag
     from ums_control.core.simulate import SimResult
-    from ums_control.system.launcher import run_system
 
     scn, bag = _scenario(tmp_path), tmp_path / "bag"
-    ctx = Context()
-    rclpy.init(
-        context=ctx,
-        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
-        signal_handler_options=SignalHandlerOptions.NO,
-    )
-    try:
-        node = rclpy.create_node("user", context=ctx)
-        pub = node.create_publisher(NavPath, "/controller/path", 10)
-        sent: dict[str, Any] = {}
-
-        def on_poll(info: dict[str, Any]) -> None:  # the launcher's 50 ms poll
-            if "at" in sent or pub.get_subscription_count() < 2:  # controller, recorder
-                return
-            sent["at"] = float(info.get("sim_time") or 0.0)
-            sent["stamp"] = math.ceil((sent["at"] + LEAD) * 1000.0) / 1000.0
-            pub.publish(_path_msg(WAYPOINTS, sent["stamp"]))
-
-        result: dict[str, Any] = {}
-        worker = threading.Thread(
-            target=lambda: result.update(
-                res=run_system(
-                    str(scn), mode="lockstep", duration=DURATION, bag=bag, progress=False,
-                    verbose=False, work_parent=tmp_path, on_poll=on_poll,
-                )
-            )
-        )  # fmt: skip
-        worker.start()
-        worker.join(timeout=300)
-    finally:
-        rclpy.try_shutdown(context=ctx)
-    res = result["res"]
-    assert res.exit_code == 0, res.message
-    assert "stamp" in sent and sent["stamp"] < DURATION - 2.0, f"sent too late: {sent}"
-    stamp = sent["stamp"]
+    _, stamp = run_receiving(
+        scn, bag, tmp_path, DURATION, "/controller/path", NavPath,
+        lambda stamp: _path_msg(WAYPOINTS, stamp),
+    )  # fmt: skip
+    assert stamp < DURATION - 2.0, f"sent too late: stamp {stamp} s"
     ref = tmp_path / "path.yaml"
     ref.write_text(
         yaml.safe_dump({"paths": [{"stamp": stamp, "poses": [list(w) for w in WAYPOINTS]}]})
