@@ -49,13 +49,13 @@ test: lint typecheck pytest
 # The numpy-only loop: the control core and the config layer (test/core/, no rclpy, no
 # processes), well under a minute; `make test` runs everything.
 check: $(STAMP)
-	$(PY) -m pytest -q test/core
+	$(PY) -m pytest -q -n 2 --dist worksteal test/core
 
 demo: $(STAMP)
-	$(PY) -m ums_control.cli demo fjm --out $(OUT)
+	$(PY) -m ums_control.cli demo fjm --compose --out $(OUT)
 
 demo-usv: $(STAMP)
-	$(PY) -m ums_control.cli demo usv --out out/demo-usv
+	$(PY) -m ums_control.cli demo usv --compose --out out/demo-usv
 
 bench: $(STAMP)
 	$(PY) -m ums_control.cli benchmark

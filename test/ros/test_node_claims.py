@@ -376,15 +376,24 @@ def test_replay_loop_starts_over_until_interrupted(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- demo
 
 
-def test_demo_writes_bags_report_and_figures_equal_to_offline(tmp_path: Path) -> None:
-    """``ums-control demo fjm`` shortened to 0.3 s: what the README says it writes."""
+@pytest.mark.parametrize("compose", [False, True], ids=["processes", "composed"])
+def test_demo_writes_bags_report_and_figures_equal_to_offline(
+    tmp_path: Path, compose: bool
+) -> None:
+    """``ums-control demo fjm [--compose]`` shortened to 0.3 s: what the README says it
+    writes (``make demo`` composes the three nodes in one process: the same bags)."""
     out = tmp_path / "demo"
     proc = subprocess.run(
         [sys.executable, "-m", "ums_control.cli", "demo", "fjm", "--duration", "0.3",
-         "--out", str(out), "-q"],
+         "--out", str(out), "-q", *(["--compose"] if compose else [])],
         cwd=REPO, env=child_env(tmp_path), capture_output=True, text=True, timeout=240,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stdout + proc.stderr
+    processes = [
+        ln.split("processes: ")[1] for ln in proc.stderr.splitlines() if "processes: " in ln
+    ]
+    expected = "plant, recorder)" if compose else "controller, observer, plant, recorder)"
+    assert processes == [expected] * 2, proc.stderr
     from ums_control.analysis.report import incomplete, load_run
 
     names = ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc")

@@ -269,6 +269,11 @@ def _register_demo(sub: Any, name: str) -> None:
         "--domain-id", type=num.domain_id, help="ROS_DOMAIN_ID (default: private, random)"
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
+    p.add_argument(
+        "--compose",
+        action="store_true",
+        help="the three nodes in one process (as run --compose): the same bags, faster",
+    )
     p.set_defaults(func=_cmd_demo)
 
 
@@ -276,7 +281,12 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from ..system.demo import run_demo
 
     return run_demo(
-        args.system, args.out, duration=args.duration, domain_id=args.domain_id, quiet=args.quiet
+        args.system,
+        args.out,
+        duration=args.duration,
+        domain_id=args.domain_id,
+        quiet=args.quiet,
+        compose=args.compose,
     )
 
 

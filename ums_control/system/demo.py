@@ -79,11 +79,13 @@ def run_demo(
     duration: float | None = None,
     domain_id: int | None = None,
     quiet: bool = False,
+    compose: bool = False,
 ) -> int:
     """``ums-control demo SYSTEM``: both demo runs, their bags and the report (see above).
 
     Progress goes to stderr, the paths to stdout; returns the exit status (0 done,
-    the failed run's status, 2 when a non-bag is in the way).
+    the failed run's status, 2 when a non-bag is in the way). ``compose``: the three
+    nodes in one process (``ums-control run --compose``), the same nodes and bag.
     """
     from ..analysis.report import report
     from .launcher import EXIT_OK, run_system
@@ -105,7 +107,7 @@ def run_demo(
             shutil.rmtree(bag)
         print(
             f"[{i + 1}/{len(scenarios)}] {name}: {duration:g} s in lock-step through the ROS "
-            "nodes",
+            + ("nodes, composed in one process" if compose else "nodes"),
             file=sys.stderr,
         )
         res = run_system(
@@ -115,6 +117,7 @@ def run_demo(
             bag=bag,
             domain_id=domain_id,
             progress=False if quiet else None,
+            compose=compose,
         )
         if res.exit_code != EXIT_OK:
             print(f"error: demo run {name} failed: {res.message}", file=sys.stderr)
@@ -123,7 +126,7 @@ def run_demo(
         size = sum(f.stat().st_size for f in res.bag.rglob("*") if f.is_file())
         print(
             f"  bag {res.bag} ({size / 1e6:.1f} MB, {sum(res.counts.values())} messages, "
-            f"{res.wall_time:.1f} s wall)",
+            f"{res.wall_time:.1f} s wall; processes: {', '.join(sorted(res.exit_codes))})",
             file=sys.stderr,
         )
         bags.append(res.bag)
