@@ -16,7 +16,8 @@ import pytest
 
 from ums_control.analysis import figures, report
 from ums_control.config import load_scenario
-from ums_control.core.simulate import SimResult, simulate, simulate_batch
+from ums_control.core.sim_result import SimResult
+from ums_control.core.simulate import simulate, simulate_batch
 from ums_control.systems import metrics_for
 
 FJM_KEYS = {

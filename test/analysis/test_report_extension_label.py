@@ -8,7 +8,8 @@ from pathlib import Path
 
 from ums_control.analysis.report import EXTENSION_SUFFIX, report
 from ums_control.config import load_scenario
-from ums_control.core.simulate import SimResult, simulate
+from ums_control.core.sim_result import SimResult
+from ums_control.core.simulate import simulate
 
 
 def test_report_labels_the_extension(tmp_path: Path) -> None:

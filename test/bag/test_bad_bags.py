@@ -60,7 +60,8 @@ from ums_control import interface as itf
 from ums_control.analysis import report
 from ums_control.bag import BagError, BagWriter, recover_mcap
 from ums_control.config import load_scenario, scenario_parameters
-from ums_control.core.simulate import SimResult, simulate
+from ums_control.core.sim_result import SimResult
+from ums_control.core.simulate import simulate
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="ums_bad_bags_roslog_")

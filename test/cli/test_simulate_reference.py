@@ -15,7 +15,7 @@ from _repo import REPO
 from ums_control import cli
 from ums_control.config import load_scenario
 from ums_control.core.fjm import link_reference
-from ums_control.core.simulate import SimResult
+from ums_control.core.sim_result import SimResult
 
 REFS = REPO / "config" / "references"
 
@@ -201,7 +201,7 @@ def test_bad_path_files_are_one_line_and_exit_2(
 def test_simulate_reference_of_a_path_follows_it_from_its_stamp(tmp_path: Path) -> None:
     """The file's path, stamped 0.25 s: held until then (zero surge: S2 = u), then the
     first segment from the vessel's projection; ``x_d``, ``y_d`` the desired point."""
-    from ums_control.core.simulate import SimResult
+    from ums_control.core.sim_result import SimResult
 
     ref = tmp_path / "path.yaml"
     ref.write_text("paths: [{stamp: 0.25, poses: [[0, 0], [40, 0], [40, 40]]}]")

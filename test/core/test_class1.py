@@ -32,9 +32,9 @@ from ums_control.core.expressions import (
     parse_expression,
 )
 from ums_control.core.fjm import FJMParams, f1, f2, reference
+from ums_control.core.fjm_run import run_fjm
 from ums_control.core.observers import ObserverGains, observer_rhs
 from ums_control.core.scenario import FJMScenario, RunSettings
-from ums_control.core.simulate import run_fjm
 
 P = FJMParams()
 FJM_CONSTANTS = ("L", "I", "m", "K", "B_m", "J", "g")

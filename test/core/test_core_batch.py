@@ -15,7 +15,8 @@ from ums_control.core.controllers import FJMControllerGains
 from ums_control.core.disturbances import UniformHeld, make_disturbance
 from ums_control.core.observers import ObserverGains
 from ums_control.core.scenario import FJMScenario, RunSettings, USVScenario
-from ums_control.core.simulate import map_runs, simulate, simulate_batch, stack_dataclasses
+from ums_control.core.sim_result import map_runs, stack_dataclasses
+from ums_control.core.simulate import simulate, simulate_batch
 from ums_control.core.usv import USVControllerGains
 from ums_control.systems import system_for
 
@@ -263,7 +264,7 @@ def test_replay_of_recorded_uniform_disturbance_reproduces_the_run() -> None:
 def test_run_observer_on_recorded_data_reproduces_the_closed_loop_estimates() -> None:
     """Offline re-observation (reobserve) steps the same observer as the closed loop."""
     from ums_control.config import load_scenario
-    from ums_control.core.simulate import run_observer
+    from ums_control.core.observer_replay import run_observer
 
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     r = simulate(sf.scenario, duration=1.0)

@@ -20,8 +20,10 @@ from scipy.integrate import solve_ivp
 from ums_control.core import fjm, usv
 from ums_control.core.controllers import fjm_control
 from ums_control.core.disturbances import NoDisturbance, NominalFJM
+from ums_control.core.plants import FJMPlant
 from ums_control.core.scenario import FJMScenario, RunSettings
-from ums_control.core.simulate import FJMObserver, FJMPlant, USVPlant, simulate
+from ums_control.core.simulate import simulate
+from ums_control.core.steppers import FJMObserver, USVPlant
 
 P = fjm.FJMParams()
 UP = usv.USVParams()

@@ -20,8 +20,10 @@ from ums_control.core._ops import sgn
 from ums_control.core.disturbances import NoDisturbance
 from ums_control.core.integrators import rk4_step
 from ums_control.core.observers import ObserverGains, observer_rhs, observer_step
+from ums_control.core.plants import FJMPlant
 from ums_control.core.scenario import FJMScenario, RunSettings
-from ums_control.core.simulate import FJMObserver, FJMPlant, simulate
+from ums_control.core.simulate import simulate
+from ums_control.core.steppers import FJMObserver
 
 P = fjm.FJMParams()
 PAPER = ObserverGains()

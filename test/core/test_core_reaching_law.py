@@ -19,7 +19,8 @@ import pytest
 from ums_control.core import fjm, usv
 from ums_control.core.controllers import FJMControllerGains, fjm_control
 from ums_control.core.disturbances import NoDisturbance
-from ums_control.core.simulate import FJMPlant, USVPlant
+from ums_control.core.plants import FJMPlant
+from ums_control.core.steppers import USVPlant
 
 DT = 1e-3
 T_FJM = 3.0

@@ -18,8 +18,9 @@ from ums_control.core.controllers import FJMControllerGains, FJMControlOutput, f
 from ums_control.core.disturbances import NoDisturbance
 from ums_control.core.integral import FJMController, integral_step
 from ums_control.core.montecarlo import RunSpec, run_batch
+from ums_control.core.plants import FJMPlant
 from ums_control.core.scenario import FJMScenario
-from ums_control.core.simulate import FJMPlant, simulate, simulate_batch
+from ums_control.core.simulate import simulate, simulate_batch
 
 DT = 1e-3
 P = fjm.FJMParams()

@@ -32,7 +32,7 @@ from ums_control import cli
 from ums_control.analysis.report import META_KEYS, jsonable
 from ums_control.config import available_scenarios, load_scenario
 from ums_control.core.gain_analysis import check_gains
-from ums_control.core.simulate import (
+from ums_control.core.sim_result import (
     FJM_ESTIMATE_NAMES,
     FJM_REFERENCE_NAMES,
     FJM_STATE_NAMES,

@@ -33,7 +33,9 @@ from ums_control.core.mujoco_fjm import (
     mjcf_path,
     open_loop_difference,
 )
-from ums_control.core.simulate import FJMPlant, make_fjm_plant, simulate, simulate_batch
+from ums_control.core.plants import FJMPlant
+from ums_control.core.simulate import simulate, simulate_batch
+from ums_control.core.steppers import make_fjm_plant
 from ums_control.systems import system_for
 
 HAVE_MUJOCO = importlib.util.find_spec("mujoco") is not None

@@ -53,7 +53,8 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from ums_control import interface as itf  # noqa: E402
 from ums_control.bag import BagWriter, check_bag  # noqa: E402
 from ums_control.config import ScenarioFile, load_scenario  # noqa: E402
-from ums_control.core.simulate import FJMObserver, simulate  # noqa: E402
+from ums_control.core.simulate import simulate  # noqa: E402
+from ums_control.core.steppers import FJMObserver  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

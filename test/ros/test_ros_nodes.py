@@ -51,7 +51,8 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from ums_control import interface as itf  # noqa: E402
 from ums_control.config import load_scenario  # noqa: E402
 from ums_control.core.controllers import fjm_control  # noqa: E402
-from ums_control.core.simulate import SimResult, simulate  # noqa: E402
+from ums_control.core.sim_result import SimResult  # noqa: E402
+from ums_control.core.simulate import simulate  # noqa: E402
 from ums_control.ros.compose import compose  # noqa: E402
 from ums_control.ros.controller_node import ControllerNode  # noqa: E402
 from ums_control.ros.observer_node import ObserverNode  # noqa: E402

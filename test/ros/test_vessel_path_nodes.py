@@ -59,7 +59,7 @@ def test_lockstep_run_receiving_a_path_equals_simulate_reference(tmp_path: Path)
     from ums_control import cli
     from ums_control.bag import topic_counts
     from ums_control.bag.signals import signals_from_bag
-    from ums_control.core.simulate import SimResult
+    from ums_control.core.sim_result import SimResult
 
     scn, bag = _scenario(tmp_path), tmp_path / "bag"
     _, stamp = run_receiving(

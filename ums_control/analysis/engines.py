@@ -15,7 +15,8 @@ import numpy as np
 
 from ..core.mujoco_fjm import OTHER_PARAMS, OTHER_X0, import_mujoco, open_loop_difference
 from ..core.scenario import FJMScenario
-from ..core.simulate import FJM_STATE_NAMES, simulate
+from ..core.sim_result import FJM_STATE_NAMES
+from ..core.simulate import simulate
 from ..systems.fjm import FJM
 
 __all__ = ["BEGIN", "END", "engine_agreement", "render_engine_agreement"]

@@ -42,7 +42,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ..core.metrics import FJM_WINDOW_START
-from ..core.simulate import SimResult
+from ..core.sim_result import SimResult
 from ..systems import SYSTEMS
 from ..systems.fjm import FJM
 

@@ -2,7 +2,7 @@
 
 :func:`reobserve` re-runs an observer offline (the one the scenario's
 :class:`~ums_control.core.joint_loop.JointLoop` builds, stepped by
-:func:`~ums_control.core.simulate.step_observer`: the discrete scheme of docs/design.md §3;
+:func:`~ums_control.core.observer_replay.step_observer`: the discrete scheme of docs/design.md §3;
 the FJM's or a class-(1) file's) on
 a bag's recorded measurements (``joint_states`` position) and efforts (the effort
 field of sample k+1 is u_k), with the observer of another scenario, and compares
@@ -22,7 +22,7 @@ import numpy as np
 
 from ..bag.signals import BagSignalsError, measurements_from_bag
 from ..config import load_scenario
-from ..core.simulate import step_observer
+from ..core.observer_replay import step_observer
 from ..systems import system_for
 from .report import jsonable
 

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..core.metrics import FJM_WINDOW_START, SETTLING_MARGIN
-from ..core.simulate import SimResult
+from ..core.sim_result import SimResult
 from ..systems import SYSTEMS, ConfigError, system_for
 from .claims import CLAIMS, SchemeClaim
 

@@ -56,7 +56,7 @@ import numpy.typing as npt
 from .. import interface as itf
 from ..config import ConfigError, ScenarioFile, build_scenario
 from ..core.scenario import USVScenario
-from ..core.simulate import (
+from ..core.sim_result import (
     FJM_ESTIMATE_NAMES,
     FJM_REFERENCE_NAMES,
     FJM_STATE_NAMES,

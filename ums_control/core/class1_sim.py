@@ -181,7 +181,7 @@ class Class1Observer:
     def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
         """x̂(t) → x̂(t + Δ) in n = ceil(Δ/dt − 1e-9) equal substeps (docs/design.md §7.1).
 
-        As :meth:`~ums_control.core.simulate.FJMObserver.advance_interval`: substep i
+        As :meth:`~ums_control.core.steppers.FJMObserver.advance_interval`: substep i
         at t + i·h, h = Δ/n, holding y and u; returns n.
         """
         n = max(1, math.ceil(interval / self.dt - 1e-9))

@@ -1,8 +1,8 @@
 """The FJM's :class:`~ums_control.core.joint_loop.JointLoop`: what its nodes run.
 
-The very objects of the offline FJM run (:func:`~ums_control.core.simulate.run_fjm`):
-the plant of the scenario's engine (:func:`~ums_control.core.simulate.make_fjm_plant`),
-:class:`~ums_control.core.simulate.FJMObserver` and
+The very objects of the offline FJM run (:func:`~ums_control.core.fjm_run.run_fjm`):
+the plant of the scenario's engine (:func:`~ums_control.core.steppers.make_fjm_plant`),
+:class:`~ums_control.core.steppers.FJMObserver` and
 :class:`~ums_control.core.integral.FJMController` (``fjm_control`` with the integral
 surface's state, when that extension is on).
 """
@@ -15,9 +15,10 @@ from .controllers import FJMControlOutput
 from .disturbances import Disturbance, NominalFJM, make_disturbance
 from .integral import FJMController
 from .joint_loop import JointController, JointObserver, JointPlant, retune
+from .plants import FJMPlant
 from .references import Derivatives
 from .scenario import FJMScenario
-from .simulate import FJMObserver, FJMPlant, make_fjm_plant
+from .steppers import FJMObserver, make_fjm_plant
 
 __all__ = ["FJM_JOINT_NAMES", "FJMLoop", "FJMLoopController"]
 

@@ -3,7 +3,7 @@
 Extension (not in the paper; docs/design.md §1.5): with ``integral_gain`` k_i ≠ 0 the
 second-layer surface of Eq. 41 becomes s2 = e4 + σ2(e3) + k_i·z, ż = e3, so the controller
 keeps a state z [rad·s]. :class:`FJMController` holds it for one closed loop (or a batch: z
-of shape (B,)); the offline simulator (:func:`~ums_control.core.simulate.run_fjm`), the
+of shape (B,)); the offline simulator (:func:`~ums_control.core.fjm_run.run_fjm`), the
 studies' batches (:mod:`~ums_control.core.montecarlo`) and the controller node
 (through :meth:`~ums_control.core.fjm_loop.FJMLoop.controller`) step this same object,
 so a lock-step run still equals the offline one bit for bit. With k_i = 0 it calls

@@ -58,7 +58,7 @@ from .integral import FJMController
 from .integrators import rk4_stacked
 from .observers import ObserverGains, observer_step
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
-from .simulate import (
+from .sim_result import (
     FJM_ESTIMATE_NAMES,
     FJM_REFERENCE_NAMES,
     FJM_STATE_NAMES,

@@ -56,7 +56,7 @@ class FJMScenario:
     """FJM plant, observer, controller and initial conditions.
 
     ``engine`` integrates the plant: ``builtin`` (our RK4 of Eq. 48,
-    :class:`~ums_control.core.simulate.FJMPlant`) or ``mujoco`` (MuJoCo's RK4 of the
+    :class:`~ums_control.core.plants.FJMPlant`) or ``mujoco`` (MuJoCo's RK4 of the
     shipped MJCF model, :mod:`ums_control.core.mujoco_fjm`). ``reference`` says where the
     link reference comes from (the paper's sinusoid by default; docs/design.md §1.4).
     """

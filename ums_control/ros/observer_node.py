@@ -2,7 +2,7 @@
 
 A thin adapter around the observer the scenario's
 :class:`~ums_control.core.joint_loop.JointLoop` builds — the FJM's
-:class:`~ums_control.core.simulate.FJMObserver`, a class-(1) file's
+:class:`~ums_control.core.steppers.FJMObserver`, a class-(1) file's
 :class:`~ums_control.core.class1_sim.Class1Observer` (explicit Euler, design.md §3 step 3;
 intervals of any length, design.md §7.1) —, the object the offline simulator runs.
 

@@ -4,9 +4,9 @@ A thin adapter: messages ↔ numbers through :mod:`ums_control.interface`, the
 integration and the disturbance by the very objects the offline simulator runs: for
 a system on ``joint_states`` (the FJM, a ``model: class1`` file) the plant and
 disturbance its scenario's :class:`~ums_control.core.joint_loop.JointLoop` builds
-(:class:`~ums_control.core.simulate.FJMPlant`, or MuJoCo's with ``engine: mujoco``;
+(:class:`~ums_control.core.plants.FJMPlant`, or MuJoCo's with ``engine: mujoco``;
 :class:`~ums_control.core.class1_sim.Class1Plant`), for the USV
-:class:`~ums_control.core.simulate.USVPlant` (classical RK4 with zero-order hold each).
+:class:`~ums_control.core.steppers.USVPlant` (classical RK4 with zero-order hold each).
 
 Topics (relative, so ``-r __ns:=/robot1`` moves the system):
 
@@ -95,7 +95,7 @@ from ..config import ConfigError
 from ..core.disturbances import Disturbance
 from ..core.joint_loop import JointLoop, JointPlant
 from ..core.scenario import RunSettings, USVScenario
-from ..core.simulate import USVPlant
+from ..core.steppers import USVPlant
 from ..interface import (
     TOPIC_CLOCK,
     TOPIC_CMD_WRENCH,

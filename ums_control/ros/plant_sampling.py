@@ -24,7 +24,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from .. import markers
 from ..config import ConfigError
 from ..core.joint_loop import JointLoop, JointPlant
-from ..core.simulate import FJMPlant, USVPlant
+from ..core.plants import FJMPlant
+from ..core.steppers import USVPlant
 from ..core.usv import LinePath
 from ..interface import (
     FJM_MARKER_FRAME,

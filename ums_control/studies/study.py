@@ -26,7 +26,8 @@ import numpy.typing as npt
 
 from ..config import ScenarioFile
 from ..core.montecarlo import BatchOutcome, BatchTask, RunSpec, run_task
-from ..core.simulate import CLASS1_OFFLINE_ONLY, SimResult
+from ..core.sim_result import SimResult
+from ..core.simulate import CLASS1_OFFLINE_ONLY
 from ..systems import system_for
 from .engine import Backend
 from .vary import Variation, design, run_spec

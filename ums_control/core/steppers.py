@@ -1,0 +1,127 @@
+"""The plant and observer objects a closed loop steps one sample at a time (docs/design.md §3).
+
+:func:`make_fjm_plant` builds the FJM plant of an engine (builtin RK4 or MuJoCo),
+:class:`USVPlant` the vessel's RK4 with zero-order hold, :class:`FJMObserver` the
+explicit-Euler observer x̂. The offline simulator and the ROS nodes step these very
+objects, which is why a lock-step ROS run equals the offline run.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from ._ops import Real
+from .disturbances import Disturbance
+from .fjm import FJMParams
+from .integrators import State, rk4_step
+from .observers import Estimate, ObserverGains, observer_step
+from .plants import FJMPlant
+from .usv import USVParams
+from .usv import rhs as usv_rhs
+
+
+def make_fjm_plant(
+    engine: str,
+    params: FJMParams,
+    disturbance: Disturbance,
+    x0: Sequence[Real],
+    dt: float,
+) -> FJMPlant:
+    """The FJM plant of ``engine``: ``builtin`` (:class:`FJMPlant`) or ``mujoco``.
+
+    ``mujoco`` builds a :class:`~ums_control.core.mujoco_fjm.MuJoCoFJMPlant` (single
+    runs only; imports ``mujoco`` now).
+
+    Raises
+    ------
+    ValueError
+        Unknown engine; ``mujoco`` with a batch (array) initial state; the MuJoCo
+        plant's own errors (:class:`~ums_control.core.mujoco_fjm.MuJoCoUnavailableError`
+        when ``mujoco`` is not installed).
+    """
+    if engine == "builtin":
+        return FJMPlant(params, disturbance, x0, dt)
+    if engine == "mujoco":
+        if not all(isinstance(v, float) for v in x0):
+            raise ValueError(
+                "plant engine 'mujoco' runs single closed loops only; batched runs "
+                "(Monte Carlo, tuning, gain batches) need engine 'builtin'"
+            )
+        from .mujoco_fjm import MuJoCoFJMPlant
+
+        return MuJoCoFJMPlant(params, disturbance, [float(v) for v in x0], dt)
+    raise ValueError(f"unknown plant engine {engine!r}; expected 'builtin' or 'mujoco'")
+
+
+class USVPlant:
+    """USV simulator state: RK4 of Eq. 50 with zero-order-hold (τu, τr)."""
+
+    def __init__(
+        self, params: USVParams, disturbance: Disturbance, s0: Sequence[Real], dt: float
+    ) -> None:
+        self.params = params
+        self.disturbance = disturbance
+        self.state: State = tuple(s0)
+        self.dt = dt
+
+    def advance(self, tau_u: Real, tau_r: Real, k: int) -> None:
+        """Advance from t_k to t_{k+1} holding the wrench."""
+        p = self.params
+        dist = self.disturbance
+
+        def f(t: float, s: State) -> State:
+            return usv_rhs(s, tau_u, tau_r, dist.value(t, k), p)  # type: ignore[arg-type]
+
+        self.state = rk4_step(f, k * self.dt, self.state, self.dt)
+
+
+class FJMObserver:
+    """Observer state x̂ advanced by explicit Euler (docs/design.md §3, step 3)."""
+
+    def __init__(
+        self, gains: ObserverGains, params: FJMParams, xh0: Sequence[Real], dt: float
+    ) -> None:
+        self.gains = gains
+        self.params = params
+        self.estimate: Estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+        self.dt = dt
+
+    def advance(self, y1: Real, y3: Real, u: Real, t: float) -> None:
+        """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k)."""
+        self.estimate = observer_step(
+            self.estimate, y1, y3, u, t, self.dt, self.gains, self.params
+        )
+
+    def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
+        """x̂(t) → x̂(t + Δ) over an interval of any length Δ (docs/design.md §7.1).
+
+        A plant we did not write samples at its own, varying intervals: the estimate
+        advances by n = ceil(Δ/dt − 1e-9) explicit-Euler substeps of h = Δ/n (so no
+        substep is longer than ``dt``), holding the measurement y and the effort u of
+        the interval; substep i is evaluated at t + i·h. For Δ = dt this is one step
+        of :meth:`advance`.
+
+        Parameters
+        ----------
+        y1, y3 : float
+            Measurement at the start of the interval [rad].
+        u : float
+            Effort applied over the interval [N·m].
+        t : float
+            Start of the interval [s].
+        interval : float
+            Δ > 0 [s].
+
+        Returns
+        -------
+        int
+            The number of substeps n.
+        """
+        n = max(1, math.ceil(interval / self.dt - 1e-9))
+        h = interval / n
+        xh = self.estimate
+        for i in range(n):
+            xh = observer_step(xh, y1, y3, u, t + i * h, h, self.gains, self.params)
+        self.estimate = xh
+        return n
