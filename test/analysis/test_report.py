@@ -14,7 +14,7 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from ums_control.analysis import figures, report
+from ums_control.analysis import figures, report, report_table, report_verdict, run_files, run_json
 from ums_control.config import load_scenario
 from ums_control.core.sim_result import SimResult
 from ums_control.core.simulate import simulate, simulate_batch
@@ -132,8 +132,8 @@ def test_fjm_metrics_json_equals_core_metrics(
 
 def test_metrics_json_is_the_simulate_json(runs: dict[str, Path]) -> None:
     r = SimResult.load_npz(runs["fjm_smo_hsmc"])
-    m = report.metrics_json(r)
-    assert list(m)[: len(FJM_KEYS)] == list(report.METRIC_KEYS["fjm"])
+    m = run_json.metrics_json(r)
+    assert list(m)[: len(FJM_KEYS)] == list(run_json.METRIC_KEYS["fjm"])
     assert set(m) == FJM_KEYS | META
     json.dumps(m, allow_nan=False)
     assert all(type(v) in (float, int, str, list, type(None)) for v in m.values())
@@ -154,8 +154,8 @@ def test_fjm_table_has_labels_metrics_and_claims(fjm_report: report.ReportResult
     # Each claim is judged for its own scheme only (columns: smo_hsmc, pbsmo_pbhsmc), and
     # 6 s runs are too short to decide it.
     assert proposed[0].count("n/a") == 1 and baseline[0].count("n/a") == 1
-    assert proposed[0].split(" | ")[2] == report.OTHER_SCHEME
-    assert baseline[0].split(" | ")[3].rstrip(" |") == report.OTHER_SCHEME
+    assert proposed[0].split(" | ")[2] == report_table.OTHER_SCHEME
+    assert baseline[0].split(" | ")[3].rstrip(" |") == report_table.OTHER_SCHEME
     for unit in ("| rad |", "| N·m |", "| s |", "| % |", "| rad/s |"):
         assert unit in table
     assert "e3 RMS" in table and "reaching time" in table
@@ -224,17 +224,17 @@ def _claim_rows(table: str) -> dict[str, list[str]]:
 
 def test_claims_are_evaluated_from_the_numbers(runs: dict[str, Path]) -> None:
     r = SimResult.load_npz(runs["fjm_smo_hsmc"])
-    base = report.metrics_json(r)
+    base = run_json.metrics_json(r)
     for obs, ctl, row, expected in (
         ("pbsmo", "pbhsmc", PROPOSED_ROW, ["yes", "no", "no", "no", "no", "no", "no", "no"]),
         ("smo", "hsmc", BASELINE_ROW, ["no", "no", "no", "no", "no", "yes", "no", "no"]),
     ):
         run = _as_scheme(r, obs, ctl)
         cases = {k: {**base, **v} for k, v in CASES.items()}
-        rows = _claim_rows(report.table_markdown([(k, run) for k in cases], cases))
+        rows = _claim_rows(report_table.table_markdown([(k, run) for k in cases], cases))
         assert [c.split(" ")[0] for c in rows[row]] == expected
         other = BASELINE_ROW if row == PROPOSED_ROW else PROPOSED_ROW
-        assert rows[other] == [report.OTHER_SCHEME] * len(cases)
+        assert rows[other] == [report_table.OTHER_SCHEME] * len(cases)
         assert "settles at 2.000 s, overshoot 0.00 %" in rows[row][0]
         assert "not settled" in rows[row][4]
 
@@ -243,7 +243,7 @@ def test_each_claim_is_judged_only_for_its_own_scheme(runs: dict[str, Path]) -> 
     """A baseline run that meets the proposed claim is not judged against it, and the
     other way round; a run of neither scheme is judged against no claim."""
     r = SimResult.load_npz(runs["fjm_smo_hsmc"])
-    m = report.metrics_json(r)
+    m = run_json.metrics_json(r)
     group = [
         ("base", _as_scheme(r, "smo", "hsmc")),
         ("prop", _as_scheme(r, "pbsmo", "pbhsmc")),
@@ -255,14 +255,14 @@ def test_each_claim_is_judged_only_for_its_own_scheme(runs: dict[str, Path]) -> 
         "mixed": {**m, "settling_time": 2.0, "overshoot_pct": 0.0},
     }
     metrics["base"]["effort_tv_ss"], metrics["prop"]["effort_tv_ss"] = 300.0, 900.0
-    rows = _claim_rows(report.table_markdown(group, metrics))
-    assert rows[PROPOSED_ROW][0] == report.OTHER_SCHEME  # base would meet it: not asked
+    rows = _claim_rows(report_table.table_markdown(group, metrics))
+    assert rows[PROPOSED_ROW][0] == report_table.OTHER_SCHEME  # base would meet it: not asked
     assert rows[PROPOSED_ROW][1].startswith("no (settles at 12.000 s")
     assert rows[BASELINE_ROW][0].startswith("no (settles at 2.000 s")
-    assert rows[BASELINE_ROW][1] == report.OTHER_SCHEME  # prop would meet it: not asked
-    assert rows[PROPOSED_ROW][2] == rows[BASELINE_ROW][2] == report.OTHER_SCHEME
+    assert rows[BASELINE_ROW][1] == report_table.OTHER_SCHEME  # prop would meet it: not asked
+    assert rows[PROPOSED_ROW][2] == rows[BASELINE_ROW][2] == report_table.OTHER_SCHEME
 
-    verdict = report.verdict_markdown(group, metrics)
+    verdict = report_verdict.verdict_markdown(group, metrics)
     assert verdict.startswith("**Verdict.** ")
     prop, base, comp, other = _sentences(verdict.removeprefix("**Verdict.** "))
     assert PROPOSED_ROW in prop and "does not hold in prop (settles at 12.000 s" in prop
@@ -285,7 +285,7 @@ def _sentences(text: str) -> list[str]:
 
 def test_verdict_without_fjm_runs(runs: dict[str, Path]) -> None:
     u = SimResult.load_npz(runs["usv_pbhsmc"])
-    verdict = report.verdict_markdown([("usv", u)], {"usv": report.metrics_json(u)})
+    verdict = report_verdict.verdict_markdown([("usv", u)], {"usv": run_json.metrics_json(u)})
     assert verdict.startswith("**Verdict.** ") and "no Table 2 claim is judged" in verdict
 
 
@@ -310,8 +310,9 @@ def test_report_from_bags_opens_with_a_verdict_per_scheme(tmp_path: Path) -> Non
     # The 1 and 2 s runs have no steady window [5 s, T]: the comparisons cannot be judged.
     assert "tracking (proposed 'very good', baseline 'good') cannot be judged" in sentences[2]
     rows = _claim_rows(res.table_md.read_text(encoding="utf-8"))
-    assert rows[PROPOSED_ROW][0] == report.OTHER_SCHEME and rows[PROPOSED_ROW][1].startswith("n/a")
-    assert rows[BASELINE_ROW][0].startswith("n/a") and rows[BASELINE_ROW][1] == report.OTHER_SCHEME
+    other = report_table.OTHER_SCHEME
+    assert rows[PROPOSED_ROW][0] == other and rows[PROPOSED_ROW][1].startswith("n/a")
+    assert rows[BASELINE_ROW][0].startswith("n/a") and rows[BASELINE_ROW][1] == other
 
 
 def test_report_prints_nothing_and_labels(
@@ -376,7 +377,7 @@ def test_batch_result_becomes_one_column_per_member(tmp_path: Path) -> None:
     res = report.report([batch], tmp_path, labels=["usv"])
     assert res.labels == ("usv[0]", "usv[1]")
     assert res.metrics["usv[0]"]["seed"] == 3 and res.metrics["usv[1]"]["seed"] == 4
-    single = report.metrics_json(simulate(scn, duration=3.0, dt=0.01, seed=4))
+    single = run_json.metrics_json(simulate(scn, duration=3.0, dt=0.01, seed=4))
     member = res.metrics["usv[1]"]
     assert set(member) == set(single) == USV_KEYS | META
     for k, v in single.items():
@@ -390,7 +391,7 @@ def test_batch_result_becomes_one_column_per_member(tmp_path: Path) -> None:
 
 def test_short_fjm_run_has_null_window_metrics(tmp_path: Path) -> None:
     r = simulate(load_scenario("fjm_smo_hsmc").scenario, duration=1.0)
-    m = report.metrics_json(r)
+    m = run_json.metrics_json(r)
     # Nothing lies in the steady window [5 s, T]: those metrics are undefined (null) ...
     assert m["e3_rms"] is None and m["e3_max"] is None
     assert m["observer_rms"] == [None, None, None, None]
@@ -402,7 +403,7 @@ def test_short_fjm_run_has_null_window_metrics(tmp_path: Path) -> None:
 
 
 def test_load_run_npz_round_trip(runs: dict[str, Path]) -> None:
-    r = report.load_run(runs["fjm_smo_hsmc"])
+    r = run_files.load_run(runs["fjm_smo_hsmc"])
     ref = SimResult.load_npz(runs["fjm_smo_hsmc"])
     assert r.model == "fjm"
     assert set(r.signals) == set(ref.signals)
@@ -411,20 +412,20 @@ def test_load_run_npz_round_trip(runs: dict[str, Path]) -> None:
 
 def test_load_run_missing_path(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError, match="nope.npz"):
-        report.load_run(tmp_path / "nope.npz")
+        run_files.load_run(tmp_path / "nope.npz")
 
 
 def test_load_run_rejects_non_npz(tmp_path: Path) -> None:
     p = tmp_path / "run.npz"
     p.write_text("hello\n", encoding="utf-8")
     with pytest.raises(ValueError, match="not an .npz"):
-        report.load_run(p)
+        run_files.load_run(p)
     q = tmp_path / "plain.npz"
     np.savez(q, t=np.arange(3.0))
     with pytest.raises(ValueError, match="meta"):
-        report.load_run(q)
+        run_files.load_run(q)
     with pytest.raises(ValueError, match="not a rosbag2 directory"):
-        report.load_run(tmp_path)
+        run_files.load_run(tmp_path)
 
 
 def test_load_run_rejects_missing_signals(runs: dict[str, Path], tmp_path: Path) -> None:
@@ -433,7 +434,7 @@ def test_load_run_rejects_missing_signals(runs: dict[str, Path], tmp_path: Path)
     p = tmp_path / "broken.npz"
     r.save_npz(p)
     with pytest.raises(ValueError, match="q_l_ref"):
-        report.load_run(p)
+        run_files.load_run(p)
 
 
 def test_load_run_bag_without_bag_support(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -442,7 +443,7 @@ def test_load_run_bag_without_bag_support(tmp_path: Path, monkeypatch: pytest.Mo
     (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n", encoding="utf-8")
     monkeypatch.setitem(sys.modules, "ums_control.bag.signals", None)  # import fails
     with pytest.raises(ValueError, match=r"bag\.signals"):
-        report.load_run(bag)
+        run_files.load_run(bag)
 
 
 def test_load_run_bag_delegates_to_bag_signals(
@@ -461,18 +462,18 @@ def test_load_run_bag_delegates_to_bag_signals(
     mod = types.ModuleType("ums_control.bag.signals")
     mod.signals_from_bag = signals_from_bag  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "ums_control.bag.signals", mod)
-    assert report.load_run(bag) is ref
+    assert run_files.load_run(bag) is ref
     assert seen == [bag]
     res = report.report([bag], tmp_path / "out")
     assert res.labels == ("bag",)
-    assert res.metrics["bag"] == report.metrics_json(ref)
+    assert res.metrics["bag"] == run_json.metrics_json(ref)
 
 
 # --------------------------------------------------------------------------- helpers
 
 
 def test_jsonable_nan_and_numpy() -> None:
-    out = report.jsonable(
+    out = run_json.jsonable(
         {"a": np.float64("nan"), "b": np.array([1.0, np.inf]), "c": np.int64(3), "d": None}
     )
     assert out == {"a": None, "b": [1.0, None], "c": 3, "d": None}
@@ -564,7 +565,7 @@ def test_fig07_08_names_the_grey_box_and_the_reaching_time(
 ) -> None:
     drawn = _drawn(monkeypatch)
     r = SimResult.load_npz(runs["fjm_smo_hsmc"])
-    reach = report.metrics_json(r)["reaching_time"]
+    reach = run_json.metrics_json(r)["reaching_time"]
     assert reach is not None
     figures.fig07_08_torque("b", r, tmp_path)
     never = SimResult(r.model, {**r.signals, "S": np.full_like(r["S"], 1e3)}, r.meta)

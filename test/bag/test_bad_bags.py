@@ -5,8 +5,9 @@ closed loop of ``fjm_pbsmo_pbhsmc`` as the nodes would publish it) and then
 damaged: garbage MCAP, MCAP cut in half, no ``metadata.yaml``, an empty directory,
 a broken record length, a broken message, ... For each:
 
-* :func:`ums_control.analysis.report.load_run` and :func:`ums_control.analysis.report.report` raise
-  BagError or ValueError with a one-line message naming the bag;
+* :func:`ums_control.analysis.run_files.load_run` and
+  :func:`ums_control.analysis.report.report` raise BagError or ValueError with a one-line
+  message naming the bag;
 * ``python -m ums_control.cli report BAG`` exits 2 with one ``error: ...`` line and
   no traceback;
 * ``python -m ums_control.cli replay BAG`` exits non-zero with a one-line error and
@@ -57,7 +58,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ums_control import interface as itf
-from ums_control.analysis import report
+from ums_control.analysis import report, run_files
 from ums_control.bag import BagError, BagWriter, recover_mcap
 from ums_control.config import load_scenario, scenario_parameters
 from ums_control.core.sim_result import SimResult
@@ -160,7 +161,7 @@ def bag_root() -> Iterator[Path]:
 @pytest.fixture(scope="module")
 def good_bag(bag_root: Path) -> Path:
     bag = write_fjm_bag(bag_root / "good")
-    run = report.load_run(bag)  # the undamaged bag is a valid run
+    run = run_files.load_run(bag)  # the undamaged bag is a valid run
     assert run.model == "fjm" and len(run.signals["t"]) == 51
     return bag
 
@@ -311,7 +312,7 @@ def test_load_run_raises_one_line_error(damaged: dict[str, Path], case: str) -> 
     """load_run(damaged bag): BagError or ValueError, one line, naming the bag."""
     bag = damaged[case]
     with pytest.raises(Exception) as info:  # noqa: PT011 - the type is checked below
-        report.load_run(bag)
+        run_files.load_run(bag)
     check_error(info.value, bag)
 
 
@@ -320,7 +321,7 @@ def test_load_run_of_the_mcap_file_itself(damaged: dict[str, Path], case: str) -
     """The .mcap file inside a damaged bag given instead of the directory."""
     f = _mcap(damaged[case])
     with pytest.raises(Exception) as info:  # noqa: PT011
-        report.load_run(f)
+        run_files.load_run(f)
     check_error(info.value, damaged[case])
 
 
@@ -442,12 +443,12 @@ def _same_values(run: SimResult, good: SimResult) -> list[str]:
 def _verdict(bag: Path, good: SimResult) -> str:
     """``error``, ``incomplete`` or ``equal``; fails the test on anything else."""
     try:
-        run = report.load_run(bag)
+        run = run_files.load_run(bag)
     except Exception as exc:  # noqa: BLE001 - the type is checked
         check_error(exc, bag)
         return "error"
     wrong = _same_values(run, good)
-    reasons = report.incomplete(run)
+    reasons = run_files.incomplete(run)
     assert not wrong, f"{bag}: loaded with wrong values in {wrong}; incomplete: {reasons}"
     if reasons:
         return "incomplete"
@@ -467,8 +468,8 @@ def chunked_bag(bag_root: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def chunked_run(chunked_bag: Path) -> SimResult:
-    run = report.load_run(chunked_bag)
-    assert report.incomplete(run) == [] and run.meta["crcs"] == [
+    run = run_files.load_run(chunked_bag)
+    assert run_files.incomplete(run) == [] and run.meta["crcs"] == [
         "data section",
         "chunks",
         "summary",
@@ -500,8 +501,8 @@ def test_salvaged_bag_is_flagged_incomplete_with_exact_values(
     _mcap(torn).write_bytes(data[: first_end + int((last_start - first_end) * fraction)])
     salvaged = bag_root / f"salvaged-{fraction}"
     assert recover_mcap(torn, salvaged) > 0
-    run = report.load_run(salvaged)
-    reasons = report.incomplete(run)
+    run = run_files.load_run(salvaged)
+    reasons = run_files.incomplete(run)
     assert any("salvaged by recover_mcap" in r for r in reasons), reasons
     n = len(run.signals["t"])
     assert 0 < n < len(chunked_run.signals["t"])
@@ -714,12 +715,12 @@ def test_each_crc_catches_damage_only_it_can_see(
     tag = region.replace(" ", "-")
     bag = _crc_damaged(chunked_bag, bag_root / f"crc-{tag}", region, zero_crc=False)
     with pytest.raises(Exception) as info:  # noqa: PT011 - the type is checked below
-        report.load_run(bag)
+        run_files.load_run(bag)
     check_error(info.value, bag)
     assert f"CRC mismatch in the {region} (the file is damaged)" in str(info.value)
     # The same damage with that CRC not stored loads: nothing else would have caught it.
     unchecked = _crc_damaged(chunked_bag, bag_root / f"nocrc-{tag}", region, zero_crc=True)
-    run = report.load_run(unchecked)
+    run = run_files.load_run(unchecked)
     if region == "chunk":  # a recorded value silently changed (the other chunks' CRCs stay)
         assert _same_values(run, chunked_run), "the damaged double was not a recorded value"
     else:

@@ -19,7 +19,8 @@ import pytest
 from _scenarios import assert_every_section_changed, write_changed
 from _shared import shared_directory
 
-from ums_control.analysis.report import metrics_json, report
+from ums_control.analysis.report import report
+from ums_control.analysis.run_json import metrics_json
 from ums_control.bag import read_messages, read_parameters, topic_counts
 from ums_control.config import load_scenario, scenario_parameters
 from ums_control.core.metrics import fjm_metrics, usv_metrics

@@ -29,7 +29,7 @@ import pytest
 from _repo import REPO
 
 from ums_control import cli
-from ums_control.analysis.report import META_KEYS, jsonable
+from ums_control.analysis.run_json import META_KEYS, jsonable
 from ums_control.config import available_scenarios, load_scenario
 from ums_control.core.gain_analysis import check_gains
 from ums_control.core.sim_result import (

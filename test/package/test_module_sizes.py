@@ -22,7 +22,6 @@ LIMIT = 500
 
 STILL_OVER = frozenset(
     {
-        "analysis/report.py",
         "bag/reader.py",
         "bag/signals.py",
         "cli/main.py",

@@ -386,7 +386,7 @@ def test_demo_writes_bags_report_and_figures_equal_to_offline(tmp_path: Path) ->
         cwd=REPO, env=child_env(tmp_path), capture_output=True, text=True, timeout=240,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    from ums_control.analysis.report import incomplete, load_run
+    from ums_control.analysis.run_files import incomplete, load_run
 
     names = ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc")
     for name in names:

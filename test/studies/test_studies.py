@@ -320,7 +320,7 @@ def test_sweep_in_process_equals_local_cluster(cluster: Backend) -> None:
 
 
 def test_outputs_and_kept_runs(tmp_path: Path) -> None:
-    from ums_control.analysis.report import load_run
+    from ums_control.analysis.run_files import load_run
 
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     var = parse_variations(sf, ["plant.m=uniform(1.6,2.4)"])

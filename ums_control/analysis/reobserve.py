@@ -24,7 +24,7 @@ from ..bag.signals import BagSignalsError, measurements_from_bag
 from ..config import load_scenario
 from ..core.observer_replay import step_observer
 from ..systems import system_for
-from .report import jsonable
+from .run_json import jsonable
 
 __all__ = ["STATE_LABELS", "ReobserveResult", "reobserve"]
 

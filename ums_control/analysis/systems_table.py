@@ -23,7 +23,7 @@ from ..config import load_scenario
 from ..core.class1_sim import Class1Scenario
 from ..core.simulate import simulate
 from ..systems import system_for
-from .report import metrics_json
+from .run_json import metrics_json
 
 __all__ = ["BEGIN", "COLUMNS", "END", "FILES", "render", "systems_table"]
 

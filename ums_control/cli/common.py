@@ -27,7 +27,7 @@ EXIT_INTERRUPTED = 130
 
 def write_json(path: str, data: Any) -> None:
     """``data`` as JSON into ``path``; ``-``: stdout (then nothing else goes there)."""
-    from ..analysis.report import dumps
+    from ..analysis.run_json import dumps
 
     text = dumps(data)
     if path == "-":

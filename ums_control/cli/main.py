@@ -45,7 +45,7 @@ from .studies import (
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``ums-control simulate``: one offline closed-loop run (docs/design.md §3)."""
-    from ..analysis.report import metrics_json
+    from ..analysis.run_json import metrics_json
     from ..core.simulate import simulate
 
     sf = load_scenario(args.scenario)

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..analysis.report import dumps
+from ..analysis.run_json import dumps
 from ..systems import SYSTEMS, system_for
 from .study import StudyResult, summarize, worst_value
 

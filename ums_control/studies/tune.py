@@ -738,7 +738,7 @@ def write_outputs(
         (:attr:`TuneResult.worse_than_start`) and not ``force``: ``tune.json`` is
         written, the parameter file is not.
     """
-    from ..analysis.report import dumps
+    from ..analysis.run_json import dumps
 
     paths = []
     if out:

@@ -37,7 +37,7 @@ def _offline_check(bag: Path, metrics: dict[str, Any]) -> str:
     """One line comparing a bag's metrics with the offline simulation of its scenario."""
     import math
 
-    from ..analysis.report import metrics_json
+    from ..analysis.run_json import metrics_json
     from ..bag.signals import signals_from_bag
     from ..config import load_scenario
     from ..core.simulate import simulate

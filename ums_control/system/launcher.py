@@ -152,7 +152,7 @@ def run_system(
     bag : path, optional
         Bag directory to create (default ``bags/<scenario>_<date-time>``).
     json_path : path, optional
-        Write ``report.metrics_json`` of the recorded run here (as ``simulate --json``).
+        Write ``run_json.metrics_json`` of the recorded run here (as ``simulate --json``).
     disturbance, seed : optional
         Plant overrides.
     namespace : str

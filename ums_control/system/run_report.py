@@ -48,7 +48,7 @@ class RunResult:
     exit_codes : dict
         Exit code of every node process (negative: killed by that signal).
     metrics : dict or None
-        ``report.metrics_json`` of the bag when asked (``json_path``).
+        ``run_json.metrics_json`` of the bag when asked (``json_path``).
     """
 
     exit_code: int

@@ -422,7 +422,7 @@ class SystemRun:
             result.message += f"; {gap}"
 
     def _write_json(self, json_path: str | Path) -> None:
-        from ..analysis.report import dumps, metrics_json
+        from ..analysis.run_json import dumps, metrics_json
         from ..bag.signals import signals_from_bag
 
         result = self.result
