@@ -24,7 +24,6 @@ STILL_OVER = frozenset(
     {
         "bag/reader.py",
         "bag/signals.py",
-        "cli/main.py",
         "core/class1.py",
         "core/gain_model_error.py",
         "core/montecarlo.py",

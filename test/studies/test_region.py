@@ -156,7 +156,7 @@ def test_the_region_commands_defaults_are_the_functions() -> None:
     import argparse
     import inspect
 
-    from ums_control.cli.main import build_parser
+    from ums_control.cli.parser import build_parser
     from ums_control.studies.region import REGION_CHUNK
 
     args = build_parser().parse_args(["region"])

@@ -1,8 +1,10 @@
 """``cli/``: the ``ums-control`` command line — arguments in, what each command prints out.
 
-* :mod:`.main` — :func:`main` and :func:`build_parser`: the offline commands
-  (``simulate``, ``check-gains``, ``compare-engines``, ``report``, ``reproduce``,
-  ``scenarios``), ``benchmark``, and the arguments of the studies;
+* :mod:`.main` — :func:`main`: runs a command, maps errors to exit statuses;
+* :mod:`.parser` — :func:`build_parser`: every sub-command's options and handler;
+* :mod:`.simulate`, :mod:`.check_gains` — those two commands (``--reference`` files);
+* :mod:`.offline` — ``compare-engines``, ``systems-table``, ``params-table``, ``report``,
+  ``reproduce``, ``benchmark``, ``scenarios``;
 * :mod:`.studies` — the study handlers (``tune``, ``montecarlo``, ``sweep``,
   ``robustness``, ``torque-bound``, ``region``);
 * :mod:`.ros` — the ROS 2 commands ``run``, ``replay``, ``reobserve``, ``demo``;
@@ -17,6 +19,7 @@ Imports: ``core``, ``systems``, ``params``, ``config``, ``interface``, ``markers
 ``analysis``, ``studies``, ``system``, ``ros``, ``bench``.
 """
 
-from .main import build_parser, main
+from .main import main
+from .parser import build_parser
 
 __all__ = ["build_parser", "main"]
