@@ -53,7 +53,8 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from ums_control import interface as itf  # noqa: E402
 from ums_control.bag import BagWriter, check_bag  # noqa: E402
 from ums_control.config import ScenarioFile, load_scenario  # noqa: E402
-from ums_control.core.simulate import FJMObserver, simulate  # noqa: E402
+from ums_control.core.simulate import simulate  # noqa: E402
+from ums_control.core.steppers import FJMObserver  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -394,7 +395,7 @@ def test_demo_writes_bags_report_and_figures_equal_to_offline(
     ]
     expected = "plant, recorder)" if compose else "controller, observer, plant, recorder)"
     assert processes == [expected] * 2, proc.stderr
-    from ums_control.analysis.report import incomplete, load_run
+    from ums_control.analysis.run_files import incomplete, load_run
 
     names = ("fjm_smo_hsmc", "fjm_pbsmo_pbhsmc")
     for name in names:
