@@ -99,14 +99,15 @@ def test_closed_loop_follows_a_setpoint_step_within_the_effort_limit() -> None:
     assert np.max(np.abs(r["dq_l_ref"])) <= 0.5
 
 
-def test_paper_source_refuses_commands_and_class1_refuses_a_commanded_source() -> None:
+def test_paper_source_refuses_commands_and_a_given_x1d_refuses_a_commanded_source() -> None:
+    """(class-(1) files with x1d solved take a commanded source: test_class1_commanded.py)"""
     scn = _scenario(source="paper")
     with pytest.raises(ValueError, match="reference_source is 'paper'"):
         simulate(scn, duration=0.01, commands=[SetpointCommand(0.0, 0.3)])
-    sf = load_scenario("fjm_class1")
+    sf = load_scenario("ballbeam_pbsmo_pbhsmc")
     raw = dict(sf.raw)
     ctl = dict(raw["/**/controller"]["ros__parameters"])
     ctl["reference_source"] = "trajectory"
     raw["/**/controller"] = {"ros__parameters": ctl}
     with pytest.raises(ConfigError, match=r"controller.reference_source: 'trajectory'.*paper"):
-        build_scenario(raw, "fjm_class1.yaml")
+        build_scenario(raw, "ballbeam_pbsmo_pbhsmc.yaml")

@@ -1,6 +1,7 @@
 """A lock-step run that receives a trajectory on ``controller/joint_trajectory`` equals
 ``ums-control simulate --reference`` of the same trajectory bit for bit (issue 26,
-docs/design.md §1.4), and records it in the bag."""
+docs/design.md §1.4), and records it in the bag: the FJM (``model: fjm``) and a system of
+class (1) (the two-mass benchmark, x1d from the commanded x3d by docs/design.md §9's rule)."""
 
 from __future__ import annotations
 
@@ -24,26 +25,41 @@ DURATION = 3.8
 """Run length [s]: the trajectory (1.25 s long) is sent by ~2 s."""
 
 
-def _scenario(tmp: Path) -> Path:
-    raw = yaml.safe_load((REPO / "config" / "fjm_pbsmo_pbhsmc.yaml").read_text("utf-8"))
-    raw["/**/controller"]["ros__parameters"]["reference_source"] = "trajectory"
-    path = tmp / "fjm_trajectory.yaml"
-    path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+CASES = {
+    # file, joint names, the signals compared (the unactuated coordinate's reference first)
+    "fjm": ("fjm_pbsmo_pbhsmc", ["motor", "link"],
+            ("q_l_ref", "q_m", "q_l", "q_l_hat", "u", "S", "dq_l_ref", "q_m_ref")),
+    "class1": ("twomass_pbsmo_pbhsmc", ["mass1", "mass2"],
+               ("x3d", "x1", "x3", "x3_hat", "u", "S", "x1d")),
+}  # fmt: skip
+
+
+def _scenario(tmp: Path, name: str = "fjm_pbsmo_pbhsmc") -> Path:
+    """The shipped file with ``reference_source: trajectory`` (a text edit: a YAML dump would
+    unquote ``effort_unit: "N"``, which ROS 2 then reads as a boolean)."""
+    head = "/**/controller:\n  ros__parameters:\n"
+    text = (REPO / "config" / f"{name}.yaml").read_text("utf-8")
+    assert text.count(head) == 1
+    path = tmp / f"{name}_trajectory.yaml"
+    path.write_text(text.replace(head, head + "    reference_source: trajectory\n"), "utf-8")
     return path
 
 
-def _reference_file(tmp: Path, stamp: float) -> Path:
+def _reference_file(tmp: Path, stamp: float, joints: list[str]) -> Path:
     path = tmp / "ref.yaml"
     pts = [
         {"time_from_start": 0.5, "positions": [0.7, 0.2], "velocities": [0.0, 0.4]},
         {"time_from_start": 1.25, "positions": [0.0, 0.3]},
     ]
-    doc = {"joint_names": ["motor", "link"], "trajectories": [{"stamp": stamp, "points": pts}]}
+    doc = {"joint_names": joints, "trajectories": [{"stamp": stamp, "points": pts}]}
     path.write_text(yaml.safe_dump(doc), encoding="utf-8")
     return path
 
 
-def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path: Path) -> None:
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(
+    tmp_path: Path, case: str
+) -> None:
     from builtin_interfaces.msg import Duration
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -55,7 +71,7 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
     def trajectory(stamp: float) -> JointTrajectory:
         msg = JointTrajectory()
         msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
-        msg.joint_names = ["motor", "link"]
+        msg.joint_names = joints
         for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
             pt = JointTrajectoryPoint()
             pt.positions, pt.velocities = pos, vel
@@ -63,21 +79,23 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
             msg.points.append(pt)
         return msg
 
-    scn, bag = _scenario(tmp_path), tmp_path / "bag"
+    name, joints, keys = CASES[case]
+    scn, bag = _scenario(tmp_path, name), tmp_path / "bag"
     _, stamp = run_receiving(
         scn, bag, tmp_path, DURATION, "/controller/joint_trajectory", JointTrajectory, trajectory
     )
     assert stamp < DURATION - 1.25, f"sent too late: stamp {stamp} s"
-    ref = _reference_file(tmp_path, stamp)
+    ref = _reference_file(tmp_path, stamp, joints)
     out = tmp_path / "off.npz"
     code = cli.main(["simulate", str(scn), "--duration", str(DURATION), "--reference", str(ref),
                      "--out", str(out), "-q"])  # fmt: skip
     assert code == 0
     off = SimResult.load_npz(out)
     run = signals_from_bag(bag)
-    for k in ("q_m", "q_l", "q_l_hat", "u", "S", "q_l_ref", "dq_l_ref", "q_m_ref"):
+    assert off.meta["reference_source"] == "trajectory"
+    for k in keys:
         np.testing.assert_array_equal(run.signals[k], off.signals[k], err_msg=k)
-    ref_x3 = off.signals["q_l_ref"]
+    ref_x3 = off.signals[keys[0]]
     k0 = round(stamp * 1000.0)
     assert np.all(ref_x3[: k0 + 1] == 0.0) and ref_x3[k0 + 600] != 0.0  # held, then followed
     assert topic_counts(bag)["/controller/joint_trajectory"] == 1

@@ -21,6 +21,11 @@ LEAD = 0.5
 grid, rounded up)."""
 
 
+WALL_TIMEOUT = 600.0
+"""The run's wall-time limit [s]: a 3.8 s lock-step run took more than the default 120 s at a
+load average of 22 on 2 cores (the class-(1) case, 2026-12-24)."""
+
+
 def run_receiving(
     scenario: Path,
     bag: Path,
@@ -65,11 +70,12 @@ def run_receiving(
                 res=run_system(
                     str(scenario), mode="lockstep", duration=duration, bag=bag,
                     progress=False, verbose=False, work_parent=work, on_poll=on_poll,
+                    wall_timeout=WALL_TIMEOUT,
                 )
             )
         )  # fmt: skip
         worker.start()
-        worker.join(timeout=300)
+        worker.join(timeout=WALL_TIMEOUT + 60)
     finally:
         rclpy.try_shutdown(context=ctx)
     res = result["res"]

@@ -152,7 +152,11 @@ def class1_observer_step(
 
 
 def class1_control(
-    xh: tuple[Real, Real, Real, Real], t: Real, gains: FJMControllerGains, model: Class1System
+    xh: tuple[Real, Real, Real, Real],
+    t: Real,
+    gains: FJMControllerGains,
+    model: Class1System,
+    desired: ReferenceLike | None = None,
 ) -> FJMControlOutput:
     """Control effort from the estimate ``xh`` at time ``t`` [s] for a system of class (1).
 
@@ -164,8 +168,11 @@ def class1_control(
     u = −[α(f̂1 − ẋ2d + c1 e2) + β(f̂2 − ẋ4d + c2 e4) + k1 sat(S/φ) + k2 S] / (α g).
 
     g = g(x̂); e_i = x̂_i − x_id; S = α s1 + β s2, s1 = e2 + σ1(e1), s2 = e4 + σ2(e3).
+    ``desired``: the desired states of a commanded reference at ``t``
+    (:class:`~ums_control.core.class1_commanded.Class1Feedforward`); None (the default): the
+    model's own, ``model.reference(t)``.
     """
-    r = model.reference(t)
+    r = model.reference(t) if desired is None else desired
     x1, x2, x3, x4 = xh
     e1 = x1 - r.x1d
     e2 = x2 - r.x2d

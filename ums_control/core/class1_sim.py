@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -23,6 +23,7 @@ from ._ops import Real
 from .class1 import Class1Model
 from .class1_code import Class1Code
 from .class1_laws import Class1System, class1_control, class1_observer_step
+from .commanded import Command, CommandedReference, ReferenceSettings
 from .controllers import FJMControllerGains, FJMControlOutput
 from .disturbances import Disturbance, NoDisturbance, UniformHeld
 from .expressions import TIME_NAME, NumericFunction, parse_expression, symbol
@@ -34,7 +35,6 @@ from .scalar_expressions import compile_bindable
 from .scenario import RunSettings
 
 __all__ = [
-    "CLASS1_PAPER_ONLY",
     "CLASS1_SIGNALS",
     "Class1Description",
     "Class1Disturbance",
@@ -67,13 +67,6 @@ CLASS1_SIGNALS = (
 
 Class1Description = Class1Model | Class1Code
 """A model of Eq. 1: from a file's expressions, or from a plug-in's code."""
-
-
-CLASS1_PAPER_ONLY = (
-    "a system of class (1) follows its own system.x3d only: reference_source must be "
-    "'paper' (docs/design.md §1.4)"
-)
-"""The one line refusing a commanded reference for ``model: class1``."""
 
 
 class Class1Disturbance:
@@ -204,12 +197,16 @@ def simulate_class1(
     initial_state: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
     initial_estimate: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
     disturbance: Disturbance | None = None,
+    commanded: CommandedReference | None = None,
 ) -> dict[str, npt.NDArray[Any]]:
     """One closed-loop run of docs/design.md §3 on a system of class (1).
 
     At sample k: y_k = (x1, x3); u_k from x̂_k and the reference at t_k
     (:func:`~ums_control.core.class1_laws.class1_control`); x̂ advanced by explicit
     Euler with y_k, u_k, t_k; the plant by RK4 over [t_k, t_{k+1}] with u_k held.
+    With ``commanded``, the reference at t_k is its x3d (holding x̂3 of the first sample)
+    through :class:`~ums_control.core.class1_commanded.Class1Feedforward`, exactly as the
+    controller node does (:meth:`Class1Loop.control`).
 
     Parameters
     ----------
@@ -226,6 +223,9 @@ def simulate_class1(
         x(0), x̂(0).
     disturbance : Disturbance, optional
         (d1, d2) accelerations; none by default.
+    commanded : CommandedReference, optional
+        A commanded reference with its commands queued (docs/design.md §1.4); None: the
+        model's own x3d(t).
 
     Returns
     -------
@@ -237,12 +237,19 @@ def simulate_class1(
         plant_model, disturbance or NoDisturbance(2), [float(v) for v in initial_state], dt
     )
     obs = Class1Observer(observer, model, [float(v) for v in initial_estimate], dt)
+    feedforward = None if commanded is None else _feedforward(model)
     rows: list[tuple[Any, ...]] = []
     for k in range(n + 1):
         t = k * dt
         x = plant.state
         xh = obs.estimate
-        out = class1_control(xh, t, controller, model)
+        if commanded is None or feedforward is None:
+            out = class1_control(xh, t, controller, model)
+        else:
+            d = commanded.at(t, float(xh[2]))
+            if commanded.refusals:
+                raise ValueError(commanded.refusals[0])
+            out = class1_control(xh, t, controller, model, feedforward(d))
         rows.append((t, *x, *xh, out.u, out.S, out.ref[0], out.ref[2]))
         if k == n:
             break
@@ -276,6 +283,9 @@ class Class1Scenario:
         Names of the actuated and unactuated joints on ``joint_states``.
     system : str
         The ``model`` name the run belongs to (``class1``, a plug-in's name).
+    reference : ReferenceSettings
+        ``controller.reference_source`` and the prefilter's settings: ``paper`` follows
+        ``system.x3d``; ``trajectory``/``setpoint`` a commanded x3d (docs/design.md §1.4).
     """
 
     name: str
@@ -290,6 +300,7 @@ class Class1Scenario:
     run: RunSettings
     joint_names: tuple[str, ...] = ("actuated", "unactuated")
     system: str = "class1"
+    reference: ReferenceSettings = field(default_factory=ReferenceSettings)
 
     @property
     def plant_model(self) -> Class1Description:
@@ -328,8 +339,20 @@ def class1_labels(scenario: Class1Scenario) -> dict[str, Any]:
     }
 
 
-def run_class1(scenario: Class1Scenario, run: RunSettings) -> dict[str, npt.NDArray[Any]]:
-    """One offline run of ``scenario`` with the settings ``run`` (:data:`CLASS1_SIGNALS`)."""
+def run_class1(
+    scenario: Class1Scenario, run: RunSettings, commands: Sequence[Command] = ()
+) -> dict[str, npt.NDArray[Any]]:
+    """One offline run of ``scenario`` with the settings ``run`` (:data:`CLASS1_SIGNALS`);
+    ``commands``: what its commanded reference receives (docs/design.md §1.4).
+
+    Raises
+    ------
+    ValueError
+        ``commands`` with the paper's reference, a command the reference refuses, or a
+        commanded source for a system whose x1d is given (one line).
+    """
+    from .class1_commanded import class1_commanded_reference
+
     return simulate_class1(
         scenario.model,
         scenario.plant_model,
@@ -340,7 +363,16 @@ def run_class1(scenario: Class1Scenario, run: RunSettings) -> dict[str, npt.NDAr
         initial_state=scenario.initial_state,
         initial_estimate=scenario.initial_estimate,
         disturbance=class1_disturbance(scenario, run),
+        commanded=class1_commanded_reference(scenario.reference, run.dt, commands),
     )
+
+
+def _feedforward(model: Class1System) -> Any:
+    """:class:`~ums_control.core.class1_commanded.Class1Feedforward` of ``model`` (its
+    refusal, for a given x1d, is a ValueError of one line)."""
+    from .class1_commanded import Class1Feedforward
+
+    return Class1Feedforward(model)
 
 
 class Class1Loop:
@@ -351,6 +383,9 @@ class Class1Loop:
 
     def __init__(self, scenario: Class1Scenario) -> None:
         self.scenario = scenario
+        self._feedforward: Any = (
+            _feedforward(scenario.model) if scenario.reference.commanded else None
+        )
 
     @property
     def joint_names(self) -> tuple[str, str]:
@@ -397,15 +432,22 @@ class Class1Loop:
     ) -> FJMControlOutput:
         """:func:`class1_control` with the scenario's gains and nominal model.
 
+        ``reference``: x3d and four derivatives of a commanded reference at ``t``
+        (:class:`~ums_control.core.commanded.CommandedReference`), turned into the desired
+        states by :class:`~ums_control.core.class1_commanded.Class1Feedforward` (as
+        :func:`simulate_class1`); None: the model's own x3d(t).
+
         Raises
         ------
         ValueError
-            A commanded ``reference``: a class-(1) file follows its ``system.x3d`` only
-            (docs/design.md §1.4).
+            A commanded ``reference`` to a scenario whose ``reference_source`` is ``paper``.
         """
-        if reference is not None:
-            raise ValueError(CLASS1_PAPER_ONLY)
-        return class1_control(xh, t, self.scenario.controller, self.scenario.model)
+        scn = self.scenario
+        if reference is None:
+            return class1_control(xh, t, scn.controller, scn.model)
+        if self._feedforward is None:
+            raise ValueError("a commanded reference, but reference_source is 'paper'")
+        return class1_control(xh, t, scn.controller, scn.model, self._feedforward(reference))
 
     def retune_plant(self, plant: JointPlant) -> None:
         """The true constants (``true_values``) for a running plant."""

@@ -540,13 +540,17 @@ NOT_ON_NODES = "does not run on the ROS nodes (docs/systems.md)"
 ``runs_on_nodes`` False (a plug-in's, say)."""
 
 
-def _simulate_class1(scenario: Class1Scenario, run: RunSettings) -> SimResult:
+def _simulate_class1(
+    scenario: Class1Scenario, run: RunSettings, commands: Sequence[Command] = ()
+) -> SimResult:
     """A class-(1) run as a :class:`SimResult` (signals: ``CLASS1_SIGNALS``)."""
     from .class1_sim import class1_labels, run_class1
 
-    sig: dict[str, Signal] = dict(run_class1(scenario, run))
+    sig: dict[str, Signal] = dict(run_class1(scenario, run, commands))
     meta = _meta(scenario, run, None)
     meta.update(class1_labels(scenario))
+    if scenario.reference.commanded:  # the paper's runs keep their meta as before
+        meta["reference_source"] = scenario.reference.source
     meta["observer"] = dataclasses.asdict(scenario.observer)
     meta["controller"] = dataclasses.asdict(scenario.controller)
     return SimResult(scenario.system, sig, json.loads(json.dumps(meta, default=_json_default)))
@@ -571,13 +575,8 @@ def simulate(
     vessel's controller receives (USV; docs/design.md §1.4). Returns signals of shape (N+1,).
     """
     run = _run_settings(scenario.run, duration, dt, disturbance, disturbance_scale, seed)
-    if not isinstance(scenario, (FJMScenario, USVScenario)) and commands:
-        raise ValueError(
-            "commanded references (--reference) are for the FJM and the vessel; a class-(1) "
-            "file follows its system.x3d (docs/design.md §1.4)"
-        )
     if not isinstance(scenario, (FJMScenario, USVScenario)):  # class (1): SymPy, loaded lazily
-        return _simulate_class1(scenario, run)
+        return _simulate_class1(scenario, run, commands)  # type: ignore[arg-type]
     if isinstance(scenario, FJMScenario):
         return run_fjm(
             scenario,

@@ -415,7 +415,7 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         2.0,
         "bandwidth omega of the setpoint prefilter omega^5/(s + omega)^5 [rad/s]; a step "
         "settles to 98 % in 10.58/omega s",
-        _FJM,
+        _FJM1,
         _C,
         positive=True,
         maximum=1e4,
@@ -427,7 +427,7 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         0.0,
         "limit on |dx3d/dt| [rad/s]: the setpoint's rate limit; a trajectory beyond it is "
         "refused; 0 disables",
-        _FJM,
+        _FJM1,
         _C,
         minimum=0.0,
         read_only=True,
@@ -437,7 +437,7 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         "float",
         0.0,
         "limit on |d2x3d/dt2| [rad/s^2], likewise; 0 disables",
-        _FJM,
+        _FJM1,
         _C,
         minimum=0.0,
         read_only=True,

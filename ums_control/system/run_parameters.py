@@ -9,6 +9,7 @@ the loop's ``qos_depth``, the recorder's section). No rclpy import here.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
@@ -154,6 +155,27 @@ def run_parameter_file(
     return doc
 
 
+_ROS_BOOLEAN_WORDS = re.compile(
+    r"y|Y|yes|Yes|YES|n|N|no|No|NO|true|True|TRUE|false|False|FALSE|on|On|ON|off|Off|OFF"
+)
+"""Strings ROS 2's parameter parser (YAML 1.1) reads as booleans when unquoted."""
+
+
+class _RosDumper(yaml.SafeDumper):
+    """``safe_dump`` that quotes the strings ROS 2 would read as booleans (``N``, ``y`` …):
+    PyYAML quotes ``yes``/``on`` but writes ``N`` bare, and a node then reads the two-mass
+    file's ``effort_unit: "N"`` as false."""
+
+
+def _str(dumper: yaml.SafeDumper, text: str) -> yaml.ScalarNode:
+    style = "'" if _ROS_BOOLEAN_WORDS.fullmatch(text) else None
+    return dumper.represent_scalar("tag:yaml.org,2002:str", text, style=style)
+
+
+_RosDumper.add_representer(str, _str)
+
+
 def parameter_file_text(doc: Mapping[str, Any]) -> str:
-    """YAML text of a :func:`run_parameter_file` document."""
-    return yaml.safe_dump(dict(doc), sort_keys=False, allow_unicode=True)
+    """YAML text of a :func:`run_parameter_file` document (strings a ROS 2 node would read as
+    booleans quoted)."""
+    return yaml.dump(dict(doc), Dumper=_RosDumper, sort_keys=False, allow_unicode=True)

@@ -27,7 +27,7 @@ from ..core.metrics import (
 )
 from ..core.scenario import RunSettings
 from .base import ConfigError, SystemDescription, TuningSpec
-from .builders import class1_controller_gains, observer_gains
+from .builders import class1_controller_gains, observer_gains, reference_settings
 from .fjm import FJM, fjm_tuning
 
 if TYPE_CHECKING:
@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 __all__ = [
     "CLASS1",
     "build_class1_scenario",
-    "check_paper_reference",
+    "check_commanded_reference",
     "class1_scenario",
     "plant_true_values",
 ]
@@ -82,30 +82,38 @@ def build_class1_scenario(
             f"{source}: /**.system.values: {len(system['values'])} values for {n} constants"
         )
     true_values = plant_true_values(plant, system["values"], n, run, source)
-    check_paper_reference(ctl, source)
     try:
         model = Class1Model.build(**system)
         model.check_reference(run.duration, run.dt)
     except (Class1Error, ExpressionError) as exc:
         raise ConfigError(f"{source}: /**.system.{exc}") from None
+    check_commanded_reference(ctl, model, source)
     return class1_scenario(model, true_values, sections, run, name, source), []
 
 
-def check_paper_reference(ctl: Mapping[str, Any], source: str) -> None:
-    """Refuse a commanded reference: a class-(1) system follows its own x3d only.
+def check_commanded_reference(ctl: Mapping[str, Any], model: Any, source: str) -> None:
+    """Refuse a commanded reference where x1d is not solved from f2 (docs/design.md §1.4).
+
+    ``trajectory`` and ``setpoint`` take x1d from the commanded x3d by docs/design.md §9's
+    rule (:class:`~ums_control.core.class1_commanded.Class1Feedforward`); a file that gives
+    ``system.x1d`` in t, or a plug-in, has no such rule.
 
     Raises
     ------
     ConfigError
-        ``controller.reference_source`` other than ``paper`` (docs/design.md §1.4).
+        ``controller.reference_source`` other than ``paper`` for such a model: one line.
     """
-    from ..core.class1_sim import CLASS1_PAPER_ONLY
+    from ..core.class1 import Class1Error
+    from ..core.class1_commanded import Class1Feedforward
 
-    if ctl["reference_source"] != "paper":
+    if ctl["reference_source"] == "paper":
+        return
+    try:
+        Class1Feedforward(model)
+    except Class1Error as exc:
         raise ConfigError(
-            f"{source}: controller.reference_source: {ctl['reference_source']!r}: "
-            f"{CLASS1_PAPER_ONLY}"
-        )
+            f"{source}: controller.reference_source: {ctl['reference_source']!r}: {exc.reason}"
+        ) from None
 
 
 def plant_true_values(
@@ -164,6 +172,7 @@ def class1_scenario(
         run=run,
         joint_names=tuple(plant["joint_names"]),
         system=system,
+        reference=reference_settings(ctl),
     )
     try:
         Class1Disturbance(scn.d1, scn.d2, scn.plant_model)

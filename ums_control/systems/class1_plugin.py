@@ -18,7 +18,7 @@ from typing import Any
 
 from ..core.scenario import RunSettings
 from .base import ConfigError, SystemDescription
-from .class1 import CLASS1, check_paper_reference, class1_scenario, plant_true_values
+from .class1 import CLASS1, check_commanded_reference, class1_scenario, plant_true_values
 
 __all__ = ["SYSTEM_KEYS", "class1_plugin"]
 
@@ -133,7 +133,7 @@ def _build_scenario(
     n = len(model.constants)
     names = f" ({', '.join(model.constants)})"
     true_values = plant_true_values(sections["plant"], model.values, n, run, source, names)
-    check_paper_reference(sections["controller"], source)
+    check_commanded_reference(sections["controller"], model, source)
     try:
         model.check_reference(run.duration, run.dt)
     except Class1Error as exc:
