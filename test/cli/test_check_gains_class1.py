@@ -178,3 +178,31 @@ def test_the_period_is_that_of_x3d_and_a_given_x1d_together(
     status, report = _json(_write(tmp_path, system, -1.0, duration=40.0), capsys)
     sd = report["sliding_dynamics"]
     assert sd["window"] == "one period" and sd["t_range"][1] == pytest.approx(12 * np.pi)
+
+
+def test_check_gains_reference_of_a_class1_file_is_the_fjms_peak(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``check-gains fjm_class1 --reference`` gives the FJM's peak feed-forward effort of the
+    same trajectory (u_ff = (ẋ2d − f1)/g of the file's expressions, design §1.4) to 1e-9, in
+    the file's effort unit; the ball and beam (x1d given) refuses in one line, exit 2."""
+    import json
+
+    from ums_control import cli
+
+    ref = REPO / "config" / "references" / "link_trajectory.yaml"
+    got = {}
+    for name in ("fjm_class1", "fjm_pbsmo_pbhsmc"):
+        out = tmp_path / f"{name}.json"
+        cli.main(["check-gains", name, "--reference", str(ref), "--json", str(out)])
+        got[name] = json.loads(out.read_text())["reference"]
+    assert "N m at t = " in capsys.readouterr().out
+    a, b = got["fjm_class1"], got["fjm_pbsmo_pbhsmc"]
+    assert a["peak_feedforward_effort"] == pytest.approx(b["peak_feedforward_effort"], abs=1e-9)
+    assert a["peak_feedforward_effort_time"] == b["peak_feedforward_effort_time"]
+    assert a["peak_velocity"] == b["peak_velocity"]
+    plain = tmp_path / "plain.yaml"
+    plain.write_text("points: [{time_from_start: 2.0, positions: [0.1]}]\n", encoding="utf-8")
+    code = cli.main(["check-gains", "ballbeam_pbsmo_pbhsmc", "--reference", str(plain)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "needs x1d solved from f2" in err[0]

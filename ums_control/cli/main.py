@@ -207,15 +207,30 @@ def _reference_peaks(sf: Any, path: str, report: dict[str, Any]) -> str:
             "vessel's path has none to report (docs/design.md §1.4)"
         )
     run = scenario.run
+    unit, x3_unit = "N·m", "rad"
     try:
-        peaks = commanded_peaks(
-            scenario.reference,
-            commands,
-            scenario.params,
-            float(scenario.initial_estimate[2]),
-            run.duration,
-            run.dt,
-        )
+        if hasattr(scenario, "params"):  # the FJM's hand-written model
+            peaks = commanded_peaks(
+                scenario.reference,
+                commands,
+                scenario.params,
+                float(scenario.initial_estimate[2]),
+                run.duration,
+                run.dt,
+            )
+        else:  # a system of class (1): its expressions (design §1.4, §9)
+            from ..core.class1_commanded import class1_commanded_peaks
+
+            m = scenario.model
+            unit, x3_unit = m.effort_unit or "(effort unit)", m.state_units[2] or "(x3 unit)"
+            peaks = class1_commanded_peaks(
+                m,
+                scenario.reference,
+                commands,
+                float(scenario.initial_estimate[2]),
+                run.duration,
+                run.dt,
+            )
     except ValueError as exc:
         raise ConfigError(f"{path}: {exc}") from None
     limit = float(scenario.controller.effort_limit)
@@ -234,8 +249,8 @@ def _reference_peaks(sf: Any, path: str, report: dict[str, Any]) -> str:
     )
     return (
         f"reference {path} over {run.duration:g} s: peak feed-forward effort "
-        f"{peaks.effort:.4g} N·m at t = {peaks.effort_time:g} s{verdict}; peak |dx3d/dt| "
-        f"{peaks.velocity:.4g} rad/s, |d2x3d/dt2| {peaks.acceleration:.4g} rad/s^2 "
+        f"{peaks.effort:.4g} {unit} at t = {peaks.effort_time:g} s{verdict}; peak |dx3d/dt| "
+        f"{peaks.velocity:.4g} {x3_unit}/s, |d2x3d/dt2| {peaks.acceleration:.4g} {x3_unit}/s^2 "
         "(information, not in the verdict)"
     )
 

@@ -30,7 +30,7 @@ import numpy as np
 import sympy
 
 from .class1 import Class1Error, Class1Model, Class1Reference, _solve_x1d
-from .commanded import Command, CommandedReference, ReferenceSettings
+from .commanded import Command, CommandedPeaks, CommandedReference, ReferenceSettings
 from .expressions import STATE_NAMES, ExpressionError, derivative, parse_expression, symbol
 from .references import Derivatives
 from .scalar_expressions import compile_bindable
@@ -38,6 +38,7 @@ from .scalar_expressions import compile_bindable
 __all__ = [
     "COMMANDED_NEEDS_SOLVED_X1D",
     "Class1Feedforward",
+    "class1_commanded_peaks",
     "class1_commanded_reference",
 ]
 
@@ -150,3 +151,50 @@ def class1_commanded_reference(
     for c in commands:
         cref.schedule(c)
     return cref
+
+
+def class1_commanded_peaks(
+    model: Any,
+    settings: ReferenceSettings,
+    commands: Sequence[Command],
+    position: float,
+    duration: float,
+    dt: float,
+) -> CommandedPeaks:
+    """:func:`~ums_control.core.commanded.commanded_peaks` of a class-(1) model
+    (``check-gains --reference``): u_ff = (ẋ2d − f1(xd))/g(xd) at the nominal constants,
+    the effort with which the nominal model follows the reference exactly (Eq. 1, no
+    disturbance), held at ``position`` from t = 0.
+
+    Raises
+    ------
+    ValueError
+        A command the reference refuses, a model whose x1d is given (one line), or a
+        feed-forward not finite.
+    """
+    ff = Class1Feedforward(model)
+    cref = CommandedReference(settings, dt)
+    for c in commands:
+        cref.schedule(c)
+    n = int(round(duration / dt))
+    d = np.empty((n + 1, 5))
+    r = np.empty((n + 1, 6))
+    for k in range(n + 1):
+        d[k] = cref.at(k * dt, position)
+        if cref.refusals:
+            raise ValueError(cref.refusals[0])
+        q0, q1, q2, q3, q4 = (float(v) for v in d[k])
+        r[k] = tuple(ff((q0, q1, q2, q3, q4)))
+    with np.errstate(all="ignore"):
+        f1, g, _ = model.drift(r[:, 0], r[:, 1], r[:, 3], r[:, 4])
+        u = np.abs((r[:, 2] - np.asarray(f1, dtype=float)) / np.asarray(g, dtype=float))
+    u = np.broadcast_to(u, (n + 1,))
+    if not np.all(np.isfinite(u)):
+        raise ValueError("the feed-forward effort of the reference is not finite")
+    i = int(np.argmax(u))
+    return CommandedPeaks(
+        effort=float(u[i]),
+        effort_time=i * dt,
+        velocity=float(np.max(np.abs(d[:, 1]))),
+        acceleration=float(np.max(np.abs(d[:, 2]))),
+    )
