@@ -165,6 +165,7 @@ def test_node_holds_takes_a_setpoint_and_rejects_the_other_source() -> None:
             node._on_setpoint(Float64MultiArray(data=[0.3, 0.1]))
             assert "2 values, expected 1" in node.health.last_reason
             assert node.health.rejected == 2 and node.health.extra["reference_commands"] == 1
+            applied = list(node._inbox.applied)
         finally:
             node.destroy_node()
     finally:
@@ -178,6 +179,13 @@ def test_node_holds_takes_a_setpoint_and_rejects_the_other_source() -> None:
     got = [r["x3d"] for r in rows]
     assert got[:4] == [0.05] * 4 and got[10] > 0.05
     assert got == expected
+    # the determinism rule (docs/design.md §1.4): the unstamped setpoint applied from the
+    # first sample after its arrival, t_3, which the node reports (and logs); a setpoint
+    # file naming that time (simulate --reference) gives the same reference bit for bit
+    assert applied == [("setpoint", 0.003, 0.3)]
+    replay = CommandedReference(sf.scenario.reference.__class__("setpoint"), 0.001)
+    replay.schedule(SetpointCommand(applied[0][1], 0.3))
+    assert [replay.at(k * 0.001, 0.05)[0] for k in range(200)] == got
 
 
 def _trajectory_msg(names: list[str], points: list[dict[str, Any]], stamp_ns: int = 0) -> Any:

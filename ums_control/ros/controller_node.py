@@ -281,7 +281,11 @@ class ControllerNode(UmsLifecycleNode):
     def _reference_at(self, t: float, stamp_ns: int, x3: float) -> Any:
         """x3d and its derivatives at sample time ``t`` (None: the paper's reference)."""
         origin = self.stamps.origin_ns
+        seen = len(self._inbox.applied)
         out, refusals = self._inbox.at(t, stamp_ns if origin is None else origin, x3)
+        for _, when, value in self._inbox.applied[seen:]:
+            what = f"setpoint {value:g}" if value is not None else "unstamped trajectory"
+            self.get_logger().info(f"{what} applied from t = {when:.9g} s")
         for reason in refusals:
             self.health.count("refused_commands")
             self.get_logger().warning(reason)

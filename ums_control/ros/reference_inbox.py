@@ -49,6 +49,11 @@ class ReferenceInbox:
         )
         self.dt, self.dt_ns = dt, dt_ns
         self._queue: list[tuple[int | None, TrajectoryCommand | SetpointCommand]] = []
+        self.applied: list[tuple[str, float, float | None]] = []
+        """Each unstamped command (a setpoint; a trajectory stamped 0) with the sample time
+        [s] it was applied from, and a setpoint's value: (``setpoint``, t, value) or
+        (``trajectory``, t, None). The node logs each (docs/design.md §1.4: the determinism
+        rule); ``simulate --reference`` with that time reproduces the run."""
 
     @property
     def source(self) -> str:
@@ -92,6 +97,9 @@ class ReferenceInbox:
             return None, []
         for cmd_ns, cmd in self._queue:
             when = None if cmd_ns is None else self.time_of(cmd_ns, origin_ns)
+            if when is None:  # from this sample on (CommandedReference.at)
+                value = cmd.value if isinstance(cmd, SetpointCommand) else None
+                self.applied.append((ref.source, t, value))
             if isinstance(cmd, TrajectoryCommand):
                 ref.schedule(TrajectoryCommand(when, cmd.points))
             else:
