@@ -29,7 +29,7 @@ calls.
 * USV with ``reference_source`` ``path``: ``controller/path`` (nav_msgs/Path in ``odom``)
   feeds a :class:`~ums_control.core.usv_path.PathFollower` through a
   :class:`~.reference_inbox.PathInbox` (segment by segment, zero surge with the heading held
-  before the first path and after the last waypoint).
+  before the first path and after the last waypoint). The handlers: :mod:`.controller_commands`.
 
 Time (docs/design.md §7.1): the reference is evaluated at t − t0, t0 = the stamp of the first
 accepted sample unless ``time_origin`` fixes it. Our plant stamps t_k = k·dt from
@@ -37,7 +37,8 @@ accepted sample unless ``time_origin`` fixes it. Our plant stamps t_k = k·dt fr
 clock (a robot's wall clock, a simulator's ``/clock``) may be jittered, off the
 grid, at another rate: any increasing stamp is used. The node measures the rate it
 actually receives and warns when the discrete boundary-layer check of docs/design.md §5
-fails at that rate (ρ ≥ 1: S alternates sign every sample; ρ ≥ 2: unstable).
+fails at that rate (ρ ≥ 1: S alternates sign every sample; ρ ≥ 2: unstable;
+:mod:`.controller_rate`).
 
 A repeated stamp (the plant's start-up re-send) is answered with the stored
 command; an older stamp, a first stamp (or one after a pause longer than
@@ -55,22 +56,13 @@ deactivate publishes one zero command, then nothing; a stop while commanding
 (SIGINT / SIGTERM) publishes one zero command too. Activated again, the first input
 more than ``max_gap`` after the last one is no gap (said at INFO, not warned).
 
-Watchdog (steady clock, armed by the first valid input after activation): when the
-last valid input is older than ``watchdog_timeout`` in wall time — and, when the node runs on sim
-time, also in sim time — the node publishes zero effort every half timeout with a
-throttled warning, until data returns. The sim-time condition keeps a lock-step
-run (where sim time only advances with the loop, and stops at the end of the
-run) from tripping merely because the loop is paused. Nor does it trip when the
-inputs stopped because the run ended: our plant announces the stamp of its last
-sample on ``plant/done`` (transient local), and an input stream whose last sample
-is that one is finished, not stale (also on wall time, e.g. ``ros2 run`` without
-``use_sim_time``). A plant that stops anywhere else still trips it.
+The watchdog (zero effort when the input goes stale): :mod:`.controller_watchdog`.
+
 """
 
 from __future__ import annotations
 
 import math
-import statistics
 import sys
 import time
 from collections import deque
@@ -87,7 +79,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory
 
-from ..core.gain_layer import sampled_boundary_layer
 from ..core.joint_loop import JointController, JointLoop
 from ..core.scenario import USVScenario
 from ..core.usv import usv_control
@@ -107,38 +98,32 @@ from ..interface import (
     MessageRejected,
     StampTracker,
     decode_estimate,
-    decode_joint_trajectory,
     decode_odometry,
-    decode_setpoint,
     fill_effort_command,
     fill_status,
     fill_status_layout,
     fill_wrench_ns,
     fjm_status_values,
-    stamp_to_ns,
     unwrap_angle,
     usv_status_values,
 )
 from ..systems import system_for
-from .managed import UmsLifecycleNode
+from .controller_commands import ReferenceCommands
+from .controller_rate import (
+    RATE_CHECK_PERIOD,
+    RATE_WINDOW,
+    ReceivedRateCheck,
+)
+from .controller_watchdog import ControllerWatchdog
 from .params import NodeConfig
-from .reference_inbox import PathInbox, ReferenceInbox, decode_path
+from .reference_inbox import PathInbox, ReferenceInbox
 from .runner import diagnostic_level, input_tracker, node_main
-
-RATE_WINDOW = 200
-"""Accepted inputs whose median interval gives the received rate."""
-RATE_MIN_SAMPLES = 20
-"""Inputs needed before the received rate is judged."""
-RATE_CHECK_PERIOD = 1.0
-"""Period of the received-rate check [s] (wall clock)."""
-RATE_WARN_PERIOD = 10.0
-"""A failing boundary-layer check at the received rate warns at most this often [s]."""
 
 STOP_ACK_TIMEOUT = 0.5
 """Longest wait for the readers to acknowledge the zero command of a stop [s]."""
 
 
-class ControllerNode(UmsLifecycleNode):
+class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
     """HSMC / PBHSMC (FJM) or the USV PBHSMC as a node (docs/design.md §7).
 
     Parameters
@@ -243,56 +228,6 @@ class ControllerNode(UmsLifecycleNode):
         """The scenario's loop (a system on ``joint_states``), None for the USV."""
         make_loop = system_for(self.model).joint_loop
         return None if make_loop is None else make_loop(scenario)
-
-    # ------------------------------------------------------------------ reference commands
-
-    def _on_setpoint(self, msg: Float64MultiArray) -> None:
-        """A setpoint [rad]: the filter's target from the next sample on."""
-        try:
-            reason = self._inbox.offer_setpoint(decode_setpoint(msg))
-        except MessageRejected as exc:
-            reason = exc.reason
-        self._took(TOPIC_SETPOINT, reason)
-
-    def _on_trajectory(self, msg: JointTrajectory) -> None:
-        """A trajectory of the unactuated joint, for the time of its stamp (0: now)."""
-        try:
-            reason = self._inbox.offer_trajectory(
-                *decode_joint_trajectory(msg, self.joint_names[1])
-            )
-        except MessageRejected as exc:
-            reason = exc.reason
-        self._took(TOPIC_JOINT_TRAJECTORY, reason)
-
-    def _on_path(self, msg: NavPath) -> None:
-        """The vessel's waypoints, for the time of the stamp (0: now)."""
-        try:
-            reason = self._paths.offer(*decode_path(msg))
-        except MessageRejected as exc:
-            reason = exc.reason
-        self._took(TOPIC_PATH, reason)
-
-    def _took(self, topic: str, reason: str | None) -> None:
-        if reason is None:
-            self.health.count("reference_commands")
-        else:
-            self.reject(topic, reason)
-
-    def _reference_at(self, t: float, stamp_ns: int, x3: float) -> Any:
-        """x3d and its derivatives at sample time ``t`` (None: the paper's reference)."""
-        origin = self.stamps.origin_ns
-        seen = len(self._inbox.applied)
-        out, refusals = self._inbox.at(t, stamp_ns if origin is None else origin, x3)
-        for _, when, value in self._inbox.applied[seen:]:
-            what = f"setpoint {value:g}" if value is not None else "unstamped trajectory"
-            self.get_logger().info(f"{what} applied from t = {when:.9g} s")
-        for reason in refusals:
-            self.health.count("refused_commands")
-            self.get_logger().warning(reason)
-        return out
-
-    def _watchdog_period(self) -> float:
-        return min(max(0.5 * self._watchdog_timeout, 0.001), 0.5)
 
     # ------------------------------------------------------------------ inputs
 
@@ -446,67 +381,6 @@ class ControllerNode(UmsLifecycleNode):
             self.tripped = False
             self.get_logger().info("input is back: watchdog released")
 
-    # ------------------------------------------------------------------ watchdog
-
-    def _on_run_done(self, msg: TimeMsg) -> None:
-        """The plant's run ended with the sample stamped ``msg`` (t_N)."""
-        try:
-            self._run_done_ns = stamp_to_ns(msg)
-        except MessageRejected:
-            return
-        self.get_logger().info(f"the plant's run ended at t = {self._run_done_ns * 1e-9:g} s")
-
-    def input_is_stale(self, now: float | None = None) -> bool:
-        """Watchdog condition (see the module docstring); False before the first input."""
-        last = self.health.last_input
-        if last is None:
-            return False
-        if self._run_done_ns is not None and self._last_stamp_ns == self._run_done_ns:
-            return False  # the last input was the run's last sample: finished, not stale
-        now = time.monotonic() if now is None else now
-        if now - last <= self._watchdog_timeout:
-            return False
-        clock = self.get_clock()
-        if getattr(clock, "ros_time_is_active", False):
-            sim_age = (clock.now().nanoseconds - self._last_stamp_ns) * 1e-9
-            if sim_age <= self._watchdog_timeout:
-                return False
-        return True
-
-    def _check_watchdog(self) -> None:
-        if not self.input_is_stale():
-            return
-        if not self.tripped:
-            self.tripped = True
-            self.health.count("watchdog_trips")
-        self.get_logger().warning(
-            f"no fresh input for more than {self._watchdog_timeout:g} s: zero effort",
-            throttle_duration_sec=1.0,
-        )
-        self.health.count("watchdog_zero_commands")
-        self._cmd_pub.publish(self._zero_command())
-
-    def _zero_command(self) -> Any:
-        """A zero-effort command (the USV's stamped with the last sample)."""
-        if isinstance(self._cmd, WrenchStamped):
-            zero: Any = WrenchStamped()
-            fill_wrench_ns(zero, self.stamps.last_ns or 0, 0.0, 0.0)
-        else:
-            zero = Float64MultiArray()
-            fill_effort_command(zero, 0.0)
-        return zero
-
-    def is_commanding(self, now: float | None = None) -> bool:
-        """Its last command answers an input less than ``watchdog_timeout`` old (wall time).
-
-        Not when that input was the run's last sample (``plant/done``): the run is over.
-        """
-        last = self.health.last_input
-        if self._run_done_ns is not None and self._last_stamp_ns == self._run_done_ns:
-            return False
-        now = time.monotonic() if now is None else now
-        return last is not None and now - last <= self._watchdog_timeout
-
     def on_activated(self) -> None:
         """Active: the watchdog re-arms with the first input from now on; after a
         deactivate, the first input beyond ``max_gap`` is no gap (said at INFO)."""
@@ -550,38 +424,6 @@ class ControllerNode(UmsLifecycleNode):
             self._watchdog.cancel()
             self.destroy_timer(self._watchdog)
             self._watchdog = self.wall_timer(self._watchdog_period(), self._check_watchdog)
-
-    # ------------------------------------------------------------------ received rate
-
-    def check_input_rate(self) -> None:
-        """Measure the received input rate; warn when the boundary layer fails at it.
-
-        The rate is 1 / median interval of the last :data:`RATE_WINDOW` accepted
-        inputs; the check is docs/design.md §5's discrete boundary layer
-        (:func:`~ums_control.core.gain_layer.sampled_boundary_layer`) at that period:
-        ρ ≥ 1 makes S alternate sign every sample, ρ ≥ 2 is unstable. A failing
-        check warns at once and then every :data:`RATE_WARN_PERIOD` seconds.
-        """
-        if len(self._intervals) < RATE_MIN_SAMPLES:
-            return
-        period = statistics.median(self._intervals) / NS_PER_S
-        if period <= 0.0:
-            return
-        self.input_rate = 1.0 / period
-        bl = sampled_boundary_layer(self._scenario.controller, period)
-        self.boundary_layer_ratio = float(bl["ratio"])
-        if bl["monotone"]:
-            return
-        now = time.monotonic()
-        if now - self._rate_warned_at < RATE_WARN_PERIOD:
-            return
-        self._rate_warned_at = now
-        what = "unstable (rho >= 2)" if not bl["stable"] else "S alternates sign (rho >= 1)"
-        self.get_logger().warning(
-            f"input rate {self.input_rate:.1f} Hz: the discrete boundary layer fails at this "
-            f"rate, rho = {self.boundary_layer_ratio:.3g}: {what}; lower the reaching gains or "
-            f"raise the rate (ums-control check-gains SCENARIO --rate {self.input_rate:.0f})"
-        )
 
     def diagnostic_values(self) -> dict[str, Any]:
         """Watchdog state, last sample index, time origin, received rate and ρ."""
