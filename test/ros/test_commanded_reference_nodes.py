@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -56,34 +57,53 @@ def _reference_file(tmp: Path, stamp: float, joints: list[str]) -> Path:
     return path
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
-def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(
-    tmp_path: Path, case: str
-) -> None:
+def _trajectory(stamp: float, joints: list[str]) -> Any:
+    """The JointTrajectory a user sends: two points, stamped ``stamp`` [s]."""
     from builtin_interfaces.msg import Duration
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+    msg = JointTrajectory()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
+    msg.joint_names = joints
+    for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
+        pt = JointTrajectoryPoint()
+        pt.positions, pt.velocities = pos, vel
+        pt.time_from_start = Duration(sec=int(tfs), nanosec=round((tfs % 1) * 1e9))
+        msg.points.append(pt)
+    return msg
+
+
+_RUNS: dict[str, tuple[Path, Path, float]] = {}
+
+
+def _recorded(case: str, factory: pytest.TempPathFactory) -> tuple[Path, Path, float]:
+    """(scenario file, bag, stamp sent) of the lock-step run of ``case`` receiving the
+    trajectory; run once per session (the equality and the replay tests share it)."""
+    if case not in _RUNS:
+        from trajectory_msgs.msg import JointTrajectory
+
+        name, joints, _ = CASES[case]
+        work = factory.mktemp(f"commanded_{case}")
+        scn, bag = _scenario(work, name), work / "bag"
+        _, stamp = run_receiving(
+            scn, bag, work, DURATION, "/controller/joint_trajectory", JointTrajectory,
+            lambda t: _trajectory(t, joints),
+        )  # fmt: skip
+        _RUNS[case] = (scn, bag, stamp)
+    return _RUNS[case]
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(
+    tmp_path: Path, tmp_path_factory: pytest.TempPathFactory, case: str
+) -> None:
     from ums_control import cli
     from ums_control.bag import topic_counts
     from ums_control.bag.signals import signals_from_bag
     from ums_control.core.simulate import SimResult
 
-    def trajectory(stamp: float) -> JointTrajectory:
-        msg = JointTrajectory()
-        msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
-        msg.joint_names = joints
-        for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
-            pt = JointTrajectoryPoint()
-            pt.positions, pt.velocities = pos, vel
-            pt.time_from_start = Duration(sec=int(tfs), nanosec=round((tfs % 1) * 1e9))
-            msg.points.append(pt)
-        return msg
-
-    name, joints, keys = CASES[case]
-    scn, bag = _scenario(tmp_path, name), tmp_path / "bag"
-    _, stamp = run_receiving(
-        scn, bag, tmp_path, DURATION, "/controller/joint_trajectory", JointTrajectory, trajectory
-    )
+    _, joints, keys = CASES[case]
+    scn, bag, stamp = _recorded(case, tmp_path_factory)
     assert stamp < DURATION - 1.25, f"sent too late: stamp {stamp} s"
     ref = _reference_file(tmp_path, stamp, joints)
     out = tmp_path / "off.npz"
@@ -105,6 +125,69 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(
 
     again = reobserve(bag, scn)
     assert again.rms_vs_recorded == [0.0, 0.0, 0.0, 0.0] and not again.incomplete
+
+
+def test_replay_of_a_commanded_bag_republishes_the_trajectory(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    """``ums-control replay`` of the FJM's commanded bag publishes ``controller/joint_trajectory``
+    again, the message the run received (stamp, joints, points) (issue 26: replay of a
+    commanded bag); the bag's signals carry the commanded x3d that ``report`` plots as the
+    reference (its Fig. 3 draws ``q_l_ref``): held at 0, then the trajectory's 0.2 rad at
+    0.5 s after the stamp."""
+    import subprocess
+    import sys
+    import threading
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from trajectory_msgs.msg import JointTrajectory
+
+    from ums_control.bag.signals import signals_from_bag
+
+    scn, bag, stamp = _recorded("fjm", tmp_path_factory)
+    ctx = Context()
+    rclpy.init(
+        context=ctx,
+        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    got: list[Any] = []
+    try:
+        node = rclpy.create_node("listener", context=ctx)
+        node.create_subscription(JointTrajectory, "/controller/joint_trajectory", got.append, 10)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        spin = threading.Thread(target=ex.spin, daemon=True)
+        spin.start()
+        proc = subprocess.run(
+            [sys.executable, "-m", "ums_control.cli", "replay", str(bag), "--rate", "4",
+             "--topics", "/controller/joint_trajectory",
+             "--wait-for", "/controller/joint_trajectory"],
+            capture_output=True, text=True, timeout=120, env=os.environ.copy(),
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        deadline = time.monotonic() + 5.0
+        while not got and time.monotonic() < deadline:
+            time.sleep(0.05)
+        ex.shutdown()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    assert len(got) == 1, f"{len(got)} trajectories republished"
+    msg, want = got[0], _trajectory(stamp, ["motor", "link"])
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (
+        want.header.stamp.sec,
+        want.header.stamp.nanosec,
+    )
+    assert list(msg.joint_names) == ["motor", "link"]
+    assert [list(p.positions) for p in msg.points] == [list(p.positions) for p in want.points]
+    assert [p.time_from_start.nanosec for p in msg.points] == [500_000_000, 250_000_000]
+    sig = signals_from_bag(bag).signals
+    k0 = round(stamp * 1000.0)
+    assert np.all(sig["q_l_ref"][: k0 + 1] == 0.0)
+    assert sig["q_l_ref"][k0 + 500] == pytest.approx(0.2, abs=1e-12)
 
 
 def _estimate(k: int, x3: float) -> Any:
