@@ -98,3 +98,17 @@ def test_a_given_x1d_refuses_a_commanded_source_in_one_line() -> None:
 def test_paper_class1_run_refuses_commands() -> None:
     with pytest.raises(ValueError, match="reference_source is 'paper'"):
         simulate(load_scenario("fjm_class1").scenario, duration=0.01, commands=COMMANDS)
+
+
+def test_the_feedforward_uses_the_models_own_constants() -> None:
+    """The SymPy work is cached by expression, the constants bound per model: a model with
+    other values (a run-time change) solves its own f2(x1d, x3d) = ẍ3d."""
+    model = load_scenario("fjm_class1").scenario.model
+    other = model.with_values([1.3 * v for v in model.values])
+    d = (0.4, 0.1, -0.3, 0.2, 0.5)
+    a, b = Class1Feedforward(model)(d), Class1Feedforward(other)(d)
+    assert a.x1d != b.x1d
+    for m, r in ((model, a), (other, b)):
+        assert float(m.f2(np.array([r.x1d, r.x2d, r.x3d, r.x4d]))) == pytest.approx(
+            -0.3, abs=1e-12
+        )

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -105,13 +106,19 @@ class Class1Feedforward:
 def _candidates(model: Class1Model) -> list[Any]:
     """Every solution x1d = h(q0, q2) of f2(x1d, q0) = q2 with x2d, ẋ2d as total
     derivatives, compiled as ``fn(q0, …, q4) -> (x1d, x2d, ẋ2d)`` at the nominal constants."""
-    ex = model.expressions
+    return [fn.bind(model.values) for fn in _compiled(model.constants, model.expressions.f2)]
+
+
+@lru_cache(maxsize=64)
+def _compiled(constants: tuple[str, ...], f2_text: str) -> tuple[Any, ...]:
+    """The SymPy work of :func:`_candidates`, once per (constants, f2): about 0.5 s, which a
+    node whose parameters change (a new loop, new values) must not pay again."""
     xs = [symbol(n) for n in STATE_NAMES]
-    f2 = parse_expression("f2", ex.f2, STATE_NAMES, model.constants)
+    f2 = parse_expression("f2", f2_text, STATE_NAMES, constants)
     t = sympy.Dummy("t", real=True)
     q = sympy.Function("q", real=True)(t)
     qs = [sympy.Dummy(f"q{i}", real=True) for i in range(5)]
-    cs = [symbol(n) for n in model.constants]
+    cs = [symbol(n) for n in constants]
     back = {sympy.Derivative(q, (t, i)): qs[i] for i in range(4, 0, -1)}
     out = []
     for x1 in _solve_x1d(f2, xs, q, sympy.Derivative(q, (t, 2))):
@@ -121,12 +128,12 @@ def _candidates(model: Class1Model) -> list[Any]:
             fn = compile_bindable("commanded reference", [*qs, *cs], exprs, len(cs))
         except ExpressionError:
             continue  # one of several solutions, undefined: the others remain
-        out.append(fn.bind(model.values))
+        out.append(fn)
     if not out:
         raise Class1Error(
             "x1d", "f2(x1, x3d) = ẍ3d gives an undefined x1d (a division by zero, log(0) …)"
         )
-    return out
+    return tuple(out)
 
 
 def class1_commanded_reference(
