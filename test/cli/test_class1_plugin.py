@@ -67,11 +67,12 @@ def test_a_plugins_file_is_checked_as_a_class1_file(tmp_path: Path) -> None:
         path.write_text(yaml.safe_dump(raw), encoding="utf-8")
         with pytest.raises(ConfigError, match=r"true_values: 2 values for 3 constants"):
             load_scenario(path)
-        # it follows its own x3d only, as a class-(1) file (docs/design.md §1.4)
+        # it follows its own x3d only: its x1d is a function of t, nothing relates it to a
+        # commanded x3d (docs/design.md §1.4)
         raw["/**/plant"]["ros__parameters"]["true_values"] = [1.0, 1.0, 1.0]
         raw["/**/controller"]["ros__parameters"]["reference_source"] = "setpoint"
         path.write_text(yaml.safe_dump(raw), encoding="utf-8")
-        with pytest.raises(ConfigError, match=r"controller\.reference_source: 'setpoint': "):
+        with pytest.raises(ConfigError, match=r"controller\.reference_source: 'setpoint': .*x1d"):
             load_scenario(path)
 
 
