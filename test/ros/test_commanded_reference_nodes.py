@@ -1,11 +1,13 @@
 """A lock-step run that receives a trajectory on ``controller/joint_trajectory`` equals
 ``ums-control simulate --reference`` of the same trajectory bit for bit (issue 26,
-docs/design.md §1.4), and records it in the bag."""
+docs/design.md §1.4), and records it in the bag: the FJM (``model: fjm``) and a system of
+class (1) (the two-mass benchmark, x1d from the commanded x3d by docs/design.md §9's rule)."""
 
 from __future__ import annotations
 
 import importlib.util
 import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -24,60 +26,96 @@ DURATION = 3.8
 """Run length [s]: the trajectory (1.25 s long) is sent by ~2 s."""
 
 
-def _scenario(tmp: Path) -> Path:
-    raw = yaml.safe_load((REPO / "config" / "fjm_pbsmo_pbhsmc.yaml").read_text("utf-8"))
-    raw["/**/controller"]["ros__parameters"]["reference_source"] = "trajectory"
-    path = tmp / "fjm_trajectory.yaml"
-    path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+CASES = {
+    # file, joint names, the signals compared (the unactuated coordinate's reference first)
+    "fjm": ("fjm_pbsmo_pbhsmc", ["motor", "link"],
+            ("q_l_ref", "q_m", "q_l", "q_l_hat", "u", "S", "dq_l_ref", "q_m_ref")),
+    "class1": ("twomass_pbsmo_pbhsmc", ["mass1", "mass2"],
+               ("x3d", "x1", "x3", "x3_hat", "u", "S", "x1d")),
+}  # fmt: skip
+
+
+def _scenario(tmp: Path, name: str = "fjm_pbsmo_pbhsmc") -> Path:
+    """The shipped file with ``reference_source: trajectory`` (a text edit: a YAML dump would
+    unquote ``effort_unit: "N"``, which ROS 2 then reads as a boolean)."""
+    head = "/**/controller:\n  ros__parameters:\n"
+    text = (REPO / "config" / f"{name}.yaml").read_text("utf-8")
+    assert text.count(head) == 1
+    path = tmp / f"{name}_trajectory.yaml"
+    path.write_text(text.replace(head, head + "    reference_source: trajectory\n"), "utf-8")
     return path
 
 
-def _reference_file(tmp: Path, stamp: float) -> Path:
+def _reference_file(tmp: Path, stamp: float, joints: list[str]) -> Path:
     path = tmp / "ref.yaml"
     pts = [
         {"time_from_start": 0.5, "positions": [0.7, 0.2], "velocities": [0.0, 0.4]},
         {"time_from_start": 1.25, "positions": [0.0, 0.3]},
     ]
-    doc = {"joint_names": ["motor", "link"], "trajectories": [{"stamp": stamp, "points": pts}]}
+    doc = {"joint_names": joints, "trajectories": [{"stamp": stamp, "points": pts}]}
     path.write_text(yaml.safe_dump(doc), encoding="utf-8")
     return path
 
 
-def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path: Path) -> None:
+def _trajectory(stamp: float, joints: list[str]) -> Any:
+    """The JointTrajectory a user sends: two points, stamped ``stamp`` [s]."""
     from builtin_interfaces.msg import Duration
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+    msg = JointTrajectory()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
+    msg.joint_names = joints
+    for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
+        pt = JointTrajectoryPoint()
+        pt.positions, pt.velocities = pos, vel
+        pt.time_from_start = Duration(sec=int(tfs), nanosec=round((tfs % 1) * 1e9))
+        msg.points.append(pt)
+    return msg
+
+
+_RUNS: dict[str, tuple[Path, Path, float]] = {}
+
+
+def _recorded(case: str, factory: pytest.TempPathFactory) -> tuple[Path, Path, float]:
+    """(scenario file, bag, stamp sent) of the lock-step run of ``case`` receiving the
+    trajectory; run once per session (the equality and the replay tests share it)."""
+    if case not in _RUNS:
+        from trajectory_msgs.msg import JointTrajectory
+
+        name, joints, _ = CASES[case]
+        work = factory.mktemp(f"commanded_{case}")
+        scn, bag = _scenario(work, name), work / "bag"
+        _, stamp = run_receiving(
+            scn, bag, work, DURATION, "/controller/joint_trajectory", JointTrajectory,
+            lambda t: _trajectory(t, joints),
+        )  # fmt: skip
+        _RUNS[case] = (scn, bag, stamp)
+    return _RUNS[case]
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(
+    tmp_path: Path, tmp_path_factory: pytest.TempPathFactory, case: str
+) -> None:
     from ums_control import cli
     from ums_control.bag import topic_counts
     from ums_control.bag.signals import signals_from_bag
     from ums_control.core.sim_result import SimResult
 
-    def trajectory(stamp: float) -> JointTrajectory:
-        msg = JointTrajectory()
-        msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
-        msg.joint_names = ["motor", "link"]
-        for tfs, pos, vel in ((0.5, [0.7, 0.2], [0.0, 0.4]), (1.25, [0.0, 0.3], [])):
-            pt = JointTrajectoryPoint()
-            pt.positions, pt.velocities = pos, vel
-            pt.time_from_start = Duration(sec=int(tfs), nanosec=round((tfs % 1) * 1e9))
-            msg.points.append(pt)
-        return msg
-
-    scn, bag = _scenario(tmp_path), tmp_path / "bag"
-    _, stamp = run_receiving(
-        scn, bag, tmp_path, DURATION, "/controller/joint_trajectory", JointTrajectory, trajectory
-    )
+    _, joints, keys = CASES[case]
+    scn, bag, stamp = _recorded(case, tmp_path_factory)
     assert stamp < DURATION - 1.25, f"sent too late: stamp {stamp} s"
-    ref = _reference_file(tmp_path, stamp)
+    ref = _reference_file(tmp_path, stamp, joints)
     out = tmp_path / "off.npz"
     code = cli.main(["simulate", str(scn), "--duration", str(DURATION), "--reference", str(ref),
                      "--out", str(out), "-q"])  # fmt: skip
     assert code == 0
     off = SimResult.load_npz(out)
     run = signals_from_bag(bag)
-    for k in ("q_m", "q_l", "q_l_hat", "u", "S", "q_l_ref", "dq_l_ref", "q_m_ref"):
+    assert off.meta["reference_source"] == "trajectory"
+    for k in keys:
         np.testing.assert_array_equal(run.signals[k], off.signals[k], err_msg=k)
-    ref_x3 = off.signals["q_l_ref"]
+    ref_x3 = off.signals[keys[0]]
     k0 = round(stamp * 1000.0)
     assert np.all(ref_x3[: k0 + 1] == 0.0) and ref_x3[k0 + 600] != 0.0  # held, then followed
     assert topic_counts(bag)["/controller/joint_trajectory"] == 1
@@ -87,6 +125,69 @@ def test_lockstep_run_receiving_a_trajectory_equals_simulate_reference(tmp_path:
 
     again = reobserve(bag, scn)
     assert again.rms_vs_recorded == [0.0, 0.0, 0.0, 0.0] and not again.incomplete
+
+
+def test_replay_of_a_commanded_bag_republishes_the_trajectory(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    """``ums-control replay`` of the FJM's commanded bag publishes ``controller/joint_trajectory``
+    again, the message the run received (stamp, joints, points) (issue 26: replay of a
+    commanded bag); the bag's signals carry the commanded x3d that ``report`` plots as the
+    reference (its Fig. 3 draws ``q_l_ref``): held at 0, then the trajectory's 0.2 rad at
+    0.5 s after the stamp."""
+    import subprocess
+    import sys
+    import threading
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from trajectory_msgs.msg import JointTrajectory
+
+    from ums_control.bag.signals import signals_from_bag
+
+    scn, bag, stamp = _recorded("fjm", tmp_path_factory)
+    ctx = Context()
+    rclpy.init(
+        context=ctx,
+        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    got: list[Any] = []
+    try:
+        node = rclpy.create_node("listener", context=ctx)
+        node.create_subscription(JointTrajectory, "/controller/joint_trajectory", got.append, 10)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        spin = threading.Thread(target=ex.spin, daemon=True)
+        spin.start()
+        proc = subprocess.run(
+            [sys.executable, "-m", "ums_control.cli", "replay", str(bag), "--rate", "4",
+             "--topics", "/controller/joint_trajectory",
+             "--wait-for", "/controller/joint_trajectory"],
+            capture_output=True, text=True, timeout=120, env=os.environ.copy(),
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        deadline = time.monotonic() + 5.0
+        while not got and time.monotonic() < deadline:
+            time.sleep(0.05)
+        ex.shutdown()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    assert len(got) == 1, f"{len(got)} trajectories republished"
+    msg, want = got[0], _trajectory(stamp, ["motor", "link"])
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (
+        want.header.stamp.sec,
+        want.header.stamp.nanosec,
+    )
+    assert list(msg.joint_names) == ["motor", "link"]
+    assert [list(p.positions) for p in msg.points] == [list(p.positions) for p in want.points]
+    assert [p.time_from_start.nanosec for p in msg.points] == [500_000_000, 250_000_000]
+    sig = signals_from_bag(bag).signals
+    k0 = round(stamp * 1000.0)
+    assert np.all(sig["q_l_ref"][: k0 + 1] == 0.0)
+    assert sig["q_l_ref"][k0 + 500] == pytest.approx(0.2, abs=1e-12)
 
 
 def _estimate(k: int, x3: float) -> Any:
@@ -147,6 +248,7 @@ def test_node_holds_takes_a_setpoint_and_rejects_the_other_source() -> None:
             node._on_setpoint(Float64MultiArray(data=[0.3, 0.1]))
             assert "2 values, expected 1" in node.health.last_reason
             assert node.health.rejected == 2 and node.health.extra["reference_commands"] == 1
+            applied = list(node._inbox.applied)
         finally:
             node.destroy_node()
     finally:
@@ -160,6 +262,13 @@ def test_node_holds_takes_a_setpoint_and_rejects_the_other_source() -> None:
     got = [r["x3d"] for r in rows]
     assert got[:4] == [0.05] * 4 and got[10] > 0.05
     assert got == expected
+    # the determinism rule (docs/design.md §1.4): the unstamped setpoint applied from the
+    # first sample after its arrival, t_3, which the node reports (and logs); a setpoint
+    # file naming that time (simulate --reference) gives the same reference bit for bit
+    assert applied == [("setpoint", 0.003, 0.3)]
+    replay = CommandedReference(sf.scenario.reference.__class__("setpoint"), 0.001)
+    replay.schedule(SetpointCommand(applied[0][1], 0.3))
+    assert [replay.at(k * 0.001, 0.05)[0] for k in range(200)] == got
 
 
 def _trajectory_msg(names: list[str], points: list[dict[str, Any]], stamp_ns: int = 0) -> Any:
