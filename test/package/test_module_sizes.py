@@ -29,7 +29,6 @@ STILL_OVER = frozenset(
         "core/montecarlo.py",
         "core/tuning.py",
         "params/scenario_rows.py",
-        "ros/controller_node.py",
         "ros/params.py",
         "ros/recorder_node.py",
         "studies/tune.py",
