@@ -178,6 +178,10 @@ class Class1Observer:
             self.estimate, y1, y3, u, t, self.dt, self.gains, self.model
         )
 
+    def disturbance_torques(self) -> tuple[Real, Real] | None:
+        """None: no disturbance observer for a class-(1) file (docs/design.md §1.6)."""
+        return None
+
     def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
         """x̂(t) → x̂(t + Δ) in n = ceil(Δ/dt − 1e-9) equal substeps (docs/design.md §7.1).
 
@@ -394,8 +398,12 @@ class Class1Loop:
         xh: tuple[Real, Real, Real, Real],
         t: Real,
         reference: Derivatives | None = None,
+        d_hat: tuple[Real, Real] | None = None,
     ) -> FJMControlOutput:
         """:func:`class1_control` with the scenario's gains and nominal model.
+
+        ``d_hat`` is unused: the disturbance observer (extension, docs/design.md §1.6) is
+        refused at load for a class-(1) file.
 
         Raises
         ------

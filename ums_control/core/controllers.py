@@ -49,6 +49,10 @@ class FJMControllerGains:
         extension (not in the paper), docs/design.md §1.5; 0 (the default) is the paper's law.
     integral_limit : float
         Clamp |k_i·z| ≤ limit [rad/s] (extension, docs/design.md §1.5); 0: no clamp.
+    disturbance_compensation : bool
+        Use the extended observer's lumped-disturbance estimates (d̂_m, d̂_l): cancel them
+        in the equivalent control and move x1d with d̂_l — an extension (not in the paper),
+        docs/design.md §1.6; False (the default) is the paper's law.
     """
 
     kind: ControllerKind = "pbhsmc"
@@ -64,6 +68,7 @@ class FJMControllerGains:
     reference: ReferenceKind = "feedforward"
     integral_gain: Real = 0.0
     integral_limit: Real = 0.0
+    disturbance_compensation: bool = False
 
     @property
     def integral(self) -> bool:
@@ -112,6 +117,8 @@ def fjm_control(
     p: FJMParams,
     desired: FJMReference | None = None,
     z: Real = 0.0,
+    d_hat: tuple[Real, Real] | None = None,
+    d_hat_rate: Real = 0.0,
 ) -> FJMControlOutput:
     """Control torque from the estimate ``xh`` at time ``t`` [s].
 
@@ -133,8 +140,18 @@ def fjm_control(
     (β/α)·k_i·e3 inside the bracket (HSMC: β·k_i·e3 before the division by α g), the
     term ż = e3 adds to Ṡ, so Ṡ keeps the reaching law above. k_i = 0 runs exactly the
     paper's operations.
+
+    Disturbance compensation (extension, not in the paper; docs/design.md §1.6), when
+    ``gains.disturbance_compensation`` and ``d_hat`` = (d̂_m, d̂_l) [N·m], the extended
+    observer's lumped disturbances as torques: x1d moves by −d̂_l/K (the flat output of
+    f2(x1d, x3d) + d̂2 = ẍ3d with d̂2 = d̂_l/I, d̂ taken as slowly varying: x2d, ẋ2d keep
+    §1.1's values), and f̂1 + d̂_m/J, f̂2 + d̂_l/I replace f̂1, f̂2 in both laws.
     """
     r = reference(t, p, gains.reference) if desired is None else desired
+    dob = gains.disturbance_compensation and d_hat is not None
+    if dob:
+        assert d_hat is not None
+        r = r._replace(x1d=r.x1d - d_hat[1] / p.K, x2d=r.x2d - d_hat_rate / p.K)
     x1, x2, x3, x4 = xh
     e1 = x1 - r.x1d
     e2 = x2 - r.x2d
@@ -153,6 +170,10 @@ def fjm_control(
     S = gains.alpha * s1 + gains.beta * s2
     f1h = f1(x1, x2, x3, p)
     f2h = f2(x1, x3, p)
+    if dob:
+        assert d_hat is not None
+        f1h = f1h + d_hat[0] / p.J
+        f2h = f2h + d_hat[1] / p.I
     g = p.input_gain
     sw = sat(S / gains.phi)
     if gains.kind == "pbhsmc":

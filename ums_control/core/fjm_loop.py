@@ -38,16 +38,20 @@ class FJMLoopController(FJMController):
         xh: tuple[Real, Real, Real, Real],
         t: Real,
         reference: Derivatives | None = None,
+        d_hat: tuple[Real, Real] | None = None,
     ) -> FJMControlOutput:
         """:func:`~ums_control.core.controllers.fjm_control` (with z, if on).
 
         ``reference``: x3d and four derivatives of a commanded reference at ``t``
         (:class:`~ums_control.core.commanded.CommandedReference`), fed forward by
         :func:`~ums_control.core.commanded.fjm_desired`; None: the paper's.
+        ``d_hat``: the extended observer's (d̂_m, d̂_l) [N·m] (extension,
+        docs/design.md §1.6), as the estimate's effort carries them.
         """
         if reference is None:
-            return super().control(xh, t)
-        return super().control(xh, t, fjm_desired(reference, self.params, self.reference_kind))
+            return super().control(xh, t, d_hat=d_hat)
+        desired = fjm_desired(reference, self.params, self.reference_kind)
+        return super().control(xh, t, desired, d_hat)
 
 
 class FJMLoop:

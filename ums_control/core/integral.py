@@ -44,6 +44,13 @@ def refuse_integral(gains: FJMControllerGains, what: str) -> None:
             "closed form here: set it to 0, or measure the file (ums-control tune FILE "
             "--evaluate, montecarlo, sweep)"
         )
+    if gains.disturbance_compensation:
+        raise ValueError(
+            f"{what} is derived for the paper's law; controller.disturbance_compensation "
+            "(disturbance observer, extension, not in the paper; docs/design.md §1.6) has no "
+            "closed form here: set it to false, or measure the file (ums-control tune FILE "
+            "--evaluate, montecarlo, sweep)"
+        )
 
 
 def integral_step(z: Real, out: FJMControlOutput, gains: FJMControllerGains, dt: float) -> Real:
@@ -107,22 +114,36 @@ class FJMController:
         self.dt = dt
         self.batch = batch
         self.z: Real = 0.0
+        self.d_prev: Real | None = None
         self.reset()
 
     def reset(self) -> None:
-        """z = 0 (the node re-initialises: activation, a restart, a gap)."""
+        """z = 0 and no previous d̂_l (the node re-initialises: activation, a restart, a
+        gap)."""
         self.z = 0.0 if self.batch is None else np.zeros(self.batch)
+        self.d_prev = None
 
     def control(
-        self, xh: tuple[Real, Real, Real, Real], t: Real, desired: FJMReference | None = None
+        self,
+        xh: tuple[Real, Real, Real, Real],
+        t: Real,
+        desired: FJMReference | None = None,
+        d_hat: tuple[Real, Real] | None = None,
     ) -> FJMControlOutput:
         """u_k from x̂_k at t_k (:func:`fjm_control`), then z_k → z_{k+1}.
 
         ``desired``: a commanded reference's desired state (None: the paper's).
+        ``d_hat``: the extended observer's (d̂_m, d̂_l) [N·m] (extension, docs/design.md
+        §1.6; used only with ``disturbance_compensation``).
         """
         g = self.gains
+        rate: Real = 0.0
+        if g.disturbance_compensation and d_hat is not None:
+            if self.d_prev is not None:
+                rate = (d_hat[1] - self.d_prev) / self.dt
+            self.d_prev = d_hat[1]
         if not g.integral:
-            return fjm_control(xh, t, g, self.params, desired)
-        out = fjm_control(xh, t, g, self.params, desired, self.z)
+            return fjm_control(xh, t, g, self.params, desired, d_hat=d_hat, d_hat_rate=rate)
+        out = fjm_control(xh, t, g, self.params, desired, self.z, d_hat, rate)
         self.z = integral_step(self.z, out, g, self.dt)
         return out

@@ -52,6 +52,11 @@ class JointObserver(Protocol):
         """x̂(t) → x̂(t + Δ) in ceil(Δ/dt) equal substeps; returns their number."""
         ...
 
+    def disturbance_torques(self) -> tuple[Real, Real] | None:
+        """(d̂_m, d̂_l) [N·m] of the disturbance observer (extension, docs/design.md §1.6);
+        None when the observer has none."""
+        ...
+
 
 class JointController(Protocol):
     """The control law of a loop, called once per new sample (it may keep a state).
@@ -69,11 +74,14 @@ class JointController(Protocol):
         xh: tuple[Real, Real, Real, Real],
         t: Real,
         reference: Derivatives | None = None,
+        d_hat: tuple[Real, Real] | None = None,
     ) -> FJMControlOutput:
         """u from the estimate ``xh`` and the reference at ``t`` [s] (Eq. 43 / Eq. 35).
 
         ``reference``: x3d and its four derivatives of a commanded reference at ``t``
         (docs/design.md §1.4); None: the scenario's own (``reference_source: paper``).
+        ``d_hat``: the observer's lumped-disturbance torques (d̂_m, d̂_l) [N·m] when the
+        disturbance observer (extension, docs/design.md §1.6) is on, else None.
         Called once per sample, in order: a state advances with each call.
 
         Raises

@@ -43,6 +43,7 @@ import numpy.typing as npt
 from . import usv_kernel
 from ._ops import Real
 from .controllers import FJMControllerGains
+from .disturbance_observer import disturbance_torques, dob_observer_step
 from .disturbances import (
     Disturbance,
     NoDisturbance,
@@ -249,16 +250,21 @@ def _run_fjm(
         return np.array(fjm_rhs(s[0], s[1], s[2], s[3], u, d_m * inv_j, d_l * inv_i, p_plant))
 
     ctl = FJMController(ctl_g, p_ctl, dt, b)  # z of the integral surface (extension), if on
+    dob = obs_g.disturbance  # the extended observer's d̂ (extension, docs/design.md §1.6)
+    dh: tuple[Any, Any] = (0.0, 0.0)
     for k in range(n + 1):
         t = k * dt
-        out = ctl.control(xh, t)
+        out = ctl.control(xh, t, d_hat=disturbance_torques(dh, p_obs) if dob else None)
         stream.update(k, x, xh, out.u, out.S, float(out.ref[2]))
         if record:
             rows.append((x, xh, out, value(t, k)))
         if k == n:
             break
         u = out.u
-        xh = observer_step(xh, x[0], x[2], u, t, dt, obs_g, p_obs)
+        if dob:
+            xh, dh = dob_observer_step(xh, dh, x[0], x[2], u, t, dt, obs_g, p_obs)
+        else:
+            xh = observer_step(xh, x[0], x[2], u, t, dt, obs_g, p_obs)
         x = _rk4(f, t, x, dt)
     result = BatchOutcome(stream.result())
     if record:

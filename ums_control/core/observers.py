@@ -12,6 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
 from ._ops import Real, sgn, sin
 from .fjm import FJMParams, f1, f2
 
@@ -37,6 +39,11 @@ class ObserverGains:
         γ1, γ2 > 0 of Eqs. 23-24 (PBSMO only; not given by the paper).
     r_amplitude : tuple of 2
         Amplitudes of the fictitious inputs r1 = a1 sin t, r2 = a2 sin t (PBSMO only).
+    disturbance_gain : tuple of 2
+        ℓ1, ℓ2 [1/s³] of the disturbance estimates d̂̇1 = ℓ1·x̃1, d̂̇2 = ℓ2·x̃3 — an
+        extension (not in the paper), docs/design.md §1.6
+        (:mod:`~ums_control.core.disturbance_observer`); (0, 0), the default, is the paper's
+        observer.
     """
 
     kind: ObserverKind = "pbsmo"
@@ -45,6 +52,12 @@ class ObserverGains:
     w_bar: tuple[Real, Real] = (0.3, 0.5)
     gamma: tuple[Real, Real] = (0.1, 0.1)
     r_amplitude: tuple[Real, Real] = (0.1, 0.05)
+    disturbance_gain: tuple[Real, Real] = (0.0, 0.0)
+
+    @property
+    def disturbance(self) -> bool:
+        """The disturbance-observer extension is on (some ℓ ≠ 0, docs/design.md §1.6)."""
+        return any(bool(np.any(np.asarray(v) != 0.0)) for v in self.disturbance_gain)
 
 
 def observer_rhs(

@@ -32,6 +32,7 @@ import numpy.typing as npt
 from ._ops import Real
 from .commanded import Command, CommandedReference, fjm_desired
 from .controllers import FJMControllerGains
+from .disturbance_observer import DISTURBANCE_LABEL, disturbance_torques, dob_observer_step
 from .disturbances import Disturbance, NominalFJM, make_disturbance
 from .fjm import FJMParams
 from .integral import EXTENSION_LABEL as INTEGRAL_LABEL
@@ -114,7 +115,13 @@ class USVPlant:
 
 
 class FJMObserver:
-    """Observer state x̂ advanced by explicit Euler (docs/design.md §3, step 3)."""
+    """Observer state x̂ advanced by explicit Euler (docs/design.md §3, step 3).
+
+    With ``gains.disturbance_gain`` ≠ 0 (extension, not in the paper; docs/design.md §1.6)
+    it also advances the lumped-disturbance estimate ``disturbance`` = (d̂1, d̂2) [rad/s²]
+    (:func:`~ums_control.core.disturbance_observer.dob_observer_step`); otherwise that stays
+    (0, 0) and x̂ advances by :func:`observer_step` exactly as before.
+    """
 
     def __init__(
         self, gains: ObserverGains, params: FJMParams, xh0: Sequence[Real], dt: float
@@ -122,13 +129,26 @@ class FJMObserver:
         self.gains = gains
         self.params = params
         self.estimate: Estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+        self.disturbance: tuple[Real, Real] = (0.0, 0.0)
         self.dt = dt
+
+    def _step(self, xh: Estimate, y1: Real, y3: Real, u: Real, t: float, h: float) -> Estimate:
+        if not self.gains.disturbance:
+            return observer_step(xh, y1, y3, u, t, h, self.gains, self.params)
+        xh, self.disturbance = dob_observer_step(
+            xh, self.disturbance, y1, y3, u, t, h, self.gains, self.params
+        )
+        return xh
+
+    def disturbance_torques(self) -> tuple[Real, Real] | None:
+        """(d̂_m, d̂_l) = (J·d̂1, I·d̂2) [N·m] (docs/design.md §1.6); None when off."""
+        if not self.gains.disturbance:
+            return None
+        return disturbance_torques(self.disturbance, self.params)
 
     def advance(self, y1: Real, y3: Real, u: Real, t: float) -> None:
         """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k)."""
-        self.estimate = observer_step(
-            self.estimate, y1, y3, u, t, self.dt, self.gains, self.params
-        )
+        self.estimate = self._step(self.estimate, y1, y3, u, t, self.dt)
 
     def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
         """x̂(t) → x̂(t + Δ) over an interval of any length Δ (docs/design.md §7.1).
@@ -159,7 +179,7 @@ class FJMObserver:
         h = interval / n
         xh = self.estimate
         for i in range(n):
-            xh = observer_step(xh, y1, y3, u, t + i * h, h, self.gains, self.params)
+            xh = self._step(xh, y1, y3, u, t + i * h, h)
         self.estimate = xh
         return n
 
@@ -338,6 +358,7 @@ def run_fjm(
     cref = _commanded(scenario, dt, commands)
     ctl = FJMController(ctl_g, p, dt, batch)
     zs: list[Real] | None = [] if ctl_g.integral else None  # extension only: z_int
+    dhs: list[tuple[Real, Real]] | None = [] if obs_g.disturbance else None  # extension only
     rows: list[tuple[State, Estimate, Any, tuple[Real, ...]]] = []
     append = rows.append
     value = dist.value
@@ -348,13 +369,16 @@ def run_fjm(
         xh = obs.estimate
         if zs is not None:
             zs.append(ctl.z)
+        dh = obs.disturbance_torques()
+        if dhs is not None:
+            dhs.append(dh)  # type: ignore[arg-type]
         if cref is None:
-            out = ctl.control(xh, t)
+            out = ctl.control(xh, t, d_hat=dh)
         else:
             d = cref.at(t, float(np.ravel(xh[2])[0]))
             if cref.refusals:
                 raise ValueError(cref.refusals[0])
-            out = ctl.control(xh, t, fjm_desired(d, p, ctl_g.reference))
+            out = ctl.control(xh, t, fjm_desired(d, p, ctl_g.reference), dh)
         append((x, xh, out, value(t, k)))
         if bar is not None and k % 1000 == 0:
             bar.update(min(1000, n + 1 - bar.n))
@@ -379,9 +403,16 @@ def run_fjm(
     for key in ("u", "u_raw", "S", "s1", "s2"):
         sig[key] = _series([getattr(o, key) for o in outs], batch)
     meta = _meta(scenario, run, seeds)
+    labels = []
     if zs is not None:  # the paper's runs keep their signals and meta as before
         sig["z_int"] = _series(zs, batch)
-        meta["extension"] = INTEGRAL_LABEL
+        labels.append(INTEGRAL_LABEL)
+    if dhs is not None:  # the extended observer's (d̂_m, d̂_l) [N·m], docs/design.md §1.6
+        arr = _columns(list(dhs), batch)
+        sig["d_m_hat"], sig["d_l_hat"] = arr[:, 0], arr[:, 1]
+        labels.append(DISTURBANCE_LABEL)
+    if labels:
+        meta["extension"] = "; ".join(labels)
     meta["engine"] = scenario.engine
     if cref is not None:  # the paper's runs keep their meta as before
         meta["reference_source"] = scenario.reference.source

@@ -359,6 +359,27 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         required=True,
     ),
     ParamSpec(
+        "disturbance_gain",
+        "float_array",
+        [0.0, 0.0],
+        "extension (not in the paper): gains l1, l2 [1/s^3] of the disturbance observer "
+        "d1_hat' = l1 (y1 - x1_hat), d2_hat' = l2 (y2 - x3_hat) (docs/design.md §1.6); "
+        "0 disables",
+        _FJM,
+        _O,
+        minimum=0.0,
+        length=2,
+    ),
+    ParamSpec(
+        "disturbance_compensation",
+        "bool",
+        False,
+        "extension (not in the paper): cancel the disturbance observer's d1_hat, d2_hat in "
+        "the equivalent control and move x1d with d2_hat (docs/design.md §1.6)",
+        _FJM,
+        _C,
+    ),
+    ParamSpec(
         "initial_estimate",
         "float_array",
         [0.0, 0.0, 0.0, 0.0],

@@ -49,6 +49,7 @@ def observer_gains(v: Mapping[str, Any]) -> ObserverGains:
         w_bar=tuple(v["w_bar"]),
         gamma=tuple(v["gamma"]),
         r_amplitude=tuple(v["r_amplitude"]),
+        disturbance_gain=tuple(v.get("disturbance_gain", (0.0, 0.0))),
     )
 
 
@@ -68,6 +69,7 @@ def fjm_controller_gains(v: Mapping[str, Any], where: str = "controller") -> FJM
         reference=v["reference"],
         integral_gain=v.get("integral_gain", 0.0),
         integral_limit=v.get("integral_limit", 0.0),
+        disturbance_compensation=bool(v.get("disturbance_compensation", False)),
     )
 
 

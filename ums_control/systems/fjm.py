@@ -43,11 +43,18 @@ def build_fjm_scenario(
             f"{params.m * params.L**2:g} kg m^2 (a link of mass m with its centre of "
             f"mass at L), got {params.I:g}"
         )
+    cg = fjm_controller_gains(ctl, f"{source}: controller")
+    if cg.disturbance_compensation and not og.disturbance:
+        raise ConfigError(
+            f"{source}: controller.disturbance_compensation: true needs the disturbance "
+            "observer (observer.disturbance_gain > 0; extension, not in the paper, "
+            "docs/design.md §1.6)"
+        )
     scn = FJMScenario(
         name=name,
         params=params,
         observer=og,
-        controller=fjm_controller_gains(ctl, f"{source}: controller"),
+        controller=cg,
         initial_state=_state(plant["initial_state"]),
         initial_estimate=_state(obs_sec["initial_estimate"]),
         run=run,

@@ -1,0 +1,99 @@
+"""The extended PBSMO: the observer of Eqs. 4 / 22-24 plus the lumped disturbances d̂1, d̂2.
+
+Extension (not in the paper; docs/design.md §1.6). With ``disturbance_gain`` ℓ = (ℓ1, ℓ2)
+≠ 0 the observer carries two more states, estimates of the lumped disturbances of Eq. 1
+(the accelerations d1, d2 that the nominal model misses: the disturbance torques over J
+and I, and the model error f_true − f_nominal along the motion), in the manner of Han's
+extended state observer:
+
+- x̂̇2 = (§1.2's right-hand side) + d̂1, x̂̇4 = (§1.2's right-hand side) + d̂2;
+- d̂̇1 = ℓ1·x̃1, d̂̇2 = ℓ2·x̃3 (integrators of the measured output errors).
+
+Linearised, each channel's error (x̃1, x̃2, d̃1) has the characteristic polynomial
+s³ + η1 s² + η2 s + ℓ1 (and s³ + η3 s² + η4 s + ℓ2 for the link): Hurwitz iff
+η1·η2 > ℓ1 (η3·η4 > ℓ2), a triple pole at −ω for η1 = 3ω, η2 = 3ω², ℓ1 = ω³.
+
+The estimates leave the observer as torques, d̂_m = J·d̂1 and d̂_l = I·d̂2 [N·m] with the
+nominal J, I (:func:`disturbance_torques`): the effort field of ``joint_states/estimate``
+carries them to the controller node, and the offline run passes the very same numbers, so a
+lock-step run still equals the offline run bit for bit. Discretisation: explicit Euler
+together with x̂ (docs/design.md §3, step 3).
+"""
+
+from __future__ import annotations
+
+from ._ops import Real
+from .fjm import FJMParams
+from .observers import Estimate, ObserverGains, observer_rhs
+
+__all__ = [
+    "DISTURBANCE_LABEL",
+    "DisturbanceEstimate",
+    "disturbance_accelerations",
+    "disturbance_torques",
+    "dob_observer_step",
+]
+
+DISTURBANCE_LABEL = "disturbance observer, extension (not in the paper)"
+"""How reports, figures and files name a run with the extension on (issue 24, item 4)."""
+
+DisturbanceEstimate = tuple[Real, Real]
+"""(d̂1, d̂2) [rad/s²], or their torques (d̂_m, d̂_l) [N·m]."""
+
+
+def dob_observer_step(
+    xh: Estimate,
+    dh: DisturbanceEstimate,
+    y1: Real,
+    y3: Real,
+    u: Real,
+    t: float,
+    dt: float,
+    gains: ObserverGains,
+    p: FJMParams,
+) -> tuple[Estimate, DisturbanceEstimate]:
+    """One explicit-Euler step of the extended observer (module docstring).
+
+    Parameters
+    ----------
+    xh : tuple of 4
+        x̂_k.
+    dh : tuple of 2
+        (d̂1, d̂2)_k [rad/s²].
+    y1, y3 : float or ndarray
+        Measured motor and link angles [rad].
+    u : float or ndarray
+        Effort applied over the sample [N·m].
+    t, dt : float
+        Sample time and step [s].
+    gains : ObserverGains
+        The observer's gains with ``disturbance_gain`` ℓ [1/s³].
+    p : FJMParams
+        The observer's (nominal) model.
+
+    Returns
+    -------
+    tuple
+        (x̂_{k+1}, (d̂1, d̂2)_{k+1}).
+    """
+    f = observer_rhs(xh, y1, y3, u, t, gains, p)
+    l1, l2 = gains.disturbance_gain
+    d1, d2 = dh
+    xh_next = (
+        xh[0] + dt * f[0],
+        xh[1] + dt * (f[1] + d1),
+        xh[2] + dt * f[2],
+        xh[3] + dt * (f[3] + d2),
+    )
+    dh_next = (d1 + dt * (l1 * (y1 - xh[0])), d2 + dt * (l2 * (y3 - xh[2])))
+    return xh_next, dh_next
+
+
+def disturbance_torques(dh: DisturbanceEstimate, p: FJMParams) -> DisturbanceEstimate:
+    """(d̂_m, d̂_l) = (J·d̂1, I·d̂2) [N·m], with the observer's nominal J, I."""
+    return (p.J * dh[0], p.I * dh[1])
+
+
+def disturbance_accelerations(dt_: DisturbanceEstimate, p: FJMParams) -> DisturbanceEstimate:
+    """(d̂1, d̂2) = (d̂_m/J, d̂_l/I) [rad/s²] for the controller, with its nominal J, I."""
+    return (dt_[0] / p.J, dt_[1] / p.I)
