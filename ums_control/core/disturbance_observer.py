@@ -23,12 +23,14 @@ together with x̂ (docs/design.md §3, step 3).
 from __future__ import annotations
 
 from ._ops import Real
+from .controllers import FJMControllerGains
 from .fjm import FJMParams
 from .observers import Estimate, ObserverGains, observer_rhs
 
 __all__ = [
     "DISTURBANCE_LABEL",
     "DisturbanceEstimate",
+    "check_compensation",
     "disturbance_accelerations",
     "disturbance_torques",
     "dob_observer_step",
@@ -97,3 +99,19 @@ def disturbance_torques(dh: DisturbanceEstimate, p: FJMParams) -> DisturbanceEst
 def disturbance_accelerations(dt_: DisturbanceEstimate, p: FJMParams) -> DisturbanceEstimate:
     """(d̂1, d̂2) = (d̂_m/J, d̂_l/I) [rad/s²] for the controller, with its nominal J, I."""
     return (dt_[0] / p.J, dt_[1] / p.I)
+
+
+def check_compensation(observer: ObserverGains, controller: FJMControllerGains) -> None:
+    """Fail closed: compensation needs the observer's estimates.
+
+    Raises
+    ------
+    ValueError
+        ``controller.disturbance_compensation`` with ``observer.disturbance_gain`` = 0
+        (one line; the nodes refuse such an estimate instead, it carries no effort).
+    """
+    if controller.disturbance_compensation and not observer.disturbance:
+        raise ValueError(
+            "controller.disturbance_compensation: true needs the disturbance observer "
+            "(observer.disturbance_gain > 0; extension, not in the paper, docs/design.md §1.6)"
+        )

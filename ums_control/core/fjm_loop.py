@@ -98,6 +98,7 @@ class FJMLoop:
         ctl = FJMLoopController(self.scenario, dt)
         if previous is not None:
             ctl.z = previous.z
+            ctl.d_prev = getattr(previous, "d_prev", None)  # d̂_l of the last sample (§1.6)
         return ctl
 
     def retune_plant(self, plant: JointPlant) -> None:

@@ -43,7 +43,7 @@ import numpy.typing as npt
 from . import usv_kernel
 from ._ops import Real
 from .controllers import FJMControllerGains
-from .disturbance_observer import disturbance_torques, dob_observer_step
+from .disturbance_observer import check_compensation, disturbance_torques, dob_observer_step
 from .disturbances import (
     Disturbance,
     NoDisturbance,
@@ -250,6 +250,7 @@ def _run_fjm(
         return np.array(fjm_rhs(s[0], s[1], s[2], s[3], u, d_m * inv_j, d_l * inv_i, p_plant))
 
     ctl = FJMController(ctl_g, p_ctl, dt, b)  # z of the integral surface (extension), if on
+    check_compensation(obs_g, ctl_g)
     dob = obs_g.disturbance  # the extended observer's d̂ (extension, docs/design.md §1.6)
     dh: tuple[Any, Any] = (0.0, 0.0)
     for k in range(n + 1):

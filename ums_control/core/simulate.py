@@ -32,7 +32,12 @@ import numpy.typing as npt
 from ._ops import Real
 from .commanded import Command, CommandedReference, fjm_desired
 from .controllers import FJMControllerGains
-from .disturbance_observer import DISTURBANCE_LABEL, disturbance_torques, dob_observer_step
+from .disturbance_observer import (
+    DISTURBANCE_LABEL,
+    check_compensation,
+    disturbance_torques,
+    dob_observer_step,
+)
 from .disturbances import Disturbance, NominalFJM, make_disturbance
 from .fjm import FJMParams
 from .integral import EXTENSION_LABEL as INTEGRAL_LABEL
@@ -357,6 +362,7 @@ def run_fjm(
     obs = FJMObserver(obs_g, p, _initial(scenario.initial_estimate, batch), dt)
     cref = _commanded(scenario, dt, commands)
     ctl = FJMController(ctl_g, p, dt, batch)
+    check_compensation(obs_g, ctl_g)
     zs: list[Real] | None = [] if ctl_g.integral else None  # extension only: z_int
     dhs: list[tuple[Real, Real]] | None = [] if obs_g.disturbance else None  # extension only
     rows: list[tuple[State, Estimate, Any, tuple[Real, ...]]] = []

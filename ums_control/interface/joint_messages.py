@@ -209,11 +209,38 @@ def fill_estimate(msg: Any, k: int, dt_ns: int, xh: Sequence[float]) -> None:
 
 
 def fill_estimate_ns(
-    msg: Any, stamp_ns: int, xh: Sequence[float], names: Sequence[str] = JOINT_NAMES
+    msg: Any,
+    stamp_ns: int,
+    xh: Sequence[float],
+    names: Sequence[str] = JOINT_NAMES,
+    disturbance: Sequence[float] | None = None,
 ) -> None:
-    """``joint_states/estimate`` stamped ``stamp_ns`` (the measurement's stamp, design.md §7.1)."""
+    """``joint_states/estimate`` stamped ``stamp_ns`` (the measurement's stamp, design.md §7.1).
+
+    ``disturbance``: the disturbance observer's (d̂_m, d̂_l) [N·m] (extension, not in the
+    paper; docs/design.md §1.6), sent as the effort per joint; None: no effort.
+    """
     x1, x2, x3, x4 = xh
-    _fill_joint_state(msg, stamp_ns, (x1, x3), (x2, x4), (), names)
+    effort = () if disturbance is None else tuple(disturbance)
+    _fill_joint_state(msg, stamp_ns, (x1, x3), (x2, x4), effort, names)
+
+
+def decode_estimate_disturbance(
+    msg: Any, names: Sequence[str] = JOINT_NAMES
+) -> tuple[float, float] | None:
+    """The estimate's effort as the disturbance observer's (d̂_m, d̂_l) [N·m]
+    (docs/design.md §1.6); None when the estimate carries no effort.
+
+    Raises
+    ------
+    MessageRejected
+        Not one finite value per joint.
+    """
+    if not len(msg.effort):
+        return None
+    order = joint_order(msg.name, names)
+    d_m, d_l = _per_joint(msg.effort, order, len(msg.name), "effort")
+    return (d_m, d_l)
 
 
 def decode_effort_command(msg: Any) -> float:

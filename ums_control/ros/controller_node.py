@@ -107,6 +107,7 @@ from ..interface import (
     MessageRejected,
     StampTracker,
     decode_estimate,
+    decode_estimate_disturbance,
     decode_joint_trajectory,
     decode_odometry,
     decode_setpoint,
@@ -346,6 +347,12 @@ class ControllerNode(UmsLifecycleNode):
         t0 = time.perf_counter()
         try:
             est = decode_estimate(msg, self.joint_names)
+            d_hat = decode_estimate_disturbance(msg, self.joint_names)
+            if d_hat is None and self._compensates:
+                raise MessageRejected(
+                    "no effort: disturbance_compensation needs the disturbance observer's "
+                    "(d_m_hat, d_l_hat) in the estimate's effort (docs/design.md §1.6)"
+                )
             t = self._sample_time(est.stamp_ns)
         except MessageRejected as exc:
             self.reject(TOPIC_ESTIMATE, exc.reason)
@@ -356,7 +363,7 @@ class ControllerNode(UmsLifecycleNode):
         assert ctl is not None
         try:
             ref = self._reference_at(t, est.stamp_ns, est.state[2])
-            out = ctl.control(est.state, t, ref)
+            out = ctl.control(est.state, t, ref, d_hat)
             row = [float(v) for v in fjm_status_values(t, out)]
         except (ArithmeticError, ValueError):  # e.g. math.sin(inf) on absurd estimates
             row = [t] + [math.nan] * (len(self._fields) - 1)
@@ -370,6 +377,12 @@ class ControllerNode(UmsLifecycleNode):
         fill_effort_command(self._cmd, u)
         fill_status(self._status, self._fields, row)
         self._publish(est.stamp_ns, t0)
+
+    @property
+    def _compensates(self) -> bool:
+        """The controller uses the disturbance observer's d̂ (docs/design.md §1.6)."""
+        ctl = getattr(self._scenario, "controller", None)
+        return bool(getattr(ctl, "disturbance_compensation", False))
 
     def _reset_controller(self) -> None:
         """z = 0 of the integral surface (extension, docs/design.md §1.5), if any."""

@@ -228,7 +228,13 @@ class ObserverNode(UmsLifecycleNode):
         self.stamps.accept(m.stamp_ns)
         self._y = (m.y1, m.y3)
         self._t_prev = self.stamps.time_of(m.stamp_ns)
-        fill_estimate_ns(self._msg, m.stamp_ns, self.observer.estimate, self.joint_names)  # type: ignore[arg-type]
+        fill_estimate_ns(
+            self._msg,
+            m.stamp_ns,
+            self.observer.estimate,  # type: ignore[arg-type]
+            self.joint_names,
+            self.observer.disturbance_torques(),  # type: ignore[arg-type]
+        )
         self.await_subscribers()
         self._pub.publish(self._msg)
         h = self.health
@@ -245,6 +251,7 @@ class ObserverNode(UmsLifecycleNode):
         otherwise the observer's ``advance_interval`` over the real interval.
         """
         saved = self.observer.estimate
+        saved_d = getattr(self.observer, "disturbance", None)  # d̂ (docs/design.md §1.6)
         y1, y3 = self._y
         st = self.stamps
         k = st.grid_index(stamp_ns)
@@ -265,6 +272,8 @@ class ObserverNode(UmsLifecycleNode):
             ok = False
         if not ok:
             self.observer.estimate = saved
+            if saved_d is not None:
+                setattr(self.observer, "disturbance", saved_d)  # noqa: B010
         return ok
 
     def on_activated(self) -> None:
@@ -276,6 +285,8 @@ class ObserverNode(UmsLifecycleNode):
     def _reset(self) -> None:
         xh0 = [float(v) for v in self.config.scenario.initial_estimate]  # type: ignore[union-attr]
         self.observer.estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+        if hasattr(self.observer, "disturbance"):  # d̂ = 0 (docs/design.md §1.6), if any
+            setattr(self.observer, "disturbance", (0.0, 0.0))  # noqa: B010
 
     def on_config(self, cfg: NodeConfig) -> None:
         """New gains / model parameters from the next sample; x̂(0) before the first."""

@@ -1,0 +1,115 @@
+"""The disturbance observer and its compensation (extension, not in the paper).
+
+docs/design.md §1.6: the extended PBSMO's d̂1, d̂2 (``observer.disturbance_gain``) and the
+PBHSMC that uses them (``controller.disturbance_compensation``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ums_control.core import fjm
+from ums_control.core.controllers import FJMControllerGains
+from ums_control.core.disturbance_observer import check_compensation
+from ums_control.core.integral import refuse_integral
+from ums_control.core.montecarlo import RunSpec, run_batch
+from ums_control.core.observers import ObserverGains
+from ums_control.core.scenario import FJMScenario
+from ums_control.core.simulate import FJMObserver, FJMPlant, simulate, simulate_batch
+
+DT = 1e-3
+P = fjm.FJMParams()
+W = 30.0
+"""Observer bandwidth [rad/s]: each channel's error polynomial (s + W)³."""
+OBSERVER = ObserverGains(
+    eta=(3 * W, 3 * W**2, 3 * W, 3 * W**2),
+    mu=(1e-3, 1e-3, 1e-3, 1e-3),
+    r_amplitude=(0.0, 0.0),
+    disturbance_gain=(W**3, W**3),
+)
+CONTROLLER = FJMControllerGains(
+    sigma="linear",
+    c=(16.0, 0.4643),
+    alpha=1.0,
+    beta=16.48,
+    k1=10.0,
+    k2=10.0,
+    phi=1.0,
+    effort_limit=25.0,
+    disturbance_compensation=True,
+)
+D_M, D_L = 0.3, -0.8
+"""Constant disturbance torques on motor and link [N·m]."""
+
+
+class _Constant:
+    """A constant (d_m, d_l) [N·m] (the Disturbance protocol)."""
+
+    def value(self, t: float, k: int) -> tuple[float, float]:
+        return (D_M, D_L)
+
+
+def test_estimates_converge_to_a_constant_disturbance_on_the_plant() -> None:
+    """Open loop (u = 0.5 N·m), constant d_m, d_l: d̂_m → d_m and d̂_l → d_l within 3 s."""
+    plant = FJMPlant(P, _Constant(), [0.0, 0.0, 0.0, 0.0], DT)  # type: ignore[arg-type]
+    obs = FJMObserver(OBSERVER, P, [0.0, 0.0, 0.0, 0.0], DT)
+    for k in range(3000):
+        x = plant.state
+        obs.advance(x[0], x[2], 0.5, k * DT)
+        plant.advance(0.5, k)
+    d = obs.disturbance_torques()
+    assert d is not None
+    assert abs(d[0] - D_M) < 0.02 * abs(D_M)  # measured 0.6 %: Euler against RK4
+    assert abs(d[1] - D_L) < 0.02 * abs(D_L)
+    x = plant.state
+    assert max(abs(x[i] - obs.estimate[i]) for i in range(4)) < 1e-3
+
+
+def test_without_the_gain_the_observer_is_the_papers() -> None:
+    """disturbance_gain (0, 0): no estimate, and x̂ as the paper's observer computes it."""
+    off = FJMObserver(ObserverGains(), P, [0.0] * 4, DT)
+    assert off.disturbance_torques() is None
+    scn = FJMScenario()
+    a = simulate(scn, duration=0.2)
+    assert "d_m_hat" not in a.signals and "extension" not in a.meta
+
+
+def _k_low_e3_rms(compensate: bool) -> float:
+    ctl = dataclasses.replace(CONTROLLER, disturbance_compensation=compensate)
+    scn = FJMScenario(observer=OBSERVER, controller=ctl)
+    plant = dataclasses.replace(P, K=0.8 * P.K)
+    out = run_batch(scn, [RunSpec(plant=plant)], duration=6.0, record=True)
+    e3 = out.runs[0]["q_l"] - out.runs[0]["q_l_ref"]
+    t = out.runs[0]["t"]
+    return float(np.sqrt(np.mean(e3[t >= 3.0] ** 2)))
+
+
+def test_compensation_reduces_the_tracking_error_under_a_wrong_stiffness() -> None:
+    """Plant K ×0.8 (issue 24): with d̂ compensated the link error is smaller than with
+    the same observer and law without it (measured: 0.0061 against 0.20 rad RMS over
+    [3 s, 6 s])."""
+    on, off = _k_low_e3_rms(True), _k_low_e3_rms(False)
+    assert on < 0.5 * off
+
+
+def test_the_batch_runs_the_offline_loop() -> None:
+    """montecarlo.run_batch (tune --evaluate, montecarlo) computes what simulate does."""
+    scn = FJMScenario(observer=OBSERVER, controller=CONTROLLER)
+    out = run_batch(scn, [RunSpec(seed=0)], duration=0.5, disturbance="nominal", record=True)
+    ref = simulate_batch(scn, seeds=[0], duration=0.5, disturbance="nominal")
+    np.testing.assert_array_equal(out.runs[0]["u"], ref["u"][:, 0])
+    single = simulate(scn, duration=0.5, disturbance="nominal")
+    np.testing.assert_array_equal(single["u"], ref["u"][:, 0])
+    assert "disturbance observer" in single.meta["extension"]
+    assert np.abs(single["d_l_hat"]).max() > 0.0
+
+
+def test_compensation_needs_the_observer_and_closed_forms_refuse_it() -> None:
+    """Fail closed: no estimates to use; no closed form of §5 for the compensated law."""
+    with pytest.raises(ValueError, match="disturbance_gain > 0"):
+        check_compensation(ObserverGains(), CONTROLLER)
+    with pytest.raises(ValueError, match="disturbance_compensation"):
+        refuse_integral(CONTROLLER, "the sliding-dynamics check")
