@@ -92,7 +92,25 @@ def test_compensation_reduces_the_tracking_error_under_a_wrong_stiffness() -> No
     the same observer and law without it (measured: 0.0061 against 0.20 rad RMS over
     [3 s, 6 s])."""
     on, off = _k_low_e3_rms(True), _k_low_e3_rms(False)
-    assert on < 0.5 * off
+    assert on < 0.1 * off  # without the moved x1d (d̂ in u only): 0.085 rad
+
+
+def test_the_law_cancels_d_m_and_moves_the_motor_reference_with_d_l() -> None:
+    """u − d̂_m for d̂ = (d̂_m, 0); for (0, d̂_l) the flat output of docs/design.md §1.6:
+    f2(x1d, x3d) + d̂_l/I = ẍ3d, and x2d moved by −(rate of d̂_l)/K."""
+    from ums_control.core.controllers import fjm_control
+
+    xh, t = (0.3, -0.2, 0.25, 0.4), 0.7
+    base = fjm_control(xh, t, CONTROLLER, P)
+    with_m = fjm_control(xh, t, CONTROLLER, P, d_hat=(0.4, 0.0))
+    assert with_m.u_raw == pytest.approx(base.u_raw - 0.4, abs=1e-12)
+    with_l = fjm_control(xh, t, CONTROLLER, P, d_hat=(0.0, -1.5), d_hat_rate=2.0)
+    r = fjm.reference(t, P)
+    x1d, x2d = with_l.ref[0], with_l.ref[1]
+    assert fjm.f2(x1d, r.x3d, P) + (-1.5) / P.I == pytest.approx(r.x4d_dot, abs=1e-12)
+    assert x2d == pytest.approx(r.x2d - 2.0 / P.K, abs=1e-12)
+    off = dataclasses.replace(CONTROLLER, disturbance_compensation=False)
+    assert fjm_control(xh, t, off, P, d_hat=(0.4, -1.5)) == fjm_control(xh, t, off, P)
 
 
 def test_the_batch_runs_the_offline_loop() -> None:

@@ -43,13 +43,10 @@ def build_fjm_scenario(
             f"{params.m * params.L**2:g} kg m^2 (a link of mass m with its centre of "
             f"mass at L), got {params.I:g}"
         )
+    # controller.disturbance_compensation without observer.disturbance_gain is refused where
+    # both meet (core.disturbance_observer.check_compensation; the controller node refuses an
+    # estimate without effort): a node's other sections hold defaults.
     cg = fjm_controller_gains(ctl, f"{source}: controller")
-    if cg.disturbance_compensation and not og.disturbance:
-        raise ConfigError(
-            f"{source}: controller.disturbance_compensation: true needs the disturbance "
-            "observer (observer.disturbance_gain > 0; extension, not in the paper, "
-            "docs/design.md §1.6)"
-        )
     scn = FJMScenario(
         name=name,
         params=params,
