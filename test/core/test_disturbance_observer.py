@@ -113,6 +113,26 @@ def test_the_law_cancels_d_m_and_moves_the_motor_reference_with_d_l() -> None:
     assert fjm_control(xh, t, off, P, d_hat=(0.4, -1.5)) == fjm_control(xh, t, off, P)
 
 
+def test_the_rate_of_d_l_is_the_filtered_difference_of_its_samples() -> None:
+    """A ramp d̂_l = 2t [N·m]: the controller's rate → 2 N·m/s (low-pass ω_f = 30 rad/s,
+    within 0.5 s), 0 on the first sample, and 0 throughout with ω_f = 0."""
+    from ums_control.core.integral import FJMController
+
+    def last_rate(wf: float) -> list[float]:
+        ctl = FJMController(dataclasses.replace(CONTROLLER, disturbance_rate_filter=wf), P, DT)
+        rates = []
+        for k in range(500):
+            ctl.control((0.0, 0.0, 0.0, 0.0), k * DT, d_hat=(0.0, 2.0 * k * DT))
+            rates.append(float(ctl.d_rate))
+        return rates
+
+    on = last_rate(30.0)
+    assert on[0] == 0.0
+    assert on[-1] == pytest.approx(2.0, rel=1e-5)
+    assert 0.0 < on[30] < 1.9  # filtered: after 30 ms about 1 − e^{−0.9} of the slope
+    assert last_rate(0.0) == [0.0] * 500
+
+
 def test_the_batch_runs_the_offline_loop() -> None:
     """montecarlo.run_batch (tune --evaluate, montecarlo) computes what simulate does."""
     scn = FJMScenario(observer=OBSERVER, controller=CONTROLLER)

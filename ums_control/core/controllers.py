@@ -53,6 +53,9 @@ class FJMControllerGains:
         Use the extended observer's lumped-disturbance estimates (d̂_m, d̂_l): cancel them
         in the equivalent control and move x1d with d̂_l — an extension (not in the paper),
         docs/design.md §1.6; False (the default) is the paper's law.
+    disturbance_rate_filter : float
+        Bandwidth ω_f [rad/s] of the low-pass on the rate of d̂_l that moves x2d
+        (extension, docs/design.md §1.6); 0: no rate (d̂ taken as slowly varying).
     """
 
     kind: ControllerKind = "pbhsmc"
@@ -69,6 +72,7 @@ class FJMControllerGains:
     integral_gain: Real = 0.0
     integral_limit: Real = 0.0
     disturbance_compensation: bool = False
+    disturbance_rate_filter: Real = 30.0
 
     @property
     def integral(self) -> bool:

@@ -99,6 +99,7 @@ class FJMLoop:
         if previous is not None:
             ctl.z = previous.z
             ctl.d_prev = getattr(previous, "d_prev", None)  # d̂_l of the last sample (§1.6)
+            ctl.d_rate = getattr(previous, "d_rate", 0.0)
         return ctl
 
     def retune_plant(self, plant: JointPlant) -> None:

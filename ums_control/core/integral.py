@@ -115,6 +115,7 @@ class FJMController:
         self.batch = batch
         self.z: Real = 0.0
         self.d_prev: Real | None = None
+        self.d_rate: Real = 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -122,6 +123,24 @@ class FJMController:
         gap)."""
         self.z = 0.0 if self.batch is None else np.zeros(self.batch)
         self.d_prev = None
+        self.d_rate = 0.0
+
+    def _rate(self, d_l: Real) -> Real:
+        """The filtered rate of d̂_l [N·m/s] (docs/design.md §1.6), then d̂_l remembered.
+
+        Its difference quotient r = (d̂_l,k − d̂_l,k−1)/dt (= ℓ2·I·x̃3 of sample k − 1, the
+        observer's own Euler step) through a first-order low-pass of bandwidth ω_f =
+        ``disturbance_rate_filter``: ρ_k = ρ_{k−1} + min(1, ω_f·dt)·(r − ρ_{k−1}); ρ = 0 on
+        the first sample and when ω_f = 0 (d̂ then taken as slowly varying).
+        """
+        wf = self.gains.disturbance_rate_filter
+        if self.d_prev is not None and np.any(np.asarray(wf) > 0.0):
+            raw = (d_l - self.d_prev) / self.dt
+            a = np.minimum(1.0, np.asarray(wf) * self.dt)
+            rate = self.d_rate + a * (raw - self.d_rate)
+            self.d_rate = float(rate) if np.ndim(rate) == 0 else np.asarray(rate)
+        self.d_prev = d_l
+        return self.d_rate
 
     def control(
         self,
@@ -139,9 +158,7 @@ class FJMController:
         g = self.gains
         rate: Real = 0.0
         if g.disturbance_compensation and d_hat is not None:
-            if self.d_prev is not None:
-                rate = (d_hat[1] - self.d_prev) / self.dt
-            self.d_prev = d_hat[1]
+            rate = self._rate(d_hat[1])
         if not g.integral:
             return fjm_control(xh, t, g, self.params, desired, d_hat=d_hat, d_hat_rate=rate)
         out = fjm_control(xh, t, g, self.params, desired, self.z, d_hat, rate)

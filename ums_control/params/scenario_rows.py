@@ -380,6 +380,16 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         _C,
     ),
     ParamSpec(
+        "disturbance_rate_filter",
+        "float",
+        30.0,
+        "extension (not in the paper): bandwidth [rad/s] of the low-pass on the rate of "
+        "d2_hat that moves x2d (docs/design.md §1.6); 0: no rate term",
+        _FJM,
+        _C,
+        minimum=0.0,
+    ),
+    ParamSpec(
         "initial_estimate",
         "float_array",
         [0.0, 0.0, 0.0, 0.0],

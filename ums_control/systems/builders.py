@@ -70,6 +70,7 @@ def fjm_controller_gains(v: Mapping[str, Any], where: str = "controller") -> FJM
         integral_gain=v.get("integral_gain", 0.0),
         integral_limit=v.get("integral_limit", 0.0),
         disturbance_compensation=bool(v.get("disturbance_compensation", False)),
+        disturbance_rate_filter=v.get("disturbance_rate_filter", 30.0),
     )
 
 
