@@ -587,12 +587,15 @@ EXTENSION_SUFFIX = " (extension, not in the paper)"
 
 
 def _labelled(label: str, result: SimResult) -> str:
-    """``label`` + :data:`EXTENSION_SUFFIX` for a run with the integral surface on (its
-    offline meta's ``extension``, or a bag's recorded ``controller.integral_gain`` > 0)."""
+    """``label`` + :data:`EXTENSION_SUFFIX` for a run with an extension on (its offline
+    meta's ``extension``, or a bag's recorded ``controller.integral_gain`` > 0 or
+    ``controller.disturbance_compensation``, docs/design.md §1.5, §1.6)."""
     ctl = result.meta.get("controller")
     k_i = ctl.get("integral_gain", 0.0) if isinstance(ctl, Mapping) else 0.0
+    dob = ctl.get("disturbance_compensation", False) if isinstance(ctl, Mapping) else False
     try:
         on = bool(result.meta.get("extension")) or bool(np.any(np.asarray(k_i, float) > 0.0))
+        on = on or bool(dob)
     except (TypeError, ValueError):
         on = False
     return label + EXTENSION_SUFFIX if on and EXTENSION_SUFFIX not in label else label
