@@ -26,11 +26,20 @@ from ums_control.params import specs_for
 CONFIG = REPO / "config"
 
 NOT_CHANGED = frozenset(
-    {"duration", "command_timeout", "watchdog_timeout", "integral_gain", "integral_limit"}
+    {
+        "duration",
+        "command_timeout",
+        "watchdog_timeout",
+        "integral_gain",
+        "integral_limit",
+        "disturbance_gain",
+        "disturbance_rate_filter",
+    }
 )
-"""Numeric parameters that may keep their default (run length and timeouts; the integral
-surface's keys, an extension whose 0 is the paper's law: these files run the paper's laws,
-and ``fjm_integral``'s lock-step test and test_lifecycle carry them through the nodes)."""
+"""Numeric parameters that may keep their default (run length and timeouts; the keys of the
+integral surface and of the disturbance observer, extensions whose defaults are the paper's
+laws: these files run the paper's laws, and ``fjm_integral``'s and ``fjm_robust``'s lock-step
+tests carry them through the nodes)."""
 
 CHANGES: dict[str, tuple[str, dict[str, dict[str, Any]]]] = {
     # PBSMO + PBHSMC from the SPR variant: still SPR (mu2 < mu1*eta1, mu4 < mu3*eta3),
