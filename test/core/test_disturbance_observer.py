@@ -170,3 +170,15 @@ def test_a_class1_file_refuses_the_keys(tmp_path: Path, key: str) -> None:
     path.write_text(text.replace(head, f"{head}    {name}: {value}\n"))
     with pytest.raises(ConfigError, match=f"{key}: unknown parameter"):
         load_scenario(path)
+
+
+def test_an_interval_of_any_length_advances_the_estimates_too() -> None:
+    """A plant we did not write (docs/design.md §7.1): ``advance_interval`` steps d̂ with x̂ —
+    one interval of dt is one ``advance``; 2.5 dt is three substeps of the same equations."""
+    a = FJMObserver(OBSERVER, P, [0.0] * 4, DT)
+    b = FJMObserver(OBSERVER, P, [0.0] * 4, DT)
+    a.advance(0.01, -0.02, 1.0, 0.0)
+    assert b.advance_interval(0.01, -0.02, 1.0, 0.0, DT) == 1
+    assert (a.estimate, a.disturbance) == (b.estimate, b.disturbance)
+    assert b.advance_interval(0.01, -0.02, 1.0, DT, 2.5 * DT) == 3
+    assert b.disturbance != a.disturbance and all(v != 0.0 for v in b.disturbance)
