@@ -171,6 +171,10 @@ class Class1Observer:
             self.estimate, y1, y3, u, t, self.dt, self.gains, self.model
         )
 
+    def disturbance_torques(self) -> tuple[Real, Real] | None:
+        """None: no disturbance observer for a class-(1) file (docs/design.md §1.6)."""
+        return None
+
     def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
         """x̂(t) → x̂(t + Δ) in n = ceil(Δ/dt − 1e-9) equal substeps (docs/design.md §7.1).
 
@@ -429,6 +433,7 @@ class Class1Loop:
         xh: tuple[Real, Real, Real, Real],
         t: Real,
         reference: Derivatives | None = None,
+        d_hat: tuple[Real, Real] | None = None,
     ) -> FJMControlOutput:
         """:func:`class1_control` with the scenario's gains and nominal model.
 
@@ -436,6 +441,8 @@ class Class1Loop:
         (:class:`~ums_control.core.commanded.CommandedReference`), turned into the desired
         states by :class:`~ums_control.core.class1_commanded.Class1Feedforward` (as
         :func:`simulate_class1`); None: the model's own x3d(t).
+        ``d_hat`` is unused: the disturbance observer (extension, docs/design.md §1.6) is
+        refused at load for a class-(1) file.
 
         Raises
         ------

@@ -18,6 +18,7 @@ import numpy.typing as npt
 from ._ops import Real
 from .commanded import Command, CommandedReference, fjm_desired
 from .controllers import FJMControllerGains
+from .disturbance_observer import DISTURBANCE_LABEL, check_compensation
 from .disturbances import NominalFJM, make_disturbance
 from .integral import EXTENSION_LABEL as INTEGRAL_LABEL
 from .integral import FJMController
@@ -77,7 +78,9 @@ def run_fjm(
     obs = FJMObserver(obs_g, p, _initial(scenario.initial_estimate, batch), dt)
     cref = _commanded(scenario, dt, commands)
     ctl = FJMController(ctl_g, p, dt, batch)
+    check_compensation(obs_g, ctl_g)
     zs: list[Real] | None = [] if ctl_g.integral else None  # extension only: z_int
+    dhs: list[tuple[Real, Real]] | None = [] if obs_g.disturbance else None  # extension only
     rows: list[tuple[State, Estimate, Any, tuple[Real, ...]]] = []
     append = rows.append
     value = dist.value
@@ -88,13 +91,16 @@ def run_fjm(
         xh = obs.estimate
         if zs is not None:
             zs.append(ctl.z)
+        dh = obs.disturbance_torques()
+        if dhs is not None:
+            dhs.append(dh)  # type: ignore[arg-type]
         if cref is None:
-            out = ctl.control(xh, t)
+            out = ctl.control(xh, t, d_hat=dh)
         else:
             d = cref.at(t, float(np.ravel(xh[2])[0]))
             if cref.refusals:
                 raise ValueError(cref.refusals[0])
-            out = ctl.control(xh, t, fjm_desired(d, p, ctl_g.reference))
+            out = ctl.control(xh, t, fjm_desired(d, p, ctl_g.reference), dh)
         append((x, xh, out, value(t, k)))
         if bar is not None and k % 1000 == 0:
             bar.update(min(1000, n + 1 - bar.n))
@@ -119,9 +125,16 @@ def run_fjm(
     for key in ("u", "u_raw", "S", "s1", "s2"):
         sig[key] = _series([getattr(o, key) for o in outs], batch)
     meta = _meta(scenario, run, seeds)
+    labels = []
     if zs is not None:  # the paper's runs keep their signals and meta as before
         sig["z_int"] = _series(zs, batch)
-        meta["extension"] = INTEGRAL_LABEL
+        labels.append(INTEGRAL_LABEL)
+    if dhs is not None:  # the extended observer's (d̂_m, d̂_l) [N·m], docs/design.md §1.6
+        arr = _columns(list(dhs), batch)
+        sig["d_m_hat"], sig["d_l_hat"] = arr[:, 0], arr[:, 1]
+        labels.append(DISTURBANCE_LABEL)
+    if labels:
+        meta["extension"] = "; ".join(labels)
     meta["engine"] = scenario.engine
     if cref is not None:  # the paper's runs keep their meta as before
         meta["reference_source"] = scenario.reference.source

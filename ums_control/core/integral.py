@@ -44,6 +44,13 @@ def refuse_integral(gains: FJMControllerGains, what: str) -> None:
             "closed form here: set it to 0, or measure the file (ums-control tune FILE "
             "--evaluate, montecarlo, sweep)"
         )
+    if gains.disturbance_compensation:
+        raise ValueError(
+            f"{what} is derived for the paper's law; controller.disturbance_compensation "
+            "(disturbance observer, extension, not in the paper; docs/design.md §1.6) has no "
+            "closed form here: set it to false, or measure the file (ums-control tune FILE "
+            "--evaluate, montecarlo, sweep)"
+        )
 
 
 def integral_step(z: Real, out: FJMControlOutput, gains: FJMControllerGains, dt: float) -> Real:
@@ -107,22 +114,53 @@ class FJMController:
         self.dt = dt
         self.batch = batch
         self.z: Real = 0.0
+        self.d_prev: Real | None = None
+        self.d_rate: Real = 0.0
         self.reset()
 
     def reset(self) -> None:
-        """z = 0 (the node re-initialises: activation, a restart, a gap)."""
+        """z = 0 and no previous d̂_l (the node re-initialises: activation, a restart, a
+        gap)."""
         self.z = 0.0 if self.batch is None else np.zeros(self.batch)
+        self.d_prev = None
+        self.d_rate = 0.0
+
+    def _rate(self, d_l: Real) -> Real:
+        """The filtered rate of d̂_l [N·m/s] (docs/design.md §1.6), then d̂_l remembered.
+
+        Its difference quotient r = (d̂_l,k − d̂_l,k−1)/dt (= ℓ2·I·x̃3 of sample k − 1, the
+        observer's own Euler step) through a first-order low-pass of bandwidth ω_f =
+        ``disturbance_rate_filter``: ρ_k = ρ_{k−1} + min(1, ω_f·dt)·(r − ρ_{k−1}); ρ = 0 on
+        the first sample and when ω_f = 0 (d̂ then taken as slowly varying).
+        """
+        wf = self.gains.disturbance_rate_filter
+        if self.d_prev is not None and np.any(np.asarray(wf) > 0.0):
+            raw = (d_l - self.d_prev) / self.dt
+            a = np.minimum(1.0, np.asarray(wf) * self.dt)
+            rate = self.d_rate + a * (raw - self.d_rate)
+            self.d_rate = float(rate) if np.ndim(rate) == 0 else np.asarray(rate)
+        self.d_prev = d_l
+        return self.d_rate
 
     def control(
-        self, xh: tuple[Real, Real, Real, Real], t: Real, desired: FJMReference | None = None
+        self,
+        xh: tuple[Real, Real, Real, Real],
+        t: Real,
+        desired: FJMReference | None = None,
+        d_hat: tuple[Real, Real] | None = None,
     ) -> FJMControlOutput:
         """u_k from x̂_k at t_k (:func:`fjm_control`), then z_k → z_{k+1}.
 
         ``desired``: a commanded reference's desired state (None: the paper's).
+        ``d_hat``: the extended observer's (d̂_m, d̂_l) [N·m] (extension, docs/design.md
+        §1.6; used only with ``disturbance_compensation``).
         """
         g = self.gains
+        rate: Real = 0.0
+        if g.disturbance_compensation and d_hat is not None:
+            rate = self._rate(d_hat[1])
         if not g.integral:
-            return fjm_control(xh, t, g, self.params, desired)
-        out = fjm_control(xh, t, g, self.params, desired, self.z)
+            return fjm_control(xh, t, g, self.params, desired, d_hat=d_hat, d_hat_rate=rate)
+        out = fjm_control(xh, t, g, self.params, desired, self.z, d_hat, rate)
         self.z = integral_step(self.z, out, g, self.dt)
         return out

@@ -12,6 +12,7 @@ import math
 from collections.abc import Sequence
 
 from ._ops import Real
+from .disturbance_observer import disturbance_torques, dob_observer_step
 from .disturbances import Disturbance
 from .fjm import FJMParams
 from .integrators import State, rk4_step
@@ -77,7 +78,13 @@ class USVPlant:
 
 
 class FJMObserver:
-    """Observer state x̂ advanced by explicit Euler (docs/design.md §3, step 3)."""
+    """Observer state x̂ advanced by explicit Euler (docs/design.md §3, step 3).
+
+    With ``gains.disturbance_gain`` ≠ 0 (extension, not in the paper; docs/design.md §1.6)
+    it also advances the lumped-disturbance estimate ``disturbance`` = (d̂1, d̂2) [rad/s²]
+    (:func:`~ums_control.core.disturbance_observer.dob_observer_step`); otherwise that stays
+    (0, 0) and x̂ advances by :func:`observer_step` exactly as before.
+    """
 
     def __init__(
         self, gains: ObserverGains, params: FJMParams, xh0: Sequence[Real], dt: float
@@ -85,13 +92,26 @@ class FJMObserver:
         self.gains = gains
         self.params = params
         self.estimate: Estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+        self.disturbance: tuple[Real, Real] = (0.0, 0.0)
         self.dt = dt
+
+    def _step(self, xh: Estimate, y1: Real, y3: Real, u: Real, t: float, h: float) -> Estimate:
+        if not self.gains.disturbance:
+            return observer_step(xh, y1, y3, u, t, h, self.gains, self.params)
+        xh, self.disturbance = dob_observer_step(
+            xh, self.disturbance, y1, y3, u, t, h, self.gains, self.params
+        )
+        return xh
+
+    def disturbance_torques(self) -> tuple[Real, Real] | None:
+        """(d̂_m, d̂_l) = (J·d̂1, I·d̂2) [N·m] (docs/design.md §1.6); None when off."""
+        if not self.gains.disturbance:
+            return None
+        return disturbance_torques(self.disturbance, self.params)
 
     def advance(self, y1: Real, y3: Real, u: Real, t: float) -> None:
         """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k)."""
-        self.estimate = observer_step(
-            self.estimate, y1, y3, u, t, self.dt, self.gains, self.params
-        )
+        self.estimate = self._step(self.estimate, y1, y3, u, t, self.dt)
 
     def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
         """x̂(t) → x̂(t + Δ) over an interval of any length Δ (docs/design.md §7.1).
@@ -122,6 +142,6 @@ class FJMObserver:
         h = interval / n
         xh = self.estimate
         for i in range(n):
-            xh = observer_step(xh, y1, y3, u, t + i * h, h, self.gains, self.params)
+            xh = self._step(xh, y1, y3, u, t + i * h, h)
         self.estimate = xh
         return n

@@ -43,11 +43,15 @@ def build_fjm_scenario(
             f"{params.m * params.L**2:g} kg m^2 (a link of mass m with its centre of "
             f"mass at L), got {params.I:g}"
         )
+    # controller.disturbance_compensation without observer.disturbance_gain is refused where
+    # both meet (core.disturbance_observer.check_compensation; the controller node refuses an
+    # estimate without effort): a node's other sections hold defaults.
+    cg = fjm_controller_gains(ctl, f"{source}: controller")
     scn = FJMScenario(
         name=name,
         params=params,
         observer=og,
-        controller=fjm_controller_gains(ctl, f"{source}: controller"),
+        controller=cg,
         initial_state=_state(plant["initial_state"]),
         initial_estimate=_state(obs_sec["initial_estimate"]),
         run=run,
