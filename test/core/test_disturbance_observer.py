@@ -20,7 +20,8 @@ from ums_control.core.integral import refuse_integral
 from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.observers import ObserverGains
 from ums_control.core.scenario import FJMScenario
-from ums_control.core.simulate import FJMObserver, FJMPlant, simulate, simulate_batch
+from ums_control.core.simulate import FJMPlant, simulate, simulate_batch
+from ums_control.core.steppers import FJMObserver
 
 REPO = Path(__file__).resolve().parents[2]
 DT = 1e-3
