@@ -264,7 +264,7 @@ def by_key(items: list[Expected]) -> dict[tuple[str, int], Expected]:
 
 def test_module_does_not_import_rclpy() -> None:
     code = (
-        "import sys, ums_control.bag, ums_control.bag.signals\n"
+        "import sys, ums_control.bag, ums_control.bag.signals, ums_control.bag.measurements\n"
         "bad = sorted(m for m in sys.modules if m.split('.')[0] in {'rclpy', 'rpyutils'})\n"
         "print(bad)\n"
         "sys.exit(1 if bad else 0)\n"

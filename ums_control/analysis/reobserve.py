@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from ..bag.signals import BagSignalsError, measurements_from_bag
+from ..bag.errors import BagSignalsError
+from ..bag.measurements import measurements_from_bag
 from ..config import load_scenario
 from ..core.simulate import step_observer
 from ..systems import system_for

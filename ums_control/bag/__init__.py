@@ -6,8 +6,13 @@
 * :mod:`.salvage` — :func:`recover_mcap` for a bag whose recorder was killed;
 * :mod:`.record` — the run's parameters inside the bag (the ``ums_control`` record);
 * :mod:`.signals` — a bag as the offline simulator's signals
-  (:func:`~.signals.signals_from_bag`; not imported here: it loads the core);
-* :mod:`.errors` — :class:`BagError`, raised by all of them.
+  (:func:`~.signals.signals_from_bag`; not imported here: it loads the core), on
+  :mod:`.context` (the bag's scenario, topics, sample grid and ``meta``) and
+  :mod:`.cdr` (fast decoding of the nodes' messages);
+* :mod:`.measurements` — what an FJM observer saw in a bag
+  (:func:`~.measurements.measurements_from_bag`, for ``reobserve``);
+* :mod:`.errors` — :class:`BagError`, raised by all of them, and
+  :class:`~.errors.BagSignalsError` (a ``ValueError``) of signal extraction.
 
 Imports: ``core``, ``systems``, ``config``, ``interface``; never ``rclpy``, ``matplotlib``.
 """

@@ -1,12 +1,16 @@
-"""Errors of the bag layer: :class:`BagError` and its one-line formatting."""
+"""Errors of the bag layer: :class:`BagError`, :class:`BagSignalsError`, one-line formatting."""
 
 from __future__ import annotations
 
-__all__ = ["BagError", "one_line"]
+__all__ = ["BagError", "BagSignalsError", "one_line"]
 
 
 class BagError(Exception):
     """A bag cannot be written, read or decoded; the message names the path and the fault."""
+
+
+class BagSignalsError(ValueError):
+    """A bag cannot be turned into signals (one line naming the bag and the reason)."""
 
 
 def one_line(err: BaseException) -> str:

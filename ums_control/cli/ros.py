@@ -213,7 +213,7 @@ def cmd_reobserve(args: Any) -> int:
 
     from ..analysis.reobserve import STATE_LABELS, reobserve
     from ..bag import BagError
-    from ..bag.signals import BagSignalsError
+    from ..bag.errors import BagSignalsError
 
     try:
         res = reobserve(args.bag, args.scenario)
