@@ -1,8 +1,10 @@
 """``bag/``: rosbag2/MCAP bags of a run — writing, reading, salvage, signal extraction.
 
 * :mod:`.writer` — :class:`BagWriter`, through the ``mcap`` library's own writer;
-* :mod:`.reader` — :func:`check_bag` (every CRC and message count verified),
-  :func:`read_messages`, :func:`topic_counts`, :func:`read_parameters`;
+* :mod:`.check` — :func:`check_bag` (every CRC and message count verified; one MCAP
+  file's magic and CRCs in :mod:`.mcap_check`);
+* :mod:`.reader` — :func:`read_messages`, :func:`topic_counts`, :func:`read_parameters`,
+  as :class:`BagMessage` (:mod:`.message`);
 * :mod:`.salvage` — :func:`recover_mcap` for a bag whose recorder was killed;
 * :mod:`.record` — the run's parameters inside the bag (the ``ums_control`` record);
 * :mod:`.signals` — a bag as the offline simulator's signals
@@ -17,16 +19,10 @@
 Imports: ``core``, ``systems``, ``config``, ``interface``; never ``rclpy``, ``matplotlib``.
 """
 
+from .check import BagCheck, check_bag
 from .errors import BagError
-from .reader import (
-    BagCheck,
-    BagMessage,
-    check_bag,
-    read_messages,
-    read_parameters,
-    ros_timestamp_ns,
-    topic_counts,
-)
+from .message import BagMessage, ros_timestamp_ns
+from .reader import read_messages, read_parameters, topic_counts
 from .record import METADATA_NAME
 from .salvage import recover_mcap
 from .writer import BagWriter

@@ -23,7 +23,7 @@ from .errors import BagError, BagSignalsError
 # with the message's field names (the interface decoders are duck-typed). Any message
 # it does not understand (bad encapsulation, out-of-bounds lengths, a string without
 # its NUL) is decoded by rosbags instead; the bytes themselves are CRC-checked by
-# reader.check_bag before. Measured on this 2-core machine under load (30 000-sample
+# check.check_bag before. Measured on this 2-core machine under load (30 000-sample
 # FJM bag of test_bad_bags.write_fjm_bag, min of 3): ~25 us per message, 0.7-1.6x
 # rosbags' deserializer, and signals_from_bag 8.2 s against 8.7 s with rosbags alone;
 # an earlier "ten times faster" did not reproduce.

@@ -2,7 +2,7 @@
 
 :func:`bag_scenario` rebuilds the scenario a bag was recorded with from its embedded
 parameters, :func:`resolve_topics` finds the system's topics in the bag, and
-:func:`_context` verifies the bag once (:func:`ums_control.bag.reader.check_bag`) and
+:func:`_context` verifies the bag once (:func:`ums_control.bag.check.check_bag`) and
 gathers what :mod:`.signals` and :mod:`.measurements` need: the sample period,
 :class:`_Series` (values per sample index k = stamp / dt, first message wins), the
 ``incomplete`` reasons and the ``meta`` of a run, built as the offline simulator builds it.
@@ -25,8 +25,9 @@ from ..config import ConfigError, ScenarioFile, build_scenario
 from ..core.scenario import USVScenario
 from ..core.simulate import _json_default
 from ..systems import system_for
+from .check import BagCheck, check_bag
 from .errors import BagError, BagSignalsError
-from .reader import BagCheck, check_bag, read_parameters
+from .reader import read_parameters
 
 __all__ = ["bag_scenario", "resolve_topics"]
 
@@ -186,7 +187,7 @@ def _context(path: str | Path) -> _Context:
 def _incomplete(ctx: _Context, n: int, missing: Mapping[str, int]) -> list[str]:
     """Why a bag's run is incomplete, one phrase each (empty: complete).
 
-    The bag's own reasons (:attr:`~ums_control.bag.reader.BagCheck.incomplete`), samples
+    The bag's own reasons (:attr:`~ums_control.bag.check.BagCheck.incomplete`), samples
     missing inside the recorded range, and fewer samples than the run planned
     (``samples_expected`` of the recorder's run info, when recorded).
     """

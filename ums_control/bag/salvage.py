@@ -17,8 +17,9 @@ from mcap.records import Channel, DataEnd, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
+from .check import load_metadata
 from .errors import BagError, one_line
-from .reader import MCAP_MAGIC, load_metadata
+from .mcap_check import MCAP_MAGIC
 from .record import METADATA_NAME, parameters_from_record
 from .writer import BagWriter
 

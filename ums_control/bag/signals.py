@@ -14,7 +14,7 @@ repeated sample (the plant's start-up re-send) keeps its first message. The run
 has n = min over the required topics of (last index + 1) samples; a sample
 missing inside that range is NaN and counted in ``meta["missing"]``.
 
-Integrity: the bag is verified once (:func:`ums_control.bag.reader.check_bag`: every MCAP
+Integrity: the bag is verified once (:func:`ums_control.bag.check.check_bag`: every MCAP
 CRC, the message counts of ``metadata.yaml``, summary and message indexes, then what
 was read against them), so a damaged bag raises :class:`BagSignalsError` rather than
 giving other numbers. A bag that checks out but holds less than its run loads with

@@ -23,8 +23,9 @@ from pathlib import Path
 from typing import Any
 
 from .. import interface as itf
+from ..bag.check import BagCheck, check_bag
 from ..bag.errors import BagError
-from ..bag.reader import BagCheck, check_bag, read_messages
+from ..bag.reader import read_messages
 from ..systems import registered, system_for
 
 __all__ = ["PRELOAD_MAX", "ReplayResult", "map_topic", "replay_bag"]
