@@ -8,7 +8,9 @@ returns a plain, JSON-ready ``dict`` (floats, ints, bools, strings, lists, ``Non
 * :mod:`.gain_sliding` — the linearised sliding dynamics on S = 0 (the FJM's closed form
   and any class-(1) system's, from the Jacobian of f2 along the reference);
 * :mod:`.gain_layer` — the sampled reaching law in the boundary layer;
-* :mod:`.gain_model_error` — what a plant-only error in the FJM's m or K costs (FJM only);
+* :mod:`.gain_model_error` — what a plant-only error in the FJM's m or K costs (FJM only),
+  on the linearised loop of :mod:`.gain_model_loop`; :mod:`.gain_model_region` — the gain
+  sets that hold such errors;
 * :func:`usv_analysis` (here) — the singular horizon z1 = β/α of Eq. 55 and when the
   reference reaches it.
 
@@ -21,18 +23,14 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from .gain_layer import DEFAULT_DT, boundary_layer, sampled_boundary_layer, usv_boundary_layer
-from .gain_model_error import (
-    LAYER_POINTS,
-    LAYER_RATES,
-    MODEL_ERROR,
+from .gain_model_error import MODEL_ERROR, model_error
+from .gain_model_loop import (
     MODEL_PARAMETERS,
     REFERENCE_FREQUENCIES,
-    REGION_COLUMNS,
     error_loop_polynomial,
     link_share,
-    model_error,
-    model_error_region,
 )
+from .gain_model_region import LAYER_POINTS, LAYER_RATES, REGION_COLUMNS, model_error_region
 from .gain_sliding import (
     REFERENCE_PERIOD,
     SLOW_DECAY_RATE,

@@ -1,6 +1,6 @@
 """The model-error region in the loop: every gain set it keeps, simulated on every condition.
 
-:func:`ums_control.core.gain_model_error.model_error_region` keeps the linear-σ PBHSMC gain sets
+:func:`ums_control.core.gain_model_region.model_error_region` keeps the linear-σ PBHSMC gain sets
 whose *linearised* link error stays within the 2 % band under the m and K errors with a
 first command within a budget, and ranks them by their slowest decay. Whether any of them
 meets the tuner's targets from rest is a question for the loop itself: this module builds
@@ -23,7 +23,8 @@ import numpy.typing as npt
 
 from ..config import ScenarioFile
 from ..core.controllers import FJMControllerGains
-from ..core.gain_model_error import MODEL_ERROR, REGION_COLUMNS, model_error_region
+from ..core.gain_model_error import MODEL_ERROR
+from ..core.gain_model_region import REGION_COLUMNS, model_error_region
 from ..core.montecarlo import BatchTask, RunSpec, run_task
 from ..core.scenario import FJMScenario
 from ..core.tuning import FJMTargets, condition_params, fjm_conditions, fjm_ratios
