@@ -26,14 +26,14 @@ elementwise over the batch; tested), which is what lets a study split its runs i
 tasks of any size and get bit-identical results on every backend.
 
 The orchestration (tasks on ``dask.distributed``) lives in :mod:`ums_control.studies`;
-this module is pure numpy.
+this module is pure numpy. Recorded runs (``record=True``) are split into single-run
+results by :mod:`ums_control.core.batch_records`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -42,7 +42,7 @@ import numpy.typing as npt
 
 from . import usv_kernel
 from ._ops import Real
-from .controllers import FJMControllerGains
+from .batch_records import _fjm_records, _meta, _usv_records
 from .disturbances import (
     Disturbance,
     NoDisturbance,
@@ -52,62 +52,32 @@ from .disturbances import (
     UniformHeld,
     make_disturbance,
 )
-from .fjm import FJMParams
 from .fjm import rhs as fjm_rhs
 from .integral import FJMController
 from .integrators import rk4_stacked
-from .observers import ObserverGains, observer_step
+from .observers import observer_step
+from .run_spec import RunSpec
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
-from .simulate import (
-    FJM_ESTIMATE_NAMES,
-    FJM_REFERENCE_NAMES,
-    FJM_STATE_NAMES,
-    USV_STATE_NAMES,
-    SimResult,
-    _json_default,
-    stack_dataclasses,
-)
+from .simulate import SimResult, stack_dataclasses
 from .streaming import FJMMetricStream, USVMetricStream
-from .usv import USVControllerGains, USVParams, input_accelerations, rhs_accel, usv_control
+from .usv import input_accelerations, rhs_accel, usv_control
 
 if TYPE_CHECKING:
     from .class1_sim import Class1Scenario
+
+__all__ = [
+    "UNIFORM_BLOCK",
+    "BatchOutcome",
+    "BatchTask",
+    "RunSpec",  # re-exported from .run_spec: part of run_batch's public API
+    "run_batch",
+    "run_task",
+]
 
 Array = npt.NDArray[np.float64]
 
 UNIFORM_BLOCK = 512
 """Samples drawn at a time per seed (the stream does not depend on it; memory does)."""
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One closed loop of a study; ``None`` fields take the scenario's value.
-
-    Attributes
-    ----------
-    seed : int
-        Seed of the ``uniform`` disturbance.
-    disturbance_scale : float or None
-        Multiplies every disturbance channel.
-    plant : FJMParams or USVParams or tuple of float or None
-        Parameters the plant simulates (a model error when they differ from the
-        controller's); for a class-(1) scenario its true constants, in the order of
-        ``system.constants``.
-    observer_model : FJMParams or None
-        Model the FJM observer uses (f1, f2, g of Eqs. 22-24).
-    controller_model : FJMParams or USVParams or None
-        Model the controller uses (f̂, g, the feed-forward reference; Eqs. 43, 55-61).
-    observer : ObserverGains or None
-    controller : FJMControllerGains or USVControllerGains or None
-    """
-
-    seed: int = 0
-    disturbance_scale: float | None = None
-    plant: FJMParams | USVParams | tuple[float, ...] | None = None
-    observer_model: FJMParams | None = None
-    controller_model: FJMParams | USVParams | None = None
-    observer: ObserverGains | None = None
-    controller: FJMControllerGains | USVControllerGains | None = None
 
 
 @dataclass
@@ -162,10 +132,6 @@ _rk4 = rk4_stacked
 
 def _initial(values: Sequence[float], batch: int) -> Array:
     return np.array([np.full(batch, float(v)) for v in values])
-
-
-def _column(values: Any, batch: int) -> Array:
-    return np.broadcast_to(np.asarray(values, dtype=float), (batch,))
 
 
 def run_batch(
@@ -397,105 +363,6 @@ def _usv_compiled(
         if rows is not None:
             rows.append((s, stepper.output(s), d))
         s = s_next
-
-
-# --------------------------------------------------------------------------- records
-
-
-def _meta(
-    scn: Scenario | Class1Scenario,
-    run: RunSettings,
-    spec: RunSpec,
-    controller: Any,
-    observer: Any = None,
-) -> dict[str, Any]:
-    meta: dict[str, Any] = {
-        "scenario": scn.name,
-        "dt": run.dt,
-        "duration": run.duration,
-        "disturbance": run.disturbance,
-        "disturbance_scale": (
-            run.disturbance_scale if spec.disturbance_scale is None else spec.disturbance_scale
-        ),
-        "seed": int(spec.seed),
-        "scheme": "docs/design.md §3: controller on x̂_k, Euler observer, RK4 plant, ZOH",
-        "controller": dataclasses.asdict(controller),
-    }
-    if hasattr(scn, "params"):  # a class-(1) scenario has its true_values instead
-        meta["plant_params"] = dataclasses.asdict(spec.plant or scn.params)  # type: ignore[arg-type]
-    if observer is not None:
-        meta["observer"] = dataclasses.asdict(observer)
-    out: dict[str, Any] = json.loads(json.dumps(meta, default=_json_default))
-    return out
-
-
-def _fjm_records(
-    scn: FJMScenario,
-    run: RunSettings,
-    runs: list[RunSpec],
-    rows: list[tuple[Array, tuple[Any, ...], Any, tuple[Real, ...]]],
-    b: int,
-) -> list[SimResult]:
-    n = len(rows)
-    t = np.arange(n) * run.dt
-    cols: dict[str, Array] = {}
-    for i, name in enumerate(FJM_STATE_NAMES):
-        cols[name] = np.array([r[0][i] for r in rows])
-    for i, name in enumerate(FJM_ESTIMATE_NAMES):
-        cols[name] = np.array([_column(r[1][i], b) for r in rows])
-    for i, name in enumerate(FJM_REFERENCE_NAMES):
-        cols[name] = np.array([_column(r[2].ref[i], b) for r in rows])
-    for i, name in enumerate(("d_m", "d_l")):
-        cols[name] = np.array([_column(r[3][i], b) for r in rows])
-    for name in ("u", "u_raw", "S", "s1", "s2"):
-        cols[name] = np.array([_column(getattr(r[2], name), b) for r in rows])
-    out = []
-    for j, spec in enumerate(runs):
-        sig = {"t": t, **{k: v[:, j].copy() for k, v in cols.items()}}
-        meta = _meta(
-            scn, run, spec, spec.controller or scn.controller, spec.observer or scn.observer
-        )
-        out.append(SimResult("fjm", sig, meta))
-    return out
-
-
-def _usv_records(
-    scn: USVScenario,
-    run: RunSettings,
-    runs: list[RunSpec],
-    rows: list[tuple[Array, Any, tuple[Real, ...]]],
-    b: int,
-) -> list[SimResult]:
-    n = len(rows)
-    t = np.arange(n) * run.dt
-    cols: dict[str, Array] = {}
-    for i, name in enumerate(USV_STATE_NAMES):
-        cols[name] = np.array([r[0][i] for r in rows])
-    fields: dict[str, Callable[[Any], Any]] = {
-        "tau_u": lambda o: o.tau_u,
-        "tau_r": lambda o: o.tau_r,
-        "S1": lambda o: o.S1,
-        "S2": lambda o: o.S2,
-        "z1e": lambda o: o.ze[0],
-        "z2e": lambda o: o.ze[1],
-        "z3e": lambda o: o.ze[2],
-        "z1": lambda o: o.z[0],
-        "z2": lambda o: o.z[1],
-        "z3": lambda o: o.z[2],
-    }
-    for name, get in fields.items():
-        cols[name] = np.array([_column(get(r[1]), b) for r in rows])
-    for i, name in enumerate(("d_u", "d_v", "d_r")):
-        cols[name] = np.array([_column(r[2][i], b) for r in rows])
-    out = []
-    for j, spec in enumerate(runs):
-        sig = {"t": t, **{k: v[:, j].copy() for k, v in cols.items()}}
-        sig["x_d"] = scn.path.vx * t
-        sig["y_d"] = scn.path.vy * t
-        meta = _meta(scn, run, spec, spec.controller or scn.controller)
-        meta["psi_d"] = scn.path.psi_d
-        out.append(SimResult("usv", sig, meta))
-    return out
 
 
 # --------------------------------------------------------------------------- tasks
