@@ -1,7 +1,7 @@
 """Every ROS parameter is declared from the parameter table, at one call site.
 
 A node's parameters are rows of :data:`ums_control.params.SCHEMA`, declared by
-:func:`ums_control.ros.params.declare_row` (with the row's descriptor). A
+:func:`ums_control.ros.param_declare.declare_row` (with the row's descriptor). A
 ``declare_parameter(`` or ``declare_parameters(`` call anywhere else in the package
 (an inline default, as the recorder once had) fails here; the in-process check that
 each node's declared names are its rows is ``test/ros/test_param_table_nodes.py``.
@@ -15,7 +15,7 @@ from pathlib import Path
 import ums_control
 
 ROOT = Path(ums_control.__file__).resolve().parent
-ALLOWED = {("ums_control/ros/params.py", "declare_row")}
+ALLOWED = {("ums_control/ros/param_declare.py", "declare_row")}
 """(file, enclosing function) of the one call site."""
 
 

@@ -326,6 +326,7 @@ def test_command_line_parameters_win_over_the_file(
 def test_help_and_descriptors_speak_ros() -> None:
     """``--help`` names ROS parameter types only; scenario bounds are text, not rclpy ranges."""
     from ums_control.params import node_specs, specs_for
+    from ums_control.ros import param_declare
     from ums_control.ros import params as rp
 
     ros_types = {"bool", "integer", "double", "string", "double_array", "string_array"}
@@ -334,13 +335,13 @@ def test_help_and_descriptors_speak_ros() -> None:
         kinds = {ln.split()[1] for ln in text.splitlines() if ln.startswith("  ") and ln[2] != " "}
         assert kinds and kinds <= ros_types, kinds - ros_types
         for spec in specs_for(model, section).values():
-            d = rp.descriptor(spec)
+            d = param_declare.descriptor(spec)
             assert not d.floating_point_range and not d.integer_range, spec.name
             if spec.positive:
                 assert "> 0" in d.additional_constraints, spec.name
         # a node's own bounded rows are rclpy ranges, as they were (rclpy answers first)
         own = node_specs(model, section)
-        d = rp.descriptor(own["qos_depth"])
+        d = param_declare.descriptor(own["qos_depth"])
         assert [(r.from_value, r.to_value) for r in d.integer_range] == [(1, 2**63 - 1)]
 
 

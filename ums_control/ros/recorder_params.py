@@ -20,7 +20,7 @@ from rclpy.node import Node
 from ..config import ConfigError, build_scenario, load_scenario, scenario_parameters
 from ..params import check_value, recorder_specs
 from ..system.nodes import RECORDER_EXECUTOR, apply_overrides
-from .params import declare_row, plain
+from .param_declare import declare_row, plain
 
 
 def yaml_mapping(text: str, what: str) -> dict[str, Any]:
