@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from ums_control.core.class1 import Class1Error, Class1Model
+from ums_control.core.class1 import Class1Model
+from ums_control.core.class1_base import Class1Error
 from ums_control.core.class1_laws import (
     FJMSystem,
     class1_control,

@@ -20,7 +20,10 @@ and the units for figures. It compiles them once and offers
   :meth:`linearisation`: κ = ∂f2/∂x1 and w = −∂f2/∂x3) and the reference's period
   (:attr:`reference_period`) over which it samples them.
 
-Errors are :class:`Class1Error` (or the parser's
+The SymPy work is :mod:`.class1_compile`; the error, the reference tuple and the start-up
+check shared with :class:`~ums_control.core.class1_code.Class1Code` are :mod:`.class1_base`.
+
+Errors are :class:`~ums_control.core.class1_base.Class1Error` (or the parser's
 :class:`~ums_control.core.expressions.ExpressionError`), both ``ValueError``, one line
 naming the key.
 """
@@ -29,61 +32,29 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
-from typing import Any, Literal, NamedTuple
+from functools import cached_property
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 import sympy
 
 from ._ops import Real
-from .batch_expressions import HoistedFunction, compile_hoisted
-from .expressions import (
-    STATE_NAMES,
-    TIME_NAME,
-    ExpressionError,
-    NumericFunction,
-    check_constant_names,
-    compile_functions,
-    derivative,
-    parse_expression,
-    symbol,
+from .class1_base import (
+    Class1Error,
+    Class1Reference,
+    DriftFunction,
+    _check_values,
+    check_reference_samples,
+    on_states,
+    shaped,
 )
-from .scalar_expressions import BindableFunction, compile_bindable
+from .class1_compile import _compile, _Compiled, _select_branch
+from .expressions import TIME_NAME, NumericFunction, check_constant_names, symbol
 
-__all__ = ["Class1Error", "Class1Expressions", "Class1Model", "Class1Reference"]
-
-DriftFunction = Callable[[Real, Real, Real, Real], Sequence[Real]]
-"""``drift(x1, x2, x3, x4) -> (f1, g, f2)`` of Eq. 1 (floats or arrays of shape (B,))."""
-
-X1D_NEAREST_ZERO_TOL = 1e-9
-"""Largest imaginary part [state unit] of a SymPy solution still taken as real at t = 0."""
-
-
-class Class1Error(ValueError):
-    """A class-(1) description that cannot run: one line, ``<key>: <reason>``."""
-
-    def __init__(self, key: str, reason: str) -> None:
-        self.key = key
-        self.reason = reason
-        super().__init__(f"{key}: {reason}")
-
-
-class Class1Reference(NamedTuple):
-    """Desired states at one time (the FJM's :class:`~ums_control.core.fjm.FJMReference`).
-
-    ``x1d, x2d, x2d_dot`` of the actuated coordinate, ``x3d, x4d, x4d_dot`` of the
-    unactuated one, in the file's state units.
-    """
-
-    x1d: Real
-    x2d: Real
-    x2d_dot: Real
-    x3d: Real
-    x4d: Real
-    x4d_dot: Real
+__all__ = ["Class1Expressions", "Class1Model"]
 
 
 @dataclass(frozen=True)
@@ -106,21 +77,6 @@ class Class1Expressions:
     f2: str
     x3d: str
     x1d: str = ""
-
-
-@dataclass(frozen=True)
-class _Compiled:
-    """What the SymPy work gives for one set of expressions (cached by their text)."""
-
-    f: tuple[Any, Any, Any]
-    drift: BindableFunction
-    drift_batch: HoistedFunction
-    """f1, g, f2 for a batch: constant factors computed once (:mod:`.batch_expressions`)."""
-    jacobian: NumericFunction
-    x1d_source: Literal["given", "solved"]
-    references: tuple[tuple[Any, ...], ...]
-    """Candidate references, each (x1d, x2d, x2d_dot, x3d, x4d, x4d_dot) in SymPy."""
-    reference_functions: tuple[BindableFunction, ...]
 
 
 @dataclass(frozen=True)
@@ -348,177 +304,3 @@ class Class1Model:
             along the reference is zero, not finite, or has changed sign.
         """
         check_reference_samples(self.reference, self.g, duration, dt, "leaves its domain")
-
-
-def _check_values(names: tuple[str, ...], values: Sequence[float]) -> tuple[float, ...]:
-    vals = tuple(values)
-    if len(vals) != len(names):
-        raise Class1Error("values", f"{len(vals)} values for {len(names)} constants")
-    out = []
-    for name, v in zip(names, vals):
-        try:
-            f = float(v)
-        except (TypeError, ValueError):
-            raise Class1Error("values", f"{name} = {v!r} is not a number") from None
-        if isinstance(v, bool) or not math.isfinite(f):
-            raise Class1Error("values", f"{name} = {v!r} is not a finite number")
-        out.append(f)
-    return tuple(out)
-
-
-def shaped(values: Sequence[Any], t: Real) -> list[Any]:
-    """``values`` with the shape of ``t`` when ``t`` is an array of times (a constant one
-    too, broadcast), else as they are."""
-    if isinstance(t, np.ndarray):
-        return [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in values]
-    return list(values)
-
-
-def on_states(drift: DriftFunction, x: npt.ArrayLike) -> list[npt.NDArray[np.float64]]:
-    """[f1, g, f2] of ``drift`` on states ``x`` of shape (..., 4), each of shape (...)."""
-    xa = np.asarray(x, dtype=float)
-    if xa.shape[-1:] != (4,):
-        raise ValueError(f"states must have shape (..., 4), got {xa.shape}")
-    out = drift(xa[..., 0], xa[..., 1], xa[..., 2], xa[..., 3])
-    return [np.broadcast_to(np.asarray(v, dtype=float), xa.shape[:-1]) for v in out]
-
-
-def check_reference_samples(
-    reference: Callable[[Real], Class1Reference],
-    g: Callable[[npt.ArrayLike], npt.NDArray[np.float64]],
-    duration: float,
-    dt: float,
-    not_finite: str,
-) -> None:
-    """The start-up check of a class-(1) description (``check_reference``).
-
-    Parameters
-    ----------
-    reference : callable
-        ``reference(t)`` on an array of times [s].
-    g : callable
-        g(x) on states of shape (..., 4).
-    duration, dt : float
-        T [s] and the sample period [s]: the samples t = k·dt in [0, T].
-    not_finite : str
-        How the message says a reference state is not finite (``leaves its domain``).
-
-    Raises
-    ------
-    Class1Error
-        At the first sample where a reference state is not finite (x3d, x4d, ẋ4d
-        first: x1d is solved from them), or where g along the reference is zero, not
-        finite, or has changed sign.
-    """
-    n = int(round(duration / dt))
-    t = np.arange(n + 1) * dt
-    with np.errstate(all="ignore"):
-        ref = list(reference(t))
-        for i in (3, 4, 5, 0, 1, 2):
-            bad = ~np.isfinite(ref[i])
-            if bad.any():
-                k = int(np.argmax(bad))
-                raise Class1Error(Class1Reference._fields[i], f"{not_finite} at t = {t[k]:.6g} s")
-        gv = g(np.stack([ref[0], ref[1], ref[3], ref[4]], axis=-1))
-    bad = ~np.isfinite(gv) | (gv == 0.0)
-    bad[1:] |= np.sign(gv[1:]) != np.sign(gv[:-1])
-    if bad.any():
-        k = int(np.argmax(bad))
-        raise Class1Error("g", f"is zero or undefined along the reference at t = {t[k]:.6g} s")
-
-
-@lru_cache(maxsize=64)
-def _compile(
-    constants: tuple[str, ...], f1: str, g: str, f2: str, x3d: str, x1d: str
-) -> _Compiled:
-    """Parse, derive and lambdify once per set of expressions (values stay arguments)."""
-    xs = [symbol(n) for n in STATE_NAMES]
-    t = symbol(TIME_NAME)
-    cs = [symbol(n) for n in constants]
-    fe = (
-        parse_expression("f1", f1, STATE_NAMES, constants),
-        parse_expression("g", g, STATE_NAMES, constants),
-        parse_expression("f2", f2, STATE_NAMES, constants),
-    )
-    x3 = parse_expression("x3d", x3d, (TIME_NAME,), constants)
-    x4, x4_dot = derivative(x3, t), derivative(x3, t, 2)
-    if x1d:
-        x1s = [parse_expression("x1d", x1d, (TIME_NAME,), constants)]
-        source: Literal["given", "solved"] = "given"
-    else:
-        x1s = _solve_x1d(fe[2], xs, x3, x4_dot)
-        source = "solved"
-    refs = []
-    functions = []
-    for x1 in x1s:
-        ref = (x1, derivative(x1, t), derivative(x1, t, 2), x3, x4, x4_dot)
-        try:
-            functions.append(compile_bindable("reference", [t, *cs], list(ref), len(cs)))
-        except ExpressionError as exc:
-            if source == "given":
-                raise Class1Error("x1d", f"{exc.reason}: {exc.text}") from None
-            continue  # one of several solutions, undefined: the others remain
-        refs.append(ref)
-    if not refs:
-        raise Class1Error(
-            "x1d", "f2(x1, x3d) = ẍ3d gives an undefined x1d (a division by zero, log(0) …)"
-        )
-    jac = [derivative(f, x) for f in (fe[0], fe[2]) for x in xs]
-    return _Compiled(
-        f=fe,
-        drift=compile_bindable("f1, g, f2", [*xs, *cs], list(fe), len(cs)),
-        drift_batch=compile_hoisted(xs, cs, list(fe)),
-        jacobian=compile_functions("jacobian of f1, f2", [*xs, *cs], jac),
-        x1d_source=source,
-        references=tuple(refs),
-        reference_functions=tuple(functions),
-    )
-
-
-def _solve_x1d(f2: Any, xs: Sequence[Any], x3d: Any, x3d_ddot: Any) -> list[Any]:
-    """Every SymPy solution x1 of f2(x1, x3d) = ẍ3d, as expressions in t (module doc)."""
-    used = [n for n, x in zip(STATE_NAMES, xs) if f2.has(x)]
-    moving = [n for n in ("x2", "x4") if n in used]
-    if moving:
-        raise Class1Error(
-            "x1d",
-            f"f2 depends on {' and '.join(moving)}, so x1d cannot be solved from it: "
-            "give system.x1d",
-        )
-    if "x1" not in used:
-        raise Class1Error("x1d", "f2 does not depend on x1, so x1d cannot be solved from it")
-    x3_, acc = sympy.Dummy("x3", real=True), sympy.Dummy("a", real=True)
-    eq = f2.xreplace({xs[2]: x3_}) - acc
-    try:
-        found = sympy.solve(eq, xs[0], dict=False)
-    except Exception:  # noqa: BLE001 - any SymPy failure means: no closed form
-        found = []
-    sols = [s for s in found if not s.has(sympy.I)]
-    if not sols:
-        raise Class1Error(
-            "x1d", "SymPy cannot solve f2(x1, x3d) = ẍ3d for x1 in closed form: give system.x1d"
-        )
-    return [s.xreplace({x3_: x3d, acc: x3d_ddot}) for s in sols]
-
-
-def _select_branch(c: _Compiled, values: tuple[float, ...]) -> int:
-    """Index of the reference whose x1d(0) is real and nearest 0 (module doc).
-
-    Of two solutions equally near 0 (±√·) the positive one is kept, whatever order
-    SymPy returns them in.
-    """
-    if len(c.references) == 1:
-        return 0
-    best, best_key = -1, (math.inf, math.inf)
-    for i, fn in enumerate(c.reference_functions):
-        try:
-            with np.errstate(all="ignore"):
-                v = complex(fn(0.0, *values)[0])
-        except (ValueError, TypeError, ZeroDivisionError, OverflowError):
-            continue
-        key = (abs(v.real), -v.real)
-        if math.isfinite(v.real) and abs(v.imag) <= X1D_NEAREST_ZERO_TOL and key < best_key:
-            best, best_key = i, key
-    if best < 0:
-        raise Class1Error("x1d", "f2(x1, x3d(0)) = ẍ3d(0) has no real solution x1 at t = 0")
-    return best

@@ -33,7 +33,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._ops import Real
-from .class1 import Class1Reference
+from .class1_base import Class1Reference
 from .class1_laws import class1_control, class1_observer_step
 from .class1_sim import CLASS1_SIGNALS, Class1Description, Class1Disturbance, Class1Scenario
 from .controllers import FJMControllerGains

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._ops import Real
-from .class1 import (
+from .class1_base import (
     Class1Error,
     Class1Reference,
     _check_values,

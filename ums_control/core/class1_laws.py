@@ -19,7 +19,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from ._ops import Real, sat, sgn, sin
-from .class1 import DriftFunction
+from .class1_base import DriftFunction
 from .controllers import FJMControllerGains, FJMControlOutput, _limit
 from .fjm import FJMParams, ReferenceKind, f1, f2, reference
 from .observers import Estimate, ObserverGains
@@ -36,7 +36,7 @@ __all__ = [
 
 
 class ReferenceLike(Protocol):
-    """Desired states at one time (:class:`~ums_control.core.class1.Class1Reference`)."""
+    """Desired states at one time (:class:`~ums_control.core.class1_base.Class1Reference`)."""
 
     @property
     def x1d(self) -> Real: ...

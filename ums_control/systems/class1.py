@@ -71,7 +71,8 @@ def build_class1_scenario(
         A bad expression, a constant count that does not match, a reference that leaves
         its domain during the run or g = 0 along it: one line naming the file and key.
     """
-    from ..core.class1 import Class1Error, Class1Model
+    from ..core.class1 import Class1Model
+    from ..core.class1_base import Class1Error
     from ..core.expressions import ExpressionError
 
     plant, ctl = sections["plant"], sections["controller"]

@@ -75,7 +75,7 @@ def class1_plugin(
     ConfigError
         A description that cannot run (one line naming the plug-in and the key).
     """
-    from ..core.class1 import Class1Error
+    from ..core.class1_base import Class1Error
     from ..core.class1_code import Class1Code
 
     units = tuple(state_units)
@@ -128,7 +128,7 @@ def _build_scenario(
         ``plant.true_values`` of another length than the constants, a reference that is
         not finite or g = 0 along it, a bad disturbance expression: one line.
     """
-    from ..core.class1 import Class1Error
+    from ..core.class1_base import Class1Error
 
     n = len(model.constants)
     names = f" ({', '.join(model.constants)})"
