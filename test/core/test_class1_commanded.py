@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ums_control.config import ConfigError, build_scenario, load_scenario
-from ums_control.core.class1 import Class1Error
+from ums_control.core.class1_base import Class1Error
 from ums_control.core.class1_commanded import COMMANDED_NEEDS_SOLVED_X1D, Class1Feedforward
 from ums_control.core.commanded import SetpointCommand, TrajectoryCommand, fjm_desired
 from ums_control.core.fjm import FJMParams

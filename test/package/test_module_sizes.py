@@ -22,14 +22,8 @@ LIMIT = 500
 
 STILL_OVER = frozenset(
     {
-        "bag/reader.py",
-        "bag/signals.py",
-        "core/class1.py",
-        "core/gain_model_error.py",
-        "core/montecarlo.py",
         "core/tuning.py",
         "params/scenario_rows.py",
-        "ros/params.py",
         "ros/recorder_node.py",
         "studies/tune.py",
     }

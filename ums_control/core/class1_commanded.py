@@ -30,7 +30,9 @@ from typing import Any
 import numpy as np
 import sympy
 
-from .class1 import Class1Error, Class1Model, Class1Reference, _solve_x1d
+from .class1 import Class1Model
+from .class1_base import Class1Error, Class1Reference
+from .class1_compile import _solve_x1d
 from .commanded import Command, CommandedPeaks, CommandedReference, ReferenceSettings
 from .expressions import STATE_NAMES, ExpressionError, derivative, parse_expression, symbol
 from .references import Derivatives
