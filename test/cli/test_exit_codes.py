@@ -143,16 +143,18 @@ def test_each_row_exits_as_documented(row: dict[str, str], tmp_path: Path) -> No
 # --------------------------------------------------------------------------- check-gains
 
 
-INTEGRAL = ["fjm_integral"]
-"""Shipped files with the integral extension: check-gains refuses them (exit 2,
-test/cli/test_integral_refusals.py), it has no closed form for that surface."""
+INTEGRAL = ["fjm_integral", "fjm_robust"]
+"""Shipped files with an extension that has no closed form (the integral surface, the
+disturbance observer's compensation): check-gains refuses them (exit 2,
+test/cli/test_integral_refusals.py, test/cli/test_disturbance_refusals.py)."""
 CHECKED = [n for n in available_scenarios() if n not in INTEGRAL]
 """Scenarios check-gains analyses: every file in config/, ``model: class1`` included."""
 
 
 @pytest.mark.parametrize("name", INTEGRAL)
 def test_check_gains_refuses_the_shipped_integral_file(name: str) -> None:
-    assert load_scenario(name).scenario.controller.integral  # type: ignore[union-attr]
+    ctl = load_scenario(name).scenario.controller
+    assert ctl.integral or ctl.disturbance_compensation  # type: ignore[union-attr]
     assert cli.main(["check-gains", name]) == 2
 
 
