@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +45,8 @@ qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.K
                  depth=10000, durability=DurabilityPolicy.VOLATILE)
 got, clocks = [], []
 node.create_subscription(JointState, topic,
-                         lambda m, info: got.append((info["received_timestamp"], m.hex())),
+                         lambda m, info: got.append(
+                             (info["received_timestamp"], info["source_timestamp"], m.hex())),
                          qos, raw=True)
 node.create_subscription(
     Clock, clock_topic, lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec), qos
@@ -135,26 +135,44 @@ def test_replay_reproduces_bytes_and_timing(bag: Path, domain: int, tmp_path: Pa
     got = data["got"]
     assert len(got) == n
     # content: the very bytes of the bag, in order
-    assert [h for _, h in got] == [m.rawdata.hex() for m in recorded]
-    # timing: relative receive times follow the relative log times (rate 1)
-    recv = np.array([r for r, _ in got], dtype=np.int64)
+    assert [h for _, _, h in got] == [m.rawdata.hex() for m in recorded]
+    # timing: relative receive times follow the relative log times (rate 1), on the
+    # replay's schedule: moved on where a publication came more than CATCH_UP late
+    recv = np.array([r for r, _, _ in got], dtype=np.int64)
     logt = np.array([m.timestamp_ns for m in recorded], dtype=np.int64)
-    err = np.abs(((recv - recv[0]) - (logt - logt[0])) * 1e-9)
+    err = np.abs(((recv - recv[0]) - (logt - logt[0])) * 1e-9 - _paused_before(res.shifts, n))
     # within 20 ms (99 % of the messages; the worst one may meet a scheduling hiccup of
     # a loaded 2-core machine, still bounded), and no drift: the same time scale
     p99, worst = np.percentile(err, 99), np.max(err)
     assert p99 < 0.020, f"99th percentile timing error {p99 * 1e3:.1f} ms"
     assert worst < 0.100, f"max timing error {worst * 1e3:.1f} ms"
-    slope = np.polyfit((logt - logt[0]) * 1e-9, (recv - recv[0]) * 1e-9, 1)[0]
+    slope = np.polyfit(
+        (logt - logt[0]) * 1e-9, (recv - recv[0]) * 1e-9 - _paused_before(res.shifts, n), 1
+    )[0]
     assert slope == pytest.approx(1.0, abs=0.01)
+
+
+def _paused_before(shifts: list[tuple[int, float]], n: int) -> Any:
+    """Seconds the replay's schedule had moved on by each of its n messages."""
+    paused = np.zeros(n)
+    for i, s in shifts:
+        paused[i:] += s
+    return paused
+
+
+def _compression(t: Any, due: Any) -> float:
+    """Most any run of publications came earlier than their spacing on the schedule
+    allows [s] (a burst): max over i < j of (due_j - due_i) - (t_j - t_i)."""
+    lead = due - (t - t[0])
+    return float(np.max(lead - np.minimum.accumulate(lead)))
 
 
 def test_replay_rate_namespace_and_clock(bag: Path, domain: int, tmp_path: Path) -> None:
     from ums_control.ros.replay import replay_bag
+    from ums_control.ros.replay_pacing import CATCH_UP
 
     n = len(list(read_messages(bag, ["/joint_states"])))  # N + 1 (+ a start-up re-send)
     proc, out = _probe(tmp_path, "/other/joint_states", n, clock="/other/clock")
-    t0 = time.monotonic()
     res = replay_bag(
         bag,
         rate=4.0,
@@ -165,17 +183,25 @@ def test_replay_rate_namespace_and_clock(bag: Path, domain: int, tmp_path: Path)
         wait_for=["/other/joint_states", "/other/clock"],
         delay=0.3,
     )
-    assert time.monotonic() - t0 < 10
     data = _finish(proc, out)
     assert res.counts.get("/other/joint_states") == n
     # the recorded /clock is replaced by the bag time, on the namespace's own clock
     assert "/clock" not in res.counts and "/other/clock" not in res.counts
     got = data["got"]
     assert len(got) == n
-    recv = np.array([r for r, _ in got], dtype=np.int64)
+    # pacing, read from the writer's source timestamps (when the replay published; the
+    # probe's receive times add its own scheduling, which on a loaded machine is not
+    # the replay's): a quarter of the bag's spacing, never a burst beyond CATCH_UP, and
+    # the whole pass the bag's 2 s / 4 plus what the replay says it paused. Before, a
+    # receive-time slope: 0.093 for 0.25 once in CI (the replay held up after its first
+    # message, then everything due sent at once), and 12 of 25 runs at load 15-23
+    # failed it the other way (0.26-0.31: a starved replay or probe)
+    src = np.array([s for _, s, _ in got], dtype=np.int64) * 1e-9
     logt = np.array([m.timestamp_ns for m in read_messages(bag, ["/joint_states"])])
-    slope = np.polyfit((logt - logt[0]) * 1e-9, (recv - recv[0]) * 1e-9, 1)[0]
-    assert slope == pytest.approx(0.25, abs=0.01)  # rate 4: a quarter of the bag time
+    due = (logt - logt[0]) * 1e-9 / 4.0 + _paused_before(res.shifts, n)
+    slack = CATCH_UP + 0.01  # + the moment between the schedule's check and the write
+    assert _compression(src, due) <= slack, (_compression(src, due), res.shifts)
+    assert abs((src[-1] - src[0]) - due[-1]) <= slack, (src[-1] - src[0], due[-1])
     clocks = data["clocks"]
     assert len(clocks) >= 10  # ~0.5 s at 50 Hz
     assert clocks == sorted(clocks)
@@ -218,7 +244,7 @@ def test_a_reader_stalled_through_the_replay_loses_nothing(
         os.kill(proc.pid, signal.SIGCONT)
     data = _finish(proc, out)
     assert res.messages == n and res.unacknowledged == ()
-    assert [h for _, h in data["got"]] == [m.rawdata.hex() for m in recorded]
+    assert [h for _, _, h in data["got"]] == [m.rawdata.hex() for m in recorded]
 
 
 def test_replay_cli_rejects_unknown_topics(bag: Path, domain: int) -> None:

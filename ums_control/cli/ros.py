@@ -192,7 +192,8 @@ def cmd_replay(args: Any) -> int:
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(res.counts.items()))
     print(
         f"replayed {res.messages} messages ({counts}) in {res.wall_time:.2f} s, "
-        f"{res.loops} pass(es), max lag {res.max_lag * 1e3:.1f} ms"
+        f"{res.loops} pass(es), max lag {res.max_lag * 1e3:.1f} ms, "
+        f"paused {sum(s for _, s in res.shifts):.2f} s"
     )
     return 130 if res.interrupted else 0
 

@@ -26,6 +26,7 @@ from .. import interface as itf
 from ..bag.errors import BagError
 from ..bag.reader import BagCheck, check_bag, read_messages
 from ..systems import registered, system_for
+from .replay_pacing import Pacer
 
 __all__ = ["PRELOAD_MAX", "ReplayResult", "map_topic", "replay_bag"]
 
@@ -40,6 +41,10 @@ class ReplayResult:
     counts: dict[str, int] = field(default_factory=dict)
     max_lag: float = 0.0
     """Largest delay of a publication behind its scheduled time [s]."""
+    shifts: list[tuple[int, float]] = field(default_factory=list)
+    """(message number, seconds): where a publication came later than
+    :data:`.replay_pacing.CATCH_UP` and the schedule moved on by its lateness instead of
+    sending what fell due meanwhile in a burst (:class:`.replay_pacing.Pacer`)."""
     interrupted: bool = False
     incomplete: tuple[str, ...] = ()
     """Why the bag holds less than its run (:attr:`.BagCheck.incomplete`)."""
@@ -83,6 +88,28 @@ def _await_acks(publishers: Sequence[Any], timeout: float) -> tuple[str, ...]:
         if not acked:
             late.append(str(pub.topic_name))
     return tuple(late)
+
+
+class _ClockTicks:
+    """The ``/clock`` of a replay pass: ``tick(now)`` of :meth:`.Pacer.wait`.
+
+    Publishes the schedule's bag time (never past the next message's, :attr:`stamp`)
+    when a tick is due; ticks missed while the process was held up are not sent.
+    """
+
+    def __init__(self, pub: Any, msg: Any, period: float, pacer: Pacer) -> None:
+        self.pub, self.msg, self.period, self.pacer = pub, msg, period, pacer
+        self.stamp = 0
+        self.due = 0.0
+
+    def __call__(self, now: float) -> float:
+        if now >= self.due:
+            ns = min(self.pacer.bag_ns(now), self.stamp)
+            self.msg.clock.sec, self.msg.clock.nanosec = divmod(ns, itf.NS_PER_S)
+            self.pub.publish(self.msg)
+            nxt = self.due + self.period
+            self.due = nxt if nxt > now else now + self.period
+        return self.due
 
 
 def map_topic(topic: str, recorded_ns: str, namespace: str | None, model: str | None) -> str:
@@ -273,38 +300,17 @@ def replay_bag(
         if total <= PRELOAD_MAX:  # read before playing: no file I/O between messages
             preload = sorted(_messages(check, chosen, None), key=lambda x: x[1])
         while True:
-            t0_wall = time.monotonic()
-            t0_bag: int | None = None
-            next_clock = t0_wall
+            pacer = Pacer(rate, first_index=result.messages)
+            ticks = _ClockTicks(clock_pub, clock_msg, clock_period, pacer)
             for topic, stamp, raw in _messages(check, chosen, preload):
-                if t0_bag is None:  # the clock starts at the first message, not at the open
-                    t0_bag = stamp
-                    t0_wall = next_clock = time.monotonic()
-                target = t0_wall + (stamp - t0_bag) * 1e-9 / rate
-                while True:
-                    now = time.monotonic()
-                    if clock_pub is not None and now >= next_clock:
-                        bag_ns = t0_bag + int((now - t0_wall) * rate * 1e9)
-                        clock_msg.clock.sec, clock_msg.clock.nanosec = divmod(
-                            min(bag_ns, stamp), itf.NS_PER_S
-                        )
-                        clock_pub.publish(clock_msg)
-                        next_clock += clock_period
-                    wait = target - now
-                    if wait <= 0:
-                        break
-                    if clock_pub is not None:
-                        wait = min(wait, max(0.0, next_clock - now))
-                    if wait > 0.002:
-                        time.sleep(wait - 0.001)
-                    elif wait > 0:
-                        time.sleep(0)
-                lag = time.monotonic() - target
-                if lag > result.max_lag:
-                    result.max_lag = lag
+                ticks.stamp = stamp
+                pacer.wait(stamp, ticks if clock_pub is not None else None)
+                pacer.release(stamp)
                 pubs[topic].publish(raw)
                 result.counts[names[topic]] += 1
                 result.messages += 1
+            result.max_lag = max(result.max_lag, pacer.max_lag)
+            result.shifts += pacer.shifts
             result.loops += 1
             if not loop or (max_loops is not None and result.loops >= max_loops):
                 break
