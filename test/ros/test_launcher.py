@@ -553,6 +553,51 @@ def test_a_recorder_stalled_at_the_end_loses_nothing(
     assert counts["/visualization/markers"] == 4000 // 33 + 1, counts
 
 
+def test_a_quiet_recorder_short_of_the_plants_samples_has_not_drained() -> None:
+    """The drain after a lock-step run waits for the samples, not for quiet: a recorder
+    whose counts stood still for the quiet time with half the estimates missing (the
+    writers still repeating them after a stall) was taken as drained, the observer was
+    stopped and took the rest with it (1,999 of 4,001 estimates lost)."""
+    from ums_control.system.stopping import DRAIN_QUIET, DrainWatch
+
+    targets = {"/joint_states": 4001, "/joint_states/estimate": 4001}
+    short = {"counts": {"/joint_states": 4001, "/joint_states/estimate": 2002}}
+    watch = DrainWatch(0.0, timeout=10.0, targets=targets)
+    for k in range(20):  # 2 s of polls, counts standing still
+        assert not watch.update(short, 0.1 * k), k
+    assert 2.0 > DRAIN_QUIET
+    full = {"counts": {"/joint_states": 4002, "/joint_states/estimate": 4001}}
+    assert watch.update(full, 2.1)
+    assert DrainWatch(0.0, timeout=10.0, targets=targets).update(short, 10.0)  # the bound
+    quiet = DrainWatch(0.0)  # no targets (real time, a failed plant): the quiet rule
+    assert not quiet.update(short, 0.0) and quiet.update(short, DRAIN_QUIET)
+
+
+def test_drain_targets_are_the_lockstep_loop_topics_of_a_finished_plant(tmp_path: Path) -> None:
+    from ums_control.system.processes import NodeProcess
+    from ums_control.system.stopping import drain_targets
+
+    log = tmp_path / "plant.log"
+    log.write_text("[INFO] [1.0] [plant]: run done: samples 0..4000 published\n")
+    done = subprocess.Popen([sys.executable, "-c", "pass"])
+    done.wait()
+    plant = NodeProcess("plant", [], done, log, open(os.devnull, "wb"))  # noqa: SIM115
+    try:
+        counts = {f"/{t}": 7 for t in (*LOOP_TOPICS, "clock")}
+        status = {"model": "fjm", "counts": counts}
+        assert drain_targets(plant, status) == {
+            "/joint_states": 4001,
+            "/joint_states/estimate": 4001,
+            "/effort_controller/commands": 4001,
+        }
+        realtime = {"model": "fjm", "counts": {**counts, "/clock": 0}}
+        assert drain_targets(plant, realtime) == {}  # no /clock: not lock-step
+        log.write_text("[INFO] [1.0] [plant]: starting at sample 0\n")
+        assert drain_targets(plant, status) == {}  # not finished: nothing promised
+    finally:
+        plant.log.close()
+
+
 LEASE_STALL_S = 25.0
 """Wall-clock length of the stall that outlasts Fast DDS' default participant lease (20 s)."""
 
@@ -631,6 +676,19 @@ def test_a_bag_missing_the_tail_of_a_finished_run_fails_it(tmp_path: Path) -> No
     msg = _missing_samples(bag, "fjm", 0.001, counts, published=4501)
     assert msg is not None and "misses 4201 of the 4501 joint_states samples" in msg, msg
     assert _missing_samples(bag, "fjm", 0.001, counts, published=300) is None
+
+
+def test_a_lockstep_bag_short_of_estimates_fails_the_run() -> None:
+    """A bag with every measurement but half the estimates (the observer left before a
+    stalled recorder had its backlog) ended with exit 0: only the measurement topic
+    was counted. Every lock-step loop topic is now."""
+    from ums_control.system.run_report import short_loop_topics
+
+    full = {f"/{t}": 4001 for t in LOOP_TOPICS}
+    assert short_loop_topics("fjm", full, 4001) is None
+    assert short_loop_topics("fjm", {**full, "/joint_states": 4002}, 4001) is None  # re-send
+    msg = short_loop_topics("fjm", {**full, "/joint_states/estimate": 2002}, 4001)
+    assert msg is not None and "2002 of the 4001 joint_states/estimate messages" in msg, msg
 
 
 def test_commands_wait_for_rows_repaired_long_after_a_stall() -> None:

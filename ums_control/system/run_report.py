@@ -199,6 +199,26 @@ def missing_samples(
     )
 
 
+def short_loop_topics(model: str, counts: Mapping[str, int], published: int) -> str | None:
+    """A finished lock-step run: the loop topics with fewer messages than samples.
+
+    In lock-step each of the system's loop topics (:attr:`.SystemDescription.lockstep_waits`:
+    measurement, estimate, command) carries one message per sample the plant published;
+    a recorder that did not get an observer's or controller's backlog before the
+    writer left (a stall across the end of the run) misses some, which the
+    measurement check alone (:func:`missing_samples`) did not see: such a bag missing
+    1,999 of 4,001 estimates ended with exit 0. Returns a message, or None.
+    """
+    short = []
+    for topic, _, _ in system_for(model).lockstep_waits:
+        names = [k for k in counts if k == "/" + topic or k.endswith("/" + topic)]
+        if len(names) == 1 and counts[names[0]] < published:
+            short.append(f"{counts[names[0]]} of the {published} {topic} messages")
+    if not short:
+        return None
+    return f"the bag has only {', '.join(short)} (the recorder fell behind)"
+
+
 def salvage(bag: Path, say: Callable[[str], None]) -> Path | None:
     """Recover an unfinished bag (recorder killed) into ``<bag>_recovered``."""
     from ..bag import BagError, recover_mcap

@@ -49,6 +49,7 @@ from .run_report import (
     published_samples,
     read_status,
     salvage,
+    short_loop_topics,
     timing_line,
 )
 from .stopping import POLL, shutdown
@@ -416,6 +417,8 @@ class SystemRun:
             result.counts,
             published=s.steps + 1 if published is None else published,
         )
+        if gap is None and s.mode == "lockstep":
+            gap = short_loop_topics(s.model, result.counts, published or s.steps + 1)
         if gap is not None:
             result.exit_code = EXIT_FAILED
             result.failed_node = "recorder"

@@ -1,7 +1,9 @@
 """The stop order of a run: the plant, the recorder's drain, the loop, the recorder.
 
 1. plant: exits by itself when done (``exit_on_done``), else SIGINT;
-2. recorder drained (:class:`DrainWatch`): its counts (``/diagnostics`` aside)
+2. recorder drained (:class:`DrainWatch`): in lock-step, once it has every sample the
+   plant said it published on each loop topic (:func:`drain_targets`; the loop's writers
+   are still there to repeat what it missed); else its counts (``/diagnostics`` aside)
    unchanged for :data:`DRAIN_QUIET` s;
 3. SIGINT observer and controller, wait (:data:`NODE_STOP_TIMEOUT`), SIGKILL stragglers;
 4. SIGINT recorder: it drains once more and closes the bag; wait
@@ -23,8 +25,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..systems import registered, system_for
 from .processes import NodeProcess, describe_exit, kill_stragglers, signal_node, wait_all
-from .run_report import read_status
+from .run_report import published_samples, read_status
 
 NODE_STOP_TIMEOUT = 5.0
 RECORDER_STOP_TIMEOUT = 30.0
@@ -41,8 +44,18 @@ def _loop_count(status: Mapping[str, Any]) -> int:
 class DrainWatch:
     """Step 2 of the shutdown order: has the recorder drained?
 
-    Drained once the recorder's counts of the loop topics (``/diagnostics`` aside)
+    With ``targets`` (recorded topic → samples, :func:`drain_targets`): drained once
+    the recorder's count of every one of them reached its target, or ``timeout``
+    seconds after ``start``; a quiet recorder short of them is still catching up.
+    Without: once the recorder's counts of the loop topics (``/diagnostics`` aside)
     have not changed for ``quiet`` seconds, or ``timeout`` seconds after ``start``.
+
+    Why targets: a recorder stalled across the end of a lock-step run (SIGSTOP until
+    the plant's last sample) resumed with ~2,000 samples per topic to be repeated by
+    the writers; its counts could stand still for the quiet time meanwhile, the
+    observer and controller were then stopped, and their writers left with what the
+    recorder had not yet got: ``test_a_recorder_stalled_at_the_end_loses_nothing``
+    lost 1,999 of 4,001 estimates in 1 of 5 fresh-clone runs (docs/reliability.md).
 
     Parameters
     ----------
@@ -50,25 +63,61 @@ class DrainWatch:
         Monotonic time [s] the watch starts (the plant has exited).
     quiet, timeout : float
         [s]; default :data:`DRAIN_QUIET`, :data:`DRAIN_TIMEOUT`.
+    targets : mapping of str to int, optional
+        Samples each recorded topic must reach.
     """
 
     def __init__(
-        self, start: float, quiet: float = DRAIN_QUIET, timeout: float = DRAIN_TIMEOUT
+        self,
+        start: float,
+        quiet: float = DRAIN_QUIET,
+        timeout: float = DRAIN_TIMEOUT,
+        targets: Mapping[str, int] | None = None,
     ) -> None:
         self.quiet = quiet
         self.deadline = start + timeout
+        self.targets = dict(targets or {})
         self._last = -1
         self._since = start
 
     def update(self, status: Mapping[str, Any] | None, now: float) -> bool:
         """Feed the latest status file content (None: unreadable); True once drained."""
-        n = _loop_count(status or {})
         if now >= self.deadline:
             return True
+        if self.targets:
+            counts = (status or {}).get("counts", {})
+            return all(int(counts.get(t, 0)) >= n for t, n in self.targets.items())
+        n = _loop_count(status or {})
         if n != self._last:
             self._last, self._since = n, now
             return False
         return now - self._since >= self.quiet
+
+
+def drain_targets(plant: NodeProcess | None, status: Mapping[str, Any] | None) -> dict[str, int]:
+    """What a drained recorder holds after a finished lock-step run (for :class:`DrainWatch`).
+
+    The plant exited with 0 and logged "run done: samples 0..N published", and the
+    run is lock-step (the recorder has ``/clock`` samples): each of the system's
+    lock-step loop topics (:attr:`.SystemDescription.lockstep_waits`) then carries
+    one message per sample, N + 1 (at least: a start-up re-send of sample 0 adds one).
+    Empty otherwise (a failed plant, real time: the quiet rule).
+    """
+    if plant is None or plant.proc.poll() != 0 or not status:
+        return {}
+    published = published_samples(plant.log_path)
+    model = str(status.get("model", ""))
+    counts = status.get("counts", {})
+    if published is None or model not in registered():
+        return {}
+    if not any(str(k).endswith("/clock") and int(v) > 0 for k, v in counts.items()):
+        return {}
+    out: dict[str, int] = {}
+    for topic, _, _ in system_for(model).lockstep_waits:
+        names = [str(k) for k in counts if k == "/" + topic or str(k).endswith("/" + topic)]
+        if len(names) == 1:
+            out[names[0]] = published
+    return out
 
 
 @dataclass(frozen=True)
@@ -186,7 +235,9 @@ def shutdown(
             kill_stragglers([plant], say)
         rec = procs.get("recorder")
         if rec is not None and rec.alive():
-            watch = DrainWatch(time.monotonic())
+            watch = DrainWatch(
+                time.monotonic(), targets=drain_targets(plant, read_status(status_path))
+            )
             while rec.alive():
                 poll()
                 if watch.update(read_status(status_path), time.monotonic()):
