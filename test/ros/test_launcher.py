@@ -513,7 +513,7 @@ def assert_every_sample_once(bag: Path, n: int) -> None:
 @ros
 @pytest.mark.ros
 @pytest.mark.realtime  # a stall across the end of a lock-step run: run alone (setup.cfg)
-@pytest.mark.known_defect  # lost 1,999 estimates in 1 of 5 fresh-clone runs: docs/reliability.md
+@pytest.mark.known_defect  # lost 1,999 of 4,001 estimates in 1 of 5 runs: docs/reliability.md
 def test_a_recorder_stalled_at_the_end_loses_nothing(
     tmp_path: Path, private_domain: int, plant_clock: Any
 ) -> None:
