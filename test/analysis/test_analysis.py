@@ -30,7 +30,7 @@ from ums_control.core.gain_analysis import (
 from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.observers import ObserverGains
 from ums_control.core.scenario import FJMScenario, USVScenario
-from ums_control.core.tuning import first_fjm_command
+from ums_control.core.tuning_checks import first_fjm_command
 
 
 @pytest.fixture(scope="module")

@@ -18,13 +18,9 @@ from ums_control.core.gain_analysis import (
     model_error_region,
 )
 from ums_control.core.montecarlo import RunSpec, run_batch
-from ums_control.core.tuning import (
-    FJMTargets,
-    condition_params,
-    first_fjm_command,
-    fjm_conditions,
-    fjm_ratios,
-)
+from ums_control.core.tuning import condition_params, fjm_conditions
+from ums_control.core.tuning_checks import first_fjm_command
+from ums_control.core.tuning_targets import FJMTargets, fjm_ratios
 from ums_control.studies.region import REGION_LAYER_RATE, region_controller, region_in_loop
 
 

@@ -14,6 +14,7 @@ import pytest
 
 from ums_control.config import load_scenario
 from ums_control.core import tuning as tn
+from ums_control.core import tuning_checks as tc
 from ums_control.studies import Backend
 from ums_control.studies.tune import (
     Evaluation,
@@ -40,7 +41,7 @@ def _result(confirmed: Evaluation, start: Evaluation | None) -> TuneResult:
     scn: Any = sf.scenario
     return TuneResult(
         model="fjm", scenario="fjm_tuned", space=[], controller=scn.controller,
-        observer=scn.observer, gains={}, constraints=tn.fjm_constraints(
+        observer=scn.observer, gains={}, constraints=tc.fjm_constraints(
             scn, scn.controller, scn.observer), screen=confirmed, confirmed=confirmed,
         confirmed_others=[], history=[], settings={
             "popsize": 2, "seed": 1, "screen_duration": 11.0, "duration": 30.0,

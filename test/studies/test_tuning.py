@@ -19,6 +19,8 @@ from _repo import REPO
 
 from ums_control.config import load_scenario
 from ums_control.core import tuning as tn
+from ums_control.core import tuning_checks as tc
+from ums_control.core import tuning_targets as tt
 from ums_control.core.gain_analysis import check_gains
 from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.scenario import FJMScenario, USVScenario
@@ -86,7 +88,7 @@ def test_encode_decode_round_trip_and_rounding(paper: FJMScenario) -> None:
 
 
 def test_fjm_constraints_are_the_spec_5_checks(paper: FJMScenario) -> None:
-    c = tn.fjm_constraints(paper, paper.controller, paper.observer)
+    c = tc.fjm_constraints(paper, paper.controller, paper.observer)
     # the paper's gains: Lemma 3 violated, sliding dynamics slower than 0.2 1/s
     assert not c["passed"] and c["violation"] > 0
     assert min(c["spr_margins"]) < 0 and c["slowest_decay_rate"] < 0.2
@@ -96,39 +98,39 @@ def test_fjm_constraints_are_the_spec_5_checks(paper: FJMScenario) -> None:
         paper.controller, c=(2.786, 0.6461), lam=(2.002, 0.1085), alpha=0.6475, beta=1.108,
         k1=2.984, k2=0.3294,
     )  # fmt: skip
-    ok = tn.fjm_constraints(paper, fast, spr_obs)
+    ok = tc.fjm_constraints(paper, fast, spr_obs)
     assert ok["passed"] and ok["violation"] == 0.0 and ok["failed"] == []
     rep = check_gains(dataclasses.replace(paper, controller=fast, observer=spr_obs))
     assert rep["ok"] and rep["boundary_layer"]["monotone"]
     # rho = alpha (k1 + k2) dt / phi >= 1 is pruned, and a > b is needed
-    hot = tn.fjm_constraints(paper, dataclasses.replace(fast, k1=200.0), spr_obs)
+    hot = tc.fjm_constraints(paper, dataclasses.replace(fast, k1=200.0), spr_obs)
     assert not hot["passed"] and hot["boundary_ratio"] >= 1.0
     assert hot["failed"] == ["boundary layer rho < 1"]
-    capped = tn.fjm_constraints(
+    capped = tc.fjm_constraints(
         paper, dataclasses.replace(fast, k1=60.0), spr_obs, first_command=True
     )
     assert capped["first_command"] > 25.0 and capped["failed"] == ["first command <= 25 N m"]
-    slow = tn.fjm_constraints(paper, dataclasses.replace(fast, c=(0.1, 6.0)), spr_obs)
+    slow = tc.fjm_constraints(paper, dataclasses.replace(fast, c=(0.1, 6.0)), spr_obs)
     assert not slow["passed"] and slow["a"] < slow["b"]
 
 
 def test_usv_constraints() -> None:
     usv = load_scenario("usv_pbhsmc").scenario
     assert isinstance(usv, USVScenario)
-    c = tn.usv_constraints(usv, usv.controller)
+    c = tc.usv_constraints(usv, usv.controller)
     # the paper's k2 = k4 = 100: rho = (k1/phi + k2) dt = 2.0002 at 50 Hz
     assert not c["passed"] and c["boundary_ratios_at_odometry_rate"][0] == pytest.approx(2.0002)
     assert c["failed"] == ["boundary layers rho < 1 at 50 Hz"]
     g = dataclasses.replace(usv.controller, k2=20.0, k4=20.0)
-    assert tn.usv_constraints(usv, g)["passed"]
+    assert tc.usv_constraints(usv, g)["passed"]
     near = dataclasses.replace(g, alpha=0.5)  # singular horizon at 180 m < 2 x 143 m
-    assert tn.usv_constraints(usv, near)["failed"] == ["singular horizon beta/alpha"]
+    assert tc.usv_constraints(usv, near)["failed"] == ["singular horizon beta/alpha"]
     # on request the first wrench counts too: these gains command tau_u(0) ~ -2e5 N
-    c = tn.usv_constraints(usv, g, first_command=True)
+    c = tc.usv_constraints(usv, g, first_command=True)
     tau_u0, _ = c["first_wrench"]
     assert abs(tau_u0) > 1000.0 and c["failed"] == ["first wrench within the peak targets"]
     limited = dataclasses.replace(g, effort_limit=(1000.0, 500.0))
-    assert tn.usv_constraints(usv, limited, first_command=True)["passed"]
+    assert tc.usv_constraints(usv, limited, first_command=True)["passed"]
 
 
 def test_the_first_command_bounds_every_condition_peak(
@@ -137,7 +139,7 @@ def test_the_first_command_bounds_every_condition_peak(
     """u_0 is what every condition's run commands first; above the target it is pruned."""
     tuned = load_scenario("fjm_tuned").scenario
     assert isinstance(tuned, FJMScenario)
-    u0 = tn.first_fjm_command(tuned, tuned.controller)
+    u0 = tc.first_fjm_command(tuned, tuned.controller)
     runs = [RunSpec()]
     for cond in tn.fjm_conditions():
         runs += tn.condition_runs(tuned, cond)
@@ -150,12 +152,12 @@ def test_the_first_command_bounds_every_condition_peak(
     assert u0 == pytest.approx(closed_form, rel=1e-3)  # x2d(0) = 2.837 rad/s (module doc)
     full_peak = _extra(tuned_30s, "peak_effort")[0]  # RunSpec(), 30 s, no disturbance
     assert full_peak == pytest.approx(abs(u0), rel=1e-9)  # its peak is u_0
-    assert tn.fjm_constraints(tuned, g, tuned.observer)["passed"]
-    c = tn.fjm_constraints(tuned, g, tuned.observer, first_command=True)
+    assert tc.fjm_constraints(tuned, g, tuned.observer)["passed"]
+    c = tc.fjm_constraints(tuned, g, tuned.observer, first_command=True)
     assert not c["passed"] and c["violation"] == pytest.approx(abs(u0) / 25.0 - 1.0)
     usv = load_scenario("usv_tuned").scenario
     assert isinstance(usv, USVScenario)
-    w0 = tn.first_usv_wrench(usv, usv.controller)
+    w0 = tc.first_usv_wrench(usv, usv.controller)
     first = run_batch(usv, [RunSpec(seed=s) for s in (0, 5)], duration=0.01, record=True).runs
     for r in first:  # the batch's np.tanh and the scalar math.tanh may differ in the last bit
         assert (r["tau_u"][0], r["tau_r"][0]) == pytest.approx(w0, rel=1e-12)
@@ -178,13 +180,13 @@ def test_ratios_and_worst_case() -> None:
         "overshoot_pct": np.array([0.1, 0.2, np.nan]),
         "peak_effort": np.array([20.0, 10.0, 30.0]),
     }
-    r = tn.fjm_ratios(m, 13.0, 1e-3)
+    r = tt.fjm_ratios(m, 13.0, 1e-3)
     np.testing.assert_allclose(r["settling"][[0, 2]], [0.5, 0.8])
-    assert r["settling"][1] == pytest.approx(13.0 * 0.276 / tn._band(13.0, 1e-3) / 1.5)
-    assert r["overshoot"][2] == tn.DIVERGED and r["peak_effort"][2] == pytest.approx(1.2)
-    score, target, run = tn.worst_case(r)
-    assert (score, target, run) == (tn.DIVERGED, "overshoot", 2)
-    score, target, run = tn.worst_case({k: v[:1] for k, v in r.items()})
+    assert r["settling"][1] == pytest.approx(13.0 * 0.276 / tt._band(13.0, 1e-3) / 1.5)
+    assert r["overshoot"][2] == tt.DIVERGED and r["peak_effort"][2] == pytest.approx(1.2)
+    score, target, run = tt.worst_case(r)
+    assert (score, target, run) == (tt.DIVERGED, "overshoot", 2)
+    score, target, run = tt.worst_case({k: v[:1] for k, v in r.items()})
     assert (score, target) == (pytest.approx(0.8), "peak_effort")
 
 
@@ -206,7 +208,7 @@ def test_a_missed_hard_target_ranks_behind_every_candidate_that_meets_it() -> No
     assert a.score == pytest.approx(2.0) and a.hard == pytest.approx(0.9)
     assert b.score == pytest.approx(tn.HARD_MISSED + 1.1) and b.hard == pytest.approx(1.1)
     assert b.targets == pytest.approx(1.1) and b.binding == "tau_u"  # the report is unchanged
-    assert a.score < tn.DIVERGED < b.score < tn.PRUNED  # above a diverged run, below pruned
+    assert a.score < tt.DIVERGED < b.score < tn.PRUNED  # above a diverged run, below pruned
     with pytest.raises(ValueError, match="not a target of the usv"):
         tune(load_scenario("usv_tuned"), backend=None, hard=("settling",))  # type: ignore[arg-type]
 
@@ -245,7 +247,7 @@ def test_conditions(paper: FJMScenario) -> None:
 
 
 def test_feedforward_peak_is_below_the_torque_target(paper: FJMScenario) -> None:
-    peak = tn.feedforward_peak(paper, 30.0)
+    peak = tc.feedforward_peak(paper, 30.0)
     assert peak == pytest.approx(17.268, abs=1e-3) and peak < 25.0
 
 
@@ -280,7 +282,7 @@ def test_fjm_tuned_header_is_what_the_file_does_in_every_condition(
     paper = load_scenario("fjm_pbsmo_pbhsmc").scenario
     assert isinstance(sc, FJMScenario) and isinstance(paper, FJMScenario)
     assert sc.params == paper.params and sc.controller.kind == "pbhsmc"
-    assert tn.fjm_constraints(sc, sc.controller, sc.observer)["passed"]
+    assert tc.fjm_constraints(sc, sc.controller, sc.observer)["passed"]
     assert check_gains(sc)["ok"]
     worst = {"settling_time": 0.0, "overshoot_pct": 0.0, "peak_effort": 0.0, "e3_rms": 0.0}
     assert sc == load_scenario("fjm_tuned").scenario  # the fixture's runs are of this file
@@ -308,7 +310,7 @@ def test_usv_tuned_gains_and_header() -> None:
     paper = load_scenario("usv_pbhsmc").scenario
     assert isinstance(sc, USVScenario) and isinstance(paper, USVScenario)
     assert sc.params == paper.params and sc.run == paper.run
-    assert tn.usv_constraints(sc, sc.controller)["passed"]  # rho < 1 at 50 Hz, horizon
+    assert tc.usv_constraints(sc, sc.controller)["passed"]  # rho < 1 at 50 Hz, horizon
     assert check_gains(sc)["ok"]
     # the first seeds of the 100 the header covers (the README tables run all of them)
     out = run_batch(sc, tn.condition_runs(sc, tn.usv_conditions(range(2))[0]), duration=100.0)

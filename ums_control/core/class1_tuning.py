@@ -2,7 +2,7 @@
 
 ``ums-control tune`` of a ``model: class1`` file searches the FJM's gains
 (:data:`~ums_control.core.tuning.FJM_SPACE`: PBHSMC c, λ, α, β, k1, φ and PBSMO η, μ, w̄)
-against the FJM's targets (:class:`~ums_control.core.tuning.FJMTargets`: settling in
+against the FJM's targets (:class:`~ums_control.core.tuning_targets.FJMTargets`: settling in
 the 2 % band ≤ 1.5 s, overshoot ≤ 0.5 %, peak |u| ≤ 25 in the file's effort unit), with
 what depends on the file computed from it:
 
@@ -38,7 +38,9 @@ from .metrics import SETTLING_BAND
 from .montecarlo import RunSpec
 from .observers import ObserverGains
 from .potentials import sigma_slope
-from .tuning import Condition, FJMTargets, candidate_checks
+from .tuning import Condition
+from .tuning_checks import candidate_checks
+from .tuning_targets import FJMTargets
 
 __all__ = [
     "class1_band",
@@ -89,7 +91,7 @@ def class1_constraints(
     targets: FJMTargets | None = None,
     first_command: bool = False,
 ) -> dict[str, Any]:
-    """The module doc's checks of a candidate; the keys of ``tuning.fjm_constraints``."""
+    """The module doc's checks of a candidate; the keys of ``tuning_checks.fjm_constraints``."""
     targets = targets or FJMTargets()
     x1, x2, x3, x4 = (float(v) for v in scenario.initial_estimate)
     u0 = float(class1_control((x1, x2, x3, x4), 0.0, ctl, scenario.model).u)

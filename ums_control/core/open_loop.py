@@ -43,7 +43,8 @@ from .fjm import FJMParams, link_reference
 from .metrics import SETTLING_BAND, settling_time
 from .plants import FJMPlant
 from .streaming import link_extremes
-from .tuning import FJMTargets, feedforward_torque
+from .tuning_checks import feedforward_torque
+from .tuning_targets import FJMTargets
 
 Array = npt.NDArray[np.float64]
 
@@ -54,7 +55,7 @@ MERIT_WEIGHT = 1e4
 @dataclass(frozen=True)
 class TrackingTargets:
     """What the input must achieve (docs/design.md §4 definitions; the defaults are the tuner's
-    :class:`~ums_control.core.tuning.FJMTargets`).
+    :class:`~ums_control.core.tuning_targets.FJMTargets`).
 
     Attributes
     ----------

@@ -7,7 +7,7 @@ meets the tuner's targets from rest is a question for the loop itself: this modu
 each kept point as a controller (on the scenario's observer) and runs it on every condition
 of :func:`ums_control.core.tuning.fjm_conditions` through the study engine (Dask or in
 process), then grades the runs with the tuner's own target ratios
-(:func:`ums_control.core.tuning.fjm_ratios`).
+(:func:`ums_control.core.tuning_targets.fjm_ratios`).
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ from ..core.controllers import FJMControllerGains
 from ..core.gain_model_error import MODEL_ERROR, REGION_COLUMNS, model_error_region
 from ..core.montecarlo import BatchTask, RunSpec, run_task
 from ..core.scenario import FJMScenario
-from ..core.tuning import FJMTargets, condition_params, fjm_conditions, fjm_ratios
+from ..core.tuning import condition_params, fjm_conditions
+from ..core.tuning_targets import FJMTargets, fjm_ratios
 from .engine import Backend
 from .study import default_chunk
 

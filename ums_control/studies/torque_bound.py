@@ -18,7 +18,8 @@ from typing import Any
 from ..config import ConfigError
 from ..core.open_loop import LeastPeakInput, least_peak_input
 from ..core.scenario import FJMScenario
-from ..core.tuning import Condition, FJMTargets, condition_params, fjm_conditions
+from ..core.tuning import Condition, condition_params, fjm_conditions
+from ..core.tuning_targets import FJMTargets
 from ..systems.fjm import FJM
 from .engine import Backend, MapResult
 

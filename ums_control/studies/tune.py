@@ -31,6 +31,8 @@ import numpy as np
 
 from ..config import ScenarioFile
 from ..core import tuning as tn
+from ..core import tuning_checks as tc
+from ..core import tuning_targets as tt
 from ..core.montecarlo import BatchTask, RunSpec, run_task
 from ..core.scenario import FJMScenario
 from ..systems import TuningSpec, system_for
@@ -46,7 +48,7 @@ class Evaluation:
     ----------
     score : float
         What CMA-ES minimises: ``targets`` plus the FJM's chattering preference
-        (:func:`~ums_control.core.tuning.chatter_penalty`); where a hard target is missed,
+        (:func:`~ums_control.core.tuning_targets.chatter_penalty`); where a hard target is missed,
         :data:`~ums_control.core.tuning.HARD_MISSED` plus the worst hard ratio instead.
     targets : float
         Worst-case target ratio (≤ 1: every target met in every run).
@@ -186,11 +188,11 @@ def _score(
             return Evaluation(math.inf, math.inf, "", "", [], math.inf)
         m = {k: np.array([r[k] for r in runs]) for k in runs[0]}
         ratios = spec.ratios(m, duration, dt)
-        score, target, i = tn.worst_case(ratios)
+        score, target, i = tt.worst_case(ratios)
         for name in hard:
             worst_hard = max(worst_hard, float(np.max(ratios[name])))
         if spec.chatter:
-            chatter = max(chatter, tn.chatter_penalty(m, duration))
+            chatter = max(chatter, tt.chatter_penalty(m, duration))
         if score > worst[0]:
             worst = (score, target, cond.name)
         keys = spec.summary_keys
@@ -201,7 +203,7 @@ def _score(
             row[k] = float(np.nan) if np.isnan(v).any() else float(v.max())
         row["ratios"] = {k: float(r.max()) for k, r in ratios.items()}
         rows.append(row)
-    score = min(worst[0] + chatter, tn.DIVERGED)
+    score = min(worst[0] + chatter, tt.DIVERGED)
     if worst_hard > 1.0:
         score = tn.HARD_MISSED + worst_hard
     return Evaluation(score, worst[0], worst[1], worst[2], rows, worst_hard)
@@ -215,8 +217,8 @@ def _constraints(
     if check is not None:
         return check(scn, ctl, obs, first_command)
     if isinstance(scn, FJMScenario):
-        return tn.fjm_constraints(scn, ctl, obs, first_command=first_command)
-    return tn.usv_constraints(scn, ctl, first_command=first_command)
+        return tc.fjm_constraints(scn, ctl, obs, first_command=first_command)
+    return tc.usv_constraints(scn, ctl, first_command=first_command)
 
 
 def evaluate(

@@ -48,7 +48,7 @@ class TuningSpec:
         Metrics shown per condition (their worst over the runs).
     chatter : bool
         The objective adds the torque-TV preference
-        (:func:`~ums_control.core.tuning.chatter_penalty`).
+        (:func:`~ums_control.core.tuning_targets.chatter_penalty`).
     objective_note : str
         The sentence ending "Objective: ..." in the written summary.
     """

@@ -246,13 +246,13 @@ def _regulation_metrics(renamed: Mapping[str, Any], phi: float) -> dict[str, Any
 def _tuning() -> TuningSpec:
     """The FJM's space and targets; conditions, band and checks from the file
     (:mod:`ums_control.core.class1_tuning`)."""
-    from ..core import tuning as tn
+    from ..core import tuning_targets as tt
 
     def bind(scenario: Any) -> TuningSpec:
         from ..core import class1_tuning as c1
 
         def ratios(m: Mapping[str, Any], duration: float, dt: float) -> Mapping[str, Any]:
-            return tn.fjm_ratios(m, duration, dt, band=c1.class1_band(scenario, float(duration)))
+            return tt.fjm_ratios(m, duration, dt, band=c1.class1_band(scenario, float(duration)))
 
         return replace(
             spec,

@@ -65,17 +65,18 @@ def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, A
 def fjm_tuning() -> TuningSpec:
     """The FJM's tuning: its space, targets, conditions and ratios (``ums-control tune``)."""
     from ..core import tuning as tn
+    from ..core import tuning_targets as tt
 
     return TuningSpec(
-        target_names=tn.FJM_TARGET_NAMES,
+        target_names=tt.FJM_TARGET_NAMES,
         screen_duration=11.0,
         duration=30.0,
         named_conditions=True,
         summary_keys=("settling_time", "overshoot_pct", "peak_effort", "e3_rms", "effort_tv_ss"),
         chatter=True,
         objective_note=", plus 0.1 per 40 N m/s of torque TV above 40 N m/s (a preference).",
-        targets=tn.FJMTargets,
-        ratios=tn.fjm_ratios,
+        targets=tt.FJMTargets,
+        ratios=tt.fjm_ratios,
         space=lambda: tn.FJM_SPACE,
         conditions=lambda seeds: tn.fjm_conditions(),
     )

@@ -49,17 +49,18 @@ def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, A
 
 def _tuning() -> TuningSpec:
     from ..core import tuning as tn
+    from ..core import tuning_targets as tt
 
     return TuningSpec(
-        target_names=tn.USV_TARGET_NAMES,
+        target_names=tt.USV_TARGET_NAMES,
         screen_duration=40.0,
         duration=100.0,
         named_conditions=False,
         summary_keys=("position_error_final", "peak_tau_u", "peak_tau_r", "z2e_rms"),
         chatter=False,
         objective_note=".",
-        targets=tn.USVTargets,
-        ratios=lambda m, duration, dt: tn.usv_ratios(m),
+        targets=tt.USVTargets,
+        ratios=lambda m, duration, dt: tt.usv_ratios(m),
         space=lambda: tn.USV_SPACE,
         conditions=tn.usv_conditions,
     )
