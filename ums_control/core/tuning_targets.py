@@ -31,23 +31,31 @@ Array = npt.NDArray[np.float64]
 DIVERGED = 1e6
 """Target ratio of a run whose metrics are not finite (and the most any ratio counts)."""
 
-HARD_MISSED = 1e9
-"""Score of a simulated candidate that misses a hard target (``tune --hard``), before its
-worst hard ratio is added: above any score that meets them, below :data:`PRUNED`."""
-
 FJM_TARGET_NAMES: tuple[str, ...] = ("settling", "overshoot", "peak_effort")
 """The target ratios of the FJM (:func:`fjm_ratios`)."""
 USV_TARGET_NAMES: tuple[str, ...] = ("position", "tau_u", "tau_r")
 """The target ratios of the USV (:func:`usv_ratios`)."""
 
 
+CHATTER_RATE = 40.0
+"""Soft bound on the FJM's torque chattering, TV(u) over t ≥ 5 s per second [N·m/s]
+(the paper's tanh PBHSMC: 1052 N·m over 25 s)."""
+
+
 @dataclass(frozen=True)
 class FJMTargets:
-    """FJM targets in every condition: settling (2 % band) [s], overshoot [%], peak |u| [N·m]."""
+    """Targets in every condition: settling (2 % band) [s], overshoot [%], peak |u| [N·m].
+
+    The FJM's (the defaults), and those a class-(1) file states in ``system.targets``
+    (docs/design.md §9 "Tuning targets"; peak |u| and the TV rate in its effort unit).
+    ``effort_tv_rate`` [effort unit/s] is not a target but the rate above which
+    :func:`chatter_penalty` adds its preference.
+    """
 
     settling: float = 1.5
     overshoot: float = 0.5
     peak_effort: float = 25.0
+    effort_tv_rate: float = CHATTER_RATE
 
 
 @dataclass(frozen=True)
@@ -110,16 +118,15 @@ def usv_ratios(
     }
 
 
-CHATTER_RATE = 40.0
-"""Soft bound on the FJM's torque chattering, TV(u) over t ≥ 5 s per second [N·m/s]
-(the paper's tanh PBHSMC: 1052 N·m over 25 s)."""
-
 CHATTER_WEIGHT = 0.1
 """Score added per CHATTER_RATE of chattering above it (a preference, not a target)."""
 
 
-def chatter_penalty(metrics: Mapping[str, Array], duration: float) -> float:
-    """CHATTER_WEIGHT·max(0, rate/CHATTER_RATE − 1) for the worst run's TV rate (FJM).
+def chatter_penalty(
+    metrics: Mapping[str, Array], duration: float, limit: float = CHATTER_RATE
+) -> float:
+    """CHATTER_WEIGHT·max(0, rate/limit − 1) for the worst run's TV rate (FJM: ``limit`` =
+    CHATTER_RATE; a class-(1) file: its ``system.targets.effort_tv_rate``).
 
     High observer gains make the estimate, and through f(x̂) the torque, chatter; among
     candidates that meet the targets this prefers the smoother one.
@@ -128,7 +135,7 @@ def chatter_penalty(metrics: Mapping[str, Array], duration: float) -> float:
     rate = float(np.max(np.where(np.isfinite(tv), tv, np.inf))) / max(duration - 5.0, 1e-9)
     if not math.isfinite(rate):
         return DIVERGED
-    return CHATTER_WEIGHT * max(0.0, rate / CHATTER_RATE - 1.0)
+    return CHATTER_WEIGHT * max(0.0, rate / limit - 1.0)
 
 
 def worst_case(ratios: Mapping[str, Array]) -> tuple[float, str, int]:
