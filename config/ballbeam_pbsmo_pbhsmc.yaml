@@ -27,6 +27,11 @@
       x1d: "asin(0.05*sin(0.5*t)/(B*G))"
       state_units: [rad, rad/s, m, m/s]
       effort_unit: rad/s^2
+      targets:           # ums-control tune's (docs/systems.md "Tuning targets"), ours
+        settling_time: 5.0    # 2 % band of 0.2 m, a quarter period of x3d
+        overshoot: 5.0
+        peak_effort: 2.0      # beam angular acceleration [rad/s^2]
+        effort_tv_rate: 20.0  # chattering preference above 20 rad/s^3
 /**/plant:
   ros__parameters:
     mode: lockstep

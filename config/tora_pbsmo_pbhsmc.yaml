@@ -26,6 +26,11 @@
       x1d: ""
       state_units: [rad, rad/s, "", ""]
       effort_unit: rad/s^2
+      targets:           # ums-control tune's (docs/systems.md "Tuning targets"), ours
+        settling_time: 20.0   # about 3 periods of the cart's oscillation (2 pi, normalised)
+        overshoot: 10.0       # past 0, % of x3(0)
+        peak_effort: 2.0      # normalised rotor acceleration
+        effort_tv_rate: 20.0  # chattering preference above 20 (effort unit)/s
 /**/plant:
   ros__parameters:
     mode: lockstep

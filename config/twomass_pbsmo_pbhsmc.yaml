@@ -27,6 +27,11 @@
       x1d: ""
       state_units: [m, m/s, m, m/s]
       effort_unit: "N"   # quoted: ROS 2 reads an unquoted N as the boolean false
+      targets:           # ums-control tune's (docs/systems.md "Tuning targets")
+        settling_time: 15.0   # the ACC benchmark's 15 s
+        overshoot: 20.0       # ours: the benchmark bounds none
+        peak_effort: 1.0      # the benchmark's |u| <= 1 N
+        effort_tv_rate: 10.0  # ours: chattering preference above 10 N/s
 /**/plant:
   ros__parameters:
     mode: lockstep

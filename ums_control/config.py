@@ -218,14 +218,19 @@ def _flatten(params: Mapping[Any, Any]) -> dict[str, Any]:
     for k, v in params.items():
         name = str(k)
         if isinstance(v, Mapping) and name in _BLOCKS:
-            out.update({f"{name}.{kk}": vv for kk, vv in v.items()})
+            out.update(_flatten({f"{name}.{kk}": vv for kk, vv in v.items()}))
         else:
             out[name] = v
     return out
 
 
-_BLOCKS = frozenset(s.name.split(".", 1)[0] for s in SCENARIO_ROWS if "." in s.name)
-"""Prefixes of dotted scenario names (``system``)."""
+_BLOCKS = frozenset(
+    s.name.rsplit(".", i)[0]
+    for s in SCENARIO_ROWS
+    for i in range(1, s.name.count(".") + 1)
+    if "." in s.name
+)
+"""Prefixes of dotted scenario names (``system``, ``system.targets``)."""
 
 
 class _RosYamlLoader(yaml.SafeLoader):

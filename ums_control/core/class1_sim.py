@@ -32,6 +32,7 @@ from .observers import Estimate, ObserverGains
 from .references import Derivatives
 from .scalar_expressions import compile_bindable
 from .scenario import RunSettings
+from .tuning_targets import FJMTargets
 
 __all__ = [
     "CLASS1_PAPER_ONLY",
@@ -276,6 +277,9 @@ class Class1Scenario:
         Names of the actuated and unactuated joints on ``joint_states``.
     system : str
         The ``model`` name the run belongs to (``class1``, a plug-in's name).
+    targets : FJMTargets
+        What ``ums-control tune`` scores it against (``system.targets``; default the
+        FJM's).
     """
 
     name: str
@@ -290,6 +294,7 @@ class Class1Scenario:
     run: RunSettings
     joint_names: tuple[str, ...] = ("actuated", "unactuated")
     system: str = "class1"
+    targets: FJMTargets = FJMTargets()
 
     @property
     def plant_model(self) -> Class1Description:

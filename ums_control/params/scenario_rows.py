@@ -133,6 +133,7 @@ def _class1_params() -> list[ParamSpec]:
             read_only=True,
         ),
         ParamSpec("system.effort_unit", "str", "", "unit of u (figures)", _CLASS1, read_only=True),
+        *_class1_target_rows(),
         ParamSpec(
             "true_values",
             "float_array",
@@ -181,6 +182,29 @@ def _class1_params() -> list[ParamSpec]:
         ),
     ]
     return out
+
+
+def _class1_target_rows() -> list[ParamSpec]:
+    """``system.targets.*``: what ``ums-control tune`` scores a class-(1) file against
+    (docs/design.md §9 "Tuning targets"); the defaults are the FJM's."""
+    from ..core.tuning_targets import FJMTargets
+
+    d = FJMTargets()
+    return [
+        ParamSpec(f"system.targets.{key}", "float", default, f"tune target: {text}", _CLASS1,
+                  positive=True, read_only=True)  # fmt: skip
+        for key, default, text in (
+            ("settling_time", d.settling, "settling time, 2 % band [s]"),
+            ("overshoot", d.overshoot, "overshoot of x3 [%]"),
+            ("peak_effort", d.peak_effort, "peak |u| [effort unit]"),
+            (
+                "effort_tv_rate",
+                d.effort_tv_rate,
+                "TV(u) over t >= 5 s per second above which tune adds its chattering "
+                "preference [effort unit/s]",
+            ),
+        )
+    ]
 
 
 SCENARIO_ROWS: tuple[ParamSpec, ...] = (

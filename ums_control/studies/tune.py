@@ -183,6 +183,7 @@ def _score(
     worst_hard = 0.0
     chatter = 0.0
     rows = []
+    tv_limit = float(getattr(spec.targets(), "effort_tv_rate", tt.CHATTER_RATE))
     for cond, runs in zip(conditions, per):
         if not runs:  # interrupted
             return Evaluation(math.inf, math.inf, "", "", [], math.inf)
@@ -192,7 +193,7 @@ def _score(
         for name in hard:
             worst_hard = max(worst_hard, float(np.max(ratios[name])))
         if spec.chatter:
-            chatter = max(chatter, tt.chatter_penalty(m, duration))
+            chatter = max(chatter, tt.chatter_penalty(m, duration, tv_limit))
         if score > worst[0]:
             worst = (score, target, cond.name)
         keys = spec.summary_keys
@@ -614,9 +615,10 @@ def header_lines(result: TuneResult, command: str, spec: TuningSpec | None = Non
             f"meets them): {', '.join(s['hard'])}."
         )
     if spec.named_conditions:
+        tg = spec.targets()
         lines.append(
-            "Targets in every condition: settling (2 % band) <= 1.5 s, overshoot <= 0.5 %, "
-            f"peak |u| <= 25 {effort}."
+            f"Targets in every condition: settling (2 % band) <= {tg.settling:g} s, overshoot "
+            f"<= {tg.overshoot:g} %, peak |u| <= {tg.peak_effort:g} {effort}."
         )
         lines.append(
             "Conditions: " + "; ".join(s["conditions"]) + " (plant-only: observer and "
@@ -626,8 +628,8 @@ def header_lines(result: TuneResult, command: str, spec: TuningSpec | None = Non
         for label, key, fmt, unit in (
             ("worst settling time", "settling_time", ".3f", " s"),
             ("worst overshoot", "overshoot_pct", ".4f", " %"),
-            ("worst peak torque", "peak_effort", ".3f", f" {effort}"),
-            ("worst e3 RMS", "e3_rms", ".3g", " rad"),
+            (f"worst peak {spec.effort_word}", "peak_effort", ".3f", f" {effort}"),
+            ("worst e3 RMS", "e3_rms", ".3g", f" {spec.error_unit}"),
         ):
             lines.append(f"  {label} = {_worst(ev.per_condition, key, fmt, unit)}")
         c = result.constraints

@@ -74,6 +74,10 @@ class TuningSpec:
     """``(scenario, condition, **gains) -> [RunSpec]``; None: ``core.tuning.condition_runs``."""
     effort_unit: str = "N m"
     """Unit of the peak-effort target in a written file's header."""
+    effort_word: str = "torque"
+    """What the header calls the effort ("worst peak torque"; a class-(1) file: "|u|")."""
+    error_unit: str = "rad"
+    """Unit of e3 in a written file's header (a class-(1) file: its x3's)."""
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -164,12 +164,32 @@ def class1_scenario(
         run=run,
         joint_names=tuple(plant["joint_names"]),
         system=system,
+        targets=class1_targets(plant),
     )
     try:
         Class1Disturbance(scn.d1, scn.d2, scn.plant_model)
     except ExpressionError as exc:
         raise ConfigError(f"{source}: plant.{exc}") from None
     return scn
+
+
+def class1_targets(plant: Mapping[str, Any]) -> Any:
+    """The ``system.targets.*`` of a file's section (docs/design.md §9 "Tuning targets"):
+    an :class:`~ums_control.core.tuning_targets.FJMTargets`, the FJM's where not given."""
+    from ..core.tuning_targets import FJMTargets
+
+    d = FJMTargets()
+    return FJMTargets(
+        **{
+            field: float(plant.get(f"system.targets.{key}", getattr(d, field)))
+            for field, key in (
+                ("settling", "settling_time"),
+                ("overshoot", "overshoot"),
+                ("peak_effort", "peak_effort"),
+                ("effort_tv_rate", "effort_tv_rate"),
+            )
+        }
+    )
 
 
 def _joint_loop(scenario: Class1Scenario) -> Class1Loop:
@@ -244,25 +264,36 @@ def _regulation_metrics(renamed: Mapping[str, Any], phi: float) -> dict[str, Any
 
 
 def _tuning() -> TuningSpec:
-    """The FJM's space and targets; conditions, band and checks from the file
-    (:mod:`ums_control.core.class1_tuning`)."""
+    """The FJM's space; targets (``system.targets``, default the FJM's), conditions, band
+    and checks from the file (:mod:`ums_control.core.class1_tuning`)."""
     from ..core import tuning_targets as tt
 
     def bind(scenario: Any) -> TuningSpec:
         from ..core import class1_tuning as c1
 
+        targets = scenario.targets
+        unit = scenario.model.effort_unit or "(effort unit)"
+
         def ratios(m: Mapping[str, Any], duration: float, dt: float) -> Mapping[str, Any]:
-            return tt.fjm_ratios(m, duration, dt, band=c1.class1_band(scenario, float(duration)))
+            band = c1.class1_band(scenario, float(duration))
+            return tt.fjm_ratios(m, duration, dt, targets, band=band)
 
         return replace(
             spec,
+            targets=lambda: targets,
             ratios=ratios,
             conditions=lambda seeds: c1.class1_conditions(scenario),
             constraints=lambda scn, ctl, obs, first: c1.class1_constraints(
-                scn, ctl, obs, first_command=first
+                scn, ctl, obs, targets, first_command=first
             ),
             condition_runs=c1.class1_runs,
-            effort_unit=scenario.model.effort_unit or "(effort unit)",
+            objective_note=(
+                f", plus 0.1 per {targets.effort_tv_rate:g} {unit}/s of effort TV above "
+                f"{targets.effort_tv_rate:g} {unit}/s (a preference)."
+            ),
+            effort_unit=unit,
+            effort_word="|u|",
+            error_unit=scenario.model.state_units[2] or "(x3 unit)",
             bind=None,
         )
 
