@@ -121,7 +121,8 @@ def _with_tuned_gains(tmp_path: Path, duration: float = 30.0, effort_unit: str =
 
 
 def test_tune_a_class1_file_writes_a_file_that_loads(tmp_path: Path) -> None:
-    from ums_control.studies.tune import tune, write_outputs
+    from ums_control.studies.tune import tune
+    from ums_control.studies.tune_outputs import write_outputs
 
     sf = load_scenario(_with_tuned_gains(tmp_path, effort_unit="kN"))
     res = tune(

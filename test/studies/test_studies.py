@@ -452,7 +452,8 @@ def _feasible_fjm(tmp_path: Path) -> Path:
 
 
 def test_tune_in_process_equals_local_cluster(cluster: Backend, tmp_path: Path) -> None:
-    from ums_control.studies.tune import tune, write_outputs
+    from ums_control.studies.tune import tune
+    from ums_control.studies.tune_outputs import write_outputs
 
     sf = load_scenario(_feasible_fjm(tmp_path))
     kw = dict(

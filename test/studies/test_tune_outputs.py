@@ -16,14 +16,11 @@ from ums_control.config import load_scenario
 from ums_control.core import tuning as tn
 from ums_control.core import tuning_checks as tc
 from ums_control.studies import Backend
-from ums_control.studies.tune import (
-    Evaluation,
-    TuneResult,
+from ums_control.studies.tune import Evaluation, TuneResult, _evaluate, tune
+from ums_control.studies.tune_outputs import (
     WorseThanStartError,
-    _evaluate,
     header_lines,
     render,
-    tune,
     write_outputs,
 )
 

@@ -27,13 +27,15 @@ from .common import (
 
 def cmd_tune(args: argparse.Namespace) -> int:
     """``ums-control tune``: CMA-ES over controller and observer gains, worst case."""
-    from ..studies.tune import WorseThanStartError, render, tune, write_outputs
+    from ..studies.tune import tune
+    from ..studies.tune_outputs import WorseThanStartError, render, write_outputs
 
     sf = load_scenario(args.scenario)
     one_sample(sf, args, "--screen-duration", "--duration")
     warn(sf.warnings)
     if args.evaluate:
-        from ..studies.tune import evaluate, render_evaluation
+        from ..studies.tune import evaluate
+        from ..studies.tune_outputs import render_evaluation
 
         with _backend(args) as backend:
             ev, duration = evaluate(

@@ -191,8 +191,15 @@ def _class1_target_rows() -> list[ParamSpec]:
 
     d = FJMTargets()
     return [
-        ParamSpec(f"system.targets.{key}", "float", default, f"tune target: {text}", _CLASS1,
-                  positive=True, read_only=True)  # fmt: skip
+        ParamSpec(
+            f"system.targets.{key}",
+            "float",
+            default,
+            f"tune target: {text}",
+            _CLASS1,
+            positive=True,
+            read_only=True,
+        )
         for key, default, text in (
             ("settling_time", d.settling, "settling time, 2 % band [s]"),
             ("overshoot", d.overshoot, "overshoot of x3 [%]"),
