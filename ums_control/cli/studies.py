@@ -99,6 +99,7 @@ def _command_line() -> str:
 
 
 def _finish_study(args: argparse.Namespace, result: Any) -> int:
+    from ..studies.metric_names import metric_label
     from ..studies.outputs import write_study
     from ..studies.study import main_metric
 
@@ -119,8 +120,9 @@ def _finish_study(args: argparse.Namespace, result: Any) -> int:
         keys = list(dict.fromkeys([main_metric(result.model), *(args.metric or ())]))
         for key in keys:
             s = summary[key]
+            label = metric_label(key, result.meta.get("metric_axes"))
             print(
-                f"  {key}: p50 {fmt(s['p50'])}, p95 {fmt(s['p95'])}, worst {fmt(s['worst'])}"
+                f"  {label}: p50 {fmt(s['p50'])}, p95 {fmt(s['p95'])}, worst {fmt(s['worst'])}"
                 f" ({s['not_finite']} not finite)"
             )
         print(

@@ -21,7 +21,7 @@ Matplotlib through :class:`matplotlib.figure.Figure` only (Agg, no display).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -30,26 +30,11 @@ import numpy.typing as npt
 
 from ..analysis.report import dumps
 from ..systems import SYSTEMS, system_for
+from .metric_names import METRIC_AXES
 from .study import StudyResult, summarize, worst_value
 
 FIGURE_METRICS: dict[str, tuple[str, ...]] = {s.name: s.figure_metrics for s in SYSTEMS.values()}
 """System → the metrics a study's figures show (each description's ``figure_metrics``)."""
-METRIC_AXES: dict[str, tuple[str, str]] = {
-    "e3_rms": ("e3 RMS", "rad"), "e3_max": ("max |e3|", "rad"), "iae": ("IAE of e3", "rad·s"),
-    "settling_time": ("settling time", "s"), "overshoot_pct": ("overshoot of q_l", "%"),
-    "peak_effort": ("peak |u|", "N·m"), "effort_tv": ("TV(u)", "N·m"),
-    "effort_tv_ss": ("TV(u), t ≥ 5 s", "N·m"), "reaching_time": ("reaching time", "s"),
-    "observer_rms_q_m": ("x̃1 RMS (q_m)", "rad"), "observer_rms_dq_m": ("x̃2 RMS (dq_m)", "rad/s"),
-    "observer_rms_q_l": ("x̃3 RMS (q_l)", "rad"), "observer_rms_dq_l": ("x̃4 RMS (dq_l)", "rad/s"),
-    "position_error_final": ("final |p − p_d|", "m"), "z1e_rms": ("z1e RMS", "m"),
-    "z2e_rms": ("z2e RMS", "m"), "z3e_rms": ("z3e RMS", "rad"),
-    "heading_settling_time": ("heading settling time", "s"),
-    "along_track_settling_time": ("along-track settling time", "s"),
-    "tau_u_initial": ("τu(0)", "N"), "tau_r_initial": ("τr(0)", "N·m"),
-    "peak_tau_u": ("peak |τu|", "N"), "peak_tau_r": ("peak |τr|", "N·m"),
-    "tau_u_tv": ("TV(τu)", "N"), "tau_r_tv": ("TV(τr)", "N·m"),
-}  # fmt: skip
-"""Metric key → (name, unit) on the figures' axes (runs.csv keeps the keys)."""
 
 NO_VALUE_HATCH = "///"
 """Hatching of a heat-map cell (or the marker of a point) with no value (NaN)."""
@@ -117,9 +102,13 @@ def summary_json(result: StudyResult, command: str = "") -> dict[str, Any]:
     return out
 
 
-def axis_label(key: str) -> str:
-    """``"e3 RMS [rad]"``: a metric's name and unit for an axis (the key if unknown)."""
-    name, unit = METRIC_AXES.get(key, (key, ""))
+def axis_label(key: str, axes: Mapping[str, Sequence[str]] | None = None) -> str:
+    """``"e3 RMS [rad]"``: a metric's name and unit for an axis (the key if unknown).
+
+    ``axes``: a study's own (``meta["metric_axes"]``, :func:`~ums_control.studies.
+    metric_names.metric_axes`: a class-(1) file's units); default :data:`METRIC_AXES`.
+    """
+    name, unit = (axes or METRIC_AXES).get(key, (key, ""))
     return f"{name} [{unit}]" if unit else name
 
 
@@ -172,9 +161,9 @@ def histograms(result: StudyResult, path: Path) -> Path:
             ax.set_yticks([])
             ax.text(0.5, 0.5, f"no value: {missing} of {v.size} runs {_no_value(key)}",
                     transform=ax.transAxes, ha="center", va="center", fontsize=9)  # fmt: skip
-        name = METRIC_AXES.get(key, (key, ""))[0]
+        name = (result.meta.get("metric_axes") or METRIC_AXES).get(key, (key, ""))[0]
         ax.set_title(name + (f" ({missing} {_no_value(key)})" if missing else ""), fontsize=10)
-        ax.set_xlabel(axis_label(key))
+        ax.set_xlabel(axis_label(key, result.meta.get("metric_axes")))
         ax.set_ylabel("runs")
     if axes[0].get_legend_handles_labels()[0]:
         axes[0].legend(fontsize=8)
@@ -220,7 +209,7 @@ def heatmap(result: StudyResult, key: str, path: Path) -> Path | None:
     ax = fig.subplots()
     mesh: Any = None
     title = (
-        f"sweep {result.scenario}: mean {axis_label(key)} over "
+        f"sweep {result.scenario}: mean {axis_label(key, result.meta.get('metric_axes'))} over "
         f"{result.meta.get('seeds_per_point', 1)} seed(s)"
     )
     if len(var) == 1:
@@ -233,7 +222,7 @@ def heatmap(result: StudyResult, key: str, path: Path) -> Path | None:
             )  # fmt: skip
             ax.legend(fontsize=8, loc="best")
         ax.set_xlabel(var[0].key)
-        ax.set_ylabel(axis_label(key))
+        ax.set_ylabel(axis_label(key, result.meta.get("metric_axes")))
     else:
         ys = np.array([r["values"][var[1].key] for r in rows])
         ux, uy = np.unique(xs), np.unique(ys)
@@ -248,7 +237,7 @@ def heatmap(result: StudyResult, key: str, path: Path) -> Path | None:
                     hatch=NO_VALUE_HATCH, linewidths=0.8,
                 )  # fmt: skip
         if mesh is not None:
-            fig.colorbar(mesh, ax=ax, label=axis_label(key))
+            fig.colorbar(mesh, ax=ax, label=axis_label(key, result.meta.get("metric_axes")))
         if blank.any():
             fig.legend(
                 handles=[_no_value_handle(note)],

@@ -29,6 +29,7 @@ from ..core.montecarlo import BatchOutcome, BatchTask, RunSpec, run_task
 from ..core.simulate import CLASS1_OFFLINE_ONLY, SimResult
 from ..systems import system_for
 from .engine import Backend
+from .metric_names import metric_axes
 from .vary import Variation, design, run_spec
 
 MAX_CHUNK = 500
@@ -208,6 +209,9 @@ def _run(
         meta={
             **meta,
             "scenario_file": str(sf.path),
+            "metric_axes": {
+                k: list(v) for k, v in metric_axes(sf.model, sf.scenario).items() if k in keys
+            },  # fmt: skip
             "duration": eff_duration,
             "dt": float(sf.scenario.run.dt),
             "disturbance": disturbance or sf.scenario.run.disturbance,
