@@ -159,7 +159,7 @@ def test_robustness_table_of_class1_files(tmp_path: Path) -> None:
     model, measured = measure_files(files, 2, Backend(workers=0))
     text = table(model, measured)
     lines = text.splitlines()
-    assert lines[0] == "| condition | gains | e3 RMS | settling [s] | peak abs(u) |"
+    assert lines[0] == "| condition | gains | e3 RMS [rad] | settling [s] | peak abs(u) [N m] |"
     assert len(lines) == 2 + 1 + 7 + 1  # disturbance, each of 7 constants, all of them
     assert "| plant K ±20 % | class1_tuned |" in text
     k_row = next(r for r, _, res in measured if r.label == "plant K ±20 %")

@@ -88,13 +88,27 @@ def measure(
 
 def table(model: str, measured: Sequence[tuple[Row, str, StudyResult]]) -> str:
     """Markdown: a row per (condition, scheme), 'median / worst' per metric."""
-    cols = system_for(model).robustness_rows
-    head = "| condition | gains | " + " | ".join(c[1] for c in cols) + " |"
+    system = system_for(model)
+    cols = system.robustness_rows
+    labels = [c[1] for c in cols]
+    if system.run_labels is not None:  # units with the file (class 1): studies/metric_names.py
+        labels = [_with_unit(lb, k, measured) for k, lb, _ in cols]
+    head = "| condition | gains | " + " | ".join(labels) + " |"
     lines = [head, "|---|---|" + "---|" * len(cols)]
     for row, label, res in measured:
         cells = [_cell(res.columns[k][res.finished], k, fmt) for k, _, fmt in cols]
         lines.append(f"| {row.label} | {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def _with_unit(label: str, key: str, measured: Sequence[tuple[Row, str, StudyResult]]) -> str:
+    """``label [unit]`` where every measured file gives ``key`` the same unit (its
+    ``metric_axes``), the label alone otherwise or where it has one already."""
+    axes = [res.meta.get("metric_axes") or {} for *_, res in measured]
+    units = {str(a.get(key, ("", ""))[1]) for a in axes}
+    if "[" in label or len(units) != 1 or "" in units:
+        return label
+    return f"{label} [{units.pop()}]"
 
 
 def robustness_markdown(
