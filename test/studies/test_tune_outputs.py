@@ -96,3 +96,13 @@ def test_tune_confirms_the_start_on_the_same_runs() -> None:
     assert res.start is not None
     same = [json.dumps(dataclasses.asdict(e), sort_keys=True) for e in (res.start, own)]
     assert same[0] == same[1]  # bit for bit (NaN where neither settled)
+
+
+def test_the_header_of_an_interrupted_search_says_so() -> None:
+    ev = Evaluation(0.5, 0.5, "settling", "c0", [_row("c0", 0.7)])
+    res = _result(ev, None)
+    res.settings["generations"] = 30
+    res.history = [{"generation": g} for g in range(12)]
+    assert not any("Interrupted" in ln for ln in header_lines(res, "CMD"))
+    res.interrupted = True
+    assert "Interrupted (Ctrl-C) after 12 of 30 generations" in "\n".join(header_lines(res, "CMD"))

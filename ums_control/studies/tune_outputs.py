@@ -226,6 +226,11 @@ def header_lines(result: TuneResult, command: str, spec: TuningSpec | None = Non
         + ("every target met." if result.meets else "NOT every target met.")
         + (f" Hard targets {_hard_verdict(s, ev)}." if s.get("hard") else "")
     )
+    if result.interrupted:
+        lines.append(
+            f"Interrupted (Ctrl-C) after {len(result.history)} of {s['generations']} "
+            "generations: the best screened candidates so far were confirmed as above."
+        )
     if result.worse_than_start:
         lines.append(f"WORSE THAN THE START: {start_comparison(result)} (written with --force).")
     return lines
