@@ -106,3 +106,13 @@ def test_the_header_of_an_interrupted_search_says_so() -> None:
     assert not any("Interrupted" in ln for ln in header_lines(res, "CMD"))
     res.interrupted = True
     assert "Interrupted (Ctrl-C) after 12 of 30 generations" in "\n".join(header_lines(res, "CMD"))
+
+
+@pytest.mark.parametrize("text", ["N", "y", "n", "0", "", "a: b"])
+def test_a_written_string_reads_back_as_the_nodes_read_it(text: str) -> None:
+    """tune --write of a file with ``effort_unit: "N"`` (the two-mass) must quote the N:
+    ROS 2, and so the loader, read an unquoted N as the boolean false."""
+    from ums_control.config import load_ros_yaml
+    from ums_control.studies.tune_outputs import _fmt_value
+
+    assert load_ros_yaml(f"k: {_fmt_value(text)}") == {"k": text}

@@ -110,10 +110,13 @@ def _fmt_value(v: Any) -> str:
 
 
 def _reads_back(text: str) -> Any:
+    """``text`` as the nodes read it (ROS 2 reads an unquoted N, y as booleans)."""
     import yaml
 
+    from ..config import load_ros_yaml
+
     try:
-        return yaml.safe_load(text)
+        return load_ros_yaml(text)
     except yaml.YAMLError:
         return None
 
