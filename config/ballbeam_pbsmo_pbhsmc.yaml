@@ -10,8 +10,22 @@
 # The coupling kappa = df2/dx1 = -B G cos x1 is negative, so beta < 0 (docs/design.md §9
 # "Signs"). d2 (disturbance: nominal) is 0.02 sin 2t m/s^2 on the ball (ours).
 # Observer and controller: the paper's PBSMO + PBHSMC (tanh potentials); the gains are ours,
-# from the search in docs/notes/class1-systems.md (true B = 0.6, a hollow ball, and 0.7143),
-# and satisfy Lemma 3 (mu2 < mu1*eta1, mu4 < mu3*eta3).
+# found by ums-control tune (below; docs/notes/class1-systems.md) against system.targets, and
+# satisfy Lemma 3 (mu2 < mu1*eta1, mu4 < mu3*eta3); ums-control check-gains: PASS.
+#
+# Robust gains for ballbeam_pbsmo_pbhsmc's scheme, found by CMA-ES (ums-control tune):
+#   ums-control tune config/ballbeam_pbsmo_pbhsmc.yaml --generations 20 --sigma0 0.5 --screen-duration 15 --workers 0 --out /tmp/tune-out/ballbeam --write /tmp/tune-out/ballbeam/ballbeam_pbsmo_pbhsmc.yaml
+#   20 generations x 12 candidates, seed 1, 181 simulated, 59 pruned by the docs/design.md §5 checks; screening 15 s, confirmation 30 s; 25 min on in-process.
+# Objective: the worst case over every run of every condition of the largest target ratio (<= 1 meets every target), plus 0.1 per 20 rad/s^2/s of effort TV above 20 rad/s^2/s (a preference).
+# Targets in every condition: settling (2 % band) <= 5 s, overshoot <= 5 %, peak |u| <= 2 rad/s^2.
+# Conditions: no disturbance; nominal disturbance; plant B x0.8; plant B x1.2; plant G x0.8; plant G x1.2 (plant-only: observer and controller keep the nominal model).
+# Worst case over the conditions (30 s, dt = 1 ms):
+#   worst settling time = 3.205 s
+#   worst overshoot = 1.7393 %
+#   worst peak |u| = 1.411 rad/s^2
+#   worst e3 RMS = 0.00191 m
+# Gain analysis: SPR margins 0.0259, 2.1 (> 0); boundary layer rho = 0.0267 (< 1); sliding dynamics a = 2.986 > b = 1.074, slowest decay 0.9 1/s.
+# Result: worst-case target ratio 0.7054, binding peak_effort in 'plant B x1.2': every target met.
 /**:
   ros__parameters:
     model: class1
@@ -48,9 +62,9 @@
 /**/observer:
   ros__parameters:
     type: pbsmo
-    eta: [4.305, 28.51, 14.37, 0.8847]
-    mu: [0.1082, 0.1995, 0.06909, 0.7562]
-    w_bar: [0.3, 0.5]
+    eta: [1.035, 71.08, 125.1, 0.1218]
+    mu: [0.2078, 0.1892, 0.02081, 0.5055]
+    w_bar: [0.3215, 0.7674]
     gamma: [0.1, 0.1]
     r_amplitude: [0.1, 0.05]
     initial_estimate: [0.0, 0.0, 0.0, 0.0]
@@ -59,12 +73,12 @@
     type: pbhsmc
     sigma: tanh
     reference: feedforward
-    c: [4.881, 1.001]
-    lambda: [0.6342, 1.971]
-    alpha: 1.0
-    beta: -2.69
-    k1: 0.05741
+    c: [9.073, 0.8708]
+    lambda: [0.3291, 1.233]
+    alpha: 0.8359
+    beta: -2.703
+    k1: 0.06977
     k2: 1.0
-    phi: 0.1199
+    phi: 0.03346
     effort_limit: 0.0
     watchdog_timeout: 0.1
