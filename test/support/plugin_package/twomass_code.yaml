@@ -24,9 +24,9 @@
 /**/observer:
   ros__parameters:
     type: pbsmo
-    eta: [3.033, 23.77, 0.5135, 43.48]
-    mu: [0.5688, 1.099, 0.09984, 0.01955]
-    w_bar: [0.3, 0.5]
+    eta: [3.488, 78.75, 0.908, 20.81]
+    mu: [0.4719, 0.8696, 0.2568, 0.02837]
+    w_bar: [0.2251, 1.125]
     gamma: [0.1, 0.1]
     r_amplitude: [0.1, 0.05]
     initial_estimate: [0.0, 0.0, 0.0, 0.0]
@@ -35,12 +35,12 @@
     type: pbhsmc
     sigma: tanh
     reference: feedforward
-    c: [0.5857, 0.1112]
-    lambda: [1.456, 0.2235]
-    alpha: 1.0
-    beta: 2.004
-    k1: 0.01699
+    c: [1.464, 0.1149]
+    lambda: [1.339, 0.1667]
+    alpha: 0.9855
+    beta: 1.763
+    k1: 0.01014
     k2: 1.0
-    phi: 0.9357
+    phi: 1.257
     effort_limit: 0.0
     watchdog_timeout: 0.1
