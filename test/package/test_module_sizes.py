@@ -22,10 +22,8 @@ LIMIT = 500
 
 STILL_OVER = frozenset(
     {
-        "core/tuning.py",
         "params/scenario_rows.py",
         "ros/recorder_node.py",
-        "studies/tune.py",
     }
 )
 """Modules (paths relative to ``ums_control/``) over :data:`LIMIT` until their split."""

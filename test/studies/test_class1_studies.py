@@ -121,7 +121,8 @@ def _with_tuned_gains(tmp_path: Path, duration: float = 30.0, effort_unit: str =
 
 
 def test_tune_a_class1_file_writes_a_file_that_loads(tmp_path: Path) -> None:
-    from ums_control.studies.tune import tune, write_outputs
+    from ums_control.studies.tune import tune
+    from ums_control.studies.tune_outputs import write_outputs
 
     sf = load_scenario(_with_tuned_gains(tmp_path, effort_unit="kN"))
     res = tune(
@@ -158,7 +159,7 @@ def test_robustness_table_of_class1_files(tmp_path: Path) -> None:
     model, measured = measure_files(files, 2, Backend(workers=0))
     text = table(model, measured)
     lines = text.splitlines()
-    assert lines[0] == "| condition | gains | e3 RMS | settling [s] | peak abs(u) |"
+    assert lines[0] == "| condition | gains | e3 RMS [rad] | settling [s] | peak abs(u) [N m] |"
     assert len(lines) == 2 + 1 + 7 + 1  # disturbance, each of 7 constants, all of them
     assert "| plant K ±20 % | class1_tuned |" in text
     k_row = next(r for r, _, res in measured if r.label == "plant K ±20 %")

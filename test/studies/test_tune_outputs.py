@@ -14,15 +14,13 @@ import pytest
 
 from ums_control.config import load_scenario
 from ums_control.core import tuning as tn
+from ums_control.core import tuning_checks as tc
 from ums_control.studies import Backend
-from ums_control.studies.tune import (
-    Evaluation,
-    TuneResult,
+from ums_control.studies.tune import Evaluation, TuneResult, _evaluate, tune
+from ums_control.studies.tune_outputs import (
     WorseThanStartError,
-    _evaluate,
     header_lines,
     render,
-    tune,
     write_outputs,
 )
 
@@ -40,7 +38,7 @@ def _result(confirmed: Evaluation, start: Evaluation | None) -> TuneResult:
     scn: Any = sf.scenario
     return TuneResult(
         model="fjm", scenario="fjm_tuned", space=[], controller=scn.controller,
-        observer=scn.observer, gains={}, constraints=tn.fjm_constraints(
+        observer=scn.observer, gains={}, constraints=tc.fjm_constraints(
             scn, scn.controller, scn.observer), screen=confirmed, confirmed=confirmed,
         confirmed_others=[], history=[], settings={
             "popsize": 2, "seed": 1, "screen_duration": 11.0, "duration": 30.0,
@@ -98,3 +96,23 @@ def test_tune_confirms_the_start_on_the_same_runs() -> None:
     assert res.start is not None
     same = [json.dumps(dataclasses.asdict(e), sort_keys=True) for e in (res.start, own)]
     assert same[0] == same[1]  # bit for bit (NaN where neither settled)
+
+
+def test_the_header_of_an_interrupted_search_says_so() -> None:
+    ev = Evaluation(0.5, 0.5, "settling", "c0", [_row("c0", 0.7)])
+    res = _result(ev, None)
+    res.settings["generations"] = 30
+    res.history = [{"generation": g} for g in range(12)]
+    assert not any("Interrupted" in ln for ln in header_lines(res, "CMD"))
+    res.interrupted = True
+    assert "Interrupted (Ctrl-C) after 12 of 30 generations" in "\n".join(header_lines(res, "CMD"))
+
+
+@pytest.mark.parametrize("text", ["N", "y", "n", "0", "", "a: b"])
+def test_a_written_string_reads_back_as_the_nodes_read_it(text: str) -> None:
+    """tune --write of a file with ``effort_unit: "N"`` (the two-mass) must quote the N:
+    ROS 2, and so the loader, read an unquoted N as the boolean false."""
+    from ums_control.config import load_ros_yaml
+    from ums_control.studies.tune_outputs import _fmt_value
+
+    assert load_ros_yaml(f"k: {_fmt_value(text)}") == {"k": text}

@@ -27,13 +27,15 @@ from .common import (
 
 def cmd_tune(args: argparse.Namespace) -> int:
     """``ums-control tune``: CMA-ES over controller and observer gains, worst case."""
-    from ..studies.tune import WorseThanStartError, render, tune, write_outputs
+    from ..studies.tune import tune
+    from ..studies.tune_outputs import WorseThanStartError, render, write_outputs
 
     sf = load_scenario(args.scenario)
     one_sample(sf, args, "--screen-duration", "--duration")
     warn(sf.warnings)
     if args.evaluate:
-        from ..studies.tune import evaluate, render_evaluation
+        from ..studies.tune import evaluate
+        from ..studies.tune_outputs import render_evaluation
 
         with _backend(args) as backend:
             ev, duration = evaluate(
@@ -97,6 +99,7 @@ def _command_line() -> str:
 
 
 def _finish_study(args: argparse.Namespace, result: Any) -> int:
+    from ..studies.metric_names import metric_label
     from ..studies.outputs import write_study
     from ..studies.study import main_metric
 
@@ -117,8 +120,9 @@ def _finish_study(args: argparse.Namespace, result: Any) -> int:
         keys = list(dict.fromkeys([main_metric(result.model), *(args.metric or ())]))
         for key in keys:
             s = summary[key]
+            label = metric_label(key, result.meta.get("metric_axes"))
             print(
-                f"  {key}: p50 {fmt(s['p50'])}, p95 {fmt(s['p95'])}, worst {fmt(s['worst'])}"
+                f"  {label}: p50 {fmt(s['p50'])}, p95 {fmt(s['p95'])}, worst {fmt(s['worst'])}"
                 f" ({s['not_finite']} not finite)"
             )
         print(

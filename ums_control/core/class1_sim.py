@@ -33,6 +33,7 @@ from .observers import Estimate, ObserverGains
 from .references import Derivatives
 from .scalar_expressions import compile_bindable
 from .scenario import RunSettings
+from .tuning_targets import FJMTargets
 
 __all__ = [
     "CLASS1_SIGNALS",
@@ -290,6 +291,9 @@ class Class1Scenario:
     reference : ReferenceSettings
         ``controller.reference_source`` and the prefilter's settings: ``paper`` follows
         ``system.x3d``; ``trajectory``/``setpoint`` a commanded x3d (docs/design.md §1.4).
+    targets : FJMTargets
+        What ``ums-control tune`` scores it against (``system.targets``; default the
+        FJM's).
     """
 
     name: str
@@ -305,6 +309,7 @@ class Class1Scenario:
     joint_names: tuple[str, ...] = ("actuated", "unactuated")
     system: str = "class1"
     reference: ReferenceSettings = field(default_factory=ReferenceSettings)
+    targets: FJMTargets = FJMTargets()
 
     @property
     def plant_model(self) -> Class1Description:

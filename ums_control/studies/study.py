@@ -30,6 +30,7 @@ from ..core.sim_result import SimResult
 from ..core.simulate import CLASS1_OFFLINE_ONLY
 from ..systems import system_for
 from .engine import Backend
+from .metric_names import metric_axes
 from .vary import Variation, design, run_spec
 
 MAX_CHUNK = 500
@@ -209,6 +210,9 @@ def _run(
         meta={
             **meta,
             "scenario_file": str(sf.path),
+            "metric_axes": {
+                k: list(v) for k, v in metric_axes(sf.model, sf.scenario).items() if k in keys
+            },  # fmt: skip
             "duration": eff_duration,
             "dt": float(sf.scenario.run.dt),
             "disturbance": disturbance or sf.scenario.run.disturbance,

@@ -48,7 +48,7 @@ class TuningSpec:
         Metrics shown per condition (their worst over the runs).
     chatter : bool
         The objective adds the torque-TV preference
-        (:func:`~ums_control.core.tuning.chatter_penalty`).
+        (:func:`~ums_control.core.tuning_targets.chatter_penalty`).
     objective_note : str
         The sentence ending "Objective: ..." in the written summary.
     """
@@ -74,6 +74,10 @@ class TuningSpec:
     """``(scenario, condition, **gains) -> [RunSpec]``; None: ``core.tuning.condition_runs``."""
     effort_unit: str = "N m"
     """Unit of the peak-effort target in a written file's header."""
+    effort_word: str = "torque"
+    """What the header calls the effort ("worst peak torque"; a class-(1) file: "|u|")."""
+    error_unit: str = "rad"
+    """Unit of e3 in a written file's header (a class-(1) file: its x3's)."""
 
 
 @dataclass(frozen=True, kw_only=True)
