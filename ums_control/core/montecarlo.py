@@ -69,6 +69,7 @@ from .simulate import (
 )
 from .streaming import FJMMetricStream, USVMetricStream
 from .usv import USVControllerGains, USVParams, input_accelerations, rhs_accel, usv_control
+from .usv_ilos import ILOSLine
 
 if TYPE_CHECKING:
     from .class1_sim import Class1Scenario
@@ -312,7 +313,11 @@ def _run_usv(
     rows: list[tuple[Array, Any, tuple[Real, ...]]] = []
     if compiled and not usv_kernel.available():
         raise ValueError("compiled=True needs numba: pip install 'ums_control[studies]'")
-    if held and usv_kernel.available() and compiled is not False:
+    guidance = scn.path_reference.guidance
+    if compiled and guidance is not None:
+        raise ValueError("guidance: ilos runs on the numpy loop only (compiled=False)")
+    ilos = None if guidance is None else ILOSLine(path, guidance)
+    if held and usv_kernel.available() and compiled is not False and ilos is None:
         _usv_compiled(scn, run, dist, stream, s, p_plant, p_ctl, ctl_g, rows if record else None)
         return _usv_outcome(scn, run, runs, stream, rows, record, b)
     tau_u: Any = 0.0
@@ -332,7 +337,10 @@ def _run_usv(
         t = k * dt
         state = (s[0], s[1], s[2], s[3], s[4], s[5])
         heading = (np.cos(s[2]), np.sin(s[2]))
-        out = usv_control(state, t, ctl_g, p_ctl, path, heading=heading)
+        if ilos is None:
+            out = usv_control(state, t, ctl_g, p_ctl, path, heading=heading)
+        else:  # extension (not in the paper): docs/design.md §2.3
+            out = ilos.control(state, t, ctl_g, p_ctl, heading=heading)
         stream.update(k, s, out.tau_u, out.tau_r, out.ze)
         if record:
             rows.append((s, out, dist.value(t, k)))

@@ -42,6 +42,7 @@ from .observers import Estimate, ObserverGains, observer_step
 from .plants import FJMPlant as FJMPlant  # re-exported: core.simulate.FJMPlant
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
 from .usv import LinePath, USVControllerGains, USVParams, usv_control
+from .usv_ilos import ILOSLine
 from .usv_path import PathCommand, PathFollower
 
 if TYPE_CHECKING:
@@ -429,6 +430,8 @@ def run_usv(
     ctl_g = controller or scenario.controller
     path: LinePath = scenario.path
     follower = _path_follower(scenario, run.dt, commands, batch)
+    guidance = scenario.path_reference.guidance
+    ilos = None if follower is not None or guidance is None else ILOSLine(path, guidance)
     desired: list[tuple[float, float]] = []
     seed_arg: int | Sequence[int] = run.seed if seeds is None else list(seeds)
     dist = make_disturbance(
@@ -447,7 +450,9 @@ def run_usv(
     for k in range(n + 1):
         t = k * dt
         s = plant.state
-        if follower is None:
+        if ilos is not None:  # extension (not in the paper): docs/design.md §2.3
+            out = ilos.control(s, t, ctl_g, p)  # type: ignore[arg-type]
+        elif follower is None:
             out = usv_control(s, t, ctl_g, p, path)  # type: ignore[arg-type]
         else:
             out = follower.control(tuple(float(v) for v in s), t, ctl_g, p)  # type: ignore[arg-type]

@@ -176,6 +176,21 @@ class USVControllerGains:
         return self.beta / self.alpha
 
 
+class USVReference(NamedTuple):
+    """A moving reference of the PBHSMC: Eq. 51 applied to (x_d, y_d, ψ_d(t)).
+
+    ``z`` = (z1d, ż1d, z̈1d, z2d, ż2d, z̈2d) [m, m/s, m/s²], ``psi_d`` [rad] and its rates
+    ``psi_d_dot`` [rad/s], ``psi_d_ddot`` [rad/s²]. The paper's line has ψ̇_d = ψ̈_d = 0
+    (:meth:`LinePath.z_reference`); a guidance law that steers ψ_d (docs/design.md §2.3,
+    extension, not in the paper) gives them (:mod:`.usv_ilos`).
+    """
+
+    z: tuple[Real, Real, Real, Real, Real, Real]
+    psi_d: Real
+    psi_d_dot: Real
+    psi_d_ddot: Real
+
+
 class USVControlOutput(NamedTuple):
     """Everything the USV controller computed at one sample.
 
@@ -200,6 +215,7 @@ def usv_control(
     p: USVParams,
     path: LinePath = LinePath(),
     heading: tuple[Real, Real] | None = None,
+    reference: USVReference | None = None,
 ) -> USVControlOutput:
     """(τu, τr) from the state ``s`` at time ``t`` [s] (Eqs. 54-61, docs/design.md §2).
 
@@ -209,20 +225,27 @@ def usv_control(
 
     so that Ṡ1 = −k2 S1 − k1 sat(S1/φ) and Ṡ2 = −k4 S2 − k3 sat(S2/φ) on the
     undisturbed plant. ``heading`` is (cos ψ, sin ψ) when the caller already has them.
+    ``reference`` replaces ``path`` (and ``t``) by a moving heading reference: then
+    ż3e = r − ψ̇_d and A carries −β ψ̈_d (docs/design.md §2.3; None: the paper's line,
+    bit for bit as before).
     """
     x, y, psi, u, v, r = s
     c, sn = (cos(psi), sin(psi)) if heading is None else heading
     z1 = x * c + y * sn
     z2 = -x * sn + y * c
     z3 = psi
-    z1d, z1d_dot, z1d_ddot, z2d, z2d_dot, z2d_ddot = path.z_reference(t)
-    psi_d = path.psi_d
+    if reference is None:
+        z1d, z1d_dot, z1d_ddot, z2d, z2d_dot, z2d_ddot = path.z_reference(t)
+        psi_d: Real = path.psi_d
+    else:
+        z1d, z1d_dot, z1d_ddot, z2d, z2d_dot, z2d_ddot = reference.z
+        psi_d = reference.psi_d
     z1e, z2e, z3e = z1 - z1d, z2 - z2d, z3 - psi_d
     z1_rate = u + z2 * r  # ż1 (Eq. 51 differentiated), also in Eq. 55's A
     z2_rate = v - z1 * r  # ż2, also in Eq. 59
     z1e_dot = z1_rate - z1d_dot
     z2e_dot = z2_rate - z2d_dot
-    z3e_dot = r  # ψ̇_d = 0 on a straight line
+    z3e_dot = r if reference is None else r - reference.psi_d_dot  # ψ̇_d = 0 on the line
     kind = gains.sigma
     (c1, c2, c3), (l1, l2, l3) = gains.c, gains.lam
     a, b = gains.alpha, gains.beta
@@ -242,6 +265,8 @@ def usv_control(
         )
         + b * zeta2 * z3e_dot
     )  # − β ψ̈_d, and ψ̈_d = 0 on a straight line
+    if reference is not None:
+        A = A - b * reference.psi_d_ddot
     tau_r_raw = p.m33 / (a * z1 - b) * (A + gains.k2 * S1 + gains.k1 * sat(S1 / gains.phi)) - (
         p.m33 * Fr
     )

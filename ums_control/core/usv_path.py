@@ -39,6 +39,7 @@ from typing import Literal
 from ._ops import sat
 from .potentials import sigma_with_slope
 from .usv import LinePath, USVControllerGains, USVControlOutput, USVParams, _limit, usv_control
+from .usv_ilos import ILOSLine, ILOSSettings
 
 __all__ = [
     "PATH_SOURCES",
@@ -72,11 +73,16 @@ class PathSettings:
         V, the speed of the desired point along each segment [m/s].
     acceptance_radius : float
         R, radius of the circle of acceptance around each waypoint [m].
+    guidance : ILOSSettings or None
+        Extension (not in the paper): the heading ψ_d from integral LOS guidance
+        (:mod:`.usv_ilos`, docs/design.md §2.3) on the paper's line and on every segment;
+        None: the paper's constant ψ_d.
     """
 
     source: Literal["paper", "path"] = "paper"
     speed: float = 1.0
     acceptance_radius: float = 3.0
+    guidance: ILOSSettings | None = None
 
     @property
     def commanded(self) -> bool:
@@ -221,6 +227,7 @@ class PathFollower:
         self.settings = settings
         self.dt = float(dt)
         self.line = LinePath(settings.speed, 0.0)
+        self._ilos = None if settings.guidance is None else ILOSLine(self.line, settings.guidance)
         self.refusals: list[str] = []
         self._pending: list[tuple[float | None, int, PathCommand]] = []
         self._order = 0
@@ -268,7 +275,10 @@ class PathFollower:
         seg = self._segments[self.segment]
         tau = (t - self._t_start) + self._s0 / self.settings.speed
         self.desired = seg.point(self.settings.speed * tau)
-        return usv_control(seg.to_frame(s, self._theta, 0.0), tau, gains, p, self.line)
+        local = seg.to_frame(s, self._theta, 0.0)
+        if self._ilos is not None:
+            return self._ilos.control(local, tau, gains, p, clock=t)
+        return usv_control(local, tau, gains, p, self.line)
 
     def _apply(self, cmd: PathCommand, s: State, t: float) -> None:
         try:
@@ -287,12 +297,18 @@ class PathFollower:
         self.segment = i
         self._psi_hold = None
         th = seg.angle
+        previous = self._theta
         self._theta = th + 2.0 * math.pi * round((s[2] - th) / (2.0 * math.pi))
+        if self._ilos is not None and self._ilos.guidance.started:
+            # ψ_d continuous in the odom frame across the turn (docs/design.md §2.3)
+            self._ilos.guidance.rotate(self._theta - previous)
         self._t_start = t
         self._s0 = seg.along(s[0], s[1])
 
     def _hold(self, s: State) -> None:
         self.segment = None
+        if self._ilos is not None:
+            self._ilos.guidance.stop()
         self._psi_hold = float(s[2])
         self.desired = (float(s[0]), float(s[1]))
 

@@ -19,6 +19,7 @@ from ..core.observers import OBSERVER_KINDS
 from ..core.potentials import SIGMA_KINDS
 from ..core.scenario import PLANT_ENGINES
 from ..core.usv import USVParams
+from ..core.usv_ilos import GUIDANCE_KINDS
 from ..core.usv_path import PATH_SOURCES
 from ..systems import SYSTEMS
 from .spec import ParamSpec
@@ -495,6 +496,56 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         _C,
         positive=True,
         maximum=1e6,
+        read_only=True,
+    ),
+    # ---- ILOS guidance of the vessel (extension, not in the paper; docs/design.md §2.3)
+    ParamSpec(
+        "guidance",
+        "str",
+        "none",
+        "extension (not in the paper): the vessel's desired heading: none (the paper's "
+        "constant psi_d = atan2(vy, vx)) | ilos (integral line-of-sight guidance, "
+        "Borhaug et al. 2008; docs/design.md §2.3), on the paper's line and on every "
+        "segment of controller/path",
+        _USV,
+        _C,
+        choices=GUIDANCE_KINDS,
+        read_only=True,
+    ),
+    ParamSpec(
+        "ilos_lookahead",
+        "float",
+        10.0,
+        "extension (not in the paper): lookahead distance Delta of ILOS guidance [m] "
+        "(psi_d = path angle - atan((y_e + kappa y_int)/Delta))",
+        _USV,
+        _C,
+        positive=True,
+        maximum=1e6,
+        read_only=True,
+    ),
+    ParamSpec(
+        "ilos_kappa",
+        "float",
+        0.5,
+        "extension (not in the paper): integral gain kappa of ILOS guidance [-] "
+        "(dy_int/dt = Delta y_e / (Delta^2 + (y_e + kappa y_int)^2)); 0: plain LOS",
+        _USV,
+        _C,
+        minimum=0.0,
+        maximum=1e6,
+        read_only=True,
+    ),
+    ParamSpec(
+        "ilos_bandwidth",
+        "float",
+        1.0,
+        "extension (not in the paper): bandwidth omega of the filter giving psi_d and its "
+        "rates from the ILOS heading [rad/s]",
+        _USV,
+        _C,
+        positive=True,
+        maximum=1e4,
         read_only=True,
     ),
     ParamSpec(

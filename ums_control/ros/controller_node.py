@@ -91,6 +91,7 @@ from ..core.gain_layer import sampled_boundary_layer
 from ..core.joint_loop import JointController, JointLoop
 from ..core.scenario import USVScenario
 from ..core.usv import usv_control
+from ..core.usv_ilos import line_guidance
 from ..interface import (
     FJM_STATUS_FIELDS,
     NS_PER_S,
@@ -207,6 +208,7 @@ class ControllerNode(UmsLifecycleNode):
             )
             kind = "pbhsmc"
             self._paths = PathInbox(scn, self.dt, self.dt_ns)
+            self._ilos = line_guidance(scn)  # extension (not in the paper), design §2.3
             self._path_sub = self.create_subscription(NavPath, TOPIC_PATH, self._on_path, 10)
             self.health.extra["reference_commands"] = 0
             self.health.extra["refused_commands"] = 0
@@ -375,6 +377,9 @@ class ControllerNode(UmsLifecycleNode):
         """z = 0 of the integral surface (extension, docs/design.md §1.5), if any."""
         if self._controller is not None:
             self._controller.reset()
+        ilos = getattr(self, "_ilos", None)
+        if ilos is not None:
+            ilos.guidance.stop()
 
     def _on_odom(self, msg: Odometry) -> None:
         t0 = time.perf_counter()
@@ -392,7 +397,9 @@ class ControllerNode(UmsLifecycleNode):
         psi = unwrap_angle(psi, self._psi)
         self._psi = psi
         try:
-            if self._paths.follower is None:
+            if self._paths.follower is None and self._ilos is not None:
+                out = self._ilos.control((x, y, psi, u, v, r), t, scn.controller, scn.params)
+            elif self._paths.follower is None:
                 out = usv_control((x, y, psi, u, v, r), t, scn.controller, scn.params, scn.path)
             else:
                 origin = self.stamps.origin_ns

@@ -12,6 +12,7 @@ from ..core.metrics import SETTLING_MARGIN, USV_METRIC_KEYS, USV_WINDOW_START, u
 from ..core.scenario import RunSettings, Scenario, USVScenario
 from ..core.streaming import USV_STREAM_KEYS
 from ..core.usv import LinePath
+from ..core.usv_ilos import ILOSSettings
 from ..core.usv_path import PathSettings
 from .base import ConfigError, SystemDescription, TuningSpec
 from .builders import usv_controller_gains, usv_params
@@ -38,9 +39,24 @@ def build_usv_scenario(
             source=ctl["reference_source"],
             speed=float(ctl["path_speed"]),
             acceptance_radius=float(ctl["path_acceptance_radius"]),
+            guidance=_guidance(ctl, f"{source}: controller"),
         ),
     )
     return scn, []
+
+
+def _guidance(ctl: Mapping[str, Any], where: str) -> ILOSSettings | None:
+    """ILOS settings when ``guidance: ilos`` (extension, not in the paper), else None."""
+    if ctl["guidance"] == "none":
+        return None
+    try:
+        return ILOSSettings(
+            lookahead=float(ctl["ilos_lookahead"]),
+            kappa=float(ctl["ilos_kappa"]),
+            bandwidth=float(ctl["ilos_bandwidth"]),
+        )
+    except ValueError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
 
 
 def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, Any]:
