@@ -487,7 +487,8 @@ def run_lockstep_processes(
 
 
 @pytest.mark.parametrize(
-    "scenario", ["fjm_pbsmo_pbhsmc", "usv_pbhsmc", "fjm_changed", "usv_changed", "fjm_integral"]
+    "scenario",
+    ["fjm_pbsmo_pbhsmc", "usv_pbhsmc", "fjm_changed", "usv_changed", "fjm_integral", "usv_robust"],
 )
 def test_lockstep_processes_equal_offline(
     harness: Harness, ros_env: dict[str, str], tmp_path: Path, scenario: str
@@ -500,7 +501,9 @@ def test_lockstep_processes_equal_offline(
     state and estimate, disturbance, observer and controller gains (saturation σ, an
     effort clamp that acts). ``fjm_integral``: the integral surface (extension,
     docs/design.md §1.5), whose z the controller node keeps (u differs from k_i = 0 from
-    sample 29 on).
+    sample 29 on). ``usv_robust``: ILOS guidance of the heading (extension, docs/design.md
+    §2.1), whose states the controller node keeps (τr differs from guidance none from the
+    first sample on).
 
     Why 2 s is enough: offline, every parameter of these four files set to its default
     (or x1.05 where the file holds the default) changes the run within the first 1.6 s

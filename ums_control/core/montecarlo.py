@@ -339,7 +339,7 @@ def _run_usv(
         heading = (np.cos(s[2]), np.sin(s[2]))
         if ilos is None:
             out = usv_control(state, t, ctl_g, p_ctl, path, heading=heading)
-        else:  # extension (not in the paper): docs/design.md §2.3
+        else:  # extension (not in the paper): docs/design.md §2.1
             out = ilos.control(state, t, ctl_g, p_ctl, heading=heading)
         stream.update(k, s, out.tau_u, out.tau_r, out.ze)
         if record:

@@ -42,6 +42,7 @@ from .observers import Estimate, ObserverGains, observer_step
 from .plants import FJMPlant as FJMPlant  # re-exported: core.simulate.FJMPlant
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
 from .usv import LinePath, USVControllerGains, USVParams, usv_control
+from .usv_ilos import EXTENSION_LABEL as ILOS_LABEL
 from .usv_ilos import ILOSLine
 from .usv_path import PathCommand, PathFollower
 
@@ -450,7 +451,7 @@ def run_usv(
     for k in range(n + 1):
         t = k * dt
         s = plant.state
-        if ilos is not None:  # extension (not in the paper): docs/design.md §2.3
+        if ilos is not None:  # extension (not in the paper): docs/design.md §2.1
             out = ilos.control(s, t, ctl_g, p)  # type: ignore[arg-type]
         elif follower is None:
             out = usv_control(s, t, ctl_g, p, path)  # type: ignore[arg-type]
@@ -498,6 +499,9 @@ def run_usv(
     meta = _meta(scenario, run, seeds)
     meta["controller"] = dataclasses.asdict(ctl_g) if batch is None else ctl_g
     meta["psi_d"] = path.psi_d
+    if guidance is not None:
+        meta["extension"] = ILOS_LABEL
+        meta["guidance"] = dataclasses.asdict(guidance)
     return SimResult("usv", sig, json.loads(json.dumps(meta, default=_json_default)))
 
 

@@ -181,7 +181,7 @@ class USVReference(NamedTuple):
 
     ``z`` = (z1d, ż1d, z̈1d, z2d, ż2d, z̈2d) [m, m/s, m/s²], ``psi_d`` [rad] and its rates
     ``psi_d_dot`` [rad/s], ``psi_d_ddot`` [rad/s²]. The paper's line has ψ̇_d = ψ̈_d = 0
-    (:meth:`LinePath.z_reference`); a guidance law that steers ψ_d (docs/design.md §2.3,
+    (:meth:`LinePath.z_reference`); a guidance law that steers ψ_d (docs/design.md §2.1,
     extension, not in the paper) gives them (:mod:`.usv_ilos`).
     """
 
@@ -226,7 +226,7 @@ def usv_control(
     so that Ṡ1 = −k2 S1 − k1 sat(S1/φ) and Ṡ2 = −k4 S2 − k3 sat(S2/φ) on the
     undisturbed plant. ``heading`` is (cos ψ, sin ψ) when the caller already has them.
     ``reference`` replaces ``path`` (and ``t``) by a moving heading reference: then
-    ż3e = r − ψ̇_d and A carries −β ψ̈_d (docs/design.md §2.3; None: the paper's line,
+    ż3e = r − ψ̇_d and A carries −β ψ̈_d (docs/design.md §2.1; None: the paper's line,
     bit for bit as before).
     """
     x, y, psi, u, v, r = s

@@ -1,9 +1,9 @@
 """Integral line-of-sight (ILOS) guidance of the vessel's heading (extension, not in the paper).
 
-docs/design.md §2.3. Børhaug, Pavlov & Pettersen, "Integral LOS control for path following
+docs/design.md §2.1. Børhaug, Pavlov & Pettersen, "Integral LOS control for path following
 of underactuated marine surface vessels in the presence of constant ocean currents", CDC
-2008, in the form of Fossen's MSS toolbox ``ILOSpsi`` (Fossen, *Handbook of Marine Craft
-Hydrodynamics and Motion Control*, 2nd ed. 2021, Eqs. 12.108-12.109):
+2008, in the form of the MSS toolbox function ``ILOSpsi`` (T. I. Fossen, Marine Systems
+Simulator; the paper's laws have no guidance, so these carry no equation number of it):
 
     ψ_c = π_p − atan((y_e + κ y_int) / Δ),    ẏ_int = Δ y_e / (Δ² + (y_e + κ y_int)²)
 
@@ -11,6 +11,9 @@ with π_p the path's direction, y_e the cross-track error (positive to the left 
 path), Δ > 0 the lookahead distance [m] and κ ≥ 0 the integral gain (κ = 0: plain LOS).
 The integral state makes the vessel crab against a constant sway disturbance (a current)
 so that y_e → 0, where plain LOS keeps a steady offset.
+
+Ours: y_int is held while |y_e| > Δ (conditional integration, against the windup of a
+large transient such as a path's turn; near the path ILOS is the law above).
 
 The PBHSMC (Eqs. 54-61) needs ψ_d, ψ̇_d and ψ̈_d: ψ_c passes through the critically damped
 second-order filter ψ̈_d = ω²(ψ_c − ψ_d) − 2ω ψ̇_d (bandwidth ω [rad/s]), started at the
@@ -44,6 +47,7 @@ from .usv import (
 )
 
 __all__ = [
+    "EXTENSION_LABEL",
     "GUIDANCE_KINDS",
     "ILOSGuidance",
     "ILOSLine",
@@ -54,13 +58,16 @@ __all__ = [
     "moving_reference",
 ]
 
+EXTENSION_LABEL = "ILOS guidance, extension (not in the paper)"
+"""How reports, figures and files name a vessel run with ``guidance: ilos`` (issue 24, item 4)."""
+
 GUIDANCE_KINDS: tuple[str, ...] = ("none", "ilos")
 """``none``: the paper's constant ψ_d; ``ilos``: this module (extension, not in the paper)."""
 
 
 @dataclass(frozen=True)
 class ILOSSettings:
-    """Gains of the ILOS guidance (docs/design.md §2.3; extension, not in the paper).
+    """Gains of the ILOS guidance (docs/design.md §2.1; extension, not in the paper).
 
     Attributes
     ----------
@@ -90,12 +97,12 @@ def _atan(a: Real) -> Real:
 
 
 def ilos_command(y_e: Real, y_int: Real, g: ILOSSettings) -> Real:
-    """ψ_c − π_p = −atan((y_e + κ y_int)/Δ) [rad] (Fossen 2021, Eq. 12.108)."""
+    """ψ_c − π_p = −atan((y_e + κ y_int)/Δ) [rad] (``ILOSpsi``)."""
     return -_atan((y_e + g.kappa * y_int) / g.lookahead)
 
 
 def ilos_integral_rate(y_e: Real, y_int: Real, g: ILOSSettings) -> Real:
-    """ẏ_int = Δ y_e / (Δ² + (y_e + κ y_int)²) [m/s] (Fossen 2021, Eq. 12.109)."""
+    """ẏ_int = Δ y_e / (Δ² + (y_e + κ y_int)²) [m/s] (``ILOSpsi``)."""
     e = y_e + g.kappa * y_int
     return g.lookahead * y_e / (g.lookahead * g.lookahead + e * e)
 
@@ -174,7 +181,8 @@ class ILOSGuidance:
         """(ψ_d − π_p, ψ̇_d, ψ̈_d) at sample time ``t`` [s] for the cross-track error ``y_e`` [m].
 
         The states first advance from the previous sample over h = t − t_prev with that
-        sample's rates (semi-implicit Euler: ψ̇_d += h ψ̈_d, then ψ_d += h ψ̇_d).
+        sample's rates (semi-implicit Euler: ψ̇_d += h ψ̈_d, then ψ_d += h ψ̇_d; y_int +=
+        h ẏ_int, ẏ_int = 0 while |y_e| > Δ).
         """
         g = self.settings
         if not self.started:
@@ -191,6 +199,11 @@ class ILOSGuidance:
         w = g.bandwidth
         self._acc = w * w * (cmd - self.psi) - 2.0 * w * self.psi_dot
         self._rate = ilos_integral_rate(y_e, self.y_int, g)
+        # conditional integration (ours): y_int holds while |y_e| > Δ, as after a turn
+        if type(y_e) is float:
+            self._rate = self._rate if abs(y_e) <= g.lookahead else 0.0
+        else:
+            self._rate = np.where(np.abs(y_e) <= g.lookahead, self._rate, 0.0)
         return self.psi, self.psi_dot, self._acc
 
 

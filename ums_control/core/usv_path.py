@@ -75,7 +75,7 @@ class PathSettings:
         R, radius of the circle of acceptance around each waypoint [m].
     guidance : ILOSSettings or None
         Extension (not in the paper): the heading ψ_d from integral LOS guidance
-        (:mod:`.usv_ilos`, docs/design.md §2.3) on the paper's line and on every segment;
+        (:mod:`.usv_ilos`, docs/design.md §2.1) on the paper's line and on every segment;
         None: the paper's constant ψ_d.
     """
 
@@ -300,7 +300,7 @@ class PathFollower:
         previous = self._theta
         self._theta = th + 2.0 * math.pi * round((s[2] - th) / (2.0 * math.pi))
         if self._ilos is not None and self._ilos.guidance.started:
-            # ψ_d continuous in the odom frame across the turn (docs/design.md §2.3)
+            # ψ_d continuous in the odom frame across the turn (docs/design.md §2.1)
             self._ilos.guidance.rotate(self._theta - previous)
         self._t_start = t
         self._s0 = seg.along(s[0], s[1])

@@ -498,14 +498,14 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         maximum=1e6,
         read_only=True,
     ),
-    # ---- ILOS guidance of the vessel (extension, not in the paper; docs/design.md §2.3)
+    # ---- ILOS guidance of the vessel (extension, not in the paper; docs/design.md §2.1)
     ParamSpec(
         "guidance",
         "str",
         "none",
         "extension (not in the paper): the vessel's desired heading: none (the paper's "
         "constant psi_d = atan2(vy, vx)) | ilos (integral line-of-sight guidance, "
-        "Borhaug et al. 2008; docs/design.md §2.3), on the paper's line and on every "
+        "Borhaug et al. 2008; docs/design.md §2.1), on the paper's line and on every "
         "segment of controller/path",
         _USV,
         _C,

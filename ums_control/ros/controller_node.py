@@ -208,7 +208,7 @@ class ControllerNode(UmsLifecycleNode):
             )
             kind = "pbhsmc"
             self._paths = PathInbox(scn, self.dt, self.dt_ns)
-            self._ilos = line_guidance(scn)  # extension (not in the paper), design §2.3
+            self._ilos = line_guidance(scn)  # extension (not in the paper), design §2.1
             self._path_sub = self.create_subscription(NavPath, TOPIC_PATH, self._on_path, 10)
             self.health.extra["reference_commands"] = 0
             self.health.extra["refused_commands"] = 0
