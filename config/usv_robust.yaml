@@ -27,13 +27,13 @@
     alpha: 0.01038
     beta: 6.433
     k1: 0.0005121
-    k2: 2.942
+    k2: 20.0
     k3: 0.05308
-    k4: 2.846
+    k4: 20.0
     phi: 0.06207
     effort_limit: [1000.0, 500.0]
     watchdog_timeout: 0.1
     guidance: ilos        # extension (not in the paper): docs/design.md §2.1
-    ilos_lookahead: 5.0   # [m]
-    ilos_kappa: 0.5
-    ilos_bandwidth: 1.0   # [rad/s]
+    ilos_lookahead: 2.0   # [m]
+    ilos_kappa: 0.3
+    ilos_bandwidth: 3.0   # [rad/s]

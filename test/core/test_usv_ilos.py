@@ -104,9 +104,10 @@ def _cross_track(r: object) -> np.ndarray:
 
 def test_ilos_rejects_a_constant_sway_disturbance_where_plain_los_keeps_an_offset() -> None:
     """d_v = 0.05 m/s² held: the vessel sideslips at v ≈ d_v·m22/d22 = 0.125 m/s. Plain LOS
-    (κ = 0) needs a heading offset, so it keeps y_e ≈ −Δ·tan(crab) (crab = atan(0.125/1.41),
-    Δ = 5 m: 0.44 m); the integral state of ILOS takes that offset and y_e → 0; the paper's
-    constant heading lets y_e grow with the integrated sway. dt = 10 ms, 200 s."""
+    (κ = 0) needs a heading offset, so it keeps y_e ≈ Δ·tan(crab) (crab ≈ atan(0.125/1.41),
+    Δ = 5 m: about 0.4 m; 0.37 m measured); the integral state of ILOS takes that offset and
+    y_e → 0 (0.002 m measured); the paper's constant heading lets y_e grow with the
+    integrated sway (21 m). dt = 10 ms, 200 s, usv_robust's controller gains."""
     dt, T = 0.01, 200.0
     seq = np.zeros((int(T / dt) + 1, 3))
     seq[:, 1] = 0.05
@@ -127,10 +128,12 @@ def test_ilos_rejects_a_constant_sway_disturbance_where_plain_los_keeps_an_offse
 
 
 def test_a_90_degree_turn_is_followed_with_ilos_and_not_without() -> None:
-    """(0, 0) → (40, 0) → (40, 60), V = 1 m/s, R = 3 m, no disturbance, usv_robust's gains:
-    the cross-track error to the second segment from 40 s after the turn on. Without ILOS
-    the paper's heading weight leaves the vessel where the turn put it (metres off); with
-    ILOS the bound is 0.5 m (see the docstring of docs/design.md §2.1 for the numbers)."""
+    """(0, 0) → (40, 0) → (40, 60), V = 1 m/s, R = 3 m, no disturbance, usv_robust's gains,
+    dt = 10 ms: the largest cross-track error to the second segment from 40 s after the turn
+    to 3 m before its end. Without ILOS the paper's heading weight (α/β = 1.6e-3 here) leaves the
+    vessel where the turn put it: 4.6 m measured. With ILOS: 0.157 m measured; the bound is
+    0.5 m, the tolerance of the path follower's own 26.6° turn (test_usv_path.py), i.e. the
+    turn is followed as well as a gentle one."""
     waypoints = ((0.0, 0.0), (40.0, 0.0), (40.0, 60.0))
     far = {}
     for name in ("ilos", "none"):

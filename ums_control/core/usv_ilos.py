@@ -12,8 +12,9 @@ path), Δ > 0 the lookahead distance [m] and κ ≥ 0 the integral gain (κ = 0:
 The integral state makes the vessel crab against a constant sway disturbance (a current)
 so that y_e → 0, where plain LOS keeps a steady offset.
 
-Ours: y_int is held while |y_e| > Δ (conditional integration, against the windup of a
-large transient such as a path's turn; near the path ILOS is the law above).
+Ours, for a large transient such as a path's turn (near the path, |y_e| ≤ Δ, the law is the
+one above): the lookahead grows to |y_e| beyond Δ (an approach angle of at most 45°), and
+y_int is held while |y_e| > Δ (conditional integration, against windup).
 
 The PBHSMC (Eqs. 54-61) needs ψ_d, ψ̇_d and ψ̈_d: ψ_c passes through the critically damped
 second-order filter ψ̈_d = ω²(ψ_c − ψ_d) − 2ω ψ̇_d (bandwidth ω [rad/s]), started at the
@@ -97,8 +98,17 @@ def _atan(a: Real) -> Real:
 
 
 def ilos_command(y_e: Real, y_int: Real, g: ILOSSettings) -> Real:
-    """ψ_c − π_p = −atan((y_e + κ y_int)/Δ) [rad] (``ILOSpsi``)."""
-    return -_atan((y_e + g.kappa * y_int) / g.lookahead)
+    """ψ_c − π_p = −atan((y_e + κ y_int)/Δ_e) [rad] (``ILOSpsi`` for |y_e| ≤ Δ).
+
+    Ours: Δ_e = max(Δ, |y_e|), so the approach angle stays within 45° far from the path
+    (after a turn the vessel starts metres off the new segment; with Δ = 2 m the plain law
+    commands 68° there and the loop, its efforts clamped, cycles ±9 m, measured).
+    """
+    if type(y_e) is float:
+        lookahead: Real = max(g.lookahead, abs(y_e))
+    else:
+        lookahead = np.maximum(g.lookahead, np.abs(y_e))
+    return -_atan((y_e + g.kappa * y_int) / lookahead)
 
 
 def ilos_integral_rate(y_e: Real, y_int: Real, g: ILOSSettings) -> Real:
