@@ -62,6 +62,12 @@ NOT_PER_RUN = frozenset(
         "command_timeout",
         "watchdog_timeout",
         "path_velocity",
+        # the vessel's path and its ILOS guidance: scenario-wide, not per run
+        "path_speed",
+        "path_acceptance_radius",
+        "ilos_lookahead",
+        "ilos_kappa",
+        "ilos_bandwidth",
     }
 )
 """Schema keys that are not per-run parameters of a batch (structure, time base, I/O)."""
