@@ -105,8 +105,8 @@ def _cross_track(r: object) -> np.ndarray:
 def test_ilos_rejects_a_constant_sway_disturbance_where_plain_los_keeps_an_offset() -> None:
     """d_v = 0.05 m/s² held: the vessel sideslips at v ≈ d_v·m22/d22 = 0.125 m/s. Plain LOS
     (κ = 0) needs a heading offset, so it keeps y_e ≈ Δ·tan(crab) (crab ≈ atan(0.125/1.41),
-    Δ = 5 m: about 0.4 m; 0.37 m measured); the integral state of ILOS takes that offset and
-    y_e → 0 (0.002 m measured); the paper's constant heading lets y_e grow with the
+    Δ = 5 m: about 0.44 m; 0.42 m measured); the integral state of ILOS takes that offset
+    and y_e → 0 (0.0003 m measured); the paper's constant heading lets y_e grow with the
     integrated sway (21 m). dt = 10 ms, 200 s, usv_robust's controller gains."""
     dt, T = 0.01, 200.0
     seq = np.zeros((int(T / dt) + 1, 3))

@@ -249,8 +249,11 @@ class ILOSLine:
         if not self.guidance.started:
             self.guidance.start(psi - th, r)
         rel, rate, acc = self.guidance.step(y_e, float(t) if clock is None else clock)
-        ref = moving_reference(path.vx * t, path.vy * t, path.vx, path.vy, th + rel, rate, acc)
-        return usv_control(s, t, gains, p, path, heading, reference=ref)
+        # Eq. 51 about the desired point (x_d, y_d) at this sample (docs/design.md §2.1)
+        xd, yd = path.vx * t, path.vy * t
+        local = (x - xd, y - yd, psi, s[3], s[4], r)
+        ref = moving_reference(0.0 * xd, 0.0 * yd, path.vx, path.vy, th + rel, rate, acc)
+        return usv_control(local, t, gains, p, path, heading, reference=ref)
 
 
 def line_guidance(scenario: Any) -> ILOSLine | None:
