@@ -160,6 +160,10 @@ CHANGES: dict[str, tuple[str, dict[str, dict[str, Any]]]] = {
                 # by every node and bag all the same)
                 "path_speed": 1.3,
                 "path_acceptance_radius": 2.5,
+                # ILOS guidance's settings (extension; unused with guidance none)
+                "ilos_lookahead": 4.0,
+                "ilos_kappa": 0.2,
+                "ilos_bandwidth": 1.5,
             },
         },
     ),
