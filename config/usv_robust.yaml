@@ -35,5 +35,5 @@
     watchdog_timeout: 0.1
     guidance: ilos        # extension (not in the paper): docs/design.md §2.1
     ilos_lookahead: 2.0   # [m]
-    ilos_kappa: 0.3
+    ilos_kappa: 0.05
     ilos_bandwidth: 3.0   # [rad/s]

@@ -131,7 +131,7 @@ def test_a_90_degree_turn_is_followed_with_ilos_and_not_without() -> None:
     """(0, 0) → (40, 0) → (40, 60), V = 1 m/s, R = 3 m, no disturbance, usv_robust's gains,
     dt = 10 ms: the largest cross-track error to the second segment from 40 s after the turn
     to 3 m before its end. Without ILOS the paper's heading weight (α/β = 1.6e-3 here) leaves the
-    vessel where the turn put it: 4.6 m measured. With ILOS: 0.157 m measured; the bound is
+    vessel where the turn put it: 4.6 m measured. With ILOS: 0.041 m measured; the bound is
     0.5 m, the tolerance of the path follower's own 26.6° turn (test_usv_path.py), i.e. the
     turn is followed as well as a gentle one."""
     waypoints = ((0.0, 0.0), (40.0, 0.0), (40.0, 60.0))
