@@ -502,8 +502,8 @@ def test_lockstep_processes_equal_offline(
     effort clamp that acts). ``fjm_integral``: the integral surface (extension,
     docs/design.md §1.5), whose z the controller node keeps (u differs from k_i = 0 from
     sample 29 on). ``usv_robust``: ILOS guidance of the heading (extension, docs/design.md
-    §2.1), whose states the controller node keeps (τr differs from guidance none from the
-    first sample on).
+    §2.1), whose states the controller node keeps (a node that ignored the guidance: a
+    wrench 973 off within the 2 s; both start on the effort clamp).
 
     Why 2 s is enough: offline, every parameter of these four files set to its default
     (or x1.05 where the file holds the default) changes the run within the first 1.6 s
