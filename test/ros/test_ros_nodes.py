@@ -496,6 +496,7 @@ def run_lockstep_processes(
         "usv_changed",
         "fjm_integral",
         "fjm_robust",
+        "usv_robust",
     ],
 )
 def test_lockstep_processes_equal_offline(
@@ -511,6 +512,9 @@ def test_lockstep_processes_equal_offline(
     docs/design.md §1.5), whose z the controller node keeps (u differs from k_i = 0 from
     sample 29 on). ``fjm_robust``: the disturbance observer and its compensation
     (extension, docs/design.md §1.6), whose (d̂_m, d̂_l) travel in the estimate's effort.
+    ``usv_robust``: ILOS guidance of the heading (extension, docs/design.md §2.1), whose
+    states the controller node keeps (a node that ignored the guidance: a wrench 973 off
+    within the 2 s; both start on the effort clamp).
 
     Why 2 s is enough: offline, every parameter of these four files set to its default
     (or x1.05 where the file holds the default) changes the run within the first 1.6 s

@@ -21,6 +21,8 @@ from .scenario import RunSettings, USVScenario
 from .sim_result import USV_STATE_NAMES, Signal, SimResult, _json_default
 from .steppers import USVPlant
 from .usv import LinePath, USVControllerGains, usv_control
+from .usv_ilos import EXTENSION_LABEL as ILOS_LABEL
+from .usv_ilos import ILOSLine
 from .usv_path import PathCommand, PathFollower
 
 
@@ -46,6 +48,8 @@ def run_usv(
     ctl_g = controller or scenario.controller
     path: LinePath = scenario.path
     follower = _path_follower(scenario, run.dt, commands, batch)
+    guidance = scenario.path_reference.guidance
+    ilos = None if follower is not None or guidance is None else ILOSLine(path, guidance)
     desired: list[tuple[float, float]] = []
     seed_arg: int | Sequence[int] = run.seed if seeds is None else list(seeds)
     dist = make_disturbance(
@@ -64,7 +68,9 @@ def run_usv(
     for k in range(n + 1):
         t = k * dt
         s = plant.state
-        if follower is None:
+        if ilos is not None:  # extension (not in the paper): docs/design.md §2.1
+            out = ilos.control(s, t, ctl_g, p)  # type: ignore[arg-type]
+        elif follower is None:
             out = usv_control(s, t, ctl_g, p, path)  # type: ignore[arg-type]
         else:
             out = follower.control(tuple(float(v) for v in s), t, ctl_g, p)  # type: ignore[arg-type]
@@ -110,6 +116,9 @@ def run_usv(
     meta = _meta(scenario, run, seeds)
     meta["controller"] = dataclasses.asdict(ctl_g) if batch is None else ctl_g
     meta["psi_d"] = path.psi_d
+    if guidance is not None:
+        meta["extension"] = ILOS_LABEL
+        meta["guidance"] = dataclasses.asdict(guidance)
     return SimResult("usv", sig, json.loads(json.dumps(meta, default=_json_default)))
 
 
