@@ -80,8 +80,10 @@ class World:
         exits: Mapping[str, tuple[float | None, int]],
         recorder_up_at: float | None = 0.2,
         signal_at: float | None = None,
+        recorded: int = 101,
     ) -> None:
         self.now = 0.0
+        self.recorded = recorded  # samples 0..100 of the 1 s run at 100 Hz: all of them
         self.tmp = tmp
         self.exits = exits
         self.recorder_up_at = recorder_up_at
@@ -101,7 +103,12 @@ class World:
                 self.bag.mkdir()
                 (self.bag / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n")
             self.status_path.write_text(
-                json.dumps({"counts": {"/odom": int(self.now * 100)}, "clock_ns": -1})
+                json.dumps(
+                    {
+                        "counts": {"/odom": min(int(self.now * 100) + 1, self.recorded)},
+                        "clock_ns": -1,
+                    }
+                )
             )
         if self.signal_at is not None and self.now >= self.signal_at and self.run is not None:
             self.run.on_signal(signal.SIGINT, None)
@@ -262,3 +269,13 @@ def test_a_state_that_raises_still_stops_every_node(tmp_path: Path) -> None:
     ]
     assert run.transitions[-1].why == "KeyboardInterrupt raised"
     assert world.stopped == ["plant", "observer", "controller", "recorder"]
+
+
+def test_a_finished_lockstep_run_whose_bag_is_short_of_samples_fails(tmp_path: Path) -> None:
+    """The recorder got 90 of the 101 odom samples the plant published: exit 1, named."""
+    world = World(tmp_path, {"plant": (1.0, 0)}, recorded=90)
+    run, said = world.system_run()
+    result = run.run()
+    assert result.exit_code == 1
+    assert result.failed_node == "recorder"
+    assert "90 of the 101" in result.message and "fell behind" in result.message
