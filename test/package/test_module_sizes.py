@@ -20,12 +20,7 @@ ROOT = Path(ums_control.__file__).resolve().parent
 LIMIT = 500
 """Lines a module may have (``wc -l``: newline-terminated lines)."""
 
-STILL_OVER = frozenset(
-    {
-        "params/scenario_rows.py",
-        "ros/recorder_node.py",
-    }
-)
+STILL_OVER: frozenset[str] = frozenset()
 """Modules (paths relative to ``ums_control/``) over :data:`LIMIT` until their split."""
 
 

@@ -9,211 +9,19 @@ class-(1) file. A row's ``nodes`` is the section it belongs to (``common``: the
 
 from __future__ import annotations
 
-import dataclasses
-
 from ..core.commanded import REFERENCE_SOURCES
 from ..core.controllers import CONTROLLER_KINDS
 from ..core.disturbances import DISTURBANCE_KINDS
-from ..core.fjm import FJMParams
 from ..core.observers import OBSERVER_KINDS
 from ..core.potentials import SIGMA_KINDS
 from ..core.scenario import PLANT_ENGINES
-from ..core.usv import USVParams
-from ..core.usv_ilos import GUIDANCE_KINDS
 from ..core.usv_path import PATH_SOURCES
 from ..systems import SYSTEMS
+from .extension_rows import DISTURBANCE_OBSERVER_ROWS, ILOS_ROWS, INTEGRAL_ROWS
 from .spec import ParamSpec
+from .system_rows import _C, _FJM, _FJM1, _O, _P, _USV, _class1_params, _model_params
 
 __all__ = ["SCENARIO_ROWS"]
-
-_FJM = ("fjm",)
-_FJM1 = ("fjm", "class1")
-"""Rows the FJM shares with a class-(1) system (its observer, controller, state)."""
-_USV = ("usv",)
-_P = ("plant",)
-_O = ("observer",)
-_C = ("controller",)
-
-
-def _model_params() -> list[ParamSpec]:
-    out = []
-    docs = {
-        "L": "joint-to-centroid distance L [m] (Table 1, link length 2L)",
-        "I": "link inertia I [kg m^2] (Table 1)",
-        "m": "link mass m [kg] (Table 1)",
-        "K": "joint stiffness K [N m/rad] (Table 1)",
-        "B_m": "motor damping B_m [N m s/rad] (Table 1)",
-        "J": "motor inertia J [kg m^2] (Table 1)",
-        "g": "gravitational acceleration g [m/s^2] (Table 1)",
-    }
-    for f in dataclasses.fields(FJMParams):
-        out.append(
-            ParamSpec(f.name, "float", f.default, docs[f.name], _FJM, positive=True, required=True)
-        )
-    for f in dataclasses.fields(USVParams):
-        unit = "kg" if f.name.startswith("m") else "kg/s"
-        out.append(
-            ParamSpec(
-                f.name,
-                "float",
-                f.default,
-                f"vessel {f.name} [{unit}] (Sec. 5.2)",
-                _USV,
-                positive=True,
-                required=True,
-            )
-        )
-    return out
-
-
-_CLASS1 = ("class1",)
-
-
-def _class1_params() -> list[ParamSpec]:
-    """The ``system.*`` block of a class-(1) file and its plant's and controller's own keys."""
-    expr = "read-only: an expression (docs/systems.md)"
-    out = [
-        ParamSpec(
-            "system.name",
-            "str",
-            "",
-            "label in reports and figures",
-            _CLASS1,
-            read_only=True,
-            required=True,
-        ),
-        ParamSpec(
-            "system.constants",
-            "str_array",
-            [],
-            "names the expressions may use",
-            _CLASS1,
-            read_only=True,
-            required=True,
-        ),
-        ParamSpec(
-            "system.values",
-            "float_array",
-            [],
-            "nominal values of the constants (the observer's and controller's model)",
-            _CLASS1,
-            required=True,
-        ),
-        *(
-            ParamSpec(
-                f"system.{key}",
-                "str",
-                "",
-                f"{text}; {expr}",
-                _CLASS1,
-                read_only=True,
-                required=True,
-            )
-            for key, text in (
-                ("f1", "f1(x1..x4) of Eq. 1 (actuated acceleration without u)"),
-                ("g", "input gain g(x1..x4) of Eq. 1 (Assumption 1: g != 0)"),
-                ("f2", "f2(x1..x4) of Eq. 1 (unactuated acceleration)"),
-                ("x3d", "reference x3d(t) of the unactuated coordinate"),
-            )
-        ),
-        ParamSpec(
-            "system.x1d",
-            "str",
-            "",
-            f"reference x1d(t); empty: solved from f2; {expr}",
-            _CLASS1,
-            read_only=True,
-        ),
-        ParamSpec(
-            "system.state_units",
-            "str_array",
-            ["", "", "", ""],
-            "units of x1..x4 (figures)",
-            _CLASS1,
-            length=4,
-            read_only=True,
-        ),
-        ParamSpec("system.effort_unit", "str", "", "unit of u (figures)", _CLASS1, read_only=True),
-        *_class1_target_rows(),
-        ParamSpec(
-            "true_values",
-            "float_array",
-            [],
-            "the true plant's constants (empty: system.values)",
-            _CLASS1,
-            _P,
-        ),
-        ParamSpec(
-            "d1",
-            "str",
-            "0",
-            f"matched disturbance acceleration d1(t); {expr}",
-            _CLASS1,
-            _P,
-            read_only=True,
-        ),
-        ParamSpec(
-            "d2",
-            "str",
-            "0",
-            f"unmatched disturbance acceleration d2(t); {expr}",
-            _CLASS1,
-            _P,
-            read_only=True,
-        ),
-        ParamSpec(
-            "joint_names",
-            "str_array",
-            ["actuated", "unactuated"],
-            "joints of x1 and x3 on joint_states",
-            _CLASS1,
-            _P,
-            length=2,
-            read_only=True,
-        ),
-        ParamSpec(
-            "beta",
-            "float",
-            3.8,
-            "weight beta of s2 in S (Eq. 41); either sign: the "
-            "sign of the coupling df2/dx1 (docs/systems.md)",
-            _CLASS1,
-            _C,
-            required=True,
-        ),
-    ]
-    return out
-
-
-def _class1_target_rows() -> list[ParamSpec]:
-    """``system.targets.*``: what ``ums-control tune`` scores a class-(1) file against
-    (docs/design.md §9 "Tuning targets"); the defaults are the FJM's."""
-    from ..core.tuning_targets import FJMTargets
-
-    d = FJMTargets()
-    return [
-        ParamSpec(
-            f"system.targets.{key}",
-            "float",
-            default,
-            f"tune target: {text}",
-            _CLASS1,
-            positive=True,
-            read_only=True,
-        )
-        for key, default, text in (
-            ("settling_time", d.settling, "settling time, 2 % band [s]"),
-            ("overshoot", d.overshoot, "overshoot of x3 [%]"),
-            ("peak_effort", d.peak_effort, "peak |u| [effort unit]"),
-            (
-                "effort_tv_rate",
-                d.effort_tv_rate,
-                "TV(u) over t >= 5 s per second above which tune adds its chattering "
-                "preference [effort unit/s]",
-            ),
-        )
-    ]
-
 
 SCENARIO_ROWS: tuple[ParamSpec, ...] = (
     ParamSpec(
@@ -390,37 +198,7 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         length=2,
         required=True,
     ),
-    ParamSpec(
-        "disturbance_gain",
-        "float_array",
-        [0.0, 0.0],
-        "extension (not in the paper): gains l1, l2 [1/s^3] of the disturbance observer "
-        "d1_hat' = l1 (y1 - x1_hat), d2_hat' = l2 (y2 - x3_hat) (docs/design.md §1.6); "
-        "0 disables",
-        _FJM,
-        _O,
-        minimum=0.0,
-        length=2,
-    ),
-    ParamSpec(
-        "disturbance_compensation",
-        "bool",
-        False,
-        "extension (not in the paper): cancel the disturbance observer's d1_hat, d2_hat in "
-        "the equivalent control and move x1d with d2_hat (docs/design.md §1.6)",
-        _FJM,
-        _C,
-    ),
-    ParamSpec(
-        "disturbance_rate_filter",
-        "float",
-        30.0,
-        "extension (not in the paper): bandwidth [rad/s] of the low-pass on the rate of "
-        "d2_hat that moves x2d (docs/design.md §1.6); 0: no rate term",
-        _FJM,
-        _C,
-        minimum=0.0,
-    ),
+    *DISTURBANCE_OBSERVER_ROWS,
     ParamSpec(
         "initial_estimate",
         "float_array",
@@ -560,56 +338,7 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         maximum=1e6,
         read_only=True,
     ),
-    # ---- ILOS guidance of the vessel (extension, not in the paper; docs/design.md §2.1)
-    ParamSpec(
-        "guidance",
-        "str",
-        "none",
-        "extension (not in the paper): the vessel's desired heading: none (the paper's "
-        "constant psi_d = atan2(vy, vx)) | ilos (integral line-of-sight guidance, "
-        "Borhaug et al. 2008; docs/design.md §2.1), on the paper's line and on every "
-        "segment of controller/path",
-        _USV,
-        _C,
-        choices=GUIDANCE_KINDS,
-        read_only=True,
-    ),
-    ParamSpec(
-        "ilos_lookahead",
-        "float",
-        10.0,
-        "extension (not in the paper): lookahead distance Delta of ILOS guidance [m] "
-        "(psi_d = path angle - atan((y_e + kappa y_int)/Delta))",
-        _USV,
-        _C,
-        positive=True,
-        maximum=1e6,
-        read_only=True,
-    ),
-    ParamSpec(
-        "ilos_kappa",
-        "float",
-        0.5,
-        "extension (not in the paper): integral gain kappa of ILOS guidance [-] "
-        "(dy_int/dt = Delta y_e / (Delta^2 + (y_e + kappa y_int)^2)); 0: plain LOS",
-        _USV,
-        _C,
-        minimum=0.0,
-        maximum=1e6,
-        read_only=True,
-    ),
-    ParamSpec(
-        "ilos_bandwidth",
-        "float",
-        1.0,
-        "extension (not in the paper): bandwidth omega of the filter giving psi_d and its "
-        "rates from the ILOS heading [rad/s]",
-        _USV,
-        _C,
-        positive=True,
-        maximum=1e4,
-        read_only=True,
-    ),
+    *ILOS_ROWS,
     ParamSpec(
         "c",
         "float_array",
@@ -653,26 +382,7 @@ SCENARIO_ROWS: tuple[ParamSpec, ...] = (
         _C,
         minimum=0.0,
     ),
-    ParamSpec(
-        "integral_gain",
-        "float",
-        0.0,
-        "extension (not in the paper): k_i [1/s^2] of the integral surface "
-        "s2 = e4 + sigma2(e3) + k_i z, dz/dt = e3 (docs/design.md §1.5); 0 disables",
-        _FJM1,
-        _C,
-        minimum=0.0,
-    ),
-    ParamSpec(
-        "integral_limit",
-        "float",
-        0.0,
-        "extension (not in the paper): clamp |k_i z| <= limit [rad/s] of the integral "
-        "surface (docs/design.md §1.5); 0: no clamp",
-        _FJM1,
-        _C,
-        minimum=0.0,
-    ),
+    *INTEGRAL_ROWS,
     ParamSpec(
         "effort_limit",
         "float_array",

@@ -8,28 +8,8 @@ relative names so a namespace moves it, plus the absolute ``/clock`` and
 through :class:`ums_control.bag.writer.BagWriter`. Topics are recorded under their
 fully-qualified names (``/joint_states``, ``/robot1/joint_states``).
 
-Log time
-    Every message's bag timestamp is a **sample time** (t_k = k·dt in integer
-    nanoseconds), so the bag has one time base and maps back to sample indices:
-
-    * messages with a sample stamp — ``JointState`` (measurement, ground truth,
-      estimate), ``Odometry``, ``WrenchStamped`` (``header.stamp``) and
-      ``/clock`` (``clock``) — are logged at that stamp, read straight from the
-      CDR bytes (offsets 4..12);
-    * ``controller/status`` at its ``t`` field (the first value of the row), read
-      from the CDR bytes;
-    * ``visualization/markers`` (MarkerArray) at its first marker's ``header.stamp``
-      (the plant stamps every marker of a frame with the sample time);
-    * the FJM ``effort_controller/commands`` (Float64MultiArray, no stamp) at the
-      ``t`` of the status row the controller published with it: commands and rows
-      are paired in order and checked by value (:class:`CommandStamper`), since the
-      two writers' deliveries may be reordered and the loop may run ahead of a
-      delayed one;
-    * anything else (``/diagnostics``, whose stamps may be wall time in realtime
-      mode) at the latest sample time received on any topic.
-
-    So a lock-step bag replays at sample time (1 s of simulated time per second at
-    rate 1), and a realtime bag at the rate the plant ran.
+Log time: every message's bag timestamp is a sample time (t_k = k·dt in integer
+nanoseconds), read from its CDR bytes; the rule per topic is in :mod:`.recorder_stamps`.
 
 Parameters (rows of the parameter table, docs/parameters.md, declared with
 descriptors: ``ros2 param describe /recorder bag``; besides ``executor``):

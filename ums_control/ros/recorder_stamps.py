@@ -5,8 +5,30 @@ Read straight from the serialized CDR bytes, never deserialized: ``header.stamp`
 (:func:`cdr_marker_array_stamp_ns`), the ``t`` of a ``controller/status`` row
 (:func:`cdr_float64_data`); the stamp-less FJM effort commands get the ``t`` of the
 status row published with them (:class:`CommandStamper`). :func:`log_time_kind` says
-which of these a topic gets (the module docstring of :mod:`.recorder_node` lists them).
-Plain Python: no rclpy.
+which of these a topic gets. Plain Python: no rclpy.
+
+Log time
+    Every message's bag timestamp is a **sample time** (t_k = k·dt in integer
+    nanoseconds), so the bag has one time base and maps back to sample indices:
+
+    * messages with a sample stamp — ``JointState`` (measurement, ground truth,
+      estimate), ``Odometry``, ``WrenchStamped`` (``header.stamp``) and
+      ``/clock`` (``clock``) — are logged at that stamp, read straight from the
+      CDR bytes (offsets 4..12);
+    * ``controller/status`` at its ``t`` field (the first value of the row), read
+      from the CDR bytes;
+    * ``visualization/markers`` (MarkerArray) at its first marker's ``header.stamp``
+      (the plant stamps every marker of a frame with the sample time);
+    * the FJM ``effort_controller/commands`` (Float64MultiArray, no stamp) at the
+      ``t`` of the status row the controller published with it: commands and rows
+      are paired in order and checked by value (:class:`CommandStamper`), since the
+      two writers' deliveries may be reordered and the loop may run ahead of a
+      delayed one;
+    * anything else (``/diagnostics``, whose stamps may be wall time in realtime
+      mode) at the latest sample time received on any topic.
+
+    So a lock-step bag replays at sample time (1 s of simulated time per second at
+    rate 1), and a realtime bag at the rate the plant ran.
 """
 
 from __future__ import annotations
