@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import yaml
 from _commanding import run_receiving
+from _inprocess import capture, controller_in_process, ros_context
 from _repo import REPO
 
 pytestmark = [
@@ -140,22 +141,14 @@ def test_replay_of_a_commanded_bag_republishes_the_trajectory(
     import threading
 
     import rclpy
-    from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
     from trajectory_msgs.msg import JointTrajectory
 
     from ums_control.bag.signals import signals_from_bag
 
     scn, bag, stamp = _recorded("fjm", tmp_path_factory)
-    ctx = Context()
-    rclpy.init(
-        context=ctx,
-        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
-        signal_handler_options=SignalHandlerOptions.NO,
-    )
     got: list[Any] = []
-    try:
+    with ros_context() as ctx:
         node = rclpy.create_node("listener", context=ctx)
         node.create_subscription(JointTrajectory, "/controller/joint_trajectory", got.append, 10)
         ex = SingleThreadedExecutor(context=ctx)
@@ -173,8 +166,6 @@ def test_replay_of_a_commanded_bag_republishes_the_trajectory(
         while not got and time.monotonic() < deadline:
             time.sleep(0.05)
         ex.shutdown()
-    finally:
-        rclpy.try_shutdown(context=ctx)
     assert len(got) == 1, f"{len(got)} trajectories republished"
     msg, want = got[0], _trajectory(stamp, ["motor", "link"])
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (
@@ -204,55 +195,31 @@ def test_node_holds_takes_a_setpoint_and_rejects_the_other_source() -> None:
     """In process: the controller holds x̂3 of its first sample (0.05 rad), a setpoint
     received after sample 2 moves x3d from sample 3 on exactly as CommandedReference does, a
     trajectory to a setpoint controller and a two-value setpoint are rejected with the reason."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.parameter import Parameter
-    from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Float64MultiArray
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
     from ums_control.config import load_scenario
     from ums_control.core.commanded import CommandedReference, SetpointCommand
     from ums_control.interface import decode_status
-    from ums_control.ros.controller_node import ControllerNode
 
     sf = load_scenario("fjm_pbsmo_pbhsmc")
     values = {**sf.sections["controller"], "reference_source": "setpoint", "rate": 1000.0}
-    ctx = Context()
-    rclpy.init(
-        context=ctx,
-        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
-        signal_handler_options=SignalHandlerOptions.NO,
-    )
-    try:
-        node = ControllerNode(
-            node_name=f"controller_ref{os.getpid()}",
-            context=ctx,
-            parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
-            start_parameter_services=False,
-            enable_rosout=False,
-        )
-        rows: list[dict[str, float]] = []
-        node._status_pub.publish = lambda m: rows.append(decode_status(m))
-        try:
-            for k in range(3):
-                node._on_estimate(_estimate(k, 0.05 if k == 0 else 0.5))
-            node._on_setpoint(Float64MultiArray(data=[0.3]))
-            for k in range(3, 200):
-                node._on_estimate(_estimate(k, 0.5))
-            bad = JointTrajectory(joint_names=["link"], points=[JointTrajectoryPoint()])
-            bad.points[0].positions = [0.1]
-            bad.points[0].time_from_start.sec = 1
-            node._on_trajectory(bad)
-            assert "reference_source is 'setpoint'" in node.health.last_reason
-            node._on_setpoint(Float64MultiArray(data=[0.3, 0.1]))
-            assert "2 values, expected 1" in node.health.last_reason
-            assert node.health.rejected == 2 and node.health.extra["reference_commands"] == 1
-            applied = list(node._inbox.applied)
-        finally:
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=ctx)
+    with controller_in_process("controller_ref", values) as node:
+        rows = capture(node._status_pub, decode_status)
+        for k in range(3):
+            node._on_estimate(_estimate(k, 0.05 if k == 0 else 0.5))
+        node._on_setpoint(Float64MultiArray(data=[0.3]))
+        for k in range(3, 200):
+            node._on_estimate(_estimate(k, 0.5))
+        bad = JointTrajectory(joint_names=["link"], points=[JointTrajectoryPoint()])
+        bad.points[0].positions = [0.1]
+        bad.points[0].time_from_start.sec = 1
+        node._on_trajectory(bad)
+        assert "reference_source is 'setpoint'" in node.health.last_reason
+        node._on_setpoint(Float64MultiArray(data=[0.3, 0.1]))
+        assert "2 values, expected 1" in node.health.last_reason
+        assert node.health.rejected == 2 and node.health.extra["reference_commands"] == 1
+        applied = list(node._inbox.applied)
     want = CommandedReference(sf.scenario.reference.__class__("setpoint"), 0.001)
     expected = []
     for k in range(200):

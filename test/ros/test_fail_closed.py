@@ -24,6 +24,7 @@ import yaml
 
 rclpy = pytest.importorskip("rclpy")
 
+from _inprocess import ros_context  # noqa: E402
 from _procs import REPO, child_env, message_lines  # noqa: E402
 from lifecycle_msgs.msg import State  # noqa: E402
 from rclpy.lifecycle import TransitionCallbackReturn  # noqa: E402
@@ -70,12 +71,8 @@ def _without(section: str, key: str) -> dict[str, Any]:
 
 @pytest.fixture()
 def ctx(ros_domain_id: int) -> Iterator[Any]:
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=ros_domain_id)
-    try:
+    with ros_context(ros_domain_id) as context:
         yield context
-    finally:
-        context.try_shutdown()
 
 
 def _build(ctx: Any, role: str, path: Path, *extra: str) -> Any:

@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from _inprocess import capture, node_in_process, ros_context
 from _procs import child_env
 from _repo import REPO
 from _scenarios import write_changed
@@ -46,7 +47,6 @@ from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from rclpy.signals import SignalHandlerOptions  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
@@ -63,16 +63,8 @@ _NAMES = iter(range(10**6))
 
 @pytest.fixture(scope="module")
 def ctx() -> Iterator[Context]:
-    context = Context()
-    rclpy.init(
-        context=context,
-        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
-        signal_handler_options=SignalHandlerOptions.NO,
-    )
-    try:
+    with ros_context() as context:
         yield context
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 def make_node(
@@ -83,22 +75,14 @@ def make_node(
     namespace: str | None = None,
     **over: Any,
 ) -> Any:
+    name = f"{section}_claims{os.getpid()}_{next(_NAMES)}"
     values = {**sf.sections[section], **over}
-    return cls(
-        node_name=f"{section}_claims{os.getpid()}_{next(_NAMES)}",
-        namespace=namespace,
-        context=ctx,
-        parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
-        start_parameter_services=False,
-        enable_rosout=False,
-    )
+    return node_in_process(cls, ctx, name, values, namespace=namespace)
 
 
 def record(pub: Any) -> list[Any]:
     """Replace ``pub.publish`` by an append of a copy (nodes reuse their messages)."""
-    out: list[Any] = []
-    pub.publish = lambda msg: out.append(copy.deepcopy(msg))
-    return out
+    return capture(pub, copy.deepcopy)
 
 
 def diagnostics(node: Any) -> dict[str, str]:

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from _inprocess import ros_context
 from _repo import REPO
 
 rclpy = pytest.importorskip("rclpy")
@@ -45,12 +46,8 @@ CASES = [
 
 @pytest.fixture()
 def ctx(ros_domain_id: int) -> Iterator[Any]:
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=ros_domain_id)
-    try:
+    with ros_context(ros_domain_id) as context:
         yield context
-    finally:
-        context.try_shutdown()
 
 
 def assert_declares_rows(node: Any, rows: dict[str, ParamSpec]) -> None:

@@ -5,7 +5,6 @@ the bag; the node's decoding of nav_msgs/Path."""
 from __future__ import annotations
 
 import importlib.util
-import os
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 from _commanding import run_receiving
+from _inprocess import capture, controller_in_process
 from _repo import REPO
 
 pytestmark = [
@@ -119,16 +119,11 @@ def test_node_holds_takes_a_path_and_rejects_a_bad_one() -> None:
     """In process: the vessel's controller holds (zero surge, heading of its first sample), a
     path received after sample 2 is followed from sample 3 on exactly as PathFollower does; a
     path in another frame and one of a single waypoint are rejected with the reason."""
-    import rclpy
     from nav_msgs.msg import Odometry
-    from rclpy.context import Context
-    from rclpy.parameter import Parameter
-    from rclpy.signals import SignalHandlerOptions
 
     from ums_control import interface as itf
     from ums_control.config import load_scenario
     from ums_control.core.usv_path import PathCommand, PathFollower, PathSettings
-    from ums_control.ros.controller_node import ControllerNode
 
     sf = load_scenario("usv_pbhsmc")
     values = {
@@ -138,38 +133,19 @@ def test_node_holds_takes_a_path_and_rejects_a_bad_one() -> None:
         "rate": 1000.0,
     }
     states = [(0.01 * k, 0.2, 0.05, 1.0, 0.0, 0.01) for k in range(50)]
-    ctx = Context()
-    rclpy.init(
-        context=ctx,
-        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
-        signal_handler_options=SignalHandlerOptions.NO,
-    )
-    try:
-        node = ControllerNode(
-            node_name=f"controller_path{os.getpid()}",
-            context=ctx,
-            parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
-            start_parameter_services=False,
-            enable_rosout=False,
-        )
-        cmds: list[tuple[float, float]] = []
-        node._cmd_pub.publish = lambda m: cmds.append((m.wrench.force.x, m.wrench.torque.z))
-        try:
-            for k, s in enumerate(states):
-                if k == 3:
-                    node._on_path(_path_msg(WAYPOINTS, 0.0))
-                m = Odometry()
-                itf.fill_odometry(m, k, 1_000_000, s)
-                node._on_odom(m)
-            node._on_path(_path_msg(WAYPOINTS, 0.0, frame="map"))
-            assert "frame 'map'" in node.health.last_reason
-            node._on_path(_path_msg(WAYPOINTS[:1], 0.0))
-            assert "two waypoints" in node.health.last_reason
-            assert node.health.rejected == 2 and node.health.extra["reference_commands"] == 1
-        finally:
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=ctx)
+    with controller_in_process("controller_path", values) as node:
+        cmds = capture(node._cmd_pub, lambda m: (m.wrench.force.x, m.wrench.torque.z))
+        for k, s in enumerate(states):
+            if k == 3:
+                node._on_path(_path_msg(WAYPOINTS, 0.0))
+            m = Odometry()
+            itf.fill_odometry(m, k, 1_000_000, s)
+            node._on_odom(m)
+        node._on_path(_path_msg(WAYPOINTS, 0.0, frame="map"))
+        assert "frame 'map'" in node.health.last_reason
+        node._on_path(_path_msg(WAYPOINTS[:1], 0.0))
+        assert "two waypoints" in node.health.last_reason
+        assert node.health.rejected == 2 and node.health.extra["reference_commands"] == 1
     sc = sf.scenario
     want = PathFollower(PathSettings("path", 1.0, 0.5), 0.001)
     expected = []

@@ -10,11 +10,12 @@ after the loop starts). The test then writes the offline reference file with tha
 from __future__ import annotations
 
 import math
-import os
 import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+from _inprocess import ros_context
 
 LEAD = 0.5
 """The message's stamp [s] is this long after the simulated time of sending (on the 1 ms
@@ -41,20 +42,12 @@ def run_receiving(
     Returns the run's result and the stamp [s] of the message sent; asserts it was sent.
     """
     import rclpy
-    from rclpy.context import Context
-    from rclpy.signals import SignalHandlerOptions
 
     from ums_control.system.launcher import run_system
 
-    ctx = Context()
-    rclpy.init(
-        context=ctx,
-        domain_id=int(os.environ["ROS_DOMAIN_ID"]),
-        signal_handler_options=SignalHandlerOptions.NO,
-    )
     sent: dict[str, float] = {}
     result: dict[str, Any] = {}
-    try:
+    with ros_context() as ctx:
         node = rclpy.create_node("user", context=ctx)
         pub = node.create_publisher(msg_type, topic, 10)
 
@@ -76,8 +69,6 @@ def run_receiving(
         )  # fmt: skip
         worker.start()
         worker.join(timeout=WALL_TIMEOUT + 60)
-    finally:
-        rclpy.try_shutdown(context=ctx)
     res = result["res"]
     assert res.exit_code == 0, res.message
     assert "stamp" in sent, "the message was never sent"
