@@ -25,12 +25,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-import yaml
 from _repo import SUPPORT
 
 rclpy = pytest.importorskip("rclpy")
 
-from _procs import REPO, child_env, stop_processes  # noqa: E402
+from _procs import child_env, stop_processes  # noqa: E402
+from _scenarios import tuned  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
@@ -356,22 +356,6 @@ def _start(args: list[str], env: dict[str, str], log: Path) -> subprocess.Popen[
     )
 
 
-def scenario_file(
-    tmp_path: Path, scenario: str, observer: dict[str, Any] | None = None, **controller: Any
-) -> Path:
-    """The shipped scenario file, with ``controller`` (and ``observer``) values changed
-    (robot-side tuning)."""
-    doc = yaml.safe_load((REPO / "config" / f"{scenario}.yaml").read_text())
-    for key, section in doc.items():
-        if key.rsplit("/", 1)[-1] == "controller":
-            section["ros__parameters"].update(controller)
-        if key.rsplit("/", 1)[-1] == "observer":
-            section["ros__parameters"].update(observer or {})
-    path = tmp_path / f"{scenario}.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
-
-
 def run_foreign(
     tmp_path: Path,
     scenario: str,
@@ -382,7 +366,7 @@ def run_foreign(
 ) -> tuple[dict[str, Any], dict[str, str]]:
     """Our node processes + the foreign plant; returns its summary and our nodes' logs."""
     env = child_env(tmp_path)
-    params = str(scenario_file(tmp_path, scenario, observer, **controller))
+    params = str(tuned(tmp_path, scenario, {"controller": controller, "observer": observer or {}}))
     procs, logs = [], {}
     for name in nodes:
         logs[name] = tmp_path / f"{name}.log"

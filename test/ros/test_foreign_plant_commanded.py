@@ -28,12 +28,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-import yaml
 from _repo import SUPPORT
 
 rclpy = pytest.importorskip("rclpy")
 
-from _procs import REPO, child_env, stop_processes  # noqa: E402
+from _procs import child_env, stop_processes  # noqa: E402
+from _scenarios import tuned  # noqa: E402
 from builtin_interfaces.msg import Duration  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
@@ -72,16 +72,6 @@ def setpoint(value: float) -> Float64MultiArray:
     return Float64MultiArray(data=[value])
 
 
-def scenario_file(tmp_path: Path, scenario: str, **controller: Any) -> Path:
-    doc = yaml.safe_load((REPO / "config" / f"{scenario}.yaml").read_text())
-    for key, section in doc.items():
-        if key.rsplit("/", 1)[-1] == "controller":
-            section["ros__parameters"].update(controller)
-    path = tmp_path / f"{scenario}_commanded.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
-
-
 def run_commanded(
     tmp_path: Path,
     topic: str,
@@ -109,7 +99,7 @@ def run_commanded(
         else ("fjm_pbsmo_pbhsmc", ("observer", "controller"))
     )
     controller = {"watchdog_timeout": 0.3, **controller} if not vessel else controller
-    params = str(scenario_file(tmp_path, scenario, **controller))
+    params = str(tuned(tmp_path, scenario, {"controller": controller}, f"{scenario}_commanded"))
     procs, logs = [], {}
     for name in nodes:
         logs[name] = tmp_path / f"{name}.log"

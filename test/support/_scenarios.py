@@ -8,7 +8,8 @@ disturbance setting and observer/controller gain changed (:data:`CHANGES`), node
 sections keyed ``/**/<node>`` (docs/design.md §6: they apply in any namespace).
 :func:`assert_every_section_changed` proves that each numeric parameter a node
 reads (bar the three timeouts) differs from the schema default and from the
-shipped file. Nothing new ships.
+shipped file. :func:`tuned` writes a shipped file with some node sections' values changed
+(a robot-side tuning of the foreign-plant tests). Nothing new ships.
 """
 
 from __future__ import annotations
@@ -223,3 +224,22 @@ def assert_every_section_changed(sf: ScenarioFile, name: str) -> None:
             if not (_differs(value, spec.default) and _differs(value, shipped)):
                 same.append(f"{section}.{key} = {value!r}")
     assert not same, f"{name}: parameters equal to the default or to the shipped file: {same}"
+
+
+def tuned(
+    tmp: Path, scenario: str, sections: Mapping[str, Mapping[str, Any]], name: str | None = None
+) -> Path:
+    """The shipped ``scenario`` file with node sections' values changed (robot-side tuning),
+    written to ``tmp/<name>.yaml`` (``name`` defaults to ``scenario``).
+
+    ``sections`` maps a node's name (``controller``, ``observer``) to the values to set in
+    every section keyed ``<ns>/<node>`` of the file; the other sections stay as shipped.
+    """
+    doc = yaml.safe_load((CONFIG / f"{scenario}.yaml").read_text())
+    for key, section in doc.items():
+        values = sections.get(key.rsplit("/", 1)[-1])
+        if values:
+            section["ros__parameters"].update(values)
+    path = tmp / f"{name or scenario}.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
