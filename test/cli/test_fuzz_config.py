@@ -36,6 +36,7 @@ from typing import Any
 
 import pytest
 import yaml
+from _inprocess import node_in_process, ros_context
 from _procs import REPO, domain_id, message_lines, run_many
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
@@ -597,41 +598,22 @@ def test_mutated_section_names_the_section(mutation_dir: Path, model, data) -> N
 
 @pytest.fixture(scope="module")
 def ros() -> Iterator[Any]:
-    rclpy = pytest.importorskip("rclpy")
-    from rclpy.context import Context
-    from rclpy.signals import SignalHandlerOptions
-
-    ctx = Context()
-    rclpy.init(
-        context=ctx,
-        domain_id=domain_id(),
-        signal_handler_options=SignalHandlerOptions.NO,
-    )
-    try:
+    pytest.importorskip("rclpy")
+    with ros_context(domain_id()) as ctx:
         yield ctx
-    finally:
-        rclpy.try_shutdown(context=ctx)
 
 
 _NODES = itertools.count()
 
 
 def make_node(ctx: Any, model: str, section: str, services: bool = False) -> Any:
-    from rclpy.parameter import Parameter
-
     from ums_control.ros.controller_node import ControllerNode
     from ums_control.ros.observer_node import ObserverNode
 
     sf = load_scenario(CONFIG / ("fjm_pbsmo_pbhsmc.yaml" if model == "fjm" else "usv_pbhsmc.yaml"))
     cls = ControllerNode if section == "controller" else ObserverNode
-    params = [Parameter(k, value=v) for k, v in sf.sections[section].items()]
-    return cls(
-        node_name=f"{section}_cfgfz{os.getpid()}_{next(_NODES)}",
-        context=ctx,
-        parameter_overrides=params,
-        start_parameter_services=services,
-        enable_rosout=False,
-    )
+    name = f"{section}_cfgfz{os.getpid()}_{next(_NODES)}"
+    return node_in_process(cls, ctx, name, sf.sections[section], services)
 
 
 def snapshot(node: Any) -> dict[str, Any]:

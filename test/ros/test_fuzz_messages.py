@@ -33,6 +33,7 @@ import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+import _inprocess
 import numpy as np
 import pytest
 from _procs import domain_id
@@ -48,9 +49,7 @@ rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.context import Context  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
-from rclpy.signals import SignalHandlerOptions  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
@@ -432,12 +431,8 @@ _COUNTER = itertools.count()
 
 @pytest.fixture(scope="module")
 def ros_context() -> Iterator[Context]:
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain_id(), signal_handler_options=SignalHandlerOptions.NO)
-    try:
+    with _inprocess.ros_context(domain_id()) as ctx:
         yield ctx
-    finally:
-        rclpy.try_shutdown(context=ctx)
 
 
 def _changed(tmp: pytest.TempPathFactory, name: str) -> ScenarioFile:
@@ -458,14 +453,8 @@ def usv(tmp_path_factory: pytest.TempPathFactory) -> ScenarioFile:
 
 def make_node(cls: type, ctx: Context, sf: ScenarioFile, section: str) -> Any:
     """A node on ``ctx`` with the scenario's section as parameter overrides (unique name)."""
-    params = [Parameter(k, value=v) for k, v in sf.sections[section].items()]
-    return cls(
-        node_name=f"{section}_fz{os.getpid()}_{next(_COUNTER)}",
-        context=ctx,
-        parameter_overrides=params,
-        start_parameter_services=False,
-        enable_rosout=False,
-    )
+    name = f"{section}_fz{os.getpid()}_{next(_COUNTER)}"
+    return _inprocess.node_in_process(cls, ctx, name, sf.sections[section])
 
 
 class Recorder:
