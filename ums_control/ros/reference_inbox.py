@@ -14,7 +14,7 @@ controller's t0 as the input stamps are (``k * dt`` on the sample grid,
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Generic, TypeVar
 
 from ..core.commanded import CommandedReference, SetpointCommand, TrajectoryCommand
 from ..core.references import Derivatives
@@ -25,15 +25,19 @@ from ..interface import NS_PER_S, MessageRejected, TrajectoryPointValues
 
 __all__ = ["PathInbox", "ReferenceInbox", "decode_path"]
 
+C = TypeVar("C")
+"""What an inbox queues: a decoded command."""
 
-class ReferenceInbox:
-    """Queued reference commands of one controller and the reference they command.
+
+class _Inbox(Generic[C]):
+    """Queued commands of one kind, each with its stamp, and what they command.
 
     Parameters
     ----------
     scenario : object
-        The controller's scenario; its ``reference`` settings (an FJM scenario's) choose the
-        source; none, or ``paper``: nothing is commanded.
+        The controller's scenario; its settings of the inbox's kind (the subclass's
+        :meth:`restart` reads them) choose the source; none, or ``paper``: nothing is
+        commanded.
     dt : float
         Sample period [s].
     dt_ns : int
@@ -41,14 +45,33 @@ class ReferenceInbox:
     """
 
     def __init__(self, scenario: object, dt: float, dt_ns: int) -> None:
-        settings = getattr(scenario, "reference", None)
-        self.reference: CommandedReference | None = (
-            CommandedReference(settings, dt)
-            if settings is not None and settings.commanded
-            else None
-        )
         self.dt, self.dt_ns = dt, dt_ns
-        self._queue: list[tuple[int | None, TrajectoryCommand | SetpointCommand]] = []
+        self._queue: list[tuple[int | None, C]] = []
+        """Each command with its stamp [ns] (None: from the next sample on)."""
+        self.restart(scenario)
+
+    def restart(self, scenario: object) -> None:
+        """A fresh commanded object from ``scenario`` (at the start, and when the input
+        stream restarted); the queue is kept."""
+        raise NotImplementedError
+
+    def time_of(self, stamp_ns: int, origin_ns: int) -> float:
+        """A stamp as a time since t0 [s]: ``k * dt`` on the sample grid, else ns / 1e9."""
+        k, rem = divmod(stamp_ns - origin_ns, self.dt_ns)
+        return k * self.dt if rem == 0 else (stamp_ns - origin_ns) / NS_PER_S
+
+
+class ReferenceInbox(_Inbox[TrajectoryCommand | SetpointCommand]):
+    """Queued reference commands of one controller and the reference they command.
+
+    Parameters as :class:`_Inbox`: the scenario's ``reference`` settings (an FJM
+    scenario's) choose the source.
+    """
+
+    reference: CommandedReference | None
+
+    def __init__(self, scenario: object, dt: float, dt_ns: int) -> None:
+        super().__init__(scenario, dt, dt_ns)
         self.applied: list[tuple[str, float, float | None]] = []
         """Each unstamped command (a setpoint; a trajectory stamped 0) with the sample time
         [s] it was applied from, and a setpoint's value: (``setpoint``, t, value) or
@@ -83,10 +106,6 @@ class ReferenceInbox:
             self._queue.append((stamp_ns, TrajectoryCommand(None, pts)))
         return reason
 
-    def time_of(self, stamp_ns: int, origin_ns: int) -> float:
-        """A stamp as a time since t0 [s]: ``k * dt`` on the sample grid, else ns / 1e9."""
-        return _time_of(stamp_ns, origin_ns, self.dt, self.dt_ns)
-
     def at(self, t: float, origin_ns: int, x3: float) -> tuple[Derivatives | None, list[str]]:
         """The reference at sample time ``t`` [s] (None: the paper's) and the refusals.
 
@@ -111,8 +130,14 @@ class ReferenceInbox:
         return out, refusals
 
     def restart(self, scenario: object) -> None:
-        """A fresh reference (the input stream restarted); the queue is kept."""
-        self.reference = ReferenceInbox(scenario, self.dt, self.dt_ns).reference
+        """A fresh reference (at the start, and when the input stream restarted); the
+        queue is kept."""
+        settings = getattr(scenario, "reference", None)
+        self.reference = (
+            CommandedReference(settings, self.dt)
+            if settings is not None and settings.commanded
+            else None
+        )
 
 
 def decode_path(msg: Any) -> tuple[int | None, tuple[tuple[float, float], ...]]:
@@ -141,27 +166,14 @@ def decode_path(msg: Any) -> tuple[int | None, tuple[tuple[float, float], ...]]:
     return (stamp or None), waypoints
 
 
-class PathInbox:
+class PathInbox(_Inbox[tuple[tuple[float, float], ...]]):
     """Queued paths of the vessel's controller and the follower they command.
 
-    Parameters
-    ----------
-    scenario : object
-        The controller's scenario; its ``path_reference`` settings (a USV scenario's)
-        choose the source; none, or ``paper``: nothing is commanded.
-    dt : float
-        Sample period [s].
-    dt_ns : int
-        Sample period [ns] (the grid of the stamps).
+    Parameters as :class:`_Inbox`: the scenario's ``path_reference`` settings (a USV
+    scenario's) choose the source.
     """
 
-    def __init__(self, scenario: object, dt: float, dt_ns: int) -> None:
-        settings = getattr(scenario, "path_reference", None)
-        self.follower: PathFollower | None = (
-            PathFollower(settings, dt) if settings is not None and settings.commanded else None
-        )
-        self.dt, self.dt_ns = dt, dt_ns
-        self._queue: list[tuple[int | None, tuple[tuple[float, float], ...]]] = []
+    follower: PathFollower | None
 
     @property
     def source(self) -> str:
@@ -181,11 +193,11 @@ class PathInbox:
         self, s: Any, t: float, origin_ns: int, gains: Any, params: Any
     ) -> tuple[USVControlOutput, list[str]]:
         """The follower's output at sample time ``t`` [s] and the refusals (``origin_ns``:
-        t0's stamp, as :meth:`ReferenceInbox.time_of`)."""
+        t0's stamp, as :meth:`time_of`)."""
         f = self.follower
         assert f is not None
         for stamp_ns, wps in self._queue:
-            when = None if stamp_ns is None else _time_of(stamp_ns, origin_ns, self.dt, self.dt_ns)
+            when = None if stamp_ns is None else self.time_of(stamp_ns, origin_ns)
             f.schedule(PathCommand(when, wps))
         self._queue.clear()
         out = f.control(s, t, gains, params)
@@ -194,10 +206,11 @@ class PathInbox:
         return out, refusals
 
     def restart(self, scenario: object) -> None:
-        """A fresh follower (the input stream restarted); the queue is kept."""
-        self.follower = PathInbox(scenario, self.dt, self.dt_ns).follower
-
-
-def _time_of(stamp_ns: int, origin_ns: int, dt: float, dt_ns: int) -> float:
-    k, rem = divmod(stamp_ns - origin_ns, dt_ns)
-    return k * dt if rem == 0 else (stamp_ns - origin_ns) / NS_PER_S
+        """A fresh follower (at the start, and when the input stream restarted); the queue
+        is kept."""
+        settings = getattr(scenario, "path_reference", None)
+        self.follower = (
+            PathFollower(settings, self.dt)
+            if settings is not None and settings.commanded
+            else None
+        )
