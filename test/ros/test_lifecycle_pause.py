@@ -13,6 +13,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from _inprocess import ros_context
 from _repo import REPO
 
 from ums_control import interface as itf
@@ -52,12 +53,8 @@ pytestmark = pytest.mark.ros
 
 @pytest.fixture()
 def ctx(ros_domain_id: int) -> Iterator[Any]:
-    c = rclpy.Context()
-    rclpy.init(context=c, domain_id=ros_domain_id)
-    try:
+    with ros_context(ros_domain_id) as c:
         yield c
-    finally:
-        c.try_shutdown()
 
 
 def _args(scenario: str) -> list[str]:

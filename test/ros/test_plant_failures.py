@@ -23,6 +23,7 @@ from typing import Any
 
 import pytest
 import yaml
+from _inprocess import ros_context
 from _repo import REPO
 
 from ums_control.ros.timing import DeadlineWindow
@@ -76,12 +77,8 @@ from ums_control.ros.runner import diagnostic_level, nodes_exit_code  # noqa: E4
 
 @pytest.fixture()
 def ctx(ros_domain_id: int) -> Iterator[Any]:
-    c = rclpy.Context()
-    rclpy.init(context=c, domain_id=ros_domain_id)
-    try:
+    with ros_context(ros_domain_id) as c:
         yield c
-    finally:
-        c.try_shutdown()
 
 
 def _plant(ctx: Any, tmp_path: Path, scenario: str, plant: dict[str, Any]) -> PlantNode:
