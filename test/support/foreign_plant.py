@@ -22,11 +22,16 @@ robot's drivers do (docs/design.md §7.1), not the way our plant_node does:
   ``--clock sim``: like a simulator, the plant's own time advances by a jittered
   period (±20 %) per timer tick, stamps come from it (from 0), and a stalled plant
   process stalls its physics too.
+* ``--scale NAME=FACTOR`` (repeatable): the plant's physical parameter NAME (FJM: L, I, m,
+  K, B_m, J, g; USV: m11 .. d33) times FACTOR, a plant that differs from the model our
+  nodes are given (``--scale m=0.8 --scale K=1.2``).
 
 At the end it writes a JSON summary (``--out``): samples published, commands
-received, non-finite commands, and the tracking error against the paper's reference
-evaluated at t − t0, t0 = the first published stamp (FJM: e3 RMS over the window;
-USV: RMS of the position error |p − p_d| over the window).
+received, non-finite commands, the largest |command| received (FJM: |u|; USV: the largest
+of |τu|, |τr|), each command's delay after the last publication (p50, p99, max [ms]), the
+longest interval between ticks [ms], the plant's parameters, and the tracking error against
+the paper's reference evaluated at t − t0, t0 = the first published stamp (FJM: e3 RMS over
+the window; USV: RMS of the position error |p − p_d| over the window).
 
 Usage: ``python test/support/foreign_plant.py --model fjm --duration 15 --out r.json``.
 """
@@ -120,6 +125,9 @@ class ForeignPlant:
         self.published = 0
         self.commands = 0
         self.nonfinite = 0
+        self.peak_command = 0.0
+        self.published_at: float | None = None  # time.monotonic() of the last publication
+        self.latencies: list[float] = []
         self.t0_ns: int | None = None
         self.last_ns: int | None = None
         self.log: list[tuple[float, list[float]]] = []
@@ -130,19 +138,29 @@ class ForeignPlant:
     # --- commands
     def _on_effort(self, msg: Float64MultiArray) -> None:
         self.commands += 1
+        self._arrived()
         u = float(msg.data[0]) if len(msg.data) == 1 else math.nan
         if math.isfinite(u):
             self.command = u
+            self.peak_command = max(self.peak_command, abs(u))
         else:
             self.nonfinite += 1
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         self.commands += 1
+        self._arrived()
         tau = (float(msg.wrench.force.x), float(msg.wrench.torque.z))
         if all(math.isfinite(v) for v in tau):
             self.command = tau
+            self.peak_command = max(self.peak_command, *(abs(v) for v in tau))
         else:
             self.nonfinite += 1
+
+    def _arrived(self) -> None:
+        """A command's delay after the last publication [s] (the loop's latency when it
+        answers that measurement; less when it answers an older one)."""
+        if self.published_at is not None:
+            self.latencies.append(time.monotonic() - self.published_at)
 
     # --- physics
     def _integrate(self, now_ns: int) -> None:
@@ -186,6 +204,7 @@ class ForeignPlant:
             m.twist.twist.linear.x, m.twist.twist.linear.y = u, v
             m.twist.twist.angular.z = r
         self.pub.publish(m)
+        self.published_at = time.monotonic()
         self.published += 1
 
     def _now_ns(self) -> int:
@@ -233,10 +252,20 @@ class ForeignPlant:
                 else:
                     errors.append(math.hypot(s[0] - t, s[1] - t))
         rms = math.sqrt(sum(e * e for e in errors) / len(errors)) if errors else math.nan
+        lat = sorted(self.latencies)
+        pick = (lambda q: lat[min(len(lat) - 1, int(q * len(lat)))] * 1e3) if lat else None
+        intervals = sorted(b[0] - a[0] for a, b in zip(self.log, self.log[1:]))
         return {
             "published": self.published,
             "commands": self.commands,
             "nonfinite_commands": self.nonfinite,
+            "peak_command": self.peak_command,
+            "command_delay_ms": {
+                q: pick(p) if pick else math.nan
+                for q, p in (("p50", 0.5), ("p99", 0.99), ("max", 1.0))
+            },
+            "max_interval_ms": intervals[-1] * 1e3 if intervals else math.nan,
+            "parameters": dict(FJM if self.fjm else USV),
             "ticks": len(self.log),
             "rate_hz": len(self.log) / self.log[-1][0] if self.log and self.log[-1][0] else 0.0,
             "error_rms": rms,
@@ -244,6 +273,22 @@ class ForeignPlant:
             "final_state": self.state,
             "diverged": self.diverged,
         }
+
+
+def apply_scales(ap: argparse.ArgumentParser, model: str, scales: list[str]) -> None:
+    """``NAME=FACTOR`` each: the plant's parameter NAME times FACTOR (a usage error otherwise)."""
+    params = FJM if model == "fjm" else USV
+    for item in scales:
+        name, sep, text = item.partition("=")
+        if not sep or name not in params:
+            ap.error(f"--scale {item}: want NAME=FACTOR, NAME one of {', '.join(params)}")
+        try:
+            factor = float(text)
+        except ValueError:
+            factor = math.nan
+        if not (math.isfinite(factor) and factor > 0.0):
+            ap.error(f"--scale {item}: FACTOR must be a positive number")
+        params[name] *= factor
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -264,9 +309,14 @@ def main(argv: list[str] | None = None) -> int:
         "--measurement-readers", type=int, default=1,
         help="start once the measurements have this many subscribers (a test's client too)",
     )  # fmt: skip
+    ap.add_argument(
+        "--scale", action="append", default=[], metavar="NAME=FACTOR",
+        help="the plant's parameter NAME times FACTOR (repeatable): a model error",
+    )  # fmt: skip
     ap.add_argument("--out", required=True)
     ap.add_argument("--log", help="also write t and the state at every tick to this CSV file")
     args = ap.parse_args(argv)
+    apply_scales(ap, args.model, args.scale)
     rclpy.init()
     plant = ForeignPlant(args)
     ex = SingleThreadedExecutor()
