@@ -23,8 +23,9 @@ pytestmark = [
     pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
 ]
 
-DURATION = 3.8
-"""Run length [s]: the trajectory (1.25 s long) is sent by ~2 s."""
+DURATION = 5.0
+"""Run length [s]: the trajectory (1.25 s long) is sent by ~2 s on an idle machine, later
+under load (the path test's message came at 3.3 s in 2 of 5 runs at a load average of 6-8)."""
 
 
 CASES = {

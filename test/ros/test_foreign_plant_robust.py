@@ -28,12 +28,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-import yaml
 from _repo import SUPPORT
 
 pytest.importorskip("rclpy")
 
-from _procs import REPO, child_env, stop_processes  # noqa: E402
+from _procs import child_env, stop_processes  # noqa: E402
+from _scenarios import tuned  # noqa: E402
 
 from ums_control.core.metrics import SETTLING_BAND, settling_time  # noqa: E402
 
@@ -47,24 +47,13 @@ OVERSHOOT_TARGET = 0.5  # [%]
 EFFORT_TARGET = 25.0  # [N m]
 
 
-def scenario_file(tmp_path: Path, scenario: str) -> Path:
-    """The shipped file with the robot-side watchdog of 0.3 s."""
-    doc = yaml.safe_load((REPO / "config" / f"{scenario}.yaml").read_text())
-    for key, section in doc.items():
-        if key.rsplit("/", 1)[-1] == "controller":
-            section["ros__parameters"]["watchdog_timeout"] = 0.3
-    path = tmp_path / f"{scenario}.yaml"
-    path.write_text(yaml.safe_dump(doc))
-    return path
-
-
 def run_robot(
     tmp_path: Path, scenario: str, extra: tuple[str, ...] = ()
 ) -> tuple[dict[str, Any], np.ndarray]:
     """Our observer and controller processes with ``scenario`` and the foreign FJM with
     m ×0.8, K ×1.2; returns the robot's summary and its record (t, q_m, dq_m, q_l, dq_l)."""
     env = child_env(tmp_path)
-    params = str(scenario_file(tmp_path, scenario))
+    params = str(tuned(tmp_path, scenario, {"controller": {"watchdog_timeout": 0.3}}))
     procs, logs = [], {}
     for name in ("observer", "controller"):
         logs[name] = tmp_path / f"{name}.log"

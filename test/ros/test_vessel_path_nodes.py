@@ -20,9 +20,10 @@ pytestmark = [
     pytest.mark.skipif(importlib.util.find_spec("rclpy") is None, reason="rclpy not installed"),
 ]
 
-DURATION = 5.0
-"""Run length [s]: the path is sent by ~2 s, and its switch (acceptance radius 0.5 m) comes
-about 1.5 s after its stamp."""
+DURATION = 7.0
+"""Run length [s]: the path is sent by ~2 s on an idle machine (its stamp came at 3.3 s in
+2 of 5 runs at a load average of 6-8), and its switch (acceptance radius 0.5 m) comes about
+1.5 s after its stamp."""
 WAYPOINTS = ((0.0, 0.0), (2.0, 0.0), (3.0, 1.5))
 """Short segments, so that the switch to the second comes within the run."""
 
