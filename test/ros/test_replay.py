@@ -63,8 +63,11 @@ while time.monotonic() < end:
     ex.spin_once(timeout_sec=0.05)
 with open(out, "w") as fh:
     json.dump({"got": got, "clocks": clocks}, fh)
-node.destroy_node()
-rclpy.shutdown()
+# the record is complete: leave without the DDS teardown (destroy_node, rclpy.shutdown),
+# which is not under test and once kept a probe from exiting within 60 s on a fresh clone
+import os
+sys.stdout.flush()
+os._exit(0)
 """
 
 
@@ -86,26 +89,39 @@ def _probe(
 ) -> tuple[Any, Path]:
     out = tmp / f"probe_{topic.strip('/').replace('/', '_')}.json"
     env = dict(os.environ)
+    # stderr to a file, not a pipe: nobody reads a pipe while the replay runs, and a probe
+    # whose log fills it (64 KiB) blocks on the write and never exits (a fresh-clone CI
+    # run timed out in _finish that way, or so it seems: its stderr was never seen)
+    err = (tmp / (out.stem + ".stderr")).open("wb")
     proc = subprocess.Popen(
         [sys.executable, "-c", PROBE, str(out), topic, str(n), str(timeout), clock],
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=err,
         env=env,
     )
+    err.close()
+    proc.stderr_path = Path(err.name)  # type: ignore[attr-defined]
     assert proc.stdout is not None
     line = proc.stdout.readline().decode().strip()
-    assert line == "ready", proc.stderr.read().decode() if proc.stderr else line
+    assert line == "ready", _stderr(proc) or line
     return proc, out
+
+
+def _stderr(proc: Any) -> str:
+    """The probe's stderr so far (its file)."""
+    return Path(proc.stderr_path).read_text(errors="replace")[-4000:]
 
 
 def _finish(proc: Any, out: Path) -> dict[str, Any]:
     try:
         proc.wait(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 0, proc.stderr.read().decode()
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+        raise AssertionError(
+            f"the probe did not exit within 60 s; its stderr: {_stderr(proc)}"
+        ) from None
+    assert proc.returncode == 0, _stderr(proc)
     return json.loads(out.read_text())  # type: ignore[no-any-return]
 
 
