@@ -29,7 +29,7 @@ from _repo import SUPPORT
 
 rclpy = pytest.importorskip("rclpy")
 
-from _procs import child_env, stop_processes  # noqa: E402
+from _procs import child_env, start_nodes, stop_processes  # noqa: E402
 from _scenarios import tuned  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -350,12 +350,6 @@ def test_controller_measures_the_rate_it_receives(ctx: Context) -> None:
 # --------------------------------------------------------------------------- processes
 
 
-def _start(args: list[str], env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
-    return subprocess.Popen(
-        [sys.executable, "-m", *args], env=env, stdout=log.open("wb"), stderr=subprocess.STDOUT
-    )
-
-
 def run_foreign(
     tmp_path: Path,
     scenario: str,
@@ -367,16 +361,7 @@ def run_foreign(
     """Our node processes + the foreign plant; returns its summary and our nodes' logs."""
     env = child_env(tmp_path)
     params = str(tuned(tmp_path, scenario, {"controller": controller, "observer": observer or {}}))
-    procs, logs = [], {}
-    for name in nodes:
-        logs[name] = tmp_path / f"{name}.log"
-        procs.append(
-            _start(
-                [f"ums_control.ros.{name}_node", "--ros-args", "--params-file", params],
-                env,
-                logs[name],
-            )
-        )
+    procs, logs = start_nodes(nodes, params, env, tmp_path)
     out = tmp_path / "summary.json"
     try:
         plant = subprocess.run(

@@ -32,7 +32,7 @@ from _repo import SUPPORT
 
 rclpy = pytest.importorskip("rclpy")
 
-from _procs import child_env, stop_processes  # noqa: E402
+from _procs import child_env, start_nodes, stop_processes  # noqa: E402
 from _scenarios import tuned  # noqa: E402
 from builtin_interfaces.msg import Duration  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
@@ -100,24 +100,7 @@ def run_commanded(
     )
     controller = {"watchdog_timeout": 0.3, **controller} if not vessel else controller
     params = str(tuned(tmp_path, scenario, {"controller": controller}, f"{scenario}_commanded"))
-    procs, logs = [], {}
-    for name in nodes:
-        logs[name] = tmp_path / f"{name}.log"
-        procs.append(
-            subprocess.Popen(
-                [
-                    sys.executable,
-                    "-m",
-                    f"ums_control.ros.{name}_node",
-                    "--ros-args",
-                    "--params-file",
-                    params,
-                ],
-                env=env,
-                stdout=logs[name].open("wb"),
-                stderr=subprocess.STDOUT,
-            )  # fmt: skip
-        )
+    procs, logs = start_nodes(nodes, params, env, tmp_path)
     out, log = tmp_path / "summary.json", tmp_path / "robot.csv"
     ctx = Context()
     rclpy.init(

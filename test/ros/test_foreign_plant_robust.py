@@ -32,7 +32,7 @@ from _repo import SUPPORT
 
 pytest.importorskip("rclpy")
 
-from _procs import child_env, stop_processes  # noqa: E402
+from _procs import child_env, start_nodes, stop_processes  # noqa: E402
 from _scenarios import tuned  # noqa: E402
 
 from ums_control.core.metrics import SETTLING_BAND, settling_time  # noqa: E402
@@ -54,24 +54,7 @@ def run_robot(
     m ×0.8, K ×1.2; returns the robot's summary and its record (t, q_m, dq_m, q_l, dq_l)."""
     env = child_env(tmp_path)
     params = str(tuned(tmp_path, scenario, {"controller": {"watchdog_timeout": 0.3}}))
-    procs, logs = [], {}
-    for name in ("observer", "controller"):
-        logs[name] = tmp_path / f"{name}.log"
-        procs.append(
-            subprocess.Popen(
-                [
-                    sys.executable,
-                    "-m",
-                    f"ums_control.ros.{name}_node",
-                    "--ros-args",
-                    "--params-file",
-                    params,
-                ],
-                env=env,
-                stdout=logs[name].open("wb"),
-                stderr=subprocess.STDOUT,
-            )  # fmt: skip
-        )
+    procs, logs = start_nodes(("observer", "controller"), params, env, tmp_path)
     out, log = tmp_path / "summary.json", tmp_path / "robot.csv"
     scales = [a for s in SCALES for a in ("--scale", s)]
     try:

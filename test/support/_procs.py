@@ -111,6 +111,34 @@ def message_lines(stderr: str) -> list[str]:
     return [ln for ln in stderr.splitlines() if ln.strip() and not ln.startswith("[")]
 
 
+def start_nodes(
+    names: Sequence[str], params: str, env: Mapping[str, str], logs_dir: Path
+) -> tuple[list[subprocess.Popen[bytes]], dict[str, Path]]:
+    """``python -m ums_control.ros.<name>_node --ros-args --params-file params`` for each
+    name, stdout and stderr into ``logs_dir/<name>.log``; returns the processes and logs."""
+    import sys
+
+    procs, logs = [], {}
+    for name in names:
+        logs[name] = logs_dir / f"{name}.log"
+        procs.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    f"ums_control.ros.{name}_node",
+                    "--ros-args",
+                    "--params-file",
+                    params,
+                ],
+                env=dict(env),
+                stdout=logs[name].open("wb"),
+                stderr=subprocess.STDOUT,
+            )  # fmt: skip
+        )
+    return procs, logs
+
+
 def stop_processes(procs: Sequence[subprocess.Popen[Any]], timeout: float = 20.0) -> None:
     """SIGINT every live process, wait for each (``timeout`` s), then SIGKILL what is left."""
     for p in procs:

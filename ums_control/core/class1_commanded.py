@@ -33,7 +33,14 @@ import sympy
 from .class1 import Class1Model
 from .class1_base import Class1Error, Class1Reference
 from .class1_compile import _solve_x1d
-from .commanded import Command, CommandedPeaks, CommandedReference, ReferenceSettings
+from .commanded import (
+    Command,
+    CommandedPeaks,
+    CommandedReference,
+    ReferenceSettings,
+    peaks_of,
+    sample_commanded,
+)
 from .expressions import STATE_NAMES, ExpressionError, derivative, parse_expression, symbol
 from .references import Derivatives
 from .scalar_expressions import compile_bindable
@@ -182,28 +189,11 @@ def class1_commanded_peaks(
         feed-forward not finite.
     """
     ff = Class1Feedforward(model)
-    cref = CommandedReference(settings, dt)
-    for c in commands:
-        cref.schedule(c)
-    n = int(round(duration / dt))
-    d = np.empty((n + 1, 5))
-    r = np.empty((n + 1, 6))
-    for k in range(n + 1):
-        d[k] = cref.at(k * dt, position)
-        if cref.refusals:
-            raise ValueError(cref.refusals[0])
-        q0, q1, q2, q3, q4 = (float(v) for v in d[k])
+    d = sample_commanded(settings, commands, position, duration, dt)
+    r = np.empty((len(d), 6))
+    for k, (q0, q1, q2, q3, q4) in enumerate(d.tolist()):
         r[k] = tuple(ff((q0, q1, q2, q3, q4)))
     with np.errstate(all="ignore"):
         f1, g, _ = model.drift(r[:, 0], r[:, 1], r[:, 3], r[:, 4])
         u = np.abs((r[:, 2] - np.asarray(f1, dtype=float)) / np.asarray(g, dtype=float))
-    u = np.broadcast_to(u, (n + 1,))
-    if not np.all(np.isfinite(u)):
-        raise ValueError("the feed-forward effort of the reference is not finite")
-    i = int(np.argmax(u))
-    return CommandedPeaks(
-        effort=float(u[i]),
-        effort_time=i * dt,
-        velocity=float(np.max(np.abs(d[:, 1]))),
-        acceleration=float(np.max(np.abs(d[:, 2]))),
-    )
+    return peaks_of(np.broadcast_to(u, (len(d),)), d, dt)

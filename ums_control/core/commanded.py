@@ -30,9 +30,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from ._ops import Real
 from .fjm import FJMParams, FJMReference
@@ -50,6 +51,8 @@ __all__ = [
     "TrajectoryCommand",
     "commanded_peaks",
     "fjm_desired",
+    "peaks_of",
+    "sample_commanded",
 ]
 
 ReferenceSource = Literal["paper", "setpoint", "trajectory"]
@@ -374,6 +377,53 @@ class CommandedPeaks:
     acceleration: float
 
 
+def sample_commanded(
+    settings: ReferenceSettings,
+    commands: Sequence[Command],
+    position: float,
+    duration: float,
+    dt: float,
+) -> npt.NDArray[np.float64]:
+    """x3d and its four derivatives, shape (N+1, 5), every ``dt`` over ``duration`` [s] of
+    the reference ``commands`` make, held at ``position`` from t = 0.
+
+    Raises
+    ------
+    ValueError
+        A command the reference refuses (its reason).
+    """
+    cref = CommandedReference(settings, dt)
+    for c in commands:
+        cref.schedule(c)
+    n = int(round(duration / dt))
+    d = np.empty((n + 1, 5))
+    for k in range(n + 1):
+        d[k] = cref.at(k * dt, position)
+        if cref.refusals:
+            raise ValueError(cref.refusals[0])
+    return d
+
+
+def peaks_of(u: npt.NDArray[Any], d: npt.NDArray[np.float64], dt: float) -> CommandedPeaks:
+    """The peaks of the feed-forward effort ``|u|`` (N+1,) along the reference samples ``d``
+    (:func:`sample_commanded`) taken every ``dt``.
+
+    Raises
+    ------
+    ValueError
+        A feed-forward not finite.
+    """
+    if not np.all(np.isfinite(u)):
+        raise ValueError("the feed-forward effort of the reference is not finite")
+    i = int(np.argmax(u))
+    return CommandedPeaks(
+        effort=float(u[i]),
+        effort_time=i * dt,
+        velocity=float(np.max(np.abs(d[:, 1]))),
+        acceleration=float(np.max(np.abs(d[:, 2]))),
+    )
+
+
 def commanded_peaks(
     settings: ReferenceSettings,
     commands: Sequence[Command],
@@ -391,24 +441,7 @@ def commanded_peaks(
     """
     from .fjm import f1
 
-    cref = CommandedReference(settings, dt)
-    for c in commands:
-        cref.schedule(c)
-    n = int(round(duration / dt))
-    d = np.empty((n + 1, 5))
-    for k in range(n + 1):
-        d[k] = cref.at(k * dt, position)
-        if cref.refusals:
-            raise ValueError(cref.refusals[0])
+    d = sample_commanded(settings, commands, position, duration, dt)
     cols = (d[:, 0], d[:, 1], d[:, 2], d[:, 3], d[:, 4])
     r = fjm_desired(cols, p)
-    u = np.abs((r.x2d_dot - f1(r.x1d, r.x2d, r.x3d, p)) / p.input_gain)
-    if not np.all(np.isfinite(u)):
-        raise ValueError("the feed-forward effort of the reference is not finite")
-    i = int(np.argmax(u))
-    return CommandedPeaks(
-        effort=float(u[i]),
-        effort_time=i * dt,
-        velocity=float(np.max(np.abs(d[:, 1]))),
-        acceleration=float(np.max(np.abs(d[:, 2]))),
-    )
+    return peaks_of(np.abs((r.x2d_dot - f1(r.x1d, r.x2d, r.x3d, p)) / p.input_gain), d, dt)
