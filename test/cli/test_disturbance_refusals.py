@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from _cli import one_line_error
 from _repo import REPO
 
 from ums_control import cli
@@ -18,19 +19,11 @@ from ums_control import cli
 ROBUST = REPO / "config" / "fjm_robust.yaml"
 
 
-def _one_line_error(err: str, *words: str) -> None:
-    lines = [ln for ln in err.splitlines() if not ln.startswith("warning:")]
-    assert len(lines) == 1 and lines[0].startswith("error: "), err
-    assert "Traceback" not in err
-    for w in words:
-        assert w in lines[0], (w, lines[0])
-
-
 def test_check_gains_refuses_the_compensation(capsys: Any) -> None:
     code = cli.main(["check-gains", str(ROBUST)])
     _, err = capsys.readouterr()
     assert code == 2
-    _one_line_error(err, "disturbance_compensation", "docs/design.md §1.6")
+    one_line_error(err, "disturbance_compensation", "docs/design.md §1.6")
 
 
 def test_simulate_refuses_compensation_without_the_observer(tmp_path: Path, capsys: Any) -> None:
@@ -41,4 +34,4 @@ def test_simulate_refuses_compensation_without_the_observer(tmp_path: Path, caps
     code = cli.main(["simulate", str(path), "--duration", "0.01"])
     _, err = capsys.readouterr()
     assert code == 2
-    _one_line_error(err, "disturbance_gain > 0", "docs/design.md §1.6")
+    one_line_error(err, "disturbance_gain > 0", "docs/design.md §1.6")

@@ -14,6 +14,7 @@ from typing import Any
 
 import pytest
 import yaml
+from _cli import one_line_error
 from _repo import REPO
 
 from ums_control import cli
@@ -36,19 +37,11 @@ def _run(argv: list[str], capsys: Any) -> tuple[int, str, str]:
     return code, out, err
 
 
-def _one_line_error(err: str, *words: str) -> None:
-    lines = [ln for ln in err.splitlines() if not ln.startswith("warning:")]
-    assert len(lines) == 1 and lines[0].startswith("error: "), err
-    assert "Traceback" not in err
-    for w in words:
-        assert w in lines[0], (w, lines[0])
-
-
 def test_check_gains_refuses_the_integral(tmp_path: Path, capsys: Any) -> None:
     path = _with_integral(tmp_path, FJM)
     code, _, err = _run(["check-gains", str(path)], capsys)
     assert code == 2
-    _one_line_error(err, str(path), "integral_gain", "docs/design.md §1.5")
+    one_line_error(err, str(path), "integral_gain", "docs/design.md §1.5")
 
 
 def test_check_gains_runs_without_it(tmp_path: Path, capsys: Any) -> None:
@@ -62,14 +55,14 @@ def test_tune_search_refuses_the_integral(tmp_path: Path, capsys: Any) -> None:
     argv = ["tune", str(path), "--generations", "1", "--popsize", "2", "--workers", "0", "-q"]
     code, _, err = _run(argv, capsys)
     assert code == 2
-    _one_line_error(err, "integral_gain", "--evaluate")
+    one_line_error(err, "integral_gain", "--evaluate")
 
 
 def test_class1_file_refuses_the_integral(tmp_path: Path, capsys: Any) -> None:
     path = _with_integral(tmp_path, TORA)
     code, _, err = _run(["simulate", str(path), "--duration", "0.01"], capsys)
     assert code == 2
-    _one_line_error(err, str(path), "controller.integral_gain", "FJM only")
+    one_line_error(err, str(path), "controller.integral_gain", "FJM only")
 
 
 @pytest.mark.parametrize("k_i", [0.0, 1.0])
