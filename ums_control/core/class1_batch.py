@@ -40,6 +40,7 @@ from .controllers import FJMControllerGains
 from .disturbances import Disturbance, NoDisturbance, PerRunScale, UniformHeld
 from .integrators import rk4_stacked
 from .observers import ObserverGains
+from .perturbation import BatchPerturbation
 from .scenario import RunSettings
 from .streaming import FJMMetricStream
 
@@ -135,6 +136,7 @@ def class1_batch(
     seeds: Sequence[int],
     scale: Any = 1.0,
     record: bool = False,
+    perturbation: BatchPerturbation | None = None,
 ) -> tuple[dict[str, Array], dict[str, Array]]:
     """B closed loops of ``scn`` at once (module doc); B = ``len(seeds)``.
 
@@ -156,6 +158,9 @@ def class1_batch(
         Multiplies both disturbance channels.
     record : bool
         Also return the time series.
+    perturbation : BatchPerturbation or None
+        Noise, effort delay, a push on x4 (extension, not in the paper:
+        :mod:`ums_control.core.perturbation`).
 
     Returns
     -------
@@ -176,12 +181,13 @@ def class1_batch(
     xh: tuple[Any, ...] = tuple(np.full(b, float(v)) for v in scn.initial_estimate)
     rows: list[tuple[Array, tuple[Any, ...], Any]] = []
     u: Any = 0.0
+    u_p: Any = 0.0  # what drives the plant (u, or delayed and noisy: ``perturbation``)
     k = 0
 
     def f(t: float, s: Array) -> Array:
         d1, d2 = value(t, k)
         a, g, c = plant.drift(s[0], s[1], s[2], s[3])
-        x2_dot, x4_dot = a + g * u + d1, c + d2
+        x2_dot, x4_dot = a + g * u_p + d1, c + d2
         if type(x2_dot) is np.ndarray and type(x4_dot) is np.ndarray:
             return np.array((s[1], x2_dot, s[3], x4_dot))
         out = np.empty_like(s)  # a term that depends on no state: a float, broadcast
@@ -196,9 +202,13 @@ def class1_batch(
             rows.append((x, xh, out))
         if k == n:
             break
-        u = out.u
-        xh = class1_observer_step(xh, x[0], x[2], u, t, dt, observer, model)
+        u = u_p = out.u
+        y1, y3 = x[0], x[2]
+        if perturbation is not None:  # extension (not in the paper)
+            (y1, y3), (u_p,) = perturbation.measure(k, (y1, y3)), perturbation.effort(k, (u,))
+        xh = class1_observer_step(xh, y1, y3, u, t, dt, observer, model)
         x = rk4_stacked(f, t, x, dt)
+        x = x if perturbation is None else perturbation.push(k + 1, x)
     return stream.result(), (_columns(rows, run.dt, b) if record else {})
 
 

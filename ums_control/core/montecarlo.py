@@ -57,6 +57,7 @@ from .fjm import rhs as fjm_rhs
 from .integral import FJMController
 from .integrators import rk4_stacked
 from .observers import observer_step
+from .perturbation import batch_perturbation
 from .run_spec import RunSpec
 from .scenario import FJMScenario, RunSettings, Scenario, USVScenario
 from .sim_result import (
@@ -208,16 +209,18 @@ def _run_fjm(
     dist = _disturbance(run.disturbance, 2, NominalFJM, seeds, _scale(run, runs), "FJM")
     value = dist.value
     inv_j, inv_i = 1.0 / p_plant.J, 1.0 / p_plant.I
+    pert = batch_perturbation(runs, dt, 1, 3)  # noise, delay, a push on x4 (extension)
     stream = FJMMetricStream(n, dt, b, ctl_g.phi)
     x = _initial(scn.initial_state, b)
     xh: tuple[Any, ...] = tuple(_initial(scn.initial_estimate, b))
     rows: list[tuple[Array, tuple[Any, ...], Any, tuple[Real, ...]]] = []
     u: Any = 0.0
+    u_p: Any = 0.0  # what drives the plant: u, or u delayed and noisy (perturbation)
     k = 0
 
     def f(t: float, s: Array) -> Array:
         d_m, d_l = value(t, k)
-        return np.array(fjm_rhs(s[0], s[1], s[2], s[3], u, d_m * inv_j, d_l * inv_i, p_plant))
+        return np.array(fjm_rhs(s[0], s[1], s[2], s[3], u_p, d_m * inv_j, d_l * inv_i, p_plant))
 
     ctl = FJMController(ctl_g, p_ctl, dt, b)  # z of the integral surface (extension), if on
     check_compensation(obs_g, ctl_g)
@@ -231,12 +234,18 @@ def _run_fjm(
             rows.append((x, xh, out, value(t, k)))
         if k == n:
             break
-        u = out.u
+        u = u_p = out.u
+        y1, y3 = x[0], x[2]
+        if pert is not None:
+            y1, y3 = pert.measure(k, (y1, y3))
+            (u_p,) = pert.effort(k, (u,))
         if dob:
-            xh, dh = dob_observer_step(xh, dh, x[0], x[2], u, t, dt, obs_g, p_obs)
+            xh, dh = dob_observer_step(xh, dh, y1, y3, u, t, dt, obs_g, p_obs)
         else:
-            xh = observer_step(xh, x[0], x[2], u, t, dt, obs_g, p_obs)
+            xh = observer_step(xh, y1, y3, u, t, dt, obs_g, p_obs)
         x = _rk4(f, t, x, dt)
+        if pert is not None:
+            x = pert.push(k + 1, x)
     result = BatchOutcome(stream.result())
     if record:
         result.runs = _fjm_records(scn, run, runs, rows, b)
@@ -260,6 +269,7 @@ def _run_class1(
         seeds=[int(r.seed) for r in runs],
         scale=_scale(run, runs),
         record=record,
+        perturbation=batch_perturbation(runs, run.dt, 1, 3),
     )
     result = BatchOutcome(metrics)
     for j, spec in enumerate(runs if record else ()):
@@ -293,7 +303,11 @@ def _run_usv(
     if compiled and guidance is not None:
         raise ValueError("guidance: ilos runs on the numpy loop only (compiled=False)")
     ilos = None if guidance is None else ILOSLine(path, guidance)
-    if held and usv_kernel.available() and compiled is not False and ilos is None:
+    pert = batch_perturbation(runs, dt, 2, 4)  # noise, delay, a push on v (extension)
+    if compiled and pert is not None:
+        raise ValueError("a perturbed vessel batch runs on the numpy loop only (compiled=False)")
+    fast = ilos is None and pert is None
+    if held and usv_kernel.available() and compiled is not False and fast:
         _usv_compiled(scn, run, dist, stream, s, p_plant, p_ctl, ctl_g, rows if record else None)
         return _usv_outcome(scn, run, runs, stream, rows, record, b)
     tau_u: Any = 0.0
@@ -312,20 +326,27 @@ def _run_usv(
     for k in range(n + 1):
         t = k * dt
         state = (s[0], s[1], s[2], s[3], s[4], s[5])
-        heading = (np.cos(s[2]), np.sin(s[2]))
+        heading = seen = (np.cos(s[2]), np.sin(s[2]))
+        if pert is not None:  # the controller sees the noisy state (extension)
+            state = pert.measure(k, state)
+            seen = (np.cos(state[2]), np.sin(state[2]))
         if ilos is None:
-            out = usv_control(state, t, ctl_g, p_ctl, path, heading=heading)
+            out = usv_control(state, t, ctl_g, p_ctl, path, heading=seen)
         else:  # extension (not in the paper): docs/design.md §2.1
-            out = ilos.control(state, t, ctl_g, p_ctl, heading=heading)
+            out = ilos.control(state, t, ctl_g, p_ctl, heading=seen)
         stream.update(k, s, out.tau_u, out.tau_r, out.ze)
         if record:
             rows.append((s, out, dist.value(t, k)))
         if k == n:
             break
         tau_u, tau_r = out.tau_u, out.tau_r
+        if pert is not None:
+            tau_u, tau_r = pert.effort(k, (tau_u, tau_r))
         if held:
             accel = input_accelerations(tau_u, tau_r, dist.value(t, k), p_plant)
         s = _rk4(f, t, s, dt)
+        if pert is not None:
+            s = pert.push(k + 1, s)
     return _usv_outcome(scn, run, runs, stream, rows, record, b)
 
 

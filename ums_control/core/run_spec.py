@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from .controllers import FJMControllerGains
 from .fjm import FJMParams
 from .observers import ObserverGains
+from .perturbation import Perturbation
 from .usv import USVControllerGains, USVParams
 
 __all__ = ["RunSpec"]
@@ -37,6 +38,9 @@ class RunSpec:
         Model the controller uses (f̂, g, the feed-forward reference; Eqs. 43, 55-61).
     observer : ObserverGains or None
     controller : FJMControllerGains or USVControllerGains or None
+    perturbation : Perturbation or None
+        Measurement and effort noise, effort delay, a push (extension, not in the paper:
+        :mod:`ums_control.core.perturbation`); None perturbs nothing.
     """
 
     seed: int = 0
@@ -46,3 +50,4 @@ class RunSpec:
     controller_model: FJMParams | USVParams | None = None
     observer: ObserverGains | None = None
     controller: FJMControllerGains | USVControllerGains | None = None
+    perturbation: Perturbation | None = None
