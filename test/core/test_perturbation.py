@@ -58,14 +58,19 @@ def test_noise_is_per_seed_and_independent_of_the_batch(name: str) -> None:
     alone = _run(name, [a])
     other = Perturbation(measurement_noise=NOISE[name][:1], delay=3, push_time=0.2, push=0.1)
     mixed = _run(name, [RunSpec(seed=8, perturbation=other), a, RunSpec(seed=9)])
+    other_alone = _run(name, [RunSpec(seed=8, perturbation=other)])
     for k in alone.metrics:
         np.testing.assert_array_equal(alone.metrics[k], mixed.metrics[k][1:2], err_msg=k)
+        np.testing.assert_array_equal(other_alone.metrics[k], mixed.metrics[k][:1], err_msg=k)
     again = _run(name, [a])
     _same(alone, again)
     plain = _run(name, [RunSpec(seed=7)])
     reseeded = _run(name, [dataclasses.replace(a, seed=70)])
+    only_y = _run(name, [RunSpec(seed=7, perturbation=Perturbation(NOISE[name]))])
+    only_u = _run(name, [RunSpec(seed=7, perturbation=Perturbation(effort_noise=(0.5,)))])
     key = next(iter(alone.metrics))
-    assert alone.metrics[key][0] != plain.metrics[key][0]  # the noise acts
+    for acted in (alone, only_y, only_u):  # each noise acts
+        assert acted.metrics[key][0] != plain.metrics[key][0]
     assert alone.metrics[key][0] != reseeded.metrics[key][0]  # and is the seed's
 
 

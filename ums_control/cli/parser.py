@@ -25,6 +25,7 @@ from .offline import (
 )
 from .simulate import cmd_simulate
 from .studies import (
+    cmd_leaderboard,
     cmd_montecarlo,
     cmd_region,
     cmd_robustness,
@@ -275,6 +276,29 @@ def build_parser() -> argparse.ArgumentParser:
     _add_backend_options(p)
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_robustness)
+
+    p = sub.add_parser(
+        "leaderboard",
+        help="robustness score of every scheme under the perturbation set (docs/robustness.md)",
+    )
+    p.add_argument(
+        "rows",
+        nargs="*",
+        metavar="SCENARIO",
+        help="score these rows only (scenario names of the systems' leaderboard; default all)",
+    )
+    p.add_argument(
+        "--readme",
+        metavar="FILE",
+        help="rewrite the generated leaderboard section of FILE (docs/robustness.md)",
+    )
+    p.add_argument(
+        "--quick", action="store_true", help="the first run of each kind: a check, not a score"
+    )
+    p.add_argument("--details", action="store_true", help="also list every failed run")
+    _add_backend_options(p, chunk=False)
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_leaderboard)
 
     p = sub.add_parser(
         "torque-bound", help="least peak torque of any input meeting the FJM targets (docs)"

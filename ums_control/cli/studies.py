@@ -1,5 +1,5 @@
 """The study commands of ``ums-control``: ``tune``, ``montecarlo``, ``sweep``, ``robustness``,
-``torque-bound``, ``region`` (tasks on dask.distributed or in process).
+``leaderboard``, ``torque-bound``, ``region`` (tasks on dask.distributed or in process).
 
 Their arguments are declared in :mod:`.main`; here is what each runs and prints.
 """
@@ -7,6 +7,7 @@ Their arguments are declared in :mod:`.main`; here is what each runs and prints.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -194,6 +195,37 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     from ..studies.robustness import main
 
     return main(args)
+
+
+def cmd_leaderboard(args: argparse.Namespace) -> int:
+    """``ums-control leaderboard``: the robustness score table of ``docs/robustness.md``."""
+    from ..studies import leaderboard as lb
+    from ..studies.engine import Backend
+
+    rows = lb.select(args.rows)
+    if args.readme:  # refused before the run, which takes minutes
+        if args.quick or args.rows:
+            raise ValueError("leaderboard --readme writes the full table: no --quick, no rows")
+        from ..analysis.sections import check_section
+
+        check_section(args.readme, lb.BEGIN, lb.END)
+    with Backend(workers=args.workers, scheduler=args.scheduler) as be:
+        where = be.describe()
+        if not args.quiet:
+            print(f"leaderboard: {len(rows)} rows on {where}", file=sys.stderr)
+        before = os.getloadavg()[0]
+        scores, wall = lb.run(be, rows, progress=not args.quiet, quick=args.quick)
+        load = f", 1-min load average {before:.1f} before and {os.getloadavg()[0]:.1f} after"
+    text = lb.render(scores, lb.inputs_digest(rows), wall, where, load)
+    print(text)
+    if args.details:
+        print(lb.details(scores))
+    if args.readme:
+        from ..analysis.sections import update_section
+
+        update_section(args.readme, text, lb.BEGIN, lb.END)
+        print(f"updated {args.readme}", file=sys.stderr)
+    return EXIT_OK
 
 
 def cmd_torque_bound(args: argparse.Namespace) -> int:

@@ -15,6 +15,7 @@ from typing import Any
 
 from ..core.disturbances import Disturbance
 from ..core.joint_loop import JointLoop
+from ..core.perturbation import PerturbationScales
 from ..core.scenario import RunSettings, Scenario
 
 __all__ = ["ConfigError", "SystemDescription", "TuningSpec"]
@@ -162,6 +163,12 @@ class SystemDescription:
     robustness_rows : tuple of (metric, label, format)
     robustness_seeded : bool
         Its robustness runs differ by disturbance seed.
+    leaderboard : tuple of (label, scenario)
+        The rows of ``ums-control leaderboard`` (docs/robustness.md): each scheme scored
+        under the perturbation set; adding a file to the table is adding a pair here.
+    perturbation_scales : callable or None
+        ``scenario -> PerturbationScales`` (:mod:`ums_control.core.perturbation`): the
+        largest perturbation of each kind, the run length and the push time.
     tuning : callable or None
         ``() -> TuningSpec`` (lazy: the tuner imports CMA-ES), None when it cannot be tuned.
     plant_constants : callable or None
@@ -220,6 +227,8 @@ class SystemDescription:
     ) = None
     robustness_rows: tuple[tuple[str, str, str], ...] = ()
     robustness_seeded: bool = False
+    leaderboard: tuple[tuple[str, str], ...] = ()
+    perturbation_scales: Callable[[Any], PerturbationScales] | None = None
     tuning: Callable[[], TuningSpec] | None = None
     plant_constants: Callable[[Any], Mapping[str, float]] | None = None
     marker_frame: str = ""

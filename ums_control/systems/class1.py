@@ -21,10 +21,12 @@ import numpy as np
 from .. import interface as itf
 from ..core.metrics import (
     SETTLING_BAND,
+    SETTLING_MARGIN,
     fjm_metrics,
     regulation_overshoot_pct,
     settling_time,
 )
+from ..core.perturbation import PerturbationScales
 from ..core.scenario import RunSettings
 from .base import ConfigError, SystemDescription, TuningSpec
 from .builders import class1_controller_gains, observer_gains, reference_settings
@@ -337,6 +339,26 @@ def _robustness_conditions(scenario: Any) -> tuple[tuple[str, str, tuple[str, ..
     )
 
 
+def _perturbation_scales(scenario: Any) -> PerturbationScales:
+    """A class-(1) file's perturbation set (docs/robustness.md), from its targets and its
+    amplitude A = max|x3d| (|x3(0)| for a regulation): noise on x1 and x3 up to 0.2 of
+    the 2 % band (in each output's unit), effort noise up to 10 % of the peak-effort
+    target, a push on x4 up to A·(1/s) at the settling target; T = 2 t_s + 5 s."""
+    from ..core.class1_tuning import class1_band
+
+    ts = float(scenario.targets.settling)
+    band = class1_band(scenario, 2.0 * ts + SETTLING_MARGIN)
+    return PerturbationScales(
+        constants=tuple(scenario.model.constants),
+        measurement_noise=(0.2 * band, 0.2 * band),
+        effort_noise=(0.1 * float(scenario.targets.peak_effort),),
+        push=band / SETTLING_BAND,
+        push_time=ts,
+        duration=2.0 * ts + SETTLING_MARGIN,
+        disturbance="nominal",
+    )
+
+
 def _plant_constants(scenario: Any) -> dict[str, float]:
     """The true plant's constants by name (``--vary plant.NAME``)."""
     return dict(zip(scenario.model.constants, scenario.true_values))
@@ -395,6 +417,12 @@ CLASS1 = SystemDescription(
     plant_constants=_plant_constants,
     tuning=_tuning,
     robustness_conditions_for=_robustness_conditions,
+    leaderboard=(
+        ("two-mass (ACC benchmark), PBSMO + PBHSMC", "twomass_pbsmo_pbhsmc"),
+        ("ball and beam, PBSMO + PBHSMC", "ballbeam_pbsmo_pbhsmc"),
+        ("TORA, PBSMO + PBHSMC", "tora_pbsmo_pbhsmc"),
+    ),
+    perturbation_scales=_perturbation_scales,
     robustness_rows=(
         ("e3_rms", "e3 RMS", "{:.3g}"),
         ("settling_time", "settling [s]", "{:.2f}"),

@@ -8,7 +8,8 @@ from typing import Any
 from .. import interface as itf
 from ..core.disturbances import NominalFJM
 from ..core.fjm_loop import FJMLoop
-from ..core.metrics import FJM_METRIC_KEYS, fjm_metrics
+from ..core.metrics import FJM_METRIC_KEYS, SETTLING_MARGIN, fjm_metrics
+from ..core.perturbation import PerturbationScales
 from ..core.scenario import FJMScenario, RunSettings, Scenario
 from ..core.streaming import FJM_STREAM_KEYS
 from .base import ConfigError, SystemDescription, TuningSpec
@@ -64,6 +65,23 @@ def build_fjm_scenario(
 def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, Any]:
     ctl = meta.get("controller", {})
     return fjm_metrics(signals, float(ctl.get("phi", 0.1)))
+
+
+def _perturbation_scales(scenario: Any) -> PerturbationScales:
+    """The FJM's perturbation set (docs/robustness.md): L and g enter only through m g L
+    (Eq. 48), so m stands for them; push at the settling target, T = 2 t_s + 5 s."""
+    from ..core.tuning_targets import FJMTargets
+
+    ts = FJMTargets().settling
+    return PerturbationScales(
+        constants=("I", "m", "K", "B_m", "J"),
+        measurement_noise=(0.005, 0.005),  # [rad] q_m, q_l: 0.2 of the 2 % band
+        effort_noise=(2.5,),  # [N m]: 10 % of the 25 N m target
+        push=0.5,  # [rad/s] on the link rate x4
+        push_time=ts,
+        duration=2.0 * ts + SETTLING_MARGIN,
+        disturbance="nominal",
+    )
 
 
 def fjm_tuning() -> TuningSpec:
@@ -197,6 +215,14 @@ FJM = SystemDescription(
         ("peak_effort", "peak abs(u) [N·m]", "{:.1f}"),
     ),
     robustness_seeded=False,
+    leaderboard=(
+        ("SMO + HSMC (paper)", "fjm_smo_hsmc"),
+        ("PBSMO + PBHSMC (paper)", "fjm_pbsmo_pbhsmc"),
+        ("PBSMO + PBHSMC, tuned gains", "fjm_tuned"),
+        ("integral surface, extension (not in the paper)", "fjm_integral"),
+        ("disturbance observer, extension (not in the paper)", "fjm_robust"),
+    ),
+    perturbation_scales=_perturbation_scales,
     tuning=fjm_tuning,
     marker_frame=itf.FJM_MARKER_FRAME,
     joint_loop=FJMLoop,

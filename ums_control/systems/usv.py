@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import interface as itf
 from ..core.metrics import SETTLING_MARGIN, USV_METRIC_KEYS, USV_WINDOW_START, usv_metrics
+from ..core.perturbation import PerturbationScales
 from ..core.scenario import RunSettings, Scenario, USVScenario
 from ..core.streaming import USV_STREAM_KEYS
 from ..core.usv import LinePath
@@ -61,6 +62,25 @@ def _guidance(ctl: Mapping[str, Any], where: str) -> ILOSSettings | None:
 
 def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, Any]:
     return usv_metrics(signals, float(meta.get("psi_d", np.pi / 4)))
+
+
+USV_DURATION = 100.0
+"""Run length of the vessel's robustness runs [s] (docs/robustness.md: the final error
+is still falling at 60 s for the tuned gains)."""
+
+
+def _perturbation_scales(scenario: Any) -> PerturbationScales:
+    """The vessel's perturbation set (docs/robustness.md): the push halfway."""
+    return PerturbationScales(
+        constants=("m11", "m22", "m33", "d11", "d22", "d33"),
+        # x, y [m], psi [rad], u, v [m/s], r [rad/s]
+        measurement_noise=(0.05, 0.05, 0.01, 0.02, 0.02, 0.005),
+        effort_noise=(100.0, 50.0),  # [N, N m]: 10 % of the 1 kN / 500 N m targets
+        push=0.5,  # [m/s] on the sway rate v
+        push_time=0.5 * USV_DURATION,
+        duration=USV_DURATION,
+        disturbance="uniform",
+    )
 
 
 def _tuning() -> TuningSpec:
@@ -194,6 +214,12 @@ USV = SystemDescription(
         ("peak_tau_r", "peak abs(τr) [N·m]", "{:.4g}"),
     ),
     robustness_seeded=True,
+    leaderboard=(
+        ("PBHSMC (paper)", "usv_pbhsmc"),
+        ("PBHSMC, tuned gains", "usv_tuned"),
+        ("ILOS guidance, extension (not in the paper)", "usv_robust"),
+    ),
+    perturbation_scales=_perturbation_scales,
     tuning=_tuning,
     marker_frame=itf.USV_MARKER_FRAME,
 )
