@@ -338,6 +338,32 @@ def inputs_digest(selected: Sequence[Row] | None = None) -> str:
     return h.hexdigest()[:16]
 
 
+def _g(values: Sequence[float]) -> str:
+    return ", ".join(f"{v:.3g}" for v in values)
+
+
+def perturbation_lines(selected: Sequence[Row]) -> list[str]:
+    """The perturbation set as Markdown bullets, one per system and scales (rows sharing
+    them share a bullet): what the table's runs were."""
+    groups: dict[tuple[str, PerturbationScales], list[str]] = {}
+    for row in selected:
+        sc = _scales(row.system, load_scenario(row.scenario))
+        groups.setdefault((row.system.title, sc), []).append(f"`{row.scenario}`")
+    out = []
+    for (title, sc), names in groups.items():
+        system = next(r.system for r in selected if r.system.title == title)
+        meas = ", ".join(system.measured)
+        eff = ", ".join(system.effort_names)
+        out.append(
+            f"- {title} ({', '.join(names)}): {', '.join(sc.constants)} each "
+            f"×{MODEL_FACTORS[0]:g} … ×{MODEL_FACTORS[-1]:g}; measurement σ up to "
+            f"({_g(sc.measurement_noise)}) on ({meas}); effort σ up to "
+            f"({_g(sc.effort_noise)}) on ({eff}); push up to ±{sc.push:.3g} at "
+            f"t = {sc.push_time:g} s; T = {sc.duration:g} s, disturbance {sc.disturbance}."
+        )
+    return out
+
+
 def render(scores: Sequence[Score], digest: str, wall: float, where: str, load: str = "") -> str:
     """The generated section (markers included); ``load`` is the machine's load, said."""
     n = sum(sum(s.counts.values()) for s in scores)
@@ -348,6 +374,13 @@ def render(scores: Sequence[Score], digest: str, wall: float, where: str, load: 
             "",
             f"{n} runs, {len(scores)} rows; each cell: score (successes/runs). "
             f"Measured in {wall:.0f} s on {where}{load}.",
+            "",
+            "The runs (units of the system's states and efforts; the levels: model "
+            f"{len(MODEL_FACTORS)} factors, noise σ × {_g(NOISE_FRACTIONS)} with "
+            f"{NOISE_SEEDS} seeds each, delays {_g(DELAYS_MS)} ms, pushes × "
+            f"{_g(PUSH_FRACTIONS)}):",
+            "",
+            *perturbation_lines([s.row for s in scores]),
             "",
             table(scores),
             END,
