@@ -8,7 +8,9 @@ Runs its tasks on ``dask.distributed`` (optional extra ``studies``) or in this p
 * :mod:`.study` — :func:`montecarlo`, :func:`sweep`: runs → tasks → one table;
 * :mod:`.outputs` — ``runs.csv``, ``summary.json``, histograms, heat maps;
 * :mod:`.tune` — CMA-ES over controller and observer gains, worst case over conditions;
-* :mod:`.robustness` — the robustness table of ``docs/studies.md`` (paper's vs tuned gains).
+* :mod:`.robustness` — the robustness table of ``docs/studies.md`` (paper's vs tuned gains);
+* :mod:`.leaderboard` — the robustness score of ``docs/robustness.md`` (every scheme under
+  one perturbation set; extension, not in the paper).
 
 Imports: ``core``, ``systems``, ``config``, ``params``, ``analysis`` (the metrics JSON);
 never ``rclpy``.
