@@ -20,6 +20,7 @@ from ums_control.core.montecarlo import RunSpec, run_batch
 from ums_control.core.perturbation import Perturbation
 from ums_control.studies import leaderboard as lb
 from ums_control.systems import SYSTEMS
+from ums_control.systems.class1_plugin import class1_plugin
 from ums_control.systems.fjm import FJM
 
 ROBUST = "fjm_robust"
@@ -128,6 +129,19 @@ def test_the_rows_are_the_systems_data_and_extensions_say_so() -> None:
         ), r.scenario
     extra = dataclasses.replace(FJM, leaderboard=(*FJM.leaderboard, ("one more", "fjm_class1")))
     assert lb.rows([extra])[-1].scenario == "fjm_class1"  # a row is one pair of data
+
+
+def test_a_plug_in_does_not_inherit_the_class1_rows() -> None:
+    def zero(*_: float) -> float:
+        return 0.0
+
+    def ref(t: float, k: float) -> tuple[float, ...]:
+        return (0.0, 0.0, 0.0)
+
+    plugin = class1_plugin(
+        "some_plugin", constants=("k",), values=(1.0,), f1=zero, g=zero, f2=zero, x3d=ref, x1d=ref
+    )
+    assert lb.rows([plugin]) == []
 
 
 @pytest.mark.parametrize(

@@ -110,6 +110,7 @@ def class1_plugin(
         title=title or name,
         param_omit=SYSTEM_KEYS,
         build_scenario=build,
+        leaderboard=(),  # CLASS1's rows are its expression files, not this plug-in's
     )
 
 
