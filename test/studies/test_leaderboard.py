@@ -176,3 +176,14 @@ def test_quick_runs_the_pipeline_of_one_row(capsys: pytest.CaptureFixture[str]) 
     out = capsys.readouterr().out
     assert out.startswith(lb.BEGIN) and lb.END in out
     assert "| `fjm_robust` |" in out and "(1/1)" in out and "5 runs, 1 rows" in out
+
+
+def test_the_scores_do_not_depend_on_the_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
+    rows = lb.select([ROBUST])
+    with lb.Backend(workers=0) as be:
+        one = lb.measure(rows, be, limit=1)
+        monkeypatch.setattr(lb, "CHUNK", 2)
+        sf = load_scenario(ROBUST)
+        assert len(lb._tasks([(rows[0], sf, lb.cases(FJM, sf)[:5])], None)) == 3
+        split = lb.measure(rows, be, limit=1)
+    assert one[0].successes == split[0].successes and one[0].failed == split[0].failed
