@@ -34,6 +34,7 @@ import numpy.typing as npt
 
 from ._ops import Real
 from .class1_base import Class1Reference
+from .class1_dob import class1_dob_observer_step, dob_controller
 from .class1_laws import class1_control, class1_observer_step
 from .class1_sim import CLASS1_SIGNALS, Class1Description, Class1Disturbance, Class1Scenario
 from .controllers import FJMControllerGains
@@ -177,6 +178,9 @@ def class1_batch(
     rows: list[tuple[Array, tuple[Any, ...], Any]] = []
     u: Any = 0.0
     k = 0
+    # the disturbance observer and its compensation (extension, docs/design.md §9.2)
+    dob = dob_controller(observer, controller, scn.model, dt, model)
+    dh: tuple[Any, Any] = (np.zeros(b), np.zeros(b))
 
     def f(t: float, s: Array) -> Array:
         d1, d2 = value(t, k)
@@ -190,14 +194,20 @@ def class1_batch(
 
     for k in range(n + 1):
         t = k * dt
-        out = class1_control(xh, t, controller, model)
+        if dob is not None:
+            out = dob.control(xh, t, None, dh)
+        else:
+            out = class1_control(xh, t, controller, model)
         stream.update(k, x, xh, out.u, out.S, float(out.ref[2]))
         if record:
             rows.append((x, xh, out))
         if k == n:
             break
         u = out.u
-        xh = class1_observer_step(xh, x[0], x[2], u, t, dt, observer, model)
+        if observer.disturbance:
+            xh, dh = class1_dob_observer_step(xh, dh, x[0], x[2], u, t, dt, observer, model)
+        else:
+            xh = class1_observer_step(xh, x[0], x[2], u, t, dt, observer, model)
         x = rk4_stacked(f, t, x, dt)
     return stream.result(), (_columns(rows, run.dt, b) if record else {})
 

@@ -157,6 +157,7 @@ def class1_control(
     gains: FJMControllerGains,
     model: Class1System,
     desired: ReferenceLike | None = None,
+    d_hat: tuple[Real, Real] | None = None,
 ) -> FJMControlOutput:
     """Control effort from the estimate ``xh`` at time ``t`` [s] for a system of class (1).
 
@@ -171,6 +172,11 @@ def class1_control(
     ``desired``: the desired states of a commanded reference at ``t``
     (:class:`~ums_control.core.class1_commanded.Class1Feedforward`); None (the default): the
     model's own, ``model.reference(t)``.
+
+    ``d_hat`` = (d̂1, d̂2): the extended observer's lumped disturbances (extension, not in
+    the paper; docs/design.md §9.2): f̂1 + d̂1 and f̂2 + d̂2 replace f̂1, f̂2 in both laws
+    (with ``desired`` from :class:`~ums_control.core.class1_dob.Class1DobFeedforward`).
+    None (the default) runs exactly the paper's operations.
     """
     r = model.reference(t) if desired is None else desired
     x1, x2, x3, x4 = xh
@@ -187,6 +193,9 @@ def class1_control(
     s2 = e4 + sig2
     S = gains.alpha * s1 + gains.beta * s2
     f1h, g, f2h = model.drift(x1, x2, x3, x4)
+    if d_hat is not None:
+        f1h = f1h + d_hat[0]
+        f2h = f2h + d_hat[1]
     sw = sat(S / gains.phi)
     if gains.kind == "pbhsmc":
         ba = gains.beta / gains.alpha

@@ -22,6 +22,7 @@ import numpy.typing as npt
 from ._ops import Real
 from .class1 import Class1Model
 from .class1_code import Class1Code
+from .class1_dob import class1_dob_observer_step, dob_controller
 from .class1_laws import Class1System, class1_control, class1_observer_step
 from .commanded import Command, CommandedReference, ReferenceSettings
 from .controllers import FJMControllerGains, FJMControlOutput
@@ -145,7 +146,9 @@ class Class1Plant:
 class Class1Observer:
     """Observer state x̂ of a class-(1) system advanced by explicit Euler (docs/design.md §3).
 
-    The offline run (:func:`simulate_class1`) and the observer node step this object.
+    The offline run (:func:`simulate_class1`) and the observer node step this object. With
+    ``gains.disturbance_gain`` ≠ 0 (extension, not in the paper; docs/design.md §9.2) it
+    also advances ``disturbance`` = (d̂1, d̂2) (:mod:`~ums_control.core.class1_dob`).
 
     Parameters
     ----------
@@ -164,17 +167,24 @@ class Class1Observer:
         self.gains = gains
         self.model = model
         self.estimate: Estimate = (xh0[0], xh0[1], xh0[2], xh0[3])
+        self.disturbance: tuple[Real, Real] = (0.0, 0.0)
         self.dt = dt
+
+    def _step(self, xh: Estimate, y1: Real, y3: Real, u: Real, t: float, h: float) -> Estimate:
+        if not self.gains.disturbance:
+            return class1_observer_step(xh, y1, y3, u, t, h, self.gains, self.model)
+        xh, self.disturbance = class1_dob_observer_step(
+            xh, self.disturbance, y1, y3, u, t, h, self.gains, self.model
+        )
+        return xh
 
     def advance(self, y1: Real, y3: Real, u: Real, t: float) -> None:
         """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k) (:func:`class1_observer_step`)."""
-        self.estimate = class1_observer_step(
-            self.estimate, y1, y3, u, t, self.dt, self.gains, self.model
-        )
+        self.estimate = self._step(self.estimate, y1, y3, u, t, self.dt)
 
     def disturbance_torques(self) -> tuple[Real, Real] | None:
-        """None: no disturbance observer for a class-(1) file (docs/design.md §1.6)."""
-        return None
+        """(d̂1, d̂2) [state unit/s²] (docs/design.md §9.2: accelerations); None when off."""
+        return self.disturbance if self.gains.disturbance else None
 
     def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
         """x̂(t) → x̂(t + Δ) in n = ceil(Δ/dt − 1e-9) equal substeps (docs/design.md §7.1).
@@ -186,7 +196,7 @@ class Class1Observer:
         h = interval / n
         xh = self.estimate
         for i in range(n):
-            xh = class1_observer_step(xh, y1, y3, u, t + i * h, h, self.gains, self.model)
+            xh = self._step(xh, y1, y3, u, t + i * h, h)
         self.estimate = xh
         return n
 
@@ -243,17 +253,25 @@ def simulate_class1(
     )
     obs = Class1Observer(observer, model, [float(v) for v in initial_estimate], dt)
     feedforward = None if commanded is None else _feedforward(model)
+    dob = dob_controller(observer, controller, model, dt)  # extension (§9.2), else None
     rows: list[tuple[Any, ...]] = []
+    dhs: list[tuple[Real, Real]] = []
     for k in range(n + 1):
         t = k * dt
         x = plant.state
         xh = obs.estimate
-        if commanded is None or feedforward is None:
-            out = class1_control(xh, t, controller, model)
-        else:
+        d = None
+        if commanded is not None:
             d = commanded.at(t, float(xh[2]))
             if commanded.refusals:
                 raise ValueError(commanded.refusals[0])
+        if observer.disturbance:
+            dhs.append(obs.disturbance)
+        if dob is not None:
+            out = dob.control(xh, t, d, obs.disturbance_torques())
+        elif d is None or feedforward is None:
+            out = class1_control(xh, t, controller, model)
+        else:
             out = class1_control(xh, t, controller, model, feedforward(d))
         rows.append((t, *x, *xh, out.u, out.S, out.ref[0], out.ref[2]))
         if k == n:
@@ -261,7 +279,11 @@ def simulate_class1(
         obs.advance(x[0], x[2], out.u, t)  # y_k = (x1, x3), Class1Plant.measure()
         plant.advance(out.u, k)
     arr = np.asarray(rows, dtype=float)
-    return {name: arr[:, i] for i, name in enumerate(CLASS1_SIGNALS)}
+    out_sig = {name: arr[:, i] for i, name in enumerate(CLASS1_SIGNALS)}
+    if observer.disturbance:  # extension only: the paper's runs keep their signals
+        dh = np.asarray(dhs, dtype=float).reshape(-1, 2)
+        out_sig["d1_hat"], out_sig["d2_hat"] = dh[:, 0], dh[:, 1]
+    return out_sig
 
 
 @dataclass(frozen=True)
@@ -426,9 +448,16 @@ class Class1Loop:
     z: Real = 0.0
     """No integrator state: the integral extension is refused at load (docs/design.md §1.5)."""
 
-    def controller(self, dt: float, previous: JointController | None = None) -> Class1Loop:
-        """Itself: the class-(1) law keeps no state (``dt``, ``previous`` unused)."""
-        return self
+    def controller(self, dt: float, previous: JointController | None = None) -> Any:
+        """Itself (the paper's law keeps no state); with compensation (docs/design.md §9.2)
+        a ``Class1DobController``, d̂2 and its rate carried over from ``previous``."""
+        scn = self.scenario
+        ctl = dob_controller(scn.observer, scn.controller, scn.model, dt)
+        if ctl is None:
+            return self
+        ctl.d_prev = getattr(previous, "d_prev", None)
+        ctl.d_rate = getattr(previous, "d_rate", 0.0)
+        return ctl
 
     def reset(self) -> None:
         """Nothing to forget (the law keeps no state)."""
@@ -446,8 +475,8 @@ class Class1Loop:
         (:class:`~ums_control.core.commanded.CommandedReference`), turned into the desired
         states by :class:`~ums_control.core.class1_commanded.Class1Feedforward` (as
         :func:`simulate_class1`); None: the model's own x3d(t).
-        ``d_hat`` is unused: the disturbance observer (extension, docs/design.md §1.6) is
-        refused at load for a class-(1) file.
+        ``d_hat`` is unused: with compensation on, :meth:`controller` gives the
+        compensating law instead (extension, docs/design.md §9.2).
 
         Raises
         ------

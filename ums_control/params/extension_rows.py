@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from ..core.usv_ilos import GUIDANCE_KINDS
 from .spec import ParamSpec
-from .system_rows import _C, _FJM, _FJM1, _O, _USV
+from .system_rows import _C, _FJM1, _O, _USV
 
 __all__ = ["DISTURBANCE_OBSERVER_ROWS", "ILOS_ROWS", "INTEGRAL_ROWS"]
 
@@ -20,9 +20,9 @@ DISTURBANCE_OBSERVER_ROWS: tuple[ParamSpec, ...] = (
         "float_array",
         [0.0, 0.0],
         "extension (not in the paper): gains l1, l2 [1/s^3] of the disturbance observer "
-        "d1_hat' = l1 (y1 - x1_hat), d2_hat' = l2 (y2 - x3_hat) (docs/design.md §1.6); "
-        "0 disables",
-        _FJM,
+        "d1_hat' = l1 (y1 - x1_hat), d2_hat' = l2 (y2 - x3_hat) (docs/design.md §1.6, "
+        "§9.2); 0 disables",
+        _FJM1,
         _O,
         minimum=0.0,
         length=2,
@@ -32,8 +32,8 @@ DISTURBANCE_OBSERVER_ROWS: tuple[ParamSpec, ...] = (
         "bool",
         False,
         "extension (not in the paper): cancel the disturbance observer's d1_hat, d2_hat in "
-        "the equivalent control and move x1d with d2_hat (docs/design.md §1.6)",
-        _FJM,
+        "the equivalent control and move x1d with d2_hat (docs/design.md §1.6, §9.2)",
+        _FJM1,
         _C,
     ),
     ParamSpec(
@@ -41,13 +41,14 @@ DISTURBANCE_OBSERVER_ROWS: tuple[ParamSpec, ...] = (
         "float",
         30.0,
         "extension (not in the paper): bandwidth [rad/s] of the low-pass on the rate of "
-        "d2_hat that moves x2d (docs/design.md §1.6); 0: no rate term",
-        _FJM,
+        "d2_hat that moves x2d (docs/design.md §1.6, §9.2); 0: no rate term",
+        _FJM1,
         _C,
         minimum=0.0,
     ),
 )
-"""The disturbance observer's gain and the controller's compensation (docs/design.md §1.6)."""
+"""The disturbance observer's gain and the controller's compensation, on the FJM and any
+class-(1) file (docs/design.md §1.6, §9.2)."""
 
 ILOS_ROWS: tuple[ParamSpec, ...] = (
     # ---- ILOS guidance of the vessel (extension, not in the paper; docs/design.md §2.1)

@@ -180,6 +180,14 @@ def class1_scenario(
         Class1Disturbance(scn.d1, scn.d2, scn.plant_model)
     except ExpressionError as exc:
         raise ConfigError(f"{source}: plant.{exc}") from None
+    if scn.controller.disturbance_compensation:  # extension (docs/design.md §9.2)
+        from ..core.class1_base import Class1Error
+        from ..core.class1_dob import Class1DobFeedforward
+
+        try:
+            Class1DobFeedforward(model)
+        except Class1Error as exc:
+            raise ConfigError(f"{source}: {exc}") from None
     return scn
 
 
