@@ -1,18 +1,17 @@
 """The disturbance observer and its compensation (extension, not in the paper).
 
 docs/design.md §1.6: the extended PBSMO's d̂1, d̂2 (``observer.disturbance_gain``) and the
-PBHSMC that uses them (``controller.disturbance_compensation``).
+PBHSMC that uses them (``controller.disturbance_compensation``). The same keys on a
+class-(1) file (docs/design.md §9.2): ``test_class1_dob.py``.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from ums_control.config import ConfigError, load_scenario
 from ums_control.core import fjm
 from ums_control.core.controllers import FJMControllerGains
 from ums_control.core.disturbance_observer import check_compensation
@@ -23,7 +22,6 @@ from ums_control.core.scenario import FJMScenario
 from ums_control.core.simulate import FJMPlant, simulate, simulate_batch
 from ums_control.core.steppers import FJMObserver
 
-REPO = Path(__file__).resolve().parents[2]
 DT = 1e-3
 P = fjm.FJMParams()
 W = 30.0
@@ -155,22 +153,6 @@ def test_compensation_needs_the_observer_and_closed_forms_refuse_it() -> None:
         check_compensation(ObserverGains(), CONTROLLER)
     with pytest.raises(ValueError, match="disturbance_compensation"):
         refuse_integral(CONTROLLER, "the sliding-dynamics check")
-
-
-@pytest.mark.parametrize(
-    "key", ["observer.disturbance_gain", "controller.disturbance_compensation"]
-)
-def test_a_class1_file_refuses_the_keys(tmp_path: Path, key: str) -> None:
-    """FJM only (docs/design.md §1.6): a class-(1) file naming either key does not load."""
-    section, name = key.split(".")
-    value = "[1.0, 1.0]" if name == "disturbance_gain" else "true"
-    text = (REPO / "config" / "fjm_class1.yaml").read_text()
-    head = f"/**/{section}:\n  ros__parameters:\n"
-    assert head in text
-    path = tmp_path / "c1.yaml"
-    path.write_text(text.replace(head, f"{head}    {name}: {value}\n"))
-    with pytest.raises(ConfigError, match=f"{key}: unknown parameter"):
-        load_scenario(path)
 
 
 def test_an_interval_of_any_length_advances_the_estimates_too() -> None:

@@ -172,7 +172,10 @@ def class1_batch(
     value = dist.value
     model = _Tabulated(scn.model, n, dt)
     plant = _BatchModel(scn.model, true_values)
-    stream = FJMMetricStream(n, dt, b, controller.phi, x3d_extremes=model.x3d_extremes())
+    band = scn.targets.band if scn.targets.band > 0.0 else None  # system.targets.settling_band
+    stream = FJMMetricStream(
+        n, dt, b, controller.phi, x3d_extremes=model.x3d_extremes(), band=band
+    )
     x = np.array([np.full(b, float(v)) for v in scn.initial_state])
     xh: tuple[Any, ...] = tuple(np.full(b, float(v)) for v in scn.initial_estimate)
     rows: list[tuple[Array, tuple[Any, ...], Any]] = []

@@ -121,7 +121,9 @@ def _x3d_derivatives(constants: tuple[str, ...], x3d_text: str) -> Any:
     x3 = parse_expression("x3d", x3d_text, (TIME_NAME,), constants)
     exprs = [x3] + [derivative(x3, t, i) for i in range(1, 5)]
     cs = [symbol(n) for n in constants]
-    return compile_bindable("x3d derivatives", [t, *cs], [sympy.sympify(e) for e in exprs], len(cs))
+    return compile_bindable(
+        "x3d derivatives", [t, *cs], [sympy.sympify(e) for e in exprs], len(cs)
+    )
 
 
 @lru_cache(maxsize=64)

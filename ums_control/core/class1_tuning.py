@@ -47,6 +47,7 @@ __all__ = [
     "class1_conditions",
     "class1_constraints",
     "class1_runs",
+    "impulse_regulation",
 ]
 
 SAMPLES = 401
@@ -75,13 +76,25 @@ def class1_runs(scenario: Class1Scenario, cond: Condition, **gains: Any) -> list
 
 @functools.lru_cache(maxsize=16)
 def class1_band(scenario: Class1Scenario, duration: float) -> float:
-    """The settling band over [0, ``duration``]: 2 % of max|x3d|, or of |x3(0)| for x3d ≡ 0."""
+    """The settling band over [0, ``duration``]: the file's ``settling_band`` if set, else
+    2 % of max|x3d|, or of |x3(0)| for x3d ≡ 0."""
+    if scenario.targets.band > 0.0:
+        return float(scenario.targets.band)
     n = int(round(duration / scenario.run.dt))
     t = np.arange(n + 1) * scenario.run.dt
     amp = float(np.max(np.abs(scenario.model.reference(t).x3d)))
     if amp == 0.0:
         amp = abs(float(scenario.initial_state[2]))
     return SETTLING_BAND * amp
+
+
+def impulse_regulation(scenario: Class1Scenario) -> bool:
+    """x3d ≡ 0 from x3(0) = 0 with a ``settling_band`` (an impulse response, the ACC
+    benchmark's): its overshoot (relative to |x3(0)|) is undefined and not scored."""
+    if scenario.targets.band <= 0.0 or float(scenario.initial_state[2]) != 0.0:
+        return False
+    t = np.arange(int(round(scenario.run.duration / scenario.run.dt)) + 1) * scenario.run.dt
+    return not bool(np.any(scenario.model.reference(t).x3d))
 
 
 def class1_constraints(

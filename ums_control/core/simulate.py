@@ -27,6 +27,7 @@ import numpy.typing as npt
 
 from .commanded import Command
 from .controllers import FJMControllerGains
+from .disturbance_observer import DISTURBANCE_LABEL
 from .fjm_run import run_fjm
 from .observers import ObserverGains
 from .plants import FJMPlant as FJMPlant  # re-exported: core.simulate.FJMPlant
@@ -87,6 +88,10 @@ def _simulate_class1(
         meta["reference_source"] = scenario.reference.source
     meta["observer"] = dataclasses.asdict(scenario.observer)
     meta["controller"] = dataclasses.asdict(scenario.controller)
+    if scenario.targets.band > 0.0:  # system.targets.settling_band, for the metrics
+        meta["settling_band"] = scenario.targets.band
+    if scenario.observer.disturbance or scenario.controller.disturbance_compensation:
+        meta["extension"] = DISTURBANCE_LABEL  # docs/design.md §9.2
     return SimResult(scenario.system, sig, json.loads(json.dumps(meta, default=_json_default)))
 
 

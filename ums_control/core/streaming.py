@@ -120,6 +120,9 @@ class FJMMetricStream:
     x3d_extremes : (float, float, float), optional
         (max x3d, min x3d, max|x3d|) of the run's reference (a class-(1) file's);
         default the FJM's, :func:`link_extremes`. All zero: regulation (module doc).
+    band : float, optional
+        A fixed settling band half-width (a class-(1) file's ``settling_band``); default
+        2 % of max|x3d| (or of |x3(0)| for a regulation).
     """
 
     def __init__(
@@ -130,6 +133,7 @@ class FJMMetricStream:
         phi: Any,
         window_start: float = FJM_WINDOW_START,
         x3d_extremes: tuple[float, float, float] | None = None,
+        band: float | None = None,
     ) -> None:
         self.steps, self.dt = int(steps), float(dt)
         self.phi = phi
@@ -137,7 +141,8 @@ class FJMMetricStream:
             x3d_extremes = link_extremes(self.steps, self.dt)
         self.x3d_max, self.x3d_min, self.amp = (float(v) for v in x3d_extremes)
         self.regulation = self.amp == 0.0
-        self.band: Any = SETTLING_BAND * self.amp
+        self.band: Any = SETTLING_BAND * self.amp if band is None else band
+        self.fixed_band = band is not None
         self.x3_0: Array = np.zeros(batch)
         self.window_start = window_start - 1e-12
         zeros = np.zeros(batch)
@@ -164,7 +169,8 @@ class FJMMetricStream:
         ql = x[2]
         if k == 0 and self.regulation:  # x3d ≡ 0: the band is 2 % of |x3(0)|
             self.x3_0 = np.array(ql, dtype=float)
-            self.band = SETTLING_BAND * np.abs(self.x3_0)
+            if not self.fixed_band:
+                self.band = SETTLING_BAND * np.abs(self.x3_0)
         e3 = ql - x3d
         ae = np.abs(e3)
         self.iae += ae

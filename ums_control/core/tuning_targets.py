@@ -56,6 +56,9 @@ class FJMTargets:
     overshoot: float = 0.5
     peak_effort: float = 25.0
     effort_tv_rate: float = CHATTER_RATE
+    band: float = 0.0
+    """Settling band half-width [x3 unit] a class-(1) file states (``settling_band``); 0:
+    2 % of max|x3d| (or of |x3(0)| for a regulation), the FJM's rule."""
 
 
 @dataclass(frozen=True)

@@ -200,4 +200,16 @@ def _class1_target_rows() -> list[ParamSpec]:
                 "preference [effort unit/s]",
             ),
         )
+    ] + [
+        ParamSpec(
+            "system.targets.settling_band",
+            "float",
+            d.band,
+            "tune target: half-width of the settling band [x3 unit] (a benchmark's "
+            "absolute band, e.g. the ACC two-mass benchmark's 0.1 m); 0: 2 % of max|x3d|, "
+            "or of |x3(0)| for a regulation",
+            _CLASS1,
+            minimum=0.0,
+            read_only=True,
+        )
     ]

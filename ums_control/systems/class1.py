@@ -205,6 +205,7 @@ def class1_targets(plant: Mapping[str, Any]) -> Any:
                 ("overshoot", "overshoot"),
                 ("peak_effort", "peak_effort"),
                 ("effort_tv_rate", "effort_tv_rate"),
+                ("band", "settling_band"),
             )
         }
     )
@@ -260,11 +261,18 @@ def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, A
     """
     renamed = {_AS_FJM.get(k, k): v for k, v in signals.items()}
     ctl = meta.get("controller", {})
+    band = float(meta.get("settling_band", 0.0))
     if np.any(np.asarray(signals["x3d"])):
-        return fjm_metrics(renamed, float(ctl.get("phi", 0.1)))
-    if float(np.asarray(signals["x3"], dtype=float)[0]) == 0.0:
+        out = fjm_metrics(renamed, float(ctl.get("phi", 0.1)))
+    elif band == 0.0 and float(np.asarray(signals["x3"], dtype=float)[0]) == 0.0:
         raise ConfigError("class1 metrics: x3d = 0 and x3(0) = 0: nothing to regulate")
-    return _regulation_metrics(renamed, float(ctl.get("phi", 0.1)))
+    else:
+        out = _regulation_metrics(renamed, float(ctl.get("phi", 0.1)))
+    if band > 0.0:  # the file's system.targets.settling_band (docs/design.md §9)
+        t = np.asarray(renamed["t"], dtype=float)
+        e3 = np.asarray(renamed["q_l"], dtype=float) - np.asarray(renamed["q_l_ref"], dtype=float)
+        out["settling_time"] = settling_time(t, e3, band)
+    return out
 
 
 def _regulation_metrics(renamed: Mapping[str, Any], phi: float) -> dict[str, Any]:
@@ -294,7 +302,10 @@ def _tuning() -> TuningSpec:
 
         def ratios(m: Mapping[str, Any], duration: float, dt: float) -> Mapping[str, Any]:
             band = c1.class1_band(scenario, float(duration))
-            return tt.fjm_ratios(m, duration, dt, targets, band=band)
+            out = dict(tt.fjm_ratios(m, duration, dt, targets, band=band))
+            if c1.impulse_regulation(scenario):  # overshoot undefined from x3(0) = 0
+                out.pop("overshoot")
+            return out
 
         return replace(
             spec,
