@@ -1,3 +1,37 @@
+# EXTENSION (not in the paper): the ACC robust control benchmark (Wie & Bernstein,
+# "Benchmark problems for robust control design", J. Guidance Control Dyn. 15(5), 1992),
+# problem 1, with the class-(1) disturbance observer and its compensation of
+# docs/design.md §9.2 (the PBSMO plus d1_hat, d2_hat: d_hat' = l (output error), an
+# extended state observer; d_hat cancelled in the PBHSMC's equivalent control, x1d solving
+# f2(x1d, x3d) + d2_hat = x3d'', x2d moved by the low-passed rate of d2_hat). Two masses on
+# a frictionless line joined by a spring, the force u on mass 1, the position of mass 2 to
+# regulate (non-colocated), as twomass_pbsmo_pbhsmc.yaml writes it in Eq. 1:
+#   f1 = k (x3 - x1)/m1,  g = 1/m1,  f2 = k (x1 - x3)/m2,  m1 = m2 = 1 kg, nominal k = 1 N/m.
+# The benchmark's scenario: x3d = 0 and a unit impulse on mass 2 at t = 0, i.e. x4(0) = 1 m/s
+# (unknown to the observer: x_hat(0) = 0); targets (system.targets): |x3| <= 0.1 m after
+# 15 s and |u| <= 1 N (a clamp here), for k in {0.5, 1, 1.25, 2}; stable for every k in
+# [0.5, 2]. The true k is plant.true_values[0] (observer and controller keep k = 1).
+# NOTE: our observer measures both positions, x1 and x3 (Eq. 3); the benchmark measures
+# mass 2 only. Every gain below is ours.
+# Found by a random search on the batch kernel, then a local refinement (docs/notes/
+# disturbance-observer-class1.md, by hand: 320 + 240 candidates, each at k = 0.5, 1, 1.25, 2),
+# the best rounded: observer (s + w)^3 per channel, w = 30 rad/s, mu = 1e-3, r = 0; linear
+# surfaces; rate low-pass 40 rad/s.
+# Measured (ums-control sweep config/twomass_robust.yaml --vary "plant.k=[0.5,1,1.25,2]"
+# --design grid --workers 0 --out out/twomass_acc --no-figures; 30 s, dt = 1 ms):
+#   k [N/m]   settling into +-0.1 m [s]   peak |u| [N]   max |x3| over [15, 30] s [m]
+#   0.5       4.737                       1 (clamp)      8.4e-3
+#   1         4.778                       1 (clamp)      1.0e-4
+#   1.25      4.714                       1 (clamp)      5.4e-5
+#   2         4.846                       1 (clamp)      1.3e-4
+# Every k in [0.5, 2] (--vary plant.k=0.5:2 --design grid --points 31): settled by 4.846 s,
+# |x3| <= 0.0038 m over [20, 30] s. check-gains: PASS (sliding dynamics on the nominal
+# model, slowest decay 0.657 1/s; docs/design.md §9.2 says why it applies with d_hat).
+# ums-control tune config/twomass_robust.yaml --evaluate (k, m1, m2 +-20 %, the nominal
+# disturbance 0.1 sin 2t N on mass 2): every target met, settling <= 5.108 s.
+# For comparison, twomass_pbsmo_pbhsmc.yaml's gains on the same impulse (its x3d set to 0):
+# settling 18.60 / 5.28 / 8.57 / 4.35 s at k = 0.5 / 1 / 1.25 / 2, peak |u| 0.66-0.99 N:
+# misses 15 s at k = 0.5. Not measured: noise (l = 2.7e4 passes it into d_hat), delays.
 /**:
   ros__parameters:
     model: class1
@@ -35,26 +69,26 @@
 /**/observer:
   ros__parameters:
     type: pbsmo
-    eta: [30.0, 300.0, 30.0, 300.0]
-    mu: [0.001, 0.001, 0.001, 0.001]
+    eta: [90.0, 2700.0, 90.0, 2700.0]      # ours: 3w, 3w^2, w = 30 rad/s
+    mu: [0.001, 0.001, 0.001, 0.001]       # ours: small (docs/design.md §1.6)
     w_bar: [0.3, 0.5]
     gamma: [0.1, 0.1]
-    r_amplitude: [0.0, 0.0]
-    disturbance_gain: [1000.0, 1000.0]
+    r_amplitude: [0.0, 0.0]                # ours: r would bias d_hat by mu r
+    disturbance_gain: [27000.0, 27000.0]   # extension (not in the paper): l = w^3
     initial_estimate: [0.0, 0.0, 0.0, 0.0]
 /**/controller:
   ros__parameters:
     type: pbhsmc
     sigma: linear
     reference: feedforward
-    c: [2.4, 0.2]
+    c: [2.4, 0.01]
     lambda: [0.47, 0.15]
     alpha: 1.0
-    beta: 1.0
-    k1: 0.5
-    k2: 0.5
-    phi: 1.0
-    effort_limit: 1.0
-    disturbance_compensation: true
-    disturbance_rate_filter: 30.0
+    beta: 2.66
+    k1: 0.47
+    k2: 0.47
+    phi: 0.13
+    effort_limit: 1.0     # [N] the benchmark's |u| <= 1 N, as a clamp
+    disturbance_compensation: true  # extension (not in the paper), docs/design.md §9.2
+    disturbance_rate_filter: 40.0   # [rad/s] extension: low-pass on the rate of d2_hat
     watchdog_timeout: 0.1

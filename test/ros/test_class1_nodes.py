@@ -33,24 +33,42 @@ pytestmark = [
 FILE = REPO / "config" / "fjm_class1.yaml"
 
 
-def cartpole_file(tmp: Path) -> Path:
+ROBUST_KEYS = ("eta", "mu", "r_amplitude", "disturbance_gain"), (
+    "sigma", "c", "alpha", "beta", "k1", "k2", "phi", "effort_limit",
+    "disturbance_compensation", "disturbance_rate_filter",
+)  # fmt: skip
+"""The observer and controller keys ``fjm_robust.yaml`` sets (the disturbance observer and
+its compensation, extension, docs/design.md §9.2)."""
+
+
+def cartpole_file(tmp: Path, robust: bool = False) -> Path:
     """``fjm_class1.yaml`` with joints ``cart, pole``, a stiffer true spring (K = 11, the
-    model keeps 10) and the file's nominal disturbance."""
+    model keeps 10) and the file's nominal disturbance; ``robust``: with the observer and
+    controller keys of ``fjm_robust.yaml`` (the extension on)."""
     raw = yaml.safe_load(FILE.read_text(encoding="utf-8"))
     plant = raw["/**/plant"]["ros__parameters"]
     plant["joint_names"] = ["cart", "pole"]
     plant["true_values"] = [1.0, 2.0, 2.0, 11.0, 0.5, 0.5, 9.81]
     plant["disturbance"] = "nominal"
-    path = tmp / "cartpole_class1.yaml"
+    if robust:
+        src = yaml.safe_load((REPO / "config" / "fjm_robust.yaml").read_text(encoding="utf-8"))
+        for section, keys in zip(("observer", "controller"), ROBUST_KEYS):
+            dst = raw[f"/**/{section}"]["ros__parameters"]
+            dst.update({k: src[f"/**/{section}"]["ros__parameters"][k] for k in keys})
+    path = tmp / f"cartpole_class1{'_robust' if robust else ''}.yaml"
     path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
     return path
 
 
-def test_lockstep_class1_run_equals_offline_bit_for_bit(tmp_path: Path) -> None:
+@pytest.mark.parametrize("robust", [False, True], ids=["paper", "disturbance_observer"])
+def test_lockstep_class1_run_equals_offline_bit_for_bit(tmp_path: Path, robust: bool) -> None:
+    """``disturbance_observer``: (d̂1, d̂2) travel in the estimate's effort to the
+    controller node, whose compensating law keeps d̂2's rate (extension, docs/design.md
+    §9.2); a node that dropped them: u differs from sample 52 on (the clamp's end)."""
     from ums_control.bag.signals import signals_from_bag
     from ums_control.system.launcher import run_system
 
-    path = cartpole_file(tmp_path)
+    path = cartpole_file(tmp_path, robust)
     bag = tmp_path / "class1"
     res = run_system(
         str(path), mode="lockstep", duration=2.0, bag=bag, progress=False, work_parent=tmp_path
@@ -60,8 +78,11 @@ def test_lockstep_class1_run_equals_offline_bit_for_bit(tmp_path: Path) -> None:
     off = simulate(load_scenario(path).scenario, duration=2.0)
     assert run.model == off.model == "class1"
     assert len(off.signals["t"]) == 2001
+    extension = {"d1_hat", "d2_hat"} if robust else set()
+    assert set(off.signals) - set(run.signals) == extension  # offline-only records
     for k, v in off.signals.items():
-        np.testing.assert_array_equal(run.signals[k], v, err_msg=k)
+        if k not in extension:
+            np.testing.assert_array_equal(run.signals[k], v, err_msg=k)
     assert not run.meta["incomplete"]
     # the file's labels travel with the bag (reports and figures use them)
     assert run.meta["system"] == "fjm" and run.meta["effort_unit"] == "N m"

@@ -22,7 +22,7 @@ import numpy.typing as npt
 from ._ops import Real
 from .class1 import Class1Model
 from .class1_code import Class1Code
-from .class1_dob import class1_dob_observer_step, dob_controller
+from .class1_dob import Class1DobController, class1_dob_observer_step, dob_controller
 from .class1_laws import Class1System, class1_control, class1_observer_step
 from .commanded import Command, CommandedReference, ReferenceSettings
 from .controllers import FJMControllerGains, FJMControlOutput
@@ -452,9 +452,10 @@ class Class1Loop:
         """Itself (the paper's law keeps no state); with compensation (docs/design.md §9.2)
         a ``Class1DobController``, d̂2 and its rate carried over from ``previous``."""
         scn = self.scenario
-        ctl = dob_controller(scn.observer, scn.controller, scn.model, dt)
-        if ctl is None:
+        if not scn.controller.disturbance_compensation:
             return self
+        # not checked against the observer here: a node's other sections hold defaults
+        ctl = Class1DobController(scn.controller, scn.model, dt)
         ctl.d_prev = getattr(previous, "d_prev", None)
         ctl.d_rate = getattr(previous, "d_rate", 0.0)
         return ctl
