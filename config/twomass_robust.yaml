@@ -15,20 +15,21 @@
 # mass 2 only. Every gain below is ours.
 # Found by a random search on the batch kernel, then a local refinement (docs/notes/
 # disturbance-observer-class1.md, by hand: 320 + 240 candidates, each at k = 0.5, 1, 1.25, 2),
-# the best rounded: observer (s + w)^3 per channel, w = 30 rad/s, mu = 1e-3, r = 0; linear
-# surfaces; rate low-pass 40 rad/s.
+# the best rounded: observer (s + w)^3 per channel, w = 30 rad/s, r = 0, mu = 1e-6 (with the
+# FJM's 1e-3, u alternated +-0.0018 N sample to sample after settling); linear surfaces;
+# rate low-pass 40 rad/s.
 # Measured (ums-control sweep config/twomass_robust.yaml --vary "plant.k=[0.5,1,1.25,2]"
 # --design grid --workers 0 --out out/twomass_acc --no-figures; 30 s, dt = 1 ms):
 #   k [N/m]   settling into +-0.1 m [s]   peak |u| [N]   max |x3| over [15, 30] s [m]
-#   0.5       4.737                       1 (clamp)      8.4e-3
-#   1         4.778                       1 (clamp)      1.0e-4
-#   1.25      4.714                       1 (clamp)      5.4e-5
-#   2         4.846                       1 (clamp)      1.3e-4
-# Every k in [0.5, 2] (--vary plant.k=0.5:2 --design grid --points 31): settled by 4.846 s,
-# |x3| <= 0.0038 m over [20, 30] s. check-gains: PASS (sliding dynamics on the nominal
+#   0.5       4.731                       1 (clamp)      6.0e-3
+#   1         4.775                       1 (clamp)      1.0e-4
+#   1.25      4.706                       1 (clamp)      5.8e-5
+#   2         4.844                       1 (clamp)      8.7e-5
+# Every k in [0.5, 2] (--vary plant.k=0.5:2 --design grid --points 31): settled by 4.844 s,
+# |x3| <= 0.0014 m over [20, 30] s. check-gains: PASS (sliding dynamics on the nominal
 # model, slowest decay 0.657 1/s; docs/design.md §9.2 says why it applies with d_hat).
 # ums-control tune config/twomass_robust.yaml --evaluate (k, m1, m2 +-20 %, the nominal
-# disturbance 0.1 sin 2t N on mass 2): every target met, settling <= 5.108 s.
+# disturbance 0.1 sin 2t N on mass 2): every target met, settling <= 5.116 s.
 # For comparison, twomass_pbsmo_pbhsmc.yaml's gains on the same impulse (its x3d set to 0):
 # settling 18.60 / 5.28 / 8.57 / 4.35 s at k = 0.5 / 1 / 1.25 / 2, peak |u| 0.66-0.99 N:
 # misses 15 s at k = 0.5. Not measured: noise (l = 2.7e4 passes it into d_hat), delays.
@@ -70,7 +71,7 @@
   ros__parameters:
     type: pbsmo
     eta: [90.0, 2700.0, 90.0, 2700.0]      # ours: 3w, 3w^2, w = 30 rad/s
-    mu: [0.001, 0.001, 0.001, 0.001]       # ours: small (docs/design.md §1.6)
+    mu: [1.0e-6, 1.0e-6, 1.0e-6, 1.0e-6]   # ours: small (docs/design.md §1.6, §9.2)
     w_bar: [0.3, 0.5]
     gamma: [0.1, 0.1]
     r_amplitude: [0.0, 0.0]                # ours: r would bias d_hat by mu r
