@@ -163,3 +163,24 @@ def test_compensation_without_the_observer_is_refused() -> None:
     obs = dataclasses.replace(C1_ROBUST.observer, disturbance_gain=(0.0, 0.0))
     with pytest.raises(ValueError, match="disturbance_gain > 0"):
         simulate(dataclasses.replace(C1_ROBUST, observer=obs), duration=0.01)
+
+
+def test_twomass_robust_meets_the_acc_targets_at_the_benchmarks_springs() -> None:
+    """config/twomass_robust.yaml (issue 24 item 6): after the unit impulse on mass 2,
+    |x3| ≤ 0.1 m from ≤ 15 s on with |u| ≤ 1 N at k = 0.5, 1, 1.25, 2 — the batch's streamed
+    settling time in the file's ``settling_band`` (measured 4.706–4.844 s), checked against
+    the recorded x3 itself."""
+    scn = load_scenario(REPO / "config" / "twomass_robust.yaml").scenario
+    assert scn.targets.band == 0.1 and scn.targets.settling == 15.0
+    ks = np.array([0.5, 1.0, 1.25, 2.0])
+    run = dataclasses.replace(scn.run, duration=30.0, disturbance="none")
+    m, sig = class1_batch(
+        scn, run, [ks, 1.0, 1.0], scn.observer, scn.controller, seeds=[0, 1, 2, 3], record=True
+    )
+    assert np.all(m["settling_time"] <= 15.0), m["settling_time"]
+    assert np.all(m["peak_effort"] <= 1.0)
+    late = sig["t"] >= 15.0
+    assert np.abs(sig["x3"][late]).max() <= 0.1
+    outside = np.abs(sig["x3"]) > 0.1  # the streamed time is the last exit from the band
+    last = np.array([np.nonzero(outside[:, j])[0][-1] + 1 for j in range(4)]) * run.dt
+    np.testing.assert_allclose(m["settling_time"], last, rtol=0, atol=1e-12)
