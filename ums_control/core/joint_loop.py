@@ -53,8 +53,8 @@ class JointObserver(Protocol):
         ...
 
     def disturbance_torques(self) -> tuple[Real, Real] | None:
-        """(d̂_m, d̂_l) [N·m] of the disturbance observer (extension, docs/design.md §1.6);
-        None when the observer has none."""
+        """(d̂_m, d̂_l) [N·m] of the disturbance observer (extension, docs/design.md §1.6;
+        a class-(1) observer's d̂1, d̂2 [state unit/s²], §9.2); None when it has none."""
         ...
 
 
@@ -81,7 +81,8 @@ class JointController(Protocol):
         ``reference``: x3d and its four derivatives of a commanded reference at ``t``
         (docs/design.md §1.4); None: the scenario's own (``reference_source: paper``).
         ``d_hat``: the observer's lumped-disturbance torques (d̂_m, d̂_l) [N·m] when the
-        disturbance observer (extension, docs/design.md §1.6) is on, else None.
+        disturbance observer (extension, docs/design.md §1.6) is on (a class-(1) loop's
+        d̂1, d̂2, §9.2), else None.
         Called once per sample, in order: a state advances with each call.
 
         Raises
