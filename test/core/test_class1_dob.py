@@ -49,6 +49,25 @@ def test_the_class1_extension_reproduces_the_fjms() -> None:
     assert np.abs(b["d2_hat"]).max() > 0.05  # the nominal disturbance is seen
 
 
+def test_with_a_commanded_setpoint_too() -> None:
+    """``reference_source: setpoint`` (docs/design.md §1.4): the commanded x3d's derivatives
+    feed the same shifted feed-forward (measured: 5.7e-11 N·m in u over 5 s)."""
+    from ums_control.core.commanded import ReferenceSettings, SetpointCommand
+
+    ref = ReferenceSettings(
+        source="setpoint", bandwidth=5.0, max_velocity=2.0, max_acceleration=10.0
+    )
+    cmds = [SetpointCommand(0.5, 0.8)]
+    a = simulate(dataclasses.replace(ROBUST, reference=ref), duration=3.0, commands=cmds).signals
+    b = simulate(
+        dataclasses.replace(C1_ROBUST, reference=ref), duration=3.0, commands=cmds
+    ).signals
+    np.testing.assert_allclose(b["x3"], a["q_l"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b["x1d"], a["q_m_ref"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b["u"], a["u"], rtol=0, atol=1e-8)
+    assert abs(b["x3d"][-1] - 0.8) < 0.05  # the setpoint was followed
+
+
 def test_off_by_default_the_file_runs_as_before() -> None:
     """No key: no estimate, the paper's signals and meta (fjm_class1 ≡ FJM is tested in
     test/cli/test_systems_class1.py)."""
