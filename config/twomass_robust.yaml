@@ -27,8 +27,9 @@
 #   2         4.844                       1 (clamp)      8.7e-5
 # Every k in [0.5, 2] (--vary plant.k=0.5:2 --design grid --points 31): settled by 4.844 s,
 # |x3| <= 0.0014 m over [20, 30] s; the sampled loop linearised at 0 (mu = 0) is stable for
-# k in (0.2856, 4.0720) (docs/notes/disturbance-observer-class1.md). check-gains: PASS (sliding dynamics on the nominal
-# model, slowest decay 0.657 1/s; docs/design.md §9.2 says why it applies with d_hat).
+# k in (0.2856, 4.0720) (docs/notes/disturbance-observer-class1.md). check-gains: PASS (the
+# observer's (s + 30)^3: Euler radius 0.97; the sliding dynamics on the nominal model,
+# slowest decay 0.657 1/s: docs/design.md §9.2 says why that applies with d_hat).
 # ums-control tune config/twomass_robust.yaml --evaluate (k, m1, m2 +-20 %, the nominal
 # disturbance 0.1 sin 2t N on mass 2): every target met, settling <= 5.116 s.
 # For comparison, twomass_pbsmo_pbhsmc.yaml's gains on the same impulse (its x3d set to 0):

@@ -203,3 +203,37 @@ def test_twomass_robust_meets_the_acc_targets_at_the_benchmarks_springs() -> Non
     outside = np.abs(sig["x3"]) > 0.1  # the streamed time is the last exit from the band
     last = np.array([np.nonzero(outside[:, j])[0][-1] + 1 for j in range(4)]) * run.dt
     np.testing.assert_allclose(m["settling_time"], last, rtol=0, atol=1e-12)
+
+
+def test_check_gains_checks_the_extended_observer(tmp_path: Path) -> None:
+    """check-gains on a compensating file adds the ESO's Routh and Euler checks to its
+    verdict: twomass_robust passes (η1·η2 = 243000 > ℓ = 27000); ℓ above η1·η2 fails."""
+    from ums_control.core.gain_analysis import check_gains
+
+    ok = check_gains(load_scenario(REPO / "config" / "twomass_robust.yaml").scenario)
+    assert ok["ok"] and ok["disturbance_observer"]["stable"]
+    assert ok["disturbance_observer"]["channels"][1]["routh_margin"] == pytest.approx(216000.0)
+    text = (REPO / "config" / "twomass_robust.yaml").read_text(encoding="utf-8")
+    line = "    disturbance_gain: [27000.0, 27000.0]"
+    assert line in text  # (a text edit: YAML dumping would unquote the effort unit "N")
+    bad = tmp_path / "eso_too_fast.yaml"
+    bad.write_text(
+        text.replace(line, "    disturbance_gain: [27000.0, 300000.0]"), encoding="utf-8"
+    )
+    report = check_gains(load_scenario(bad).scenario)
+    assert not report["disturbance_observer"]["stable"] and not report["ok"]
+    assert report["sliding_dynamics"]["stable"]  # only the observer fails
+    # (s + 2500)³ is Hurwitz, but its Euler step at dt = 1 ms is not (1 − 2.5 = −1.5)
+    w = 2500.0
+    fast = text.replace(line, f"    disturbance_gain: [27000.0, {w**3:.1f}]").replace(
+        "    eta: [90.0, 2700.0, 90.0, 2700.0]",
+        f"    eta: [90.0, 2700.0, {3 * w:.1f}, {3 * w * w:.1f}]",
+    )
+    assert fast.count(f"{w**3:.1f}") == 1 and fast.count(f"{3 * w:.1f}") == 1
+    bad.write_text(fast, encoding="utf-8")
+    report = check_gains(load_scenario(bad).scenario)
+    ch = report["disturbance_observer"]["channels"][1]
+    assert ch["routh_margin"] > 0.0 and ch["radius"] == pytest.approx(1.5, rel=1e-4)
+    assert not report["ok"]
+    off = check_gains(load_scenario(REPO / "config" / "twomass_pbsmo_pbhsmc.yaml").scenario)
+    assert "disturbance_observer" not in off  # the paper's files: the report as before

@@ -376,6 +376,26 @@ def _class1_sliding_lines(sd: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _eso_lines(eso: dict[str, Any] | None) -> list[str]:
+    """The extended observer's check (docs/design.md §9.2); nothing when it is off."""
+    if eso is None:
+        return []
+    lines = [
+        f"[{'PASS' if eso['stable'] else 'FAIL'}] disturbance observer (extension, not in the "
+        "paper; docs/design.md §1.6, §9.2)",
+        "  error per channel s^3 + eta_a s^2 + eta_b s + l: Hurwitz iff eta_a*eta_b > l;",
+        "  its explicit-Euler step stable iff the spectral radius of I + dt*A < 1.",
+    ]
+    for name, c in zip(("x1, d1", "x3, d2"), eso["channels"]):
+        ea, eb = c["eta"]
+        lines.append(
+            f"  {name}: eta_a*eta_b = {ea * eb:.6g} > l = {c['l']:.6g}: margin "
+            f"{c['routh_margin']:+.4g}; Euler radius {c['radius']:.6f}"
+        )
+    lines.append("")
+    return lines
+
+
 def _class1_text(report: dict[str, Any]) -> str:
     """A class-(1) system's report: SPR, the Jacobian sliding dynamics, the boundary layer."""
     lines = [
@@ -385,6 +405,7 @@ def _class1_text(report: dict[str, Any]) -> str:
         *_spr_lines(report["spr"]),
         *_class1_sliding_lines(report["sliding_dynamics"]),
         *_layer_text(report["boundary_layer"]),
+        *_eso_lines(report.get("disturbance_observer")),
         f"[INFO] model-error estimates and region: {report['model_error']}.",
         "",
         f"overall: {'PASS' if report['ok'] else 'FAIL'}",

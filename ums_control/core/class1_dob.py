@@ -57,6 +57,7 @@ __all__ = [
     "Class1DobFeedforward",
     "class1_dob_observer_step",
     "dob_controller",
+    "eso_stability",
 ]
 
 DOB_NEEDS_SOLVED_X1D = (
@@ -309,3 +310,31 @@ def dob_controller(
         return None
     check_compensation(observer, controller)
     return Class1DobController(controller, model, dt, system)
+
+
+def eso_stability(gains: ObserverGains, dt: float) -> dict[str, Any]:
+    """``check-gains``' check of the extended observer (docs/design.md §1.6, §9.2).
+
+    Each channel's error (x̃1, x̃2, d̃1), with f's Jacobian and the sgn terms neglected, obeys
+    s³ + η1 s² + η2 s + ℓ1 (link: η3, η4, ℓ2): Hurwitz iff η1·η2 > ℓ1 (Routh, all > 0); the
+    explicit-Euler step at ``dt`` is stable iff the spectral radius of I + dt·A < 1, A the
+    companion matrix of that polynomial.
+
+    Returns
+    -------
+    dict
+        ``channels``: per channel ``{"eta": (η_a, η_b), "l": ℓ, "routh_margin": η_a·η_b − ℓ,
+        "radius": ρ}``; ``stable``: every channel with ℓ ≠ 0 Hurwitz and ρ < 1.
+    """
+    eta = [float(v) for v in gains.eta]
+    out: list[dict[str, Any]] = []
+    stable = True
+    for (ea, eb), ell in zip(((eta[0], eta[1]), (eta[2], eta[3])), gains.disturbance_gain):
+        lv = float(ell)
+        a = np.array([[-ea, 1.0, 0.0], [-eb, 0.0, 1.0], [-lv, 0.0, 0.0]])
+        radius = float(np.max(np.abs(np.linalg.eigvals(np.eye(3) + dt * a))))
+        margin = ea * eb - lv
+        out.append({"eta": (ea, eb), "l": lv, "routh_margin": margin, "radius": radius})
+        if lv != 0.0:  # ℓ = 0: the paper's channel, nothing extended
+            stable = stable and margin > 0.0 and radius < 1.0 and min(ea, eb) > 0.0
+    return {"channels": out, "stable": stable}

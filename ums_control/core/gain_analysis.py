@@ -126,7 +126,8 @@ def check_gains(
     ``model_error_layer``.
     Class (1): ``{"model", "scenario", "system", "spr", "sliding_dynamics" (of
     :func:`class1_sliding_dynamics`), "boundary_layer", "model_error" (the text
-    :data:`FJM_ONLY`), "ok"}``.
+    :data:`FJM_ONLY`), "ok"}``, and ``disturbance_observer``
+    (:func:`~ums_control.core.class1_dob.eso_stability`, in ``ok``) when that extension is on.
     USV: ``{"model", "scenario", "singular_horizon", "boundary_layer", "ok"}``.
     ``ok`` is true when every hard check passes; the SPR violation counts for the
     PBSMO (whose proof needs Lemma 3; the paper's observer gains fail it) and is shown
@@ -207,7 +208,7 @@ def _check_class1(scenario: Class1Scenario, dt: float) -> dict[str, Any]:
     spr = spr_analysis(scenario.observer, dt=dt)
     sd = class1_sliding_dynamics(scenario)
     bl = boundary_layer(scenario.controller, dt)
-    return {
+    out: dict[str, Any] = {
         "model": scenario.system,
         "scenario": scenario.name,
         "system": scenario.model.name,
@@ -222,3 +223,9 @@ def _check_class1(scenario: Class1Scenario, dt: float) -> dict[str, Any]:
             and bl["stable"]
         ),
     }
+    if scenario.observer.disturbance:  # extension (docs/design.md §9.2); else as before
+        from .class1_dob import eso_stability
+
+        out["disturbance_observer"] = eso_stability(scenario.observer, dt)
+        out["ok"] = out["ok"] and out["disturbance_observer"]["stable"]
+    return out
