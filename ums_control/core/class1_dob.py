@@ -12,10 +12,11 @@ f_true − f_nominal, (g_true − g)·u, along the motion), Han's extended-state
 With ``controller.disturbance_compensation`` the law (:class:`Class1DobController`) takes
 f̂1 + d̂1 and f̂2 + d̂2 for f̂1, f̂2 in the equivalent control (Eq. 43 / Eq. 35), and the
 reference follows docs/design.md §9's rule with the estimate, f2(x1d, x3d) + d̂2 = ẍ3d
-(:class:`Class1DobFeedforward`): x1d = h(x3d, ẍ3d − d̂2), h the solution SymPy gives of
-f2(h, q0) = q2; x2d = ∂h/∂q0·ẋ3d + ∂h/∂q2·(x⃛3d − ρ2) with ρ2 the low-passed rate of d̂2
-(``controller.disturbance_rate_filter``, as the FJM's ρ); ẋ2d drops d̂̈2 (taken as 0, as
-the FJM's §1.6). For Eq. 48 this is §1.6's x1d − d̂_l/K, x2d − ρ_l/K exactly.
+(:class:`Class1DobFeedforward`): x1d = h(x3d, a), a = ẍ3d − d̂2, h the solution SymPy
+gives of f2(h, q0) = a; x2d = ∂h/∂q0·ẋ3d + ∂h/∂a·(x⃛3d − ρ2) with ρ2 the low-passed rate of
+d̂2 (``controller.disturbance_rate_filter``, as the FJM's ρ); ẋ2d the total derivative with
+d̂̈2 taken as 0, as the FJM's §1.6 (:func:`_shifted_candidates`). For Eq. 48 this is §1.6's
+x1d − d̂_l/K, x2d − ρ_l/K and §1.1's ẋ2d exactly.
 
 Unlike the FJM's observer, which sends torques (J·d̂1, I·d̂2), a class-(1) observer has no
 inertias: it passes d̂1, d̂2 themselves [state unit/s²] (the ``effort`` of
