@@ -34,6 +34,7 @@ import numpy.typing as npt
 
 from ._ops import Real
 from .class1_base import Class1Reference
+from .class1_dob import class1_dob_observer_step, dob_controller
 from .class1_laws import class1_control, class1_observer_step
 from .class1_sim import CLASS1_SIGNALS, Class1Description, Class1Disturbance, Class1Scenario
 from .controllers import FJMControllerGains
@@ -176,13 +177,19 @@ def class1_batch(
     value = dist.value
     model = _Tabulated(scn.model, n, dt)
     plant = _BatchModel(scn.model, true_values)
-    stream = FJMMetricStream(n, dt, b, controller.phi, x3d_extremes=model.x3d_extremes())
+    band = scn.targets.band if scn.targets.band > 0.0 else None  # system.targets.settling_band
+    stream = FJMMetricStream(
+        n, dt, b, controller.phi, x3d_extremes=model.x3d_extremes(), band=band
+    )
     x = np.array([np.full(b, float(v)) for v in scn.initial_state])
     xh: tuple[Any, ...] = tuple(np.full(b, float(v)) for v in scn.initial_estimate)
     rows: list[tuple[Array, tuple[Any, ...], Any]] = []
     u: Any = 0.0
     u_p: Any = 0.0  # what drives the plant (u, or delayed and noisy: ``perturbation``)
     k = 0
+    # the disturbance observer and its compensation (extension, docs/design.md §9.2)
+    dob = dob_controller(observer, controller, scn.model, dt, model)
+    dh: tuple[Any, Any] = (np.zeros(b), np.zeros(b))
 
     def f(t: float, s: Array) -> Array:
         d1, d2 = value(t, k)
@@ -196,7 +203,10 @@ def class1_batch(
 
     for k in range(n + 1):
         t = k * dt
-        out = class1_control(xh, t, controller, model)
+        if dob is not None:
+            out = dob.control(xh, t, None, dh)
+        else:
+            out = class1_control(xh, t, controller, model)
         stream.update(k, x, xh, out.u, out.S, float(out.ref[2]))
         if record:
             rows.append((x, xh, out))
@@ -206,7 +216,10 @@ def class1_batch(
         y1, y3 = x[0], x[2]
         if perturbation is not None:  # extension (not in the paper)
             (y1, y3), (u_p,) = perturbation.measure(k, (y1, y3)), perturbation.effort(k, (u,))
-        xh = class1_observer_step(xh, y1, y3, u, t, dt, observer, model)
+        if observer.disturbance:
+            xh, dh = class1_dob_observer_step(xh, dh, y1, y3, u, t, dt, observer, model)
+        else:
+            xh = class1_observer_step(xh, y1, y3, u, t, dt, observer, model)
         x = rk4_stacked(f, t, x, dt)
         x = x if perturbation is None else perturbation.push(k + 1, x)
     return stream.result(), (_columns(rows, run.dt, b) if record else {})

@@ -182,6 +182,14 @@ def class1_scenario(
         Class1Disturbance(scn.d1, scn.d2, scn.plant_model)
     except ExpressionError as exc:
         raise ConfigError(f"{source}: plant.{exc}") from None
+    if scn.controller.disturbance_compensation:  # extension (docs/design.md §9.2)
+        from ..core.class1_base import Class1Error
+        from ..core.class1_dob import Class1DobFeedforward
+
+        try:
+            Class1DobFeedforward(model)
+        except Class1Error as exc:
+            raise ConfigError(f"{source}: {exc}") from None
     return scn
 
 
@@ -199,6 +207,7 @@ def class1_targets(plant: Mapping[str, Any]) -> Any:
                 ("overshoot", "overshoot"),
                 ("peak_effort", "peak_effort"),
                 ("effort_tv_rate", "effort_tv_rate"),
+                ("band", "settling_band"),
             )
         }
     )
@@ -254,11 +263,18 @@ def _metrics(signals: Mapping[str, Any], meta: Mapping[str, Any]) -> dict[str, A
     """
     renamed = {_AS_FJM.get(k, k): v for k, v in signals.items()}
     ctl = meta.get("controller", {})
+    band = float(meta.get("settling_band", 0.0))
     if np.any(np.asarray(signals["x3d"])):
-        return fjm_metrics(renamed, float(ctl.get("phi", 0.1)))
-    if float(np.asarray(signals["x3"], dtype=float)[0]) == 0.0:
+        out = fjm_metrics(renamed, float(ctl.get("phi", 0.1)))
+    elif band == 0.0 and float(np.asarray(signals["x3"], dtype=float)[0]) == 0.0:
         raise ConfigError("class1 metrics: x3d = 0 and x3(0) = 0: nothing to regulate")
-    return _regulation_metrics(renamed, float(ctl.get("phi", 0.1)))
+    else:
+        out = _regulation_metrics(renamed, float(ctl.get("phi", 0.1)))
+    if band > 0.0:  # the file's system.targets.settling_band (docs/design.md §9)
+        t = np.asarray(renamed["t"], dtype=float)
+        e3 = np.asarray(renamed["q_l"], dtype=float) - np.asarray(renamed["q_l_ref"], dtype=float)
+        out["settling_time"] = settling_time(t, e3, band)
+    return out
 
 
 def _regulation_metrics(renamed: Mapping[str, Any], phi: float) -> dict[str, Any]:
@@ -288,7 +304,10 @@ def _tuning() -> TuningSpec:
 
         def ratios(m: Mapping[str, Any], duration: float, dt: float) -> Mapping[str, Any]:
             band = c1.class1_band(scenario, float(duration))
-            return tt.fjm_ratios(m, duration, dt, targets, band=band)
+            out = dict(tt.fjm_ratios(m, duration, dt, targets, band=band))
+            if c1.impulse_regulation(scenario):  # overshoot undefined from x3(0) = 0
+                out.pop("overshoot")
+            return out
 
         return replace(
             spec,
@@ -419,6 +438,10 @@ CLASS1 = SystemDescription(
     robustness_conditions_for=_robustness_conditions,
     leaderboard=(
         ("two-mass (ACC benchmark), PBSMO + PBHSMC", "twomass_pbsmo_pbhsmc"),
+        (
+            "two-mass (ACC benchmark), disturbance observer, extension (not in the paper)",
+            "twomass_robust",
+        ),
         ("ball and beam, PBSMO + PBHSMC", "ballbeam_pbsmo_pbhsmc"),
         ("TORA, PBSMO + PBHSMC", "tora_pbsmo_pbhsmc"),
     ),
