@@ -537,13 +537,16 @@ def test_lockstep_processes_equal_offline(
 # --------------------------------------------------------------------------- (7) composed
 
 
-@pytest.mark.parametrize("executor", ["events", "single"])
+@pytest.mark.parametrize(("executor", "fuse"), [("events", False), ("single", False),
+                                                ("events", True)])  # fmt: skip
 def test_composed_lockstep_equals_offline(
-    ros_domain_id: int, tmp_path: Path, executor: str
+    ros_domain_id: int, tmp_path: Path, executor: str, fuse: bool
 ) -> None:
     """Plant, observer and controller in this process on one executor equal offline.
 
-    On ``fjm_changed`` (every section differs from the defaults), bit for bit.
+    On ``fjm_changed`` (every section differs from the defaults), bit for bit; ``fuse``:
+    the estimate handed to the controller by a call (``run --fuse``), the controller
+    subscribing no estimate.
     """
     h = Harness(ros_domain_id, executor)
     try:
@@ -558,10 +561,12 @@ def test_composed_lockstep_equals_offline(
         rec.subscribe_loop()
         rec.subscribe_measurement()
         args = [*node_args(path, ov), "-p", "use_sim_time:=true"]
-        nodes = compose(context=h.ctx, cli_args=args)
+        nodes = compose(context=h.ctx, cli_args=args, fuse=fuse)
         for n in nodes:
             h.add(n)
         plant = nodes[0]
+        subscribed = [s.topic_name for s in nodes[2].subscriptions]
+        assert ("/joint_states/estimate" in subscribed) is not fuse
         assert isinstance(plant, PlantNode)
         steps = int(round(duration / sf.scenario.run.dt))
         h.spin_until(lambda: rec.complete(steps) and plant.done, 60.0, "the composed run")

@@ -159,6 +159,8 @@ def _run(
     allow_failure: bool = False,
     compose: bool = False,
     env: dict[str, str] | None = None,
+    fuse: bool = False,
+    placement: dict[str, Any] | None = None,
 ) -> Any:
     from ..system.launcher import run_system
 
@@ -176,6 +178,8 @@ def _run(
         realtime_priority=priority or None,
         compose=compose,
         env=env,
+        fuse=fuse,
+        **(placement or {}),
     )
     if res.exit_code != 0 and not (allow_failure and res.bag is not None and res.bag.exists()):
         raise RuntimeError(f"run_system({mode}) failed: {res.message}")

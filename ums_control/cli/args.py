@@ -21,11 +21,13 @@ __all__ = [
     "at_least_one_sample",
     "cma_seed",
     "count",
+    "cpu_list",
     "domain_id",
     "duration",
     "error_fraction",
     "factor",
     "interval",
+    "niceness",
     "peak",
     "popsize",
     "priority_or_off",
@@ -106,6 +108,22 @@ domain_id = _integer(lambda v: 0 <= v <= 232, "a ROS domain id in 0..232")
 """``--domain-id``."""
 priority_or_off = _integer(lambda v: 0 <= v <= 99, "a SCHED_FIFO priority in 0..99 (0: off)")
 """``--realtime-priority`` of ``run`` and ``benchmark``."""
+niceness = _integer(lambda v: 0 <= v <= 19, "a niceness in 0..19")
+"""``run --recorder-nice``."""
+
+
+def cpu_list(text: str) -> tuple[int, ...]:
+    """A CPU affinity, ``0`` or ``0,1``: CPU numbers >= 0, comma-separated, none twice."""
+    try:
+        cpus = tuple(int(t) for t in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a list of CPU numbers (0,1): {text!r}") from None
+    if not cpus or min(cpus) < 0 or len(set(cpus)) != len(cpus):
+        raise argparse.ArgumentTypeError(f"must be CPU numbers >= 0, each once, got {text!r}")
+    return cpus
+
+
+cpu_list.__name__ = "CPU list"
 
 
 def at_least_one_sample(

@@ -75,6 +75,33 @@ def add_run_arguments(p: Any) -> None:
         help="plant, observer and controller in one process (the recorder in its own; same "
         "bag); default: one process per node",
     )
+    p.add_argument(
+        "--fuse",
+        action="store_true",
+        help="observer and controller in one process, the estimate handed to the controller "
+        "by a function call (still published; same bag): two hops per sample instead of three",
+    )
+    p.add_argument(
+        "--cpus",
+        type=num.cpu_list,
+        default=(),
+        metavar="LIST",
+        help="CPU affinity of plant, observer and controller, e.g. 1 or 0,1 (default: all)",
+    )
+    p.add_argument(
+        "--recorder-cpus",
+        type=num.cpu_list,
+        default=(),
+        metavar="LIST",
+        help="CPU affinity of the recorder (default: all)",
+    )
+    p.add_argument(
+        "--recorder-nice",
+        type=num.niceness,
+        default=0,
+        metavar="N",
+        help="niceness 0-19 added to the recorder (the loop first; default 0)",
+    )
     p.add_argument("--keep-logs", action="store_true", help="keep the node logs of a clean run")
     p.add_argument("--timeout", type=num.duration, help="wall-time limit [s]")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -106,6 +133,10 @@ def cmd_run(args: Any) -> int:
         executor=args.executor,
         realtime_priority=args.realtime_priority,
         compose=args.compose,
+        fuse=args.fuse,
+        cpus=args.cpus,
+        recorder_cpus=args.recorder_cpus,
+        recorder_nice=args.recorder_nice,
     )
     out = sys.stderr if args.json == "-" else sys.stdout  # keep stdout pure JSON then
     print(f"bag: {res.bag}", file=out)

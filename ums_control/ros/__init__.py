@@ -15,6 +15,8 @@
   :mod:`.stop` — the quiet stop on SIGINT / SIGTERM;
 * :mod:`.compose` — the three nodes in one process (``python -m
   ums_control.ros.compose``): it imports the nodes, which import only their base;
+  :mod:`.fuse` — observer and controller in one process, the estimate handed to the
+  controller by a function call (``python -m ums_control.ros.fuse``, ``run --fuse``);
 * :mod:`.replay` — a bag republished with its recorded timing (``ums-control replay``).
 
 Topic names, message layouts and conversions are in :mod:`ums_control.interface`

@@ -145,7 +145,10 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
         Order, time origin and timing of the input stamps.
     """
 
-    def __init__(self, node_name: str = "controller", **kwargs: Any) -> None:
+    def __init__(
+        self, node_name: str = "controller", *, estimate_by_call: bool = False, **kwargs: Any
+    ) -> None:
+        self._by_call = estimate_by_call  # fused (:mod:`.fuse`): no estimate subscription
         super().__init__(node_name, "controller", **kwargs)
 
     def on_configured(self, cfg: NodeConfig) -> None:
@@ -172,9 +175,11 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
             fields = FJM_STATUS_FIELDS
             self._cmd: Any = Float64MultiArray()
             self._cmd_pub = self.create_publisher(Float64MultiArray, TOPIC_EFFORT_COMMANDS, qos)
-            self._sub = self.create_subscription(
-                JointState, TOPIC_ESTIMATE, self.when_active(self._on_estimate), self.input_qos
-            )
+            self._sub = None
+            if not self._by_call:
+                self._sub = self.create_subscription(
+                    JointState, TOPIC_ESTIMATE, self.when_active(self._on_estimate), self.input_qos
+                )
             kind = scn.controller.kind  # type: ignore[union-attr]
             self._inbox = ReferenceInbox(scn, self.dt, self.dt_ns)
             self._setpoint_sub = self.create_subscription(
@@ -318,6 +323,12 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
         fill_effort_command(self._cmd, u)
         fill_status(self._status, self._fields, row)
         self._publish(est.stamp_ns, t0)
+
+    def take_estimate(self, msg: JointState) -> None:
+        """An estimate handed over by a call (observer and controller fused, :mod:`.fuse`):
+        answered as one received on ``joint_states/estimate``, while active."""
+        if self.is_active:
+            self._on_estimate(msg)
 
     @property
     def _compensates(self) -> bool:

@@ -56,10 +56,18 @@ class ControllerWatchdog(UmsLifecycleNode):
     def _on_run_done(self, msg: TimeMsg) -> None:
         """The plant's run ended with the sample stamped ``msg`` (t_N)."""
         try:
-            self._run_done_ns = stamp_to_ns(msg)
+            self.run_done_at(stamp_to_ns(msg))
         except MessageRejected:
             return
-        self.get_logger().info(f"the plant's run ended at t = {self._run_done_ns * 1e-9:g} s")
+
+    def run_done_at(self, stamp_ns: int) -> None:
+        """The plant's run ended with the sample stamped ``stamp_ns`` (t_N): from
+        ``plant/done``, or called by a plant in the same process (:mod:`.compose`), which
+        stops the process before the message could be dispatched."""
+        if self._run_done_ns == stamp_ns:
+            return
+        self._run_done_ns = stamp_ns
+        self.get_logger().info(f"the plant's run ended at t = {stamp_ns * 1e-9:g} s")
 
     def input_is_stale(self, now: float | None = None) -> bool:
         """Watchdog condition (see the module docstring); False before the first input."""

@@ -16,6 +16,10 @@ it (:class:`~.runner.UmsNode` hooks them) is timed, and the totals are written t
   DDS' write), how many were made in a callback, and the CPU ns of one in
   :data:`CPU_EVERY`.
 
+A callback called from inside another (the fused controller's ``take_estimate``,
+:mod:`.fuse`) is timed as its own node's and left out of the caller's time (wall and
+CPU; its CPU is read at every such call).
+
 Per process: the span from the first callback's entry to the last callback's exit
 (wall ns; the one-off waits of :meth:`LoopProfile.pause` left out) and the CPU rates
 of the spinning thread (executor, ``take`` and deserialisation in the EventsExecutor,
@@ -85,7 +89,8 @@ class LoopProfile:
 
         def timed(msg: Any) -> None:
             sampled = rec[0] % CPU_EVERY == 0
-            c0 = _cpu() if sampled or self._first is None else 0
+            nested = self._depth > 0  # a call made by another callback (:mod:`.fuse`)
+            c0 = _cpu() if sampled or nested or self._first is None else 0
             t0 = _wall()
             if self._first is None:
                 self._first = (t0, c0, _proc())
@@ -100,12 +105,18 @@ class LoopProfile:
                 rec[0] += 1
                 rec[1] += t1 - t0 - self._ex_wall
                 rec[2] += self._pub_wall
+                c1 = _cpu() if sampled or nested else 0
                 if sampled:
                     rec[3] += 1
-                    rec[4] += _cpu() - c0 - self._ex_cpu
-                self._pub_wall += outer[0]
-                self._ex_wall += outer[1]
-                self._ex_cpu += outer[2]
+                    rec[4] += c1 - c0 - self._ex_cpu
+                if nested:  # the caller's callback leaves this one's time out of its own
+                    self._pub_wall = outer[0]
+                    self._ex_wall = outer[1] + (t1 - t0)
+                    self._ex_cpu = outer[2] + (c1 - c0)
+                else:
+                    self._pub_wall += outer[0]
+                    self._ex_wall += outer[1]
+                    self._ex_cpu += outer[2]
                 self._last_wall = t1
                 if self._pending[0]:  # waits up to here are inside the span
                     for i in range(3):

@@ -46,7 +46,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from sensor_msgs.msg import JointState
@@ -86,7 +86,12 @@ class ObserverNode(UmsLifecycleNode):
         The core observer; ``observer.estimate`` is x̂ of the last published sample.
     last_index : int or None
         Sample index of the last accepted measurement.
+    hand_estimate : callable or None
+        Fused with the controller in one process (:mod:`.fuse`): the controller's input,
+        called with each estimate message before it is published (None: published only).
     """
+
+    hand_estimate: Callable[[JointState], None] | None = None
 
     def __init__(self, node_name: str = "observer", **kwargs: Any) -> None:
         super().__init__(node_name, "observer", **kwargs)
@@ -190,7 +195,7 @@ class ObserverNode(UmsLifecycleNode):
             verdict = self.stamps.check(m.stamp_ns, self._now_ns)
             if verdict.kind == "duplicate":
                 self.health.count("duplicates")
-                self._pub.publish(self._msg)
+                self._emit()
                 return
             u = self._effort(m.effort)
         except MessageRejected as exc:
@@ -236,12 +241,20 @@ class ObserverNode(UmsLifecycleNode):
             self.observer.disturbance_torques(),  # type: ignore[arg-type]
         )
         self.await_subscribers()
-        self._pub.publish(self._msg)
+        self._emit()
         h = self.health
         h.samples += 1
         h.last_input = time.monotonic()
         if h.last_input - t0 > self.dt:
             h.deadline_misses += 1
+
+    def _emit(self) -> None:
+        """The estimate to the fused controller's call (its command goes out first), then
+        published (the recorder, tools; the controller's input when not fused)."""
+        hand = self.hand_estimate
+        if hand is not None:
+            hand(self._msg)
+        self._pub.publish(self._msg)
 
     def _advance(self, stamp_ns: int, interval_ns: int, effort: float) -> bool:
         """x̂_{j-1} → x̂_j with the stored y; on a non-finite result keep x̂ and say False.

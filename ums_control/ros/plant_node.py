@@ -263,6 +263,7 @@ class PlantNode(PlantLockstep, PlantRealtime):
             "resends",
         ):
             self.health.extra[key] = 0
+        self.done_hooks = []
         self._start_timer = self.wall_timer(0.02, self._try_start)
         self._rt_timer = None
         self._resend_timer = None

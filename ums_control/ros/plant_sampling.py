@@ -12,6 +12,7 @@ with zero effort: one ERROR line, exit 1).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from builtin_interfaces.msg import Time as TimeMsg
@@ -77,6 +78,8 @@ class PlantSampling(UmsNode):
     _cmd_sub: Any
     _exit_on_done: bool
     _rt_timer: Any
+    done_hooks: list[Callable[[int], None]]
+    """Called with the stamp of t_N as the run is done (besides ``plant/done``)."""
 
     def _publish_sample(self, k: int, measurement_only: bool = False) -> None:
         dt_ns = self.dt_ns
@@ -87,7 +90,8 @@ class PlantSampling(UmsNode):
         if self._loop is not None:
             u = self.u_prev[0]
             names = self._joint_names
-            if not measurement_only:
+            # ground truth only for a reader (2 µs to ask, 13 µs to publish to no one)
+            if not measurement_only and self._gt_pub.get_subscription_count():
                 fill_ground_truth(self._gt_msg, k, dt_ns, state, u, names)  # type: ignore[arg-type]
                 self._gt_pub.publish(self._gt_msg)
             y1, y3 = self.plant.measure()  # type: ignore[union-attr]
@@ -159,6 +163,8 @@ class PlantSampling(UmsNode):
         self.get_logger().info(f"run done: samples 0..{self.k} published")
         self._done_msg.sec, self._done_msg.nanosec = sample_stamp(self.k, self.dt_ns)
         self._done_pub.publish(self._done_msg)
+        for hook in self.done_hooks:  # nodes of this process (:mod:`.compose`)
+            hook(self.k * self.dt_ns)
         self.publish_diagnostics()  # the run's totals, also when diagnostics_period is long
         if self._exit_on_done:
             # a reader that lags (the recorder, over UDP, under load) would lose what it

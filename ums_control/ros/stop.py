@@ -43,11 +43,12 @@ NODE_MODULES = frozenset(
         "controller_node",
         "recorder_node",
         "compose",
+        "fuse",
         "runner",
     )
 )
 """Modules run as ``python -m`` node processes (``compose``, and ``runner`` that starts
-it: the composed system)."""
+it: the composed system; ``fuse``: observer and controller fused)."""
 NODE_SCRIPTS = frozenset(
     name
     for n in ("plant", "observer", "controller", "recorder")

@@ -77,6 +77,7 @@ from . import nodes as node_table
 from .processes import (
     DOMAIN_RANGE,
     NodeProcess,
+    check_cpus,
     child_env,
     choose_domain_id,
     domain_in_use,
@@ -138,6 +139,10 @@ def run_system(
     work_parent: str | Path | None = None,
     realtime_priority: int | None = None,
     compose: bool = False,
+    fuse: bool = False,
+    cpus: tuple[int, ...] = (),
+    recorder_cpus: tuple[int, ...] = (),
+    recorder_nice: int = 0,
 ) -> RunResult:
     """Run a scenario through the ROS nodes as separate processes, recording a bag.
 
@@ -190,6 +195,16 @@ def run_system(
         Plant, observer and controller in one process (``ums-control run --compose``,
         :data:`ums_control.system.nodes.COMPOSE_MODULE`), the recorder in its own: the
         same parameter file and bag; node logs and exit codes under ``plant``.
+    fuse : bool
+        Observer and controller in one process, the estimate handed to the controller
+        by a function call and still published (``ums-control run --fuse``,
+        :data:`ums_control.system.nodes.FUSE_MODULE`; with ``compose``, in the composed
+        process): the same bag; node logs and exit codes under ``controller``.
+    cpus, recorder_cpus : tuple of int
+        CPU affinity of the plant, observer and controller processes (``--cpus``) and
+        of the recorder (``--recorder-cpus``); empty: every CPU.
+    recorder_nice : int
+        Niceness added to the recorder (``--recorder-nice``, 0-19): the loop first.
 
     Returns
     -------
@@ -248,6 +263,10 @@ def run_system(
             executor=executor,
             realtime_priority=realtime_priority,
             compose=compose,
+            fuse=fuse,
+            loop_cpus=check_cpus(cpus),
+            recorder_cpus=check_cpus(recorder_cpus),
+            recorder_nice=recorder_nice,
         )
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)

@@ -43,6 +43,8 @@ from .dds import (
 )
 from .roles import (
     COMPOSE_MODULE,
+    FUSE_ARGUMENT,
+    FUSE_MODULE,
     MODES,
     PACKAGE,
     READY_TOPIC,
@@ -50,6 +52,7 @@ from .roles import (
     NodeLaunch,
     NodeRole,
     expected_publishers,
+    fusable,
     node_names,
     node_roles,
     node_wait_subscribers,
@@ -131,6 +134,10 @@ def prepare_run(
     recorder: bool = True,
     realtime_priority: int | None = None,
     compose: bool = False,
+    fuse: bool = False,
+    loop_cpus: tuple[int, ...] = (),
+    recorder_cpus: tuple[int, ...] = (),
+    recorder_nice: int = 0,
 ) -> RunPlan:
     """Validate a run; write its parameter file and discovery profile into ``work_dir``.
 
@@ -160,6 +167,14 @@ def prepare_run(
     compose : bool
         Plant, observer and controller in one process (:func:`system_nodes`); the
         parameter file is the same.
+    fuse : bool
+        Observer and controller in one process, the estimate handed over by a call
+        (:func:`system_nodes`); the plant's ``wait_for`` and the nodes'
+        ``wait_subscribers`` count the estimate's subscribers without the controller.
+    loop_cpus, recorder_cpus : tuple of int
+        CPU affinity of the loop processes and of the recorder (empty: every CPU).
+    recorder_nice : int
+        Niceness added to the recorder process (0-19).
 
     Raises
     ------
@@ -198,6 +213,7 @@ def prepare_run(
         recorder_parameters=rec,
         exit_on_done=True,
         recorder=recorder,
+        fuse=fuse,
     )
     _share_joint_names(doc, run_sf.sections["plant"].get("joint_names"))
     if executor is not None:
@@ -218,14 +234,27 @@ def prepare_run(
     path.write_text(parameter_file_text(doc), encoding="utf-8")
     profile = Path(work_dir) / DISCOVERY_PROFILE_NAME
     profile.write_text(DISCOVERY_PROFILE_XML, encoding="utf-8")
+    if not 0 <= int(recorder_nice) <= 19:
+        raise ConfigError(f"recorder_nice: {recorder_nice} is not in 0..19")
     nodes = system_nodes(
-        sf.model, path, namespace=ns, recorder=recorder, discovery_profile=profile, compose=compose
+        sf.model,
+        path,
+        namespace=ns,
+        recorder=recorder,
+        discovery_profile=profile,
+        compose=compose,
+        fuse=fuse,
+        loop_cpus=tuple(loop_cpus),
+        recorder_cpus=tuple(recorder_cpus),
+        recorder_nice=int(recorder_nice),
     )
     return RunPlan(run_sf, mode, dict(overrides), ns, str(bag), doc, path, nodes)
 
 
 __all__ = [
     "COMPOSE_MODULE",
+    "FUSE_ARGUMENT",
+    "FUSE_MODULE",
     "DISCOVERY_ANNOUNCEMENTS",
     "DISCOVERY_ENV_VAR",
     "DISCOVERY_PROFILE_NAME",
@@ -245,6 +274,7 @@ __all__ = [
     "WRITER_HEARTBEAT",
     "apply_overrides",
     "expected_publishers",
+    "fusable",
     "node_names",
     "node_roles",
     "normalize_namespace",

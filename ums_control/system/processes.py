@@ -124,12 +124,41 @@ def _preexec() -> None:  # pragma: no cover - runs in the child
         libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
 
 
+def _placed(cpus: tuple[int, ...], nice: int) -> Callable[[], None]:
+    """:func:`_preexec`, then the CPU affinity ``cpus`` (empty: unchanged) and ``nice``
+    added to the niceness, inherited by every thread the node creates."""
+
+    def preexec() -> None:  # pragma: no cover - runs in the child
+        _preexec()
+        if cpus:
+            os.sched_setaffinity(0, cpus)
+        if nice:
+            os.nice(nice)
+
+    return preexec
+
+
+def check_cpus(cpus: Sequence[int]) -> tuple[int, ...]:
+    """``cpus`` as a CPU affinity this process may use.
+
+    Raises
+    ------
+    ConfigError
+        A CPU outside this process's own affinity (one line naming the ones it has).
+    """
+    allowed = sorted(os.sched_getaffinity(0))
+    bad = [c for c in cpus if c not in allowed]
+    if bad:
+        raise ConfigError(f"--cpus: CPU {bad[0]} is not one of this machine's {allowed}")
+    return tuple(int(c) for c in cpus)
+
+
 def start_process(
     spec: node_table.NodeLaunch, work: Path, child: Mapping[str, str]
 ) -> NodeProcess:
     """Start the node ``spec`` (``python -m <module> --ros-args ...``), its output in
     ``work/<name>.log``; ``child`` is the environment of every node (:func:`child_env`)."""
-    cmd = [sys.executable, "-m", spec.module, *spec.ros_args()]
+    cmd = [sys.executable, "-m", spec.module, *spec.arguments, *spec.ros_args()]
     log_path = work / f"{spec.name}.log"
     log = log_path.open("wb")
     proc = subprocess.Popen(  # noqa: S603 - our own interpreter and modules
@@ -139,7 +168,7 @@ def start_process(
         stderr=subprocess.STDOUT,
         env=spec.environment(child),
         cwd=os.getcwd(),
-        preexec_fn=_preexec,  # noqa: PLW1509 - setpgid + PDEATHSIG only
+        preexec_fn=_placed(spec.cpus, spec.nice),  # noqa: PLW1509 - no Python state used
     )
     return NodeProcess(spec.name, cmd, proc, log_path, log)
 

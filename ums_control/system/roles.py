@@ -12,7 +12,7 @@ rclpy import here.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -34,6 +34,11 @@ READY_TYPE = "std_msgs/msg/Empty"
 COMPOSE_MODULE = "ums_control.ros.compose"
 """The module of a composed run's one loop process (``ums-control run --compose``): plant,
 observer (FJM) and controller on one executor, each reading its own section."""
+FUSE_MODULE = "ums_control.ros.fuse"
+"""The module of a fused run's observer and controller (``ums-control run --fuse``): one
+process, the estimate handed to the controller by a function call (still published)."""
+FUSE_ARGUMENT = "--fuse"
+""":data:`COMPOSE_MODULE`'s argument for a composed run fused as well."""
 
 
 @dataclass(frozen=True)
@@ -59,12 +64,26 @@ class NodeRole:
     subscribes: tuple[str, ...]
 
 
-def _roles(model: str) -> tuple[NodeRole, ...]:
+def fusable(model: str) -> bool:
+    """Whether a ``model`` system has an observer to fuse with its controller (``--fuse``)."""
+    return any(role == "observer" for role, _p, _s in system_for(model).node_topics)
+
+
+def _roles(model: str, fuse: bool = False) -> tuple[NodeRole, ...]:
+    """The node table; ``fuse``: the controller takes the estimate by call, not the topic."""
     system = system_for(model)
     if not system.runs_on_nodes:
         raise ConfigError(f"model {model!r} {NOT_ON_NODES}")
+    if fuse and not fusable(model):
+        raise ConfigError(f"model {model!r} has no observer: nothing to fuse (--fuse)")
     loop = tuple(
-        NodeRole(role, f"ums_control.ros.{role}_node", f"{role}_node", pubs, subs)
+        NodeRole(
+            role,
+            f"ums_control.ros.{role}_node",
+            f"{role}_node",
+            pubs,
+            tuple(t for t in subs if not (fuse and t == itf.TOPIC_ESTIMATE)),
+        )
         for role, pubs, subs in system.node_topics
     )
     recorder = NodeRole(
@@ -99,7 +118,7 @@ def expected_publishers(model: str) -> dict[str, int]:
     return out
 
 
-def plant_wait_for(model: str, mode: str, recorder: bool = True) -> list[str]:
+def plant_wait_for(model: str, mode: str, recorder: bool = True, fuse: bool = False) -> list[str]:
     """The plant's ``wait_for``: the loop (``auto``) and, with a recorder, the recorder.
 
     With a recorder, in both modes: every topic the plant publishes (but ``/clock``,
@@ -109,13 +128,22 @@ def plant_wait_for(model: str, mode: str, recorder: bool = True) -> list[str]:
     their publisher and subscriber, and the recorder must have advertised
     :data:`READY_TOPIC` (it does once it has matched every publisher of the system),
     so that sample 0 is recorded (``auto`` alone is empty in realtime).
+
+    ``fuse`` (observer and controller in one process, the estimate by call): the
+    estimate's subscribers are the recorder alone; without a recorder ``auto``, whose
+    estimate condition wants a subscriber, is spelled out without it.
     """
     out = ["auto"]
+    if fuse and not recorder:
+        if mode != "lockstep":
+            return []
+        waits = system_for(model).lockstep_waits
+        return [f"{t}:{0 if t == itf.TOPIC_ESTIMATE else s}:{p}" for t, s, p in waits]
     if not recorder:
         return out
     if mode not in MODES:
         raise ValueError(f"mode {mode!r} is not one of {', '.join(MODES)}")
-    roles = _roles(model)
+    roles = _roles(model, fuse)
     for role in roles:
         if role.name == "recorder":
             continue
@@ -128,11 +156,11 @@ def plant_wait_for(model: str, mode: str, recorder: bool = True) -> list[str]:
     return out
 
 
-def node_wait_subscribers(model: str, name: str) -> list[str]:
+def node_wait_subscribers(model: str, name: str, fuse: bool = False) -> list[str]:
     """``wait_subscribers`` of the observer or controller ``name``: each loop topic it
     publishes (not ``/diagnostics``) with the number of nodes of the table, the recorder
-    included, that subscribe it (``topic:n``)."""
-    roles = _roles(model)
+    included, that subscribe it (``topic:n``; ``fuse``: the table of a fused run)."""
+    roles = _roles(model, fuse)
     role = next(r for r in roles if r.name == name)
     return [
         f"{topic}:{sum(1 for r in roles if topic in r.subscribes)}"
@@ -163,9 +191,15 @@ class NodeLaunch:
         Extra environment of the process (defaults: variables already set win);
         :data:`RECORDER_ENV` for the recorder.
     hosts : tuple of str
-        The nodes a composed process runs (:data:`COMPOSE_MODULE`, ``run --compose``),
-        each under its own default name (no ``__node`` remapping); empty for a process
-        of one node.
+        The nodes a composed process runs (:data:`COMPOSE_MODULE`, ``run --compose``;
+        :data:`FUSE_MODULE`, ``run --fuse``), each under its own default name (no
+        ``__node`` remapping); empty for a process of one node.
+    arguments : tuple of str
+        Arguments of the module before ``--ros-args`` (:data:`FUSE_ARGUMENT`).
+    cpus : tuple of int
+        CPU affinity of the process (``run --cpus``; empty: every CPU).
+    nice : int
+        Niceness added to the process (``run --recorder-nice``; 0: none).
     """
 
     name: str
@@ -176,6 +210,9 @@ class NodeLaunch:
     remappings: tuple[tuple[str, str], ...] = ()
     env: tuple[tuple[str, str], ...] = ()
     hosts: tuple[str, ...] = ()
+    arguments: tuple[str, ...] = ()
+    cpus: tuple[int, ...] = ()
+    nice: int = 0
 
     def environment(self, base: Mapping[str, str]) -> dict[str, str]:
         """``base`` with :attr:`env` added where ``base`` does not set the variable."""
@@ -206,6 +243,9 @@ class NodeLaunch:
             "remappings": [list(r) for r in self.remappings],
             "env": [list(e) for e in self.env],
             **({"hosts": list(self.hosts)} if self.hosts else {}),
+            **({"arguments": list(self.arguments)} if self.arguments else {}),
+            **({"cpus": list(self.cpus)} if self.cpus else {}),
+            **({"nice": self.nice} if self.nice else {}),
         }
 
 
@@ -223,6 +263,10 @@ def system_nodes(
     recorder: bool = True,
     discovery_profile: str | Path | None = None,
     compose: bool = False,
+    fuse: bool = False,
+    loop_cpus: tuple[int, ...] = (),
+    recorder_cpus: tuple[int, ...] = (),
+    recorder_nice: int = 0,
 ) -> list[NodeLaunch]:
     """The nodes of one run, in start-up order: recorder, controller, observer, plant.
 
@@ -233,7 +277,12 @@ def system_nodes(
     :data:`DISCOVERY_PROFILE_XML`) every node gets it as :data:`DISCOVERY_ENV_VAR`.
     With ``compose`` the loop nodes are one process, :data:`COMPOSE_MODULE`, named
     ``plant`` (its exit is the run's end, as the plant's) and hosting them all
-    (:attr:`NodeLaunch.hosts`); the recorder stays a process of its own.
+    (:attr:`NodeLaunch.hosts`); the recorder stays a process of its own. With ``fuse``
+    observer and controller are one process, :data:`FUSE_MODULE`, named ``controller``
+    (with ``compose`` too: the composed process gets :data:`FUSE_ARGUMENT`).
+    ``loop_cpus`` / ``recorder_cpus``: the CPU affinity of the loop processes / the
+    recorder; ``recorder_nice``: the recorder's niceness (:attr:`NodeLaunch.cpus`,
+    :attr:`NodeLaunch.nice`).
     """
     ns = normalize_namespace(namespace)
     files = (str(params_file),)
@@ -254,9 +303,22 @@ def system_nodes(
         for r in _roles(model)
         if recorder or r.name != "recorder"
     ]
-    rec = [n for n in out if n.name == "recorder"]
+    rec = [
+        replace(n, cpus=tuple(recorder_cpus), nice=int(recorder_nice))
+        for n in out
+        if n.name == "recorder"
+    ]
     loop = [n for n in out if n.name != "recorder"]
+    if fuse and not fusable(model):
+        raise ConfigError(f"model {model!r} has no observer: nothing to fuse (--fuse)")
+    cpus = tuple(loop_cpus)
     if compose:
         hosts = tuple(n.name for n in loop)
-        loop = [NodeLaunch("plant", COMPOSE_MODULE, "", ns, files, remaps, common, hosts)]
+        extra = (FUSE_ARGUMENT,) if fuse else ()
+        loop = [NodeLaunch("plant", COMPOSE_MODULE, "", ns, files, remaps, common, hosts, extra)]
+    elif fuse:
+        hosts = ("observer", "controller")
+        fused = NodeLaunch("controller", FUSE_MODULE, "", ns, files, remaps, common, hosts)
+        loop = [n for n in loop if n.name not in hosts] + [fused]
+    loop = [replace(n, cpus=cpus) for n in loop]
     return rec + loop[::-1]

@@ -103,6 +103,7 @@ def run_parameter_file(
     recorder_parameters: Mapping[str, Any] | None = None,
     exit_on_done: bool = True,
     recorder: bool = True,
+    fuse: bool = False,
 ) -> dict[str, Any]:
     """The parameter file of one run, given to every node (``--params-file``).
 
@@ -124,8 +125,9 @@ def run_parameter_file(
         :func:`run_overrides` (``mode`` is added).
     recorder_parameters : mapping, optional
         The recorder's section (``parameters_yaml``, ``bag``, ``status_file``, ...).
-    exit_on_done, recorder : bool
-        See :func:`system_nodes`.
+    exit_on_done, recorder, fuse : bool
+        See :func:`system_nodes` (``fuse``: the ``wait_for`` and ``wait_subscribers`` of
+        a fused run, whose controller does not subscribe the estimate).
     """
     if mode not in MODES:
         raise ValueError(f"mode {mode!r} is not one of {', '.join(MODES)}")
@@ -146,11 +148,11 @@ def run_parameter_file(
             params.setdefault("qos_depth", LOOP_QOS_DEPTH)
             if role.name == "plant":
                 params["exit_on_done"] = bool(exit_on_done)
-                params["wait_for"] = plant_wait_for(model, mode, recorder)
+                params["wait_for"] = plant_wait_for(model, mode, recorder, fuse)
                 if recorder:
                     params.setdefault("wait_settle", SETTLE_WITH_RECORDER)
             elif recorder:
-                params["wait_subscribers"] = node_wait_subscribers(model, role.name)
+                params["wait_subscribers"] = node_wait_subscribers(model, role.name, fuse)
         doc[f"/**/{role.name}"] = {"ros__parameters": params}
     return doc
 
