@@ -275,6 +275,9 @@ def measure_realtime(
     namespace: str = "",
     tag: str = "rt",
     priority: int = 0,
+    fuse: bool = False,
+    placement: dict[str, Any] | None = None,
+    compose: bool = False,
 ) -> RealtimeRun:
     """One real-time run of ``scenario`` through :func:`run_system`, measured.
 
@@ -283,8 +286,10 @@ def measure_realtime(
     measurement-to-command latency; ``on_poll`` samples CPU and RSS of every node;
     the bag gives the recorded samples and every node's ``/diagnostics``. With
     ``priority`` > 0 the plant, observer, controller and the probe run SCHED_FIFO at
-    that priority (``realtime_priority``). Failures become ``error`` /
-    ``probe_error`` entries of ``figures``.
+    that priority (``realtime_priority``). ``fuse``, ``compose``: observer and controller
+    fused (``run --fuse``), the loop in one process (``run --compose``); ``placement``:
+    :func:`run_system`'s ``cpus``, ``recorder_cpus``, ``recorder_nice``. Failures become
+    ``error`` / ``probe_error`` entries of ``figures``.
     """
     run = RealtimeRun()
     out = run.figures
@@ -313,7 +318,10 @@ def measure_realtime(
                 break
             time.sleep(0.05)
         poll = _Poll(True)
-        res = _run("realtime", duration, dom, work, poll, scenario, namespace, tag, priority, True)
+        res = _run(
+            "realtime", duration, dom, work, poll, scenario, namespace, tag, priority, True,
+            compose=compose, fuse=fuse, placement=placement,
+        )  # fmt: skip
         out["realtime_priority"] = int(priority)
         if res.exit_code != 0:  # e.g. the recorder fell behind: still measure the bag
             out["run_failure"] = str(res.message)[:300]

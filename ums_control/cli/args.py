@@ -108,8 +108,8 @@ domain_id = _integer(lambda v: 0 <= v <= 232, "a ROS domain id in 0..232")
 """``--domain-id``."""
 priority_or_off = _integer(lambda v: 0 <= v <= 99, "a SCHED_FIFO priority in 0..99 (0: off)")
 """``--realtime-priority`` of ``run`` and ``benchmark``."""
-niceness = _integer(lambda v: 0 <= v <= 19, "a niceness in 0..19")
-"""``run --recorder-nice``."""
+niceness = _integer(lambda v: -20 <= v <= 19, "a niceness in -20..19")
+"""``run --nice`` and ``--recorder-nice``."""
 
 
 def cpu_list(text: str) -> tuple[int, ...]:

@@ -96,11 +96,19 @@ def add_run_arguments(p: Any) -> None:
         help="CPU affinity of the recorder (default: all)",
     )
     p.add_argument(
+        "--nice",
+        type=num.niceness,
+        default=0,
+        metavar="N",
+        help="niceness -20..19 of plant, observer and controller (default scheduler; below 0 "
+        "needs CAP_SYS_NICE or a nice limit; default 0)",
+    )
+    p.add_argument(
         "--recorder-nice",
         type=num.niceness,
         default=0,
         metavar="N",
-        help="niceness 0-19 added to the recorder (the loop first; default 0)",
+        help="niceness -20..19 of the recorder (10: the loop first; default 0)",
     )
     p.add_argument("--keep-logs", action="store_true", help="keep the node logs of a clean run")
     p.add_argument("--timeout", type=num.duration, help="wall-time limit [s]")
@@ -136,6 +144,7 @@ def cmd_run(args: Any) -> int:
         fuse=args.fuse,
         cpus=args.cpus,
         recorder_cpus=args.recorder_cpus,
+        loop_nice=args.nice,
         recorder_nice=args.recorder_nice,
     )
     out = sys.stderr if args.json == "-" else sys.stdout  # keep stdout pure JSON then

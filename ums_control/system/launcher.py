@@ -143,6 +143,7 @@ def run_system(
     cpus: tuple[int, ...] = (),
     recorder_cpus: tuple[int, ...] = (),
     recorder_nice: int = 0,
+    loop_nice: int = 0,
 ) -> RunResult:
     """Run a scenario through the ROS nodes as separate processes, recording a bag.
 
@@ -203,8 +204,10 @@ def run_system(
     cpus, recorder_cpus : tuple of int
         CPU affinity of the plant, observer and controller processes (``--cpus``) and
         of the recorder (``--recorder-cpus``); empty: every CPU.
-    recorder_nice : int
-        Niceness added to the recorder (``--recorder-nice``, 0-19): the loop first.
+    loop_nice, recorder_nice : int
+        Niceness (-20..19) of the plant, observer and controller processes (``--nice``)
+        and of the recorder (``--recorder-nice``): on the default scheduler, the loop's
+        share of a loaded CPU (below 0 needs CAP_SYS_NICE or a nice limit).
 
     Returns
     -------
@@ -267,6 +270,7 @@ def run_system(
             loop_cpus=check_cpus(cpus),
             recorder_cpus=check_cpus(recorder_cpus),
             recorder_nice=recorder_nice,
+            loop_nice=loop_nice,
         )
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)

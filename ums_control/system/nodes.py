@@ -118,6 +118,40 @@ def _share_joint_names(doc: dict[str, Any], names: Any) -> None:
             section["ros__parameters"].setdefault("joint_names", [str(n) for n in names])
 
 
+def _may_raise_priority() -> bool:
+    """Root, CAP_SYS_NICE (bit 23 of the effective capabilities) or an RLIMIT_NICE."""
+    import os
+    import resource
+
+    if os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_NICE)[0] > 20:
+        return True
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            caps = next((ln.split()[1] for ln in f if ln.startswith("CapEff:")), "0")
+        return bool(int(caps, 16) >> 23 & 1)
+    except (OSError, ValueError):
+        return False
+
+
+def check_nice(option: str, nice: int) -> None:
+    """Refuse a niceness outside -20..19, or below 0 that this user may not set.
+
+    Raises
+    ------
+    ConfigError
+        One line naming ``option`` (a process start would fail otherwise).
+    """
+    from ..config import ConfigError
+
+    if not -20 <= int(nice) <= 19:
+        raise ConfigError(f"{option}: {nice} is not in -20..19")
+    if nice < 0 and not _may_raise_priority():
+        raise ConfigError(
+            f"{option} {nice}: a niceness below 0 needs CAP_SYS_NICE or a nice limit "
+            "(/etc/security/limits.conf)"
+        )
+
+
 def prepare_run(
     scenario: str | Path,
     work_dir: str | Path,
@@ -138,6 +172,7 @@ def prepare_run(
     loop_cpus: tuple[int, ...] = (),
     recorder_cpus: tuple[int, ...] = (),
     recorder_nice: int = 0,
+    loop_nice: int = 0,
 ) -> RunPlan:
     """Validate a run; write its parameter file and discovery profile into ``work_dir``.
 
@@ -173,8 +208,9 @@ def prepare_run(
         ``wait_subscribers`` count the estimate's subscribers without the controller.
     loop_cpus, recorder_cpus : tuple of int
         CPU affinity of the loop processes and of the recorder (empty: every CPU).
-    recorder_nice : int
-        Niceness added to the recorder process (0-19).
+    loop_nice, recorder_nice : int
+        Niceness of the loop processes and of the recorder (-20..19; below 0 refused
+        without CAP_SYS_NICE or a nice limit, :func:`check_nice`).
 
     Raises
     ------
@@ -234,8 +270,8 @@ def prepare_run(
     path.write_text(parameter_file_text(doc), encoding="utf-8")
     profile = Path(work_dir) / DISCOVERY_PROFILE_NAME
     profile.write_text(DISCOVERY_PROFILE_XML, encoding="utf-8")
-    if not 0 <= int(recorder_nice) <= 19:
-        raise ConfigError(f"recorder_nice: {recorder_nice} is not in 0..19")
+    check_nice("--nice", loop_nice)
+    check_nice("--recorder-nice", recorder_nice)
     nodes = system_nodes(
         sf.model,
         path,
@@ -247,6 +283,7 @@ def prepare_run(
         loop_cpus=tuple(loop_cpus),
         recorder_cpus=tuple(recorder_cpus),
         recorder_nice=int(recorder_nice),
+        loop_nice=int(loop_nice),
     )
     return RunPlan(run_sf, mode, dict(overrides), ns, str(bag), doc, path, nodes)
 
@@ -269,6 +306,7 @@ __all__ = [
     "RECORDER_ENV",
     "RECORDER_EXECUTOR",
     "RunPlan",
+    "check_nice",
     "READY_TYPE",
     "SETTLE_WITH_RECORDER",
     "WRITER_HEARTBEAT",

@@ -125,15 +125,16 @@ def _preexec() -> None:  # pragma: no cover - runs in the child
 
 
 def _placed(cpus: tuple[int, ...], nice: int) -> Callable[[], None]:
-    """:func:`_preexec`, then the CPU affinity ``cpus`` (empty: unchanged) and ``nice``
-    added to the niceness, inherited by every thread the node creates."""
+    """:func:`_preexec`, then the CPU affinity ``cpus`` (empty: unchanged) and the niceness
+    ``nice`` (0: unchanged; checked by :func:`.nodes.check_nice`), inherited by every
+    thread the node creates."""
 
     def preexec() -> None:  # pragma: no cover - runs in the child
         _preexec()
         if cpus:
             os.sched_setaffinity(0, cpus)
         if nice:
-            os.nice(nice)
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
 
     return preexec
 

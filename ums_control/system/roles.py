@@ -199,7 +199,7 @@ class NodeLaunch:
     cpus : tuple of int
         CPU affinity of the process (``run --cpus``; empty: every CPU).
     nice : int
-        Niceness added to the process (``run --recorder-nice``; 0: none).
+        Niceness of the process (``run --nice``, ``--recorder-nice``; 0: unchanged).
     """
 
     name: str
@@ -267,6 +267,7 @@ def system_nodes(
     loop_cpus: tuple[int, ...] = (),
     recorder_cpus: tuple[int, ...] = (),
     recorder_nice: int = 0,
+    loop_nice: int = 0,
 ) -> list[NodeLaunch]:
     """The nodes of one run, in start-up order: recorder, controller, observer, plant.
 
@@ -281,7 +282,7 @@ def system_nodes(
     observer and controller are one process, :data:`FUSE_MODULE`, named ``controller``
     (with ``compose`` too: the composed process gets :data:`FUSE_ARGUMENT`).
     ``loop_cpus`` / ``recorder_cpus``: the CPU affinity of the loop processes / the
-    recorder; ``recorder_nice``: the recorder's niceness (:attr:`NodeLaunch.cpus`,
+    recorder; ``loop_nice`` / ``recorder_nice``: their niceness (:attr:`NodeLaunch.cpus`,
     :attr:`NodeLaunch.nice`).
     """
     ns = normalize_namespace(namespace)
@@ -320,5 +321,5 @@ def system_nodes(
         hosts = ("observer", "controller")
         fused = NodeLaunch("controller", FUSE_MODULE, "", ns, files, remaps, common, hosts)
         loop = [n for n in loop if n.name not in hosts] + [fused]
-    loop = [replace(n, cpus=cpus) for n in loop]
+    loop = [replace(n, cpus=cpus, nice=int(loop_nice)) for n in loop]
     return rec + loop[::-1]
