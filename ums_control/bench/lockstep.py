@@ -11,7 +11,11 @@
   (:func:`ums_control.ros.compose.compose` on one EventsExecutor, samples per second
   from the plant's start to its end), then ``ums-control run --compose`` (the
   recorder in its own process, the same bag), unprofiled for its rate beside the
-  pipeline's and profiled for its breakdown (keys ``composed_*``).
+  pipeline's and profiled for its breakdown (keys ``composed_*``);
+* :func:`fused_part` — observer and controller fused (``ums-control run --fuse``: two
+  node processes and the recorder, two hops per sample), unprofiled beside the pipeline
+  and the ring, profiled for its breakdown (keys ``fused_*``), and composed and fused
+  (bare, and ``run --compose --fuse``; keys ``composed_fused_*``, ``compose_fuse_run_*``).
 
 The profiled runs' own rates are reported too (``*_profiled_samples_per_s``): the
 instrumentation costs a few clock reads per callback and publish. With ``--quick``
@@ -40,10 +44,11 @@ from ums_control.ros.command_line import remember_arguments
 from ums_control.ros.runner import make_executor
 
 params, kind, life = sys.argv[1], sys.argv[2], float(sys.argv[3])
+fuse = sys.argv[4] == "fuse"
 ros_args = ["composed", "--ros-args", "--params-file", params]
 rclpy.init(args=ros_args)
 remember_arguments(rclpy.utilities.get_default_context(), ros_args)  # the nodes read them
-nodes = compose()
+nodes = compose(fuse=fuse)
 ex = make_executor(kind)
 for n in nodes:
     ex.add_node(n)
@@ -69,12 +74,18 @@ for n in nodes:
 
 
 def _rate_run(
-    out: dict[str, Any], key: str, duration: float, dom: int, work: Path, compose: bool
+    out: dict[str, Any],
+    key: str,
+    duration: float,
+    dom: int,
+    work: Path,
+    compose: bool,
+    fuse: bool = False,
 ) -> float | None:
     """An unprofiled lock-step run through the launcher: samples per second, bag samples."""
     poll = _Poll(False)
     t0 = time.monotonic()
-    res = _run("lockstep", duration, dom, work, poll, tag=key, compose=compose)
+    res = _run("lockstep", duration, dom, work, poll, tag=key, compose=compose, fuse=fuse)
     out[f"{key}_bag_samples"] = _bag_samples(res)
     out[f"{key}_total_wall_s"] = round(time.monotonic() - t0, 2)
     rate = poll.rate()
@@ -84,7 +95,12 @@ def _rate_run(
 
 
 def profiled_run(
-    label: str, duration: float, dom: int, work: Path, compose: bool = False
+    label: str,
+    duration: float,
+    dom: int,
+    work: Path,
+    compose: bool = False,
+    fuse: bool = False,
 ) -> dict[str, Any]:
     """A lock-step run with ``$UMS_LOOP_PROFILE`` set: :func:`.breakdown.breakdown` figures.
 
@@ -98,7 +114,7 @@ def profiled_run(
     env[ENV] = str(pdir)
     poll = _Poll(True)
     res = _run("lockstep", duration, dom, work, poll, tag=f"profiled_{label}", compose=compose,
-               env=env)  # fmt: skip
+               env=env, fuse=fuse)  # fmt: skip
     profiles = read_profiles(pdir)
     span_s = max((float(p.get("span_wall_ns", 0)) for p in profiles), default=0.0) / 1e9
     extra = {}
@@ -140,17 +156,27 @@ def pipeline_part(out: dict[str, Any], sizes: Sizes, dom: int, work: Path) -> No
         out["pipeline_breakdown_error"] = str(exc)[:300]
 
 
-def _bare_composed(out: dict[str, Any], duration: float, dom: int, work: Path) -> None:
+def _bare_composed(
+    out: dict[str, Any], duration: float, dom: int, work: Path, fuse: bool = False
+) -> None:
     from ..system.nodes import prepare_run
 
-    cdir = work / "composed"
+    key = "composed_fused" if fuse else "composed"
+    cdir = work / key
     cdir.mkdir(exist_ok=True)
     plan = prepare_run(
-        SCENARIO, cdir, mode="lockstep", duration=duration, recorder=False, executor="events"
+        SCENARIO,
+        cdir,
+        mode="lockstep",
+        duration=duration,
+        recorder=False,
+        executor="events",
+        fuse=fuse,
     )
     life = duration * 20.0 + 60.0
+    how = "fuse" if fuse else "topic"
     proc = subprocess.Popen(
-        [sys.executable, "-c", _COMPOSED, str(plan.params_file), "events", str(life)],
+        [sys.executable, "-c", _COMPOSED, str(plan.params_file), "events", str(life), how],
         env=_env(dom),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -165,9 +191,9 @@ def _bare_composed(out: dict[str, Any], duration: float, dom: int, work: Path) -
         raise RuntimeError(f"composed run did not finish: {res}")
     wall = float(res["loop_wall_s"])
     sim = int(res["k"]) * float(res["dt"])
-    out["composed_samples"] = int(res["samples"])
-    out["composed_samples_per_s_plant_start_to_done"] = round(int(res["samples"]) / wall, 1)
-    out["composed_sim_s_per_wall_s"] = round(sim / wall, 2)
+    out[f"{key}_samples"] = int(res["samples"])
+    out[f"{key}_samples_per_s_plant_start_to_done"] = round(int(res["samples"]) / wall, 1)
+    out[f"{key}_sim_s_per_wall_s"] = round(sim / wall, 2)
 
 
 def composed_part(out: dict[str, Any], sizes: Sizes, dom: int, work: Path) -> None:
@@ -195,6 +221,38 @@ def composed_part(out: dict[str, Any], sizes: Sizes, dom: int, work: Path) -> No
         out["composed_breakdown_error"] = str(exc)[:300]
 
 
+def fused_part(out: dict[str, Any], sizes: Sizes, dom: int, work: Path) -> None:
+    """Observer and controller fused (``run --fuse``): its rate beside the pipeline's and the
+    ring's, its breakdown (``fused_*``), and composed and fused (bare, ``run --compose
+    --fuse``)."""
+    try:
+        if sizes.rate_runs:
+            rate = _rate_run(out, "lockstep_fused", sizes.lockstep, dom, work, False, True)
+            floor = out.get("ring_floor_events_round_trips_per_s")
+            pipe = out.get("lockstep_pipeline_samples_per_s_recorder_count_over_wall")
+            if rate is not None and floor:
+                out["lockstep_fused_over_ring_floor_events"] = round(rate / float(floor), 3)
+            if rate is not None and pipe:
+                out["lockstep_fused_over_pipeline"] = round(rate / float(pipe), 2)
+    except Exception as exc:  # noqa: BLE001
+        out["lockstep_fused_error"] = str(exc)[:300]
+    try:
+        out.update(profiled_run("fused", sizes.lockstep, dom, work, fuse=True))
+    except Exception as exc:  # noqa: BLE001
+        out["fused_breakdown_error"] = str(exc)[:300]
+    try:
+        _bare_composed(out, sizes.composed, dom, work, fuse=True)
+    except Exception as exc:  # noqa: BLE001
+        out["composed_fused_error"] = str(exc)[:300]
+    try:
+        if sizes.rate_runs:
+            rate = _rate_run(out, "compose_fuse_run", sizes.lockstep, dom, work, True, True)
+            if rate is not None:
+                out["compose_fuse_run_sim_s_per_wall_s"] = round(rate * _dt(), 2)
+    except Exception as exc:  # noqa: BLE001
+        out["compose_fuse_run_error"] = str(exc)[:300]
+
+
 def _dt() -> float:
     from ..config import load_scenario
 
@@ -205,9 +263,16 @@ def breakdown_tables(figures: dict[str, Any]) -> str:
     """The pipeline's and the composed run's breakdown tables (what the benchmark prints)."""
     return "\n".join(
         breakdown_text(figures, label)
-        for label in ("pipeline", "composed")
+        for label in ("pipeline", "fused", "composed")
         if f"{label}_wall_us" in figures
     )
 
 
-__all__ = ["breakdown_tables", "composed_part", "pipeline_part", "profiled_run", "ring_part"]
+__all__ = [
+    "breakdown_tables",
+    "composed_part",
+    "fused_part",
+    "pipeline_part",
+    "profiled_run",
+    "ring_part",
+]

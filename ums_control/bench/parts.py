@@ -2,11 +2,12 @@
 
 Every part of the benchmark (bag writing, the offline FJM run, ``simulate`` against a
 plain-numpy loop, the Monte Carlo, the large task; start-up, the bare ring, the
-lock-step pipeline, real time at 1 kHz on the default scheduler and with SCHED_FIFO,
-composed mode) runs through :func:`run_part`: its figures go into the flat result, an
-exception becomes ``<part>_error``, and :class:`PartStatus` says how many rows it
-produced and which ``*_error`` entries it left. ``ums-control benchmark`` prints the
-status of every part at the end and exits 1 when one failed; the CI smoke test
+lock-step pipeline, observer and controller fused, real time at 1 kHz on the default
+scheduler, with SCHED_FIFO and with the default scheduler's options, composed mode) runs
+through :func:`run_part`: its figures go into the flat result, an exception becomes
+``<part>_error``, and :class:`PartStatus` says how many rows it produced and which
+``*_error`` entries it left. ``ums-control benchmark`` prints the status of every part at
+the end and exits 1 when one failed; the CI smoke test
 (``test/analysis/test_benchmark_smoke.py``) runs ``--quick`` and asserts exactly that.
 """
 
@@ -21,7 +22,10 @@ OFFLINE_PARTS = (
     "bag_writing", "fjm_run", "simulate_process", "class1", "montecarlo", "large_task"
 )  # fmt: skip
 """The offline parts, in the order they run (the last two: ``--montecarlo`` too)."""
-ROS_PARTS = ("startup", "ring", "lockstep", "realtime", "realtime_fifo", "composed")
+ROS_PARTS = (
+    "startup", "ring", "lockstep", "fused", "realtime", "realtime_fifo", "realtime_options",
+    "composed",
+)  # fmt: skip
 """The ROS parts, in the order they run."""
 
 

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import subprocess
 import sys
 import time
@@ -286,7 +287,8 @@ def measure_realtime(
     measurement-to-command latency; ``on_poll`` samples CPU and RSS of every node;
     the bag gives the recorded samples and every node's ``/diagnostics``. With
     ``priority`` > 0 the plant, observer, controller and the probe run SCHED_FIFO at
-    that priority (``realtime_priority``). ``fuse``, ``compose``: observer and controller
+    that priority (``realtime_priority``); with a ``loop_nice`` in ``placement`` the probe
+    gets that niceness too. ``fuse``, ``compose``: observer and controller
     fused (``run --fuse``), the loop in one process (``run --compose``); ``placement``:
     :func:`run_system`'s ``cpus``, ``recorder_cpus``, ``recorder_nice``. Failures become
     ``error`` / ``probe_error`` entries of ``figures``.
@@ -295,6 +297,7 @@ def measure_realtime(
     out = run.figures
     stop = work / f"{tag}_probe.stop"
     res_file = work / f"{tag}_probe.json"
+    nice = int((placement or {}).get("loop_nice", 0))  # the probe as the loop (FIFO too)
     probe = subprocess.Popen(
         [
             sys.executable,
@@ -309,6 +312,7 @@ def measure_realtime(
         env=_env(dom),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        preexec_fn=(lambda: os.setpriority(os.PRIO_PROCESS, 0, nice)) if nice else None,  # noqa: PLW1509
     )
     rate_hz = _scenario_rate(scenario)
     try:
@@ -387,15 +391,45 @@ def measure_realtime(
     return run
 
 
-def _realtime(out: dict[str, Any], sizes: Sizes, dom: int, work: Path, priority: int = 0) -> None:
+NICE_LOOP = -10
+"""Niceness of the loop processes in the real-time option runs (``run --nice``)."""
+NICE_RECORDER = 10
+"""Niceness of the recorder there (``run --recorder-nice``)."""
+REALTIME_OPTIONS: dict[str, dict[str, Any]] = {
+    "nice": {"placement": {"loop_nice": NICE_LOOP, "recorder_nice": NICE_RECORDER}},
+    "fuse_nice": {
+        "fuse": True,
+        "placement": {"loop_nice": NICE_LOOP, "recorder_nice": NICE_RECORDER},
+    },
+}
+"""The default-scheduler options measured at 1 kHz besides the plain run (keys
+``realtime_<name>_*``): the loop at a higher CFS weight than the rest of the machine and
+the recorder at a lower one, alone and with observer and controller fused."""
+
+
+def _realtime(
+    out: dict[str, Any],
+    sizes: Sizes,
+    dom: int,
+    work: Path,
+    priority: int = 0,
+    option: str = "",
+) -> None:
+    kw = REALTIME_OPTIONS[option] if option else {}
     run = measure_realtime(
-        SCENARIO, sizes.realtime, dom, work, tag=f"rt{priority}", priority=priority
+        SCENARIO, sizes.realtime, dom, work, tag=f"rt{priority}{option}", priority=priority, **kw
     )
-    prefix = "realtime_fifo_" if priority else "realtime_"
+    prefix = "realtime_fifo_" if priority else f"realtime_{option}_" if option else "realtime_"
     for key, value in run.figures.items():
         if key == "duration_s":
             key = "1kHz_duration_s"
         out[f"{prefix}{key}"] = value
+
+
+def realtime_options(out: dict[str, Any], sizes: Sizes, doms: list[int], work: Path) -> None:
+    """Every run of :data:`REALTIME_OPTIONS`, one after the other, each in its domain."""
+    for option, dom in zip(REALTIME_OPTIONS, doms):
+        _realtime(out, sizes, dom, work, 0, option)
 
 
 def _startup(out: dict[str, Any], sizes: Sizes, dom: int, work: Path) -> None:

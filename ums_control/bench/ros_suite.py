@@ -3,9 +3,10 @@
 :func:`ros_benchmarks` runs the parts of :data:`.parts.ROS_PARTS` in order, each in its
 own ``ROS_DOMAIN_ID`` (:mod:`.ros`): start-up to sample 0 (:mod:`.startup`), the bare
 ring (:func:`.lockstep.ring_part`), the lock-step pipeline and its breakdown
-(:func:`.lockstep.pipeline_part`), real time at 1 kHz on the default scheduler and
-with SCHED_FIFO (:func:`.ros.measure_realtime`), composed mode
-(:func:`.lockstep.composed_part`).
+(:func:`.lockstep.pipeline_part`), observer and controller fused
+(:func:`.lockstep.fused_part`), real time at 1 kHz on the default scheduler, with
+SCHED_FIFO (:func:`.ros.measure_realtime`) and with the default scheduler's options
+(:func:`.ros.realtime_options`), composed mode (:func:`.lockstep.composed_part`).
 """
 
 from __future__ import annotations
@@ -21,9 +22,9 @@ from typing import Any
 import numpy as np
 
 from .children import _domains
-from .lockstep import composed_part, pipeline_part, ring_part
+from .lockstep import composed_part, fused_part, pipeline_part, ring_part
 from .parts import PartStatus, run_part
-from .ros import FIFO_PRIORITY, FULL, QUICK, SCENARIO, _realtime, _startup
+from .ros import FIFO_PRIORITY, FULL, QUICK, SCENARIO, _realtime, _startup, realtime_options
 
 
 def ros_benchmarks(
@@ -46,13 +47,15 @@ def ros_benchmarks(
     }
     work = Path(tempfile.mkdtemp(prefix="ums_ros_bench_"))
     try:
-        doms = _domains(7)
+        doms = _domains(10)
         steps: list[tuple[str, Callable[[dict[str, Any]], None]]] = [
             ("startup", lambda o: _startup(o, sizes, doms[6], work)),
             ("ring", lambda o: ring_part(o, sizes, doms[:2])),
             ("lockstep", lambda o: pipeline_part(o, sizes, doms[2], work)),
+            ("fused", lambda o: fused_part(o, sizes, doms[7], work)),
             ("realtime", lambda o: _realtime(o, sizes, doms[3], work)),
             ("realtime_fifo", lambda o: _realtime(o, sizes, doms[5], work, FIFO_PRIORITY)),
+            ("realtime_options", lambda o: realtime_options(o, sizes, doms[8:10], work)),
             ("composed", lambda o: composed_part(o, sizes, doms[4], work)),
         ]
         if quick:
