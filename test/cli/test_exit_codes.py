@@ -218,13 +218,15 @@ def test_no_numeric_option_is_left_unchecked() -> None:
     assert plain == [], plain
 
 
-@pytest.mark.parametrize("command,option", [(c, o) for c, o, _ in _numeric_options()])
+@pytest.mark.parametrize("command,option,kind", _numeric_options())
 def test_a_bad_number_is_one_line_and_exit_2(
-    command: str, option: str, capsys: pytest.CaptureFixture[str]
+    command: str, option: str, kind: object, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """Parsed only (a number let through would start the command: a tune, a benchmark)."""
+    """Parsed only (a number let through would start the command: a tune, a benchmark).
+
+    A niceness may be negative (``run --nice -10``): below -20 is its bad value."""
     parser = cli.build_parser()
-    for bad in ("-5", "nan", "ten"):
+    for bad in ("-21" if kind is num.niceness else "-5", "nan", "ten"):
         with pytest.raises(SystemExit) as exc:
             parser.parse_args([command, option, bad])
         assert exc.value.code == 2, (command, option, bad)
