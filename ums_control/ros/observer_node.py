@@ -9,7 +9,9 @@ intervals of any length, design.md §7.1) —, the object the offline simulator 
 Data flow (docs/design.md §7): on a ``joint_states`` sample j (measurement y_j stamped t_j)
 the node advances x̂_{j-1} → x̂_j over Δ = t_j − t_{j-1} with the *stored* y_{j-1}
 and the effort u applied over that interval, stores y_j, and publishes x̂_j
-stamped t_j on ``joint_states/estimate`` (positions x̂1, x̂3; velocities x̂2, x̂4).
+stamped t_j on ``joint_states/estimate`` (positions x̂1, x̂3; velocities x̂2, x̂4);
+fused with the controller in one process (:mod:`.fuse`) it first hands x̂_j to the
+controller by a call.
 On the first sample it publishes the initial estimate. With our plant
 (t_k = k·dt, effort field u_{k-1}) this is the offline scheme exactly: Δ = dt, one
 Euler step at t_{k-1} = (k−1)·dt.
