@@ -392,19 +392,16 @@ def measure_realtime(
 
 
 NICE_LOOP = -10
-"""Niceness of the loop processes in the real-time option runs (``run --nice``)."""
-NICE_RECORDER = 10
-"""Niceness of the recorder there (``run --recorder-nice``)."""
+"""Niceness of the loop processes (and the probe) in the real-time option runs (``run
+--nice``). The recorder keeps 0: at ``--recorder-nice 10`` it fell behind and lost samples
+in 2 of 2 hand-run 20 s runs at a load of 9-10 (docs/benchmarks.md)."""
 REALTIME_OPTIONS: dict[str, dict[str, Any]] = {
-    "nice": {"placement": {"loop_nice": NICE_LOOP, "recorder_nice": NICE_RECORDER}},
-    "fuse_nice": {
-        "fuse": True,
-        "placement": {"loop_nice": NICE_LOOP, "recorder_nice": NICE_RECORDER},
-    },
+    "nice": {"placement": {"loop_nice": NICE_LOOP}},
+    "fuse_nice": {"fuse": True, "placement": {"loop_nice": NICE_LOOP}},
 }
 """The default-scheduler options measured at 1 kHz besides the plain run (keys
-``realtime_<name>_*``): the loop at a higher CFS weight than the rest of the machine and
-the recorder at a lower one, alone and with observer and controller fused."""
+``realtime_<name>_*``): the loop at a higher CFS weight than the rest of the machine, alone
+and with observer and controller fused."""
 
 
 def _realtime(

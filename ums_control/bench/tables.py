@@ -103,8 +103,8 @@ README_ROWS: tuple[tuple[str, str, str, str, str], ...] = (
     *[
         row
         for prefix, title in (
-            ("realtime_nice_", "default scheduler, loop (and probe) at nice -10, recorder at "
-             "nice 10 (`--nice -10 --recorder-nice 10`): achieved plant rate"),
+            ("realtime_nice_", "default scheduler, loop (and probe) at nice -10 (`--nice -10`): "
+             "achieved plant rate"),
             ("realtime_fuse_nice_", "same and `--fuse`: achieved plant rate"),
         )
         for row in (
