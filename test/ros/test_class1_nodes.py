@@ -46,14 +46,22 @@ def cartpole_file(tmp: Path) -> Path:
     return path
 
 
-def test_lockstep_class1_run_equals_offline_bit_for_bit(tmp_path: Path) -> None:
+@pytest.mark.parametrize("fuse", [False, True])
+def test_lockstep_class1_run_equals_offline_bit_for_bit(tmp_path: Path, fuse: bool) -> None:
+    """Separate processes, or observer and controller fused (``run --fuse``)."""
     from ums_control.bag.signals import signals_from_bag
     from ums_control.system.launcher import run_system
 
     path = cartpole_file(tmp_path)
     bag = tmp_path / "class1"
     res = run_system(
-        str(path), mode="lockstep", duration=2.0, bag=bag, progress=False, work_parent=tmp_path
+        str(path),
+        mode="lockstep",
+        duration=2.0,
+        bag=bag,
+        progress=False,
+        work_parent=tmp_path,
+        fuse=fuse,
     )
     assert res.exit_code == 0, res.message
     run = signals_from_bag(bag)
