@@ -17,6 +17,7 @@ from typing import Any, cast
 
 from rclpy.node import Node
 
+from ..system.roles import FUSE_ARGUMENT  # the launcher's, declared once
 from ..systems import system_for
 from .controller_node import ControllerNode
 from .fuse import fuse_estimate
@@ -25,11 +26,6 @@ from .plant_node import PlantNode
 from .runner import run_node, wants_help
 
 __all__ = ["FUSE_ARGUMENT", "compose", "compose_main"]
-
-
-FUSE_ARGUMENT = "--fuse"
-"""The argument of :func:`compose_main` (before ``--ros-args``) that fuses observer and
-controller (:mod:`.fuse`)."""
 
 
 def compose(*, fuse: bool = False, **kwargs: Any) -> list[Node]:
