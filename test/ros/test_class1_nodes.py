@@ -60,18 +60,32 @@ def cartpole_file(tmp: Path, robust: bool = False) -> Path:
     return path
 
 
-@pytest.mark.parametrize("robust", [False, True], ids=["paper", "disturbance_observer"])
-def test_lockstep_class1_run_equals_offline_bit_for_bit(tmp_path: Path, robust: bool) -> None:
+@pytest.mark.parametrize(
+    ("robust", "fuse"),
+    [(False, False), (True, False), (True, True)],
+    ids=["paper", "disturbance_observer", "disturbance_observer_fused"],
+)
+def test_lockstep_class1_run_equals_offline_bit_for_bit(
+    tmp_path: Path, robust: bool, fuse: bool
+) -> None:
     """``disturbance_observer``: (d̂1, d̂2) travel in the estimate's effort to the
     controller node, whose compensating law keeps d̂2's rate (extension, docs/design.md
-    §9.2); a node that dropped them: u differs from sample 52 on (the clamp's end)."""
+    §9.2); a node that dropped them: u differs from sample 52 on (the clamp's end).
+    ``fused``: observer and controller in one process (``run --fuse``), the estimate
+    handed over by a call."""
     from ums_control.bag.signals import signals_from_bag
     from ums_control.system.launcher import run_system
 
     path = cartpole_file(tmp_path, robust)
     bag = tmp_path / "class1"
     res = run_system(
-        str(path), mode="lockstep", duration=2.0, bag=bag, progress=False, work_parent=tmp_path
+        str(path),
+        mode="lockstep",
+        duration=2.0,
+        bag=bag,
+        progress=False,
+        work_parent=tmp_path,
+        fuse=fuse,
     )
     assert res.exit_code == 0, res.message
     run = signals_from_bag(bag)

@@ -9,7 +9,9 @@ intervals of any length, design.md §7.1) —, the object the offline simulator 
 Data flow (docs/design.md §7): on a ``joint_states`` sample j (measurement y_j stamped t_j)
 the node advances x̂_{j-1} → x̂_j over Δ = t_j − t_{j-1} with the *stored* y_{j-1}
 and the effort u applied over that interval, stores y_j, and publishes x̂_j
-stamped t_j on ``joint_states/estimate`` (positions x̂1, x̂3; velocities x̂2, x̂4).
+stamped t_j on ``joint_states/estimate`` (positions x̂1, x̂3; velocities x̂2, x̂4);
+fused with the controller in one process (:mod:`.fuse`) it first hands x̂_j to the
+controller by a call.
 On the first sample it publishes the initial estimate. With our plant
 (t_k = k·dt, effort field u_{k-1}) this is the offline scheme exactly: Δ = dt, one
 Euler step at t_{k-1} = (k−1)·dt.
@@ -46,7 +48,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from sensor_msgs.msg import JointState
@@ -86,7 +88,12 @@ class ObserverNode(UmsLifecycleNode):
         The core observer; ``observer.estimate`` is x̂ of the last published sample.
     last_index : int or None
         Sample index of the last accepted measurement.
+    hand_estimate : callable or None
+        Fused with the controller in one process (:mod:`.fuse`): the controller's input,
+        called with each estimate message before it is published (None: published only).
     """
+
+    hand_estimate: Callable[[JointState], None] | None = None
 
     def __init__(self, node_name: str = "observer", **kwargs: Any) -> None:
         super().__init__(node_name, "observer", **kwargs)
@@ -190,7 +197,7 @@ class ObserverNode(UmsLifecycleNode):
             verdict = self.stamps.check(m.stamp_ns, self._now_ns)
             if verdict.kind == "duplicate":
                 self.health.count("duplicates")
-                self._pub.publish(self._msg)
+                self._emit()
                 return
             u = self._effort(m.effort)
         except MessageRejected as exc:
@@ -236,12 +243,20 @@ class ObserverNode(UmsLifecycleNode):
             self.observer.disturbance_torques(),  # type: ignore[arg-type]
         )
         self.await_subscribers()
-        self._pub.publish(self._msg)
+        self._emit()
         h = self.health
         h.samples += 1
         h.last_input = time.monotonic()
         if h.last_input - t0 > self.dt:
             h.deadline_misses += 1
+
+    def _emit(self) -> None:
+        """The estimate to the fused controller's call (its command goes out first), then
+        published (the recorder, tools; the controller's input when not fused)."""
+        hand = self.hand_estimate
+        if hand is not None:
+            hand(self._msg)
+        self._pub.publish(self._msg)
 
     def _advance(self, stamp_ns: int, interval_ns: int, effort: float) -> bool:
         """x̂_{j-1} → x̂_j with the stored y; on a non-finite result keep x̂ and say False.
