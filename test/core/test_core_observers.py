@@ -253,6 +253,71 @@ def test_interval_substeps_are_equal_and_no_longer_than_dt() -> None:
     assert FJMObserver(PAPER, P, xh0, DT).advance_interval(y1, y3, u, t, 7 * DT) == 7
 
 
+def test_interval_substeps_interpolate_the_measurement_to_its_end() -> None:
+    """Given y at the end of the interval (the node has it), substep i of Δ = 3.5 dt uses
+    y + (i/4)(y_end − y): the measurement as if sampled at t + i·h (design.md §7.1); for
+    Δ ≤ dt (one substep) y_end changes nothing, bit for bit."""
+    xh0 = (0.1, -0.2, 0.3, 0.05)
+    y1, y3, u, t, interval = 0.25, -0.1, 1.5, 2.0, 3.5 * DT
+    end = (0.31, -0.02)
+    obs = FJMObserver(PAPER, P, xh0, DT)
+    assert obs.advance_interval(y1, y3, u, t, interval, end) == 4
+    xh, h = xh0, interval / 4
+    for i in range(4):  # written out from the SPEC, not through the core's step
+        a = i / 4
+        yi1, yi3 = y1 + a * (end[0] - y1), y3 + a * (end[1] - y3)
+        d = spec_rhs(xh, yi1, yi3, u, t + i * h, PAPER)
+        xh = tuple(x + h * dx for x, dx in zip(xh, d))
+    _close(obs.estimate, xh)
+    held = FJMObserver(PAPER, P, xh0, DT)
+    held.advance_interval(y1, y3, u, t, interval)
+    assert held.estimate != obs.estimate
+    for span in (DT, 0.6 * DT):
+        a, b = FJMObserver(PAPER, P, xh0, DT), FJMObserver(PAPER, P, xh0, DT)
+        a.advance_interval(y1, y3, u, t, span)
+        b.advance_interval(y1, y3, u, t, span, end)
+        assert a.estimate == b.estimate
+
+
+def test_interpolated_measurements_leave_no_phantom_disturbance() -> None:
+    """The disturbance observer (extension, design.md §1.6; ω = 50 rad/s as fjm_robust.yaml)
+    on an exact model, open loop u = sin t, sampled every 4-8 ms: holding y_{j−1} over the
+    interval lags the measurement by up to Δ and d̂_l integrates that lag (max |d̂_l| after
+    2 s: 0.22 N·m measured); interpolated to y_j, d̂_l stays near the true 0 (0.002 N·m)."""
+    w = 50.0
+    g = ObserverGains(
+        eta=(3 * w, 3 * w**2, 3 * w, 3 * w**2),
+        mu=(1e-3,) * 4,
+        r_amplitude=(0.0, 0.0),
+        disturbance_gain=(w**3, w**3),
+    )
+
+    def worst_d_l(interpolate: bool) -> float:
+        rng = np.random.default_rng(0)
+        x: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+        obs = FJMObserver(g, P, [0.0] * 4, DT)
+        t, y, worst = 0.0, (0.0, 0.0), 0.0
+        while t < 4.0:
+            h, u = DT * rng.uniform(4.0, 8.0), math.sin(t)
+
+            def plant_rhs(s: float, z: tuple[float, ...], u: float = u) -> tuple[float, ...]:
+                return fjm.rhs(*z, u, 0.0, 0.0, P)
+
+            n = math.ceil(h / (DT / 4))
+            for i in range(n):
+                x = rk4_step(plant_rhs, t + i * h / n, x, h / n)
+            obs.advance_interval(y[0], y[1], u, t, h, (x[0], x[2]) if interpolate else None)
+            t, y = t + h, (x[0], x[2])
+            d_hat = obs.disturbance_torques()
+            assert d_hat is not None
+            if t > 2.0:
+                worst = max(worst, abs(float(d_hat[1])))
+        return worst
+
+    held, interpolated = worst_d_l(False), worst_d_l(True)
+    assert interpolated < 0.01 < 0.1 < held, (interpolated, held)
+
+
 def _irregular_open_loop(
     g: ObserverGains, T: float, seed: int, gap_prob: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray, list[float]]:

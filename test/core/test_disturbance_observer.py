@@ -135,6 +135,34 @@ def test_the_rate_of_d_l_is_the_filtered_difference_of_its_samples() -> None:
     assert last_rate(0.0) == [0.0] * 500
 
 
+def test_the_rate_of_d_l_divides_by_the_measured_interval() -> None:
+    """A plant we did not write (docs/design.md §7.1): samples 1-5 ms apart, d̂_l = 2t
+    [N·m]. With each sample's interval the rate is 2 N·m/s; with dt instead (the node before
+    2026-12-24) it is 2·Δ/dt, several times too large. interval = dt is the offline step."""
+    from ums_control.core.integral import FJMController
+
+    rng = np.random.default_rng(3)
+    ts = np.concatenate([[0.0], np.cumsum(DT * rng.uniform(1.0, 5.0, 400))])
+
+    def rates(measured: bool) -> list[float]:
+        ctl = FJMController(CONTROLLER, P, DT)
+        out = []
+        for k, t in enumerate(ts):
+            h = float(t - ts[k - 1]) if (k and measured) else None
+            ctl.control((0.0, 0.0, 0.0, 0.0), float(t), d_hat=(0.0, 2.0 * t), interval=h)
+            out.append(float(ctl.d_rate))
+        return out
+
+    assert rates(True)[-1] == pytest.approx(2.0, rel=1e-6)
+    assert rates(False)[-1] > 4.0
+    a, b = FJMController(CONTROLLER, P, DT), FJMController(CONTROLLER, P, DT)
+    for k in range(50):
+        d = (0.1, 0.3 * np.sin(k * DT))
+        ua = a.control((0.0, 0.0, 0.0, 0.0), k * DT, d_hat=d)
+        ub = b.control((0.0, 0.0, 0.0, 0.0), k * DT, d_hat=d, interval=DT)
+        assert ua == ub
+
+
 def test_the_batch_runs_the_offline_loop() -> None:
     """montecarlo.run_batch (tune --evaluate, montecarlo) computes what simulate does."""
     scn = FJMScenario(observer=OBSERVER, controller=CONTROLLER)

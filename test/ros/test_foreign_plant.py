@@ -144,8 +144,9 @@ def test_observer_follows_a_robot_clock(ctx: Context, fjm: ScenarioFile) -> None
     """Off-grid stamps: Euler substeps over the real intervals, t from the first stamp.
 
     The estimates equal the core observer advanced over the same intervals with the
-    held measurement and the effort of each interval (docs/design.md §7.1), published with the
-    measurement's stamp and the configured joint names.
+    measurement interpolated from the previous sample to this one and the effort of each
+    interval (docs/design.md §7.1), published with the measurement's stamp and the
+    configured joint names.
     """
     from ums_control.ros.observer_node import ObserverNode
 
@@ -163,8 +164,8 @@ def test_observer_follows_a_robot_clock(ctx: Context, fjm: ScenarioFile) -> None
     scn = fjm.scenario
     ref = FJMObserver(scn.observer, scn.params, list(scn.initial_estimate), scn.run.dt)
     expected = [tuple(float(v) for v in ref.estimate)]
-    for (s0, y1, y3, _), (s1, _, _, u) in zip(data, data[1:]):
-        ref.advance_interval(y1, y3, u, (s0 - T0_NS) / NS, (s1 - s0) / NS)
+    for (s0, y1, y3, _), (s1, z1, z3, u) in zip(data, data[1:]):
+        ref.advance_interval(y1, y3, u, (s0 - T0_NS) / NS, (s1 - s0) / NS, (z1, z3))
         expected.append(tuple(float(v) for v in ref.estimate))
     assert [g[0] for g in got] == [d[0] for d in data]
     assert {g[1] for g in got} == {("motor", "link")}
@@ -199,8 +200,8 @@ def test_observer_takes_the_command_when_joint_states_has_no_effort(
     for j in range(1, len(data)):
         if (j - 1) % 3 != 2:
             held = data[j - 1][3]
-        (s0, y1, y3, _), s1 = data[j - 1], data[j][0]
-        ref.advance_interval(y1, y3, held, (s0 - T0_NS) / NS, (s1 - s0) / NS)
+        (s0, y1, y3, _), (s1, z1, z3, _) = data[j - 1], data[j]
+        ref.advance_interval(y1, y3, held, (s0 - T0_NS) / NS, (s1 - s0) / NS, (z1, z3))
         expected.append(tuple(ref.estimate))
     assert [(g[2][0], g[3][0], g[2][1], g[3][1]) for g in got] == expected
 

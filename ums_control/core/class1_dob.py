@@ -257,14 +257,15 @@ class Class1DobController:
         self.d_prev = None
         self.d_rate = 0.0
 
-    def _rate(self, d2: Real) -> Real:
-        """ρ2: (d̂2,k − d̂2,k−1)/dt (= ℓ2·x̃3 of sample k − 1) through a first-order low-pass
-        of bandwidth ω_f, ρ_k = ρ_{k−1} + min(1, ω_f·dt)·(r − ρ_{k−1}); 0 on the first sample
-        and when ω_f = 0 (the FJM's ρ of docs/design.md §1.6, on d̂2 instead of I·d̂2)."""
+    def _rate(self, d2: Real, h: float) -> Real:
+        """ρ2: (d̂2,k − d̂2,k−1)/h over the interval h since the previous sample (= ℓ2·x̃3 of
+        sample k − 1 for h = dt) through a first-order low-pass of bandwidth ω_f,
+        ρ_k = ρ_{k−1} + min(1, ω_f·h)·(r − ρ_{k−1}); 0 on the first sample and when ω_f = 0
+        (the FJM's ρ of docs/design.md §1.6, on d̂2 instead of I·d̂2)."""
         wf = self.gains.disturbance_rate_filter
         if self.d_prev is not None and np.any(np.asarray(wf) > 0.0):
-            raw = (d2 - self.d_prev) / self.dt
-            a = np.minimum(1.0, np.asarray(wf) * self.dt)
+            raw = (d2 - self.d_prev) / h
+            a = np.minimum(1.0, np.asarray(wf) * h)
             rate = self.d_rate + a * (raw - self.d_rate)
             self.d_rate = float(rate) if np.ndim(rate) == 0 else np.asarray(rate)
         self.d_prev = d2
@@ -276,17 +277,19 @@ class Class1DobController:
         t: Real,
         reference: Derivatives | None = None,
         d_hat: tuple[Real, Real] | None = None,
+        interval: float | None = None,
     ) -> FJMControlOutput:
         """u_k from x̂_k, the reference at t_k and ``d_hat`` = (d̂1, d̂2)_k (module doc).
 
         ``reference``: a commanded x3d's derivatives at ``t``; None: the file's x3d(t).
         ``d_hat`` None (no estimate): the paper's law on the nominal reference.
+        ``interval``: the measured time since the previous sample [s] (None: ``dt``).
         """
         ff = self.feedforward
         d = ff.paper(float(t)) if reference is None else reference
         if d_hat is None:
             return class1_control(xh, t, self.gains, self.model, ff.shifted(d, 0.0, 0.0))
-        rate = self._rate(d_hat[1])
+        rate = self._rate(d_hat[1], self.dt if interval is None else interval)
         desired = ff.shifted(d, d_hat[1], rate)
         return class1_control(xh, t, self.gains, self.model, desired, d_hat)
 

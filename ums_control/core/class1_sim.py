@@ -11,7 +11,6 @@ accelerations d1(t) (matched) and d2(t) (unmatched) from expressions;
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -34,6 +33,7 @@ from .observers import Estimate, ObserverGains
 from .references import Derivatives
 from .scalar_expressions import compile_bindable
 from .scenario import RunSettings
+from .steppers import interval_substeps
 from .tuning_targets import FJMTargets
 
 __all__ = [
@@ -186,18 +186,18 @@ class Class1Observer:
         """(d̂1, d̂2) [state unit/s²] (docs/design.md §9.2: accelerations); None when off."""
         return self.disturbance if self.gains.disturbance else None
 
-    def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
+    def advance_interval(
+        self, y1: Real, y3: Real, u: Real, t: float, interval: float, y_end: Any = None
+    ) -> int:
         """x̂(t) → x̂(t + Δ) in n = ceil(Δ/dt − 1e-9) equal substeps (docs/design.md §7.1).
 
-        As :meth:`~ums_control.core.steppers.FJMObserver.advance_interval`: substep i
-        at t + i·h, h = Δ/n, holding y and u; returns n.
+        As :meth:`~ums_control.core.steppers.FJMObserver.advance_interval`: substep i at
+        t + i·h, h = Δ/n, u held, y held or interpolated linearly to ``y_end``; returns n.
         """
-        n = max(1, math.ceil(interval / self.dt - 1e-9))
-        h = interval / n
-        xh = self.estimate
-        for i in range(n):
-            xh = self._step(xh, y1, y3, u, t + i * h, h)
-        self.estimate = xh
+        start = (y1, y3, u, t)
+        self.estimate, n = interval_substeps(
+            self._step, self.estimate, start, interval, self.dt, y_end
+        )
         return n
 
 
@@ -441,9 +441,7 @@ class Class1Loop:
     def observer(self, dt: float) -> Class1Observer:
         """The observer on the nominal model at x̂(0)."""
         scn = self.scenario
-        return Class1Observer(
-            scn.observer, scn.model, [float(v) for v in scn.initial_estimate], dt
-        )
+        return Class1Observer(scn.observer, scn.model, list(map(float, scn.initial_estimate)), dt)
 
     z: Real = 0.0
     """No integrator state: the integral extension is refused at load (docs/design.md §1.5)."""
@@ -469,6 +467,7 @@ class Class1Loop:
         t: Real,
         reference: Derivatives | None = None,
         d_hat: tuple[Real, Real] | None = None,
+        interval: float | None = None,
     ) -> FJMControlOutput:
         """:func:`class1_control` with the scenario's gains and nominal model.
 
@@ -476,8 +475,8 @@ class Class1Loop:
         (:class:`~ums_control.core.commanded.CommandedReference`), turned into the desired
         states by :class:`~ums_control.core.class1_commanded.Class1Feedforward` (as
         :func:`simulate_class1`); None: the model's own x3d(t).
-        ``d_hat`` is unused: with compensation on, :meth:`controller` gives the
-        compensating law instead (extension, docs/design.md §9.2).
+        ``d_hat``, ``interval``: unused (no state; with compensation on, :meth:`controller`
+        gives the compensating law instead: extension, docs/design.md §9.2).
 
         Raises
         ------

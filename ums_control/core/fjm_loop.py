@@ -40,6 +40,7 @@ class FJMLoopController(FJMController):
         t: Real,
         reference: Derivatives | None = None,
         d_hat: tuple[Real, Real] | None = None,
+        interval: float | None = None,
     ) -> FJMControlOutput:
         """:func:`~ums_control.core.controllers.fjm_control` (with z, if on).
 
@@ -48,11 +49,12 @@ class FJMLoopController(FJMController):
         :func:`~ums_control.core.commanded.fjm_desired`; None: the paper's.
         ``d_hat``: the extended observer's (d̂_m, d̂_l) [N·m] (extension,
         docs/design.md §1.6), as the estimate's effort carries them.
+        ``interval``: the measured time since the previous sample [s] (None: ``dt``).
         """
         if reference is None:
-            return super().control(xh, t, d_hat=d_hat)
+            return super().control(xh, t, d_hat=d_hat, interval=interval)
         desired = fjm_desired(reference, self.params, self.reference_kind)
-        return super().control(xh, t, desired, d_hat)
+        return super().control(xh, t, desired, d_hat, interval)
 
 
 class FJMLoop:

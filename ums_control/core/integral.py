@@ -125,18 +125,19 @@ class FJMController:
         self.d_prev = None
         self.d_rate = 0.0
 
-    def _rate(self, d_l: Real) -> Real:
+    def _rate(self, d_l: Real, h: float) -> Real:
         """The filtered rate of d̂_l [N·m/s] (docs/design.md §1.6), then d̂_l remembered.
 
-        Its difference quotient r = (d̂_l,k − d̂_l,k−1)/dt (= ℓ2·I·x̃3 of sample k − 1, the
-        observer's own Euler step) through a first-order low-pass of bandwidth ω_f =
-        ``disturbance_rate_filter``: ρ_k = ρ_{k−1} + min(1, ω_f·dt)·(r − ρ_{k−1}); ρ = 0 on
-        the first sample and when ω_f = 0 (d̂ then taken as slowly varying).
+        Its difference quotient r = (d̂_l,k − d̂_l,k−1)/h over the interval h since the
+        previous sample (= ℓ2·I·x̃3 of sample k − 1 for h = dt, the observer's own Euler
+        step) through a first-order low-pass of bandwidth ω_f = ``disturbance_rate_filter``:
+        ρ_k = ρ_{k−1} + min(1, ω_f·h)·(r − ρ_{k−1}); ρ = 0 on the first sample and when
+        ω_f = 0 (d̂ then taken as slowly varying).
         """
         wf = self.gains.disturbance_rate_filter
         if self.d_prev is not None and np.any(np.asarray(wf) > 0.0):
-            raw = (d_l - self.d_prev) / self.dt
-            a = np.minimum(1.0, np.asarray(wf) * self.dt)
+            raw = (d_l - self.d_prev) / h
+            a = np.minimum(1.0, np.asarray(wf) * h)
             rate = self.d_rate + a * (raw - self.d_rate)
             self.d_rate = float(rate) if np.ndim(rate) == 0 else np.asarray(rate)
         self.d_prev = d_l
@@ -148,19 +149,23 @@ class FJMController:
         t: Real,
         desired: FJMReference | None = None,
         d_hat: tuple[Real, Real] | None = None,
+        interval: float | None = None,
     ) -> FJMControlOutput:
         """u_k from x̂_k at t_k (:func:`fjm_control`), then z_k → z_{k+1}.
 
         ``desired``: a commanded reference's desired state (None: the paper's).
         ``d_hat``: the extended observer's (d̂_m, d̂_l) [N·m] (extension, docs/design.md
         §1.6; used only with ``disturbance_compensation``).
+        ``interval``: t_k − t_{k−1} [s] as measured (a node on a plant we did not write,
+        docs/design.md §7.1), the h of the rate of d̂_l and of z's step; None: ``dt``.
         """
         g = self.gains
+        h = self.dt if interval is None else interval
         rate: Real = 0.0
         if g.disturbance_compensation and d_hat is not None:
-            rate = self._rate(d_hat[1])
+            rate = self._rate(d_hat[1], h)
         if not g.integral:
             return fjm_control(xh, t, g, self.params, desired, d_hat=d_hat, d_hat_rate=rate)
         out = fjm_control(xh, t, g, self.params, desired, self.z, d_hat, rate)
-        self.z = integral_step(self.z, out, g, self.dt)
+        self.z = integral_step(self.z, out, g, h)
         return out

@@ -48,8 +48,17 @@ class JointObserver(Protocol):
         """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k)."""
         ...
 
-    def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
-        """x̂(t) → x̂(t + Δ) in ceil(Δ/dt) equal substeps; returns their number."""
+    def advance_interval(
+        self,
+        y1: Real,
+        y3: Real,
+        u: Real,
+        t: float,
+        interval: float,
+        y_end: tuple[Real, Real] | None = None,
+    ) -> int:
+        """x̂(t) → x̂(t + Δ) in ceil(Δ/dt) equal substeps, y held or interpolated linearly
+        to ``y_end`` (the measurement at t + Δ); returns their number."""
         ...
 
     def disturbance_torques(self) -> tuple[Real, Real] | None:
@@ -75,6 +84,7 @@ class JointController(Protocol):
         t: Real,
         reference: Derivatives | None = None,
         d_hat: tuple[Real, Real] | None = None,
+        interval: float | None = None,
     ) -> FJMControlOutput:
         """u from the estimate ``xh`` and the reference at ``t`` [s] (Eq. 43 / Eq. 35).
 
@@ -83,6 +93,8 @@ class JointController(Protocol):
         ``d_hat``: the observer's lumped-disturbance torques (d̂_m, d̂_l) [N·m] when the
         disturbance observer (extension, docs/design.md §1.6) is on (a class-(1) loop's
         d̂1, d̂2, §9.2), else None.
+        ``interval``: the measured time since the previous sample [s], the step of a state
+        that integrates or differentiates (off the grid, docs/design.md §7.1); None: dt.
         Called once per sample, in order: a state advances with each call.
 
         Raises

@@ -9,7 +9,7 @@ objects, which is why a lock-step ROS run equals the offline run.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from ._ops import Real
 from .disturbance_observer import disturbance_torques, dob_observer_step
@@ -113,14 +113,24 @@ class FJMObserver:
         """x̂_{k+1} = x̂_k + dt·F(x̂_k, y_k, u_k, t_k)."""
         self.estimate = self._step(self.estimate, y1, y3, u, t, self.dt)
 
-    def advance_interval(self, y1: Real, y3: Real, u: Real, t: float, interval: float) -> int:
+    def advance_interval(
+        self,
+        y1: Real,
+        y3: Real,
+        u: Real,
+        t: float,
+        interval: float,
+        y_end: tuple[Real, Real] | None = None,
+    ) -> int:
         """x̂(t) → x̂(t + Δ) over an interval of any length Δ (docs/design.md §7.1).
 
         A plant we did not write samples at its own, varying intervals: the estimate
         advances by n = ceil(Δ/dt − 1e-9) explicit-Euler substeps of h = Δ/n (so no
-        substep is longer than ``dt``), holding the measurement y and the effort u of
-        the interval; substep i is evaluated at t + i·h. For Δ = dt this is one step
-        of :meth:`advance`.
+        substep is longer than ``dt``) with the effort u of the interval; substep i is
+        evaluated at t + i·h with the measurement y (held), or, given ``y_end`` (the
+        measurement at t + Δ), with y + (i/n)·(y_end − y), the measurement interpolated
+        linearly (first-order hold) as if it had been sampled at each substep. For
+        Δ ≤ dt (n = 1) both are one step of :meth:`advance`.
 
         Parameters
         ----------
@@ -132,16 +142,43 @@ class FJMObserver:
             Start of the interval [s].
         interval : float
             Δ > 0 [s].
+        y_end : tuple of 2, optional
+            Measurement (y1, y3) at the end of the interval [rad]; None: y held.
 
         Returns
         -------
         int
             The number of substeps n.
         """
-        n = max(1, math.ceil(interval / self.dt - 1e-9))
-        h = interval / n
-        xh = self.estimate
-        for i in range(n):
-            xh = self._step(xh, y1, y3, u, t + i * h, h)
-        self.estimate = xh
+        self.estimate, n = interval_substeps(
+            self._step, self.estimate, (y1, y3, u, t), interval, self.dt, y_end
+        )
         return n
+
+
+StepFn = Callable[[Estimate, Real, Real, Real, float, float], Estimate]
+"""An observer's explicit-Euler step ``(x̂, y1, y3, u, t, h) -> x̂'``."""
+
+
+def interval_substeps(
+    step: StepFn,
+    xh: Estimate,
+    start: tuple[Real, Real, Real, float],
+    interval: float,
+    dt: float,
+    y_end: tuple[Real, Real] | None = None,
+) -> tuple[Estimate, int]:
+    """x̂ over Δ = ``interval`` in n = ceil(Δ/dt − 1e-9) substeps of ``step`` (docs/design.md
+    §7.1; :meth:`FJMObserver.advance_interval`): ``start`` = (y1, y3, u, t) at the start;
+    substep i at t + i·h, h = Δ/n, with y held or, given ``y_end``, interpolated linearly
+    to it. Returns (x̂ at t + Δ, n)."""
+    y1, y3, u, t = start
+    n = max(1, math.ceil(interval / dt - 1e-9))
+    h = interval / n
+    for i in range(n):
+        if y_end is None or i == 0:
+            xh = step(xh, y1, y3, u, t + i * h, h)
+        else:
+            a = i / n
+            xh = step(xh, y1 + a * (y_end[0] - y1), y3 + a * (y_end[1] - y3), u, t + i * h, h)
+    return xh, n

@@ -35,7 +35,9 @@ Time (docs/design.md §7.1): the reference is evaluated at t − t0, t0 = the st
 accepted sample unless ``time_origin`` fixes it. Our plant stamps t_k = k·dt from
 0, so t − t0 = k·dt, the offline simulator's time, bit for bit. Stamps from another
 clock (a robot's wall clock, a simulator's ``/clock``) may be jittered, off the
-grid, at another rate: any increasing stamp is used. The node measures the rate it
+grid, at another rate: any increasing stamp is used, and a state that integrates or
+differentiates over time (the integral surface's z, the rate of d̂_l) steps by the
+measured interval since the previous sample. The node measures the rate it
 actually receives and warns when the discrete boundary-layer check of docs/design.md §5
 fails at that rate (ρ ≥ 1: S alternates sign every sample; ρ ≥ 2: unstable;
 :mod:`.controller_rate`).
@@ -159,6 +161,7 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
         self.stamps: StampTracker = input_tracker(self.dt_ns, self.dt, self.config.ros)
         self.joint_names: tuple[str, str] = tuple(self.config.ros["joint_names"])
         self._intervals: deque[int] = deque(maxlen=RATE_WINDOW)
+        self._interval: float | None = None  # this sample's measured interval [s]; None: dt
         self.input_rate: float | None = None
         self.boundary_layer_ratio: float | None = None
         self._rate_warned_at = -math.inf
@@ -244,7 +247,8 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
         return int(self.get_clock().now().nanoseconds)
 
     def _sample_time(self, stamp_ns: int) -> float | None:
-        """Time t − t0 of a new sample, or None when it was a duplicate (answered again).
+        """Time t − t0 of a new sample, or None when it was a duplicate (answered again);
+        ``_interval`` the time since the previous sample when that is not dt (off the grid).
 
         Raises
         ------
@@ -253,6 +257,7 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
             :class:`~ums_control.interface.StampTracker`).
         """
         verdict = self.stamps.check(stamp_ns, self._now_ns)
+        self._interval = None
         if verdict.kind == "duplicate":
             self.health.count("duplicates")
             self._cmd_pub.publish(self._cmd)
@@ -282,6 +287,8 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
             )
         elif verdict.kind == "next":
             self._intervals.append(verdict.interval_ns)
+            if verdict.interval_ns != self.dt_ns:  # off the grid: the measured interval
+                self._interval = verdict.interval_ns / NS_PER_S
         return self.stamps.time_of(stamp_ns)  # before the first accept: t0 = this stamp
 
     def _on_estimate(self, msg: JointState) -> None:
@@ -304,7 +311,7 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
         assert ctl is not None
         try:
             ref = self._reference_at(t, est.stamp_ns, est.state[2])
-            out = ctl.control(est.state, t, ref, d_hat)
+            out = ctl.control(est.state, t, ref, d_hat, self._interval)
             row = [float(v) for v in fjm_status_values(t, out)]
         except (ArithmeticError, ValueError):  # e.g. math.sin(inf) on absurd estimates
             row = [t] + [math.nan] * (len(self._fields) - 1)

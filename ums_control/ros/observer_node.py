@@ -16,9 +16,10 @@ Euler step at t_{k-1} = (k−1)·dt.
 
 Plants we did not write (docs/design.md §7.1): stamps from any clock, jittered, off the
 grid, at another rate, samples lost. Δ is integrated in n = ceil(Δ/dt) equal
-substeps; a pause longer than ``max_gap`` re-initialises x̂ from the measurement
-(measured positions, zero velocities; counted as ``reinitialisations``), with a
-warning, or, after a ``deactivate`` / ``activate`` (a pause asked for), at INFO. Time
+substeps, the measurement interpolated linearly from y_{j-1} to y_j over them; a
+pause longer than ``max_gap`` re-initialises x̂ from the measurement (measured
+positions, zero velocities; counted as ``reinitialisations``), with a warning, or,
+after a ``deactivate`` / ``activate`` (a pause asked for), at INFO. Time
 t in r(t) is taken from the time origin (``time_origin``; default the first stamp).
 The effort u (``effort_source``): the motor joint's effort field (our plant's
 convention; a torque sensor), or the last command on ``effort_controller/commands``
@@ -218,7 +219,9 @@ class ObserverNode(UmsLifecycleNode):
                     throttle_duration_sec=1.0,
                 )
             self.observer.estimate = (m.y1, 0.0, m.y3, 0.0)
-        elif kind == "next" and not self._advance(verdict.stamp_ns, verdict.interval_ns, u):
+        elif kind == "next" and not self._advance(
+            verdict.stamp_ns, verdict.interval_ns, u, (m.y1, m.y3)
+        ):
             self.reject(
                 TOPIC_JOINT_STATES,
                 f"stamp {m.stamp_ns / NS_PER_S:.9f} s: the observer step is not finite "
@@ -243,12 +246,15 @@ class ObserverNode(UmsLifecycleNode):
         if h.last_input - t0 > self.dt:
             h.deadline_misses += 1
 
-    def _advance(self, stamp_ns: int, interval_ns: int, effort: float) -> bool:
-        """x̂_{j-1} → x̂_j with the stored y; on a non-finite result keep x̂ and say False.
+    def _advance(
+        self, stamp_ns: int, interval_ns: int, effort: float, y_end: tuple[float, float]
+    ) -> bool:
+        """x̂_{j-1} → x̂_j from the stored y; on a non-finite result keep x̂ and say False.
 
         On the grid of t0 (our plant) one Euler step per sample period at t = k·dt,
         exactly the offline scheme (a lost sample: one more step with the held y);
-        otherwise the observer's ``advance_interval`` over the real interval.
+        otherwise the observer's ``advance_interval`` over the real interval, the
+        measurement interpolated linearly from y_{j-1} to ``y_end`` = y_j over its substeps.
         """
         saved = self.observer.estimate
         saved_d = getattr(self.observer, "disturbance", None)  # d̂ (docs/design.md §1.6)
@@ -265,7 +271,7 @@ class ObserverNode(UmsLifecycleNode):
                     self.health.count("missed_samples", k - k_prev - 1)
             else:
                 self.observer.advance_interval(
-                    y1, y3, effort, self._t_prev, interval_ns / NS_PER_S
+                    y1, y3, effort, self._t_prev, interval_ns / NS_PER_S, y_end
                 )
             ok = all_finite(self.observer.estimate)
         except (ArithmeticError, ValueError):
