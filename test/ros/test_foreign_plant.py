@@ -326,6 +326,42 @@ def test_controller_evaluates_the_reference_at_t_minus_t0(
     assert [c[0] for c in cmds] == want
 
 
+def test_controller_steps_the_rate_of_d_l_by_the_measured_interval(ctx: Context) -> None:
+    """fjm_robust (disturbance observer, extension; docs/design.md §1.6, §7.1): off-grid
+    stamps, d̂_l in the estimate's effort. The commands equal the core controller's with each
+    sample's interval since the previous (not dt: that makes the rate Δ/dt too large)."""
+    from ums_control.core.fjm_loop import FJMLoop
+    from ums_control.ros.controller_node import ControllerNode
+
+    robust = load_scenario("fjm_robust")
+    node = make(ControllerNode, ctx, robust, "controller")
+    cmds = capture(node._cmd_pub)
+    stamps = jittered_stamps(80, seed=7)
+    rng = np.random.default_rng(8)
+    states = [tuple(float(v) for v in rng.uniform(-0.5, 0.5, 4)) for _ in stamps]
+    d_hats = [(0.1, 3.0 * (s - T0_NS) / NS) for s in stamps]  # d̂_l a ramp of 3 N·m/s
+    try:
+        for s, x, d in zip(stamps, states, d_hats):
+            m = JointState()
+            itf.fill_estimate_ns(m, s, x, disturbance=d)
+            node._on_estimate(m)
+        assert node.health.rejected == 0, node.health.last_reason
+    finally:
+        node.destroy_node()
+    dt = robust.scenario.run.dt
+    measured, fixed = (
+        FJMLoop(robust.scenario).controller(dt),
+        FJMLoop(robust.scenario).controller(dt),
+    )
+    want, old = [], []
+    for k, (s, x, d) in enumerate(zip(stamps, states, d_hats)):
+        t, h = (s - T0_NS) / NS, (s - stamps[k - 1]) / NS if k else None
+        want.append(measured.control(x, t, None, d, h).u)
+        old.append(fixed.control(x, t, None, d).u)
+    assert [c[0] for c in cmds] == want
+    assert want != old
+
+
 def test_controller_measures_the_rate_it_receives(ctx: Context) -> None:
     """50 Hz odometry with the paper's USV gains: ρ = (k1/φ + k2)·Δt = 2.0, reported."""
     from nav_msgs.msg import Odometry
