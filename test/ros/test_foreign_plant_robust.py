@@ -115,7 +115,7 @@ def measure(
 
 # Not reliably met on this 2-core machine (2026-12-24): before the nodes followed the measured
 # interval (design §7.1) wall clock 0 of 6 runs at load 6-11, sim clock 3 of 6; since, wall
-# clock 11 of 15 at load 3.7-7.2 and 0 of 5 at load 9-13, sim clock 4 of 5 (docs/robots.md,
+# clock 16 of 20 at load 3.7-7.2 and 0 of 5 at load 9-13, sim clock 4 of 5 (docs/robots.md,
 # docs/reliability.md); the targets are not loosened.
 @pytest.mark.known_defect
 @pytest.mark.parametrize("clock", ["wall", "sim"])
