@@ -15,6 +15,8 @@ Intervals: ``--intervals FILE`` takes the sample times from a robot's record (co
 the CSV that ``foreign_plant.py --log`` writes); otherwise they are drawn (seeded): dt with
 probability 1 − ``--late``, else uniform in [dt, ``--worst``]. Prints settling (2 % band of
 max|x3d|), overshoot and peak |u| (docs/design.md §4) and the targets of issue 24.
+``--lag N``: each command reaches the robot N ticks late (the effort the observer is given is
+the one applied, as the robot's effort field reports it).
 
 Usage (from the repo root):
 ``PYTHONPATH=$PWD .venv/bin/python docs/notes/irregular_intervals.py config/fjm_robust.yaml
@@ -80,6 +82,7 @@ def run(args: argparse.Namespace) -> dict[str, float | None]:
     ts = sample_times(args, dt)
     x = np.zeros(4)
     y_prev, u_prev, peak = (0.0, 0.0), 0.0, 0.0
+    sent: list[float] = []  # the commands computed so far (--lag: the robot applies an older)
     q_l = np.empty(len(ts))
     for j, t in enumerate(ts):
         if j:
@@ -89,8 +92,9 @@ def run(args: argparse.Namespace) -> dict[str, float | None]:
             obs.advance_interval(y_prev[0], y_prev[1], u_prev, float(ts[j - 1]), span, y_end)
         interval = None if (j == 0 or args.fixed_dt) else float(t - ts[j - 1])
         out = ctl.control(obs.estimate, float(t), None, obs.disturbance_torques(), interval)
-        u_prev = float(out.u)
-        peak = max(peak, abs(u_prev))
+        sent.append(float(out.u))
+        u_prev = sent[len(sent) - 1 - args.lag] if len(sent) > args.lag else u_prev
+        peak = max(peak, abs(sent[-1]))
         y_prev = (float(x[0]), float(x[2]))
         q_l[j] = x[2]
     x3d = 0.5 * np.sin(ts) + np.sin(0.5 * ts)
@@ -118,6 +122,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--fixed-dt", action="store_true", help="the controller ignores intervals")
     ap.add_argument("--hold", action="store_true", help="the observer holds y_{j-1} over Δ")
+    ap.add_argument("--lag", type=int, default=0, help="commands reach the robot N ticks late")
     r = run(ap.parse_args())
     s = r["settling_s"]
     met = s is not None and s <= 1.5 and r["overshoot_pct"] <= 0.5 and r["peak_u"] <= 25.0
