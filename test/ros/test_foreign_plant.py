@@ -144,8 +144,9 @@ def test_observer_follows_a_robot_clock(ctx: Context, fjm: ScenarioFile) -> None
     """Off-grid stamps: Euler substeps over the real intervals, t from the first stamp.
 
     The estimates equal the core observer advanced over the same intervals with the
-    held measurement and the effort of each interval (docs/design.md §7.1), published with the
-    measurement's stamp and the configured joint names.
+    measurement interpolated from the previous sample to this one and the effort of each
+    interval (docs/design.md §7.1), published with the measurement's stamp and the
+    configured joint names.
     """
     from ums_control.ros.observer_node import ObserverNode
 
@@ -163,8 +164,8 @@ def test_observer_follows_a_robot_clock(ctx: Context, fjm: ScenarioFile) -> None
     scn = fjm.scenario
     ref = FJMObserver(scn.observer, scn.params, list(scn.initial_estimate), scn.run.dt)
     expected = [tuple(float(v) for v in ref.estimate)]
-    for (s0, y1, y3, _), (s1, _, _, u) in zip(data, data[1:]):
-        ref.advance_interval(y1, y3, u, (s0 - T0_NS) / NS, (s1 - s0) / NS)
+    for (s0, y1, y3, _), (s1, z1, z3, u) in zip(data, data[1:]):
+        ref.advance_interval(y1, y3, u, (s0 - T0_NS) / NS, (s1 - s0) / NS, (z1, z3))
         expected.append(tuple(float(v) for v in ref.estimate))
     assert [g[0] for g in got] == [d[0] for d in data]
     assert {g[1] for g in got} == {("motor", "link")}
@@ -199,8 +200,8 @@ def test_observer_takes_the_command_when_joint_states_has_no_effort(
     for j in range(1, len(data)):
         if (j - 1) % 3 != 2:
             held = data[j - 1][3]
-        (s0, y1, y3, _), s1 = data[j - 1], data[j][0]
-        ref.advance_interval(y1, y3, held, (s0 - T0_NS) / NS, (s1 - s0) / NS)
+        (s0, y1, y3, _), (s1, z1, z3, _) = data[j - 1], data[j]
+        ref.advance_interval(y1, y3, held, (s0 - T0_NS) / NS, (s1 - s0) / NS, (z1, z3))
         expected.append(tuple(ref.estimate))
     assert [(g[2][0], g[3][0], g[2][1], g[3][1]) for g in got] == expected
 
@@ -323,6 +324,42 @@ def test_controller_evaluates_the_reference_at_t_minus_t0(
         fjm_control(x, (s - t0) / NS, scn.controller, scn.params).u for s, x in zip(stamps, states)
     ]
     assert [c[0] for c in cmds] == want
+
+
+def test_controller_steps_the_rate_of_d_l_by_the_measured_interval(ctx: Context) -> None:
+    """fjm_robust (disturbance observer, extension; docs/design.md §1.6, §7.1): off-grid
+    stamps, d̂_l in the estimate's effort. The commands equal the core controller's with each
+    sample's interval since the previous (not dt: that makes the rate Δ/dt too large)."""
+    from ums_control.core.fjm_loop import FJMLoop
+    from ums_control.ros.controller_node import ControllerNode
+
+    robust = load_scenario("fjm_robust")
+    node = make(ControllerNode, ctx, robust, "controller")
+    cmds = capture(node._cmd_pub)
+    stamps = jittered_stamps(80, seed=7)
+    rng = np.random.default_rng(8)
+    states = [tuple(float(v) for v in rng.uniform(-0.5, 0.5, 4)) for _ in stamps]
+    d_hats = [(0.1, 3.0 * (s - T0_NS) / NS) for s in stamps]  # d̂_l a ramp of 3 N·m/s
+    try:
+        for s, x, d in zip(stamps, states, d_hats):
+            m = JointState()
+            itf.fill_estimate_ns(m, s, x, disturbance=d)
+            node._on_estimate(m)
+        assert node.health.rejected == 0, node.health.last_reason
+    finally:
+        node.destroy_node()
+    dt = robust.scenario.run.dt
+    measured, fixed = (
+        FJMLoop(robust.scenario).controller(dt),
+        FJMLoop(robust.scenario).controller(dt),
+    )
+    want, old = [], []
+    for k, (s, x, d) in enumerate(zip(stamps, states, d_hats)):
+        t, h = (s - T0_NS) / NS, (s - stamps[k - 1]) / NS if k else None
+        want.append(measured.control(x, t, None, d, h).u)
+        old.append(fixed.control(x, t, None, d).u)
+    assert [c[0] for c in cmds] == want
+    assert want != old
 
 
 def test_controller_measures_the_rate_it_receives(ctx: Context) -> None:
