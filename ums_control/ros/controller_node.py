@@ -1,11 +1,8 @@
 """The controllers as a ROS 2 node (docs/design.md §7): HSMC/PBHSMC or the USV's PBHSMC.
 
-A thin adapter around the core control laws — the one the scenario's
-:class:`~ums_control.core.joint_loop.JointLoop` names
-(:func:`~ums_control.core.controllers.fjm_control` for the FJM,
-:func:`~ums_control.core.class1_laws.class1_control` for a class-(1) file),
-:func:`~ums_control.core.usv.usv_control` —, the functions the offline simulator
-calls.
+A thin adapter around the core laws the offline simulator calls: the scenario's
+:class:`~ums_control.core.joint_loop.JointLoop` (FJM: ``controllers.fjm_control``, class (1):
+``class1_laws.class1_control``), the vessel's :func:`~ums_control.core.usv.usv_control`.
 
 * FJM and class (1): on each ``joint_states/estimate`` sample (x̂ stamped t)
   computes u at t − t0 and publishes it on ``effort_controller/commands``
@@ -36,7 +33,7 @@ accepted sample unless ``time_origin`` fixes it. Our plant stamps t_k = k·dt fr
 0, so t − t0 = k·dt, the offline simulator's time, bit for bit. Stamps from another
 clock (a robot's wall clock, a simulator's ``/clock``) may be jittered, off the
 grid, at another rate: any increasing stamp is used; z and the rate of d̂_l step by
-the measured interval since the previous sample. The node measures the rate it
+the interval since the previous sample (dt after a reset). The node measures the rate it
 actually receives and warns when the discrete boundary-layer check of docs/design.md §5
 fails at that rate (ρ ≥ 1: S alternates sign every sample; ρ ≥ 2: unstable;
 :mod:`.controller_rate`).
@@ -58,7 +55,6 @@ deactivate publishes one zero command, then nothing; a stop while commanding
 more than ``max_gap`` after the last one is no gap (said at INFO, not warned).
 
 The watchdog (zero effort when the input goes stale): :mod:`.controller_watchdog`.
-
 """
 
 from __future__ import annotations
@@ -164,6 +160,7 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
         self.joint_names: tuple[str, str] = tuple(self.config.ros["joint_names"])
         self._intervals: deque[int] = deque(maxlen=RATE_WINDOW)
         self._interval: float | None = None  # this sample's measured interval [s]; None: dt
+        self._was_reset = False  # z, d̂'s rate restarted: the next sample steps by dt
         self.input_rate: float | None = None
         self.boundary_layer_ratio: float | None = None
         self._rate_warned_at = -math.inf
@@ -291,8 +288,9 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
             )
         elif verdict.kind == "next":
             self._intervals.append(verdict.interval_ns)
-            if verdict.interval_ns != self.dt_ns:  # off the grid: the measured interval
+            if verdict.interval_ns != self.dt_ns and not self._was_reset:  # off the grid
                 self._interval = verdict.interval_ns / NS_PER_S
+        self._was_reset = False
         return self.stamps.time_of(stamp_ns)  # before the first accept: t0 = this stamp
 
     def _on_estimate(self, msg: JointState) -> None:
@@ -344,6 +342,7 @@ class ControllerNode(ReferenceCommands, ControllerWatchdog, ReceivedRateCheck):
 
     def _reset_controller(self) -> None:
         """z = 0 of the integral surface (extension, docs/design.md §1.5), if any."""
+        self._was_reset = True
         if self._controller is not None:
             self._controller.reset()
         ilos = getattr(self, "_ilos", None)
