@@ -39,7 +39,7 @@ from .class1_base import Class1Error, Class1Reference
 from .class1_compile import _solve_x1d
 from .class1_laws import Class1System, class1_control, class1_observer_rhs
 from .controllers import FJMControllerGains, FJMControlOutput
-from .disturbance_observer import check_compensation
+from .disturbance_observer import check_compensation, extended_euler_step
 from .expressions import (
     STATE_NAMES,
     TIME_NAME,
@@ -105,15 +105,7 @@ def class1_dob_observer_step(
         (x̂_{k+1}, (d̂1, d̂2)_{k+1}).
     """
     f = class1_observer_rhs(xh, y1, y3, u, t, gains, model)
-    l1, l2 = gains.disturbance_gain
-    d1, d2 = dh
-    xh_next = (
-        xh[0] + dt * f[0],
-        xh[1] + dt * (f[1] + d1),
-        xh[2] + dt * f[2],
-        xh[3] + dt * (f[3] + d2),
-    )
-    return xh_next, (d1 + dt * (l1 * (y1 - xh[0])), d2 + dt * (l2 * (y3 - xh[2])))
+    return extended_euler_step(f, xh, dh, y1, y3, dt, gains)
 
 
 @lru_cache(maxsize=64)

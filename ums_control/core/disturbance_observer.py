@@ -34,6 +34,7 @@ __all__ = [
     "disturbance_accelerations",
     "disturbance_torques",
     "dob_observer_step",
+    "extended_euler_step",
 ]
 
 DISTURBANCE_LABEL = "disturbance observer, extension (not in the paper)"
@@ -78,7 +79,21 @@ def dob_observer_step(
     tuple
         (x̂_{k+1}, (d̂1, d̂2)_{k+1}).
     """
-    f = observer_rhs(xh, y1, y3, u, t, gains, p)
+    return extended_euler_step(observer_rhs(xh, y1, y3, u, t, gains, p), xh, dh, y1, y3, dt, gains)
+
+
+def extended_euler_step(
+    f: Estimate,
+    xh: Estimate,
+    dh: DisturbanceEstimate,
+    y1: Real,
+    y3: Real,
+    dt: float,
+    gains: ObserverGains,
+) -> tuple[Estimate, DisturbanceEstimate]:
+    """The Euler step of the extended observer given the paper's right-hand side ``f``
+    (Eqs. 22-24, of the FJM or of a class-(1) model): d̂ enters ẋ̂2, ẋ̂4, and
+    d̂' = ℓ·(output error) (docs/design.md §1.6, §9.2)."""
     l1, l2 = gains.disturbance_gain
     d1, d2 = dh
     xh_next = (
@@ -87,8 +102,7 @@ def dob_observer_step(
         xh[2] + dt * f[2],
         xh[3] + dt * (f[3] + d2),
     )
-    dh_next = (d1 + dt * (l1 * (y1 - xh[0])), d2 + dt * (l2 * (y3 - xh[2])))
-    return xh_next, dh_next
+    return xh_next, (d1 + dt * (l1 * (y1 - xh[0])), d2 + dt * (l2 * (y3 - xh[2])))
 
 
 def disturbance_torques(dh: DisturbanceEstimate, p: FJMParams) -> DisturbanceEstimate:
